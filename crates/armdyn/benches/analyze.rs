@@ -8,8 +8,7 @@
 //! blocks to the kernel).
 
 use armdyn::analyze::{
-    AngleSequences, analyze_data, analyze_trial, calibrate_subject, calibrate_subject_data,
-    write_outputs,
+    StaticTrial, TrialOptions, analyze_data, analyze_trial, calibrate_subject, write_outputs,
 };
 use armdyn::kinematics::angles::joint_angles;
 use armdyn::kinematics::calibration::calibrate;
@@ -85,14 +84,17 @@ fn main() {
         n as f64 / t_kin / 1e3
     );
     let (t_all, _) = best(3, || {
-        let model =
-            calibrate_subject_data(&lab.subject, Path::new("subject.toml"), &lab.static_markers)
-                .expect("model");
+        let model = calibrate_subject(
+            &lab.subject,
+            Path::new("subject.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .expect("model");
         analyze_data(
             &model,
             &lab.dynamic_markers,
             &lab.analogs,
-            &AngleSequences::default(),
+            &TrialOptions::default(),
         )
         .expect("analyze")
     });
@@ -113,20 +115,26 @@ fn main() {
         run += 1;
         let fresh = dir.join(format!("run{run}"));
         std::fs::create_dir_all(&fresh).expect("output directory");
-        let model =
-            calibrate_subject(&lab.subject, &out.subject_toml, &out.static_c3d).expect("model");
-        let r =
-            analyze_trial(&model, &out.dynamic_c3d, &AngleSequences::default()).expect("analyze");
+        let model = calibrate_subject(
+            &lab.subject,
+            &out.subject_toml,
+            &StaticTrial::file(&out.static_c3d),
+        )
+        .expect("model");
+        let r = analyze_trial(&model, &out.dynamic_c3d, &TrialOptions::default()).expect("analyze");
         write_outputs(&model, &r, &fresh).expect("write")
     });
     {
-        let model =
-            calibrate_subject(&lab.subject, &out.subject_toml, &out.static_c3d).expect("model");
+        let model = calibrate_subject(
+            &lab.subject,
+            &out.subject_toml,
+            &StaticTrial::file(&out.static_c3d),
+        )
+        .expect("model");
         let t0 = Instant::now();
         let c3d = armdyn_c3d::read_file(&out.dynamic_c3d, &Default::default()).expect("read");
         let t1 = Instant::now();
-        let r =
-            analyze_trial(&model, &out.dynamic_c3d, &AngleSequences::default()).expect("analyze");
+        let r = analyze_trial(&model, &out.dynamic_c3d, &TrialOptions::default()).expect("analyze");
         let t2 = Instant::now();
         let fresh = dir.join("split");
         std::fs::create_dir_all(&fresh).expect("output directory");
@@ -151,10 +159,13 @@ fn main() {
     );
     // The same, replacing the files of a previous run.
     let (t_over, _) = best(3, || {
-        let model =
-            calibrate_subject(&lab.subject, &out.subject_toml, &out.static_c3d).expect("model");
-        let r =
-            analyze_trial(&model, &out.dynamic_c3d, &AngleSequences::default()).expect("analyze");
+        let model = calibrate_subject(
+            &lab.subject,
+            &out.subject_toml,
+            &StaticTrial::file(&out.static_c3d),
+        )
+        .expect("model");
+        let r = analyze_trial(&model, &out.dynamic_c3d, &TrialOptions::default()).expect("analyze");
         write_outputs(&model, &r, &dir).expect("write")
     });
     println!(

@@ -140,6 +140,7 @@ pub fn inverse_dynamics(
         wrist: JointLoads::zeros(n),
         elbow: JointLoads::zeros(n),
         shoulder: JointLoads::zeros(n),
+        axes: crate::subject::LoadAxes::Distal,
     };
     inverse_dynamics_into(params, kinematics, external, gravity, &mut loads)?;
     Ok(loads)

@@ -24,3 +24,4 @@ pub mod rotation;
 pub mod simulate;
 pub mod subject;
 pub mod synth;
+pub mod warning;

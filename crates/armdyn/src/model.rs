@@ -205,6 +205,10 @@ pub struct ArmLoads {
     pub elbow: JointLoads,
     /// Shoulder (thorax–upper arm).
     pub shoulder: JointLoads,
+    /// The axes of the anatomical components (`force_anatomical`, `moment_anatomical`):
+    /// the dynamics computes them in the distal segment's axes; the load-axes stage may
+    /// re-express them.
+    pub axes: crate::subject::LoadAxes,
 }
 
 impl ArmLoads {

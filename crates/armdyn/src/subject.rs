@@ -220,6 +220,66 @@ pub struct ProcessingConfig {
     /// The marker unit (`mm`, `cm`, `m`) for files whose own unit is missing or unknown.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub point_units: Option<String>,
+    /// A cluster marker whose distance to another marker of its cluster differs from the
+    /// calibrated distance by more than this, mm, is left out of that frame (a glitch, swap
+    /// or ghost) and filled from the rest of the cluster; 0 turns the check off.
+    #[serde(default = "default_outlier_mm")]
+    pub marker_outlier_mm: f64,
+}
+
+impl ProcessingConfig {
+    /// The tracking options these settings give.
+    pub fn tracking(&self) -> crate::kinematics::tracking::TrackingOptions {
+        crate::kinematics::tracking::TrackingOptions {
+            lowpass_hz: self.lowpass_hz,
+            max_gap_frames: self.max_gap_frames,
+            outlier_m: self.marker_outlier_mm / 1000.0,
+        }
+    }
+}
+
+/// How the static pose is taken from the static trial (`[static]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct StaticConfig {
+    /// Length of the stillest window searched for, s.
+    #[serde(default = "default_window_s")]
+    pub window_s: f64,
+    /// The frames to use instead, first and last (inclusive), as the file counts them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<[usize; 2]>,
+    /// The most a landmark may move in the static window (RMS about its mean), mm: beyond it
+    /// the static trial is refused.
+    #[serde(default = "default_max_movement_mm")]
+    pub max_movement_mm: f64,
+    /// The largest calibration residual per segment (RMS rigid-fit residual over the static
+    /// window) that passes without a warning, mm.
+    #[serde(default = "default_max_residual_mm")]
+    pub max_residual_mm: f64,
+}
+
+impl Default for StaticConfig {
+    fn default() -> Self {
+        StaticConfig {
+            window_s: default_window_s(),
+            frames: None,
+            max_movement_mm: default_max_movement_mm(),
+            max_residual_mm: default_max_residual_mm(),
+        }
+    }
+}
+
+fn default_window_s() -> f64 {
+    1.0
+}
+fn default_max_movement_mm() -> f64 {
+    5.0
+}
+fn default_max_residual_mm() -> f64 {
+    3.0
+}
+fn default_outlier_mm() -> f64 {
+    20.0
 }
 
 /// The axes in which the `fe aa rot` components of the joint loads are reported.
@@ -244,6 +304,7 @@ impl Default for ProcessingConfig {
             load_axes: LoadAxes::Distal,
             functional_trial: None,
             point_units: None,
+            marker_outlier_mm: default_outlier_mm(),
         }
     }
 }
@@ -292,6 +353,9 @@ pub struct SubjectFile {
     /// Processing options.
     #[serde(default)]
     pub processing: ProcessingConfig,
+    /// The static pose (`[static]`).
+    #[serde(default, rename = "static")]
+    pub static_pose: StaticConfig,
 }
 
 fn default_sides() -> Vec<Side> {
@@ -317,6 +381,7 @@ impl SubjectFile {
             segments: BTreeMap::new(),
             sensor: None,
             processing: ProcessingConfig::default(),
+            static_pose: StaticConfig::default(),
         }
     }
 
@@ -461,6 +526,31 @@ impl SubjectFile {
             return err(
                 "processing.lowpass_hz",
                 format!("{lp} must be positive (or 0: no filter)"),
+            );
+        }
+        let o = self.processing.marker_outlier_mm;
+        if !o.is_finite() || o < 0.0 {
+            return err(
+                "processing.marker_outlier_mm",
+                format!("{o} must be positive (or 0: no outlier check)"),
+            );
+        }
+        let st = &self.static_pose;
+        for (key, v) in [
+            ("static.window_s", st.window_s),
+            ("static.max_movement_mm", st.max_movement_mm),
+            ("static.max_residual_mm", st.max_residual_mm),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return err(key, format!("{v} must be a finite positive number"));
+            }
+        }
+        if let Some([a, b]) = st.frames
+            && a > b
+        {
+            return err(
+                "static.frames",
+                format!("[{a}, {b}]: the first frame comes after the last"),
             );
         }
         Ok(())

@@ -697,6 +697,8 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
     };
     let static_markers = MarkerData {
         source: PathBuf::from("static.c3d"),
+        first_frame: 1,
+        offset: 0,
         rate_hz: cfg.point_rate_hz,
         labels: markers.iter().map(|m| label(&m.name)).collect(),
         positions: markers
@@ -756,6 +758,8 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
     }
     let dynamic_markers = MarkerData {
         source: PathBuf::from("dynamic.c3d"),
+        first_frame: 1,
+        offset: 0,
         rate_hz: cfg.point_rate_hz,
         labels: dyn_markers.iter().map(|m| label(&m.name)).collect(),
         positions,

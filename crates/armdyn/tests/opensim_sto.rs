@@ -18,7 +18,7 @@
 
 mod common;
 
-use armdyn::analyze::{AngleSequences, analyze_trial, calibrate_subject, write_outputs};
+use armdyn::analyze::{StaticTrial, TrialOptions, analyze_trial, calibrate_subject, write_outputs};
 use armdyn::subject::SubjectFile;
 use armdyn::synth::SynthConfig;
 use serde_json::Value;
@@ -193,8 +193,13 @@ fn fixture_is_what_armdyn_writes_today() {
     let lab = armdyn::synth::run(&cfg, &config, &dir.join("lab")).unwrap();
     // As `armdyn analyze --subject lab/subject.toml --static lab/static.c3d lab/dynamic.c3d`.
     let subject = SubjectFile::read(&lab.subject_toml).unwrap();
-    let model = calibrate_subject(&subject, &lab.subject_toml, &lab.static_c3d).unwrap();
-    let result = analyze_trial(&model, &lab.dynamic_c3d, &AngleSequences::default()).unwrap();
+    let model = calibrate_subject(
+        &subject,
+        &lab.subject_toml,
+        &StaticTrial::file(&lab.static_c3d),
+    )
+    .unwrap();
+    let result = analyze_trial(&model, &lab.dynamic_c3d, &TrialOptions::default()).unwrap();
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     write_outputs(&model, &result, &out).unwrap();

@@ -4,7 +4,7 @@
 mod common;
 
 use armdyn::analyze::{
-    AnalogChannels, AngleSequences, analyze_data, calibrate_subject_data, table,
+    AnalogChannels, StaticTrial, TrialOptions, analyze_data, calibrate_subject, table,
 };
 use armdyn::kinematics::markers::MarkerData;
 use armdyn::subject::SubjectFile;
@@ -20,7 +20,26 @@ fn subject(mass: f64, height: f64, sex: &str, labels: &[(&str, &str)]) -> Subjec
         .iter()
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect::<BTreeMap<_, _>>();
+    // None of these recordings has a still static trial: the static pose comes from the
+    // stillest 0.2 s of the movement trial itself, which still moves (see each test).
+    s.static_pose.window_s = 0.2;
+    s.static_pose.max_movement_mm = 1000.0;
     s
+}
+
+/// Prints the static window and its most moving markers.
+fn report_static(model: &armdyn::analyze::SubjectModel) -> f64 {
+    let w = &model.static_window;
+    let mut m = w.movement.clone();
+    m.sort_by(|a, b| b.rms_mm.total_cmp(&a.rms_mm));
+    eprintln!(
+        "static window {} ({:?}); most moving: {:?}; residuals {:?}",
+        w.frames,
+        w.choice,
+        &m[..m.len().min(3)],
+        model.residuals
+    );
+    m.first().map_or(0.0, |m| m.rms_mm)
 }
 
 /// The first `n` frames of a trial as its static calibration (the subjects stood still at the
@@ -38,12 +57,12 @@ fn analyse(
     name: &str,
     data: &MarkerData,
 ) -> (armdyn::analyze::SubjectModel, armdyn::analyze::TrialResult) {
-    let model = calibrate_subject_data(s, Path::new(name), &first_frames(data, 10)).unwrap();
+    let model = calibrate_subject(s, Path::new(name), &StaticTrial::data(data)).unwrap();
     let result = analyze_data(
         &model,
         data,
         &AnalogChannels::default(),
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap();
     (model, result)
@@ -67,10 +86,16 @@ fn check_elbow(
     );
 }
 
+/// The whole wheelchair trial.
+fn wheelchair_full() -> MarkerData {
+    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    MarkerData::read(&path, None).unwrap()
+}
+
 /// The wheelchair trial's window where the whole right chain is visible, and its label map.
 fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
     let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    let all = MarkerData::from_trc_file(&path).unwrap();
+    let all = MarkerData::read(&path, None).unwrap();
     assert_eq!(all.rate_hz, 150.0);
     assert!(
         all.warnings.iter().any(|w| w.contains("markers")),
@@ -124,7 +149,7 @@ fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usi
 #[test]
 fn pyomeca_box_handling() {
     let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
-    let dynamic = MarkerData::from_c3d_file(&path).unwrap();
+    let dynamic = MarkerData::read(&path, None).unwrap();
     let map = [
         ("IJ", "STER"),
         ("PX", "XIPH"),
@@ -200,13 +225,13 @@ fn pyomeca_box_handling() {
         &model,
         &gappy,
         &AnalogChannels::default(),
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap();
     assert!(
         r.warnings
             .iter()
-            .any(|w| w.contains("hand: frames") && w.contains("not tracked")),
+            .any(|w| w.message.contains("hand: frames") && w.message.contains("not tracked")),
         "{:?}",
         r.warnings
     );
@@ -250,7 +275,7 @@ fn pyomeca_box_handling() {
 #[test]
 fn kineticstoolkit_racing_wheelchair() {
     let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
-    let dynamic = MarkerData::from_c3d_file(&path).unwrap();
+    let dynamic = MarkerData::read(&path, None).unwrap();
     let map = [
         ("RGH", "AcromionR"),
         ("REL", "LateralEpicondyleR"),
@@ -270,7 +295,7 @@ fn kineticstoolkit_racing_wheelchair() {
         model
             .warnings
             .iter()
-            .any(|w| w.contains("no thorax landmarks")),
+            .any(|w| w.message.contains("no thorax landmarks")),
         "{:?}",
         model.warnings
     );
@@ -319,7 +344,7 @@ fn wheelchair_propulsion_trc() {
 /// pyomeca's comma-separated TRC: the header claims 652 frames, 93 rows are present.
 #[test]
 fn comma_separated_truncated_trc() {
-    let m = MarkerData::from_trc_file(&common::shared().join("data/pyomeca/markers.trc")).unwrap();
+    let m = MarkerData::read(&common::shared().join("data/pyomeca/markers.trc"), None).unwrap();
     assert_eq!(m.labels.len(), 51);
     assert_eq!(m.frame_count(), 93);
     assert!(
@@ -405,9 +430,13 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     // published values refer to. (In the default distal axes a pronated forearm's Z axis is not
     // the elbow's flexion axis, so the elbow flexion moment would show up as "aa".)
     s.processing.load_axes = armdyn::subject::LoadAxes::Jcs;
-    let model =
-        calibrate_subject_data(&s, Path::new("wheelchair.toml"), &first_frames(&window, 10))
-            .unwrap();
+    let model = calibrate_subject(
+        &s,
+        Path::new("wheelchair.toml"),
+        &StaticTrial::data(&wheelchair_full()).frames(484, 493),
+    )
+    .unwrap();
+    report_static(&model);
     let analogs = AnalogChannels::from_csv(
         &sensor,
         sensor.csv.as_ref().unwrap(),
@@ -429,7 +458,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
         (30.0..120.0).contains(&peak_fy),
         "pushrim |Fy| peak {peak_fy} N"
     );
-    let result = analyze_data(&model, &window, &analogs, &AngleSequences::default()).unwrap();
+    let result = analyze_data(&model, &window, &analogs, &TrialOptions::default()).unwrap();
     let loads = &result.arms[0].loads;
     let peak = |v: &[nalgebra::Vector3<f64>]| {
         v.iter()
@@ -492,11 +521,15 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
 fn analyze_trial_reads_trc_files() {
     let (window, map) = wheelchair_window();
     let s = subject(70.0, 1.75, "male", &map);
-    let model =
-        calibrate_subject_data(&s, Path::new("wheelchair.toml"), &first_frames(&window, 10))
-            .unwrap();
+    let model = calibrate_subject(
+        &s,
+        Path::new("wheelchair.toml"),
+        &StaticTrial::data(&wheelchair_full()).frames(484, 493),
+    )
+    .unwrap();
+    report_static(&model);
     let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    let r = armdyn::analyze::analyze_trial(&model, &path, &AngleSequences::default()).unwrap();
+    let r = armdyn::analyze::analyze_trial(&model, &path, &TrialOptions::default()).unwrap();
     assert_eq!(r.time_s.len(), 1245);
     let (lo, hi, n) = range_deg(&r, "r_elbow_angle_fe_deg");
     assert!(

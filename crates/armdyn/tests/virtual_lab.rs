@@ -6,9 +6,7 @@
 //! bounds the angle error near 1e-3°. With 0.3 mm marker noise and the default 6 Hz filter the
 //! issue's budget is 0.5° RMS per joint.
 
-use armdyn::analyze::{
-    AngleSequences, analyze_data, analyze_trial, calibrate_subject, calibrate_subject_data,
-};
+use armdyn::analyze::{StaticTrial, TrialOptions, analyze_data, analyze_trial, calibrate_subject};
 use armdyn::model::Side;
 use armdyn::synth::{SynthConfig, virtual_lab};
 use std::path::Path;
@@ -22,19 +20,27 @@ fn angle_errors(cfg: &SynthConfig, lowpass: f64, through_files: bool) -> [(f64, 
         let dir =
             std::env::temp_dir().join(format!("armdyn-vl-{}-{}", std::process::id(), cfg.seed));
         let out = armdyn::synth::run(cfg, Path::new("<test>"), &dir).unwrap();
-        let model = calibrate_subject(&subject, &out.subject_toml, &out.static_c3d).unwrap();
-        let r = analyze_trial(&model, &out.dynamic_c3d, &AngleSequences::default()).unwrap();
+        let model = calibrate_subject(
+            &subject,
+            &out.subject_toml,
+            &StaticTrial::file(&out.static_c3d),
+        )
+        .unwrap();
+        let r = analyze_trial(&model, &out.dynamic_c3d, &TrialOptions::default()).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         r
     } else {
-        let model =
-            calibrate_subject_data(&subject, Path::new("subject.toml"), &lab.static_markers)
-                .unwrap();
+        let model = calibrate_subject(
+            &subject,
+            Path::new("subject.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .unwrap();
         analyze_data(
             &model,
             &lab.dynamic_markers,
             &lab.analogs,
-            &AngleSequences::default(),
+            &TrialOptions::default(),
         )
         .unwrap()
     };
@@ -173,13 +179,17 @@ fn noisy_markers_with_the_default_filter_stay_within_half_a_degree() {
     eprintln!("0.3 mm noise, 6 Hz filter, worst/RMS deg: {e:?}");
     // Winter's residual analysis suggests a cutoff of the usual order for this movement.
     let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
-    let model =
-        calibrate_subject_data(&lab.subject, Path::new("s.toml"), &lab.static_markers).unwrap();
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
     let r = analyze_data(
         &model,
         &lab.dynamic_markers,
         &lab.analogs,
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap();
     let fc = r.arms[0].suggested_lowpass_hz.unwrap();
@@ -197,13 +207,17 @@ fn load_errors_skip(cfg: &SynthConfig, lowpass: f64, skip: usize) -> Vec<(String
     let lab = virtual_lab(cfg, Path::new("<test>")).unwrap();
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = lowpass;
-    let model =
-        calibrate_subject_data(&subject, Path::new("subject.toml"), &lab.static_markers).unwrap();
+    let model = calibrate_subject(
+        &subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
     let r = analyze_data(
         &model,
         &lab.dynamic_markers,
         &lab.analogs,
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap();
     compare_loads(&r.arms[0].loads, &lab.trial.loads, skip)
@@ -215,8 +229,13 @@ fn load_errors_through_files(cfg: &SynthConfig, name: &str, skip: usize) -> Vec<
     let dir = std::env::temp_dir().join(format!("armdyn-vl-{name}-{}", std::process::id()));
     let out = armdyn::synth::run(cfg, Path::new("<test>"), &dir).unwrap();
     let subject = armdyn::subject::SubjectFile::read(&out.subject_toml).unwrap();
-    let model = calibrate_subject(&subject, &out.subject_toml, &out.static_c3d).unwrap();
-    let r = analyze_trial(&model, &out.dynamic_c3d, &AngleSequences::default()).unwrap();
+    let model = calibrate_subject(
+        &subject,
+        &out.subject_toml,
+        &StaticTrial::file(&out.static_c3d),
+    )
+    .unwrap();
+    let r = analyze_trial(&model, &out.dynamic_c3d, &TrialOptions::default()).unwrap();
     let truth = virtual_lab(cfg, Path::new("<test>")).unwrap().trial.loads;
     std::fs::remove_dir_all(&dir).unwrap();
     compare_loads(&r.arms[0].loads, &truth, skip)
@@ -309,14 +328,17 @@ fn sensor_tracked_by_markers_matches_the_truth() {
     // A sensor marker missing from the trial is a named error.
     let mut subject = tracked.subject.clone();
     subject.sensor.as_mut().unwrap().markers = Some(["RFT1", "RFT2", "NOPE"].map(String::from));
-    let model =
-        calibrate_subject_data(&subject, Path::new("subject.toml"), &tracked.static_markers)
-            .unwrap();
+    let model = calibrate_subject(
+        &subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&tracked.static_markers),
+    )
+    .unwrap();
     let e = analyze_data(
         &model,
         &tracked.dynamic_markers,
         &tracked.analogs,
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap_err()
     .to_string();
@@ -399,13 +421,17 @@ fn loads_in_proximal_and_jcs_axes() {
     let mut by_axes = Vec::new();
     for axes in [LoadAxes::Distal, LoadAxes::Proximal, LoadAxes::Jcs] {
         subject.processing.load_axes = axes;
-        let model =
-            calibrate_subject_data(&subject, Path::new("s.toml"), &lab.static_markers).unwrap();
+        let model = calibrate_subject(
+            &subject,
+            Path::new("s.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .unwrap();
         let r = analyze_data(
             &model,
             &lab.dynamic_markers,
             &lab.analogs,
-            &AngleSequences::default(),
+            &TrialOptions::default(),
         )
         .unwrap();
         by_axes.push(r.arms[0].loads.clone());
@@ -435,7 +461,6 @@ fn loads_in_proximal_and_jcs_axes() {
 /// data within 0.01 mm; 0.3 mm marker noise within 5 mm (Ehrig et al. 2006 report ~1–5 mm).
 #[test]
 fn score_finds_the_shoulder_centre() {
-    use armdyn::analyze::calibrate_subject_functional;
     use armdyn::kinematics::calibration::ShoulderCentre;
     let star: SynthConfig = toml::from_str(
         r#"
@@ -466,24 +491,28 @@ sway_deg = [2.0, 2.0, 3.0]
         }
         let mut subject = lab.subject.clone();
         subject.processing.shoulder_centre = ShoulderCentre::Score;
-        let model = calibrate_subject_functional(
+        let model = calibrate_subject(
             &subject,
             Path::new("s.toml"),
-            &static_markers,
-            Some(&lab.dynamic_markers),
+            &StaticTrial::data(&static_markers).functional(&lab.dynamic_markers),
         )
         .unwrap();
         let found = model.calibrations[0].upper_arm.static_frame.origin;
         let err_mm = (found - truth).norm() * 1000.0;
         eprintln!("SCoRE, noise {noise} mm: GH error {err_mm:.4} mm");
         assert!(err_mm < tol_mm, "GH error {err_mm} mm");
-        assert!(model.warnings.iter().any(|w| w.contains("SCoRE")));
+        assert!(model.warnings.iter().any(|w| w.message.contains("SCoRE")));
     }
     // Without a functional trial the subject file's key is named.
     let lab = virtual_lab(&star, Path::new("<test>")).unwrap();
     let mut subject = lab.subject.clone();
     subject.processing.shoulder_centre = ShoulderCentre::Score;
-    let e = calibrate_subject_data(&subject, Path::new("s.toml"), &lab.static_markers).unwrap_err();
+    let e = calibrate_subject(
+        &subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("processing.functional_trial"), "{e}");
 }
 
@@ -518,13 +547,17 @@ fn sensor_scale_and_calibration() {
     let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
     let run = |subject: &armdyn::subject::SubjectFile,
                analogs: &armdyn::analyze::AnalogChannels| {
-        let model =
-            calibrate_subject_data(subject, Path::new("s.toml"), &lab.static_markers).unwrap();
+        let model = calibrate_subject(
+            subject,
+            Path::new("s.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .unwrap();
         analyze_data(
             &model,
             &lab.dynamic_markers,
             analogs,
-            &AngleSequences::default(),
+            &TrialOptions::default(),
         )
         .unwrap()
         .arms[0]

@@ -80,7 +80,7 @@ enum Command {
         trials: Vec<PathBuf>,
         /// Instead of one subject: every trial of every subject of a study file, in parallel,
         /// into OUT/<subject id>/ (processing options come from each subject file).
-        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes"])]
+        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "static_frames", "frames", "time"])]
         study: Option<PathBuf>,
         /// Output directory (created if needed).
         #[arg(long)]
@@ -105,6 +105,17 @@ enum Command {
         /// (Grood–Suntay); overrides the subject file's [processing] load_axes.
         #[arg(long)]
         load_axes: Option<String>,
+        /// The static pose from these frames of the static trial, FIRST:LAST as the file
+        /// counts them (default: its stillest window, [static] window_s).
+        #[arg(long, value_parser = parse_frames)]
+        static_frames: Option<armdyn::analyze::Crop>,
+        /// Analyse only these frames of each trial, FIRST:LAST as the file counts them;
+        /// time_s stays the time of the uncropped file.
+        #[arg(long, value_parser = parse_frames, conflicts_with = "time")]
+        frames: Option<armdyn::analyze::Crop>,
+        /// Analyse only the frames in T0:T1 seconds of each trial (the file's clock).
+        #[arg(long, value_parser = parse_time)]
+        time: Option<armdyn::analyze::Crop>,
     },
     /// A group study: analyse every trial of a study file (groups of subjects), compare the
     /// groups with SPM and write the curves, statistics, figures and report.html.
@@ -216,6 +227,9 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             sc_sequence,
             units,
             load_axes,
+            static_frames,
+            frames,
+            time,
         } => {
             let seq = |s: &str, flag: &str| {
                 s.parse::<armdyn::rotation::Sequence>()
@@ -243,8 +257,15 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                     &static_trial,
                     &trials,
                     &dir,
-                    &sequences,
-                    Overrides { load_axes, units },
+                    &armdyn::analyze::TrialOptions {
+                        sequences,
+                        crop: frames.or(time),
+                    },
+                    Overrides {
+                        load_axes,
+                        units,
+                        static_frames,
+                    },
                     out,
                 ),
                 // clap requires them without --study.
@@ -395,6 +416,17 @@ fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
 struct Overrides {
     load_axes: Option<armdyn::subject::LoadAxes>,
     units: Option<String>,
+    static_frames: Option<armdyn::analyze::Crop>,
+}
+
+/// `--frames` / `--static-frames`: FIRST:LAST.
+fn parse_frames(s: &str) -> Result<armdyn::analyze::Crop, String> {
+    armdyn::analyze::Crop::parse(s, false)
+}
+
+/// `--time`: T0:T1 in seconds.
+fn parse_time(s: &str) -> Result<armdyn::analyze::Crop, String> {
+    armdyn::analyze::Crop::parse(s, true)
 }
 
 fn analyze(
@@ -402,11 +434,15 @@ fn analyze(
     static_trial: &Path,
     trials: &[PathBuf],
     dir: &Path,
-    sequences: &armdyn::analyze::AngleSequences,
+    options: &armdyn::analyze::TrialOptions,
     overrides: Overrides,
     out: &mut String,
 ) -> Result<()> {
-    let Overrides { load_axes, units } = overrides;
+    let Overrides {
+        load_axes,
+        units,
+        static_frames,
+    } = overrides;
     use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs};
     use rayon::prelude::*;
     armdyn::analyze::check_distinct_outputs(trials)?;
@@ -420,7 +456,11 @@ fn analyze(
         }
         subject.processing.point_units = Some(u);
     }
-    let model = calibrate_subject(&subject, subject_path, static_trial)?;
+    let mut static_input = armdyn::analyze::StaticTrial::file(static_trial);
+    if let Some(armdyn::analyze::Crop::Frames { first, last }) = static_frames {
+        static_input = static_input.frames(first, last);
+    }
+    let model = calibrate_subject(&subject, subject_path, &static_input)?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create directory", dir.display()))?;
     let bar = if trials.len() > 1 {
@@ -435,8 +475,7 @@ fn analyze(
     )> = trials
         .par_iter()
         .map(|t| {
-            let r =
-                analyze_trial(&model, t, sequences).and_then(|r| write_outputs(&model, &r, dir));
+            let r = analyze_trial(&model, t, options).and_then(|r| write_outputs(&model, &r, dir));
             bar.inc(1);
             (t.clone(), r)
         })
@@ -466,9 +505,11 @@ fn print_trial(
 ) {
     outln!(
         out,
-        "{what}: {} frames at {} Hz -> {}",
+        "{what}: {} frames ({}–{}) at {} Hz -> {}",
         s.frames,
-        s.rate_hz,
+        s.first_frame,
+        s.last_frame,
+        armdyn::kinematics::markers::rate_text(s.rate_hz),
         dir.join(format!("{}.csv", s.trial)).display()
     );
     for w in s.warnings.iter().skip(skip) {

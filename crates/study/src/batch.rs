@@ -116,8 +116,12 @@ pub fn analyze_study_trials(
     let models: Vec<Result<SubjectModel, String>> = prepared
         .par_iter()
         .map(|p| {
-            calibrate_subject(&p.subject, &p.subject_path, &p.static_trial)
-                .map_err(|e| e.to_string())
+            calibrate_subject(
+                &p.subject,
+                &p.subject_path,
+                &armdyn::analyze::StaticTrial::file(&p.static_trial),
+            )
+            .map_err(|e| e.to_string())
         })
         .collect();
     let jobs = crate::study::trial_jobs(&prepared);
@@ -140,12 +144,16 @@ pub fn analyze_study_trials(
                         source,
                     })
                     .and_then(|()| {
-                        analyze_trial(model, trial, sequences)
-                            .and_then(|r| write_outputs(model, &r, &out_dir))
-                            .map_err(|source| StudyError::Analyze {
-                                subject: p.subject.id.clone(),
-                                source,
-                            })
+                        analyze_trial(
+                            model,
+                            trial,
+                            &armdyn::analyze::TrialOptions::from(*sequences),
+                        )
+                        .and_then(|r| write_outputs(model, &r, &out_dir))
+                        .map_err(|source| StudyError::Analyze {
+                            subject: p.subject.id.clone(),
+                            source,
+                        })
                     }),
             };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);

@@ -6,9 +6,7 @@ use crate::StudyError;
 use crate::config::StudyFile;
 use crate::repetitions::detect_repetitions;
 use crate::variables::{CYCLE_VARIABLE, SPM_VARIABLES, Variable, all_variables};
-use armdyn::analyze::{AngleSequences, SubjectModel, analyze_trial, calibrate_subject};
-use armdyn::kinematics::markers::MarkerData;
-use armdyn::kinematics::tracking::{TrackingOptions, track};
+use armdyn::analyze::{SubjectModel, TrialOptions, analyze_trial, calibrate_subject};
 use armdyn::model::Side;
 use armdyn::subject::{ConfigError, SubjectFile};
 use armdyn_stats::{PermutationSpmT, SpmT, mean_sd, time_normalise, ttest2};
@@ -284,6 +282,8 @@ struct TrialCurves {
     subject: usize,
     repetitions: Vec<RepetitionCurves>,
     warnings: Vec<String>,
+    /// The 3-D view of the subject's first trial, from its poses (no tracking again).
+    view: Option<Result<ViewTrial, String>>,
 }
 
 /// Runs a study file; results go to the file's `out` directory (default `results` beside it).
@@ -379,11 +379,14 @@ fn analyse(
     let models: Vec<SubjectModel> = prepared
         .par_iter()
         .map(|p| {
-            calibrate_subject(&p.subject, &p.subject_path, &p.static_trial).map_err(|source| {
-                StudyError::Analyze {
-                    subject: p.subject.id.clone(),
-                    source,
-                }
+            calibrate_subject(
+                &p.subject,
+                &p.subject_path,
+                &armdyn::analyze::StaticTrial::file(&p.static_trial),
+            )
+            .map_err(|source| StudyError::Analyze {
+                subject: p.subject.id.clone(),
+                source,
             })
         })
         .collect::<Result<_, _>>()?;
@@ -419,7 +422,11 @@ fn analyse(
             peak_abs: Vec::new(),
         })
         .collect();
+    let mut views: Vec<Option<Result<ViewTrial, String>>> = vec![None; prepared.len()];
     for t in trials {
+        if t.view.is_some() {
+            views[t.subject] = t.view;
+        }
         warnings.extend(t.warnings);
         subjects[t.subject].repetitions.extend(t.repetitions);
     }
@@ -491,9 +498,14 @@ fn analyse(
         let Some(&i) = group.subjects.first() else {
             continue;
         };
-        match view_trial(&prepared[i], &models[i], g, &group.name) {
-            Ok(v) => view.push(v),
-            Err(e) => warnings.push(format!("3-D view of {}: {e}", prepared[i].subject.id)),
+        match views[i].take() {
+            Some(Ok(mut v)) => {
+                v.group = g;
+                v.label = format!("{}: {}", group.name, v.label);
+                view.push(v);
+            }
+            Some(Err(e)) => warnings.push(format!("3-D view of {}: {e}", prepared[i].subject.id)),
+            None => {}
         }
     }
     Ok(StudyResult {
@@ -520,7 +532,7 @@ fn trial_curves(
     variables: &[Variable],
     study: &StudyFile,
 ) -> Result<TrialCurves, StudyError> {
-    let result = analyze_trial(model, trial, &AngleSequences::default()).map_err(|source| {
+    let result = analyze_trial(model, trial, &TrialOptions::default()).map_err(|source| {
         StudyError::Analyze {
             subject: p.subject.id.clone(),
             source,
@@ -614,10 +626,13 @@ fn trial_curves(
             reps.len()
         ));
     }
+    let view = (p.trials.first().map(PathBuf::as_path) == Some(trial))
+        .then(|| view_trial(p, model, arm, &result.name).map_err(|e| e.to_string()));
     Ok(TrialCurves {
         subject,
         repetitions,
         warnings,
+        view,
     })
 }
 
@@ -660,47 +675,24 @@ fn spm_test(
     r
 }
 
+/// The 3-D view of one analysed arm (group and label completed by the caller), drawn from the
+/// poses the analysis tracked, in the arm's right-equivalent space; the force arrow is the lab
+/// force reflected into that space, so it does not depend on `load_axes`.
 fn view_trial(
     p: &Prepared,
     model: &SubjectModel,
-    group: usize,
-    group_name: &str,
+    arm: &armdyn::analyze::ArmResult,
+    trial_name: &str,
 ) -> Result<ViewTrial, StudyError> {
-    let trial = &p.trials[0];
     let i = model
         .calibrations
         .iter()
         .position(|c| c.side == p.side)
         .ok_or_else(|| StudyError::Trial {
-            file: trial.clone(),
+            file: p.trials[0].clone(),
             message: format!("the {} arm is not calibrated", p.side),
         })?;
-    let analyse_err = |source| StudyError::Analyze {
-        subject: p.subject.id.clone(),
-        source,
-    };
-    let result = analyze_trial(model, trial, &AngleSequences::default()).map_err(analyse_err)?;
-    let arm = result
-        .arms
-        .iter()
-        .find(|a| a.side == p.side)
-        .ok_or_else(|| StudyError::Trial {
-            file: trial.clone(),
-            message: "arm not analysed".into(),
-        })?;
-    let markers = MarkerData::from_c3d_file(trial)
-        .map_err(|e| analyse_err(armdyn::analyze::AnalyzeError::from(e)))?;
-    let opts = TrackingOptions {
-        lowpass_hz: model.subject.processing.lowpass_hz,
-        max_gap_frames: model.subject.processing.max_gap_frames,
-    };
-    let poses = track(
-        &model.calibrations[i],
-        &markers,
-        &model.subject.labels,
-        &opts,
-    )
-    .map_err(|e| analyse_err(armdyn::analyze::AnalyzeError::from(e)))?;
+    let poses = &arm.poses;
     let lengths = &model.lengths[i];
     // Drawn from IJ to about the xiphoid level.
     let thorax_len = 0.2 * p.subject.height_m;
@@ -710,16 +702,16 @@ fn view_trial(
     let a = |v: Vector3<f64>| [v.x, v.y, v.z];
     let mut view = ViewTrial {
         label: format!(
-            "{group_name}: {} ({} arm, {})",
+            "{} ({} arm, {})",
             p.subject.id,
             if p.side == Side::Right {
                 "right"
             } else {
                 "left, mirrored"
             },
-            result.name
+            trial_name
         ),
-        group,
+        group: 0,
         rate_hz: rate / step as f64,
         ij: Vec::new(),
         thorax_low: Vec::new(),
@@ -764,10 +756,13 @@ fn view_trial(
         let r = ua.rotation[k];
         view.ua_x.push(a(r.column(0).into_owned()));
         view.ua_z.push(a(r.column(2).into_owned()));
-        // Anatomical [fe, aa, rot] = local [Z, X, Y]: back to the (right-equivalent) lab.
-        let f = loads.force_anatomical[k];
-        view.force.push(a(r * Vector3::new(f.y, f.z, f.x)));
-        view.force_fe.push(f.x);
+        // The physical lab force, into the right-equivalent space of the drawn poses.
+        let f = loads.force[k];
+        let f = arm.mirror.map_or(f, |m| m.polar(&f));
+        view.force.push(a(f));
+        // Its flexion/extension component on the humerus (distal) axes, whatever load_axes.
+        view.force_fe
+            .push(armdyn::model::anatomical_components(&r, &f).x);
     }
     Ok(view)
 }

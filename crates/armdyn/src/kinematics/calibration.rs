@@ -115,6 +115,14 @@ impl Static<'_> {
     }
 }
 
+/// A degenerate-landmark error naming the static trial.
+fn degenerate(source: frames::FrameError, data: &MarkerData) -> KinematicsError {
+    KinematicsError::Frame {
+        source,
+        file: data.source.clone(),
+    }
+}
+
 /// Calibrates one arm from a static trial.
 pub fn calibrate(
     data: &MarkerData,
@@ -182,7 +190,10 @@ fn calibrate_inner(
         plain.get("T8"),
     );
     let physical_thorax = match thorax_points {
-        (Some(ij), Some(px), Some(c7), Some(t8)) => Some((ij, frames::thorax(&ij, &px, &c7, &t8)?)),
+        (Some(ij), Some(px), Some(c7), Some(t8)) => Some((
+            ij,
+            frames::thorax(&ij, &px, &c7, &t8).map_err(|e| degenerate(e, data))?,
+        )),
         _ if side == Side::Left => {
             // The left arm is reflected through the thorax sagittal plane: it needs the thorax.
             for n in ["IJ", "PX", "C7", "T8"] {
@@ -211,12 +222,15 @@ fn calibrate_inner(
     };
     let name = |kind: SegmentKind, n: &str| canonical(side, kind, n);
     let thorax_frame = match physical_thorax {
-        Some(_) => Some(frames::thorax(
-            &st.require("IJ")?,
-            &st.require("PX")?,
-            &st.require("C7")?,
-            &st.require("T8")?,
-        )?),
+        Some(_) => Some(
+            frames::thorax(
+                &st.require("IJ")?,
+                &st.require("PX")?,
+                &st.require("C7")?,
+                &st.require("T8")?,
+            )
+            .map_err(|e| degenerate(e, data))?,
+        ),
         None => None,
     };
 
@@ -263,8 +277,8 @@ fn calibrate_inner(
     let em = st.require(&name(SegmentKind::UpperArm, "EM"))?;
     let rs = st.require(&name(SegmentKind::Forearm, "RS"))?;
     let us = st.require(&name(SegmentKind::Forearm, "US"))?;
-    let upper_arm_frame = frames::upper_arm(&gh, &el, &em)?;
-    let forearm_frame = frames::forearm(&el, &em, &rs, &us)?;
+    let upper_arm_frame = frames::upper_arm(&gh, &el, &em).map_err(|e| degenerate(e, data))?;
+    let forearm_frame = frames::forearm(&el, &em, &rs, &us).map_err(|e| degenerate(e, data))?;
     let (ejc, wjc) = (mid(&el, &em), mid(&rs, &us));
 
     let segment = |kind: SegmentKind,
@@ -357,7 +371,7 @@ fn calibrate_inner(
             let y = thorax_frame.rotation.column(1).into_owned();
             segment(
                 SegmentKind::Clavicle,
-                frames::clavicle(&sc, &ac, &y)?,
+                frames::clavicle(&sc, &ac, &y).map_err(|e| degenerate(e, data))?,
                 false,
                 &mut warnings,
             )?
@@ -374,7 +388,7 @@ fn calibrate_inner(
         st.get(&name(SegmentKind::Hand, "MH5")),
     ) {
         (Some(mh2), Some(mh5)) => {
-            let f = frames::hand(&rs, &us, &mh2, &mh5)?;
+            let f = frames::hand(&rs, &us, &mh2, &mh5).map_err(|e| degenerate(e, data))?;
             (
                 segment(SegmentKind::Hand, f, false, &mut warnings)?,
                 Some((wjc - mid(&mh2, &mh5)).norm()),

@@ -128,8 +128,13 @@ pub enum KinematicsError {
         file: PathBuf,
     },
     /// Degenerate landmarks.
-    #[error(transparent)]
-    Frame(#[from] frames::FrameError),
+    #[error("{}: {source}", file.display())]
+    Frame {
+        /// What is degenerate.
+        source: frames::FrameError,
+        /// The static trial.
+        file: PathBuf,
+    },
     /// A processing option is unusable for this trial.
     #[error("{}: {message}", file.display())]
     Processing {

@@ -106,6 +106,7 @@ mod tests {
             kind: SegmentKind::Hand,
             origin,
             rms_m: vec![0.0; n],
+            markers: Vec::new(),
             rotation,
         };
         let k = segment_kinematics(&track, &Vector3::zeros(), 100.0);
@@ -142,6 +143,7 @@ mod tests {
             kind: SegmentKind::Forearm,
             origin: vec![Vector3::zeros(); n],
             rms_m: vec![0.0; n],
+            markers: Vec::new(),
             rotation,
         };
         let com = Vector3::new(0.0, -0.1, 0.0);

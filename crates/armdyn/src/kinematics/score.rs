@@ -119,6 +119,7 @@ mod tests {
             rotation: rot,
             origin,
             rms_m: vec![0.0; n],
+            markers: Vec::new(),
         }
     }
 

@@ -1,16 +1,14 @@
-//! Tracking a dynamic trial: gap filling and zero-lag filtering of the marker trajectories,
-//! then per frame the least-squares rigid fit of each segment's calibrated markers, which gives
-//! the anatomical pose directly (SPEC §3).
-//!
-//! Gaps: a missing marker is tolerated while ≥ 3 of the segment's markers remain. Marker gaps up
-//! to `max_gap_frames` are filled by a cubic through the neighbouring samples before filtering;
-//! longer gaps stay missing, and frames where a segment keeps fewer than 3 markers have no pose
-//! (NaN, written as empty cells) and a warning naming the segment, markers and frame range.
+//! Tracking a dynamic trial (SPEC §3): marker outliers left out, gaps filled from the rest of
+//! the cluster (rigid body) or by short cubics, the zero-lag low-pass, then per frame the
+//! least-squares rigid fit of each segment's calibrated markers, which gives the anatomical
+//! pose directly. See [`track`] for the steps; every gap and outlier is reported as a typed
+//! [`Warning`] with the frames as the file counts them.
 
 use super::calibration::{Calibration, SegmentCalibration};
 use super::cluster::fit_rigid;
 use super::markers::MarkerData;
 use super::{KinematicsError, SegmentKind};
+use crate::warning::{Warning, WarningKind};
 use armdyn_signal::{LowPass, fill_gaps_cubic};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
@@ -20,8 +18,13 @@ use std::collections::BTreeMap;
 pub struct TrackingOptions {
     /// Effective low-pass cutoff of the zero-lag Butterworth filter, Hz; 0 disables filtering.
     pub lowpass_hz: f64,
-    /// Longest marker gap filled, frames.
+    /// Longest marker gap filled by a cubic where the rigid-body fill cannot be used (fewer
+    /// than 3 other markers of the cluster visible), frames.
     pub max_gap_frames: usize,
+    /// A marker whose distance to another marker of its cluster differs from the calibrated
+    /// one by more than this is an outlier in that frame (left out and filled), m; 0 disables
+    /// the check.
+    pub outlier_m: f64,
 }
 
 impl Default for TrackingOptions {
@@ -29,6 +32,7 @@ impl Default for TrackingOptions {
         TrackingOptions {
             lowpass_hz: 6.0,
             max_gap_frames: 10,
+            outlier_m: 0.020,
         }
     }
 }
@@ -44,6 +48,8 @@ pub struct SegmentTrack {
     pub origin: Vec<Vector3<f64>>,
     /// RMS residual of the cluster fit per frame, m.
     pub rms_m: Vec<f64>,
+    /// The markers that tracked it (canonical names).
+    pub markers: Vec<String>,
 }
 
 impl SegmentTrack {
@@ -51,6 +57,19 @@ impl SegmentTrack {
     pub fn tracked(&self, k: usize) -> bool {
         self.origin[k].x.is_finite()
     }
+
+    /// Keeps the frames `a..a + n` (see [`TrialPoses::trim`]).
+    pub fn trim(&mut self, a: usize, n: usize) {
+        trim(&mut self.rotation, a, n);
+        trim(&mut self.origin, a, n);
+        trim(&mut self.rms_m, a, n);
+    }
+}
+
+/// Keeps `v[a..a + n]`.
+pub(crate) fn trim<T>(v: &mut Vec<T>, a: usize, n: usize) {
+    v.truncate(a + n);
+    v.drain(..a.min(v.len()));
 }
 
 /// Segment poses of a trial, in the arm's right-equivalent space.
@@ -71,11 +90,32 @@ pub struct TrialPoses {
     /// Hand, if calibrated.
     pub hand: Option<SegmentTrack>,
     /// What was filled, left out or could not be tracked.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
-/// Prepares marker trajectories for tracking: reflection (left arms), cubic filling of gaps up
-/// to a limit, then the zero-lag low-pass, through one reused scratch space.
+impl TrialPoses {
+    /// Keeps the frames `a..a + n` of every segment (cropping after an analysis over a margin).
+    pub fn trim(&mut self, a: usize, n: usize) {
+        for t in [
+            self.thorax.as_mut(),
+            self.clavicle.as_mut(),
+            Some(&mut self.upper_arm),
+            Some(&mut self.forearm),
+            self.hand.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            t.trim(a, n);
+        }
+        self.frame_count = n;
+    }
+}
+
+/// Prepares marker trajectories: reflection (left arms), cubic filling of gaps up to a limit,
+/// then the zero-lag low-pass, through one reused scratch space. (Cluster markers are first
+/// filled from their cluster by [`track`]; this is what remains for them, and all there is for
+/// markers outside a cluster, such as a sensor's.)
 pub struct MarkerPreparation {
     filter: Option<LowPass>,
     max_gap_frames: usize,
@@ -94,28 +134,22 @@ impl MarkerPreparation {
         }
     }
 
-    /// The x, y, z columns of marker `name`'s trajectory `raw`, prepared; each filled gap is
-    /// reported in `warnings`.
-    pub fn prepare(
-        &mut self,
-        name: &str,
-        raw: &[Vector3<f64>],
-        mirror: Option<&super::Mirror>,
-        warnings: &mut Vec<String>,
-    ) -> [Vec<f64>; 3] {
-        let mut coords: [Vec<f64>; 3] = std::array::from_fn(|c| match mirror {
+    /// The x, y, z columns of trajectory `raw`, reflected by `mirror` if any.
+    pub fn columns(raw: &[Vector3<f64>], mirror: Option<&super::Mirror>) -> [Vec<f64>; 3] {
+        std::array::from_fn(|c| match mirror {
             Some(m) => raw.iter().map(|p| m.apply(p)[c]).collect(),
             None => raw.iter().map(|p| p[c]).collect(),
-        });
+        })
+    }
+
+    /// Fills the gaps of `coords` up to `max_gap_frames` by cubics, then low-passes them.
+    /// Returns the frames filled.
+    pub fn fill_and_smooth(&mut self, coords: &mut [Vec<f64>; 3]) -> Vec<armdyn_signal::Gap> {
+        let mut filled = Vec::new();
         for (c, x) in coords.iter_mut().enumerate() {
             let report = fill_gaps_cubic(x, self.max_gap_frames);
             if c == 0 {
-                for g in &report.filled {
-                    warnings.push(format!(
-                        "{name}: gap of {} frames from frame {} filled (cubic)",
-                        g.len, g.start
-                    ));
-                }
+                filled = report.filled;
             }
             if let Some(f) = &self.filter {
                 // filtfilt_into writes the finite runs only: the rest must read NaN.
@@ -125,7 +159,7 @@ impl MarkerPreparation {
                 std::mem::swap(x, &mut self.filtered);
             }
         }
-        coords
+        filled
     }
 }
 
@@ -148,6 +182,20 @@ pub fn marker_filter(
 }
 
 /// Tracks one arm through a dynamic trial.
+///
+/// Per segment, over its calibrated markers present in the trial:
+/// 1. **Outliers.** In every frame, each pair of visible markers is compared with its
+///    calibrated distance; a marker that disagrees with the rest of its cluster by more than
+///    `outlier_m` (a reconstruction glitch, a swap, a ghost) is left out of that frame.
+/// 2. **Rigid-body fill.** A marker missing (or left out) in a frame where at least 3 others
+///    are visible is put where the cluster says it is: the least-squares fit of the visible
+///    markers' calibrated positions, applied to its own. The set of markers behind a pose then
+///    never changes abruptly, so a gap makes no step in the pose and no spike in the loads.
+/// 3. **Cubic fill** of what remains, up to `max_gap_frames`.
+/// 4. The zero-lag low-pass of every marker, then the per-frame least-squares fit.
+///
+/// Every gap is reported as a [`Warning`] with its segment, marker, frames and times: filled
+/// from the cluster, by a cubic, or left empty.
 pub fn track(
     cal: &Calibration,
     trial: &MarkerData,
@@ -158,23 +206,89 @@ pub fn track(
     let filter = marker_filter(opts, trial.rate_hz, &trial.source)?;
     let mut warnings = Vec::new();
     let mut prep = MarkerPreparation::new(filter, opts.max_gap_frames, n);
-    let mut run = |seg: &SegmentCalibration,
-                   required: bool|
-     -> Result<Option<SegmentTrack>, KinematicsError> {
-        // Markers of this segment present in the trial, prepared (mirrored, filled, filtered),
-        // as x, y, z columns.
+    let ctx = SegmentContext {
+        cal,
+        trial,
+        labels,
+        opts,
+        timeline: trial.timeline(),
+    };
+    let thorax = match &cal.thorax {
+        Some(t) => ctx.track_segment(t, true, &mut prep, &mut warnings)?,
+        None => None,
+    };
+    let upper_arm = ctx
+        .track_segment(&cal.upper_arm, true, &mut prep, &mut warnings)?
+        .expect("required");
+    let forearm = ctx
+        .track_segment(&cal.forearm, true, &mut prep, &mut warnings)?
+        .expect("required");
+    let clavicle = match &cal.clavicle {
+        Some(c) => ctx.track_segment(c, false, &mut prep, &mut warnings)?,
+        None => None,
+    };
+    let hand = match &cal.hand {
+        Some(h) => ctx.track_segment(h, false, &mut prep, &mut warnings)?,
+        None => None,
+    };
+    Ok(TrialPoses {
+        rate_hz: trial.rate_hz,
+        frame_count: n,
+        thorax,
+        clavicle,
+        upper_arm,
+        forearm,
+        hand,
+        warnings,
+    })
+}
+
+/// What every segment of one arm's tracking shares.
+struct SegmentContext<'a> {
+    cal: &'a Calibration,
+    trial: &'a MarkerData,
+    labels: &'a BTreeMap<String, String>,
+    opts: &'a TrackingOptions,
+    timeline: super::markers::Timeline,
+}
+
+/// How a marker's sample was obtained.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Sample {
+    /// Measured and consistent with its cluster.
+    Measured,
+    /// Missing in the file.
+    Missing,
+    /// Present but disagreeing with its cluster: left out.
+    Outlier,
+}
+
+/// Two runs of missing frames closer than this are reported as one episode (a flickering
+/// marker is one warning, not one per frame).
+const EPISODE_JOIN_FRAMES: usize = 5;
+
+impl SegmentContext<'_> {
+    fn track_segment(
+        &self,
+        seg: &SegmentCalibration,
+        required: bool,
+        prep: &mut MarkerPreparation,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Option<SegmentTrack>, KinematicsError> {
+        let (cal, trial) = (self.cal, self.trial);
+        let n = trial.frame_count();
+        let segment = seg.kind.name();
+        // Markers of this segment present in the trial, as x, y, z columns (mirrored).
         let mut local = Vec::new();
-        let mut paths: Vec<[Vec<f64>; 3]> = Vec::new();
+        let mut coords: Vec<[Vec<f64>; 3]> = Vec::new();
         let mut names = Vec::new();
         for (name, l) in seg.markers.iter().zip(&seg.local) {
-            let Some(i) = trial.find(name, labels) else {
+            let Some(i) = trial.find(name, self.labels) else {
                 continue;
             };
-            paths.push(prep.prepare(
-                name,
+            coords.push(MarkerPreparation::columns(
                 &trial.positions[i],
                 cal.mirror.as_ref(),
-                &mut warnings,
             ));
             local.push(*l);
             names.push(name.clone());
@@ -183,7 +297,7 @@ pub fn track(
             let msg = format!(
                 "{} {}: {} of its {} calibrated markers are in the trial ({}); at least 3 are needed — do the trial's markers match the static trial?",
                 cal.side,
-                seg.kind.name(),
+                segment,
                 names.len(),
                 seg.markers.len(),
                 seg.markers.join(", ")
@@ -194,29 +308,272 @@ pub fn track(
                     file: trial.source.clone(),
                 });
             }
-            warnings.push(msg);
+            warnings.push(
+                Warning::new(WarningKind::SegmentMissing, msg)
+                    .file(&trial.source)
+                    .side(cal.side)
+                    .segment(segment)
+                    .markers(&seg.markers),
+            );
             return Ok(None);
         }
+        let m = names.len();
+        let at = |coords: &[[Vec<f64>; 3]], j: usize, k: usize| {
+            Vector3::new(coords[j][0][k], coords[j][1][k], coords[j][2][k])
+        };
+        let mut state: Vec<Vec<Sample>> = (0..m)
+            .map(|j| {
+                (0..n)
+                    .map(|k| {
+                        if at(&coords, j, k).iter().all(|c| c.is_finite()) {
+                            Sample::Measured
+                        } else {
+                            Sample::Missing
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+
+        // 1. Outliers, by the inter-marker distances: each pair's calibrated distance plus its
+        //    typical offset in this trial (the median over up to 2 000 frames: soft tissue and
+        //    a static posture that differs from the trial's shift a pair's distance for the
+        //    whole trial; a glitch, swap or ghost departs from it). Squared bounds: no sqrt.
+        let mut outlier_excess: Vec<Vec<f64>> = vec![Vec::new(); m];
+        if self.opts.outlier_m > 0.0 {
+            let tol = self.opts.outlier_m;
+            let stride = n.div_ceil(2000).max(1);
+            let mut sample = Vec::with_capacity(n / stride + 1);
+            let pairs: Vec<(usize, usize, f64, f64, f64)> = (0..m)
+                .flat_map(|i| (i + 1..m).map(move |j| (i, j)))
+                .map(|(i, j)| {
+                    sample.clear();
+                    sample.extend((0..n).step_by(stride).filter_map(|k| {
+                        let d = (at(&coords, i, k) - at(&coords, j, k)).norm();
+                        d.is_finite().then_some(d)
+                    }));
+                    let cal = (local[i] - local[j]).norm();
+                    let d = if sample.is_empty() {
+                        cal
+                    } else {
+                        let mid = sample.len() / 2;
+                        *sample.select_nth_unstable_by(mid, f64::total_cmp).1
+                    };
+                    let lo = (d - tol).max(0.0);
+                    (i, j, d, lo * lo, (d + tol) * (d + tol))
+                })
+                .collect();
+            let mut included = vec![false; m];
+            let mut bad = vec![0usize; m];
+            let mut excess = vec![0.0f64; m];
+            for k in 0..n {
+                let mut any_bad = false;
+                for &(i, j, _, lo2, hi2) in &pairs {
+                    if state[i][k] == Sample::Measured && state[j][k] == Sample::Measured {
+                        let d2 = (at(&coords, i, k) - at(&coords, j, k)).norm_squared();
+                        if !(lo2..=hi2).contains(&d2) {
+                            any_bad = true;
+                            break;
+                        }
+                    }
+                }
+                if !any_bad {
+                    continue;
+                }
+                for j in 0..m {
+                    included[j] = state[j][k] == Sample::Measured;
+                }
+                loop {
+                    bad.fill(0);
+                    excess.fill(0.0);
+                    for &(i, j, d, _, _) in &pairs {
+                        if included[i] && included[j] {
+                            let e = ((at(&coords, i, k) - at(&coords, j, k)).norm() - d).abs();
+                            if e > tol {
+                                bad[i] += 1;
+                                bad[j] += 1;
+                                excess[i] += e;
+                                excess[j] += e;
+                            }
+                        }
+                    }
+                    let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
+                    let most = counted.iter().map(|&j| bad[j]).max().unwrap_or(0);
+                    if most == 0 || counted.len() < 3 {
+                        break;
+                    }
+                    let least = counted.iter().map(|&j| bad[j]).min().unwrap_or(0);
+                    if most == least {
+                        // Every marker disagrees alike: which one is wrong is not knowable;
+                        // the frame keeps none of them.
+                        for &j in &counted {
+                            included[j] = false;
+                            state[j][k] = Sample::Outlier;
+                            note_excess(&mut outlier_excess[j], n, k, excess[j] / bad[j] as f64);
+                        }
+                        break;
+                    }
+                    let worst = counted
+                        .iter()
+                        .copied()
+                        .filter(|&j| bad[j] == most)
+                        .max_by(|&a, &b| excess[a].total_cmp(&excess[b]))
+                        .unwrap_or(counted[0]);
+                    included[worst] = false;
+                    state[worst][k] = Sample::Outlier;
+                    note_excess(
+                        &mut outlier_excess[worst],
+                        n,
+                        k,
+                        excess[worst] / most as f64,
+                    );
+                }
+            }
+            for (j, st) in state.iter().enumerate() {
+                for (a, b) in episodes(st, |s| s == Sample::Outlier) {
+                    for c in coords[j].iter_mut() {
+                        c[a..=b].fill(f64::NAN);
+                    }
+                    let count = st[a..=b].iter().filter(|&&s| s == Sample::Outlier).count();
+                    let worst_mm = outlier_excess[j][a..=b]
+                        .iter()
+                        .copied()
+                        .filter(|x| x.is_finite())
+                        .fold(0.0f64, f64::max)
+                        * 1000.0;
+                    warnings.push(
+                        Warning::new(
+                            WarningKind::MarkerOutlier,
+                            format!(
+                                "{} {segment}: marker {} disagrees with its cluster by up to {worst_mm:.1} mm in {count} of {}; left out there and filled",
+                                cal.side,
+                                names[j],
+                                self.timeline.span(a, b)
+                            ),
+                        )
+                        .file(&trial.source)
+                        .side(cal.side)
+                        .segment(segment)
+                        .markers(&names[j..=j])
+                        .frames(self.timeline.span(a, b)),
+                    );
+                }
+            }
+        }
+
+        // 2. Rigid-body fill from the cluster's visible markers (before filtering).
+        let mut rigid_filled: Vec<Vec<bool>> = vec![Vec::new(); m];
+        let (mut l_buf, mut o_buf) = (Vec::with_capacity(m), Vec::with_capacity(m));
+        for k in 0..n {
+            let visible = (0..m).filter(|&j| state[j][k] == Sample::Measured).count();
+            if visible == m || visible < 3 {
+                continue;
+            }
+            l_buf.clear();
+            o_buf.clear();
+            for j in 0..m {
+                if state[j][k] == Sample::Measured {
+                    l_buf.push(local[j]);
+                    o_buf.push(at(&coords, j, k));
+                }
+            }
+            let Ok(fit) = fit_rigid(&l_buf, &o_buf) else {
+                continue;
+            };
+            for j in 0..m {
+                if state[j][k] != Sample::Measured {
+                    let p = fit.rotation * local[j] + fit.translation;
+                    for c in 0..3 {
+                        coords[j][c][k] = p[c];
+                    }
+                    if rigid_filled[j].is_empty() {
+                        rigid_filled[j] = vec![false; n];
+                    }
+                    rigid_filled[j][k] = true;
+                }
+            }
+        }
+
+        // 3–4. Cubic fill of what remains, low-pass; report every gap episode.
+        for j in 0..m {
+            prep.fill_and_smooth(&mut coords[j]);
+            for (a, b) in episodes(&state[j], |s| s != Sample::Measured) {
+                let gap = (a..=b).filter(|&k| state[j][k] != Sample::Measured);
+                let (mut by_rigid, mut by_cubic, mut empty, mut total) = (0, 0, 0, 0);
+                for k in gap {
+                    total += 1;
+                    if rigid_filled[j].get(k).copied().unwrap_or(false) {
+                        by_rigid += 1;
+                    } else if coords[j][0][k].is_finite() {
+                        by_cubic += 1;
+                    } else {
+                        empty += 1;
+                    }
+                }
+                let span = self.timeline.span(a, b);
+                let what = if total == b - a + 1 {
+                    format!("missing in {span}")
+                } else {
+                    format!("missing in {total} of {span}")
+                };
+                let (kind, how) = if empty > 0 {
+                    (
+                        WarningKind::GapLeftEmpty,
+                        format!(
+                            "{empty} frames left empty (fewer than 3 other markers of the cluster visible, and longer than max_gap_frames = {}){}",
+                            self.opts.max_gap_frames,
+                            if by_rigid + by_cubic > 0 {
+                                format!(
+                                    "; {by_rigid} filled from the cluster, {by_cubic} by a cubic"
+                                )
+                            } else {
+                                String::new()
+                            }
+                        ),
+                    )
+                } else if by_cubic > 0 {
+                    (
+                        WarningKind::GapCubicFilled,
+                        format!("{by_cubic} frames filled by a cubic, {by_rigid} from the cluster"),
+                    )
+                } else {
+                    (
+                        WarningKind::GapRigidFilled,
+                        "filled from the other markers of its cluster (rigid body)".to_string(),
+                    )
+                };
+                warnings.push(
+                    Warning::new(
+                        kind,
+                        format!("{} {segment}: marker {} {what}: {how}", cal.side, names[j]),
+                    )
+                    .file(&trial.source)
+                    .side(cal.side)
+                    .segment(segment)
+                    .markers(&names[j..=j])
+                    .frames(span),
+                );
+            }
+        }
+
+        // The per-frame fit of the prepared markers.
         let nan3 = Vector3::repeat(f64::NAN);
         let mut t = SegmentTrack {
             kind: seg.kind,
             rotation: vec![Matrix3::repeat(f64::NAN); n],
             origin: vec![nan3; n],
             rms_m: vec![f64::NAN; n],
+            markers: names.clone(),
         };
-        let (mut l_buf, mut o_buf) = (
-            Vec::with_capacity(names.len()),
-            Vec::with_capacity(names.len()),
-        );
         let mut untracked_from: Option<usize> = None;
         for k in 0..=n {
             let ok = k < n && {
                 l_buf.clear();
                 o_buf.clear();
-                for (m, [x, y, z]) in paths.iter().enumerate() {
-                    let p = Vector3::new(x[k], y[k], z[k]);
+                for (j, l) in local.iter().enumerate() {
+                    let p = at(&coords, j, k);
                     if p.x.is_finite() && p.y.is_finite() && p.z.is_finite() {
-                        l_buf.push(local[m]);
+                        l_buf.push(*l);
                         o_buf.push(p);
                     }
                 }
@@ -233,43 +590,51 @@ pub fn track(
             match (ok, untracked_from) {
                 (false, None) if k < n => untracked_from = Some(k),
                 (true, Some(s)) | (false, Some(s)) if ok || k == n => {
-                    warnings.push(format!(
-                        "{} {}: frames {}–{} not tracked (fewer than 3 of {} visible); their cells are empty",
-                        cal.side,
-                        seg.kind.name(),
-                        s,
-                        k - 1,
-                        names.join(", ")
-                    ));
+                    let span = self.timeline.span(s, k - 1);
+                    warnings.push(
+                        Warning::new(
+                            WarningKind::Untracked,
+                            format!(
+                                "{} {segment}: {span} not tracked (fewer than 3 of {} usable); their cells are empty",
+                                cal.side,
+                                names.join(", ")
+                            ),
+                        )
+                        .file(&trial.source)
+                        .side(cal.side)
+                        .segment(segment)
+                        .markers(&names)
+                        .frames(span),
+                    );
                     untracked_from = None;
                 }
                 _ => {}
             }
         }
         Ok(Some(t))
-    };
-    let thorax = match &cal.thorax {
-        Some(t) => run(t, true)?,
-        None => None,
-    };
-    let upper_arm = run(&cal.upper_arm, true)?.expect("required");
-    let forearm = run(&cal.forearm, true)?.expect("required");
-    let clavicle = match &cal.clavicle {
-        Some(c) => run(c, false)?,
-        None => None,
-    };
-    let hand = match &cal.hand {
-        Some(h) => run(h, false)?,
-        None => None,
-    };
-    Ok(TrialPoses {
-        rate_hz: trial.rate_hz,
-        frame_count: n,
-        thorax,
-        clavicle,
-        upper_arm,
-        forearm,
-        hand,
-        warnings,
-    })
+    }
+}
+
+/// Records how far an outlier was from its cluster at frame `k` (allocated on first use).
+fn note_excess(v: &mut Vec<f64>, n: usize, k: usize, excess_m: f64) {
+    if v.is_empty() {
+        *v = vec![f64::NAN; n];
+    }
+    v[k] = excess_m;
+}
+
+/// The episodes of frames where `hit` holds, as inclusive index ranges; runs closer than
+/// [`EPISODE_JOIN_FRAMES`] are joined.
+fn episodes(state: &[Sample], hit: impl Fn(Sample) -> bool) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for (k, &s) in state.iter().enumerate() {
+        if !hit(s) {
+            continue;
+        }
+        match out.last_mut() {
+            Some((_, b)) if k - *b <= EPISODE_JOIN_FRAMES => *b = k,
+            _ => out.push((k, k)),
+        }
+    }
+    out
 }

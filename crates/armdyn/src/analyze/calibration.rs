@@ -1,0 +1,575 @@
+//! Calibration stage: the static pose — the stillest window of the static trial (or the frames
+//! given), refused when even that window moves — then per arm the joint centres, anatomical
+//! frames and cluster markers in those frames ([`crate::kinematics::calibration`]), the
+//! segment lengths and the body segment parameters, and each segment's calibration residual.
+
+use super::AnalyzeError;
+use crate::kinematics::SegmentKind;
+use crate::kinematics::calibration::{
+    Calibration, MAX_CLUSTER_MARKERS, ShoulderCentre, calibrate, calibrate_score, canonical,
+};
+use crate::kinematics::markers::MarkerData;
+use crate::kinematics::tracking::{TrackingOptions, track};
+use crate::model::{ArmParameters, Side};
+use crate::subject::{ConfigError, SubjectFile};
+use crate::warning::{FrameSpan, Warning, WarningKind};
+use armdyn_bsp::SegmentLengths;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Where the static trial comes from, and which of its frames to use.
+#[derive(Debug, Clone)]
+pub struct StaticTrial<'a> {
+    source: Source<'a>,
+    functional: Option<Source<'a>>,
+    frames: Option<[usize; 2]>,
+}
+
+#[derive(Debug, Clone)]
+enum Source<'a> {
+    File(PathBuf),
+    Data(&'a MarkerData),
+}
+
+impl<'a> StaticTrial<'a> {
+    /// The static trial in a file (C3D or TRC), read with the subject's units; a functional
+    /// trial (`shoulder_centre = "score"`) comes from the subject file's `functional_trial`.
+    pub fn file(path: &Path) -> Self {
+        StaticTrial {
+            source: Source::File(path.to_path_buf()),
+            functional: None,
+            frames: None,
+        }
+    }
+
+    /// Static marker data in memory.
+    pub fn data(markers: &'a MarkerData) -> Self {
+        StaticTrial {
+            source: Source::Data(markers),
+            functional: None,
+            frames: None,
+        }
+    }
+
+    /// With the functional trial for SCoRE given as data.
+    pub fn functional(mut self, markers: &'a MarkerData) -> Self {
+        self.functional = Some(Source::Data(markers));
+        self
+    }
+
+    /// Uses these frames (first and last, as the file counts them) instead of the subject
+    /// file's `[static]` choice (`--static-frames`).
+    pub fn frames(mut self, first: usize, last: usize) -> Self {
+        self.frames = Some([first, last]);
+        self
+    }
+}
+
+/// How the static window was chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WindowChoice {
+    /// The stillest window of `[static] window_s`.
+    Stillest,
+    /// The frames given (`[static] frames` or `--static-frames`).
+    Given,
+    /// The whole trial (shorter than the window).
+    Whole,
+}
+
+/// One marker's movement over the static window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarkerMovement {
+    /// Canonical name.
+    pub marker: String,
+    /// RMS distance from its mean position over the window, mm.
+    pub rms_mm: f64,
+}
+
+/// The static pose: the frames of the static trial it was taken from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StaticWindow {
+    /// The static trial.
+    pub file: String,
+    /// How the window was chosen.
+    pub choice: WindowChoice,
+    /// Its frames as the file counts them, and times.
+    pub frames: FrameSpan,
+    /// Each calibration marker's movement over it (RMS about its mean, after removing the
+    /// subject's common translation).
+    pub movement: Vec<MarkerMovement>,
+}
+
+/// One segment's calibration residual: the RMS rigid-fit residual of its calibrated markers
+/// over the static window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CalibrationResidual {
+    /// Side and segment, e.g. `r upper arm`.
+    pub segment: String,
+    /// Mean RMS residual, mm.
+    pub mean_residual_mm: f64,
+    /// The markers (canonical names).
+    pub markers: Vec<String>,
+}
+
+/// Everything calibrated from the static trial, per side.
+#[derive(Debug, Clone)]
+pub struct SubjectModel {
+    /// The subject file.
+    pub subject: SubjectFile,
+    /// Its path (for messages).
+    pub subject_path: PathBuf,
+    /// The static window used.
+    pub static_window: StaticWindow,
+    /// Calibration per side.
+    pub calibrations: Vec<Calibration>,
+    /// Parameters per side.
+    pub parameters: Vec<ArmParameters>,
+    /// Segment lengths per side.
+    pub lengths: Vec<SegmentLengths>,
+    /// Calibration residual per segment.
+    pub residuals: Vec<CalibrationResidual>,
+    /// Warnings from calibration and BSP.
+    pub warnings: Vec<Warning>,
+}
+
+/// Calibrates the subject's arms from a static trial and computes their segment parameters
+/// with the measured segment lengths.
+pub fn calibrate_subject(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    static_trial: &StaticTrial<'_>,
+) -> Result<SubjectModel, AnalyzeError> {
+    let units = subject.processing.point_units.as_deref();
+    fn read<'b>(
+        s: &Source<'b>,
+        units: Option<&str>,
+    ) -> Result<std::borrow::Cow<'b, MarkerData>, AnalyzeError> {
+        Ok(match s {
+            Source::File(p) => std::borrow::Cow::Owned(MarkerData::read(p, units)?),
+            Source::Data(d) => std::borrow::Cow::Borrowed(*d),
+        })
+    }
+    let full = read(&static_trial.source, units)?;
+    let functional = match (
+        &static_trial.functional,
+        &subject.processing.functional_trial,
+    ) {
+        (Some(f), _) => Some(read(f, units)?),
+        (None, Some(f)) => {
+            let p = subject_path.parent().unwrap_or(Path::new(".")).join(f);
+            Some(std::borrow::Cow::Owned(MarkerData::read(&p, units)?))
+        }
+        (None, None) => None,
+    };
+    let frames = static_trial.frames.or(subject.static_pose.frames);
+    let (markers, static_window) = static_window(subject, subject_path, &full, frames)?;
+    calibrate_model(
+        subject,
+        subject_path,
+        &markers,
+        functional.as_deref(),
+        static_window,
+    )
+}
+
+/// The canonical names of every marker the calibration may use.
+fn calibration_names(subject: &SubjectFile) -> Vec<String> {
+    let mut names: Vec<String> = SegmentKind::Thorax
+        .landmarks()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for &side in &subject.sides {
+        for kind in [
+            SegmentKind::Clavicle,
+            SegmentKind::UpperArm,
+            SegmentKind::Forearm,
+            SegmentKind::Hand,
+        ] {
+            for l in kind.landmarks() {
+                names.push(canonical(side, kind, l));
+            }
+            for k in 1..=MAX_CLUSTER_MARKERS {
+                names.push(canonical(
+                    side,
+                    kind,
+                    &format!("{}{k}", kind.cluster_prefix()),
+                ));
+            }
+        }
+        for l in ["GH", "SHA", "SHP"] {
+            names.push(canonical(side, SegmentKind::UpperArm, l));
+        }
+    }
+    for k in 1..=MAX_CLUSTER_MARKERS {
+        names.push(format!("TH{k}"));
+    }
+    names.sort();
+    names.dedup();
+    names
+}
+
+/// Per marker, prefix sums over frames of the position, its square and the sample count.
+struct Prefix {
+    sum: Vec<[f64; 3]>,
+    sq: Vec<f64>,
+    count: Vec<usize>,
+}
+
+impl Prefix {
+    fn new(p: &[nalgebra::Vector3<f64>]) -> Self {
+        let n = p.len();
+        let (mut sum, mut sq, mut count) = (
+            Vec::with_capacity(n + 1),
+            Vec::with_capacity(n + 1),
+            Vec::with_capacity(n + 1),
+        );
+        let (mut s, mut q, mut c) = ([0.0; 3], 0.0, 0usize);
+        sum.push(s);
+        sq.push(q);
+        count.push(c);
+        for v in p {
+            if v.iter().all(|x| x.is_finite()) {
+                for i in 0..3 {
+                    s[i] += v[i];
+                }
+                q += v.norm_squared();
+                c += 1;
+            }
+            sum.push(s);
+            sq.push(q);
+            count.push(c);
+        }
+        Prefix { sum, sq, count }
+    }
+
+    /// Samples and RMS distance from the mean over frames `a..b`, m.
+    fn window(&self, a: usize, b: usize) -> (usize, f64) {
+        let c = self.count[b] - self.count[a];
+        if c == 0 {
+            return (0, f64::NAN);
+        }
+        let inv = 1.0 / c as f64;
+        let mean2: f64 = (0..3)
+            .map(|i| ((self.sum[b][i] - self.sum[a][i]) * inv).powi(2))
+            .sum();
+        let var = (self.sq[b] - self.sq[a]) * inv - mean2;
+        (c, var.max(0.0).sqrt())
+    }
+}
+
+/// Chooses the static window, refuses a moving one, and returns the static data cropped to it.
+fn static_window(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    full: &MarkerData,
+    frames: Option<[usize; 2]>,
+) -> Result<(MarkerData, StaticWindow), AnalyzeError> {
+    let cfg = &subject.static_pose;
+    let tl = full.timeline();
+    let n = full.frame_count();
+    let file = full.source.clone();
+    if n == 0 {
+        return Err(AnalyzeError::Static {
+            file,
+            message: "the static trial holds no frames".into(),
+        });
+    }
+    let used: Vec<(String, usize)> = calibration_names(subject)
+        .into_iter()
+        .filter_map(|name| full.find(&name, &subject.labels).map(|i| (name, i)))
+        .collect();
+    // The subject's common translation per frame (each marker's deviation from its own mean,
+    // averaged over the markers seen): a static pose is a posture, so a subject on a rolling
+    // chair or swaying as a whole is still; what must not change is the markers' configuration.
+    let means: Vec<Option<nalgebra::Vector3<f64>>> =
+        used.iter().map(|(_, i)| full.mean(*i)).collect();
+    let translation: Vec<nalgebra::Vector3<f64>> = (0..n)
+        .map(|k| {
+            let (sum, c) = used.iter().zip(&means).fold(
+                (nalgebra::Vector3::zeros(), 0usize),
+                |(s, c), ((_, i), m)| match m {
+                    Some(m) if full.positions[*i][k].iter().all(|x| x.is_finite()) => {
+                        (s + (full.positions[*i][k] - m), c + 1)
+                    }
+                    _ => (s, c),
+                },
+            );
+            if c > 0 {
+                sum / c as f64
+            } else {
+                nalgebra::Vector3::zeros()
+            }
+        })
+        .collect();
+    let mut posture = full.clone();
+    for p in &mut posture.positions {
+        for (v, t) in p.iter_mut().zip(&translation) {
+            *v -= t;
+        }
+    }
+    let prefix: Vec<Prefix> = used
+        .iter()
+        .map(|(_, i)| Prefix::new(&posture.positions[*i]))
+        .collect();
+    let (start, len, choice) = match frames {
+        Some([a, b]) => {
+            let range = super::Crop::Frames { first: a, last: b }
+                .range(&tl)
+                .map_err(|e| {
+                    AnalyzeError::Config(ConfigError::new(
+                        subject_path,
+                        "static.frames",
+                        format!("{e} (in {})", full.source.display()),
+                    ))
+                })?;
+            (range.start, range.len(), WindowChoice::Given)
+        }
+        None => {
+            let w = (cfg.window_s * full.rate_hz).round().max(1.0) as usize;
+            if w >= n {
+                (0, n, WindowChoice::Whole)
+            } else {
+                // The window whose worst marker moves least; windows where a marker that is
+                // seen elsewhere in the trial has fewer than half the frames are passed over
+                // while any window has them all.
+                let present: Vec<bool> = prefix.iter().map(|p| p.count[n] > 0).collect();
+                let score = |s: usize, strict: bool| -> Option<f64> {
+                    let mut worst = 0.0f64;
+                    for (p, &seen) in prefix.iter().zip(&present) {
+                        let (c, rms) = p.window(s, s + w);
+                        if c * 2 < w {
+                            if strict && seen {
+                                return None;
+                            }
+                            continue;
+                        }
+                        worst = worst.max(rms);
+                    }
+                    Some(worst)
+                };
+                let best = |strict: bool| {
+                    (0..=n - w)
+                        .filter_map(|s| score(s, strict).map(|v| (s, v)))
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                };
+                let (s, _) = best(true).or_else(|| best(false)).unwrap_or((0, 0.0));
+                (s, w, WindowChoice::Stillest)
+            }
+        }
+    };
+    let movement: Vec<MarkerMovement> = used
+        .iter()
+        .zip(&prefix)
+        .filter_map(|((name, _), p)| {
+            let (c, rms) = p.window(start, start + len);
+            (c > 0).then(|| MarkerMovement {
+                marker: name.clone(),
+                rms_mm: rms * 1000.0,
+            })
+        })
+        .collect();
+    let span = tl.span(start, start + len - 1);
+    if let Some(worst) = movement
+        .iter()
+        .max_by(|a, b| a.rms_mm.total_cmp(&b.rms_mm))
+        .filter(|m| m.rms_mm > cfg.max_movement_mm)
+    {
+        let how = match choice {
+            WindowChoice::Given => "the static frames given".to_string(),
+            _ => format!("even the stillest {:.2} s of it", len as f64 / full.rate_hz),
+        };
+        return Err(AnalyzeError::Static {
+            file,
+            message: format!(
+                "the static trial is not still: in {how} ({span}) marker {} moves {:.1} mm RMS (limit {} mm, [static] max_movement_mm). Choose frames where the subject stands still with [static] frames = [FIRST, LAST] or --static-frames FIRST:LAST (as the file counts them), or record a static trial",
+                worst.marker, worst.rms_mm, cfg.max_movement_mm
+            ),
+        });
+    }
+    // The static data: the window, with the common translation removed (its mean kept).
+    let mean_t = translation[start..start + len]
+        .iter()
+        .sum::<nalgebra::Vector3<f64>>()
+        / len as f64;
+    let mut markers = posture;
+    markers.crop(start..start + len);
+    for p in &mut markers.positions {
+        for v in p.iter_mut() {
+            *v += mean_t;
+        }
+    }
+    Ok((
+        markers,
+        StaticWindow {
+            file: full.source.display().to_string(),
+            choice,
+            frames: span,
+            movement,
+        },
+    ))
+}
+
+fn calibrate_model(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    markers: &MarkerData,
+    functional: Option<&MarkerData>,
+    static_window: StaticWindow,
+) -> Result<SubjectModel, AnalyzeError> {
+    let static_trial = markers.source.as_path();
+    let mut warnings: Vec<Warning> = markers
+        .warnings
+        .iter()
+        .map(|w| Warning::new(WarningKind::Reader, w.clone()).file(static_trial))
+        .collect();
+    let worst = static_window
+        .movement
+        .iter()
+        .max_by(|a, b| a.rms_mm.total_cmp(&b.rms_mm));
+    warnings.push(
+        Warning::new(
+            WarningKind::StaticWindow,
+            format!(
+                "static pose from {} of {} ({}; the most moving marker {})",
+                static_window.frames,
+                static_trial.display(),
+                match static_window.choice {
+                    WindowChoice::Stillest => "its stillest window",
+                    WindowChoice::Given => "the frames given",
+                    WindowChoice::Whole => "the whole trial",
+                },
+                worst.map_or("none".to_string(), |m| format!(
+                    "{} moves {:.2} mm RMS",
+                    m.marker, m.rms_mm
+                ))
+            ),
+        )
+        .file(static_trial)
+        .frames(static_window.frames),
+    );
+    let mut model = SubjectModel {
+        subject: subject.clone(),
+        subject_path: subject_path.to_path_buf(),
+        static_window,
+        calibrations: Vec::new(),
+        parameters: Vec::new(),
+        lengths: Vec::new(),
+        residuals: Vec::new(),
+        warnings,
+    };
+    let note = |side: Side, w: &str| {
+        Warning::new(WarningKind::Calibration, format!("{side} {w}"))
+            .file(static_trial)
+            .side(side)
+    };
+    for &side in &subject.sides {
+        let cal = if subject.processing.shoulder_centre == ShoulderCentre::Score {
+            let functional = functional.ok_or_else(|| {
+                ConfigError::new(
+                    subject_path,
+                    "processing.functional_trial",
+                    "shoulder_centre = \"score\" needs a functional trial",
+                )
+            })?;
+            calibrate_score(
+                markers,
+                functional,
+                side,
+                &subject.labels,
+                &subject.processing.tracking(),
+            )?
+            .0
+        } else {
+            calibrate(
+                markers,
+                side,
+                &subject.labels,
+                subject.processing.shoulder_centre,
+            )?
+        };
+        let from_stature = SegmentLengths::from_stature(subject.height_m, subject.sex)
+            .map_err(|e| ConfigError::new(subject_path, "height_m", e.to_string()))?;
+        let lengths = SegmentLengths {
+            upper_arm_m: cal.upper_arm_length_m,
+            forearm_m: cal.forearm_length_m,
+            hand_m: cal.hand_length_m.unwrap_or(from_stature.hand_m),
+            thorax_m: from_stature.thorax_m,
+        };
+        if cal.hand_length_m.is_none() {
+            model.warnings.push(note(
+                side,
+                &format!(
+                    "hand length from stature ({:.3} m): no hand landmarks",
+                    lengths.hand_m
+                ),
+            ));
+        }
+        let bsp = subject.body_segment_parameters(side, &lengths, subject_path)?;
+        model.warnings.extend(
+            bsp.warnings
+                .iter()
+                .map(|w| Warning::new(WarningKind::Bsp, w.clone()).side(side)),
+        );
+        model.warnings.extend(cal.warnings.iter().map(|w| {
+            Warning::new(WarningKind::Calibration, w.clone())
+                .file(static_trial)
+                .side(side)
+        }));
+        // The calibration residual: the calibrated markers fitted, unfiltered, through the
+        // static window.
+        let raw = TrackingOptions {
+            lowpass_hz: 0.0,
+            max_gap_frames: 0,
+            outlier_m: 0.0,
+        };
+        if let Ok(poses) = track(&cal, markers, &subject.labels, &raw) {
+            for t in [
+                poses.thorax.as_ref(),
+                poses.clavicle.as_ref(),
+                Some(&poses.upper_arm),
+                Some(&poses.forearm),
+                poses.hand.as_ref(),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let v: Vec<f64> = t.rms_m.iter().copied().filter(|x| x.is_finite()).collect();
+                if v.is_empty() {
+                    continue;
+                }
+                let mean_mm = 1000.0 * v.iter().sum::<f64>() / v.len() as f64;
+                let segment = format!("{side} {}", t.kind.name());
+                if t.kind == SegmentKind::Thorax && side != subject.sides[0] {
+                    continue;
+                }
+                if mean_mm > subject.static_pose.max_residual_mm {
+                    model.warnings.push(
+                        Warning::new(
+                            WarningKind::CalibrationResidual,
+                            format!(
+                                "{segment}: the calibrated markers ({}) fit the static window with an RMS residual of {mean_mm:.1} mm (above [static] max_residual_mm = {} mm): the cluster is not rigid, or a marker moved or was mislabelled",
+                                t.markers.join(", "),
+                                subject.static_pose.max_residual_mm
+                            ),
+                        )
+                        .file(static_trial)
+                        .side(side)
+                        .segment(t.kind.name())
+                        .markers(&t.markers),
+                    );
+                }
+                model.residuals.push(CalibrationResidual {
+                    segment,
+                    mean_residual_mm: mean_mm,
+                    markers: t.markers.clone(),
+                });
+            }
+        }
+        model.parameters.push(ArmParameters::from(&bsp));
+        model.lengths.push(lengths);
+        model.calibrations.push(cal);
+    }
+    Ok(model)
+}

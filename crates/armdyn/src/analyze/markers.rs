@@ -1,0 +1,51 @@
+//! Markers stage: a dynamic trial read from its file — the points in metres (the file's own
+//! unit, or the one stated where the file has none), the analog channels of a C3D or the
+//! sensor's `[sensor.csv]` file — ready for cropping and tracking.
+
+use super::AnalyzeError;
+use super::calibration::SubjectModel;
+use super::external_load::AnalogChannels;
+use crate::kinematics::markers::{MarkerData, MarkerError};
+use std::path::Path;
+
+/// Reads a dynamic trial: C3D (points and analog channels), or TRC markers (with the sensor
+/// from `[sensor.csv]` if any; a TRC has no analog channels).
+pub fn read_trial(
+    model: &SubjectModel,
+    trial: &Path,
+) -> Result<(MarkerData, AnalogChannels), AnalyzeError> {
+    let units = model.subject.processing.point_units.as_deref();
+    let csv_sensor = model
+        .subject
+        .sensor
+        .as_ref()
+        .and_then(|s| s.csv.as_ref().map(|c| (s, c)));
+    let from_csv = |markers: &MarkerData| match csv_sensor {
+        Some((s, c)) => AnalogChannels::from_csv(
+            s,
+            c,
+            trial,
+            markers.rate_hz,
+            markers.frame_count(),
+            model.subject.processing.lowpass_hz,
+        )
+        .map(Some),
+        None => Ok(None),
+    };
+    if trial
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("trc"))
+    {
+        let markers = MarkerData::read(trial, units)?;
+        let analogs = from_csv(&markers)?.unwrap_or_default();
+        return Ok((markers, analogs));
+    }
+    let mut c3d = armdyn_c3d::read_file(trial, &armdyn_c3d::ReadOptions::default())
+        .map_err(MarkerError::from)?;
+    let markers = MarkerData::from_c3d(&c3d, trial, units)?;
+    let analogs = match from_csv(&markers)? {
+        Some(a) => a,
+        None => AnalogChannels::take_from_c3d(&mut c3d),
+    };
+    Ok((markers, analogs))
+}

@@ -1,0 +1,249 @@
+//! Measured trials (`armdyn analyze`): one [`TrialResult`] flows through the stages, each in
+//! its own file, in the order of the data's path:
+//!
+//! 1. [`markers`]: read the trial (points in metres, analog channels or the sensor's CSV);
+//!    then crop it ([`Crop`]), keeping the file's frame numbers and clock;
+//! 2. [`calibration`]: the static pose (the stillest window of the static trial, refused if
+//!    it moves), joint centres, anatomical frames, lengths and body segment parameters;
+//! 3. [`tracking`]: outliers left out, gaps filled from the cluster, filtered, fitted;
+//! 4. [`rates`]: angular velocities and accelerations, centre-of-mass accelerations;
+//! 5. [`external_load`]: the sensor's wrench on the hand, in the lab;
+//! 6. [`dynamics`]: Newton–Euler from the hand to the shoulder;
+//! 7. [`load_axes`]: the anatomical components in the chosen axes;
+//! 8. [`quality`]: residuals, markers used, gimbal lock, the suggested cutoff;
+//! 9. [`outputs`]: `<trial>.csv` (SPEC §9), `<trial>.sto` (OpenSim) and `<trial>.json`.
+//!
+//! Every stage reports through typed [`crate::warning::Warning`]s (what, where, frames as the
+//! file counts them, times), which end in the JSON summary.
+
+pub mod calibration;
+pub mod dynamics;
+pub mod external_load;
+pub mod load_axes;
+pub mod markers;
+pub mod outputs;
+pub mod quality;
+pub mod rates;
+pub mod tracking;
+pub mod trial;
+
+pub use calibration::{
+    CalibrationResidual, MarkerMovement, StaticTrial, StaticWindow, SubjectModel, WindowChoice,
+    calibrate_subject,
+};
+pub use external_load::AnalogChannels;
+pub use load_axes::jcs_components;
+pub use markers::read_trial;
+pub use outputs::{
+    ColumnSummary, TableRows, TrialSummary, check_distinct_outputs, columns, output_name, table,
+    write_outputs,
+};
+pub use quality::SegmentQuality;
+pub use trial::{AngleSequences, ArmResult, Crop, TrialOptions, TrialResult};
+
+use crate::kinematics::KinematicsError;
+use crate::kinematics::angles::joint_angles;
+use crate::kinematics::markers::{MarkerData, MarkerError};
+use crate::subject::ConfigError;
+use crate::warning::{Warning, WarningKind};
+use std::path::{Path, PathBuf};
+
+/// Why a trial could not be analysed.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalyzeError {
+    /// Reading markers.
+    #[error(transparent)]
+    Markers(#[from] MarkerError),
+    /// Kinematics.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// Subject file.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The sensor's channels.
+    #[error("{}: sensor: {message}", file.display())]
+    Sensor {
+        /// The trial.
+        file: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Writing outputs.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// Inconsistent arrays (a bug, reported).
+    #[error(transparent)]
+    Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// The static trial cannot give a static pose.
+    #[error("{}: {message}", file.display())]
+    Static {
+        /// The static trial.
+        file: PathBuf,
+        /// What is wrong, and what to do.
+        message: String,
+    },
+    /// The part of the trial asked for is not in it.
+    #[error("{}: {message}", file.display())]
+    Crop {
+        /// The trial.
+        file: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Two trials would write the same output files.
+    #[error("{} and {} would both write {}.csv/.sto/.json: rename one", first.display(), second.display(), name)]
+    SameOutput {
+        /// One trial.
+        first: PathBuf,
+        /// The other.
+        second: PathBuf,
+        /// Their shared output name.
+        name: String,
+    },
+}
+
+/// Analyses one dynamic trial file ([`read_trial`], then [`analyze_data`]).
+pub fn analyze_trial(
+    model: &SubjectModel,
+    trial: &Path,
+    options: &TrialOptions,
+) -> Result<TrialResult, AnalyzeError> {
+    let (markers, analogs) = read_trial(model, trial)?;
+    analyze_data(model, &markers, &analogs, options)
+}
+
+/// Frames analysed on each side of a crop and then dropped, so that the filter's and the
+/// differences' edges fall outside the part asked for: 1 s, at least 10 frames.
+fn crop_margin(rate_hz: f64) -> usize {
+    (rate_hz.round() as usize).max(10)
+}
+
+/// Analyses one dynamic trial's data (markers in metres and analog channels covering the
+/// uncropped trial from `markers.offset = 0`).
+pub fn analyze_data(
+    model: &SubjectModel,
+    markers: &MarkerData,
+    analogs: &AnalogChannels,
+    options: &TrialOptions,
+) -> Result<TrialResult, AnalyzeError> {
+    let trial = markers.source.as_path();
+    let subject = &model.subject;
+    // Cropping: the part asked for, analysed with a margin that is then dropped.
+    let cropped;
+    let (markers, keep) = match &options.crop {
+        None => (markers, None),
+        Some(crop) => {
+            let tl = markers.timeline();
+            let range = crop.range(&tl).map_err(|message| AnalyzeError::Crop {
+                file: trial.to_path_buf(),
+                message,
+            })?;
+            let margin = crop_margin(markers.rate_hz);
+            let a = range.start.saturating_sub(margin);
+            let b = (range.end + margin).min(tl.frames);
+            let mut m = markers.clone();
+            m.crop(a..b);
+            cropped = m;
+            (&cropped, Some((range.start - a, range.len())))
+        }
+    };
+    let rate = markers.rate_hz;
+    let sequences = &options.sequences;
+    let mut warnings: Vec<Warning> = markers
+        .warnings
+        .iter()
+        .map(|w| Warning::new(WarningKind::Reader, w.clone()).file(trial))
+        .collect();
+    let mut arms = Vec::new();
+    for (i, cal) in model.calibrations.iter().enumerate() {
+        let side = cal.side;
+        let mut poses = tracking::track_arm(model, i, markers)?;
+        warnings.append(&mut poses.warnings);
+        let params = model.parameters[i];
+        let hand = tracking::hand_or_rigid(&poses, model.lengths[i].forearm_m);
+        let kin = rates::arm_rates(&poses, &hand, &params, rate);
+        let ext =
+            external_load::hand_load(subject, cal, markers, analogs, &poses, &hand, &mut warnings)?;
+        let mut loads =
+            dynamics::arm_loads(&params, &kin, &ext, subject.gravity, cal.mirror.as_ref())?;
+        load_axes::express_loads(&mut loads, &poses, &hand, subject.processing.load_axes);
+        drop(hand);
+        if let Some(m) = cal.mirror {
+            m.reflect_loads(&mut loads);
+        }
+        let angles = |p: Option<&crate::kinematics::tracking::SegmentTrack>,
+                      d: Option<&crate::kinematics::tracking::SegmentTrack>,
+                      seq| {
+            p.zip(d)
+                .map(|(p, d)| joint_angles(&p.rotation, &d.rotation, seq))
+        };
+        let mut arm = ArmResult {
+            side,
+            sc: angles(poses.thorax.as_ref(), poses.clavicle.as_ref(), sequences.sc),
+            shoulder: angles(
+                poses.thorax.as_ref(),
+                Some(&poses.upper_arm),
+                sequences.shoulder,
+            ),
+            elbow: joint_angles(
+                &poses.upper_arm.rotation,
+                &poses.forearm.rotation,
+                sequences.elbow,
+            ),
+            wrist: angles(Some(&poses.forearm), poses.hand.as_ref(), sequences.wrist),
+            loads,
+            poses,
+            mirror: cal.mirror,
+            parameters: params,
+            quality: Vec::new(),
+            suggested_lowpass_hz: quality::suggest_cutoff(markers, cal, &subject.labels),
+        };
+        if let Some((a, len)) = keep {
+            arm.trim(a, len);
+        }
+        arms.push(arm);
+    }
+    let mut timeline = markers.timeline();
+    if let Some((a, len)) = keep {
+        timeline.offset += a;
+        timeline.frames = len;
+    }
+    for arm in &mut arms {
+        let p = &arm.poses;
+        arm.quality = [
+            Some(&p.upper_arm),
+            Some(&p.forearm),
+            p.thorax.as_ref(),
+            p.clavicle.as_ref(),
+            p.hand.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+        .map(|t| quality::quality(arm.side, t))
+        .collect();
+        for (joint, a) in outputs::angle_list(arm) {
+            if let Some(a) = a {
+                warnings.extend(quality::gimbal_warnings(
+                    arm.side,
+                    joint.name(),
+                    a,
+                    &timeline,
+                    trial,
+                ));
+            }
+        }
+    }
+    Ok(TrialResult {
+        name: output_name(trial),
+        file: trial.to_path_buf(),
+        timeline,
+        time_s: (0..timeline.frames).map(|k| timeline.time_s(k)).collect(),
+        arms,
+        warnings,
+    })
+}

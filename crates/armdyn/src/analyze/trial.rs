@@ -1,0 +1,228 @@
+//! The trial that flows through the stages, and what each stage adds to it: the timeline, the
+//! poses, the angles and loads of each arm, and the warnings.
+
+use super::quality::SegmentQuality;
+use crate::kinematics::Mirror;
+use crate::kinematics::angles::JointAngles;
+use crate::kinematics::markers::Timeline;
+use crate::kinematics::tracking::{TrialPoses, trim};
+use crate::model::{ArmLoads, ArmParameters, Side};
+use crate::rotation::Sequence;
+use crate::warning::Warning;
+use std::path::PathBuf;
+
+/// The joint-angle sequences (SPEC §4 defaults: Y-X-Z for the SC joint, Z-X-Y otherwise).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngleSequences {
+    /// Sternoclavicular.
+    pub sc: Sequence,
+    /// Shoulder (humerothoracic).
+    pub shoulder: Sequence,
+    /// Elbow.
+    pub elbow: Sequence,
+    /// Wrist.
+    pub wrist: Sequence,
+}
+
+impl Default for AngleSequences {
+    fn default() -> Self {
+        AngleSequences {
+            sc: Sequence::YXZ,
+            shoulder: Sequence::ZXY,
+            elbow: Sequence::ZXY,
+            wrist: Sequence::ZXY,
+        }
+    }
+}
+
+/// The part of a trial to analyse, on the file's own clock: frames as the file counts them
+/// (first and last, inclusive), or times in seconds (0 at the file's first frame).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Crop {
+    /// Frames `first..=last` as the file counts them.
+    Frames {
+        /// First frame.
+        first: usize,
+        /// Last frame (inclusive).
+        last: usize,
+    },
+    /// The frames whose times lie in `start_s..=end_s`.
+    Time {
+        /// Start, s.
+        start_s: f64,
+        /// End, s.
+        end_s: f64,
+    },
+}
+
+impl Crop {
+    /// Parses `A:B` as frames (`--frames`), or as seconds when `time` (`--time`).
+    pub fn parse(text: &str, time: bool) -> Result<Crop, String> {
+        let (a, b) = text
+            .split_once(':')
+            .ok_or_else(|| format!("'{text}': expected FIRST:LAST"))?;
+        if time {
+            let p = |s: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite() && *v >= 0.0)
+                    .ok_or_else(|| format!("'{s}' is not a time in seconds"))
+            };
+            let (start_s, end_s) = (p(a)?, p(b)?);
+            if start_s > end_s {
+                return Err(format!("'{text}': the start comes after the end"));
+            }
+            Ok(Crop::Time { start_s, end_s })
+        } else {
+            let p = |s: &str| {
+                s.trim()
+                    .parse::<usize>()
+                    .map_err(|_| format!("'{s}' is not a frame number"))
+            };
+            let (first, last) = (p(a)?, p(b)?);
+            if first > last {
+                return Err(format!("'{text}': the first frame comes after the last"));
+            }
+            Ok(Crop::Frames { first, last })
+        }
+    }
+
+    /// The held-frame indices of `timeline` that this crop selects, or why none.
+    pub fn range(&self, timeline: &Timeline) -> Result<std::ops::Range<usize>, String> {
+        let n = timeline.frames;
+        let first_held = timeline.frame_number(0);
+        let (a, b) = match *self {
+            Crop::Frames { first, last } => {
+                let last_held = first_held + n.saturating_sub(1);
+                if n == 0 || last < first_held || first > last_held {
+                    return Err(format!(
+                        "frames {first}–{last} are outside the file's frames {first_held}–{last_held}"
+                    ));
+                }
+                (
+                    first.max(first_held) - first_held,
+                    last.min(last_held) - first_held,
+                )
+            }
+            Crop::Time { start_s, end_s } => {
+                let r = timeline.rate_hz;
+                let a = ((start_s * r).ceil() as usize).saturating_sub(timeline.offset);
+                let b = ((end_s * r).floor() as usize).saturating_sub(timeline.offset);
+                if n == 0 || a >= n || b < a {
+                    return Err(format!(
+                        "{start_s}–{end_s} s holds none of the file's frames ({:.3}–{:.3} s)",
+                        timeline.time_s(0),
+                        timeline.time_s(n.saturating_sub(1))
+                    ));
+                }
+                (a, b.min(n - 1))
+            }
+        };
+        Ok(a..b + 1)
+    }
+}
+
+impl std::fmt::Display for Crop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Crop::Frames { first, last } => write!(f, "frames {first}–{last}"),
+            Crop::Time { start_s, end_s } => write!(f, "{start_s}–{end_s} s"),
+        }
+    }
+}
+
+/// Options of one trial's analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrialOptions {
+    /// The joint-angle sequences.
+    pub sequences: AngleSequences,
+    /// Analyse only this part of the trial (times stay those of the uncropped file).
+    pub crop: Option<Crop>,
+}
+
+impl From<AngleSequences> for TrialOptions {
+    fn from(sequences: AngleSequences) -> Self {
+        TrialOptions {
+            sequences,
+            crop: None,
+        }
+    }
+}
+
+/// One arm's results for a trial.
+#[derive(Debug, Clone)]
+pub struct ArmResult {
+    /// The arm.
+    pub side: Side,
+    /// Joint angles (`None` where a segment was not calibrated).
+    pub sc: Option<JointAngles>,
+    /// Shoulder angles (`None` without a thorax).
+    pub shoulder: Option<JointAngles>,
+    /// Elbow angles.
+    pub elbow: JointAngles,
+    /// Wrist angles.
+    pub wrist: Option<JointAngles>,
+    /// Net joint loads; lab components physical, anatomical of the right-equivalent arm, in
+    /// the axes that [`crate::model::ArmLoads::axes`] names.
+    pub loads: ArmLoads,
+    /// The segment poses, in the arm's right-equivalent space (see [`ArmResult::mirror`]).
+    pub poses: TrialPoses,
+    /// The reflection that maps this arm's physical lab data to its right-equivalent space
+    /// (left arms; SPEC §2), and back.
+    pub mirror: Option<Mirror>,
+    /// The inertial parameters used.
+    pub parameters: ArmParameters,
+    /// Tracking quality per segment.
+    pub quality: Vec<SegmentQuality>,
+    /// Winter's residual analysis on the upper-arm markers: the suggested low-pass cutoff, Hz
+    /// (the median over their coordinates; `None` if too few samples).
+    pub suggested_lowpass_hz: Option<f64>,
+}
+
+impl ArmResult {
+    /// Keeps the frames `a..a + n` (a crop analysed over a margin).
+    pub(crate) fn trim(&mut self, a: usize, n: usize) {
+        for ang in [
+            self.sc.as_mut(),
+            self.shoulder.as_mut(),
+            Some(&mut self.elbow),
+            self.wrist.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            trim(&mut ang.angles, a, n);
+            trim(&mut ang.gimbal_lock, a, n);
+        }
+        for j in [
+            &mut self.loads.wrist,
+            &mut self.loads.elbow,
+            &mut self.loads.shoulder,
+        ] {
+            trim(&mut j.force, a, n);
+            trim(&mut j.moment, a, n);
+            trim(&mut j.force_anatomical, a, n);
+            trim(&mut j.moment_anatomical, a, n);
+        }
+        self.poses.trim(a, n);
+    }
+}
+
+/// A trial's results.
+#[derive(Debug, Clone)]
+pub struct TrialResult {
+    /// Trial name (file stem).
+    pub name: String,
+    /// The trial file.
+    pub file: PathBuf,
+    /// The frames' clock (rate as the file states it, the file's frame numbers).
+    pub timeline: Timeline,
+    /// Frame times on the file's clock, s (`(offset + k) / rate`).
+    pub time_s: Vec<f64>,
+    /// One entry per analysed side.
+    pub arms: Vec<ArmResult>,
+    /// Warnings (gaps, fills, outliers, assumptions), in stage order.
+    pub warnings: Vec<Warning>,
+}

@@ -1,0 +1,151 @@
+//! Typed warnings: what may be wrong with a result, and where (file, side, segment, markers,
+//! frames as the file counts them, and times).
+//!
+//! Every stage of the analysis reports through [`Warning`]; the command line prints
+//! [`Warning::message`] once, and the JSON summary carries the whole record, so a script can
+//! filter by [`WarningKind`] or frame range instead of parsing text.
+
+use crate::model::Side;
+use serde::Serialize;
+use std::fmt;
+
+/// The kinds of warning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WarningKind {
+    /// Something the file reader had to say (C3D or TRC).
+    Reader,
+    /// A stated unit that was not used because the file states its own.
+    Units,
+    /// A marker gap filled from the other markers of its cluster (rigid-body fill).
+    GapRigidFilled,
+    /// A marker gap filled by a cubic through the neighbouring samples.
+    GapCubicFilled,
+    /// A marker gap (or part of it) left empty: fewer than 3 other cluster markers, and longer
+    /// than `max_gap_frames`.
+    GapLeftEmpty,
+    /// A marker that disagreed with its cluster (a reconstruction glitch, a swap, a ghost) and
+    /// was left out of those frames.
+    MarkerOutlier,
+    /// Frames where a segment has no pose (fewer than 3 usable markers).
+    Untracked,
+    /// A segment that could not be tracked at all in a trial.
+    SegmentMissing,
+    /// A joint-angle sequence at gimbal lock.
+    GimbalLock,
+    /// The static pose: which window of the static trial was used.
+    StaticWindow,
+    /// The static calibration's residual is large.
+    CalibrationResidual,
+    /// A calibration assumption (lengths from stature, borrowed landmarks, SCoRE).
+    Calibration,
+    /// Body segment parameters.
+    Bsp,
+    /// The force/torque sensor or its markers.
+    Sensor,
+}
+
+/// A frame range, counted as the file counts its frames (a C3D file's first frame number is
+/// in its header, a TRC file's in its `Frame#` column), with the times of its first and last
+/// frame on the file's clock.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FrameSpan {
+    /// First frame, as the file counts it.
+    pub first: usize,
+    /// Last frame (inclusive), as the file counts it.
+    pub last: usize,
+    /// Time of the first frame, s.
+    pub start_s: f64,
+    /// Time of the last frame, s.
+    pub end_s: f64,
+}
+
+impl fmt::Display for FrameSpan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.first == self.last {
+            write!(f, "frame {} ({:.3} s)", self.first, self.start_s)
+        } else {
+            write!(
+                f,
+                "frames {}–{} ({:.3}–{:.3} s)",
+                self.first, self.last, self.start_s, self.end_s
+            )
+        }
+    }
+}
+
+/// One warning: a kind, a one-line message that says what and where, and the same facts as
+/// fields.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Warning {
+    /// What kind of problem.
+    pub kind: WarningKind,
+    /// The one-line message (it names the side, segment, markers and frames where they apply).
+    pub message: String,
+    /// The file concerned.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// The arm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub side: Option<Side>,
+    /// The segment (`upper arm`, …).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub segment: Option<String>,
+    /// The markers concerned (canonical names).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub markers: Vec<String>,
+    /// The frames concerned.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<FrameSpan>,
+}
+
+impl Warning {
+    /// A warning of `kind` saying `message`.
+    pub fn new(kind: WarningKind, message: impl Into<String>) -> Self {
+        Warning {
+            kind,
+            message: message.into(),
+            file: None,
+            side: None,
+            segment: None,
+            markers: Vec::new(),
+            frames: None,
+        }
+    }
+
+    /// With the file concerned.
+    pub fn file(mut self, file: &std::path::Path) -> Self {
+        self.file = Some(file.display().to_string());
+        self
+    }
+
+    /// With the arm.
+    pub fn side(mut self, side: Side) -> Self {
+        self.side = Some(side);
+        self
+    }
+
+    /// With the segment.
+    pub fn segment(mut self, segment: &str) -> Self {
+        self.segment = Some(segment.to_string());
+        self
+    }
+
+    /// With the markers concerned.
+    pub fn markers<S: AsRef<str>>(mut self, markers: &[S]) -> Self {
+        self.markers = markers.iter().map(|m| m.as_ref().to_string()).collect();
+        self
+    }
+
+    /// With the frames concerned.
+    pub fn frames(mut self, span: FrameSpan) -> Self {
+        self.frames = Some(span);
+        self
+    }
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
