@@ -42,16 +42,8 @@ fn report_static(model: &armdyn::analyze::SubjectModel) -> f64 {
     m.first().map_or(0.0, |m| m.rms_mm)
 }
 
-/// The first `n` frames of a trial as its static calibration (the subjects stood still at the
-/// start; neither data set has a separate static trial with every landmark).
-fn first_frames(m: &MarkerData, n: usize) -> MarkerData {
-    MarkerData {
-        positions: m.positions.iter().map(|p| p[..n].to_vec()).collect(),
-        ..m.clone()
-    }
-}
-
-/// Calibrates on the first ten frames and analyses the whole trial (no hand load).
+/// Calibrates on the stillest 0.2 s of the trial itself and analyses the whole trial (no hand
+/// load).
 fn analyse(
     s: &SubjectFile,
     name: &str,
@@ -399,7 +391,13 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     let dir = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03");
     let start = smartwheel_start(&dir.join("wc3.anc"));
     assert!((start - 1.19).abs() < 0.01, "trigger at {start} s");
-    let (window, map) = wheelchair_window();
+    let (_, map) = wheelchair_window();
+    // The pushes: frames 484–1079 as the file counts them, cropped on the file's clock.
+    let full = wheelchair_full();
+    let crop = armdyn::analyze::Crop::Frames {
+        first: 484,
+        last: 1079,
+    };
     let mut s = subject(70.0, 1.75, "male", &map);
     s.gravity = [0.0, -9.81, 0.0];
     let sensor = SensorConfig {
@@ -419,8 +417,8 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
             rate_hz: 240.0,
             force_columns: [18, 19, 20],
             moment_columns: None,
-            // The window starts at frame 483 (3.22 s); the wheel started at `start`.
-            time_offset_s: start - 483.0 / 150.0,
+            // The wheel started at `start` on the TRC's clock.
+            time_offset_s: start,
             header_rows: 0,
         }),
     };
@@ -442,12 +440,12 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
         sensor.csv.as_ref().unwrap(),
         &dir.join("wc3.trc"),
         150.0,
-        window.frame_count(),
+        full.frame_count(),
         s.processing.lowpass_hz,
     )
     .unwrap();
     assert!(
-        analogs.channel(1).iter().all(|v| v.is_finite()),
+        analogs.channel(1)[483..=1078].iter().all(|v| v.is_finite()),
         "the window lies inside the wheel recording"
     );
     let peak_fy = analogs
@@ -458,7 +456,17 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
         (30.0..120.0).contains(&peak_fy),
         "pushrim |Fy| peak {peak_fy} N"
     );
-    let result = analyze_data(&model, &window, &analogs, &TrialOptions::default()).unwrap();
+    let options = TrialOptions {
+        crop: Some(crop),
+        ..Default::default()
+    };
+    let result = analyze_data(&model, &full, &analogs, &options).unwrap();
+    assert_eq!(result.time_s.len(), 596);
+    assert_eq!(result.timeline.frame_number(0), 484);
+    assert!(
+        (result.time_s[0] - 483.0 / 150.0).abs() < 1e-12,
+        "the file's clock"
+    );
     let loads = &result.arms[0].loads;
     let peak = |v: &[nalgebra::Vector3<f64>]| {
         v.iter()
@@ -519,7 +527,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
 /// `analyze_trial` reads a TRC trial from disk (no analog channels).
 #[test]
 fn analyze_trial_reads_trc_files() {
-    let (window, map) = wheelchair_window();
+    let (_, map) = wheelchair_window();
     let s = subject(70.0, 1.75, "male", &map);
     let model = calibrate_subject(
         &s,

@@ -34,6 +34,10 @@ pub struct SegmentCalibration {
     pub markers: Vec<String>,
     /// Their positions in the anatomical frame, m.
     pub local: Vec<Vector3<f64>>,
+    /// Whether the markers are fixed to one rigid body: false where the segment borrows the
+    /// landmarks of its proximal joint (they move with pronation or wrist motion), so that
+    /// the outlier check, which assumes a rigid cluster, is not applied.
+    pub rigid: bool,
     /// The anatomical frame in the static trial (right-equivalent space).
     pub static_frame: AnatomicalFrame,
 }
@@ -305,6 +309,7 @@ fn calibrate_inner(
             SegmentKind::Hand => &["RS", "US"],
             _ => &[],
         };
+        let mut borrowed = false;
         if markers.len() < 3 && markers.len() + borrow.len() >= 3 {
             let joint = if kind == SegmentKind::Forearm {
                 SegmentKind::UpperArm
@@ -317,6 +322,7 @@ fn calibrate_inner(
                 .filter(|n| st.get(n).is_some())
                 .collect();
             if markers.len() + extra.len() >= 3 {
+                borrowed = true;
                 for n in extra {
                     if let Some(p) = st.get(&n) {
                         local.push(frame.rotation.transpose() * (p - frame.origin));
@@ -349,6 +355,7 @@ fn calibrate_inner(
         }
         Ok(Some(SegmentCalibration {
             kind,
+            rigid: !borrowed,
             markers,
             local,
             static_frame: frame,

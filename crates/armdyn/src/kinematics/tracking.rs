@@ -185,8 +185,10 @@ pub fn marker_filter(
 ///
 /// Per segment, over its calibrated markers present in the trial:
 /// 1. **Outliers.** In every frame, each pair of visible markers is compared with its
-///    calibrated distance; a marker that disagrees with the rest of its cluster by more than
-///    `outlier_m` (a reconstruction glitch, a swap, a ghost) is left out of that frame.
+///    distance in this trial; where one is off by half of `outlier_m`, each marker is compared
+///    with where the fit of the others puts it, and one that is further than `outlier_m` (a
+///    reconstruction glitch, a swap, a ghost) is left out of that frame (with three markers,
+///    the one whose two distances are both off).
 /// 2. **Rigid-body fill.** A marker missing (or left out) in a frame where at least 3 others
 ///    are visible is put where the cluster says it is: the least-squares fit of the visible
 ///    markers' calibrated positions, applied to its own. The set of markers behind a pose then
@@ -340,7 +342,7 @@ impl SegmentContext<'_> {
         //    a static posture that differs from the trial's shift a pair's distance for the
         //    whole trial; a glitch, swap or ghost departs from it). Squared bounds: no sqrt.
         let mut outlier_excess: Vec<Vec<f64>> = vec![Vec::new(); m];
-        if self.opts.outlier_m > 0.0 {
+        if self.opts.outlier_m > 0.0 && seg.rigid {
             let tol = self.opts.outlier_m;
             let stride = n.div_ceil(2000).max(1);
             let mut sample = Vec::with_capacity(n / stride + 1);
@@ -359,80 +361,81 @@ impl SegmentContext<'_> {
                         let mid = sample.len() / 2;
                         *sample.select_nth_unstable_by(mid, f64::total_cmp).1
                     };
-                    let lo = (d - tol).max(0.0);
-                    (i, j, d, lo * lo, (d + tol) * (d + tol))
+                    let lo = (d - 0.5 * tol).max(0.0);
+                    (i, j, d, lo * lo, (d + 0.5 * tol) * (d + 0.5 * tol))
                 })
                 .collect();
             let mut included = vec![false; m];
-            let mut bad = vec![0usize; m];
-            let mut excess = vec![0.0f64; m];
+            let (mut l_fit, mut o_fit) = (Vec::with_capacity(m), Vec::with_capacity(m));
             for k in 0..n {
-                let mut any_bad = false;
-                for &(i, j, _, lo2, hi2) in &pairs {
-                    if state[i][k] == Sample::Measured && state[j][k] == Sample::Measured {
-                        let d2 = (at(&coords, i, k) - at(&coords, j, k)).norm_squared();
-                        if !(lo2..=hi2).contains(&d2) {
-                            any_bad = true;
-                            break;
-                        }
-                    }
-                }
-                if !any_bad {
+                // A cheap trigger: a pair off its distance by half the tolerance.
+                let triggered = pairs.iter().any(|&(i, j, _, lo2, hi2)| {
+                    state[i][k] == Sample::Measured
+                        && state[j][k] == Sample::Measured
+                        && !(lo2..=hi2)
+                            .contains(&(at(&coords, i, k) - at(&coords, j, k)).norm_squared())
+                });
+                if !triggered {
                     continue;
                 }
-                for j in 0..m {
-                    included[j] = state[j][k] == Sample::Measured;
+                for (inc, st) in included.iter_mut().zip(&state) {
+                    *inc = st[k] == Sample::Measured;
                 }
                 loop {
-                    bad.fill(0);
-                    excess.fill(0.0);
-                    for &(i, j, d, _, _) in &pairs {
-                        if included[i] && included[j] {
-                            let e = ((at(&coords, i, k) - at(&coords, j, k)).norm() - d).abs();
-                            if e > tol {
-                                bad[i] += 1;
-                                bad[j] += 1;
-                                excess[i] += e;
-                                excess[j] += e;
+                    let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
+                    let (worst, excess) = if counted.len() >= 4 {
+                        // The residual of each marker against the fit of the others.
+                        let mut worst = (counted[0], 0.0f64);
+                        for &j in &counted {
+                            l_fit.clear();
+                            o_fit.clear();
+                            for &i in counted.iter().filter(|&&i| i != j) {
+                                l_fit.push(local[i]);
+                                o_fit.push(at(&coords, i, k));
+                            }
+                            if let Ok(fit) = fit_rigid(&l_fit, &o_fit) {
+                                let r = (fit.rotation * local[j] + fit.translation
+                                    - at(&coords, j, k))
+                                .norm();
+                                if r > worst.1 {
+                                    worst = (j, r);
+                                }
                             }
                         }
-                    }
-                    let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
-                    let most = counted.iter().map(|&j| bad[j]).max().unwrap_or(0);
-                    if most == 0 || counted.len() < 3 {
+                        worst
+                    } else if counted.len() == 3 {
+                        // Three markers: the one whose two distances are both off.
+                        let off = |i: usize, j: usize| {
+                            pairs
+                                .iter()
+                                .find(|p| (p.0, p.1) == (i.min(j), i.max(j)))
+                                .map_or(0.0, |p| {
+                                    ((at(&coords, i, k) - at(&coords, j, k)).norm() - p.2).abs()
+                                })
+                        };
+                        let (a, b, c) = (counted[0], counted[1], counted[2]);
+                        let (ab, ac, bc) = (off(a, b), off(a, c), off(b, c));
+                        [(a, ab.min(ac)), (b, ab.min(bc)), (c, ac.min(bc))]
+                            .into_iter()
+                            .max_by(|x, y| x.1.total_cmp(&y.1))
+                            .unwrap_or((a, 0.0))
+                    } else {
+                        break;
+                    };
+                    if excess <= tol {
                         break;
                     }
-                    let least = counted.iter().map(|&j| bad[j]).min().unwrap_or(0);
-                    if most == least {
-                        // Every marker disagrees alike: which one is wrong is not knowable;
-                        // the frame keeps none of them.
-                        for &j in &counted {
-                            included[j] = false;
-                            state[j][k] = Sample::Outlier;
-                            note_excess(&mut outlier_excess[j], n, k, excess[j] / bad[j] as f64);
-                        }
-                        break;
-                    }
-                    let worst = counted
-                        .iter()
-                        .copied()
-                        .filter(|&j| bad[j] == most)
-                        .max_by(|&a, &b| excess[a].total_cmp(&excess[b]))
-                        .unwrap_or(counted[0]);
                     included[worst] = false;
                     state[worst][k] = Sample::Outlier;
-                    note_excess(
-                        &mut outlier_excess[worst],
-                        n,
-                        k,
-                        excess[worst] / most as f64,
-                    );
+                    note_excess(&mut outlier_excess[worst], n, k, excess);
                 }
             }
             for (j, st) in state.iter().enumerate() {
                 for (a, b) in episodes(st, |s| s == Sample::Outlier) {
-                    for c in coords[j].iter_mut() {
-                        c[a..=b].fill(f64::NAN);
+                    for k in (a..=b).filter(|&k| st[k] == Sample::Outlier) {
+                        for c in coords[j].iter_mut() {
+                            c[k] = f64::NAN;
+                        }
                     }
                     let count = st[a..=b].iter().filter(|&&s| s == Sample::Outlier).count();
                     let worst_mm = outlier_excess[j][a..=b]
