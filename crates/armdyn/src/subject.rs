@@ -411,6 +411,15 @@ impl SubjectFile {
                 ),
             );
         }
+        if self.height_m < 0.4 {
+            return err(
+                "height_m",
+                format!(
+                    "{} m is not a human stature (a newborn measures about 0.5 m)",
+                    self.height_m
+                ),
+            );
+        }
         if let Some(a) = self.age_years
             && (!a.is_finite() || a < 0.0)
         {

@@ -1,0 +1,256 @@
+//! The stages' contracts: the static window (stillest, given, refused when moving), the
+//! calibration residual, cropping on the file's clock, one unit rule for every file, and the
+//! errors that name their file.
+
+use armdyn::analyze::{
+    AnalyzeError, Crop, StaticTrial, TrialOptions, WindowChoice, analyze_data, calibrate_subject,
+};
+use armdyn::synth::{SynthConfig, virtual_lab};
+use armdyn::warning::WarningKind;
+use nalgebra::Vector3;
+use std::path::Path;
+
+fn config() -> SynthConfig {
+    toml::from_str(
+        r#"
+duration_s = 4.0
+static_s = 3.0
+marker_noise_mm = 0.3
+seed = 5
+[shoulder]
+fe = { kind = "sine", offset_deg = 60, amplitude_deg = 50, period_s = 3 }
+[elbow]
+fe = { kind = "sine", offset_deg = 45, amplitude_deg = 30, period_s = 2 }
+"#,
+    )
+    .unwrap()
+}
+
+/// A static trial whose first second moves (every marker sways by 40 mm): the stillest 1 s
+/// window lies in the still part, and the calibration equals the one from a still trial.
+#[test]
+fn the_static_pose_is_the_stillest_window() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let still = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let mut moving = lab.static_markers.clone();
+    let rate = moving.rate_hz;
+    for p in &mut moving.positions {
+        for (k, v) in p.iter_mut().enumerate().take(rate as usize) {
+            let t = k as f64 / rate;
+            // Each marker on its own: a posture change, not a common translation.
+            *v += Vector3::new(0.04 * (7.0 * t).sin(), 0.0, 0.04 * (5.0 * t).cos()) * v.x.signum();
+        }
+    }
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&moving),
+    )
+    .unwrap();
+    let w = &model.static_window;
+    assert_eq!(w.choice, WindowChoice::Stillest);
+    let n = (rate as usize) * 3;
+    assert!(w.frames.first > rate as usize, "{}", w.frames);
+    assert_eq!(
+        w.frames.last - w.frames.first + 1,
+        rate as usize,
+        "1 s window"
+    );
+    assert!(w.frames.last <= n, "{}", w.frames);
+    let worst = w.movement.iter().map(|m| m.rms_mm).fold(0.0, f64::max);
+    // 0.3 mm of noise per coordinate is 0.52 mm of 3-D RMS distance.
+    assert!(worst < 0.6, "the still part moves {worst} mm (noise 0.52 mm)");
+    // The window's frames and times are reported.
+    assert!(
+        model
+            .warnings
+            .iter()
+            .any(|x| x.kind == WarningKind::StaticWindow && x.frames == Some(w.frames))
+    );
+    // Same calibration as from the still trial, within the noise.
+    let (a, b) = (&still.calibrations[0], &model.calibrations[0]);
+    for (x, y) in a.upper_arm.local.iter().zip(&b.upper_arm.local) {
+        assert!((x - y).norm() < 2e-4, "{x} vs {y}");
+    }
+    // The calibration residual per segment is reported, at the noise level.
+    let ua = model
+        .residuals
+        .iter()
+        .find(|r| r.segment == "r upper arm")
+        .unwrap();
+    assert!(ua.mean_residual_mm < 0.5, "{ua:?}");
+}
+
+/// A trial that moves throughout is refused as a static trial, naming the window, the marker
+/// and what to do; frames given explicitly are used as given.
+#[test]
+fn a_moving_static_trial_is_refused_and_frames_can_be_given() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let e = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.dynamic_markers),
+    )
+    .unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, AnalyzeError::Static { .. }), "{msg}");
+    for needle in [
+        "not still",
+        "stillest",
+        "frames",
+        "--static-frames",
+        "max_movement_mm",
+    ] {
+        assert!(msg.contains(needle), "{needle:?} not in {msg}");
+    }
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers).frames(11, 60),
+    )
+    .unwrap();
+    let w = &model.static_window;
+    assert_eq!(w.choice, WindowChoice::Given);
+    assert_eq!((w.frames.first, w.frames.last), (11, 60));
+    assert!((w.frames.start_s - 0.1).abs() < 1e-12);
+    // Frames outside the file name the key.
+    let e = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers).frames(5000, 6000),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("static.frames") && e.contains("outside"), "{e}");
+}
+
+/// A cluster that is not rigid in the static trial (one marker jumps 9 mm every other frame,
+/// below the movement limit) is named by its calibration residual.
+#[test]
+fn a_large_calibration_residual_is_warned() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let mut s = lab.static_markers.clone();
+    let i = s.find("RUA3", &Default::default()).unwrap();
+    for (k, v) in s.positions[i].iter_mut().enumerate() {
+        if k % 2 == 0 {
+            v.x += 0.009;
+        }
+    }
+    let mut subject = lab.subject.clone();
+    subject.static_pose.max_residual_mm = 1.0;
+    let model = calibrate_subject(&subject, Path::new("s.toml"), &StaticTrial::data(&s)).unwrap();
+    let w = model
+        .warnings
+        .iter()
+        .find(|w| w.kind == WarningKind::CalibrationResidual)
+        .expect("a residual warning");
+    assert_eq!(w.segment.as_deref(), Some("upper arm"));
+    assert!(
+        w.message.contains("RUA3") && w.message.contains("max_residual_mm"),
+        "{w}"
+    );
+}
+
+/// A crop keeps the file's frame numbers and clock, and (analysed over a 1 s margin) gives the
+/// same values as the uncropped trial at the same frames.
+#[test]
+fn cropping_keeps_the_file_clock() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let whole = analyze_data(
+        &model,
+        &lab.dynamic_markers,
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    let crop = |c: Crop| {
+        analyze_data(
+            &model,
+            &lab.dynamic_markers,
+            &lab.analogs,
+            &TrialOptions {
+                crop: Some(c),
+                ..Default::default()
+            },
+        )
+    };
+    let by_frames = crop(Crop::Frames {
+        first: 151,
+        last: 250,
+    })
+    .unwrap();
+    let by_time = crop(Crop::Time {
+        start_s: 1.5,
+        end_s: 2.495,
+    })
+    .unwrap();
+    for r in [&by_frames, &by_time] {
+        assert_eq!(r.time_s.len(), 100);
+        assert_eq!(r.timeline.frame_number(0), 151);
+        assert!((r.time_s[0] - 1.5).abs() < 1e-12, "{}", r.time_s[0]);
+        let mut worst = 0.0f64;
+        for k in 0..100 {
+            let (a, b) = (&r.arms[0], &whole.arms[0]);
+            worst = worst.max((a.elbow.angles[k][0] - b.elbow.angles[150 + k][0]).abs());
+            worst = worst.max(
+                (a.loads.shoulder.force[k] - b.loads.shoulder.force[150 + k]).norm()
+                    / b.loads.shoulder.force[150 + k].norm().max(1.0),
+            );
+        }
+        // Measured 0 (the margin reaches the trial's start), bounded by the filter's edge
+        // transient a second away.
+        assert!(worst < 1e-9, "crop differs from the whole trial by {worst}");
+    }
+    // Frames outside the trial: an error naming the file's frames.
+    let e = crop(Crop::Frames {
+        first: 5000,
+        last: 6000,
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("outside the file's frames 1–401"), "{e}");
+    assert_eq!(
+        Crop::parse("20:10", false).unwrap_err(),
+        "'20:10': the first frame comes after the last"
+    );
+    assert!(Crop::parse("1.5:x", true).is_err());
+}
+
+/// A landmark pair that defines no axis: the error names the static trial.
+#[test]
+fn a_degenerate_landmark_error_names_its_file() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let mut s = lab.static_markers.clone();
+    s.source = "static-trial.c3d".into();
+    let (el, em) = (
+        s.find("REL", &Default::default()).unwrap(),
+        s.find("REM", &Default::default()).unwrap(),
+    );
+    s.positions[em] = s.positions[el].clone();
+    let e = calibrate_subject(&lab.subject, Path::new("s.toml"), &StaticTrial::data(&s))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("static-trial.c3d: "), "{e}");
+}
+
+/// A stature that passes no plausibility check no longer panics the virtual lab.
+#[test]
+fn a_tiny_stature_is_an_error_not_a_panic() {
+    let mut cfg = config();
+    cfg.subject.height_m = 1e-9;
+    let e = virtual_lab(&cfg, Path::new("lab.toml"))
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("height_m"), "{e}");
+}
