@@ -64,7 +64,10 @@ fn the_static_pose_is_the_stillest_window() {
     assert!(w.frames.last <= n, "{}", w.frames);
     let worst = w.movement.iter().map(|m| m.rms_mm).fold(0.0, f64::max);
     // 0.3 mm of noise per coordinate is 0.52 mm of 3-D RMS distance.
-    assert!(worst < 0.6, "the still part moves {worst} mm (noise 0.52 mm)");
+    assert!(
+        worst < 0.6,
+        "the still part moves {worst} mm (noise 0.52 mm)"
+    );
     // The window's frames and times are reported.
     assert!(
         model

@@ -513,3 +513,185 @@ fn analyze_a_study_file_and_refuse_colliding_outputs() {
     assert!(!o2.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The virtual lab's files and the `analyze` arguments for them.
+fn lab(name: &str) -> (PathBuf, Vec<String>) {
+    let dir = temp_dir(name);
+    let d = dir.to_str().unwrap().to_string();
+    let o = armdyn(&["synth", "--out", &d]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let args = vec![
+        "analyze".to_string(),
+        "--subject".into(),
+        format!("{d}/subject.toml"),
+        "--static".into(),
+        format!("{d}/static.c3d"),
+        format!("{d}/dynamic.c3d"),
+    ];
+    (dir, args)
+}
+
+fn run(args: &[String], extra: &[&str]) -> Output {
+    let mut all: Vec<&str> = args.iter().map(String::as_str).collect();
+    all.extend_from_slice(extra);
+    armdyn(&all)
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// `--units m` on files that state millimetres used to scale every dynamic trial by 1000
+/// (215 kN·m) and was ignored on the static trial. One rule now, for every file: the file's own
+/// unit wins, the stated unit is for files without one, and the difference is reported.
+#[test]
+fn a_stated_unit_never_overrides_the_files_own() {
+    let (dir, args) = lab("units");
+    let plain = dir.join("plain");
+    let stated = dir.join("stated");
+    let o = run(&args, &["--out", plain.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&args, &["--out", stated.to_str().unwrap(), "--units", "m"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = std::fs::read_to_string(plain.join("dynamic.csv")).unwrap();
+    let b = std::fs::read_to_string(stated.join("dynamic.csv")).unwrap();
+    assert_eq!(a, b, "the same numbers with and without --units m");
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        stdout.contains("the stated unit 'm' is not applied"),
+        "{stdout}"
+    );
+    let j = json(&stated.join("dynamic.json"));
+    let units: Vec<&serde_json::Value> = j["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| w["kind"] == "reader" && w["message"].as_str().unwrap().contains("'m'"))
+        .collect();
+    // Once for the static trial, once for the dynamic one, each naming its file.
+    assert_eq!(units.len(), 2, "{units:?}");
+    assert!(
+        units
+            .iter()
+            .any(|w| w["file"].as_str().unwrap().ends_with("static.c3d"))
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `--frames` and `--time` analyse part of a trial on the file's clock; `--static-frames`
+/// chooses the static pose; the JSON records the frames, the static window and the
+/// calibration residuals, and its warnings are typed records.
+#[test]
+fn cropping_and_static_frames_from_the_command_line() {
+    let (dir, args) = lab("crop");
+    let out = dir.join("out");
+    let o = run(
+        &args,
+        &[
+            "--out",
+            out.to_str().unwrap(),
+            "--frames",
+            "101:300",
+            "--static-frames",
+            "1:50",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(stdout.contains("200 frames (101–300)"), "{stdout}");
+    let j = json(&out.join("dynamic.json"));
+    assert_eq!(j["frames"], 200);
+    assert_eq!(j["first_frame"], 101);
+    assert_eq!(j["last_frame"], 300);
+    assert_eq!(j["static_window"]["choice"], "given");
+    assert_eq!(j["static_window"]["frames"]["first"], 1);
+    assert_eq!(j["static_window"]["frames"]["last"], 50);
+    assert!(!j["calibration_residuals"].as_array().unwrap().is_empty());
+    assert!(j["warnings"][0]["kind"].is_string() && j["warnings"][0]["message"].is_string());
+    let mut r = csv::Reader::from_path(out.join("dynamic.csv")).unwrap();
+    let first: f64 = r.records().next().unwrap().unwrap()[0].parse().unwrap();
+    assert!(
+        (first - 1.0).abs() < 1e-12,
+        "time_s of the uncropped file: {first}"
+    );
+    // --time selects the same frames.
+    let out2 = dir.join("out2");
+    let o = run(
+        &args,
+        &["--out", out2.to_str().unwrap(), "--time", "1:2.99"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&out2.join("dynamic.json"))["first_frame"], 101);
+    assert_eq!(json(&out2.join("dynamic.json"))["frames"], 200);
+    // Both at once, or a malformed range, is bad usage.
+    let o = run(&args, &["--out", "x", "--frames", "1:2", "--time", "0:1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = run(&args, &["--out", "x", "--frames", "30:10"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the first frame comes after the last"));
+    // A range outside the trial is a user error naming the trial's frames.
+    let o = run(
+        &args,
+        &["--out", out.to_str().unwrap(), "--frames", "9000:9100"],
+    );
+    assert_user_error(&o, &["dynamic.c3d", "outside the file's frames 1–551"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// pyomeca's box-handling trial given as its own static trial (the newcomer's first try: the
+/// file has no still static trial) used to give ±90 N at an unloaded shoulder without a word;
+/// now it is refused, saying how to choose still frames.
+#[test]
+fn a_moving_static_trial_is_refused() {
+    let dir = temp_dir("moving-static");
+    let labels = [
+        ("IJ", "STER"),
+        ("PX", "XIPH"),
+        ("C7", "T1"),
+        ("T8", "T10"),
+        ("RSHA", "ACRO_tip"),
+        ("RSHP", "SCAP_AA"),
+        ("REL", "EPICl"),
+        ("REM", "EPICm"),
+        ("RUA1", "ARMl"),
+        ("RUA2", "ARMm"),
+        ("RUA3", "ARMp_up"),
+        ("RUA4", "ARMp_do"),
+        ("RRS", "STYLr"),
+        ("RUS", "STYLu"),
+        ("RFA1", "LARMm"),
+        ("RFA2", "LARMl"),
+        ("RFA3", "LARM_elb"),
+    ];
+    let mut text =
+        "id = \"P\"\nmass_kg = 60\nheight_m = 1.65\nsex = \"female\"\n[labels]\n".to_string();
+    for (a, b) in labels {
+        text += &format!("{a} = \"{b}\"\n");
+    }
+    let subject = write_config(&dir, &text);
+    let trial = shared().join("data/pyomeca/markers_analogs.c3d");
+    let t = trial.to_str().unwrap();
+    let out = dir.join("out");
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        &subject,
+        "--static",
+        t,
+        t,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_user_error(
+        &o,
+        &[
+            "markers_analogs.c3d",
+            "not still",
+            "stillest 1.00 s",
+            "--static-frames",
+            "[static] frames",
+        ],
+    );
+    assert!(!out.join("markers_analogs.csv").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
