@@ -1,7 +1,7 @@
 //! The virtual lab round trip: synth → analyze recovers the truth.
 //!
 //! Tolerances: in memory (f64 marker positions, no filter) the angles are recovered to
-//! 1e-6°, limited only by floating-point rounding. Through C3D files the positions are
+//! 1e-9° (measured ≤ 2.7e-12°), limited only by floating-point rounding. Through C3D files the positions are
 //! stored as float32 millimetres (ulp ≈ 1.2e-4 mm at 1.5 m), which on clusters ~50 mm wide
 //! bounds the angle error near 1e-3°. With 0.3 mm marker noise and the default 6 Hz filter the
 //! issue's budget is 0.5° RMS per joint.
@@ -150,7 +150,7 @@ fn noise_free_angles_are_exact_in_memory() {
         let e = angle_errors(&cfg, 0.0, false);
         eprintln!("{side:?} in memory, worst/RMS deg: {e:?}");
         for (worst, _) in e {
-            assert!(worst < 1e-6, "{e:?}");
+            assert!(worst < 1e-9, "{e:?}");
         }
     }
 }

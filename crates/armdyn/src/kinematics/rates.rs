@@ -124,8 +124,10 @@ mod tests {
     #[test]
     fn rates_of_a_uniform_spin_are_exact_in_the_interior() {
         // Spin about a fixed axis at 2 rad/s and a COM on a circle: ω constant, α = 0,
-        // a = −ω² r (the centripetal acceleration); central differences at 1 kHz give them to
-        // O(h²).
+        // a = −ω² r (the centripetal acceleration). The five-point differences are exact for
+        // this motion up to rounding, which differencing amplifies by the rate (ω) and its
+        // square (α, a): measured 1.2e-12 rad/s, 1.2e-10 rad/s², 2.7e-11 m/s²; the bounds are
+        // about 100× those.
         let rate = 1000.0;
         let n = 200;
         let axis = Vector3::new(1.0, 2.0, 2.0) / 3.0;
@@ -150,14 +152,14 @@ mod tests {
         let k = segment_kinematics(&track, &com, rate);
         for f in 5..n - 5 {
             assert!(
-                (k.angular_velocity[f] - 2.0 * axis).norm() < 1e-5,
+                (k.angular_velocity[f] - 2.0 * axis).norm() < 1e-10,
                 "{}",
                 k.angular_velocity[f]
             );
-            assert!(k.angular_acceleration[f].norm() < 1e-3);
+            assert!(k.angular_acceleration[f].norm() < 1e-8);
             let r = track.rotation[f] * com;
             let r_perp = r - axis * axis.dot(&r);
-            assert!((k.com_acceleration[f] + 4.0 * r_perp).norm() < 1e-5);
+            assert!((k.com_acceleration[f] + 4.0 * r_perp).norm() < 3e-9);
         }
     }
 }
