@@ -183,13 +183,11 @@ pub fn inverse_dynamics_into(
     check_len("external moment", external.moment.len(), n)?;
     check_len("external point", external.point.len(), n)?;
     for j in [&mut out.wrist, &mut out.elbow, &mut out.shoulder] {
-        for v in [
-            &mut j.force,
-            &mut j.moment,
-            &mut j.force_anatomical,
-            &mut j.moment_anatomical,
-        ] {
+        for v in [&mut j.force, &mut j.moment] {
             v.resize(n, Vector3::zeros());
+        }
+        for v in [&mut j.force_anatomical, &mut j.moment_anatomical] {
+            v.resize(n, Default::default());
         }
     }
     // Slices of exactly `n` frames let the compiler drop the per-access bounds checks.

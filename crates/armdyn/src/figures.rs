@@ -197,12 +197,12 @@ pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
         fe.push(Series {
             label: label.clone(),
             colour: c,
-            points: t.iter().zip(f).map(|(t, f)| (*t, f.x.abs())).collect(),
+            points: t.iter().zip(f).map(|(t, f)| (*t, f.fe.abs())).collect(),
         });
         aa.push(Series {
             label,
             colour: c,
-            points: t.iter().zip(f).map(|(t, f)| (*t, f.y.abs())).collect(),
+            points: t.iter().zip(f).map(|(t, f)| (*t, f.aa.abs())).collect(),
         });
     }
     draw_panels(
@@ -254,7 +254,7 @@ pub fn figure4(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
         path.push(Series {
             label: label.clone(),
             colour: c,
-            points: f.iter().map(|f| (f.y, f.x)).collect(),
+            points: f.iter().map(|f| (f.aa, f.fe)).collect(),
         });
         // Direction from the posterior axis (−X) toward medial (−Z); only where the transverse
         // component is not negligible (arm hanging still).
@@ -266,8 +266,8 @@ pub fn figure4(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
                 .time_s
                 .iter()
                 .zip(f)
-                .filter(|(_, f)| f.x.hypot(f.y) > 0.5)
-                .map(|(t, f)| (*t, (-f.x).atan2(-f.y).to_degrees()))
+                .filter(|(_, f)| f.fe.hypot(f.aa) > 0.5)
+                .map(|(t, f)| (*t, (-f.fe).atan2(-f.aa).to_degrees()))
                 .collect(),
         });
     }

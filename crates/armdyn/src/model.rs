@@ -179,9 +179,9 @@ pub struct JointLoads {
     /// Moment about the joint centre, lab frame, N·m.
     pub moment: Vec<Vector3<f64>>,
     /// The force in the distal segment's anatomical axes, ordered `[fe, aa, rot]` (Z, X, Y).
-    pub force_anatomical: Vec<Vector3<f64>>,
+    pub force_anatomical: Vec<Anatomical>,
     /// The moment in the distal segment's anatomical axes, ordered `[fe, aa, rot]`.
-    pub moment_anatomical: Vec<Vector3<f64>>,
+    pub moment_anatomical: Vec<Anatomical>,
 }
 
 impl JointLoads {
@@ -190,8 +190,8 @@ impl JointLoads {
         JointLoads {
             force: vec![Vector3::zeros(); frames],
             moment: vec![Vector3::zeros(); frames],
-            force_anatomical: vec![Vector3::zeros(); frames],
-            moment_anatomical: vec![Vector3::zeros(); frames],
+            force_anatomical: vec![Anatomical::default(); frames],
+            moment_anatomical: vec![Anatomical::default(); frames],
         }
     }
 }
@@ -223,10 +223,83 @@ impl ArmLoads {
     }
 }
 
-/// Components of a vector in a segment's anatomical axes, ordered `[fe, aa, rot]` =
-/// `[Z, X, Y]` (SPEC §2 names).
+/// A vector's components on a joint's anatomical axes (SPEC §2): `fe` flexion/extension
+/// (about the segment's Z axis), `aa` ab/adduction (X), `rot` axial rotation (Y) — named, so
+/// that no `x` silently means flexion. Which segment's (or joint's) axes they are is said by
+/// [`ArmLoads::axes`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Anatomical {
+    /// Flexion/extension component.
+    pub fe: f64,
+    /// Ab/adduction component.
+    pub aa: f64,
+    /// Axial-rotation component.
+    pub rot: f64,
+}
+
+impl Anatomical {
+    /// All components missing.
+    pub const NAN: Anatomical = Anatomical {
+        fe: f64::NAN,
+        aa: f64::NAN,
+        rot: f64::NAN,
+    };
+
+    /// From a vector in the segment's own axes (x, y, z): `fe = z`, `aa = x`, `rot = y`.
+    #[inline]
+    pub fn from_segment_axes(local: &Vector3<f64>) -> Self {
+        Anatomical {
+            fe: local.z,
+            aa: local.x,
+            rot: local.y,
+        }
+    }
+
+    /// Back to the segment's own axes (x, y, z).
+    #[inline]
+    pub fn to_segment_axes(&self) -> Vector3<f64> {
+        Vector3::new(self.aa, self.rot, self.fe)
+    }
+
+    /// `[fe, aa, rot]`, the order of the table columns.
+    #[inline]
+    pub fn to_array(&self) -> [f64; 3] {
+        [self.fe, self.aa, self.rot]
+    }
+
+    /// The magnitude (the components of an orthonormal basis).
+    pub fn norm(&self) -> f64 {
+        (self.fe * self.fe + self.aa * self.aa + self.rot * self.rot).sqrt()
+    }
+}
+
+impl std::ops::Sub for Anatomical {
+    type Output = Anatomical;
+    fn sub(self, o: Anatomical) -> Anatomical {
+        Anatomical {
+            fe: self.fe - o.fe,
+            aa: self.aa - o.aa,
+            rot: self.rot - o.rot,
+        }
+    }
+}
+
+impl std::ops::Index<usize> for Anatomical {
+    type Output = f64;
+    /// `0` = fe, `1` = aa, `2` = rot (the column order).
+    fn index(&self, i: usize) -> &f64 {
+        match i {
+            0 => &self.fe,
+            1 => &self.aa,
+            2 => &self.rot,
+            _ => panic!("anatomical component {i} (0 = fe, 1 = aa, 2 = rot)"),
+        }
+    }
+}
+
+/// The components of lab vector `v` on the anatomical axes of a segment whose orientation
+/// (anatomical → lab) is `rotation`.
 #[inline]
-pub fn anatomical_components(rotation: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
-    let local = rotation.tr_mul(v);
-    Vector3::new(local.z, local.x, local.y)
+pub fn anatomical_components(rotation: &Matrix3<f64>, v: &Vector3<f64>) -> Anatomical {
+    Anatomical::from_segment_axes(&rotation.tr_mul(v))
 }

@@ -160,7 +160,7 @@ pub fn push_load_values(loads: &ArmLoads, k: usize, out: &mut Vec<f64>) {
             (&j.moment, &j.moment_anatomical),
         ] {
             out.extend_from_slice(lab[k].as_slice());
-            out.extend_from_slice(anat[k].as_slice());
+            out.extend_from_slice(&anat[k].to_array());
         }
     }
 }

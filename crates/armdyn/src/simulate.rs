@@ -572,9 +572,9 @@ impl SimulationRun {
         let peak = |f: &dyn Fn(usize) -> f64| (0..s.force.len()).map(f).fold(0.0f64, f64::max);
         ShoulderForcePeaks {
             iro_deg: self.iro_deg,
-            fe_n: peak(&|k| s.force_anatomical[k].x.abs()),
-            aa_n: peak(&|k| s.force_anatomical[k].y.abs()),
-            rot_n: peak(&|k| s.force_anatomical[k].z.abs()),
+            fe_n: peak(&|k| s.force_anatomical[k].fe.abs()),
+            aa_n: peak(&|k| s.force_anatomical[k].aa.abs()),
+            rot_n: peak(&|k| s.force_anatomical[k].rot.abs()),
             magnitude_n: peak(&|k| s.force[k].norm()),
         }
     }

@@ -481,7 +481,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     eprintln!(
         "peaks: shoulder |M| {sh_m:.1} N·m, elbow |M| {el_m:.1} N·m, shoulder |F| {sh_f:.1} N, pushrim |Fy| {peak_fy:.1} N"
     );
-    let axis_peak = |v: &[nalgebra::Vector3<f64>], c: usize| {
+    let axis_peak = |v: &[armdyn::model::Anatomical], c: usize| {
         v.iter()
             .filter(|x| x[c].is_finite())
             .fold(0.0f64, |m, x| m.max(x[c].abs()))

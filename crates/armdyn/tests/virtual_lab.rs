@@ -453,7 +453,7 @@ fn loads_in_proximal_and_jcs_axes() {
         // Lab components do not depend on the choice.
         assert!((by_axes[2].elbow.force[k] - by_axes[0].elbow.force[k]).norm() < 1e-12);
         // JCS flexion component is on the proximal Z axis: its share along e1.
-        assert!(by_axes[2].elbow.moment_anatomical[k].x.is_finite());
+        assert!(by_axes[2].elbow.moment_anatomical[k].fe.is_finite());
     }
 }
 

@@ -762,7 +762,7 @@ fn view_trial(
         view.force.push(a(f));
         // Its flexion/extension component on the humerus (distal) axes, whatever load_axes.
         view.force_fe
-            .push(armdyn::model::anatomical_components(&r, &f).x);
+            .push(armdyn::model::anatomical_components(&r, &f).fe);
     }
     Ok(view)
 }

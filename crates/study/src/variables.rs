@@ -116,16 +116,16 @@ impl Variable {
                 } else {
                     (&j.moment, &j.moment_anatomical)
                 };
-                let (src, i) = match self.component {
-                    "x" => (lab, 0),
-                    "y" => (lab, 1),
-                    "z" => (lab, 2),
-                    "fe" => (anat, 0),
-                    "aa" => (anat, 1),
-                    _ => (anat, 2),
-                };
                 let f = |v: f64| if self.abs { v.abs() } else { v };
-                Some(src.iter().map(|v| f(v[i])).collect())
+                let lab_axis = |i: usize| Some(lab.iter().map(|v| f(v[i])).collect());
+                match self.component {
+                    "x" => lab_axis(0),
+                    "y" => lab_axis(1),
+                    "z" => lab_axis(2),
+                    "fe" => Some(anat.iter().map(|v| f(v.fe)).collect()),
+                    "aa" => Some(anat.iter().map(|v| f(v.aa)).collect()),
+                    _ => Some(anat.iter().map(|v| f(v.rot)).collect()),
+                }
             }
         }
     }

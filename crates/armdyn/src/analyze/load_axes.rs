@@ -2,7 +2,7 @@
 //! the distal segment's axes, re-expressed in the axes `[processing] load_axes` chooses.
 
 use crate::kinematics::tracking::{SegmentTrack, TrialPoses};
-use crate::model::ArmLoads;
+use crate::model::{Anatomical, ArmLoads};
 use crate::subject::LoadAxes;
 use nalgebra::{Matrix3, Vector3};
 
@@ -71,18 +71,25 @@ pub fn jcs_components(
     proximal: &Matrix3<f64>,
     distal: &Matrix3<f64>,
     v: &Vector3<f64>,
-) -> Vector3<f64> {
+) -> Anatomical {
     let e1 = proximal.column(2).into_owned();
     let e3 = distal.column(1).into_owned();
     let e2 = e3.cross(&e1);
     let n = e2.norm();
     if n.is_nan() || n <= 1e-9 {
-        return Vector3::repeat(f64::NAN);
+        return Anatomical::NAN;
     }
     let basis = Matrix3::from_columns(&[e1, e2 / n, e3]);
     match basis.try_inverse() {
-        Some(inv) => inv * v,
-        None => Vector3::repeat(f64::NAN),
+        Some(inv) => {
+            let c = inv * v;
+            Anatomical {
+                fe: c.x,
+                aa: c.y,
+                rot: c.z,
+            }
+        }
+        None => Anatomical::NAN,
     }
 }
 
@@ -100,12 +107,12 @@ mod tests {
         // c = [fe, aa, rot] on [e1, e2, e3].
         let (e1, e3) = (p.column(2).into_owned(), d.column(1).into_owned());
         let e2 = e3.cross(&e1).normalize();
-        assert!((c.x * e1 + c.y * e2 + c.z * e3 - v).norm() < 1e-12);
+        assert!((c.fe * e1 + c.aa * e2 + c.rot * e3 - v).norm() < 1e-12);
         // With no joint rotation the JCS is the segment frame.
         let c0 = jcs_components(&p, &p, &v);
         assert!((c0 - crate::model::anatomical_components(&p, &v)).norm() < 1e-12);
         // At gimbal lock (aa = 90°) the floating axis is undefined.
         let lock = p * Sequence::ZXY.compose([0.2, std::f64::consts::FRAC_PI_2, 0.1]);
-        assert!(jcs_components(&p, &lock, &v).x.is_nan());
+        assert!(jcs_components(&p, &lock, &v).fe.is_nan());
     }
 }
