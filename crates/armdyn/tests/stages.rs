@@ -252,8 +252,8 @@ fn a_degenerate_landmark_error_names_its_file() {
 fn a_tiny_stature_is_an_error_not_a_panic() {
     let mut cfg = config();
     cfg.subject.height_m = 1e-9;
-    let e = virtual_lab(&cfg, Path::new("lab.toml"))
-        .err()
-        .expect("refused");
+    let Err(e) = virtual_lab(&cfg, Path::new("lab.toml")) else {
+        panic!("a 1e-9 m stature was accepted");
+    };
     assert!(e.to_string().contains("height_m"), "{e}");
 }
