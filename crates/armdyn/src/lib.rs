@@ -14,7 +14,6 @@
 #![doc = ""]
 pub mod analyze;
 pub mod dynamics;
-pub mod figures;
 pub mod forward;
 pub mod kinematics;
 pub mod model;

@@ -306,8 +306,8 @@ fn simulate(
     let paths = SimulationOutputs::in_dir(dir);
     sim.write_csv(&paths.csv)
         .with_context(|| format!("{}: cannot write", paths.csv.display()))?;
-    armdyn::figures::figure3(&sim, &paths.figure3)?;
-    armdyn::figures::figure4(&sim, &paths.figure4)?;
+    armdyn_study::plot::simulation::figure3(&sim, &paths.figure3)?;
+    armdyn_study::plot::simulation::figure4(&sim, &paths.figure4)?;
     let s = &cfg.subject;
     outln!(
         out,

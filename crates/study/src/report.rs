@@ -246,7 +246,7 @@ const MOMENTS: [&str; 3] = [
     "shoulder_moment_rot_abs_Nm",
 ];
 
-type DrawFn = fn(&armdyn::simulate::Simulation, &Path) -> Result<(), armdyn::figures::FigureError>;
+type DrawFn = fn(&armdyn::simulate::Simulation, &Path) -> Result<(), crate::plot::simulation::FigureError>;
 
 /// Writes the tables, figures and report of a study into `r.out_dir`.
 pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
@@ -315,7 +315,7 @@ pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
             write_file(&mut files, &fig_dir.join(f.file), f.svg.as_bytes())?;
         }
     }
-    // The seed's simulation (Figures 3 and 4), drawn by armdyn::figures.
+    // The seed's simulation (Figures 3 and 4), drawn by crate::plot::simulation.
     let sim = armdyn::simulate::run(
         &armdyn::simulate::SimulationConfig::default(),
         Path::new("<built-in simulation>"),
@@ -326,12 +326,12 @@ pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
             "Figure 3 — the seed's simulation: a 30 kg, 1.35 m boy flexes the shoulder 0° → 150° → 0° \
              in 4 s at internal rotations 0–50°; the absolute shoulder force along the humeral \
              flexion/extension axis grows with internal rotation",
-            armdyn::figures::figure3 as DrawFn,
+            crate::plot::simulation::figure3 as DrawFn,
         ),
         (
             "figure4_force_direction.svg",
             "Figure 4 — direction of the shoulder force in the humeral frame during the simulated movement",
-            armdyn::figures::figure4,
+            crate::plot::simulation::figure4,
         ),
     ] {
         let path = fig_dir.join(file);

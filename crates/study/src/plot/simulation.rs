@@ -1,7 +1,7 @@
 //! SVG figures of the simulation (the seed's Figures 3 and 4), drawn with plotters' SVG
 //! backend (no system fonts needed: text is emitted as SVG `<text>`).
 
-use crate::simulate::Simulation;
+use armdyn::simulate::Simulation;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -133,7 +133,7 @@ fn draw_panels(
         }
         root.present().map_err(|e| fig_err(file, e))?;
     }
-    crate::output::atomic_write(file, |w| {
+    armdyn::output::atomic_write(file, |w| {
         use std::io::Write;
         w.write_all(svg.as_bytes())
     })
@@ -161,7 +161,7 @@ fn iro_range(sim: &Simulation) -> String {
 /// The seed's Figure 3: shoulder angles over time per internal rotation, and the absolute
 /// shoulder force along the flexion/extension and abduction/adduction axes of the humerus.
 pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
-    let side = if sim.config.side == crate::model::Side::Right {
+    let side = if sim.config.side == armdyn::model::Side::Right {
         "right"
     } else {
         "left"

@@ -1,6 +1,9 @@
-//! SVG figures of a study (plotters' SVG backend; text stays SVG `<text>`, escaped by
-//! plotters), in the style of `armdyn::figures`: white background, light grid, the Okabe–Ito
-//! colour-blind-safe palette.
+//! The plotting module: every SVG figure armdyn draws (plotters' SVG backend; text stays SVG
+//! `<text>`, escaped by plotters; white background, light grid, the Okabe–Ito colour-blind-safe
+//! palette) — the study's group curves here, the simulation's Figures 3 and 4 in
+//! [`simulation`]. The core `armdyn` crate draws nothing and does not depend on plotters.
+
+pub mod simulation;
 
 use plotters::prelude::*;
 
