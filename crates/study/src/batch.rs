@@ -94,9 +94,10 @@ pub fn analyze_study_trials(
             }
             // `seen` and `keep` grow together: the same index.
             Some(k) => {
-                for t in p.trials {
+                for (t, c) in p.trials.into_iter().zip(p.crops) {
                     if !keep[k].trials.contains(&t) {
                         keep[k].trials.push(t);
+                        keep[k].crops.push(c);
                     }
                 }
             }
@@ -130,7 +131,7 @@ pub fn analyze_study_trials(
     progress(0, total);
     let outcomes = jobs
         .par_iter()
-        .map(|&(i, trial)| {
+        .map(|&(i, trial, crop)| {
             let p = &prepared[i];
             let out_dir = dir.join(&p.subject.id);
             let result = match &models[i] {
@@ -147,7 +148,10 @@ pub fn analyze_study_trials(
                         analyze_trial(
                             model,
                             trial,
-                            &armdyn::analyze::TrialOptions::from(*sequences),
+                            &armdyn::analyze::TrialOptions {
+                                sequences: *sequences,
+                                crop,
+                            },
                         )
                         .and_then(|r| write_outputs(model, &r, &out_dir))
                         .map_err(|source| StudyError::Analyze {
@@ -192,9 +196,14 @@ mod tests {
             cfg.subject.id = id.into();
             let lab = dir.join(id);
             armdyn::synth::run(&cfg, Path::new("<test>"), &lab).unwrap();
+            // A1's trial is cropped to its frames 11–60 (as the file counts them).
             entries.push_str(&format!(
-                "[[groups.subjects]]\nsubject = \"{id}/subject.toml\"\nstatic = \"{id}/static.c3d\"\ntrials = [\"{id}/dynamic.c3d\"{}]\n",
-                if id == "B1" { ", \"B1/missing.c3d\"" } else { "" }
+                "[[groups.subjects]]\nsubject = \"{id}/subject.toml\"\nstatic = \"{id}/static.c3d\"\ntrials = [{}]\n",
+                if id == "B1" {
+                    "\"B1/dynamic.c3d\", \"B1/missing.c3d\""
+                } else {
+                    "{ file = \"A1/dynamic.c3d\", frames = [11, 60] }"
+                }
             ));
         }
         let group = |name: &str, body: &str| format!("[[groups]]\nname = \"{name}\"\n{body}");
@@ -225,6 +234,15 @@ mod tests {
                 );
             }
         }
+        let summary = |id: &str| -> serde_json::Value {
+            serde_json::from_str(
+                &std::fs::read_to_string(dir.join(format!("out/{id}/dynamic.json"))).unwrap(),
+            )
+            .unwrap()
+        };
+        assert_eq!(summary("A1")["frames"], 50);
+        assert_eq!(summary("A1")["first_frame"], 11);
+        assert_eq!(summary("B1")["first_frame"], 1);
         // An id that cannot name a folder is refused before anything runs.
         let sub = dir.join("A1/subject.toml");
         let text = std::fs::read_to_string(&sub).unwrap();

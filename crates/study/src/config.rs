@@ -18,6 +18,12 @@
 //! static = "H01/static.c3d"
 //! trials = ["H01/flexion1.c3d", "H01/flexion2.c3d"]
 //! side = "r"                 # optional: the arm compared (default the subject file's first side)
+//! [[groups.subjects]]
+//! subject = "H02/subject.toml"
+//! static = "H02/static.c3d"
+//! # a trial may be cropped on its file's clock: frames = [FIRST, LAST] as the file counts
+//! # them, or time = [T0, T1] in seconds (times stay those of the uncropped file)
+//! trials = [{ file = "H02/flexion1.c3d", frames = [120, 900] }, "H02/flexion2.c3d"]
 //!
 //! [[groups]]
 //! name = "affected"
@@ -86,10 +92,58 @@ pub struct SubjectSpec {
     #[serde(rename = "static")]
     pub static_trial: PathBuf,
     /// The dynamic trials.
-    pub trials: Vec<PathBuf>,
+    pub trials: Vec<TrialSpec>,
     /// The arm compared (default: the subject file's first side).
     #[serde(default)]
     pub side: Option<Side>,
+}
+
+/// A dynamic trial of a study: a path, or a path with the part to analyse.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum TrialSpec {
+    /// The whole trial.
+    Whole(PathBuf),
+    /// Part of it.
+    Cropped(CroppedTrial),
+}
+
+/// A trial with the part to analyse (`{ file = "…", frames = [A, B] }` or `time = [T0, T1]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CroppedTrial {
+    /// The trial, relative to the study file.
+    pub file: PathBuf,
+    /// First and last frame, as the file counts them.
+    #[serde(default)]
+    pub frames: Option<[usize; 2]>,
+    /// Start and end, s, on the file's clock.
+    #[serde(default)]
+    pub time: Option<[f64; 2]>,
+}
+
+impl TrialSpec {
+    /// The trial's path as written.
+    pub fn path(&self) -> &PathBuf {
+        match self {
+            TrialSpec::Whole(p) => p,
+            TrialSpec::Cropped(c) => &c.file,
+        }
+    }
+
+    /// The part to analyse (`None`: the whole trial), or what is wrong with it.
+    pub fn crop(&self) -> Result<Option<armdyn::analyze::Crop>, String> {
+        use armdyn::analyze::Crop;
+        match self {
+            TrialSpec::Whole(_) => Ok(None),
+            TrialSpec::Cropped(c) => match (c.frames, c.time) {
+                (Some(_), Some(_)) => Err("give frames or time, not both".into()),
+                (None, None) => Err("give frames = [FIRST, LAST] or time = [T0, T1]".into()),
+                (Some([a, b]), None) => Crop::parse(&format!("{a}:{b}"), false).map(Some),
+                (None, Some([a, b])) => Crop::parse(&format!("{a}:{b}"), true).map(Some),
+            },
+        }
+    }
 }
 
 impl StudyFile {
@@ -221,8 +275,13 @@ impl StudyFile {
                     subj.trials
                         .iter()
                         .enumerate()
-                        .map(|(t, p)| (format!("{}[{t}]", key("trials")), p)),
+                        .map(|(t, p)| (format!("{}[{t}]", key("trials")), p.path())),
                 );
+                for (t, spec) in subj.trials.iter().enumerate() {
+                    if let Err(e) = spec.crop() {
+                        return err(format!("{}[{t}]", key("trials")), e);
+                    }
+                }
                 for (k, p) in files {
                     let full = Self::resolve(path, p);
                     if !full.is_file() {
@@ -319,5 +378,51 @@ mod tests {
             e.to_string().contains("side") || e.to_string().contains('x'),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_trial_may_be_cropped_by_frames_or_time() {
+        let d = std::env::temp_dir().join(format!("armdyn-crop-spec-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let body = |trials: &str| {
+            let subj = format!(
+                "[[groups.subjects]]\nsubject = \"s.toml\"\nstatic = \"st.c3d\"\ntrials = [{trials}]\n"
+            );
+            format!("[[groups]]\nname = \"a\"\n{subj}{subj}[[groups]]\nname = \"b\"\n{subj}{subj}")
+        };
+        for f in ["s.toml", "st.c3d", "t1.c3d"] {
+            std::fs::write(d.join(f), "x").unwrap();
+        }
+        let p = d.join("study.toml");
+        let s = StudyFile::parse(
+            &body(r#"{ file = "t1.c3d", frames = [10, 20] }, "t1.c3d""#),
+            &p,
+        )
+        .unwrap();
+        let t = &s.groups[0].subjects[0].trials;
+        assert_eq!(
+            t[0].crop().unwrap(),
+            Some(armdyn::analyze::Crop::Frames {
+                first: 10,
+                last: 20
+            })
+        );
+        assert_eq!(t[1].crop().unwrap(), None);
+        let s = StudyFile::parse(&body(r#"{ file = "t1.c3d", time = [1.5, 2.0] }"#), &p).unwrap();
+        assert!(matches!(
+            s.groups[0].subjects[0].trials[0].crop().unwrap(),
+            Some(armdyn::analyze::Crop::Time { .. })
+        ));
+        let e = StudyFile::parse(
+            &body(r#"{ file = "t1.c3d", frames = [1, 2], time = [0.0, 1.0] }"#),
+            &p,
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "groups[0].subjects[0].trials[0]", "{e}");
+        assert!(e.message.contains("not both"), "{e}");
+        let e =
+            StudyFile::parse(&body(r#"{ file = "t1.c3d", frames = [20, 10] }"#), &p).unwrap_err();
+        assert!(e.message.contains("after the last"), "{e}");
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -246,7 +246,8 @@ const MOMENTS: [&str; 3] = [
     "shoulder_moment_rot_abs_Nm",
 ];
 
-type DrawFn = fn(&armdyn::simulate::Simulation, &Path) -> Result<(), crate::plot::simulation::FigureError>;
+type DrawFn =
+    fn(&armdyn::simulate::Simulation, &Path) -> Result<(), crate::plot::simulation::FigureError>;
 
 /// Writes the tables, figures and report of a study into `r.out_dir`.
 pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {

@@ -274,6 +274,8 @@ pub(crate) struct Prepared {
     pub(crate) subject_path: PathBuf,
     pub(crate) static_trial: PathBuf,
     pub(crate) trials: Vec<PathBuf>,
+    /// The part of each trial to analyse.
+    pub(crate) crops: Vec<Option<armdyn::analyze::Crop>>,
     pub(crate) side: Side,
 }
 
@@ -350,8 +352,22 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
                 trials: spec
                     .trials
                     .iter()
-                    .map(|t| StudyFile::resolve(path, t))
+                    .map(|t| StudyFile::resolve(path, t.path()))
                     .collect(),
+                crops: spec
+                    .trials
+                    .iter()
+                    .enumerate()
+                    .map(|(t, c)| {
+                        c.crop().map_err(|e| {
+                            ConfigError::new(
+                                path,
+                                format!("groups[{g}].subjects[{s}].trials[{t}]"),
+                                e,
+                            )
+                        })
+                    })
+                    .collect::<Result<_, _>>()?,
                 side,
             });
         }
@@ -359,12 +375,14 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
     Ok(out)
 }
 
-/// Every (subject index, trial) of the prepared subjects, in study-file order.
-pub(crate) fn trial_jobs(prepared: &[Prepared]) -> Vec<(usize, &PathBuf)> {
+/// Every (subject index, trial, its crop) of the prepared subjects, in study-file order.
+pub(crate) fn trial_jobs(
+    prepared: &[Prepared],
+) -> Vec<(usize, &PathBuf, Option<armdyn::analyze::Crop>)> {
     prepared
         .iter()
         .enumerate()
-        .flat_map(|(i, p)| p.trials.iter().map(move |t| (i, t)))
+        .flat_map(|(i, p)| p.trials.iter().zip(&p.crops).map(move |(t, c)| (i, t, *c)))
         .collect()
 }
 
@@ -396,8 +414,8 @@ fn analyse(
     progress(0, total);
     let trials: Vec<TrialCurves> = jobs
         .par_iter()
-        .map(|&(i, trial)| {
-            let r = trial_curves(&prepared[i], &models[i], i, trial, &variables, study);
+        .map(|&(i, trial, crop)| {
+            let r = trial_curves(&prepared[i], &models[i], i, trial, crop, &variables, study);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })
@@ -529,14 +547,17 @@ fn trial_curves(
     model: &SubjectModel,
     subject: usize,
     trial: &Path,
+    crop: Option<armdyn::analyze::Crop>,
     variables: &[Variable],
     study: &StudyFile,
 ) -> Result<TrialCurves, StudyError> {
-    let result = analyze_trial(model, trial, &TrialOptions::default()).map_err(|source| {
-        StudyError::Analyze {
-            subject: p.subject.id.clone(),
-            source,
-        }
+    let options = TrialOptions {
+        crop,
+        ..Default::default()
+    };
+    let result = analyze_trial(model, trial, &options).map_err(|source| StudyError::Analyze {
+        subject: p.subject.id.clone(),
+        source,
     })?;
     let arm = result
         .arms
@@ -612,8 +633,9 @@ fn trial_curves(
             RepetitionCurves {
                 trial: result.name.clone(),
                 index: k + 1,
-                start_s: r.start as f64 / rate,
-                end_s: r.end as f64 / rate,
+                // On the file's clock (a cropped trial keeps it).
+                start_s: result.time_s[r.start],
+                end_s: result.time_s[r.end],
                 curves,
                 peaks,
             }
@@ -897,4 +919,74 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
     write_file(&mut files, &dir.join("spm.json"), json.as_bytes())?;
     r.files = files;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armdyn::analyze::{StaticTrial, analyze_data};
+    use armdyn::subject::LoadAxes;
+
+    /// The 3-D view's force arrow is the lab force: the same whatever `load_axes` says (it
+    /// used to be drawn from the anatomical components, which change with the axes). Left arm,
+    /// so the arrow is also reflected into the drawn (right-equivalent) space.
+    #[test]
+    fn the_view_force_does_not_depend_on_load_axes() {
+        let cfg: armdyn::synth::SynthConfig = toml::from_str(
+            "duration_s = 1.0\nside = \"l\"\n[elbow]\nfe = { kind = \"sine\", offset_deg = 45, amplitude_deg = 30, period_s = 1 }",
+        )
+        .unwrap();
+        let lab = armdyn::synth::virtual_lab(&cfg, Path::new("<test>")).unwrap();
+        let views: Vec<ViewTrial> = [LoadAxes::Distal, LoadAxes::Jcs]
+            .into_iter()
+            .map(|axes| {
+                let mut subject = lab.subject.clone();
+                subject.processing.load_axes = axes;
+                let model = calibrate_subject(
+                    &subject,
+                    Path::new("s.toml"),
+                    &StaticTrial::data(&lab.static_markers),
+                )
+                .unwrap();
+                let r = analyze_data(
+                    &model,
+                    &lab.dynamic_markers,
+                    &lab.analogs,
+                    &TrialOptions::default(),
+                )
+                .unwrap();
+                let p = Prepared {
+                    group: 0,
+                    subject: subject.clone(),
+                    subject_path: "s.toml".into(),
+                    static_trial: "static.c3d".into(),
+                    trials: vec!["dynamic.c3d".into()],
+                    crops: vec![None],
+                    side: Side::Left,
+                };
+                view_trial(&p, &model, &r.arms[0], "dynamic").unwrap()
+            })
+            .collect();
+        assert!(views[0].force.len() > 10);
+        assert_eq!(views[0].force, views[1].force);
+        assert_eq!(views[0].force_fe, views[1].force_fe);
+        // The arrow is the physical lab force reflected into the drawn space: its magnitude
+        // is the lab force's.
+        let model = calibrate_subject(
+            &lab.subject,
+            Path::new("s.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .unwrap();
+        let r = analyze_data(
+            &model,
+            &lab.dynamic_markers,
+            &lab.analogs,
+            &TrialOptions::default(),
+        )
+        .unwrap();
+        let f = r.arms[0].loads.shoulder.force[0];
+        let a = Vector3::from(views[0].force[0]);
+        assert!((a.norm() - f.norm()).abs() < 1e-9 * f.norm().max(1.0));
+    }
 }
