@@ -211,8 +211,9 @@ fn cropping_keeps_the_file_clock() {
                     / b.loads.shoulder.force[150 + k].norm().max(1.0),
             );
         }
-        // Measured 0 (the margin reaches the trial's start), bounded by the filter's edge
-        // transient a second away.
+        eprintln!("crop against the whole trial: worst difference {worst:e}");
+        // The filter's edge transient, a second (100 frames) before the part asked for, has
+        // decayed to rounding: measured 2.9e-13.
         assert!(worst < 1e-9, "crop differs from the whole trial by {worst}");
     }
     // Frames outside the trial: an error naming the file's frames.
