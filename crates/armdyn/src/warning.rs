@@ -33,8 +33,6 @@ pub enum WarningKind {
     SegmentMissing,
     /// A joint-angle sequence at gimbal lock.
     GimbalLock,
-    /// The static pose: which window of the static trial was used.
-    StaticWindow,
     /// The static calibration's residual is large.
     CalibrationResidual,
     /// A calibration assumption (lengths from stature, borrowed landmarks, SCoRE).

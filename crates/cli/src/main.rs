@@ -49,11 +49,11 @@ enum Command {
         #[arg(long, allow_negative_numbers = true)]
         height: f64,
         /// male or female.
-        #[arg(long)]
-        sex: String,
+        #[arg(long, value_parser = parse_sex)]
+        sex: armdyn_bsp::Sex,
         /// de-leva (default), zatsiorsky-seluyanov, zatsiorsky-seluyanov-scaled, dumas-2007.
-        #[arg(long, default_value = "de-leva")]
-        table: String,
+        #[arg(long, default_value = "de-leva", value_parser = parse_table)]
+        table: armdyn_bsp::Table,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -88,25 +88,25 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Shoulder angle sequence (default ZXY; ISB YXY available; any of the 12).
-        #[arg(long, default_value = "ZXY")]
-        shoulder_sequence: String,
+        #[arg(long, default_value = "ZXY", value_parser = parse_sequence)]
+        shoulder_sequence: armdyn::rotation::Sequence,
         /// Elbow angle sequence.
-        #[arg(long, default_value = "ZXY")]
-        elbow_sequence: String,
+        #[arg(long, default_value = "ZXY", value_parser = parse_sequence)]
+        elbow_sequence: armdyn::rotation::Sequence,
         /// Wrist angle sequence.
-        #[arg(long, default_value = "ZXY")]
-        wrist_sequence: String,
+        #[arg(long, default_value = "ZXY", value_parser = parse_sequence)]
+        wrist_sequence: armdyn::rotation::Sequence,
         /// Sternoclavicular angle sequence.
-        #[arg(long, default_value = "YXZ")]
-        sc_sequence: String,
+        #[arg(long, default_value = "YXZ", value_parser = parse_sequence)]
+        sc_sequence: armdyn::rotation::Sequence,
         /// Marker unit (mm, cm, m) for files whose POINT:UNITS is missing or unknown; overrides
         /// the subject file's [processing] point_units.
-        #[arg(long)]
+        #[arg(long, value_parser = parse_units)]
         units: Option<String>,
         /// Axes of the fe/aa/rot load components: distal (default), proximal or jcs
         /// (Grood–Suntay); overrides the subject file's [processing] load_axes.
-        #[arg(long)]
-        load_axes: Option<String>,
+        #[arg(long, value_parser = parse_load_axes)]
+        load_axes: Option<armdyn::subject::LoadAxes>,
         /// The static pose from these frames of the static trial, FIRST:LAST as the file
         /// counts them (default: its stillest window, [static] window_s).
         #[arg(long, value_parser = parse_frames)]
@@ -147,7 +147,7 @@ enum Command {
         #[arg(long)]
         strict: bool,
         /// The point units when POINT:UNITS is missing or unknown (mm, cm, m).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_units)]
         units: Option<String>,
     },
 }
@@ -213,7 +213,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             sex,
             table,
             json,
-        } => bsp(mass, height, &sex, &table, json, out),
+        } => bsp(mass, height, sex, table, json, out),
         Command::Synth { out: dir, config } => synth(config.as_deref(), &dir, out),
         Command::Study { file, out: dir } => study(&file, dir.as_deref(), out),
         Command::Demo { out: dir } => demo(&dir, out),
@@ -233,24 +233,11 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             frames,
             time,
         } => {
-            let seq = |s: &str, flag: &str| {
-                s.parse::<armdyn::rotation::Sequence>()
-                    .with_context(|| format!("--{flag}"))
-            };
             let sequences = armdyn::analyze::AngleSequences {
-                sc: seq(&sc_sequence, "sc-sequence")?,
-                shoulder: seq(&shoulder_sequence, "shoulder-sequence")?,
-                elbow: seq(&elbow_sequence, "elbow-sequence")?,
-                wrist: seq(&wrist_sequence, "wrist-sequence")?,
-            };
-            let load_axes = match load_axes.as_deref() {
-                None => None,
-                Some("distal") => Some(armdyn::subject::LoadAxes::Distal),
-                Some("proximal") => Some(armdyn::subject::LoadAxes::Proximal),
-                Some("jcs") => Some(armdyn::subject::LoadAxes::Jcs),
-                Some(other) => {
-                    anyhow::bail!("--load-axes: '{other}' is not distal, proximal or jcs")
-                }
+                sc: sc_sequence,
+                shoulder: shoulder_sequence,
+                elbow: elbow_sequence,
+                wrist: wrist_sequence,
             };
             match (study, subject, static_trial) {
                 (Some(file), _, _) => analyze_study(&file, &dir, &sequences, out),
@@ -327,7 +314,7 @@ fn simulate(
         cfg.sample_rate_hz
     );
     for w in &sim.bsp.warnings {
-        outln!(out, "warning: {w}");
+        eprintln!("warning: {w}");
     }
     outln!(
         out,
@@ -344,10 +331,15 @@ fn simulate(
     Ok(())
 }
 
-fn bsp(mass: f64, height: f64, sex: &str, table: &str, json: bool, out: &mut String) -> Result<()> {
-    use armdyn_bsp::{Anthropometry, SegmentLengths, Sex, Table};
-    let sex: Sex = sex.parse().context("--sex")?;
-    let table: Table = table.parse().context("--table")?;
+fn bsp(
+    mass: f64,
+    height: f64,
+    sex: armdyn_bsp::Sex,
+    table: armdyn_bsp::Table,
+    json: bool,
+    out: &mut String,
+) -> Result<()> {
+    use armdyn_bsp::{Anthropometry, SegmentLengths};
     let who = Anthropometry {
         mass_kg: mass,
         height_m: height,
@@ -421,6 +413,49 @@ struct Overrides {
     static_frames: Option<armdyn::analyze::Crop>,
 }
 
+/// `--sex`: male or female.
+fn parse_sex(s: &str) -> Result<armdyn_bsp::Sex, String> {
+    s.parse().map_err(|e: armdyn_bsp::BspError| e.to_string())
+}
+
+/// `--table`: a body segment parameter table.
+fn parse_table(s: &str) -> Result<armdyn_bsp::Table, String> {
+    s.parse().map_err(|e: armdyn_bsp::BspError| e.to_string())
+}
+
+/// A joint-angle sequence in capitals (`ZXY`, `Y-X-Y`): intrinsic, about the moving axes.
+/// Lowercase is refused: it means extrinsic axes in other tools (scipy), and reading `yxy` as
+/// intrinsic would silently give other angles.
+fn parse_sequence(s: &str) -> Result<armdyn::rotation::Sequence, String> {
+    if s.chars().any(|c| c.is_ascii_lowercase()) {
+        return Err(format!(
+            "'{s}': write the axes in capitals ({}), the intrinsic sequence about the moving axes; lowercase means extrinsic axes in other tools",
+            s.to_ascii_uppercase()
+        ));
+    }
+    s.parse()
+        .map_err(|e: armdyn::rotation::SequenceParseError| e.to_string())
+}
+
+/// `--load-axes`: distal, proximal or jcs.
+fn parse_load_axes(s: &str) -> Result<armdyn::subject::LoadAxes, String> {
+    use armdyn::subject::LoadAxes;
+    match s {
+        "distal" => Ok(LoadAxes::Distal),
+        "proximal" => Ok(LoadAxes::Proximal),
+        "jcs" => Ok(LoadAxes::Jcs),
+        other => Err(format!("'{other}' is not distal, proximal or jcs")),
+    }
+}
+
+/// `--units`: mm, cm or m.
+fn parse_units(s: &str) -> Result<String, String> {
+    match armdyn_c3d::units_to_metres(s) {
+        Some(_) => Ok(s.to_string()),
+        None => Err(format!("'{s}' is not a length unit (mm, cm or m)")),
+    }
+}
+
 /// `--frames` / `--static-frames`: FIRST:LAST.
 fn parse_frames(s: &str) -> Result<armdyn::analyze::Crop, String> {
     armdyn::analyze::Crop::parse(s, false)
@@ -453,9 +488,6 @@ fn analyze(
         subject.processing.load_axes = axes;
     }
     if let Some(u) = units {
-        if armdyn_c3d::units_to_metres(&u).is_none() {
-            anyhow::bail!("--units: unknown unit '{u}' (mm, cm or m)");
-        }
         subject.processing.point_units = Some(u);
     }
     let mut static_input = armdyn::analyze::StaticTrial::file(static_trial);
@@ -484,7 +516,7 @@ fn analyze(
         .collect();
     bar.finish_and_clear();
     for w in &model.warnings {
-        outln!(out, "warning: {w}");
+        print_warning(w);
     }
     let mut failed = Vec::new();
     for (t, r) in &results {
@@ -515,7 +547,16 @@ fn print_trial(
         dir.join(format!("{}.csv", s.trial)).display()
     );
     for w in s.warnings.iter().skip(skip) {
-        outln!(out, "  warning: {w}");
+        print_warning(w);
+    }
+}
+
+/// A warning on stderr, once, with the file it concerns (the message names the side,
+/// segment, markers, frames and times where they apply).
+fn print_warning(w: &armdyn::warning::Warning) {
+    match &w.file {
+        Some(f) if !w.message.contains(f.as_str()) => eprintln!("warning: {f}: {}", w.message),
+        _ => eprintln!("warning: {}", w.message),
     }
 }
 
@@ -548,7 +589,7 @@ fn analyze_study(
     })?;
     bar.finish_and_clear();
     for w in &r.warnings {
-        outln!(out, "warning: {w}");
+        eprintln!("warning: {w}");
     }
     let mut failed = Vec::new();
     for o in &r.outcomes {
@@ -590,7 +631,7 @@ fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
     };
     bar.finish_and_clear();
     for w in &result.warnings {
-        outln!(out, "warning: {w}");
+        eprintln!("warning: {w}");
     }
     outln!(
         out,

@@ -27,11 +27,17 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// A user error: exit 1 and exactly one line on stderr that contains every `needle`.
+/// A user error: exit 1 and exactly one line on stderr, besides warnings, that contains every
+/// `needle`.
 fn assert_user_error(o: &Output, needles: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {e}");
-    assert_eq!(e.trim_end().lines().count(), 1, "not one line: {e}");
+    let all = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {all}");
+    let e: String = all
+        .lines()
+        .filter(|l| !l.starts_with("warning: "))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_eq!(e.trim_end().lines().count(), 1, "not one line: {all}");
     for n in needles {
         assert!(e.contains(n), "{n:?} not in {e:?}");
     }
@@ -227,12 +233,86 @@ fn bsp_prints_a_table_and_json() {
         &armdyn(&["bsp", "--mass", "-3", "--height", "1.35", "--sex", "male"]),
         &["mass_kg"],
     );
-    assert_user_error(
-        &armdyn(&[
-            "bsp", "--mass", "30", "--height", "1.35", "--sex", "male", "--table", "winter",
-        ]),
-        &["--table", "winter"],
-    );
+    // Bad values of --table, --sex, --units, --load-axes and the sequences are bad usage
+    // (exit 2), naming the flag and the accepted values.
+    for (args, needles) in [
+        (
+            vec![
+                "bsp", "--mass", "30", "--height", "1.35", "--sex", "male", "--table", "winter",
+            ],
+            vec!["--table", "winter", "de-leva"],
+        ),
+        (
+            vec!["bsp", "--mass", "30", "--height", "1.35", "--sex", "boy"],
+            vec!["--sex", "boy"],
+        ),
+        (
+            vec![
+                "analyze",
+                "--subject",
+                "s",
+                "--static",
+                "s",
+                "t",
+                "--out",
+                "o",
+                "--units",
+                "furlong",
+            ],
+            vec!["--units", "furlong", "mm, cm or m"],
+        ),
+        (
+            vec![
+                "analyze",
+                "--subject",
+                "s",
+                "--static",
+                "s",
+                "t",
+                "--out",
+                "o",
+                "--load-axes",
+                "jsc",
+            ],
+            vec!["--load-axes", "distal, proximal or jcs"],
+        ),
+        (
+            vec![
+                "analyze",
+                "--subject",
+                "s",
+                "--static",
+                "s",
+                "t",
+                "--out",
+                "o",
+                "--shoulder-sequence",
+                "yxy",
+            ],
+            vec!["--shoulder-sequence", "capitals (YXY)"],
+        ),
+        (
+            vec![
+                "analyze",
+                "--subject",
+                "s",
+                "--static",
+                "s",
+                "t",
+                "--out",
+                "o",
+                "--elbow-sequence",
+                "XXY",
+            ],
+            vec!["--elbow-sequence", "XXY"],
+        ),
+    ] {
+        let o = armdyn(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        for n in needles {
+            assert!(stderr(&o).contains(n), "{n:?} not in {}", stderr(&o));
+        }
+    }
 }
 
 #[test]
@@ -556,10 +636,10 @@ fn a_stated_unit_never_overrides_the_files_own() {
     let a = std::fs::read_to_string(plain.join("dynamic.csv")).unwrap();
     let b = std::fs::read_to_string(stated.join("dynamic.csv")).unwrap();
     assert_eq!(a, b, "the same numbers with and without --units m");
-    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    let warnings = stderr(&o);
     assert!(
-        stdout.contains("the stated unit 'm' is not applied"),
-        "{stdout}"
+        warnings.contains("the stated unit 'm' is not applied"),
+        "{warnings}"
     );
     let j = json(&stated.join("dynamic.json"));
     let units: Vec<&serde_json::Value> = j["warnings"]

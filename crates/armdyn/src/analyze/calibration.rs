@@ -424,31 +424,6 @@ fn calibrate_model(
         .iter()
         .map(|w| Warning::new(WarningKind::Reader, w.clone()).file(static_trial))
         .collect();
-    let worst = static_window
-        .movement
-        .iter()
-        .max_by(|a, b| a.rms_mm.total_cmp(&b.rms_mm));
-    warnings.push(
-        Warning::new(
-            WarningKind::StaticWindow,
-            format!(
-                "static pose from {} of {} ({}; the most moving marker {})",
-                static_window.frames,
-                static_trial.display(),
-                match static_window.choice {
-                    WindowChoice::Stillest => "its stillest window",
-                    WindowChoice::Given => "the frames given",
-                    WindowChoice::Whole => "the whole trial",
-                },
-                worst.map_or("none".to_string(), |m| format!(
-                    "{} moves {:.2} mm RMS",
-                    m.marker, m.rms_mm
-                ))
-            ),
-        )
-        .file(static_trial)
-        .frames(static_window.frames),
-    );
     let mut model = SubjectModel {
         subject: subject.clone(),
         subject_path: subject_path.to_path_buf(),
