@@ -419,7 +419,7 @@ fn calibrate_model(
     static_window: StaticWindow,
 ) -> Result<SubjectModel, AnalyzeError> {
     let static_trial = markers.source.as_path();
-    let mut warnings: Vec<Warning> = markers
+    let warnings: Vec<Warning> = markers
         .warnings
         .iter()
         .map(|w| Warning::new(WarningKind::Reader, w.clone()).file(static_trial))
