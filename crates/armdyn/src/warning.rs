@@ -35,6 +35,8 @@ pub enum WarningKind {
     GimbalLock,
     /// The static calibration's residual is large.
     CalibrationResidual,
+    /// A `[labels]` entry that cannot be used.
+    Labels,
     /// A calibration assumption (lengths from stature, borrowed landmarks, SCoRE).
     Calibration,
     /// Body segment parameters.

@@ -253,3 +253,70 @@ fn a_tiny_stature_is_an_error_not_a_panic() {
     };
     assert!(e.to_string().contains("height_m"), "{e}");
 }
+
+/// `[labels]` typos are errors that say what was meant; a mapped landmark missing from the
+/// static trial is an error, a mapped cluster marker missing from it a warning; one label may
+/// not name two markers.
+#[test]
+fn label_map_mistakes_are_named() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let calibrate = |pairs: &[(&str, &str)]| {
+        let mut s = lab.subject.clone();
+        for (k, v) in pairs {
+            s.labels.insert(k.to_string(), v.to_string());
+        }
+        calibrate_subject(
+            &s,
+            Path::new("s.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+    };
+    let e = calibrate(&[("RELBOW", "REL")]).unwrap_err().to_string();
+    assert!(
+        e.contains("labels.RELBOW") && e.contains("did you mean 'REL'"),
+        "{e}"
+    );
+    let e = calibrate(&[("rua5", "X")]).unwrap_err().to_string();
+    assert!(e.contains("did you mean 'RUA5'"), "{e}");
+    let e = calibrate(&[("REL", "NOPE")]).unwrap_err().to_string();
+    assert!(
+        e.contains("labels.REL") && e.contains("'NOPE'") && e.contains("not in"),
+        "{e}"
+    );
+    let e = calibrate(&[("REL", "RUA1"), ("REM", "RUA1")])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("also given to"), "{e}");
+    // A label that is also another marker's own name: said, not refused (the acromion may be
+    // both AC and the shoulder centre).
+    let model = calibrate(&[("RGH", "RAC")]).unwrap();
+    assert!(
+        model
+            .warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::Labels
+                && w.message.contains("both RGH (mapped) and RAC"))
+    );
+    let model = calibrate(&[("RUA9", "NOPE")]).unwrap();
+    let w = model
+        .warnings
+        .iter()
+        .find(|w| w.kind == WarningKind::Labels)
+        .expect("a warning for the missing cluster marker");
+    assert_eq!(w.markers, ["RUA9"]);
+    // The other arm's names are known even when only one arm is analysed.
+    assert!(calibrate(&[("LUA1", "whatever")]).is_ok());
+    // A cluster marker missing from a dynamic trial is named there.
+    let mut dynamic = lab.dynamic_markers.clone();
+    let i = dynamic.find("RUA2", &Default::default()).unwrap();
+    dynamic.labels[i] = "gone".into();
+    let model = calibrate(&[]).unwrap();
+    let r = analyze_data(&model, &dynamic, &lab.analogs, &TrialOptions::default()).unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::SegmentMissing && w.markers == ["RUA2"]),
+        "{:?}",
+        r.warnings
+    );
+}

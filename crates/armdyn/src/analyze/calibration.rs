@@ -162,15 +162,125 @@ pub fn calibrate_subject(
         }
         (None, None) => None,
     };
+    let mut label_warnings = check_labels(subject, subject_path, &full)?;
     let frames = static_trial.frames.or(subject.static_pose.frames);
     let (markers, static_window) = static_window(subject, subject_path, &full, frames)?;
-    calibrate_model(
+    let mut model = calibrate_model(
         subject,
         subject_path,
         &markers,
         functional.as_deref(),
         static_window,
-    )
+    )?;
+    label_warnings.append(&mut model.warnings);
+    model.warnings = label_warnings;
+    Ok(model)
+}
+
+/// Checks `[labels]` against the model and the static trial: an unknown canonical name is an
+/// error (with the closest known name), as are two names on one label and a mapped landmark
+/// missing from the static trial; a mapped cluster marker missing from it is a warning.
+fn check_labels(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    full: &MarkerData,
+) -> Result<Vec<Warning>, AnalyzeError> {
+    let used = calibration_names(subject);
+    let both = SubjectFile {
+        sides: vec![Side::Right, Side::Left],
+        ..subject.clone()
+    };
+    let mut known = calibration_names(&both);
+    if let Some(m) = subject.sensor.as_ref().and_then(|s| s.markers.as_ref()) {
+        known.extend(m.iter().cloned());
+    }
+    let mut warnings = Vec::new();
+    let mut by_label: std::collections::BTreeMap<&str, &str> = Default::default();
+    for (name, label) in &subject.labels {
+        let key = format!("labels.{name}");
+        if !known.contains(name) {
+            let suggestion = known
+                .iter()
+                .map(|k| {
+                    let d =
+                        strsim::levenshtein(&k.to_ascii_uppercase(), &name.to_ascii_uppercase());
+                    (d, k)
+                })
+                .min()
+                .filter(|(d, _)| *d <= (name.len() / 2).max(2));
+            return Err(ConfigError::new(
+                subject_path,
+                key,
+                match suggestion {
+                    Some((_, k)) => format!(
+                        "'{name}' is not a marker of the model (did you mean '{k}'?)"
+                    ),
+                    None => format!(
+                        "'{name}' is not a marker of the model (landmarks such as IJ, RGH, REL, REM, RRS, RUS; clusters such as RUA1, RFA1)"
+                    ),
+                },
+            )
+            .into());
+        }
+        if known.contains(label)
+            && label != name
+            && !subject.labels.contains_key(label)
+            && full.find(label, &subject.labels).is_some()
+        {
+            // Deliberate at times (the acromion as both AC and the shoulder centre), so said,
+            // not refused.
+            warnings.push(
+                Warning::new(
+                    WarningKind::Labels,
+                    format!(
+                        "label '{label}' stands for both {name} (mapped) and {label} (its own name): one marker plays both parts"
+                    ),
+                )
+                .file(&full.source)
+                .markers(&[name.as_str(), label.as_str()]),
+            );
+        }
+        if let Some(other) = by_label.insert(label.as_str(), name.as_str()) {
+            return Err(ConfigError::new(
+                subject_path,
+                key,
+                format!("label '{label}' is also given to '{other}': one label names one marker"),
+            )
+            .into());
+        }
+        let sensor = subject
+            .sensor
+            .as_ref()
+            .and_then(|s| s.markers.as_ref())
+            .is_some_and(|m| m.contains(name));
+        if (used.contains(name) || sensor) && full.find(name, &subject.labels).is_none() {
+            let landmark = !["TH", "CL", "UA", "FA", "HA"]
+                .iter()
+                .any(|p| name.trim_start_matches(['R', 'L']).starts_with(p) || name.starts_with(p));
+            if landmark && !sensor {
+                return Err(ConfigError::new(
+                    subject_path,
+                    key,
+                    format!(
+                        "landmark {name} is mapped to label '{label}', which is not in {}",
+                        full.source.display()
+                    ),
+                )
+                .into());
+            }
+            warnings.push(
+                Warning::new(
+                    WarningKind::Labels,
+                    format!(
+                        "{name} is mapped to label '{label}', which is not in the static trial: that marker is not used"
+                    ),
+                )
+                .file(&full.source)
+                .markers(std::slice::from_ref(name)),
+            );
+        }
+    }
+    Ok(warnings)
 }
 
 /// The canonical names of every marker the calibration may use.

@@ -286,6 +286,31 @@ impl SegmentContext<'_> {
         let mut names = Vec::new();
         for (name, l) in seg.markers.iter().zip(&seg.local) {
             let Some(i) = trial.find(name, self.labels) else {
+                // Landmarks are usually in the static trial only; a cluster marker should be
+                // in every trial.
+                let cluster = name
+                    .trim_start_matches(['R', 'L'])
+                    .starts_with(seg.kind.cluster_prefix())
+                    || name.starts_with(seg.kind.cluster_prefix());
+                if !cluster {
+                    continue;
+                }
+                warnings.push(
+                    Warning::new(
+                        WarningKind::SegmentMissing,
+                        format!(
+                            "{} {segment}: calibrated marker {name}{} is not in the trial; the segment is tracked without it",
+                            cal.side,
+                            self.labels
+                                .get(name)
+                                .map_or(String::new(), |l| format!(" (label '{l}')"))
+                        ),
+                    )
+                    .file(&trial.source)
+                    .side(cal.side)
+                    .segment(segment)
+                    .markers(std::slice::from_ref(name)),
+                );
                 continue;
             };
             coords.push(MarkerPreparation::columns(
