@@ -256,6 +256,10 @@ pub struct StaticConfig {
     /// window) that passes without a warning, mm.
     #[serde(default = "default_max_residual_mm")]
     pub max_residual_mm: f64,
+    /// The subject is not upright in the static trial (lying, reclined): the check that the
+    /// thorax's long axis points against `gravity` is not made.
+    #[serde(default)]
+    pub lying: bool,
 }
 
 impl Default for StaticConfig {
@@ -265,6 +269,7 @@ impl Default for StaticConfig {
             frames: None,
             max_movement_mm: default_max_movement_mm(),
             max_residual_mm: default_max_residual_mm(),
+            lying: false,
         }
     }
 }

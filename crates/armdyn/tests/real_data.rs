@@ -317,7 +317,9 @@ fn kineticstoolkit_racing_wheelchair() {
 #[test]
 fn wheelchair_propulsion_trc() {
     let (window, map) = wheelchair_window();
-    let s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &map);
+    // The lab is Y-up: the default −Z gravity is refused by the static thorax.
+    s.gravity = [0.0, -9.81, 0.0];
     let (_, result) = analyse(&s, "wheelchair.toml", &window);
     check_elbow(
         &result,
@@ -528,7 +530,8 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
 #[test]
 fn analyze_trial_reads_trc_files() {
     let (_, map) = wheelchair_window();
-    let s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &map);
+    s.gravity = [0.0, -9.81, 0.0];
     let model = calibrate_subject(
         &s,
         Path::new("wheelchair.toml"),
@@ -543,5 +546,24 @@ fn analyze_trial_reads_trc_files() {
     assert!(
         n >= 596 && lo > -10.0 && hi < 160.0,
         "elbow flexion {lo}..{hi} over {n} frames"
+    );
+}
+
+/// The wheelchair TRC's lab is Y-up: with the default gravity (−Z) the arm's weight would land
+/// in the wrong axis. The static thorax says so, and the analysis is refused, naming the key.
+#[test]
+fn a_y_up_lab_with_the_default_gravity_is_refused() {
+    let (_, map) = wheelchair_window();
+    let s = subject(70.0, 1.75, "male", &map);
+    let e = calibrate_subject(
+        &s,
+        Path::new("wheelchair.toml"),
+        &StaticTrial::data(&wheelchair_full()).frames(484, 493),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("wheelchair.toml: gravity") && e.contains("looks like Y"),
+        "{e}"
     );
 }

@@ -320,3 +320,32 @@ fn label_map_mistakes_are_named() {
         r.warnings
     );
 }
+
+/// A gravity the static thorax contradicts (the default −Z in a Y-up lab) is refused, naming
+/// the key, the angle and the lab's apparent vertical; `[static] lying` accepts it.
+#[test]
+fn a_gravity_the_thorax_contradicts_is_refused() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let mut s = lab.subject.clone();
+    s.gravity = [0.0, -9.81, 0.0];
+    let e = calibrate_subject(
+        &s,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("s.toml: gravity") && e.contains("90° from") && e.contains("looks like Z"),
+        "{e}"
+    );
+    s.static_pose.lying = true;
+    assert!(
+        calibrate_subject(
+            &s,
+            Path::new("s.toml"),
+            &StaticTrial::data(&lab.static_markers)
+        )
+        .is_ok()
+    );
+}

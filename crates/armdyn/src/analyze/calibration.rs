@@ -172,9 +172,51 @@ pub fn calibrate_subject(
         functional.as_deref(),
         static_window,
     )?;
+    check_gravity(&model, &mut label_warnings)?;
     label_warnings.append(&mut model.warnings);
     model.warnings = label_warnings;
     Ok(model)
+}
+
+/// The largest angle between the static thorax's long axis and −gravity accepted for an
+/// upright subject, degrees: a wrong `gravity` (a Y-up lab with the default −Z) is 90° off.
+pub const MAX_THORAX_TILT_DEG: f64 = 45.0;
+
+/// Refuses a `gravity` that the static thorax contradicts (more than 45° between its long
+/// axis and −gravity), unless `[static] lying`; warns when there is no thorax to check with.
+fn check_gravity(model: &SubjectModel, warnings: &mut Vec<Warning>) -> Result<(), AnalyzeError> {
+    let subject = &model.subject;
+    if subject.static_pose.lying {
+        return Ok(());
+    }
+    let g = nalgebra::Vector3::from(subject.gravity);
+    let Some(thorax) = model.calibrations.iter().find_map(|c| c.thorax.as_ref()) else {
+        warnings.push(Warning::new(
+            WarningKind::Calibration,
+            format!(
+                "no thorax in the static trial: gravity = {:?} cannot be checked against the subject's posture",
+                subject.gravity
+            ),
+        ));
+        return Ok(());
+    };
+    // The long axis Y lies in the sagittal plane, which the left arm's reflection keeps.
+    let up = thorax.static_frame.rotation.column(1).into_owned();
+    let angle = up.angle(&(-g)).to_degrees();
+    if !(angle <= MAX_THORAX_TILT_DEG) {
+        let axis = ["X", "Y", "Z"][up.iamax()];
+        let sign = if up[up.iamax()] > 0.0 { "" } else { "−" };
+        return Err(ConfigError::new(
+            &model.subject_path,
+            "gravity",
+            format!(
+                "{:?} m/s² is {angle:.0}° from the static thorax's upward axis (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
+                subject.gravity
+            ),
+        )
+        .into());
+    }
+    Ok(())
 }
 
 /// Checks `[labels]` against the model and the static trial: an unknown canonical name is an
