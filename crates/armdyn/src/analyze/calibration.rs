@@ -203,7 +203,7 @@ fn check_gravity(model: &SubjectModel, warnings: &mut Vec<Warning>) -> Result<()
     // The long axis Y lies in the sagittal plane, which the left arm's reflection keeps.
     let up = thorax.static_frame.rotation.column(1).into_owned();
     let angle = up.angle(&(-g)).to_degrees();
-    if !(angle <= MAX_THORAX_TILT_DEG) {
+    if angle.is_nan() || angle > MAX_THORAX_TILT_DEG {
         let axis = ["X", "Y", "Z"][up.iamax()];
         let sign = if up[up.iamax()] > 0.0 { "" } else { "−" };
         return Err(ConfigError::new(
