@@ -348,11 +348,15 @@ impl SegmentContext<'_> {
         let at = |coords: &[[Vec<f64>; 3]], j: usize, k: usize| {
             Vector3::new(coords[j][0][k], coords[j][1][k], coords[j][2][k])
         };
-        let mut state: Vec<Vec<Sample>> = (0..m)
-            .map(|j| {
-                (0..n)
-                    .map(|k| {
-                        if at(&coords, j, k).iter().all(|c| c.is_finite()) {
+        // Tight loops over each marker's columns (this runs on every frame of every trial).
+        let mut state: Vec<Vec<Sample>> = coords
+            .iter()
+            .map(|[x, y, z]| {
+                x.iter()
+                    .zip(y)
+                    .zip(z)
+                    .map(|((x, y), z)| {
+                        if x.is_finite() && y.is_finite() && z.is_finite() {
                             Sample::Measured
                         } else {
                             Sample::Missing
@@ -392,17 +396,18 @@ impl SegmentContext<'_> {
                 .collect();
             let mut included = vec![false; m];
             let (mut l_fit, mut o_fit) = (Vec::with_capacity(m), Vec::with_capacity(m));
-            for k in 0..n {
-                // A cheap trigger: a pair off its distance by half the tolerance.
-                let triggered = pairs.iter().any(|&(i, j, _, lo2, hi2)| {
-                    state[i][k] == Sample::Measured
-                        && state[j][k] == Sample::Measured
-                        && !(lo2..=hi2)
-                            .contains(&(at(&coords, i, k) - at(&coords, j, k)).norm_squared())
-                });
-                if !triggered {
-                    continue;
+            // A cheap trigger, pair by pair over whole columns: a pair off its distance by half
+            // the tolerance (a missing marker gives NaN, which never triggers).
+            let mut triggered = vec![false; n];
+            for &(i, j, _, lo2, hi2) in &pairs {
+                let ([xi, yi, zi], [xj, yj, zj]) = (&coords[i], &coords[j]);
+                for (k, t) in triggered.iter_mut().enumerate() {
+                    let (dx, dy, dz) = (xi[k] - xj[k], yi[k] - yj[k], zi[k] - zj[k]);
+                    let d2 = dx * dx + dy * dy + dz * dz;
+                    *t |= d2 < lo2 || d2 > hi2;
                 }
+            }
+            for k in (0..n).filter(|&k| triggered[k]) {
                 for (inc, st) in included.iter_mut().zip(&state) {
                     *inc = st[k] == Sample::Measured;
                 }
@@ -492,9 +497,15 @@ impl SegmentContext<'_> {
         // 2. Rigid-body fill from the cluster's visible markers (before filtering).
         let mut rigid_filled: Vec<Vec<bool>> = vec![Vec::new(); m];
         let (mut l_buf, mut o_buf) = (Vec::with_capacity(m), Vec::with_capacity(m));
+        let mut missing = vec![0u8; n];
+        for st in &state {
+            for (c, s) in missing.iter_mut().zip(st) {
+                *c += u8::from(*s != Sample::Measured);
+            }
+        }
         for k in 0..n {
-            let visible = (0..m).filter(|&j| state[j][k] == Sample::Measured).count();
-            if visible == m || visible < 3 {
+            let absent = usize::from(missing[k]);
+            if absent == 0 || m - absent.min(m) < 3 {
                 continue;
             }
             l_buf.clear();
