@@ -16,6 +16,7 @@ pub mod analyze;
 pub mod dynamics;
 pub mod figures;
 pub mod forward;
+pub mod input;
 pub mod kinematics;
 pub mod model;
 pub mod output;

@@ -294,11 +294,15 @@ pub enum SimulationError {
     Dynamics(#[from] DynamicsError),
 }
 
+/// Memory per sample and internal rotation of a simulation (trajectory, kinematics, loads and
+/// the output rows; measured peak 1.2 kB, with a margin), bytes.
+pub const SIMULATION_BYTES_PER_SAMPLE: f64 = 1400.0;
+
 impl SimulationConfig {
     /// Reads a configuration file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path, "(file)", format!("cannot read: {e}")))?;
+        let text = crate::input::read_config(path, "simulation configuration")
+            .map_err(crate::input::InputError::into_config_error)?;
         let c: SimulationConfig =
             toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))?;
         Ok(c)
@@ -328,6 +332,19 @@ impl SimulationConfig {
         if self.iro_deg.is_empty() {
             return err("iro_deg", "give at least one value".into());
         }
+        // Every run keeps its trajectory, kinematics and loads: about
+        // SIMULATION_BYTES_PER_SAMPLE per sample and run (measured), before anything is
+        // allocated.
+        let samples = (self.duration_s * self.sample_rate_hz).round() + 1.0;
+        let runs = self.iro_deg.len();
+        crate::input::check_memory(
+            "duration_s × sample_rate_hz × iro_deg",
+            || format!("{runs} internal rotation(s) × {samples} samples"),
+            runs as f64 * samples,
+            SIMULATION_BYTES_PER_SAMPLE,
+            "shorten duration_s, lower sample_rate_hz or give fewer iro_deg values",
+        )
+        .map_err(|e| e.in_file(file))?;
         if let Some(v) = self.iro_deg.iter().find(|v| !v.is_finite()) {
             return err("iro_deg", format!("{v} is not finite"));
         }

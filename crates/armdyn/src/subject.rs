@@ -322,8 +322,8 @@ impl SubjectFile {
 
     /// Reads and validates a subject file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path, "(file)", format!("cannot read: {e}")))?;
+        let text = crate::input::read_config(path, "subject file")
+            .map_err(crate::input::InputError::into_config_error)?;
         let s: SubjectFile = toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))?;
         s.validate(path)?;
         Ok(s)

@@ -225,11 +225,18 @@ impl Default for SynthConfig {
     }
 }
 
+/// Memory per marker frame of the virtual lab (measured peak about 2 kB with the default
+/// marker set, with a margin), bytes.
+pub const SYNTH_BYTES_PER_FRAME: f64 = 2500.0;
+/// Memory per analog sample time of the sensor's 6 channels (measured about 94 bytes: the
+/// channels in f64, their C3D copy in f32, with a margin), bytes.
+pub const SYNTH_BYTES_PER_ANALOG_SAMPLE: f64 = 110.0;
+
 impl SynthConfig {
     /// Reads a configuration file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path, "(file)", format!("cannot read: {e}")))?;
+        let text = crate::input::read_config(path, "synth configuration")
+            .map_err(crate::input::InputError::into_config_error)?;
         toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))
     }
 }
@@ -415,6 +422,18 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
     if cfg.point_rate_hz * cfg.duration_s > 2e7 {
         return err("duration_s", "more than 2·10^7 frames".into());
     }
+    // Checked before anything is allocated: about SYNTH_BYTES_PER_FRAME per marker frame
+    // (both trials' markers, the exact motion, the truth) and SYNTH_BYTES_PER_ANALOG_SAMPLE
+    // per analog sample (measured, with a margin).
+    let frames = (cfg.duration_s * cfg.point_rate_hz).round() + (cfg.static_s * cfg.point_rate_hz).round() + 2.0;
+    crate::input::check_memory(
+        "duration_s",
+        || format!("{frames} marker frames at point_rate_hz = {} Hz", cfg.point_rate_hz),
+        frames,
+        SYNTH_BYTES_PER_FRAME,
+        "shorten duration_s or static_s, or lower point_rate_hz",
+    )
+    .map_err(|e| e.in_file(file))?;
     if !cfg.marker_noise_mm.is_finite() || cfg.marker_noise_mm < 0.0 {
         return err("marker_noise_mm", "must be finite and non-negative".into());
     }
@@ -449,6 +468,17 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
         if !s.rest_s.is_finite() || s.rest_s < 0.0 {
             return err("sensor.rest_s", "must be finite and non-negative".into());
         }
+    }
+    if let Some(s) = &cfg.sensor {
+        let samples = (cfg.duration_s * cfg.point_rate_hz).round() * (s.analog_rate_hz / cfg.point_rate_hz).round();
+        crate::input::check_memory(
+            "sensor.analog_rate_hz",
+            || format!("6 channels × {samples} samples at {} Hz", s.analog_rate_hz),
+            samples,
+            SYNTH_BYTES_PER_ANALOG_SAMPLE,
+            "lower sensor.analog_rate_hz or shorten duration_s",
+        )
+        .map_err(|e| e.in_file(file))?;
     }
     Ok(())
 }

@@ -124,6 +124,102 @@ fn next_combination(c: &mut [usize], n: usize) -> bool {
     false
 }
 
+/// The most memory the null distribution of a permutation test may take: 800 MB, that is
+/// 10^8 relabellings (8 bytes each). Relabellings themselves are generated, never stored.
+pub const MAX_NULL_BYTES: u64 = 800_000_000;
+
+/// The relabellings of a test, as the sorted rows of group A, one at a time: every
+/// combination (or, halved, every one containing row 0) in lexicographic order when exact;
+/// otherwise the observed labelling then `max_permutations − 1` random ones from `seed`.
+struct Relabelings {
+    mode: Mode,
+    rows: Vec<usize>,
+    started: bool,
+}
+
+enum Mode {
+    /// All combinations of `n_a` of `n` rows.
+    All { n: usize },
+    /// The combinations containing row 0 (`rest` are rows 1..n).
+    Halved { n: usize, rest: Vec<usize> },
+    /// Random subsets by a partial Fisher–Yates shuffle.
+    Random {
+        rng: SplitMix64,
+        idx: Vec<usize>,
+        left: usize,
+    },
+}
+
+impl Relabelings {
+    fn new(
+        n_a: usize,
+        n: usize,
+        exact: bool,
+        halve: bool,
+        max_permutations: usize,
+        seed: u64,
+    ) -> Self {
+        let mode = match (exact, halve) {
+            (true, true) => Mode::Halved {
+                n,
+                rest: (1..n_a).collect(),
+            },
+            (true, false) => Mode::All { n },
+            (false, _) => Mode::Random {
+                rng: SplitMix64(seed),
+                idx: (0..n).collect(),
+                left: max_permutations.saturating_sub(1),
+            },
+        };
+        Relabelings {
+            mode,
+            rows: (0..n_a).collect(),
+            started: false,
+        }
+    }
+
+    /// The next relabelling, `None` when all were given.
+    fn next_rows(&mut self) -> Option<&[usize]> {
+        if !self.started {
+            // Every mode starts with the observed labelling, rows 0..n_a.
+            self.started = true;
+            return Some(&self.rows);
+        }
+        let n_a = self.rows.len();
+        match &mut self.mode {
+            Mode::All { n } => {
+                if !next_combination(&mut self.rows, *n) {
+                    return None;
+                }
+            }
+            Mode::Halved { n, rest } => {
+                if !next_combination_from(rest, 1, *n) {
+                    return None;
+                }
+                self.rows.clear();
+                self.rows.push(0);
+                self.rows.extend_from_slice(rest);
+            }
+            Mode::Random { rng, idx, left } => {
+                if *left == 0 {
+                    return None;
+                }
+                *left -= 1;
+                let n = idx.len();
+                // Partial Fisher–Yates: the first n_a positions are a uniform random subset.
+                for i in 0..n_a {
+                    let j = i + rng.below(n - i);
+                    idx.swap(i, j);
+                }
+                self.rows.clear();
+                self.rows.extend_from_slice(&idx[..n_a]);
+                self.rows.sort_unstable();
+            }
+        }
+        Some(&self.rows)
+    }
+}
+
 /// numpy's default ("linear") percentile of sorted data, `q` in [0, 1].
 fn percentile_sorted(x: &[f64], q: f64) -> f64 {
     let h = (x.len() - 1) as f64 * q;
@@ -189,45 +285,25 @@ impl TTest2 {
         let exact_count = if halve { total / 2 } else { total };
         let exact = exact_count <= max_permutations as u64;
 
-        // Relabellings as the rows of group A.
-        let mut labellings: Vec<Vec<usize>> = Vec::new();
-        if exact {
-            if halve {
-                // Combinations containing row 0: one per complementary pair.
-                let mut rest: Vec<usize> = (1..n_a).collect();
-                loop {
-                    let mut a = Vec::with_capacity(n_a);
-                    a.push(0);
-                    a.extend(&rest);
-                    labellings.push(a);
-                    if !next_combination_from(&mut rest, 1, n) {
-                        break;
-                    }
-                }
-            } else {
-                let mut c: Vec<usize> = (0..n_a).collect();
-                loop {
-                    labellings.push(c.clone());
-                    if !next_combination(&mut c, n) {
-                        break;
-                    }
-                }
-            }
+        // Relabellings as the rows of group A, generated one at a time (twice: the second
+        // pass replays the same sequence), never stored: memory is 8 bytes per relabelling
+        // for the null distribution of the maximum, whatever the group sizes.
+        let n_perm = if exact {
+            exact_count as usize
         } else {
-            labellings.push((0..n_a).collect());
-            let mut rng = SplitMix64(seed);
-            let mut idx: Vec<usize> = (0..n).collect();
-            for _ in 1..max_permutations {
-                // Partial Fisher–Yates: the first n_a positions are a uniform random subset.
-                for i in 0..n_a {
-                    let j = i + rng.below(n - i);
-                    idx.swap(i, j);
-                }
-                let mut a = idx[..n_a].to_vec();
-                a.sort_unstable();
-                labellings.push(a);
-            }
+            max_permutations
+        };
+        let needed = n_perm as f64 * 8.0;
+        if needed > MAX_NULL_BYTES as f64 {
+            return Err(StatsError::InvalidArgument(format!(
+                "{n_perm} relabelings would need {:.1} GB for the null distribution (8 bytes each); \
+                 at most {} relabelings ({} GB) are allowed: lower max_permutations",
+                needed / 1e9,
+                MAX_NULL_BYTES / 8,
+                MAX_NULL_BYTES as f64 / 1e9
+            )));
         }
+        let relabelings = || Relabelings::new(n_a, n, exact, halve, max_permutations, seed);
 
         let mut ws = Workspace {
             scratch: Scratch::new(q),
@@ -236,8 +312,9 @@ impl TTest2 {
             in_a: vec![false; n],
         };
         // First pass: the null distribution of the maximum.
-        let mut maxima = Vec::with_capacity(labellings.len());
-        for a in &labellings {
+        let mut maxima = Vec::with_capacity(n_perm);
+        let mut labellings = relabelings();
+        while let Some(a) = labellings.next_rows() {
             self.relabelled_t(a, &mut ws);
             let m = if two_tailed {
                 ws.t.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.abs()))
@@ -249,34 +326,44 @@ impl TTest2 {
         // The observed labelling (rows 0..n_a) is the first one in every mode.
         let observed_max = maxima[0];
         let n_perm = maxima.len();
-        let count_ge = |dist: &[f64], x: f64| dist.iter().filter(|&&v| v >= x).count();
-        let p_max = count_ge(&maxima, observed_max) as f64 / n_perm as f64;
+        let p_max = maxima.iter().filter(|&&v| v >= observed_max).count() as f64 / n_perm as f64;
         let mut sorted = maxima;
         sorted.sort_by(f64::total_cmp);
         let u = percentile_sorted(&sorted, 1.0 - alpha);
+        drop(sorted);
 
         // Second pass (t recomputed rather than stored): the null distribution of the
-        // largest cluster metric at threshold u.
+        // largest cluster metric at threshold u, counted against each observed cluster (the
+        // observed labelling comes first) instead of stored.
         let metric_of = |c: &crate::spm::RawCluster| match metric {
             ClusterMetric::Extent => c.extent,
             ClusterMetric::Integral => c.integral,
         };
-        let mut null_cluster = Vec::with_capacity(n_perm);
         let mut observed = Vec::new();
-        for (i, a) in labellings.iter().enumerate() {
+        let mut observed_metric = Vec::new();
+        let mut count_ge = Vec::new();
+        let mut labellings = relabelings();
+        let mut i = 0usize;
+        while let Some(a) = labellings.next_rows() {
             self.relabelled_t(a, &mut ws);
             let cl = find_clusters(&ws.t, u, two_tailed);
-            null_cluster.push(cl.iter().map(metric_of).fold(0.0, f64::max));
+            let largest = cl.iter().map(metric_of).fold(0.0, f64::max);
             if i == 0 {
+                observed_metric = cl.iter().map(metric_of).collect();
+                count_ge = vec![0usize; cl.len()];
                 observed = cl;
             }
+            for (c, &m) in count_ge.iter_mut().zip(&observed_metric) {
+                if largest >= m {
+                    *c += 1;
+                }
+            }
+            i += 1;
         }
         let clusters = observed
             .into_iter()
-            .map(|c| {
-                let p = count_ge(&null_cluster, metric_of(&c)) as f64 / n_perm as f64;
-                c.into_cluster(self.fwhm, p)
-            })
+            .zip(count_ge)
+            .map(|(c, k)| c.into_cluster(self.fwhm, k as f64 / n_perm as f64))
             .collect();
         Ok(PermutationSpmT {
             t: self.t.clone(),

@@ -202,3 +202,26 @@ fn rft_false_positive_rate_under_the_null() {
     // Nominal 0.05; binomial SD ≈ 0.011.
     assert!(rate > 0.01 && rate < 0.095, "false positive rate {rate}");
 }
+
+/// The permutation bomb: 15 vs 15 subjects have C(30, 15) = 155 117 520 relabellings (77.6 M
+/// pairs). They are never stored: asking for more than fit in the null distribution's memory
+/// is refused before anything is allocated, and a large random subset runs in bounded memory.
+#[test]
+fn relabelings_are_never_stored_and_the_bomb_is_refused() {
+    let curve = |k: usize, shift: f64| -> Vec<f64> {
+        (0..21)
+            .map(|i| shift + ((i * 7 + k * 13) % 11) as f64 * 0.1 + (i as f64 * 0.3).sin())
+            .collect()
+    };
+    let a: Vec<Vec<f64>> = (0..15).map(|k| curve(k, 0.0)).collect();
+    let b: Vec<Vec<f64>> = (0..15).map(|k| curve(k + 15, 0.4)).collect();
+    let tt = ttest2(&a, &b).unwrap();
+    let e = tt
+        .inference_permutation(0.05, false, 200_000_000, 0)
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(text.contains("155117520 relabelings would need 1.2 GB") && text.contains("max_permutations"), "{text}");
+    let r = tt.inference_permutation(0.05, true, 20_000, 3).unwrap();
+    assert!(!r.exact && r.n_permutations == 20_000);
+    assert_eq!(r.n_relabelings, 155_117_520);
+}

@@ -30,6 +30,11 @@ use armdyn::subject::ConfigError;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The largest `max_permutations` a study file may ask for: 10^7 relabellings, 76 MiB for
+/// the null distribution and minutes of computing per variable. (The exact test with 8 vs 8
+/// subjects has 6 435 relabellings; 10^4 random ones give p to about ±0.002.)
+pub const MAX_PERMUTATIONS: usize = 10_000_000;
+
 /// A parsed study file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,8 +100,8 @@ pub struct SubjectSpec {
 impl StudyFile {
     /// Reads, parses and checks a study file; paths stay as written (see [`StudyFile::resolve`]).
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path, "(file)", format!("cannot read: {e}")))?;
+        let text = armdyn::input::read_config(path, "study file")
+            .map_err(armdyn::input::InputError::into_config_error)?;
         Self::parse(&text, path)
     }
 
@@ -104,8 +109,8 @@ impl StudyFile {
     /// neither the comparison's rules (two groups, two subjects each) nor the files' existence
     /// are checked here (a missing trial fails alone when it is analysed).
     pub fn read_for_batch(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path, "(file)", format!("cannot read: {e}")))?;
+        let text = armdyn::input::read_config(path, "study file")
+            .map_err(armdyn::input::InputError::into_config_error)?;
         let s: StudyFile = toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))?;
         if s.groups.iter().all(|g| g.subjects.is_empty()) {
             return Err(ConfigError::new(path, "groups", "lists no subject"));
@@ -173,6 +178,20 @@ impl StudyFile {
         }
         if self.max_permutations < 2 {
             return err("max_permutations".into(), "must be at least 2".into());
+        }
+        // The permutation test keeps 8 bytes per relabelling (the null distribution of the
+        // maximum), and its time grows with the count: checked before anything is allocated.
+        if self.max_permutations > MAX_PERMUTATIONS {
+            return err(
+                "max_permutations".into(),
+                format!(
+                    "{} relabelings would need {} for the null distribution (8 bytes each) and \
+                     hours of computing; at most {MAX_PERMUTATIONS} ({}) are allowed",
+                    self.max_permutations,
+                    armdyn::input::human_bytes(self.max_permutations as u64 * 8),
+                    armdyn::input::human_bytes(MAX_PERMUTATIONS as u64 * 8),
+                ),
+            );
         }
         if let Err((k, m)) = self.repetitions.validate() {
             return err(k.into(), m);

@@ -1,0 +1,489 @@
+//! Reading text inputs within a size limit, and the memory a configuration implies.
+//!
+//! Every text input (subject, study, synth and simulate files; TRC trials; sensor CSVs) is read
+//! through [`read_text`]: special files (FIFOs, devices, sockets, folders) are refused by type
+//! before anything is read, and the text is read through a limit, so `/dev/zero`, a FIFO or a
+//! runaway file never fills the memory or hangs a run. Errors name the file, the limit and
+//! what to do, and never quote the file's content. What the limits are and why is written for
+//! users in `docs/files.md`.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// The size limit of a configuration file (subject, study, synth, simulate): 4 MiB. The
+/// largest real one is a few kB; a 6×6 calibration matrix and hundreds of label entries stay
+/// far below.
+pub const CONFIG_LIMIT: u64 = 4 << 20;
+
+/// The size limit of a TRC trial: 1 GiB, about 5× a 100 000-frame, 60-marker trial written
+/// with 12 characters per coordinate.
+pub const TRC_LIMIT: u64 = 1 << 30;
+
+/// The smallest limit of a sensor CSV: 16 MiB (any short recording fits).
+pub const CSV_MIN_LIMIT: u64 = 16 << 20;
+
+/// The largest limit of a sensor CSV: 1 GiB.
+pub const CSV_MAX_LIMIT: u64 = 1 << 30;
+
+/// Bytes allowed per row of a sensor CSV in [`sensor_csv_limit`] (a time and 6 channels at
+/// full `f64` precision take about 170).
+pub const CSV_BYTES_PER_ROW: u64 = 512;
+
+/// The memory a single configuration may make armdyn allocate: 4 GiB (the build machines have
+/// 24 GiB shared by several users). See [`check_memory`].
+pub const MEMORY_BUDGET: u64 = 4 << 30;
+
+/// Why a text input could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// The path is not a regular file.
+    #[error(
+        "{}: the {what} is {kind}, not a regular file: give the path of the file itself",
+        path.display()
+    )]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What the file was to be (`subject file`, `sensor CSV`).
+        what: String,
+        /// What it is (`a directory`, `a FIFO`, `a character device`).
+        kind: &'static str,
+    },
+    /// The file is larger than its limit.
+    #[error(
+        "{}: the {what} is larger than {} (the limit for a {what}); check that this is the right file{hint}",
+        path.display(),
+        human_bytes(*limit)
+    )]
+    TooLarge {
+        /// The path.
+        path: PathBuf,
+        /// What the file was to be.
+        what: String,
+        /// The limit, bytes.
+        limit: u64,
+        /// What else to do (may be empty).
+        hint: String,
+    },
+    /// The file is not UTF-8 text.
+    #[error(
+        "{}: the {what} is not UTF-8 text (invalid byte at offset {offset}); save it as UTF-8",
+        path.display()
+    )]
+    NotText {
+        /// The path.
+        path: PathBuf,
+        /// What the file was to be.
+        what: String,
+        /// Offset of the first invalid byte.
+        offset: usize,
+    },
+    /// The file could not be opened or read.
+    #[error("{}: cannot read the {what}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// What the file was to be.
+        what: String,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+impl InputError {
+    /// The file concerned.
+    pub fn path(&self) -> &Path {
+        match self {
+            InputError::NotAFile { path, .. }
+            | InputError::TooLarge { path, .. }
+            | InputError::NotText { path, .. }
+            | InputError::Io { path, .. } => path,
+        }
+    }
+
+    /// The message without the leading file name (for errors that name the file themselves).
+    pub fn reason(&self) -> String {
+        let text = self.to_string();
+        let prefix = format!("{}: ", self.path().display());
+        text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+    }
+
+    /// As a [`crate::subject::ConfigError`] on the key `(file)`.
+    pub fn into_config_error(self) -> crate::subject::ConfigError {
+        crate::subject::ConfigError::new(self.path(), "(file)", self.reason())
+    }
+}
+
+/// A byte count for messages: `4 MiB`, `1.5 GiB`, `512 bytes`.
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [(&str, u64); 4] = [
+        ("TiB", 1 << 40),
+        ("GiB", 1 << 30),
+        ("MiB", 1 << 20),
+        ("KiB", 1 << 10),
+    ];
+    for (unit, size) in UNITS {
+        if n >= size {
+            let v = n as f64 / size as f64;
+            return if (v - v.round()).abs() < 0.05 {
+                format!("{v:.0} {unit}")
+            } else {
+                format!("{v:.1} {unit}")
+            };
+        }
+    }
+    format!("{n} bytes")
+}
+
+/// What a file type is, for messages; `None` for a regular file.
+fn special_kind(t: std::fs::FileType) -> Option<&'static str> {
+    if t.is_file() {
+        return None;
+    }
+    if t.is_dir() {
+        return Some("a directory");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a FIFO (named pipe)");
+        }
+        if t.is_char_device() {
+            return Some("a character device");
+        }
+        if t.is_block_device() {
+            return Some("a block device");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Checks that `path` leads (through links) to a regular file, without opening it.
+pub fn check_regular_file(path: &Path, what: &str) -> Result<(), InputError> {
+    let meta = std::fs::metadata(path).map_err(|source| InputError::Io {
+        path: path.to_path_buf(),
+        what: what.to_string(),
+        source,
+    })?;
+    match special_kind(meta.file_type()) {
+        None => Ok(()),
+        Some(kind) => Err(InputError::NotAFile {
+            path: path.to_path_buf(),
+            what: what.to_string(),
+            kind,
+        }),
+    }
+}
+
+/// Reads a text file of at most `limit_bytes` bytes. `what` names the file in messages
+/// (`subject file`, `sensor CSV`).
+///
+/// FIFOs, devices, sockets and folders are refused by type before the file is opened (and
+/// again on the opened file, which is opened non-blocking, so a file swapped for a FIFO in
+/// between is not waited on). At most `limit_bytes + 1` bytes are read: a larger file is
+/// refused. The errors name the file, the limit and what to do, never the content.
+pub fn read_text(path: &Path, limit_bytes: u64, what: &str) -> Result<String, InputError> {
+    read_text_hint(path, limit_bytes, what, "")
+}
+
+/// As [`read_text`], with a hint appended to the message of a file over its limit (e.g. which
+/// setting the limit comes from).
+pub fn read_text_hint(
+    path: &Path,
+    limit_bytes: u64,
+    what: &str,
+    hint: &str,
+) -> Result<String, InputError> {
+    let io = |source| InputError::Io {
+        path: path.to_path_buf(),
+        what: what.to_string(),
+        source,
+    };
+    check_regular_file(path, what)?;
+    let mut o = std::fs::OpenOptions::new();
+    o.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        o.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = o.open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if let Some(kind) = special_kind(meta.file_type()) {
+        return Err(InputError::NotAFile {
+            path: path.to_path_buf(),
+            what: what.to_string(),
+            kind,
+        });
+    }
+    let too_large = || InputError::TooLarge {
+        path: path.to_path_buf(),
+        what: what.to_string(),
+        limit: limit_bytes,
+        hint: hint.to_string(),
+    };
+    if meta.len() > limit_bytes {
+        return Err(too_large());
+    }
+    // The size as stated, +1 to see the end; a file growing meanwhile is stopped at the limit.
+    let mut bytes = Vec::with_capacity(meta.len().saturating_add(1) as usize);
+    file.take(limit_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > limit_bytes {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes).map_err(|e| InputError::NotText {
+        path: path.to_path_buf(),
+        what: what.to_string(),
+        offset: e.utf8_error().valid_up_to(),
+    })
+}
+
+/// Reads a configuration file (subject, study, synth, simulate) within [`CONFIG_LIMIT`].
+pub fn read_config(path: &Path, what: &str) -> Result<String, InputError> {
+    read_text(path, CONFIG_LIMIT, what)
+}
+
+/// Reads a TRC trial within [`TRC_LIMIT`].
+pub fn read_trc(path: &Path) -> Result<String, InputError> {
+    read_text(path, TRC_LIMIT, "TRC trial")
+}
+
+/// The size limit of a sensor CSV for a trial of `frames` frames at `frame_rate_hz`, sampled
+/// at `csv_rate_hz`: [`CSV_BYTES_PER_ROW`] per row for four times the trial's duration (the
+/// recording may start earlier or end later), at least [`CSV_MIN_LIMIT`] and at most
+/// [`CSV_MAX_LIMIT`].
+pub fn sensor_csv_limit(frames: usize, frame_rate_hz: f64, csv_rate_hz: f64) -> u64 {
+    let rows = frames as f64 / frame_rate_hz * csv_rate_hz * 4.0 + 1000.0;
+    let bytes = rows * CSV_BYTES_PER_ROW as f64;
+    if !bytes.is_finite() || bytes >= CSV_MAX_LIMIT as f64 {
+        return CSV_MAX_LIMIT;
+    }
+    (bytes as u64).clamp(CSV_MIN_LIMIT, CSV_MAX_LIMIT)
+}
+
+/// Reads a sensor CSV within [`sensor_csv_limit`] for its trial.
+pub fn read_sensor_csv(
+    path: &Path,
+    frames: usize,
+    frame_rate_hz: f64,
+    csv_rate_hz: f64,
+) -> Result<String, InputError> {
+    let limit = sensor_csv_limit(frames, frame_rate_hz, csv_rate_hz);
+    read_text_hint(
+        path,
+        limit,
+        "sensor CSV",
+        &format!(
+            " (at most {CSV_BYTES_PER_ROW} bytes per row for 4× the trial's {frames} frames at {frame_rate_hz} Hz, sampled at [sensor.csv] rate_hz = {csv_rate_hz})"
+        ),
+    )
+}
+
+/// The sensor CSV of a trial: `[sensor.csv] file` with `{trial}` replaced by the trial's file
+/// stem, relative to the trial's folder.
+pub fn sensor_csv_path(csv: &crate::subject::ForceCsv, trial: &Path) -> PathBuf {
+    let stem = trial
+        .file_stem()
+        .map_or(String::new(), |s| s.to_string_lossy().into_owned());
+    trial
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(csv.file.replace("{trial}", &stem))
+}
+
+/// Why a configuration was refused before anything was allocated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{key}: {detail} would need about {} of memory, more than the {} armdyn allows one run; {advice}",
+    human_bytes(*bytes),
+    human_bytes(*budget)
+)]
+pub struct MemoryError {
+    /// The key (or keys) whose values drive the allocation.
+    pub key: String,
+    /// How the size comes about (`3 runs × 10 000 001 samples`).
+    pub detail: String,
+    /// The memory implied, bytes.
+    pub bytes: u64,
+    /// The limit, bytes.
+    pub budget: u64,
+    /// What to change.
+    pub advice: String,
+}
+
+impl MemoryError {
+    /// The message without the leading key.
+    pub fn reason(&self) -> String {
+        let text = self.to_string();
+        let prefix = format!("{}: ", self.key);
+        text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+    }
+
+    /// As a [`crate::subject::ConfigError`] of `file`, on the error's key.
+    pub fn in_file(&self, file: &Path) -> crate::subject::ConfigError {
+        crate::subject::ConfigError::new(file, self.key.clone(), self.reason())
+    }
+}
+
+/// Checks `items × bytes_per_item` against [`MEMORY_BUDGET`] (in floating point, so that no
+/// product overflows).
+pub fn check_memory(
+    key: &str,
+    detail: impl FnOnce() -> String,
+    items: f64,
+    bytes_per_item: f64,
+    advice: &str,
+) -> Result<(), MemoryError> {
+    let bytes = items * bytes_per_item;
+    if bytes.is_finite() && bytes <= MEMORY_BUDGET as f64 {
+        return Ok(());
+    }
+    Err(MemoryError {
+        key: key.to_string(),
+        detail: detail(),
+        bytes: if bytes.is_finite() && bytes < u64::MAX as f64 {
+            bytes as u64
+        } else {
+            u64::MAX
+        },
+        budget: MEMORY_BUDGET,
+        advice: advice.to_string(),
+    })
+}
+
+/// User-provided text made safe to print on one terminal line: control characters (a NUL, an
+/// escape sequence, a newline) become `\u{…}` escapes (`\n`, `\t` and `\r` as such); the rest
+/// is kept.
+pub fn escape_control(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        match c {
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fresh(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("armdyn-input-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn text_within_the_limit_is_read() {
+        let dir = fresh("ok");
+        let p = dir.join("a.toml");
+        std::fs::write(&p, "id = \"x\"\n").unwrap();
+        assert_eq!(read_text(&p, 9, "subject file").unwrap(), "id = \"x\"\n");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_over_the_limit_is_refused_without_its_content() {
+        let dir = fresh("large");
+        let p = dir.join("a.toml");
+        std::fs::write(&p, "secret-line\n".repeat(10)).unwrap();
+        let e = read_text(&p, 100, "subject file").unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("larger than 100 bytes"), "{text}");
+        assert!(text.contains("a.toml") && !text.contains("secret"), "{text}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn binary_is_refused_without_its_content() {
+        let dir = fresh("binary");
+        let p = dir.join("a.csv");
+        std::fs::write(&p, b"ok\xff\xfe").unwrap();
+        let e = read_text(&p, 100, "sensor CSV").unwrap_err();
+        assert!(e.to_string().contains("offset 2"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_are_refused_by_type() {
+        let e = read_text(Path::new("/dev/zero"), CSV_MAX_LIMIT, "sensor CSV").unwrap_err();
+        assert!(
+            e.to_string().contains("a character device"),
+            "{e}"
+        );
+        let dir = fresh("special");
+        let e = read_text(&dir, CONFIG_LIMIT, "subject file").unwrap_err();
+        assert!(e.to_string().contains("a directory"), "{e}");
+        // A FIFO with no writer would block a plain open: refused before it.
+        let fifo = dir.join("fifo.csv");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        if made {
+            let e = read_text(&fifo, CONFIG_LIMIT, "sensor CSV").unwrap_err();
+            assert!(e.to_string().contains("FIFO"), "{e}");
+        } else {
+            eprintln!("skipped the FIFO case: mkfifo is not available");
+        }
+        // A link to a device is refused as the device.
+        let link = dir.join("zero.csv");
+        std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+        assert!(matches!(
+            read_text(&link, CONFIG_LIMIT, "sensor CSV"),
+            Err(InputError::NotAFile { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn csv_limits_follow_the_trial() {
+        assert_eq!(sensor_csv_limit(100, 100.0, 100.0), CSV_MIN_LIMIT);
+        // 100 000 frames at 100 Hz, 1000 Hz sensor: 4 × 10^6 rows × 512 bytes, capped.
+        assert_eq!(sensor_csv_limit(100_000, 100.0, 1000.0), CSV_MAX_LIMIT);
+        let mid = sensor_csv_limit(60_000, 100.0, 240.0);
+        assert_eq!(mid, ((60_000.0 / 100.0 * 240.0 * 4.0 + 1000.0) * 512.0) as u64);
+        assert_eq!(sensor_csv_limit(10, 0.0, 100.0), CSV_MAX_LIMIT);
+    }
+
+    #[test]
+    fn memory_checks_name_the_key_and_the_memory() {
+        check_memory("k", String::new, 1e6, 8.0, "").unwrap();
+        let e = check_memory(
+            "sensor.analog_rate_hz",
+            || "6 channels × 10^10 samples".into(),
+            6e10,
+            8.0,
+            "lower it",
+        )
+        .unwrap_err();
+        let t = e.to_string();
+        assert!(t.starts_with("sensor.analog_rate_hz: 6 channels"), "{t}");
+        assert!(t.contains("447 GiB") && t.contains("4 GiB"), "{t}");
+        assert!(check_memory("k", String::new, f64::INFINITY, 8.0, "").is_err());
+    }
+
+    #[test]
+    fn control_characters_are_escaped() {
+        assert_eq!(escape_control("plain ü"), "plain ü");
+        assert_eq!(escape_control("a\0b\x1b[31m\n"), "a\\u{0}b\\u{1b}[31m\\n");
+        assert_eq!(human_bytes(4 << 20), "4 MiB");
+        assert_eq!(human_bytes(1536), "1.5 KiB");
+    }
+}
