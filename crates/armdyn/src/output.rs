@@ -77,6 +77,33 @@ pub enum OutputError {
     },
 }
 
+impl OutputError {
+    /// The path concerned (the planned output, the existing file, the folder).
+    pub fn path(&self) -> &Path {
+        match self {
+            OutputError::ReplacesInput { output, .. } => output,
+            OutputError::ForeignFile { path, .. }
+            | OutputError::NotAFolder { path }
+            | OutputError::Io { path, .. } => path,
+        }
+    }
+
+    /// The path and the error as an I/O error whose message does not repeat the path (for
+    /// error types that carry a path and an `io::Error`).
+    pub fn into_io(self) -> (PathBuf, io::Error) {
+        let path = self.path().to_path_buf();
+        match self {
+            OutputError::Io { path, source } => (path, source),
+            e => {
+                let text = e.to_string();
+                let prefix = format!("{}: ", path.display());
+                let reason = text.strip_prefix(&prefix).map_or(text.clone(), str::to_string);
+                (path, io::Error::other(reason))
+            }
+        }
+    }
+}
+
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> OutputError + '_ {
     move |source| OutputError::Io {
         path: path.to_path_buf(),
@@ -600,6 +627,50 @@ pub fn refuse_foreign_files(marker: &Path, others: &[PathBuf]) -> Result<(), Out
                 marker: marker.to_path_buf(),
             });
         }
+    }
+    Ok(())
+}
+
+/// The inputs of `armdyn analyze` for one subject: the subject file, the static trial, the
+/// functional trial (`[processing] functional_trial`, relative to the subject file), the
+/// dynamic trials and their sensor CSVs (`[sensor.csv] file` with `{trial}`).
+pub fn analyze_inputs(
+    subject: &crate::subject::SubjectFile,
+    subject_path: &Path,
+    static_trial: &Path,
+    trials: &[PathBuf],
+) -> Vec<PathBuf> {
+    let mut v = vec![subject_path.to_path_buf(), static_trial.to_path_buf()];
+    if let Some(f) = &subject.processing.functional_trial {
+        v.push(parent_dir(subject_path).join(f));
+    }
+    v.extend(trials.iter().cloned());
+    if let Some(csv) = subject.sensor.as_ref().and_then(|s| s.csv.as_ref()) {
+        v.extend(trials.iter().map(|t| crate::input::sensor_csv_path(csv, t)));
+    }
+    v
+}
+
+/// The files `armdyn analyze` writes for a trial into `dir`: `<stem>.csv`, `.sto`, `.json`
+/// (the `.json` last: it marks a complete set, see [`refuse_foreign_files`]).
+pub fn analyze_outputs(dir: &Path, trial: &Path) -> [PathBuf; 3] {
+    let name = crate::analyze::output_name(trial);
+    ["csv", "sto", "json"].map(|ext| dir.join(format!("{name}.{ext}")))
+}
+
+/// The checks before `armdyn analyze` writes anything into `dir`: no output replaces one of
+/// `inputs` ([`refuse_inputs_as_outputs`]), and no existing file named like a trial's output
+/// is someone else's ([`refuse_foreign_files`]).
+pub fn check_analyze_outputs(
+    inputs: &[PathBuf],
+    dir: &Path,
+    trials: &[PathBuf],
+) -> Result<(), OutputError> {
+    let sets: Vec<[PathBuf; 3]> = trials.iter().map(|t| analyze_outputs(dir, t)).collect();
+    let all: Vec<PathBuf> = sets.iter().flatten().cloned().collect();
+    refuse_inputs_as_outputs(inputs, &all)?;
+    for [csv, sto, json] in &sets {
+        refuse_foreign_files(json, &[csv.clone(), sto.clone()])?;
     }
     Ok(())
 }

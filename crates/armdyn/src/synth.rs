@@ -385,6 +385,9 @@ pub enum SynthError {
     /// Dynamics failed (inconsistent arrays; a bug).
     #[error(transparent)]
     Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// The output folder could not be prepared or committed.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
 }
 
 /// Deterministic Gaussian noise (xorshift64* and Box–Muller).
@@ -889,9 +892,41 @@ fn to_mm(m: &crate::kinematics::markers::MarkerData) -> Vec<Vec<[f64; 3]>> {
         .collect()
 }
 
-/// Runs the virtual lab and writes its files into `dir`.
+/// Runs the virtual lab and writes its files into `dir`: all four into a fresh temporary
+/// folder inside `dir` first ([`crate::output::StagingDir`]), moved into place only once all
+/// are complete, so that a full disk or a kill leaves the previous complete set (or nothing).
 pub fn run(cfg: &SynthConfig, file: &Path, dir: &Path) -> Result<SynthOutputs, SynthError> {
     let lab = virtual_lab(cfg, file)?;
+    let stage = crate::output::StagingDir::new(dir)?;
+    write_set(cfg, &lab, stage.path())?;
+    stage.commit()?;
+    Ok(SynthOutputs::in_dir(dir))
+}
+
+impl SynthOutputs {
+    /// The files of `synth` in `dir`.
+    pub fn in_dir(dir: &Path) -> Self {
+        SynthOutputs {
+            static_c3d: dir.join("static.c3d"),
+            dynamic_c3d: dir.join("dynamic.c3d"),
+            subject_toml: dir.join("subject.toml"),
+            truth_csv: dir.join("truth.csv"),
+        }
+    }
+
+    /// The four paths.
+    pub fn all(&self) -> Vec<PathBuf> {
+        vec![
+            self.static_c3d.clone(),
+            self.dynamic_c3d.clone(),
+            self.subject_toml.clone(),
+            self.truth_csv.clone(),
+        ]
+    }
+}
+
+/// Writes the virtual lab's four files into `dir` (an existing folder).
+fn write_set(cfg: &SynthConfig, lab: &VirtualLab, dir: &Path) -> Result<SynthOutputs, SynthError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| SynthError::Io {
@@ -899,13 +934,7 @@ pub fn run(cfg: &SynthConfig, file: &Path, dir: &Path) -> Result<SynthOutputs, S
             source,
         }
     };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let out = SynthOutputs {
-        static_c3d: dir.join("static.c3d"),
-        dynamic_c3d: dir.join("dynamic.c3d"),
-        subject_toml: dir.join("subject.toml"),
-        truth_csv: dir.join("truth.csv"),
-    };
+    let out = SynthOutputs::in_dir(dir);
     armdyn_c3d::C3dWriter::new(cfg.point_rate_hz)
         .points(
             lab.static_markers.labels.clone(),

@@ -457,8 +457,13 @@ impl C3dWriter {
         Ok(v)
     }
 
-    /// Write the file atomically: to a temporary file in the same directory, then renamed,
-    /// so that a failed write never leaves a partial file at `path`.
+    /// Write the file atomically: to a fresh temporary file in the same directory, then
+    /// renamed, so that a failed write never leaves a partial file at `path`. The temporary
+    /// file is created with `O_CREAT | O_EXCL` under an unpredictable name
+    /// (`.armdyn-tmp.` + 12 random characters + `.` + the file's name): a link planted in the
+    /// folder is never followed. It holds an exclusive advisory lock while it exists (so that
+    /// armdyn's cleanup of killed runs' leftovers leaves it alone) and is removed on every
+    /// error.
     pub fn write_to_path(&self, path: impl AsRef<Path>) -> Result<(), Error> {
         let path = path.as_ref();
         self.layout().map_err(|e| e.in_file(path))?;
@@ -470,26 +475,41 @@ impl C3dWriter {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out.c3d".into());
-        let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+        let mut end = name.len().min(200);
+        while !name.is_char_boundary(end) {
+            end -= 1;
+        }
+        let suffix = format!(".{}", &name[..end]);
         let ioe = |p: &Path| {
             let p = p.to_path_buf();
             move |source| Error::Io { path: p, source }
         };
-        let result = (|| {
-            let f = std::fs::File::create(&tmp).map_err(ioe(&tmp))?;
-            self.write_to(&f).map_err(|e| match e {
-                Error::Io { source, .. } => Error::Io {
-                    path: tmp.clone(),
-                    source,
-                },
-                e => e,
-            })?;
-            f.sync_all().map_err(ioe(&tmp))?;
-            std::fs::rename(&tmp, path).map_err(ioe(path))
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".armdyn-tmp.").suffix(&suffix).rand_bytes(12);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
         }
-        result
+        let (file, tmp) = builder.tempfile_in(&dir).map_err(ioe(&dir))?.into_parts();
+        // The TempPath removes the file on every early return.
+        file.lock().map_err(ioe(&tmp))?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, &file);
+        self.write_to(&mut out).map_err(|e| match e {
+            Error::Io { source, .. } => Error::Io {
+                path: tmp.to_path_buf(),
+                source,
+            },
+            e => e,
+        })?;
+        out.flush().map_err(ioe(&tmp))?;
+        drop(out);
+        file.sync_all().map_err(ioe(&tmp))?;
+        tmp.persist(path).map_err(|e| Error::Io {
+            path: path.to_path_buf(),
+            source: e.error,
+        })?;
+        drop(file);
+        Ok(())
     }
 }

@@ -363,3 +363,31 @@ fn large_file_decodes_every_value_across_threads_and_chunks() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The old temporary name (`.<name>.tmp-<pid>`) was predictable and opened with
+/// `File::create`, which follows a planted link and truncates its target. The temporary file
+/// is now fresh (`O_EXCL`, random name): the link's target is untouched.
+#[cfg(unix)]
+#[test]
+fn a_planted_link_at_a_temporary_name_is_never_followed() {
+    let d = tmpdir("planted");
+    let victim = d.join("victim.txt");
+    std::fs::write(&victim, "precious\n").unwrap();
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let old_name = format!(".trial.c3d.tmp-{}", std::process::id());
+    std::os::unix::fs::symlink(&victim, out.join(&old_name)).unwrap();
+    std::os::unix::fs::symlink(&victim, out.join("trial.c3d")).unwrap();
+    let w = C3dWriter::new(100.0).points(vec!["A".into()], "mm", vec![vec![[1.0, 2.0, 3.0]; 10]]);
+    w.write_to_path(out.join("trial.c3d")).unwrap();
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n");
+    assert!(std::fs::symlink_metadata(out.join("trial.c3d")).unwrap().is_file());
+    assert_eq!(read_file(out.join("trial.c3d"), &strict()).unwrap().points.frame_count, 10);
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, vec![old_name, "trial.c3d".to_string()]);
+}

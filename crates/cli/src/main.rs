@@ -152,6 +152,15 @@ macro_rules! outp {
 fn emit(text: &str) {
     use std::io::Write;
     let mut stdout = std::io::stdout().lock();
+    // User-provided text (ids, labels, paths) may hold control characters: escaped, line by
+    // line.
+    let text: String = text
+        .split_inclusive('\n')
+        .map(|l| match l.strip_suffix('\n') {
+            Some(body) => armdyn::input::escape_control(body) + "\n",
+            None => armdyn::input::escape_control(l),
+        })
+        .collect();
     let _ = stdout
         .write_all(text.as_bytes())
         .and_then(|()| stdout.flush());
@@ -165,7 +174,12 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("armdyn: error: {}", one_line(&e));
+            // One line, control characters of user-provided text escaped (a NUL in an id, an
+            // escape sequence in a label).
+            eprintln!(
+                "armdyn: error: {}",
+                armdyn::input::escape_control(&one_line(&e))
+            );
             ExitCode::from(1)
         }
     }
@@ -277,14 +291,22 @@ fn simulate(
     if let Some(iro) = iro {
         cfg.iro_deg = iro;
     }
-    let sim = armdyn::simulate::run(&cfg, &file)?;
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create directory", dir.display()))?;
     let paths = SimulationOutputs::in_dir(dir);
-    sim.write_csv(&paths.csv)
+    let planned = [
+        paths.csv.clone(),
+        paths.figure3.clone(),
+        paths.figure4.clone(),
+    ];
+    armdyn::output::refuse_inputs_as_outputs(&config.into_iter().map(Path::to_path_buf).collect::<Vec<_>>(), &planned)?;
+    let sim = armdyn::simulate::run(&cfg, &file)?;
+    // The three files together, or none (a fresh folder moved into place).
+    let stage = armdyn::output::StagingDir::new(dir)?;
+    let staged = SimulationOutputs::in_dir(stage.path());
+    sim.write_csv(&staged.csv)
         .with_context(|| format!("{}: cannot write", paths.csv.display()))?;
-    armdyn::figures::figure3(&sim, &paths.figure3)?;
-    armdyn::figures::figure4(&sim, &paths.figure4)?;
+    armdyn::figures::figure3(&sim, &staged.figure3)?;
+    armdyn::figures::figure4(&sim, &staged.figure4)?;
+    stage.commit()?;
     let s = &cfg.subject;
     outln!(
         out,
@@ -369,6 +391,10 @@ fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
         Some(p) => (SynthConfig::read(p)?, p.to_path_buf()),
         None => (SynthConfig::default(), PathBuf::from("<built-in default>")),
     };
+    armdyn::output::refuse_inputs_as_outputs(
+        &config.into_iter().map(Path::to_path_buf).collect::<Vec<_>>(),
+        &armdyn::synth::SynthOutputs::in_dir(dir).all(),
+    )?;
     let o = armdyn::synth::run(&cfg, &file, dir)?;
     outln!(
         out,
@@ -420,6 +446,11 @@ fn analyze(
         }
         subject.processing.point_units = Some(u);
     }
+    // Before anything is read or written: no output replaces an input (the sensor CSV named
+    // `{trial}.csv` in the output folder, a link to a trial), nor a file that is not a
+    // previous armdyn output (a `truth.csv` beside `truth.c3d`).
+    let inputs = armdyn::output::analyze_inputs(&subject, subject_path, static_trial, trials);
+    armdyn::output::check_analyze_outputs(&inputs, dir, trials)?;
     let model = calibrate_subject(&subject, subject_path, static_trial)?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create directory", dir.display()))?;
@@ -541,10 +572,17 @@ fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let result = match dir {
-        Some(d) => armdyn_study::run_study_in(file, d, &progress)?,
-        None => armdyn_study::run_study(file, &progress)?,
-    };
+    // Before anything is written: no output of the study replaces one of its inputs.
+    let spec = armdyn_study::StudyFile::read(file)?;
+    let out_dir = dir.map_or_else(
+        || armdyn_study::StudyFile::resolve(file, &spec.out),
+        Path::to_path_buf,
+    );
+    armdyn::output::refuse_inputs_as_outputs(
+        &spec.inputs(file),
+        &armdyn_study::report::planned_outputs(&out_dir),
+    )?;
+    let result = armdyn_study::run_study_in(file, &out_dir, &progress)?;
     bar.finish_and_clear();
     for w in &result.warnings {
         outln!(out, "warning: {w}");

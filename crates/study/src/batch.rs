@@ -113,6 +113,24 @@ pub fn analyze_study_trials(
             source,
         })?;
     }
+    // Before anything is written: no output replaces an input of the study (any subject's),
+    // and no existing file named like an output is someone else's.
+    let mut inputs = vec![file.to_path_buf()];
+    for p in &prepared {
+        inputs.extend(armdyn::output::analyze_inputs(
+            &p.subject,
+            &p.subject_path,
+            &p.static_trial,
+            &p.trials,
+        ));
+    }
+    for p in &prepared {
+        armdyn::output::check_analyze_outputs(&inputs, &dir.join(&p.subject.id), &p.trials)
+            .map_err(|e| StudyError::Trial {
+                file: file.to_path_buf(),
+                message: e.to_string(),
+            })?;
+    }
     let models: Vec<Result<SubjectModel, String>> = prepared
         .par_iter()
         .map(|p| {

@@ -136,6 +136,35 @@ impl StudyFile {
         Ok(s)
     }
 
+    /// Every input of the study, resolved: the study file, and per subject its subject file,
+    /// static trial, dynamic trials, functional trial and sensor CSVs (the last two only when
+    /// the subject file can be read; if not, the run reports it).
+    pub fn inputs(&self, study_path: &Path) -> Vec<PathBuf> {
+        let mut v = vec![study_path.to_path_buf()];
+        for g in &self.groups {
+            for subj in &g.subjects {
+                let sp = Self::resolve(study_path, &subj.subject);
+                let st = Self::resolve(study_path, &subj.static_trial);
+                let trials: Vec<PathBuf> = subj
+                    .trials
+                    .iter()
+                    .map(|t| Self::resolve(study_path, t))
+                    .collect();
+                match armdyn::subject::SubjectFile::read(&sp) {
+                    Ok(subject) => v.extend(armdyn::output::analyze_inputs(
+                        &subject, &sp, &st, &trials,
+                    )),
+                    Err(_) => {
+                        v.push(sp);
+                        v.push(st);
+                        v.extend(trials);
+                    }
+                }
+            }
+        }
+        v
+    }
+
     /// A path of the study file resolved against the file's directory (`a/b/../c` is
     /// shortened lexically to `a/c`).
     pub fn resolve(study_path: &Path, p: &Path) -> PathBuf {

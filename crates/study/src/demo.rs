@@ -179,7 +179,11 @@ pub fn write_cohort(
     jobs.par_iter().try_for_each(|&(m, t)| {
         let member = &members[m];
         let sdir = dir.join(GROUPS[member.group]).join(member.id);
-        let tmp = sdir.join(format!(".trial{t}"));
+        // A fresh temporary folder (removed on every error, recognised and cleaned after a
+        // kill), from which the files the cohort keeps are moved.
+        let stage =
+            armdyn::output::StagingDir::new(&sdir).map_err(crate::report::output_error)?;
+        let tmp = stage.path().to_path_buf();
         let cfg = synth_config(member, t);
         let outs = armdyn::synth::run(&cfg, Path::new("<demo cohort>"), &tmp)?;
         let mv = |from: &Path, to: PathBuf| {
@@ -191,7 +195,8 @@ pub fn write_cohort(
             mv(&outs.static_c3d, sdir.join("static.c3d"))?;
             mv(&outs.subject_toml, sdir.join("subject.toml"))?;
         }
-        std::fs::remove_dir_all(&tmp).map_err(|source| StudyError::Io { path: tmp, source })
+        drop(stage);
+        Ok::<(), StudyError>(())
     })?;
     let mut s = String::from(
         "# The demo cohort of `armdyn demo`: virtual children recorded in armdyn's virtual lab.\n\
@@ -269,18 +274,28 @@ pub fn demo_with_progress(
     out_dir: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<DemoSummary, StudyError> {
-    let cohort_dir = out_dir.join("cohort");
+    // Everything (cohort and results) into a fresh temporary folder inside `out_dir`, moved
+    // into place once complete: a full disk or a kill leaves the previous complete demo.
+    let stage = armdyn::output::StagingDir::new(out_dir).map_err(crate::report::output_error)?;
+    let cohort_dir = stage.path().join("cohort");
     std::fs::create_dir_all(&cohort_dir).map_err(|source| StudyError::Io {
         path: cohort_dir.clone(),
         source,
     })?;
     let study_file = write_cohort(&cohort_dir, 1, Some(".."))?;
-    let study = run_study(&study_file, progress)?;
-    Ok(DemoSummary {
+    let mut study = run_study(&study_file, progress)?;
+    let moved = |p: &Path| stage.final_path(p);
+    study.out_dir = moved(&study.out_dir);
+    study.report = moved(&study.report);
+    study.study_file = moved(&study.study_file);
+    study.files = study.files.iter().map(|f| moved(f)).collect();
+    let summary = DemoSummary {
         out_dir: out_dir.to_path_buf(),
-        cohort_dir,
+        cohort_dir: moved(&cohort_dir),
         report: study.report.clone(),
-        study_file,
+        study_file: moved(&study_file),
         study,
-    })
+    };
+    stage.commit().map_err(crate::report::output_error)?;
+    Ok(summary)
 }

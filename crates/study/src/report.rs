@@ -248,8 +248,63 @@ const MOMENTS: [&str; 3] = [
 
 type DrawFn = fn(&armdyn::simulate::Simulation, &Path) -> Result<(), armdyn::figures::FigureError>;
 
-/// Writes the tables, figures and report of a study into `r.out_dir`.
+/// An output-folder error as a [`StudyError::Io`].
+pub(crate) fn output_error(e: armdyn::output::OutputError) -> StudyError {
+    let (path, source) = e.into_io();
+    StudyError::Io { path, source }
+}
+
+/// The files a study writes into its output folder (tables, SPM JSON, figures, report), for
+/// the guard that no output replaces an input.
+pub fn planned_outputs(out_dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<std::path::PathBuf> = [
+        "group_curves.csv",
+        "subject_curves.csv",
+        "peaks.csv",
+        "peak_summary.csv",
+        "spm.json",
+        "report.html",
+    ]
+    .iter()
+    .map(|f| out_dir.join(f))
+    .collect();
+    for f in FIGURE_FILES {
+        v.push(out_dir.join("figures").join(f));
+    }
+    v
+}
+
+/// The figures of a study report, in `figures/`.
+pub const FIGURE_FILES: [&str; 10] = [
+    "fig5_shoulder_angles.svg",
+    "fig6_shoulder_forces.svg",
+    "group_shoulder_angles.svg",
+    "group_shoulder_forces.svg",
+    "group_shoulder_moments.svg",
+    "spm_shoulder_forces.svg",
+    "spm_shoulder_angles.svg",
+    "spm_shoulder_moments.svg",
+    "figure3_simulation.svg",
+    "figure4_force_direction.svg",
+];
+
+/// Writes the tables, figures and report of a study into `r.out_dir`: all of them into a fresh
+/// temporary folder inside it first ([`armdyn::output::StagingDir`]), moved into place once
+/// all are complete, so that a full disk or a kill leaves the previous complete result.
 pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
+    let final_dir = r.out_dir.clone();
+    let stage = armdyn::output::StagingDir::new(&final_dir).map_err(output_error)?;
+    r.out_dir = stage.path().to_path_buf();
+    let written = write_staged(r);
+    r.out_dir = final_dir;
+    written?;
+    r.files = r.files.iter().map(|f| stage.final_path(f)).collect();
+    r.report = stage.final_path(&r.report);
+    stage.commit().map_err(output_error)?;
+    Ok(())
+}
+
+fn write_staged(r: &mut StudyResult) -> Result<(), StudyError> {
     let dir = r.out_dir.clone();
     let fig_dir = dir.join("figures");
     for d in [&dir, &fig_dir] {
