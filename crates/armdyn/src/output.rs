@@ -221,15 +221,26 @@ pub fn clean_stale_temporaries(dir: &Path) -> io::Result<usize> {
 /// [`AtomicFile::commit_all`] and [`StagingDir::commit`] hold while they rename. On Unix it
 /// is a `flock` on the folder itself (no lock file to plant a link at).
 pub struct FolderLock {
-    _file: File,
+    _file: Option<File>,
+}
+
+/// Whether a folder is one of armdyn's temporary folders ([`TEMP_PREFIX`]).
+fn is_temporary(dir: &Path) -> bool {
+    dir.file_name()
+        .is_some_and(|n| n.to_string_lossy().starts_with(TEMP_PREFIX))
 }
 
 impl FolderLock {
-    /// Waits for and takes the exclusive lock on `dir`.
+    /// Waits for and takes the exclusive lock on `dir`. A temporary folder of a
+    /// [`StagingDir`] is private to its run and already locked by it (a second `flock` from
+    /// the same process would wait on the first): it is not locked again.
     pub fn exclusive(dir: &Path) -> io::Result<Self> {
+        if is_temporary(dir) {
+            return Ok(FolderLock { _file: None });
+        }
         let f = Self::open(dir)?;
         f.lock()?;
-        Ok(FolderLock { _file: f })
+        Ok(FolderLock { _file: Some(f) })
     }
 
     /// Waits for and takes a shared lock on `dir`: while it is held no armdyn run replaces
@@ -237,7 +248,7 @@ impl FolderLock {
     pub fn shared(dir: &Path) -> io::Result<Self> {
         let f = Self::open(dir)?;
         f.lock_shared()?;
-        Ok(FolderLock { _file: f })
+        Ok(FolderLock { _file: Some(f) })
     }
 
     #[cfg(unix)]
