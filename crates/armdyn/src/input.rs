@@ -179,6 +179,18 @@ pub fn check_regular_file(path: &Path, what: &str) -> Result<(), InputError> {
     }
 }
 
+/// Refuses, by type and before anything is opened, any of `paths` that exists and is not a
+/// regular file (through links): a FIFO, a device, a socket, a folder. Paths that do not
+/// exist are left to the readers, which name them.
+pub fn refuse_special_files(paths: &[PathBuf], what: &str) -> Result<(), InputError> {
+    for p in paths {
+        if std::fs::metadata(p).is_ok() {
+            check_regular_file(p, what)?;
+        }
+    }
+    Ok(())
+}
+
 /// Reads a text file of at most `limit_bytes` bytes. `what` names the file in messages
 /// (`subject file`, `sensor CSV`).
 ///

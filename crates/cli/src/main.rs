@@ -281,6 +281,15 @@ fn simulate(
     out: &mut String,
 ) -> Result<()> {
     use armdyn::simulate::{SimulationConfig, SimulationOutputs};
+    let paths = SimulationOutputs::in_dir(dir);
+    let planned = [
+        paths.csv.clone(),
+        paths.figure3.clone(),
+        paths.figure4.clone(),
+    ];
+    // Before anything is read or written: no output replaces the configuration.
+    let inputs: Vec<PathBuf> = config.into_iter().map(Path::to_path_buf).collect();
+    armdyn::output::refuse_inputs_as_outputs(&inputs, &planned)?;
     let (mut cfg, file) = match config {
         Some(p) => (SimulationConfig::read(p)?, p.to_path_buf()),
         None => (
@@ -291,13 +300,6 @@ fn simulate(
     if let Some(iro) = iro {
         cfg.iro_deg = iro;
     }
-    let paths = SimulationOutputs::in_dir(dir);
-    let planned = [
-        paths.csv.clone(),
-        paths.figure3.clone(),
-        paths.figure4.clone(),
-    ];
-    armdyn::output::refuse_inputs_as_outputs(&config.into_iter().map(Path::to_path_buf).collect::<Vec<_>>(), &planned)?;
     let sim = armdyn::simulate::run(&cfg, &file)?;
     // The three files together, or none (a fresh folder moved into place).
     let stage = armdyn::output::StagingDir::new(dir)?;
@@ -387,14 +389,15 @@ fn c3d(
 
 fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
     use armdyn::synth::SynthConfig;
-    let (cfg, file) = match config {
-        Some(p) => (SynthConfig::read(p)?, p.to_path_buf()),
-        None => (SynthConfig::default(), PathBuf::from("<built-in default>")),
-    };
+    // Before anything is read or written: no output replaces the configuration.
     armdyn::output::refuse_inputs_as_outputs(
         &config.into_iter().map(Path::to_path_buf).collect::<Vec<_>>(),
         &armdyn::synth::SynthOutputs::in_dir(dir).all(),
     )?;
+    let (cfg, file) = match config {
+        Some(p) => (SynthConfig::read(p)?, p.to_path_buf()),
+        None => (SynthConfig::default(), PathBuf::from("<built-in default>")),
+    };
     let o = armdyn::synth::run(&cfg, &file, dir)?;
     outln!(
         out,
@@ -451,6 +454,7 @@ fn analyze(
     // previous armdyn output (a `truth.csv` beside `truth.c3d`).
     let inputs = armdyn::output::analyze_inputs(&subject, subject_path, static_trial, trials);
     armdyn::output::check_analyze_outputs(&inputs, dir, trials)?;
+    armdyn::input::refuse_special_files(&inputs, "input")?;
     let model = calibrate_subject(&subject, subject_path, static_trial)?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create directory", dir.display()))?;

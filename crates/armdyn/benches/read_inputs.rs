@@ -1,0 +1,224 @@
+//! Peak memory of reading each input kind (C3D trial, TRC trial, sensor CSV, subject file)
+//! against the data it decodes. Each kind is read in a child process of this binary, which
+//! resets its peak (`/proc/self/clear_refs`), notes its resident size, reads, and reports the
+//! peak (`VmHWM`) minus that resident size, relative to the decoded arrays. The inputs are
+//! written by the parent into a temporary folder. `cargo bench -p armdyn --bench read_inputs`;
+//! `ARMDYN_BENCH_FRAMES` overrides the number of frames (default 50 000). Linux only (reads
+//! /proc); prints a note elsewhere.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const MARKERS: usize = 40;
+const RATE: f64 = 100.0;
+
+fn status_kb(key: &str) -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn reset_peak() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+fn labels() -> Vec<String> {
+    (0..MARKERS).map(|i| format!("M{i:02}")).collect()
+}
+
+fn position(i: usize, f: usize) -> [f64; 3] {
+    let t = f as f64 / RATE;
+    [
+        100.0 * i as f64 + (t * 1.3).sin() * 37.123,
+        50.0 * (t + i as f64).cos(),
+        1000.0 + t * 3.0,
+    ]
+}
+
+fn write_inputs(dir: &Path, frames: usize) {
+    // C3D: markers and 6 analog channels at 10× the frame rate.
+    let data: Vec<Vec<[f64; 3]>> = (0..MARKERS)
+        .map(|i| (0..frames).map(|f| position(i, f)).collect())
+        .collect();
+    let an: Vec<Vec<f64>> = (0..6)
+        .map(|c| (0..frames * 10).map(|s| ((c * s) as f64 * 1e-3).sin()).collect())
+        .collect();
+    armdyn_c3d::C3dWriter::new(RATE)
+        .points(labels(), "mm", data)
+        .analogs(
+            RATE * 10.0,
+            ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].map(String::from).to_vec(),
+            vec!["N".into(); 6],
+            an,
+        )
+        .write_to_path(dir.join("trial.c3d"))
+        .unwrap();
+    // TRC: the same markers as text.
+    let mut w = std::io::BufWriter::new(std::fs::File::create(dir.join("trial.trc")).unwrap());
+    writeln!(w, "PathFileType\t4\t(X/Y/Z)\ttrial.trc").unwrap();
+    writeln!(w, "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames").unwrap();
+    writeln!(w, "{RATE}\t{RATE}\t{frames}\t{MARKERS}\tmm\t{RATE}\t1\t{frames}").unwrap();
+    let names: Vec<String> = labels().iter().map(|l| format!("{l}\t\t")).collect();
+    writeln!(w, "Frame#\tTime\t{}", names.join("\t")).unwrap();
+    let axes: Vec<String> = (1..=MARKERS).map(|i| format!("X{i}\tY{i}\tZ{i}")).collect();
+    writeln!(w, "\t\t{}", axes.join("\t")).unwrap();
+    writeln!(w).unwrap();
+    for f in 0..frames {
+        write!(w, "{}\t{}", f + 1, f as f64 / RATE).unwrap();
+        for i in 0..MARKERS {
+            let p = position(i, f);
+            write!(w, "\t{:.5}\t{:.5}\t{:.5}", p[0], p[1], p[2]).unwrap();
+        }
+        writeln!(w).unwrap();
+    }
+    drop(w);
+    // Sensor CSV at 10× the frame rate: time and six channels.
+    let mut w = std::io::BufWriter::new(std::fs::File::create(dir.join("trial.csv")).unwrap());
+    writeln!(w, "time,fx,fy,fz,mx,my,mz").unwrap();
+    for s in 0..frames * 10 {
+        let t = s as f64 / (RATE * 10.0);
+        writeln!(
+            w,
+            "{t},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            t.sin(),
+            t.cos(),
+            -t.sin(),
+            0.1 * t.cos(),
+            0.2 * t.sin(),
+            0.3
+        )
+        .unwrap();
+    }
+    drop(w);
+    // Subject file: near its 4 MiB limit, mostly label entries.
+    let mut text = String::from(
+        "id = \"BENCH\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n[labels]\n",
+    );
+    let mut k = 0;
+    while text.len() < 3_800_000 {
+        text += &format!("Lab_{k:07} = \"Canonical_label_{k:07}\"\n");
+        k += 1;
+    }
+    std::fs::write(dir.join("subject.toml"), text).unwrap();
+}
+
+/// In the child: reads one input kind, returns the bytes of the decoded data.
+fn read(kind: &str, dir: &Path, frames: usize) -> usize {
+    use armdyn::kinematics::markers::MarkerData;
+    let markers = |m: &MarkerData| m.positions.iter().map(|p| p.len() * 24).sum::<usize>();
+    match kind {
+        "C3D trial" => {
+            let c = armdyn_c3d::read_file(dir.join("trial.c3d"), &Default::default()).unwrap();
+            c.points.xyz.len() * 8
+                + c.points.residual.len() * 4
+                + c.points.camera_mask.len()
+                + c.analogs.data.len() * 8
+        }
+        "C3D trial → markers" => markers(&MarkerData::from_file(&dir.join("trial.c3d")).unwrap()),
+        "TRC trial → markers" => markers(&MarkerData::from_file(&dir.join("trial.trc")).unwrap()),
+        "sensor CSV" => {
+            let subject: armdyn::subject::SubjectFile = toml::from_str(
+                "id = \"B\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\
+                 [sensor]\nside = \"r\"\norigin_m = [0.0, 0.0, 0.0]\n\
+                 [sensor.csv]\nfile = \"{trial}.csv\"\nrate_hz = 1000.0\nforce_columns = [1, 2, 3]\n\
+                 moment_columns = [4, 5, 6]\nheader_rows = 1\n",
+            )
+            .unwrap();
+            let sensor = subject.sensor.unwrap();
+            let csv = sensor.csv.clone().unwrap();
+            let a = armdyn::analyze::AnalogChannels::from_csv(
+                &sensor,
+                &csv,
+                &dir.join("trial.c3d"),
+                RATE,
+                frames,
+                0.0,
+            )
+            .unwrap();
+            // The six columns as read (10 samples per frame) plus the resampled channels.
+            6 * frames * 10 * 8 + a.to_channels().iter().map(|c| c.len() * 8).sum::<usize>()
+        }
+        "subject file" => {
+            let s = armdyn::subject::SubjectFile::read(&dir.join("subject.toml")).unwrap();
+            s.labels.iter().map(|(k, v)| k.len() + v.len()).sum()
+        }
+        other => panic!("unknown kind {other}"),
+    }
+}
+
+fn main() {
+    let frames: usize = std::env::var("ARMDYN_BENCH_FRAMES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(50_000);
+    if let (Ok(kind), Ok(dir)) = (
+        std::env::var("ARMDYN_READ_KIND"),
+        std::env::var("ARMDYN_READ_DIR"),
+    ) {
+        let before_reset = reset_peak();
+        let base = status_kb("VmRSS:").unwrap_or(0);
+        let decoded = read(&kind, Path::new(&dir), frames);
+        let peak = status_kb("VmHWM:").unwrap_or(0);
+        println!("{} {} {} {}", before_reset, base, peak, decoded);
+        return;
+    }
+    if !Path::new("/proc/self/status").exists() {
+        println!("read_inputs: needs Linux /proc to measure peak memory; skipped");
+        return;
+    }
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("armdyn-read-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    write_inputs(&dir, frames);
+    let size = |f: &str| std::fs::metadata(dir.join(f)).map_or(0, |m| m.len());
+    println!(
+        "read_inputs: {MARKERS} markers × {frames} frames at {RATE} Hz; C3D {:.1} MB, TRC {:.1} MB, \
+         CSV {:.1} MB ({} rows), subject file {:.1} MB",
+        size("trial.c3d") as f64 / 1e6,
+        size("trial.trc") as f64 / 1e6,
+        size("trial.csv") as f64 / 1e6,
+        frames * 10,
+        size("subject.toml") as f64 / 1e6
+    );
+    println!(
+        "{:24} {:>10} {:>12} {:>12} {:>8}",
+        "input", "file MB", "decoded MB", "peak MB", "peak/dec"
+    );
+    let exe = std::env::current_exe().unwrap();
+    for (kind, file) in [
+        ("C3D trial", "trial.c3d"),
+        ("C3D trial → markers", "trial.c3d"),
+        ("TRC trial → markers", "trial.trc"),
+        ("sensor CSV", "trial.csv"),
+        ("subject file", "subject.toml"),
+    ] {
+        let o = Command::new(&exe)
+            .env("ARMDYN_READ_KIND", kind)
+            .env("ARMDYN_READ_DIR", &dir)
+            .env("ARMDYN_BENCH_FRAMES", frames.to_string())
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&o.stdout);
+        let f: Vec<&str> = text.split_whitespace().collect();
+        if !o.status.success() || f.len() != 4 {
+            println!("{kind}: child failed: {}", String::from_utf8_lossy(&o.stderr));
+            continue;
+        }
+        let (reset, base, peak, decoded): (bool, u64, u64, u64) = (
+            f[0] == "true",
+            f[1].parse().unwrap(),
+            f[2].parse().unwrap(),
+            f[3].parse().unwrap(),
+        );
+        let peak_mb = peak.saturating_sub(base) as f64 * 1024.0 / 1e6;
+        let dec_mb = decoded as f64 / 1e6;
+        println!(
+            "{kind:24} {:>10.1} {dec_mb:>12.1} {peak_mb:>12.1} {:>8.2}{}",
+            size(file) as f64 / 1e6,
+            peak_mb / dec_mb,
+            if reset { "" } else { "  (peak not reset: includes start-up)" }
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
