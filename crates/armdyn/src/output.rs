@@ -184,6 +184,9 @@ fn open_nofollow(path: &Path) -> io::Result<File> {
 /// Called by [`AtomicFile::create`] and [`StagingDir::new`] once per folder and process.
 pub fn clean_stale_temporaries(dir: &Path) -> io::Result<usize> {
     let start = run_start();
+    // Exclusive: no other run is between creating a temporary file and locking it (they
+    // create under a shared lock on the folder), so an unlocked one is truly abandoned.
+    let _folder = FolderLock::exclusive(dir)?;
     let mut removed = 0;
     for entry in std::fs::read_dir(dir)? {
         let Ok(entry) = entry else { continue };
@@ -246,6 +249,9 @@ impl FolderLock {
     /// Waits for and takes a shared lock on `dir`: while it is held no armdyn run replaces
     /// anything in it, so a reader sees complete sets.
     pub fn shared(dir: &Path) -> io::Result<Self> {
+        if is_temporary(dir) {
+            return Ok(FolderLock { _file: None });
+        }
         let f = Self::open(dir)?;
         f.lock_shared()?;
         Ok(FolderLock { _file: Some(f) })
@@ -296,12 +302,16 @@ impl AtomicFile {
             .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
         run_start();
         clean_once(dir);
+        // Created and locked under a shared lock on the folder, so that a cleanup (which
+        // holds it exclusively) never sees the file before it is locked.
+        let folder = FolderLock::shared(dir)?;
         let (file, tmp) = temp_builder(&temp_suffix(name))
             .tempfile_in(dir)?
             .into_parts();
         // Held until the file is renamed or removed: a later run's cleanup leaves it alone
         // while this process lives.
         file.lock()?;
+        drop(folder);
         Ok(AtomicFile {
             target: path.to_path_buf(),
             tmp: Some(tmp),
@@ -442,6 +452,8 @@ impl StagingDir {
         let name = target
             .file_name()
             .map_or_else(|| ".stage".to_string(), temp_suffix);
+        // Created and locked under a shared lock on the target (see AtomicFile::create).
+        let folder = FolderLock::shared(target).map_err(io_err(target))?;
         let dir = temp_builder(&name)
             .tempdir_in(target)
             .map_err(io_err(target))?;
@@ -450,6 +462,7 @@ impl StagingDir {
             path: dir.path().to_path_buf(),
             source: e.into(),
         })?;
+        drop(folder);
         Ok(StagingDir {
             target: target.to_path_buf(),
             dir: Some(dir),
