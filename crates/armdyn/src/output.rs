@@ -136,14 +136,15 @@ fn temp_suffix(name: &std::ffi::OsStr) -> String {
     format!(".{}", &name[..end])
 }
 
-fn temp_builder(suffix: &str) -> tempfile::Builder<'_, '_> {
+/// A builder of temporary names; `mode` is that of `File::create` (0o666) or `create_dir`
+/// (0o777), the process umask then applies.
+fn temp_builder(suffix: &str, #[cfg_attr(not(unix), allow(unused))] mode: u32) -> tempfile::Builder<'_, '_> {
     let mut b = tempfile::Builder::new();
     b.prefix(TEMP_PREFIX).suffix(suffix).rand_bytes(12);
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        // As `File::create` would: the process umask then applies.
-        b.permissions(std::fs::Permissions::from_mode(0o666));
+        b.permissions(std::fs::Permissions::from_mode(mode));
     }
     b
 }
@@ -305,7 +306,7 @@ impl AtomicFile {
         // Created and locked under a shared lock on the folder, so that a cleanup (which
         // holds it exclusively) never sees the file before it is locked.
         let folder = FolderLock::shared(dir)?;
-        let (file, tmp) = temp_builder(&temp_suffix(name))
+        let (file, tmp) = temp_builder(&temp_suffix(name), 0o666)
             .tempfile_in(dir)?
             .into_parts();
         // Held until the file is renamed or removed: a later run's cleanup leaves it alone
@@ -454,7 +455,7 @@ impl StagingDir {
             .map_or_else(|| ".stage".to_string(), temp_suffix);
         // Created and locked under a shared lock on the target (see AtomicFile::create).
         let folder = FolderLock::shared(target).map_err(io_err(target))?;
-        let dir = temp_builder(&name)
+        let dir = temp_builder(&name, 0o777)
             .tempdir_in(target)
             .map_err(io_err(target))?;
         let lock = open_nofollow(dir.path()).map_err(io_err(dir.path()))?;

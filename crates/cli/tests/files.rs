@@ -183,17 +183,15 @@ fn another_users_planted_links_do_not_redirect_roots_outputs() {
     let mine = dir.join("nobody-out");
     std::fs::create_dir_all(&mine).unwrap();
     std::fs::set_permissions(&mine, std::fs::Permissions::from_mode(0o777)).unwrap();
-    match as_nobody(&[BIN, "synth", "--config", s(&cfg), "--out", s(&mine)]) {
-        Ok(o) if o.status.success() => {
-            use std::os::unix::fs::MetadataExt;
-            let m = std::fs::metadata(mine.join("dynamic.c3d")).unwrap();
-            assert_eq!(m.uid(), 65534);
-        }
-        Ok(o) => eprintln!(
-            "skipped the run as nobody: the binary is not reachable for it ({})",
-            stderr(&o).trim()
-        ),
-        Err(e) => eprintln!("skipped the run as nobody: {e}"),
+    if as_nobody(&[BIN, "--version"]).is_ok_and(|o| o.status.success()) {
+        let o = as_nobody(&[BIN, "synth", "--config", s(&cfg), "--out", s(&mine)]).unwrap();
+        assert!(o.status.success(), "as nobody: {}", stderr(&o));
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(mine.join("dynamic.c3d")).unwrap();
+        assert_eq!(m.uid(), 65534);
+        assert!(leftovers(&mine).is_empty());
+    } else {
+        eprintln!("skipped the run as nobody: the binary is not reachable for it");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
