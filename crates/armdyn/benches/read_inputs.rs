@@ -42,13 +42,19 @@ fn write_inputs(dir: &Path, frames: usize) {
         .map(|i| (0..frames).map(|f| position(i, f)).collect())
         .collect();
     let an: Vec<Vec<f64>> = (0..6)
-        .map(|c| (0..frames * 10).map(|s| ((c * s) as f64 * 1e-3).sin()).collect())
+        .map(|c| {
+            (0..frames * 10)
+                .map(|s| ((c * s) as f64 * 1e-3).sin())
+                .collect()
+        })
         .collect();
     armdyn_c3d::C3dWriter::new(RATE)
         .points(labels(), "mm", data)
         .analogs(
             RATE * 10.0,
-            ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].map(String::from).to_vec(),
+            ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+                .map(String::from)
+                .to_vec(),
             vec!["N".into(); 6],
             an,
         )
@@ -58,7 +64,11 @@ fn write_inputs(dir: &Path, frames: usize) {
     let mut w = std::io::BufWriter::new(std::fs::File::create(dir.join("trial.trc")).unwrap());
     writeln!(w, "PathFileType\t4\t(X/Y/Z)\ttrial.trc").unwrap();
     writeln!(w, "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames").unwrap();
-    writeln!(w, "{RATE}\t{RATE}\t{frames}\t{MARKERS}\tmm\t{RATE}\t1\t{frames}").unwrap();
+    writeln!(
+        w,
+        "{RATE}\t{RATE}\t{frames}\t{MARKERS}\tmm\t{RATE}\t1\t{frames}"
+    )
+    .unwrap();
     let names: Vec<String> = labels().iter().map(|l| format!("{l}\t\t")).collect();
     writeln!(w, "Frame#\tTime\t{}", names.join("\t")).unwrap();
     let axes: Vec<String> = (1..=MARKERS).map(|i| format!("X{i}\tY{i}\tZ{i}")).collect();
@@ -202,7 +212,10 @@ fn main() {
         let text = String::from_utf8_lossy(&o.stdout);
         let f: Vec<&str> = text.split_whitespace().collect();
         if !o.status.success() || f.len() != 4 {
-            println!("{kind}: child failed: {}", String::from_utf8_lossy(&o.stderr));
+            println!(
+                "{kind}: child failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             continue;
         }
         let (reset, base, peak, decoded): (bool, u64, u64, u64) = (
@@ -217,7 +230,11 @@ fn main() {
             "{kind:24} {:>10.1} {dec_mb:>12.1} {peak_mb:>12.1} {:>8.2}{}",
             size(file) as f64 / 1e6,
             peak_mb / dec_mb,
-            if reset { "" } else { "  (peak not reset: includes start-up)" }
+            if reset {
+                ""
+            } else {
+                "  (peak not reset: includes start-up)"
+            }
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

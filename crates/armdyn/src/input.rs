@@ -105,7 +105,8 @@ impl InputError {
     pub fn reason(&self) -> String {
         let text = self.to_string();
         let prefix = format!("{}: ", self.path().display());
-        text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+        text.strip_prefix(&prefix)
+            .map_or(text.clone(), str::to_string)
     }
 
     /// As a [`crate::subject::ConfigError`] on the key `(file)`.
@@ -334,7 +335,8 @@ impl MemoryError {
     pub fn reason(&self) -> String {
         let text = self.to_string();
         let prefix = format!("{}: ", self.key);
-        text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+        text.strip_prefix(&prefix)
+            .map_or(text.clone(), str::to_string)
     }
 
     /// As a [`crate::subject::ConfigError`] of `file`, on the error's key.
@@ -417,7 +419,10 @@ mod tests {
         let e = read_text(&p, 100, "subject file").unwrap_err();
         let text = e.to_string();
         assert!(text.contains("larger than 100 bytes"), "{text}");
-        assert!(text.contains("a.toml") && !text.contains("secret"), "{text}");
+        assert!(
+            text.contains("a.toml") && !text.contains("secret"),
+            "{text}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -435,10 +440,7 @@ mod tests {
     #[test]
     fn special_files_are_refused_by_type() {
         let e = read_text(Path::new("/dev/zero"), CSV_MAX_LIMIT, "sensor CSV").unwrap_err();
-        assert!(
-            e.to_string().contains("a character device"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("a character device"), "{e}");
         let dir = fresh("special");
         let e = read_text(&dir, CONFIG_LIMIT, "subject file").unwrap_err();
         assert!(e.to_string().contains("a directory"), "{e}");
@@ -470,7 +472,10 @@ mod tests {
         // 100 000 frames at 100 Hz, 1000 Hz sensor: 4 × 10^6 rows × 512 bytes, capped.
         assert_eq!(sensor_csv_limit(100_000, 100.0, 1000.0), CSV_MAX_LIMIT);
         let mid = sensor_csv_limit(60_000, 100.0, 240.0);
-        assert_eq!(mid, ((60_000.0 / 100.0 * 240.0 * 4.0 + 1000.0) * 512.0) as u64);
+        assert_eq!(
+            mid,
+            ((60_000.0 / 100.0 * 240.0 * 4.0 + 1000.0) * 512.0) as u64
+        );
         assert_eq!(sensor_csv_limit(10, 0.0, 100.0), CSV_MAX_LIMIT);
     }
 

@@ -97,7 +97,9 @@ impl OutputError {
             e => {
                 let text = e.to_string();
                 let prefix = format!("{}: ", path.display());
-                let reason = text.strip_prefix(&prefix).map_or(text.clone(), str::to_string);
+                let reason = text
+                    .strip_prefix(&prefix)
+                    .map_or(text.clone(), str::to_string);
                 (path, io::Error::other(reason))
             }
         }
@@ -138,7 +140,10 @@ fn temp_suffix(name: &std::ffi::OsStr) -> String {
 
 /// A builder of temporary names; `mode` is that of `File::create` (0o666) or `create_dir`
 /// (0o777), the process umask then applies.
-fn temp_builder(suffix: &str, #[cfg_attr(not(unix), allow(unused))] mode: u32) -> tempfile::Builder<'_, '_> {
+fn temp_builder(
+    suffix: &str,
+    #[cfg_attr(not(unix), allow(unused))] mode: u32,
+) -> tempfile::Builder<'_, '_> {
     let mut b = tempfile::Builder::new();
     b.prefix(TEMP_PREFIX).suffix(suffix).rand_bytes(12);
     #[cfg(unix)]
@@ -614,7 +619,10 @@ fn identity(p: &Path) -> Identity {
 /// the same path, the same file through a link or `..`, the same inode (a hard link), or the
 /// same name in the same folder but for letter case (which a case-insensitive file system
 /// would also replace). The error names both paths.
-pub fn refuse_inputs_as_outputs(inputs: &[PathBuf], outputs: &[PathBuf]) -> Result<(), OutputError> {
+pub fn refuse_inputs_as_outputs(
+    inputs: &[PathBuf],
+    outputs: &[PathBuf],
+) -> Result<(), OutputError> {
     let ins: Vec<(&PathBuf, Identity)> = inputs.iter().map(|p| (p, identity(p))).collect();
     for out in outputs {
         let o = identity(out);
@@ -623,7 +631,9 @@ pub fn refuse_inputs_as_outputs(inputs: &[PathBuf], outputs: &[PathBuf]) -> Resu
             let same_path = o.path == i.path;
             let same_folded = o.path.parent() == i.path.parent()
                 && match (o.path.file_name(), i.path.file_name()) {
-                    (Some(a), Some(b)) => a.to_string_lossy().to_lowercase() == b.to_string_lossy().to_lowercase(),
+                    (Some(a), Some(b)) => {
+                        a.to_string_lossy().to_lowercase() == b.to_string_lossy().to_lowercase()
+                    }
                     _ => false,
                 };
             if same_inode || same_path || same_folded {
@@ -926,7 +936,10 @@ mod tests {
         let mut f = AtomicFile::create(&out.join("out.csv")).unwrap();
         let tmp = f.temporary_path().unwrap().to_path_buf();
         let name = tmp.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(name.starts_with(TEMP_PREFIX) && name.ends_with(".out.csv"), "{name}");
+        assert!(
+            name.starts_with(TEMP_PREFIX) && name.ends_with(".out.csv"),
+            "{name}"
+        );
         f.writer().write_all(b"new\n").unwrap();
         f.commit().unwrap();
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n");
@@ -991,7 +1004,10 @@ mod tests {
             let s = StagingDir::new(&target).unwrap();
             std::fs::write(s.path().join("a.csv"), "partial").unwrap();
         }
-        assert_eq!(std::fs::read_to_string(target.join("a.csv")).unwrap(), "old a");
+        assert_eq!(
+            std::fs::read_to_string(target.join("a.csv")).unwrap(),
+            "old a"
+        );
         assert_eq!(std::fs::read_dir(&target).unwrap().count(), 2);
         // A complete run replaces every file.
         let s = StagingDir::new(&target).unwrap();
@@ -1002,7 +1018,10 @@ mod tests {
         assert_eq!(s.final_path(&staged), target.join("figures/f.svg"));
         let moved = s.commit().unwrap();
         assert_eq!(moved.len(), 2);
-        assert_eq!(std::fs::read_to_string(target.join("a.csv")).unwrap(), "new a");
+        assert_eq!(
+            std::fs::read_to_string(target.join("a.csv")).unwrap(),
+            "new a"
+        );
         assert_eq!(
             std::fs::read_to_string(target.join("figures/f.svg")).unwrap(),
             "new f"
@@ -1038,10 +1057,16 @@ mod tests {
         std::fs::write(&input, "1,2,3\n").unwrap();
         // The same file, through `..`.
         let via_dots = sub.join("../t1.csv");
-        let e = refuse_inputs_as_outputs(std::slice::from_ref(&input), &[via_dots.clone()])
-            .unwrap_err();
+        let e = refuse_inputs_as_outputs(
+            std::slice::from_ref(&input),
+            std::slice::from_ref(&via_dots),
+        )
+        .unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("t1.csv") && text.contains("would replace the input"), "{text}");
+        assert!(
+            text.contains("t1.csv") && text.contains("would replace the input"),
+            "{text}"
+        );
         // Same inode through a hard link, and through a symbolic link.
         let hard = sub.join("hard.csv");
         std::fs::hard_link(&input, &hard).unwrap();
@@ -1053,7 +1078,9 @@ mod tests {
             assert!(refuse_inputs_as_outputs(&[soft], std::slice::from_ref(&input)).is_err());
         }
         // Same name but for case; an output not yet there in a new folder is fine.
-        assert!(refuse_inputs_as_outputs(std::slice::from_ref(&input), &[dir.join("T1.CSV")]).is_err());
+        assert!(
+            refuse_inputs_as_outputs(std::slice::from_ref(&input), &[dir.join("T1.CSV")]).is_err()
+        );
         refuse_inputs_as_outputs(
             std::slice::from_ref(&input),
             &[dir.join("new/t1.csv"), dir.join("t2.csv")],

@@ -428,10 +428,17 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
     // Checked before anything is allocated: about SYNTH_BYTES_PER_FRAME per marker frame
     // (both trials' markers, the exact motion, the truth) and SYNTH_BYTES_PER_ANALOG_SAMPLE
     // per analog sample (measured, with a margin).
-    let frames = (cfg.duration_s * cfg.point_rate_hz).round() + (cfg.static_s * cfg.point_rate_hz).round() + 2.0;
+    let frames = (cfg.duration_s * cfg.point_rate_hz).round()
+        + (cfg.static_s * cfg.point_rate_hz).round()
+        + 2.0;
     crate::input::check_memory(
         "duration_s",
-        || format!("{frames} marker frames at point_rate_hz = {} Hz", cfg.point_rate_hz),
+        || {
+            format!(
+                "{frames} marker frames at point_rate_hz = {} Hz",
+                cfg.point_rate_hz
+            )
+        },
         frames,
         SYNTH_BYTES_PER_FRAME,
         "shorten duration_s or static_s, or lower point_rate_hz",
@@ -473,7 +480,8 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
         }
     }
     if let Some(s) = &cfg.sensor {
-        let samples = (cfg.duration_s * cfg.point_rate_hz).round() * (s.analog_rate_hz / cfg.point_rate_hz).round();
+        let samples = (cfg.duration_s * cfg.point_rate_hz).round()
+            * (s.analog_rate_hz / cfg.point_rate_hz).round();
         crate::input::check_memory(
             "sensor.analog_rate_hz",
             || format!("6 channels × {samples} samples at {} Hz", s.analog_rate_hz),

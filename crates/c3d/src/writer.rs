@@ -485,7 +485,10 @@ impl C3dWriter {
             move |source| Error::Io { path: p, source }
         };
         let mut builder = tempfile::Builder::new();
-        builder.prefix(".armdyn-tmp.").suffix(&suffix).rand_bytes(12);
+        builder
+            .prefix(".armdyn-tmp.")
+            .suffix(&suffix)
+            .rand_bytes(12);
         #[cfg(unix)]
         {
             use std::os::unix::fs::PermissionsExt;

@@ -381,8 +381,18 @@ fn a_planted_link_at_a_temporary_name_is_never_followed() {
     let w = C3dWriter::new(100.0).points(vec!["A".into()], "mm", vec![vec![[1.0, 2.0, 3.0]; 10]]);
     w.write_to_path(out.join("trial.c3d")).unwrap();
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n");
-    assert!(std::fs::symlink_metadata(out.join("trial.c3d")).unwrap().is_file());
-    assert_eq!(read_file(out.join("trial.c3d"), &strict()).unwrap().points.frame_count, 10);
+    assert!(
+        std::fs::symlink_metadata(out.join("trial.c3d"))
+            .unwrap()
+            .is_file()
+    );
+    assert_eq!(
+        read_file(out.join("trial.c3d"), &strict())
+            .unwrap()
+            .points
+            .frame_count,
+        10
+    );
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .flatten()

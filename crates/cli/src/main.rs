@@ -391,7 +391,10 @@ fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
     use armdyn::synth::SynthConfig;
     // Before anything is read or written: no output replaces the configuration.
     armdyn::output::refuse_inputs_as_outputs(
-        &config.into_iter().map(Path::to_path_buf).collect::<Vec<_>>(),
+        &config
+            .into_iter()
+            .map(Path::to_path_buf)
+            .collect::<Vec<_>>(),
         &armdyn::synth::SynthOutputs::in_dir(dir).all(),
     )?;
     let (cfg, file) = match config {

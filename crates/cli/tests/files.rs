@@ -54,7 +54,12 @@ fn tiny_lab(dir: &Path) {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-fn analyze_args<'a>(lab: &'a Path, subject: &'a Path, trial: &'a Path, out: &'a Path) -> Vec<String> {
+fn analyze_args<'a>(
+    lab: &'a Path,
+    subject: &'a Path,
+    trial: &'a Path,
+    out: &'a Path,
+) -> Vec<String> {
     vec![
         "analyze".into(),
         "--subject".into(),
@@ -114,7 +119,12 @@ fn planted_links_in_the_output_folder_are_never_followed() {
         std::os::unix::fs::symlink(&victim, out.join(name)).unwrap();
     }
     let subject = dir.join("subject.toml");
-    let o = run(&analyze_args(&dir, &subject, &dir.join("dynamic.c3d"), &out));
+    let o = run(&analyze_args(
+        &dir,
+        &subject,
+        &dir.join("dynamic.c3d"),
+        &out,
+    ));
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n");
     for name in ["dynamic.csv", "dynamic.sto", "dynamic.json"] {
@@ -157,7 +167,13 @@ fn another_users_planted_links_do_not_redirect_roots_outputs() {
     std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o777)).unwrap();
     let me = std::process::id();
     let mut planted = 0;
-    for name in ["dynamic.csv", "dynamic.sto", "dynamic.json", "truth.csv", "static.c3d"] {
+    for name in [
+        "dynamic.csv",
+        "dynamic.sto",
+        "dynamic.json",
+        "truth.csv",
+        "static.c3d",
+    ] {
         let mut names = vec![name.to_string()];
         for pid in me..me + 32 {
             names.push(format!(".{name}.{pid}-0.tmp"));
@@ -171,14 +187,23 @@ fn another_users_planted_links_do_not_redirect_roots_outputs() {
     }
     assert!(planted > 300);
     let subject = dir.join("subject.toml");
-    let o = run(&analyze_args(&dir, &subject, &dir.join("dynamic.c3d"), &out));
+    let o = run(&analyze_args(
+        &dir,
+        &subject,
+        &dir.join("dynamic.c3d"),
+        &out,
+    ));
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "root's\n");
     let cfg = dir.join("tiny.toml");
     let o = armdyn(&["synth", "--config", s(&cfg), "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "root's\n");
-    assert!(std::fs::symlink_metadata(out.join("truth.csv")).unwrap().is_file());
+    assert!(
+        std::fs::symlink_metadata(out.join("truth.csv"))
+            .unwrap()
+            .is_file()
+    );
     // And armdyn as nobody, into a folder of its own.
     let mine = dir.join("nobody-out");
     std::fs::create_dir_all(&mine).unwrap();
@@ -215,16 +240,29 @@ fn an_input_named_like_an_output_is_refused() {
     .unwrap();
     let sensor = "time,fx,fy,fz\n0,0,0,0\n1,0,0,0\n";
     std::fs::write(dir.join("dynamic.csv"), sensor).unwrap();
-    let o = run(&analyze_args(&dir, &subject, &dir.join("dynamic.c3d"), &dir));
+    let o = run(&analyze_args(
+        &dir,
+        &subject,
+        &dir.join("dynamic.c3d"),
+        &dir,
+    ));
     assert_user_error(&o, &["dynamic.csv", "would replace the input"]);
-    assert_eq!(std::fs::read_to_string(dir.join("dynamic.csv")).unwrap(), sensor);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("dynamic.csv")).unwrap(),
+        sensor
+    );
     // The same through `..` and a link to the folder.
     #[cfg(unix)]
     {
         std::os::unix::fs::symlink(&dir, dir.join("alias")).unwrap();
         let via = dir.join("alias/sub/..");
         std::fs::create_dir_all(dir.join("sub")).unwrap();
-        let o = run(&analyze_args(&dir, &subject, &dir.join("dynamic.c3d"), &via));
+        let o = run(&analyze_args(
+            &dir,
+            &subject,
+            &dir.join("dynamic.c3d"),
+            &via,
+        ));
         assert_user_error(&o, &["would replace the input"]);
     }
     // A trial called truth.c3d: its outputs would replace synth's truth.csv.
@@ -281,7 +319,10 @@ fn concurrent_runs_into_one_folder_never_mix_a_set() {
     };
     let ref_a = reference(&a, "ref-a");
     let ref_b = reference(&b, "ref-b");
-    assert!(ref_a.iter().zip(&ref_b).all(|(x, y)| x != y), "the runs must differ in every file");
+    assert!(
+        ref_a.iter().zip(&ref_b).all(|(x, y)| x != y),
+        "the runs must differ in every file"
+    );
     let out = dir.join("shared");
     let (mut from_a, mut from_b) = (0, 0);
     for i in 0..200 {
@@ -326,7 +367,11 @@ fn concurrent_runs_into_one_folder_never_mix_a_set() {
                 .collect();
             panic!("iteration {i}: a mixed set (csv, sto, json from {which:?})");
         }
-        assert!(leftovers(&out).is_empty(), "iteration {i}: {:?}", leftovers(&out));
+        assert!(
+            leftovers(&out).is_empty(),
+            "iteration {i}: {:?}",
+            leftovers(&out)
+        );
     }
     eprintln!("200 concurrent pairs: the last set was run A's {from_a} times, run B's {from_b}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -360,7 +405,11 @@ fn a_killed_run_leaves_the_previous_set_and_the_next_run_cleans_up() {
     let dir = temp_dir("kill");
     // A longer trial, so that writing takes a while.
     let cfg = dir.join("long.toml");
-    std::fs::write(&cfg, "duration_s = 120.0\nstatic_s = 0.3\n[sensor]\nrest_s = 0.2\n").unwrap();
+    std::fs::write(
+        &cfg,
+        "duration_s = 120.0\nstatic_s = 0.3\n[sensor]\nrest_s = 0.2\n",
+    )
+    .unwrap();
     let o = armdyn(&["synth", "--config", s(&cfg), "--out", s(&dir)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.join("out");
@@ -392,11 +441,18 @@ fn a_killed_run_leaves_the_previous_set_and_the_next_run_cleans_up() {
         .iter()
         .map(|e| std::fs::read(out.join(format!("dynamic.{e}"))).unwrap())
         .collect();
-    assert!(after == before, "the previous set was changed by the killed run");
+    assert!(
+        after == before,
+        "the previous set was changed by the killed run"
+    );
     std::thread::sleep(Duration::from_millis(20));
     let o = run(&args);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(leftovers(&out).is_empty(), "not cleaned up: {:?}", leftovers(&out));
+    assert!(
+        leftovers(&out).is_empty(),
+        "not cleaned up: {:?}",
+        leftovers(&out)
+    );
     // synth: its staging folder is left by a kill and removed by the next synth.
     let lab = dir.join("lab");
     let mut killed = false;
@@ -416,10 +472,18 @@ fn a_killed_run_leaves_the_previous_set_and_the_next_run_cleans_up() {
     assert!(!leftovers(&lab).is_empty());
     std::thread::sleep(Duration::from_millis(20));
     let tiny = dir.join("tiny.toml");
-    std::fs::write(&tiny, "duration_s = 1.5\nstatic_s = 0.3\n[sensor]\nrest_s = 0.2\n").unwrap();
+    std::fs::write(
+        &tiny,
+        "duration_s = 1.5\nstatic_s = 0.3\n[sensor]\nrest_s = 0.2\n",
+    )
+    .unwrap();
     let o = armdyn(&["synth", "--config", s(&tiny), "--out", s(&lab)]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(leftovers(&lab).is_empty(), "not cleaned up: {:?}", leftovers(&lab));
+    assert!(
+        leftovers(&lab).is_empty(),
+        "not cleaned up: {:?}",
+        leftovers(&lab)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -430,7 +494,14 @@ impl Tmpfs {
     fn mount(dir: &Path, size: &str) -> Option<Tmpfs> {
         std::fs::create_dir_all(dir).ok()?;
         let ok = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs", s(dir)])
+            .args([
+                "-t",
+                "tmpfs",
+                "-o",
+                &format!("size={size}"),
+                "tmpfs",
+                s(dir),
+            ])
             .stderr(Stdio::null())
             .status()
             .is_ok_and(|st| st.success());
@@ -479,14 +550,25 @@ fn a_full_disk_leaves_the_previous_result_or_nothing() {
     let disk = fs.0.clone();
     // synth: a small lab fits, a longer one does not.
     let small = dir.join("small.toml");
-    std::fs::write(&small, "duration_s = 0.5\nstatic_s = 0.2\n[sensor]\nrest_s = 0.1\n").unwrap();
+    std::fs::write(
+        &small,
+        "duration_s = 0.5\nstatic_s = 0.2\n[sensor]\nrest_s = 0.1\n",
+    )
+    .unwrap();
     let large = dir.join("large.toml");
-    std::fs::write(&large, "duration_s = 20.0\nstatic_s = 0.2\n[sensor]\nrest_s = 0.1\n").unwrap();
+    std::fs::write(
+        &large,
+        "duration_s = 20.0\nstatic_s = 0.2\n[sensor]\nrest_s = 0.1\n",
+    )
+    .unwrap();
     let lab = disk.join("lab");
     let o = armdyn(&["synth", "--config", s(&small), "--out", s(&lab)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let before = tree(&lab);
-    let bytes: Vec<Vec<u8>> = before.iter().map(|f| std::fs::read(lab.join(f)).unwrap()).collect();
+    let bytes: Vec<Vec<u8>> = before
+        .iter()
+        .map(|f| std::fs::read(lab.join(f)).unwrap())
+        .collect();
     let o = armdyn(&["synth", "--config", s(&large), "--out", s(&lab)]);
     assert_user_error(&o, &["No space left on device"]);
     assert_eq!(tree(&lab), before, "synth on a full disk changed the set");
@@ -498,7 +580,12 @@ fn a_full_disk_leaves_the_previous_result_or_nothing() {
     let o = armdyn(&["synth", "--config", s(&large), "--out", s(&long)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = disk.join("analysis");
-    let o = run(&analyze_args(&long, &long.join("subject.toml"), &long.join("dynamic.c3d"), &out));
+    let o = run(&analyze_args(
+        &long,
+        &long.join("subject.toml"),
+        &long.join("dynamic.c3d"),
+        &out,
+    ));
     assert_user_error(&o, &["No space left on device"]);
     assert!(tree(&out).is_empty(), "{:?}", tree(&out));
     // simulate: the three files together or none.
@@ -530,11 +617,20 @@ fn special_files_as_inputs_are_refused() {
     )
     .unwrap();
     let out = dir.join("out");
-    let o = run(&analyze_args(&dir, &subject, &dir.join("dynamic.c3d"), &out));
+    let o = run(&analyze_args(
+        &dir,
+        &subject,
+        &dir.join("dynamic.c3d"),
+        &out,
+    ));
     assert_user_error(&o, &["/dev/zero", "a character device"]);
     // A FIFO as the subject file and as a trial.
     let fifo = dir.join("fifo.toml");
-    if Command::new("mkfifo").arg(&fifo).status().is_ok_and(|st| st.success()) {
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|st| st.success())
+    {
         let o = run(&analyze_args(&dir, &fifo, &dir.join("dynamic.c3d"), &out));
         assert_user_error(&o, &["fifo.toml", "FIFO"]);
         let o = armdyn(&["synth", "--config", s(&fifo), "--out", s(&out)]);

@@ -220,7 +220,11 @@ fn relabelings_are_never_stored_and_the_bomb_is_refused() {
         .inference_permutation(0.05, false, 200_000_000, 0)
         .unwrap_err();
     let text = e.to_string();
-    assert!(text.contains("155117520 relabelings would need 1.2 GB") && text.contains("max_permutations"), "{text}");
+    assert!(
+        text.contains("155117520 relabelings would need 1.2 GB")
+            && text.contains("max_permutations"),
+        "{text}"
+    );
     let r = tt.inference_permutation(0.05, true, 20_000, 3).unwrap();
     assert!(!r.exact && r.n_permutations == 20_000);
     assert_eq!(r.n_relabelings, 155_117_520);

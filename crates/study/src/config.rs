@@ -151,9 +151,9 @@ impl StudyFile {
                     .map(|t| Self::resolve(study_path, t))
                     .collect();
                 match armdyn::subject::SubjectFile::read(&sp) {
-                    Ok(subject) => v.extend(armdyn::output::analyze_inputs(
-                        &subject, &sp, &st, &trials,
-                    )),
+                    Ok(subject) => {
+                        v.extend(armdyn::output::analyze_inputs(&subject, &sp, &st, &trials))
+                    }
                     Err(_) => {
                         v.push(sp);
                         v.push(st);

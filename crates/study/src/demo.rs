@@ -181,8 +181,7 @@ pub fn write_cohort(
         let sdir = dir.join(GROUPS[member.group]).join(member.id);
         // A fresh temporary folder (removed on every error, recognised and cleaned after a
         // kill), from which the files the cohort keeps are moved.
-        let stage =
-            armdyn::output::StagingDir::new(&sdir).map_err(crate::report::output_error)?;
+        let stage = armdyn::output::StagingDir::new(&sdir).map_err(crate::report::output_error)?;
         let tmp = stage.path().to_path_buf();
         let cfg = synth_config(member, t);
         let outs = armdyn::synth::run(&cfg, Path::new("<demo cohort>"), &tmp)?;
