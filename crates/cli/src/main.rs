@@ -585,10 +585,12 @@ fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
         || armdyn_study::StudyFile::resolve(file, &spec.out),
         Path::to_path_buf,
     );
+    let inputs = spec.inputs(file);
     armdyn::output::refuse_inputs_as_outputs(
-        &spec.inputs(file),
+        &inputs,
         &armdyn_study::report::planned_outputs(&out_dir),
     )?;
+    armdyn::input::refuse_special_files(&inputs, "input")?;
     let result = armdyn_study::run_study_in(file, &out_dir, &progress)?;
     bar.finish_and_clear();
     for w in &result.warnings {

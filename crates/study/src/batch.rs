@@ -124,6 +124,10 @@ pub fn analyze_study_trials(
             &p.trials,
         ));
     }
+    armdyn::input::refuse_special_files(&inputs, "input").map_err(|e| StudyError::Trial {
+        file: e.path().to_path_buf(),
+        message: e.reason(),
+    })?;
     for p in &prepared {
         armdyn::output::check_analyze_outputs(&inputs, &dir.join(&p.subject.id), &p.trials)
             .map_err(|e| StudyError::Trial {
