@@ -639,6 +639,17 @@ fn special_files_as_inputs_are_refused() {
         assert_user_error(&o, &["fifo.toml", "FIFO"]);
         let o = run(&analyze_args(&dir, &dir.join("subject.toml"), &fifo, &out));
         assert_user_error(&o, &["fifo.toml", "FIFO"]);
+        // A FIFO as a trial of a study file.
+        let trial = dir.join("fifo.c3d");
+        assert!(Command::new("mkfifo").arg(&trial).status().unwrap().success());
+        let study = dir.join("study.toml");
+        std::fs::write(
+            &study,
+            "[[groups]]\nname = \"a\"\n[[groups.subjects]]\nsubject = \"subject.toml\"\nstatic = \"static.c3d\"\ntrials = [\"fifo.c3d\"]\n",
+        )
+        .unwrap();
+        let o = armdyn(&["analyze", "--study", s(&study), "--out", s(&out)]);
+        assert_user_error(&o, &["fifo.c3d", "FIFO"]);
     } else {
         eprintln!("skipped the FIFO cases: mkfifo is not available");
     }
