@@ -216,23 +216,8 @@ pub fn read_text_hint(
         what: what.to_string(),
         source,
     };
-    check_regular_file(path, what)?;
-    let mut o = std::fs::OpenOptions::new();
-    o.read(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        o.custom_flags(libc::O_NONBLOCK);
-    }
-    let file = o.open(path).map_err(io)?;
+    let file = open_regular(path, what)?;
     let meta = file.metadata().map_err(io)?;
-    if let Some(kind) = special_kind(meta.file_type()) {
-        return Err(InputError::NotAFile {
-            path: path.to_path_buf(),
-            what: what.to_string(),
-            kind,
-        });
-    }
     let too_large = || InputError::TooLarge {
         path: path.to_path_buf(),
         what: what.to_string(),
@@ -255,6 +240,116 @@ pub fn read_text_hint(
         what: what.to_string(),
         offset: e.utf8_error().valid_up_to(),
     })
+}
+
+/// A text file read line by line within a size limit, for parsers that decode as they go
+/// (a TRC trial, a sensor CSV): the peak memory is then the decoded data plus one line, not
+/// the whole text as well. Opened like [`read_text`] (special files refused by type, never
+/// blocking); [`BoundedLines::next_line`] fails once more than the limit has been read, or on
+/// a line that is not UTF-8, naming the file and never quoting it.
+pub struct BoundedLines {
+    reader: std::io::BufReader<std::io::Take<std::fs::File>>,
+    path: PathBuf,
+    what: String,
+    limit: u64,
+    hint: String,
+    read: u64,
+    line: usize,
+}
+
+impl BoundedLines {
+    /// Opens `path` for reading at most `limit_bytes` bytes; `hint` is appended to the
+    /// message of a file over its limit.
+    pub fn open(path: &Path, limit_bytes: u64, what: &str, hint: &str) -> Result<Self, InputError> {
+        let file = open_regular(path, what)?;
+        Ok(BoundedLines {
+            reader: std::io::BufReader::with_capacity(
+                1 << 16,
+                file.take(limit_bytes.saturating_add(1)),
+            ),
+            path: path.to_path_buf(),
+            what: what.to_string(),
+            limit: limit_bytes,
+            hint: hint.to_string(),
+            read: 0,
+            line: 0,
+        })
+    }
+
+    /// Reads the next line into `buf` (cleared first, without its `\n` or `\r\n`); false at
+    /// the end of the file.
+    pub fn next_line(&mut self, buf: &mut String) -> Result<bool, InputError> {
+        use std::io::BufRead;
+        buf.clear();
+        let mut bytes = std::mem::take(buf).into_bytes();
+        let n = self
+            .reader
+            .read_until(b'\n', &mut bytes)
+            .map_err(|source| InputError::Io {
+                path: self.path.clone(),
+                what: self.what.clone(),
+                source,
+            })?;
+        self.read += n as u64;
+        if self.read > self.limit {
+            return Err(InputError::TooLarge {
+                path: self.path.clone(),
+                what: self.what.clone(),
+                limit: self.limit,
+                hint: self.hint.clone(),
+            });
+        }
+        if n == 0 {
+            return Ok(false);
+        }
+        self.line += 1;
+        if bytes.last() == Some(&b'\n') {
+            bytes.pop();
+            if bytes.last() == Some(&b'\r') {
+                bytes.pop();
+            }
+        }
+        let start = self.read - n as u64;
+        *buf = String::from_utf8(bytes).map_err(|e| InputError::NotText {
+            path: self.path.clone(),
+            what: self.what.clone(),
+            offset: start as usize + e.utf8_error().valid_up_to(),
+        })?;
+        Ok(true)
+    }
+
+    /// The number of the line last read (1-based; 0 before the first).
+    pub fn line_number(&self) -> usize {
+        self.line
+    }
+}
+
+/// Opens a regular file for reading, refusing special files by type before and after
+/// opening (opened non-blocking).
+fn open_regular(path: &Path, what: &str) -> Result<std::fs::File, InputError> {
+    let io = |source| InputError::Io {
+        path: path.to_path_buf(),
+        what: what.to_string(),
+        source,
+    };
+    check_regular_file(path, what)?;
+    let mut o = std::fs::OpenOptions::new();
+    o.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        o.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = o.open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if let Some(kind) = special_kind(meta.file_type()) {
+        return Err(InputError::NotAFile {
+            path: path.to_path_buf(),
+            what: what.to_string(),
+            kind,
+        });
+    }
+    Ok(file)
 }
 
 /// Reads a configuration file (subject, study, synth, simulate) within [`CONFIG_LIMIT`].
@@ -292,9 +387,34 @@ pub fn read_sensor_csv(
         path,
         limit,
         "sensor CSV",
-        &format!(
-            " (at most {CSV_BYTES_PER_ROW} bytes per row for 4× the trial's {frames} frames at {frame_rate_hz} Hz, sampled at [sensor.csv] rate_hz = {csv_rate_hz})"
-        ),
+        &csv_hint(frames, frame_rate_hz, csv_rate_hz),
+    )
+}
+
+/// Opens a TRC trial for reading line by line within [`TRC_LIMIT`] (see [`BoundedLines`]).
+pub fn open_trc(path: &Path) -> Result<BoundedLines, InputError> {
+    BoundedLines::open(path, TRC_LIMIT, "TRC trial", "")
+}
+
+/// Opens a sensor CSV for reading line by line within [`sensor_csv_limit`] for its trial
+/// (see [`BoundedLines`]).
+pub fn open_sensor_csv(
+    path: &Path,
+    frames: usize,
+    frame_rate_hz: f64,
+    csv_rate_hz: f64,
+) -> Result<BoundedLines, InputError> {
+    BoundedLines::open(
+        path,
+        sensor_csv_limit(frames, frame_rate_hz, csv_rate_hz),
+        "sensor CSV",
+        &csv_hint(frames, frame_rate_hz, csv_rate_hz),
+    )
+}
+
+fn csv_hint(frames: usize, frame_rate_hz: f64, csv_rate_hz: f64) -> String {
+    format!(
+        " (at most {CSV_BYTES_PER_ROW} bytes per row for 4× the trial's {frames} frames at {frame_rate_hz} Hz, sampled at [sensor.csv] rate_hz = {csv_rate_hz})"
     )
 }
 
@@ -461,6 +581,41 @@ mod tests {
         std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
         assert!(matches!(
             read_text(&link, CONFIG_LIMIT, "sensor CSV"),
+            Err(InputError::NotAFile { .. })
+        ));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bounded_lines_stop_at_the_limit() {
+        let dir = fresh("lines");
+        let p = dir.join("a.csv");
+        std::fs::write(&p, "1,2\r\n3,4\nsecret\n").unwrap();
+        let mut r = BoundedLines::open(&p, 100, "sensor CSV", "").unwrap();
+        let mut line = String::new();
+        let mut got = Vec::new();
+        while r.next_line(&mut line).unwrap() {
+            got.push(line.clone());
+        }
+        assert_eq!(got, ["1,2", "3,4", "secret"]);
+        assert_eq!(r.line_number(), 3);
+        let mut r = BoundedLines::open(&p, 9, "sensor CSV", " (hint)").unwrap();
+        assert!(r.next_line(&mut line).unwrap());
+        assert!(r.next_line(&mut line).unwrap());
+        let e = r.next_line(&mut line).unwrap_err().to_string();
+        assert!(
+            e.contains("larger than 9 bytes") && e.ends_with("(hint)"),
+            "{e}"
+        );
+        assert!(!e.contains("secret"), "{e}");
+        std::fs::write(&p, b"ok\nb\xffd\n").unwrap();
+        let mut r = BoundedLines::open(&p, 100, "sensor CSV", "").unwrap();
+        assert!(r.next_line(&mut line).unwrap());
+        let e = r.next_line(&mut line).unwrap_err().to_string();
+        assert!(e.contains("offset 4"), "{e}");
+        #[cfg(unix)]
+        assert!(matches!(
+            BoundedLines::open(Path::new("/dev/zero"), 100, "sensor CSV", ""),
             Err(InputError::NotAFile { .. })
         ));
         std::fs::remove_dir_all(&dir).unwrap();

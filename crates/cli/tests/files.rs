@@ -641,7 +641,13 @@ fn special_files_as_inputs_are_refused() {
         assert_user_error(&o, &["fifo.toml", "FIFO"]);
         // A FIFO as a trial of a study file.
         let trial = dir.join("fifo.c3d");
-        assert!(Command::new("mkfifo").arg(&trial).status().unwrap().success());
+        assert!(
+            Command::new("mkfifo")
+                .arg(&trial)
+                .status()
+                .unwrap()
+                .success()
+        );
         let study = dir.join("study.toml");
         std::fs::write(
             &study,
