@@ -149,6 +149,22 @@ fn read(kind: &str, dir: &Path, frames: usize) -> usize {
             // The six columns as read (10 samples per frame) plus the resampled channels.
             6 * frames * 10 * 8 + a.to_channels().iter().map(|c| c.len() * 8).sum::<usize>()
         }
+        "sensor CSV, streamed" => {
+            // A sketch of a line-by-line reader (not analyze's): BoundedLines and six f64
+            // columns, what the CSV parser would hold if it decoded as it reads.
+            let mut r =
+                armdyn::input::open_sensor_csv(&dir.join("trial.csv"), frames, RATE, 1000.0)
+                    .unwrap();
+            let mut cols: [Vec<f64>; 6] = Default::default();
+            let mut line = String::new();
+            r.next_line(&mut line).unwrap();
+            while r.next_line(&mut line).unwrap() {
+                for (c, cell) in cols.iter_mut().zip(line.split(',').skip(1)) {
+                    c.push(cell.parse().unwrap());
+                }
+            }
+            cols.iter().map(|c| c.len() * 8).sum()
+        }
         "subject file" => {
             let s = armdyn::subject::SubjectFile::read(&dir.join("subject.toml")).unwrap();
             s.labels.iter().map(|(k, v)| k.len() + v.len()).sum()
@@ -201,6 +217,7 @@ fn main() {
         ("C3D trial → markers", "trial.c3d"),
         ("TRC trial → markers", "trial.trc"),
         ("sensor CSV", "trial.csv"),
+        ("sensor CSV, streamed", "trial.csv"),
         ("subject file", "subject.toml"),
     ] {
         let o = Command::new(&exe)
