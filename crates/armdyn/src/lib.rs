@@ -15,6 +15,7 @@
 pub mod analyze;
 pub mod dynamics;
 pub mod forward;
+pub mod input;
 pub mod kinematics;
 pub mod model;
 pub mod output;

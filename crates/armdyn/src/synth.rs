@@ -225,11 +225,18 @@ impl Default for SynthConfig {
     }
 }
 
+/// Memory per marker frame of the virtual lab (measured peak about 2 kB with the default
+/// marker set, with a margin), bytes.
+pub const SYNTH_BYTES_PER_FRAME: f64 = 2500.0;
+/// Memory per analog sample time of the sensor's 6 channels (measured about 94 bytes: the
+/// channels in f64, their C3D copy in f32, with a margin), bytes.
+pub const SYNTH_BYTES_PER_ANALOG_SAMPLE: f64 = 110.0;
+
 impl SynthConfig {
     /// Reads a configuration file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path, "(file)", format!("cannot read: {e}")))?;
+        let text = crate::input::read_config(path, "synth configuration")
+            .map_err(crate::input::InputError::into_config_error)?;
         toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))
     }
 }
@@ -378,6 +385,9 @@ pub enum SynthError {
     /// Dynamics failed (inconsistent arrays; a bug).
     #[error(transparent)]
     Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// The output folder could not be prepared or committed.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
 }
 
 /// Deterministic Gaussian noise (xorshift64* and Box–Muller).
@@ -415,6 +425,25 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
     if cfg.point_rate_hz * cfg.duration_s > 2e7 {
         return err("duration_s", "more than 2·10^7 frames".into());
     }
+    // Checked before anything is allocated: about SYNTH_BYTES_PER_FRAME per marker frame
+    // (both trials' markers, the exact motion, the truth) and SYNTH_BYTES_PER_ANALOG_SAMPLE
+    // per analog sample (measured, with a margin).
+    let frames = (cfg.duration_s * cfg.point_rate_hz).round()
+        + (cfg.static_s * cfg.point_rate_hz).round()
+        + 2.0;
+    crate::input::check_memory(
+        "duration_s",
+        || {
+            format!(
+                "{frames} marker frames at point_rate_hz = {} Hz",
+                cfg.point_rate_hz
+            )
+        },
+        frames,
+        SYNTH_BYTES_PER_FRAME,
+        "shorten duration_s or static_s, or lower point_rate_hz",
+    )
+    .map_err(|e| e.in_file(file))?;
     if !cfg.marker_noise_mm.is_finite() || cfg.marker_noise_mm < 0.0 {
         return err("marker_noise_mm", "must be finite and non-negative".into());
     }
@@ -449,6 +478,18 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
         if !s.rest_s.is_finite() || s.rest_s < 0.0 {
             return err("sensor.rest_s", "must be finite and non-negative".into());
         }
+    }
+    if let Some(s) = &cfg.sensor {
+        let samples = (cfg.duration_s * cfg.point_rate_hz).round()
+            * (s.analog_rate_hz / cfg.point_rate_hz).round();
+        crate::input::check_memory(
+            "sensor.analog_rate_hz",
+            || format!("6 channels × {samples} samples at {} Hz", s.analog_rate_hz),
+            samples,
+            SYNTH_BYTES_PER_ANALOG_SAMPLE,
+            "lower sensor.analog_rate_hz or shorten duration_s",
+        )
+        .map_err(|e| e.in_file(file))?;
     }
     Ok(())
 }
@@ -863,9 +904,41 @@ fn to_mm(m: &crate::kinematics::markers::MarkerData) -> Vec<Vec<[f64; 3]>> {
         .collect()
 }
 
-/// Runs the virtual lab and writes its files into `dir`.
+/// Runs the virtual lab and writes its files into `dir`: all four into a fresh temporary
+/// folder inside `dir` first ([`crate::output::StagingDir`]), moved into place only once all
+/// are complete, so that a full disk or a kill leaves the previous complete set (or nothing).
 pub fn run(cfg: &SynthConfig, file: &Path, dir: &Path) -> Result<SynthOutputs, SynthError> {
     let lab = virtual_lab(cfg, file)?;
+    let stage = crate::output::StagingDir::new(dir)?;
+    write_set(cfg, &lab, stage.path())?;
+    stage.commit()?;
+    Ok(SynthOutputs::in_dir(dir))
+}
+
+impl SynthOutputs {
+    /// The files of `synth` in `dir`.
+    pub fn in_dir(dir: &Path) -> Self {
+        SynthOutputs {
+            static_c3d: dir.join("static.c3d"),
+            dynamic_c3d: dir.join("dynamic.c3d"),
+            subject_toml: dir.join("subject.toml"),
+            truth_csv: dir.join("truth.csv"),
+        }
+    }
+
+    /// The four paths.
+    pub fn all(&self) -> Vec<PathBuf> {
+        vec![
+            self.static_c3d.clone(),
+            self.dynamic_c3d.clone(),
+            self.subject_toml.clone(),
+            self.truth_csv.clone(),
+        ]
+    }
+}
+
+/// Writes the virtual lab's four files into `dir` (an existing folder).
+fn write_set(cfg: &SynthConfig, lab: &VirtualLab, dir: &Path) -> Result<SynthOutputs, SynthError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| SynthError::Io {
@@ -873,13 +946,7 @@ pub fn run(cfg: &SynthConfig, file: &Path, dir: &Path) -> Result<SynthOutputs, S
             source,
         }
     };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let out = SynthOutputs {
-        static_c3d: dir.join("static.c3d"),
-        dynamic_c3d: dir.join("dynamic.c3d"),
-        subject_toml: dir.join("subject.toml"),
-        truth_csv: dir.join("truth.csv"),
-    };
+    let out = SynthOutputs::in_dir(dir);
     armdyn_c3d::C3dWriter::new(cfg.point_rate_hz)
         .points(
             lab.static_markers.labels.clone(),

@@ -195,10 +195,8 @@ impl AnalogChannels {
             file: path.clone(),
             message,
         };
-        let text = std::fs::read_to_string(&path).map_err(|source| AnalyzeError::Io {
-            path: path.clone(),
-            source,
-        })?;
+        // Read through a limit tied to the trial; special files are refused by type.
+        let text = crate::input::read_sensor_csv(&path, frames, frame_rate_hz, csv.rate_hz)?;
         let mut cols: [Vec<f64>; 6] = Default::default();
         for (li, line) in text.lines().enumerate().skip(csv.header_rows) {
             if line.trim().is_empty() {

@@ -79,6 +79,9 @@ pub enum AnalyzeError {
     /// Inconsistent arrays (a bug, reported).
     #[error(transparent)]
     Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// A text input that could not be read (a special file, too large).
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
     /// The static trial cannot give a static pose.
     #[error("{}: {message}", file.display())]
     Static {

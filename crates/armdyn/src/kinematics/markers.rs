@@ -53,6 +53,9 @@ pub enum MarkerError {
         /// The error.
         source: std::io::Error,
     },
+    /// A text input that could not be read (a special file, too large, not UTF-8).
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
     /// A malformed TRC file.
     #[error("{}: line {line}: {message}", file.display())]
     Trc {
@@ -75,10 +78,8 @@ impl MarkerData {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("trc"));
         if is_trc {
-            let text = std::fs::read_to_string(path).map_err(|source| MarkerError::Io {
-                file: path.to_path_buf(),
-                source,
-            })?;
+            // Read through a size limit; FIFOs, devices and folders are refused by type.
+            let text = crate::input::read_trc(path)?;
             Self::from_trc(&text, path, units)
         } else {
             let c3d = armdyn_c3d::read_file(path, &armdyn_c3d::ReadOptions::default())?;
