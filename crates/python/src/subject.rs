@@ -1,0 +1,139 @@
+//! `armdyn.Subject`: a validated subject file (SPEC §10).
+
+use crate::convert::{py_to_toml, to_py};
+use crate::errors;
+use armdyn::subject::{ConfigError, SubjectFile};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::{Path, PathBuf};
+
+/// A subject: anthropometry, marker labels, sensor and processing options, validated with the
+/// command line's messages.
+///
+/// Build one from a file (``Subject.from_file("subject.toml")``), from TOML text
+/// (``Subject.from_toml(text)``) or from keyword arguments with the file's keys
+/// (``Subject(id="S01", mass_kg=30, height_m=1.35, sex="male", processing={"lowpass_hz": 6})``).
+/// A bad value raises ``armdyn.ConfigError`` with ``.file`` and ``.key``.
+#[pyclass(module = "armdyn", name = "Subject", frozen)]
+#[derive(Clone)]
+pub struct Subject {
+    /// The subject file's contents.
+    pub file: SubjectFile,
+    /// Where it came from (relative paths in it resolve from its folder).
+    pub path: PathBuf,
+}
+
+/// Parses and validates subject TOML text as the command line reads a file.
+pub fn parse(text: &str, path: &Path) -> Result<SubjectFile, ConfigError> {
+    let s: SubjectFile = toml::from_str(text).map_err(|e| ConfigError::from_toml(path, &e))?;
+    s.validate(path)?;
+    Ok(s)
+}
+
+#[pymethods]
+impl Subject {
+    /// A subject from keyword arguments named as the subject file's keys.
+    #[new]
+    #[pyo3(signature = (**kwargs))]
+    fn new(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let path = PathBuf::from("<keyword arguments>");
+        let table = match kwargs {
+            Some(k) => py_to_toml(k.as_any(), "")?,
+            None => toml::Value::Table(toml::Table::new()),
+        };
+        let text = toml::to_string(&table).map_err(|e| {
+            errors::config(py, &ConfigError::new(&path, "(arguments)", e.to_string()))
+        })?;
+        let file = parse(&text, &path).map_err(|e| errors::config(py, &e))?;
+        Ok(Subject { file, path })
+    }
+
+    /// Reads and validates a subject file.
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let file = SubjectFile::read(&path).map_err(|e| errors::config(py, &e))?;
+        Ok(Subject { file, path })
+    }
+
+    /// Parses and validates subject TOML text; `path` names it in messages and is where
+    /// relative paths in it resolve from (default: the current folder).
+    #[staticmethod]
+    #[pyo3(signature = (text, path = None))]
+    fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<Self> {
+        let path = path.unwrap_or_else(|| PathBuf::from("<string>"));
+        let file = parse(text, &path).map_err(|e| errors::config(py, &e))?;
+        Ok(Subject { file, path })
+    }
+
+    /// Subject id.
+    #[getter]
+    fn id(&self) -> String {
+        self.file.id.clone()
+    }
+
+    /// Body mass, kg.
+    #[getter]
+    fn mass_kg(&self) -> f64 {
+        self.file.mass_kg
+    }
+
+    /// Stature, m.
+    #[getter]
+    fn height_m(&self) -> f64 {
+        self.file.height_m
+    }
+
+    /// `male` or `female`.
+    #[getter]
+    fn sex(&self) -> String {
+        self.file.sex.to_string()
+    }
+
+    /// Analysed sides, `r` and/or `l`.
+    #[getter]
+    fn sides(&self) -> Vec<String> {
+        self.file
+            .sides
+            .iter()
+            .map(|s| match s {
+                armdyn::model::Side::Right => "r".to_string(),
+                armdyn::model::Side::Left => "l".to_string(),
+            })
+            .collect()
+    }
+
+    /// The body segment parameter table.
+    #[getter]
+    fn bsp(&self) -> String {
+        self.file.bsp.to_string()
+    }
+
+    /// Where the subject came from (a file, `<string>` or `<keyword arguments>`).
+    #[getter]
+    fn path(&self) -> String {
+        self.path.display().to_string()
+    }
+
+    /// Every key and value, defaults included, as nested dicts.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.file)
+    }
+
+    /// The subject as subject-file TOML, defaults included.
+    fn to_toml(&self) -> PyResult<String> {
+        toml::to_string(&self.file)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Subject(id={:?}, mass_kg={}, height_m={}, sex={:?}, sides={:?}, bsp={:?})",
+            self.file.id,
+            self.file.mass_kg,
+            self.file.height_m,
+            self.file.sex.to_string(),
+            self.sides(),
+            self.file.bsp.to_string()
+        )
+    }
+}
