@@ -10,6 +10,7 @@ use armdyn::analyze::{
     TrialResult, TrialSummary,
 };
 use armdyn::kinematics::KinematicsError;
+use armdyn::kinematics::angles::JointAngles;
 use armdyn::kinematics::markers::{MarkerData, MarkerError};
 use armdyn::subject::{LoadAxes, SubjectFile};
 use nalgebra::Vector3;
@@ -21,116 +22,120 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// A trial as given from Python: a file, or arrays (borrowed from numpy while the analysis
-/// runs without the GIL).
+/// A trial as given from Python: a file, or an in-memory trial already in armdyn's layout.
 enum Input<'a> {
     File(PathBuf),
-    Data(DataRef<'a>),
+    Data(&'a NativeData),
 }
 
-/// In-memory marker (and analog) arrays.
-struct DataRef<'a> {
-    name: String,
-    points: ArrayView3<'a, f64>,
-    labels: Vec<String>,
-    rate_hz: f64,
-    analogs: Option<ArrayView2<'a, f64>>,
-    analog_labels: Vec<String>,
-    analog_rate_hz: f64,
-    warnings: Vec<String>,
+/// An in-memory trial in armdyn's own layout: the marker trajectories (per marker, per frame)
+/// and the analog channels (channel after channel), converted once from numpy when
+/// `armdyn.TrialData` is made, so `analyze` reads them as the Rust API does.
+#[pyclass(module = "armdyn._armdyn", frozen)]
+pub struct NativeData {
+    markers: MarkerData,
+    analogs: AnalogChannels,
 }
 
-/// The numpy borrows behind an [`Input`].
-struct Borrowed<'py> {
-    file: Option<PathBuf>,
-    tuple: Option<(
-        String,
-        PyReadonlyArray3<'py, f64>,
-        Vec<String>,
-        f64,
-        Option<PyReadonlyArray2<'py, f64>>,
-        Vec<String>,
-        f64,
-        Vec<String>,
-    )>,
-}
-
-impl<'py> Borrowed<'py> {
-    /// A path (`str`) or the tuple `armdyn.TrialData._native()` makes:
-    /// `(name, points, labels, rate, analogs | None, analog_labels, analog_rate, warnings)`.
-    fn new(obj: &Bound<'py, PyAny>) -> PyResult<Self> {
-        if let Ok(t) = obj.cast::<PyTuple>() {
-            return Ok(Borrowed {
-                file: None,
-                tuple: Some(t.extract()?),
-            });
-        }
-        Ok(Borrowed {
-            file: Some(obj.extract()?),
-            tuple: None,
+#[pymethods]
+impl NativeData {
+    /// Converts (frames × markers × 3) points in metres and (channels × samples) analog
+    /// channels, without the GIL.
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (name, points, labels, rate, analogs, analog_labels, analog_rate, warnings))]
+    fn new(
+        py: Python<'_>,
+        name: String,
+        points: PyReadonlyArray3<'_, f64>,
+        labels: Vec<String>,
+        rate: f64,
+        analogs: Option<PyReadonlyArray2<'_, f64>>,
+        analog_labels: Vec<String>,
+        analog_rate: f64,
+        warnings: Vec<String>,
+    ) -> Self {
+        let p = points.as_array();
+        let a = analogs.as_ref().map(|a| a.as_array());
+        py.detach(|| {
+            let (positions, data) = rayon::join(|| positions(&p), || a.as_ref().map(flat));
+            NativeData {
+                markers: MarkerData {
+                    source: PathBuf::from(&name),
+                    rate_hz: rate,
+                    labels,
+                    positions,
+                    warnings,
+                },
+                analogs: match (a, data) {
+                    (Some(a), Some(data)) => AnalogChannels {
+                        rate_hz: analog_rate,
+                        labels: analog_labels,
+                        samples: a.shape()[1],
+                        data,
+                        prefiltered: false,
+                    },
+                    _ => AnalogChannels::default(),
+                },
+            }
         })
     }
 
-    fn input(&self) -> Input<'_> {
-        match (&self.file, &self.tuple) {
-            (Some(f), _) => Input::File(f.clone()),
-            (None, Some((name, p, labels, rate, a, al, ar, w))) => Input::Data(DataRef {
-                name: name.clone(),
-                points: p.as_array(),
-                labels: labels.clone(),
-                rate_hz: *rate,
-                analogs: a.as_ref().map(|a| a.as_array()),
-                analog_labels: al.clone(),
-                analog_rate_hz: *ar,
-                warnings: w.clone(),
-            }),
-            (None, None) => Input::File(PathBuf::new()),
-        }
+    /// The trial's name (its outputs' name is the file stem of it).
+    #[getter]
+    fn name(&self) -> String {
+        self.markers.source.display().to_string()
     }
 }
 
-/// Marker data from (frames × markers × 3) arrays in metres, one marker per thread task.
-fn marker_data(d: &DataRef<'_>) -> MarkerData {
-    let positions = (0..d.points.shape()[1])
+/// Per-marker trajectories from (frames × markers × 3), one marker per task.
+fn positions(p: &ArrayView3<'_, f64>) -> Vec<Vec<Vector3<f64>>> {
+    (0..p.shape()[1])
         .into_par_iter()
         .map(|i| {
-            d.points
-                .index_axis(Axis(1), i)
+            p.index_axis(Axis(1), i)
                 .rows()
                 .into_iter()
                 .map(|r| Vector3::new(r[0], r[1], r[2]))
                 .collect()
         })
-        .collect();
-    MarkerData {
-        source: PathBuf::from(&d.name),
-        rate_hz: d.rate_hz,
-        labels: d.labels.clone(),
-        positions,
-        warnings: d.warnings.clone(),
+        .collect()
+}
+
+/// (channels × samples) as one flat array, channel after channel.
+fn flat(a: &ArrayView2<'_, f64>) -> Vec<f64> {
+    match a.as_slice() {
+        Some(s) => s.to_vec(),
+        None => a.iter().copied().collect(),
     }
 }
 
-fn analog_channels(d: &DataRef<'_>) -> AnalogChannels {
-    match &d.analogs {
-        Some(a) => AnalogChannels {
-            rate_hz: d.analog_rate_hz,
-            labels: d.analog_labels.clone(),
-            samples: a.shape()[1],
-            data: match a.as_slice() {
-                Some(s) => s.to_vec(),
-                None => a.iter().copied().collect(),
-            },
-            prefiltered: false,
-        },
-        None => AnalogChannels::default(),
+/// The Python objects behind an [`Input`]: a path or a `NativeData`.
+enum Borrowed<'py> {
+    File(PathBuf),
+    Data(Bound<'py, NativeData>),
+}
+
+impl<'py> Borrowed<'py> {
+    fn new(obj: &Bound<'py, PyAny>) -> PyResult<Self> {
+        if let Ok(d) = obj.cast::<NativeData>() {
+            return Ok(Borrowed::Data(d.clone()));
+        }
+        Ok(Borrowed::File(obj.extract()?))
+    }
+
+    fn input(&self) -> Input<'_> {
+        match self {
+            Borrowed::File(f) => Input::File(f.clone()),
+            Borrowed::Data(d) => Input::Data(d.get()),
+        }
     }
 }
 
 fn markers_of(input: &Input<'_>, units: Option<&str>) -> Result<MarkerData, AnalyzeError> {
     match input {
         Input::File(p) => Ok(MarkerData::from_file_with(p, units)?),
-        Input::Data(d) => Ok(marker_data(d)),
+        Input::Data(d) => Ok(d.markers.clone()),
     }
 }
 
@@ -233,52 +238,139 @@ fn analyze_one(
 ) -> Result<TrialResult, AnalyzeError> {
     match trial {
         Input::File(p) => an::analyze_trial(model, p, seq),
-        Input::Data(d) => {
-            let (markers, analogs) = rayon::join(|| marker_data(d), || analog_channels(d));
-            an::analyze_data(model, &markers, &analogs, seq)
+        Input::Data(d) => an::analyze_data(model, &d.markers, &d.analogs, seq),
+    }
+}
+
+/// Where the values of one table column come from.
+enum Source<'a> {
+    Time(&'a [f64]),
+    /// An angle series and its component index (radians; written in degrees).
+    Angle(&'a JointAngles, usize),
+    /// A load series and its component.
+    Load(&'a [Vector3<f64>], usize),
+}
+
+/// The source of every column of [`an::columns`], in its order, or `None` if this binding's
+/// reading of the column layout (SPEC §9) disagrees with the library's names (then the
+/// library's row filler is used).
+fn sources<'a>(result: &'a TrialResult, names: &[String]) -> Option<Vec<Source<'a>>> {
+    use armdyn::kinematics::angles::component_names;
+    use armdyn::model::Joint;
+    use armdyn::output::{LOAD_COMPONENTS, column_name};
+    let mut cols = vec![("time_s".to_string(), Source::Time(&result.time_s))];
+    for arm in &result.arms {
+        let joints = [
+            (Joint::Sternoclavicular, arm.sc.as_ref()),
+            (Joint::Shoulder, arm.shoulder.as_ref()),
+            (Joint::Elbow, Some(&arm.elbow)),
+            (Joint::Wrist, arm.wrist.as_ref()),
+        ];
+        for (joint, angles) in joints {
+            let Some(a) = angles else { continue };
+            let names = component_names(a.sequence);
+            let written = if a.sequence.is_euler() {
+                names
+            } else {
+                ["fe", "aa", "rot"]
+            };
+            for w in written {
+                let i = names.iter().position(|n| *n == w)?;
+                cols.push((
+                    column_name(arm.side, joint, "angle", w, "deg"),
+                    Source::Angle(a, i),
+                ));
+            }
+        }
+        let l = &arm.loads;
+        for (joint, j) in [
+            (Joint::Shoulder, &l.shoulder),
+            (Joint::Elbow, &l.elbow),
+            (Joint::Wrist, &l.wrist),
+        ] {
+            for (q, unit, lab, anat) in [
+                ("force", "N", &j.force, &j.force_anatomical),
+                ("moment", "Nm", &j.moment, &j.moment_anatomical),
+            ] {
+                for (c, comp) in LOAD_COMPONENTS.iter().enumerate() {
+                    let src = if c < 3 {
+                        Source::Load(lab, c)
+                    } else {
+                        Source::Load(anat, c - 3)
+                    };
+                    cols.push((column_name(arm.side, joint, q, comp, unit), src));
+                }
+            }
         }
     }
+    let ok = cols.len() == names.len() && cols.iter().zip(names).all(|((a, _), b)| a == b);
+    ok.then(|| cols.into_iter().map(|(_, s)| s).collect())
 }
 
-/// A trial's table in the CSV's column order: (names, frames × columns values, row-major).
-fn table(result: &TrialResult) -> (Vec<String>, Vec<f64>) {
-    const BLOCK: usize = 2048;
-    let cols = an::columns(result);
-    let w = cols.len();
+/// min, max, peak |value| and count of the finite values of a column.
+type Range = (f64, f64, f64, usize);
+
+fn range(col: &[f64]) -> Range {
+    col.iter().filter(|v| v.is_finite()).fold(
+        (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0usize),
+        |a, &v| (a.0.min(v), a.1.max(v), a.2.max(v.abs()), a.3 + 1),
+    )
+}
+
+/// A trial's table in the CSV's column order: the names, the values column after column
+/// (columns × frames) and each column's range, filled one column per task.
+fn table(result: &TrialResult) -> (Vec<String>, Vec<f64>, Vec<Range>) {
+    let names = an::columns(result);
     let n = result.time_s.len();
-    let rows = an::TableRows::new(result);
+    let w = names.len();
     let mut data = vec![0.0; n * w];
-    if w > 0 {
-        data.par_chunks_mut(w * BLOCK)
-            .enumerate()
-            .for_each(|(b, chunk)| {
-                let mut row = Vec::with_capacity(w);
-                for (j, out) in chunk.chunks_mut(w).enumerate() {
-                    row.clear();
-                    rows.fill(b * BLOCK + j, &mut row);
-                    out.copy_from_slice(&row);
-                }
-            });
+    if n == 0 {
+        return (names, data, vec![range(&[]); w]);
     }
-    (cols, data)
+    let ranges = match sources(result, &names) {
+        Some(src) => data
+            .par_chunks_mut(n)
+            .zip(src.par_iter())
+            .map(|(col, s)| {
+                match s {
+                    &Source::Time(t) => col.copy_from_slice(t),
+                    &Source::Angle(a, i) => {
+                        for (x, v) in col.iter_mut().zip(&a.angles) {
+                            *x = v[i].to_degrees();
+                        }
+                    }
+                    &Source::Load(l, i) => {
+                        for (x, v) in col.iter_mut().zip(l.iter()) {
+                            *x = v[i];
+                        }
+                    }
+                }
+                range(col)
+            })
+            .collect(),
+        None => {
+            let rows = an::TableRows::new(result);
+            let mut row = Vec::with_capacity(w);
+            for k in 0..n {
+                row.clear();
+                rows.fill(k, &mut row);
+                for (c, v) in row.iter().enumerate() {
+                    data[c * n + k] = *v;
+                }
+            }
+            data.chunks(n).map(range).collect()
+        }
+    };
+    (names, data, ranges)
 }
 
-/// The JSON summary `write_outputs` writes, from the table's values.
+/// The JSON summary `write_outputs` writes, from the table's column ranges.
 fn summary(
     model: &SubjectModel,
     result: &TrialResult,
     cols: &[String],
-    data: &[f64],
+    ranges: &[Range],
 ) -> TrialSummary {
-    let w = cols.len();
-    let mut acc = vec![(f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0usize); w];
-    for row in data.chunks(w.max(1)) {
-        for (a, &v) in acc.iter_mut().zip(row) {
-            if v.is_finite() {
-                *a = (a.0.min(v), a.1.max(v), a.2.max(v.abs()), a.3 + 1);
-            }
-        }
-    }
     let n = result.time_s.len();
     TrialSummary {
         trial: result.name.clone(),
@@ -295,7 +387,7 @@ fn summary(
         load_axes: model.subject.processing.load_axes,
         columns: cols
             .iter()
-            .zip(&acc)
+            .zip(ranges)
             .skip(1)
             .map(|(c, &(min, max, peak_abs, valid_frames))| ColumnSummary {
                 column: c.clone(),
@@ -382,7 +474,7 @@ pub fn analyze<'py>(
         .iter()
         .map(|b| match b.input() {
             Input::File(p) => p,
-            Input::Data(d) => PathBuf::from(d.name),
+            Input::Data(d) => d.markers.source.clone(),
         })
         .collect();
     let subject_path = subject.path.clone();
@@ -402,8 +494,8 @@ pub fn analyze<'py>(
                 .par_iter()
                 .map(|t| {
                     let r = analyze_one(&model, t, &seq)?;
-                    let (cols, data) = table(&r);
-                    let s = summary(&model, &r, &cols, &data);
+                    let (cols, data, ranges) = table(&r);
+                    let s = summary(&model, &r, &cols, &ranges);
                     Ok((r, cols, data, s))
                 })
                 .collect();
@@ -419,8 +511,10 @@ pub fn analyze<'py>(
         d.set_item("name", &result.name)?;
         d.set_item("file", result.file.display().to_string())?;
         let w = cols.len();
-        let values = Array2::from_shape_vec((n, w), data)
-            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        // Columns × frames, seen as frames × columns (each column contiguous).
+        let values = Array2::from_shape_vec((w, n), data)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?
+            .reversed_axes();
         d.set_item("column_names", cols)?;
         d.set_item("values", PyArray::from_owned_array(py, values))?;
         d.set_item("calibration_warnings", model.warnings.len())?;
@@ -440,43 +534,46 @@ pub fn analyze<'py>(
     Ok((model.warnings.clone(), dicts))
 }
 
-/// Marker data (and analog channels) as the tuple of `armdyn.TrialData`:
-/// `(name, points, labels, rate, analogs | None, analog_labels, analog_rate, warnings)`.
-pub fn marker_data_to_py<'py>(
-    py: Python<'py>,
-    m: &MarkerData,
-    analogs: Option<&AnalogChannels>,
-) -> PyResult<Bound<'py, PyTuple>> {
-    let (f, n) = (m.frame_count(), m.positions.len());
+/// In-memory marker data (and analog channels) as `armdyn.TrialData`'s parts:
+/// `(native, name, points, labels, rate, analogs | None, analog_labels, analog_rate, warnings)`,
+/// the native trial taking the data over and the arrays a copy for Python.
+pub fn marker_data_to_py(
+    py: Python<'_>,
+    markers: MarkerData,
+    analogs: AnalogChannels,
+) -> PyResult<Bound<'_, PyTuple>> {
+    let (f, n) = (markers.frame_count(), markers.positions.len());
     let mut xyz = Array3::<f64>::zeros((f, n, 3));
-    for (i, p) in m.positions.iter().enumerate() {
+    for (i, p) in markers.positions.iter().enumerate() {
         for (k, v) in p.iter().enumerate() {
             for c in 0..3 {
                 xyz[[k, i, c]] = v[c];
             }
         }
     }
-    let (a, labels, rate) = match analogs {
-        Some(a) if !a.labels.is_empty() => {
-            let arr = Array2::from_shape_vec((a.labels.len(), a.samples), a.data.clone())
-                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-            (
-                Some(PyArray::from_owned_array(py, arr)),
-                a.labels.clone(),
-                a.rate_hz,
-            )
-        }
-        _ => (None, Vec::new(), 0.0),
+    let a = if analogs.labels.is_empty() {
+        None
+    } else {
+        let arr = Array2::from_shape_vec(
+            (analogs.labels.len(), analogs.samples),
+            analogs.data.clone(),
+        )
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        Some(PyArray::from_owned_array(py, arr))
     };
-    (
-        m.source.display().to_string(),
+    let fields = (
+        markers.source.display().to_string(),
         PyArray::from_owned_array(py, xyz),
-        m.labels.clone(),
-        m.rate_hz,
+        markers.labels.clone(),
+        markers.rate_hz,
         a,
-        labels,
-        rate,
-        m.warnings.clone(),
+        analogs.labels.clone(),
+        analogs.rate_hz,
+        markers.warnings.clone(),
+    );
+    let native = Py::new(py, NativeData { markers, analogs })?;
+    (
+        native, fields.0, fields.1, fields.2, fields.3, fields.4, fields.5, fields.6, fields.7,
     )
         .into_pyobject(py)
 }
@@ -577,4 +674,43 @@ fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyE
             vec![("segment", f.segment.into())],
         ),
     }
+}
+
+/// The Rust side of the benchmark, timed inside this module (same build, same thread pool):
+/// the virtual lab of `config` (TOML text) in memory, then the best of `repeats` runs of
+/// calibration + analysis exactly as `crates/armdyn/benches/analyze.rs` measures them.
+/// Returns (seconds, frames).
+#[pyfunction]
+#[pyo3(signature = (config, repeats = 3))]
+pub fn bench_rust_in_memory(
+    py: Python<'_>,
+    config: &str,
+    repeats: usize,
+) -> PyResult<(f64, usize)> {
+    let path = Path::new("<bench>");
+    let cfg: armdyn::synth::SynthConfig = toml::from_str(config)
+        .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))?;
+    let lab = armdyn::synth::virtual_lab(&cfg, path).map_err(|e| errors::synth(py, &e))?;
+    let r = py.detach(|| -> Result<f64, AnalyzeError> {
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            let t0 = std::time::Instant::now();
+            let model = an::calibrate_subject_data(
+                &lab.subject,
+                Path::new("subject.toml"),
+                &lab.static_markers,
+            )?;
+            let r = an::analyze_data(
+                &model,
+                &lab.dynamic_markers,
+                &lab.analogs,
+                &AngleSequences::default(),
+            )?;
+            best = best.min(t0.elapsed().as_secs_f64());
+            std::hint::black_box(r);
+        }
+        Ok(best)
+    });
+    let t = r.map_err(|e| error(py, &e))?;
+    Ok((t, lab.dynamic_markers.frame_count()))
 }

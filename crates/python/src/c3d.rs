@@ -237,3 +237,59 @@ fn numeric<'py, T: numpy::Element + Copy + for<'a> IntoPyObject<'a>>(
         Err(_) => PyArray::from_vec(py, v).into_bound_py_any(py),
     }
 }
+
+/// Writes a C3D file (float storage) from (frames × markers × 3) points in metres, written
+/// in `units`, and optional (channels × samples) analog channels.
+#[allow(clippy::too_many_arguments)]
+#[pyfunction]
+#[pyo3(signature = (path, points, labels, rate, analogs = None, analog_labels = Vec::new(), analog_units = Vec::new(), analog_rate = None, units = "mm".to_string(), events = Vec::new()))]
+pub fn write_c3d(
+    py: Python<'_>,
+    path: PathBuf,
+    points: numpy::PyReadonlyArray3<'_, f64>,
+    labels: Vec<String>,
+    rate: f64,
+    analogs: Option<numpy::PyReadonlyArray2<'_, f64>>,
+    analog_labels: Vec<String>,
+    analog_units: Vec<String>,
+    analog_rate: Option<f64>,
+    units: String,
+    events: Vec<(String, f64)>,
+) -> PyResult<()> {
+    let k = armdyn_c3d::units_to_metres(&units).ok_or_else(|| {
+        errors::raise(
+            py,
+            "ConfigError",
+            format!("units: unknown unit '{units}' (mm, cm or m)"),
+            vec![("key", "units".into())],
+        )
+    })?;
+    let p = points.as_array();
+    let a = analogs.as_ref().map(|a| a.as_array());
+    let r = py.detach(|| {
+        let data: Vec<Vec<[f64; 3]>> = (0..p.shape()[1])
+            .map(|i| {
+                (0..p.shape()[0])
+                    .map(|f| [p[[f, i, 0]] / k, p[[f, i, 1]] / k, p[[f, i, 2]] / k])
+                    .collect()
+            })
+            .collect();
+        let mut w = armdyn_c3d::C3dWriter::new(rate).points(labels, &units, data);
+        if let Some(a) = a {
+            let n = a.shape()[0];
+            let mut u = analog_units;
+            u.resize(n, String::new());
+            w = w.analogs(
+                analog_rate.unwrap_or(rate),
+                analog_labels,
+                u,
+                a.outer_iter().map(|c| c.to_vec()).collect(),
+            );
+        }
+        for (label, t) in &events {
+            w = w.event(label, *t);
+        }
+        w.write_to_path(&path)
+    });
+    r.map_err(|e| errors::c3d(py, &e))
+}

@@ -15,7 +15,9 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _armdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
+    m.add_function(wrap_pyfunction!(c3d::write_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::bench_rust_in_memory, m)?)?;
     m.add_function(wrap_pyfunction!(misc::bsp, m)?)?;
     m.add_function(wrap_pyfunction!(misc::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(misc::study, m)?)?;
@@ -23,6 +25,7 @@ fn _armdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(misc::virtual_lab, m)?)?;
     m.add_class::<subject::Subject>()?;
     m.add_class::<analysis::NativeTrial>()?;
+    m.add_class::<analysis::NativeData>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -266,18 +266,18 @@ pub fn virtual_lab<'py>(
     let d = PyDict::new(py);
     d.set_item(
         "static",
-        crate::analysis::marker_data_to_py(py, &lab.static_markers, None)?,
+        crate::analysis::marker_data_to_py(py, lab.static_markers, Default::default())?,
     )?;
     d.set_item(
         "dynamic",
-        crate::analysis::marker_data_to_py(py, &lab.dynamic_markers, Some(&lab.analogs))?,
+        crate::analysis::marker_data_to_py(py, lab.dynamic_markers, lab.analogs)?,
     )?;
     d.set_item(
         "subject",
         Py::new(
             py,
             crate::subject::Subject {
-                file: lab.subject.clone(),
+                file: lab.subject,
                 path: PathBuf::from("<virtual lab>"),
             },
         )?,

@@ -31,7 +31,7 @@ from ._errors import (
     SimulationError,
     StudyError,
 )
-from ._c3d import C3d, read_c3d
+from ._c3d import C3d, read_c3d, write_c3d
 from ._analysis import TrialData, TrialResult, analyze
 from ._api import (
     Simulation,
@@ -48,6 +48,7 @@ from ._api import (
 __all__ = [
     "__version__",
     "read_c3d",
+    "write_c3d",
     "C3d",
     "bsp",
     "Subject",

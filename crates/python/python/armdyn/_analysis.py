@@ -32,6 +32,10 @@ class TrialData:
         analog_rate: Hz (default: ``rate``).
         name: the trial's name in results and messages (default ``"trial"``).
         warnings: warnings to carry into the results (e.g. a reader's).
+
+    The arrays are converted once, here, into armdyn's own layout (per marker, per frame),
+    which ``analyze`` then reads as the Rust API does: later changes to the arrays given are
+    not seen (``points`` and ``analogs`` are read-only views of them).
     """
 
     def __init__(
@@ -44,6 +48,7 @@ class TrialData:
         analog_rate: Optional[float] = None,
         name: str = "trial",
         warnings: Optional[Sequence[str]] = None,
+        _native: Any = None,
     ) -> None:
         self.points = np.asarray(points, dtype=np.float64)
         if self.points.ndim != 3 or self.points.shape[2] != 3:
@@ -63,6 +68,21 @@ class TrialData:
         self.analog_rate = float(analog_rate) if analog_rate is not None else self.rate
         self.name = str(name)
         self.warnings = list(warnings or [])
+        self._data = _native if _native is not None else _armdyn.NativeData(
+            self.name,
+            self.points,
+            self.labels,
+            self.rate,
+            self.analogs,
+            self.analog_labels,
+            self.analog_rate,
+            self.warnings,
+        )
+        self.points = self.points.view()
+        self.points.flags.writeable = False
+        if self.analogs is not None:
+            self.analogs = self.analogs.view()
+            self.analogs.flags.writeable = False
 
     @classmethod
     def from_c3d(cls, c3d: C3d, name: Optional[str] = None) -> "TrialData":
@@ -93,18 +113,6 @@ class TrialData:
     def frames(self) -> int:
         """Number of frames."""
         return int(self.points.shape[0])
-
-    def _native(self) -> tuple:
-        return (
-            self.name,
-            self.points,
-            self.labels,
-            self.rate,
-            self.analogs,
-            self.analog_labels,
-            self.analog_rate,
-            self.warnings,
-        )
 
     def __repr__(self) -> str:
         a = "" if self.analogs is None else f", {self.analogs.shape[0]} analog channels at {self.analog_rate:g} Hz"
@@ -200,11 +208,11 @@ class TrialResult(Mapping[str, np.ndarray]):
 TrialInput = Union[PathLike, TrialData, C3d]
 
 
-def _input(x: Any) -> Union[str, tuple]:
+def _input(x: Any) -> Any:
     if isinstance(x, TrialData):
-        return x._native()
+        return x._data
     if isinstance(x, C3d):
-        return TrialData.from_c3d(x)._native()
+        return TrialData.from_c3d(x)._data
     if isinstance(x, (str, os.PathLike)):
         return os.fspath(x)
     raise TypeError(f"a trial is a path, an armdyn.TrialData or an armdyn.C3d, not {type(x).__name__}")

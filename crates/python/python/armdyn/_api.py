@@ -183,17 +183,17 @@ class VirtualLab:
     ``subject`` (:class:`Subject`), for data that never was a file."""
 
     def __init__(self, d: Dict[str, Any]) -> None:
-        self.static = TrialData(*_args(d["static"]))
-        self.dynamic = TrialData(*_args(d["dynamic"]))
+        self.static = _trial(d["static"])
+        self.dynamic = _trial(d["dynamic"])
         self.subject = d["subject"]
 
     def __repr__(self) -> str:
         return f"VirtualLab(static={self.static!r}, dynamic={self.dynamic!r}, subject={self.subject!r})"
 
 
-def _args(t: tuple) -> tuple:
-    name, points, labels, rate, analogs, analog_labels, analog_rate, warnings = t
-    return (points, labels, rate, analogs, analog_labels, analog_rate or None, name, warnings)
+def _trial(t: tuple) -> TrialData:
+    native, name, points, labels, rate, analogs, analog_labels, analog_rate, warnings = t
+    return TrialData(points, labels, rate, analogs, analog_labels, analog_rate or None, name, warnings, _native=native)
 
 
 def virtual_lab(config: Union[PathLike, str, None] = None) -> VirtualLab:

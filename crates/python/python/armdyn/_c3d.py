@@ -13,7 +13,7 @@ from ._errors import ArmdynWarning
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-__all__ = ["C3d", "read_c3d"]
+__all__ = ["C3d", "read_c3d", "write_c3d"]
 
 
 class C3d:
@@ -168,3 +168,42 @@ def read_c3d(path: PathLike, strict: bool = False, units: Optional[str] = None, 
         for w in c.warnings:
             _warnings.warn(f"{c.path}: {w}", ArmdynWarning, stacklevel=2)
     return c
+
+
+def write_c3d(
+    path: PathLike,
+    points: Any,
+    labels: List[str],
+    rate: float,
+    analogs: Any = None,
+    analog_labels: Optional[List[str]] = None,
+    analog_units: Optional[List[str]] = None,
+    analog_rate: Optional[float] = None,
+    units: str = "mm",
+    events: Optional[List[tuple]] = None,
+) -> None:
+    """Writes a C3D file (Intel, float storage).
+
+    Args:
+        path: the file (written atomically).
+        points: ``(frames, markers, 3)`` positions in metres, NaN where missing.
+        labels: one per marker.
+        rate: frame rate, Hz.
+        analogs: ``(channels, samples)``, ``samples = frames * analog_rate / rate``.
+        analog_labels, analog_units: one per channel.
+        analog_rate: Hz (an integer multiple of ``rate``; default ``rate``).
+        units: the ``POINT:UNITS`` to store (``"mm"``, ``"cm"`` or ``"m"``).
+        events: ``(label, time_s)`` pairs.
+    """
+    _armdyn.write_c3d(
+        os.fspath(path),
+        np.asarray(points, dtype=np.float64),
+        list(labels),
+        float(rate),
+        None if analogs is None else np.asarray(analogs, dtype=np.float64),
+        list(analog_labels or []),
+        list(analog_units or []),
+        analog_rate,
+        units,
+        [(str(l), float(t)) for l, t in (events or [])],
+    )
