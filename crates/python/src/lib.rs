@@ -23,6 +23,7 @@ fn _armdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(misc::study, m)?)?;
     m.add_function(wrap_pyfunction!(misc::synth, m)?)?;
     m.add_function(wrap_pyfunction!(misc::virtual_lab, m)?)?;
+    m.add_function(wrap_pyfunction!(misc::demo_cohort, m)?)?;
     m.add_class::<subject::Subject>()?;
     m.add_class::<analysis::NativeTrial>()?;
     m.add_class::<analysis::NativeData>()?;

@@ -284,3 +284,13 @@ pub fn virtual_lab<'py>(
     )?;
     Ok(d)
 }
+
+/// Records the demo's virtual cohort (4 + 4 children, `trials` trials each) into `dir` and
+/// writes its study file `dir/study.toml`; returns that file.
+#[pyfunction]
+#[pyo3(signature = (dir, trials = 1))]
+pub fn demo_cohort(py: Python<'_>, dir: PathBuf, trials: usize) -> PyResult<String> {
+    py.detach(|| armdyn_study::demo::write_cohort(&dir, trials, None))
+        .map(|p| p.display().to_string())
+        .map_err(|e| errors::study(py, &e))
+}

@@ -16,7 +16,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 Subject = _armdyn.Subject
 
-__all__ = ["Subject", "bsp", "simulate", "Simulation", "study", "StudyResult", "synth", "virtual_lab", "VirtualLab"]
+__all__ = ["Subject", "bsp", "demo_cohort", "simulate", "Simulation", "study", "StudyResult", "synth", "virtual_lab", "VirtualLab"]
 
 
 def _config(config: Any):
@@ -205,3 +205,10 @@ def virtual_lab(config: Union[PathLike, str, None] = None) -> VirtualLab:
     """
     text, is_path = _config(config)
     return VirtualLab(_armdyn.virtual_lab(text, is_path))
+
+
+def demo_cohort(out: PathLike, trials: int = 1) -> str:
+    """Records the demo's virtual cohort (four healthy children and four with an
+    internal-rotation coping posture, ``trials`` flexion trials each) into ``out`` and writes
+    its study file; returns the study file's path, for :func:`study`."""
+    return _armdyn.demo_cohort(os.fspath(out), int(trials))

@@ -1,0 +1,222 @@
+"""`armdyn.analyze` against the command line (`armdyn analyze`), in memory against files,
+warnings, errors and the result's views."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import threading
+import warnings
+
+import numpy as np
+import pytest
+
+import armdyn
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    values = np.array([[float(x) if x != "" else np.nan for x in r] for r in body])
+    return header, values
+
+
+@pytest.fixture(scope="session")
+def cli_out(cli, lab, tmp_path_factory):
+    """The command line's outputs for the virtual lab's dynamic trial."""
+    out = tmp_path_factory.mktemp("cli")
+    subprocess.run(
+        [str(cli), "analyze", "--subject", lab["subject"], "--static", lab["static"], lab["dynamic"], "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    return out
+
+
+@pytest.fixture(scope="session")
+def result(subject, lab):
+    return armdyn.analyze(subject, lab["static"], [lab["dynamic"]])[0]
+
+
+def same(a, b):
+    return np.array_equal(a, b, equal_nan=True)
+
+
+def test_columns_equal_the_command_lines_csv(result, cli_out):
+    """Same columns in the same order; every value equals the CSV's to float32 (the CSV holds
+    the shortest text that reads back to the same float32), time exactly; empty cells are NaN."""
+    header, values = read_csv(cli_out / "dynamic.csv")
+    assert result.column_names == header
+    assert result.values.shape == values.shape
+    assert same(result.time, values[:, 0])
+    assert same(result.values.astype(np.float32), values.astype(np.float32))
+    for i, c in enumerate(header):
+        assert same(result[c].astype(np.float32), values[:, i].astype(np.float32)), c
+
+
+def test_summary_equals_the_command_lines_json(result, cli_out):
+    with open(cli_out / "dynamic.json") as f:
+        want = json.load(f)
+    assert result.summary == want
+    assert result.quality == want["segments"]
+    assert result.warnings == want["warnings"]
+
+
+def test_write_uses_the_command_lines_writer(result, cli_out, tmp_path):
+    s = result.write(tmp_path / "py")
+    for ext in ("csv", "sto", "json"):
+        assert (tmp_path / "py" / f"dynamic.{ext}").read_bytes() == (cli_out / f"dynamic.{ext}").read_bytes(), ext
+    assert s == result.summary
+
+
+def test_in_memory_equals_files_exactly(subject, lab, result):
+    """read_c3d's arrays (or TrialData built from them) analysed in memory give exactly the
+    values of the analysis of the files."""
+    static = armdyn.read_c3d(lab["static"])
+    dynamic = armdyn.read_c3d(lab["dynamic"])
+    for trial in (dynamic, armdyn.TrialData.from_c3d(dynamic)):
+        r = armdyn.analyze(subject, static, trial)[0]
+        assert r.name == "dynamic"
+        assert r.column_names == result.column_names
+        assert same(r.values, result.values)
+        assert r.summary["columns"] == result.summary["columns"]
+    # Arrays that never were a file.
+    d = armdyn.TrialData(
+        np.array(dynamic.points), dynamic.labels, dynamic.point_rate,
+        np.array(dynamic.analogs), dynamic.analog_labels, dynamic.analog_layout_rate, name="memory",
+    )
+    s = armdyn.TrialData(np.array(static.points), static.labels, static.point_rate, name="static")
+    r = armdyn.analyze(subject, s, [d])[0]
+    assert r.name == "memory" and same(r.values, result.values)
+
+
+def test_virtual_lab_in_memory_tracks_the_truth(lab):
+    """The virtual lab without files: loads close to the known truth of the default trial."""
+    vl = armdyn.virtual_lab()
+    r = armdyn.analyze(vl.subject, vl.static, [vl.dynamic])[0]
+    header, truth = read_csv(lab["truth"])
+    col = header.index("r_shoulder_force_aa_N")
+    got = r["r_shoulder_force_aa_N"]
+    peak = np.nanmax(np.abs(truth[:, col]))
+    assert np.nanmax(np.abs(got - truth[: len(got), col])) < 0.05 * peak
+
+
+def test_several_trials_in_parallel_in_order(subject, lab, tmp_path):
+    dyn = armdyn.read_c3d(lab["dynamic"])
+    trials = [armdyn.TrialData.from_c3d(dyn, name=f"t{i}") for i in range(4)]
+    rs = armdyn.analyze(subject, lab["static"], trials)
+    assert [r.name for r in rs] == ["t0", "t1", "t2", "t3"]
+    assert all(same(r.values, rs[0].values) for r in rs)
+
+
+def test_the_gil_is_released(subject, lab):
+    """Another Python thread runs while a long analysis is computing."""
+    cfg = 'duration_s = 300\n'
+    vl = armdyn.virtual_lab(cfg)
+    ticks = []
+    done = threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks.append(1)
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        before = len(ticks)
+        armdyn.analyze(vl.subject, vl.static, [vl.dynamic])
+        during = len(ticks) - before
+    finally:
+        done.set()
+        t.join()
+    assert during > 1000
+
+
+def test_warnings_are_data_and_python_warnings(subject, lab):
+    cfg = 'gaps = [{ marker = "RUA1", start_frame = 100, frames = 40 }]\n'
+    vl = armdyn.virtual_lab(cfg)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        r = armdyn.analyze(vl.subject, vl.static, [vl.dynamic])[0]
+    got = [str(x.message) for x in w if issubclass(x.category, armdyn.ArmdynWarning)]
+    assert got == r.warnings and any("RUA1" in m for m in r.trial_warnings), got
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        armdyn.analyze(vl.subject, vl.static, [vl.dynamic], warn=False)
+    assert not [x for x in w if issubclass(x.category, armdyn.ArmdynWarning)]
+
+
+def test_options_as_the_command_line(subject, lab, cli, tmp_path):
+    subprocess.run(
+        [str(cli), "analyze", "--subject", lab["subject"], "--static", lab["static"], lab["dynamic"], "--out", str(tmp_path),
+         "--shoulder-sequence", "YXY", "--load-axes", "jcs"],
+        check=True, capture_output=True,
+    )
+    header, values = read_csv(tmp_path / "dynamic.csv")
+    r = armdyn.analyze(subject, lab["static"], lab["dynamic"], shoulder_sequence="YXY", load_axes="jcs")[0]
+    assert r.column_names == header
+    assert same(r.values.astype(np.float32), values.astype(np.float32))
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.analyze(subject, lab["static"], lab["dynamic"], load_axes="sideways")
+    assert e.value.key == "load_axes"
+
+
+def test_to_pandas_and_mapping(result):
+    pd = pytest.importorskip("pandas")
+    df = result.to_pandas()
+    assert list(df.columns) == result.column_names
+    assert np.array_equal(df.to_numpy(), result.values, equal_nan=True)
+    assert result.to_pandas(index="time_s").index.name == "time_s"
+    assert set(result) == set(result.column_names) and len(result) == len(result.column_names)
+    assert np.shares_memory(result["r_elbow_moment_fe_Nm"], result.values)
+    assert result["r_elbow_moment_fe_Nm"].flags.c_contiguous
+    with pytest.raises(KeyError):
+        result["nope"]
+
+
+def test_errors_are_typed_with_attributes(subject, lab, tmp_path, cli):
+    # A missing sensor channel.
+    dyn = armdyn.read_c3d(lab["dynamic"])
+    no_sensor = armdyn.TrialData(dyn.points, dyn.labels, dyn.point_rate, dyn.analogs, ["a", "b", "c", "d", "e", "f"], dyn.analog_layout_rate, name="bad")
+    with pytest.raises(armdyn.SensorError) as e:
+        armdyn.analyze(subject, lab["static"], no_sensor)
+    assert e.value.file == "bad" and "channel 'Fx' not found" in str(e.value)
+    # A missing landmark in the static trial, with the command line's message.
+    st = armdyn.read_c3d(lab["static"])
+    keep = [i for i, l in enumerate(st.labels) if l != "IJ"]
+    bad_static = armdyn.TrialData(st.points[:, keep], [st.labels[i] for i in keep], st.point_rate, name="static.c3d")
+    with pytest.raises(armdyn.KinematicsError) as e:
+        armdyn.analyze(subject, bad_static, lab["dynamic"])
+    assert e.value.landmark == "IJ" and e.value.file == "static.c3d"
+    # A file that is not there: the command line's line.
+    missing = str(tmp_path / "missing.c3d")
+    with pytest.raises(armdyn.FileError) as e:
+        armdyn.analyze(subject, lab["static"], [missing])
+    p = subprocess.run([str(cli), "analyze", "--subject", lab["subject"], "--static", lab["static"], missing, "--out", str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 1
+    assert p.stderr.strip().endswith(str(e.value)), (p.stderr, str(e.value))
+    assert e.value.file == missing
+    # Two trials with one output name.
+    with pytest.raises(armdyn.AnalysisError):
+        armdyn.analyze(subject, lab["static"], [lab["dynamic"], str(tmp_path / "x" / "dynamic.c3d")])
+
+
+def test_ktk_converters():
+    ktk = pytest.importorskip("kineticstoolkit")
+    vl = armdyn.virtual_lab()
+    r = armdyn.analyze(vl.subject, vl.static, [vl.dynamic])[0]
+    ts = r.to_timeseries()
+    assert isinstance(ts, ktk.TimeSeries)
+    assert np.array_equal(ts.data["r_shoulder_force_fe_N"], r["r_shoulder_force_fe_N"], equal_nan=True)
+    d = vl.dynamic
+    pts = ktk.TimeSeries(time=np.arange(d.frames) / d.rate)
+    for i, l in enumerate(d.labels):
+        pts.data[l] = np.c_[d.points[:, i], np.ones(d.frames)]
+    an = ktk.TimeSeries(time=np.arange(d.analogs.shape[1]) / d.analog_rate)
+    for i, l in enumerate(d.analog_labels):
+        an.data[l] = d.analogs[i]
+    back = armdyn.TrialData.from_timeseries(pts, an, name="dynamic.c3d")
+    r2 = armdyn.analyze(vl.subject, vl.static, [back])[0]
+    assert np.allclose(r2.values, r.values, equal_nan=True, rtol=1e-9, atol=1e-9)
