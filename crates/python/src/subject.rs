@@ -30,6 +30,34 @@ pub fn parse(text: &str, path: &Path) -> Result<SubjectFile, ConfigError> {
     Ok(s)
 }
 
+/// The dotted key of the TOML line holding byte `at` of `text` (tables `[a.b]` and `key =`).
+fn key_at(text: &str, at: usize) -> String {
+    let mut table = String::new();
+    let mut pos = 0;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        }
+        if at < pos + line.len() + 1 {
+            return match t.split_once('=') {
+                Some((k, _)) if !t.starts_with('[') => {
+                    let k = k.trim().trim_matches('"');
+                    if table.is_empty() {
+                        k.to_string()
+                    } else {
+                        format!("{table}.{k}")
+                    }
+                }
+                _ if !table.is_empty() => table,
+                _ => "(arguments)".to_string(),
+            };
+        }
+        pos += line.len() + 1;
+    }
+    "(arguments)".to_string()
+}
+
 #[pymethods]
 impl Subject {
     /// A subject from keyword arguments named as the subject file's keys.
@@ -44,7 +72,20 @@ impl Subject {
         let text = toml::to_string(&table).map_err(|e| {
             errors::config(py, &ConfigError::new(&path, "(arguments)", e.to_string()))
         })?;
-        let file = parse(&text, &path).map_err(|e| errors::config(py, &e))?;
+        let file = match toml::from_str::<SubjectFile>(&text) {
+            Ok(f) => f,
+            // Name the argument, not a line of the TOML made from the arguments.
+            Err(e) => {
+                let key = e
+                    .span()
+                    .map_or_else(|| "(arguments)".to_string(), |s| key_at(&text, s.start));
+                return Err(errors::config(
+                    py,
+                    &ConfigError::new(&path, key, e.message().to_string()),
+                ));
+            }
+        };
+        file.validate(&path).map_err(|e| errors::config(py, &e))?;
         Ok(Subject { file, path })
     }
 

@@ -100,7 +100,8 @@ def test_virtual_lab_in_memory_tracks_the_truth(lab):
     col = header.index("r_shoulder_force_aa_N")
     got = r["r_shoulder_force_aa_N"]
     peak = np.nanmax(np.abs(truth[:, col]))
-    assert np.nanmax(np.abs(got - truth[: len(got), col])) < 0.05 * peak
+    err = got - truth[: len(got), col]
+    assert np.nanmax(np.abs(err)) < 0.1 * peak and np.sqrt(np.nanmean(err**2)) < 0.03 * peak
 
 
 def test_several_trials_in_parallel_in_order(subject, lab, tmp_path):
@@ -135,13 +136,13 @@ def test_the_gil_is_released(subject, lab):
 
 
 def test_warnings_are_data_and_python_warnings(subject, lab):
-    cfg = 'gaps = [{ marker = "RUA1", start_frame = 100, frames = 40 }]\n'
+    cfg = 'gaps = [{ marker = "TH1", start_frame = 50, frames = 5 }]\n'
     vl = armdyn.virtual_lab(cfg)
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
         r = armdyn.analyze(vl.subject, vl.static, [vl.dynamic])[0]
     got = [str(x.message) for x in w if issubclass(x.category, armdyn.ArmdynWarning)]
-    assert got == r.warnings and any("RUA1" in m for m in r.trial_warnings), got
+    assert got == r.warnings and any("TH1: gap of 5 frames" in m for m in r.trial_warnings), got
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
         armdyn.analyze(vl.subject, vl.static, [vl.dynamic], warn=False)

@@ -66,10 +66,13 @@ def test_keyword_errors_name_the_key():
     assert e.value.key == "mass_kg" and str(e.value) == "<keyword arguments>: mass_kg: -3 must be a finite positive number"
     with pytest.raises(armdyn.ConfigError) as e:
         armdyn.Subject(id="S", mass_kg=30, height_m=1.3, sex="robot")
-    assert "sex" in str(e.value)
+    assert e.value.key == "sex" and str(e.value).startswith("<keyword arguments>: sex: unknown variant `robot`")
     with pytest.raises(armdyn.ConfigError) as e:
         armdyn.Subject(id="S", mass_kg=30, height_m=1.3, sex="male", wingspan_m=1.0)
     assert "wingspan_m" in str(e.value)
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.Subject(id="S", mass_kg=30, height_m=1.3, sex="male", processing={"lowpass_hz": "fast"})
+    assert e.value.key == "processing.lowpass_hz", e.value.key
     with pytest.raises(TypeError):
         armdyn.Subject(id=object())
 
