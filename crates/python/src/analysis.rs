@@ -332,14 +332,14 @@ fn table(result: &TrialResult) -> (Vec<String>, Vec<f64>, Vec<Range>) {
             .par_chunks_mut(n)
             .zip(src.par_iter())
             .map(|(col, s)| {
-                match s {
-                    &Source::Time(t) => col.copy_from_slice(t),
-                    &Source::Angle(a, i) => {
+                match *s {
+                    Source::Time(t) => col.copy_from_slice(t),
+                    Source::Angle(a, i) => {
                         for (x, v) in col.iter_mut().zip(&a.angles) {
                             *x = v[i].to_degrees();
                         }
                     }
-                    &Source::Load(l, i) => {
+                    Source::Load(l, i) => {
                         for (x, v) in col.iter_mut().zip(l.iter()) {
                             *x = v[i];
                         }
