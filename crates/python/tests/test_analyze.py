@@ -184,13 +184,13 @@ def test_errors_are_typed_with_attributes(subject, lab, tmp_path, cli):
     with pytest.raises(armdyn.SensorError) as e:
         armdyn.analyze(subject, lab["static"], no_sensor)
     assert e.value.file == "bad" and "channel 'Fx' not found" in str(e.value)
-    # A missing landmark in the static trial, with the command line's message.
+    # A cluster marker missing from the static trial: too few calibrated markers to track.
     st = armdyn.read_c3d(lab["static"])
-    keep = [i for i, l in enumerate(st.labels) if l != "IJ"]
+    keep = [i for i, l in enumerate(st.labels) if l != "TH1"]
     bad_static = armdyn.TrialData(st.points[:, keep], [st.labels[i] for i in keep], st.point_rate, name="static.c3d")
     with pytest.raises(armdyn.KinematicsError) as e:
         armdyn.analyze(subject, bad_static, lab["dynamic"])
-    assert e.value.landmark == "IJ" and e.value.file == "static.c3d"
+    assert e.value.file == lab["dynamic"] and "r thorax" in str(e.value)
     # A file that is not there: the command line's line.
     missing = str(tmp_path / "missing.c3d")
     with pytest.raises(armdyn.FileError) as e:

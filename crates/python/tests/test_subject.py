@@ -19,7 +19,8 @@ sex = "male"
 BAD = {
     "negative mass": ("id = 'S'\nmass_kg = -3\nheight_m = 1.3\nsex = 'male'\n", "mass_kg"),
     "tall": ("id = 'S'\nmass_kg = 30\nheight_m = 13\nsex = 'male'\n", "height_m"),
-    "bad segment": ("id = 'S'\nmass_kg = 30\nheight_m = 1.3\nsex = 'male'\n[segments.r_foot]\nmass_kg = 1\ncom_m = [0, 0, 0]\n", "segments.r_foot"),
+    "no side": ("id = 'S'\nmass_kg = 30\nheight_m = 1.3\nsex = 'male'\nsides = []\n", "sides"),
+    "typo": ("id = 'S'\nmass_kg = 30\nheight_m = 1.3\nsex = 'male'\nmas_kg = 3\n", "TOML parse error at line 5"),
 }
 
 
