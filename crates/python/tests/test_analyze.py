@@ -221,3 +221,15 @@ def test_ktk_converters():
     back = armdyn.TrialData.from_timeseries(pts, an, name="dynamic.c3d")
     r2 = armdyn.analyze(vl.subject, vl.static, [back])[0]
     assert np.allclose(r2.values, r.values, equal_nan=True, rtol=1e-9, atol=1e-9)
+
+
+def test_c3d_to_timeseries(lab):
+    ktk = pytest.importorskip("kineticstoolkit")
+    c = armdyn.read_c3d(lab["dynamic"])
+    ts = c.to_timeseries()
+    points, analogs = ts["Points"], ts["Analogs"]
+    assert isinstance(points, ktk.TimeSeries) and list(points.data) == c.labels
+    assert np.array_equal(points.data["RUA1"][:, :3], c.point("RUA1"), equal_nan=True)
+    assert points.data["RUA1"].shape == (c.frames, 4)
+    assert np.array_equal(analogs.data["Fx"], c.analog("Fx"))
+    assert np.allclose(analogs.time[1] - analogs.time[0], 1 / c.analog_layout_rate)
