@@ -7,7 +7,10 @@ in a virtualenv where armdyn (and, for the first figure, ezc3d) is installed.
 2. ``armdyn.analyze`` on a 100 000-frame in-memory virtual-lab trial (numpy in, numpy out)
    against the Rust in-memory analysis of the same trial timed inside the extension (the
    calls of ``crates/armdyn/benches/analyze.rs``: ``calibrate_subject_data`` +
-   ``analyze_data``), best of ``--repeats`` each.
+   ``analyze_data``), runs alternating, best of ``--repeats`` each. The Python call includes
+   the calibration, the analysis, the table of every column as numpy arrays, the JSON
+   summary and the result objects; the conversion of numpy arrays into armdyn's layout
+   happens when the ``TrialData`` is made and is timed on its own.
 
 Set ``RAYON_NUM_THREADS=1`` for the one-core figures of the Rust benchmarks.
 """
@@ -89,14 +92,20 @@ def bench_read(repeats):
 
 
 def bench_analyze(repeats, frames):
+    """Rust and Python runs alternate (so a change of the machine's load hits both), best of
+    ``repeats`` each; neither times the freeing of the previous result."""
     cfg = ANALYZE_CONFIG.format(duration=(frames - 1) / 100.0)
-    t_rust, n = armdyn._armdyn.bench_rust_in_memory(cfg, repeats)
+    rust = armdyn._armdyn.RustBench(cfg)
     lab = armdyn.virtual_lab(cfg)
-
-    def run():
-        return armdyn.analyze(lab.subject, lab.static, [lab.dynamic], warn=False)[0]
-
-    t_py, r = best(repeats, run)
+    n = rust.frames
+    t_rust = t_py = float("inf")
+    r = None
+    for _ in range(repeats):
+        t_rust = min(t_rust, rust.run())
+        r = None
+        t0 = time.perf_counter()
+        r = armdyn.analyze(lab.subject, lab.static, [lab.dynamic], warn=False)[0]
+        t_py = min(t_py, time.perf_counter() - t0)
     assert r.frames == n
     d = lab.dynamic
     t_data, _ = best(repeats, lambda: armdyn.TrialData(d.points, d.labels, d.rate, d.analogs, d.analog_labels, d.analog_rate, name="dynamic"))
@@ -107,7 +116,7 @@ def bench_analyze(repeats, frames):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--frames", type=int, default=100_000)
     p.add_argument("--only", choices=["read", "analyze"])
     a = p.parse_args()

@@ -677,23 +677,35 @@ fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyE
 }
 
 /// The Rust side of the benchmark, timed inside this module (same build, same thread pool):
-/// the virtual lab of `config` (TOML text) in memory, then the best of `repeats` runs of
+/// the virtual lab of a configuration in memory, and [`RustBench::run`], one run of
 /// calibration + analysis exactly as `crates/armdyn/benches/analyze.rs` measures them.
-/// Returns (seconds, frames).
-#[pyfunction]
-#[pyo3(signature = (config, repeats = 3))]
-pub fn bench_rust_in_memory(
-    py: Python<'_>,
-    config: &str,
-    repeats: usize,
-) -> PyResult<(f64, usize)> {
-    let path = Path::new("<bench>");
-    let cfg: armdyn::synth::SynthConfig = toml::from_str(config)
-        .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))?;
-    let lab = armdyn::synth::virtual_lab(&cfg, path).map_err(|e| errors::synth(py, &e))?;
-    let r = py.detach(|| -> Result<f64, AnalyzeError> {
-        let mut best = f64::INFINITY;
-        for _ in 0..repeats.max(1) {
+#[pyclass(module = "armdyn._armdyn", frozen)]
+pub struct RustBench {
+    lab: armdyn::synth::VirtualLab,
+}
+
+#[pymethods]
+impl RustBench {
+    /// The virtual lab of `config` (TOML text).
+    #[new]
+    fn new(py: Python<'_>, config: &str) -> PyResult<Self> {
+        let path = Path::new("<bench>");
+        let cfg: armdyn::synth::SynthConfig = toml::from_str(config)
+            .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))?;
+        let lab = armdyn::synth::virtual_lab(&cfg, path).map_err(|e| errors::synth(py, &e))?;
+        Ok(RustBench { lab })
+    }
+
+    /// Frames of the dynamic trial.
+    #[getter]
+    fn frames(&self) -> usize {
+        self.lab.dynamic_markers.frame_count()
+    }
+
+    /// Seconds of one calibration + in-memory analysis (the result is dropped untimed).
+    fn run(&self, py: Python<'_>) -> PyResult<f64> {
+        let lab = &self.lab;
+        let r = py.detach(|| -> Result<(f64, TrialResult), AnalyzeError> {
             let t0 = std::time::Instant::now();
             let model = an::calibrate_subject_data(
                 &lab.subject,
@@ -706,11 +718,8 @@ pub fn bench_rust_in_memory(
                 &lab.analogs,
                 &AngleSequences::default(),
             )?;
-            best = best.min(t0.elapsed().as_secs_f64());
-            std::hint::black_box(r);
-        }
-        Ok(best)
-    });
-    let t = r.map_err(|e| error(py, &e))?;
-    Ok((t, lab.dynamic_markers.frame_count()))
+            Ok((t0.elapsed().as_secs_f64(), r))
+        });
+        r.map(|(t, _)| t).map_err(|e| error(py, &e))
+    }
 }

@@ -17,7 +17,6 @@ fn _armdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(c3d::write_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::analyze, m)?)?;
-    m.add_function(wrap_pyfunction!(analysis::bench_rust_in_memory, m)?)?;
     m.add_function(wrap_pyfunction!(misc::bsp, m)?)?;
     m.add_function(wrap_pyfunction!(misc::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(misc::study, m)?)?;
@@ -27,6 +26,7 @@ fn _armdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<subject::Subject>()?;
     m.add_class::<analysis::NativeTrial>()?;
     m.add_class::<analysis::NativeData>()?;
+    m.add_class::<analysis::RustBench>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

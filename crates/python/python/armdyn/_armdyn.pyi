@@ -92,8 +92,14 @@ def analyze(
 ) -> Tuple[List[str], List[Dict[str, Any]]]:
     """Calibration warnings and, per trial, name, file, column_names, values, summary, native."""
 
-def bench_rust_in_memory(config: str, repeats: int = 3) -> Tuple[float, int]:
-    """The Rust in-memory analysis of a virtual-lab trial, timed inside the module: (s, frames)."""
+class RustBench:
+    """The Rust in-memory analysis of a virtual-lab trial, timed inside the module."""
+
+    def __init__(self, config: str) -> None: ...
+    @property
+    def frames(self) -> int: ...
+    def run(self) -> float:
+        """Seconds of one calibration + analysis."""
 
 def bsp(mass_kg: float, height_m: float, sex: str, table: str = "de-leva") -> Dict[str, Any]:
     """The segment table (as ``armdyn bsp --json``)."""
