@@ -19,6 +19,7 @@ use numpy::{PyArray, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -132,10 +133,14 @@ impl<'py> Borrowed<'py> {
     }
 }
 
-fn markers_of(input: &Input<'_>, units: Option<&str>) -> Result<MarkerData, AnalyzeError> {
+/// The marker data of a trial: read from its file, or borrowed from the in-memory trial.
+fn markers_of<'a>(
+    input: &Input<'a>,
+    units: Option<&str>,
+) -> Result<Cow<'a, MarkerData>, AnalyzeError> {
     match input {
-        Input::File(p) => Ok(MarkerData::from_file_with(p, units)?),
-        Input::Data(d) => Ok(d.markers.clone()),
+        Input::File(p) => Ok(Cow::Owned(MarkerData::from_file_with(p, units)?)),
+        Input::Data(d) => Ok(Cow::Borrowed(&d.markers)),
     }
 }
 
@@ -223,12 +228,12 @@ fn calibrate(
         None => match &subject.processing.functional_trial {
             Some(f) => {
                 let p = subject_path.parent().unwrap_or(Path::new(".")).join(f);
-                Some(MarkerData::from_file_with(&p, units)?)
+                Some(Cow::Owned(MarkerData::from_file_with(&p, units)?))
             }
             None => None,
         },
     };
-    an::calibrate_subject_functional(subject, subject_path, &markers, functional.as_ref())
+    an::calibrate_subject_functional(subject, subject_path, &markers, functional.as_deref())
 }
 
 fn analyze_one(
