@@ -6,8 +6,8 @@ in a virtualenv where armdyn (and, for the first figure, ezc3d) is installed.
    of ``--repeats`` runs each, in one process.
 2. ``armdyn.analyze`` on a 100 000-frame in-memory virtual-lab trial (numpy in, numpy out)
    against the Rust in-memory analysis of the same trial timed inside the extension (the
-   calls of ``crates/armdyn/benches/analyze.rs``: ``calibrate_subject_data`` +
-   ``analyze_data``), runs alternating, best of ``--repeats`` each. The Python call includes
+   calls of ``crates/armdyn/benches/analyze.rs``: ``calibrate_subject`` on
+   ``StaticTrial::data`` + ``analyze_data``), runs alternating, best of ``--repeats`` each. The Python call includes
    the calibration, the analysis, the table of every column as numpy arrays, the JSON
    summary and the result objects; the conversion of numpy arrays into armdyn's layout
    happens when the ``TrialData`` is made and is timed on its own.

@@ -6,12 +6,13 @@
 use crate::convert::to_py;
 use crate::errors::{self, Attr, one_line, raise};
 use armdyn::analyze::{
-    self as an, AnalogChannels, AnalyzeError, AngleSequences, ColumnSummary, SubjectModel,
-    TrialResult, TrialSummary,
+    self as an, AnalogChannels, AnalyzeError, AngleSequences, ColumnSummary, Crop, StaticTrial,
+    SubjectModel, TrialOptions, TrialResult, TrialSummary,
 };
 use armdyn::kinematics::KinematicsError;
 use armdyn::kinematics::angles::JointAngles;
 use armdyn::kinematics::markers::{MarkerData, MarkerError};
+use armdyn::model::Anatomical;
 use armdyn::subject::{LoadAxes, SubjectFile};
 use nalgebra::Vector3;
 use numpy::ndarray::{Array2, Array3, ArrayView2, ArrayView3, Axis};
@@ -44,7 +45,7 @@ impl NativeData {
     /// channels, without the GIL.
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (name, points, labels, rate, analogs, analog_labels, analog_rate, warnings))]
+    #[pyo3(signature = (name, points, labels, rate, analogs, analog_labels, analog_rate, warnings, first_frame = 1))]
     fn new(
         py: Python<'_>,
         name: String,
@@ -55,6 +56,7 @@ impl NativeData {
         analog_labels: Vec<String>,
         analog_rate: f64,
         warnings: Vec<String>,
+        first_frame: usize,
     ) -> Self {
         let p = points.as_array();
         let a = analogs.as_ref().map(|a| a.as_array());
@@ -64,6 +66,8 @@ impl NativeData {
                 markers: MarkerData {
                     source: PathBuf::from(&name),
                     rate_hz: rate,
+                    first_frame,
+                    offset: 0,
                     labels,
                     positions,
                     warnings,
@@ -139,7 +143,7 @@ fn markers_of<'a>(
     units: Option<&str>,
 ) -> Result<Cow<'a, MarkerData>, AnalyzeError> {
     match input {
-        Input::File(p) => Ok(Cow::Owned(MarkerData::from_file_with(p, units)?)),
+        Input::File(p) => Ok(Cow::Owned(MarkerData::read(p, units)?)),
         Input::Data(d) => Ok(Cow::Borrowed(&d.markers)),
     }
 }
@@ -152,9 +156,12 @@ pub struct Options {
     pub load_axes: Option<String>,
     /// The point unit for files without a known `POINT:UNITS`.
     pub units: Option<String>,
+    /// Analyse only these frames (`"first-last"`, as the file counts them) or times
+    /// (`"start-end"`, s): the command line's `--frames` / `--time`.
+    pub crop: Option<(String, bool)>,
 }
 
-fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<AngleSequences> {
+fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<TrialOptions> {
     let mut seq = AngleSequences::default();
     for (joint, name) in &o.sequences {
         let parsed = name.parse::<armdyn::rotation::Sequence>().map_err(|e| {
@@ -207,43 +214,56 @@ fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<A
         }
         subject.processing.point_units = Some(u.clone());
     }
-    Ok(seq)
+    let crop = match &o.crop {
+        Some((text, time)) => Some(Crop::parse(text, *time).map_err(|m| {
+            let key = if *time { "time" } else { "frames" };
+            raise(
+                py,
+                "ConfigError",
+                format!("{key}: {m}"),
+                vec![("key", key.into())],
+            )
+        })?),
+        None => None,
+    };
+    Ok(TrialOptions {
+        sequences: seq,
+        crop,
+    })
 }
 
 /// Calibrates from the static trial (and the functional trial of `shoulder_centre = "score"`:
-/// given, or the subject file's `[processing] functional_trial`).
+/// given, or the subject file's `[processing] functional_trial`), on `static_frames` if given.
 fn calibrate(
     subject: &SubjectFile,
     subject_path: &Path,
     static_trial: &Input<'_>,
     functional: Option<&Input<'_>>,
+    static_frames: Option<(usize, usize)>,
 ) -> Result<SubjectModel, AnalyzeError> {
     let units = subject.processing.point_units.as_deref();
-    if let (Input::File(p), None) = (static_trial, functional) {
-        return an::calibrate_subject(subject, subject_path, p);
-    }
-    let markers = markers_of(static_trial, units)?;
-    let functional = match functional {
-        Some(f) => Some(markers_of(f, units)?),
-        None => match &subject.processing.functional_trial {
-            Some(f) => {
-                let p = subject_path.parent().unwrap_or(Path::new(".")).join(f);
-                Some(Cow::Owned(MarkerData::from_file_with(&p, units)?))
-            }
-            None => None,
-        },
+    let functional = functional.map(|f| markers_of(f, units)).transpose()?;
+    let mut input = match static_trial {
+        Input::File(p) => StaticTrial::file(p),
+        Input::Data(d) => StaticTrial::data(&d.markers),
     };
-    an::calibrate_subject_functional(subject, subject_path, &markers, functional.as_deref())
+    if let Some(f) = functional.as_deref() {
+        input = input.functional(f);
+    }
+    if let Some((first, last)) = static_frames {
+        input = input.frames(first, last);
+    }
+    an::calibrate_subject(subject, subject_path, &input)
 }
 
 fn analyze_one(
     model: &SubjectModel,
     trial: &Input<'_>,
-    seq: &AngleSequences,
+    opts: &TrialOptions,
 ) -> Result<TrialResult, AnalyzeError> {
     match trial {
-        Input::File(p) => an::analyze_trial(model, p, seq),
-        Input::Data(d) => an::analyze_data(model, &d.markers, &d.analogs, seq),
+        Input::File(p) => an::analyze_trial(model, p, opts),
+        Input::Data(d) => an::analyze_data(model, &d.markers, &d.analogs, opts),
     }
 }
 
@@ -252,8 +272,10 @@ enum Source<'a> {
     Time(&'a [f64]),
     /// An angle series and its component index (radians; written in degrees).
     Angle(&'a JointAngles, usize),
-    /// A load series and its component.
+    /// A load series (lab axes) and its component.
     Load(&'a [Vector3<f64>], usize),
+    /// A load series (anatomical axes) and its component: 0 fe, 1 aa, 2 rot.
+    Anatomical(&'a [Anatomical], usize),
 }
 
 /// The source of every column of [`an::columns`], in its order, or `None` if this binding's
@@ -301,7 +323,7 @@ fn sources<'a>(result: &'a TrialResult, names: &[String]) -> Option<Vec<Source<'
                     let src = if c < 3 {
                         Source::Load(lab, c)
                     } else {
-                        Source::Load(anat, c - 3)
+                        Source::Anatomical(anat, c - 3)
                     };
                     cols.push((column_name(arm.side, joint, q, comp, unit), src));
                 }
@@ -349,6 +371,11 @@ fn table(result: &TrialResult) -> (Vec<String>, Vec<f64>, Vec<Range>) {
                             *x = v[i];
                         }
                     }
+                    Source::Anatomical(l, i) => {
+                        for (x, v) in col.iter_mut().zip(l.iter()) {
+                            *x = [v.fe, v.aa, v.rot][i];
+                        }
+                    }
                 }
                 range(col)
             })
@@ -381,11 +408,13 @@ fn summary(
         trial: result.name.clone(),
         file: result.file.display().to_string(),
         frames: n,
-        rate_hz: if n > 1 {
-            1.0 / (result.time_s[1] - result.time_s[0])
-        } else {
-            0.0
-        },
+        rate_hz: result.timeline.rate_hz,
+        first_frame: result.timeline.frame_number(0),
+        last_frame: result
+            .timeline
+            .frame_number(result.timeline.frames.saturating_sub(1)),
+        static_window: model.static_window.clone(),
+        calibration_residuals: model.residuals.clone(),
         subject: model.subject.id.clone(),
         bsp: model.subject.bsp.to_string(),
         lowpass_hz: model.subject.processing.lowpass_hz,
@@ -448,7 +477,7 @@ impl NativeTrial {
 /// file, column names, values (frames × columns), JSON summary and the native result.
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (subject, static_trial, trials, functional = None, sequences = Vec::new(), load_axes = None, units = None))]
+#[pyo3(signature = (subject, static_trial, trials, functional = None, sequences = Vec::new(), load_axes = None, units = None, crop = None, static_frames = None))]
 pub fn analyze<'py>(
     py: Python<'py>,
     subject: &crate::subject::Subject,
@@ -458,7 +487,9 @@ pub fn analyze<'py>(
     sequences: Vec<(String, String)>,
     load_axes: Option<String>,
     units: Option<String>,
-) -> PyResult<(Vec<String>, Vec<Bound<'py, PyDict>>)> {
+    crop: Option<(String, bool)>,
+    static_frames: Option<(usize, usize)>,
+) -> PyResult<(Bound<'py, PyAny>, Vec<Bound<'py, PyDict>>)> {
     let mut file = subject.file.clone();
     let seq = options(
         py,
@@ -467,6 +498,7 @@ pub fn analyze<'py>(
             sequences,
             load_axes,
             units,
+            crop,
         },
     )?;
     let static_b = Borrowed::new(static_trial)?;
@@ -494,6 +526,7 @@ pub fn analyze<'py>(
                 &subject_path,
                 &static_in,
                 functional_in.as_ref(),
+                static_frames,
             )?);
             let results: Vec<Result<_, AnalyzeError>> = inputs
                 .par_iter()
@@ -536,7 +569,7 @@ pub fn analyze<'py>(
         )?;
         dicts.push(d);
     }
-    Ok((model.warnings.clone(), dicts))
+    Ok((to_py(py, &model.warnings)?, dicts))
 }
 
 /// In-memory marker data (and analog channels) as `armdyn.TrialData`'s parts:
@@ -575,10 +608,12 @@ pub fn marker_data_to_py(
         analogs.labels.clone(),
         analogs.rate_hz,
         markers.warnings.clone(),
+        markers.first_frame,
     );
     let native = Py::new(py, NativeData { markers, analogs })?;
     (
         native, fields.0, fields.1, fields.2, fields.3, fields.4, fields.5, fields.6, fields.7,
+        fields.8,
     )
         .into_pyobject(py)
 }
@@ -610,6 +645,18 @@ pub fn error_with(py: Python<'_>, e: &AnalyzeError, message: String) -> PyErr {
         ),
         AnalyzeError::Io { path, source } => errors::io(py, path, source, message),
         AnalyzeError::Dynamics(_) => raise(py, "AnalysisError", message, vec![]),
+        AnalyzeError::Static { file, .. } => raise(
+            py,
+            "KinematicsError",
+            message,
+            vec![("file", file.as_path().into()), ("key", "static".into())],
+        ),
+        AnalyzeError::Crop { file, .. } => raise(
+            py,
+            "ConfigError",
+            message,
+            vec![("file", file.as_path().into()), ("key", "crop".into())],
+        ),
         AnalyzeError::SameOutput { second, .. } => raise(
             py,
             "AnalysisError",
@@ -672,11 +719,14 @@ fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyE
                 vec![("file", file.as_path().into())],
             )
         }
-        KinematicsError::Frame(f) => raise(
+        KinematicsError::Frame { source, file } => raise(
             py,
             "KinematicsError",
             message,
-            vec![("segment", f.segment.into())],
+            vec![
+                ("file", file.as_path().into()),
+                ("segment", source.segment.into()),
+            ],
         ),
     }
 }
@@ -712,16 +762,16 @@ impl RustBench {
         let lab = &self.lab;
         let r = py.detach(|| -> Result<(f64, TrialResult), AnalyzeError> {
             let t0 = std::time::Instant::now();
-            let model = an::calibrate_subject_data(
+            let model = an::calibrate_subject(
                 &lab.subject,
                 Path::new("subject.toml"),
-                &lab.static_markers,
+                &StaticTrial::data(&lab.static_markers),
             )?;
             let r = an::analyze_data(
                 &model,
                 &lab.dynamic_markers,
                 &lab.analogs,
-                &AngleSequences::default(),
+                &TrialOptions::default(),
             )?;
             Ok((t0.elapsed().as_secs_f64(), r))
         });

@@ -131,9 +131,9 @@ pub fn simulate<'py>(
             std::fs::create_dir_all(&dir).map_err(|e| (dir.clone(), e.to_string()))?;
             sim.write_csv(&paths.csv)
                 .map_err(|e| (paths.csv.clone(), e.to_string()))?;
-            armdyn::figures::figure3(&sim, &paths.figure3)
+            armdyn_study::plot::simulation::figure3(&sim, &paths.figure3)
                 .map_err(|e| (paths.figure3.clone(), e.to_string()))?;
-            armdyn::figures::figure4(&sim, &paths.figure4)
+            armdyn_study::plot::simulation::figure4(&sim, &paths.figure4)
                 .map_err(|e| (paths.figure4.clone(), e.to_string()))?;
             Ok(())
         });

@@ -61,7 +61,8 @@ def test_summary_equals_the_command_lines_json(result, cli_out):
         want = json.load(f)
     assert result.summary == want
     assert result.quality == want["segments"]
-    assert result.warnings == want["warnings"]
+    assert result.warning_records == want["warnings"]
+    assert result.warnings == [w["message"] for w in want["warnings"]]
 
 
 def test_write_uses_the_command_lines_writer(result, cli_out, tmp_path):
@@ -142,7 +143,10 @@ def test_warnings_are_data_and_python_warnings(subject, lab):
         warnings.simplefilter("always")
         r = armdyn.analyze(vl.subject, vl.static, [vl.dynamic])[0]
     got = [str(x.message) for x in w if issubclass(x.category, armdyn.ArmdynWarning)]
-    assert got == r.warnings and any("TH1: gap of 5 frames" in m for m in r.trial_warnings), got
+    assert got == r.warnings, got
+    gap = [x for x in r.warning_records if x["kind"] == "gap-cubic-filled"]
+    assert gap and gap[0]["markers"] == ["TH1"] and (gap[0]["frames"]["first"], gap[0]["frames"]["last"]) == (51, 55), gap
+    assert gap[0]["message"] in r.trial_warnings
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
         armdyn.analyze(vl.subject, vl.static, [vl.dynamic], warn=False)
@@ -233,3 +237,21 @@ def test_c3d_to_timeseries(lab):
     assert points.data["RUA1"].shape == (c.frames, 4)
     assert np.array_equal(analogs.data["Fx"], c.analog("Fx"))
     assert np.allclose(analogs.time[1] - analogs.time[0], 1 / c.analog_layout_rate)
+
+
+def test_crop_and_static_frames_as_the_command_line(subject, lab, cli, tmp_path):
+    subprocess.run(
+        [str(cli), "analyze", "--subject", lab["subject"], "--static", lab["static"], lab["dynamic"], "--out", str(tmp_path),
+         "--frames", "101:300", "--static-frames", "10:60"],
+        check=True, capture_output=True,
+    )
+    header, values = read_csv(tmp_path / "dynamic.csv")
+    r = armdyn.analyze(subject, lab["static"], lab["dynamic"], frames=(101, 300), static_frames=(10, 60))[0]
+    assert r.frames == 200 and r.column_names == header
+    assert same(r.values.astype(np.float32), values.astype(np.float32))
+    assert r.summary["first_frame"] == 101 and r.summary["last_frame"] == 300
+    with open(tmp_path / "dynamic.json") as f:
+        assert r.summary == json.load(f)
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.analyze(subject, lab["static"], lab["dynamic"], frames=(300, 101))
+    assert e.value.key == "frames"

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import _armdyn
 from ._c3d import C3d
-from ._errors import ArmdynWarning
+from ._errors import ArmdynWarning, ConfigError
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -32,6 +32,8 @@ class TrialData:
         analog_rate: Hz (default: ``rate``).
         name: the trial's name in results and messages (default ``"trial"``).
         warnings: warnings to carry into the results (e.g. a reader's).
+        first_frame: the number of the first frame, as the source counts them (C3D: usually
+            1); frame numbers in warnings, ``frames=`` and the summary use it.
 
     The arrays are converted once, here, into armdyn's own layout (per marker, per frame),
     which ``analyze`` then reads as the Rust API does: later changes to the arrays given are
@@ -48,6 +50,7 @@ class TrialData:
         analog_rate: Optional[float] = None,
         name: str = "trial",
         warnings: Optional[Sequence[str]] = None,
+        first_frame: int = 1,
         _native: Any = None,
     ) -> None:
         self.points = np.asarray(points, dtype=np.float64)
@@ -68,6 +71,7 @@ class TrialData:
         self.analog_rate = float(analog_rate) if analog_rate is not None else self.rate
         self.name = str(name)
         self.warnings = list(warnings or [])
+        self.first_frame = int(first_frame)
         self._data = _native if _native is not None else _armdyn.NativeData(
             self.name,
             self.points,
@@ -77,6 +81,7 @@ class TrialData:
             self.analog_labels,
             self.analog_rate,
             self.warnings,
+            self.first_frame,
         )
         self.points = self.points.view()
         self.points.flags.writeable = False
@@ -97,6 +102,7 @@ class TrialData:
             c3d.analog_layout_rate,
             name=name if name is not None else c3d.path,
             warnings=[w for w in c3d.warnings if not w.startswith("POINT:UNITS ")],
+            first_frame=c3d.first_frame,
         )
 
     @classmethod
@@ -137,8 +143,13 @@ class TrialResult(Mapping[str, np.ndarray]):
         summary: the JSON summary (``<trial>.json``) as a dict: peaks and ranges per column,
             tracking quality, suggested low-pass cutoff, warnings.
         quality: per tracked segment, ``segment``, ``tracked_frames``, ``mean_residual_mm``,
-            ``max_residual_mm``.
-        warnings: calibration and trial warnings, one line each.
+            ``max_residual_mm``...
+        warnings: calibration and trial warnings, one line each (as the command line prints
+            them).
+        warning_records: the same as typed records: ``kind`` (``gap-cubic-filled``,
+            ``gimbal-lock``...), ``message`` and, where known, ``file``, ``side``,
+            ``segment``, ``markers``, ``frames`` (first/last as the file counts them, and
+            times).
         trial_warnings: the trial's own warnings (without the calibration's).
     """
 
@@ -150,7 +161,8 @@ class TrialResult(Mapping[str, np.ndarray]):
         self.summary: Dict[str, Any] = d["summary"]
         self._native = d["native"]
         self._index = {c: i for i, c in enumerate(self.column_names)}
-        self.warnings: List[str] = list(self.summary["warnings"])
+        self.warning_records: List[Dict[str, Any]] = list(self.summary["warnings"])
+        self.warnings: List[str] = [w["message"] for w in self.warning_records]
         self.trial_warnings: List[str] = self.warnings[d["calibration_warnings"]:]
         self.quality: List[Dict[str, Any]] = self.summary["segments"]
 
@@ -230,6 +242,9 @@ def analyze(
     sc_sequence: Optional[str] = None,
     load_axes: Optional[str] = None,
     units: Optional[str] = None,
+    frames: Optional[Tuple[int, int]] = None,
+    time: Optional[Tuple[float, float]] = None,
+    static_frames: Optional[Tuple[int, int]] = None,
     warn: bool = True,
 ) -> List[TrialResult]:
     """Calibrates the subject on the static trial, then analyses every trial (in parallel,
@@ -246,6 +261,11 @@ def analyze(
             (``"ZXY"``, ISB ``"YXY"``... any of the 12), as the command line's flags.
         load_axes: ``"distal"``, ``"proximal"`` or ``"jcs"`` (overrides the subject file).
         units: the point unit for files whose ``POINT:UNITS`` is missing or unknown.
+        frames: analyse only frames ``(first, last)`` of each trial, as the file counts them
+            (``--frames``); ``time_s`` stays the uncropped file's time.
+        time: analyse only the frames in ``(start, end)`` seconds (``--time``).
+        static_frames: calibrate on frames ``(first, last)`` of the static trial
+            (``--static-frames``; default its stillest window).
         warn: issue the warnings as Python warnings (:class:`ArmdynWarning`) too.
 
     Returns:
@@ -272,6 +292,13 @@ def analyze(
         )
         if s is not None
     ]
+    if frames is not None and time is not None:
+        raise ConfigError("frames and time: give one of them", key="frames")
+    crop = None
+    if frames is not None:
+        crop = (f"{int(frames[0])}:{int(frames[1])}", False)
+    elif time is not None:
+        crop = (f"{float(time[0])!r}:{float(time[1])!r}", True)
     calibration, dicts = _armdyn.analyze(
         subject,
         _input(static),
@@ -280,11 +307,13 @@ def analyze(
         sequences,
         load_axes,
         units,
+        crop,
+        None if static_frames is None else (int(static_frames[0]), int(static_frames[1])),
     )
     results = [TrialResult(d) for d in dicts]
     if warn:
         for w in calibration:
-            _warnings.warn(w, ArmdynWarning, stacklevel=2)
+            _warnings.warn(w["message"], ArmdynWarning, stacklevel=2)
         for r in results:
             for w in r.trial_warnings:
                 _warnings.warn(w, ArmdynWarning, stacklevel=2)

@@ -192,8 +192,8 @@ class VirtualLab:
 
 
 def _trial(t: tuple) -> TrialData:
-    native, name, points, labels, rate, analogs, analog_labels, analog_rate, warnings = t
-    return TrialData(points, labels, rate, analogs, analog_labels, analog_rate or None, name, warnings, _native=native)
+    native, name, points, labels, rate, analogs, analog_labels, analog_rate, warnings, first_frame = t
+    return TrialData(points, labels, rate, analogs, analog_labels, analog_rate or None, name, warnings, first_frame, _native=native)
 
 
 def virtual_lab(config: Union[PathLike, str, None] = None) -> VirtualLab:

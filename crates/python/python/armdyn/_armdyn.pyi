@@ -71,6 +71,7 @@ class NativeData:
         analog_labels: List[str],
         analog_rate: float,
         warnings: List[str],
+        first_frame: int = 1,
     ) -> None: ...
     @property
     def name(self) -> str: ...
@@ -89,8 +90,10 @@ def analyze(
     sequences: Sequence[Tuple[str, str]] = ...,
     load_axes: Optional[str] = None,
     units: Optional[str] = None,
-) -> Tuple[List[str], List[Dict[str, Any]]]:
-    """Calibration warnings and, per trial, name, file, column_names, values, summary, native."""
+    crop: Optional[Tuple[str, bool]] = None,
+    static_frames: Optional[Tuple[int, int]] = None,
+) -> Tuple[List[Dict[str, Any]], List[Dict[str, Any]]]:
+    """Calibration warning records and, per trial, name, file, column_names, values, summary, native."""
 
 class RustBench:
     """The Rust in-memory analysis of a virtual-lab trial, timed inside the module."""
