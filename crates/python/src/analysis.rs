@@ -1,0 +1,780 @@
+//! Every call of the binding into `armdyn::analyze` and `armdyn::kinematics` is in this file,
+//! so that a change of the analysis API is re-pointed here only: calibration, the analysis of
+//! files and of in-memory arrays, the table columns, the JSON summary, the library writer,
+//! marker data to and from numpy, and the mapping of their errors to Python exceptions.
+
+use crate::convert::to_py;
+use crate::errors::{self, Attr, one_line, raise};
+use armdyn::analyze::{
+    self as an, AnalogChannels, AnalyzeError, AngleSequences, ColumnSummary, Crop, StaticTrial,
+    SubjectModel, TrialOptions, TrialResult, TrialSummary,
+};
+use armdyn::kinematics::KinematicsError;
+use armdyn::kinematics::angles::JointAngles;
+use armdyn::kinematics::markers::{MarkerData, MarkerError};
+use armdyn::model::Anatomical;
+use armdyn::subject::{LoadAxes, SubjectFile};
+use nalgebra::Vector3;
+use numpy::ndarray::{Array2, Array3, ArrayView2, ArrayView3, Axis};
+use numpy::{PyArray, PyReadonlyArray2, PyReadonlyArray3};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use rayon::prelude::*;
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A trial as given from Python: a file, or an in-memory trial already in armdyn's layout.
+enum Input<'a> {
+    File(PathBuf),
+    Data(&'a NativeData),
+}
+
+/// An in-memory trial in armdyn's own layout: the marker trajectories (per marker, per frame)
+/// and the analog channels (channel after channel), converted once from numpy when
+/// `armdyn.TrialData` is made, so `analyze` reads them as the Rust API does.
+#[pyclass(module = "armdyn._armdyn", frozen)]
+pub struct NativeData {
+    markers: MarkerData,
+    analogs: AnalogChannels,
+}
+
+#[pymethods]
+impl NativeData {
+    /// Converts (frames × markers × 3) points in metres and (channels × samples) analog
+    /// channels, without the GIL.
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (name, points, labels, rate, analogs, analog_labels, analog_rate, warnings, first_frame = 1))]
+    fn new(
+        py: Python<'_>,
+        name: String,
+        points: PyReadonlyArray3<'_, f64>,
+        labels: Vec<String>,
+        rate: f64,
+        analogs: Option<PyReadonlyArray2<'_, f64>>,
+        analog_labels: Vec<String>,
+        analog_rate: f64,
+        warnings: Vec<String>,
+        first_frame: usize,
+    ) -> Self {
+        let p = points.as_array();
+        let a = analogs.as_ref().map(|a| a.as_array());
+        py.detach(|| {
+            let (positions, data) = rayon::join(|| positions(&p), || a.as_ref().map(flat));
+            NativeData {
+                markers: MarkerData {
+                    source: PathBuf::from(&name),
+                    rate_hz: rate,
+                    first_frame,
+                    offset: 0,
+                    labels,
+                    positions,
+                    warnings,
+                },
+                analogs: match (a, data) {
+                    (Some(a), Some(data)) => AnalogChannels {
+                        rate_hz: analog_rate,
+                        labels: analog_labels,
+                        samples: a.shape()[1],
+                        data,
+                        prefiltered: false,
+                    },
+                    _ => AnalogChannels::default(),
+                },
+            }
+        })
+    }
+
+    /// The trial's name (its outputs' name is the file stem of it).
+    #[getter]
+    fn name(&self) -> String {
+        self.markers.source.display().to_string()
+    }
+}
+
+/// Per-marker trajectories from (frames × markers × 3), one marker per task.
+fn positions(p: &ArrayView3<'_, f64>) -> Vec<Vec<Vector3<f64>>> {
+    (0..p.shape()[1])
+        .into_par_iter()
+        .map(|i| {
+            p.index_axis(Axis(1), i)
+                .rows()
+                .into_iter()
+                .map(|r| Vector3::new(r[0], r[1], r[2]))
+                .collect()
+        })
+        .collect()
+}
+
+/// (channels × samples) as one flat array, channel after channel.
+fn flat(a: &ArrayView2<'_, f64>) -> Vec<f64> {
+    match a.as_slice() {
+        Some(s) => s.to_vec(),
+        None => a.iter().copied().collect(),
+    }
+}
+
+/// The Python objects behind an [`Input`]: a path or a `NativeData`.
+enum Borrowed<'py> {
+    File(PathBuf),
+    Data(Bound<'py, NativeData>),
+}
+
+impl<'py> Borrowed<'py> {
+    fn new(obj: &Bound<'py, PyAny>) -> PyResult<Self> {
+        if let Ok(d) = obj.cast::<NativeData>() {
+            return Ok(Borrowed::Data(d.clone()));
+        }
+        Ok(Borrowed::File(obj.extract()?))
+    }
+
+    fn input(&self) -> Input<'_> {
+        match self {
+            Borrowed::File(f) => Input::File(f.clone()),
+            Borrowed::Data(d) => Input::Data(d.get()),
+        }
+    }
+}
+
+/// The marker data of a trial: read from its file, or borrowed from the in-memory trial.
+fn markers_of<'a>(
+    input: &Input<'a>,
+    units: Option<&str>,
+) -> Result<Cow<'a, MarkerData>, AnalyzeError> {
+    match input {
+        Input::File(p) => Ok(Cow::Owned(MarkerData::read(p, units)?)),
+        Input::Data(d) => Ok(Cow::Borrowed(&d.markers)),
+    }
+}
+
+/// Options of `analyze` that override the subject file (as the command line's flags do).
+pub struct Options {
+    /// Joint → sequence name (`shoulder`, `elbow`, `wrist`, `sc`).
+    pub sequences: Vec<(String, String)>,
+    /// `distal`, `proximal` or `jcs`.
+    pub load_axes: Option<String>,
+    /// The point unit for files without a known `POINT:UNITS`.
+    pub units: Option<String>,
+    /// Analyse only these frames (`"first-last"`, as the file counts them) or times
+    /// (`"start-end"`, s): the command line's `--frames` / `--time`.
+    pub crop: Option<(String, bool)>,
+}
+
+fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<TrialOptions> {
+    let mut seq = AngleSequences::default();
+    for (joint, name) in &o.sequences {
+        let parsed = name.parse::<armdyn::rotation::Sequence>().map_err(|e| {
+            raise(
+                py,
+                "ConfigError",
+                format!("{joint}_sequence: {e}"),
+                vec![("key", Attr::from(format!("{joint}_sequence").as_str()))],
+            )
+        });
+        let target = match joint.as_str() {
+            "shoulder" => &mut seq.shoulder,
+            "elbow" => &mut seq.elbow,
+            "wrist" => &mut seq.wrist,
+            "sc" => &mut seq.sc,
+            other => {
+                return Err(raise(
+                    py,
+                    "ConfigError",
+                    format!("sequences: '{other}' is not shoulder, elbow, wrist or sc"),
+                    vec![("key", "sequences".into())],
+                ));
+            }
+        };
+        *target = parsed?;
+    }
+    if let Some(axes) = &o.load_axes {
+        subject.processing.load_axes = match axes.as_str() {
+            "distal" => LoadAxes::Distal,
+            "proximal" => LoadAxes::Proximal,
+            "jcs" => LoadAxes::Jcs,
+            other => {
+                return Err(raise(
+                    py,
+                    "ConfigError",
+                    format!("load_axes: '{other}' is not distal, proximal or jcs"),
+                    vec![("key", "load_axes".into())],
+                ));
+            }
+        };
+    }
+    if let Some(u) = &o.units {
+        if armdyn_c3d::units_to_metres(u).is_none() {
+            return Err(raise(
+                py,
+                "ConfigError",
+                format!("units: unknown unit '{u}' (mm, cm or m)"),
+                vec![("key", "units".into())],
+            ));
+        }
+        subject.processing.point_units = Some(u.clone());
+    }
+    let crop = match &o.crop {
+        Some((text, time)) => Some(Crop::parse(text, *time).map_err(|m| {
+            let key = if *time { "time" } else { "frames" };
+            raise(
+                py,
+                "ConfigError",
+                format!("{key}: {m}"),
+                vec![("key", key.into())],
+            )
+        })?),
+        None => None,
+    };
+    Ok(TrialOptions {
+        sequences: seq,
+        crop,
+    })
+}
+
+/// Calibrates from the static trial (and the functional trial of `shoulder_centre = "score"`:
+/// given, or the subject file's `[processing] functional_trial`), on `static_frames` if given.
+fn calibrate(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    static_trial: &Input<'_>,
+    functional: Option<&Input<'_>>,
+    static_frames: Option<(usize, usize)>,
+) -> Result<SubjectModel, AnalyzeError> {
+    let units = subject.processing.point_units.as_deref();
+    let functional = functional.map(|f| markers_of(f, units)).transpose()?;
+    let mut input = match static_trial {
+        Input::File(p) => StaticTrial::file(p),
+        Input::Data(d) => StaticTrial::data(&d.markers),
+    };
+    if let Some(f) = functional.as_deref() {
+        input = input.functional(f);
+    }
+    if let Some((first, last)) = static_frames {
+        input = input.frames(first, last);
+    }
+    an::calibrate_subject(subject, subject_path, &input)
+}
+
+fn analyze_one(
+    model: &SubjectModel,
+    trial: &Input<'_>,
+    opts: &TrialOptions,
+) -> Result<TrialResult, AnalyzeError> {
+    match trial {
+        Input::File(p) => an::analyze_trial(model, p, opts),
+        Input::Data(d) => an::analyze_data(model, &d.markers, &d.analogs, opts),
+    }
+}
+
+/// Where the values of one table column come from.
+enum Source<'a> {
+    Time(&'a [f64]),
+    /// An angle series and its component index (radians; written in degrees).
+    Angle(&'a JointAngles, usize),
+    /// A load series (lab axes) and its component.
+    Load(&'a [Vector3<f64>], usize),
+    /// A load series (anatomical axes) and its component: 0 fe, 1 aa, 2 rot.
+    Anatomical(&'a [Anatomical], usize),
+}
+
+/// The source of every column of [`an::columns`], in its order, or `None` if this binding's
+/// reading of the column layout (SPEC §9) disagrees with the library's names (then the
+/// library's row filler is used).
+fn sources<'a>(result: &'a TrialResult, names: &[String]) -> Option<Vec<Source<'a>>> {
+    use armdyn::kinematics::angles::component_names;
+    use armdyn::model::Joint;
+    use armdyn::output::{LOAD_COMPONENTS, column_name};
+    let mut cols = vec![("time_s".to_string(), Source::Time(&result.time_s))];
+    for arm in &result.arms {
+        let joints = [
+            (Joint::Sternoclavicular, arm.sc.as_ref()),
+            (Joint::Shoulder, arm.shoulder.as_ref()),
+            (Joint::Elbow, Some(&arm.elbow)),
+            (Joint::Wrist, arm.wrist.as_ref()),
+        ];
+        for (joint, angles) in joints {
+            let Some(a) = angles else { continue };
+            let names = component_names(a.sequence);
+            let written = if a.sequence.is_euler() {
+                names
+            } else {
+                ["fe", "aa", "rot"]
+            };
+            for w in written {
+                let i = names.iter().position(|n| *n == w)?;
+                cols.push((
+                    column_name(arm.side, joint, "angle", w, "deg"),
+                    Source::Angle(a, i),
+                ));
+            }
+        }
+        let l = &arm.loads;
+        for (joint, j) in [
+            (Joint::Shoulder, &l.shoulder),
+            (Joint::Elbow, &l.elbow),
+            (Joint::Wrist, &l.wrist),
+        ] {
+            for (q, unit, lab, anat) in [
+                ("force", "N", &j.force, &j.force_anatomical),
+                ("moment", "Nm", &j.moment, &j.moment_anatomical),
+            ] {
+                for (c, comp) in LOAD_COMPONENTS.iter().enumerate() {
+                    let src = if c < 3 {
+                        Source::Load(lab, c)
+                    } else {
+                        Source::Anatomical(anat, c - 3)
+                    };
+                    cols.push((column_name(arm.side, joint, q, comp, unit), src));
+                }
+            }
+        }
+    }
+    let ok = cols.len() == names.len() && cols.iter().zip(names).all(|((a, _), b)| a == b);
+    ok.then(|| cols.into_iter().map(|(_, s)| s).collect())
+}
+
+/// min, max, peak |value| and count of the finite values of a column.
+type Range = (f64, f64, f64, usize);
+
+fn range(col: &[f64]) -> Range {
+    col.iter().filter(|v| v.is_finite()).fold(
+        (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0usize),
+        |a, &v| (a.0.min(v), a.1.max(v), a.2.max(v.abs()), a.3 + 1),
+    )
+}
+
+/// A trial's table in the CSV's column order: the names, the values column after column
+/// (columns × frames) and each column's range, filled one column per task.
+fn table(result: &TrialResult) -> (Vec<String>, Vec<f64>, Vec<Range>) {
+    let names = an::columns(result);
+    let n = result.time_s.len();
+    let w = names.len();
+    let mut data = vec![0.0; n * w];
+    if n == 0 {
+        return (names, data, vec![range(&[]); w]);
+    }
+    let ranges = match sources(result, &names) {
+        Some(src) => data
+            .par_chunks_mut(n)
+            .zip(src.par_iter())
+            .map(|(col, s)| {
+                match *s {
+                    Source::Time(t) => col.copy_from_slice(t),
+                    Source::Angle(a, i) => {
+                        for (x, v) in col.iter_mut().zip(&a.angles) {
+                            *x = v[i].to_degrees();
+                        }
+                    }
+                    Source::Load(l, i) => {
+                        for (x, v) in col.iter_mut().zip(l.iter()) {
+                            *x = v[i];
+                        }
+                    }
+                    Source::Anatomical(l, i) => {
+                        for (x, v) in col.iter_mut().zip(l.iter()) {
+                            *x = [v.fe, v.aa, v.rot][i];
+                        }
+                    }
+                }
+                range(col)
+            })
+            .collect(),
+        None => {
+            let rows = an::TableRows::new(result);
+            let mut row = Vec::with_capacity(w);
+            for k in 0..n {
+                row.clear();
+                rows.fill(k, &mut row);
+                for (c, v) in row.iter().enumerate() {
+                    data[c * n + k] = *v;
+                }
+            }
+            data.chunks(n).map(range).collect()
+        }
+    };
+    (names, data, ranges)
+}
+
+/// The JSON summary `write_outputs` writes, from the table's column ranges.
+fn summary(
+    model: &SubjectModel,
+    result: &TrialResult,
+    cols: &[String],
+    ranges: &[Range],
+) -> TrialSummary {
+    let n = result.time_s.len();
+    TrialSummary {
+        trial: result.name.clone(),
+        file: result.file.display().to_string(),
+        frames: n,
+        rate_hz: result.timeline.rate_hz,
+        first_frame: result.timeline.frame_number(0),
+        last_frame: result
+            .timeline
+            .frame_number(result.timeline.frames.saturating_sub(1)),
+        static_window: model.static_window.clone(),
+        calibration_residuals: model.residuals.clone(),
+        subject: model.subject.id.clone(),
+        bsp: model.subject.bsp.to_string(),
+        lowpass_hz: model.subject.processing.lowpass_hz,
+        load_axes: model.subject.processing.load_axes,
+        columns: cols
+            .iter()
+            .zip(ranges)
+            .skip(1)
+            .map(|(c, &(min, max, peak_abs, valid_frames))| ColumnSummary {
+                column: c.clone(),
+                min,
+                max,
+                peak_abs,
+                valid_frames,
+            })
+            .collect(),
+        segments: result
+            .arms
+            .iter()
+            .flat_map(|a| a.quality.iter().cloned())
+            .collect(),
+        suggested_lowpass_hz: result.arms.iter().map(|a| a.suggested_lowpass_hz).collect(),
+        warnings: model
+            .warnings
+            .iter()
+            .chain(&result.warnings)
+            .cloned()
+            .collect(),
+    }
+}
+
+/// An analysed trial kept for [`NativeTrial::write`] (the library's own writer).
+#[pyclass(module = "armdyn._armdyn", frozen)]
+pub struct NativeTrial {
+    model: Arc<SubjectModel>,
+    result: TrialResult,
+}
+
+#[pymethods]
+impl NativeTrial {
+    /// Writes `<name>.csv`, `<name>.sto` and `<name>.json` into `dir` (created if needed) with
+    /// the command line's writer; returns the JSON summary as a dict.
+    fn write<'py>(&self, py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyAny>> {
+        let r = py.detach(|| {
+            std::fs::create_dir_all(&dir).map_err(|source| AnalyzeError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            an::write_outputs(&self.model, &self.result, &dir)
+        });
+        match r {
+            Ok(s) => to_py(py, &s),
+            Err(e) => Err(error(py, &e)),
+        }
+    }
+}
+
+/// `armdyn.analyze`: calibrates on the static trial, then analyses every trial in parallel
+/// without the GIL. Returns the calibration warnings and, per trial, a dict of its name,
+/// file, column names, values (frames × columns), JSON summary and the native result.
+#[allow(clippy::too_many_arguments)]
+#[pyfunction]
+#[pyo3(signature = (subject, static_trial, trials, functional = None, sequences = Vec::new(), load_axes = None, units = None, crop = None, static_frames = None))]
+pub fn analyze<'py>(
+    py: Python<'py>,
+    subject: &crate::subject::Subject,
+    static_trial: &Bound<'py, PyAny>,
+    trials: Vec<Bound<'py, PyAny>>,
+    functional: Option<Bound<'py, PyAny>>,
+    sequences: Vec<(String, String)>,
+    load_axes: Option<String>,
+    units: Option<String>,
+    crop: Option<(String, bool)>,
+    static_frames: Option<(usize, usize)>,
+) -> PyResult<(Bound<'py, PyAny>, Vec<Bound<'py, PyDict>>)> {
+    let mut file = subject.file.clone();
+    let seq = options(
+        py,
+        &mut file,
+        &Options {
+            sequences,
+            load_axes,
+            units,
+            crop,
+        },
+    )?;
+    let static_b = Borrowed::new(static_trial)?;
+    let functional_b = functional.as_ref().map(Borrowed::new).transpose()?;
+    let trial_b = trials
+        .iter()
+        .map(Borrowed::new)
+        .collect::<PyResult<Vec<_>>>()?;
+    let paths: Vec<PathBuf> = trial_b
+        .iter()
+        .map(|b| match b.input() {
+            Input::File(p) => p,
+            Input::Data(d) => d.markers.source.clone(),
+        })
+        .collect();
+    let subject_path = subject.path.clone();
+    let out = {
+        let static_in = static_b.input();
+        let functional_in = functional_b.as_ref().map(|b| b.input());
+        let inputs: Vec<Input<'_>> = trial_b.iter().map(|b| b.input()).collect();
+        py.detach(|| -> Result<_, AnalyzeError> {
+            an::check_distinct_outputs(&paths)?;
+            let model = Arc::new(calibrate(
+                &file,
+                &subject_path,
+                &static_in,
+                functional_in.as_ref(),
+                static_frames,
+            )?);
+            let results: Vec<Result<_, AnalyzeError>> = inputs
+                .par_iter()
+                .map(|t| {
+                    let r = analyze_one(&model, t, &seq)?;
+                    let (cols, data, ranges) = table(&r);
+                    let s = summary(&model, &r, &cols, &ranges);
+                    Ok((r, cols, data, s))
+                })
+                .collect();
+            Ok((model, results))
+        })
+    };
+    let (model, results) = out.map_err(|e| error(py, &e))?;
+    let mut dicts = Vec::with_capacity(results.len());
+    for r in results {
+        let (result, cols, data, s) = r.map_err(|e| error(py, &e))?;
+        let d = PyDict::new(py);
+        let n = result.time_s.len();
+        d.set_item("name", &result.name)?;
+        d.set_item("file", result.file.display().to_string())?;
+        let w = cols.len();
+        // Columns × frames, seen as frames × columns (each column contiguous).
+        let values = Array2::from_shape_vec((w, n), data)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?
+            .reversed_axes();
+        d.set_item("column_names", cols)?;
+        d.set_item("values", PyArray::from_owned_array(py, values))?;
+        d.set_item("calibration_warnings", model.warnings.len())?;
+        d.set_item("summary", to_py(py, &s)?)?;
+        d.set_item(
+            "native",
+            Py::new(
+                py,
+                NativeTrial {
+                    model: model.clone(),
+                    result,
+                },
+            )?,
+        )?;
+        dicts.push(d);
+    }
+    Ok((to_py(py, &model.warnings)?, dicts))
+}
+
+/// In-memory marker data (and analog channels) as `armdyn.TrialData`'s parts:
+/// `(native, name, points, labels, rate, analogs | None, analog_labels, analog_rate, warnings)`,
+/// the native trial taking the data over and the arrays a copy for Python.
+pub fn marker_data_to_py(
+    py: Python<'_>,
+    markers: MarkerData,
+    analogs: AnalogChannels,
+) -> PyResult<Bound<'_, PyTuple>> {
+    let (f, n) = (markers.frame_count(), markers.positions.len());
+    let mut xyz = Array3::<f64>::zeros((f, n, 3));
+    for (i, p) in markers.positions.iter().enumerate() {
+        for (k, v) in p.iter().enumerate() {
+            for c in 0..3 {
+                xyz[[k, i, c]] = v[c];
+            }
+        }
+    }
+    let a = if analogs.labels.is_empty() {
+        None
+    } else {
+        let arr = Array2::from_shape_vec(
+            (analogs.labels.len(), analogs.samples),
+            analogs.data.clone(),
+        )
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        Some(PyArray::from_owned_array(py, arr))
+    };
+    let fields = (
+        markers.source.display().to_string(),
+        PyArray::from_owned_array(py, xyz),
+        markers.labels.clone(),
+        markers.rate_hz,
+        a,
+        analogs.labels.clone(),
+        analogs.rate_hz,
+        markers.warnings.clone(),
+        markers.first_frame,
+    );
+    let native = Py::new(py, NativeData { markers, analogs })?;
+    (
+        native, fields.0, fields.1, fields.2, fields.3, fields.4, fields.5, fields.6, fields.7,
+        fields.8,
+    )
+        .into_pyobject(py)
+}
+
+/// An analysis error as its Python exception.
+pub fn error(py: Python<'_>, e: &AnalyzeError) -> PyErr {
+    error_with(py, e, one_line(e))
+}
+
+/// As [`error`], with the line to show.
+pub fn error_with(py: Python<'_>, e: &AnalyzeError, message: String) -> PyErr {
+    match e {
+        AnalyzeError::Markers(m) => marker_error(py, m, message),
+        AnalyzeError::Kinematics(k) => kinematics_error(py, k, message),
+        AnalyzeError::Config(c) => raise(
+            py,
+            "ConfigError",
+            message,
+            vec![
+                ("file", c.file.as_path().into()),
+                ("key", c.key.as_str().into()),
+            ],
+        ),
+        AnalyzeError::Sensor { file, .. } => raise(
+            py,
+            "SensorError",
+            message,
+            vec![("file", file.as_path().into())],
+        ),
+        AnalyzeError::Io { path, source } => errors::io(py, path, source, message),
+        AnalyzeError::Dynamics(_) => raise(py, "AnalysisError", message, vec![]),
+        AnalyzeError::Static { file, .. } => raise(
+            py,
+            "KinematicsError",
+            message,
+            vec![("file", file.as_path().into()), ("key", "static".into())],
+        ),
+        AnalyzeError::Crop { file, .. } => raise(
+            py,
+            "ConfigError",
+            message,
+            vec![("file", file.as_path().into()), ("key", "crop".into())],
+        ),
+        AnalyzeError::SameOutput { second, .. } => raise(
+            py,
+            "AnalysisError",
+            message,
+            vec![("file", second.as_path().into())],
+        ),
+    }
+}
+
+fn marker_error(py: Python<'_>, e: &MarkerError, message: String) -> PyErr {
+    match e {
+        MarkerError::C3d(c) => errors::c3d_with(py, c, message),
+        MarkerError::UnknownUnits { file, units } => raise(
+            py,
+            "MarkerError",
+            message,
+            vec![
+                ("file", file.as_path().into()),
+                ("key", "point_units".into()),
+                ("units", units.as_str().into()),
+            ],
+        ),
+        MarkerError::NoRate { file } => raise(
+            py,
+            "MarkerError",
+            message,
+            vec![("file", file.as_path().into())],
+        ),
+        MarkerError::Io { file, source } => errors::io(py, file, source, message),
+        MarkerError::Trc { file, line, .. } => raise(
+            py,
+            "MarkerError",
+            message,
+            vec![("file", file.as_path().into()), ("line", (*line).into())],
+        ),
+    }
+}
+
+fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyErr {
+    match e {
+        KinematicsError::MissingLandmark {
+            landmark,
+            label,
+            file,
+        } => raise(
+            py,
+            "KinematicsError",
+            message,
+            vec![
+                ("file", file.as_path().into()),
+                ("landmark", landmark.as_str().into()),
+                ("label", label.as_str().into()),
+            ],
+        ),
+        KinematicsError::TooFewMarkers { file, .. } | KinematicsError::Processing { file, .. } => {
+            raise(
+                py,
+                "KinematicsError",
+                message,
+                vec![("file", file.as_path().into())],
+            )
+        }
+        KinematicsError::Frame { source, file } => raise(
+            py,
+            "KinematicsError",
+            message,
+            vec![
+                ("file", file.as_path().into()),
+                ("segment", source.segment.into()),
+            ],
+        ),
+    }
+}
+
+/// The Rust side of the benchmark, timed inside this module (same build, same thread pool):
+/// the virtual lab of a configuration in memory, and [`RustBench::run`], one run of
+/// calibration + analysis exactly as `crates/armdyn/benches/analyze.rs` measures them.
+#[pyclass(module = "armdyn._armdyn", frozen)]
+pub struct RustBench {
+    lab: armdyn::synth::VirtualLab,
+}
+
+#[pymethods]
+impl RustBench {
+    /// The virtual lab of `config` (TOML text).
+    #[new]
+    fn new(py: Python<'_>, config: &str) -> PyResult<Self> {
+        let path = Path::new("<bench>");
+        let cfg: armdyn::synth::SynthConfig = toml::from_str(config)
+            .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))?;
+        let lab = armdyn::synth::virtual_lab(&cfg, path).map_err(|e| errors::synth(py, &e))?;
+        Ok(RustBench { lab })
+    }
+
+    /// Frames of the dynamic trial.
+    #[getter]
+    fn frames(&self) -> usize {
+        self.lab.dynamic_markers.frame_count()
+    }
+
+    /// Seconds of one calibration + in-memory analysis (the result is dropped untimed).
+    fn run(&self, py: Python<'_>) -> PyResult<f64> {
+        let lab = &self.lab;
+        let r = py.detach(|| -> Result<(f64, TrialResult), AnalyzeError> {
+            let t0 = std::time::Instant::now();
+            let model = an::calibrate_subject(
+                &lab.subject,
+                Path::new("subject.toml"),
+                &StaticTrial::data(&lab.static_markers),
+            )?;
+            let r = an::analyze_data(
+                &model,
+                &lab.dynamic_markers,
+                &lab.analogs,
+                &TrialOptions::default(),
+            )?;
+            Ok((t0.elapsed().as_secs_f64(), r))
+        });
+        r.map(|(t, _)| t).map_err(|e| error(py, &e))
+    }
+}
