@@ -644,6 +644,7 @@ pub fn error_with(py: Python<'_>, e: &AnalyzeError, message: String) -> PyErr {
             vec![("file", file.as_path().into())],
         ),
         AnalyzeError::Io { path, source } => errors::io(py, path, source, message),
+        AnalyzeError::Input(i) => input_error(py, i, message),
         AnalyzeError::Dynamics(_) => raise(py, "AnalysisError", message, vec![]),
         AnalyzeError::Static { file, .. } => raise(
             py,
@@ -666,6 +667,18 @@ pub fn error_with(py: Python<'_>, e: &AnalyzeError, message: String) -> PyErr {
     }
 }
 
+/// A bounded read's refusal (a special file, too large, not text) as a `FileError`.
+fn input_error(py: Python<'_>, e: &armdyn::input::InputError, message: String) -> PyErr {
+    use armdyn::input::InputError;
+    let file = match e {
+        InputError::NotAFile { path, .. }
+        | InputError::TooLarge { path, .. }
+        | InputError::NotText { path, .. }
+        | InputError::Io { path, .. } => path.as_path(),
+    };
+    raise(py, "FileError", message, vec![("file", file.into())])
+}
+
 fn marker_error(py: Python<'_>, e: &MarkerError, message: String) -> PyErr {
     match e {
         MarkerError::C3d(c) => errors::c3d_with(py, c, message),
@@ -686,6 +699,7 @@ fn marker_error(py: Python<'_>, e: &MarkerError, message: String) -> PyErr {
             vec![("file", file.as_path().into())],
         ),
         MarkerError::Io { file, source } => errors::io(py, file, source, message),
+        MarkerError::Input(i) => input_error(py, i, message),
         MarkerError::Trc { file, line, .. } => raise(
             py,
             "MarkerError",
