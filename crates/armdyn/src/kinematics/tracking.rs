@@ -400,11 +400,15 @@ impl SegmentContext<'_> {
             // the tolerance (a missing marker gives NaN, which never triggers).
             let mut triggered = vec![false; n];
             for &(i, j, _, lo2, hi2) in &pairs {
+                // Slices of exactly `n` let the compiler drop the bounds checks (and vectorise).
                 let ([xi, yi, zi], [xj, yj, zj]) = (&coords[i], &coords[j]);
-                for (k, t) in triggered.iter_mut().enumerate() {
+                let (xi, yi, zi, xj, yj, zj) =
+                    (&xi[..n], &yi[..n], &zi[..n], &xj[..n], &yj[..n], &zj[..n]);
+                let t = &mut triggered[..n];
+                for k in 0..n {
                     let (dx, dy, dz) = (xi[k] - xj[k], yi[k] - yj[k], zi[k] - zj[k]);
                     let d2 = dx * dx + dy * dy + dz * dz;
-                    *t |= d2 < lo2 || d2 > hi2;
+                    t[k] |= d2 < lo2 || d2 > hi2;
                 }
             }
             for k in (0..n).filter(|&k| triggered[k]) {
