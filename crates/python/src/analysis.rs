@@ -6,8 +6,8 @@
 use crate::convert::to_py;
 use crate::errors::{self, Attr, one_line, raise};
 use armdyn::analyze::{
-    self as an, AnalogChannels, AnalyzeError, AngleSequences, ColumnSummary, Crop, StaticTrial,
-    SubjectModel, TrialOptions, TrialResult, TrialSummary,
+    self as an, AnalogChannels, AnalyzeError, AngleSequences, Crop, StaticTrial, SubjectModel,
+    TrialOptions, TrialResult, TrialSummary,
 };
 use armdyn::kinematics::KinematicsError;
 use armdyn::kinematics::angles::JointAngles;
@@ -403,47 +403,7 @@ fn summary(
     cols: &[String],
     ranges: &[Range],
 ) -> TrialSummary {
-    let n = result.time_s.len();
-    TrialSummary {
-        trial: result.name.clone(),
-        file: result.file.display().to_string(),
-        frames: n,
-        rate_hz: result.timeline.rate_hz,
-        first_frame: result.timeline.frame_number(0),
-        last_frame: result
-            .timeline
-            .frame_number(result.timeline.frames.saturating_sub(1)),
-        static_window: model.static_window.clone(),
-        calibration_residuals: model.residuals.clone(),
-        subject: model.subject.id.clone(),
-        bsp: model.subject.bsp.to_string(),
-        lowpass_hz: model.subject.processing.lowpass_hz,
-        load_axes: model.subject.processing.load_axes,
-        columns: cols
-            .iter()
-            .zip(ranges)
-            .skip(1)
-            .map(|(c, &(min, max, peak_abs, valid_frames))| ColumnSummary {
-                column: c.clone(),
-                min,
-                max,
-                peak_abs,
-                valid_frames,
-            })
-            .collect(),
-        segments: result
-            .arms
-            .iter()
-            .flat_map(|a| a.quality.iter().cloned())
-            .collect(),
-        suggested_lowpass_hz: result.arms.iter().map(|a| a.suggested_lowpass_hz).collect(),
-        warnings: model
-            .warnings
-            .iter()
-            .chain(&result.warnings)
-            .cloned()
-            .collect(),
-    }
+    an::summarize(model, result, cols, ranges)
 }
 
 /// An analysed trial kept for [`NativeTrial::write`] (the library's own writer).

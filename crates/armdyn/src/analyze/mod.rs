@@ -35,8 +35,8 @@ pub use external_load::AnalogChannels;
 pub use load_axes::jcs_components;
 pub use markers::read_trial;
 pub use outputs::{
-    ColumnSummary, TableRows, TrialSummary, check_distinct_outputs, columns, output_name, table,
-    write_outputs,
+    ColumnSummary, TableRows, TrialSummary, check_distinct_outputs, columns, output_name,
+    summarize, table, write_outputs,
 };
 pub use quality::SegmentQuality;
 pub use trial::{AngleSequences, ArmResult, Crop, TrialOptions, TrialResult};

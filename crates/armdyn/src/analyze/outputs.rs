@@ -186,6 +186,56 @@ pub struct TrialSummary {
     pub warnings: Vec<Warning>,
 }
 
+/// The JSON summary of a trial, from its table's columns (as [`columns`]) and each column's
+/// (min, max, peak |value|, finite frames), `time_s` first.
+pub fn summarize(
+    model: &SubjectModel,
+    result: &TrialResult,
+    cols: &[String],
+    ranges: &[(f64, f64, f64, usize)],
+) -> TrialSummary {
+    TrialSummary {
+        trial: result.name.clone(),
+        file: result.file.display().to_string(),
+        frames: result.time_s.len(),
+        rate_hz: result.timeline.rate_hz,
+        first_frame: result.timeline.frame_number(0),
+        last_frame: result
+            .timeline
+            .frame_number(result.timeline.frames.saturating_sub(1)),
+        static_window: model.static_window.clone(),
+        calibration_residuals: model.residuals.clone(),
+        subject: model.subject.id.clone(),
+        bsp: model.subject.bsp.to_string(),
+        lowpass_hz: model.subject.processing.lowpass_hz,
+        load_axes: model.subject.processing.load_axes,
+        columns: cols
+            .iter()
+            .zip(ranges)
+            .skip(1)
+            .map(|(c, &(min, max, peak_abs, valid_frames))| ColumnSummary {
+                column: c.clone(),
+                min,
+                max,
+                peak_abs,
+                valid_frames,
+            })
+            .collect(),
+        segments: result
+            .arms
+            .iter()
+            .flat_map(|a| a.quality.iter().cloned())
+            .collect(),
+        suggested_lowpass_hz: result.arms.iter().map(|a| a.suggested_lowpass_hz).collect(),
+        warnings: model
+            .warnings
+            .iter()
+            .chain(&result.warnings)
+            .cloned()
+            .collect(),
+    }
+}
+
 /// Writes `<name>.csv`, `<name>.sto` and `<name>.json` into `dir`, each atomically.
 pub fn write_outputs(
     model: &SubjectModel,
@@ -299,47 +349,7 @@ pub fn write_outputs(
             })
         })
     })?;
-    let columns: Vec<ColumnSummary> = cols
-        .iter()
-        .zip(&acc)
-        .skip(1)
-        .map(|(c, &(min, max, peak_abs, valid_frames))| ColumnSummary {
-            column: c.clone(),
-            min,
-            max,
-            peak_abs,
-            valid_frames,
-        })
-        .collect();
-    let summary = TrialSummary {
-        trial: result.name.clone(),
-        file: result.file.display().to_string(),
-        frames: result.time_s.len(),
-        rate_hz: result.timeline.rate_hz,
-        first_frame: result.timeline.frame_number(0),
-        last_frame: result
-            .timeline
-            .frame_number(result.timeline.frames.saturating_sub(1)),
-        static_window: model.static_window.clone(),
-        calibration_residuals: model.residuals.clone(),
-        subject: model.subject.id.clone(),
-        bsp: model.subject.bsp.to_string(),
-        lowpass_hz: model.subject.processing.lowpass_hz,
-        load_axes: model.subject.processing.load_axes,
-        columns,
-        segments: result
-            .arms
-            .iter()
-            .flat_map(|a| a.quality.iter().cloned())
-            .collect(),
-        suggested_lowpass_hz: result.arms.iter().map(|a| a.suggested_lowpass_hz).collect(),
-        warnings: model
-            .warnings
-            .iter()
-            .chain(&result.warnings)
-            .cloned()
-            .collect(),
-    };
+    let summary = summarize(model, result, &cols, &acc);
     let json = dir.join(format!("{}.json", result.name));
     let text = serde_json::to_string_pretty(&summary).map_err(|e| AnalyzeError::Io {
         path: json.clone(),
