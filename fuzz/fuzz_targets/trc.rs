@@ -1,4 +1,4 @@
-//! Fuzz the TRC parser (`MarkerData::from_trc_with`), with and without a unit override.
+//! Fuzz the TRC parser (`MarkerData::from_trc`), with and without a unit override.
 //! Never a panic; what it decodes stays within a small multiple of the text.
 #![no_main]
 
@@ -12,7 +12,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let file = Path::new("fuzz.trc");
     for units in [None, Some("mm")] {
-        match MarkerData::from_trc_with(text, file, units) {
+        match MarkerData::from_trc(text, file, units) {
             Ok(m) => {
                 let decoded: usize = m.positions.iter().map(|p| p.len() * 24).sum();
                 assert!(

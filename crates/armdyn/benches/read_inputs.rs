@@ -125,8 +125,12 @@ fn read(kind: &str, dir: &Path, frames: usize) -> usize {
                 + c.points.camera_mask.len()
                 + c.analogs.data.len() * 8
         }
-        "C3D trial → markers" => markers(&MarkerData::from_file(&dir.join("trial.c3d")).unwrap()),
-        "TRC trial → markers" => markers(&MarkerData::from_file(&dir.join("trial.trc")).unwrap()),
+        "C3D trial → markers" => {
+            markers(&MarkerData::read(&dir.join("trial.c3d"), None).unwrap())
+        }
+        "TRC trial → markers" => {
+            markers(&MarkerData::read(&dir.join("trial.trc"), None).unwrap())
+        }
         "sensor CSV" => {
             let subject: armdyn::subject::SubjectFile = toml::from_str(
                 "id = \"B\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\

@@ -14,7 +14,6 @@
 #![doc = ""]
 pub mod analyze;
 pub mod dynamics;
-pub mod figures;
 pub mod forward;
 pub mod input;
 pub mod kinematics;
@@ -25,3 +24,4 @@ pub mod rotation;
 pub mod simulate;
 pub mod subject;
 pub mod synth;
+pub mod warning;

@@ -4,7 +4,7 @@
 mod common;
 
 use armdyn::analyze::{
-    AnalogChannels, AngleSequences, analyze_data, calibrate_subject_data, table,
+    AnalogChannels, StaticTrial, TrialOptions, analyze_data, calibrate_subject, table,
 };
 use armdyn::kinematics::markers::MarkerData;
 use armdyn::subject::SubjectFile;
@@ -20,30 +20,41 @@ fn subject(mass: f64, height: f64, sex: &str, labels: &[(&str, &str)]) -> Subjec
         .iter()
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect::<BTreeMap<_, _>>();
+    // None of these recordings has a still static trial: the static pose comes from the
+    // stillest 0.2 s of the movement trial itself, which still moves (see each test).
+    s.static_pose.window_s = 0.2;
+    s.static_pose.max_movement_mm = 1000.0;
     s
 }
 
-/// The first `n` frames of a trial as its static calibration (the subjects stood still at the
-/// start; neither data set has a separate static trial with every landmark).
-fn first_frames(m: &MarkerData, n: usize) -> MarkerData {
-    MarkerData {
-        positions: m.positions.iter().map(|p| p[..n].to_vec()).collect(),
-        ..m.clone()
-    }
+/// Prints the static window and its most moving markers.
+fn report_static(model: &armdyn::analyze::SubjectModel) -> f64 {
+    let w = &model.static_window;
+    let mut m = w.movement.clone();
+    m.sort_by(|a, b| b.rms_mm.total_cmp(&a.rms_mm));
+    eprintln!(
+        "static window {} ({:?}); most moving: {:?}; residuals {:?}",
+        w.frames,
+        w.choice,
+        &m[..m.len().min(3)],
+        model.residuals
+    );
+    m.first().map_or(0.0, |m| m.rms_mm)
 }
 
-/// Calibrates on the first ten frames and analyses the whole trial (no hand load).
+/// Calibrates on the stillest 0.2 s of the trial itself and analyses the whole trial (no hand
+/// load).
 fn analyse(
     s: &SubjectFile,
     name: &str,
     data: &MarkerData,
 ) -> (armdyn::analyze::SubjectModel, armdyn::analyze::TrialResult) {
-    let model = calibrate_subject_data(s, Path::new(name), &first_frames(data, 10)).unwrap();
+    let model = calibrate_subject(s, Path::new(name), &StaticTrial::data(data)).unwrap();
     let result = analyze_data(
         &model,
         data,
         &AnalogChannels::default(),
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap();
     (model, result)
@@ -67,10 +78,16 @@ fn check_elbow(
     );
 }
 
+/// The whole wheelchair trial.
+fn wheelchair_full() -> MarkerData {
+    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    MarkerData::read(&path, None).unwrap()
+}
+
 /// The wheelchair trial's window where the whole right chain is visible, and its label map.
 fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
     let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    let all = MarkerData::from_trc_file(&path).unwrap();
+    let all = MarkerData::read(&path, None).unwrap();
     assert_eq!(all.rate_hz, 150.0);
     assert!(
         all.warnings.iter().any(|w| w.contains("markers")),
@@ -124,7 +141,7 @@ fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usi
 #[test]
 fn pyomeca_box_handling() {
     let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
-    let dynamic = MarkerData::from_c3d_file(&path).unwrap();
+    let dynamic = MarkerData::read(&path, None).unwrap();
     let map = [
         ("IJ", "STER"),
         ("PX", "XIPH"),
@@ -200,13 +217,13 @@ fn pyomeca_box_handling() {
         &model,
         &gappy,
         &AnalogChannels::default(),
-        &AngleSequences::default(),
+        &TrialOptions::default(),
     )
     .unwrap();
     assert!(
         r.warnings
             .iter()
-            .any(|w| w.contains("hand: frames") && w.contains("not tracked")),
+            .any(|w| w.message.contains("hand: frames") && w.message.contains("not tracked")),
         "{:?}",
         r.warnings
     );
@@ -250,7 +267,7 @@ fn pyomeca_box_handling() {
 #[test]
 fn kineticstoolkit_racing_wheelchair() {
     let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
-    let dynamic = MarkerData::from_c3d_file(&path).unwrap();
+    let dynamic = MarkerData::read(&path, None).unwrap();
     let map = [
         ("RGH", "AcromionR"),
         ("REL", "LateralEpicondyleR"),
@@ -270,7 +287,7 @@ fn kineticstoolkit_racing_wheelchair() {
         model
             .warnings
             .iter()
-            .any(|w| w.contains("no thorax landmarks")),
+            .any(|w| w.message.contains("no thorax landmarks")),
         "{:?}",
         model.warnings
     );
@@ -300,7 +317,9 @@ fn kineticstoolkit_racing_wheelchair() {
 #[test]
 fn wheelchair_propulsion_trc() {
     let (window, map) = wheelchair_window();
-    let s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &map);
+    // The lab is Y-up: the default −Z gravity is refused by the static thorax.
+    s.gravity = [0.0, -9.81, 0.0];
     let (_, result) = analyse(&s, "wheelchair.toml", &window);
     check_elbow(
         &result,
@@ -319,7 +338,7 @@ fn wheelchair_propulsion_trc() {
 /// pyomeca's comma-separated TRC: the header claims 652 frames, 93 rows are present.
 #[test]
 fn comma_separated_truncated_trc() {
-    let m = MarkerData::from_trc_file(&common::shared().join("data/pyomeca/markers.trc")).unwrap();
+    let m = MarkerData::read(&common::shared().join("data/pyomeca/markers.trc"), None).unwrap();
     assert_eq!(m.labels.len(), 51);
     assert_eq!(m.frame_count(), 93);
     assert!(
@@ -374,7 +393,13 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     let dir = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03");
     let start = smartwheel_start(&dir.join("wc3.anc"));
     assert!((start - 1.19).abs() < 0.01, "trigger at {start} s");
-    let (window, map) = wheelchair_window();
+    let (_, map) = wheelchair_window();
+    // The pushes: frames 484–1079 as the file counts them, cropped on the file's clock.
+    let full = wheelchair_full();
+    let crop = armdyn::analyze::Crop::Frames {
+        first: 484,
+        last: 1079,
+    };
     let mut s = subject(70.0, 1.75, "male", &map);
     s.gravity = [0.0, -9.81, 0.0];
     let sensor = SensorConfig {
@@ -394,8 +419,8 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
             rate_hz: 240.0,
             force_columns: [18, 19, 20],
             moment_columns: None,
-            // The window starts at frame 483 (3.22 s); the wheel started at `start`.
-            time_offset_s: start - 483.0 / 150.0,
+            // The wheel started at `start` on the TRC's clock.
+            time_offset_s: start,
             header_rows: 0,
         }),
     };
@@ -405,20 +430,24 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     // published values refer to. (In the default distal axes a pronated forearm's Z axis is not
     // the elbow's flexion axis, so the elbow flexion moment would show up as "aa".)
     s.processing.load_axes = armdyn::subject::LoadAxes::Jcs;
-    let model =
-        calibrate_subject_data(&s, Path::new("wheelchair.toml"), &first_frames(&window, 10))
-            .unwrap();
+    let model = calibrate_subject(
+        &s,
+        Path::new("wheelchair.toml"),
+        &StaticTrial::data(&wheelchair_full()).frames(484, 493),
+    )
+    .unwrap();
+    report_static(&model);
     let analogs = AnalogChannels::from_csv(
         &sensor,
         sensor.csv.as_ref().unwrap(),
         &dir.join("wc3.trc"),
         150.0,
-        window.frame_count(),
+        full.frame_count(),
         s.processing.lowpass_hz,
     )
     .unwrap();
     assert!(
-        analogs.channel(1).iter().all(|v| v.is_finite()),
+        analogs.channel(1)[483..=1078].iter().all(|v| v.is_finite()),
         "the window lies inside the wheel recording"
     );
     let peak_fy = analogs
@@ -429,7 +458,17 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
         (30.0..120.0).contains(&peak_fy),
         "pushrim |Fy| peak {peak_fy} N"
     );
-    let result = analyze_data(&model, &window, &analogs, &AngleSequences::default()).unwrap();
+    let options = TrialOptions {
+        crop: Some(crop),
+        ..Default::default()
+    };
+    let result = analyze_data(&model, &full, &analogs, &options).unwrap();
+    assert_eq!(result.time_s.len(), 596);
+    assert_eq!(result.timeline.frame_number(0), 484);
+    assert!(
+        (result.time_s[0] - 483.0 / 150.0).abs() < 1e-12,
+        "the file's clock"
+    );
     let loads = &result.arms[0].loads;
     let peak = |v: &[nalgebra::Vector3<f64>]| {
         v.iter()
@@ -444,7 +483,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     eprintln!(
         "peaks: shoulder |M| {sh_m:.1} N·m, elbow |M| {el_m:.1} N·m, shoulder |F| {sh_f:.1} N, pushrim |Fy| {peak_fy:.1} N"
     );
-    let axis_peak = |v: &[nalgebra::Vector3<f64>], c: usize| {
+    let axis_peak = |v: &[armdyn::model::Anatomical], c: usize| {
         v.iter()
             .filter(|x| x[c].is_finite())
             .fold(0.0f64, |m, x| m.max(x[c].abs()))
@@ -490,17 +529,41 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
 /// `analyze_trial` reads a TRC trial from disk (no analog channels).
 #[test]
 fn analyze_trial_reads_trc_files() {
-    let (window, map) = wheelchair_window();
-    let s = subject(70.0, 1.75, "male", &map);
-    let model =
-        calibrate_subject_data(&s, Path::new("wheelchair.toml"), &first_frames(&window, 10))
-            .unwrap();
+    let (_, map) = wheelchair_window();
+    let mut s = subject(70.0, 1.75, "male", &map);
+    s.gravity = [0.0, -9.81, 0.0];
+    let model = calibrate_subject(
+        &s,
+        Path::new("wheelchair.toml"),
+        &StaticTrial::data(&wheelchair_full()).frames(484, 493),
+    )
+    .unwrap();
+    report_static(&model);
     let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    let r = armdyn::analyze::analyze_trial(&model, &path, &AngleSequences::default()).unwrap();
+    let r = armdyn::analyze::analyze_trial(&model, &path, &TrialOptions::default()).unwrap();
     assert_eq!(r.time_s.len(), 1245);
     let (lo, hi, n) = range_deg(&r, "r_elbow_angle_fe_deg");
     assert!(
         n >= 596 && lo > -10.0 && hi < 160.0,
         "elbow flexion {lo}..{hi} over {n} frames"
+    );
+}
+
+/// The wheelchair TRC's lab is Y-up: with the default gravity (−Z) the arm's weight would land
+/// in the wrong axis. The static thorax says so, and the analysis is refused, naming the key.
+#[test]
+fn a_y_up_lab_with_the_default_gravity_is_refused() {
+    let (_, map) = wheelchair_window();
+    let s = subject(70.0, 1.75, "male", &map);
+    let e = calibrate_subject(
+        &s,
+        Path::new("wheelchair.toml"),
+        &StaticTrial::data(&wheelchair_full()).frames(484, 493),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("wheelchair.toml: gravity") && e.contains("looks like Y"),
+        "{e}"
     );
 }

@@ -23,6 +23,8 @@ struct Cli {
     command: Command,
 }
 
+// Parsed once per run: the size of the largest variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Simulate prescribed arm movements (default: the seed's shoulder flexion at internal
@@ -47,11 +49,11 @@ enum Command {
         #[arg(long, allow_negative_numbers = true)]
         height: f64,
         /// male or female.
-        #[arg(long)]
-        sex: String,
+        #[arg(long, value_parser = parse_sex)]
+        sex: armdyn_bsp::Sex,
         /// de-leva (default), zatsiorsky-seluyanov, zatsiorsky-seluyanov-scaled, dumas-2007.
-        #[arg(long, default_value = "de-leva")]
-        table: String,
+        #[arg(long, default_value = "de-leva", value_parser = parse_table)]
+        table: armdyn_bsp::Table,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -80,31 +82,42 @@ enum Command {
         trials: Vec<PathBuf>,
         /// Instead of one subject: every trial of every subject of a study file, in parallel,
         /// into OUT/<subject id>/ (processing options come from each subject file).
-        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes"])]
+        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "static_frames", "frames", "time"])]
         study: Option<PathBuf>,
         /// Output directory (created if needed).
         #[arg(long)]
         out: PathBuf,
         /// Shoulder angle sequence (default ZXY; ISB YXY available; any of the 12).
-        #[arg(long, default_value = "ZXY")]
-        shoulder_sequence: String,
+        #[arg(long, default_value = "ZXY", value_parser = parse_sequence)]
+        shoulder_sequence: armdyn::rotation::Sequence,
         /// Elbow angle sequence.
-        #[arg(long, default_value = "ZXY")]
-        elbow_sequence: String,
+        #[arg(long, default_value = "ZXY", value_parser = parse_sequence)]
+        elbow_sequence: armdyn::rotation::Sequence,
         /// Wrist angle sequence.
-        #[arg(long, default_value = "ZXY")]
-        wrist_sequence: String,
+        #[arg(long, default_value = "ZXY", value_parser = parse_sequence)]
+        wrist_sequence: armdyn::rotation::Sequence,
         /// Sternoclavicular angle sequence.
-        #[arg(long, default_value = "YXZ")]
-        sc_sequence: String,
+        #[arg(long, default_value = "YXZ", value_parser = parse_sequence)]
+        sc_sequence: armdyn::rotation::Sequence,
         /// Marker unit (mm, cm, m) for files whose POINT:UNITS is missing or unknown; overrides
         /// the subject file's [processing] point_units.
-        #[arg(long)]
+        #[arg(long, value_parser = parse_units)]
         units: Option<String>,
         /// Axes of the fe/aa/rot load components: distal (default), proximal or jcs
         /// (Grood–Suntay); overrides the subject file's [processing] load_axes.
-        #[arg(long)]
-        load_axes: Option<String>,
+        #[arg(long, value_parser = parse_load_axes)]
+        load_axes: Option<armdyn::subject::LoadAxes>,
+        /// The static pose from these frames of the static trial, FIRST:LAST as the file
+        /// counts them (default: its stillest window, [static] window_s).
+        #[arg(long, value_parser = parse_frames)]
+        static_frames: Option<armdyn::analyze::Crop>,
+        /// Analyse only these frames of each trial, FIRST:LAST as the file counts them;
+        /// time_s stays the time of the uncropped file.
+        #[arg(long, value_parser = parse_frames, conflicts_with = "time")]
+        frames: Option<armdyn::analyze::Crop>,
+        /// Analyse only the frames in T0:T1 seconds of each trial (the file's clock).
+        #[arg(long, value_parser = parse_time)]
+        time: Option<armdyn::analyze::Crop>,
     },
     /// A group study: analyse every trial of a study file (groups of subjects), compare the
     /// groups with SPM and write the curves, statistics, figures and report.html.
@@ -134,7 +147,7 @@ enum Command {
         #[arg(long)]
         strict: bool,
         /// The point units when POINT:UNITS is missing or unknown (mm, cm, m).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_units)]
         units: Option<String>,
     },
 }
@@ -214,7 +227,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             sex,
             table,
             json,
-        } => bsp(mass, height, &sex, &table, json, out),
+        } => bsp(mass, height, sex, table, json, out),
         Command::Synth { out: dir, config } => synth(config.as_deref(), &dir, out),
         Command::Study { file, out: dir } => study(&file, dir.as_deref(), out),
         Command::Demo { out: dir } => demo(&dir, out),
@@ -230,25 +243,15 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             sc_sequence,
             units,
             load_axes,
+            static_frames,
+            frames,
+            time,
         } => {
-            let seq = |s: &str, flag: &str| {
-                s.parse::<armdyn::rotation::Sequence>()
-                    .with_context(|| format!("--{flag}"))
-            };
             let sequences = armdyn::analyze::AngleSequences {
-                sc: seq(&sc_sequence, "sc-sequence")?,
-                shoulder: seq(&shoulder_sequence, "shoulder-sequence")?,
-                elbow: seq(&elbow_sequence, "elbow-sequence")?,
-                wrist: seq(&wrist_sequence, "wrist-sequence")?,
-            };
-            let load_axes = match load_axes.as_deref() {
-                None => None,
-                Some("distal") => Some(armdyn::subject::LoadAxes::Distal),
-                Some("proximal") => Some(armdyn::subject::LoadAxes::Proximal),
-                Some("jcs") => Some(armdyn::subject::LoadAxes::Jcs),
-                Some(other) => {
-                    anyhow::bail!("--load-axes: '{other}' is not distal, proximal or jcs")
-                }
+                sc: sc_sequence,
+                shoulder: shoulder_sequence,
+                elbow: elbow_sequence,
+                wrist: wrist_sequence,
             };
             match (study, subject, static_trial) {
                 (Some(file), _, _) => analyze_study(&file, &dir, &sequences, out),
@@ -257,8 +260,15 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                     &static_trial,
                     &trials,
                     &dir,
-                    &sequences,
-                    Overrides { load_axes, units },
+                    &armdyn::analyze::TrialOptions {
+                        sequences,
+                        crop: frames.or(time),
+                    },
+                    Overrides {
+                        load_axes,
+                        units,
+                        static_frames,
+                    },
                     out,
                 ),
                 // clap requires them without --study.
@@ -306,8 +316,8 @@ fn simulate(
     let staged = SimulationOutputs::in_dir(stage.path());
     sim.write_csv(&staged.csv)
         .with_context(|| format!("{}: cannot write", paths.csv.display()))?;
-    armdyn::figures::figure3(&sim, &staged.figure3)?;
-    armdyn::figures::figure4(&sim, &staged.figure4)?;
+    armdyn_study::plot::simulation::figure3(&sim, &staged.figure3)?;
+    armdyn_study::plot::simulation::figure4(&sim, &staged.figure4)?;
     stage.commit()?;
     let s = &cfg.subject;
     outln!(
@@ -328,7 +338,7 @@ fn simulate(
         cfg.sample_rate_hz
     );
     for w in &sim.bsp.warnings {
-        outln!(out, "warning: {w}");
+        eprintln!("warning: {w}");
     }
     outln!(
         out,
@@ -345,10 +355,15 @@ fn simulate(
     Ok(())
 }
 
-fn bsp(mass: f64, height: f64, sex: &str, table: &str, json: bool, out: &mut String) -> Result<()> {
-    use armdyn_bsp::{Anthropometry, SegmentLengths, Sex, Table};
-    let sex: Sex = sex.parse().context("--sex")?;
-    let table: Table = table.parse().context("--table")?;
+fn bsp(
+    mass: f64,
+    height: f64,
+    sex: armdyn_bsp::Sex,
+    table: armdyn_bsp::Table,
+    json: bool,
+    out: &mut String,
+) -> Result<()> {
+    use armdyn_bsp::{Anthropometry, SegmentLengths};
     let who = Anthropometry {
         mass_kg: mass,
         height_m: height,
@@ -427,6 +442,60 @@ fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
 struct Overrides {
     load_axes: Option<armdyn::subject::LoadAxes>,
     units: Option<String>,
+    static_frames: Option<armdyn::analyze::Crop>,
+}
+
+/// `--sex`: male or female.
+fn parse_sex(s: &str) -> Result<armdyn_bsp::Sex, String> {
+    s.parse().map_err(|e: armdyn_bsp::BspError| e.to_string())
+}
+
+/// `--table`: a body segment parameter table.
+fn parse_table(s: &str) -> Result<armdyn_bsp::Table, String> {
+    s.parse().map_err(|e: armdyn_bsp::BspError| e.to_string())
+}
+
+/// A joint-angle sequence in capitals (`ZXY`, `Y-X-Y`): intrinsic, about the moving axes.
+/// Lowercase is refused: it means extrinsic axes in other tools (scipy), and reading `yxy` as
+/// intrinsic would silently give other angles.
+fn parse_sequence(s: &str) -> Result<armdyn::rotation::Sequence, String> {
+    if s.chars().any(|c| c.is_ascii_lowercase()) {
+        return Err(format!(
+            "'{s}': write the axes in capitals ({}), the intrinsic sequence about the moving axes; lowercase means extrinsic axes in other tools",
+            s.to_ascii_uppercase()
+        ));
+    }
+    s.parse()
+        .map_err(|e: armdyn::rotation::SequenceParseError| e.to_string())
+}
+
+/// `--load-axes`: distal, proximal or jcs.
+fn parse_load_axes(s: &str) -> Result<armdyn::subject::LoadAxes, String> {
+    use armdyn::subject::LoadAxes;
+    match s {
+        "distal" => Ok(LoadAxes::Distal),
+        "proximal" => Ok(LoadAxes::Proximal),
+        "jcs" => Ok(LoadAxes::Jcs),
+        other => Err(format!("'{other}' is not distal, proximal or jcs")),
+    }
+}
+
+/// `--units`: mm, cm or m.
+fn parse_units(s: &str) -> Result<String, String> {
+    match armdyn_c3d::units_to_metres(s) {
+        Some(_) => Ok(s.to_string()),
+        None => Err(format!("'{s}' is not a length unit (mm, cm or m)")),
+    }
+}
+
+/// `--frames` / `--static-frames`: FIRST:LAST.
+fn parse_frames(s: &str) -> Result<armdyn::analyze::Crop, String> {
+    armdyn::analyze::Crop::parse(s, false)
+}
+
+/// `--time`: T0:T1 in seconds.
+fn parse_time(s: &str) -> Result<armdyn::analyze::Crop, String> {
+    armdyn::analyze::Crop::parse(s, true)
 }
 
 fn analyze(
@@ -434,11 +503,15 @@ fn analyze(
     static_trial: &Path,
     trials: &[PathBuf],
     dir: &Path,
-    sequences: &armdyn::analyze::AngleSequences,
+    options: &armdyn::analyze::TrialOptions,
     overrides: Overrides,
     out: &mut String,
 ) -> Result<()> {
-    let Overrides { load_axes, units } = overrides;
+    let Overrides {
+        load_axes,
+        units,
+        static_frames,
+    } = overrides;
     use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs};
     use rayon::prelude::*;
     armdyn::analyze::check_distinct_outputs(trials)?;
@@ -447,9 +520,6 @@ fn analyze(
         subject.processing.load_axes = axes;
     }
     if let Some(u) = units {
-        if armdyn_c3d::units_to_metres(&u).is_none() {
-            anyhow::bail!("--units: unknown unit '{u}' (mm, cm or m)");
-        }
         subject.processing.point_units = Some(u);
     }
     // Before anything is read or written: no output replaces an input (the sensor CSV named
@@ -458,7 +528,11 @@ fn analyze(
     let inputs = armdyn::output::analyze_inputs(&subject, subject_path, static_trial, trials);
     armdyn::output::check_analyze_outputs(&inputs, dir, trials)?;
     armdyn::input::refuse_special_files(&inputs, "input")?;
-    let model = calibrate_subject(&subject, subject_path, static_trial)?;
+    let mut static_input = armdyn::analyze::StaticTrial::file(static_trial);
+    if let Some(armdyn::analyze::Crop::Frames { first, last }) = static_frames {
+        static_input = static_input.frames(first, last);
+    }
+    let model = calibrate_subject(&subject, subject_path, &static_input)?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create directory", dir.display()))?;
     let bar = if trials.len() > 1 {
@@ -473,15 +547,14 @@ fn analyze(
     )> = trials
         .par_iter()
         .map(|t| {
-            let r =
-                analyze_trial(&model, t, sequences).and_then(|r| write_outputs(&model, &r, dir));
+            let r = analyze_trial(&model, t, options).and_then(|r| write_outputs(&model, &r, dir));
             bar.inc(1);
             (t.clone(), r)
         })
         .collect();
     bar.finish_and_clear();
     for w in &model.warnings {
-        outln!(out, "warning: {w}");
+        print_warning(w);
     }
     let mut failed = Vec::new();
     for (t, r) in &results {
@@ -504,13 +577,24 @@ fn print_trial(
 ) {
     outln!(
         out,
-        "{what}: {} frames at {} Hz -> {}",
+        "{what}: {} frames ({}–{}) at {} Hz -> {}",
         s.frames,
-        s.rate_hz,
+        s.first_frame,
+        s.last_frame,
+        armdyn::kinematics::markers::rate_text(s.rate_hz),
         dir.join(format!("{}.csv", s.trial)).display()
     );
     for w in s.warnings.iter().skip(skip) {
-        outln!(out, "  warning: {w}");
+        print_warning(w);
+    }
+}
+
+/// A warning on stderr, once, with the file it concerns (the message names the side,
+/// segment, markers, frames and times where they apply).
+fn print_warning(w: &armdyn::warning::Warning) {
+    match &w.file {
+        Some(f) if !w.message.contains(f.as_str()) => eprintln!("warning: {f}: {}", w.message),
+        _ => eprintln!("warning: {}", w.message),
     }
 }
 
@@ -543,7 +627,7 @@ fn analyze_study(
     })?;
     bar.finish_and_clear();
     for w in &r.warnings {
-        outln!(out, "warning: {w}");
+        eprintln!("warning: {w}");
     }
     let mut failed = Vec::new();
     for o in &r.outcomes {
@@ -594,7 +678,7 @@ fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
     let result = armdyn_study::run_study_in(file, &out_dir, &progress)?;
     bar.finish_and_clear();
     for w in &result.warnings {
-        outln!(out, "warning: {w}");
+        eprintln!("warning: {w}");
     }
     outln!(
         out,

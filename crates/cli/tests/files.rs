@@ -32,11 +32,19 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// A user error: exit 1 and one line on stderr containing every needle.
+/// A user error: exit 1 and one error line on stderr (besides warnings) containing every
+/// needle.
 fn assert_user_error(o: &Output, needles: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {e}");
-    assert_eq!(e.trim_end().lines().count(), 1, "not one line: {e}");
+    let all = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {all}");
+    let lines: Vec<&str> = all
+        .trim_end()
+        .lines()
+        .filter(|l| !l.starts_with("warning:") && !l.starts_with("  warning:"))
+        .collect();
+    assert_eq!(lines.len(), 1, "not one error line: {all}");
+    let e = lines[0];
+    assert!(e.starts_with("armdyn: error: "), "{e}");
     for n in needles {
         assert!(e.contains(n), "{n:?} not in {e:?}");
     }

@@ -94,9 +94,10 @@ pub fn analyze_study_trials(
             }
             // `seen` and `keep` grow together: the same index.
             Some(k) => {
-                for t in p.trials {
+                for (t, c) in p.trials.into_iter().zip(p.crops) {
                     if !keep[k].trials.contains(&t) {
                         keep[k].trials.push(t);
+                        keep[k].crops.push(c);
                     }
                 }
             }
@@ -138,8 +139,12 @@ pub fn analyze_study_trials(
     let models: Vec<Result<SubjectModel, String>> = prepared
         .par_iter()
         .map(|p| {
-            calibrate_subject(&p.subject, &p.subject_path, &p.static_trial)
-                .map_err(|e| e.to_string())
+            calibrate_subject(
+                &p.subject,
+                &p.subject_path,
+                &armdyn::analyze::StaticTrial::file(&p.static_trial),
+            )
+            .map_err(|e| e.to_string())
         })
         .collect();
     let jobs = crate::study::trial_jobs(&prepared);
@@ -148,7 +153,7 @@ pub fn analyze_study_trials(
     progress(0, total);
     let outcomes = jobs
         .par_iter()
-        .map(|&(i, trial)| {
+        .map(|&(i, trial, crop)| {
             let p = &prepared[i];
             let out_dir = dir.join(&p.subject.id);
             let result = match &models[i] {
@@ -162,12 +167,19 @@ pub fn analyze_study_trials(
                         source,
                     })
                     .and_then(|()| {
-                        analyze_trial(model, trial, sequences)
-                            .and_then(|r| write_outputs(model, &r, &out_dir))
-                            .map_err(|source| StudyError::Analyze {
-                                subject: p.subject.id.clone(),
-                                source,
-                            })
+                        analyze_trial(
+                            model,
+                            trial,
+                            &armdyn::analyze::TrialOptions {
+                                sequences: *sequences,
+                                crop,
+                            },
+                        )
+                        .and_then(|r| write_outputs(model, &r, &out_dir))
+                        .map_err(|source| StudyError::Analyze {
+                            subject: p.subject.id.clone(),
+                            source,
+                        })
                     }),
             };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -206,9 +218,14 @@ mod tests {
             cfg.subject.id = id.into();
             let lab = dir.join(id);
             armdyn::synth::run(&cfg, Path::new("<test>"), &lab).unwrap();
+            // A1's trial is cropped to its frames 11–60 (as the file counts them).
             entries.push_str(&format!(
-                "[[groups.subjects]]\nsubject = \"{id}/subject.toml\"\nstatic = \"{id}/static.c3d\"\ntrials = [\"{id}/dynamic.c3d\"{}]\n",
-                if id == "B1" { ", \"B1/missing.c3d\"" } else { "" }
+                "[[groups.subjects]]\nsubject = \"{id}/subject.toml\"\nstatic = \"{id}/static.c3d\"\ntrials = [{}]\n",
+                if id == "B1" {
+                    "\"B1/dynamic.c3d\", \"B1/missing.c3d\""
+                } else {
+                    "{ file = \"A1/dynamic.c3d\", frames = [11, 60] }"
+                }
             ));
         }
         let group = |name: &str, body: &str| format!("[[groups]]\nname = \"{name}\"\n{body}");
@@ -239,6 +256,15 @@ mod tests {
                 );
             }
         }
+        let summary = |id: &str| -> serde_json::Value {
+            serde_json::from_str(
+                &std::fs::read_to_string(dir.join(format!("out/{id}/dynamic.json"))).unwrap(),
+            )
+            .unwrap()
+        };
+        assert_eq!(summary("A1")["frames"], 50);
+        assert_eq!(summary("A1")["first_frame"], 11);
+        assert_eq!(summary("B1")["first_frame"], 1);
         // An id that cannot name a folder is refused before anything runs.
         let sub = dir.join("A1/subject.toml");
         let text = std::fs::read_to_string(&sub).unwrap();

@@ -6,9 +6,7 @@ use crate::StudyError;
 use crate::config::StudyFile;
 use crate::repetitions::detect_repetitions;
 use crate::variables::{CYCLE_VARIABLE, SPM_VARIABLES, Variable, all_variables};
-use armdyn::analyze::{AngleSequences, SubjectModel, analyze_trial, calibrate_subject};
-use armdyn::kinematics::markers::MarkerData;
-use armdyn::kinematics::tracking::{TrackingOptions, track};
+use armdyn::analyze::{SubjectModel, TrialOptions, analyze_trial, calibrate_subject};
 use armdyn::model::Side;
 use armdyn::subject::{ConfigError, SubjectFile};
 use armdyn_stats::{PermutationSpmT, SpmT, mean_sd, time_normalise, ttest2};
@@ -276,6 +274,8 @@ pub(crate) struct Prepared {
     pub(crate) subject_path: PathBuf,
     pub(crate) static_trial: PathBuf,
     pub(crate) trials: Vec<PathBuf>,
+    /// The part of each trial to analyse.
+    pub(crate) crops: Vec<Option<armdyn::analyze::Crop>>,
     pub(crate) side: Side,
 }
 
@@ -284,6 +284,8 @@ struct TrialCurves {
     subject: usize,
     repetitions: Vec<RepetitionCurves>,
     warnings: Vec<String>,
+    /// The 3-D view of the subject's first trial, from its poses (no tracking again).
+    view: Option<Result<ViewTrial, String>>,
 }
 
 /// Runs a study file; results go to the file's `out` directory (default `results` beside it).
@@ -350,8 +352,22 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
                 trials: spec
                     .trials
                     .iter()
-                    .map(|t| StudyFile::resolve(path, t))
+                    .map(|t| StudyFile::resolve(path, t.path()))
                     .collect(),
+                crops: spec
+                    .trials
+                    .iter()
+                    .enumerate()
+                    .map(|(t, c)| {
+                        c.crop().map_err(|e| {
+                            ConfigError::new(
+                                path,
+                                format!("groups[{g}].subjects[{s}].trials[{t}]"),
+                                e,
+                            )
+                        })
+                    })
+                    .collect::<Result<_, _>>()?,
                 side,
             });
         }
@@ -359,12 +375,14 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
     Ok(out)
 }
 
-/// Every (subject index, trial) of the prepared subjects, in study-file order.
-pub(crate) fn trial_jobs(prepared: &[Prepared]) -> Vec<(usize, &PathBuf)> {
+/// Every (subject index, trial, its crop) of the prepared subjects, in study-file order.
+pub(crate) fn trial_jobs(
+    prepared: &[Prepared],
+) -> Vec<(usize, &PathBuf, Option<armdyn::analyze::Crop>)> {
     prepared
         .iter()
         .enumerate()
-        .flat_map(|(i, p)| p.trials.iter().map(move |t| (i, t)))
+        .flat_map(|(i, p)| p.trials.iter().zip(&p.crops).map(move |(t, c)| (i, t, *c)))
         .collect()
 }
 
@@ -379,11 +397,14 @@ fn analyse(
     let models: Vec<SubjectModel> = prepared
         .par_iter()
         .map(|p| {
-            calibrate_subject(&p.subject, &p.subject_path, &p.static_trial).map_err(|source| {
-                StudyError::Analyze {
-                    subject: p.subject.id.clone(),
-                    source,
-                }
+            calibrate_subject(
+                &p.subject,
+                &p.subject_path,
+                &armdyn::analyze::StaticTrial::file(&p.static_trial),
+            )
+            .map_err(|source| StudyError::Analyze {
+                subject: p.subject.id.clone(),
+                source,
             })
         })
         .collect::<Result<_, _>>()?;
@@ -393,8 +414,8 @@ fn analyse(
     progress(0, total);
     let trials: Vec<TrialCurves> = jobs
         .par_iter()
-        .map(|&(i, trial)| {
-            let r = trial_curves(&prepared[i], &models[i], i, trial, &variables, study);
+        .map(|&(i, trial, crop)| {
+            let r = trial_curves(&prepared[i], &models[i], i, trial, crop, &variables, study);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })
@@ -419,7 +440,11 @@ fn analyse(
             peak_abs: Vec::new(),
         })
         .collect();
+    let mut views: Vec<Option<Result<ViewTrial, String>>> = vec![None; prepared.len()];
     for t in trials {
+        if t.view.is_some() {
+            views[t.subject] = t.view;
+        }
         warnings.extend(t.warnings);
         subjects[t.subject].repetitions.extend(t.repetitions);
     }
@@ -491,9 +516,14 @@ fn analyse(
         let Some(&i) = group.subjects.first() else {
             continue;
         };
-        match view_trial(&prepared[i], &models[i], g, &group.name) {
-            Ok(v) => view.push(v),
-            Err(e) => warnings.push(format!("3-D view of {}: {e}", prepared[i].subject.id)),
+        match views[i].take() {
+            Some(Ok(mut v)) => {
+                v.group = g;
+                v.label = format!("{}: {}", group.name, v.label);
+                view.push(v);
+            }
+            Some(Err(e)) => warnings.push(format!("3-D view of {}: {e}", prepared[i].subject.id)),
+            None => {}
         }
     }
     Ok(StudyResult {
@@ -517,14 +547,17 @@ fn trial_curves(
     model: &SubjectModel,
     subject: usize,
     trial: &Path,
+    crop: Option<armdyn::analyze::Crop>,
     variables: &[Variable],
     study: &StudyFile,
 ) -> Result<TrialCurves, StudyError> {
-    let result = analyze_trial(model, trial, &AngleSequences::default()).map_err(|source| {
-        StudyError::Analyze {
-            subject: p.subject.id.clone(),
-            source,
-        }
+    let options = TrialOptions {
+        crop,
+        ..Default::default()
+    };
+    let result = analyze_trial(model, trial, &options).map_err(|source| StudyError::Analyze {
+        subject: p.subject.id.clone(),
+        source,
     })?;
     let arm = result
         .arms
@@ -600,8 +633,9 @@ fn trial_curves(
             RepetitionCurves {
                 trial: result.name.clone(),
                 index: k + 1,
-                start_s: r.start as f64 / rate,
-                end_s: r.end as f64 / rate,
+                // On the file's clock (a cropped trial keeps it).
+                start_s: result.time_s[r.start],
+                end_s: result.time_s[r.end],
                 curves,
                 peaks,
             }
@@ -614,10 +648,13 @@ fn trial_curves(
             reps.len()
         ));
     }
+    let view = (p.trials.first().map(PathBuf::as_path) == Some(trial))
+        .then(|| view_trial(p, model, arm, &result.name).map_err(|e| e.to_string()));
     Ok(TrialCurves {
         subject,
         repetitions,
         warnings,
+        view,
     })
 }
 
@@ -660,47 +697,24 @@ fn spm_test(
     r
 }
 
+/// The 3-D view of one analysed arm (group and label completed by the caller), drawn from the
+/// poses the analysis tracked, in the arm's right-equivalent space; the force arrow is the lab
+/// force reflected into that space, so it does not depend on `load_axes`.
 fn view_trial(
     p: &Prepared,
     model: &SubjectModel,
-    group: usize,
-    group_name: &str,
+    arm: &armdyn::analyze::ArmResult,
+    trial_name: &str,
 ) -> Result<ViewTrial, StudyError> {
-    let trial = &p.trials[0];
     let i = model
         .calibrations
         .iter()
         .position(|c| c.side == p.side)
         .ok_or_else(|| StudyError::Trial {
-            file: trial.clone(),
+            file: p.trials[0].clone(),
             message: format!("the {} arm is not calibrated", p.side),
         })?;
-    let analyse_err = |source| StudyError::Analyze {
-        subject: p.subject.id.clone(),
-        source,
-    };
-    let result = analyze_trial(model, trial, &AngleSequences::default()).map_err(analyse_err)?;
-    let arm = result
-        .arms
-        .iter()
-        .find(|a| a.side == p.side)
-        .ok_or_else(|| StudyError::Trial {
-            file: trial.clone(),
-            message: "arm not analysed".into(),
-        })?;
-    let markers = MarkerData::from_c3d_file(trial)
-        .map_err(|e| analyse_err(armdyn::analyze::AnalyzeError::from(e)))?;
-    let opts = TrackingOptions {
-        lowpass_hz: model.subject.processing.lowpass_hz,
-        max_gap_frames: model.subject.processing.max_gap_frames,
-    };
-    let poses = track(
-        &model.calibrations[i],
-        &markers,
-        &model.subject.labels,
-        &opts,
-    )
-    .map_err(|e| analyse_err(armdyn::analyze::AnalyzeError::from(e)))?;
+    let poses = &arm.poses;
     let lengths = &model.lengths[i];
     // Drawn from IJ to about the xiphoid level.
     let thorax_len = 0.2 * p.subject.height_m;
@@ -710,16 +724,16 @@ fn view_trial(
     let a = |v: Vector3<f64>| [v.x, v.y, v.z];
     let mut view = ViewTrial {
         label: format!(
-            "{group_name}: {} ({} arm, {})",
+            "{} ({} arm, {})",
             p.subject.id,
             if p.side == Side::Right {
                 "right"
             } else {
                 "left, mirrored"
             },
-            result.name
+            trial_name
         ),
-        group,
+        group: 0,
         rate_hz: rate / step as f64,
         ij: Vec::new(),
         thorax_low: Vec::new(),
@@ -764,10 +778,13 @@ fn view_trial(
         let r = ua.rotation[k];
         view.ua_x.push(a(r.column(0).into_owned()));
         view.ua_z.push(a(r.column(2).into_owned()));
-        // Anatomical [fe, aa, rot] = local [Z, X, Y]: back to the (right-equivalent) lab.
-        let f = loads.force_anatomical[k];
-        view.force.push(a(r * Vector3::new(f.y, f.z, f.x)));
-        view.force_fe.push(f.x);
+        // The physical lab force, into the right-equivalent space of the drawn poses.
+        let f = loads.force[k];
+        let f = arm.mirror.map_or(f, |m| m.polar(&f));
+        view.force.push(a(f));
+        // Its flexion/extension component on the humerus (distal) axes, whatever load_axes.
+        view.force_fe
+            .push(armdyn::model::anatomical_components(&r, &f).fe);
     }
     Ok(view)
 }
@@ -902,4 +919,74 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
     write_file(&mut files, &dir.join("spm.json"), json.as_bytes())?;
     r.files = files;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armdyn::analyze::{StaticTrial, analyze_data};
+    use armdyn::subject::LoadAxes;
+
+    /// The 3-D view's force arrow is the lab force: the same whatever `load_axes` says (it
+    /// used to be drawn from the anatomical components, which change with the axes). Left arm,
+    /// so the arrow is also reflected into the drawn (right-equivalent) space.
+    #[test]
+    fn the_view_force_does_not_depend_on_load_axes() {
+        let cfg: armdyn::synth::SynthConfig = toml::from_str(
+            "duration_s = 1.0\nside = \"l\"\n[elbow]\nfe = { kind = \"sine\", offset_deg = 45, amplitude_deg = 30, period_s = 1 }",
+        )
+        .unwrap();
+        let lab = armdyn::synth::virtual_lab(&cfg, Path::new("<test>")).unwrap();
+        let views: Vec<ViewTrial> = [LoadAxes::Distal, LoadAxes::Jcs]
+            .into_iter()
+            .map(|axes| {
+                let mut subject = lab.subject.clone();
+                subject.processing.load_axes = axes;
+                let model = calibrate_subject(
+                    &subject,
+                    Path::new("s.toml"),
+                    &StaticTrial::data(&lab.static_markers),
+                )
+                .unwrap();
+                let r = analyze_data(
+                    &model,
+                    &lab.dynamic_markers,
+                    &lab.analogs,
+                    &TrialOptions::default(),
+                )
+                .unwrap();
+                let p = Prepared {
+                    group: 0,
+                    subject: subject.clone(),
+                    subject_path: "s.toml".into(),
+                    static_trial: "static.c3d".into(),
+                    trials: vec!["dynamic.c3d".into()],
+                    crops: vec![None],
+                    side: Side::Left,
+                };
+                view_trial(&p, &model, &r.arms[0], "dynamic").unwrap()
+            })
+            .collect();
+        assert!(views[0].force.len() > 10);
+        assert_eq!(views[0].force, views[1].force);
+        assert_eq!(views[0].force_fe, views[1].force_fe);
+        // The arrow is the physical lab force reflected into the drawn space: its magnitude
+        // is the lab force's.
+        let model = calibrate_subject(
+            &lab.subject,
+            Path::new("s.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .unwrap();
+        let r = analyze_data(
+            &model,
+            &lab.dynamic_markers,
+            &lab.analogs,
+            &TrialOptions::default(),
+        )
+        .unwrap();
+        let f = r.arms[0].loads.shoulder.force[0];
+        let a = Vector3::from(views[0].force[0]);
+        assert!((a.norm() - f.norm()).abs() < 1e-9 * f.norm().max(1.0));
+    }
 }

@@ -34,6 +34,10 @@ pub struct SegmentCalibration {
     pub markers: Vec<String>,
     /// Their positions in the anatomical frame, m.
     pub local: Vec<Vector3<f64>>,
+    /// Whether the markers are fixed to one rigid body: false where the segment borrows the
+    /// landmarks of its proximal joint (they move with pronation or wrist motion), so that
+    /// the outlier check, which assumes a rigid cluster, is not applied.
+    pub rigid: bool,
     /// The anatomical frame in the static trial (right-equivalent space).
     pub static_frame: AnatomicalFrame,
 }
@@ -115,6 +119,14 @@ impl Static<'_> {
     }
 }
 
+/// A degenerate-landmark error naming the static trial.
+fn degenerate(source: frames::FrameError, data: &MarkerData) -> KinematicsError {
+    KinematicsError::Frame {
+        source,
+        file: data.source.clone(),
+    }
+}
+
 /// Calibrates one arm from a static trial.
 pub fn calibrate(
     data: &MarkerData,
@@ -182,7 +194,10 @@ fn calibrate_inner(
         plain.get("T8"),
     );
     let physical_thorax = match thorax_points {
-        (Some(ij), Some(px), Some(c7), Some(t8)) => Some((ij, frames::thorax(&ij, &px, &c7, &t8)?)),
+        (Some(ij), Some(px), Some(c7), Some(t8)) => Some((
+            ij,
+            frames::thorax(&ij, &px, &c7, &t8).map_err(|e| degenerate(e, data))?,
+        )),
         _ if side == Side::Left => {
             // The left arm is reflected through the thorax sagittal plane: it needs the thorax.
             for n in ["IJ", "PX", "C7", "T8"] {
@@ -211,12 +226,15 @@ fn calibrate_inner(
     };
     let name = |kind: SegmentKind, n: &str| canonical(side, kind, n);
     let thorax_frame = match physical_thorax {
-        Some(_) => Some(frames::thorax(
-            &st.require("IJ")?,
-            &st.require("PX")?,
-            &st.require("C7")?,
-            &st.require("T8")?,
-        )?),
+        Some(_) => Some(
+            frames::thorax(
+                &st.require("IJ")?,
+                &st.require("PX")?,
+                &st.require("C7")?,
+                &st.require("T8")?,
+            )
+            .map_err(|e| degenerate(e, data))?,
+        ),
         None => None,
     };
 
@@ -263,8 +281,8 @@ fn calibrate_inner(
     let em = st.require(&name(SegmentKind::UpperArm, "EM"))?;
     let rs = st.require(&name(SegmentKind::Forearm, "RS"))?;
     let us = st.require(&name(SegmentKind::Forearm, "US"))?;
-    let upper_arm_frame = frames::upper_arm(&gh, &el, &em)?;
-    let forearm_frame = frames::forearm(&el, &em, &rs, &us)?;
+    let upper_arm_frame = frames::upper_arm(&gh, &el, &em).map_err(|e| degenerate(e, data))?;
+    let forearm_frame = frames::forearm(&el, &em, &rs, &us).map_err(|e| degenerate(e, data))?;
     let (ejc, wjc) = (mid(&el, &em), mid(&rs, &us));
 
     let segment = |kind: SegmentKind,
@@ -291,6 +309,7 @@ fn calibrate_inner(
             SegmentKind::Hand => &["RS", "US"],
             _ => &[],
         };
+        let mut borrowed = false;
         if markers.len() < 3 && markers.len() + borrow.len() >= 3 {
             let joint = if kind == SegmentKind::Forearm {
                 SegmentKind::UpperArm
@@ -303,6 +322,7 @@ fn calibrate_inner(
                 .filter(|n| st.get(n).is_some())
                 .collect();
             if markers.len() + extra.len() >= 3 {
+                borrowed = true;
                 for n in extra {
                     if let Some(p) = st.get(&n) {
                         local.push(frame.rotation.transpose() * (p - frame.origin));
@@ -335,6 +355,7 @@ fn calibrate_inner(
         }
         Ok(Some(SegmentCalibration {
             kind,
+            rigid: !borrowed,
             markers,
             local,
             static_frame: frame,
@@ -357,7 +378,7 @@ fn calibrate_inner(
             let y = thorax_frame.rotation.column(1).into_owned();
             segment(
                 SegmentKind::Clavicle,
-                frames::clavicle(&sc, &ac, &y)?,
+                frames::clavicle(&sc, &ac, &y).map_err(|e| degenerate(e, data))?,
                 false,
                 &mut warnings,
             )?
@@ -374,7 +395,7 @@ fn calibrate_inner(
         st.get(&name(SegmentKind::Hand, "MH5")),
     ) {
         (Some(mh2), Some(mh5)) => {
-            let f = frames::hand(&rs, &us, &mh2, &mh5)?;
+            let f = frames::hand(&rs, &us, &mh2, &mh5).map_err(|e| degenerate(e, data))?;
             (
                 segment(SegmentKind::Hand, f, false, &mut warnings)?,
                 Some((wjc - mid(&mh2, &mh5)).norm()),

@@ -1,7 +1,7 @@
 //! SVG figures of the simulation (the seed's Figures 3 and 4), drawn with plotters' SVG
 //! backend (no system fonts needed: text is emitted as SVG `<text>`).
 
-use crate::simulate::Simulation;
+use armdyn::simulate::Simulation;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -133,7 +133,7 @@ fn draw_panels(
         }
         root.present().map_err(|e| fig_err(file, e))?;
     }
-    crate::output::atomic_write(file, |w| {
+    armdyn::output::atomic_write(file, |w| {
         use std::io::Write;
         w.write_all(svg.as_bytes())
     })
@@ -161,7 +161,7 @@ fn iro_range(sim: &Simulation) -> String {
 /// The seed's Figure 3: shoulder angles over time per internal rotation, and the absolute
 /// shoulder force along the flexion/extension and abduction/adduction axes of the humerus.
 pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
-    let side = if sim.config.side == crate::model::Side::Right {
+    let side = if sim.config.side == armdyn::model::Side::Right {
         "right"
     } else {
         "left"
@@ -197,12 +197,12 @@ pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
         fe.push(Series {
             label: label.clone(),
             colour: c,
-            points: t.iter().zip(f).map(|(t, f)| (*t, f.x.abs())).collect(),
+            points: t.iter().zip(f).map(|(t, f)| (*t, f.fe.abs())).collect(),
         });
         aa.push(Series {
             label,
             colour: c,
-            points: t.iter().zip(f).map(|(t, f)| (*t, f.y.abs())).collect(),
+            points: t.iter().zip(f).map(|(t, f)| (*t, f.aa.abs())).collect(),
         });
     }
     draw_panels(
@@ -254,7 +254,7 @@ pub fn figure4(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
         path.push(Series {
             label: label.clone(),
             colour: c,
-            points: f.iter().map(|f| (f.y, f.x)).collect(),
+            points: f.iter().map(|f| (f.aa, f.fe)).collect(),
         });
         // Direction from the posterior axis (−X) toward medial (−Z); only where the transverse
         // component is not negligible (arm hanging still).
@@ -266,8 +266,8 @@ pub fn figure4(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
                 .time_s
                 .iter()
                 .zip(f)
-                .filter(|(_, f)| f.x.hypot(f.y) > 0.5)
-                .map(|(t, f)| (*t, (-f.x).atan2(-f.y).to_degrees()))
+                .filter(|(_, f)| f.fe.hypot(f.aa) > 0.5)
+                .map(|(t, f)| (*t, (-f.fe).atan2(-f.aa).to_degrees()))
                 .collect(),
         });
     }
