@@ -210,12 +210,9 @@ impl AnalogChannels {
                 let cell = cells
                     .get(c)
                     .ok_or_else(|| err(format!("line {}: no column {c}", li + 1)))?;
-                cell.parse::<f64>().map_err(|_| {
-                    err(format!(
-                        "line {}, column {c}: '{cell}' is not a number",
-                        li + 1
-                    ))
-                })
+                // The cell itself is not quoted: a message never echoes a file.
+                cell.parse::<f64>()
+                    .map_err(|_| err(format!("line {}, column {c}: not a number", li + 1)))
             };
             for (i, &c) in csv.force_columns.iter().enumerate() {
                 cols[i].push(get(c)?);

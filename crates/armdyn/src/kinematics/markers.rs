@@ -199,10 +199,16 @@ impl MarkerData {
                 let v = |k: usize| -> Result<f64, MarkerError> {
                     match c.get(2 + 3 * slots[m] + k).copied().unwrap_or("") {
                         "" => Ok(f64::NAN),
+                        // The cell itself is not quoted: a message never echoes a file.
                         x => x.parse::<f64>().map_err(|_| {
                             bad(
                                 li + 1,
-                                format!("'{x}' is not a number (marker {})", labels[m]),
+                                format!(
+                                    "column {}: not a number (marker {}, {})",
+                                    2 + 3 * slots[m] + k + 1,
+                                    labels[m],
+                                    ["X", "Y", "Z"][k]
+                                ),
                             )
                         }),
                     }
@@ -416,7 +422,10 @@ mod tests {
         let e = MarkerData::from_trc(&tab.replace("\t5\t", "\tfive\t"), Path::new("x.trc"), None)
             .unwrap_err();
         assert!(
-            e.to_string().contains("line 6") && e.to_string().contains("'five'"),
+            e.to_string().contains("line 6")
+                && e.to_string()
+                    .contains("column 7: not a number (marker B, Y)")
+                && !e.to_string().contains("five"),
             "{e}"
         );
         let e = MarkerData::from_trc(&tab.replace("mm", "furlong"), Path::new("x.trc"), None)
