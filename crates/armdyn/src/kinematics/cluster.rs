@@ -44,6 +44,7 @@ pub const MIN_SPREAD_RATIO: f64 = 1e-6;
 ///
 /// Written on plain arrays (no intermediate nalgebra matrices): it runs once per segment and
 /// frame, so it is the innermost loop of tracking.
+#[inline]
 pub fn fit_rigid(local: &[Vector3<f64>], observed: &[Vector3<f64>]) -> Result<RigidFit, FitError> {
     let n = local.len().min(observed.len());
     if n < 3 {
