@@ -263,6 +263,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                     &armdyn::analyze::TrialOptions {
                         sequences,
                         crop: frames.or(time),
+                        keep_poses: false,
                     },
                     Overrides {
                         load_axes,

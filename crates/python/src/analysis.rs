@@ -229,6 +229,7 @@ fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<T
     Ok(TrialOptions {
         sequences: seq,
         crop,
+        keep_poses: false,
     })
 }
 

@@ -173,6 +173,7 @@ pub fn analyze_study_trials(
                             &armdyn::analyze::TrialOptions {
                                 sequences: *sequences,
                                 crop,
+                                keep_poses: false,
                             },
                         )
                         .and_then(|r| write_outputs(model, &r, &out_dir))

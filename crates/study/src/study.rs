@@ -551,8 +551,11 @@ fn trial_curves(
     variables: &[Variable],
     study: &StudyFile,
 ) -> Result<TrialCurves, StudyError> {
+    // The subject's first trial also gives the 3-D view, from its poses.
+    let first = p.trials.first().map(PathBuf::as_path) == Some(trial);
     let options = TrialOptions {
         crop,
+        keep_poses: first,
         ..Default::default()
     };
     let result = analyze_trial(model, trial, &options).map_err(|source| StudyError::Analyze {
@@ -648,8 +651,7 @@ fn trial_curves(
             reps.len()
         ));
     }
-    let view = (p.trials.first().map(PathBuf::as_path) == Some(trial))
-        .then(|| view_trial(p, model, arm, &result.name).map_err(|e| e.to_string()));
+    let view = first.then(|| view_trial(p, model, arm, &result.name).map_err(|e| e.to_string()));
     Ok(TrialCurves {
         subject,
         repetitions,
@@ -714,7 +716,10 @@ fn view_trial(
             file: p.trials[0].clone(),
             message: format!("the {} arm is not calibrated", p.side),
         })?;
-    let poses = &arm.poses;
+    let poses = arm.poses.as_ref().ok_or_else(|| StudyError::Trial {
+        file: p.trials[0].clone(),
+        message: "the trial was analysed without its poses".into(),
+    })?;
     let lengths = &model.lengths[i];
     // Drawn from IJ to about the xiphoid level.
     let thorax_len = 0.2 * p.subject.height_m;
@@ -952,7 +957,10 @@ mod tests {
                     &model,
                     &lab.dynamic_markers,
                     &lab.analogs,
-                    &TrialOptions::default(),
+                    &TrialOptions {
+                        keep_poses: true,
+                        ..Default::default()
+                    },
                 )
                 .unwrap();
                 let p = Prepared {

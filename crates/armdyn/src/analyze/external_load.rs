@@ -184,13 +184,8 @@ impl AnalogChannels {
         frames: usize,
         lowpass_hz: f64,
     ) -> Result<AnalogChannels, AnalyzeError> {
-        let stem = trial
-            .file_stem()
-            .map_or(String::new(), |s| s.to_string_lossy().into_owned());
-        let path = trial
-            .parent()
-            .unwrap_or(Path::new("."))
-            .join(csv.file.replace("{trial}", &stem));
+        // The same path the command line's input-as-output guard checks.
+        let path = crate::input::sensor_csv_path(csv, trial);
         let err = |message: String| AnalyzeError::Sensor {
             file: path.clone(),
             message,

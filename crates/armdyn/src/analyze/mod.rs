@@ -200,7 +200,7 @@ pub fn analyze_data(
             ),
             wrist: angles(Some(&poses.forearm), poses.hand.as_ref(), sequences.wrist),
             loads,
-            poses,
+            poses: Some(poses),
             mirror: cal.mirror,
             parameters: params,
             quality: Vec::new(),
@@ -209,6 +209,23 @@ pub fn analyze_data(
         if let Some((a, len)) = keep {
             arm.trim(a, len);
         }
+        if let Some(p) = &arm.poses {
+            arm.quality = [
+                Some(&p.upper_arm),
+                Some(&p.forearm),
+                p.thorax.as_ref(),
+                p.clavicle.as_ref(),
+                p.hand.as_ref(),
+            ]
+            .into_iter()
+            .flatten()
+            .map(|t| quality::quality(side, t))
+            .collect();
+        }
+        if !options.keep_poses {
+            // Freed here, as the arm's other intermediate arrays are.
+            arm.poses = None;
+        }
         arms.push(arm);
     }
     let mut timeline = markers.timeline();
@@ -216,19 +233,7 @@ pub fn analyze_data(
         timeline.offset += a;
         timeline.frames = len;
     }
-    for arm in &mut arms {
-        let p = &arm.poses;
-        arm.quality = [
-            Some(&p.upper_arm),
-            Some(&p.forearm),
-            p.thorax.as_ref(),
-            p.clavicle.as_ref(),
-            p.hand.as_ref(),
-        ]
-        .into_iter()
-        .flatten()
-        .map(|t| quality::quality(arm.side, t))
-        .collect();
+    for arm in &arms {
         for (joint, a) in outputs::angle_list(arm) {
             if let Some(a) = a {
                 warnings.extend(quality::gimbal_warnings(

@@ -140,6 +140,9 @@ pub struct TrialOptions {
     pub sequences: AngleSequences,
     /// Analyse only this part of the trial (times stay those of the uncropped file).
     pub crop: Option<Crop>,
+    /// Keep the segment poses in the result ([`ArmResult::poses`]), e.g. for a 3-D view;
+    /// otherwise they are freed once the loads are computed.
+    pub keep_poses: bool,
 }
 
 impl From<AngleSequences> for TrialOptions {
@@ -147,6 +150,7 @@ impl From<AngleSequences> for TrialOptions {
         TrialOptions {
             sequences,
             crop: None,
+            keep_poses: false,
         }
     }
 }
@@ -167,8 +171,9 @@ pub struct ArmResult {
     /// Net joint loads; lab components physical, anatomical of the right-equivalent arm, in
     /// the axes that [`crate::model::ArmLoads::axes`] names.
     pub loads: ArmLoads,
-    /// The segment poses, in the arm's right-equivalent space (see [`ArmResult::mirror`]).
-    pub poses: TrialPoses,
+    /// The segment poses, in the arm's right-equivalent space (see [`ArmResult::mirror`]),
+    /// when [`TrialOptions::keep_poses`] asked for them.
+    pub poses: Option<TrialPoses>,
     /// The reflection that maps this arm's physical lab data to its right-equivalent space
     /// (left arms; SPEC §2), and back.
     pub mirror: Option<Mirror>,
@@ -206,7 +211,9 @@ impl ArmResult {
             trim(&mut j.force_anatomical, a, n);
             trim(&mut j.moment_anatomical, a, n);
         }
-        self.poses.trim(a, n);
+        if let Some(p) = self.poses.as_mut() {
+            p.trim(a, n);
+        }
     }
 }
 
