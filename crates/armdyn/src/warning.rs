@@ -29,7 +29,8 @@ pub enum WarningKind {
     MarkerOutlier,
     /// Frames where a segment has no pose (fewer than 3 usable markers).
     Untracked,
-    /// A segment that could not be tracked at all in a trial.
+    /// A segment that could not be tracked at all in a trial, or a calibrated cluster marker
+    /// of it that is not in the trial.
     SegmentMissing,
     /// A joint-angle sequence at gimbal lock.
     GimbalLock,

@@ -296,9 +296,15 @@ fn check_labels(
             .and_then(|s| s.markers.as_ref())
             .is_some_and(|m| m.contains(name));
         if (used.contains(name) || sensor) && full.find(name, &subject.labels).is_none() {
-            let landmark = !["TH", "CL", "UA", "FA", "HA"]
-                .iter()
-                .any(|p| name.trim_start_matches(['R', 'L']).starts_with(p) || name.starts_with(p));
+            let landmark = ![
+                SegmentKind::Thorax,
+                SegmentKind::Clavicle,
+                SegmentKind::UpperArm,
+                SegmentKind::Forearm,
+                SegmentKind::Hand,
+            ]
+            .into_iter()
+            .any(|kind| kind.is_cluster_marker(name));
             if landmark && !sensor {
                 return Err(ConfigError::new(
                     subject_path,

@@ -18,7 +18,6 @@ use std::path::Path;
 /// The external wrench on arm `cal` through the trial's frames (none without a sensor on
 /// that side). `markers` is the trial (its `offset` says where its frames start in the
 /// uncropped file, which `analogs` covers).
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn hand_load(
     subject: &SubjectFile,
     cal: &Calibration,

@@ -57,6 +57,13 @@ impl SegmentKind {
         }
     }
 
+    /// Whether `name` (canonical, e.g. `RUA2` or `TH1`) is one of this segment's cluster
+    /// markers rather than a landmark.
+    pub fn is_cluster_marker(self, name: &str) -> bool {
+        let p = self.cluster_prefix();
+        name.starts_with(p) || name.trim_start_matches(['R', 'L']).starts_with(p)
+    }
+
     /// The landmarks on the segment's surface, which track it when present.
     pub fn landmarks(self) -> &'static [&'static str] {
         match self {

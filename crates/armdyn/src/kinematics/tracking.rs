@@ -288,11 +288,7 @@ impl SegmentContext<'_> {
             let Some(i) = trial.find(name, self.labels) else {
                 // Landmarks are usually in the static trial only; a cluster marker should be
                 // in every trial.
-                let cluster = name
-                    .trim_start_matches(['R', 'L'])
-                    .starts_with(seg.kind.cluster_prefix())
-                    || name.starts_with(seg.kind.cluster_prefix());
-                if !cluster {
+                if !seg.kind.is_cluster_marker(name) {
                     continue;
                 }
                 warnings.push(
