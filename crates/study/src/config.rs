@@ -144,8 +144,8 @@ impl TrialSpec {
             TrialSpec::Cropped(c) => match (c.frames, c.time) {
                 (Some(_), Some(_)) => Err("give frames or time, not both".into()),
                 (None, None) => Err("give frames = [FIRST, LAST] or time = [T0, T1]".into()),
-                (Some([a, b]), None) => Crop::parse(&format!("{a}:{b}"), false).map(Some),
-                (None, Some([a, b])) => Crop::parse(&format!("{a}:{b}"), true).map(Some),
+                (Some([a, b]), None) => Crop::frames(a, b).map(Some),
+                (None, Some([a, b])) => Crop::time(a, b).map(Some),
             },
         }
     }

@@ -57,6 +57,29 @@ pub enum Crop {
 }
 
 impl Crop {
+    /// Frames `first..=last` as the file counts them, or why not.
+    pub fn frames(first: usize, last: usize) -> Result<Crop, String> {
+        if first > last {
+            return Err(format!(
+                "'{first}:{last}': the first frame comes after the last"
+            ));
+        }
+        Ok(Crop::Frames { first, last })
+    }
+
+    /// The frames in `start_s..=end_s` on the file's clock, or why not.
+    pub fn time(start_s: f64, end_s: f64) -> Result<Crop, String> {
+        if !(start_s.is_finite() && end_s.is_finite() && start_s >= 0.0) {
+            return Err(format!("{start_s}–{end_s} s: times are finite and ≥ 0"));
+        }
+        if start_s > end_s {
+            return Err(format!(
+                "'{start_s}:{end_s}': the start comes after the end"
+            ));
+        }
+        Ok(Crop::Time { start_s, end_s })
+    }
+
     /// Parses `A:B` as frames (`--frames`), or as seconds when `time` (`--time`).
     pub fn parse(text: &str, time: bool) -> Result<Crop, String> {
         let (a, b) = text
@@ -70,22 +93,14 @@ impl Crop {
                     .filter(|v| v.is_finite() && *v >= 0.0)
                     .ok_or_else(|| format!("'{s}' is not a time in seconds"))
             };
-            let (start_s, end_s) = (p(a)?, p(b)?);
-            if start_s > end_s {
-                return Err(format!("'{text}': the start comes after the end"));
-            }
-            Ok(Crop::Time { start_s, end_s })
+            Crop::time(p(a)?, p(b)?)
         } else {
             let p = |s: &str| {
                 s.trim()
                     .parse::<usize>()
                     .map_err(|_| format!("'{s}' is not a frame number"))
             };
-            let (first, last) = (p(a)?, p(b)?);
-            if first > last {
-                return Err(format!("'{text}': the first frame comes after the last"));
-            }
-            Ok(Crop::Frames { first, last })
+            Crop::frames(p(a)?, p(b)?)
         }
     }
 
