@@ -217,10 +217,18 @@ fn largest_eigenvector(n: &[[f64; 4]; 4], s: [[f64; 3]; 3], upper: f64) -> [f64;
         let scale = lambda.abs().max(upper);
         // A small adjugate means close eigenvalues, where the full decomposition is more precise.
         if best_abs > 1e-4 * scale * scale * scale {
-            let v: [f64; 4] = std::array::from_fn(|j| cofactor(&m, best, j));
-            let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
-            if norm.is_finite() && norm > 0.0 {
-                return v.map(|c| c / norm);
+            if let Some(v) = adjugate_row(&m, best) {
+                // The polynomial's root is only as precise as ε·λ²/gap, so the adjugate's vector
+                // errs by ε·(λ/gap)² (2e-9 at gap/λ = 2e-4). One Rayleigh quotient λ = vᵀNv
+                // (error quadratic in the vector's) and a second adjugate bring it to ε·λ/gap.
+                let rayleigh: f64 = (0..4)
+                    .map(|r| v[r] * (0..4).map(|c| n[r][c] * v[c]).sum::<f64>())
+                    .sum();
+                let mut m = *n;
+                for (i, row) in m.iter_mut().enumerate() {
+                    row[i] -= rayleigh;
+                }
+                return adjugate_row(&m, best).unwrap_or(v);
             }
         }
     }
@@ -229,6 +237,14 @@ fn largest_eigenvector(n: &[[f64; 4]; 4], s: [[f64; 3]; 3], upper: f64) -> [f64;
         .max_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]))
         .unwrap_or(0);
     std::array::from_fn(|j| eig.eigenvectors[(j, imax)])
+}
+
+/// Row `row` of the adjugate of the singular `m` (an eigenvector of the matrix `m` was shifted
+/// from), normalised; `None` when it vanishes.
+fn adjugate_row(m: &[[f64; 4]; 4], row: usize) -> Option<[f64; 4]> {
+    let v: [f64; 4] = std::array::from_fn(|j| cofactor(m, row, j));
+    let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    (norm.is_finite() && norm > 0.0).then(|| v.map(|c| c / norm))
 }
 
 #[cfg(test)]
