@@ -197,6 +197,14 @@ fn default_bias_seconds() -> f64 {
     1.0
 }
 
+/// The lightest body mass accepted, kg (a preterm newborn weighs about 1 kg).
+pub const MIN_BODY_MASS_KG: f64 = 1.0;
+/// The heaviest body mass accepted, kg (above any recorded human's).
+pub const MAX_BODY_MASS_KG: f64 = 650.0;
+/// The lowest non-zero low-pass cutoff accepted, Hz: below it the filter removes the
+/// movement itself.
+pub const MIN_LOWPASS_HZ: f64 = 0.5;
+
 /// Signal processing options.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -225,6 +233,14 @@ pub struct ProcessingConfig {
     /// or ghost) and filled from the rest of the cluster; 0 turns the check off.
     #[serde(default = "default_outlier_mm")]
     pub marker_outlier_mm: f64,
+    /// A segment's tracking residual (the RMS distance of its markers from the fitted rigid
+    /// body, per frame) above this, mm, is a warning naming the frames; 0 turns it off.
+    #[serde(default = "default_tracking_residual_mm")]
+    pub max_residual_mm: f64,
+    /// A segment's tracking residual above this, mm, leaves the frame without a pose (its
+    /// cells empty, and named): no rigid body fits its markers there; 0 turns it off.
+    #[serde(default = "default_reject_residual_mm")]
+    pub reject_residual_mm: f64,
 }
 
 impl ProcessingConfig {
@@ -234,6 +250,8 @@ impl ProcessingConfig {
             lowpass_hz: self.lowpass_hz,
             max_gap_frames: self.max_gap_frames,
             outlier_m: self.marker_outlier_mm / 1000.0,
+            warn_residual_m: self.max_residual_mm / 1000.0,
+            reject_residual_m: self.reject_residual_mm / 1000.0,
         }
     }
 }
@@ -286,6 +304,12 @@ fn default_max_residual_mm() -> f64 {
 fn default_outlier_mm() -> f64 {
     20.0
 }
+fn default_tracking_residual_mm() -> f64 {
+    10.0
+}
+fn default_reject_residual_mm() -> f64 {
+    25.0
+}
 
 /// The axes in which the `fe aa rot` components of the joint loads are reported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
@@ -310,6 +334,8 @@ impl Default for ProcessingConfig {
             functional_trial: None,
             point_units: None,
             marker_outlier_mm: default_outlier_mm(),
+            max_residual_mm: default_tracking_residual_mm(),
+            reject_residual_mm: default_reject_residual_mm(),
         }
     }
 }
@@ -433,18 +459,56 @@ impl SubjectFile {
         if self.gravity.iter().any(|g| !g.is_finite()) {
             return err("gravity", "must be finite".into());
         }
+        if !(MIN_BODY_MASS_KG..=MAX_BODY_MASS_KG).contains(&self.mass_kg) {
+            return err(
+                "mass_kg",
+                format!(
+                    "{} kg is not a human body mass ({MIN_BODY_MASS_KG}–{MAX_BODY_MASS_KG} kg; grams or pounds given?)",
+                    self.mass_kg
+                ),
+            );
+        }
         if self.sides.is_empty() {
             return err("sides", "name at least one side (r, l)".into());
         }
+        if self.sides.len() == 2 && self.sides[0] == self.sides[1] {
+            return err(
+                "sides",
+                format!(
+                    "side '{}' is given twice (each arm is analysed once: [\"r\"], [\"l\"] or [\"r\", \"l\"])",
+                    self.sides[0]
+                ),
+            );
+        }
         for (name, seg) in &self.segments {
+            let key = format!("segments.{name}");
             let Some((_, segment)) = parse_segment_key(name) else {
                 return err(
-                    &format!("segments.{name}"),
+                    &key,
                     "unknown segment: expected r_/l_ + upper_arm, forearm, hand or thorax".into(),
                 );
             };
             seg.to_parameters(segment)
-                .map_err(|e| ConfigError::new(file, format!("segments.{name}"), e.to_string()))?;
+                .map_err(|e| ConfigError::new(file, &key, e.to_string()))?;
+            if seg.mass_kg >= self.mass_kg {
+                return err(
+                    &format!("{key}.mass_kg"),
+                    format!(
+                        "{} kg is not less than the body mass ({} kg)",
+                        seg.mass_kg, self.mass_kg
+                    ),
+                );
+            }
+            let com = Vector3::from(seg.com_m).norm();
+            if com > self.height_m / 2.0 {
+                return err(
+                    &format!("{key}.com_m"),
+                    format!(
+                        "the centre of mass is {com:.3} m from the joint, more than half the subject's stature ({} m): metres are expected (mm given?)",
+                        self.height_m
+                    ),
+                );
+            }
         }
         if let Some(s) = &self.sensor {
             if s.scale.is_some() && s.calibration.is_some() {
@@ -542,12 +606,34 @@ impl SubjectFile {
                 format!("{lp} must be positive (or 0: no filter)"),
             );
         }
-        let o = self.processing.marker_outlier_mm;
-        if !o.is_finite() || o < 0.0 {
+        if lp > 0.0 && lp < MIN_LOWPASS_HZ {
             return err(
-                "processing.marker_outlier_mm",
-                format!("{o} must be positive (or 0: no outlier check)"),
+                "processing.lowpass_hz",
+                format!(
+                    "{lp} Hz would filter out the movement itself (arm movements carry 1–10 Hz; the lowest cutoff accepted is {MIN_LOWPASS_HZ} Hz, or 0: no filter)"
+                ),
             );
+        }
+        for (key, v, what) in [
+            (
+                "processing.marker_outlier_mm",
+                self.processing.marker_outlier_mm,
+                "no outlier check",
+            ),
+            (
+                "processing.max_residual_mm",
+                self.processing.max_residual_mm,
+                "no residual warning",
+            ),
+            (
+                "processing.reject_residual_mm",
+                self.processing.reject_residual_mm,
+                "no frame rejected for its residual",
+            ),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return err(key, format!("{v} must be positive (or 0: {what})"));
+            }
         }
         let st = &self.static_pose;
         for (key, v) in [

@@ -29,6 +29,9 @@ pub enum WarningKind {
     MarkerOutlier,
     /// Frames where a segment has no pose (fewer than 3 usable markers).
     Untracked,
+    /// Frames where a segment's markers fit its rigid body poorly (`max_residual_mm`), or
+    /// not at all (`reject_residual_mm`: those frames have no pose).
+    TrackingResidual,
     /// A segment that could not be tracked at all in a trial, or a calibrated cluster marker
     /// of it that is not in the trial.
     SegmentMissing,
@@ -40,6 +43,9 @@ pub enum WarningKind {
     Labels,
     /// A calibration assumption (lengths from stature, borrowed landmarks, SCoRE).
     Calibration,
+    /// A landmark pair that defines a segment's axis poorly (nearly along the long axis,
+    /// too short or too long).
+    IllConditionedAxis,
     /// Body segment parameters.
     Bsp,
     /// The force/torque sensor or its markers.

@@ -569,6 +569,42 @@ fn static_window(
     ))
 }
 
+/// A measured segment length more than this factor off the one the stature predicts is an
+/// error: the marker unit (`point_units`, `--units`) or the stature is wrong, or the landmarks
+/// are not this subject's. (Within it, the body segment parameters warn beyond 0.6–1.6×.)
+pub const LENGTH_ERROR_FACTOR: f64 = 3.0;
+
+/// Refuses measured upper-arm, forearm and hand lengths far off the stature's prediction.
+fn check_lengths(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    static_trial: &Path,
+    side: Side,
+    measured: &SegmentLengths,
+    from_stature: &SegmentLengths,
+) -> Result<(), AnalyzeError> {
+    for (segment, m, s) in [
+        ("upper arm", measured.upper_arm_m, from_stature.upper_arm_m),
+        ("forearm", measured.forearm_m, from_stature.forearm_m),
+        ("hand", measured.hand_m, from_stature.hand_m),
+    ] {
+        let factor = (m / s).max(s / m);
+        if !factor.is_finite() || factor > LENGTH_ERROR_FACTOR {
+            return Err(AnalyzeError::Static {
+                file: static_trial.to_path_buf(),
+                message: format!(
+                    "{side} {segment}: the static trial's landmarks make it {:.1} mm long, {factor:.1}× off the {:.1} mm a stature of {} m predicts (limit {LENGTH_ERROR_FACTOR}×): check the marker unit (point_units, --units), height_m in {}, and that the static trial is this subject's",
+                    m * 1000.0,
+                    s * 1000.0,
+                    subject.height_m,
+                    subject_path.display()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn calibrate_model(
     subject: &SubjectFile,
     subject_path: &Path,
@@ -650,12 +686,23 @@ fn calibrate_model(
                 .file(static_trial)
                 .side(side)
         }));
+        model.warnings.extend(cal.axis_warnings.iter().cloned());
+        check_lengths(
+            subject,
+            subject_path,
+            static_trial,
+            side,
+            &lengths,
+            &from_stature,
+        )?;
         // The calibration residual: the calibrated markers fitted, unfiltered, through the
         // static window.
         let raw = TrackingOptions {
             lowpass_hz: 0.0,
             max_gap_frames: 0,
             outlier_m: 0.0,
+            warn_residual_m: 0.0,
+            reject_residual_m: 0.0,
         };
         if let Ok(poses) = track(&cal, markers, &subject.labels, &raw) {
             for t in [

@@ -68,6 +68,79 @@ pub struct Calibration {
     pub hand_length_m: Option<f64>,
     /// Notes for the user.
     pub warnings: Vec<String>,
+    /// Landmark pairs that define an axis poorly ([`axis_pair_check`]).
+    pub axis_warnings: Vec<crate::warning::Warning>,
+}
+
+/// A landmark pair that sets a segment's rotation about its long axis (EL–EM, RS–US,
+/// MH2–MH5) closer than this to the long axis, degrees, is ill-conditioned: anatomically the
+/// pairs lie across the long axis (70–90°), and the axis they give is `Y × pair`, whose
+/// length falls with the sine of this angle (half at 30°), so that noise and a mislabelled
+/// landmark turn it the more.
+pub const MIN_PAIR_ANGLE_DEG: f64 = 45.0;
+
+/// A landmark pair shorter than this, mm, sets its axis poorly: 1 mm of error at each end
+/// turns the axis by √2/20 rad ≈ 4° at 20 mm (the narrowest pairs, a child's styloids, are
+/// about 35 mm apart).
+pub const MIN_PAIR_LENGTH_MM: f64 = 20.0;
+
+/// A landmark pair longer than this, mm, is not the pair it is labelled as (the widest, an
+/// adult's epicondyles with markers, are about 110 mm apart).
+pub const MAX_PAIR_LENGTH_MM: f64 = 150.0;
+
+/// Checks a pair of landmarks `(a, b)` that sets a segment's axial rotation against the long
+/// axis `long` (any length): a warning when the pair is nearly parallel to it
+/// ([`MIN_PAIR_ANGLE_DEG`]), or implausibly short or long.
+pub fn axis_pair_check(
+    side: Side,
+    kind: SegmentKind,
+    names: [&str; 2],
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    long: &Vector3<f64>,
+    file: &std::path::Path,
+) -> Option<crate::warning::Warning> {
+    let pair = a - b;
+    let length_mm = pair.norm() * 1000.0;
+    // The angle between the pair's line and the long axis, 0–90°.
+    let angle = pair.angle(long).to_degrees();
+    let angle = angle.min(180.0 - angle);
+    let [na, nb] = names.map(|n| canonical(side, kind_of_pair(kind), n));
+    let what = if angle < MIN_PAIR_ANGLE_DEG {
+        format!(
+            "lies {angle:.1}° from the {} long axis (under {MIN_PAIR_ANGLE_DEG}°; anatomically 70–90°)",
+            kind.name()
+        )
+    } else if length_mm < MIN_PAIR_LENGTH_MM {
+        format!("is {length_mm:.1} mm long (under {MIN_PAIR_LENGTH_MM} mm)")
+    } else if length_mm > MAX_PAIR_LENGTH_MM {
+        format!("is {length_mm:.1} mm long (over {MAX_PAIR_LENGTH_MM} mm)")
+    } else {
+        return None;
+    };
+    Some(
+        crate::warning::Warning::new(
+            crate::warning::WarningKind::IllConditionedAxis,
+            format!(
+                "{side} {}: the landmark pair {na}–{nb} {what}: the {} frame's rotation about its long axis is ill-defined (check the two labels and their placement)",
+                kind.name(),
+                kind.name()
+            ),
+        )
+        .file(file)
+        .side(side)
+        .segment(kind.name())
+        .markers(&[na, nb]),
+    )
+}
+
+/// The segment whose landmarks a pair is named under (the epicondyles are the upper arm's).
+fn kind_of_pair(kind: SegmentKind) -> SegmentKind {
+    match kind {
+        SegmentKind::Forearm => SegmentKind::Forearm,
+        SegmentKind::Hand => SegmentKind::Hand,
+        _ => SegmentKind::UpperArm,
+    }
 }
 
 /// The canonical name of a landmark or cluster marker: thorax names unprefixed, others with the
@@ -284,6 +357,29 @@ fn calibrate_inner(
     let upper_arm_frame = frames::upper_arm(&gh, &el, &em).map_err(|e| degenerate(e, data))?;
     let forearm_frame = frames::forearm(&el, &em, &rs, &us).map_err(|e| degenerate(e, data))?;
     let (ejc, wjc) = (mid(&el, &em), mid(&rs, &us));
+    let mut axis_warnings: Vec<crate::warning::Warning> = [
+        axis_pair_check(
+            side,
+            SegmentKind::UpperArm,
+            ["EL", "EM"],
+            &el,
+            &em,
+            &(gh - ejc),
+            &data.source,
+        ),
+        axis_pair_check(
+            side,
+            SegmentKind::Forearm,
+            ["RS", "US"],
+            &rs,
+            &us,
+            &(ejc - wjc),
+            &data.source,
+        ),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
 
     let segment = |kind: SegmentKind,
                    frame: AnatomicalFrame,
@@ -396,6 +492,15 @@ fn calibrate_inner(
     ) {
         (Some(mh2), Some(mh5)) => {
             let f = frames::hand(&rs, &us, &mh2, &mh5).map_err(|e| degenerate(e, data))?;
+            axis_warnings.extend(axis_pair_check(
+                side,
+                SegmentKind::Hand,
+                ["MH2", "MH5"],
+                &mh2,
+                &mh5,
+                &(wjc - mid(&mh2, &mh5)),
+                &data.source,
+            ));
             (
                 segment(SegmentKind::Hand, f, false, &mut warnings)?,
                 Some((wjc - mid(&mh2, &mh5)).norm()),
@@ -418,5 +523,6 @@ fn calibrate_inner(
         forearm_length_m: (ejc - wjc).norm(),
         hand_length_m,
         warnings,
+        axis_warnings,
     })
 }

@@ -25,6 +25,12 @@ pub struct TrackingOptions {
     /// one by more than this is an outlier in that frame (left out and filled), m; 0 disables
     /// the check.
     pub outlier_m: f64,
+    /// A frame whose fit residual (RMS over the segment's markers) exceeds this is named in
+    /// a [`WarningKind::TrackingResidual`] warning, m; 0 disables the warning.
+    pub warn_residual_m: f64,
+    /// A frame whose fit residual exceeds this gets no pose (no rigid body fits the markers
+    /// there), m; 0 disables the rejection.
+    pub reject_residual_m: f64,
 }
 
 impl Default for TrackingOptions {
@@ -33,9 +39,16 @@ impl Default for TrackingOptions {
             lowpass_hz: 6.0,
             max_gap_frames: 10,
             outlier_m: 0.020,
+            warn_residual_m: 0.010,
+            reject_residual_m: 0.025,
         }
     }
 }
+
+/// A marker coordinate farther than this from the lab's origin, m, is a reconstruction or
+/// export fault (3e38 mm, 1e300): no motion-capture volume is that large. It is left out as
+/// an outlier, whatever `outlier_m`.
+pub const MAX_COORDINATE_M: f64 = 100.0;
 
 /// The poses of one segment over a trial (NaN where untracked).
 #[derive(Debug, Clone, PartialEq)]
@@ -263,6 +276,8 @@ enum Sample {
     Missing,
     /// Present but disagreeing with its cluster: left out.
     Outlier,
+    /// Present but beyond [`MAX_COORDINATE_M`]: left out.
+    Gross,
 }
 
 /// Two runs of missing frames closer than this are reported as one episode (a flickering
@@ -352,15 +367,49 @@ impl SegmentContext<'_> {
                     .zip(y)
                     .zip(z)
                     .map(|((x, y), z)| {
-                        if x.is_finite() && y.is_finite() && z.is_finite() {
-                            Sample::Measured
-                        } else {
+                        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
                             Sample::Missing
+                        } else if x.abs().max(y.abs()).max(z.abs()) > MAX_COORDINATE_M {
+                            Sample::Gross
+                        } else {
+                            Sample::Measured
                         }
                     })
                     .collect()
             })
             .collect();
+        // 0. Coordinates no lab can hold: left out, and named.
+        for (j, st) in state.iter().enumerate() {
+            for (a, b) in episodes(st, |s| s == Sample::Gross) {
+                let count = st[a..=b].iter().filter(|&&s| s == Sample::Gross).count();
+                let far = (a..=b)
+                    .filter(|&k| st[k] == Sample::Gross)
+                    .map(|k| at(&coords, j, k).amax())
+                    .fold(0.0f64, f64::max);
+                let span = self.timeline.span(a, b);
+                warnings.push(
+                    Warning::new(
+                        WarningKind::MarkerOutlier,
+                        format!(
+                            "{} {segment}: marker {} has a coordinate of {far:.3e} m (beyond {MAX_COORDINATE_M} m, a reconstruction or export fault) in {}; left out there and filled",
+                            cal.side,
+                            names[j],
+                            of_span(count, span)
+                        ),
+                    )
+                    .file(&trial.source)
+                    .side(cal.side)
+                    .segment(segment)
+                    .markers(&names[j..=j])
+                    .frames(span),
+                );
+            }
+            for k in (0..n).filter(|&k| st[k] == Sample::Gross) {
+                for c in coords[j].iter_mut() {
+                    c[k] = f64::NAN;
+                }
+            }
+        }
 
         // 1. Outliers, by the inter-marker distances: each pair's calibrated distance plus its
         //    typical offset in this trial (the median over up to 2 000 frames: soft tissue and
@@ -427,6 +476,8 @@ impl SegmentContext<'_> {
                                 let r = (fit.rotation * local[j] + fit.translation
                                     - at(&coords, j, k))
                                 .norm();
+                                // Overflow (a NaN residual) is as far off as can be.
+                                let r = if r.is_nan() { f64::INFINITY } else { r };
                                 if r > worst.1 {
                                     worst = (j, r);
                                 }
@@ -478,10 +529,11 @@ impl SegmentContext<'_> {
                         Warning::new(
                             WarningKind::MarkerOutlier,
                             format!(
-                                "{} {segment}: marker {} disagrees with its cluster by up to {worst_mm:.1} mm in {count} of {}; left out there and filled",
+                                "{} {segment}: marker {} disagrees with its cluster by up to {} in {}; left out there and filled",
                                 cal.side,
                                 names[j],
-                                self.timeline.span(a, b)
+                                millimetres(worst_mm),
+                                of_span(count, self.timeline.span(a, b))
                             ),
                         )
                         .file(&trial.source)
@@ -550,11 +602,7 @@ impl SegmentContext<'_> {
                     }
                 }
                 let span = self.timeline.span(a, b);
-                let what = if total == b - a + 1 {
-                    format!("missing in {span}")
-                } else {
-                    format!("missing in {total} of {span}")
-                };
+                let what = format!("missing in {}", of_span(total, span));
                 let (kind, how) = if empty > 0 {
                     (
                         WarningKind::GapLeftEmpty,
@@ -618,10 +666,14 @@ impl SegmentContext<'_> {
                 }
                 match fit_rigid(&l_buf, &o_buf) {
                     Ok(fit) => {
-                        t.rotation[k] = fit.rotation;
-                        t.origin[k] = fit.translation;
                         t.rms_m[k] = fit.rms_m;
-                        true
+                        let rejected = self.opts.reject_residual_m > 0.0
+                            && fit.rms_m > self.opts.reject_residual_m;
+                        if !rejected {
+                            t.rotation[k] = fit.rotation;
+                            t.origin[k] = fit.translation;
+                        }
+                        !rejected
                     }
                     Err(_) => false,
                 }
@@ -634,7 +686,7 @@ impl SegmentContext<'_> {
                         Warning::new(
                             WarningKind::Untracked,
                             format!(
-                                "{} {segment}: {span} not tracked (fewer than 3 of {} usable); their cells are empty",
+                                "{} {segment}: {span} not tracked (fewer than 3 of {} usable, or a residual above reject_residual_mm); their cells are empty",
                                 cal.side,
                                 names.join(", ")
                             ),
@@ -650,7 +702,94 @@ impl SegmentContext<'_> {
                 _ => {}
             }
         }
+        self.residual_warnings(&t, warnings);
         Ok(Some(t))
+    }
+
+    /// Names the frames whose fit residual is above the warning limit, and those above the
+    /// rejection limit (left without a pose).
+    fn residual_warnings(&self, t: &SegmentTrack, warnings: &mut Vec<Warning>) {
+        let (cal, trial) = (self.cal, self.trial);
+        let segment = t.kind.name();
+        for (limit_m, rejected) in [
+            (self.opts.reject_residual_m, true),
+            (self.opts.warn_residual_m, false),
+        ] {
+            if limit_m <= 0.0 {
+                continue;
+            }
+            let above: Vec<Sample> = t
+                .rms_m
+                .iter()
+                .map(|&r| {
+                    let reject =
+                        self.opts.reject_residual_m > 0.0 && r > self.opts.reject_residual_m;
+                    // A rejected frame is named once, as rejected.
+                    if r > limit_m && (rejected || !reject) {
+                        Sample::Outlier
+                    } else {
+                        Sample::Measured
+                    }
+                })
+                .collect();
+            for (a, b) in episodes(&above, |s| s == Sample::Outlier) {
+                let span = self.timeline.span(a, b);
+                let count = above[a..=b]
+                    .iter()
+                    .filter(|&&s| s == Sample::Outlier)
+                    .count();
+                let worst_mm = 1000.0
+                    * (a..=b)
+                        .map(|k| t.rms_m[k])
+                        .filter(|r| r.is_finite())
+                        .fold(0.0f64, f64::max);
+                let message = if rejected {
+                    format!(
+                        "{} {segment}: no rigid body fits its markers ({}) in {}: residual up to {} (above reject_residual_mm = {} mm); those frames are left without a pose, their cells empty",
+                        cal.side,
+                        t.markers.join(", "),
+                        of_span(count, span),
+                        millimetres(worst_mm),
+                        limit_m * 1000.0
+                    )
+                } else {
+                    format!(
+                        "{} {segment}: the markers ({}) fit the rigid body with a residual up to {} (above max_residual_mm = {} mm) in {}: soft-tissue motion, a loose or mislabelled marker, or a static trial that is not this session's",
+                        cal.side,
+                        t.markers.join(", "),
+                        millimetres(worst_mm),
+                        limit_m * 1000.0,
+                        of_span(count, span)
+                    )
+                };
+                warnings.push(
+                    Warning::new(WarningKind::TrackingResidual, message)
+                        .file(&trial.source)
+                        .side(cal.side)
+                        .segment(segment)
+                        .markers(&t.markers)
+                        .frames(span),
+                );
+            }
+        }
+    }
+}
+
+/// `span`, or `count frames of span` when only some of its frames are concerned.
+fn of_span(count: usize, span: crate::warning::FrameSpan) -> String {
+    if count == span.last + 1 - span.first {
+        span.to_string()
+    } else {
+        format!("{count} frames of {span}")
+    }
+}
+
+/// A distance in mm, in scientific notation when it is absurdly large.
+fn millimetres(mm: f64) -> String {
+    if mm.abs() < 1e6 {
+        format!("{mm:.1} mm")
+    } else {
+        format!("{mm:.3e} mm")
     }
 }
 
