@@ -35,8 +35,12 @@ pub enum WarningKind {
     /// A segment that could not be tracked at all in a trial, or a calibrated cluster marker
     /// of it that is not in the trial.
     SegmentMissing,
-    /// A joint-angle sequence at gimbal lock.
+    /// A joint-angle sequence at or near gimbal lock.
     GimbalLock,
+    /// A joint angle that changes implausibly fast between frames.
+    AngleJump,
+    /// A joint load that spikes over a few frames.
+    LoadSpike,
     /// The static calibration's residual is large.
     CalibrationResidual,
     /// A `[labels]` entry that cannot be used.

@@ -44,6 +44,7 @@ pub use trial::{AngleSequences, ArmResult, Crop, TrialOptions, TrialResult};
 use crate::kinematics::KinematicsError;
 use crate::kinematics::angles::joint_angles;
 use crate::kinematics::markers::{MarkerData, MarkerError};
+use crate::model::Joint;
 use crate::subject::ConfigError;
 use crate::warning::{Warning, WarningKind};
 use std::path::{Path, PathBuf};
@@ -240,6 +241,24 @@ pub fn analyze_data(
                     arm.side,
                     joint.name(),
                     a,
+                    &timeline,
+                    trial,
+                ));
+                warnings.extend(quality::angle_jumps(
+                    arm.side,
+                    joint.name(),
+                    a,
+                    &timeline,
+                    trial,
+                ));
+            }
+        }
+        for joint in [Joint::Shoulder, Joint::Elbow, Joint::Wrist] {
+            if let Some(l) = arm.loads.joint(joint) {
+                warnings.extend(quality::load_spikes(
+                    arm.side,
+                    joint.name(),
+                    l,
                     &timeline,
                     trial,
                 ));

@@ -88,7 +88,7 @@ pub(crate) fn quality(side: Side, t: &SegmentTrack) -> SegmentQuality {
     }
 }
 
-/// One warning per frame range where a joint's sequence is at gimbal lock.
+/// One warning for the frame ranges where a joint's sequence is at or near gimbal lock.
 pub(crate) fn gimbal_warnings(
     side: Side,
     joint: &str,
@@ -96,7 +96,7 @@ pub(crate) fn gimbal_warnings(
     timeline: &Timeline,
     file: &std::path::Path,
 ) -> Vec<Warning> {
-    let mut out = Vec::new();
+    let mut episodes = Vec::new();
     let mut start = None;
     for (k, &g) in a
         .gimbal_lock
@@ -107,23 +107,264 @@ pub(crate) fn gimbal_warnings(
         match (g, start) {
             (true, None) => start = Some(k),
             (false, Some(s)) => {
-                let span = timeline.span(s, k - 1);
-                out.push(
-                    Warning::new(
-                        WarningKind::GimbalLock,
-                        format!(
-                            "{side} {joint}: the {} sequence is at gimbal lock in {span} (first and third angles not separable there; try another sequence)",
-                            a.sequence
-                        ),
-                    )
-                    .file(file)
-                    .side(side)
-                    .frames(span),
-                );
+                let worst = (s..k)
+                    .map(|k| a.angles[k][1].to_degrees())
+                    .map(|b| {
+                        if a.sequence.is_euler() {
+                            b.min(180.0 - b)
+                        } else {
+                            90.0 - b.abs()
+                        }
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                episodes.push((
+                    timeline.span(s, k - 1),
+                    format!("{worst:.1}° from the lock"),
+                ));
                 start = None;
             }
             _ => {}
         }
+    }
+    episode_warning(
+        WarningKind::GimbalLock,
+        format!(
+            "{side} {joint}: the {} sequence is at or near gimbal lock (its middle angle within {}° of the singular value)",
+            a.sequence,
+            crate::kinematics::angles::NEAR_LOCK_DEG
+        ),
+        "the first and third angles are unreliable there, only their combination is meaningful; try another sequence",
+        &episodes,
+    )
+    .map(|w| w.file(file).side(side))
+    .into_iter()
+    .collect()
+}
+
+/// The fastest joint rotation accepted between two frames, °/s: beyond it an angle has
+/// jumped (a swapped or glitching marker, a frame flip) rather than moved. The fastest
+/// recorded upper-limb rotations, the shoulder's internal rotation in a baseball pitch, reach
+/// about 7 000°/s (Fleisig et al. 1995, Am J Sports Med 23:233); everyday and clinical tasks
+/// stay under 1 000°/s.
+pub const MAX_ANGULAR_SPEED_DEG_S: f64 = 3000.0;
+
+/// One warning per run of frames where a joint angle changes faster than
+/// [`MAX_ANGULAR_SPEED_DEG_S`] between consecutive frames (frames near gimbal lock, already
+/// named, are left out).
+pub(crate) fn angle_jumps(
+    side: Side,
+    joint: &str,
+    a: &JointAngles,
+    timeline: &Timeline,
+    file: &std::path::Path,
+) -> Vec<Warning> {
+    let limit = MAX_ANGULAR_SPEED_DEG_S.to_radians() / timeline.rate_hz;
+    let names = crate::kinematics::angles::component_names(a.sequence);
+    let n = a.angles.len();
+    // Per frame k ≥ 1: the largest step from k − 1, and which angle made it.
+    let step = |k: usize| -> Option<(f64, usize)> {
+        if a.gimbal_lock[k] || a.gimbal_lock[k - 1] {
+            return None;
+        }
+        (0..3)
+            .map(|i| ((a.angles[k][i] - a.angles[k - 1][i]).abs(), i))
+            .filter(|(d, _)| d.is_finite())
+            .max_by(|x, y| x.0.total_cmp(&y.0))
+    };
+    let mut episodes = Vec::new();
+    let mut run: Option<(usize, usize, f64, usize)> = None;
+    for k in 1..=n {
+        let hit = if k < n {
+            step(k).filter(|s| s.0 > limit)
+        } else {
+            None
+        };
+        match (hit, &mut run) {
+            (Some((d, i)), Some((_, last, worst, which))) if k - *last <= 5 => {
+                *last = k;
+                if d > *worst {
+                    (*worst, *which) = (d, i);
+                }
+            }
+            (hit, r) => {
+                if let Some((first, last, worst, which)) = r.take() {
+                    episodes.push((
+                        timeline.span(first - 1, last),
+                        format!(
+                            "{} by {:.1}° ({:.0}°/s)",
+                            names[which],
+                            worst.to_degrees(),
+                            worst.to_degrees() * timeline.rate_hz
+                        ),
+                    ));
+                }
+                if let Some((d, i)) = hit {
+                    *r = Some((k, k, d, i));
+                }
+            }
+        }
+    }
+    episode_warning(
+        WarningKind::AngleJump,
+        format!("{side} {joint}: an angle jumps between frames, faster than {MAX_ANGULAR_SPEED_DEG_S}°/s"),
+        "a swapped or glitching marker, or a frame flip; the loads there are suspect",
+        &episodes,
+    )
+    .map(|w| w.file(file).side(side))
+    .into_iter()
+    .collect()
+}
+
+/// A load with three significant digits (0.0123, 1.23, 123).
+fn significant(x: f64) -> String {
+    let digits = (2 - x.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    format!("{x:.digits$}")
+}
+
+/// The episodes shown in full in one warning; the rest are counted.
+const EPISODES_SHOWN: usize = 4;
+
+/// One warning for all the episodes of one problem at one place: each episode's frames and
+/// detail (the first [`EPISODES_SHOWN`], then a count), its frames spanning them all.
+fn episode_warning(
+    kind: WarningKind,
+    what: String,
+    advice: &str,
+    episodes: &[(crate::warning::FrameSpan, String)],
+) -> Option<Warning> {
+    let (first, last) = (episodes.first()?, episodes.last()?);
+    let mut list: Vec<String> = episodes
+        .iter()
+        .take(EPISODES_SHOWN)
+        .map(|(span, detail)| format!("{span}: {detail}"))
+        .collect();
+    if episodes.len() > EPISODES_SHOWN {
+        list.push(format!("and {} more", episodes.len() - EPISODES_SHOWN));
+    }
+    let count = match episodes.len() {
+        1 => String::new(),
+        n => format!(" {n} times"),
+    };
+    let span = crate::warning::FrameSpan {
+        first: first.0.first,
+        last: last.0.last,
+        start_s: first.0.start_s,
+        end_s: last.0.end_s,
+    };
+    Some(
+        Warning::new(
+            kind,
+            format!("{what}{count} — {}; {advice}", list.join("; ")),
+        )
+        .frames(span),
+    )
+}
+
+/// A load that departs from the median of its ±[`SPIKE_HALF_WINDOW`] neighbouring frames by
+/// more than this fraction of its trial's peak (and by [`SPIKE_MAD_FACTOR`] of its typical
+/// departure) is a spike: a real load rises and falls over more frames than that.
+pub const SPIKE_FRACTION_OF_PEAK: f64 = 0.25;
+/// Half the width of the running median that a spike is measured against, frames.
+pub const SPIKE_HALF_WINDOW: usize = 5;
+/// A spike departs from the running median by at least this many times the trial's median
+/// departure.
+pub const SPIKE_MAD_FACTOR: f64 = 20.0;
+
+/// One warning per run of frames where a joint's force or moment magnitude spikes.
+pub(crate) fn load_spikes(
+    side: Side,
+    joint: &str,
+    loads: &crate::model::JointLoads,
+    timeline: &Timeline,
+    file: &std::path::Path,
+) -> Vec<Warning> {
+    let mut out = Vec::new();
+    for (what, unit, series) in [
+        ("force", "N", &loads.force),
+        ("moment", "N·m", &loads.moment),
+    ] {
+        let x: Vec<f64> = series.iter().map(|v| v.norm()).collect();
+        let n = x.len();
+        if n < 2 * SPIKE_HALF_WINDOW + 1 {
+            continue;
+        }
+        let peak = x
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
+        if peak <= 0.0 {
+            continue;
+        }
+        let mut window = Vec::with_capacity(2 * SPIKE_HALF_WINDOW + 1);
+        // Signed: the load minus its running median.
+        let departure: Vec<f64> = (0..n)
+            .map(|k| {
+                if !x[k].is_finite() {
+                    return f64::NAN;
+                }
+                let (a, b) = (
+                    k.saturating_sub(SPIKE_HALF_WINDOW),
+                    (k + SPIKE_HALF_WINDOW + 1).min(n),
+                );
+                window.clear();
+                window.extend(x[a..b].iter().copied().filter(|v| v.is_finite()));
+                let mid = window.len() / 2;
+                let median = *window.select_nth_unstable_by(mid, f64::total_cmp).1;
+                x[k] - median
+            })
+            .collect();
+        let mut typical: Vec<f64> = departure
+            .iter()
+            .map(|v| v.abs())
+            .filter(|v| v.is_finite())
+            .collect();
+        if typical.is_empty() {
+            continue;
+        }
+        let mid = typical.len() / 2;
+        let typical = *typical.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let limit = (SPIKE_FRACTION_OF_PEAK * peak).max(SPIKE_MAD_FACTOR * typical);
+        let mut episodes = Vec::new();
+        let mut run: Option<(usize, usize, usize)> = None;
+        for k in 0..=n {
+            let hit = k < n && departure[k].abs() > limit;
+            match (&mut run, hit) {
+                (Some((_, last, worst)), true) if k - *last <= SPIKE_HALF_WINDOW => {
+                    *last = k;
+                    if departure[k].abs() > departure[*worst].abs() {
+                        *worst = k;
+                    }
+                }
+                (r, hit) => {
+                    if let Some((first, last, worst)) = r.take() {
+                        episodes.push((
+                            timeline.span(first, last),
+                            format!(
+                                "{} {unit} against {} {unit} around it",
+                                significant(x[worst]),
+                                significant(x[worst] - departure[worst])
+                            ),
+                        ));
+                    }
+                    if hit {
+                        *r = Some((k, k, k));
+                    }
+                }
+            }
+        }
+        out.extend(
+            episode_warning(
+                WarningKind::LoadSpike,
+                format!(
+                    "{side} {joint}: the {what} magnitude spikes (the trial's peak is {} {unit})",
+                    significant(peak)
+                ),
+                "a marker artefact differentiated twice, or a real impact: check the markers there",
+                &episodes,
+            )
+            .map(|w| w.file(file).side(side)),
+        );
     }
     out
 }
@@ -131,6 +372,107 @@ pub(crate) fn gimbal_warnings(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::JointLoads;
+    use nalgebra::Vector3;
+
+    fn timeline(frames: usize) -> Timeline {
+        Timeline {
+            rate_hz: 100.0,
+            first_frame: 1,
+            offset: 0,
+            frames,
+        }
+    }
+
+    /// A smooth angle with one 2-frame glitch of 40° (4 000°/s at 100 Hz): named once, with
+    /// its frames; the smooth part (up to 300°/s) is not.
+    #[test]
+    fn an_angle_jump_is_named() {
+        let n = 200;
+        let mut angles: Vec<[f64; 3]> = (0..n)
+            .map(|k| {
+                let t = k as f64 / 100.0;
+                [(60.0 * (3.0 * t).sin()).to_radians(), 0.1, 0.2]
+            })
+            .collect();
+        for a in &mut angles[100..102] {
+            a[0] += 40f64.to_radians();
+        }
+        let a = JointAngles {
+            sequence: Sequence::ZXY,
+            angles,
+            gimbal_lock: vec![false; n],
+        };
+        let w = angle_jumps(Side::Left, "wrist", &a, &timeline(n), Path::new("t.c3d"));
+        assert_eq!(w.len(), 1, "{w:?}");
+        let span = w[0].frames.unwrap();
+        assert_eq!((span.first, span.last), (100, 103), "{}", w[0]);
+        assert!(
+            w[0].message.contains("l wrist") && w[0].message.contains("fe by"),
+            "{}",
+            w[0]
+        );
+        let smooth = JointAngles {
+            angles: a
+                .angles
+                .iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    if (100..102).contains(&k) {
+                        [v[0] - 40f64.to_radians(), v[1], v[2]]
+                    } else {
+                        *v
+                    }
+                })
+                .collect(),
+            ..a
+        };
+        assert!(
+            angle_jumps(
+                Side::Left,
+                "wrist",
+                &smooth,
+                &timeline(n),
+                Path::new("t.c3d")
+            )
+            .is_empty()
+        );
+    }
+
+    /// A smooth load with a 3-frame spike at 60 % of the peak: named once, with its frames; a
+    /// load that rises over 30 frames to the same height is not.
+    #[test]
+    fn a_load_spike_is_named() {
+        let n = 300;
+        let smooth: Vec<Vector3<f64>> = (0..n)
+            .map(|k| Vector3::new(20.0 + 10.0 * (k as f64 / 30.0).sin(), 5.0, 0.0))
+            .collect();
+        let mut force = smooth.clone();
+        for f in &mut force[150..153] {
+            f.x += 18.0;
+        }
+        // A real push: 30 frames up and down.
+        for (k, f) in force[40..70].iter_mut().enumerate() {
+            f.x += 18.0 * (std::f64::consts::PI * k as f64 / 30.0).sin();
+        }
+        let loads = JointLoads {
+            force,
+            moment: smooth.clone(),
+            force_anatomical: Vec::new(),
+            moment_anatomical: Vec::new(),
+        };
+        let w = load_spikes(
+            Side::Right,
+            "elbow",
+            &loads,
+            &timeline(n),
+            Path::new("t.c3d"),
+        );
+        assert_eq!(w.len(), 1, "{w:?}");
+        let span = w[0].frames.unwrap();
+        assert_eq!((span.first, span.last), (151, 153), "{}", w[0]);
+        assert!(w[0].message.contains("r elbow: the force"), "{}", w[0]);
+    }
     use crate::rotation::Sequence;
     use std::path::Path;
     #[test]
@@ -147,13 +489,18 @@ mod tests {
             frames: 6,
         };
         let w = gimbal_warnings(Side::Right, "shoulder", &a, &tl, Path::new("t.c3d"));
-        assert_eq!(w.len(), 2);
+        // One warning for the joint, naming each range.
+        assert_eq!(w.len(), 1);
         assert!(
-            w[0].message.contains("frames 2–3 (0.010–0.020 s)") && w[0].message.contains("Z-X-Y"),
+            w[0].message.contains("frames 2–3 (0.010–0.020 s)")
+                && w[0].message.contains("frame 6 (0.050 s)")
+                && w[0].message.contains("2 times")
+                && w[0].message.contains("Z-X-Y"),
             "{}",
             w[0]
         );
-        assert_eq!(w[1].frames.unwrap().first, 6);
+        let span = w[0].frames.unwrap();
+        assert_eq!((span.first, span.last), (2, 6));
         let none = JointAngles {
             gimbal_lock: vec![false; 6],
             ..a

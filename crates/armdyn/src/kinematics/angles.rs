@@ -12,9 +12,18 @@ pub struct JointAngles {
     pub sequence: Sequence,
     /// Per frame, the three angles in sequence order, radians (NaN where a segment is untracked).
     pub angles: Vec<[f64; 3]>,
-    /// Per frame, whether the sequence is at gimbal lock.
+    /// Per frame, whether the sequence is at or near gimbal lock (the middle angle within
+    /// [`NEAR_LOCK_DEG`] of its singular value): the first and third angles are unreliable
+    /// there.
     pub gimbal_lock: Vec<bool>,
 }
+
+/// A middle angle within this of its singular value (0° or 180° for an Euler sequence such
+/// as the ISB shoulder's Y-X-Y, ±90° for a Cardan one), degrees, flags the frame as near
+/// gimbal lock: the first and third angles then move by 1/sin(10°) ≈ 5.8× the orientation's
+/// own change, so that marker noise makes them swing (Šenk & Chèze 2006, J Biomech
+/// 39:2107), and only their sum (or difference) is meaningful.
+pub const NEAR_LOCK_DEG: f64 = 10.0;
 
 /// The component names of a sequence's angles, in sequence order. For Cardan sequences each
 /// angle is named after its axis (Z `fe`, X `aa`, Y `rot`); for Euler sequences they are
@@ -51,14 +60,27 @@ pub fn joint_angles(
         }
         let d = sequence.decompose(&r);
         let mut a = d.angles;
-        if let Some(p) = previous {
-            for i in [0, 2] {
-                a[i] += std::f64::consts::TAU * ((p[i] - a[i]) / std::f64::consts::TAU).round();
+        let margin = if sequence.is_euler() {
+            a[1].sin().abs()
+        } else {
+            a[1].cos().abs()
+        };
+        let near_lock = d.gimbal_lock || margin < NEAR_LOCK_DEG.to_radians().sin();
+        if near_lock {
+            // Unwrapping through the lock would add turns to the first and third angles
+            // (e1 ≈ 630°, e3 ≈ −630°): the principal values are kept, and unwrapping starts
+            // afresh after the lock.
+            previous = None;
+        } else {
+            if let Some(p) = previous {
+                for i in [0, 2] {
+                    a[i] += std::f64::consts::TAU * ((p[i] - a[i]) / std::f64::consts::TAU).round();
+                }
             }
+            previous = Some(a);
         }
-        previous = Some(a);
         angles.push(a);
-        gimbal_lock.push(d.gimbal_lock);
+        gimbal_lock.push(near_lock);
     }
     JointAngles {
         sequence,
@@ -93,6 +115,61 @@ mod tests {
         }
         assert_eq!(component_names(Sequence::ZXY), ["fe", "aa", "rot"]);
         assert_eq!(component_names(Sequence::YXY), ["e1", "e2", "e3"]);
+    }
+
+    /// The ISB shoulder Y-X-Y: the arm lowered to 0.05° of elevation and raised again, four
+    /// times, in a constant plane (e1 = 30°) with a constant axial rotation (e3 = −20°), and
+    /// 0.1° of orientation noise. Near the lock the noise swings e1 and e3 by up to 180°;
+    /// unwrapped through it they would gather turns. Here no turn is added, the frames near
+    /// the lock are flagged, and elsewhere the angles are the truth.
+    #[test]
+    fn yxy_is_not_unwrapped_through_gimbal_lock() {
+        let n = 800;
+        let (e1, e3) = (30f64.to_radians(), -20f64.to_radians());
+        let mut seed = 7u64;
+        let mut noise = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * 0.1f64.to_radians()
+        };
+        let elevation: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 / n as f64;
+                (20.025 + 19.975 * (8.0 * std::f64::consts::PI * t).cos()).to_radians()
+            })
+            .collect();
+        let dist: Vec<Matrix3<f64>> = elevation
+            .iter()
+            .map(|&b| {
+                Sequence::YXY.compose([e1, b, e3])
+                    * Sequence::XYZ.compose([noise(), noise(), noise()])
+            })
+            .collect();
+        let prox = vec![Matrix3::identity(); n];
+        let ja = joint_angles(&prox, &dist, Sequence::YXY);
+        let mut flagged = 0;
+        for (k, a) in ja.angles.iter().enumerate() {
+            assert!(
+                a[0].abs() <= std::f64::consts::PI && a[2].abs() <= std::f64::consts::PI,
+                "frame {k}: {a:?}"
+            );
+            assert!(
+                (Sequence::YXY.compose(*a) - dist[k]).norm() < 1e-9,
+                "frame {k}"
+            );
+            if ja.gimbal_lock[k] {
+                flagged += 1;
+                assert!(a[1].to_degrees() < NEAR_LOCK_DEG + 0.2, "frame {k}: {a:?}");
+            } else {
+                // 0.17° (0.003 rad) of noise, amplified by at most 1/sin(10°) = 5.8.
+                assert!(
+                    (a[0] - e1).abs() < 0.02 && (a[2] - e3).abs() < 0.02,
+                    "frame {k}: {a:?}"
+                );
+            }
+        }
+        assert!(flagged > 40, "{flagged} frames near the lock");
     }
 
     #[test]
