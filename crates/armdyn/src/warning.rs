@@ -54,6 +54,10 @@ pub enum WarningKind {
     Bsp,
     /// The force/torque sensor or its markers.
     Sensor,
+    /// Results missing where the inputs were present (loads not finite in tracked frames).
+    MissingResult,
+    /// A mapped marker that the model cannot use.
+    UnusedInput,
 }
 
 /// A frame range, counted as the file counts its frames (a C3D file's first frame number is

@@ -173,9 +173,74 @@ pub fn calibrate_subject(
         static_window,
     )?;
     check_gravity(&model, &mut label_warnings)?;
+    label_warnings.extend(unused_clusters(&model, &full));
     label_warnings.append(&mut model.warnings);
     model.warnings = label_warnings;
     Ok(model)
+}
+
+/// Names the mapped cluster markers of segments the static trial could not calibrate (a hand
+/// cluster without MH2/MH5, a clavicle cluster without SC/AC, a thorax cluster without the
+/// thorax landmarks): they are in the file and in `[labels]`, and are not used.
+fn unused_clusters(model: &SubjectModel, full: &MarkerData) -> Vec<Warning> {
+    let labels = &model.subject.labels;
+    let mut out = Vec::new();
+    for cal in &model.calibrations {
+        let missing = [
+            (
+                SegmentKind::Thorax,
+                cal.thorax.is_none(),
+                "the thorax landmarks IJ, PX, C7, T8",
+            ),
+            (
+                SegmentKind::Clavicle,
+                cal.clavicle.is_none(),
+                "SC and AC (and a thorax)",
+            ),
+            (SegmentKind::Hand, cal.hand.is_none(), "MH2 and MH5"),
+        ];
+        for (kind, absent, needs) in missing {
+            if !absent || (kind == SegmentKind::Thorax && cal.side != model.subject.sides[0]) {
+                continue;
+            }
+            let unused: Vec<String> = (1..=crate::kinematics::calibration::MAX_CLUSTER_MARKERS)
+                .map(|k| {
+                    crate::kinematics::calibration::canonical(
+                        cal.side,
+                        kind,
+                        &format!("{}{k}", kind.cluster_prefix()),
+                    )
+                })
+                .filter(|name| full.find(name, labels).is_some())
+                .collect();
+            if unused.is_empty() {
+                continue;
+            }
+            let names: Vec<String> = unused
+                .iter()
+                .map(|n| match labels.get(n) {
+                    Some(l) => format!("{n} ('{l}')"),
+                    None => n.clone(),
+                })
+                .collect();
+            out.push(
+                Warning::new(
+                    WarningKind::UnusedInput,
+                    format!(
+                        "{} {}: its cluster markers {} are in the static trial, but the segment is not calibrated (it needs {needs}): they are not used",
+                        cal.side,
+                        kind.name(),
+                        names.join(", ")
+                    ),
+                )
+                .file(&full.source)
+                .side(cal.side)
+                .segment(kind.name())
+                .markers(&unused),
+            );
+        }
+    }
+    out
 }
 
 /// The largest angle between the static thorax's long axis and −gravity accepted for an

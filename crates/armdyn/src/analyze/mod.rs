@@ -42,7 +42,7 @@ pub use quality::SegmentQuality;
 pub use trial::{AngleSequences, ArmResult, Crop, TrialOptions, TrialResult};
 
 use crate::kinematics::KinematicsError;
-use crate::kinematics::angles::joint_angles;
+use crate::kinematics::angles::{JointAngles, joint_angles};
 use crate::kinematics::markers::{MarkerData, MarkerError};
 use crate::model::Joint;
 use crate::subject::ConfigError;
@@ -127,6 +127,10 @@ fn crop_margin(rate_hz: f64) -> usize {
     (rate_hz.round() as usize).max(10)
 }
 
+/// The fewest frames a trial (or a crop of it) may have: the low-pass filter's edges and the
+/// second derivatives of the poses need them; fewer give no loads.
+pub const MIN_TRIAL_FRAMES: usize = 10;
+
 /// Analyses one dynamic trial's data (markers in metres and analog channels covering the
 /// uncropped trial from `markers.offset = 0`).
 pub fn analyze_data(
@@ -137,6 +141,16 @@ pub fn analyze_data(
 ) -> Result<TrialResult, AnalyzeError> {
     let trial = markers.source.as_path();
     let subject = &model.subject;
+    let too_short = |frames: usize, what: &str| AnalyzeError::Crop {
+        file: trial.to_path_buf(),
+        message: format!(
+            "{what} has {frames} frames at {} Hz; at least {MIN_TRIAL_FRAMES} are needed (the filter and the second derivatives of the poses)",
+            crate::kinematics::markers::rate_text(markers.rate_hz)
+        ),
+    };
+    if markers.frame_count() < MIN_TRIAL_FRAMES {
+        return Err(too_short(markers.frame_count(), "the trial"));
+    }
     // Cropping: the part asked for, analysed with a margin that is then dropped.
     let cropped;
     let (markers, keep) = match &options.crop {
@@ -147,6 +161,9 @@ pub fn analyze_data(
                 file: trial.to_path_buf(),
                 message,
             })?;
+            if range.len() < MIN_TRIAL_FRAMES {
+                return Err(too_short(range.len(), "the part asked for"));
+            }
             let margin = crop_margin(markers.rate_hz);
             let a = range.start.saturating_sub(margin);
             let b = (range.end + margin).min(tl.frames);
@@ -207,8 +224,23 @@ pub fn analyze_data(
             quality: Vec::new(),
             suggested_lowpass_hz: quality::suggest_cutoff(markers, cal, &subject.labels),
         };
+        // A segment calibrated but not tracked in this trial keeps its columns, empty.
+        let untracked = |sequence| JointAngles {
+            sequence,
+            angles: vec![[f64::NAN; 3]; markers.frame_count()],
+            gimbal_lock: vec![false; markers.frame_count()],
+        };
+        if arm.sc.is_none() && cal.clavicle.is_some() && cal.thorax.is_some() {
+            arm.sc = Some(untracked(sequences.sc));
+        }
+        if arm.wrist.is_none() && cal.hand.is_some() {
+            arm.wrist = Some(untracked(sequences.wrist));
+        }
         if let Some((a, len)) = keep {
             arm.trim(a, len);
+        }
+        if let Some(p) = &arm.poses {
+            warnings.extend(missing_loads(&arm, p, &timeline_of(markers, keep), trial));
         }
         if let Some(p) = &arm.poses {
             arm.quality = [
@@ -229,11 +261,7 @@ pub fn analyze_data(
         }
         arms.push(arm);
     }
-    let mut timeline = markers.timeline();
-    if let Some((a, len)) = keep {
-        timeline.offset += a;
-        timeline.frames = len;
-    }
+    let timeline = timeline_of(markers, keep);
     for arm in &arms {
         for (joint, a) in outputs::angle_list(arm) {
             if let Some(a) = a {
@@ -273,4 +301,63 @@ pub fn analyze_data(
         arms,
         warnings,
     })
+}
+
+/// The timeline of the frames kept: all of `markers`, or `keep = (first, len)` of them.
+fn timeline_of(
+    markers: &MarkerData,
+    keep: Option<(usize, usize)>,
+) -> crate::kinematics::markers::Timeline {
+    let mut timeline = markers.timeline();
+    if let Some((a, len)) = keep {
+        timeline.offset += a;
+        timeline.frames = len;
+    }
+    timeline
+}
+
+/// Names the frames where the arm is tracked (upper arm and forearm posed) but a joint load
+/// is not finite: an analog sample missing or out of range, or an overflow. (Untracked frames
+/// are named by tracking.)
+fn missing_loads(
+    arm: &ArmResult,
+    poses: &crate::kinematics::tracking::TrialPoses,
+    timeline: &crate::kinematics::markers::Timeline,
+    trial: &Path,
+) -> Vec<Warning> {
+    let n = arm.loads.shoulder.force.len();
+    let finite = |k: usize| {
+        [&arm.loads.shoulder, &arm.loads.elbow, &arm.loads.wrist]
+            .iter()
+            .all(|j| {
+                j.force[k].iter().all(|v| v.is_finite())
+                    && j.moment[k].iter().all(|v| v.is_finite())
+            })
+    };
+    let mut out = Vec::new();
+    let mut start = None;
+    for k in 0..=n {
+        let missing = k < n && poses.upper_arm.tracked(k) && poses.forearm.tracked(k) && !finite(k);
+        match (missing, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                let span = timeline.span(s, k - 1);
+                out.push(
+                    Warning::new(
+                        WarningKind::MissingResult,
+                        format!(
+                            "{}: the joint loads are missing (not finite) in {span} though the arm is tracked there: a sensor sample missing or out of range (NaN, inf), or a value so large the dynamics overflow; their cells are empty",
+                            arm.side
+                        ),
+                    )
+                    .file(trial)
+                    .side(arm.side)
+                    .frames(span),
+                );
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
 }

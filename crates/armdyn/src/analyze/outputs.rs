@@ -139,12 +139,12 @@ type RowBuffers = (Vec<u8>, Vec<u8>, Vec<f64>, Vec<ColumnRange>);
 pub struct ColumnSummary {
     /// Column name.
     pub column: String,
-    /// Smallest value.
-    pub min: f64,
-    /// Largest value.
-    pub max: f64,
-    /// Largest magnitude.
-    pub peak_abs: f64,
+    /// Smallest value (`null` when no frame has a value).
+    pub min: Option<f64>,
+    /// Largest value (`null` when no frame has a value).
+    pub max: Option<f64>,
+    /// Largest magnitude (`null` when no frame has a value: never a 0 that was not measured).
+    pub peak_abs: Option<f64>,
     /// Frames with a value.
     pub valid_frames: usize,
 }
@@ -213,12 +213,15 @@ pub fn summarize(
             .iter()
             .zip(ranges)
             .skip(1)
-            .map(|(c, &(min, max, peak_abs, valid_frames))| ColumnSummary {
-                column: c.clone(),
-                min,
-                max,
-                peak_abs,
-                valid_frames,
+            .map(|(c, &(min, max, peak_abs, valid_frames))| {
+                let measured = |v: f64| (valid_frames > 0).then_some(v);
+                ColumnSummary {
+                    column: c.clone(),
+                    min: measured(min),
+                    max: measured(max),
+                    peak_abs: measured(peak_abs),
+                    valid_frames,
+                }
             })
             .collect(),
         segments: result

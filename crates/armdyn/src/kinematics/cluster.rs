@@ -216,20 +216,20 @@ fn largest_eigenvector(n: &[[f64; 4]; 4], s: [[f64; 3]; 3], upper: f64) -> [f64;
         }
         let scale = lambda.abs().max(upper);
         // A small adjugate means close eigenvalues, where the full decomposition is more precise.
-        if best_abs > 1e-4 * scale * scale * scale {
-            if let Some(v) = adjugate_row(&m, best) {
-                // The polynomial's root is only as precise as ε·λ²/gap, so the adjugate's vector
-                // errs by ε·(λ/gap)² (2e-9 at gap/λ = 2e-4). One Rayleigh quotient λ = vᵀNv
-                // (error quadratic in the vector's) and a second adjugate bring it to ε·λ/gap.
-                let rayleigh: f64 = (0..4)
-                    .map(|r| v[r] * (0..4).map(|c| n[r][c] * v[c]).sum::<f64>())
-                    .sum();
-                let mut m = *n;
-                for (i, row) in m.iter_mut().enumerate() {
-                    row[i] -= rayleigh;
-                }
-                return adjugate_row(&m, best).unwrap_or(v);
+        if best_abs > 1e-4 * scale * scale * scale
+            && let Some(v) = adjugate_row(&m, best)
+        {
+            // The polynomial's root is only as precise as ε·λ²/gap, so the adjugate's vector
+            // errs by ε·(λ/gap)² (2e-9 at gap/λ = 2e-4). One Rayleigh quotient λ = vᵀNv (error
+            // quadratic in the vector's) and a second adjugate bring it to ε·λ/gap.
+            let rayleigh: f64 = (0..4)
+                .map(|r| v[r] * (0..4).map(|c| n[r][c] * v[c]).sum::<f64>())
+                .sum();
+            let mut m = *n;
+            for (i, row) in m.iter_mut().enumerate() {
+                row[i] -= rayleigh;
             }
+            return adjugate_row(&m, best).unwrap_or(v);
         }
     }
     let eig = Matrix4::from_fn(|r, c| n[r][c]).symmetric_eigen();

@@ -1,0 +1,425 @@
+//! No silent wrong number: each input that used to give a wrong or missing result with no
+//! word (issue "checks that name what is wrong") now gives a clear error or a named warning,
+//! with what, where and when. Each case is reproduced on the virtual lab, whose truth is
+//! known, so that a warned result can also be checked against it.
+
+use armdyn::analyze::{
+    AnalyzeError, StaticTrial, SubjectModel, TrialOptions, TrialResult, analyze_data,
+    calibrate_subject, write_outputs,
+};
+use armdyn::kinematics::markers::MarkerData;
+use armdyn::model::Joint;
+use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
+use armdyn::warning::{Warning, WarningKind};
+use nalgebra::Vector3;
+use std::path::Path;
+
+fn config(height_m: f64) -> SynthConfig {
+    toml::from_str(&format!(
+        r#"
+iro_deg = 30
+duration_s = 4.0
+marker_noise_mm = 0.3
+seed = 11
+[subject]
+id = "S"
+mass_kg = 30
+height_m = {height_m}
+sex = "male"
+[shoulder]
+fe = {{ kind = "minimum-jerk", from_deg = 0, to_deg = 150, duration_s = 2, start_s = 1, return_s = 3.5 }}
+"#
+    ))
+    .unwrap()
+}
+
+fn lab() -> VirtualLab {
+    virtual_lab(&config(1.35), Path::new("<test>")).unwrap()
+}
+
+fn model(lab: &VirtualLab, static_markers: &MarkerData) -> Result<SubjectModel, AnalyzeError> {
+    calibrate_subject(
+        &lab.subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(static_markers),
+    )
+}
+
+fn analyse(lab: &VirtualLab, dynamic: &MarkerData) -> TrialResult {
+    let model = model(lab, &lab.static_markers).unwrap();
+    analyze_data(&model, dynamic, &lab.analogs, &TrialOptions::default()).unwrap()
+}
+
+fn find<'a>(warnings: &'a [Warning], kind: WarningKind, text: &str) -> &'a Warning {
+    warnings
+        .iter()
+        .find(|w| w.kind == kind && w.message.contains(text))
+        .unwrap_or_else(|| panic!("no {kind:?} warning with '{text}' in {warnings:#?}"))
+}
+
+/// The largest difference of the shoulder force from the clean trial's, N.
+fn shoulder_force_change(a: &TrialResult, b: &TrialResult) -> f64 {
+    let (fa, fb) = (
+        &a.arms[0].loads.joint(Joint::Shoulder).unwrap().force,
+        &b.arms[0].loads.joint(Joint::Shoulder).unwrap().force,
+    );
+    fa.iter()
+        .zip(fb)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max)
+}
+
+/// A coordinate of 3e38 mm (3e35 m), a TRC cell of 1e300 and a marker at (0, 0, 0) flagged
+/// valid: each is left out, named with its marker and frames, and does not reach the loads
+/// (they stay within 1 % of the clean trial's peak: the rigid-body fill of one marker).
+#[test]
+fn gross_marker_errors_are_left_out_and_named() {
+    let lab = lab();
+    let clean = analyse(&lab, &lab.dynamic_markers);
+    let peak = clean.arms[0]
+        .loads
+        .joint(Joint::Shoulder)
+        .unwrap()
+        .force
+        .iter()
+        .fold(0.0f64, |m, f| m.max(f.norm()));
+    let i = lab
+        .dynamic_markers
+        .find("RUA2", &Default::default())
+        .unwrap();
+    type Case = (
+        &'static str,
+        Box<dyn Fn(&mut Vec<Vector3<f64>>)>,
+        &'static str,
+    );
+    let cases: Vec<Case> = vec![
+        (
+            "3e38 mm",
+            Box::new(|p| p[200].x = 3e35),
+            "coordinate of 3.000e35 m",
+        ),
+        (
+            "1e300",
+            Box::new(|p| p[200].y = 1e300),
+            "coordinate of 1.000e300 m",
+        ),
+        (
+            "(0, 0, 0)",
+            Box::new(|p| p[200..210].fill(Vector3::zeros())),
+            "disagrees with its cluster",
+        ),
+    ];
+    for (what, defect, text) in cases {
+        let mut d = lab.dynamic_markers.clone();
+        defect(&mut d.positions[i]);
+        let r = analyse(&lab, &d);
+        let w = find(&r.warnings, WarningKind::MarkerOutlier, text);
+        assert_eq!(w.markers, ["RUA2"], "{what}: {w}");
+        assert_eq!(w.frames.unwrap().first, 201, "{what}: {w}");
+        // Only the defect's marker is named (an overflow once named its neighbour too).
+        assert!(
+            r.warnings
+                .iter()
+                .filter(|w| w.kind == WarningKind::MarkerOutlier)
+                .all(|w| w.markers == ["RUA2"]),
+            "{what}: {:#?}",
+            r.warnings
+        );
+        let change = shoulder_force_change(&r, &clean);
+        eprintln!(
+            "{what}: {w}\n  shoulder force changed by at most {change:.4} N (peak {peak:.1} N)"
+        );
+        assert!(change < 0.01 * peak, "{what}: {change} N");
+    }
+}
+
+/// Another subject's static trial (a taller one, same marker set): the clusters do not fit
+/// the trial's markers, and the tracking residual names the segments and the frames.
+#[test]
+fn another_subjects_static_trial_is_warned() {
+    let lab = lab();
+    let other = virtual_lab(&config(1.75), Path::new("<other>")).unwrap();
+    let model = model(&lab, &other.static_markers).unwrap();
+    let r = analyze_data(
+        &model,
+        &lab.dynamic_markers,
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    let w = find(&r.warnings, WarningKind::TrackingResidual, "r thorax");
+    let span = w.frames.unwrap();
+    assert_eq!((span.first, span.last), (1, 401), "{w}");
+    assert!(w.message.contains("max_residual_mm = 10 mm"), "{w}");
+    find(&r.warnings, WarningKind::TrackingResidual, "r forearm");
+}
+
+/// A cluster that stops being rigid (its markers spread to twice their distances from their
+/// centre for 0.5 s). With the outlier check (the default) its markers are left out one by
+/// one and the frames are untracked; without it (`marker_outlier_mm = 0`) those frames fit no
+/// rigid body (residual above `reject_residual_mm` = 25 mm): either way they are left without
+/// a pose and named.
+#[test]
+fn frames_no_rigid_body_fits_are_left_empty_and_named() {
+    let mut lab = lab();
+    lab.subject.processing.marker_outlier_mm = 0.0;
+    let mut d = lab.dynamic_markers.clone();
+    let idx: Vec<usize> = ["RFA1", "RFA2", "RFA3"]
+        .iter()
+        .map(|n| d.find(n, &Default::default()).unwrap())
+        .collect();
+    for k in 150..200 {
+        let c: Vector3<f64> = idx.iter().map(|&i| d.positions[i][k]).sum::<Vector3<f64>>() / 3.0;
+        for &i in &idx {
+            let p = d.positions[i][k];
+            d.positions[i][k] = c + (p - c) * 2.0;
+        }
+    }
+    let r = analyse(&lab, &d);
+    let w = find(
+        &r.warnings,
+        WarningKind::TrackingResidual,
+        "no rigid body fits",
+    );
+    let span = w.frames.unwrap();
+    assert!(span.first >= 140 && span.last <= 210, "{w}");
+    let e = &r.arms[0].elbow.angles;
+    assert!(e[175][0].is_nan() && e[100][0].is_finite());
+}
+
+/// Metres read as millimetres (a static trial 1000× too small): every segment is 1000× shorter
+/// than the stature predicts, which is refused, naming the unit keys.
+#[test]
+fn a_wrong_marker_unit_is_refused() {
+    let lab = lab();
+    let mut small = lab.static_markers.clone();
+    for p in small.positions.iter_mut().flatten() {
+        *p /= 1000.0;
+    }
+    let e = model(&lab, &small).unwrap_err().to_string();
+    assert!(
+        e.contains("upper arm") && e.contains("point_units") && e.contains("1000."),
+        "{e}"
+    );
+}
+
+/// Landmark pairs that define an axis poorly: the styloids placed along the forearm (as in
+/// the wheelchair trial, 10.6° off its long axis) and the metacarpal heads 8 mm apart.
+#[test]
+fn ill_conditioned_landmark_pairs_are_warned() {
+    let lab = lab();
+    let mut s = lab.static_markers.clone();
+    let at = |s: &MarkerData, n: &str| s.find(n, &Default::default()).unwrap();
+    let (rs, us, el, em) = (at(&s, "RRS"), at(&s, "RUS"), at(&s, "REL"), at(&s, "REM"));
+    let (mh2, mh5) = (at(&s, "RMH2"), at(&s, "RMH5"));
+    for k in 0..s.frame_count() {
+        let wjc = (s.positions[rs][k] + s.positions[us][k]) / 2.0;
+        let ejc = (s.positions[el][k] + s.positions[em][k]) / 2.0;
+        let along = (ejc - wjc).normalize();
+        // RS 25 mm towards the elbow and 5 mm aside, US 25 mm towards the hand: ~5.7° off.
+        let across = (s.positions[rs][k] - s.positions[us][k]).normalize();
+        s.positions[rs][k] = wjc + along * 0.025 + across * 0.0025;
+        s.positions[us][k] = wjc - along * 0.025 - across * 0.0025;
+        let mid = (s.positions[mh2][k] + s.positions[mh5][k]) / 2.0;
+        let d = (s.positions[mh2][k] - s.positions[mh5][k]).normalize();
+        s.positions[mh2][k] = mid + d * 0.004;
+        s.positions[mh5][k] = mid - d * 0.004;
+    }
+    let model = model(&lab, &s).unwrap();
+    let w = find(&model.warnings, WarningKind::IllConditionedAxis, "RRS–RUS");
+    assert!(w.message.contains("from the forearm long axis"), "{w}");
+    assert_eq!(w.segment.as_deref(), Some("forearm"));
+    let angle: f64 = w.message.split("lies ").nth(1).unwrap()[..3]
+        .trim_end_matches('°')
+        .parse()
+        .unwrap();
+    assert!((angle - 5.7).abs() < 0.2, "{w}");
+    let w = find(
+        &model.warnings,
+        WarningKind::IllConditionedAxis,
+        "RMH2–RMH5",
+    );
+    assert!(w.message.contains("8.0 mm long"), "{w}");
+    // The unmodified static trial gives no such warning.
+    let clean = self::model(&lab, &lab.static_markers).unwrap();
+    assert!(
+        !clean
+            .warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::IllConditionedAxis),
+        "{:#?}",
+        clean.warnings
+    );
+}
+
+/// The ISB shoulder Y-X-Y through the arm hanging at rest (elevation near 0°): no turns are
+/// added to e1 and e3 (they stay within ±180°), and the lock warning covers those frames.
+#[test]
+fn yxy_near_gimbal_lock_is_flagged_and_not_unwrapped() {
+    let lab = lab();
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let options = TrialOptions {
+        sequences: armdyn::analyze::AngleSequences {
+            shoulder: armdyn::rotation::Sequence::YXY,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &options).unwrap();
+    let a = r.arms[0].shoulder.as_ref().unwrap();
+    let flagged = a.gimbal_lock.iter().filter(|&&g| g).count();
+    assert!(flagged > 50, "{flagged} frames near the lock");
+    for (k, v) in a.angles.iter().enumerate() {
+        assert!(
+            v[0].abs() <= std::f64::consts::PI + 1e-9 && v[2].abs() <= std::f64::consts::PI + 1e-9,
+            "frame {k}: {v:?}"
+        );
+    }
+    let w = find(&r.warnings, WarningKind::GimbalLock, "r shoulder");
+    assert!(
+        w.message.contains("Y-X-Y") && w.message.contains("within 10°"),
+        "{w}"
+    );
+}
+
+/// A hand calibrated in the static trial whose markers are all missing from the trial keeps
+/// its wrist columns, empty; in the JSON those columns have no peak (null, not 0).
+#[test]
+fn a_segment_absent_from_a_trial_keeps_empty_columns_and_null_peaks() {
+    let lab = lab();
+    let mut d = lab.dynamic_markers.clone();
+    for n in ["RHA1", "RHA2", "RHA3"] {
+        let i = d.find(n, &Default::default()).unwrap();
+        d.labels.remove(i);
+        d.positions.remove(i);
+    }
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let r = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default()).unwrap();
+    find(&r.warnings, WarningKind::SegmentMissing, "r hand");
+    let dir = tempfile::tempdir().unwrap();
+    let summary = write_outputs(&model, &r, dir.path()).unwrap();
+    let col = summary
+        .columns
+        .iter()
+        .find(|c| c.column == "r_wrist_angle_fe_deg")
+        .expect("the wrist columns are kept");
+    assert_eq!(col.valid_frames, 0);
+    assert_eq!(col.peak_abs, None);
+    let json = std::fs::read_to_string(dir.path().join(format!("{}.json", r.name))).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let c = v["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["column"] == "r_wrist_angle_fe_deg")
+        .unwrap();
+    assert!(c["peak_abs"].is_null() && c["min"].is_null(), "{c}");
+}
+
+/// Sensor samples that are NaN or infinite blank the loads of those frames: the frames are
+/// named as missing results, with the side.
+#[test]
+fn loads_missing_in_tracked_frames_are_named() {
+    let lab = lab();
+    let mut analogs = lab.analogs.clone();
+    let per_frame = analogs.samples / lab.dynamic_markers.frame_count();
+    for c in 0..analogs.labels.len() {
+        let start = c * analogs.samples + 100 * per_frame;
+        analogs.data[start..start + 10 * per_frame].fill(f64::INFINITY);
+    }
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let r = analyze_data(
+        &model,
+        &lab.dynamic_markers,
+        &analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    let w = find(&r.warnings, WarningKind::MissingResult, "loads are missing");
+    let span = w.frames.unwrap();
+    assert!(span.first <= 101 && span.last >= 110, "{w}");
+}
+
+/// Trials of 1–4 frames used to give empty loads with exit 0: refused, with the count.
+#[test]
+fn a_trial_too_short_for_loads_is_refused() {
+    let lab = lab();
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let mut d = lab.dynamic_markers.clone();
+    d.crop(0..4);
+    let e = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("4 frames") && e.contains("at least 10"), "{e}");
+}
+
+/// A hand cluster whose landmarks (MH2, MH5) are missing from the static trial is named as
+/// unused, with its markers.
+#[test]
+fn an_unusable_cluster_is_named() {
+    let lab = lab();
+    let mut s = lab.static_markers.clone();
+    for n in ["RMH2", "RMH5"] {
+        let i = s.find(n, &Default::default()).unwrap();
+        s.positions[i].fill(Vector3::repeat(f64::NAN));
+    }
+    let model = model(&lab, &s).unwrap();
+    let w = find(&model.warnings, WarningKind::UnusedInput, "r hand");
+    assert_eq!(w.markers, ["RHA1", "RHA2", "RHA3"], "{w}");
+    assert!(w.message.contains("MH2 and MH5"), "{w}");
+}
+
+/// Implausible subject-file values: each refused, naming its key.
+#[test]
+fn implausible_subject_values_are_refused() {
+    let base = r#"
+id = "S"
+mass_kg = 30
+height_m = 1.35
+sex = "male"
+"#;
+    let cases = [
+        (
+            "mass_kg = 30",
+            "mass_kg = 2000",
+            "mass_kg",
+            "not a human body mass",
+        ),
+        (
+            "mass_kg = 30",
+            "mass_kg = 1e308",
+            "mass_kg",
+            "not a human body mass",
+        ),
+        (
+            "sex = \"male\"",
+            "sex = \"male\"\nsides = [\"r\", \"r\"]",
+            "sides",
+            "given twice",
+        ),
+        (
+            "sex = \"male\"",
+            "sex = \"male\"\n[processing]\nlowpass_hz = 1e-9",
+            "processing.lowpass_hz",
+            "filter out the movement",
+        ),
+        (
+            "sex = \"male\"",
+            "sex = \"male\"\n[segments.r_hand]\nmass_kg = 0.2\ncom_m = [0, -40, 0]\ninertia_kgm2 = [[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 1e-4]]",
+            "segments.r_hand.com_m",
+            "mm given?",
+        ),
+        (
+            "sex = \"male\"",
+            "sex = \"male\"\n[segments.r_hand]\nmass_kg = 31\ncom_m = [0, -0.04, 0]\ninertia_kgm2 = [[1e-4, 0, 0], [0, 1e-4, 0], [0, 0, 1e-4]]",
+            "segments.r_hand.mass_kg",
+            "not less than the body mass",
+        ),
+    ];
+    for (from, to, key, text) in cases {
+        let s: armdyn::subject::SubjectFile = toml::from_str(&base.replace(from, to)).unwrap();
+        let e = s.validate(Path::new("subject.toml")).unwrap_err();
+        assert_eq!(e.key, key, "{to}: {e}");
+        assert!(e.to_string().contains(text), "{to}: {e}");
+    }
+}
