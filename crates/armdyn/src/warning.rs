@@ -159,6 +159,55 @@ impl Warning {
     }
 }
 
+/// The episodes shown in full in one warning; the rest are counted.
+pub const EPISODES_SHOWN: usize = 4;
+
+impl Warning {
+    /// One warning for all the episodes of one problem at one place (a marker, a joint):
+    /// `what`, how many times, each episode's frames and detail (the first
+    /// [`EPISODES_SHOWN`], then a count), and `advice`; its frames span them all. `None`
+    /// without episodes.
+    pub fn from_episodes(
+        kind: WarningKind,
+        what: String,
+        advice: &str,
+        episodes: &[(FrameSpan, String)],
+    ) -> Option<Warning> {
+        let (first, last) = (episodes.first()?, episodes.last()?);
+        let mut list: Vec<String> = episodes
+            .iter()
+            .take(EPISODES_SHOWN)
+            .map(|(span, detail)| {
+                if detail.is_empty() {
+                    span.to_string()
+                } else {
+                    format!("{span}: {detail}")
+                }
+            })
+            .collect();
+        if episodes.len() > EPISODES_SHOWN {
+            list.push(format!("and {} more", episodes.len() - EPISODES_SHOWN));
+        }
+        let count = match episodes.len() {
+            1 => String::new(),
+            n => format!(" {n} times"),
+        };
+        let span = FrameSpan {
+            first: first.0.first,
+            last: last.0.last,
+            start_s: first.0.start_s,
+            end_s: last.0.end_s,
+        };
+        Some(
+            Warning::new(
+                kind,
+                format!("{what}{count} — {}; {advice}", list.join("; ")),
+            )
+            .frames(span),
+        )
+    }
+}
+
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.message)

@@ -96,12 +96,12 @@ fn gross_marker_errors_are_left_out_and_named() {
         (
             "3e38 mm",
             Box::new(|p| p[200].x = 3e35),
-            "coordinate of 3.000e35 m",
+            "beyond 100 m (a reconstruction or export fault) — frame 201 (2.000 s): 3.000e35 m",
         ),
         (
             "1e300",
             Box::new(|p| p[200].y = 1e300),
-            "coordinate of 1.000e300 m",
+            "frame 201 (2.000 s): 1.000e300 m",
         ),
         (
             "(0, 0, 0)",

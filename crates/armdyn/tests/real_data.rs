@@ -281,7 +281,10 @@ fn kineticstoolkit_racing_wheelchair() {
         ("RFA2", "ForearmR2"),
         ("RFA3", "ForearmR3"),
     ];
-    let s = subject(65.0, 1.75, "male", &map);
+    let mut s = subject(65.0, 1.75, "male", &map);
+    // OptiTrack's lab is Y-up: with the default −Z the markers lie below the floor, which is
+    // refused (see the command-line test); the racing trial is analysed with −Y.
+    s.gravity = [0.0, -9.81, 0.0];
     let (model, result) = analyse(&s, "racing.toml", &dynamic);
     assert!(
         model

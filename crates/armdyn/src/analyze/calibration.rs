@@ -172,7 +172,7 @@ pub fn calibrate_subject(
         functional.as_deref(),
         static_window,
     )?;
-    check_gravity(&model, &mut label_warnings)?;
+    check_gravity(&model, &markers, &mut label_warnings)?;
     label_warnings.extend(unused_clusters(&model, &full));
     label_warnings.append(&mut model.warnings);
     model.warnings = label_warnings;
@@ -249,17 +249,35 @@ pub const MAX_THORAX_TILT_DEG: f64 = 45.0;
 
 /// Refuses a `gravity` that the static thorax contradicts (more than 45° between its long
 /// axis and −gravity), unless `[static] lying`; warns when there is no thorax to check with.
-fn check_gravity(model: &SubjectModel, warnings: &mut Vec<Warning>) -> Result<(), AnalyzeError> {
+fn check_gravity(
+    model: &SubjectModel,
+    markers: &MarkerData,
+    warnings: &mut Vec<Warning>,
+) -> Result<(), AnalyzeError> {
     let subject = &model.subject;
     if subject.static_pose.lying {
         return Ok(());
     }
     let g = nalgebra::Vector3::from(subject.gravity);
     let Some(thorax) = model.calibrations.iter().find_map(|c| c.thorax.as_ref()) else {
+        // Without a thorax, the markers' heights: a subject below the lab's floor along
+        // −gravity, while another axis puts every marker at a human height, is a lab whose
+        // vertical is that axis.
+        if let Some((axis, below_m)) = floor_contradicts(markers, &g) {
+            return Err(ConfigError::new(
+                &model.subject_path,
+                "gravity",
+                format!(
+                    "{:?} m/s² puts the static trial's markers {:.2} m below the lab's floor (median height along −gravity; no thorax to check the posture with), while along {axis} every marker is at a human height: the lab's vertical looks like {axis} (set gravity accordingly), or set [static] lying = true",
+                    subject.gravity, -below_m
+                ),
+            )
+            .into());
+        }
         warnings.push(Warning::new(
             WarningKind::Calibration,
             format!(
-                "no thorax in the static trial: gravity = {:?} cannot be checked against the subject's posture",
+                "no thorax in the static trial: gravity = {:?} cannot be checked against the subject's posture (only against the markers' heights)",
                 subject.gravity
             ),
         ));
@@ -282,6 +300,55 @@ fn check_gravity(model: &SubjectModel, warnings: &mut Vec<Warning>) -> Result<()
         .into());
     }
     Ok(())
+}
+
+/// Heights above the lab's floor that a marker on a seated or standing subject can have, m.
+const HUMAN_HEIGHTS_M: std::ops::RangeInclusive<f64> = 0.05..=2.5;
+
+/// The axis (`+Y`, …) along which every marker of the static trial is at a human height, when
+/// along −`gravity` most of them are below the floor (more than 5 cm), with their median
+/// height: the sign of a lab whose vertical is not `gravity`'s.
+fn floor_contradicts(
+    markers: &MarkerData,
+    gravity: &nalgebra::Vector3<f64>,
+) -> Option<(String, f64)> {
+    let up = -gravity.try_normalize(0.0)?;
+    let means: Vec<nalgebra::Vector3<f64>> = markers
+        .positions
+        .iter()
+        .filter_map(|p| {
+            let finite: Vec<&nalgebra::Vector3<f64>> = p
+                .iter()
+                .filter(|v| v.iter().all(|c| c.is_finite()))
+                .collect();
+            (!finite.is_empty()).then(|| {
+                finite.iter().copied().sum::<nalgebra::Vector3<f64>>() / finite.len() as f64
+            })
+        })
+        .collect();
+    if means.len() < 3 {
+        return None;
+    }
+    let mut heights: Vec<f64> = means.iter().map(|m| m.dot(&up)).collect();
+    let mid = heights.len() / 2;
+    let median = *heights.select_nth_unstable_by(mid, f64::total_cmp).1;
+    if median > -0.05 {
+        return None;
+    }
+    (0..3)
+        .flat_map(|axis| [(axis, 1.0), (axis, -1.0)])
+        .find(|&(axis, sign)| {
+            means
+                .iter()
+                .all(|m| HUMAN_HEIGHTS_M.contains(&(sign * m[axis])))
+        })
+        .map(|(axis, sign)| {
+            let name = ["X", "Y", "Z"][axis];
+            (
+                format!("{}{name}", if sign > 0.0 { "+" } else { "−" }),
+                median,
+            )
+        })
 }
 
 /// Checks `[labels]` against the model and the static trial: an unknown canonical name is an

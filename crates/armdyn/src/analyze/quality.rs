@@ -126,7 +126,7 @@ pub(crate) fn gimbal_warnings(
             _ => {}
         }
     }
-    episode_warning(
+    crate::warning::Warning::from_episodes(
         WarningKind::GimbalLock,
         format!(
             "{side} {joint}: the {} sequence is at or near gimbal lock (its middle angle within {}° of the singular value)",
@@ -204,7 +204,7 @@ pub(crate) fn angle_jumps(
             }
         }
     }
-    episode_warning(
+    crate::warning::Warning::from_episodes(
         WarningKind::AngleJump,
         format!("{side} {joint}: an angle jumps between frames, faster than {MAX_ANGULAR_SPEED_DEG_S}°/s"),
         "a swapped or glitching marker, or a frame flip; the loads there are suspect",
@@ -219,45 +219,6 @@ pub(crate) fn angle_jumps(
 fn significant(x: f64) -> String {
     let digits = (2 - x.abs().log10().floor() as i32).clamp(0, 6) as usize;
     format!("{x:.digits$}")
-}
-
-/// The episodes shown in full in one warning; the rest are counted.
-const EPISODES_SHOWN: usize = 4;
-
-/// One warning for all the episodes of one problem at one place: each episode's frames and
-/// detail (the first [`EPISODES_SHOWN`], then a count), its frames spanning them all.
-fn episode_warning(
-    kind: WarningKind,
-    what: String,
-    advice: &str,
-    episodes: &[(crate::warning::FrameSpan, String)],
-) -> Option<Warning> {
-    let (first, last) = (episodes.first()?, episodes.last()?);
-    let mut list: Vec<String> = episodes
-        .iter()
-        .take(EPISODES_SHOWN)
-        .map(|(span, detail)| format!("{span}: {detail}"))
-        .collect();
-    if episodes.len() > EPISODES_SHOWN {
-        list.push(format!("and {} more", episodes.len() - EPISODES_SHOWN));
-    }
-    let count = match episodes.len() {
-        1 => String::new(),
-        n => format!(" {n} times"),
-    };
-    let span = crate::warning::FrameSpan {
-        first: first.0.first,
-        last: last.0.last,
-        start_s: first.0.start_s,
-        end_s: last.0.end_s,
-    };
-    Some(
-        Warning::new(
-            kind,
-            format!("{what}{count} — {}; {advice}", list.join("; ")),
-        )
-        .frames(span),
-    )
 }
 
 /// A load that departs from the median of its ±[`SPIKE_HALF_WINDOW`] neighbouring frames by
@@ -354,7 +315,7 @@ pub(crate) fn load_spikes(
             }
         }
         out.extend(
-            episode_warning(
+            crate::warning::Warning::from_episodes(
                 WarningKind::LoadSpike,
                 format!(
                     "{side} {joint}: the {what} magnitude spikes (the trial's peak is {} {unit})",

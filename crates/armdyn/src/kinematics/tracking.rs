@@ -380,30 +380,26 @@ impl SegmentContext<'_> {
             .collect();
         // 0. Coordinates no lab can hold: left out, and named.
         for (j, st) in state.iter().enumerate() {
-            for (a, b) in episodes(st, |s| s == Sample::Gross) {
-                let count = st[a..=b].iter().filter(|&&s| s == Sample::Gross).count();
-                let far = (a..=b)
-                    .filter(|&k| st[k] == Sample::Gross)
-                    .map(|k| at(&coords, j, k).amax())
-                    .fold(0.0f64, f64::max);
-                let span = self.timeline.span(a, b);
-                warnings.push(
-                    Warning::new(
-                        WarningKind::MarkerOutlier,
-                        format!(
-                            "{} {segment}: marker {} has a coordinate of {far:.3e} m (beyond {MAX_COORDINATE_M} m, a reconstruction or export fault) in {}; left out there and filled",
-                            cal.side,
-                            names[j],
-                            of_span(count, span)
-                        ),
-                    )
-                    .file(&trial.source)
-                    .side(cal.side)
-                    .segment(segment)
-                    .markers(&names[j..=j])
-                    .frames(span),
-                );
-            }
+            let found: Vec<_> = episodes(st, |s| s == Sample::Gross)
+                .into_iter()
+                .map(|(a, b)| {
+                    let count = st[a..=b].iter().filter(|&&s| s == Sample::Gross).count();
+                    let far = (a..=b)
+                        .filter(|&k| st[k] == Sample::Gross)
+                        .map(|k| at(&coords, j, k).amax())
+                        .fold(0.0f64, f64::max);
+                    let span = self.timeline.span(a, b);
+                    (span, frames_detail(count, span, format!("{far:.3e} m")))
+                })
+                .collect();
+            warnings.extend(self.marker_warning(
+                WarningKind::MarkerOutlier,
+                segment,
+                &names[j],
+                format!("has a coordinate beyond {MAX_COORDINATE_M} m (a reconstruction or export fault)"),
+                "left out there and filled",
+                &found,
+            ));
             for k in (0..n).filter(|&k| st[k] == Sample::Gross) {
                 for c in coords[j].iter_mut() {
                     c[k] = f64::NAN;
@@ -512,6 +508,7 @@ impl SegmentContext<'_> {
                 }
             }
             for (j, st) in state.iter().enumerate() {
+                let mut found = Vec::new();
                 for (a, b) in episodes(st, |s| s == Sample::Outlier) {
                     for k in (a..=b).filter(|&k| st[k] == Sample::Outlier) {
                         for c in coords[j].iter_mut() {
@@ -525,24 +522,20 @@ impl SegmentContext<'_> {
                         .filter(|x| x.is_finite())
                         .fold(0.0f64, f64::max)
                         * 1000.0;
-                    warnings.push(
-                        Warning::new(
-                            WarningKind::MarkerOutlier,
-                            format!(
-                                "{} {segment}: marker {} disagrees with its cluster by up to {} in {}; left out there and filled",
-                                cal.side,
-                                names[j],
-                                millimetres(worst_mm),
-                                of_span(count, self.timeline.span(a, b))
-                            ),
-                        )
-                        .file(&trial.source)
-                        .side(cal.side)
-                        .segment(segment)
-                        .markers(&names[j..=j])
-                        .frames(self.timeline.span(a, b)),
-                    );
+                    let span = self.timeline.span(a, b);
+                    found.push((
+                        span,
+                        frames_detail(count, span, format!("up to {}", millimetres(worst_mm))),
+                    ));
                 }
+                warnings.extend(self.marker_warning(
+                    WarningKind::MarkerOutlier,
+                    segment,
+                    &names[j],
+                    "disagrees with its cluster".to_string(),
+                    "left out there and filled",
+                    &found,
+                ));
             }
         }
 
@@ -585,12 +578,14 @@ impl SegmentContext<'_> {
             }
         }
 
-        // 3–4. Cubic fill of what remains, low-pass; report every gap episode.
+        // 3–4. Cubic fill of what remains, low-pass; report every gap episode, one warning per
+        //      marker and way of filling.
         for j in 0..m {
             prep.fill_and_smooth(&mut coords[j]);
+            let (mut rigid, mut cubic, mut empty) = (Vec::new(), Vec::new(), Vec::new());
             for (a, b) in episodes(&state[j], |s| s != Sample::Measured) {
                 let gap = (a..=b).filter(|&k| state[j][k] != Sample::Measured);
-                let (mut by_rigid, mut by_cubic, mut empty, mut total) = (0, 0, 0, 0);
+                let (mut by_rigid, mut by_cubic, mut left, mut total) = (0, 0, 0, 0);
                 for k in gap {
                     total += 1;
                     if rigid_filled[j].get(k).copied().unwrap_or(false) {
@@ -598,48 +593,60 @@ impl SegmentContext<'_> {
                     } else if coords[j][0][k].is_finite() {
                         by_cubic += 1;
                     } else {
-                        empty += 1;
+                        left += 1;
                     }
                 }
                 let span = self.timeline.span(a, b);
-                let what = format!("missing in {}", of_span(total, span));
-                let (kind, how) = if empty > 0 {
-                    (
-                        WarningKind::GapLeftEmpty,
-                        format!(
-                            "{empty} frames left empty (fewer than 3 other markers of the cluster visible, and longer than max_gap_frames = {}){}",
-                            self.opts.max_gap_frames,
-                            if by_rigid + by_cubic > 0 {
-                                format!(
-                                    "; {by_rigid} filled from the cluster, {by_cubic} by a cubic"
-                                )
-                            } else {
-                                String::new()
-                            }
-                        ),
-                    )
-                } else if by_cubic > 0 {
-                    (
-                        WarningKind::GapCubicFilled,
-                        format!("{by_cubic} frames filled by a cubic, {by_rigid} from the cluster"),
-                    )
+                let missing = if total == b + 1 - a {
+                    String::new()
                 } else {
-                    (
-                        WarningKind::GapRigidFilled,
-                        "filled from the other markers of its cluster (rigid body)".to_string(),
-                    )
+                    format!("{total} frames missing")
                 };
-                warnings.push(
-                    Warning::new(
-                        kind,
-                        format!("{} {segment}: marker {} {what}: {how}", cal.side, names[j]),
-                    )
-                    .file(&trial.source)
-                    .side(cal.side)
-                    .segment(segment)
-                    .markers(&names[j..=j])
-                    .frames(span),
-                );
+                if left > 0 {
+                    empty.push((
+                        span,
+                        format!(
+                            "{left} left empty, {by_rigid} filled from the cluster, {by_cubic} by a cubic{}",
+                            if missing.is_empty() { String::new() } else { format!(" ({missing})") }
+                        ),
+                    ));
+                } else if by_cubic > 0 {
+                    cubic.push((
+                        span,
+                        format!("{by_cubic} by a cubic, {by_rigid} from the cluster"),
+                    ));
+                } else {
+                    rigid.push((span, missing));
+                }
+            }
+            for (kind, how, found) in [
+                (
+                    WarningKind::GapLeftEmpty,
+                    format!(
+                        "frames left empty where fewer than 3 other markers of the cluster are visible and the gap is longer than max_gap_frames = {}",
+                        self.opts.max_gap_frames
+                    ),
+                    empty,
+                ),
+                (
+                    WarningKind::GapCubicFilled,
+                    "filled by a cubic through the neighbouring samples".to_string(),
+                    cubic,
+                ),
+                (
+                    WarningKind::GapRigidFilled,
+                    "filled from the other markers of its cluster (rigid body)".to_string(),
+                    rigid,
+                ),
+            ] {
+                warnings.extend(self.marker_warning(
+                    kind,
+                    segment,
+                    &names[j],
+                    "is missing".to_string(),
+                    &how,
+                    &found,
+                ));
             }
         }
 
@@ -706,6 +713,31 @@ impl SegmentContext<'_> {
         Ok(Some(t))
     }
 
+    /// One warning for the `episodes` of one problem (`what`) with marker `name`.
+    fn marker_warning(
+        &self,
+        kind: WarningKind,
+        segment: &str,
+        name: &str,
+        what: String,
+        advice: &str,
+        episodes: &[(crate::warning::FrameSpan, String)],
+    ) -> Option<Warning> {
+        let cal = self.cal;
+        Warning::from_episodes(
+            kind,
+            format!("{} {segment}: marker {name} {what}", cal.side),
+            advice,
+            episodes,
+        )
+        .map(|w| {
+            w.file(&self.trial.source)
+                .side(cal.side)
+                .segment(segment)
+                .markers(&[name])
+        })
+    }
+
     /// Names the frames whose fit residual is above the warning limit, and those above the
     /// rejection limit (left without a pose).
     fn residual_warnings(&self, t: &SegmentTrack, warnings: &mut Vec<Warning>) {
@@ -732,55 +764,65 @@ impl SegmentContext<'_> {
                     }
                 })
                 .collect();
-            for (a, b) in episodes(&above, |s| s == Sample::Outlier) {
-                let span = self.timeline.span(a, b);
-                let count = above[a..=b]
-                    .iter()
-                    .filter(|&&s| s == Sample::Outlier)
-                    .count();
-                let worst_mm = 1000.0
-                    * (a..=b)
-                        .map(|k| t.rms_m[k])
-                        .filter(|r| r.is_finite())
-                        .fold(0.0f64, f64::max);
-                let message = if rejected {
+            let found: Vec<_> = episodes(&above, |s| s == Sample::Outlier)
+                .into_iter()
+                .map(|(a, b)| {
+                    let span = self.timeline.span(a, b);
+                    let count = above[a..=b]
+                        .iter()
+                        .filter(|&&s| s == Sample::Outlier)
+                        .count();
+                    let worst_mm = 1000.0
+                        * (a..=b)
+                            .map(|k| t.rms_m[k])
+                            .filter(|r| r.is_finite())
+                            .fold(0.0f64, f64::max);
+                    (
+                        span,
+                        frames_detail(count, span, format!("up to {}", millimetres(worst_mm))),
+                    )
+                })
+                .collect();
+            let markers = t.markers.join(", ");
+            let (what, advice) = if rejected {
+                (
                     format!(
-                        "{} {segment}: no rigid body fits its markers ({}) in {}: residual up to {} (above reject_residual_mm = {} mm); those frames are left without a pose, their cells empty",
+                        "{} {segment}: no rigid body fits its markers ({markers}): residual above reject_residual_mm = {} mm",
                         cal.side,
-                        t.markers.join(", "),
-                        of_span(count, span),
-                        millimetres(worst_mm),
                         limit_m * 1000.0
-                    )
-                } else {
+                    ),
+                    "those frames are left without a pose, their cells empty",
+                )
+            } else {
+                (
                     format!(
-                        "{} {segment}: the markers ({}) fit the rigid body with a residual up to {} (above max_residual_mm = {} mm) in {}: soft-tissue motion, a loose or mislabelled marker, or a static trial that is not this session's",
+                        "{} {segment}: its markers ({markers}) fit the rigid body with a residual above max_residual_mm = {} mm",
                         cal.side,
-                        t.markers.join(", "),
-                        millimetres(worst_mm),
-                        limit_m * 1000.0,
-                        of_span(count, span)
-                    )
-                };
-                warnings.push(
-                    Warning::new(WarningKind::TrackingResidual, message)
-                        .file(&trial.source)
-                        .side(cal.side)
-                        .segment(segment)
-                        .markers(&t.markers)
-                        .frames(span),
-                );
-            }
+                        limit_m * 1000.0
+                    ),
+                    "soft-tissue motion, a loose or mislabelled marker, or a static trial that is not this session's",
+                )
+            };
+            warnings.extend(
+                Warning::from_episodes(WarningKind::TrackingResidual, what, advice, &found).map(
+                    |w| {
+                        w.file(&trial.source)
+                            .side(cal.side)
+                            .segment(segment)
+                            .markers(&t.markers)
+                    },
+                ),
+            );
         }
     }
 }
 
-/// `span`, or `count frames of span` when only some of its frames are concerned.
-fn of_span(count: usize, span: crate::warning::FrameSpan) -> String {
+/// An episode's detail: `detail`, with how many of its frames are concerned when not all.
+fn frames_detail(count: usize, span: crate::warning::FrameSpan, detail: String) -> String {
     if count == span.last + 1 - span.first {
-        span.to_string()
+        detail
     } else {
-        format!("{count} frames of {span}")
+        format!("{detail} in {count} of its frames")
     }
 }
 
