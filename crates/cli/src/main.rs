@@ -71,7 +71,7 @@ enum Command {
     },
     /// Analyse measured trials: angles and net joint loads per trial (<trial>.csv, .sto, .json).
     Analyze {
-        /// The subject file (SPEC §10).
+        /// The subject file (its keys: docs/conventions.md §9 in the repository).
         #[arg(long, required_unless_present = "study")]
         subject: Option<PathBuf>,
         /// The static calibration trial.
@@ -118,6 +118,10 @@ enum Command {
         /// Analyse only the frames in T0:T1 seconds of each trial (the file's clock).
         #[arg(long, value_parser = parse_time)]
         time: Option<armdyn::analyze::Crop>,
+        /// Also print the static window, and per segment the markers that calibrated and
+        /// tracked it with their residuals.
+        #[arg(long, short)]
+        verbose: bool,
     },
     /// A group study: analyse every trial of a study file (groups of subjects), compare the
     /// groups with SPM and write the curves, statistics, figures and report.html.
@@ -246,6 +250,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             static_frames,
             frames,
             time,
+            verbose,
         } => {
             let sequences = armdyn::analyze::AngleSequences {
                 sc: sc_sequence,
@@ -269,6 +274,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                         load_axes,
                         units,
                         static_frames,
+                        verbose,
                     },
                     out,
                 ),
@@ -444,6 +450,8 @@ struct Overrides {
     load_axes: Option<armdyn::subject::LoadAxes>,
     units: Option<String>,
     static_frames: Option<armdyn::analyze::Crop>,
+    /// Print the markers and residuals per segment.
+    verbose: bool,
 }
 
 /// `--sex`: male or female.
@@ -512,6 +520,7 @@ fn analyze(
         load_axes,
         units,
         static_frames,
+        verbose,
     } = overrides;
     use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs};
     use rayon::prelude::*;
@@ -534,6 +543,9 @@ fn analyze(
         static_input = static_input.frames(first, last);
     }
     let model = calibrate_subject(&subject, subject_path, &static_input)?;
+    if verbose {
+        print_calibration(out, &model);
+    }
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create directory", dir.display()))?;
     let bar = if trials.len() > 1 {
@@ -560,11 +572,65 @@ fn analyze(
     let mut failed = Vec::new();
     for (t, r) in &results {
         match r {
-            Ok(s) => print_trial(out, &t.display().to_string(), s, dir, model.warnings.len()),
+            Ok(s) => {
+                print_trial(out, &t.display().to_string(), s, dir, model.warnings.len());
+                if verbose {
+                    print_segments(out, s);
+                }
+            }
             Err(e) => failed.push(e.to_string()),
         }
     }
     fail_if_any(&failed, results.len())
+}
+
+/// `--verbose`: the static window, its most moving marker, and each segment's calibrated
+/// markers with their calibration residual.
+fn print_calibration(out: &mut String, model: &armdyn::analyze::SubjectModel) {
+    let w = &model.static_window;
+    let still = w
+        .movement
+        .iter()
+        .max_by(|a, b| a.rms_mm.total_cmp(&b.rms_mm))
+        .map_or(String::new(), |m| {
+            format!("; most moving marker {} ({:.1} mm RMS)", m.marker, m.rms_mm)
+        });
+    let choice = format!("{:?}", w.choice).to_lowercase();
+    outln!(out, "static: {} of {} ({choice}){still}", w.frames, w.file);
+    let labels = &model.subject.labels;
+    for r in &model.residuals {
+        let markers: Vec<String> = r
+            .markers
+            .iter()
+            .map(|m| match labels.get(m) {
+                Some(l) => format!("{m} ('{l}')"),
+                None => m.clone(),
+            })
+            .collect();
+        outln!(
+            out,
+            "  {}: calibrated with {} (residual {:.2} mm)",
+            r.segment,
+            markers.join(", "),
+            r.mean_residual_mm
+        );
+    }
+}
+
+/// `--verbose`: each segment's tracking markers and residuals in one trial.
+fn print_segments(out: &mut String, s: &armdyn::analyze::TrialSummary) {
+    for q in &s.segments {
+        outln!(
+            out,
+            "  {}: tracked with {} in {} of {} frames (residual mean {:.2} mm, max {:.2} mm)",
+            q.segment,
+            q.markers.join(", "),
+            q.tracked_frames,
+            s.frames,
+            q.mean_residual_mm,
+            q.max_residual_mm
+        );
+    }
 }
 
 /// One analysed trial's line, then its own warnings (the first `skip` are the subject's

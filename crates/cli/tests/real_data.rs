@@ -187,6 +187,7 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
     // The stillest 0.2 s of the trial (as the window search finds it), given as frames.
     let o = armdyn(&[
         "analyze",
+        "--verbose",
         "--subject",
         subject.to_str().unwrap(),
         "--static",
@@ -199,6 +200,15 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
     ]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
+    // --verbose: the static window, and the markers of each segment with their labels.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("static: frames 1–20 (0.000–0.190 s)")
+            && stdout.contains("r hand: calibrated with RMH2 ('INDEX'), RMH5 ('LASTC')")
+            && stdout
+                .contains("r hand: tracked with RMH2, RMH5, RHA1, RHA2, RHA3 in 580 of 580 frames"),
+        "{stdout}"
+    );
     let csv = out.join("markers_analogs.csv");
     let wrist = column(&csv, "r_wrist_angle_fe_deg");
     let step = largest_step(&wrist);
