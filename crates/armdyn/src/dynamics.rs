@@ -141,6 +141,7 @@ pub fn inverse_dynamics(
         elbow: JointLoads::zeros(n),
         shoulder: JointLoads::zeros(n),
         axes: crate::subject::LoadAxes::Distal,
+        normalise: None,
     };
     inverse_dynamics_into(params, kinematics, external, gravity, &mut loads)?;
     Ok(loads)
@@ -216,6 +217,57 @@ pub fn inverse_dynamics_into(
             joint.moment_anatomical[k] = anatomical_components(&state.rotation, &w.moment);
             distal = w;
         }
+    }
+    Ok(())
+}
+
+/// Net joint power, W: the power of the net moment the proximal side exerts on the distal
+/// segment, `M_d·(ω_d − ω_p)` (Winter 2009, §7.3; Visual3D's and OpenCap's joint power).
+/// With SPEC §5's moment `M` (by the distal chain on the proximal segment, `M_d = −M`):
+/// `P = −M·(ω_d − ω_p)`, positive when the joint generates energy (a concentric net moment).
+/// The joint force does no net work at a ball joint: both segments share the centre's
+/// velocity.
+#[inline]
+pub fn joint_power(
+    moment: &Vector3<f64>,
+    omega_proximal: &Vector3<f64>,
+    omega_distal: &Vector3<f64>,
+) -> f64 {
+    -moment.dot(&(omega_distal - omega_proximal))
+}
+
+/// Fills `power_w` of the three joints from the segments' angular velocities (lab, rad/s)
+/// and the thorax's (NaN where the thorax is not tracked: the shoulder power is then
+/// unknown).
+pub fn arm_joint_power(
+    loads: &mut ArmLoads,
+    kinematics: &ArmKinematics,
+    thorax_omega: &[Vector3<f64>],
+) -> Result<(), DynamicsError> {
+    let n = loads.shoulder.moment.len();
+    check_len("thorax angular velocity", thorax_omega.len(), n)?;
+    check_segment("upper-arm kinematics", &kinematics.upper_arm, n)?;
+    check_segment("forearm kinematics", &kinematics.forearm, n)?;
+    check_segment("hand kinematics", &kinematics.hand, n)?;
+    let (u, f, h) = (
+        &kinematics.upper_arm.angular_velocity[..n],
+        &kinematics.forearm.angular_velocity[..n],
+        &kinematics.hand.angular_velocity[..n],
+    );
+    for (joint, prox, dist) in [
+        (&mut loads.shoulder, thorax_omega, u),
+        (&mut loads.elbow, u, f),
+        (&mut loads.wrist, f, h),
+    ] {
+        check_len("joint moment", joint.moment.len(), n)?;
+        joint.power_w.clear();
+        joint.power_w.extend(
+            joint.moment[..n]
+                .iter()
+                .zip(prox)
+                .zip(dist)
+                .map(|((m, p), d)| joint_power(m, p, d)),
+        );
     }
     Ok(())
 }

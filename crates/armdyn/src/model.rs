@@ -182,6 +182,10 @@ pub struct JointLoads {
     pub force_anatomical: Vec<Anatomical>,
     /// The moment in the distal segment's anatomical axes, ordered `[fe, aa, rot]`.
     pub moment_anatomical: Vec<Anatomical>,
+    /// Net joint power, W: `P = −M·(ω_distal − ω_proximal)`, the power of the load the
+    /// proximal side exerts on the distal segment (positive when it generates energy). Empty
+    /// unless `[processing] power` asks for it ([`crate::dynamics::joint_power`]).
+    pub power_w: Vec<f64>,
 }
 
 impl JointLoads {
@@ -192,6 +196,7 @@ impl JointLoads {
             moment: vec![Vector3::zeros(); frames],
             force_anatomical: vec![Anatomical::default(); frames],
             moment_anatomical: vec![Anatomical::default(); frames],
+            power_w: Vec::new(),
         }
     }
 }
@@ -209,6 +214,40 @@ pub struct ArmLoads {
     /// the dynamics computes them in the distal segment's axes; the load-axes stage may
     /// re-express them.
     pub axes: crate::subject::LoadAxes,
+    /// The body weight and height the loads are also written normalised by (`None`: not
+    /// written).
+    pub normalise: Option<BodyScale>,
+}
+
+/// The scales of normalised loads (Visual3D's and OpenCap's `%BW` and `%BW·height`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyScale {
+    /// Body weight `m·|g|`, N.
+    pub weight_n: f64,
+    /// Stature, m.
+    pub height_m: f64,
+}
+
+impl BodyScale {
+    /// The scale of a subject of `mass_kg` and `height_m` under `gravity` (lab, m/s²).
+    pub fn new(mass_kg: f64, height_m: f64, gravity: &[f64; 3]) -> Self {
+        BodyScale {
+            weight_n: mass_kg * Vector3::from(*gravity).norm(),
+            height_m,
+        }
+    }
+
+    /// A force in % of body weight: `100·F/(m·g)`.
+    #[inline]
+    pub fn force_pct_bw(&self, force_n: f64) -> f64 {
+        100.0 * force_n / self.weight_n
+    }
+
+    /// A moment in % of body weight × height: `100·M/(m·g·h)`.
+    #[inline]
+    pub fn moment_pct_bwh(&self, moment_nm: f64) -> f64 {
+        100.0 * moment_nm / (self.weight_n * self.height_m)
+    }
 }
 
 impl ArmLoads {

@@ -225,6 +225,13 @@ pub struct ProcessingConfig {
     /// or ghost) and filled from the rest of the cluster; 0 turns the check off.
     #[serde(default = "default_outlier_mm")]
     pub marker_outlier_mm: f64,
+    /// Also write the loads normalised to body weight: forces in % of `m·|g|` (`_pctBW`),
+    /// moments in % of `m·|g|·height` (`_pctBWh`), as Visual3D and OpenCap report them.
+    #[serde(default)]
+    pub normalise: bool,
+    /// Also write the net joint power per joint, W (`{side}_{joint}_power_net_W`).
+    #[serde(default)]
+    pub power: bool,
 }
 
 impl ProcessingConfig {
@@ -296,8 +303,14 @@ pub enum LoadAxes {
     Distal,
     /// The proximal segment's anatomical axes (thorax for the shoulder).
     Proximal,
-    /// The joint coordinate system (Grood & Suntay 1983): proximal Z, floating axis, distal Y.
+    /// The joint coordinate system (Grood & Suntay 1983): proximal Z, floating axis, distal Y,
+    /// as the non-orthogonal decomposition (`G⁻¹·v`; components sum to the vector).
     Jcs,
+    /// The projections on the rotation axes of each joint's angle sequence (`Gᵀ·v`): for the
+    /// moment, the generalized forces of a joint with these axes (OpenSim's inverse dynamics
+    /// of a CustomJoint with the same axes, which reports the load on the child, is their
+    /// negative).
+    JcsProjection,
 }
 
 impl Default for ProcessingConfig {
@@ -310,6 +323,8 @@ impl Default for ProcessingConfig {
             functional_trial: None,
             point_units: None,
             marker_outlier_mm: default_outlier_mm(),
+            normalise: false,
+            power: false,
         }
     }
 }
@@ -432,6 +447,12 @@ impl SubjectFile {
         }
         if self.gravity.iter().any(|g| !g.is_finite()) {
             return err("gravity", "must be finite".into());
+        }
+        if self.processing.normalise && self.gravity.iter().all(|g| *g == 0.0) {
+            return err(
+                "processing.normalise",
+                "body weight m·|g| is 0 with gravity = [0, 0, 0]: nothing to normalise by".into(),
+            );
         }
         if self.sides.is_empty() {
             return err("sides", "name at least one side (r, l)".into());

@@ -82,7 +82,7 @@ enum Command {
         trials: Vec<PathBuf>,
         /// Instead of one subject: every trial of every subject of a study file, in parallel,
         /// into OUT/<subject id>/ (processing options come from each subject file).
-        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "static_frames", "frames", "time"])]
+        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "normalise", "power", "static_frames", "frames", "time"])]
         study: Option<PathBuf>,
         /// Output directory (created if needed).
         #[arg(long)]
@@ -103,10 +103,18 @@ enum Command {
         /// the subject file's [processing] point_units.
         #[arg(long, value_parser = parse_units)]
         units: Option<String>,
-        /// Axes of the fe/aa/rot load components: distal (default), proximal or jcs
-        /// (Grood–Suntay); overrides the subject file's [processing] load_axes.
+        /// Axes of the fe/aa/rot load components: distal (default), proximal, jcs
+        /// (Grood–Suntay decomposition) or jcs-projection (projections on each joint's rotation
+        /// axes: OpenSim's generalized forces, negated); overrides [processing] load_axes.
         #[arg(long, value_parser = parse_load_axes)]
         load_axes: Option<armdyn::subject::LoadAxes>,
+        /// Also write the loads in % body weight (forces, _pctBW) and % body weight × height
+        /// (moments, _pctBWh); as [processing] normalise = true.
+        #[arg(long)]
+        normalise: bool,
+        /// Also write the net joint power per joint (_power_net_W); as [processing] power = true.
+        #[arg(long)]
+        power: bool,
         /// The static pose from these frames of the static trial, FIRST:LAST as the file
         /// counts them (default: its stillest window, [static] window_s).
         #[arg(long, value_parser = parse_frames)]
@@ -243,6 +251,8 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             sc_sequence,
             units,
             load_axes,
+            normalise,
+            power,
             static_frames,
             frames,
             time,
@@ -267,6 +277,8 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                     },
                     Overrides {
                         load_axes,
+                        normalise,
+                        power,
                         units,
                         static_frames,
                     },
@@ -442,6 +454,10 @@ fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
 /// Command-line settings that override the subject file's `[processing]`.
 struct Overrides {
     load_axes: Option<armdyn::subject::LoadAxes>,
+    /// `--normalise`: turns `[processing] normalise` on.
+    normalise: bool,
+    /// `--power`: turns `[processing] power` on.
+    power: bool,
     units: Option<String>,
     static_frames: Option<armdyn::analyze::Crop>,
 }
@@ -470,14 +486,17 @@ fn parse_sequence(s: &str) -> Result<armdyn::rotation::Sequence, String> {
         .map_err(|e: armdyn::rotation::SequenceParseError| e.to_string())
 }
 
-/// `--load-axes`: distal, proximal or jcs.
+/// `--load-axes`: distal, proximal, jcs or jcs-projection.
 fn parse_load_axes(s: &str) -> Result<armdyn::subject::LoadAxes, String> {
     use armdyn::subject::LoadAxes;
     match s {
         "distal" => Ok(LoadAxes::Distal),
         "proximal" => Ok(LoadAxes::Proximal),
         "jcs" => Ok(LoadAxes::Jcs),
-        other => Err(format!("'{other}' is not distal, proximal or jcs")),
+        "jcs-projection" => Ok(LoadAxes::JcsProjection),
+        other => Err(format!(
+            "'{other}' is not distal, proximal, jcs or jcs-projection"
+        )),
     }
 }
 
@@ -510,6 +529,8 @@ fn analyze(
 ) -> Result<()> {
     let Overrides {
         load_axes,
+        normalise,
+        power,
         units,
         static_frames,
     } = overrides;
@@ -520,6 +541,10 @@ fn analyze(
     if let Some(axes) = load_axes {
         subject.processing.load_axes = axes;
     }
+    subject.processing.normalise |= normalise;
+    subject.processing.power |= power;
+    // The flags may turn on what the subject file's own check would refuse.
+    subject.validate(subject_path)?;
     if let Some(u) = units {
         subject.processing.point_units = Some(u);
     }

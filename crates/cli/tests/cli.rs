@@ -274,7 +274,7 @@ fn bsp_prints_a_table_and_json() {
                 "--load-axes",
                 "jsc",
             ],
-            vec!["--load-axes", "distal, proximal or jcs"],
+            vec!["--load-axes", "distal, proximal, jcs or jcs-projection"],
         ),
         (
             vec![

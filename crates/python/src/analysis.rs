@@ -193,11 +193,12 @@ fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<T
             "distal" => LoadAxes::Distal,
             "proximal" => LoadAxes::Proximal,
             "jcs" => LoadAxes::Jcs,
+            "jcs-projection" => LoadAxes::JcsProjection,
             other => {
                 return Err(raise(
                     py,
                     "ConfigError",
-                    format!("load_axes: '{other}' is not distal, proximal or jcs"),
+                    format!("load_axes: '{other}' is not distal, proximal, jcs or jcs-projection"),
                     vec![("key", "load_axes".into())],
                 ));
             }

@@ -32,7 +32,9 @@ pub use calibration::{
     calibrate_subject,
 };
 pub use external_load::AnalogChannels;
-pub use load_axes::jcs_components;
+pub use load_axes::{
+    express_joint, jcs_components, jcs_projection, rotation_axes, sequence_components,
+};
 pub use markers::read_trial;
 pub use outputs::{
     ColumnSummary, TableRows, TrialSummary, check_distinct_outputs, columns, output_name,
@@ -174,7 +176,14 @@ pub fn analyze_data(
             external_load::hand_load(subject, cal, markers, analogs, &poses, &hand, &mut warnings)?;
         let mut loads =
             dynamics::arm_loads(&params, &kin, &ext, subject.gravity, cal.mirror.as_ref())?;
-        load_axes::express_loads(&mut loads, &poses, &hand, subject.processing.load_axes);
+        load_axes::express_loads(
+            &mut loads,
+            &poses,
+            &hand,
+            subject.processing.load_axes,
+            sequences,
+        );
+        load_axes::derived_loads(&mut loads, subject, &poses, &kin)?;
         drop(hand);
         if let Some(m) = cal.mirror {
             m.reflect_loads(&mut loads);

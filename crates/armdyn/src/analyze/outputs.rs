@@ -64,8 +64,63 @@ pub fn columns(result: &TrialResult) -> Vec<String> {
             }
         }
         cols.extend(load_columns(arm.side));
+        cols.extend(derived_load_columns(arm));
     }
     cols
+}
+
+/// The optional columns after an arm's loads (`[processing] normalise` and `power`): per
+/// joint (shoulder, elbow, wrist) the force in % body weight (`…_force_{c}_pctBW`) and the
+/// moment in % body weight × height (`…_moment_{c}_pctBWh`), `c` = x y z fe aa rot; then per
+/// joint the net joint power (`…_power_net_W`).
+fn derived_load_columns(arm: &ArmResult) -> Vec<String> {
+    use crate::output::{LOAD_COMPONENTS, column_name};
+    let joints = [Joint::Shoulder, Joint::Elbow, Joint::Wrist];
+    let mut cols = Vec::new();
+    if arm.loads.normalise.is_some() {
+        for joint in joints {
+            for (q, unit) in [("force", "pctBW"), ("moment", "pctBWh")] {
+                for c in LOAD_COMPONENTS {
+                    cols.push(column_name(arm.side, joint, q, c, unit));
+                }
+            }
+        }
+    }
+    if has_power(&arm.loads) {
+        for joint in joints {
+            cols.push(column_name(arm.side, joint, "power", "net", "W"));
+        }
+    }
+    cols
+}
+
+/// Whether the joint powers were computed (`[processing] power`).
+fn has_power(loads: &crate::model::ArmLoads) -> bool {
+    !loads.shoulder.power_w.is_empty()
+}
+
+/// Appends frame `k`'s values of [`derived_load_columns`].
+fn push_derived_values(loads: &crate::model::ArmLoads, k: usize, row: &mut Vec<f64>) {
+    let joints = [&loads.shoulder, &loads.elbow, &loads.wrist];
+    if let Some(scale) = &loads.normalise {
+        for j in joints {
+            row.extend(j.force[k].iter().map(|f| scale.force_pct_bw(*f)));
+            row.extend(
+                j.force_anatomical[k]
+                    .to_array()
+                    .map(|f| scale.force_pct_bw(f)),
+            );
+            row.extend(j.moment[k].iter().map(|m| scale.moment_pct_bwh(*m)));
+            row.extend(
+                j.moment_anatomical[k]
+                    .to_array()
+                    .map(|m| scale.moment_pct_bwh(m)),
+            );
+        }
+    }
+    if has_power(loads) {
+        row.extend(joints.map(|j| j.power_w[k]));
+    }
 }
 
 /// The sources of a trial's table columns, resolved once for all its rows.
@@ -99,6 +154,7 @@ impl<'a> TableRows<'a> {
                 row.extend(order.map(|i| a.angles[k][i].to_degrees()));
             }
             crate::output::push_load_values(&arm.loads, k, row);
+            push_derived_values(&arm.loads, k, row);
         }
     }
 }

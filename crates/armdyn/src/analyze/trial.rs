@@ -225,6 +225,7 @@ impl ArmResult {
             trim(&mut j.moment, a, n);
             trim(&mut j.force_anatomical, a, n);
             trim(&mut j.moment_anatomical, a, n);
+            trim(&mut j.power_w, a, n);
         }
         if let Some(p) = self.poses.as_mut() {
             p.trim(a, n);

@@ -259,7 +259,7 @@ def analyze(
             subject file's ``[processing] functional_trial``).
         shoulder_sequence, elbow_sequence, wrist_sequence, sc_sequence: angle sequences
             (``"ZXY"``, ISB ``"YXY"``... any of the 12), as the command line's flags.
-        load_axes: ``"distal"``, ``"proximal"`` or ``"jcs"`` (overrides the subject file).
+        load_axes: ``"distal"``, ``"proximal"``, ``"jcs"`` or ``"jcs-projection"`` (overrides the subject file).
         units: the point unit for files whose ``POINT:UNITS`` is missing or unknown.
         frames: analyse only frames ``(first, last)`` of each trial, as the file counts them
             (``--frames``); ``time_s`` stays the uncropped file's time.
