@@ -419,7 +419,12 @@ fn loads_in_proximal_and_jcs_axes() {
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = 0.0;
     let mut by_axes = Vec::new();
-    for axes in [LoadAxes::Distal, LoadAxes::Proximal, LoadAxes::Jcs] {
+    for axes in [
+        LoadAxes::Distal,
+        LoadAxes::Proximal,
+        LoadAxes::Jcs,
+        LoadAxes::JcsProjection,
+    ] {
         subject.processing.load_axes = axes;
         let model = calibrate_subject(
             &subject,
@@ -443,6 +448,12 @@ fn loads_in_proximal_and_jcs_axes() {
         .force
         .iter()
         .fold(0.0f64, |m, f| m.max(f.norm()));
+    let moment_peak = truth
+        .loads
+        .elbow
+        .moment
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.norm()));
     for k in 4..n - 4 {
         let ua = truth.trajectory.kinematics.upper_arm.rotation[k];
         let want = anatomical_components(&ua, &truth.loads.elbow.force[k]);
@@ -454,6 +465,18 @@ fn loads_in_proximal_and_jcs_axes() {
         assert!((by_axes[2].elbow.force[k] - by_axes[0].elbow.force[k]).norm() < 1e-12);
         // JCS flexion component is on the proximal Z axis: its share along e1.
         assert!(by_axes[2].elbow.moment_anatomical[k].fe.is_finite());
+        // The projections on the elbow's Z-X-Y rotation axes of the truth's moment.
+        let fa = truth.trajectory.kinematics.forearm.rotation[k];
+        let want = armdyn::analyze::jcs_projection(
+            &ua,
+            &fa,
+            armdyn::rotation::Sequence::ZXY,
+            &truth.loads.elbow.moment[k],
+        );
+        assert!(
+            (by_axes[3].elbow.moment_anatomical[k] - want).norm() < 1e-6 * moment_peak,
+            "frame {k}"
+        );
     }
 }
 
