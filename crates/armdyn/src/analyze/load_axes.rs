@@ -150,7 +150,7 @@ pub fn rotation_axes(
 /// forces of the joint's three rotational coordinates (the virtual power `Σ τi·θ̇i = v·(ω_d −
 /// ω_p)`; OpenSim's inverse dynamics for a CustomJoint with these axes), as opposed to
 /// [`jcs_components`], the non-orthogonal decomposition `G⁻¹·v` (Desroches, Chèze & Dumas
-/// 2010, J Biomech 43:2677). Defined at gimbal lock too, where `G` is singular.
+/// 2010, J Biomech Eng 132:114503). Defined at gimbal lock too, where `G` is singular.
 pub fn jcs_projection(
     proximal: &Matrix3<f64>,
     distal: &Matrix3<f64>,
@@ -188,7 +188,7 @@ pub fn sequence_components(sequence: Sequence, c: [f64; 3]) -> Anatomical {
 /// Components `[fe, aa, rot]` of `v` on the joint coordinate system of Grood & Suntay (1983):
 /// e1 = the proximal Z (flexion) axis, e3 = the distal Y (long) axis, e2 = e3 × e1 (floating),
 /// as the non-orthogonal decomposition `v = c1·e1 + c2·e2 + c3·e3` (so the components sum to
-/// the vector; Desroches et al. 2010, J Biomech 43:2677). NaN at gimbal lock (e1 ∥ e3).
+/// the vector; Desroches, Chèze & Dumas 2010, J Biomech Eng 132:114503). NaN at gimbal lock (e1 ∥ e3).
 pub fn jcs_components(
     proximal: &Matrix3<f64>,
     distal: &Matrix3<f64>,
