@@ -205,13 +205,9 @@ fn power_sign_and_zero_cases() {
     }
 }
 
-/// Through `analyze` (virtual lab, exact markers, no filter): the power and normalised
-/// columns are written and agree with the truth's loads and kinematics (thorax still): the
-/// power to 1e-6 of its peak (measured ≤ 1.4e-7: the rates stage's five-point differences
-/// of the sampled poses).
-#[test]
-fn analyze_writes_power_and_normalised_columns() {
-    let cfg: SynthConfig = toml::from_str(
+/// A virtual-lab trial of all three joints, thorax still, with a sensor load on the hand.
+fn still_thorax() -> SynthConfig {
+    toml::from_str(
         r#"
 iro_deg = 30
 duration_s = 4.0
@@ -231,7 +227,16 @@ bias = [0, 0, 0, 0, 0, 0]
 force = { kind = "constant", force_N = [4.0, -3.0, 6.0], moment_Nm = [0.1, 0.2, -0.05] }
 "#,
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// Through `analyze` (virtual lab, exact markers, no filter): the power and normalised
+/// columns are written and agree with the truth's loads and kinematics (thorax still): the
+/// power to 1e-6 of its peak (measured ≤ 1.4e-7: the rates stage's five-point differences
+/// of the sampled poses).
+#[test]
+fn analyze_writes_power_and_normalised_columns() {
+    let cfg = still_thorax();
     let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = 0.0;
@@ -347,5 +352,60 @@ normalise = true
     assert!(
         e.contains("processing.normalise") && e.contains("gravity"),
         "{e}"
+    );
+}
+
+/// Without hand markers the wrist's loads assume a hand rigid with the forearm, but its motion
+/// is unknown: the wrist power is empty, not 0; the others are computed.
+#[test]
+fn wrist_power_is_empty_without_a_tracked_hand() {
+    let lab = virtual_lab(&still_thorax(), Path::new("<test>")).unwrap();
+    let mut subject = lab.subject.clone();
+    subject.processing.lowpass_hz = 0.0;
+    subject.processing.power = true;
+    let drop_hand = |m: &armdyn::kinematics::markers::MarkerData| {
+        let mut m = m.clone();
+        let keep: Vec<bool> = m
+            .labels
+            .iter()
+            .map(|l| {
+                !["MH2", "MH5", "HA1", "HA2", "HA3"]
+                    .iter()
+                    .any(|h| l.ends_with(h))
+            })
+            .collect();
+        assert!(keep.iter().filter(|k| !**k).count() >= 3, "{:?}", m.labels);
+        let mut it = keep.iter();
+        m.labels.retain(|_| *it.next().unwrap());
+        let mut it = keep.iter();
+        m.positions.retain(|_| *it.next().unwrap());
+        m
+    };
+    let model = calibrate_subject(
+        &subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&drop_hand(&lab.static_markers)),
+    )
+    .unwrap();
+    let r = analyze_data(
+        &model,
+        &drop_hand(&lab.dynamic_markers),
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    let l = &r.arms[0].loads;
+    assert!(r.arms[0].wrist.is_none());
+    assert!(l.wrist.power_w.iter().all(|p| p.is_nan()));
+    assert!(l.wrist.moment.iter().all(|m| m.x.is_finite()));
+    assert!(
+        l.elbow.power_w[10..l.elbow.power_w.len() - 10]
+            .iter()
+            .all(|p| p.is_finite())
+    );
+    assert!(
+        l.shoulder.power_w[10..l.shoulder.power_w.len() - 10]
+            .iter()
+            .all(|p| p.is_finite())
     );
 }
