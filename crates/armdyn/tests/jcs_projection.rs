@@ -26,6 +26,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use std::path::PathBuf;
 
+/// A segment's orientations over the trial.
+type Rotations = [Matrix3<f64>];
+
 const JOINTS: [&str; 3] = ["shoulder", "elbow", "wrist"];
 
 fn dev(name: &str) -> PathBuf {
@@ -122,7 +125,7 @@ fn run(g: &Value, case: &str, axes: LoadAxes) -> Run {
     )
     .unwrap();
     let k = &trajectory.kinematics;
-    let joints: [(&mut JointLoads, &[Matrix3<f64>], &[Matrix3<f64>]); 3] = [
+    let joints: [(&mut JointLoads, &Rotations, &Rotations); 3] = [
         (
             &mut loads.shoulder,
             &trajectory.thorax_rotation,
@@ -141,7 +144,7 @@ fn run(g: &Value, case: &str, axes: LoadAxes) -> Run {
     }
 }
 
-fn joint<'a>(loads: &'a ArmLoads, i: usize) -> &'a JointLoads {
+fn joint(loads: &ArmLoads, i: usize) -> &JointLoads {
     [&loads.shoulder, &loads.elbow, &loads.wrist][i]
 }
 

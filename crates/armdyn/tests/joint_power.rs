@@ -280,10 +280,10 @@ fn analyze_writes_power_and_normalised_columns() {
         let p = col(&format!("r_{joint}_power_net_W"));
         let peak = j.power_w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(peak > 0.01, "{joint}: {peak} W");
-        let mut worst: f64 = 0.0;
-        for k in 4..n - 4 {
-            worst = worst.max((rows[k][p] - j.power_w[k]).abs());
-        }
+        let worst = rows[4..n - 4]
+            .iter()
+            .zip(&j.power_w[4..n - 4])
+            .fold(0.0f64, |m, (row, truth)| m.max((row[p] - truth).abs()));
         eprintln!(
             "{joint} power: {:.1e} of the peak {peak:.3} W",
             worst / peak
