@@ -150,7 +150,8 @@ pub fn rotation_axes(
 /// forces of the joint's three rotational coordinates (the virtual power `Σ τi·θ̇i = v·(ω_d −
 /// ω_p)`; OpenSim's inverse dynamics for a CustomJoint with these axes), as opposed to
 /// [`jcs_components`], the non-orthogonal decomposition `G⁻¹·v` (Desroches, Chèze & Dumas
-/// 2010, J Biomech Eng 132:114503). Defined at gimbal lock too, where `G` is singular.
+/// 2010, J Biomech Eng 132:114503). Finite at gimbal lock too, where `G` is singular, but
+/// `e2` then follows the decomposition's split (third angle 0) and is as arbitrary as it.
 pub fn jcs_projection(
     proximal: &Matrix3<f64>,
     distal: &Matrix3<f64>,
