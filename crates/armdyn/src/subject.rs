@@ -241,6 +241,13 @@ pub struct ProcessingConfig {
     /// cells empty, and named): no rigid body fits its markers there; 0 turns it off.
     #[serde(default = "default_reject_residual_mm")]
     pub reject_residual_mm: f64,
+    /// Also write the loads normalised to body weight: forces in % of `m·|g|` (`_pctBW`),
+    /// moments in % of `m·|g|·height` (`_pctBWh`), as Visual3D and OpenCap report them.
+    #[serde(default)]
+    pub normalise: bool,
+    /// Also write the net joint power per joint, W (`{side}_{joint}_power_net_W`).
+    #[serde(default)]
+    pub power: bool,
 }
 
 impl ProcessingConfig {
@@ -320,8 +327,14 @@ pub enum LoadAxes {
     Distal,
     /// The proximal segment's anatomical axes (thorax for the shoulder).
     Proximal,
-    /// The joint coordinate system (Grood & Suntay 1983): proximal Z, floating axis, distal Y.
+    /// The joint coordinate system (Grood & Suntay 1983): proximal Z, floating axis, distal Y,
+    /// as the non-orthogonal decomposition (`G⁻¹·v`; components sum to the vector).
     Jcs,
+    /// The projections on the rotation axes of each joint's angle sequence (`Gᵀ·v`): for the
+    /// moment, the generalized forces of a joint with these axes (OpenSim's inverse dynamics
+    /// of a CustomJoint with the same axes, which reports the load on the child, is their
+    /// negative).
+    JcsProjection,
 }
 
 impl Default for ProcessingConfig {
@@ -336,6 +349,8 @@ impl Default for ProcessingConfig {
             marker_outlier_mm: default_outlier_mm(),
             max_residual_mm: default_tracking_residual_mm(),
             reject_residual_mm: default_reject_residual_mm(),
+            normalise: false,
+            power: false,
         }
     }
 }
@@ -466,6 +481,12 @@ impl SubjectFile {
                     "{} kg is not a human body mass ({MIN_BODY_MASS_KG}–{MAX_BODY_MASS_KG} kg; grams or pounds given?)",
                     self.mass_kg
                 ),
+            );
+        }
+        if self.processing.normalise && self.gravity.iter().all(|g| *g == 0.0) {
+            return err(
+                "processing.normalise",
+                "body weight m·|g| is 0 with gravity = [0, 0, 0]: nothing to normalise by".into(),
             );
         }
         if self.sides.is_empty() {

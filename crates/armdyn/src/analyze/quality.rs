@@ -421,6 +421,7 @@ mod tests {
             moment: smooth.clone(),
             force_anatomical: Vec::new(),
             moment_anatomical: Vec::new(),
+            power_w: Vec::new(),
         };
         let w = load_spikes(
             Side::Right,
