@@ -230,7 +230,8 @@ pub struct TrialSummary {
     pub bsp: String,
     /// Low-pass cutoff used, Hz (0 = none).
     pub lowpass_hz: f64,
-    /// The axes of the `fe aa rot` load components (`distal`, `proximal` or `jcs`).
+    /// The axes of the `fe aa rot` load components (`distal`, `proximal`, `jcs` or
+    /// `jcs-projection`).
     pub load_axes: LoadAxes,
     /// Per column: min, max, peak, valid frames.
     pub columns: Vec<ColumnSummary>,
