@@ -227,8 +227,8 @@ fn significant(x: f64) -> String {
 pub const SPIKE_FRACTION_OF_PEAK: f64 = 0.25;
 /// Half the width of the running median that a spike is measured against, frames.
 pub const SPIKE_HALF_WINDOW: usize = 5;
-/// A spike departs from the running median by at least this many times the trial's median
-/// departure.
+/// A spike departs from the running median by at least this many times the trial's typical
+/// roughness (the median departure of a frame from the line through its two neighbours).
 pub const SPIKE_MAD_FACTOR: f64 = 20.0;
 
 /// One warning per run of frames where a joint's force or moment magnitude spikes.
@@ -257,12 +257,30 @@ pub(crate) fn load_spikes(
         if peak <= 0.0 {
             continue;
         }
+        // The departure from the line through the neighbours, |x_k − (x_{k−1} + x_{k+1})/2|:
+        // its median is the trial's typical roughness, and a spike's edges stand out in it by
+        // at least half the spike's height, so only those frames need the running median.
+        let edge = |k: usize| -> f64 {
+            let d = match (k.checked_sub(1).map(|j| x[j]), x.get(k + 1).copied()) {
+                (Some(a), Some(b)) => x[k] - 0.5 * (a + b),
+                (Some(a), None) | (None, Some(a)) => x[k] - a,
+                (None, None) => 0.0,
+            };
+            d.abs()
+        };
+        let mut roughness: Vec<f64> = (0..n).map(edge).filter(|v| v.is_finite()).collect();
+        if roughness.is_empty() {
+            continue;
+        }
+        let mid = roughness.len() / 2;
+        let typical = *roughness.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let limit = (SPIKE_FRACTION_OF_PEAK * peak).max(SPIKE_MAD_FACTOR * typical);
         let mut window = Vec::with_capacity(2 * SPIKE_HALF_WINDOW + 1);
-        // Signed: the load minus its running median.
+        // Signed: the load minus its running median, at the candidate frames (0 elsewhere).
         let departure: Vec<f64> = (0..n)
             .map(|k| {
-                if !x[k].is_finite() {
-                    return f64::NAN;
+                if !x[k].is_finite() || !(edge(k) > 0.5 * limit) {
+                    return 0.0;
                 }
                 let (a, b) = (
                     k.saturating_sub(SPIKE_HALF_WINDOW),
@@ -275,17 +293,6 @@ pub(crate) fn load_spikes(
                 x[k] - median
             })
             .collect();
-        let mut typical: Vec<f64> = departure
-            .iter()
-            .map(|v| v.abs())
-            .filter(|v| v.is_finite())
-            .collect();
-        if typical.is_empty() {
-            continue;
-        }
-        let mid = typical.len() / 2;
-        let typical = *typical.select_nth_unstable_by(mid, f64::total_cmp).1;
-        let limit = (SPIKE_FRACTION_OF_PEAK * peak).max(SPIKE_MAD_FACTOR * typical);
         let mut episodes = Vec::new();
         let mut run: Option<(usize, usize, usize)> = None;
         for k in 0..=n {

@@ -220,8 +220,13 @@ fn largest_eigenvector(n: &[[f64; 4]; 4], s: [[f64; 3]; 3], upper: f64) -> [f64;
             && let Some(v) = adjugate_row(&m, best)
         {
             // The polynomial's root is only as precise as ε·λ²/gap, so the adjugate's vector
-            // errs by ε·(λ/gap)² (2e-9 at gap/λ = 2e-4). One Rayleigh quotient λ = vᵀNv (error
-            // quadratic in the vector's) and a second adjugate bring it to ε·λ/gap.
+            // errs by ε·(λ/gap)² (2e-9 at gap/λ = 2e-4). Where the gap is under 1 % (the
+            // adjugate measures it: best_abs/scale³ ≈ gap/λ), one Rayleigh quotient λ = vᵀNv
+            // (error quadratic in the vector's) and a second adjugate bring it to ε·λ/gap;
+            // above, the error is under 1e-12 already.
+            if best_abs > 1e-2 * scale * scale * scale {
+                return v;
+            }
             let rayleigh: f64 = (0..4)
                 .map(|r| v[r] * (0..4).map(|c| n[r][c] * v[c]).sum::<f64>())
                 .sum();
