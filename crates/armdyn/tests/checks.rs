@@ -423,3 +423,78 @@ sex = "male"
         assert!(e.to_string().contains(text), "{to}: {e}");
     }
 }
+
+/// The JSON summary's methods block records how the numbers were made: the version, the
+/// segment parameters actually used, the lengths and joint centres (checked against the
+/// model), the filter, and what each angle column means (`e1 e2 e3` of the ISB Y-X-Y).
+#[test]
+fn the_json_records_how_the_numbers_were_made() {
+    let lab = lab();
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let options = TrialOptions {
+        sequences: armdyn::analyze::AngleSequences {
+            shoulder: armdyn::rotation::Sequence::YXY,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &options).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    write_outputs(&model, &r, dir.path()).unwrap();
+    let text = std::fs::read_to_string(dir.path().join(format!("{}.json", r.name))).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let m = &v["methods"];
+    assert_eq!(m["armdyn_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(m["bsp_table"], "de-leva");
+    let arm = &m["arms"][0];
+    let forearm = &arm["segments"][1];
+    assert_eq!(forearm["segment"], "forearm");
+    assert_eq!(
+        forearm["mass_kg"].as_f64().unwrap(),
+        model.parameters[0].forearm.mass_kg
+    );
+    assert_eq!(
+        arm["upper_arm_length_m"].as_f64().unwrap(),
+        model.lengths[0].upper_arm_m
+    );
+    // GH in the static pose, and the upper arm's length between GH and EJC.
+    let p = |n: &str| {
+        let a = arm["joint_centres_m"][n].as_array().unwrap();
+        Vector3::new(
+            a[0].as_f64().unwrap(),
+            a[1].as_f64().unwrap(),
+            a[2].as_f64().unwrap(),
+        )
+    };
+    assert!(((p("GH") - p("EJC")).norm() - model.lengths[0].upper_arm_m).abs() < 1e-12);
+    assert_eq!(m["filter"]["cutoff_hz"].as_f64().unwrap(), 6.0);
+    assert_eq!(m["filter"]["order"], 2);
+    let shoulder = m["angles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["joint"] == "shoulder")
+        .unwrap();
+    assert_eq!(shoulder["sequence"], "Y-X-Y");
+    assert!(
+        shoulder["components"]["e1"]
+            .as_str()
+            .unwrap()
+            .contains("plane of elevation"),
+        "{shoulder}"
+    );
+    assert!(
+        m["angles"][2]["components"]["aa"]
+            .as_str()
+            .unwrap()
+            .contains("+ adduction"),
+        "{}",
+        m["angles"]
+    );
+    assert_eq!(m["load_axes"], "distal");
+    assert_eq!(m["gravity_m_s2"][2].as_f64().unwrap(), -9.81);
+    assert_eq!(
+        arm["markers"]["forearm"],
+        serde_json::json!(["RRS", "RUS", "RFA1", "RFA2", "RFA3"])
+    );
+}

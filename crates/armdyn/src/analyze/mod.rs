@@ -11,7 +11,8 @@
 //! 6. [`dynamics`]: Newton–Euler from the hand to the shoulder;
 //! 7. [`load_axes`]: the anatomical components in the chosen axes;
 //! 8. [`quality`]: residuals, markers used, gimbal lock, the suggested cutoff;
-//! 9. [`outputs`]: `<trial>.csv` (SPEC §9), `<trial>.sto` (OpenSim) and `<trial>.json`.
+//! 9. [`outputs`]: `<trial>.csv` (SPEC §9), `<trial>.sto` (OpenSim) and `<trial>.json`, whose
+//!    [`methods`] block records how the numbers were made.
 //!
 //! Every stage reports through typed [`crate::warning::Warning`]s (what, where, frames as the
 //! file counts them, times), which end in the JSON summary.
@@ -21,6 +22,7 @@ pub mod dynamics;
 pub mod external_load;
 pub mod load_axes;
 pub mod markers;
+pub mod methods;
 pub mod outputs;
 pub mod quality;
 pub mod rates;

@@ -241,6 +241,9 @@ pub struct TrialSummary {
     pub suggested_lowpass_hz: Vec<Option<f64>>,
     /// Warnings: the subject's calibration warnings first, then the trial's.
     pub warnings: Vec<Warning>,
+    /// How the numbers were made: version, segment parameters, lengths, joint centres,
+    /// filter, sequences and what their columns mean, load axes, gravity, markers.
+    pub methods: super::methods::Methods,
 }
 
 /// The JSON summary of a trial, from its table's columns (as [`columns`]) and each column's
@@ -293,6 +296,7 @@ pub fn summarize(
             .chain(&result.warnings)
             .cloned()
             .collect(),
+        methods: super::methods::methods(model, result),
     }
 }
 
