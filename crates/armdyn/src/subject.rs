@@ -36,6 +36,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod reference;
+
 use crate::model::{ArmParameters, Side};
 use armdyn_bsp::{
     Anthropometry, BodySegmentParameters, Segment, SegmentLengths, SegmentParameters, Sex, Table,

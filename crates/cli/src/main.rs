@@ -16,6 +16,7 @@ use std::process::ExitCode;
 #[command(
     name = "armdyn",
     version,
+    disable_help_subcommand = true,
     about = "Upper-extremity inverse dynamics: net wrist, elbow and shoulder loads in anatomical axes"
 )]
 struct Cli {
@@ -147,6 +148,12 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Help: `armdyn help subject` prints every key of the subject file (type, unit, default,
+    /// meaning); `armdyn help COMMAND` a command's options.
+    Help {
+        /// `subject`, or a command.
+        topic: Option<String>,
+    },
     /// Show what a C3D file holds: header, parameters, points, analogs, force plates, events,
     /// warnings.
     C3d {
@@ -228,6 +235,7 @@ fn one_line(e: &anyhow::Error) -> String {
 
 fn run(cli: Cli, out: &mut String) -> Result<()> {
     match cli.command {
+        Command::Help { topic } => help(topic.as_deref(), out),
         Command::Simulate {
             config,
             iro,
@@ -301,6 +309,28 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             units,
         } => c3d(&file, json, strict, units, out),
     }
+}
+
+/// `armdyn help [TOPIC]`.
+fn help(topic: Option<&str>, out: &mut String) -> Result<()> {
+    use clap::CommandFactory;
+    let mut cli = Cli::command();
+    match topic {
+        Some("subject") => out.push_str(&armdyn::subject::reference::markdown()),
+        None => out.push_str(&cli.render_long_help().to_string()),
+        Some(name) => match cli.find_subcommand_mut(name) {
+            Some(c) => out.push_str(&c.render_long_help().to_string()),
+            None => anyhow::bail!(
+                "no help on '{name}': try `armdyn help subject` or a command ({})",
+                Cli::command()
+                    .get_subcommands()
+                    .map(|c| c.get_name().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        },
+    }
+    Ok(())
 }
 
 fn simulate(

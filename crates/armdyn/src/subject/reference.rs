@@ -1,0 +1,534 @@
+//! The subject-file reference: every key of [`SubjectFile`](super::SubjectFile), its type and
+//! unit, its default and what it does, in one table that `armdyn help subject` prints and
+//! `docs/subject.md` holds. Tests check the table against the code's own definitions (every
+//! key the file accepts is here, every key here is accepted, every default is the code's), so
+//! the two cannot drift.
+
+/// One key of the subject file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeyDoc {
+    /// The key's path, `[table].key` as `table.key` (`<NAME>` for a free-form part).
+    pub key: &'static str,
+    /// Its type and unit.
+    pub kind: &'static str,
+    /// Its default as TOML, or `required` / `none` (absent unless given).
+    pub default: &'static str,
+    /// What it does.
+    pub meaning: &'static str,
+    /// A value it accepts, as TOML (the tests parse it).
+    pub example: &'static str,
+}
+
+/// Every key of the subject file, in the order of the file.
+pub const KEYS: &[KeyDoc] = &[
+    KeyDoc {
+        key: "id",
+        kind: "text",
+        default: "required",
+        meaning: "Subject identifier (names the outputs of a study).",
+        example: "\"S01\"",
+    },
+    KeyDoc {
+        key: "mass_kg",
+        kind: "number, kg",
+        default: "required",
+        meaning: "Body mass (1–650 kg).",
+        example: "30.0",
+    },
+    KeyDoc {
+        key: "height_m",
+        kind: "number, m",
+        default: "required",
+        meaning: "Stature (0.4–2.6 m): scales the segment lengths that landmarks do not give.",
+        example: "1.35",
+    },
+    KeyDoc {
+        key: "sex",
+        kind: "\"male\" | \"female\"",
+        default: "required",
+        meaning: "Selects the rows of the body segment parameter table.",
+        example: "\"male\"",
+    },
+    KeyDoc {
+        key: "age_years",
+        kind: "number, years",
+        default: "none",
+        meaning: "Informative.",
+        example: "9.5",
+    },
+    KeyDoc {
+        key: "sides",
+        kind: "list of \"r\" | \"l\"",
+        default: "[\"r\"]",
+        meaning: "The arms analysed (each once).",
+        example: "[\"r\", \"l\"]",
+    },
+    KeyDoc {
+        key: "gravity",
+        kind: "[x, y, z], m/s², lab axes",
+        default: "[0.0, 0.0, -9.81]",
+        meaning: "Gravity in the lab: checked against the static thorax (a Y-up lab needs [0, -9.81, 0]).",
+        example: "[0.0, -9.81, 0.0]",
+    },
+    KeyDoc {
+        key: "bsp",
+        kind: "\"de-leva\" | \"zatsiorsky-seluyanov\" | \"zatsiorsky-seluyanov-scaled\" | \"dumas-2007\"",
+        default: "\"de-leva\"",
+        meaning: "Body segment parameter table.",
+        example: "\"dumas-2007\"",
+    },
+    KeyDoc {
+        key: "labels.<NAME>",
+        kind: "text",
+        default: "none",
+        meaning: "The file's label for canonical marker NAME (RGH, REL, RUA1, TH1, …); unmapped names are looked up as they are.",
+        example: "\"Child01:RGH\"",
+    },
+    KeyDoc {
+        key: "segments.<SEGMENT>.mass_kg",
+        kind: "number, kg",
+        default: "required in the table",
+        meaning: "Explicit mass of SEGMENT (r_ or l_ + upper_arm, forearm, hand, thorax), instead of the table's.",
+        example: "0.18",
+    },
+    KeyDoc {
+        key: "segments.<SEGMENT>.com_m",
+        kind: "[x, y, z], m, anatomical axes",
+        default: "required in the table",
+        meaning: "Its centre of mass from the proximal joint centre.",
+        example: "[0.0, -0.04, 0.0]",
+    },
+    KeyDoc {
+        key: "segments.<SEGMENT>.inertia_kgm2",
+        kind: "3×3, kg·m², anatomical axes",
+        default: "required in the table",
+        meaning: "Its inertia tensor about the centre of mass (off-diagonals −∫xy dm).",
+        example: "[[2.1e-4, 0.0, 0.0], [0.0, 1.0e-4, 0.0], [0.0, 0.0, 1.7e-4]]",
+    },
+    KeyDoc {
+        key: "sensor.side",
+        kind: "\"r\" | \"l\"",
+        default: "required in [sensor]",
+        meaning: "The hand holding the force/torque sensor.",
+        example: "\"r\"",
+    },
+    KeyDoc {
+        key: "sensor.channels",
+        kind: "6 analog labels",
+        default: "[\"Fx\", \"Fy\", \"Fz\", \"Mx\", \"My\", \"Mz\"]",
+        meaning: "The analog channels of Fx Fy Fz Mx My Mz, in the sensor's frame.",
+        example: "[\"F1\", \"F2\", \"F3\", \"M1\", \"M2\", \"M3\"]",
+    },
+    KeyDoc {
+        key: "sensor.scale",
+        kind: "6 numbers",
+        default: "none (1)",
+        meaning: "Per-channel scale to N and N·m (or calibration, not both).",
+        example: "[1.0, 1.0, 1.0, 0.001, 0.001, 0.001]",
+    },
+    KeyDoc {
+        key: "sensor.calibration",
+        kind: "6×6 matrix",
+        default: "none",
+        meaning: "Calibration matrix from channels to Fx…Mz (or scale, not both).",
+        example: "[[1,0,0,0,0,0],[0,1,0,0,0,0],[0,0,1,0,0,0],[0,0,0,1,0,0],[0,0,0,0,1,0],[0,0,0,0,0,1]]",
+    },
+    KeyDoc {
+        key: "sensor.rotation",
+        kind: "3×3 rotation",
+        default: "none (diag(−1, −1, 1); with markers, the identity)",
+        meaning: "Sensor → lab rotation; with markers, the sensor → marker-frame mounting.",
+        example: "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+    },
+    KeyDoc {
+        key: "sensor.origin",
+        kind: "segment name",
+        default: "none",
+        meaning: "The segment the sensor moves with (r_hand, …): one of origin, origin_m, markers.",
+        example: "\"r_hand\"",
+    },
+    KeyDoc {
+        key: "sensor.origin_m",
+        kind: "[x, y, z], m, lab axes",
+        default: "none",
+        meaning: "The sensor's origin fixed in the lab.",
+        example: "[0.5, 0.2, 1.0]",
+    },
+    KeyDoc {
+        key: "sensor.origin_offset_m",
+        kind: "[x, y, z], m",
+        default: "none (0)",
+        meaning: "The sensor's origin from the origin segment's, in its anatomical axes (with markers: from the first marker, in the marker frame).",
+        example: "[0.0, -0.05, 0.02]",
+    },
+    KeyDoc {
+        key: "sensor.markers",
+        kind: "3 marker names",
+        default: "none",
+        meaning: "The sensor tracked by three markers on it: its origin, a point on +X, a point on the +Y side.",
+        example: "[\"S0\", \"SX\", \"SY\"]",
+    },
+    KeyDoc {
+        key: "sensor.reports",
+        kind: "\"force_on_hand\" | \"force_by_hand\"",
+        default: "\"force_on_hand\"",
+        meaning: "Whether the channels give the force on the hand or by it (negated).",
+        example: "\"force_by_hand\"",
+    },
+    KeyDoc {
+        key: "sensor.bias_seconds",
+        kind: "number, s",
+        default: "1.0",
+        meaning: "The load-free rest at the start whose mean is removed as the bias.",
+        example: "0.5",
+    },
+    KeyDoc {
+        key: "sensor.csv.file",
+        kind: "path",
+        default: "required in [sensor.csv]",
+        meaning: "The force from a CSV instead of the trial's analogs, relative to the trial's folder; {trial} is the trial's file stem.",
+        example: "\"{trial}-forces.csv\"",
+    },
+    KeyDoc {
+        key: "sensor.csv.rate_hz",
+        kind: "number, Hz",
+        default: "required in [sensor.csv]",
+        meaning: "The CSV's sample rate.",
+        example: "240.0",
+    },
+    KeyDoc {
+        key: "sensor.csv.force_columns",
+        kind: "3 column indices (from 0)",
+        default: "required in [sensor.csv]",
+        meaning: "The columns of Fx, Fy, Fz.",
+        example: "[1, 2, 3]",
+    },
+    KeyDoc {
+        key: "sensor.csv.moment_columns",
+        kind: "3 column indices (from 0)",
+        default: "none (a pure force)",
+        meaning: "The columns of Mx, My, Mz about the sensor's origin.",
+        example: "[4, 5, 6]",
+    },
+    KeyDoc {
+        key: "sensor.csv.time_offset_s",
+        kind: "number, s",
+        default: "0.0",
+        meaning: "Synchronisation: the CSV's time of a sample is the trial's time minus this.",
+        example: "0.25",
+    },
+    KeyDoc {
+        key: "sensor.csv.header_rows",
+        kind: "count",
+        default: "0",
+        meaning: "Lines skipped before the numbers.",
+        example: "1",
+    },
+    KeyDoc {
+        key: "processing.lowpass_hz",
+        kind: "number, Hz",
+        default: "6.0",
+        meaning: "Effective cutoff of the zero-lag 2nd-order Butterworth on markers and analogs; 0: no filter (0.5 Hz at least otherwise).",
+        example: "8.0",
+    },
+    KeyDoc {
+        key: "processing.max_gap_frames",
+        kind: "frames",
+        default: "10",
+        meaning: "Longest gap filled by a cubic where the cluster cannot fill it.",
+        example: "20",
+    },
+    KeyDoc {
+        key: "processing.shoulder_centre",
+        kind: "\"auto\" | \"marker\" | \"midpoint\" | \"score\"",
+        default: "\"auto\"",
+        meaning: "The shoulder centre: GH, else mid(SHA, SHP) (auto); the GH marker; mid(SHA, SHP); SCoRE over functional_trial.",
+        example: "\"score\"",
+    },
+    KeyDoc {
+        key: "processing.load_axes",
+        kind: "\"distal\" | \"proximal\" | \"jcs\" | \"jcs-projection\"",
+        default: "\"distal\"",
+        meaning: "The axes of the fe aa rot load components (jcs-projection: OpenSim's generalized forces).",
+        example: "\"jcs-projection\"",
+    },
+    KeyDoc {
+        key: "processing.functional_trial",
+        kind: "path",
+        default: "none",
+        meaning: "The movement trial of shoulder_centre = \"score\", relative to the subject file.",
+        example: "\"rom.c3d\"",
+    },
+    KeyDoc {
+        key: "processing.point_units",
+        kind: "\"mm\" | \"cm\" | \"m\"",
+        default: "none",
+        meaning: "The marker unit of files whose own unit is missing or unknown (a file's known unit wins).",
+        example: "\"mm\"",
+    },
+    KeyDoc {
+        key: "processing.marker_outlier_mm",
+        kind: "number, mm",
+        default: "20.0",
+        meaning: "A cluster marker this far from where the others put it is left out of that frame and filled; 0: no check.",
+        example: "30.0",
+    },
+    KeyDoc {
+        key: "processing.max_residual_mm",
+        kind: "number, mm",
+        default: "10.0",
+        meaning: "Warn where a segment's tracking residual is above this; 0: no warning.",
+        example: "15.0",
+    },
+    KeyDoc {
+        key: "processing.reject_residual_mm",
+        kind: "number, mm",
+        default: "25.0",
+        meaning: "Frames whose tracking residual is above this get no pose; 0: none rejected.",
+        example: "40.0",
+    },
+    KeyDoc {
+        key: "processing.normalise",
+        kind: "true | false",
+        default: "false",
+        meaning: "Also write the loads in % body weight (_pctBW) and % body weight × height (_pctBWh).",
+        example: "true",
+    },
+    KeyDoc {
+        key: "processing.power",
+        kind: "true | false",
+        default: "false",
+        meaning: "Also write each joint's net power, W (_power_net_W).",
+        example: "true",
+    },
+    KeyDoc {
+        key: "static.window_s",
+        kind: "number, s",
+        default: "1.0",
+        meaning: "Length of the stillest window of the static trial taken as the static pose.",
+        example: "0.5",
+    },
+    KeyDoc {
+        key: "static.frames",
+        kind: "[first, last], frames as the file counts them",
+        default: "none",
+        meaning: "These frames as the static pose instead of the stillest window.",
+        example: "[120, 220]",
+    },
+    KeyDoc {
+        key: "static.max_movement_mm",
+        kind: "number, mm",
+        default: "5.0",
+        meaning: "Refuse a static pose in which a marker moves more than this (RMS).",
+        example: "8.0",
+    },
+    KeyDoc {
+        key: "static.max_residual_mm",
+        kind: "number, mm",
+        default: "3.0",
+        meaning: "Warn above this calibration residual per segment.",
+        example: "4.0",
+    },
+    KeyDoc {
+        key: "static.lying",
+        kind: "true | false",
+        default: "false",
+        meaning: "The subject is not upright: gravity is not checked against the posture.",
+        example: "true",
+    },
+];
+
+/// The reference as Markdown: one table per section of the file.
+pub fn markdown() -> String {
+    let mut out = String::from(
+        "# Subject file reference\n\n\
+         The subject file is TOML. Unknown keys are errors (a typo must not fall back to a \
+         default). This page is generated from the code (`armdyn help subject` prints it), \
+         and a test fails when the two disagree. Conventions (frames, signs, units): \
+         [conventions.md](conventions.md).\n",
+    );
+    let section = |key: &str| -> &'static str {
+        match key.split('.').next() {
+            _ if key.starts_with("sensor.csv.") => "[sensor.csv]",
+            Some("labels") => "[labels]",
+            Some("segments") => "[segments.<SEGMENT>]",
+            Some("sensor") => "[sensor]",
+            Some("processing") => "[processing]",
+            Some("static") => "[static]",
+            _ => "Top level",
+        }
+    };
+    let mut current = "";
+    for k in KEYS {
+        let s = section(k.key);
+        if s != current {
+            current = s;
+            out.push_str(&format!(
+                "\n## {s}\n\n| key | type, unit | default | meaning |\n|---|---|---|---|\n"
+            ));
+        }
+        let name = k.key.rsplit('.').next().unwrap_or(k.key);
+        let name = if k.key.starts_with("labels.") {
+            "<NAME>"
+        } else {
+            name
+        };
+        out.push_str(&format!(
+            "| `{name}` | {} | {} | {} |\n",
+            k.kind.replace('|', "\\|"),
+            if k.default.starts_with("required") || k.default.starts_with("none") {
+                k.default.to_string()
+            } else {
+                format!("`{}`", k.default)
+            },
+            k.meaning.replace('|', "\\|")
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::subject::SubjectFile;
+    use std::collections::BTreeMap;
+
+    /// Flattens a TOML table into `a.b.c` → value, with the free-form parts named as in
+    /// [`KEYS`].
+    fn flatten(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, toml::Value>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let k = match prefix {
+                        "labels" => "<NAME>",
+                        "segments" => "<SEGMENT>",
+                        _ => k.as_str(),
+                    };
+                    let key = if prefix.is_empty() {
+                        k.to_string()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    flatten(&key, v, out);
+                }
+            }
+            other => {
+                out.insert(prefix.to_string(), other.clone());
+            }
+        }
+    }
+
+    const BASE: &str = "id = \"S\"\nmass_kg = 30.0\nheight_m = 1.35\nsex = \"male\"\n";
+
+    /// A subject file with every key set to its example.
+    fn full() -> String {
+        let mut top = String::from(BASE);
+        let mut tables: BTreeMap<&str, String> = BTreeMap::new();
+        for k in KEYS {
+            let (table, key) = match k.key.rsplit_once('.') {
+                Some((t, key)) => (t, key),
+                None => ("", k.key),
+            };
+            if ["id", "mass_kg", "height_m", "sex"].contains(&key) && table.is_empty() {
+                continue;
+            }
+            let (table, key) = match table {
+                "labels" => ("labels", "RGH"),
+                t if t.starts_with("segments") => ("segments.r_hand", key),
+                _ if k.key.starts_with("labels.") => ("labels", "RGH"),
+                t => (t, key),
+            };
+            let line = format!("{key} = {}\n", k.example);
+            if table.is_empty() {
+                top.push_str(&line);
+            } else {
+                tables.entry(table).or_default().push_str(&line);
+            }
+        }
+        for (t, body) in tables {
+            top.push_str(&format!("[{t}]\n{body}"));
+        }
+        top
+    }
+
+    /// Every key of the reference is accepted (the file denies unknown keys), and every key
+    /// the code writes is in the reference: the key sets are equal.
+    #[test]
+    fn the_reference_lists_exactly_the_keys_of_the_code() {
+        let text = full();
+        let parsed: SubjectFile = toml::from_str(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let written = toml::Value::try_from(&parsed).unwrap();
+        let mut keys = BTreeMap::new();
+        flatten("", &written, &mut keys);
+        let code: Vec<&String> = keys.keys().collect();
+        let mut reference: Vec<String> = KEYS.iter().map(|k| k.key.to_string()).collect();
+        reference.sort();
+        let mut code: Vec<String> = code.into_iter().cloned().collect();
+        code.sort();
+        assert_eq!(
+            code, reference,
+            "the subject file's keys and the reference differ"
+        );
+    }
+
+    /// Every default the reference states is the code's.
+    #[test]
+    fn the_reference_defaults_are_the_codes() {
+        let minimal: SubjectFile = toml::from_str(&format!("{BASE}[sensor]\nside = \"r\"\norigin = \"r_hand\"\n[sensor.csv]\nfile = \"f.csv\"\nrate_hz = 100.0\nforce_columns = [0, 1, 2]\n")).unwrap();
+        let written = toml::Value::try_from(&minimal).unwrap();
+        let mut values = BTreeMap::new();
+        flatten("", &written, &mut values);
+        let mut checked = 0;
+        for k in KEYS {
+            if k.default.starts_with("required") || k.key == "sensor.origin" {
+                continue;
+            }
+            // sensor.origin is given in the minimal file (one placement is required).
+            if k.default.starts_with("none") && k.key != "sensor.origin" {
+                assert!(
+                    !values.contains_key(k.key),
+                    "{} has a default in the code: {:?}",
+                    k.key,
+                    values.get(k.key)
+                );
+                continue;
+            }
+            let stated: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", k.default))
+                .unwrap_or_else(|e| panic!("{}: {e}", k.key))["v"]
+                .clone();
+            let code = values
+                .get(k.key)
+                .unwrap_or_else(|| panic!("{}: no default in the code", k.key));
+            let same = match (&stated, code) {
+                (toml::Value::Integer(a), toml::Value::Float(b)) => *a as f64 == *b,
+                (toml::Value::Array(a), toml::Value::Array(b)) => {
+                    a.len() == b.len()
+                        && a.iter().zip(b).all(|(x, y)| match (x, y) {
+                            (toml::Value::Integer(a), toml::Value::Float(b)) => *a as f64 == *b,
+                            _ => x == y,
+                        })
+                }
+                _ => &stated == code,
+            };
+            assert!(
+                same,
+                "{}: the reference says {}, the code {}",
+                k.key, k.default, code
+            );
+            checked += 1;
+        }
+        assert!(checked >= 20, "{checked}");
+    }
+
+    /// `docs/subject.md` is the reference as the code prints it (regenerate it with
+    /// `cargo run -- help subject > docs/subject.md`).
+    #[test]
+    fn docs_subject_md_is_up_to_date() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/subject.md");
+        let committed = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            committed == markdown(),
+            "docs/subject.md is not the reference the code prints: run `cargo run -- help subject > docs/subject.md`"
+        );
+    }
+}
