@@ -1,5 +1,8 @@
-//! The study file (TOML): two groups of subjects, each subject with its subject file, static
-//! trial and dynamic trials. Paths are relative to the study file. Unknown keys are errors.
+//! The study file (TOML): one or two groups of subjects, each subject with its subject file,
+//! static trial and dynamic trials. Paths are relative to the study file. Unknown keys are
+//! errors. The cohort must be unambiguous: a trial belongs to one subject file and is listed
+//! once (or as disjoint crops), a static trial calibrates one subject file; the subjects'
+//! ids and arms are checked when the subject files are read ([`crate::study`]).
 //!
 //! ```toml
 //! title = "Healthy vs OBPP, shoulder flexion"   # optional
@@ -11,7 +14,7 @@
 //! low = 0.2
 //! high = 0.8
 //!
-//! [[groups]]                 # exactly two groups; t = second group minus first
+//! [[groups]]                 # one group (described) or two (compared: t = second minus first)
 //! name = "healthy"
 //! [[groups.subjects]]
 //! subject = "H01/subject.toml"
@@ -279,16 +282,16 @@ impl StudyFile {
         if let Err((k, m)) = self.repetitions.validate() {
             return err(k.into(), m);
         }
-        if self.groups.len() != 2 {
+        if !(1..=2).contains(&self.groups.len()) {
             return err(
                 "groups".into(),
                 format!(
-                    "a study compares exactly two groups, found {}",
+                    "a study describes one group or compares two, found {} groups",
                     self.groups.len()
                 ),
             );
         }
-        if self.groups[0].name == self.groups[1].name {
+        if self.groups.len() == 2 && self.groups[0].name == self.groups[1].name {
             return err(
                 "groups[1].name".into(),
                 format!("both groups are named '{}'", self.groups[1].name),
@@ -298,15 +301,10 @@ impl StudyFile {
             if group.name.trim().is_empty() {
                 return err(format!("groups[{g}].name"), "must not be empty".into());
             }
-            if group.subjects.len() < 2 {
+            if group.subjects.is_empty() {
                 return err(
                     format!("groups[{g}].subjects"),
-                    format!(
-                        "group '{}' needs at least two subjects for a standard deviation and \
-                         a t test, found {}",
-                        group.name,
-                        group.subjects.len()
-                    ),
+                    format!("group '{}' lists no subject", group.name),
                 );
             }
             for (s, subj) in group.subjects.iter().enumerate() {
@@ -338,7 +336,139 @@ impl StudyFile {
                 }
             }
         }
+        self.check_files_used_once(path)
+    }
+
+    /// A file as the study names it, for comparisons: resolved, and canonical where it exists
+    /// (so `a/../b.c3d`, `./b.c3d` and a symbolic link to it are one file).
+    fn identity(study_path: &Path, p: &Path) -> PathBuf {
+        let full = Self::resolve(study_path, p);
+        std::fs::canonicalize(&full).unwrap_or(full)
+    }
+
+    /// Every trial belongs to one subject and counts once; every static trial belongs to one
+    /// subject. Two entries of one subject file (its two arms, say) may share their trials and
+    /// their static trial; the comparison of those entries is [`crate::study`]'s.
+    fn check_files_used_once(&self, path: &Path) -> Result<(), ConfigError> {
+        struct Seen {
+            key: String,
+            subject: PathBuf,
+            entry: (usize, usize),
+            crop: Option<armdyn::analyze::Crop>,
+        }
+        let mut trials: Vec<(PathBuf, Seen)> = Vec::new();
+        let mut statics: Vec<(PathBuf, Seen)> = Vec::new();
+        for (g, group) in self.groups.iter().enumerate() {
+            for (s, subj) in group.subjects.iter().enumerate() {
+                let subject = Self::identity(path, &subj.subject);
+                let key = format!("groups[{g}].subjects[{s}]");
+                let file = Self::identity(path, &subj.static_trial);
+                if let Some((_, other)) = statics
+                    .iter()
+                    .find(|(f, o)| *f == file && o.subject != subject)
+                {
+                    return Err(ConfigError::new(
+                        path,
+                        format!("{key}.static"),
+                        format!(
+                            "{} is also the static trial of {} ({}), another subject file: a \
+                             static trial calibrates one subject",
+                            file.display(),
+                            other.key,
+                            other.subject.display()
+                        ),
+                    ));
+                }
+                statics.push((
+                    file,
+                    Seen {
+                        key: format!("{key}.static"),
+                        subject: subject.clone(),
+                        entry: (g, s),
+                        crop: None,
+                    },
+                ));
+                for (t, spec) in subj.trials.iter().enumerate() {
+                    let tkey = format!("{key}.trials[{t}]");
+                    let file = Self::identity(path, spec.path());
+                    let crop = spec.crop().ok().flatten();
+                    for (_, other) in trials.iter().filter(|(f, _)| *f == file) {
+                        if other.subject != subject {
+                            return Err(ConfigError::new(
+                                path,
+                                tkey,
+                                format!(
+                                    "{} is also {} of another subject file ({}): a trial \
+                                     belongs to one subject",
+                                    file.display(),
+                                    other.key,
+                                    other.subject.display()
+                                ),
+                            ));
+                        }
+                        if other.entry == (g, s) && crops_overlap(other.crop, crop) {
+                            return Err(ConfigError::new(
+                                path,
+                                tkey,
+                                format!(
+                                    "{} is listed again (as {}){}: its repetitions would count \
+                                     twice",
+                                    file.display(),
+                                    other.key,
+                                    if other.crop.is_some() || crop.is_some() {
+                                        ", with an overlapping part"
+                                    } else {
+                                        ""
+                                    }
+                                ),
+                            ));
+                        }
+                    }
+                    trials.push((
+                        file,
+                        Seen {
+                            key: tkey,
+                            subject: subject.clone(),
+                            entry: (g, s),
+                            crop,
+                        },
+                    ));
+                }
+            }
+        }
         Ok(())
+    }
+}
+
+/// Whether two crops of one file may share frames: the whole trial overlaps everything; two
+/// frame ranges or two time ranges overlap when they intersect; a frame range and a time range
+/// cannot be compared without the file's rate, and are taken as disjoint (a user who mixes
+/// them meant different parts).
+fn crops_overlap(a: Option<armdyn::analyze::Crop>, b: Option<armdyn::analyze::Crop>) -> bool {
+    use armdyn::analyze::Crop;
+    match (a, b) {
+        (None, _) | (_, None) => true,
+        (
+            Some(Crop::Frames {
+                first: a0,
+                last: a1,
+            }),
+            Some(Crop::Frames {
+                first: b0,
+                last: b1,
+            }),
+        ) => a0 <= b1 && b0 <= a1,
+        (
+            Some(Crop::Time {
+                start_s: a0,
+                end_s: a1,
+            }),
+            Some(Crop::Time {
+                start_s: b0,
+                end_s: b1,
+            }),
+        ) => a0 <= b1 && b0 <= a1,
+        _ => false,
     }
 }
 
@@ -349,7 +479,7 @@ mod tests {
     fn dir() -> PathBuf {
         let d = std::env::temp_dir().join(format!("armdyn-study-config-{}", std::process::id()));
         std::fs::create_dir_all(&d).unwrap();
-        for f in ["s.toml", "st.c3d", "t1.c3d"] {
+        for f in ["s.toml", "st.c3d", "t1.c3d", "s2.toml", "st2.c3d", "t2.c3d"] {
             std::fs::write(d.join(f), "x").unwrap();
         }
         d
@@ -399,17 +529,24 @@ mod tests {
         let e = StudyFile::parse(&study(&missing), &p).unwrap_err();
         assert_eq!(e.key, "groups[0].subjects[0].trials[0]", "{e}");
         assert!(e.message.contains("nope.c3d"));
-        let one = format!("[[groups]]\nname = \"a\"\n{SUBJ}{SUBJ}");
-        assert_eq!(
-            StudyFile::parse(&study(&one), &p).unwrap_err().key,
-            "groups"
-        );
+        // One group (descriptive) and a group of one subject are studies too; no group, three
+        // groups or an empty group are not.
+        let one = format!("[[groups]]\nname = \"a\"\n{SUBJ}");
+        assert_eq!(StudyFile::parse(&study(&one), &p).unwrap().groups.len(), 1);
         let small =
             format!("[[groups]]\nname = \"a\"\n{SUBJ}[[groups]]\nname = \"b\"\n{SUBJ}{SUBJ}");
-        assert_eq!(
-            StudyFile::parse(&study(&small), &p).unwrap_err().key,
-            "groups[0].subjects"
+        assert!(StudyFile::parse(&study(&small), &p).is_ok());
+        let e = StudyFile::parse(&study("groups = []"), &p).unwrap_err();
+        assert_eq!(e.key, "groups", "{e}");
+        let three = format!("{}[[groups]]\nname = \"c\"\n{SUBJ}", two_groups());
+        let e = StudyFile::parse(&study(&three), &p).unwrap_err();
+        assert!(
+            e.key == "groups" && e.message.contains("found 3 groups"),
+            "{e}"
         );
+        let empty = format!("[[groups]]\nname = \"a\"\nsubjects = []\n");
+        let e = StudyFile::parse(&study(&empty), &p).unwrap_err();
+        assert_eq!(e.key, "groups[0].subjects", "{e}");
         let e = StudyFile::parse(&format!("alpha = 0.7\n{}", two_groups()), &p).unwrap_err();
         assert_eq!(e.key, "alpha");
         let e = StudyFile::parse(&format!("[repetitions]\nlow = 0.9\n{}", two_groups()), &p)
@@ -428,6 +565,86 @@ mod tests {
         );
     }
 
+    /// An ambiguous cohort (issue 11): a trial listed twice, overlapping crops of one trial,
+    /// one trial or one static trial for two subject files. Each error names the key and the
+    /// other entry; disjoint crops of one trial and one subject file's two arms sharing
+    /// trials are legitimate.
+    #[test]
+    fn an_ambiguous_cohort_is_refused_with_both_keys() {
+        let p = dir().join("study.toml");
+        let entry = |subject: &str, st: &str, trials: &str| {
+            format!(
+                "[[groups.subjects]]\nsubject = \"{subject}\"\nstatic = \"{st}\"\ntrials = [{trials}]\n"
+            )
+        };
+        let one_group =
+            |entries: &[String]| format!("[[groups]]\nname = \"a\"\n{}", entries.concat());
+        let e = StudyFile::parse(
+            &one_group(&[entry("s.toml", "st.c3d", r#""t1.c3d", "./t1.c3d""#)]),
+            &p,
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "groups[0].subjects[0].trials[1]", "{e}");
+        assert!(
+            e.message.contains("t1.c3d")
+                && e.message.contains("groups[0].subjects[0].trials[0]")
+                && e.message.contains("count twice"),
+            "{e}"
+        );
+        let e = StudyFile::parse(
+            &one_group(&[entry(
+                "s.toml",
+                "st.c3d",
+                r#"{ file = "t1.c3d", frames = [1, 200] }, { file = "t1.c3d", frames = [150, 400] }"#,
+            )]),
+            &p,
+        )
+        .unwrap_err();
+        assert!(e.message.contains("overlapping"), "{e}");
+        StudyFile::parse(
+            &one_group(&[entry(
+                "s.toml",
+                "st.c3d",
+                r#"{ file = "t1.c3d", frames = [1, 200] }, { file = "t1.c3d", frames = [201, 400] }"#,
+            )]),
+            &p,
+        )
+        .expect("disjoint crops of one trial");
+        let e = StudyFile::parse(
+            &one_group(&[
+                entry("s.toml", "st.c3d", r#""t1.c3d""#),
+                entry("s2.toml", "st2.c3d", r#""t2.c3d", "t1.c3d""#),
+            ]),
+            &p,
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "groups[0].subjects[1].trials[1]", "{e}");
+        assert!(
+            e.message.contains("groups[0].subjects[0].trials[0]") && e.message.contains("s.toml"),
+            "{e}"
+        );
+        let e = StudyFile::parse(
+            &one_group(&[
+                entry("s.toml", "st.c3d", r#""t1.c3d""#),
+                entry("s2.toml", "st.c3d", r#""t2.c3d""#),
+            ]),
+            &p,
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "groups[0].subjects[1].static", "{e}");
+        assert!(e.message.contains("groups[0].subjects[0].static"), "{e}");
+        // One subject file's two arms (two entries) may share their trials.
+        StudyFile::parse(
+            &format!(
+                "[[groups]]\nname = \"a\"\n{}[[groups]]\nname = \"b\"\n{}",
+                entry("s.toml", "st.c3d", r#""t1.c3d""#),
+                entry("s.toml", "st.c3d", r#""t1.c3d""#)
+            ),
+            &p,
+        )
+        .expect("one subject file in two entries");
+    }
+
     #[test]
     fn a_trial_may_be_cropped_by_frames_or_time() {
         let d = std::env::temp_dir().join(format!("armdyn-crop-spec-{}", std::process::id()));
@@ -438,12 +655,12 @@ mod tests {
             );
             format!("[[groups]]\nname = \"a\"\n{subj}{subj}[[groups]]\nname = \"b\"\n{subj}{subj}")
         };
-        for f in ["s.toml", "st.c3d", "t1.c3d"] {
+        for f in ["s.toml", "st.c3d", "t1.c3d", "t2.c3d"] {
             std::fs::write(d.join(f), "x").unwrap();
         }
         let p = d.join("study.toml");
         let s = StudyFile::parse(
-            &body(r#"{ file = "t1.c3d", frames = [10, 20] }, "t1.c3d""#),
+            &body(r#"{ file = "t1.c3d", frames = [10, 20] }, "t2.c3d""#),
             &p,
         )
         .unwrap();

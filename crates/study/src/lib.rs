@@ -1,7 +1,8 @@
 //! # armdyn-study — group studies with armdyn
 //!
 //! A study compares two groups of subjects (e.g. healthy children and children with an
-//! obstetric brachial plexus palsy) doing repeated shoulder flexion/extension:
+//! obstetric brachial plexus palsy) doing repeated shoulder flexion/extension, or describes
+//! one group (or groups of one subject: mean ± SD, no test, and the report says why):
 //!
 //! 1. every subject is calibrated from its static trial and every dynamic trial analysed with
 //!    `armdyn::analyze` (in parallel across trials);
@@ -10,7 +11,8 @@
 //!    per repetition ([`variables`] lists the curves);
 //! 3. the repetitions are averaged per subject, the subjects per group (mean ± SD);
 //! 4. the groups are compared with a two-sample SPM{t} (random field theory, α = 0.05
-//!    two-tailed) and a permutation SPM{t} as the cross-check (`armdyn_stats`);
+//!    two-tailed) and a permutation SPM{t} as the cross-check (`armdyn_stats`); the headline
+//!    states both and, where they disagree, leads with the more conservative ([`headline`]);
 //! 5. the tables (CSV, JSON), the SVG figures and one self-contained HTML report with a
 //!    WebGL 3-D view are written ([`report`]).
 //!
@@ -36,6 +38,7 @@
 pub mod batch;
 pub mod config;
 pub mod demo;
+pub mod headline;
 pub mod plot;
 pub mod repetitions;
 pub mod report;

@@ -9,7 +9,9 @@
 //! (and `data-js-error` on `<html>`).
 
 use crate::StudyError;
-use crate::plot::{Band, Line, Panel, THRESHOLD, group_colour, render};
+use crate::plot::{
+    Band, LegendEntry, Line, Note, PERMUTATION, Panel, Span, THRESHOLD, group_colour, render,
+};
 use crate::study::{NODES, StudyResult, ViewTrial, write_file, write_tables};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -72,38 +74,100 @@ fn fig_err(file: &str, e: impl std::fmt::Display) -> StudyError {
     }
 }
 
+/// The panel size of the study's figures, px (three to a row: see [`crate::plot`]).
+const PANEL: (u32, u32) = (460, 420);
+
+/// Shading of the clusters random field theory finds significant.
+const RFT_SPAN: plotters::style::RGBColor = plotters::style::RGBColor(150, 150, 150);
+
+/// A panel for variable `v`: its caption and signed axis.
+fn panel_for(r: &StudyResult, v: usize) -> Panel {
+    Panel::new(
+        r.variables[v].caption(),
+        "movement (%)",
+        r.variables[v].axis_label(),
+    )
+}
+
+/// The legend entries of the groups, `healthy (n = 4)`.
+fn group_legend(r: &StudyResult, suffix: &str) -> Vec<LegendEntry> {
+    r.groups
+        .iter()
+        .enumerate()
+        .map(|(g, gr)| {
+            LegendEntry::line(
+                format!("{} (n = {}){suffix}", gr.name, gr.subjects.len()),
+                group_colour(g),
+            )
+        })
+        .collect()
+}
+
+/// The significant clusters of variable `name` as shaded spans: random field theory's over
+/// the whole height, the permutation test's as a strip along the top, so that a cluster only
+/// one test finds significant shows as such.
+fn cluster_spans(r: &StudyResult, name: &str) -> Vec<Span> {
+    let Some(s) = r.spm_of(name) else {
+        return Vec::new();
+    };
+    let span = |c: &&armdyn_stats::Cluster, colour, height| Span {
+        start: c.start,
+        end: c.end,
+        colour,
+        height,
+    };
+    s.significant()
+        .iter()
+        .map(|c| span(c, RFT_SPAN, 1.0))
+        .chain(
+            s.significant_permutation()
+                .iter()
+                .map(|c| span(c, PERMUTATION, 0.05)),
+        )
+        .collect()
+}
+
+/// The legend entries of the cluster shading, when a figure shows any.
+fn span_legend(panels: &[Panel]) -> Vec<LegendEntry> {
+    let has = |colour| {
+        panels
+            .iter()
+            .flat_map(|p| &p.spans)
+            .any(|s| s.colour == colour)
+    };
+    let mut v = Vec::new();
+    if has(RFT_SPAN) {
+        v.push(LegendEntry::fill("significant by RFT", RFT_SPAN, 0.22));
+    }
+    if has(PERMUTATION) {
+        v.push(LegendEntry::fill(
+            "significant by permutation (top strip)",
+            PERMUTATION,
+            0.7,
+        ));
+    }
+    v
+}
+
 /// Figures 5/6: one line per subject (mean over its repetitions), coloured by group.
 fn per_subject(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
     let panels: Vec<Panel> = names
         .iter()
         .filter_map(|n| r.variable(n))
         .map(|v| {
-            let mut labelled = [false; 2];
-            let lines = r
+            let mut p = panel_for(r, v);
+            p.lines = r
                 .subjects
                 .iter()
-                .map(|s| {
-                    let g = s.group.min(1);
-                    let label = (!labelled[g]).then(|| r.groups[s.group].name.clone());
-                    labelled[g] = true;
-                    Line {
-                        label,
-                        colour: group_colour(g),
-                        points: series(&s.mean[v]),
-                        width: 2,
-                        dashed: false,
-                    }
+                .map(|s| Line {
+                    label: None,
+                    colour: group_colour(s.group),
+                    points: series(&s.mean[v]),
+                    width: 2,
+                    dashed: false,
                 })
                 .collect();
-            Panel {
-                title: r.variables[v].label(),
-                x_desc: "movement (%)".into(),
-                y_desc: r.variables[v].label(),
-                lines,
-                bands: Vec::new(),
-                spans: Vec::new(),
-                include_zero: true,
-            }
+            p
         })
         .collect();
     Figure {
@@ -111,113 +175,132 @@ fn per_subject(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
         caption: title.to_string(),
         svg: String::new(),
     }
-    .with(render(title, &panels, 3, (520, 400)))
+    .with(render(title, &group_legend(r, ""), &panels, 3, PANEL))
 }
 
-/// Group mean ± SD bands.
+/// Group mean ± SD bands (a group of one subject: the SD over its repetitions).
 fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
     let panels: Vec<Panel> = names
         .iter()
         .filter_map(|n| r.variable(n))
         .map(|v| {
-            let mut lines = Vec::new();
-            let mut bands = Vec::new();
+            let mut p = panel_for(r, v);
             for (g, gr) in r.groups.iter().enumerate() {
-                let (m, sd) = (&gr.mean[v], &gr.sd[v]);
-                bands.push(Band {
+                let m = &gr.mean[v];
+                let sd = match gr.subjects.as_slice() {
+                    [only] => &r.subjects[*only].sd[v],
+                    _ => &gr.sd[v],
+                };
+                p.bands.push(Band {
                     colour: group_colour(g),
                     x: pct(),
                     lower: m.iter().zip(sd).map(|(m, s)| m - s).collect(),
                     upper: m.iter().zip(sd).map(|(m, s)| m + s).collect(),
                 });
-                lines.push(Line {
-                    label: Some(format!("{} (n = {})", gr.name, gr.subjects.len())),
+                p.lines.push(Line {
+                    label: None,
                     colour: group_colour(g),
                     points: series(m),
                     width: 2,
                     dashed: false,
                 });
             }
-            Panel {
-                title: r.variables[v].label(),
-                x_desc: "movement (%)".into(),
-                y_desc: r.variables[v].label(),
-                lines,
-                bands,
-                spans: r
-                    .spm_of(&r.variables[v].name)
-                    .map(|s| s.significant().iter().map(|c| (c.start, c.end)).collect())
-                    .unwrap_or_default(),
-                include_zero: true,
-            }
+            p.spans = cluster_spans(r, &r.variables[v].name);
+            p
         })
         .collect();
+    let one = r.groups.iter().any(|g| g.subjects.len() == 1);
+    let mut legend = group_legend(r, ", mean ± SD");
+    if one {
+        legend.push(LegendEntry::fill(
+            "a group of one subject: ± SD over its repetitions",
+            plotters::style::RGBColor(120, 120, 120),
+            0.22,
+        ));
+    }
+    legend.extend(span_legend(&panels));
     Figure {
         file,
         caption: title.to_string(),
         svg: String::new(),
     }
-    .with(render(title, &panels, 3, (520, 400)))
+    .with(render(title, &legend, &panels, 3, PANEL))
 }
 
-/// SPM{t} curves with ±t* and the significant clusters shaded.
+/// SPM{t} curves with both thresholds, each labelled with its t* and each cluster with its p
+/// next to the threshold it crossed; the significant clusters shaded as in the group figures.
 fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
+    use plotters::style::RGBColor;
     let panels: Vec<Panel> = names
         .iter()
         .filter_map(|n| r.spm_of(n))
         .map(|s| {
-            let mut lines = Vec::new();
-            let mut spans = Vec::new();
-            if let Some(rft) = &s.rft {
-                lines.push(Line {
-                    label: Some("SPM{t}".into()),
-                    colour: plotters::style::RGBColor(30, 30, 30),
-                    points: series(&rft.t),
-                    width: 2,
-                    dashed: false,
-                });
-                for sign in [1.0, -1.0] {
-                    lines.push(Line {
-                        label: (sign > 0.0).then(|| {
-                            format!("RFT t* = ±{:.2} (α = {})", rft.t_critical, rft.alpha)
-                        }),
-                        colour: THRESHOLD,
-                        points: vec![(0.0, sign * rft.t_critical), (100.0, sign * rft.t_critical)],
-                        width: 1,
-                        dashed: true,
-                    });
-                }
-                if let Some(p) = &s.permutation {
+            let mut p = Panel::new(
+                r.variable(&s.variable)
+                    .map_or_else(|| s.label.clone(), |v| r.variables[v].caption()),
+                "movement (%)",
+                format!("SPM{{t}}, + {} > {}", s.group_a, s.group_b),
+            );
+            p.headroom = 0.12;
+            let Some(rft) = &s.rft else {
+                return p;
+            };
+            p.lines.push(Line {
+                label: None,
+                colour: RGBColor(30, 30, 30),
+                points: series(&rft.t),
+                width: 2,
+                dashed: false,
+            });
+            let mut threshold =
+                |t: f64, colour, name: &str, clusters: &[armdyn_stats::Cluster], below: bool| {
                     for sign in [1.0, -1.0] {
-                        lines.push(Line {
-                            label: (sign > 0.0)
-                                .then(|| format!("permutation t* = ±{:.2}", p.t_critical)),
-                            colour: plotters::style::RGBColor(120, 120, 120),
-                            points: vec![(0.0, sign * p.t_critical), (100.0, sign * p.t_critical)],
-                            width: 1,
+                        p.lines.push(Line {
+                            label: None,
+                            colour,
+                            points: vec![(0.0, sign * t), (100.0, sign * t)],
+                            width: 2,
                             dashed: true,
                         });
                     }
-                }
-                spans = s.significant().iter().map(|c| (c.start, c.end)).collect();
+                    // The threshold's value with its clusters' p beside it, at the left end: the
+                    // random-field one above +t*, the permutation one below −t*.
+                    let mut text = format!("{name} t* = {t:.2}");
+                    for c in clusters.iter().take(2) {
+                        let _ = write!(text, " · {:.0}–{:.0} %: p {}", c.start, c.end, fmt_p(c.p));
+                    }
+                    if clusters.len() > 2 {
+                        let _ = write!(text, " · {} more", clusters.len() - 2);
+                    }
+                    p.notes.push(Note {
+                        x: 1.0,
+                        y: if below { -t } else { t },
+                        text,
+                        colour,
+                        right: false,
+                        above: !below,
+                    });
+                };
+            threshold(rft.t_critical, THRESHOLD, "RFT", &rft.clusters, false);
+            if let Some(perm) = &s.permutation {
+                threshold(perm.t_critical, PERMUTATION, "perm.", &perm.clusters, true);
             }
-            Panel {
-                title: format!("{} — {} − {}", s.label, s.group_a, s.group_b),
-                x_desc: "movement (%)".into(),
-                y_desc: "SPM{t}".into(),
-                lines,
-                bands: Vec::new(),
-                spans,
-                include_zero: true,
-            }
+            p.spans = cluster_spans(r, &s.variable);
+            p
         })
         .collect();
+    let mut legend = vec![
+        LegendEntry::line("SPM{t}", RGBColor(30, 30, 30)),
+        LegendEntry::dashed("RFT threshold ±t*", THRESHOLD),
+        LegendEntry::dashed("permutation threshold ±t*", PERMUTATION),
+    ];
+    legend.extend(span_legend(&panels));
     Figure {
         file,
         caption: title.to_string(),
         svg: String::new(),
     }
-    .with(render(title, &panels, 3, (520, 400)))
+    .with(render(title, &legend, &panels, 3, PANEL))
 }
 
 impl Figure {
@@ -296,7 +379,7 @@ pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
     let final_dir = r.out_dir.clone();
     let stage = armdyn::output::StagingDir::new(&final_dir).map_err(output_error)?;
     r.out_dir = stage.path().to_path_buf();
-    let written = write_staged(r);
+    let written = write_staged(r, &final_dir);
     r.out_dir = final_dir;
     written?;
     r.files = r.files.iter().map(|f| stage.final_path(f)).collect();
@@ -305,7 +388,7 @@ pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
     Ok(())
 }
 
-fn write_staged(r: &mut StudyResult) -> Result<(), StudyError> {
+fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError> {
     let dir = r.out_dir.clone();
     let fig_dir = dir.join("figures");
     for d in [&dir, &fig_dir] {
@@ -405,11 +488,156 @@ fn write_staged(r: &mut StudyResult) -> Result<(), StudyError> {
     }
     r.report = dir.join("report.html");
     r.files = files;
-    let html = html(r, &figures);
+    let html = html(r, &figures, final_dir);
     let mut files = std::mem::take(&mut r.files);
     write_file(&mut files, &r.report.clone(), html.as_bytes())?;
     r.files = files;
     Ok(())
+}
+
+/// The SPM section of a comparison of two groups: method, both tests' verdicts per variable,
+/// the table (each cluster's p beside its test's t*) and the SPM figures.
+fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
+    let (ga, gb) = (&r.groups[0], &r.groups[1]);
+    let perm = r.spm.iter().find_map(|s| s.permutation.as_ref());
+    let _ = writeln!(
+        h,
+        "<p>Two-sample SPM{{t}} (equal variances) over the subjects' mean curves, t = {} − {}, \
+     α = {} two-tailed. The critical threshold t* and the cluster p-values come from random \
+     field theory (1-D t field, smoothness estimated from the residuals). A non-parametric \
+     permutation SPM{{t}} (maximum |t| distribution, cluster extent) is the cross-check.</p>",
+        esc(&gb.name),
+        esc(&ga.name),
+        r.alpha
+    );
+    if let Some(p) = perm {
+        let _ = writeln!(
+            h,
+            "<p class=\"note\">Permutation test: {} and {} subjects give C({}, {}) = {} relabelings; \
+         {} {} evaluated{}. The smallest p-value a permutation test can give here is <b>{:.4}</b>{}.</p>",
+            ga.subjects.len(),
+            gb.subjects.len(),
+            ga.subjects.len() + gb.subjects.len(),
+            gb.subjects.len(),
+            p.n_relabelings,
+            p.n_permutations,
+            if p.exact {
+                "(all of them, two-tailed: one per complementary pair when the groups are equal in size)"
+            } else {
+                "random relabelings"
+            },
+            if p.exact { "" } else { " (seeded)" },
+            p.min_p,
+            if p.min_p > r.alpha {
+                " — larger than α: nothing can be significant by permutation"
+            } else {
+                ": with so few subjects it cannot confirm an effect more strongly than that, \
+             whatever the data"
+            }
+        );
+    }
+    // Both tests per variable in words; a disagreement is marked.
+    *h += "<p>What the two tests say, per variable (a cluster is significant when its p &lt; α; \
+       where the tests disagree, the more conservative leads):</p>\n<ul class=\"verdicts\">\n";
+    for s in &r.spm {
+        if let Some(v) = &s.headline {
+            let _ = writeln!(
+                h,
+                "<li{}><b>{}</b>: {}</li>",
+                if v.agreement.disagree() {
+                    " class=\"disagree\""
+                } else {
+                    ""
+                },
+                esc(&s.label),
+                esc(&v.text)
+            );
+        }
+    }
+    *h += "</ul>\n";
+    *h += "<table><tr><th class=\"l\">variable</th><th>FWHM (%)</th><th>RFT t*</th><th class=\"l\">RFT clusters (p)</th>\
+      <th>permutation t*</th><th class=\"l\">permutation clusters (p)</th><th>max |t|</th>\
+      <th>permutation p of max |t|</th><th>largest |difference of means|</th></tr>\n";
+    for s in &r.spm {
+        let Some(rft) = &s.rft else {
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td colspan=\"8\" class=\"l\">not computed: {}</td></tr>",
+                esc(&s.label),
+                esc(s.error.as_deref().unwrap_or(""))
+            );
+            continue;
+        };
+        let cl = |c: &[armdyn_stats::Cluster], alpha: f64| -> String {
+            if c.is_empty() {
+                return "none".into();
+            }
+            c.iter()
+                .map(|c| {
+                    format!(
+                        "<span class=\"{}\">{:.0}–{:.0} % (t {}, p {})</span>",
+                        if c.p < alpha { "sig" } else { "" },
+                        c.start,
+                        c.end,
+                        if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
+                        esc(&fmt_p(c.p))
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("<br>")
+        };
+        // The effect's size next to its significance: max over nodes of |mean A − mean B|.
+        let (diff, unit) = r.variable(&s.variable).map_or((f64::NAN, ""), |v| {
+            let d = r.groups[1].mean[v]
+                .iter()
+                .zip(&r.groups[0].mean[v])
+                .map(|(a, b)| (a - b).abs())
+                .filter(|d| d.is_finite())
+                .fold(f64::NAN, f64::max);
+            let unit = match r.variables[v].quantity {
+                crate::variables::Quantity::Angle => "deg",
+                crate::variables::Quantity::Force => "N",
+                crate::variables::Quantity::Moment => "N·m",
+            };
+            (d, unit)
+        });
+        let maxt = rft
+            .t
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{} {}</td></tr>",
+            esc(&s.label),
+            fmt(rft.fwhm, 1),
+            fmt(rft.t_critical, 3),
+            cl(&rft.clusters, rft.alpha),
+            s.permutation
+                .as_ref()
+                .map_or("–".into(), |p| fmt(p.t_critical, 3)),
+            s.permutation
+                .as_ref()
+                .map_or("–".into(), |p| cl(&p.clusters, p.alpha)),
+            fmt(maxt, 2),
+            s.permutation
+                .as_ref()
+                .map_or("–".into(), |p| fmt(p.p_max, 4)),
+            fmt(diff, 3),
+            unit
+        );
+    }
+    *h += "</table>\n";
+    for f in [
+        "spm_shoulder_forces.svg",
+        "spm_shoulder_angles.svg",
+        "spm_shoulder_moments.svg",
+    ] {
+        if let Some(f) = find(figs, f) {
+            *h += &figure_html(f);
+        }
+    }
 }
 
 /// A p-value for display: `= 0.0123` or `< 0.0001`.
@@ -494,8 +722,8 @@ fn view_json(view: &[ViewTrial]) -> String {
 const CSS: &str = r#"
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1600px;padding:0 24px 48px;color:#222;line-height:1.45}
 h1{font-size:1.7em;margin:24px 0 4px} h2{margin-top:36px;border-bottom:1px solid #ddd;padding-bottom:4px}
-figure{margin:16px 0} figure svg{max-width:100%;height:auto;display:block} figcaption{color:#444;font-size:.92em;margin-top:4px}
-.file{color:#888} table{border-collapse:collapse;margin:8px 0;font-size:.92em} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right} th{background:#f3f3f3}
+figure{margin:16px 0} figure svg{width:100%;max-width:1100px;height:auto;display:block} figcaption{color:#444;font-size:.92em;margin-top:4px}
+.file{color:#888} ul.verdicts li{margin:4px 0} ul.verdicts li.disagree{background:#fff4e5;border-left:4px solid #d55e00;padding:2px 8px} table{border-collapse:collapse;margin:8px 0;font-size:.92em} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right} th{background:#f3f3f3}
 td.l,th.l{text-align:left} .sig{background:#fde2d2;font-weight:600} .note{background:#f6f8fa;border-left:4px solid #0072b2;padding:8px 12px}
 #js-errors{background:#fee;border:2px solid #c00;color:#900;padding:8px;white-space:pre-wrap;font-family:monospace}
 #view-status{font-weight:600;margin:6px 0} #view-status.fail{color:#b00;background:#fee;padding:8px;border:2px solid #c00}
@@ -679,7 +907,7 @@ function main() {
 try { main(); } catch (e) { window.__armdynReport('3-D view: ' + e.message); fail('The 3-D view failed: ' + e.message); }
 "#;
 
-fn html(r: &StudyResult, figs: &[Figure]) -> String {
+fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     let mut h = String::with_capacity(2_000_000);
     let title = esc(&r.title);
     let _ = writeln!(
@@ -697,50 +925,82 @@ fn html(r: &StudyResult, figs: &[Figure]) -> String {
     );
     h += "</head>\n<body data-ready=\"loading\">\n<div id=\"js-errors\" hidden></div>\n";
     let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
-    let (ga, gb) = (&r.groups[0], &r.groups[1]);
+    let groups: Vec<String> = r
+        .groups
+        .iter()
+        .map(|g| format!("{} {}", g.subjects.len(), esc(&g.name)))
+        .collect();
+    // The study file as the reader finds it: relative to this report's folder when inside it.
+    let study_file = r
+        .study_file
+        .strip_prefix(final_dir)
+        .unwrap_or(&r.study_file)
+        .display()
+        .to_string();
     let _ = writeln!(
         h,
-        "<h1>{title}</h1>\n<p>Study file <code>{}</code>: {} subjects ({} {}, {} {}), {} trials, \
+        "<h1>{title}</h1>\n<p>Study file <code>{}</code>: {} subject{} ({}), {} trials, \
          {} repetitions, each time-normalised to 0–100 % ({NODES} nodes). Net joint loads are the \
          loads exerted by the distal chain on the proximal segment, in the distal segment's \
-         anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial rotation).</p>",
-        esc(&r.study_file.display().to_string()),
+         anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial rotation). \
+         Angles are positive for flexion, adduction and internal rotation (ISB, right arm and \
+         mirrored left arm).</p>",
+        esc(&study_file),
         r.subjects.len(),
-        ga.subjects.len(),
-        esc(&ga.name),
-        gb.subjects.len(),
-        esc(&gb.name),
+        if r.subjects.len() == 1 { "" } else { "s" },
+        groups.join(", "),
         trials,
         r.repetition_count()
     );
-    // Key finding box.
-    if let (Some(v), Some(s)) = (
-        r.variable("shoulder_force_fe_abs_N"),
-        r.spm_of("shoulder_force_fe_abs_N"),
-    ) {
-        let sig: Vec<String> = s
-            .significant()
+    // Key finding box: the peaks, then both tests' verdicts (the more conservative first).
+    if let Some(v) = r.variable("shoulder_force_fe_abs_N") {
+        let peaks: Vec<String> = r
+            .groups
             .iter()
-            .map(|c| format!("{:.0}–{:.0} % (p {})", c.start, c.end, esc(&fmt_p(c.p))))
+            .map(|g| {
+                if g.subjects.len() == 1 {
+                    format!(
+                        "{} {} N (one subject)",
+                        esc(&g.name),
+                        fmt(g.peak_abs_mean[v], 2)
+                    )
+                } else {
+                    format!(
+                        "{} {} ± {} N",
+                        esc(&g.name),
+                        fmt(g.peak_abs_mean[v], 2),
+                        fmt(g.peak_abs_sd[v], 2)
+                    )
+                }
+            })
             .collect();
+        let verdict = match (&r.no_test, r.spm_of("shoulder_force_fe_abs_N")) {
+            (Some(why), _) => format!("No statistical test: {}.", esc(why)),
+            (None, Some(s)) => {
+                let h = s
+                    .headline
+                    .clone()
+                    .unwrap_or_else(|| crate::headline::headline(s));
+                format!(
+                    "SPM{{t}} ({} − {}), α = {}: {}",
+                    esc(&s.group_a),
+                    esc(&s.group_b),
+                    r.alpha,
+                    if h.agreement.disagree() {
+                        format!("<b>{}</b>", esc(&h.text))
+                    } else {
+                        esc(&h.text)
+                    }
+                )
+            }
+            (None, None) => String::new(),
+        };
         let _ = writeln!(
             h,
-            "<p class=\"note\"><b>Shoulder |F_fe|</b> (force along the humeral flexion/extension \
-             axis), peak per repetition, mean ± SD over subjects: {} {} ± {} N, {} {} ± {} N. \
-             SPM{{t}} ({} − {}): {}.</p>",
-            esc(&ga.name),
-            fmt(ga.peak_abs_mean[v], 2),
-            fmt(ga.peak_abs_sd[v], 2),
-            esc(&gb.name),
-            fmt(gb.peak_abs_mean[v], 2),
-            fmt(gb.peak_abs_sd[v], 2),
-            esc(&s.group_a),
-            esc(&s.group_b),
-            if sig.is_empty() {
-                "no significant cluster".to_string()
-            } else {
-                format!("significant where {}", sig.join(", "))
-            }
+            "<p class=\"note\" id=\"headline\"><b>Shoulder |F_fe|</b> (force along the humeral \
+             flexion/extension axis), peak per repetition, mean ± SD over subjects: {}. {}</p>",
+            peaks.join(", "),
+            verdict
         );
     }
     h += "<nav>Contents: <a href=\"#view3d\">3-D view</a> · <a href=\"#subjects\">subjects</a> · <a href=\"#fig5\">Figures 5–6</a> · \
@@ -828,153 +1088,53 @@ fn html(r: &StudyResult, figs: &[Figure]) -> String {
 
     // SPM.
     h += "<h2 id=\"spm\">Statistical parametric mapping</h2>\n";
-    let perm = r.spm.iter().find_map(|s| s.permutation.as_ref());
-    let _ = writeln!(
-        h,
-        "<p>Two-sample SPM{{t}} (equal variances) over the subjects' mean curves, t = {} − {}, \
-         α = {} two-tailed. The critical threshold t* and the cluster p-values come from random \
-         field theory (1-D t field, smoothness estimated from the residuals). A non-parametric \
-         permutation SPM{{t}} (maximum |t| distribution, cluster extent) is the cross-check.</p>",
-        esc(&gb.name),
-        esc(&ga.name),
-        r.alpha
-    );
-    if let Some(p) = perm {
+    if let Some(why) = &r.no_test {
         let _ = writeln!(
             h,
-            "<p class=\"note\">Permutation test: {} subjects per group give C({}, {}) = {} relabelings; \
-             {} {} evaluated{}. The smallest p-value a permutation test can give here is <b>{:.4}</b>{}.</p>",
-            ga.subjects.len(),
-            ga.subjects.len() + gb.subjects.len(),
-            gb.subjects.len(),
-            p.n_relabelings,
-            p.n_permutations,
-            if p.exact {
-                "(all of them, two-tailed: one per complementary pair when the groups are equal in size)"
-            } else {
-                "random relabelings"
-            },
-            if p.exact { "" } else { " (seeded)" },
-            p.min_p,
-            if p.min_p > r.alpha {
-                " — larger than α: nothing can be significant by permutation"
-            } else {
-                ": with so few subjects it cannot confirm an effect more strongly than that, \
-                 whatever the data"
-            }
+            "<p class=\"note\"><b>No statistical test.</b> {}. The figures above show the \
+             curves and mean ± SD only.</p>",
+            esc(why)
         );
-    }
-    h += "<table><tr><th class=\"l\">variable</th><th>FWHM (%)</th><th>RFT t*</th><th class=\"l\">RFT clusters (p)</th>\
-          <th>permutation t*</th><th class=\"l\">permutation clusters (p)</th><th>max |t|</th>\
-          <th>permutation p of max |t|</th><th>largest |difference of means|</th></tr>\n";
-    for s in &r.spm {
-        let Some(rft) = &s.rft else {
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td colspan=\"8\" class=\"l\">not computed: {}</td></tr>",
-                esc(&s.label),
-                esc(s.error.as_deref().unwrap_or(""))
-            );
-            continue;
-        };
-        let cl = |c: &[armdyn_stats::Cluster], alpha: f64| -> String {
-            if c.is_empty() {
-                return "none".into();
-            }
-            c.iter()
-                .map(|c| {
-                    format!(
-                        "<span class=\"{}\">{:.0}–{:.0} % (t {}, p {})</span>",
-                        if c.p < alpha { "sig" } else { "" },
-                        c.start,
-                        c.end,
-                        if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
-                        esc(&fmt_p(c.p))
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("<br>")
-        };
-        // The effect's size next to its significance: max over nodes of |mean A − mean B|.
-        let (diff, unit) = r.variable(&s.variable).map_or((f64::NAN, ""), |v| {
-            let d = r.groups[1].mean[v]
-                .iter()
-                .zip(&r.groups[0].mean[v])
-                .map(|(a, b)| (a - b).abs())
-                .filter(|d| d.is_finite())
-                .fold(f64::NAN, f64::max);
-            let unit = match r.variables[v].quantity {
-                crate::variables::Quantity::Angle => "deg",
-                crate::variables::Quantity::Force => "N",
-                crate::variables::Quantity::Moment => "N·m",
-            };
-            (d, unit)
-        });
-        let maxt = rft
-            .t
-            .iter()
-            .copied()
-            .filter(|x| x.is_finite())
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{} {}</td></tr>",
-            esc(&s.label),
-            fmt(rft.fwhm, 1),
-            fmt(rft.t_critical, 3),
-            cl(&rft.clusters, rft.alpha),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| fmt(p.t_critical, 3)),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| cl(&p.clusters, p.alpha)),
-            fmt(maxt, 2),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| fmt(p.p_max, 4)),
-            fmt(diff, 3),
-            unit
-        );
-    }
-    h += "</table>\n";
-    for f in [
-        "spm_shoulder_forces.svg",
-        "spm_shoulder_angles.svg",
-        "spm_shoulder_moments.svg",
-    ] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
-        }
+    } else {
+        spm_section(&mut h, r, figs);
     }
 
     // Peaks.
     h += "<h2 id=\"peaks\">Peaks</h2>\n<p>Per repetition the largest magnitude of each variable; \
           averaged per subject, then mean ± SD over the subjects of each group \
           (all variables in <code>peak_summary.csv</code>, every repetition in <code>peaks.csv</code>).</p>\n";
-    let _ = writeln!(
-        h,
-        "<table><tr><th class=\"l\">variable</th><th>{}</th><th>{}</th></tr>",
-        esc(&ga.name),
-        esc(&gb.name)
-    );
+    h += "<table><tr><th class=\"l\">variable</th>";
+    for g in &r.groups {
+        let _ = write!(h, "<th>{}</th>", esc(&g.name));
+    }
+    h += "</tr>\n";
     for n in ANGLES.iter().chain(&FORCES).chain(&MOMENTS).chain(&[
         "elbow_force_fe_abs_N",
         "elbow_moment_fe_abs_Nm",
         "wrist_force_fe_abs_N",
     ]) {
         if let Some(v) = vi(n) {
-            let _ = writeln!(
+            let _ = write!(
                 h,
-                "<tr><td class=\"l\">{}</td><td>{} ± {}</td><td>{} ± {}</td></tr>",
+                "<tr><td class=\"l\">{}</td>",
                 esc(&r.variables[v]
                     .label()
-                    .replace(" angle (deg)", " |angle| (deg)")),
-                fmt(ga.peak_abs_mean[v], 2),
-                fmt(ga.peak_abs_sd[v], 2),
-                fmt(gb.peak_abs_mean[v], 2),
-                fmt(gb.peak_abs_sd[v], 2)
+                    .replace(" angle (deg)", " |angle| (deg)"))
             );
+            for g in &r.groups {
+                // One subject: no SD between subjects.
+                if g.subjects.len() == 1 {
+                    let _ = write!(h, "<td>{}</td>", fmt(g.peak_abs_mean[v], 2));
+                } else {
+                    let _ = write!(
+                        h,
+                        "<td>{} ± {}</td>",
+                        fmt(g.peak_abs_mean[v], 2),
+                        fmt(g.peak_abs_sd[v], 2)
+                    );
+                }
+            }
+            h += "</tr>\n";
         }
     }
     h += "</table>\n";

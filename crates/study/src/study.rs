@@ -107,12 +107,22 @@ pub struct SpmResult {
     pub permutation: Option<PermutationSpmT>,
     /// Why a test could not be computed.
     pub error: Option<String>,
+    /// Both tests' verdicts in words, and whether they agree ([`crate::headline`]).
+    pub headline: Option<crate::headline::Headline>,
 }
 
 impl SpmResult {
     /// The RFT clusters with p < alpha.
     pub fn significant(&self) -> Vec<&armdyn_stats::Cluster> {
         self.rft
+            .iter()
+            .flat_map(|s| s.clusters.iter().filter(move |c| c.p < s.alpha))
+            .collect()
+    }
+
+    /// The permutation test's clusters with p < alpha.
+    pub fn significant_permutation(&self) -> Vec<&armdyn_stats::Cluster> {
+        self.permutation
             .iter()
             .flat_map(|s| s.clusters.iter().filter(move |c| c.p < s.alpha))
             .collect()
@@ -169,10 +179,13 @@ pub struct StudyResult {
     pub variables: Vec<Variable>,
     /// Subjects, group by group.
     pub subjects: Vec<SubjectResult>,
-    /// The two groups.
+    /// The groups (one or two).
     pub groups: Vec<GroupResult>,
-    /// SPM per tested variable.
+    /// SPM per tested variable (empty when [`StudyResult::no_test`] says why).
     pub spm: Vec<SpmResult>,
+    /// Why the groups were not tested (one group, or a group of one subject): the study is
+    /// then descriptive, mean ± SD only.
+    pub no_test: Option<String>,
     /// Representative trials (one per group) for the 3-D view.
     pub view: Vec<ViewTrial>,
     /// Warnings from calibration, tracking and the repetition detection.
@@ -217,8 +230,28 @@ impl StudyResult {
                 );
             }
         }
+        if let Some(why) = &self.no_test {
+            s += &format!("  no group comparison: {why}\n");
+        }
         for r in &self.spm {
-            let Some(rft) = &r.rft else {
+            let clusters = |cs: &[armdyn_stats::Cluster], alpha: f64| -> String {
+                if cs.is_empty() {
+                    return "no cluster".into();
+                }
+                cs.iter()
+                    .map(|c| {
+                        format!(
+                            "{:.0}–{:.0} % (p {}{})",
+                            c.start,
+                            c.end,
+                            crate::report::fmt_p(c.p),
+                            if c.p < alpha { "" } else { ", n.s." }
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let (Some(rft), Some(perm)) = (&r.rft, &r.permutation) else {
                 s += &format!(
                     "  SPM {:<28} not computed: {}\n",
                     r.variable,
@@ -226,27 +259,18 @@ impl StudyResult {
                 );
                 continue;
             };
-            let clusters: Vec<String> = rft
-                .clusters
-                .iter()
-                .map(|c| {
-                    format!(
-                        "{:.0}–{:.0} % (p {}{})",
-                        c.start,
-                        c.end,
-                        crate::report::fmt_p(c.p),
-                        if c.p < rft.alpha { "" } else { ", n.s." }
-                    )
-                })
-                .collect();
+            let disagree = r.headline.as_ref().is_some_and(|h| h.agreement.disagree());
             s += &format!(
-                "  SPM {:<28} t* = {:.2}  {}\n",
+                "  SPM {:<28} RFT t* = {:.2}: {}; permutation t* = {:.2}: {}{}\n",
                 r.variable,
                 rft.t_critical,
-                if clusters.is_empty() {
-                    "no cluster".to_string()
+                clusters(&rft.clusters, rft.alpha),
+                perm.t_critical,
+                clusters(&perm.clusters, perm.alpha),
+                if disagree {
+                    "  ← the tests disagree"
                 } else {
-                    clusters.join(", ")
+                    ""
                 }
             );
         }
@@ -270,6 +294,8 @@ impl StudyResult {
 /// A subject as prepared for analysis.
 pub(crate) struct Prepared {
     pub(crate) group: usize,
+    /// Its key in the study file, `groups[G].subjects[S]`.
+    pub(crate) key: String,
     pub(crate) subject: SubjectFile,
     pub(crate) subject_path: PathBuf,
     pub(crate) static_trial: PathBuf,
@@ -346,6 +372,7 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
             };
             out.push(Prepared {
                 group: g,
+                key: format!("groups[{g}].subjects[{s}]"),
                 subject,
                 subject_path,
                 static_trial: StudyFile::resolve(path, &spec.static_trial),
@@ -375,6 +402,94 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
     Ok(out)
 }
 
+/// The cohort of a study must be unambiguous (the file-level rules are
+/// [`StudyFile::read`]'s): one id names one subject file, and a subject's arm is compared once.
+/// An error names both entries; a subject whose two arms are both in the study is legitimate
+/// but the two-sample test then treats them as independent subjects, which a warning says.
+pub(crate) fn check_cohort(
+    prepared: &[Prepared],
+    study: &StudyFile,
+    path: &Path,
+) -> Result<Vec<String>, StudyError> {
+    let same_file = |a: &Path, b: &Path| {
+        a == b
+            || matches!(
+                (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+                (Ok(x), Ok(y)) if x == y
+            )
+    };
+    let group = |p: &Prepared| study.groups[p.group].name.as_str();
+    let mut warnings = Vec::new();
+    for (j, b) in prepared.iter().enumerate() {
+        for a in &prepared[..j] {
+            if a.subject.id != b.subject.id {
+                continue;
+            }
+            if !same_file(&a.subject_path, &b.subject_path) {
+                return Err(ConfigError::new(
+                    path,
+                    format!("{}.subject", b.key),
+                    format!(
+                        "{} and {} ({}.subject) both have the id '{}': a subject id must name one \
+                         subject in the tables and the report",
+                        b.subject_path.display(),
+                        a.subject_path.display(),
+                        a.key,
+                        b.subject.id
+                    ),
+                )
+                .into());
+            }
+            let (ga, gb) = (group(a), group(b));
+            if a.side == b.side {
+                return Err(ConfigError::new(
+                    path,
+                    b.key.clone(),
+                    if a.group == b.group {
+                        format!(
+                            "subject '{}' ({} arm) is listed twice in group '{gb}' (also as \
+                             {}): list each arm once, with all its trials",
+                            b.subject.id, b.side, a.key
+                        )
+                    } else {
+                        format!(
+                            "subject '{}' ({} arm) is in both groups: '{ga}' ({}) and '{gb}' \
+                             ({}); a subject's arm belongs to one group",
+                            b.subject.id, b.side, a.key, b.key
+                        )
+                    },
+                )
+                .into());
+            }
+            warnings.push(if a.group == b.group {
+                format!(
+                    "{}: subject '{}' is in group '{gb}' with both arms ({} as {}, {} as {}): the \
+                     group's mean and SD count them as two subjects, which overstates its size",
+                    path.display(),
+                    b.subject.id,
+                    a.side,
+                    a.key,
+                    b.side,
+                    b.key
+                )
+            } else {
+                format!(
+                    "{}: subject '{}' is in both groups, its {} arm in '{ga}' ({}) and its {} arm \
+                     in '{gb}' ({}): the two-sample test treats the two arms as independent \
+                     subjects, where a paired test would be the right one",
+                    path.display(),
+                    b.subject.id,
+                    a.side,
+                    a.key,
+                    b.side,
+                    b.key
+                )
+            });
+        }
+    }
+    Ok(warnings)
+}
+
 /// Every (subject index, trial, its crop) of the prepared subjects, in study-file order.
 pub(crate) fn trial_jobs(
     prepared: &[Prepared],
@@ -393,6 +508,7 @@ fn analyse(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<StudyResult, StudyError> {
     let prepared = prepare(study, path)?;
+    let cohort_warnings = check_cohort(&prepared, study, path)?;
     let variables = all_variables();
     let models: Vec<SubjectModel> = prepared
         .par_iter()
@@ -421,10 +537,12 @@ fn analyse(
         })
         .collect::<Result<_, _>>()?;
 
-    let mut warnings: Vec<String> = models
-        .iter()
-        .flat_map(|m| m.warnings.iter().map(|w| format!("{}: {w}", m.subject.id)))
-        .collect();
+    let mut warnings: Vec<String> = cohort_warnings;
+    warnings.extend(
+        models
+            .iter()
+            .flat_map(|m| m.warnings.iter().map(|w| format!("{}: {w}", m.subject.id))),
+    );
     let mut subjects: Vec<SubjectResult> = prepared
         .iter()
         .map(|p| SubjectResult {
@@ -503,13 +621,18 @@ fn analyse(
             gr
         })
         .collect();
-    let spm = SPM_VARIABLES
-        .iter()
-        .filter_map(|name| variables.iter().position(|v| v.name == *name))
-        .collect::<Vec<_>>()
-        .par_iter()
-        .map(|&v| spm_test(study, &variables[v], v, &subjects, &groups))
-        .collect();
+    let no_test = no_test_reason(&groups);
+    let spm = if no_test.is_some() {
+        Vec::new()
+    } else {
+        SPM_VARIABLES
+            .iter()
+            .filter_map(|name| variables.iter().position(|v| v.name == *name))
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|&v| spm_test(study, &variables[v], v, &subjects, &groups))
+            .collect()
+    };
     // The 3-D view: the first trial of each group's first subject.
     let mut view = Vec::new();
     for (g, group) in groups.iter().enumerate() {
@@ -537,8 +660,39 @@ fn analyse(
         subjects,
         groups,
         spm,
+        no_test,
         view,
         warnings,
+    })
+}
+
+/// Why the groups cannot be compared, if they cannot: a two-sample test needs two groups of
+/// at least two subjects each (a between-subject SD in each).
+pub(crate) fn no_test_reason(groups: &[GroupResult]) -> Option<String> {
+    if groups.len() == 1 {
+        return Some(format!(
+            "the study has one group ('{}'): it is described (mean ± SD over its {} subject{}), \
+             not tested",
+            groups[0].name,
+            groups[0].subjects.len(),
+            if groups[0].subjects.len() == 1 {
+                ""
+            } else {
+                "s"
+            }
+        ));
+    }
+    let small: Vec<String> = groups
+        .iter()
+        .filter(|g| g.subjects.len() < 2)
+        .map(|g| format!("'{}' has {} subject", g.name, g.subjects.len()))
+        .collect();
+    (!small.is_empty()).then(|| {
+        format!(
+            "{}: a two-sample t test needs at least two subjects per group (a between-subject \
+             SD in each), so the groups are described (mean ± SD), not tested",
+            small.join(", ")
+        )
     })
 }
 
@@ -551,8 +705,12 @@ fn trial_curves(
     variables: &[Variable],
     study: &StudyFile,
 ) -> Result<TrialCurves, StudyError> {
-    // The subject's first trial also gives the 3-D view, from its poses.
-    let first = p.trials.first().map(PathBuf::as_path) == Some(trial);
+    // The subject's first trial (the first entry: a file may be listed as two crops) also
+    // gives the 3-D view, from its poses.
+    let first = p
+        .trials
+        .first()
+        .is_some_and(|t| std::ptr::eq(t.as_path(), trial));
     let options = TrialOptions {
         crop,
         keep_poses: first,
@@ -682,6 +840,7 @@ fn spm_test(
         rft: None,
         permutation: None,
         error: None,
+        headline: None,
     };
     match ttest2(&a, &b) {
         Ok(tt) => {
@@ -696,6 +855,7 @@ fn spm_test(
         }
         Err(e) => r.error = Some(e.to_string()),
     }
+    r.headline = Some(crate::headline::headline(&r));
     r
 }
 
@@ -905,17 +1065,23 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
         title: &'a str,
         alpha: f64,
         two_tailed: bool,
-        contrast: String,
+        /// `None` for a descriptive study (`no_test` says why).
+        contrast: Option<String>,
+        no_test: Option<&'a str>,
         nodes: usize,
         tests: &'a [SpmResult],
+        warnings: &'a [String],
     }
     let json = serde_json::to_string_pretty(&SpmFile {
         title: &r.title,
         alpha: r.alpha,
         two_tailed: true,
-        contrast: format!("{} minus {}", r.groups[1].name, r.groups[0].name),
+        contrast: (r.groups.len() == 2 && r.no_test.is_none())
+            .then(|| format!("{} minus {}", r.groups[1].name, r.groups[0].name)),
+        no_test: r.no_test.as_deref(),
         nodes: NODES,
         tests: &r.spm,
+        warnings: &r.warnings,
     })
     .map_err(|e| StudyError::Io {
         path: dir.join("spm.json"),
@@ -965,6 +1131,7 @@ mod tests {
                 .unwrap();
                 let p = Prepared {
                     group: 0,
+                    key: "groups[0].subjects[0]".into(),
                     subject: subject.clone(),
                     subject_path: "s.toml".into(),
                     static_trial: "static.c3d".into(),

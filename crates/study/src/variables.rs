@@ -93,6 +93,84 @@ impl Variable {
         }
     }
 
+    /// The name of the positive direction of this component, after docs/conventions.md §2
+    /// and SPEC §4 (right arm, and the mirrored left arm): ISB's right-handed Z-X-Y angles
+    /// are positive for flexion, adduction (ulnar deviation at the wrist) and internal
+    /// rotation (pronation at the elbow). Loads are those of the distal chain on the proximal
+    /// segment (§5), so a moment is named by its axis, not by a motion: forces are positive
+    /// along, moments about, the segment axes Z lateral, X anterior, Y proximal. `None` where
+    /// no anatomical name applies (the sternoclavicular angles, whose sequence is not Z-X-Y).
+    pub fn positive(&self) -> Option<&'static str> {
+        let turn = || match (self.joint, self.component) {
+            (Joint::Sternoclavicular, _) => None,
+            (_, "fe") => Some("flexion"),
+            (Joint::Wrist, "aa") => Some("ulnar deviation"),
+            (_, "aa") => Some("adduction"),
+            (Joint::Elbow, "rot") => Some("pronation"),
+            (_, "rot") => Some("internal"),
+            _ => None,
+        };
+        match (self.quantity, self.component) {
+            (_, "x") => Some("lab X"),
+            (_, "y") => Some("lab Y"),
+            (_, "z") => Some("lab Z"),
+            (Quantity::Angle, _) => turn(),
+            (Quantity::Force, "fe") => Some("along lateral Z"),
+            (Quantity::Force, "aa") => Some("along anterior X"),
+            (Quantity::Force, _) => Some("along proximal Y"),
+            (Quantity::Moment, "fe") => Some("about lateral Z"),
+            (Quantity::Moment, "aa") => Some("about anterior X"),
+            (Quantity::Moment, _) => Some("about proximal Y"),
+        }
+    }
+
+    /// The axis description of a plot, with the sign of the axis: `aa angle (deg),
+    /// + adduction`, `M_fe (N·m), + about lateral Z`; an absolute value says it is a magnitude
+    /// (`|F_fe| (N), magnitude`).
+    pub fn axis_label(&self) -> String {
+        let unit = match self.quantity {
+            Quantity::Angle => "deg",
+            Quantity::Force => "N",
+            Quantity::Moment => "N·m",
+        };
+        let sym = match self.quantity {
+            Quantity::Angle => format!("{} angle", self.component),
+            Quantity::Force => format!("F_{}", self.component),
+            Quantity::Moment => format!("M_{}", self.component),
+        };
+        if self.abs {
+            return format!("|{sym}| ({unit}), magnitude");
+        }
+        match self.positive() {
+            Some(p) => format!("{sym} ({unit}), + {p}"),
+            None => format!("{sym} ({unit})"),
+        }
+    }
+
+    /// A plot caption: the joint and what the component is (`shoulder ab/adduction angle`,
+    /// `shoulder |F| along the flexion/extension axis`).
+    pub fn caption(&self) -> String {
+        let what = match self.component {
+            "fe" => "flexion/extension",
+            "aa" => "ab/adduction",
+            "rot" => "axial rotation",
+            "x" => "lab X",
+            "y" => "lab Y",
+            _ => "lab Z",
+        };
+        let joint = self.joint.name();
+        let sym = if self.quantity == Quantity::Force {
+            "F"
+        } else {
+            "M"
+        };
+        match (self.quantity, self.abs) {
+            (Quantity::Angle, _) => format!("{joint} {what} angle"),
+            (_, true) => format!("{joint} |{sym}| on the {what} axis"),
+            (_, false) => format!("{joint} {sym} on the {what} axis"),
+        }
+    }
+
     /// The variable's value at every frame of a trial for one arm (`None` when the arm has no
     /// such joint, e.g. no hand markers for the wrist angles).
     pub fn series(&self, arm: &ArmResult) -> Option<Vec<f64>> {
@@ -202,5 +280,34 @@ mod tests {
             .find(|x| x.name == "shoulder_force_fe_abs_N")
             .unwrap();
         assert_eq!(f.label(), "shoulder |F_fe| (N)");
+        assert_eq!(f.axis_label(), "|F_fe| (N), magnitude");
+        let by = |n: &str| v.iter().find(|x| x.name == n).unwrap();
+        assert_eq!(
+            by("shoulder_angle_aa_deg").axis_label(),
+            "aa angle (deg), + adduction"
+        );
+        assert_eq!(
+            by("shoulder_angle_rot_deg").axis_label(),
+            "rot angle (deg), + internal"
+        );
+        assert_eq!(
+            by("shoulder_angle_fe_deg").axis_label(),
+            "fe angle (deg), + flexion"
+        );
+        assert_eq!(by("elbow_angle_rot_deg").positive(), Some("pronation"));
+        assert_eq!(by("wrist_angle_aa_deg").positive(), Some("ulnar deviation"));
+        assert_eq!(
+            by("shoulder_force_fe_N").axis_label(),
+            "F_fe (N), + along lateral Z"
+        );
+        assert_eq!(
+            by("shoulder_moment_aa_Nm").axis_label(),
+            "M_aa (N·m), + about anterior X"
+        );
+        assert_eq!(by("sc_angle_fe_deg").positive(), None);
+        assert_eq!(
+            by("shoulder_force_aa_abs_N").caption(),
+            "shoulder |F| on the ab/adduction axis"
+        );
     }
 }

@@ -2,10 +2,20 @@
 //! `<text>`, escaped by plotters; white background, light grid, the Okabe–Ito colour-blind-safe
 //! palette) — the study's group curves here, the simulation's Figures 3 and 4 in
 //! [`simulation`]. The core `armdyn` crate draws nothing and does not depend on plotters.
+//!
+//! One layout for every figure ([`render`]): a title, one legend strip for the entries the
+//! panels share (so no panel repeats another's legend), then the panels on a grid. Text is
+//! sized for the figure to stay readable when a page scales it down to about 850 px wide (a
+//! 900 px window): with three 520 px panels a 20 px tick label is shown at about 11 px. Tick
+//! labels carry the decimals their step needs, the same for every tick of an axis ("10", not
+//! "10.0"; "0.05" beside "0.10"), and never a negative zero.
 
 pub mod simulation;
 
+use plotters::coord::ranged1d::Ranged;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Colour of the first group (Okabe–Ito blue).
 pub const GROUP_A: RGBColor = RGBColor(0, 114, 178);
@@ -13,6 +23,25 @@ pub const GROUP_A: RGBColor = RGBColor(0, 114, 178);
 pub const GROUP_B: RGBColor = RGBColor(213, 94, 0);
 /// Colour of thresholds.
 pub const THRESHOLD: RGBColor = RGBColor(204, 0, 0);
+/// Colour of the permutation test's threshold and clusters.
+pub const PERMUTATION: RGBColor = RGBColor(90, 90, 90);
+
+/// Font sizes as plotters takes them (it writes `size / 1.24` px into the SVG: a tick label
+/// of 24 is 19.4 px). See the module docs for why these.
+pub mod font {
+    /// Figure title.
+    pub const TITLE: u32 = 30;
+    /// Panel caption.
+    pub const CAPTION: u32 = 26;
+    /// Tick labels.
+    pub const TICK: u32 = 24;
+    /// Axis descriptions.
+    pub const AXIS: u32 = 24;
+    /// Legend entries.
+    pub const LEGEND: u32 = 24;
+    /// Notes inside a panel, and a panel's own legend.
+    pub const NOTE: u32 = 22;
+}
 
 /// The colour of group `i`.
 pub fn group_colour(i: usize) -> RGBColor {
@@ -21,7 +50,8 @@ pub fn group_colour(i: usize) -> RGBColor {
 
 /// A polyline; NaN points break it.
 pub struct Line {
-    /// Legend entry, if any.
+    /// Entry in the panel's own legend, if any (entries all panels share go in the figure's
+    /// legend strip instead: see [`render`]).
     pub label: Option<String>,
     /// Colour.
     pub colour: RGBColor,
@@ -45,22 +75,136 @@ pub struct Band {
     pub upper: Vec<f64>,
 }
 
+/// A shaded x interval (a cluster).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span {
+    /// Start.
+    pub start: f64,
+    /// End.
+    pub end: f64,
+    /// Colour (drawn translucent).
+    pub colour: RGBColor,
+    /// The part of the panel's height it covers, from the top: 1 = the whole height, 0.06 a
+    /// strip along the top.
+    pub height: f64,
+}
+
+/// A text note at data coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Note {
+    /// Where (data coordinates).
+    pub x: f64,
+    /// Where (data coordinates).
+    pub y: f64,
+    /// What.
+    pub text: String,
+    /// Colour.
+    pub colour: RGBColor,
+    /// The text ends at `x` (else it starts there).
+    pub right: bool,
+    /// The text sits above `y` (else below).
+    pub above: bool,
+}
+
 /// One chart.
 pub struct Panel {
     /// Caption.
     pub title: String,
     /// x-axis description.
     pub x_desc: String,
-    /// y-axis description.
+    /// y-axis description, with the sign of the axis ("aa angle (deg), + adduction").
     pub y_desc: String,
     /// Lines, drawn over the bands.
     pub lines: Vec<Line>,
     /// Bands.
     pub bands: Vec<Band>,
     /// Shaded x intervals (clusters), drawn first.
-    pub spans: Vec<(f64, f64)>,
+    pub spans: Vec<Span>,
+    /// Text notes, drawn last.
+    pub notes: Vec<Note>,
     /// Include y = 0 in the range.
     pub include_zero: bool,
+    /// Extra room above the data, as a fraction of its range (for the panel's own legend).
+    pub headroom: f64,
+}
+
+impl Panel {
+    /// An empty panel with a title and axis descriptions.
+    pub fn new(
+        title: impl Into<String>,
+        x_desc: impl Into<String>,
+        y_desc: impl Into<String>,
+    ) -> Self {
+        Panel {
+            title: title.into(),
+            x_desc: x_desc.into(),
+            y_desc: y_desc.into(),
+            lines: Vec::new(),
+            bands: Vec::new(),
+            spans: Vec::new(),
+            notes: Vec::new(),
+            include_zero: true,
+            headroom: 0.0,
+        }
+    }
+}
+
+/// What a legend entry shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Swatch {
+    /// A line.
+    Line {
+        /// Stroke width, px.
+        width: u32,
+        /// Dashed.
+        dashed: bool,
+    },
+    /// A filled box (a band or a shaded interval), with its opacity.
+    Fill(f64),
+}
+
+/// One entry of a figure's legend strip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendEntry {
+    /// Text.
+    pub label: String,
+    /// Colour.
+    pub colour: RGBColor,
+    /// What it shows.
+    pub swatch: Swatch,
+}
+
+impl LegendEntry {
+    /// A solid line of width 2.
+    pub fn line(label: impl Into<String>, colour: RGBColor) -> Self {
+        LegendEntry {
+            label: label.into(),
+            colour,
+            swatch: Swatch::Line {
+                width: 3,
+                dashed: false,
+            },
+        }
+    }
+    /// A dashed line.
+    pub fn dashed(label: impl Into<String>, colour: RGBColor) -> Self {
+        LegendEntry {
+            label: label.into(),
+            colour,
+            swatch: Swatch::Line {
+                width: 2,
+                dashed: true,
+            },
+        }
+    }
+    /// A filled box.
+    pub fn fill(label: impl Into<String>, colour: RGBColor, opacity: f64) -> Self {
+        LegendEntry {
+            label: label.into(),
+            colour,
+            swatch: Swatch::Fill(opacity),
+        }
+    }
 }
 
 fn runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
@@ -99,134 +243,348 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
     if p.include_zero && y.0.is_finite() {
         y = (y.0.min(0.0), y.1.max(0.0));
     }
-    let pad = |r: (f64, f64), f: f64| {
+    let pad = |r: (f64, f64), lo: f64, hi: f64| {
         if !r.0.is_finite() {
             return (0.0, 1.0);
         }
         let d = (r.1 - r.0).max(1e-6 * r.1.abs().max(1.0));
-        (r.0 - f * d, r.1 + f * d)
+        (r.0 - lo * d, r.1 + hi * d)
     };
-    (pad(x, 0.0), pad(y, 0.06))
+    (pad(x, 0.0, 0.0), pad(y, 0.06, 0.06 + p.headroom))
 }
 
-/// Renders panels on a grid of `cols` columns into an SVG string.
+/// Tick labels per axis (plotters' default of about ten crowds large text).
+const TICKS: usize = 6;
+
+/// The decimals a tick label needs: those of the step between the ticks plotters puts on
+/// `range` when asked for at most `ticks`.
+pub fn tick_decimals(range: (f64, f64), ticks: usize) -> usize {
+    let coord: RangedCoordf64 = (range.0..range.1).into();
+    let k = coord.key_points(ticks);
+    let step = k
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(f64::INFINITY, f64::min);
+    if !step.is_finite() || step <= 0.0 {
+        return 0;
+    }
+    (0..=9)
+        .find(|&d| {
+            let s = step * 10f64.powi(d as i32);
+            (s - s.round()).abs() < 1e-6 * s.max(1.0)
+        })
+        .unwrap_or(9)
+}
+
+/// A tick label with `decimals` decimals, a typographic minus, and no negative zero.
+pub fn tick_label(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        return s.trim_start_matches('-').to_string();
+    }
+    s.replacen('-', "\u{2212}", 1)
+}
+
+/// Rough width of a text in px (the SVG backend cannot measure; sans-serif averages about
+/// 0.55 em per character).
+fn text_width(text: &str, size: u32) -> i32 {
+    (0.55 * f64::from(size) / 1.24 * text.chars().count() as f64).round() as i32
+}
+
+/// Breaks `text` into lines no wider than `width` px at `size`, after a colon where one fits,
+/// else between words.
+fn wrap(text: &str, size: u32, width: i32) -> Vec<String> {
+    if text_width(text, size) <= width {
+        return vec![text.to_string()];
+    }
+    if let Some((a, b)) = text.split_once(": ")
+        && text_width(a, size) <= width
+        && text_width(b, size) <= width
+    {
+        return vec![format!("{a}:"), b.to_string()];
+    }
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(l) if text_width(&format!("{l} {word}"), size) <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
+/// Lays out legend entries in rows no wider than `width`: per row the entries with their x.
+fn legend_rows(entries: &[LegendEntry], width: i32) -> Vec<Vec<(i32, &LegendEntry)>> {
+    let mut rows: Vec<Vec<(i32, &LegendEntry)>> = Vec::new();
+    let (margin, swatch, gap) = (24, 36, 30);
+    let mut x = margin;
+    for e in entries {
+        let w = swatch + text_width(&e.label, font::LEGEND);
+        if rows.is_empty() || (x + w > width - margin && x > margin) {
+            rows.push(Vec::new());
+            x = margin;
+        }
+        rows.last_mut().expect("a row").push((x, e));
+        x += w + gap;
+    }
+    rows
+}
+
+/// Height of the legend strip for `entries` in a figure `width` px wide.
+fn legend_height(entries: &[LegendEntry], width: u32) -> u32 {
+    if entries.is_empty() {
+        0
+    } else {
+        legend_rows(entries, width as i32).len() as u32 * 32 + 8
+    }
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[LegendEntry],
+) -> Result<(), String> {
+    let width = area.dim_in_pixel().0 as i32;
+    let rows = legend_rows(entries, width);
+    // Centre each row.
+    for (r, row) in rows.iter().enumerate() {
+        let used = row
+            .last()
+            .map_or(0, |(x, e)| x + 36 + text_width(&e.label, font::LEGEND));
+        let shift = ((width - used) / 2 - 24).max(0);
+        let y = 4 + r as i32 * 32 + 16;
+        for &(x, e) in row {
+            let x = x + shift;
+            match e.swatch {
+                Swatch::Line { width, dashed } => {
+                    let style = e.colour.stroke_width(width);
+                    if dashed {
+                        for k in 0..3 {
+                            area.draw(&PathElement::new(
+                                vec![(x + k * 10, y), (x + k * 10 + 6, y)],
+                                style,
+                            ))
+                            .map_err(|e| e.to_string())?;
+                        }
+                    } else {
+                        area.draw(&PathElement::new(vec![(x, y), (x + 28, y)], style))
+                            .map_err(|e| e.to_string())?;
+                    }
+                }
+                Swatch::Fill(opacity) => {
+                    area.draw(&Rectangle::new(
+                        [(x, y - 9), (x + 28, y + 9)],
+                        e.colour.mix(opacity).filled(),
+                    ))
+                    .map_err(|e| e.to_string())?;
+                }
+            }
+            area.draw_text(
+                &e.label,
+                &TextStyle::from(("sans-serif", font::LEGEND).into_font())
+                    .pos(Pos::new(HPos::Left, VPos::Center)),
+                (x + 36, y),
+            )
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}
+
+/// Renders `panels` on a grid of `cols` columns into an SVG string: the title, the legend
+/// strip (`legend`: what every panel shares), then the panels. A panel's lines that carry a
+/// label get a legend inside that panel, in its emptiest corner.
 pub fn render(
     title: &str,
+    legend: &[LegendEntry],
     panels: &[Panel],
     cols: usize,
     panel_size: (u32, u32),
 ) -> Result<String, String> {
     let cols = cols.max(1).min(panels.len().max(1));
     let rows = panels.len().div_ceil(cols).max(1);
-    let size = (panel_size.0 * cols as u32, panel_size.1 * rows as u32 + 36);
+    let width = panel_size.0 * cols as u32;
+    let strip = legend_height(legend, width);
+    let title_lines = wrap(title, font::TITLE, width as i32 - 40);
+    let title_height = 12 + 36 * title_lines.len() as u32;
+    let size = (width, panel_size.1 * rows as u32 + title_height + strip);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let root = root
-            .titled(title, ("sans-serif", 19))
-            .map_err(|e| e.to_string())?;
-        let areas = root.split_evenly((rows, cols));
+        let (title_area, root) = root.split_vertically(title_height);
+        for (i, line) in title_lines.iter().enumerate() {
+            title_area
+                .draw_text(
+                    line,
+                    &TextStyle::from(("sans-serif", font::TITLE).into_font())
+                        .pos(Pos::new(HPos::Center, VPos::Top)),
+                    (width as i32 / 2, 8 + 36 * i as i32),
+                )
+                .map_err(|e| e.to_string())?;
+        }
+        let (strip_area, grid) = root.split_vertically(strip);
+        if !legend.is_empty() {
+            draw_legend(&strip_area, legend)?;
+        }
+        let areas = grid.split_evenly((rows, cols));
         for (area, p) in areas.iter().zip(panels) {
-            let ((x0, x1), (y0, y1)) = bounds(p);
-            let mut chart = ChartBuilder::on(area)
-                .caption(&p.title, ("sans-serif", 15))
-                .margin(10)
-                .x_label_area_size(38)
-                .y_label_area_size(56)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc(p.x_desc.as_str())
-                .y_desc(p.y_desc.as_str())
-                .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            for &(a, b) in &p.spans {
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(a, y0), (b, y1)],
-                        RGBColor(150, 150, 150).mix(0.25).filled(),
-                    )))
-                    .map_err(|e| e.to_string())?;
-            }
-            for band in &p.bands {
-                let pts: Vec<(f64, f64, f64)> = (0..band.x.len())
-                    .map(|i| (band.x[i], band.lower[i], band.upper[i]))
-                    .collect();
-                // One polygon per run of finite nodes.
-                let mut run: Vec<(f64, f64, f64)> = Vec::new();
-                let mut polys = Vec::new();
-                for q in pts.iter().chain(std::iter::once(&(f64::NAN, 0.0, 0.0))) {
-                    if q.0.is_finite() && q.1.is_finite() && q.2.is_finite() {
-                        run.push(*q);
-                    } else if !run.is_empty() {
-                        let mut poly: Vec<(f64, f64)> = run.iter().map(|r| (r.0, r.2)).collect();
-                        poly.extend(run.iter().rev().map(|r| (r.0, r.1)));
-                        polys.push(poly);
-                        run.clear();
-                    }
-                }
-                chart
-                    .draw_series(
-                        polys
-                            .into_iter()
-                            .map(|poly| Polygon::new(poly, band.colour.mix(0.22).filled())),
-                    )
-                    .map_err(|e| e.to_string())?;
-            }
-            let mut labelled = false;
-            for l in &p.lines {
-                let c = l.colour;
-                let w = l.width;
-                let style = c.stroke_width(w);
-                for (i, r) in runs(&l.points).into_iter().enumerate() {
-                    let anno = if l.dashed {
-                        chart
-                            .draw_series(DashedLineSeries::new(r, 6, 4, style))
-                            .map_err(|e| e.to_string())?
-                    } else {
-                        chart
-                            .draw_series(LineSeries::new(r, style))
-                            .map_err(|e| e.to_string())?
-                    };
-                    if let (0, Some(label)) = (i, &l.label) {
-                        labelled = true;
-                        anno.label(label.as_str()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(w))
-                        });
-                    }
-                }
-            }
-            if labelled {
-                // The legend goes to the emptier of the right-hand corners.
-                let (xm, ym) = (x0 + 0.55 * (x1 - x0), (y0 + y1) / 2.0);
-                let count = |upper: bool| {
-                    p.lines
-                        .iter()
-                        .flat_map(|l| &l.points)
-                        .filter(|(x, y)| *x > xm && if upper { *y > ym } else { *y < ym })
-                        .count()
-                };
-                let position = if count(true) <= count(false) {
-                    SeriesLabelPosition::UpperRight
-                } else {
-                    SeriesLabelPosition::LowerRight
-                };
-                chart
-                    .configure_series_labels()
-                    .position(position)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(RGBColor(180, 180, 180))
-                    .label_font(("sans-serif", 12))
-                    .draw()
-                    .map_err(|e| e.to_string())?;
-            }
+            draw_panel(area, p)?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    p: &Panel,
+) -> Result<(), String> {
+    let ((x0, x1), (y0, y1)) = bounds(p);
+    let (dx, dy) = (
+        tick_decimals((x0, x1), TICKS),
+        tick_decimals((y0, y1), TICKS),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", font::CAPTION))
+        .margin(12)
+        .margin_right(22)
+        .x_label_area_size(70)
+        .y_label_area_size(100)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    let xf = move |v: &f64| tick_label(*v, dx);
+    let yf = move |v: &f64| tick_label(*v, dy);
+    chart
+        .configure_mesh()
+        .x_labels(TICKS)
+        .y_labels(TICKS)
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .label_style(("sans-serif", font::TICK))
+        .axis_desc_style(("sans-serif", font::AXIS))
+        .x_desc(p.x_desc.as_str())
+        .y_desc(p.y_desc.as_str())
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for s in &p.spans {
+        let top = y1 - s.height.clamp(0.0, 1.0) * (y1 - y0);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(s.start, top), (s.end, y1)],
+                s.colour
+                    .mix(if s.height < 1.0 { 0.7 } else { 0.22 })
+                    .filled(),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    for band in &p.bands {
+        // One polygon per run of finite nodes.
+        let mut run: Vec<(f64, f64, f64)> = Vec::new();
+        let mut polys = Vec::new();
+        let pts = (0..band.x.len()).map(|i| (band.x[i], band.lower[i], band.upper[i]));
+        for q in pts.chain(std::iter::once((f64::NAN, 0.0, 0.0))) {
+            if q.0.is_finite() && q.1.is_finite() && q.2.is_finite() {
+                run.push(q);
+            } else if !run.is_empty() {
+                let mut poly: Vec<(f64, f64)> = run.iter().map(|r| (r.0, r.2)).collect();
+                poly.extend(run.iter().rev().map(|r| (r.0, r.1)));
+                polys.push(poly);
+                run.clear();
+            }
+        }
+        chart
+            .draw_series(
+                polys
+                    .into_iter()
+                    .map(|poly| Polygon::new(poly, band.colour.mix(0.22).filled())),
+            )
+            .map_err(|e| e.to_string())?;
+    }
+    let mut labelled = false;
+    for l in &p.lines {
+        let c = l.colour;
+        let w = l.width;
+        let style = c.stroke_width(w);
+        for (i, r) in runs(&l.points).into_iter().enumerate() {
+            let anno = if l.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(r, 8, 5, style))
+                    .map_err(|e| e.to_string())?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(r, style))
+                    .map_err(|e| e.to_string())?
+            };
+            if let (0, Some(label)) = (i, &l.label) {
+                labelled = true;
+                let dashed = l.dashed;
+                anno.label(label.as_str()).legend(move |(x, y)| {
+                    let style = c.stroke_width(w.max(2));
+                    // A dashed line's swatch is dashed too.
+                    let (a, b) = if dashed { (9, 15) } else { (24, 24) };
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (a, 0)], style)
+                        + PathElement::new(vec![(b, 0), (24, 0)], style)
+                });
+            }
+        }
+    }
+    for n in &p.notes {
+        let pos = Pos::new(
+            if n.right { HPos::Right } else { HPos::Left },
+            if n.above { VPos::Bottom } else { VPos::Top },
+        );
+        chart
+            .draw_series(std::iter::once(Text::new(
+                n.text.clone(),
+                (n.x, n.y),
+                TextStyle::from(("sans-serif", font::NOTE).into_font())
+                    .color(&n.colour)
+                    .pos(pos),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    if labelled {
+        // The panel's own legend goes to its emptiest corner.
+        let (xm, ym) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        let count = |right: bool, upper: bool| {
+            p.lines
+                .iter()
+                .flat_map(|l| &l.points)
+                .filter(|(x, y)| (*x > xm) == right && (*y > ym) == upper)
+                .count()
+        };
+        let mut corners = vec![
+            (count(false, true), SeriesLabelPosition::UpperLeft),
+            (count(true, true), SeriesLabelPosition::UpperRight),
+        ];
+        // A panel with headroom keeps it for its legend.
+        if p.headroom == 0.0 {
+            corners.push((count(false, false), SeriesLabelPosition::LowerLeft));
+            corners.push((count(true, false), SeriesLabelPosition::LowerRight));
+        }
+        let position = corners
+            .into_iter()
+            .min_by_key(|c| c.0)
+            .map_or(SeriesLabelPosition::UpperRight, |c| c.1);
+        chart
+            .configure_series_labels()
+            .position(position)
+            .background_style(WHITE.mix(0.88))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", font::NOTE))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -234,7 +592,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn renders_lines_bands_and_spans_with_gaps() {
+    fn renders_lines_bands_spans_notes_and_the_legend_strip() {
         let x: Vec<f64> = (0..101).map(|i| i as f64).collect();
         let y: Vec<f64> = x
             .iter()
@@ -246,30 +604,41 @@ mod tests {
                 }
             })
             .collect();
-        let panel = Panel {
-            title: "a <b> & c".into(),
-            x_desc: "movement (%)".into(),
-            y_desc: "t".into(),
-            lines: vec![Line {
-                label: Some("group <1>".into()),
-                colour: GROUP_A,
-                points: x.iter().copied().zip(y.iter().copied()).collect(),
-                width: 2,
-                dashed: false,
-            }],
-            bands: vec![Band {
-                colour: GROUP_B,
-                x: x.clone(),
-                lower: y.iter().map(|v| v - 0.2).collect(),
-                upper: y.iter().map(|v| v + 0.2).collect(),
-            }],
-            spans: vec![(10.0, 20.0)],
-            include_zero: true,
-        };
-        let svg = render("title", &[panel], 3, (400, 300)).unwrap();
+        let mut panel = Panel::new("a <b> & c", "movement (%)", "t");
+        panel.lines.push(Line {
+            label: Some("group <1>".into()),
+            colour: GROUP_A,
+            points: x.iter().copied().zip(y.iter().copied()).collect(),
+            width: 2,
+            dashed: false,
+        });
+        panel.bands.push(Band {
+            colour: GROUP_B,
+            x: x.clone(),
+            lower: y.iter().map(|v| v - 0.2).collect(),
+            upper: y.iter().map(|v| v + 0.2).collect(),
+        });
+        panel.spans.push(Span {
+            start: 10.0,
+            end: 20.0,
+            colour: PERMUTATION,
+            height: 1.0,
+        });
+        panel.notes.push(Note {
+            x: 15.0,
+            y: 0.5,
+            text: "p < 0.0001".into(),
+            colour: THRESHOLD,
+            right: false,
+            above: true,
+        });
+        let legend = [LegendEntry::line("shared <entry>", GROUP_A)];
+        let svg = render("title", &legend, &[panel], 3, (400, 300)).unwrap();
         assert!(svg.starts_with("<svg"));
         assert!(svg.contains("a &lt;b&gt; &amp; c"), "text is escaped");
         assert!(svg.contains("group &lt;1&gt;"));
+        assert!(svg.contains("shared &lt;entry&gt;"));
+        assert!(svg.contains("p &lt; 0.0001"));
         assert!(
             svg.matches("<polygon").count() >= 2,
             "one band polygon per finite run"
@@ -278,5 +647,51 @@ mod tests {
             svg.matches("<polyline").count() >= 2,
             "the line is split at the gap"
         );
+        // Tick labels: no "10.0", no negative zero; text at the sizes of `font`.
+        assert!(
+            !svg.contains("\n10.0\n") && !svg.contains("\n-0") && !svg.contains("\n\u{2212}0\n")
+        );
+        assert!(
+            svg.contains("\n20\n") && svg.contains("\n100\n"),
+            "integer ticks on 0–100"
+        );
+        let px = |size: u32| format!("font-size=\"{}", f64::from(size) / 1.24);
+        assert!(
+            svg.contains(&px(font::TICK)),
+            "tick labels at {}",
+            font::TICK
+        );
+    }
+
+    #[test]
+    fn long_titles_wrap() {
+        let t = "Shoulder abduction 0° → 120° → 0° in 4 s at internal rotation (IRO) 0–40°: \
+                 shoulder net force in humeral axes (right arm)";
+        let lines = wrap(t, font::TITLE, 1340);
+        assert_eq!(lines.len(), 2, "{lines:?}");
+        assert!(lines[0].ends_with("0–40°:"), "{lines:?}");
+        assert_eq!(wrap("short", font::TITLE, 1340), vec!["short".to_string()]);
+        let words = wrap("a b c d e f g h", font::TITLE, 60);
+        assert!(
+            words.len() > 1
+                && words
+                    .iter()
+                    .all(|l| text_width(l, font::TITLE) <= 60 || !l.contains(' '))
+        );
+    }
+
+    #[test]
+    fn tick_labels_carry_the_decimals_of_their_step() {
+        assert_eq!(tick_decimals((0.0, 100.0), TICKS), 0);
+        assert_eq!(tick_decimals((-0.22, 0.18), TICKS), 1);
+        assert_eq!(tick_decimals((0.0, 0.25), TICKS), 2);
+        assert_eq!(tick_decimals((0.0, 10.0), TICKS), 0);
+        assert_eq!(tick_decimals((0.0, 2.5), TICKS), 1);
+        assert_eq!(tick_label(10.0, 0), "10");
+        assert_eq!(tick_label(-0.0, 1), "0.0");
+        assert_eq!(tick_label(-1e-17, 2), "0.00");
+        assert_eq!(tick_label(-0.05, 2), "\u{2212}0.05");
+        assert_eq!(tick_label(0.1, 2), "0.10");
+        assert_eq!(tick_label(150.0, 0), "150");
     }
 }
