@@ -1164,4 +1164,70 @@ mod tests {
         let a = Vector3::from(views[0].force[0]);
         assert!((a.norm() - f.norm()).abs() < 1e-9 * f.norm().max(1.0));
     }
+
+    /// A subject's two arms in one study are legitimate, with a warning that names both
+    /// entries; the same arm twice is an error (issue 11).
+    #[test]
+    fn a_subjects_two_arms_warn_and_one_arm_twice_is_an_error() {
+        let study: StudyFile = toml::from_str(
+            "[[groups]]\nname = \"healthy\"\nsubjects = []\n[[groups]]\nname = \"affected\"\nsubjects = []\n",
+        )
+        .unwrap();
+        let entry = |group: usize, s: usize, side: Side| Prepared {
+            group,
+            key: format!("groups[{group}].subjects[{s}]"),
+            subject: SubjectFile {
+                id: "C07".into(),
+                ..SubjectFile::default_child()
+            },
+            subject_path: "C07/subject.toml".into(),
+            static_trial: "C07/static.c3d".into(),
+            trials: vec!["C07/t.c3d".into()],
+            crops: vec![None],
+            side,
+        };
+        let path = Path::new("study.toml");
+        let w = check_cohort(
+            &[entry(0, 0, Side::Right), entry(1, 0, Side::Left)],
+            &study,
+            path,
+        )
+        .unwrap();
+        assert_eq!(w.len(), 1);
+        assert!(
+            w[0].contains("'C07' is in both groups")
+                && w[0].contains("groups[0].subjects[0]")
+                && w[0].contains("groups[1].subjects[0]")
+                && w[0].contains("paired test"),
+            "{}",
+            w[0]
+        );
+        let w = check_cohort(
+            &[entry(0, 0, Side::Right), entry(0, 1, Side::Left)],
+            &study,
+            path,
+        )
+        .unwrap();
+        assert!(
+            w[0].contains("with both arms") && w[0].contains("overstates"),
+            "{}",
+            w[0]
+        );
+        let e = check_cohort(
+            &[entry(0, 0, Side::Right), entry(1, 0, Side::Right)],
+            &study,
+            path,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("study.toml") && e.contains("'C07' (r arm) is in both groups"),
+            "{e}"
+        );
+        assert!(
+            check_cohort(&[entry(0, 0, Side::Right)], &study, path)
+                .unwrap()
+                .is_empty()
+        );
+    }
 }

@@ -268,3 +268,257 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
     assert!(r.view[1].label.contains("left, mirrored"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 14 item 3 on the demo cohort: RFT finds the shoulder |F_fe| difference over 13–86 %
+/// (p < 0.0001) while the exact permutation test gives the cluster p = 2/35 = 0.057. The
+/// headline says they disagree, leads with the permutation test, and gives both p beside
+/// both thresholds; the terminal summary and spm.json say so too.
+#[test]
+fn the_demo_headline_states_both_tests_and_their_disagreement() {
+    use armdyn_study::headline::{Agreement, Test};
+    let dir = out_dir("headline");
+    let s = armdyn_study::demo(&dir).unwrap();
+    let fe = s.study.spm_of("shoulder_force_fe_abs_N").unwrap();
+    let h = fe.headline.as_ref().unwrap();
+    assert_eq!(h.agreement, Agreement::OnlyRft, "{}", h.text);
+    assert_eq!(h.lead, Test::Permutation);
+    let perm = fe.permutation.as_ref().unwrap();
+    assert!(fe.significant_permutation().is_empty());
+    assert!((perm.clusters[0].p - 2.0 / 35.0).abs() < 1e-12);
+    let t = &h.text;
+    let (p_at, r_at) = (
+        t.find("The permutation test, t* = 2.50").expect(t),
+        t.find("Random field theory (SPM/RFT), t* = 4.87").expect(t),
+    );
+    assert!(p_at < r_at, "{t}");
+    assert!(
+        t.contains("cluster p = 0.0571") && t.contains("cluster p < 0.0001"),
+        "{t}"
+    );
+    let html = std::fs::read_to_string(&s.report).unwrap();
+    let box_start = html.find("id=\"headline\"").unwrap();
+    let headline = &html[box_start..box_start + html[box_start..].find("</p>").unwrap()];
+    assert!(headline.contains("The two tests disagree"), "{headline}");
+    assert!(headline.contains("cluster p = 0.0571"), "{headline}");
+    assert!(!headline.starts_with("significant where"), "{headline}");
+    assert!(html.contains("class=\"disagree\""));
+    let summary = s.summary();
+    assert!(
+        summary
+            .lines()
+            .any(|l| l.contains("shoulder_force_fe_abs_N") && l.contains("the tests disagree")),
+        "{summary}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("spm.json")).unwrap()).unwrap();
+    let test = json["tests"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["variable"] == "shoulder_force_fe_abs_N")
+        .unwrap();
+    assert_eq!(test["headline"]["agreement"], "only_rft");
+    assert_eq!(test["headline"]["lead"], "permutation");
+    // The SPM figure labels each threshold with its t* and its clusters' p.
+    let svg = std::fs::read_to_string(dir.join("figures/spm_shoulder_forces.svg")).unwrap();
+    assert!(
+        svg.contains("RFT t* = 4.87 · 13–86 %: p &lt; 0.0001"),
+        "RFT label"
+    );
+    assert!(
+        svg.contains("perm. t* = 2.50 · 2–98 %: p = 0.0571"),
+        "permutation label"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A study file with the given groups (name, member ids) over a cohort written by
+/// `write_cohort` into `dir`.
+fn study_of(dir: &std::path::Path, groups: &[(&str, &[&str])]) -> PathBuf {
+    let members = armdyn_study::demo::cohort();
+    let mut s = String::new();
+    for (name, ids) in groups {
+        s += &format!("[[groups]]\nname = \"{name}\"\n");
+        for id in *ids {
+            let m = members.iter().find(|m| m.id == *id).unwrap();
+            let base = format!("{}/{id}", armdyn_study::demo::GROUPS[m.group]);
+            s += &format!(
+                "[[groups.subjects]]\nsubject = \"{base}/subject.toml\"\nstatic = \"{base}/static.c3d\"\n\
+                 trials = [\"{base}/flexion1.c3d\"]\n"
+            );
+        }
+    }
+    let path = dir.join(format!("study-{}.toml", groups.len()));
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+/// Issue 14 item 1: one group, and one subject per group, are described (mean ± SD, the SD of
+/// a one-subject group over its repetitions) without a test, and the report says why.
+#[test]
+fn one_group_or_one_subject_per_group_is_described_without_a_test() {
+    let dir = out_dir("descriptive");
+    armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
+    let one = study_of(&dir, &[("healthy", &["H01", "H02", "H03"])]);
+    let r = armdyn_study::run_study_in(&one, &dir.join("one"), &|_, _| {}).unwrap();
+    assert_eq!(r.groups.len(), 1);
+    assert!(r.spm.is_empty());
+    let why = r.no_test.as_deref().unwrap();
+    assert!(
+        why.contains("one group") && why.contains("not tested"),
+        "{why}"
+    );
+    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    assert!(
+        r.groups[0].sd[v][50] > 0.0,
+        "an SD between the three subjects"
+    );
+    let html = std::fs::read_to_string(&r.report).unwrap();
+    assert!(html.contains("No statistical test"), "the report says so");
+    assert!(!html.contains("relabelings"), "no permutation test");
+    for f in [
+        "figures/group_shoulder_forces.svg",
+        "figures/fig6_shoulder_forces.svg",
+    ] {
+        assert!(dir.join("one").join(f).is_file(), "{f}");
+    }
+    assert!(
+        html.contains("3 subjects (3 healthy)"),
+        "the header counts one group"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("one/spm.json")).unwrap()).unwrap();
+    assert!(json["contrast"].is_null());
+    assert!(json["no_test"].as_str().unwrap().contains("one group"));
+
+    let pair = study_of(&dir, &[("healthy", &["H01"]), ("affected", &["A01"])]);
+    let r = armdyn_study::run_study_in(&pair, &dir.join("pair"), &|_, _| {}).unwrap();
+    assert_eq!(r.groups.len(), 2);
+    assert!(r.spm.is_empty());
+    let why = r.no_test.as_deref().unwrap();
+    assert!(
+        why.contains("'healthy' has 1 subject") && why.contains("at least two subjects per group"),
+        "{why}"
+    );
+    // One subject: no SD between subjects; its repetitions' SD is drawn instead.
+    assert!(r.groups[0].sd[v].iter().all(|x| x.is_nan()));
+    assert!(r.subjects[0].sd[v][50] > 0.0);
+    let html = std::fs::read_to_string(&r.report).unwrap();
+    assert!(html.contains("(one subject)"), "peaks without an SD");
+    let svg = std::fs::read_to_string(dir.join("pair/figures/group_shoulder_forces.svg")).unwrap();
+    assert!(svg.contains("a group of one subject: ± SD over its repetitions"));
+    assert!(
+        svg.matches("<polygon").count() >= 6,
+        "a band per group and panel"
+    );
+    assert!(r.summary().contains("no group comparison"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 11: a subject twice in one group, or in both groups, with the same arm, and two
+/// subject files with one id, are errors naming the keys and ids (run as a user would).
+#[test]
+fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
+    let dir = out_dir("ambiguous");
+    armdyn_study::demo::write_cohort(&dir, 2, None).unwrap();
+    let entry = |base: &str, trial: u32| {
+        format!(
+            "[[groups.subjects]]\nsubject = \"{base}/subject.toml\"\nstatic = \"{base}/static.c3d\"\n\
+             trials = [\"{base}/flexion{trial}.c3d\"]\n"
+        )
+    };
+    let write = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    // H01 twice in one group (with its two trials split over the entries).
+    let twice = write(
+        "twice.toml",
+        format!(
+            "[[groups]]\nname = \"healthy\"\n{}{}{}",
+            entry("healthy/H01", 1),
+            entry("healthy/H01", 2),
+            entry("healthy/H02", 1)
+        ),
+    );
+    let e = armdyn_study::run_study(&twice, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("twice.toml")
+            && e.contains("groups[0].subjects[1]")
+            && e.contains("'H01'")
+            && e.contains("listed twice")
+            && e.contains("groups[0].subjects[0]"),
+        "{e}"
+    );
+    // H01 in both groups.
+    let both = write(
+        "both.toml",
+        format!(
+            "[[groups]]\nname = \"healthy\"\n{}{}[[groups]]\nname = \"affected\"\n{}{}",
+            entry("healthy/H01", 1),
+            entry("healthy/H02", 1),
+            entry("healthy/H01", 2),
+            entry("affected/A01", 1)
+        ),
+    );
+    let e = armdyn_study::run_study(&both, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("in both groups") && e.contains("'healthy'") && e.contains("'affected'"),
+        "{e}"
+    );
+    // Another subject file with H01's id.
+    let copy = dir.join("copy");
+    std::fs::create_dir_all(&copy).unwrap();
+    std::fs::copy(
+        dir.join("healthy/H01/subject.toml"),
+        copy.join("subject.toml"),
+    )
+    .unwrap();
+    std::fs::copy(dir.join("healthy/H02/static.c3d"), copy.join("static.c3d")).unwrap();
+    std::fs::copy(
+        dir.join("healthy/H02/flexion1.c3d"),
+        copy.join("flexion1.c3d"),
+    )
+    .unwrap();
+    let ids = write(
+        "ids.toml",
+        format!(
+            "[[groups]]\nname = \"healthy\"\n{}{}",
+            entry("healthy/H01", 1),
+            entry("copy", 1)
+        ),
+    );
+    let e = armdyn_study::run_study(&ids, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("groups[0].subjects[1].subject")
+            && e.contains("both have the id 'H01'")
+            && e.contains("copy/subject.toml"),
+        "{e}"
+    );
+    // The same trial file twice.
+    let trial = write(
+        "trial.toml",
+        format!(
+            "[[groups]]\nname = \"healthy\"\n{}",
+            entry("healthy/H01", 1).replace(
+                "trials = [\"healthy/H01/flexion1.c3d\"]",
+                "trials = [\"healthy/H01/flexion1.c3d\", \"healthy/H01/../H01/flexion1.c3d\"]"
+            )
+        ),
+    );
+    let e = armdyn_study::run_study(&trial, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("groups[0].subjects[0].trials[1]") && e.contains("count twice"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
