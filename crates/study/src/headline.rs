@@ -76,14 +76,16 @@ pub struct Headline {
     pub agreement: Agreement,
     /// The test the text leads with: the more conservative.
     pub lead: Test,
-    /// The sentences.
+    /// The opening sentence: whether the tests agree and what they conclude.
+    pub summary: String,
+    /// The whole text: the summary, then each test's threshold and clusters.
     pub text: String,
 }
 
-/// `13–86 % (affected > healthy)`, with the cluster's p next to it.
+/// `13–86 % (affected > healthy, cluster p < 0.0001)`: the cluster's p next to it.
 fn cluster_text(c: &Cluster, a: &str, b: &str) -> String {
     format!(
-        "{:.0}–{:.0} % ({} {} {}; cluster p {})",
+        "{:.0}–{:.0} % ({} {} {}, cluster p {})",
         c.start,
         c.end,
         a,
@@ -93,10 +95,11 @@ fn cluster_text(c: &Cluster, a: &str, b: &str) -> String {
     )
 }
 
-/// One test's sentence: `random field theory (SPM/RFT), t* = 4.87: significant over …`.
+/// One test's sentence, its threshold first and each cluster's p beside it:
+/// `random field theory (SPM/RFT) (t* = 4.87): significant over 13–86 % (…)`.
 fn test_text(v: &Verdict, a: &str, b: &str) -> String {
     let sig = v.significant();
-    let head = format!("{}, t* = {:.2}", v.test.name(), v.t_critical);
+    let head = format!("{} (t* = {:.2})", v.test.name(), v.t_critical);
     let list = |cs: &[&Cluster]| {
         cs.iter()
             .map(|c| cluster_text(c, a, b))
@@ -110,9 +113,9 @@ fn test_text(v: &Verdict, a: &str, b: &str) -> String {
     } else {
         let all: Vec<&Cluster> = v.clusters.iter().collect();
         format!(
-            "{head}: no significant cluster ({} above the threshold, not significant at α = {})",
-            list(&all),
-            v.alpha
+            "{head}: not significant at α = {}; above the threshold over {}",
+            v.alpha,
+            list(&all)
         )
     }
 }
@@ -161,6 +164,7 @@ pub fn headline(s: &SpmResult) -> Headline {
             return Headline {
                 agreement: Agreement::Incomplete,
                 lead,
+                summary: "The two tests cannot be compared.".into(),
                 text: text.trim_end().to_string(),
             };
         }
@@ -187,17 +191,17 @@ pub fn headline(s: &SpmResult) -> Headline {
     } else {
         (&rft, &perm)
     };
-    let mut text = match agreement {
-        Agreement::BothSignificant => "Both tests find a significant difference. ".to_string(),
-        Agreement::NeitherSignificant => "Neither test finds a significant difference. ".into(),
+    let summary = match agreement {
+        Agreement::BothSignificant => "Both tests find a significant difference.".to_string(),
+        Agreement::NeitherSignificant => "Neither test finds a significant difference.".into(),
         _ => format!(
             "The two tests disagree: the difference is not confirmed ({} finds no significant \
-             cluster). ",
+             cluster).",
             first.test.name()
         ),
     };
-    text += &format!(
-        "{}. {}.",
+    let mut text = format!(
+        "{summary} {}. {}.",
         upper_first(&test_text(first, a, b)),
         upper_first(&test_text(second, a, b))
     );
@@ -212,6 +216,7 @@ pub fn headline(s: &SpmResult) -> Headline {
     Headline {
         agreement,
         lead: first.test,
+        summary,
         text,
     }
 }
@@ -284,15 +289,17 @@ mod tests {
         assert_eq!(h.lead, Test::Permutation);
         let t = &h.text;
         assert!(t.starts_with("The two tests disagree"), "{t}");
-        let perm = t.find("The permutation test, t* = 2.50").expect(t);
-        let rft = t.find("Random field theory (SPM/RFT), t* = 4.87").expect(t);
+        let perm = t.find("The permutation test (t* = 2.50)").expect(t);
+        let rft = t
+            .find("Random field theory (SPM/RFT) (t* = 4.87)")
+            .expect(t);
         assert!(perm < rft, "the conservative test leads: {t}");
         assert!(
-            t.contains("2–98 % (affected > healthy; cluster p = 0.0571)"),
+            t.contains("not significant at α = 0.05; above the threshold over 2–98 % (affected > healthy, cluster p = 0.0571)"),
             "{t}"
         );
         assert!(
-            t.contains("significant over 13–86 % (affected > healthy; cluster p < 0.0001)"),
+            t.contains("significant over 13–86 % (affected > healthy, cluster p < 0.0001)"),
             "{t}"
         );
         assert!(t.contains("not confirmed"), "{t}");

@@ -986,11 +986,12 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                     esc(&s.group_a),
                     esc(&s.group_b),
                     r.alpha,
-                    if h.agreement.disagree() {
-                        format!("<b>{}</b>", esc(&h.text))
-                    } else {
-                        esc(&h.text)
-                    }
+                    // The opening sentence in bold; the detail (thresholds, clusters) after.
+                    format!(
+                        "<b>{}</b>{}",
+                        esc(&h.summary),
+                        esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text))
+                    )
                 )
             }
             (None, None) => String::new(),

@@ -287,8 +287,9 @@ fn the_demo_headline_states_both_tests_and_their_disagreement() {
     assert!((perm.clusters[0].p - 2.0 / 35.0).abs() < 1e-12);
     let t = &h.text;
     let (p_at, r_at) = (
-        t.find("The permutation test, t* = 2.50").expect(t),
-        t.find("Random field theory (SPM/RFT), t* = 4.87").expect(t),
+        t.find("The permutation test (t* = 2.50)").expect(t),
+        t.find("Random field theory (SPM/RFT) (t* = 4.87)")
+            .expect(t),
     );
     assert!(p_at < r_at, "{t}");
     assert!(
