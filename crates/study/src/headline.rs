@@ -96,10 +96,10 @@ fn cluster_text(c: &Cluster, a: &str, b: &str) -> String {
 }
 
 /// One test's sentence, its threshold first and each cluster's p beside it:
-/// `random field theory (SPM/RFT) (t* = 4.87): significant over 13–86 % (…)`.
+/// `random field theory (SPM/RFT) gives t* = 4.87: significant over 13–86 % (…)`.
 fn test_text(v: &Verdict, a: &str, b: &str) -> String {
     let sig = v.significant();
-    let head = format!("{} (t* = {:.2})", v.test.name(), v.t_critical);
+    let head = format!("{} gives t* = {:.2}", v.test.name(), v.t_critical);
     let list = |cs: &[&Cluster]| {
         cs.iter()
             .map(|c| cluster_text(c, a, b))
@@ -200,19 +200,11 @@ pub fn headline(s: &SpmResult) -> Headline {
             first.test.name()
         ),
     };
-    let mut text = format!(
+    let text = format!(
         "{summary} {}. {}.",
         upper_first(&test_text(first, a, b)),
         upper_first(&test_text(second, a, b))
     );
-    if let Some(p) = &s.permutation
-        && p.min_p >= 0.5 * p.alpha
-    {
-        text += &format!(
-            " With {} relabelings the permutation test cannot give a p below {:.4}.",
-            p.n_permutations, p.min_p
-        );
-    }
     Headline {
         agreement,
         lead: first.test,
@@ -289,9 +281,9 @@ mod tests {
         assert_eq!(h.lead, Test::Permutation);
         let t = &h.text;
         assert!(t.starts_with("The two tests disagree"), "{t}");
-        let perm = t.find("The permutation test (t* = 2.50)").expect(t);
+        let perm = t.find("The permutation test gives t* = 2.50").expect(t);
         let rft = t
-            .find("Random field theory (SPM/RFT) (t* = 4.87)")
+            .find("Random field theory (SPM/RFT) gives t* = 4.87")
             .expect(t);
         assert!(perm < rft, "the conservative test leads: {t}");
         assert!(
@@ -303,7 +295,6 @@ mod tests {
             "{t}"
         );
         assert!(t.contains("not confirmed"), "{t}");
-        assert!(t.contains("cannot give a p below 0.0286"), "{t}");
     }
 
     #[test]

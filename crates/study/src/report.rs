@@ -10,7 +10,7 @@
 
 use crate::StudyError;
 use crate::plot::{
-    Band, LegendEntry, Line, Note, PERMUTATION, Panel, Span, THRESHOLD, group_colour, render,
+    Align, Band, LegendEntry, Line, Note, PERMUTATION, Panel, Span, THRESHOLD, group_colour, render,
 };
 use crate::study::{NODES, StudyResult, ViewTrial, write_file, write_tables};
 use std::fmt::Write as _;
@@ -252,38 +252,72 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                 width: 2,
                 dashed: false,
             });
-            let mut threshold =
-                |t: f64, colour, name: &str, clusters: &[armdyn_stats::Cluster], below: bool| {
-                    for sign in [1.0, -1.0] {
-                        p.lines.push(Line {
-                            label: None,
-                            colour,
-                            points: vec![(0.0, sign * t), (100.0, sign * t)],
-                            width: 2,
-                            dashed: true,
-                        });
-                    }
-                    // The threshold's value with its clusters' p beside it, at the left end: the
-                    // random-field one above +t*, the permutation one below −t*.
-                    let mut text = format!("{name} t* = {t:.2}");
-                    for c in clusters.iter().take(2) {
-                        let _ = write!(text, " · {:.0}–{:.0} %: p {}", c.start, c.end, fmt_p(c.p));
-                    }
-                    if clusters.len() > 2 {
-                        let _ = write!(text, " · {} more", clusters.len() - 2);
-                    }
-                    p.notes.push(Note {
-                        x: 1.0,
-                        y: if below { -t } else { t },
-                        text,
+            // The labels go on the side of zero the curve reaches least.
+            let reach = |sign: f64| {
+                rft.t
+                    .iter()
+                    .filter(|x| x.is_finite())
+                    .fold(0.0f64, |m, x| m.max(sign * x))
+            };
+            let side = if reach(1.0) >= reach(-1.0) { -1.0 } else { 1.0 };
+            // `outer`: the label beyond the threshold (random field theory's, the larger t*)
+            // or toward zero (the permutation test's); `at`: where along its clusters the p goes.
+            let mut threshold = |t: f64,
+                                 colour,
+                                 name: &str,
+                                 clusters: &[armdyn_stats::Cluster],
+                                 outer: bool,
+                                 at: f64| {
+                for sign in [1.0, -1.0] {
+                    p.lines.push(Line {
+                        label: None,
                         colour,
-                        right: false,
-                        above: !below,
+                        points: vec![(0.0, sign * t), (100.0, sign * t)],
+                        width: 2,
+                        dashed: true,
                     });
-                };
-            threshold(rft.t_critical, THRESHOLD, "RFT", &rft.clusters, false);
+                }
+                // The threshold's value at its left end, and each cluster's p beside the
+                // threshold it crossed (clusters shorter than 10 % are in the table only).
+                // Inside a cluster the curve is beyond the threshold: the p goes on the
+                // threshold's inner side, where the curve is not; the two tests' p at a third
+                // and two thirds of their clusters, so that they do not overlap.
+                p.notes.push(Note {
+                    x: 1.0,
+                    y: side * t,
+                    text: format!("{name} t* = {t:.2}"),
+                    colour,
+                    align: Align::Left,
+                    above: (side > 0.0) == outer,
+                });
+                for c in clusters.iter().filter(|c| c.end - c.start >= 10.0).take(2) {
+                    p.notes.push(Note {
+                        x: c.start + at * (c.end - c.start),
+                        y: f64::from(c.sign) * t,
+                        text: format!("cluster p {}", fmt_p(c.p)),
+                        colour,
+                        align: Align::Centre,
+                        above: c.sign < 0,
+                    });
+                }
+            };
+            threshold(
+                rft.t_critical,
+                THRESHOLD,
+                "RFT",
+                &rft.clusters,
+                true,
+                1.0 / 3.0,
+            );
             if let Some(perm) = &s.permutation {
-                threshold(perm.t_critical, PERMUTATION, "perm.", &perm.clusters, true);
+                threshold(
+                    perm.t_critical,
+                    PERMUTATION,
+                    "perm.",
+                    &perm.clusters,
+                    false,
+                    2.0 / 3.0,
+                );
             }
             p.spans = cluster_spans(r, &s.variable);
             p
@@ -986,11 +1020,20 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                     esc(&s.group_a),
                     esc(&s.group_b),
                     r.alpha,
-                    // The opening sentence in bold; the detail (thresholds, clusters) after.
+                    // The opening sentence in bold; the detail (thresholds, clusters) after,
+                    // and how far the permutation test can go with so few subjects.
                     format!(
-                        "<b>{}</b>{}",
+                        "<b>{}</b>{}{}",
                         esc(&h.summary),
-                        esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text))
+                        esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text)),
+                        s.permutation
+                            .as_ref()
+                            .filter(|p| p.min_p >= 0.5 * p.alpha)
+                            .map_or(String::new(), |p| format!(
+                                " With {} relabelings the permutation test cannot give a p \
+                                 below {:.4}.",
+                                p.n_permutations, p.min_p
+                            ))
                     )
                 )
             }

@@ -287,8 +287,8 @@ fn the_demo_headline_states_both_tests_and_their_disagreement() {
     assert!((perm.clusters[0].p - 2.0 / 35.0).abs() < 1e-12);
     let t = &h.text;
     let (p_at, r_at) = (
-        t.find("The permutation test (t* = 2.50)").expect(t),
-        t.find("Random field theory (SPM/RFT) (t* = 4.87)")
+        t.find("The permutation test gives t* = 2.50").expect(t),
+        t.find("Random field theory (SPM/RFT) gives t* = 4.87")
             .expect(t),
     );
     assert!(p_at < r_at, "{t}");
@@ -301,6 +301,10 @@ fn the_demo_headline_states_both_tests_and_their_disagreement() {
     let headline = &html[box_start..box_start + html[box_start..].find("</p>").unwrap()];
     assert!(headline.contains("The two tests disagree"), "{headline}");
     assert!(headline.contains("cluster p = 0.0571"), "{headline}");
+    assert!(
+        headline.contains("cannot give a p below 0.0286"),
+        "{headline}"
+    );
     assert!(!headline.starts_with("significant where"), "{headline}");
     assert!(html.contains("class=\"disagree\""));
     let summary = s.summary();

@@ -100,10 +100,21 @@ pub struct Note {
     pub text: String,
     /// Colour.
     pub colour: RGBColor,
-    /// The text ends at `x` (else it starts there).
-    pub right: bool,
+    /// Where the text sits on `x`.
+    pub align: Align,
     /// The text sits above `y` (else below).
     pub above: bool,
+}
+
+/// Where a note's text sits on its `x`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Align {
+    /// It starts there.
+    Left,
+    /// It is centred there.
+    Centre,
+    /// It ends there.
+    Right,
 }
 
 /// One chart.
@@ -538,10 +549,12 @@ fn draw_panel<DB: DrawingBackend>(
         }
     }
     for n in &p.notes {
-        let pos = Pos::new(
-            if n.right { HPos::Right } else { HPos::Left },
-            if n.above { VPos::Bottom } else { VPos::Top },
-        );
+        let h = match n.align {
+            Align::Left => HPos::Left,
+            Align::Centre => HPos::Center,
+            Align::Right => HPos::Right,
+        };
+        let pos = Pos::new(h, if n.above { VPos::Bottom } else { VPos::Top });
         chart
             .draw_series(std::iter::once(Text::new(
                 n.text.clone(),
@@ -629,7 +642,7 @@ mod tests {
             y: 0.5,
             text: "p < 0.0001".into(),
             colour: THRESHOLD,
-            right: false,
+            align: Align::Left,
             above: true,
         });
         let legend = [LegendEntry::line("shared <entry>", GROUP_A)];
