@@ -326,14 +326,14 @@ fn the_demo_headline_states_both_tests_and_their_disagreement() {
     assert_eq!(test["headline"]["lead"], "permutation");
     // The SPM figure labels each threshold with its t* and its clusters' p.
     let svg = std::fs::read_to_string(dir.join("figures/spm_shoulder_forces.svg")).unwrap();
-    assert!(
-        svg.contains("RFT t* = 4.87 · 13–86 %: p &lt; 0.0001"),
-        "RFT label"
-    );
-    assert!(
-        svg.contains("perm. t* = 2.50 · 2–98 %: p = 0.0571"),
-        "permutation label"
-    );
+    for label in [
+        "RFT t* = 4.87",
+        "perm. t* = 2.50",
+        "cluster p &lt; 0.0001",
+        "cluster p = 0.0571",
+    ] {
+        assert!(svg.contains(&format!("\n{label}\n")), "{label}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
