@@ -775,3 +775,88 @@ fn a_moving_static_trial_is_refused() {
     assert!(!out.join("markers_analogs.csv").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 14 item 4: `simulate --config` figures follow the configured motion. With a shoulder
+/// abduction config, figure3.svg is titled by the abduction (not the seed's flexion) and plots
+/// the ab/adduction angle, signed (+ adduction); the IRO legend is drawn once.
+#[test]
+fn simulate_figures_follow_an_abduction_config() {
+    let dir = temp_dir("abduction");
+    let cfg = write_config(
+        &dir,
+        "iro_deg = [0, 30]\n[shoulder]\nfe = { kind = \"constant\", value_deg = 0 }\n\
+         aa = { kind = \"cosine\", from_deg = 0, to_deg = -90, period_s = 4 }\n",
+    );
+    let out = dir.join("out");
+    let o = armdyn(&["simulate", "--config", &cfg, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(out.join("figure3.svg")).unwrap();
+    assert!(
+        svg.contains("Shoulder abduction 0° → 90° → 0° in 4 s"),
+        "title"
+    );
+    assert!(!svg.contains("Shoulder flexion"), "the seed's title");
+    assert!(
+        svg.contains("\naa, + adduction\n"),
+        "the abduction angle is plotted"
+    );
+    assert!(!svg.contains("\nfe, + flexion\n"), "flexion does not move");
+    assert_eq!(svg.matches("\nIRO 30°\n").count(), 1, "one legend");
+    let svg = std::fs::read_to_string(out.join("figure4.svg")).unwrap();
+    assert!(
+        svg.contains("shoulder abduction 0° → 90° → 0°"),
+        "figure 4's title"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 14 item 1 and issue 11 through the command line: one subject per group runs and the
+/// report says why there is no test; a subject's arm in both groups exits 1 naming both.
+#[test]
+fn study_of_one_subject_per_group_and_an_ambiguous_cohort() {
+    let dir = temp_dir("study-small");
+    let o = armdyn(&["demo", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let entry = |base: &str| {
+        format!(
+            "[[groups.subjects]]\nsubject = \"cohort/{base}/subject.toml\"\n\
+             static = \"cohort/{base}/static.c3d\"\ntrials = [\"cohort/{base}/flexion1.c3d\"]\n"
+        )
+    };
+    let small = dir.join("small.toml");
+    std::fs::write(
+        &small,
+        format!(
+            "out = \"small\"\n[[groups]]\nname = \"healthy\"\n{}[[groups]]\nname = \"affected\"\n{}",
+            entry("healthy/H01"),
+            entry("affected/A01")
+        ),
+    )
+    .unwrap();
+    let o = armdyn(&["study", small.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(dir.join("small/report.html")).unwrap();
+    assert!(html.contains("No statistical test"), "the report says why");
+    assert!(html.contains("at least two subjects per group"));
+    let both = dir.join("both.toml");
+    std::fs::write(
+        &both,
+        format!(
+            "[[groups]]\nname = \"healthy\"\n{}[[groups]]\nname = \"affected\"\n{}",
+            entry("healthy/H01"),
+            entry("healthy/H01")
+        ),
+    )
+    .unwrap();
+    let o = armdyn(&["study", both.to_str().unwrap()]);
+    assert_user_error(
+        &o,
+        &[
+            "both.toml",
+            "groups[1].subjects[0]",
+            "'H01'",
+            "in both groups",
+        ],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
