@@ -163,8 +163,9 @@ impl StudyFile {
     }
 
     /// Reads a study file for a batch analysis ([`crate::batch`]): only the subjects matter, so
-    /// neither the comparison's rules (two groups, two subjects each) nor the files' existence
-    /// are checked here (a missing trial fails alone when it is analysed).
+    /// neither the study's rules (one or two groups, each trial of one subject, listed once)
+    /// nor the files' existence are checked here (a missing trial fails alone when it is
+    /// analysed; a subject listed twice is analysed once, with every trial of its entries).
     pub fn read_for_batch(path: &Path) -> Result<Self, ConfigError> {
         let text = armdyn::input::read_config(path, "study file")
             .map_err(armdyn::input::InputError::into_config_error)?;
