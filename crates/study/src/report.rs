@@ -219,12 +219,17 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
         ));
     }
     legend.extend(span_legend(&panels));
+    let title = if r.no_test.is_some() {
+        format!("{title} (no statistical test)")
+    } else {
+        format!("{title} (significant SPM clusters shaded)")
+    };
     Figure {
         file,
-        caption: title.to_string(),
+        caption: title.clone(),
         svg: String::new(),
     }
-    .with(render(title, &legend, &panels, 3, PANEL))
+    .with(render(&title, &legend, &panels, 3, PANEL))
 }
 
 /// SPM{t} curves with both thresholds, each labelled with its t* and each cluster with its p
@@ -448,40 +453,45 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         group_bands(
             r,
             &ANGLES,
-            "Shoulder angles: group mean ± SD (significant SPM clusters shaded)",
+            "Shoulder angles: group mean ± SD",
             "group_shoulder_angles.svg",
         ),
         group_bands(
             r,
             &FORCES,
-            "Absolute shoulder net force: group mean ± SD (significant SPM clusters shaded)",
+            "Absolute shoulder net force: group mean ± SD",
             "group_shoulder_forces.svg",
         ),
         group_bands(
             r,
             &MOMENTS,
-            "Absolute shoulder net moment: group mean ± SD (significant SPM clusters shaded)",
+            "Absolute shoulder net moment: group mean ± SD",
             "group_shoulder_moments.svg",
         ),
-        spm_figure(
-            r,
-            &FORCES,
-            "SPM{t} of the absolute shoulder net force",
-            "spm_shoulder_forces.svg",
-        ),
-        spm_figure(
-            r,
-            &ANGLES,
-            "SPM{t} of the shoulder angles",
-            "spm_shoulder_angles.svg",
-        ),
-        spm_figure(
-            r,
-            &MOMENTS,
-            "SPM{t} of the absolute shoulder net moment",
-            "spm_shoulder_moments.svg",
-        ),
     ];
+    // The SPM figures only when the groups were tested.
+    if r.no_test.is_none() {
+        figures.extend([
+            spm_figure(
+                r,
+                &FORCES,
+                "SPM{t} of the absolute shoulder net force",
+                "spm_shoulder_forces.svg",
+            ),
+            spm_figure(
+                r,
+                &ANGLES,
+                "SPM{t} of the shoulder angles",
+                "spm_shoulder_angles.svg",
+            ),
+            spm_figure(
+                r,
+                &MOMENTS,
+                "SPM{t} of the absolute shoulder net moment",
+                "spm_shoulder_moments.svg",
+            ),
+        ]);
+    }
     let mut files = std::mem::take(&mut r.files);
     for f in &figures {
         if !f.svg.is_empty() {
@@ -973,7 +983,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         .to_string();
     let _ = writeln!(
         h,
-        "<h1>{title}</h1>\n<p>Study file <code>{}</code>: {} subject{} ({}), {} trials, \
+        "<h1>{title}</h1>\n<p>Study file <code>{}</code>: {} subject{} ({}), {} trial{}, \
          {} repetitions, each time-normalised to 0–100 % ({NODES} nodes). Net joint loads are the \
          loads exerted by the distal chain on the proximal segment, in the distal segment's \
          anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial rotation). \
@@ -984,6 +994,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         if r.subjects.len() == 1 { "" } else { "s" },
         groups.join(", "),
         trials,
+        if trials == 1 { "" } else { "s" },
         r.repetition_count()
     );
     // Key finding box: the peaks, then both tests' verdicts (the more conservative first).

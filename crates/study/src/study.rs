@@ -670,15 +670,14 @@ fn analyse(
 /// at least two subjects each (a between-subject SD in each).
 pub(crate) fn no_test_reason(groups: &[GroupResult]) -> Option<String> {
     if groups.len() == 1 {
+        let n = groups[0].subjects.len();
         return Some(format!(
-            "the study has one group ('{}'): it is described (mean ± SD over its {} subject{}), \
-             not tested",
+            "the study has one group ('{}'): it is described ({}), not tested",
             groups[0].name,
-            groups[0].subjects.len(),
-            if groups[0].subjects.len() == 1 {
-                ""
+            if n == 1 {
+                "one subject: the mean ± SD over its repetitions".to_string()
             } else {
-                "s"
+                format!("mean ± SD over its {n} subjects")
             }
         ));
     }
