@@ -388,6 +388,12 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
         assert!(dir.join("one").join(f).is_file(), "{f}");
     }
     assert!(
+        !dir.join("one/figures/spm_shoulder_forces.svg").exists(),
+        "no SPM figure without a test"
+    );
+    let svg = std::fs::read_to_string(dir.join("one/figures/group_shoulder_forces.svg")).unwrap();
+    assert!(svg.contains("(no statistical test)") && !svg.contains("clusters shaded"));
+    assert!(
         html.contains("3 subjects (3 healthy)"),
         "the header counts one group"
     );
