@@ -419,6 +419,7 @@ pub(crate) fn check_cohort(
             )
     };
     let group = |p: &Prepared| study.groups[p.group].name.as_str();
+    let arm = |s: Side| if s == Side::Right { "right" } else { "left" };
     let mut warnings = Vec::new();
     for (j, b) in prepared.iter().enumerate() {
         for a in &prepared[..j] {
@@ -449,13 +450,18 @@ pub(crate) fn check_cohort(
                         format!(
                             "subject '{}' ({} arm) is listed twice in group '{gb}' (also as \
                              {}): list each arm once, with all its trials",
-                            b.subject.id, b.side, a.key
+                            b.subject.id,
+                            arm(b.side),
+                            a.key
                         )
                     } else {
                         format!(
                             "subject '{}' ({} arm) is in both groups: '{ga}' ({}) and '{gb}' \
                              ({}); a subject's arm belongs to one group",
-                            b.subject.id, b.side, a.key, b.key
+                            b.subject.id,
+                            arm(b.side),
+                            a.key,
+                            b.key
                         )
                     },
                 )
@@ -467,9 +473,9 @@ pub(crate) fn check_cohort(
                      group's mean and SD count them as two subjects, which overstates its size",
                     path.display(),
                     b.subject.id,
-                    a.side,
+                    arm(a.side),
                     a.key,
-                    b.side,
+                    arm(b.side),
                     b.key
                 )
             } else {
@@ -479,9 +485,9 @@ pub(crate) fn check_cohort(
                      subjects, where a paired test would be the right one",
                     path.display(),
                     b.subject.id,
-                    a.side,
+                    arm(a.side),
                     a.key,
-                    b.side,
+                    arm(b.side),
                     b.key
                 )
             });
@@ -1220,7 +1226,7 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.contains("study.toml") && e.contains("'C07' (r arm) is in both groups"),
+            e.contains("study.toml") && e.contains("'C07' (right arm) is in both groups"),
             "{e}"
         );
         assert!(
