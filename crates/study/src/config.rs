@@ -545,8 +545,8 @@ mod tests {
             e.key == "groups" && e.message.contains("found 3 groups"),
             "{e}"
         );
-        let empty = format!("[[groups]]\nname = \"a\"\nsubjects = []\n");
-        let e = StudyFile::parse(&study(&empty), &p).unwrap_err();
+        let empty = "[[groups]]\nname = \"a\"\nsubjects = []\n";
+        let e = StudyFile::parse(&study(empty), &p).unwrap_err();
         assert_eq!(e.key, "groups[0].subjects", "{e}");
         let e = StudyFile::parse(&format!("alpha = 0.7\n{}", two_groups()), &p).unwrap_err();
         assert_eq!(e.key, "alpha");

@@ -1026,26 +1026,26 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                     .headline
                     .clone()
                     .unwrap_or_else(|| crate::headline::headline(s));
+                // The opening sentence in bold; the detail (thresholds, clusters) after, and
+                // how far the permutation test can go with so few subjects.
+                let floor = s
+                    .permutation
+                    .as_ref()
+                    .filter(|p| p.min_p >= 0.5 * p.alpha)
+                    .map_or(String::new(), |p| {
+                        format!(
+                            " With {} relabelings the permutation test cannot give a p below \
+                             {:.4}.",
+                            p.n_permutations, p.min_p
+                        )
+                    });
                 format!(
-                    "SPM{{t}} ({} − {}), α = {}: {}",
+                    "SPM{{t}} ({} − {}), α = {}: <b>{}</b>{}{floor}",
                     esc(&s.group_a),
                     esc(&s.group_b),
                     r.alpha,
-                    // The opening sentence in bold; the detail (thresholds, clusters) after,
-                    // and how far the permutation test can go with so few subjects.
-                    format!(
-                        "<b>{}</b>{}{}",
-                        esc(&h.summary),
-                        esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text)),
-                        s.permutation
-                            .as_ref()
-                            .filter(|p| p.min_p >= 0.5 * p.alpha)
-                            .map_or(String::new(), |p| format!(
-                                " With {} relabelings the permutation test cannot give a p \
-                                 below {:.4}.",
-                                p.n_permutations, p.min_p
-                            ))
-                    )
+                    esc(&h.summary),
+                    esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text)),
                 )
             }
             (None, None) => String::new(),

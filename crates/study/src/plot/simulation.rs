@@ -125,7 +125,7 @@ fn components(joint: &'static str) -> [Component; 3] {
     ]
 }
 
-fn profile_of<'a>(p: &'a JointProfiles, index: usize) -> &'a Profile {
+fn profile_of(p: &JointProfiles, index: usize) -> &Profile {
     match index {
         0 => &p.fe,
         1 => &p.aa,
