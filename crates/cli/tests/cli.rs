@@ -860,3 +860,28 @@ fn study_of_one_subject_per_group_and_an_ambiguous_cohort() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `armdyn help subject` prints the subject-file reference, which is `docs/subject.md`; an
+/// unknown topic is a one-line error listing the commands.
+#[test]
+fn help_subject_prints_the_reference() {
+    let o = armdyn(&["help", "subject"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let committed = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/subject.md"
+    ))
+    .unwrap();
+    assert_eq!(text, committed);
+    assert!(
+        text.contains("| `reject_residual_mm` | number, mm | `25.0` |"),
+        "{text}"
+    );
+    let o = armdyn(&["help", "analyze"]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("--static-frames"));
+    assert_user_error(
+        &armdyn(&["help", "nope"]),
+        &["no help on 'nope'", "subject", "analyze"],
+    );
+}
