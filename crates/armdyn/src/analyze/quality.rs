@@ -279,7 +279,7 @@ pub(crate) fn load_spikes(
         // Signed: the load minus its running median, at the candidate frames (0 elsewhere).
         let departure: Vec<f64> = (0..n)
             .map(|k| {
-                if !x[k].is_finite() || !(edge(k) > 0.5 * limit) {
+                if !x[k].is_finite() || edge(k).is_nan() || edge(k) <= 0.5 * limit {
                     return 0.0;
                 }
                 let (a, b) = (
