@@ -69,6 +69,21 @@ fn shoulder_force_change(a: &TrialResult, b: &TrialResult) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The virtual lab's trial analysed with the ISB shoulder sequence Y-X-Y.
+fn with_isb_shoulder() -> (VirtualLab, SubjectModel, TrialResult) {
+    let lab = lab();
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let options = TrialOptions {
+        sequences: armdyn::analyze::AngleSequences {
+            shoulder: armdyn::rotation::Sequence::YXY,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &options).unwrap();
+    (lab, model, r)
+}
+
 /// A coordinate of 3e38 mm (3e35 m), a TRC cell of 1e300 and a marker at (0, 0, 0) flagged
 /// valid: each is left out, named with its marker and frames, and does not reach the loads
 /// (they stay within 1 % of the clean trial's peak: the rigid-body fill of one marker).
@@ -256,16 +271,7 @@ fn ill_conditioned_landmark_pairs_are_warned() {
 /// added to e1 and e3 (they stay within ±180°), and the lock warning covers those frames.
 #[test]
 fn yxy_near_gimbal_lock_is_flagged_and_not_unwrapped() {
-    let lab = lab();
-    let model = model(&lab, &lab.static_markers).unwrap();
-    let options = TrialOptions {
-        sequences: armdyn::analyze::AngleSequences {
-            shoulder: armdyn::rotation::Sequence::YXY,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &options).unwrap();
+    let (lab, model, r) = with_isb_shoulder();
     let a = r.arms[0].shoulder.as_ref().unwrap();
     let flagged = a.gimbal_lock.iter().filter(|&&g| g).count();
     assert!(flagged > 50, "{flagged} frames near the lock");
@@ -429,16 +435,7 @@ sex = "male"
 /// model), the filter, and what each angle column means (`e1 e2 e3` of the ISB Y-X-Y).
 #[test]
 fn the_json_records_how_the_numbers_were_made() {
-    let lab = lab();
-    let model = model(&lab, &lab.static_markers).unwrap();
-    let options = TrialOptions {
-        sequences: armdyn::analyze::AngleSequences {
-            shoulder: armdyn::rotation::Sequence::YXY,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &options).unwrap();
+    let (lab, model, r) = with_isb_shoulder();
     let dir = tempfile::tempdir().unwrap();
     write_outputs(&model, &r, dir.path()).unwrap();
     let text = std::fs::read_to_string(dir.path().join(format!("{}.json", r.name))).unwrap();

@@ -76,6 +76,22 @@ RHA2 = "LATH"
 RHA3 = "WRIST"
 "#;
 
+/// `armdyn analyze --subject S --static T [EXTRA…] T --out OUT`: a trial as its own static
+/// trial.
+fn analyze(subject: &Path, trial: &Path, extra: &[&str], out: &Path) -> Output {
+    let t = trial.to_str().unwrap();
+    let mut args = vec![
+        "analyze",
+        "--subject",
+        subject.to_str().unwrap(),
+        "--static",
+        t,
+    ];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&[t, "--out", out.to_str().unwrap()]);
+    armdyn(&args)
+}
+
 fn write_subject(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("subject.toml");
     std::fs::write(&p, text).unwrap();
@@ -119,18 +135,8 @@ fn pyomeca_with_its_own_trial_as_static_is_refused_or_windowed() {
     };
     let dir = tempfile::tempdir().unwrap();
     let subject = write_subject(dir.path(), PYOMECA);
-    let t = trial.to_str().unwrap();
     let out = dir.path().join("out");
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        subject.to_str().unwrap(),
-        "--static",
-        t,
-        t,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = analyze(&subject, &trial, &[], &out);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
@@ -148,16 +154,7 @@ fn pyomeca_with_its_own_trial_as_static_is_refused_or_windowed() {
             "sex = \"female\"\n[static]\nwindow_s = 0.2",
         ),
     );
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        subject.to_str().unwrap(),
-        "--static",
-        t,
-        t,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = analyze(&subject, &trial, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let elbow = column(&out.join("markers_analogs.csv"), "r_elbow_angle_fe_deg");
     let (lo, hi) = elbow
@@ -182,22 +179,14 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
     };
     let dir = tempfile::tempdir().unwrap();
     let subject = write_subject(dir.path(), PYOMECA);
-    let t = trial.to_str().unwrap();
     let out = dir.path().join("out");
     // The stillest 0.2 s of the trial (as the window search finds it), given as frames.
-    let o = armdyn(&[
-        "analyze",
-        "--verbose",
-        "--subject",
-        subject.to_str().unwrap(),
-        "--static",
-        t,
-        "--static-frames",
-        "1:20",
-        t,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = analyze(
+        &subject,
+        &trial,
+        &["--verbose", "--static-frames", "1:20"],
+        &out,
+    );
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     // --verbose: the static window, and the markers of each segment with their labels.
@@ -273,21 +262,8 @@ RFA2 = "ForearmR2"
 RFA3 = "ForearmR3"
 "#;
     let subject = write_subject(dir.path(), text);
-    let t = trial.to_str().unwrap();
     let out = dir.path().join("out");
-    let run = |subject: &Path| {
-        armdyn(&[
-            "analyze",
-            "--subject",
-            subject.to_str().unwrap(),
-            "--static",
-            t,
-            t,
-            "--out",
-            out.to_str().unwrap(),
-        ])
-    };
-    let o = run(&subject);
+    let o = analyze(&subject, &trial, &[], &out);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
@@ -303,7 +279,7 @@ RFA3 = "ForearmR3"
             "sex = \"male\"\ngravity = [0.0, -9.81, 0.0]",
         ),
     );
-    let o = run(&subject);
+    let o = analyze(&subject, &trial, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let elbow = column(
         &out.join("kinematics_racing_full.csv"),
@@ -345,22 +321,13 @@ RMH2 = "R3M"
 RMH5 = "R5M"
 "#;
     let subject = write_subject(dir.path(), text);
-    let t = trial.to_str().unwrap();
     let out = dir.path().join("out");
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        subject.to_str().unwrap(),
-        "--static",
-        t,
-        "--static-frames",
-        "484:493",
-        "--frames",
-        "484:1079",
-        t,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = analyze(
+        &subject,
+        &trial,
+        &["--static-frames", "484:493", "--frames", "484:1079"],
+        &out,
+    );
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     let line = e
