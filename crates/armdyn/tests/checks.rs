@@ -271,7 +271,7 @@ fn ill_conditioned_landmark_pairs_are_warned() {
 /// added to e1 and e3 (they stay within ±180°), and the lock warning covers those frames.
 #[test]
 fn yxy_near_gimbal_lock_is_flagged_and_not_unwrapped() {
-    let (lab, model, r) = with_isb_shoulder();
+    let (_, _, r) = with_isb_shoulder();
     let a = r.arms[0].shoulder.as_ref().unwrap();
     let flagged = a.gimbal_lock.iter().filter(|&&g| g).count();
     assert!(flagged > 50, "{flagged} frames near the lock");
@@ -435,7 +435,7 @@ sex = "male"
 /// model), the filter, and what each angle column means (`e1 e2 e3` of the ISB Y-X-Y).
 #[test]
 fn the_json_records_how_the_numbers_were_made() {
-    let (lab, model, r) = with_isb_shoulder();
+    let (_, model, r) = with_isb_shoulder();
     let dir = tempfile::tempdir().unwrap();
     write_outputs(&model, &r, dir.path()).unwrap();
     let text = std::fs::read_to_string(dir.path().join(format!("{}.json", r.name))).unwrap();
