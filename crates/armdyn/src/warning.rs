@@ -60,6 +60,67 @@ pub enum WarningKind {
     UnusedInput,
 }
 
+impl WarningKind {
+    /// Every kind, in the order of the guide's table (`docs/guide.md`).
+    pub const ALL: [WarningKind; 20] = [
+        WarningKind::Reader,
+        WarningKind::Units,
+        WarningKind::GapRigidFilled,
+        WarningKind::GapCubicFilled,
+        WarningKind::GapLeftEmpty,
+        WarningKind::MarkerOutlier,
+        WarningKind::Untracked,
+        WarningKind::TrackingResidual,
+        WarningKind::SegmentMissing,
+        WarningKind::GimbalLock,
+        WarningKind::AngleJump,
+        WarningKind::LoadSpike,
+        WarningKind::CalibrationResidual,
+        WarningKind::Labels,
+        WarningKind::Calibration,
+        WarningKind::IllConditionedAxis,
+        WarningKind::Bsp,
+        WarningKind::Sensor,
+        WarningKind::MissingResult,
+        WarningKind::UnusedInput,
+    ];
+
+    /// The kind's place in [`WarningKind::ALL`]: a new kind must be added there (this match
+    /// is exhaustive), and then to the guide, whose test lists them all.
+    pub fn index(self) -> usize {
+        match self {
+            WarningKind::Reader => 0,
+            WarningKind::Units => 1,
+            WarningKind::GapRigidFilled => 2,
+            WarningKind::GapCubicFilled => 3,
+            WarningKind::GapLeftEmpty => 4,
+            WarningKind::MarkerOutlier => 5,
+            WarningKind::Untracked => 6,
+            WarningKind::TrackingResidual => 7,
+            WarningKind::SegmentMissing => 8,
+            WarningKind::GimbalLock => 9,
+            WarningKind::AngleJump => 10,
+            WarningKind::LoadSpike => 11,
+            WarningKind::CalibrationResidual => 12,
+            WarningKind::Labels => 13,
+            WarningKind::Calibration => 14,
+            WarningKind::IllConditionedAxis => 15,
+            WarningKind::Bsp => 16,
+            WarningKind::Sensor => 17,
+            WarningKind::MissingResult => 18,
+            WarningKind::UnusedInput => 19,
+        }
+    }
+
+    /// Its name in the JSON (`gap-rigid-filled`, …).
+    pub fn name(self) -> String {
+        serde_json::to_value(self)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+}
+
 /// A frame range, counted as the file counts its frames (a C3D file's first frame number is
 /// in its header, a TRC file's in its `Frame#` column), with the times of its first and last
 /// frame on the file's clock.
