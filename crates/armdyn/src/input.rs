@@ -324,6 +324,85 @@ impl BoundedLines {
     }
 }
 
+/// A file read as a byte stream within a size limit, for parsers that take a
+/// [`std::io::Read`] and decode as they go (the sensor CSV through the `csv` crate). Opened
+/// like [`read_text`]; a read past the limit fails, and [`BoundedReader::error`] then turns
+/// the parser's I/O error back into [`InputError::TooLarge`].
+pub struct BoundedReader {
+    inner: std::io::Take<std::fs::File>,
+    path: PathBuf,
+    what: String,
+    limit: u64,
+    hint: String,
+    len: u64,
+    read: u64,
+}
+
+impl BoundedReader {
+    /// Opens `path` for reading at most `limit_bytes` bytes; `hint` is appended to the
+    /// message of a file over its limit.
+    pub fn open(path: &Path, limit_bytes: u64, what: &str, hint: &str) -> Result<Self, InputError> {
+        let file = open_regular(path, what)?;
+        let len = file.metadata().map_or(0, |m| m.len());
+        let r = BoundedReader {
+            inner: file.take(limit_bytes.saturating_add(1)),
+            path: path.to_path_buf(),
+            what: what.to_string(),
+            limit: limit_bytes,
+            hint: hint.to_string(),
+            len,
+            read: 0,
+        };
+        if len > limit_bytes {
+            return Err(r.too_large());
+        }
+        Ok(r)
+    }
+
+    /// The file's size when it was opened, bytes (to size the decoded arrays).
+    pub fn len_hint(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether more than the limit was read.
+    pub fn over_limit(&self) -> bool {
+        self.read > self.limit
+    }
+
+    fn too_large(&self) -> InputError {
+        InputError::TooLarge {
+            path: self.path.clone(),
+            what: self.what.clone(),
+            limit: self.limit,
+            hint: self.hint.clone(),
+        }
+    }
+
+    /// The [`InputError`] for an I/O error met while parsing: [`InputError::TooLarge`] once
+    /// the limit was passed, else [`InputError::Io`].
+    pub fn error(&self, source: std::io::Error) -> InputError {
+        if self.over_limit() {
+            return self.too_large();
+        }
+        InputError::Io {
+            path: self.path.clone(),
+            what: self.what.clone(),
+            source,
+        }
+    }
+}
+
+impl Read for BoundedReader {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read += n as u64;
+        if self.over_limit() {
+            return Err(std::io::Error::other("the file is larger than its limit"));
+        }
+        Ok(n)
+    }
+}
+
 /// Opens a regular file for reading, refusing special files by type before and after
 /// opening (opened non-blocking).
 fn open_regular(path: &Path, what: &str) -> Result<std::fs::File, InputError> {
@@ -357,11 +436,6 @@ pub fn read_config(path: &Path, what: &str) -> Result<String, InputError> {
     read_text(path, CONFIG_LIMIT, what)
 }
 
-/// Reads a TRC trial within [`TRC_LIMIT`].
-pub fn read_trc(path: &Path) -> Result<String, InputError> {
-    read_text(path, TRC_LIMIT, "TRC trial")
-}
-
 /// The size limit of a sensor CSV for a trial of `frames` frames at `frame_rate_hz`, sampled
 /// at `csv_rate_hz`: [`CSV_BYTES_PER_ROW`] per row for four times the trial's duration (the
 /// recording may start earlier or end later), at least [`CSV_MIN_LIMIT`] and at most
@@ -375,36 +449,20 @@ pub fn sensor_csv_limit(frames: usize, frame_rate_hz: f64, csv_rate_hz: f64) -> 
     (bytes as u64).clamp(CSV_MIN_LIMIT, CSV_MAX_LIMIT)
 }
 
-/// Reads a sensor CSV within [`sensor_csv_limit`] for its trial.
-pub fn read_sensor_csv(
-    path: &Path,
-    frames: usize,
-    frame_rate_hz: f64,
-    csv_rate_hz: f64,
-) -> Result<String, InputError> {
-    let limit = sensor_csv_limit(frames, frame_rate_hz, csv_rate_hz);
-    read_text_hint(
-        path,
-        limit,
-        "sensor CSV",
-        &csv_hint(frames, frame_rate_hz, csv_rate_hz),
-    )
-}
-
 /// Opens a TRC trial for reading line by line within [`TRC_LIMIT`] (see [`BoundedLines`]).
 pub fn open_trc(path: &Path) -> Result<BoundedLines, InputError> {
     BoundedLines::open(path, TRC_LIMIT, "TRC trial", "")
 }
 
-/// Opens a sensor CSV for reading line by line within [`sensor_csv_limit`] for its trial
-/// (see [`BoundedLines`]).
+/// Opens a sensor CSV for a streaming parser (the `csv` crate) within [`sensor_csv_limit`]
+/// for its trial (see [`BoundedReader`]).
 pub fn open_sensor_csv(
     path: &Path,
     frames: usize,
     frame_rate_hz: f64,
     csv_rate_hz: f64,
-) -> Result<BoundedLines, InputError> {
-    BoundedLines::open(
+) -> Result<BoundedReader, InputError> {
+    BoundedReader::open(
         path,
         sensor_csv_limit(frames, frame_rate_hz, csv_rate_hz),
         "sensor CSV",

@@ -172,6 +172,10 @@ pub struct ForceCsv {
     /// Lines to skip before the numbers.
     #[serde(default)]
     pub header_rows: usize,
+    /// 0-based column of the sample times, s (absent: sample `i` is at `i / rate_hz`). Times
+    /// must strictly increase at `rate_hz`; they are then the sensor's clock.
+    #[serde(default)]
+    pub time_column: Option<usize>,
 }
 
 fn default_channels() -> [String; 6] {

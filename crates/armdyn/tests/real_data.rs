@@ -422,6 +422,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
             // The wheel started at `start` on the TRC's clock.
             time_offset_s: start,
             header_rows: 0,
+            time_column: None,
         }),
     };
     s.sensor = Some(sensor.clone());

@@ -23,6 +23,20 @@ pub enum Error {
         /// Length of the file.
         len: usize,
     },
+    /// The file is not a C3D file: its header cannot be a C3D header and its second byte is
+    /// not the C3D key 0x50. No more of its content is shown.
+    #[error(
+        "not a C3D file (first byte {first:#04x}, second byte {second:#04x}: a C3D file's second byte is 0x50){}",
+        if *.text { "; it starts like a text file (a TRC or CSV file?)" } else { "" }
+    )]
+    NotC3d {
+        /// The file's first byte.
+        first: u8,
+        /// Its second byte.
+        second: u8,
+        /// Whether its first bytes are printable text.
+        text: bool,
+    },
     /// The header (first 512 bytes) cannot be used.
     #[error("bad header at byte offset {offset}: {message}")]
     Header {

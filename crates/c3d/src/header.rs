@@ -74,6 +74,25 @@ pub struct Header {
     pub file_size_bytes: usize,
 }
 
+/// For a file whose header cannot be read: [`Error::NotC3d`] when its second byte is not the
+/// C3D key 0x50 (a text file, an image), so that the message says so instead of naming a
+/// field of a header that is not there. `None` for an empty file or one with the key.
+fn not_c3d(bytes: &[u8]) -> Option<Error> {
+    let (&first, &second) = (bytes.first()?, bytes.get(1).unwrap_or(&0));
+    if bytes.len() >= 2 && second == 0x50 {
+        return None;
+    }
+    let head = &bytes[..bytes.len().min(64)];
+    let text = head
+        .iter()
+        .all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace());
+    Some(Error::NotC3d {
+        first,
+        second,
+        text,
+    })
+}
+
 impl Header {
     /// True when points are stored as floats (negative scale).
     pub fn is_float(&self) -> bool {
@@ -89,6 +108,10 @@ impl Header {
 
     /// Parse the header. `bytes` is the whole file.
     pub fn parse(bytes: &[u8]) -> Result<Header, Error> {
+        Self::parse_c3d(bytes).map_err(|e| not_c3d(bytes).unwrap_or(e))
+    }
+
+    fn parse_c3d(bytes: &[u8]) -> Result<Header, Error> {
         if bytes.len() < 512 {
             return Err(Error::Truncated {
                 what: "the 512-byte header".into(),

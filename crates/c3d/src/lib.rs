@@ -91,6 +91,6 @@ pub use force_platforms::ForcePlatform;
 pub use header::{Header, HeaderEvent};
 pub use parameters::{Group, ParamData, Parameter, Parameters};
 pub use points::{Points, units_to_metres};
-pub use reader::{C3d, ReadOptions, read_file};
+pub use reader::{C3d, ReadOptions, read_file, read_file_points};
 pub use summary::Summary;
 pub use writer::C3dWriter;

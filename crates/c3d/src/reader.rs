@@ -51,7 +51,16 @@ pub struct C3d {
 /// chunks of whole frames straight into the output arrays.
 pub fn read_file(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<C3d, Error> {
     let path = path.as_ref();
-    read_file_inner(path, opts).map_err(|e| e.in_file(path))
+    read_file_inner(path, opts, true).map_err(|e| e.in_file(path))
+}
+
+/// As [`read_file`], without decoding the analog samples: for a caller that needs the points
+/// only (the peak memory is then that of the point arrays). The analog channels' labels,
+/// units and rate are read; [`Analogs::data`] is empty, and so are the force platforms'
+/// samples.
+pub fn read_file_points(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<C3d, Error> {
+    let path = path.as_ref();
+    read_file_inner(path, opts, false).map_err(|e| e.in_file(path))
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
@@ -71,7 +80,7 @@ fn read_prefix(f: &mut std::fs::File, buf: &mut Vec<u8>, upto: usize) -> std::io
     Ok(())
 }
 
-fn read_file_inner(path: &Path, opts: &ReadOptions) -> Result<C3d, Error> {
+fn read_file_inner(path: &Path, opts: &ReadOptions, analogs: bool) -> Result<C3d, Error> {
     let mut f = std::fs::File::open(path).map_err(io_err(path))?;
     let file_len = f.metadata().map_err(io_err(path))?.len();
     let file_len = usize::try_from(file_len).map_err(|_| Error::Data {
@@ -85,14 +94,16 @@ fn read_file_inner(path: &Path, opts: &ReadOptions) -> Result<C3d, Error> {
     }
     let ps = (usize::from(prefix[0]).max(1) - 1) * 512;
     read_prefix(&mut f, &mut prefix, ps + 4).map_err(io_err(path))?;
-    let ds = if prefix.len() >= ps + 4 {
-        match Processor::from_byte(prefix[ps + 3]) {
-            Some(p) => (usize::from(p.u16([prefix[16], prefix[17]])).max(1) - 1) * 512,
-            None => 0,
-        }
-    } else {
-        0
+    // No readable parameter-section header: the header's own error (or "not a C3D file"),
+    // without reading the rest of the file.
+    let Some(proc_) = prefix
+        .get(ps + 3)
+        .and_then(|&b| Processor::from_byte(b))
+        .filter(|_| prefix[0] > 0)
+    else {
+        return C3d::from_bytes(&prefix, opts);
     };
+    let ds = (usize::from(proc_.u16([prefix[16], prefix[17]])).max(1) - 1) * 512;
     if ds <= ps || ds > file_len {
         // Unusual layout: read everything.
         read_prefix(&mut f, &mut prefix, file_len).map_err(io_err(path))?;
@@ -106,7 +117,7 @@ fn read_file_inner(path: &Path, opts: &ReadOptions) -> Result<C3d, Error> {
         return C3d::from_bytes(&prefix, opts);
     }
     drop(prefix);
-    let mut buffers = Buffers::new(&meta.layout);
+    let mut buffers = Buffers::new(&meta.layout, analogs);
     let fb = meta.layout.frame_bytes;
     let frames = meta.layout.frames;
     if fb > 0 && frames > 0 {
@@ -191,7 +202,7 @@ impl C3d {
     /// Decode a C3D file held in memory.
     pub fn from_bytes(bytes: &[u8], opts: &ReadOptions) -> Result<C3d, Error> {
         let meta = Meta::parse(bytes, bytes.len(), opts)?;
-        let mut buffers = Buffers::new(&meta.layout);
+        let mut buffers = Buffers::new(&meta.layout, true);
         let l = &meta.layout;
         if l.frame_bytes > 0 && l.frames > 0 {
             let s = l.data_start;
@@ -215,6 +226,20 @@ impl C3d {
             });
         }
         meta.finish(buffers, opts)
+    }
+
+    /// The byte offset where the data section (the 3-D points, then the analog samples of
+    /// each frame) starts: the header's data block (word 9), else `POINT:DATA_START`.
+    pub fn data_start_byte(&self) -> usize {
+        let block = match self.header.data_start_block {
+            0 => self
+                .parameters
+                .get("POINT", "DATA_START")
+                .and_then(|x| x.first_count())
+                .map_or(1, |b| b as usize),
+            b => usize::from(b),
+        };
+        block.max(1).saturating_sub(1) * 512
     }
 
     /// The JSON/terminal summary of this file.
@@ -867,13 +892,18 @@ int_word!(IntLe, i16::from_le_bytes);
 int_word!(IntBe, i16::from_be_bytes);
 
 impl Buffers {
-    fn new(l: &Layout) -> Buffers {
+    /// The arrays of `l`; without `analogs`, no analog samples (none are decoded).
+    fn new(l: &Layout, analogs: bool) -> Buffers {
         let n = l.npoints * l.frames;
         Buffers {
             xyz: vec![0.0; 3 * n],
             residual: vec![0.0; n],
             camera: vec![0; n],
-            analog: vec![0.0; l.nanalog * l.spf * l.frames],
+            analog: if analogs {
+                vec![0.0; l.nanalog * l.spf * l.frames]
+            } else {
+                Vec::new()
+            },
         }
     }
 

@@ -79,6 +79,7 @@ impl NativeData {
                         samples: a.shape()[1],
                         data,
                         prefiltered: false,
+                        csv: None,
                     },
                     _ => AnalogChannels::default(),
                 },

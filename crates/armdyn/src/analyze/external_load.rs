@@ -28,7 +28,6 @@ pub(crate) fn hand_load(
     warnings: &mut Vec<Warning>,
 ) -> Result<ExternalWrench, AnalyzeError> {
     let n = markers.frame_count();
-    let trial = markers.source.as_path();
     let mut ext = ExternalWrench::none(n);
     let Some(sensor) = subject.sensor.as_ref().filter(|s| s.side == cal.side) else {
         return Ok(ext);
@@ -37,12 +36,13 @@ pub(crate) fn hand_load(
     let (f, m) = sensor_wrench(
         sensor,
         analogs,
-        markers.rate_hz,
-        trial,
+        markers,
         subject.processing.lowpass_hz,
-        markers.offset,
-        n,
+        warnings,
     )?;
+    if let Some(cov) = &analogs.csv {
+        coverage_warnings(cov, markers, warnings);
+    }
     let carried = match &sensor.markers {
         Some(names) => Some(sensor_marker_frames(
             names,
@@ -92,6 +92,23 @@ pub struct AnalogChannels {
     /// Already low-passed at the marker cutoff (CSV data filtered at their own rate before
     /// resampling): the sensor pipeline does not filter again.
     pub prefiltered: bool,
+    /// For channels from a sensor CSV: what of the trial the file covers (the frames outside
+    /// are NaN, and named in a warning).
+    pub csv: Option<CsvCoverage>,
+}
+
+/// What a sensor CSV covers of its trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvCoverage {
+    /// The CSV file.
+    pub file: std::path::PathBuf,
+    /// Rows of numbers read.
+    pub rows: usize,
+    /// The first and last row's time on the sensor's clock, s.
+    pub sensor_span_s: (f64, f64),
+    /// The frames (indices into the uncropped trial) that the recording covers; empty when
+    /// none.
+    pub frames: std::ops::Range<usize>,
 }
 
 impl AnalogChannels {
@@ -114,6 +131,7 @@ impl AnalogChannels {
             data,
             samples,
             prefiltered,
+            csv: None,
         }
     }
 
@@ -147,6 +165,7 @@ impl AnalogChannels {
             data: c3d.analogs.data.clone(),
             samples: c3d.analogs.samples_per_channel(),
             prefiltered: false,
+            csv: None,
         }
     }
 
@@ -160,6 +179,7 @@ impl AnalogChannels {
             samples: a.samples_per_channel(),
             data: std::mem::take(&mut a.data),
             prefiltered: false,
+            csv: None,
         }
     }
 
@@ -173,8 +193,16 @@ impl AnalogChannels {
     }
 
     /// The sensor channels from a CSV file (`[sensor.csv]`), resampled linearly at the
-    /// marker frame times (NaN outside the recording), as channels at the marker rate named
-    /// by the sensor's `channels`.
+    /// marker frame times (NaN outside the recording, see [`AnalogChannels::csv`]), as
+    /// channels at the marker rate named by the sensor's `channels`.
+    ///
+    /// The file is parsed as it is read (the `csv` crate, within a size limit tied to the
+    /// trial), so only the columns used are held. Refused, naming the file, the line and the
+    /// column (counted from 0, as `force_columns`): a row of another width than the header (or
+    /// the first row), a cell that is not a finite number (with a word on decimal commas where
+    /// a cell looks like one), `;`-separated rows with decimal commas, and, with
+    /// `time_column`, times that do not strictly increase, that step at another rate than
+    /// `rate_hz` or that skip samples.
     pub fn from_csv(
         sensor: &SensorConfig,
         csv: &crate::subject::ForceCsv,
@@ -189,69 +217,88 @@ impl AnalogChannels {
             file: path.clone(),
             message,
         };
-        // Read through a limit tied to the trial; special files are refused by type.
-        let text = crate::input::read_sensor_csv(&path, frames, frame_rate_hz, csv.rate_hz)?;
-        let mut cols: [Vec<f64>; 6] = Default::default();
-        for (li, line) in text.lines().enumerate().skip(csv.header_rows) {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let cells: Vec<&str> = line
-                .split(if line.contains('\t') { '\t' } else { ',' })
-                .map(str::trim)
-                .collect();
-            let get = |c: usize| -> Result<f64, AnalyzeError> {
-                let cell = cells
-                    .get(c)
-                    .ok_or_else(|| err(format!("line {}: no column {c}", li + 1)))?;
-                // The cell itself is not quoted: a message never echoes a file.
-                cell.parse::<f64>()
-                    .map_err(|_| err(format!("line {}, column {c}: not a number", li + 1)))
-            };
-            for (i, &c) in csv.force_columns.iter().enumerate() {
-                cols[i].push(get(c)?);
-            }
-            for i in 0..3 {
-                cols[3 + i].push(match csv.moment_columns {
-                    Some(m) => get(m[i])?,
-                    None => 0.0,
-                });
-            }
-        }
-        let n = cols[0].len();
-        if n < 2 {
-            return Err(err(format!("{n} samples")));
-        }
+        let mut table = read_csv_columns(&path, csv, frames, frame_rate_hz)?;
+        let n = table.rows();
         // Anti-alias: low-pass at the marker cutoff at the file's own rate, then sample.
         if lowpass_hz > 0.0 {
             let f = armdyn_signal::LowPass::winter(lowpass_hz, csv.rate_hz)
                 .map_err(|e| err(format!("low-pass: {e}")))?;
-            for c in cols.iter_mut() {
-                *c = f.filtfilt(c);
+            let mut out = vec![f64::NAN; n];
+            let mut scratch = armdyn_signal::Scratch::with_capacity(n);
+            for c in table.columns.iter_mut() {
+                f.filtfilt_into(c, &mut out, &mut scratch);
+                std::mem::swap(c, &mut out);
             }
         }
-        let data: Vec<Vec<f64>> = cols
-            .iter()
-            .map(|c| {
-                (0..frames)
-                    .map(|k| {
-                        let s = (k as f64 / frame_rate_hz - csv.time_offset_s) * csv.rate_hz;
-                        if s < 0.0 || s > (n - 1) as f64 {
-                            return f64::NAN;
-                        }
-                        let i = (s.floor() as usize).min(n - 2);
-                        let u = s - i as f64;
+        // Where each frame falls on the sensor's clock: the time column, else row / rate.
+        let times = table.times.as_deref();
+        let at = |i: usize| times.map_or(i as f64 / csv.rate_hz, |t| t[i]);
+        let (t_first, t_last) = (at(0), at(n - 1));
+        let mut cursor = 0usize;
+        let mut covered = frames..frames;
+        let mut weights: Vec<(usize, f64)> = Vec::with_capacity(frames);
+        for k in 0..frames {
+            let t = k as f64 / frame_rate_hz - csv.time_offset_s;
+            if !(t >= t_first && t <= t_last) {
+                weights.push((usize::MAX, f64::NAN));
+                continue;
+            }
+            if covered.start == frames {
+                covered.start = k;
+            }
+            covered.end = k + 1;
+            let i = match times {
+                None => ((t * csv.rate_hz).floor() as usize).min(n - 2),
+                Some(ts) => {
+                    // Frames go forward in time: the cursor only moves on.
+                    while cursor + 2 < n && ts[cursor + 1] <= t {
+                        cursor += 1;
+                    }
+                    cursor
+                }
+            };
+            let u = ((t - at(i)) / (at(i + 1) - at(i))).clamp(0.0, 1.0);
+            weights.push((i, u));
+        }
+        if covered.start == frames {
+            covered = 0..0;
+        }
+        let resample = |c: &[f64]| -> Vec<f64> {
+            weights
+                .iter()
+                .map(|&(i, u)| {
+                    if i == usize::MAX {
+                        f64::NAN
+                    } else {
                         c[i] * (1.0 - u) + c[i + 1] * u
-                    })
-                    .collect()
-            })
-            .collect();
-        Ok(AnalogChannels::from_channels(
+                    }
+                })
+                .collect()
+        };
+        let mut data: Vec<Vec<f64>> = table.columns.iter().map(|c| resample(c)).collect();
+        if table.columns.len() == 3 {
+            // No moment columns: a pure force at the sensor origin (zero moments where
+            // there is a force).
+            let zero: Vec<f64> = weights
+                .iter()
+                .map(|&(i, _)| if i == usize::MAX { f64::NAN } else { 0.0 })
+                .collect();
+            data.extend([zero.clone(), zero.clone(), zero]);
+        }
+        drop(table.columns);
+        let mut a = AnalogChannels::from_channels(
             frame_rate_hz,
             sensor.channels.to_vec(),
             &data,
             lowpass_hz > 0.0,
-        ))
+        );
+        a.csv = Some(CsvCoverage {
+            file: path.clone(),
+            rows: n,
+            sensor_span_s: (t_first, t_last),
+            frames: covered,
+        });
+        Ok(a)
     }
 
     /// The channel a sensor names `label`: an exact label first, else one equal ignoring
@@ -265,18 +312,243 @@ impl AnalogChannels {
     }
 }
 
+/// The columns of a sensor CSV that the sensor uses: Fx, Fy, Fz (and Mx, My, Mz with
+/// `moment_columns`), and the times with `time_column`.
+struct CsvColumns {
+    columns: Vec<Vec<f64>>,
+    times: Option<Vec<f64>>,
+}
+
+impl CsvColumns {
+    fn rows(&self) -> usize {
+        self.columns[0].len()
+    }
+}
+
+/// Reads the used columns of a sensor CSV as it streams through the `csv` crate (see
+/// [`AnalogChannels::from_csv`] for what is refused).
+fn read_csv_columns(
+    path: &Path,
+    csv: &crate::subject::ForceCsv,
+    frames: usize,
+    frame_rate_hz: f64,
+) -> Result<CsvColumns, AnalyzeError> {
+    use std::io::BufRead;
+    let err = |message: String| AnalyzeError::Sensor {
+        file: path.to_path_buf(),
+        message,
+    };
+    // Read through a limit tied to the trial; special files are refused by type.
+    let file = crate::input::open_sensor_csv(path, frames, frame_rate_hz, csv.rate_hz)?;
+    let size = file.len_hint();
+    let mut input = std::io::BufReader::with_capacity(1 << 16, file);
+    // The separator, from the first line of numbers (tab, ';' or ',').
+    let delimiter = {
+        let head = match input.fill_buf() {
+            Ok(h) => h,
+            Err(e) => return Err(input.get_ref().error(e).into()),
+        };
+        let line = head
+            .split(|&b| b == b'\n')
+            .skip(csv.header_rows)
+            .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))
+            .unwrap_or(&[]);
+        if line.contains(&b'\t') {
+            b'\t'
+        } else if line.contains(&b';') {
+            b';'
+        } else {
+            b','
+        }
+    };
+    let mut wanted: Vec<(usize, &str)> = csv
+        .force_columns
+        .iter()
+        .zip(["Fx", "Fy", "Fz"])
+        .map(|(&c, n)| (c, n))
+        .collect();
+    if let Some(m) = csv.moment_columns {
+        wanted.extend(m.iter().zip(["Mx", "My", "Mz"]).map(|(&c, n)| (c, n)));
+    }
+    if let Some(t) = csv.time_column {
+        wanted.push((t, "time"));
+    }
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .delimiter(delimiter)
+        .trim(csv::Trim::All)
+        .from_reader(input);
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
+    let mut record = csv::ByteRecord::new();
+    // The width rows must have: the last header line's, else the first row's.
+    let mut width: Option<(usize, u64, &str)> = None;
+    let mut prev_time: Option<(u64, f64)> = None;
+    let mut max_step: (f64, u64, u64) = (0.0, 0, 0);
+    let mut first_time = None;
+    let sep_name = match delimiter {
+        b'\t' => "tab",
+        b';' => "';'",
+        _ => "','",
+    };
+    loop {
+        match reader.read_byte_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                return Err(match e.into_kind() {
+                    csv::ErrorKind::Io(io) => {
+                        AnalyzeError::from(reader.get_ref().get_ref().error(io))
+                    }
+                    csv::ErrorKind::Utf8 { pos, .. } => err(format!(
+                        "line {}: not UTF-8 text",
+                        pos.map_or(0, |p| p.line())
+                    )),
+                    _ => err("not a readable CSV file".into()),
+                });
+            }
+        }
+        let line = record.position().map_or(0, |p| p.line());
+        if line <= csv.header_rows as u64 {
+            if record.len() > 1 {
+                width = Some((record.len(), line, "the header"));
+            }
+            continue;
+        }
+        if record.iter().all(<[u8]>::is_empty) {
+            continue;
+        }
+        let (w, wl, what) = *width.get_or_insert((record.len(), line, "the first row"));
+        if record.len() != w {
+            let hint = if delimiter != b';' && record.len() > w {
+                " (decimal commas, as in 1,5 for 1.5, split values in two: save the file with '.' decimals)"
+            } else {
+                ""
+            };
+            return Err(err(format!(
+                "line {line} has {} fields where {what} (line {wl}) has {w}: every row must have the same columns (separator {sep_name}){hint}",
+                record.len()
+            )));
+        }
+        if columns[0].is_empty() {
+            // The columns asked for exist, and room for the rows the file can hold.
+            if let Some(&(c, name)) = wanted.iter().find(|(c, _)| *c >= w) {
+                return Err(err(format!(
+                    "column {c} ({name}) is not in the file: its rows have {w} fields (columns 0–{}, separator {sep_name}); check force_columns, moment_columns and time_column",
+                    w - 1
+                )));
+            }
+            let row_bytes = record.as_slice().len() as u64 + w as u64;
+            let rows = (size / row_bytes.max(1)).saturating_add(16).min(1 << 28) as usize;
+            for c in &mut columns {
+                c.reserve_exact(rows);
+            }
+        }
+        for (col, &(c, name)) in columns.iter_mut().zip(&wanted) {
+            let cell = &record[c];
+            let value = std::str::from_utf8(cell)
+                .ok()
+                .and_then(|t| t.parse::<f64>().ok());
+            match value {
+                Some(v) if v.is_finite() => col.push(v),
+                Some(_) => {
+                    return Err(err(format!(
+                        "line {line}, column {c} ({name}): not a finite number (NaN or infinity): the sensor must give a value at every sample"
+                    )));
+                }
+                None => {
+                    // The cell itself is not quoted: a message never echoes a file.
+                    let comma = cell.contains(&b',')
+                        && cell
+                            .iter()
+                            .all(|b| b.is_ascii_digit() || b"+-,eE".contains(b));
+                    return Err(err(format!(
+                        "line {line}, column {c} ({name}): not a number{}",
+                        if comma {
+                            " (it looks like a decimal comma: save the file with '.' decimals)"
+                        } else {
+                            ""
+                        }
+                    )));
+                }
+            }
+        }
+        if csv.time_column.is_some() {
+            let t = *columns.last().and_then(|c| c.last()).unwrap_or(&f64::NAN);
+            if let Some((pl, t0)) = prev_time {
+                if t <= t0 {
+                    return Err(err(format!(
+                        "line {line}: time {t} s is not after {t0} s on line {pl} ({}): the times must strictly increase",
+                        if t == t0 {
+                            "a duplicated time"
+                        } else {
+                            "the times go backwards"
+                        }
+                    )));
+                }
+                if t - t0 > max_step.0 {
+                    max_step = (t - t0, pl, line);
+                }
+            }
+            first_time.get_or_insert(line);
+            prev_time = Some((line, t));
+        }
+    }
+    let n = columns[0].len();
+    if n < 2 {
+        return Err(err(format!(
+            "{n} rows of numbers after the {} header rows: at least 2 are needed",
+            csv.header_rows
+        )));
+    }
+    for c in &mut columns {
+        c.shrink_to_fit();
+    }
+    let times = if csv.time_column.is_some() {
+        let t = columns.pop().unwrap_or_default();
+        let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
+        let nominal = 1.0 / csv.rate_hz;
+        // The filter and the size limit assume rate_hz: 1 % off is a wrong rate, not jitter.
+        if (mean / nominal - 1.0).abs() > 0.01 {
+            return Err(err(format!(
+                "the time column steps {mean:.6} s on average ({:.4} Hz) from line {} to line {}, but [sensor.csv] rate_hz = {}: set rate_hz to the recording's rate",
+                1.0 / mean,
+                first_time.unwrap_or(0),
+                prev_time.map_or(0, |p| p.0),
+                csv.rate_hz
+            )));
+        }
+        // A step of more than 1.5 samples is a dropped stretch: the low-pass, which assumes
+        // evenly spaced samples, and the interpolation across it would invent the force.
+        if max_step.0 > 1.5 * nominal {
+            return Err(err(format!(
+                "lines {}–{}: the time jumps {:.6} s, {:.1} samples at rate_hz = {}: samples are missing; fill the gap or split the recording",
+                max_step.1,
+                max_step.2,
+                max_step.0,
+                max_step.0 * csv.rate_hz,
+                csv.rate_hz
+            )));
+        }
+        Some(t)
+    } else {
+        None
+    };
+    Ok(CsvColumns { columns, times })
+}
+
 /// The external wrench on the hand from the sensor's analog channels (SPEC §6) at the marker
 /// frames, in the sensor frame: the force on the hand and the moment about the sensor origin
 /// (`force_by_hand` already negated). The caller rotates it into the lab.
 fn sensor_wrench(
     sensor: &SensorConfig,
     a: &AnalogChannels,
-    point_rate: f64,
-    file: &Path,
+    markers: &MarkerData,
     lowpass_hz: f64,
-    offset: usize,
-    frames: usize,
+    warnings: &mut Vec<Warning>,
 ) -> Result<ForceAndMoment, AnalyzeError> {
+    let (point_rate, file) = (markers.rate_hz, markers.source.as_path());
+    let (offset, frames) = (markers.offset, markers.frame_count());
     let err = |message: String| AnalyzeError::Sensor {
         file: file.to_path_buf(),
         message,
@@ -348,6 +620,15 @@ fn sensor_wrench(
     let mut rest_mean = [0.0; 6];
     for (c, col) in sampled.iter_mut().enumerate() {
         let channel = raw[c];
+        if a.csv.is_none() {
+            non_finite_warning(
+                &channel[offset * per_frame..((offset + frames) * per_frame).min(n)],
+                per_frame,
+                &sensor.channels[c],
+                markers,
+                warnings,
+            );
+        }
         if sensor.bias_seconds > 0.0 {
             let (sum, count) = channel[..rest]
                 .iter()
@@ -406,6 +687,82 @@ fn sensor_wrench(
             .collect()
     };
     Ok((vectors(fx, fy, fz), vectors(mx, my, mz)))
+}
+
+/// A warning for the analog samples of sensor channel `label` that are NaN or infinite over
+/// the trial's held frames (`samples` starts at the first held frame, `per_frame` samples a
+/// frame): the frames they fall in, as the file counts them, and how many frames lose their
+/// force (and loads).
+fn non_finite_warning(
+    samples: &[f64],
+    per_frame: usize,
+    label: &str,
+    markers: &MarkerData,
+    warnings: &mut Vec<Warning>,
+) {
+    let bad = samples.iter().filter(|x| !x.is_finite()).count();
+    if bad == 0 {
+        return;
+    }
+    let first = samples.iter().position(|x| !x.is_finite()).unwrap_or(0) / per_frame;
+    let last = samples.iter().rposition(|x| !x.is_finite()).unwrap_or(0) / per_frame;
+    let blank = samples
+        .iter()
+        .step_by(per_frame)
+        .filter(|x| !x.is_finite())
+        .count();
+    let span = markers.timeline().span(first, last);
+    warnings.push(
+        Warning::new(
+            WarningKind::Sensor,
+            format!(
+                "sensor channel '{}': {bad} analog samples are NaN or infinite in {span}; the force is empty in {blank} frames there (their loads too), and the low-pass restarts around the gaps",
+                crate::input::escape_control(label)
+            ),
+        )
+        .file(&markers.source)
+        .frames(span),
+    );
+}
+
+/// Warnings for the held frames of the trial that a sensor CSV does not cover (before its
+/// first row, after its last): their force, hence their loads, are empty.
+fn coverage_warnings(cov: &CsvCoverage, markers: &MarkerData, warnings: &mut Vec<Warning>) {
+    let (offset, n) = (markers.offset, markers.frame_count());
+    if n == 0 {
+        return;
+    }
+    let (a, b) = (cov.frames.start, cov.frames.end);
+    let held = offset..offset + n;
+    let covered = a.max(held.start)..b.min(held.end).max(a.max(held.start));
+    let percent = 100.0 * covered.len() as f64 / n as f64;
+    let tl = markers.timeline();
+    let gaps = [
+        (held.start, covered.start.min(held.end)),
+        (covered.end.max(held.start), held.end),
+    ];
+    let gaps: Vec<_> = if covered.is_empty() {
+        vec![(held.start, held.end)]
+    } else {
+        gaps.into_iter().filter(|(s, e)| e > s).collect()
+    };
+    for (s, e) in gaps {
+        let span = tl.span(s - offset, e - 1 - offset);
+        warnings.push(
+            Warning::new(
+                WarningKind::Sensor,
+                format!(
+                    "the sensor CSV {} ({} rows, {:.3}–{:.3} s on its clock) covers {percent:.1} % of the trial's {n} frames: {span} have no force, so their loads are empty (check time_offset_s and the recording's length)",
+                    cov.file.display(),
+                    cov.rows,
+                    cov.sensor_span_s.0,
+                    cov.sensor_span_s.1,
+                )
+            )
+            .file(&cov.file)
+            .frames(span),
+        );
+    }
 }
 
 /// The frame carried by a sensor's three markers, per frame, in the lab (NaN where a marker
@@ -537,6 +894,7 @@ mod tests {
             moment_columns: None,
             time_offset_s: 0.05,
             header_rows: 1,
+            time_column: None,
         };
         // Frames at 20 Hz: t = 0, 0.05, 0.1, 0.15 → sensor t = −0.05 (none), 0, 0.05, 0.1.
         let a = AnalogChannels::from_csv(&sensor, &csv, &dir.join("t1.c3d"), 20.0, 4, 0.0).unwrap();

@@ -37,15 +37,56 @@ pub fn read_trial(
         .is_some_and(|e| e.eq_ignore_ascii_case("trc"))
     {
         let markers = MarkerData::read(trial, units)?;
+        check_labels(model, &markers)?;
         let analogs = from_csv(&markers)?.unwrap_or_default();
         return Ok((markers, analogs));
     }
-    let mut c3d = armdyn_c3d::read_file(trial, &armdyn_c3d::ReadOptions::default())
-        .map_err(MarkerError::from)?;
-    let markers = MarkerData::from_c3d(&c3d, trial, units)?;
+    // The analog samples are decoded only when the sensor is in the C3D.
+    let opts = armdyn_c3d::ReadOptions::default();
+    let mut c3d = if csv_sensor.is_some() {
+        armdyn_c3d::read_file_points(trial, &opts)
+    } else {
+        armdyn_c3d::read_file(trial, &opts)
+    }
+    .map_err(MarkerError::from)?;
+    // The points are moved out marker by marker: never two copies of them.
+    let markers = MarkerData::take_from_c3d(&mut c3d, trial, units)?;
+    check_labels(model, &markers)?;
     let analogs = match from_csv(&markers)? {
         Some(a) => a,
         None => AnalogChannels::take_from_c3d(&mut c3d),
     };
     Ok((markers, analogs))
+}
+
+/// Refuses a dynamic trial in which a marker the analysis tracks (a calibrated segment's
+/// marker, a sensor marker) names more than one marker: a duplicated label, or a `Subject:`
+/// suffix shared by two labels. Duplicates the analysis does not use are the reader's
+/// warnings.
+fn check_labels(model: &SubjectModel, markers: &MarkerData) -> Result<(), MarkerError> {
+    let segments = model.calibrations.iter().flat_map(|c| {
+        [
+            c.thorax.as_ref(),
+            c.clavicle.as_ref(),
+            Some(&c.upper_arm),
+            Some(&c.forearm),
+            c.hand.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+    });
+    let sensor = model
+        .subject
+        .sensor
+        .as_ref()
+        .and_then(|s| s.markers.as_ref())
+        .into_iter()
+        .flatten();
+    markers.check_unambiguous(
+        segments
+            .flat_map(|s| s.markers.iter())
+            .chain(sensor)
+            .map(String::as_str),
+        &model.subject.labels,
+    )
 }

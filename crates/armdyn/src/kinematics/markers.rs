@@ -56,6 +56,35 @@ pub enum MarkerError {
     /// A text input that could not be read (a special file, too large, not UTF-8).
     #[error(transparent)]
     Input(#[from] crate::input::InputError),
+    /// A C3D file whose point section (the 3-D data) cannot be read.
+    #[error("{}: unreadable point section (3-D data from byte offset {offset}): {reason}", file.display())]
+    PointSection {
+        /// The file.
+        file: PathBuf,
+        /// Byte offset of the data section.
+        offset: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A marker name that resolves to more than one marker of a trial.
+    #[error(
+        "{}: {name} is ambiguous: label '{}' names markers #{} and #{} (in the file's order, from 1){}; rename one in the file, or map {name} to a label that names one marker in [labels]",
+        file.display(),
+        crate::input::escape_control(label),
+        indices[0] + 1,
+        indices[1] + 1,
+        if indices.len() > 2 { format!(" and {} more", indices.len() - 2) } else { String::new() }
+    )]
+    AmbiguousLabel {
+        /// The file.
+        file: PathBuf,
+        /// The canonical marker name.
+        name: String,
+        /// The label it resolves to.
+        label: String,
+        /// The 0-based indices of the markers with that label (at least two).
+        indices: Vec<usize>,
+    },
     /// A malformed TRC file.
     #[error("{}: line {line}: {message}", file.display())]
     Trc {
@@ -73,87 +102,188 @@ impl MarkerData {
     /// metres. `units` is the unit for a file that states none or an unknown one (SPEC §1: an
     /// unknown unit is an error unless the user states it); a file's own known unit always
     /// wins, and a differing `units` is then reported as a warning.
+    ///
+    /// Memory: a TRC trial is decoded line by line, never held whole; a C3D's points are
+    /// read without its analog samples and converted marker by marker while their arrays are
+    /// released, so the peak stays near the size of [`MarkerData::positions`].
     pub fn read(path: &Path, units: Option<&str>) -> Result<Self, MarkerError> {
         let is_trc = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("trc"));
         if is_trc {
-            // Read through a size limit; FIFOs, devices and folders are refused by type.
-            let text = crate::input::read_trc(path)?;
-            Self::from_trc(&text, path, units)
+            Self::read_trc(path, units).map(|(m, _)| m)
         } else {
-            let c3d = armdyn_c3d::read_file(path, &armdyn_c3d::ReadOptions::default())?;
-            Self::from_c3d(&c3d, path, units)
+            let mut c3d = armdyn_c3d::read_file_points(path, &armdyn_c3d::ReadOptions::default())?;
+            Self::take_from_c3d(&mut c3d, path, units)
         }
     }
 
+    /// Reads a TRC file (whatever its extension), decoded line by line within
+    /// [`crate::input::TRC_LIMIT`]; also returns its `Units` as written.
+    pub fn read_trc(path: &Path, units: Option<&str>) -> Result<(Self, String), MarkerError> {
+        // Read through a size limit; FIFOs, devices and folders are refused by type.
+        let mut lines = crate::input::open_trc(path)?;
+        let size = std::fs::metadata(path).map_or(0, |m| m.len());
+        Self::parse_trc(
+            |buf: &mut String| lines.next_line(buf).map_err(MarkerError::from),
+            size,
+            path,
+            units,
+        )
+    }
+
     /// Converts decoded C3D points (read without a unit override) to metres: `POINT:UNITS`
-    /// when known, else `units`; invalid samples and NaN coordinates become NaN.
+    /// when known, else `units`; invalid samples and NaN coordinates become NaN. The points
+    /// are copied; [`Self::take_from_c3d`] moves them.
     pub fn from_c3d(
         c3d: &armdyn_c3d::C3d,
         path: &Path,
         units: Option<&str>,
     ) -> Result<Self, MarkerError> {
-        let p = &c3d.points;
+        Self::convert_c3d(c3d, c3d.points.clone(), path, units)
+    }
+
+    /// As [`Self::from_c3d`], taking the points out of `c3d` (which keeps its header,
+    /// parameters and analog channels): each marker's coordinates are released as soon as
+    /// they are converted, so the C3D's arrays and the positions are never both held whole.
+    pub fn take_from_c3d(
+        c3d: &mut armdyn_c3d::C3d,
+        path: &Path,
+        units: Option<&str>,
+    ) -> Result<Self, MarkerError> {
+        let points = std::mem::take(&mut c3d.points);
+        Self::convert_c3d(c3d, points, path, units)
+    }
+
+    fn convert_c3d(
+        c3d: &armdyn_c3d::C3d,
+        mut p: armdyn_c3d::Points,
+        path: &Path,
+        units: Option<&str>,
+    ) -> Result<Self, MarkerError> {
         let mut warnings: Vec<String> = c3d
             .warnings
             .iter()
             .filter(|w| !(units.is_some() && w.kind == armdyn_c3d::WarningKind::Units))
             .map(|w| w.to_string())
             .collect();
+        let unreadable = |reason: String| MarkerError::PointSection {
+            file: path.to_path_buf(),
+            offset: c3d.data_start_byte(),
+            reason,
+        };
+        let (n, f) = (p.count(), p.frame_count);
+        if n == 0 {
+            return Err(unreadable(
+                "the file holds no 3-D points (POINT:USED and the header's point count are 0)"
+                    .into(),
+            ));
+        }
+        if f == 0 {
+            let why = c3d
+                .warnings
+                .iter()
+                .find(|w| w.kind == armdyn_c3d::WarningKind::Truncated)
+                .map_or_else(
+                    || "the file declares no frame".to_string(),
+                    |w| w.message.clone(),
+                );
+            return Err(unreadable(format!(
+                "no frame of its {n} points could be read ({why})"
+            )));
+        }
+        if p.xyz.len() != 3 * n * f {
+            return Err(unreadable(format!(
+                "{} coordinates for {n} points × {f} frames",
+                p.xyz.len()
+            )));
+        }
         let scale = resolve_units(&p.units, p.to_metres, units, path, &mut warnings)?;
         if !(p.rate_hz.is_finite() && p.rate_hz > 0.0) {
             return Err(MarkerError::NoRate {
                 file: path.to_path_buf(),
             });
         }
-        let positions = (0..p.count())
-            .map(|i| {
-                let (x, y, z) = (p.x(i), p.y(i), p.z(i));
-                (0..p.frame_count)
-                    .map(|f| Vector3::new(x[f], y[f], z[f]) * scale)
-                    .collect()
-            })
-            .collect();
+        // Invalid samples are NaN already: residuals and camera masks are not needed.
+        p.residual = Vec::new();
+        p.camera_mask = Vec::new();
+        // Last marker first, each one's x, y, z released (the array shrunk) once converted.
+        let mut positions: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(n);
+        for i in (0..n).rev() {
+            let base = 3 * i * f;
+            let (x, rest) = p.xyz[base..].split_at(f);
+            let (y, z) = rest.split_at(f);
+            positions.push(
+                x.iter()
+                    .zip(y)
+                    .zip(z)
+                    .map(|((x, y), z)| Vector3::new(*x, *y, *z) * scale)
+                    .collect(),
+            );
+            p.xyz.truncate(base);
+            p.xyz.shrink_to_fit();
+        }
+        positions.reverse();
+        warnings.extend(duplicate_label_warnings(&p.labels));
         Ok(MarkerData {
             source: path.to_path_buf(),
             rate_hz: p.rate_hz,
             first_frame: p.first_frame as usize,
             offset: 0,
-            labels: p.labels.clone(),
+            labels: std::mem::take(&mut p.labels),
             positions,
             warnings,
         })
     }
 
-    /// Parses TRC text (tab- or comma-separated; `Units` mm, cm or m, else `units`). Empty
-    /// cells are missing samples. The marker names of line 4 are used (the header's
-    /// `NumMarkers` and `NumFrames` may disagree with the body: a warning says so). The first
-    /// row's `Frame#` is the file's first frame number.
+    /// Parses TRC text (tab- or comma-separated; `Units` mm, cm or m, else `units`); see
+    /// [`MarkerData::read`] for a file, which is decoded line by line.
     pub fn from_trc(
         text: &str,
         path: &Path,
         units_override: Option<&str>,
     ) -> Result<Self, MarkerError> {
+        let mut lines = text.lines();
+        Self::parse_trc(
+            |buf: &mut String| {
+                buf.clear();
+                Ok(lines.next().map(|l| buf.push_str(l)).is_some())
+            },
+            text.len() as u64,
+            path,
+            units_override,
+        )
+        .map(|(m, _)| m)
+    }
+
+    /// The TRC parser, fed one line at a time by `next_line` (false at the end); `size` is
+    /// the text's length, bytes (to bound the memory a malformed file may claim).
+    ///
+    /// Empty cells are missing samples. The marker names of line 4 are used (the header's
+    /// `NumMarkers` and `NumFrames` may disagree with the body: a warning says so). The first
+    /// row's `Frame#` is the file's first frame number; a `Frame#` that does not go up by one
+    /// is a warning, a `Time` that does not strictly increase an error naming both lines.
+    fn parse_trc(
+        mut next_line: impl FnMut(&mut String) -> Result<bool, MarkerError>,
+        size: u64,
+        path: &Path,
+        units_override: Option<&str>,
+    ) -> Result<(Self, String), MarkerError> {
         let bad = |line: usize, message: String| MarkerError::Trc {
             file: path.to_path_buf(),
             line,
             message,
         };
-        let lines: Vec<&str> = text.lines().collect();
-        if lines.len() < 5 {
-            return Err(bad(
-                lines.len(),
-                "a TRC file has at least 5 header lines".into(),
-            ));
+        // The five header lines.
+        let mut head: [String; 5] = Default::default();
+        for (i, h) in head.iter_mut().enumerate() {
+            if !next_line(h)? {
+                return Err(bad(i, "a TRC file has at least 5 header lines".into()));
+            }
         }
-        let sep = if lines[3].contains('\t') { '\t' } else { ',' };
-        fn split(l: &str, sep: char) -> Vec<&str> {
-            l.split(sep).map(str::trim).collect()
-        }
-        let cells = |l| split(l, sep);
-        let keys = cells(lines[1]);
-        let vals = cells(lines[2]);
+        let sep = if head[3].contains('\t') { '\t' } else { ',' };
+        let keys: Vec<&str> = head[1].split(sep).map(str::trim).collect();
+        let vals: Vec<&str> = head[2].split(sep).map(str::trim).collect();
         let get = |k: &str| {
             keys.iter()
                 .position(|x| x.eq_ignore_ascii_case(k))
@@ -172,10 +302,12 @@ impl MarkerData {
             path,
             &mut warnings,
         )?;
-        let names = cells(lines[3]);
+        let declared_frames = get("NumFrames").and_then(|v| v.parse::<usize>().ok());
+        let declared_markers = get("NumMarkers").and_then(|v| v.parse::<usize>().ok());
         // Each named marker keeps its own slot: an unnamed slot is skipped, not shifted into.
-        let (slots, labels): (Vec<usize>, Vec<String>) = names
-            .iter()
+        let (slots, labels): (Vec<usize>, Vec<String>) = head[3]
+            .split(sep)
+            .map(str::trim)
             .skip(2)
             .step_by(3)
             .enumerate()
@@ -186,23 +318,87 @@ impl MarkerData {
             return Err(bad(4, "no marker names".into()));
         }
         let mut positions: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); labels.len()];
+        // Frames the text can hold (a row has at least two separators per marker): the
+        // header's NumFrames is reserved only up to that.
+        if let Some(n) = declared_frames {
+            let fit = size / (2 * slots.last().map_or(1, |s| s + 1) as u64 + 2);
+            for p in &mut positions {
+                p.reserve_exact(n.min(fit as usize));
+            }
+        }
         let mut first_frame = None;
-        for (li, line) in lines.iter().enumerate().skip(5) {
-            let c = cells(line);
-            if c.iter().all(|x| x.is_empty()) {
+        let mut first_time: Option<f64> = None;
+        let mut last_time: Option<(usize, f64)> = None; // line, Time
+        let mut last_frame_no: Option<usize> = None;
+        let mut frame_jumps = 0usize;
+        let mut first_jump = None;
+        let mut line = String::new();
+        let mut li = 5;
+        // The cells of a row as byte ranges into `line` (trimmed), reused from row to row.
+        let mut spans: Vec<(usize, usize)> = Vec::new();
+        while next_line(&mut line)? {
+            li += 1;
+            spans.clear();
+            let mut at = 0;
+            for c in line.split(sep) {
+                let t = c.trim_start();
+                let a = at + (c.len() - t.len());
+                spans.push((a, a + t.trim_end().len()));
+                at += c.len() + sep.len_utf8();
+            }
+            let cells = CellView {
+                line: &line,
+                spans: &spans,
+            };
+            if spans.iter().all(|(a, b)| a == b) {
                 continue;
             }
+            let frame_no = cells.get(0).unwrap_or("").parse::<usize>().ok();
             if first_frame.is_none() {
-                first_frame = Some(c[0].parse::<usize>().unwrap_or(1));
+                first_frame = Some(frame_no.unwrap_or(1));
+            }
+            if let (Some(f0), Some(f1)) = (last_frame_no, frame_no)
+                && f1 != f0 + 1
+            {
+                frame_jumps += 1;
+                first_jump.get_or_insert((li, f0, f1));
+            }
+            last_frame_no = frame_no;
+            match cells.get(1).unwrap_or("") {
+                "" => {}
+                t => {
+                    let t = t
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|t| t.is_finite())
+                        .ok_or_else(|| bad(li, "column 2: Time is not a finite number".into()))?;
+                    if let Some((pl, t0)) = last_time
+                        && t <= t0
+                    {
+                        return Err(bad(
+                            li,
+                            format!(
+                                "Time {t} s is not after {t0} s on line {pl} ({}): the times must strictly increase",
+                                if t == t0 {
+                                    "a duplicated time"
+                                } else {
+                                    "the times go backwards"
+                                }
+                            ),
+                        ));
+                    }
+                    first_time.get_or_insert(t);
+                    last_time = Some((li, t));
+                }
             }
             for (m, pos) in positions.iter_mut().enumerate() {
                 let v = |k: usize| -> Result<f64, MarkerError> {
-                    match c.get(2 + 3 * slots[m] + k).copied().unwrap_or("") {
+                    match cells.get(2 + 3 * slots[m] + k).unwrap_or("") {
                         "" => Ok(f64::NAN),
                         // The cell itself is not quoted: a message never echoes a file.
                         x => x.parse::<f64>().map_err(|_| {
                             bad(
-                                li + 1,
+                                li,
                                 format!(
                                     "column {}: not a number (marker {}, {})",
                                     2 + 3 * slots[m] + k + 1,
@@ -215,34 +411,65 @@ impl MarkerData {
                 };
                 pos.push(Vector3::new(v(0)?, v(1)?, v(2)?) * scale);
             }
+            // Rows cut short cannot make the decoded data outgrow the text many times over.
+            let decoded = positions[0].len() as u64 * labels.len() as u64 * 24;
+            if decoded > 64 * size + (1 << 20) {
+                return Err(bad(
+                    li,
+                    format!(
+                        "{} rows of {} markers decode to more than 64 times the file's size: the rows lack their marker columns",
+                        positions[0].len(),
+                        labels.len()
+                    ),
+                ));
+            }
+        }
+        for p in &mut positions {
+            p.shrink_to_fit();
         }
         let frames = positions[0].len();
-        if let Some(n) = get("NumFrames")
-            .and_then(|v| v.parse::<usize>().ok())
-            .filter(|&n| n != frames)
-        {
+        if let Some(n) = declared_frames.filter(|&n| n != frames) {
             warnings.push(format!(
                 "the header says {n} frames, the file holds {frames}"
             ));
         }
-        if let Some(n) = get("NumMarkers")
-            .and_then(|v| v.parse::<usize>().ok())
-            .filter(|&n| n != labels.len())
-        {
+        if let Some(n) = declared_markers.filter(|&n| n != labels.len()) {
             warnings.push(format!(
                 "the header says {n} markers, {} are named",
                 labels.len()
             ));
         }
-        Ok(MarkerData {
-            source: path.to_path_buf(),
-            rate_hz: rate,
-            first_frame: first_frame.unwrap_or(1),
-            offset: 0,
-            labels,
-            positions,
-            warnings,
-        })
+        if let Some((l, f0, f1)) = first_jump {
+            warnings.push(format!(
+                "Frame# does not go up by one {frame_jumps} time(s), first on line {l} (frame {f1} after {f0}): frames are counted on from the first row's Frame# at DataRate {rate} Hz"
+            ));
+        }
+        if let (Some(t0), Some((l, t1))) = (first_time, last_time)
+            && frames > 1
+        {
+            // The Time column against DataRate (within a frame: times are often rounded).
+            let expected = (frames - 1) as f64 / rate;
+            if ((t1 - t0) - expected).abs() > 1.0 / rate {
+                warnings.push(format!(
+                    "the Time column spans {:.4} s (to line {l}) over {frames} frames, but DataRate {rate} Hz makes it {expected:.4} s: the frames' times follow DataRate",
+                    t1 - t0
+                ));
+            }
+        }
+        warnings.extend(duplicate_label_warnings(&labels));
+        let units = units.to_string();
+        Ok((
+            MarkerData {
+                source: path.to_path_buf(),
+                rate_hz: rate,
+                first_frame: first_frame.unwrap_or(1),
+                offset: 0,
+                labels,
+                positions,
+                warnings,
+            },
+            units,
+        ))
     }
 
     /// Number of frames.
@@ -281,6 +508,44 @@ impl MarkerData {
                 .iter()
                 .position(|l| l.rsplit(':').next() == Some(wanted))
         })
+    }
+
+    /// Every marker that canonical marker `name` resolves to, by the rules of [`Self::find`]
+    /// (which takes the first): more than one when the label is duplicated in the file, or
+    /// when its `Subject:` suffix matches several labels.
+    pub fn matches(&self, name: &str, map: &BTreeMap<String, String>) -> Vec<usize> {
+        let wanted = map.get(name).map_or(name, String::as_str);
+        let exact: Vec<usize> = (0..self.labels.len())
+            .filter(|&i| self.labels[i] == wanted)
+            .collect();
+        if !exact.is_empty() {
+            return exact;
+        }
+        (0..self.labels.len())
+            .filter(|&i| self.labels[i].rsplit(':').next() == Some(wanted))
+            .collect()
+    }
+
+    /// Refuses a marker of `names` (canonical names, resolved through `map`) that names more
+    /// than one marker of this trial: which one the analysis would take is a guess.
+    pub fn check_unambiguous<S: AsRef<str>>(
+        &self,
+        names: impl IntoIterator<Item = S>,
+        map: &BTreeMap<String, String>,
+    ) -> Result<(), MarkerError> {
+        for name in names {
+            let name = name.as_ref();
+            let found = self.matches(name, map);
+            if found.len() > 1 {
+                return Err(MarkerError::AmbiguousLabel {
+                    file: self.source.clone(),
+                    name: name.to_string(),
+                    label: self.labels[found[0]].clone(),
+                    indices: found,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The mean position over the frames where the marker is present (None if never).
@@ -381,6 +646,41 @@ pub fn rate_text(rate_hz: f64) -> String {
     } else {
         format!("{rate_hz}")
     }
+}
+
+/// The cells of one text row: byte ranges into the line.
+struct CellView<'a> {
+    line: &'a str,
+    spans: &'a [(usize, usize)],
+}
+
+impl<'a> CellView<'a> {
+    fn get(&self, i: usize) -> Option<&'a str> {
+        self.spans.get(i).map(|&(a, b)| &self.line[a..b])
+    }
+}
+
+/// A reader's warning per label that two or more markers share (empty labels aside): which
+/// marker such a label means is ambiguous. A label the analysis uses is refused instead
+/// ([`MarkerData::check_unambiguous`]).
+fn duplicate_label_warnings(labels: &[String]) -> Vec<String> {
+    let mut by_label: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for (i, l) in labels.iter().enumerate().filter(|(_, l)| !l.is_empty()) {
+        by_label.entry(l.as_str()).or_default().push(i);
+    }
+    by_label
+        .into_iter()
+        .filter(|(_, at)| at.len() > 1)
+        .map(|(label, at)| {
+            let list: Vec<String> = at.iter().map(|i| format!("#{}", i + 1)).collect();
+            format!(
+                "label '{}' is given to {} markers ({}, in the file's order, from 1): the analysis refuses it if it uses that label",
+                crate::input::escape_control(label),
+                at.len(),
+                list.join(", ")
+            )
+        })
+        .collect()
 }
 
 /// Metres per unit for TRC `Units` (mm, cm, m; case-insensitive).
