@@ -1,4 +1,5 @@
-//! Peak memory of reading each input kind (C3D trial, TRC trial, sensor CSV, subject file)
+//! Peak memory of reading each input kind (C3D trial, as markers alone and as the analysis
+//! reads it, TRC trial, sensor CSV, subject file)
 //! against the data it decodes. Each kind is read in a child process of this binary, which
 //! resets its peak (`/proc/self/clear_refs`), notes its resident size, reads, and reports the
 //! peak (`VmHWM`) minus that resident size, relative to the decoded arrays. The inputs are
@@ -128,6 +129,15 @@ fn read(kind: &str, dir: &Path, frames: usize) -> usize {
         "C3D trial → markers" => {
             markers(&MarkerData::read(&dir.join("trial.c3d"), None).unwrap())
         }
+        "C3D trial → markers + analogs" => {
+            // What the analysis reads of a C3D trial (`analyze::read_trial`): the points moved
+            // into MarkerData, then the analog samples moved out.
+            let mut c = armdyn_c3d::read_file(dir.join("trial.c3d"), &Default::default()).unwrap();
+            let m = MarkerData::take_from_c3d(&mut c, &dir.join("trial.c3d"), None).unwrap();
+            let a = armdyn::analyze::AnalogChannels::take_from_c3d(&mut c);
+            drop(c);
+            markers(&m) + a.data.len() * 8
+        }
         "TRC trial → markers" => {
             markers(&MarkerData::read(&dir.join("trial.trc"), None).unwrap())
         }
@@ -136,7 +146,7 @@ fn read(kind: &str, dir: &Path, frames: usize) -> usize {
                 "id = \"B\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\
                  [sensor]\nside = \"r\"\norigin_m = [0.0, 0.0, 0.0]\n\
                  [sensor.csv]\nfile = \"{trial}.csv\"\nrate_hz = 1000.0\nforce_columns = [1, 2, 3]\n\
-                 moment_columns = [4, 5, 6]\nheader_rows = 1\n",
+                 moment_columns = [4, 5, 6]\nheader_rows = 1\ntime_column = 0\n",
             )
             .unwrap();
             let sensor = subject.sensor.unwrap();
@@ -150,24 +160,9 @@ fn read(kind: &str, dir: &Path, frames: usize) -> usize {
                 0.0,
             )
             .unwrap();
-            // The six columns as read (10 samples per frame) plus the resampled channels.
-            6 * frames * 10 * 8 + a.to_channels().iter().map(|c| c.len() * 8).sum::<usize>()
-        }
-        "sensor CSV, streamed" => {
-            // A sketch of a line-by-line reader (not analyze's): BoundedLines and six f64
-            // columns, what the CSV parser would hold if it decoded as it reads.
-            let mut r =
-                armdyn::input::open_sensor_csv(&dir.join("trial.csv"), frames, RATE, 1000.0)
-                    .unwrap();
-            let mut cols: [Vec<f64>; 6] = Default::default();
-            let mut line = String::new();
-            r.next_line(&mut line).unwrap();
-            while r.next_line(&mut line).unwrap() {
-                for (c, cell) in cols.iter_mut().zip(line.split(',').skip(1)) {
-                    c.push(cell.parse().unwrap());
-                }
-            }
-            cols.iter().map(|c| c.len() * 8).sum()
+            // The seven columns read (time and six channels, 10 samples per frame) plus the
+            // resampled channels.
+            7 * frames * 10 * 8 + a.to_channels().iter().map(|c| c.len() * 8).sum::<usize>()
         }
         "subject file" => {
             let s = armdyn::subject::SubjectFile::read(&dir.join("subject.toml")).unwrap();
@@ -212,7 +207,7 @@ fn main() {
         size("subject.toml") as f64 / 1e6
     );
     println!(
-        "{:24} {:>10} {:>12} {:>12} {:>8}",
+        "{:30} {:>10} {:>12} {:>12} {:>8}",
         "input", "file MB", "decoded MB", "peak MB", "peak/dec"
     );
     let exe = std::env::current_exe().unwrap();
@@ -220,8 +215,8 @@ fn main() {
         ("C3D trial", "trial.c3d"),
         ("C3D trial → markers", "trial.c3d"),
         ("TRC trial → markers", "trial.trc"),
+        ("C3D trial → markers + analogs", "trial.c3d"),
         ("sensor CSV", "trial.csv"),
-        ("sensor CSV, streamed", "trial.csv"),
         ("subject file", "subject.toml"),
     ] {
         let o = Command::new(&exe)
@@ -248,7 +243,7 @@ fn main() {
         let peak_mb = peak.saturating_sub(base) as f64 * 1024.0 / 1e6;
         let dec_mb = decoded as f64 / 1e6;
         println!(
-            "{kind:24} {:>10.1} {dec_mb:>12.1} {peak_mb:>12.1} {:>8.2}{}",
+            "{kind:30} {:>10.1} {dec_mb:>12.1} {peak_mb:>12.1} {:>8.2}{}",
             size(file) as f64 / 1e6,
             peak_mb / dec_mb,
             if reset {

@@ -132,6 +132,9 @@ pub enum WarningKind {
     ForcePlatform,
     /// Something about events could not be used.
     Event,
+    /// Two or more points (or channels) share a label: which one the label means is
+    /// ambiguous.
+    Labels,
     /// Anything else.
     Other,
 }

@@ -751,6 +751,7 @@ impl Meta {
         labels.truncate(l.npoints);
         labels.iter_mut().for_each(|s| *s = s.trim().to_string());
         labels.resize(l.npoints, String::new());
+        duplicate_labels(&labels, "POINT:LABELS", "points", &mut warnings);
         let mut descriptions = pr.strings_continued("POINT", "DESCRIPTIONS");
         descriptions.truncate(l.npoints);
         let stored_units = pr.get("POINT", "UNITS").and_then(|x| x.as_string());
@@ -818,6 +819,27 @@ impl Meta {
             force_platforms,
             warnings,
         })
+    }
+}
+
+/// A warning per non-empty label that several entries of `labels` share, naming them by
+/// their 1-based place in the file.
+fn duplicate_labels(labels: &[String], parameter: &str, what: &str, w: &mut Vec<Warning>) {
+    let mut seen: std::collections::BTreeMap<&str, Vec<usize>> = Default::default();
+    for (i, l) in labels.iter().enumerate().filter(|(_, l)| !l.is_empty()) {
+        seen.entry(l.as_str()).or_default().push(i + 1);
+    }
+    for (label, at) in seen.into_iter().filter(|(_, at)| at.len() > 1) {
+        let list: Vec<String> = at.iter().map(|i| format!("#{i}")).collect();
+        warn(
+            w,
+            WarningKind::Labels,
+            format!(
+                "{parameter}: label '{label}' is given to {} {what} ({}, in the file's order, from 1)",
+                at.len(),
+                list.join(", ")
+            ),
+        );
     }
 }
 

@@ -224,7 +224,7 @@ impl MarkerData {
             p.xyz.shrink_to_fit();
         }
         positions.reverse();
-        warnings.extend(duplicate_label_warnings(&p.labels));
+        // Duplicate labels are among the C3D reader's warnings.
         Ok(MarkerData {
             source: path.to_path_buf(),
             rate_hz: p.rate_hz,
