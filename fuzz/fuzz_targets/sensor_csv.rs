@@ -1,7 +1,7 @@
 //! Fuzz the sensor CSV reader (`AnalogChannels::from_csv`, which reads a file: the input is
 //! written to a file in a private temporary folder first). The first bytes choose the
-//! `[sensor.csv]` settings (header rows, columns, rate, low-pass, frames), the rest is the
-//! file. Never a panic.
+//! `[sensor.csv]` settings (header rows, columns, time column, rate, low-pass, frames), the
+//! rest is the file. Never a panic.
 #![no_main]
 
 use armdyn::analyze::AnalogChannels;
@@ -48,6 +48,7 @@ fuzz_target!(|data: &[u8]| {
     let mut sensor = subject.sensor.expect("fixed sensor");
     let mut csv = sensor.csv.take().expect("fixed csv");
     csv.header_rows = usize::from(head[0] % 4);
+    csv.time_column = (head[0] & 0x80 != 0).then_some(usize::from(head[0] >> 4) % 8);
     let c = usize::from(head[1] % 8);
     csv.force_columns = [c, (c + 1) % 8, (c + 2) % 8];
     csv.moment_columns = (head[1] & 0x80 != 0).then_some([3, 4, 5]);

@@ -357,6 +357,21 @@ fn nan_analog_samples_and_missing_channels_are_named() {
         w[0].message
     );
     assert!(r.arms[0].loads.wrist.force[205].x.is_nan());
+    // A lost packet (all six channels at once): one warning naming them all.
+    let mut a = lab.analogs.clone();
+    for c in 0..a.labels.len() {
+        a.channel_mut(c)[300 * per_frame..302 * per_frame].fill(f64::NAN);
+    }
+    let r = analyze_data(&model, m, &a, &TrialOptions::default()).unwrap();
+    let w = sensor_warnings(&r.warnings);
+    assert_eq!(w.len(), 1, "{:?}", r.warnings);
+    assert!(
+        w[0].message.starts_with(
+            "sensor channels 'Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz': 20 analog samples each"
+        ) && w[0].message.contains("empty in 2 frames"),
+        "{}",
+        w[0].message
+    );
     // Without the NaN: no such warning.
     let r = analyze_data(&model, m, &lab.analogs, &TrialOptions::default()).unwrap();
     assert!(sensor_warnings(&r.warnings).is_empty(), "{:?}", r.warnings);

@@ -618,16 +618,16 @@ fn sensor_wrench(
     let mut scratch = armdyn_signal::Scratch::with_capacity(if filter.is_some() { n } else { 0 });
     let mut sampled: [Vec<f64>; 6] = Default::default();
     let mut rest_mean = [0.0; 6];
+    let mut non_finite: Vec<(&str, NonFinite)> = Vec::new();
     for (c, col) in sampled.iter_mut().enumerate() {
         let channel = raw[c];
-        if a.csv.is_none() {
-            non_finite_warning(
+        if a.csv.is_none()
+            && let Some(s) = NonFinite::of(
                 &channel[offset * per_frame..((offset + frames) * per_frame).min(n)],
                 per_frame,
-                &sensor.channels[c],
-                markers,
-                warnings,
-            );
+            )
+        {
+            non_finite.push((sensor.channels[c].as_str(), s));
         }
         if sensor.bias_seconds > 0.0 {
             let (sum, count) = channel[..rest]
@@ -655,6 +655,7 @@ fn sensor_wrench(
             .map(|k| source[(k * per_frame).min(n - 1)])
             .collect();
     }
+    non_finite_warnings(&non_finite, markers, warnings);
     let scale = sensor.scale.unwrap_or([1.0; 6]);
     let to_units = |v: [f64; 6]| -> [f64; 6] {
         match &sensor.calibration {
@@ -689,40 +690,79 @@ fn sensor_wrench(
     Ok((vectors(fx, fy, fz), vectors(mx, my, mz)))
 }
 
-/// A warning for the analog samples of sensor channel `label` that are NaN or infinite over
-/// the trial's held frames (`samples` starts at the first held frame, `per_frame` samples a
-/// frame): the frames they fall in, as the file counts them, and how many frames lose their
-/// force (and loads).
-fn non_finite_warning(
-    samples: &[f64],
-    per_frame: usize,
-    label: &str,
+/// The NaN or infinite analog samples of one sensor channel over the held frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NonFinite {
+    /// Samples that are not finite.
+    samples: usize,
+    /// The first and last held frame they fall in.
+    frames: (usize, usize),
+    /// Held frames whose own sample (the one the frame takes) is not finite.
+    blank: usize,
+}
+
+impl NonFinite {
+    /// For `samples` starting at the first held frame, `per_frame` a frame; None when all are
+    /// finite.
+    fn of(samples: &[f64], per_frame: usize) -> Option<Self> {
+        let first = samples.iter().position(|x| !x.is_finite())?;
+        let last = samples
+            .iter()
+            .rposition(|x| !x.is_finite())
+            .unwrap_or(first);
+        Some(NonFinite {
+            samples: samples.iter().filter(|x| !x.is_finite()).count(),
+            frames: (first / per_frame, last / per_frame),
+            blank: samples
+                .iter()
+                .step_by(per_frame)
+                .filter(|x| !x.is_finite())
+                .count(),
+        })
+    }
+}
+
+/// One warning per set of sensor channels whose NaN or infinite samples fall alike (a lost
+/// packet blanks all six at once): the channels, the frames as the file counts them and
+/// their times, and how many frames lose their force (and loads).
+fn non_finite_warnings(
+    channels: &[(&str, NonFinite)],
     markers: &MarkerData,
     warnings: &mut Vec<Warning>,
 ) {
-    let bad = samples.iter().filter(|x| !x.is_finite()).count();
-    if bad == 0 {
-        return;
+    let mut done = vec![false; channels.len()];
+    for i in 0..channels.len() {
+        if done[i] {
+            continue;
+        }
+        let s = channels[i].1;
+        let same: Vec<usize> = (i..channels.len())
+            .filter(|&j| !done[j] && channels[j].1 == s)
+            .collect();
+        let names: Vec<String> = same
+            .iter()
+            .map(|&j| {
+                done[j] = true;
+                format!("'{}'", crate::input::escape_control(channels[j].0))
+            })
+            .collect();
+        let span = markers.timeline().span(s.frames.0, s.frames.1);
+        warnings.push(
+            Warning::new(
+                WarningKind::Sensor,
+                format!(
+                    "sensor channel{} {}: {} analog samples{} are NaN or infinite in {span}; the force is empty in {} frames there (their loads too), and the low-pass restarts around the gaps",
+                    if names.len() > 1 { "s" } else { "" },
+                    names.join(", "),
+                    s.samples,
+                    if names.len() > 1 { " each" } else { "" },
+                    s.blank
+                ),
+            )
+            .file(&markers.source)
+            .frames(span),
+        );
     }
-    let first = samples.iter().position(|x| !x.is_finite()).unwrap_or(0) / per_frame;
-    let last = samples.iter().rposition(|x| !x.is_finite()).unwrap_or(0) / per_frame;
-    let blank = samples
-        .iter()
-        .step_by(per_frame)
-        .filter(|x| !x.is_finite())
-        .count();
-    let span = markers.timeline().span(first, last);
-    warnings.push(
-        Warning::new(
-            WarningKind::Sensor,
-            format!(
-                "sensor channel '{}': {bad} analog samples are NaN or infinite in {span}; the force is empty in {blank} frames there (their loads too), and the low-pass restarts around the gaps",
-                crate::input::escape_control(label)
-            ),
-        )
-        .file(&markers.source)
-        .frames(span),
-    );
 }
 
 /// Warnings for the held frames of the trial that a sensor CSV does not cover (before its
