@@ -624,6 +624,22 @@ fn an_unreadable_point_section_and_a_non_c3d_file_are_named() {
     assert_eq!(moved, MarkerData::from_c3d(&c3d, &full, None).unwrap());
     assert_eq!(moved, MarkerData::read(&full, None).unwrap());
     assert!(c.points.xyz.is_empty() && !c.analogs.data.is_empty());
+    // An analog-only recording is not a marker trial.
+    let analog_only = dir.join("analog.c3d");
+    armdyn_c3d::C3dWriter::new(100.0)
+        .analogs(
+            1000.0,
+            vec!["Fz".into()],
+            vec!["N".into()],
+            vec![vec![0.0; 1000]],
+        )
+        .write_to_path(&analog_only)
+        .unwrap();
+    let e = MarkerData::read(&analog_only, None).unwrap_err();
+    assert!(
+        matches!(e, MarkerError::NoPoints { .. }) && e.to_string().contains("analog-only"),
+        "{e}"
+    );
     // A text file named .c3d.
     let text = dir.join("text.c3d");
     std::fs::write(&text, TRC.repeat(100)).unwrap();

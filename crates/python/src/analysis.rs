@@ -654,11 +654,29 @@ fn marker_error(py: Python<'_>, e: &MarkerError, message: String) -> PyErr {
                 ("units", units.as_str().into()),
             ],
         ),
-        MarkerError::NoRate { file } => raise(
+        MarkerError::NoRate { file } | MarkerError::NoPoints { file } => raise(
             py,
             "MarkerError",
             message,
             vec![("file", file.as_path().into())],
+        ),
+        MarkerError::PointSection { file, offset, .. } => raise(
+            py,
+            "MarkerError",
+            message,
+            vec![("file", file.as_path().into()), ("offset", (*offset).into())],
+        ),
+        MarkerError::AmbiguousLabel {
+            file, name, label, ..
+        } => raise(
+            py,
+            "MarkerError",
+            message,
+            vec![
+                ("file", file.as_path().into()),
+                ("marker", name.as_str().into()),
+                ("label", label.as_str().into()),
+            ],
         ),
         MarkerError::Io { file, source } => errors::io(py, file, source, message),
         MarkerError::Input(i) => input_error(py, i, message),

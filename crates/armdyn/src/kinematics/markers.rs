@@ -56,6 +56,12 @@ pub enum MarkerError {
     /// A text input that could not be read (a special file, too large, not UTF-8).
     #[error(transparent)]
     Input(#[from] crate::input::InputError),
+    /// A C3D file without 3-D points (an analog-only recording).
+    #[error("{}: the file holds no 3-D points (POINT:USED and the header's point count are 0): an analog-only recording, not a marker trial", file.display())]
+    NoPoints {
+        /// The file.
+        file: PathBuf,
+    },
     /// A C3D file whose point section (the 3-D data) cannot be read.
     #[error("{}: unreadable point section (3-D data from byte offset {offset}): {reason}", file.display())]
     PointSection {
@@ -174,10 +180,9 @@ impl MarkerData {
         };
         let (n, f) = (p.count(), p.frame_count);
         if n == 0 {
-            return Err(unreadable(
-                "the file holds no 3-D points (POINT:USED and the header's point count are 0)"
-                    .into(),
-            ));
+            return Err(MarkerError::NoPoints {
+                file: path.to_path_buf(),
+            });
         }
         if f == 0 {
             let why = c3d
