@@ -8,8 +8,9 @@ use super::external_load::AnalogChannels;
 use crate::kinematics::markers::{MarkerData, MarkerError};
 use std::path::Path;
 
-/// Reads a dynamic trial: C3D (points and analog channels), or TRC markers (with the sensor
-/// from `[sensor.csv]` if any; a TRC has no analog channels).
+/// Reads a dynamic trial: C3D (points, and the analog channels when the subject's sensor
+/// takes them from the C3D; none otherwise), or TRC markers (with the sensor from
+/// `[sensor.csv]` if any; a TRC has no analog channels).
 pub fn read_trial(
     model: &SubjectModel,
     trial: &Path,
@@ -43,7 +44,7 @@ pub fn read_trial(
     }
     // The analog samples are decoded only when the sensor is in the C3D.
     let opts = armdyn_c3d::ReadOptions::default();
-    let mut c3d = if csv_sensor.is_some() {
+    let mut c3d = if csv_sensor.is_some() || model.subject.sensor.is_none() {
         armdyn_c3d::read_file_points(trial, &opts)
     } else {
         armdyn_c3d::read_file(trial, &opts)
