@@ -1,11 +1,13 @@
 //! Reading text inputs within a size limit, and the memory a configuration implies.
 //!
-//! Every text input (subject, study, synth and simulate files; TRC trials; sensor CSVs) is read
-//! through [`read_text`]: special files (FIFOs, devices, sockets, folders) are refused by type
-//! before anything is read, and the text is read through a limit, so `/dev/zero`, a FIFO or a
-//! runaway file never fills the memory or hangs a run. Errors name the file, the limit and
-//! what to do, and never quote the file's content. What the limits are and why is written for
-//! users in `docs/files.md`.
+//! Every text input is read through a size limit: the subject, study, synth and simulate
+//! files whole through [`read_text`]; TRC trials line by line ([`open_trc`], a
+//! [`BoundedLines`]) and sensor CSVs as a byte stream for the `csv` crate
+//! ([`open_sensor_csv`], a [`BoundedReader`]), so that their text is never held next to the
+//! decoded data. Special files (FIFOs, devices, sockets, folders) are refused by type before
+//! anything is read, so `/dev/zero`, a FIFO or a runaway file never fills the memory or hangs
+//! a run. Errors name the file, the limit and what to do, and never quote the file's content.
+//! What the limits are and why is written for users in `docs/files.md`.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

@@ -664,7 +664,10 @@ fn marker_error(py: Python<'_>, e: &MarkerError, message: String) -> PyErr {
             py,
             "MarkerError",
             message,
-            vec![("file", file.as_path().into()), ("offset", (*offset).into())],
+            vec![
+                ("file", file.as_path().into()),
+                ("offset", (*offset).into()),
+            ],
         ),
         MarkerError::AmbiguousLabel {
             file, name, label, ..
