@@ -495,3 +495,25 @@ fn the_json_records_how_the_numbers_were_made() {
         serde_json::json!(["RRS", "RUS", "RFA1", "RFA2", "RFA3"])
     );
 }
+
+/// A static trial in which a landmark's label names two markers: which one calibrates is a
+/// guess, so it is refused, naming the marker and both places.
+#[test]
+fn a_duplicate_label_in_the_static_trial_is_refused() {
+    let lab = lab();
+    let mut s = lab.static_markers.clone();
+    let i = s.find("REL", &Default::default()).unwrap();
+    s.labels.push("REL".into());
+    let copy = s.positions[i].clone();
+    s.positions.push(copy);
+    let e = model(&lab, &s).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            AnalyzeError::Markers(armdyn::kinematics::markers::MarkerError::AmbiguousLabel { indices, .. })
+                if indices == &[i, s.labels.len() - 1]
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("REL is ambiguous"), "{e}");
+}

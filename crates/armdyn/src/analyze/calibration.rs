@@ -368,6 +368,13 @@ fn check_labels(
     if let Some(m) = subject.sensor.as_ref().and_then(|s| s.markers.as_ref()) {
         known.extend(m.iter().cloned());
     }
+    // A marker the calibration uses whose label names two markers of the static trial: which
+    // one to take is a guess.
+    let sensor_markers = subject.sensor.as_ref().and_then(|s| s.markers.as_ref());
+    full.check_unambiguous(
+        used.iter().chain(sensor_markers.into_iter().flatten()),
+        &subject.labels,
+    )?;
     let mut warnings = Vec::new();
     let mut by_label: std::collections::BTreeMap<&str, &str> = Default::default();
     for (name, label) in &subject.labels {
