@@ -225,6 +225,13 @@ pub const KEYS: &[KeyDoc] = &[
         example: "1",
     },
     KeyDoc {
+        key: "sensor.csv.time_column",
+        kind: "column index (from 0), s",
+        default: "none (sample i at i / rate_hz)",
+        meaning: "The column of the sample times: they must strictly increase at rate_hz, and are then the sensor's clock.",
+        example: "0",
+    },
+    KeyDoc {
         key: "processing.lowpass_hz",
         kind: "number, Hz",
         default: "6.0",
@@ -469,6 +476,75 @@ mod tests {
             code, reference,
             "the subject file's keys and the reference differ"
         );
+    }
+
+    /// The fields each table of the subject file accepts, as the code's own deserializer
+    /// lists them when it refuses an unknown key (`expected one of …`).
+    fn accepted_fields(table: &str) -> Vec<String> {
+        let base = format!("{BASE}[sensor]\nside = \"r\"\norigin = \"r_hand\"\n");
+        let text = match table {
+            "" => format!("zzz_unknown = 1\n{base}"),
+            "sensor" => format!("{base}zzz_unknown = 1\n"),
+            "sensor.csv" => format!(
+                "{base}[sensor.csv]\nfile = \"f.csv\"\nrate_hz = 100.0\nforce_columns = [0, 1, 2]\nzzz_unknown = 1\n"
+            ),
+            "segments.<SEGMENT>" => format!(
+                "{base}[segments.r_hand]\nmass_kg = 0.2\ncom_m = [0.0, 0.0, 0.0]\ninertia_kgm2 = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4]]\nzzz_unknown = 1\n"
+            ),
+            t => format!("{base}[{t}]\nzzz_unknown = 1\n"),
+        };
+        let e = toml::from_str::<SubjectFile>(&text)
+            .unwrap_err()
+            .to_string();
+        let list = e
+            .split("expected one of ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{table}: {e}"));
+        list.lines()
+            .next()
+            .unwrap()
+            .split(", ")
+            .map(|f| f.trim().trim_matches('`').to_string())
+            .collect()
+    }
+
+    /// Every field of every table of the code is in the reference (the fields are listed by
+    /// the code's deserializer itself, so a new key cannot be missed).
+    #[test]
+    fn every_field_the_code_accepts_is_in_the_reference() {
+        for table in [
+            "",
+            "sensor",
+            "sensor.csv",
+            "processing",
+            "static",
+            "segments.<SEGMENT>",
+        ] {
+            for field in accepted_fields(table) {
+                let key = if table.is_empty() {
+                    field.clone()
+                } else {
+                    format!("{table}.{field}")
+                };
+                // Tables of the top level and of [sensor] are sections of their own.
+                if [
+                    "labels",
+                    "segments",
+                    "sensor",
+                    "processing",
+                    "static",
+                    "sensor.csv",
+                ]
+                .contains(&key.as_str())
+                {
+                    continue;
+                }
+                assert!(
+                    KEYS.iter().any(|k| k.key == key),
+                    "the subject file accepts `{key}`, which the reference does not list"
+                );
+            }
+        }
     }
 
     /// Every default the reference states is the code's.
