@@ -517,3 +517,27 @@ fn a_duplicate_label_in_the_static_trial_is_refused() {
     );
     assert!(e.to_string().contains("REL is ambiguous"), "{e}");
 }
+
+/// The sensor's bias taken while the hand moves (a bias window of 2 s over a movement that
+/// starts at 1 s) is named, with the frames; the default 1 s rest before it is not.
+#[test]
+fn a_bias_window_during_movement_is_warned() {
+    let mut lab = lab();
+    let quiet = analyse(&lab, &lab.dynamic_markers);
+    assert!(
+        !quiet
+            .warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::Sensor && w.message.contains("bias")),
+        "{:#?}",
+        quiet.warnings
+    );
+    lab.subject.sensor.as_mut().unwrap().bias_seconds = 2.0;
+    let r = analyse(&lab, &lab.dynamic_markers);
+    let w = find(&r.warnings, WarningKind::Sensor, "bias_seconds");
+    assert!(
+        w.message.contains("r sensor") && w.message.contains("hand moves"),
+        "{w}"
+    );
+    assert_eq!(w.frames.unwrap().last, 200, "{w}");
+}

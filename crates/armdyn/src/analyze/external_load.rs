@@ -43,6 +43,7 @@ pub(crate) fn hand_load(
     if let Some(cov) = &analogs.csv {
         coverage_warnings(cov, markers, warnings);
     }
+    warnings.extend(bias_movement(sensor, markers, hand, cal.side));
     let carried = match &sensor.markers {
         Some(names) => Some(sensor_marker_frames(
             names,
@@ -71,6 +72,49 @@ pub(crate) fn hand_load(
         );
     }
     Ok(ext)
+}
+
+/// The most the hand may move during the sensor's bias window, m: the bias is the mean of a
+/// load-free rest, and a hand moving 2 cm in it is not at rest (its weight and inertia, or a
+/// push, end in the bias and are then removed from every frame).
+pub const MAX_BIAS_MOVEMENT_M: f64 = 0.020;
+
+/// A warning when the hand (the sensor's segment) moves more than [`MAX_BIAS_MOVEMENT_M`]
+/// during the first `bias_seconds` of the recording (the frames of it that were analysed).
+fn bias_movement(
+    sensor: &crate::subject::SensorConfig,
+    markers: &MarkerData,
+    hand: &SegmentTrack,
+    side: crate::model::Side,
+) -> Option<Warning> {
+    // The bias window, in frames of the recording; the analysed frames start at `offset`.
+    let rest = (sensor.bias_seconds * markers.rate_hz).round() as usize;
+    let end = rest.saturating_sub(markers.offset).min(hand.origin.len());
+    let p: Vec<&Vector3<f64>> = hand.origin[..end]
+        .iter()
+        .filter(|p| p.iter().all(|c| c.is_finite()))
+        .collect();
+    let first = *p.first()?;
+    let moved = p.iter().map(|q| (*q - first).norm()).fold(0.0, f64::max);
+    if moved <= MAX_BIAS_MOVEMENT_M {
+        return None;
+    }
+    let tl = markers.timeline();
+    let span = tl.span(0, end - 1);
+    Some(
+        Warning::new(
+            WarningKind::Sensor,
+            format!(
+                "{side} sensor: its bias is the mean of the first {} s of the recording ([sensor] bias_seconds), but the {} moves {:.0} mm there ({span}): it is not a load-free rest, and what the sensor measured then is removed from every frame — record a rest at the start, or shorten bias_seconds",
+                sensor.bias_seconds,
+                hand.kind.name(),
+                moved * 1000.0
+            ),
+        )
+        .side(side)
+        .segment(hand.kind.name())
+        .frames(span),
+    )
 }
 
 /// Per frame, a force and a moment.
