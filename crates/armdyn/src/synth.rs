@@ -751,6 +751,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
             })
             .collect(),
         warnings: Vec::new(),
+        vertical_hint: None,
     };
 
     // Dynamic trial: clusters only.
@@ -805,6 +806,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
         labels: dyn_markers.iter().map(|m| label(&m.name)).collect(),
         positions,
         warnings: Vec::new(),
+        vertical_hint: None,
     };
     let mut subject = cfg.subject.clone();
     subject.sides = vec![side];

@@ -541,3 +541,35 @@ fn a_bias_window_during_movement_is_warned() {
     );
     assert_eq!(w.frames.unwrap().last, 200, "{w}");
 }
+
+/// Without a thorax, a C3D's own word on the lab's vertical (`POINT:Y_SCREEN`) checks the
+/// gravity: `+Y` against the default −Z gravity is refused, naming the key and the parameter;
+/// `+Z` agrees.
+#[test]
+fn without_a_thorax_the_c3d_vertical_checks_gravity() {
+    use armdyn::kinematics::markers::screen_axis;
+    assert_eq!(screen_axis("+Y"), Some(Vector3::y()));
+    assert_eq!(screen_axis(" -z"), Some(-Vector3::z()));
+    assert_eq!(screen_axis("W"), None);
+    let lab = lab();
+    let mut s = lab.static_markers.clone();
+    for n in ["IJ", "PX", "C7", "T8"] {
+        let i = s.find(n, &Default::default()).unwrap();
+        s.positions[i].fill(Vector3::repeat(f64::NAN));
+    }
+    s.vertical_hint = screen_axis("+Y");
+    let e = model(&lab, &s).unwrap_err().to_string();
+    assert!(
+        e.contains("subject.toml: gravity") && e.contains("+Y") && e.contains("POINT:Y_SCREEN"),
+        "{e}"
+    );
+    s.vertical_hint = screen_axis("+Z");
+    let m = model(&lab, &s).unwrap();
+    assert!(
+        !m.warnings
+            .iter()
+            .any(|w| w.message.contains("cannot be checked")),
+        "{:#?}",
+        m.warnings
+    );
+}

@@ -71,6 +71,7 @@ impl NativeData {
                     labels,
                     positions,
                     warnings,
+                    vertical_hint: None,
                 },
                 analogs: match (a, data) {
                     (Some(a), Some(data)) => AnalogChannels {

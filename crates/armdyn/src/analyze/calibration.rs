@@ -260,7 +260,27 @@ fn check_gravity(
     }
     let g = nalgebra::Vector3::from(subject.gravity);
     let Some(thorax) = model.calibrations.iter().find_map(|c| c.thorax.as_ref()) else {
-        // Without a thorax, the markers' heights: a subject below the lab's floor along
+        // Without a thorax, the file's own word on the lab's vertical (a C3D's POINT:Y_SCREEN)
+        // where it has one.
+        if let Some(up) = markers.vertical_hint {
+            let angle = up.angle(&(-g)).to_degrees();
+            if angle.is_nan() || angle > MAX_THORAX_TILT_DEG {
+                let axis = ["X", "Y", "Z"][up.iamax()];
+                let sign = if up[up.iamax()] > 0.0 { "+" } else { "−" };
+                return Err(ConfigError::new(
+                    &model.subject_path,
+                    "gravity",
+                    format!(
+                        "{:?} m/s² is {angle:.0}° from the lab's upward axis {sign}{axis} that {} states (POINT:Y_SCREEN; no thorax to check the posture with): set gravity accordingly, or set [static] lying = true",
+                        subject.gravity,
+                        markers.source.display()
+                    ),
+                )
+                .into());
+            }
+            return Ok(());
+        }
+        // Else the markers' heights: a subject below the lab's floor along
         // −gravity, while another axis puts every marker at a human height, is a lab whose
         // vertical is that axis.
         if let Some((axis, below_m)) = floor_contradicts(markers, &g) {

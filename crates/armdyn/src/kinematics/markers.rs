@@ -23,6 +23,23 @@ pub struct MarkerData {
     pub positions: Vec<Vec<Vector3<f64>>>,
     /// Anything the reader had to say.
     pub warnings: Vec<String>,
+    /// The lab's upward axis as the file states it (a C3D's `POINT:Y_SCREEN`, e.g. `+Z`), a
+    /// unit vector; `None` where the file does not say.
+    pub vertical_hint: Option<Vector3<f64>>,
+}
+
+/// The unit vector of a C3D screen-axis text (`+Z`, `-Y`, `Z`), or `None`.
+pub fn screen_axis(text: &str) -> Option<Vector3<f64>> {
+    let t = text.trim();
+    let (sign, axis) = match t.strip_prefix('-') {
+        Some(a) => (-1.0, a),
+        None => (1.0, t.strip_prefix('+').unwrap_or(t)),
+    };
+    let mut v = Vector3::zeros();
+    v[["X", "Y", "Z"]
+        .iter()
+        .position(|a| a.eq_ignore_ascii_case(axis.trim()))?] = sign;
+    Some(v)
 }
 
 /// Why marker data could not be used.
@@ -230,6 +247,11 @@ impl MarkerData {
         }
         positions.reverse();
         // Duplicate labels are among the C3D reader's warnings.
+        let vertical_hint = c3d
+            .parameters
+            .get("POINT", "Y_SCREEN")
+            .and_then(armdyn_c3d::Parameter::as_string)
+            .and_then(|t| screen_axis(&t));
         Ok(MarkerData {
             source: path.to_path_buf(),
             rate_hz: p.rate_hz,
@@ -238,6 +260,7 @@ impl MarkerData {
             labels: std::mem::take(&mut p.labels),
             positions,
             warnings,
+            vertical_hint,
         })
     }
 
@@ -472,6 +495,7 @@ impl MarkerData {
                 labels,
                 positions,
                 warnings,
+                vertical_hint: None,
             },
             units,
         ))
