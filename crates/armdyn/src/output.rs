@@ -693,19 +693,36 @@ pub fn analyze_outputs(dir: &Path, trial: &Path) -> [PathBuf; 3] {
     ["csv", "sto", "json"].map(|ext| dir.join(format!("{name}.{ext}")))
 }
 
+/// The trial page `armdyn analyze` writes for a trial into `dir` unless `--no-report`:
+/// `<stem>.html`.
+pub fn analyze_page(dir: &Path, trial: &Path) -> PathBuf {
+    dir.join(format!("{}.html", crate::analyze::output_name(trial)))
+}
+
 /// The checks before `armdyn analyze` writes anything into `dir`: no output replaces one of
 /// `inputs` ([`refuse_inputs_as_outputs`]), and no existing file named like a trial's output
-/// is someone else's ([`refuse_foreign_files`]).
+/// is someone else's ([`refuse_foreign_files`]). `page`: the run also writes each trial's
+/// page ([`analyze_page`]).
 pub fn check_analyze_outputs(
     inputs: &[PathBuf],
     dir: &Path,
     trials: &[PathBuf],
+    page: bool,
 ) -> Result<(), OutputError> {
-    let sets: Vec<[PathBuf; 3]> = trials.iter().map(|t| analyze_outputs(dir, t)).collect();
-    let all: Vec<PathBuf> = sets.iter().flatten().cloned().collect();
+    let sets: Vec<([PathBuf; 3], Option<PathBuf>)> = trials
+        .iter()
+        .map(|t| (analyze_outputs(dir, t), page.then(|| analyze_page(dir, t))))
+        .collect();
+    let all: Vec<PathBuf> = sets
+        .iter()
+        .flat_map(|(set, page)| set.iter().chain(page))
+        .cloned()
+        .collect();
     refuse_inputs_as_outputs(inputs, &all)?;
-    for [csv, sto, json] in &sets {
-        refuse_foreign_files(json, &[csv.clone(), sto.clone()])?;
+    for ([csv, sto, json], page) in &sets {
+        let mut others = vec![csv.clone(), sto.clone()];
+        others.extend(page.iter().cloned());
+        refuse_foreign_files(json, &others)?;
     }
     Ok(())
 }

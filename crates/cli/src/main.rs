@@ -70,7 +70,8 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
-    /// Analyse measured trials: angles and net joint loads per trial (<trial>.csv, .sto, .json).
+    /// Analyse measured trials: angles and net joint loads per trial (<trial>.csv, .sto, .json,
+    /// and the quick-look page <trial>.html).
     Analyze {
         /// The subject file (its keys: docs/conventions.md §9 in the repository).
         #[arg(long, required_unless_present = "study")]
@@ -131,6 +132,10 @@ enum Command {
         /// tracked it with their residuals.
         #[arg(long, short)]
         verbose: bool,
+        /// Do not write the trial pages (<trial>.html: curves, the marked warnings, the 3-D
+        /// view and the methods, one self-contained file per trial).
+        #[arg(long)]
+        no_report: bool,
     },
     /// A group study: analyse every trial of a study file (groups of subjects), compare the
     /// groups with SPM and write the curves, statistics, figures and report.html.
@@ -269,6 +274,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             frames,
             time,
             verbose,
+            no_report,
         } => {
             let sequences = armdyn::analyze::AngleSequences {
                 sc: sc_sequence,
@@ -277,7 +283,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                 wrist: wrist_sequence,
             };
             match (study, subject, static_trial) {
-                (Some(file), _, _) => analyze_study(&file, &dir, &sequences, out),
+                (Some(file), _, _) => analyze_study(&file, &dir, &sequences, !no_report, out),
                 (None, Some(subject), Some(static_trial)) => analyze(
                     &subject,
                     &static_trial,
@@ -286,7 +292,8 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                     &armdyn::analyze::TrialOptions {
                         sequences,
                         crop: frames.or(time),
-                        keep_poses: false,
+                        // The trial page's 3-D view is drawn from the poses.
+                        keep_poses: !no_report,
                     },
                     Overrides {
                         load_axes,
@@ -295,6 +302,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                         units,
                         static_frames,
                         verbose,
+                        report: !no_report,
                     },
                     out,
                 ),
@@ -498,6 +506,8 @@ struct Overrides {
     static_frames: Option<armdyn::analyze::Crop>,
     /// Print the markers and residuals per segment.
     verbose: bool,
+    /// Write the trial pages (`<trial>.html`).
+    report: bool,
 }
 
 /// `--sex`: male or female.
@@ -572,8 +582,9 @@ fn analyze(
         units,
         static_frames,
         verbose,
+        report,
     } = overrides;
-    use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs};
+    use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs_with};
     use rayon::prelude::*;
     armdyn::analyze::check_distinct_outputs(trials)?;
     let mut subject = armdyn::subject::SubjectFile::read(subject_path)?;
@@ -591,7 +602,7 @@ fn analyze(
     // `{trial}.csv` in the output folder, a link to a trial), nor a file that is not a
     // previous armdyn output (a `truth.csv` beside `truth.c3d`).
     let inputs = armdyn::output::analyze_inputs(&subject, subject_path, static_trial, trials);
-    armdyn::output::check_analyze_outputs(&inputs, dir, trials)?;
+    armdyn::output::check_analyze_outputs(&inputs, dir, trials, report)?;
     armdyn::input::refuse_special_files(&inputs, "input")?;
     let mut static_input = armdyn::analyze::StaticTrial::file(static_trial);
     if let Some(armdyn::analyze::Crop::Frames { first, last }) = static_frames {
@@ -615,7 +626,13 @@ fn analyze(
     )> = trials
         .par_iter()
         .map(|t| {
-            let r = analyze_trial(&model, t, options).and_then(|r| write_outputs(&model, &r, dir));
+            let r = analyze_trial(&model, t, options).and_then(|r| {
+                if report {
+                    write_outputs_with(&model, &r, dir, armdyn_study::page_output(&model, &r))
+                } else {
+                    write_outputs_with(&model, &r, dir, |_| Ok(Vec::new()))
+                }
+            });
             bar.inc(1);
             (t.clone(), r)
         })
@@ -737,12 +754,13 @@ fn analyze_study(
     file: &Path,
     dir: &Path,
     sequences: &armdyn::analyze::AngleSequences,
+    pages: bool,
     out: &mut String,
 ) -> Result<()> {
     let bar = progress_bar("trials");
     // Workers report out of order: the bar only moves forward.
     let shown = std::sync::atomic::AtomicUsize::new(0);
-    let r = armdyn_study::analyze_study_trials(file, dir, sequences, &|done, total| {
+    let r = armdyn_study::analyze_study_trials(file, dir, sequences, pages, &|done, total| {
         bar.set_length(total as u64);
         let before = shown.fetch_max(done, std::sync::atomic::Ordering::Relaxed);
         bar.set_position(before.max(done) as u64);

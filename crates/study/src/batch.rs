@@ -1,6 +1,7 @@
 //! Batch analysis: every trial of every subject of a study file, analysed in parallel (rayon
 //! across all trials of all subjects) and written as `armdyn analyze` writes one subject's
-//! trials: `<dir>/<subject id>/<trial>.csv`, `.sto` and `.json`.
+//! trials: `<dir>/<subject id>/<trial>.csv`, `.sto` and `.json`, and with `pages` the trial's
+//! quick-look page `<trial>.html` ([`crate::trial_page`]).
 //!
 //! A subject whose calibration fails, or a trial that cannot be read, fails alone: the other
 //! trials still finish, and each outcome says what happened.
@@ -9,7 +10,7 @@ use crate::StudyError;
 use crate::config::StudyFile;
 use armdyn::analyze::{
     AngleSequences, SubjectModel, TrialSummary, analyze_trial, calibrate_subject,
-    check_distinct_outputs, write_outputs,
+    check_distinct_outputs, write_outputs_with,
 };
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -48,7 +49,8 @@ impl BatchResult {
 }
 
 /// Analyses every trial of the study file `file`, writing the per-trial outputs under `dir`.
-/// `progress(done, total)` is called as trials finish (from worker threads).
+/// `progress(done, total)` is called as trials finish (from worker threads). `pages`: also
+/// write each trial's page `<trial>.html`.
 ///
 /// Errors before any analysis (a bad study or subject file, two subjects with one id, two
 /// trials of a subject with one file stem) are returned; failures of single subjects or
@@ -57,6 +59,7 @@ pub fn analyze_study_trials(
     file: &Path,
     dir: &Path,
     sequences: &AngleSequences,
+    pages: bool,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<BatchResult, StudyError> {
     let study = StudyFile::read_for_batch(file)?;
@@ -130,7 +133,7 @@ pub fn analyze_study_trials(
         message: e.reason(),
     })?;
     for p in &prepared {
-        armdyn::output::check_analyze_outputs(&inputs, &dir.join(&p.subject.id), &p.trials)
+        armdyn::output::check_analyze_outputs(&inputs, &dir.join(&p.subject.id), &p.trials, pages)
             .map_err(|e| StudyError::Trial {
                 file: file.to_path_buf(),
                 message: e.to_string(),
@@ -173,10 +176,17 @@ pub fn analyze_study_trials(
                             &armdyn::analyze::TrialOptions {
                                 sequences: *sequences,
                                 crop,
-                                keep_poses: false,
+                                keep_poses: pages,
                             },
                         )
-                        .and_then(|r| write_outputs(model, &r, &out_dir))
+                        .and_then(|r| {
+                            if pages {
+                                let page = crate::trial_page::page_output(model, &r);
+                                write_outputs_with(model, &r, &out_dir, page)
+                            } else {
+                                write_outputs_with(model, &r, &out_dir, |_| Ok(Vec::new()))
+                            }
+                        })
                         .map_err(|source| StudyError::Analyze {
                             subject: p.subject.id.clone(),
                             source,
@@ -241,6 +251,7 @@ mod tests {
             &dir.join("study.toml"),
             &dir.join("out"),
             &AngleSequences::default(),
+            true,
             &|_, _| {
                 calls.fetch_add(1, Ordering::Relaxed);
             },
@@ -250,7 +261,7 @@ mod tests {
         assert_eq!(r.failed(), 1);
         assert_eq!(calls.load(Ordering::Relaxed), 4, "start + one per trial");
         for id in ["A1", "B1"] {
-            for ext in ["csv", "sto", "json"] {
+            for ext in ["csv", "sto", "json", "html"] {
                 assert!(
                     dir.join(format!("out/{id}/dynamic.{ext}")).is_file(),
                     "{id} {ext}"
@@ -274,6 +285,7 @@ mod tests {
             &dir.join("study.toml"),
             &dir.join("out2"),
             &AngleSequences::default(),
+            false,
             &|_, _| {},
         )
         .unwrap_err()

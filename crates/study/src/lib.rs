@@ -43,12 +43,14 @@ pub mod plot;
 pub mod repetitions;
 pub mod report;
 pub mod study;
+pub mod trial_page;
 pub mod variables;
 
 pub use batch::{BatchResult, TrialOutcome, analyze_study_trials};
 pub use config::StudyFile;
 pub use demo::{DemoSummary, demo, demo_with_progress};
 pub use study::{StudyResult, run_study, run_study_in};
+pub use trial_page::{page_output, trial_page};
 
 use std::path::PathBuf;
 

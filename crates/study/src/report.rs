@@ -716,7 +716,7 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
     figs.iter().find(|f| f.file == file)
 }
 
-fn view_json(view: &[ViewTrial]) -> String {
+pub(crate) fn view_json(view: &[ViewTrial]) -> String {
     fn flat(o: &mut String, name: &str, v: &[[f64; 3]]) {
         let _ = write!(o, "\"{name}\":[");
         for (i, p) in v.iter().flatten().enumerate() {
@@ -763,7 +763,7 @@ fn view_json(view: &[ViewTrial]) -> String {
     o.replace("</", "<\\/")
 }
 
-const CSS: &str = r#"
+pub(crate) const CSS: &str = r#"
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1600px;padding:0 24px 48px;color:#222;line-height:1.45}
 h1{font-size:1.7em;margin:24px 0 4px} h2{margin-top:36px;border-bottom:1px solid #ddd;padding-bottom:4px}
 figure{margin:16px 0} figure svg{width:100%;max-width:1100px;height:auto;display:block} figcaption{color:#444;font-size:.92em;margin-top:4px}
@@ -776,7 +776,7 @@ td.l,th.l{text-align:left} .sig{background:#fde2d2;font-weight:600} .note{backgr
 .swatch{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px;vertical-align:middle}
 "#;
 
-const ERROR_CATCHER: &str = r#"
+pub(crate) const ERROR_CATCHER: &str = r#"
 window.__armdynErrors = [];
 window.__armdynReport = function (msg) {
   window.__armdynErrors.push(msg);
@@ -796,7 +796,7 @@ document.addEventListener('DOMContentLoaded', function () {
 });
 "#;
 
-const VIEW_JS: &str = r#"
+pub(crate) const VIEW_JS: &str = r#"
 import * as THREE from "three";
 const status = document.getElementById('view-status');
 const canvas = document.getElementById('arm3d');

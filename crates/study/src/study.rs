@@ -873,36 +873,50 @@ fn view_trial(
     arm: &armdyn::analyze::ArmResult,
     trial_name: &str,
 ) -> Result<ViewTrial, StudyError> {
+    let label = format!(
+        "{} ({} arm, {})",
+        p.subject.id,
+        if p.side == Side::Right {
+            "right"
+        } else {
+            "left, mirrored"
+        },
+        trial_name
+    );
+    arm_view(model, arm, label, usize::MAX).map_err(|message| StudyError::Trial {
+        file: p.trials[0].clone(),
+        message,
+    })
+}
+
+/// The 3-D view of `arm` (analysed with its poses kept) at about 50 Hz and at most
+/// `max_frames` frames, in the arm's right-equivalent space: see [`ViewTrial`].
+pub(crate) fn arm_view(
+    model: &SubjectModel,
+    arm: &armdyn::analyze::ArmResult,
+    label: String,
+    max_frames: usize,
+) -> Result<ViewTrial, String> {
     let i = model
         .calibrations
         .iter()
-        .position(|c| c.side == p.side)
-        .ok_or_else(|| StudyError::Trial {
-            file: p.trials[0].clone(),
-            message: format!("the {} arm is not calibrated", p.side),
-        })?;
-    let poses = arm.poses.as_ref().ok_or_else(|| StudyError::Trial {
-        file: p.trials[0].clone(),
-        message: "the trial was analysed without its poses".into(),
-    })?;
+        .position(|c| c.side == arm.side)
+        .ok_or_else(|| format!("the {} arm is not calibrated", arm.side))?;
+    let poses = arm
+        .poses
+        .as_ref()
+        .ok_or_else(|| "the trial was analysed without its poses".to_string())?;
     let lengths = &model.lengths[i];
     // Drawn from IJ to about the xiphoid level.
-    let thorax_len = 0.2 * p.subject.height_m;
+    let thorax_len = 0.2 * model.subject.height_m;
     let n = poses.frame_count;
     let rate = poses.rate_hz;
-    let step = ((rate / 50.0).round() as usize).max(1);
+    let step = ((rate / 50.0).round() as usize)
+        .max(n.div_ceil(max_frames.max(1)))
+        .max(1);
     let a = |v: Vector3<f64>| [v.x, v.y, v.z];
     let mut view = ViewTrial {
-        label: format!(
-            "{} ({} arm, {})",
-            p.subject.id,
-            if p.side == Side::Right {
-                "right"
-            } else {
-                "left, mirrored"
-            },
-            trial_name
-        ),
+        label,
         group: 0,
         rate_hz: rate / step as f64,
         ij: Vec::new(),

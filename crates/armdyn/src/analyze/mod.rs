@@ -39,8 +39,8 @@ pub use load_axes::{
 };
 pub use markers::read_trial;
 pub use outputs::{
-    ColumnSummary, TableRows, TrialSummary, check_distinct_outputs, columns, output_name,
-    summarize, table, write_outputs,
+    ColumnSummary, ExtraOutputs, TableRows, TrialSummary, check_distinct_outputs, columns,
+    output_name, summarize, table, write_outputs, write_outputs_with,
 };
 pub use quality::SegmentQuality;
 pub use trial::{AngleSequences, ArmResult, Crop, TrialOptions, TrialResult};

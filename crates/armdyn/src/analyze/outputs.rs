@@ -306,6 +306,22 @@ pub fn write_outputs(
     result: &TrialResult,
     dir: &Path,
 ) -> Result<TrialSummary, AnalyzeError> {
+    write_outputs_with(model, result, dir, |_| Ok(Vec::new()))
+}
+
+/// Further files of a trial's output set, made from its summary: (file name in the output
+/// folder, contents), or (file name, why it could not be made).
+pub type ExtraOutputs = Result<Vec<(String, String)>, (String, String)>;
+
+/// As [`write_outputs`], plus the files `extra` makes from the summary (e.g. the trial's
+/// HTML page, which the plotting crates build), committed with the three (none if any
+/// fails), before the `.json` that marks a complete set.
+pub fn write_outputs_with(
+    model: &SubjectModel,
+    result: &TrialResult,
+    dir: &Path,
+    extra: impl FnOnce(&TrialSummary) -> ExtraOutputs,
+) -> Result<TrialSummary, AnalyzeError> {
     use std::io::Write;
     let cols = columns(result);
     let n = result.time_s.len();
@@ -419,13 +435,27 @@ pub fn write_outputs(
         path: json.clone(),
         source: std::io::Error::other(e),
     })?;
+    let mut files = vec![csv_file, sto_file];
+    let extra = extra(&summary).map_err(|(name, message)| AnalyzeError::Io {
+        path: dir.join(name),
+        source: std::io::Error::other(message),
+    })?;
+    for (name, contents) in extra {
+        let path = dir.join(name);
+        let mut f = crate::output::AtomicFile::create(&path).map_err(io(&path))?;
+        f.writer()
+            .write_all(contents.as_bytes())
+            .map_err(io(&path))?;
+        files.push(f);
+    }
     let mut json_file = crate::output::AtomicFile::create(&json).map_err(io(&json))?;
     json_file
         .writer()
         .write_all(text.as_bytes())
         .map_err(io(&json))?;
-    // The three files of a trial are replaced together (none if any of them fails).
-    crate::output::AtomicFile::commit_all(vec![csv_file, sto_file, json_file])
+    files.push(json_file);
+    // The files of a trial are replaced together (none if any of them fails).
+    crate::output::AtomicFile::commit_all(files)
         .map_err(|(path, source)| AnalyzeError::Io { path, source })?;
     Ok(summary)
 }

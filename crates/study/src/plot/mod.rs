@@ -218,6 +218,49 @@ impl LegendEntry {
     }
 }
 
+/// The points `(x[k], y[k])` of a long series, at most `max_points` of them (at least 4):
+/// the frames are cut into `max_points / 2` buckets and each gives its minimum and its maximum
+/// in frame order, so that no peak is lost at any zoom a page shows; a bucket with a
+/// non-finite value also gives a NaN point after them, so that a gap stays a gap. Series
+/// no longer than `max_points` are returned whole.
+pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n <= max_points {
+        return x.iter().copied().zip(y.iter().copied()).take(n).collect();
+    }
+    let buckets = (max_points / 2).max(2);
+    let mut out = Vec::with_capacity(max_points + buckets);
+    for b in 0..buckets {
+        let (lo, hi) = (b * n / buckets, (b + 1) * n / buckets);
+        let mut min: Option<usize> = None;
+        let mut max: Option<usize> = None;
+        let mut broken = false;
+        for k in lo..hi {
+            if !(x[k].is_finite() && y[k].is_finite()) {
+                broken = true;
+                continue;
+            }
+            if min.is_none_or(|m| y[k] < y[m]) {
+                min = Some(k);
+            }
+            if max.is_none_or(|m| y[k] > y[m]) {
+                max = Some(k);
+            }
+        }
+        if let (Some(a), Some(b)) = (min, max) {
+            let (a, b) = (a.min(b), a.max(b));
+            out.push((x[a], y[a]));
+            if b != a {
+                out.push((x[b], y[b]));
+            }
+        }
+        if broken {
+            out.push((f64::NAN, f64::NAN));
+        }
+    }
+    out
+}
+
 fn runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     let mut out = vec![Vec::new()];
     for &(x, y) in points {

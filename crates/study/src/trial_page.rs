@@ -1,0 +1,882 @@
+//! The quick-look page of one analysed trial, `<trial>.html` beside its `.csv`, `.sto` and
+//! `.json` (`armdyn analyze`, unless `--no-report`).
+//!
+//! One self-contained file, like the study report ([`crate::report`]), from the same building
+//! blocks: inline SVG figures ([`crate::plot`]), the WebGL 3-D view with three.js inlined as a
+//! `data:` module, and every text HTML-escaped. It holds
+//! - per arm, the signed angle, force and moment curves against time, each axis naming its
+//!   positive sense;
+//! - the frames of every warning that names frames (gaps filled or left empty, outliers,
+//!   untracked frames, residuals, gimbal lock, jumps, spikes) shaded on those curves,
+//!   coloured by kind, with the list of all warnings;
+//! - the 3-D view of the trial from its analysed poses;
+//! - the methods block ([`armdyn::analyze::TrialSummary::methods`]) as tables.
+//!
+//! Its size is bounded whatever the trial's length: each curve is decimated to at most
+//! [`MAX_POINTS`] points (per bucket its minimum and maximum, so no peak is lost), the 3-D
+//! view to at most [`MAX_VIEW_FRAMES`] frames, the shading to at most [`MAX_SPANS`] intervals
+//! per kind, and the list to [`MAX_LISTED_WARNINGS`] warnings. The shaded intervals are also
+//! in the page as JSON (`<script type="application/json" id="marked-spans">`), for checks.
+
+use crate::plot::{LegendEntry, Line, Panel, Span, decimate, render};
+use crate::report::{CSS, ERROR_CATCHER, THREE_JS, VIEW_JS, base64, esc, view_json};
+use crate::study::arm_view;
+use crate::variables::{Quantity, all_variables};
+use armdyn::analyze::{ArmResult, ExtraOutputs, SubjectModel, TrialResult, TrialSummary};
+use armdyn::kinematics::angles::{JointAngles, component_names};
+use armdyn::model::{Joint, Side};
+use armdyn::rotation::Axis;
+use armdyn::subject::LoadAxes;
+use armdyn::warning::{Warning, WarningKind};
+use plotters::style::RGBColor;
+use std::fmt::Write as _;
+
+/// Points per curve at most (each bucket of frames gives its minimum and maximum).
+pub const MAX_POINTS: usize = 2000;
+/// Frames of the 3-D view at most (it plays at about 50 Hz, fewer for long trials).
+pub const MAX_VIEW_FRAMES: usize = 1500;
+/// Shaded intervals per warning kind and arm at most (closer ones are merged beyond).
+pub const MAX_SPANS: usize = 200;
+/// Warnings listed at most (the JSON summary has them all).
+pub const MAX_LISTED_WARNINGS: usize = 500;
+
+/// The panel size, px (three to a row, as the study's figures: see [`crate::plot`]).
+const PANEL: (u32, u32) = (460, 380);
+
+/// The colour a warning kind is shaded in (Okabe–Ito where the palette has room).
+pub fn kind_colour(kind: WarningKind) -> RGBColor {
+    use WarningKind as K;
+    match kind {
+        K::GapRigidFilled => RGBColor(86, 180, 233),
+        K::GapCubicFilled => RGBColor(0, 158, 115),
+        K::GapLeftEmpty => RGBColor(213, 94, 0),
+        K::MarkerOutlier => RGBColor(204, 121, 167),
+        K::Untracked | K::SegmentMissing => RGBColor(60, 60, 60),
+        K::TrackingResidual => RGBColor(230, 159, 0),
+        K::GimbalLock => RGBColor(200, 180, 0),
+        K::AngleJump => RGBColor(0, 114, 178),
+        K::LoadSpike => RGBColor(120, 50, 160),
+        K::MissingResult => RGBColor(170, 0, 0),
+        _ => RGBColor(150, 150, 150),
+    }
+}
+
+/// The kind's name as the JSON writes it (`gap-rigid-filled`).
+fn kind_name(kind: WarningKind) -> String {
+    serde_json::to_value(kind)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_else(|| format!("{kind:?}"))
+}
+
+/// One shaded interval: a warning kind over frames `first..=last` of the file (`start_s`,
+/// `end_s` their times), merged from one or more warnings.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MarkedSpan {
+    /// Warning kind (as the JSON names it).
+    pub kind: String,
+    /// The arm whose curves show it (`r`, `l`), or none for every arm.
+    pub side: Option<String>,
+    /// First frame, as the file counts it.
+    pub first: usize,
+    /// Last frame.
+    pub last: usize,
+    /// Time of the first frame, s.
+    pub start_s: f64,
+    /// Time of the last frame, s.
+    pub end_s: f64,
+    /// Warnings merged into it.
+    pub warnings: usize,
+}
+
+/// The shaded intervals of `warnings` on `side`'s curves: per kind, the frame spans of the
+/// warnings for that arm (or for no arm in particular), merged where they touch (within one
+/// frame at `rate_hz`), and further (within `duration_s / MAX_SPANS`) while more than
+/// [`MAX_SPANS`] remain.
+pub fn marked_spans(
+    warnings: &[Warning],
+    side: Side,
+    rate_hz: f64,
+    duration_s: f64,
+) -> Vec<MarkedSpan> {
+    let mut kinds: Vec<WarningKind> = Vec::new();
+    for w in warnings {
+        if w.frames.is_some() && !kinds.contains(&w.kind) {
+            kinds.push(w.kind);
+        }
+    }
+    let mut out = Vec::new();
+    for kind in kinds {
+        let mut v: Vec<MarkedSpan> = warnings
+            .iter()
+            .filter(|w| w.kind == kind && w.side.is_none_or(|s| s == side))
+            .filter_map(|w| {
+                w.frames.map(|f| MarkedSpan {
+                    kind: kind_name(kind),
+                    side: w.side.map(|s| s.to_string()),
+                    first: f.first,
+                    last: f.last,
+                    start_s: f.start_s,
+                    end_s: f.end_s,
+                    warnings: 1,
+                })
+            })
+            .collect();
+        v.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+        let mut gap = 1.5 / rate_hz.max(1e-9);
+        loop {
+            let mut merged: Vec<MarkedSpan> = Vec::with_capacity(v.len());
+            for s in v {
+                match merged.last_mut() {
+                    Some(m) if s.start_s <= m.end_s + gap => {
+                        if s.end_s > m.end_s {
+                            m.end_s = s.end_s;
+                            m.last = s.last;
+                        }
+                        m.first = m.first.min(s.first);
+                        m.warnings += s.warnings;
+                        if m.side != s.side {
+                            m.side = None;
+                        }
+                    }
+                    _ => merged.push(s),
+                }
+            }
+            v = merged;
+            if v.len() <= MAX_SPANS || !(duration_s > 0.0) {
+                break;
+            }
+            gap = (2.0 * gap).max(duration_s / MAX_SPANS as f64);
+        }
+        out.extend(v);
+    }
+    out
+}
+
+/// The plot spans of `marked`: full height, at least 0.4 % of the trial wide so that a
+/// one-frame warning shows.
+fn plot_spans(
+    marked: &[MarkedSpan],
+    kinds: &[(String, WarningKind)],
+    duration_s: f64,
+) -> Vec<Span> {
+    let min = 0.004 * duration_s;
+    marked
+        .iter()
+        .filter_map(|m| {
+            let kind = kinds.iter().find(|(n, _)| *n == m.kind)?.1;
+            let (mut a, mut b) = (m.start_s, m.end_s);
+            if b - a < min {
+                let c = 0.5 * (a + b);
+                (a, b) = (c - 0.5 * min, c + 0.5 * min);
+            }
+            Some(Span {
+                start: a,
+                end: b,
+                colour: kind_colour(kind),
+                height: 1.0,
+            })
+        })
+        .collect()
+}
+
+/// The positive sense of load component `c` in `axes`, for an axis description.
+fn load_sense(q: Quantity, c: &str, axes: LoadAxes) -> String {
+    let (along, about) = match (axes, c) {
+        (LoadAxes::Distal | LoadAxes::Proximal, "fe") => ("along lateral Z", "about lateral Z"),
+        (LoadAxes::Distal | LoadAxes::Proximal, "aa") => ("along anterior X", "about anterior X"),
+        (LoadAxes::Distal | LoadAxes::Proximal, _) => ("along proximal Y", "about proximal Y"),
+        (_, "fe") => ("along proximal Z", "about proximal Z"),
+        (_, "aa") => ("along the floating axis", "about the floating axis"),
+        (_, _) => ("along distal Y", "about distal Y"),
+    };
+    if q == Quantity::Force {
+        along.into()
+    } else {
+        about.into()
+    }
+}
+
+/// The positive sense of angle component `i` of `sequence` at `joint` (the right-hand rule
+/// about the component's axis, named anatomically: SPEC §4, docs/conventions.md §2).
+fn angle_sense(joint: Joint, axis: Axis) -> Option<&'static str> {
+    match (joint, axis) {
+        (Joint::Sternoclavicular, _) => None,
+        (_, Axis::Z) => Some("flexion"),
+        (Joint::Wrist, Axis::X) => Some("ulnar deviation"),
+        (_, Axis::X) => Some("adduction"),
+        (Joint::Elbow, Axis::Y) => Some("pronation"),
+        (_, Axis::Y) => Some("internal"),
+    }
+}
+
+fn axis_name(a: Axis) -> &'static str {
+    match a {
+        Axis::X => "X",
+        Axis::Y => "Y",
+        Axis::Z => "Z",
+    }
+}
+
+/// The joints of an arm that have angles, in page order.
+fn angle_joints(arm: &ArmResult) -> Vec<(Joint, &JointAngles)> {
+    [
+        (Joint::Shoulder, arm.shoulder.as_ref()),
+        (Joint::Elbow, Some(&arm.elbow)),
+        (Joint::Wrist, arm.wrist.as_ref()),
+        (Joint::Sternoclavicular, arm.sc.as_ref()),
+    ]
+    .into_iter()
+    .filter_map(|(j, a)| a.map(|a| (j, a)))
+    .collect()
+}
+
+fn side_name(side: Side) -> &'static str {
+    match side {
+        Side::Right => "right arm",
+        Side::Left => "left arm (mirrored to a right arm: SPEC §2)",
+    }
+}
+
+/// One figure of an arm: its SVG and caption.
+struct Figure {
+    id: String,
+    caption: String,
+    svg: String,
+}
+
+fn figures(
+    result: &TrialResult,
+    arm: &ArmResult,
+    spans: &[Span],
+    legend: &[LegendEntry],
+    load_axes: LoadAxes,
+) -> Result<Vec<Figure>, String> {
+    let t = &result.time_s;
+    let colour = crate::plot::GROUP_A;
+    let line = |y: Vec<f64>| Line {
+        label: None,
+        colour,
+        points: decimate(t, &y, MAX_POINTS),
+        width: 2,
+        dashed: false,
+    };
+    let side = arm.side.to_string();
+    let mut out = Vec::new();
+    // Angles: a row per joint, a panel per component in sequence order.
+    let mut panels = Vec::new();
+    for (joint, a) in angle_joints(arm) {
+        let names = component_names(a.sequence);
+        for (i, (name, axis)) in names.iter().zip(a.sequence.axes()).enumerate() {
+            let sense = angle_sense(joint, axis).map_or_else(
+                || format!("+ about {}", axis_name(axis)),
+                |s| format!("+ {s}"),
+            );
+            let title = if name.starts_with('e') {
+                format!(
+                    "{} {name} (about {}, {})",
+                    joint.name(),
+                    axis_name(axis),
+                    a.sequence
+                )
+            } else {
+                format!("{} {name} angle ({})", joint.name(), a.sequence)
+            };
+            let mut p = Panel::new(title, "time (s)", format!("{name} angle (deg), {sense}"));
+            p.lines
+                .push(line(a.angles.iter().map(|v| v[i].to_degrees()).collect()));
+            p.spans = spans.to_vec();
+            panels.push(p);
+        }
+    }
+    if !panels.is_empty() {
+        out.push(Figure {
+            id: format!("{side}-angles"),
+            caption: format!(
+                "Joint angles of the {}, degrees, against the file's time. Rows: joints; \
+                 columns: the angles in their sequence's order.",
+                side_name(arm.side)
+            ),
+            svg: render(
+                &format!("Joint angles, {}", side_name(arm.side)),
+                legend,
+                &panels,
+                3,
+                PANEL,
+            )?,
+        });
+    }
+    let vars = all_variables();
+    for (q, what, unit) in [
+        (Quantity::Force, "Net joint forces", "N"),
+        (Quantity::Moment, "Net joint moments", "N·m"),
+    ] {
+        let mut panels = Vec::new();
+        for joint in [Joint::Shoulder, Joint::Elbow, Joint::Wrist] {
+            for c in ["fe", "aa", "rot"] {
+                let Some(v) = vars
+                    .iter()
+                    .find(|v| v.joint == joint && v.quantity == q && v.component == c && !v.abs)
+                else {
+                    continue;
+                };
+                let Some(y) = v.series(arm) else { continue };
+                let sym = if q == Quantity::Force { "F" } else { "M" };
+                let mut p = Panel::new(
+                    format!("{} {sym}_{c}", joint.name()),
+                    "time (s)",
+                    format!("{sym}_{c} ({unit}), + {}", load_sense(q, c, load_axes)),
+                );
+                p.lines.push(line(y));
+                p.spans = spans.to_vec();
+                panels.push(p);
+            }
+        }
+        if panels.is_empty() {
+            continue;
+        }
+        out.push(Figure {
+            id: format!("{side}-{}", q.name()),
+            caption: format!(
+                "{what} of the distal chain on the proximal segment, {unit}, {}; {}.",
+                axes_phrase(load_axes),
+                side_name(arm.side)
+            ),
+            svg: render(
+                &format!("{what}, {}", side_name(arm.side)),
+                legend,
+                &panels,
+                3,
+                PANEL,
+            )?,
+        });
+    }
+    Ok(out)
+}
+
+fn axes_phrase(axes: LoadAxes) -> &'static str {
+    match axes {
+        LoadAxes::Distal => "in the distal segment's anatomical axes",
+        LoadAxes::Proximal => "in the proximal segment's anatomical axes",
+        LoadAxes::Jcs => "as joint-coordinate-system components (G⁻¹·v)",
+        LoadAxes::JcsProjection => "as projections on the joint's rotation axes (Gᵀ·v)",
+    }
+}
+
+fn num(v: f64, d: usize) -> String {
+    if v.is_finite() {
+        let s = format!("{v:.d$}");
+        if s.trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            s.trim_start_matches('-').to_string()
+        } else {
+            s.replacen('-', "\u{2212}", 1)
+        }
+    } else {
+        "–".into()
+    }
+}
+
+fn row(h: &mut String, cells: &[String]) {
+    h.push_str("<tr>");
+    for (i, c) in cells.iter().enumerate() {
+        if i == 0 {
+            let _ = write!(h, "<th class=\"l\">{c}</th>");
+        } else {
+            let _ = write!(h, "<td class=\"l\">{c}</td>");
+        }
+    }
+    h.push_str("</tr>\n");
+}
+
+/// The methods block as tables.
+fn methods_html(h: &mut String, s: &TrialSummary) {
+    let m = &s.methods;
+    h.push_str("<h2 id=\"methods\">Methods</h2>\n<table id=\"methods-general\">\n");
+    let w = &m.static_window;
+    let suggested: Vec<String> = m
+        .filter
+        .suggested_cutoff_hz
+        .iter()
+        .map(|c| c.map_or("–".into(), |c| format!("{} Hz", num(c, 1))))
+        .collect();
+    let general = [
+        ("armdyn version", esc(&m.armdyn_version)),
+        (
+            "body segment parameters",
+            format!(
+                "<code>{}</code>{}",
+                esc(&m.bsp_table),
+                if m.explicit_segments.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; given in the subject file: {}",
+                        esc(&m.explicit_segments.join(", "))
+                    )
+                }
+            ),
+        ),
+        ("shoulder centre", esc(&m.shoulder_centre)),
+        ("elbow and wrist centres", esc(&m.elbow_wrist_centres)),
+        (
+            "static window",
+            format!(
+                "{} of <code>{}</code> ({})",
+                esc(&w.frames.to_string()),
+                esc(&w.file),
+                esc(&format!("{:?}", w.choice).to_lowercase())
+            ),
+        ),
+        ("filter", esc(&m.filter.kind)),
+        (
+            "cutoff",
+            if m.filter.cutoff_hz > 0.0 {
+                format!("{} Hz", num(m.filter.cutoff_hz, 2))
+            } else {
+                "none".into()
+            },
+        ),
+        ("filter order (each pass)", m.filter.order.to_string()),
+        (
+            "suggested cutoff (Winter's residual analysis, per arm)",
+            esc(&suggested.join(", ")),
+        ),
+        (
+            "load axes",
+            format!(
+                "<code>{}</code>: {}",
+                esc(&serde_json::to_value(m.load_axes)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default()),
+                esc(&m.load_axes_meaning)
+            ),
+        ),
+        (
+            "gravity (lab, m/s²)",
+            m.gravity_m_s2.map(|g| num(g, 3)).join(", "),
+        ),
+    ];
+    for (k, v) in general {
+        row(h, &[esc(k), v]);
+    }
+    h.push_str("</table>\n");
+
+    for arm in &m.arms {
+        let _ = writeln!(
+            h,
+            "<h3>Segments of the {}</h3>\n<table class=\"bsp\" id=\"bsp-{}\"><tr><th class=\"l\">segment</th><th>mass (kg)</th>\
+             <th>COM X (m)</th><th>COM Y (m)</th><th>COM Z (m)</th><th>I<sub>xx</sub> (kg·m²)</th><th>I<sub>yy</sub></th>\
+             <th>I<sub>zz</sub></th><th>I<sub>xy</sub></th><th>I<sub>xz</sub></th><th>I<sub>yz</sub></th></tr>",
+            side_name(arm.side),
+            arm.side
+        );
+        for seg in &arm.segments {
+            let i = &seg.inertia_kgm2;
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+                 <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(&seg.segment),
+                num(seg.mass_kg, 3),
+                num(seg.com_m[0], 4),
+                num(seg.com_m[1], 4),
+                num(seg.com_m[2], 4),
+                num(i[0][0], 6),
+                num(i[1][1], 6),
+                num(i[2][2], 6),
+                num(i[0][1], 6),
+                num(i[0][2], 6),
+                num(i[1][2], 6)
+            );
+        }
+        h.push_str(
+            "</table>\n<p class=\"small\">COM from the proximal joint centre, inertia about the COM, \
+             both in the segment's anatomical axes (X anterior, Y proximal, Z lateral).</p>\n",
+        );
+        let _ = writeln!(
+            h,
+            "<table><tr><th class=\"l\">length</th><th>m</th></tr>\
+             <tr><td class=\"l\">upper arm (GH → EJC)</td><td>{}</td></tr>\
+             <tr><td class=\"l\">forearm (EJC → WJC)</td><td>{}</td></tr>\
+             <tr><td class=\"l\">hand (WJC → mid MH2–MH5)</td><td>{}</td></tr></table>",
+            num(arm.upper_arm_length_m, 4),
+            num(arm.forearm_length_m, 4),
+            num(arm.hand_length_m, 4)
+        );
+        h.push_str(
+            "<table><tr><th class=\"l\">joint centre (static pose)</th><th>X (m)</th><th>Y (m)</th><th>Z (m)</th></tr>\n",
+        );
+        for (name, p) in &arm.joint_centres_m {
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(name),
+                num(p[0], 4),
+                num(p[1], 4),
+                num(p[2], 4)
+            );
+        }
+        h.push_str("</table>\n<table><tr><th class=\"l\">segment</th><th class=\"l\">calibrated with markers</th></tr>\n");
+        for (seg, markers) in &arm.markers {
+            row(h, &[esc(seg), esc(&markers.join(", "))]);
+        }
+        h.push_str("</table>\n");
+    }
+
+    h.push_str(
+        "<h3>Angle sequences</h3>\n<table id=\"angles\"><tr><th class=\"l\">joint</th><th class=\"l\">sequence</th>\
+         <th class=\"l\">column</th><th class=\"l\">meaning and positive sense</th></tr>\n",
+    );
+    for a in &m.angles {
+        for (col, meaning) in &a.components {
+            row(
+                h,
+                &[esc(&a.joint), esc(&a.sequence), esc(col), esc(meaning)],
+            );
+        }
+    }
+    h.push_str(
+        "</table>\n<p class=\"small\">Sequences are intrinsic (about the moving axes).</p>\n",
+    );
+
+    h.push_str("<h3>Tracking</h3>\n<table><tr><th class=\"l\">segment</th><th>frames tracked</th><th>mean residual (mm)</th>\
+                <th>max residual (mm)</th><th class=\"l\">markers</th></tr>\n");
+    for q in &s.segments {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{} of {}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            esc(&q.segment),
+            q.tracked_frames,
+            s.frames,
+            num(q.mean_residual_mm, 2),
+            num(q.max_residual_mm, 2),
+            esc(&q.markers.join(", "))
+        );
+    }
+    h.push_str("</table>\n<table><tr><th class=\"l\">segment</th><th>static calibration residual (mm)</th></tr>\n");
+    for r in &s.calibration_residuals {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td></tr>",
+            esc(&r.segment),
+            num(r.mean_residual_mm, 2)
+        );
+    }
+    h.push_str("</table>\n");
+
+    if !m.labels.is_empty() {
+        h.push_str("<h3>Marker labels</h3>\n<table><tr><th class=\"l\">marker</th><th class=\"l\">label in the file</th></tr>\n");
+        for (k, v) in &m.labels {
+            row(h, &[esc(k), format!("<code>{}</code>", esc(v))]);
+        }
+        h.push_str("</table>\n");
+    }
+}
+
+fn warnings_html(h: &mut String, warnings: &[Warning]) {
+    let _ = writeln!(h, "<h2 id=\"warnings\">Warnings ({})</h2>", warnings.len());
+    if warnings.is_empty() {
+        h.push_str("<p>None.</p>\n");
+        return;
+    }
+    h.push_str(
+        "<table id=\"warning-list\"><tr><th class=\"l\">kind</th><th class=\"l\">frames (as the file counts them)</th>\
+         <th class=\"l\">message</th></tr>\n",
+    );
+    for w in warnings.iter().take(MAX_LISTED_WARNINGS) {
+        let c = kind_colour(w.kind);
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\"><span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}</td>\
+             <td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+            c.0,
+            c.1,
+            c.2,
+            esc(&kind_name(w.kind)),
+            w.frames.map_or("–".into(), |f| esc(&f.to_string())),
+            esc(&w.message)
+        );
+    }
+    h.push_str("</table>\n");
+    if warnings.len() > MAX_LISTED_WARNINGS {
+        let _ = writeln!(
+            h,
+            "<p>… and {} more (all of them in the trial's JSON summary).</p>",
+            warnings.len() - MAX_LISTED_WARNINGS
+        );
+    }
+}
+
+/// The page of one trial: `result` analysed with `model` (with [`armdyn::analyze::TrialOptions::keep_poses`]
+/// for the 3-D view; without the poses the page says so and shows no view), `summary` its
+/// JSON summary. The error says which figure could not be drawn.
+pub fn trial_page(
+    model: &SubjectModel,
+    result: &TrialResult,
+    summary: &TrialSummary,
+) -> Result<String, String> {
+    let rate = summary.rate_hz;
+    let duration = match (result.time_s.first(), result.time_s.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+    let mut kinds: Vec<(String, WarningKind)> = Vec::new();
+    for w in &summary.warnings {
+        if !kinds.iter().any(|(_, k)| *k == w.kind) {
+            kinds.push((kind_name(w.kind), w.kind));
+        }
+    }
+    let mut figs = Vec::new();
+    let mut marked_all = Vec::new();
+    for arm in &result.arms {
+        let marked = marked_spans(&summary.warnings, arm.side, rate, duration);
+        let spans = plot_spans(&marked, &kinds, duration);
+        let mut legend = Vec::new();
+        for (name, k) in &kinds {
+            if marked.iter().any(|m| m.kind == *name) {
+                legend.push(LegendEntry::fill(name.clone(), kind_colour(*k), 0.22));
+            }
+        }
+        figs.extend(figures(
+            result,
+            arm,
+            &spans,
+            &legend,
+            summary.methods.load_axes,
+        )?);
+        marked_all.extend(marked);
+    }
+    let views: Vec<_> = result
+        .arms
+        .iter()
+        .filter_map(|arm| {
+            arm_view(
+                model,
+                arm,
+                format!(
+                    "{} ({}, {})",
+                    summary.subject,
+                    side_name(arm.side),
+                    result.name
+                ),
+                MAX_VIEW_FRAMES,
+            )
+            .ok()
+        })
+        .collect();
+
+    let mut h = String::with_capacity(1_500_000);
+    let title = esc(&format!("{} — {}", result.name, summary.subject));
+    let _ = writeln!(
+        h,
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{title}</title>\n<style>{CSS}\n.small{{color:#555;font-size:.88em}} h3{{margin-top:22px}}\
+         \ntable.kinds td{{text-align:left}}</style>\n<script>{ERROR_CATCHER}</script>"
+    );
+    if !views.is_empty() {
+        let _ = writeln!(
+            h,
+            "<!-- three.js r170, MIT licence, Copyright 2010-2024 Three.js Authors; inlined below as a data: URL module. -->\n\
+             <script type=\"importmap\">{{\"imports\":{{\"three\":\"data:text/javascript;base64,{}\"}}}}</script>",
+            base64(THREE_JS.as_bytes())
+        );
+    }
+    let _ = writeln!(
+        h,
+        "</head>\n<body data-ready=\"{}\">\n<div id=\"js-errors\" hidden></div>",
+        if views.is_empty() {
+            "no-view"
+        } else {
+            "loading"
+        }
+    );
+    let arms: Vec<&str> = result.arms.iter().map(|a| side_name(a.side)).collect();
+    let _ = writeln!(
+        h,
+        "<h1>{title}</h1>\n<p>Trial <code>{}</code>: frames {}–{} as the file counts them ({} frames at {} Hz, \
+         {} s), {}. Net joint loads are those of the distal chain on the proximal segment ({}). \
+         Every axis names its positive sense; angles follow the ISB signs (right arm, and the mirrored \
+         left arm). All outputs: <code>{name}.csv</code>, <code>{name}.sto</code>, <code>{name}.json</code>.</p>",
+        esc(&summary.file),
+        summary.first_frame,
+        summary.last_frame,
+        summary.frames,
+        num(rate, 2),
+        num(duration, 2),
+        esc(&arms.join(", ")),
+        axes_phrase(summary.methods.load_axes),
+        name = esc(&result.name),
+    );
+    // The warnings at a glance: count per kind.
+    let _ = write!(
+        h,
+        "<p class=\"note\" id=\"quality\"><b>Quality:</b> {} warning{}",
+        summary.warnings.len(),
+        if summary.warnings.len() == 1 { "" } else { "s" }
+    );
+    if !kinds.is_empty() {
+        let per: Vec<String> = kinds
+            .iter()
+            .map(|(name, k)| {
+                let c = kind_colour(*k);
+                let n = summary.warnings.iter().filter(|w| w.kind == *k).count();
+                format!(
+                    "<span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{} × {n}",
+                    c.0,
+                    c.1,
+                    c.2,
+                    esc(name)
+                )
+            })
+            .collect();
+        let _ = write!(h, ": {}", per.join(" "));
+    }
+    h.push_str(
+        ". Warnings that name frames are shaded on the curves in their kind's colour \
+         (a one-frame warning at least 0.4 % of the trial wide); the list is <a href=\"#warnings\">below</a>.</p>\n",
+    );
+    h.push_str(
+        "<nav>Contents: <a href=\"#curves\">curves</a> · <a href=\"#view3d\">3-D view</a> · \
+         <a href=\"#methods\">methods</a> · <a href=\"#warnings\">warnings</a></nav>\n<h2 id=\"curves\">Curves</h2>\n",
+    );
+    for f in &figs {
+        let _ = writeln!(
+            h,
+            "<figure id=\"fig-{}\">{}<figcaption>{}</figcaption></figure>",
+            esc(&f.id),
+            f.svg,
+            esc(&f.caption)
+        );
+    }
+    let spans_json = serde_json::to_string(&marked_all).unwrap_or_else(|_| "[]".into());
+    let _ = writeln!(
+        h,
+        "<script type=\"application/json\" id=\"marked-spans\">{}</script>",
+        spans_json.replace("</", "<\\/")
+    );
+
+    h.push_str("<h2 id=\"view3d\">3-D view</h2>\n");
+    if views.is_empty() {
+        h.push_str("<p>No 3-D view: the trial was analysed without its poses.</p>\n");
+    } else {
+        let _ = writeln!(
+            h,
+            "<p>The analysed poses, lab frame (a left arm mirrored to a right arm), at {} Hz. Grey: thorax \
+             and shoulder girdle; blue: upper arm, forearm, hand. At the shoulder: the humeral X axis \
+             (anterior, red) and Z axis (lateral, dark blue); the shoulder net force (black) and its \
+             component along the humeral Z axis, F_fe (magenta), 30 mm per N. Play runs the trial in real \
+             time; the slider picks a frame.</p>\n\
+             <div id=\"view-status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
+             <canvas id=\"arm3d\" width=\"1100\" height=\"600\"></canvas>\n<div class=\"controls\">\
+             <button id=\"play\" type=\"button\">Play</button> <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\"></div>\n\
+             <div id=\"readout\"></div>\n\
+             <script type=\"application/json\" id=\"pose-data\">{}</script>\n<script type=\"module\">{VIEW_JS}</script>",
+            num(views[0].rate_hz, 1),
+            view_json(&views)
+        );
+    }
+    methods_html(&mut h, summary);
+    warnings_html(&mut h, &summary.warnings);
+    h.push_str(
+        "<footer><p class=\"small\">Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+         Copyright © 2010-2024 three.js authors), embedded in this page.</p></footer>\n</body>\n</html>\n",
+    );
+    Ok(h)
+}
+
+/// The trial page as an extra output of [`armdyn::analyze::write_outputs_with`]:
+/// `<trial>.html`, written and committed with the trial's other files.
+pub fn page_output<'a>(
+    model: &'a SubjectModel,
+    result: &'a TrialResult,
+) -> impl FnOnce(&TrialSummary) -> ExtraOutputs + 'a {
+    move |summary| {
+        let name = format!("{}.html", result.name);
+        trial_page(model, result, summary)
+            .map(|page| vec![(name.clone(), page)])
+            .map_err(|e| (name, format!("the trial page could not be drawn: {e}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armdyn::warning::FrameSpan;
+
+    fn w(kind: WarningKind, first: usize, last: usize, side: Option<Side>) -> Warning {
+        let mut w = Warning::new(kind, "x").frames(FrameSpan {
+            first,
+            last,
+            start_s: first as f64 / 100.0,
+            end_s: last as f64 / 100.0,
+        });
+        w.side = side;
+        w
+    }
+
+    #[test]
+    fn decimation_keeps_peaks_and_gaps_within_the_bound() {
+        let n = 100_000;
+        let x: Vec<f64> = (0..n).map(|k| k as f64 / 100.0).collect();
+        let mut y: Vec<f64> = x.iter().map(|t| t.sin()).collect();
+        y[12_345] = 7.0;
+        y[54_321] = -9.0;
+        for v in &mut y[70_000..70_500] {
+            *v = f64::NAN;
+        }
+        let d = decimate(&x, &y, MAX_POINTS);
+        assert!(d.len() <= MAX_POINTS + MAX_POINTS / 2, "{}", d.len());
+        assert!(d.iter().any(|p| p == &(x[12_345], 7.0)));
+        assert!(d.iter().any(|p| p == &(x[54_321], -9.0)));
+        // The gap stays one: no finite point inside it, a break where it is.
+        assert!(!d.iter().any(|p| p.0 > x[70_000] && p.0 < x[70_499]));
+        let breaks = d.iter().filter(|p| p.0.is_nan()).count();
+        assert!((1..=2).contains(&breaks), "{breaks}");
+        // x stays in order.
+        assert!(
+            d.windows(2)
+                .all(|w| w[0].0.is_nan() || w[1].0.is_nan() || w[0].0 < w[1].0)
+        );
+        // Short series are kept whole.
+        assert_eq!(decimate(&x[..50], &y[..50], MAX_POINTS).len(), 50);
+    }
+
+    #[test]
+    fn spans_merge_per_kind_and_arm_and_stay_bounded() {
+        let ws = vec![
+            w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 21, 30, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 50, 60, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 10, 90, Some(Side::Left)),
+            w(WarningKind::GimbalLock, 15, 15, None),
+        ];
+        let m = marked_spans(&ws, Side::Right, 100.0, 10.0);
+        let gaps: Vec<_> = m.iter().filter(|s| s.kind == "gap-rigid-filled").collect();
+        assert_eq!(gaps.len(), 2);
+        assert_eq!((gaps[0].first, gaps[0].last, gaps[0].warnings), (10, 30, 2));
+        assert_eq!((gaps[1].first, gaps[1].last), (50, 60));
+        assert!(m.iter().any(|s| s.kind == "gimbal-lock" && s.first == 15));
+        // MAX_SPANS separate one-frame warnings stay apart; 10 000 of them, one every 3
+        // frames, become at most MAX_SPANS intervals that still cover them all.
+        let few: Vec<Warning> = (0..MAX_SPANS)
+            .map(|k| w(WarningKind::LoadSpike, 10 * k, 10 * k, None))
+            .collect();
+        assert_eq!(
+            marked_spans(&few, Side::Right, 100.0, 20.0).len(),
+            MAX_SPANS
+        );
+        let many: Vec<Warning> = (0..10_000)
+            .map(|k| w(WarningKind::LoadSpike, 3 * k, 3 * k, None))
+            .collect();
+        let m = marked_spans(&many, Side::Right, 100.0, 300.0);
+        assert!(!m.is_empty() && m.len() <= MAX_SPANS, "{}", m.len());
+        assert_eq!(m.iter().map(|s| s.warnings).sum::<usize>(), 10_000);
+        assert_eq!(m[0].first, 0);
+        assert_eq!(m.last().unwrap().last, 29_997);
+    }
+}
