@@ -889,7 +889,7 @@ function main() {
   slider.max = String(frames - 1);
   const scale = 0.03; // m per N
   function show(k) {
-    const lines = ['t = ' + (k / rate).toFixed(2) + ' s'];
+    const lines = ['t = ' + ((data.t0 ?? 0) + k / rate).toFixed(2) + ' s'];
     for (const p of parts) {
       const s = p.s, o = p.o;
       const ij = v3(s.ij, k), low = v3(s.thorax_low, k), gh = v3(s.gh, k), ejc = v3(s.ejc, k),

@@ -468,7 +468,7 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
     for arm in &m.arms {
         let _ = writeln!(
             h,
-            "<h3>Segments of the {}</h3>\n<table class=\"bsp\" id=\"bsp-{}\"><tr><th class=\"l\">segment</th><th>mass (kg)</th>\
+            "<h3>Segments of the {}</h3>\n<div class=\"wide\"><table class=\"bsp\" id=\"bsp-{}\"><tr><th class=\"l\">segment</th><th>mass (kg)</th>\
              <th>COM X (m)</th><th>COM Y (m)</th><th>COM Z (m)</th><th>I<sub>xx</sub> (kg·m²)</th><th>I<sub>yy</sub></th>\
              <th>I<sub>zz</sub></th><th>I<sub>xy</sub></th><th>I<sub>xz</sub></th><th>I<sub>yz</sub></th></tr>",
             side_name(arm.side),
@@ -494,7 +494,7 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
             );
         }
         h.push_str(
-            "</table>\n<p class=\"small\">COM from the proximal joint centre, inertia about the COM, \
+            "</table></div>\n<p class=\"small\">COM from the proximal joint centre, inertia about the COM, \
              both in the segment's anatomical axes (X anterior, Y proximal, Z lateral).</p>\n",
         );
         let _ = writeln!(
@@ -532,7 +532,15 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
          <th class=\"l\">column</th><th class=\"l\">meaning and positive sense</th></tr>\n",
     );
     for a in &m.angles {
-        for (col, meaning) in &a.components {
+        // In the sequence's order (the meanings start with first, second, third).
+        let mut cols: Vec<(&String, &String)> = a.components.iter().collect();
+        cols.sort_by_key(|(_, meaning)| {
+            ["first", "second", "third"]
+                .iter()
+                .position(|o| meaning.starts_with(o))
+                .unwrap_or(3)
+        });
+        for (col, meaning) in cols {
             row(
                 h,
                 &[esc(&a.joint), esc(&a.sequence), esc(col), esc(meaning)],
@@ -591,7 +599,7 @@ fn warnings_html(h: &mut String, warnings: &[Warning]) {
         let c = kind_colour(w.kind);
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\"><span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}</td>\
+            "<tr><td class=\"l kind\"><span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}</td>\
              <td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
             c.0,
             c.1,
@@ -676,7 +684,7 @@ pub fn trial_page(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>{title}</title>\n<style>{CSS}\n.small{{color:#555;font-size:.88em}} h3{{margin-top:22px}}\
-         \ntable.kinds td{{text-align:left}}</style>\n<script>{ERROR_CATCHER}</script>"
+         \ntd.kind{{white-space:nowrap}} .wide{{overflow-x:auto}}</style>\n<script>{ERROR_CATCHER}</script>"
     );
     if !views.is_empty() {
         let _ = writeln!(
@@ -777,7 +785,15 @@ pub fn trial_page(
              <div id=\"readout\"></div>\n\
              <script type=\"application/json\" id=\"pose-data\">{}</script>\n<script type=\"module\">{VIEW_JS}</script>",
             num(views[0].rate_hz, 1),
-            view_json(&views)
+            // The file's clock: the view's frame 0 is the trial's first analysed frame.
+            view_json(&views).replacen(
+                '{',
+                &format!(
+                    "{{\"t0\":{},",
+                    result.time_s.first().copied().unwrap_or(0.0)
+                ),
+                1
+            )
         );
     }
     methods_html(&mut h, summary);
@@ -835,8 +851,11 @@ mod tests {
         assert!(d.iter().any(|p| p == &(x[54_321], -9.0)));
         // The gap stays one: no finite point inside it, a break where it is.
         assert!(!d.iter().any(|p| p.0 > x[70_000] && p.0 < x[70_499]));
-        let breaks = d.iter().filter(|p| p.0.is_nan()).count();
-        assert!((1..=2).contains(&breaks), "{breaks}");
+        let breaks = d
+            .windows(2)
+            .filter(|w| w[0].0.is_finite() && w[1].0.is_nan())
+            .count();
+        assert_eq!(breaks, 1);
         // x stays in order.
         assert!(
             d.windows(2)

@@ -1,0 +1,347 @@
+//! The trial page, `<trial>.html` beside `<trial>.csv/.sto/.json`, from the real `armdyn`
+//! binary: written by default, self-contained, with the methods and the known gaps shaded;
+//! none with `--no-report`; bounded for a long trial; never replacing a file that is not
+//! armdyn's.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn armdyn(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_armdyn"))
+        .args(args)
+        .output()
+        .expect("run armdyn")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
+fn synth(dir: &Path, config: &str) -> PathBuf {
+    let cfg = dir.join("cfg.toml");
+    std::fs::write(&cfg, config).unwrap();
+    let lab = dir.join("lab");
+    let o = armdyn(&[
+        "synth",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        lab.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    lab
+}
+
+fn analyze(lab: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "analyze".to_string(),
+        "--subject".into(),
+        lab.join("subject.toml").display().to_string(),
+        "--static".into(),
+        lab.join("static.c3d").display().to_string(),
+        lab.join("dynamic.c3d").display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    armdyn(&args)
+}
+
+/// Every `src=` / `href=` value (quoted or not) that points at the network.
+fn network_references(page: &str) -> Vec<String> {
+    let lower = page.to_ascii_lowercase();
+    let mut found = Vec::new();
+    for attr in ["src=", "href="] {
+        let mut from = 0;
+        while let Some(i) = lower[from..].find(attr) {
+            let at = from + i + attr.len();
+            let value = lower[at..].trim_start_matches(['"', '\'', ' ']);
+            if value.starts_with("http://")
+                || value.starts_with("https://")
+                || value.starts_with("//")
+            {
+                found.push(lower[at..(at + 60).min(lower.len())].to_string());
+            }
+            from = at;
+        }
+    }
+    found
+}
+
+/// The shaded intervals the page lists (`<script id="marked-spans">`).
+fn marked_spans(page: &str) -> Vec<serde_json::Value> {
+    let open = "<script type=\"application/json\" id=\"marked-spans\">";
+    let a = page.find(open).expect("no marked-spans") + open.len();
+    let b = a + page[a..].find("</script>").unwrap();
+    serde_json::from_str::<serde_json::Value>(&page[a..b])
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .clone()
+}
+
+/// The points of every polyline of the page's SVG figures.
+fn polyline_sizes(page: &str) -> Vec<usize> {
+    page.split("<polyline")
+        .skip(1)
+        .map(|p| {
+            let a = p.find("points=\"").unwrap() + 8;
+            let b = a + p[a..].find('"').unwrap();
+            p[a..b].split_whitespace().count()
+        })
+        .collect()
+}
+
+/// A synth trial with a 40-frame gap of RUA1 (frames 201–240 as the file counts them, from 1):
+/// the page is written with the other outputs, is self-contained, holds the methods (BSP table,
+/// cutoff, sequences) and the signed axes, and shades the gap as the JSON reports it.
+#[test]
+fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab = synth(
+        dir.path(),
+        "duration_s = 6.0\n[[gaps]]\nmarker = \"RUA1\"\nstart_frame = 200\nframes = 40\n",
+    );
+    let out = dir.path().join("out");
+    let o = analyze(&lab, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for ext in ["csv", "sto", "json", "html"] {
+        assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
+    }
+    let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
+    assert!(page.starts_with("<!doctype html>"));
+    assert_eq!(network_references(&page), Vec::<String>::new());
+    // three.js travels inside the page.
+    assert!(page.contains("\"three\":\"data:text/javascript;base64,"));
+    // The methods block, as tables: version, BSP values, cutoff, sequences, load axes.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let m = &json["methods"];
+    assert!(page.contains(&format!(
+        "armdyn version</th><td class=\"l\">{}",
+        m["armdyn_version"].as_str().unwrap()
+    )));
+    assert!(page.contains("<table class=\"bsp\" id=\"bsp-r\">"));
+    let ua_mass = m["arms"][0]["segments"][0]["mass_kg"].as_f64().unwrap();
+    assert!(
+        page.contains(&format!(
+            "<td class=\"l\">upper arm</td><td>{ua_mass:.3}</td>"
+        )),
+        "upper arm mass {ua_mass:.3} not in the BSP table"
+    );
+    let cutoff = m["filter"]["cutoff_hz"].as_f64().unwrap();
+    assert!(page.contains(&format!("cutoff</th><td class=\"l\">{cutoff:.2} Hz")));
+    assert!(page.contains("<table id=\"angles\">") && page.contains("Z-X-Y"));
+    assert!(page.contains("<code>distal</code>: the distal segment"));
+    // Signed axes.
+    for label in [
+        "aa angle (deg), + adduction",
+        "rot angle (deg), + internal",
+        "rot angle (deg), + pronation",
+        "F_fe (N), + along lateral Z",
+        "M_aa (N·m), + about anterior X",
+    ] {
+        assert!(page.contains(label), "{label}");
+    }
+    // The gap: in the JSON, shaded on the curves (its colour in the SVG), listed.
+    let gap = json["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|w| w["kind"] == "gap-rigid-filled")
+        .expect("the gap is warned")
+        .clone();
+    assert_eq!(
+        (
+            gap["frames"]["first"].as_u64(),
+            gap["frames"]["last"].as_u64()
+        ),
+        (Some(201), Some(240))
+    );
+    let spans = marked_spans(&page);
+    let shaded = spans
+        .iter()
+        .find(|s| s["kind"] == "gap-rigid-filled")
+        .unwrap_or_else(|| panic!("{spans:#?}"));
+    assert_eq!(
+        (shaded["first"].as_u64(), shaded["last"].as_u64()),
+        (Some(201), Some(240))
+    );
+    assert_eq!(shaded["start_s"], gap["frames"]["start_s"]);
+    assert_eq!(shaded["end_s"], gap["frames"]["end_s"]);
+    // Sky blue (86, 180, 233), translucent: one interval in each of the 30 curve panels (12
+    // angles: shoulder, elbow, wrist, sc; 9 forces, 9 moments), and the swatch of each
+    // figure's legend.
+    let fills = page.matches("opacity=\"0.22\" fill=\"#56B4E9\"").count();
+    assert_eq!(fills, 30 + 3, "shaded rectangles");
+    assert!(page.contains("frames 201–240 (2.000–2.390 s)"));
+    // The 3-D view's poses.
+    assert!(page.contains("<script type=\"application/json\" id=\"pose-data\">{\"t0\":0,"));
+}
+
+/// `--no-report`: the CSV, STO and JSON, no page; and a `dynamic.html` that is not armdyn's
+/// is then left alone, while without the flag the run refuses to replace it.
+#[test]
+fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab = synth(dir.path(), "duration_s = 2.0\n");
+    let out = dir.path().join("out");
+    let o = analyze(&lab, &out, &["--no-report"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for ext in ["csv", "sto", "json"] {
+        assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
+    }
+    assert!(!out.join("dynamic.html").exists());
+
+    let other = dir.path().join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("dynamic.html"), "my notes").unwrap();
+    let o = analyze(&lab, &other, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("dynamic.html"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(other.join("dynamic.html")).unwrap(),
+        "my notes"
+    );
+    assert!(!other.join("dynamic.csv").exists());
+    let o = analyze(&lab, &other, &["--no-report"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(other.join("dynamic.html")).unwrap(),
+        "my notes"
+    );
+    // Once the set is armdyn's (its JSON is there), the next run writes its page over it.
+    std::fs::remove_file(other.join("dynamic.html")).unwrap();
+    let o = analyze(&lab, &other, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::read_to_string(other.join("dynamic.html"))
+            .unwrap()
+            .contains("id=\"methods\"")
+    );
+}
+
+/// A two-minute trial at 100 Hz (12 001 frames): every curve has at most 2 000 points, the
+/// 3-D view at most 1 500 frames, and the page stays small.
+#[test]
+fn a_long_trial_gives_a_bounded_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab = synth(dir.path(), "duration_s = 120.0\n");
+    let out = dir.path().join("out");
+    let o = analyze(&lab, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
+    let sizes = polyline_sizes(&page);
+    assert!(sizes.len() >= 30, "{} polylines", sizes.len());
+    let largest = sizes.iter().copied().max().unwrap();
+    eprintln!(
+        "page {} bytes, {} polylines, largest {largest} points",
+        page.len(),
+        sizes.len()
+    );
+    assert!(largest <= 2000 && largest > 1000, "{largest} points");
+    let view = page.split("\"frames\":").nth(1).unwrap();
+    let frames: usize = view[..view.find(',').unwrap()].parse().unwrap();
+    assert!((1000..=1500).contains(&frames), "{frames} view frames");
+    // Measured 1.9 MB for this trial (of which 0.9 MB is three.js in base64); its CSV is 6.5 MB.
+    assert!(page.len() < 5_000_000, "{} bytes", page.len());
+}
+
+/// The real pyomeca box-handling trial (IRSST): its gaps, as the JSON names them, are shaded
+/// on the page. Skipped when the shared data are absent.
+#[test]
+fn pyomeca_gaps_are_shaded() {
+    let shared = std::env::var_os("ARMDYN_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
+    let trial = shared.join("data/pyomeca/markers_analogs.c3d");
+    if !trial.is_file() {
+        eprintln!("skipped: {} is not here", trial.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let subject = dir.path().join("subject.toml");
+    std::fs::write(&subject, PYOMECA).unwrap();
+    let out = dir.path().join("out");
+    let t = trial.to_str().unwrap();
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        subject.to_str().unwrap(),
+        "--static",
+        t,
+        "--static-frames",
+        "1:20",
+        t,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(out.join("markers_analogs.html")).unwrap();
+    assert_eq!(network_references(&page), Vec::<String>::new());
+    let spans = marked_spans(&page);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("markers_analogs.json")).unwrap())
+            .unwrap();
+    // Every warned frame range is inside a shaded interval of its kind.
+    let mut checked = 0;
+    for w in json["warnings"].as_array().unwrap() {
+        let Some(f) = w.get("frames") else { continue };
+        let (a, b) = (f["first"].as_u64().unwrap(), f["last"].as_u64().unwrap());
+        assert!(
+            spans.iter().any(|s| s["kind"] == w["kind"]
+                && s["first"].as_u64().unwrap() <= a
+                && s["last"].as_u64().unwrap() >= b),
+            "{w} not shaded"
+        );
+        checked += 1;
+    }
+    assert!(checked > 0, "no warning with frames");
+    assert!(spans.iter().any(|s| s["kind"] == "gap-rigid-filled"));
+    assert!(page.contains("frames 138–169 (1.370–1.680 s)"));
+}
+
+/// The pyomeca box-handling trial's label map (IRSST, Vicon), as in real_data.rs.
+const PYOMECA: &str = r#"
+id = "P"
+mass_kg = 60
+height_m = 1.65
+sex = "female"
+[labels]
+IJ = "STER"
+PX = "XIPH"
+C7 = "T1"
+T8 = "T10"
+TH1 = "STERr"
+TH2 = "STERl"
+RSC = "CLAV_SC"
+RAC = "CLAV_AC"
+RCL1 = "CLAVm"
+RCL2 = "CLAV_ant"
+RCL3 = "CLAV_post"
+RCL4 = "CLAVl"
+RSHA = "ACRO_tip"
+RSHP = "SCAP_AA"
+REL = "EPICl"
+REM = "EPICm"
+RUA1 = "ARMl"
+RUA2 = "ARMm"
+RUA3 = "ARMp_up"
+RUA4 = "ARMp_do"
+RUA5 = "DELT"
+RRS = "STYLr"
+RUS = "STYLu"
+RFA1 = "LARMm"
+RFA2 = "LARMl"
+RFA3 = "LARM_elb"
+RFA4 = "LARM_ant"
+RFA5 = "STYLr_up"
+RMH2 = "INDEX"
+RMH5 = "LASTC"
+RHA1 = "MEDH"
+RHA2 = "LATH"
+RHA3 = "WRIST"
+"#;
