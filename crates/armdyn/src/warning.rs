@@ -112,6 +112,10 @@ pub struct Warning {
     /// The frames concerned.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frames: Option<FrameSpan>,
+    /// Each episode's frames, when the warning gathers several ([`Warning::from_episodes`]):
+    /// `frames` spans them all, these say which frames between them are concerned.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub episodes: Vec<FrameSpan>,
 }
 
 impl Warning {
@@ -125,6 +129,7 @@ impl Warning {
             segment: None,
             markers: Vec::new(),
             frames: None,
+            episodes: Vec::new(),
         }
     }
 
@@ -198,13 +203,15 @@ impl Warning {
             start_s: first.0.start_s,
             end_s: last.0.end_s,
         };
-        Some(
-            Warning::new(
-                kind,
-                format!("{what}{count} — {}; {advice}", list.join("; ")),
-            )
-            .frames(span),
+        let mut w = Warning::new(
+            kind,
+            format!("{what}{count} — {}; {advice}", list.join("; ")),
         )
+        .frames(span);
+        if episodes.len() > 1 {
+            w.episodes = episodes.iter().map(|(span, _)| *span).collect();
+        }
+        Some(w)
     }
 }
 

@@ -177,6 +177,14 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     let fills = page.matches("opacity=\"0.22\" fill=\"#56B4E9\"").count();
     assert_eq!(fills, 30 + 3, "shaded rectangles");
     assert!(page.contains("frames 201–240 (2.000–2.390 s)"));
+    // And on the time axis, in its kind's lane (2.00–2.39 s of a 0–6 s trial).
+    assert!(page.contains("<div class=\"timeline\" id=\"timeline-r\">"));
+    assert!(page.contains(
+        "<span style=\"left:33.333%;width:max(6.500%,2px);background:rgb(86,180,233)\" \
+         title=\"gap-rigid-filled frames 201–240 (2.000–2.390 s)\">"
+    ));
+    // The subject's calibration warning (no frames of this trial) is listed, not drawn.
+    assert!(page.contains("<td class=\"l kind\">") && page.contains(">bsp</td>"));
     // The 3-D view's poses.
     assert!(page.contains("<script type=\"application/json\" id=\"pose-data\">{\"t0\":0,"));
 }
@@ -286,20 +294,49 @@ fn pyomeca_gaps_are_shaded() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("markers_analogs.json")).unwrap())
             .unwrap();
-    // Every warned frame range is inside a shaded interval of its kind.
+    // Every warned episode (a warning's frames, or each of its episodes) is inside a shaded
+    // interval of its kind; and the shading of a kind covers no more than its episodes (and
+    // the frame between two that touch): a warning of three gaps does not shade the frames
+    // between them.
     let mut checked = 0;
+    let mut episode_s = std::collections::BTreeMap::<String, f64>::new();
     for w in json["warnings"].as_array().unwrap() {
-        let Some(f) = w.get("frames") else { continue };
-        let (a, b) = (f["first"].as_u64().unwrap(), f["last"].as_u64().unwrap());
-        assert!(
-            spans.iter().any(|s| s["kind"] == w["kind"]
-                && s["first"].as_u64().unwrap() <= a
-                && s["last"].as_u64().unwrap() >= b),
-            "{w} not shaded"
-        );
-        checked += 1;
+        let episodes: Vec<&serde_json::Value> = match w.get("episodes") {
+            Some(e) => e.as_array().unwrap().iter().collect(),
+            None => w.get("frames").into_iter().collect(),
+        };
+        for f in episodes {
+            let (a, b) = (f["first"].as_u64().unwrap(), f["last"].as_u64().unwrap());
+            assert!(
+                spans.iter().any(|s| s["kind"] == w["kind"]
+                    && s["first"].as_u64().unwrap() <= a
+                    && s["last"].as_u64().unwrap() >= b),
+                "{w} not shaded"
+            );
+            *episode_s.entry(w["kind"].to_string()).or_default() +=
+                f["end_s"].as_f64().unwrap() - f["start_s"].as_f64().unwrap() + 0.015;
+            checked += 1;
+        }
     }
     assert!(checked > 0, "no warning with frames");
+    for (kind, total) in &episode_s {
+        let shaded: f64 = spans
+            .iter()
+            .filter(|s| s["kind"].to_string() == *kind)
+            .map(|s| s["end_s"].as_f64().unwrap() - s["start_s"].as_f64().unwrap())
+            .sum();
+        assert!(
+            shaded <= *total,
+            "{kind}: {shaded} s shaded, episodes {total} s"
+        );
+    }
+    let rha3 = json["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|w| w["kind"] == "gap-rigid-filled" && w["markers"][0] == "RHA3")
+        .unwrap();
+    assert_eq!(rha3["episodes"].as_array().unwrap().len(), 3, "{rha3}");
     assert!(spans.iter().any(|s| s["kind"] == "gap-rigid-filled"));
     assert!(page.contains("frames 138–169 (1.370–1.680 s)"));
 }

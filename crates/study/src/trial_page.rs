@@ -85,7 +85,8 @@ pub struct MarkedSpan {
     pub start_s: f64,
     /// Time of the last frame, s.
     pub end_s: f64,
-    /// Warnings merged into it.
+    /// Warnings whose first shaded episode it holds (so that the count over all intervals is
+    /// the number of warnings with frames).
     pub warnings: usize,
 }
 
@@ -110,15 +111,24 @@ pub fn marked_spans(
         let mut v: Vec<MarkedSpan> = warnings
             .iter()
             .filter(|w| w.kind == kind && w.side.is_none_or(|s| s == side))
-            .filter_map(|w| {
-                w.frames.map(|f| MarkedSpan {
+            .flat_map(|w| {
+                // A warning that gathers several episodes is shaded over each of them, not
+                // over the frames between.
+                let spans: Vec<_> = if w.episodes.is_empty() {
+                    w.frames.into_iter().collect()
+                } else {
+                    w.episodes.clone()
+                };
+                let n = spans.len();
+                spans.into_iter().enumerate().map(move |(i, f)| MarkedSpan {
                     kind: kind_name(kind),
                     side: w.side.map(|s| s.to_string()),
                     first: f.first,
                     last: f.last,
                     start_s: f.start_s,
                     end_s: f.end_s,
-                    warnings: 1,
+                    // The warning counts once, in its first episode.
+                    warnings: usize::from(i == 0 && n > 0),
                 })
             })
             .collect();
@@ -361,6 +371,76 @@ fn axes_phrase(axes: LoadAxes) -> &'static str {
         LoadAxes::Jcs => "as joint-coordinate-system components (G⁻¹·v)",
         LoadAxes::JcsProjection => "as projections on the joint's rotation axes (Gᵀ·v)",
     }
+}
+
+/// The warnings on the time axis, one lane per kind (HTML, positioned in % of the trial), with
+/// the file's frames in each interval's tooltip, and a time scale.
+fn timeline_html(
+    h: &mut String,
+    side: Side,
+    marked: &[MarkedSpan],
+    kinds: &[(String, WarningKind)],
+    t0: f64,
+    duration: f64,
+) {
+    if marked.is_empty() || !(duration > 0.0) {
+        return;
+    }
+    let pct = |t: f64| (100.0 * (t - t0) / duration).clamp(0.0, 100.0);
+    let _ = writeln!(
+        h,
+        "<div class=\"timeline\" id=\"timeline-{side}\"><div class=\"tl-title\">Warnings on the time axis, {}</div>",
+        side_name(side)
+    );
+    for (name, kind) in kinds {
+        let lane: Vec<&MarkedSpan> = marked.iter().filter(|m| m.kind == *name).collect();
+        if lane.is_empty() {
+            continue;
+        }
+        let c = kind_colour(*kind);
+        let _ = write!(
+            h,
+            "<div class=\"tl-row\"><span class=\"tl-kind\">{}</span><span class=\"tl-track\">",
+            esc(name)
+        );
+        for m in lane {
+            let (a, b) = (pct(m.start_s), pct(m.end_s));
+            let _ = write!(
+                h,
+                "<span style=\"left:{a:.3}%;width:max({:.3}%,2px);background:rgb({},{},{})\" \
+                 title=\"{} frames {}–{} ({:.3}–{:.3} s)\"></span>",
+                b - a,
+                c.0,
+                c.1,
+                c.2,
+                esc(name),
+                m.first,
+                m.last,
+                m.start_s,
+                m.end_s
+            );
+        }
+        h.push_str("</span></div>\n");
+    }
+    // The time scale: whole seconds (or a coarser step) from the trial's start.
+    let step = [
+        0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 60.0, 120.0, 300.0, 600.0,
+    ]
+    .into_iter()
+    .find(|s| duration / s <= 12.0)
+    .unwrap_or(duration / 10.0);
+    h.push_str("<div class=\"tl-row\"><span class=\"tl-kind\">time (s)</span><span class=\"tl-track tl-axis\">");
+    let mut t = (t0 / step).ceil() * step;
+    while t <= t0 + duration + 1e-9 {
+        let _ = write!(
+            h,
+            "<span style=\"left:{:.3}%\">{}</span>",
+            pct(t),
+            num(t, if step < 1.0 { 1 } else { 0 })
+        );
+        t += step;
+    }
+    h.push_str("</span></div></div>\n");
 }
 
 fn num(v: f64, d: usize) -> String {
@@ -638,10 +718,20 @@ pub fn trial_page(
             kinds.push((kind_name(w.kind), w.kind));
         }
     }
+    // The warnings on this trial's clock: the summary lists the subject's calibration
+    // warnings first, whose frames are the static trial's (unless it is this file).
+    let on_clock: Vec<Warning> = summary
+        .warnings
+        .iter()
+        .enumerate()
+        .filter(|(i, w)| *i >= model.warnings.len() || w.file.as_deref() == Some(&summary.file))
+        .map(|(_, w)| w.clone())
+        .collect();
     let mut figs = Vec::new();
     let mut marked_all = Vec::new();
+    let mut timelines = Vec::new();
     for arm in &result.arms {
-        let marked = marked_spans(&summary.warnings, arm.side, rate, duration);
+        let marked = marked_spans(&on_clock, arm.side, rate, duration);
         let spans = plot_spans(&marked, &kinds, duration);
         let mut legend = Vec::new();
         for (name, k) in &kinds {
@@ -656,6 +746,7 @@ pub fn trial_page(
             &legend,
             summary.methods.load_axes,
         )?);
+        timelines.push((arm.side, marked.clone()));
         marked_all.extend(marked);
     }
     let views: Vec<_> = result
@@ -684,7 +775,11 @@ pub fn trial_page(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
          <title>{title}</title>\n<style>{CSS}\n.small{{color:#555;font-size:.88em}} h3{{margin-top:22px}}\
-         \ntd.kind{{white-space:nowrap}} .wide{{overflow-x:auto}}</style>\n<script>{ERROR_CATCHER}</script>"
+         \ntd.kind{{white-space:nowrap}} .wide{{overflow-x:auto}}\
+         \n.timeline{{max-width:1100px;margin:12px 0 20px}} .tl-title{{font-weight:600;margin-bottom:4px}}\
+         \n.tl-row{{display:flex;align-items:center;margin:3px 0}} .tl-kind{{flex:0 0 150px;font-size:.88em}}\
+         \n.tl-track{{position:relative;flex:1;height:16px;background:#f3f3f3}} .tl-track span{{position:absolute;top:0;bottom:0}}\
+         \n.tl-axis{{background:none;height:18px;border-top:1px solid #999;font-size:.8em}} .tl-axis span{{transform:translateX(-50%);top:2px}}</style>\n<script>{ERROR_CATCHER}</script>"
     );
     if !views.is_empty() {
         let _ = writeln!(
@@ -745,13 +840,18 @@ pub fn trial_page(
         let _ = write!(h, ": {}", per.join(" "));
     }
     h.push_str(
-        ". Warnings that name frames are shaded on the curves in their kind's colour \
-         (a one-frame warning at least 0.4 % of the trial wide); the list is <a href=\"#warnings\">below</a>.</p>\n",
+        ". Warnings that name frames of this trial are drawn on its time axis, one lane per kind, \
+         and shaded on the curves in their kind's colour (a one-frame warning at least 0.4 % of the trial \
+         wide; the static trial's are only listed); the list is <a href=\"#warnings\">below</a>.</p>\n",
     );
     h.push_str(
         "<nav>Contents: <a href=\"#curves\">curves</a> · <a href=\"#view3d\">3-D view</a> · \
          <a href=\"#methods\">methods</a> · <a href=\"#warnings\">warnings</a></nav>\n<h2 id=\"curves\">Curves</h2>\n",
     );
+    let t0 = result.time_s.first().copied().unwrap_or(0.0);
+    for (side, marked) in &timelines {
+        timeline_html(&mut h, *side, marked, &kinds, t0, duration);
+    }
     for f in &figs {
         let _ = writeln!(
             h,
@@ -880,6 +980,28 @@ mod tests {
         assert_eq!((gaps[0].first, gaps[0].last, gaps[0].warnings), (10, 30, 2));
         assert_eq!((gaps[1].first, gaps[1].last), (50, 60));
         assert!(m.iter().any(|s| s.kind == "gimbal-lock" && s.first == 15));
+        // A warning of three episodes is shaded over each, not over the frames between.
+        let eps = Warning::from_episodes(
+            WarningKind::GapCubicFilled,
+            "RUA2 missing".into(),
+            "filled",
+            &[(10, 12), (40, 44), (90, 90)].map(|(a, b)| {
+                (
+                    FrameSpan {
+                        first: a,
+                        last: b,
+                        start_s: a as f64 / 100.0,
+                        end_s: b as f64 / 100.0,
+                    },
+                    String::new(),
+                )
+            }),
+        )
+        .unwrap();
+        assert_eq!(eps.frames.map(|f| (f.first, f.last)), Some((10, 90)));
+        let m = marked_spans(&[eps], Side::Right, 100.0, 1.0);
+        let got: Vec<_> = m.iter().map(|s| (s.first, s.last, s.warnings)).collect();
+        assert_eq!(got, [(10, 12, 1), (40, 44, 0), (90, 90, 0)]);
         // MAX_SPANS separate one-frame warnings stay apart; 10 000 of them, one every 3
         // frames, become at most MAX_SPANS intervals that still cover them all.
         let few: Vec<Warning> = (0..MAX_SPANS)
