@@ -313,7 +313,9 @@ fn pyomeca_gaps_are_shaded() {
                     && s["last"].as_u64().unwrap() >= b),
                 "{w} not shaded"
             );
-            *episode_s.entry(w["kind"].to_string()).or_default() +=
+            *episode_s
+                .entry(w["kind"].as_str().unwrap().to_string())
+                .or_default() +=
                 f["end_s"].as_f64().unwrap() - f["start_s"].as_f64().unwrap() + 0.015;
             checked += 1;
         }
@@ -322,7 +324,7 @@ fn pyomeca_gaps_are_shaded() {
     for (kind, total) in &episode_s {
         let shaded: f64 = spans
             .iter()
-            .filter(|s| s["kind"].to_string() == *kind)
+            .filter(|s| s["kind"] == kind.as_str())
             .map(|s| s["end_s"].as_f64().unwrap() - s["start_s"].as_f64().unwrap())
             .sum();
         assert!(

@@ -153,7 +153,7 @@ pub fn marked_spans(
                 }
             }
             v = merged;
-            if v.len() <= MAX_SPANS || !(duration_s > 0.0) {
+            if v.len() <= MAX_SPANS || duration_s.is_nan() || duration_s <= 0.0 {
                 break;
             }
             gap = (2.0 * gap).max(duration_s / MAX_SPANS as f64);
@@ -278,10 +278,15 @@ fn figures(
     for (joint, a) in angle_joints(arm) {
         let names = component_names(a.sequence);
         for (i, (name, axis)) in names.iter().zip(a.sequence.axes()).enumerate() {
-            let sense = angle_sense(joint, axis).map_or_else(
-                || format!("+ about {}", axis_name(axis)),
-                |s| format!("+ {s}"),
-            );
+            // An Euler sequence's angles (e1 e2 e3: the first and third about one axis) are
+            // named by their axis only: e.g. Y-X-Y's e2 is the elevation whatever its sign, and
+            // the methods table says what each means.
+            let sense = angle_sense(joint, axis)
+                .filter(|_| !name.starts_with('e'))
+                .map_or_else(
+                    || format!("+ about {} (right-hand rule)", axis_name(axis)),
+                    |s| format!("+ {s}"),
+                );
             let title = if name.starts_with('e') {
                 format!(
                     "{} {name} (about {}, {})",
@@ -383,7 +388,7 @@ fn timeline_html(
     t0: f64,
     duration: f64,
 ) {
-    if marked.is_empty() || !(duration > 0.0) {
+    if marked.is_empty() || duration.is_nan() || duration <= 0.0 {
         return;
     }
     let pct = |t: f64| (100.0 * (t - t0) / duration).clamp(0.0, 100.0);
