@@ -1,7 +1,7 @@
 //! Batch analysis: every trial of every subject of a study file, analysed in parallel (rayon
 //! across all trials of all subjects) and written as `armdyn analyze` writes one subject's
 //! trials: `<dir>/<subject id>/<trial>.csv`, `.sto` and `.json`, and with `pages` the trial's
-//! quick-look page `<trial>.html` ([`crate::trial_page`]).
+//! quick-look page `<trial>.html` ([`mod@crate::trial_page`]).
 //!
 //! A subject whose calibration fails, or a trial that cannot be read, fails alone: the other
 //! trials still finish, and each outcome says what happened.

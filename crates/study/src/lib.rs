@@ -16,6 +16,9 @@
 //! 5. the tables (CSV, JSON), the SVG figures and one self-contained HTML report with a
 //!    WebGL 3-D view are written ([`report`]).
 //!
+//! For a single trial, [`trial_page()`] builds the quick-look page `armdyn analyze` writes
+//! beside the trial's tables ([`mod@trial_page`]).
+//!
 //! [`run_study`] runs a study file ([`config`] describes it); [`demo()`] records a built-in
 //! synthetic cohort in armdyn's virtual lab and runs the study on it ([`mod@demo`]).
 //!
