@@ -933,7 +933,7 @@ function main() {
   document.body.dataset.drawnPixels = String(drawn);
   document.body.dataset.drawCalls = String(renderer.info.render.calls);
   if (drawn < 2000) { fail('The 3-D view rendered an empty picture (' + drawn + ' pixels drawn).'); return; }
-  status.textContent = '3-D view: ' + frames + ' frames at ' + rate + ' Hz (WebGL ' + (renderer.capabilities.isWebGL2 ? '2' : '1') + ').';
+  status.textContent = '3-D view: ' + frames + ' frames at ' + Number(rate.toFixed(2)) + ' Hz (WebGL ' + (renderer.capabilities.isWebGL2 ? '2' : '1') + ').';
   document.body.dataset.ready = '3d';
   let playing = false, t0 = 0, kStart = k0;
   const button = document.getElementById('play');

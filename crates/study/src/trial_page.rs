@@ -284,7 +284,7 @@ fn figures(
             let sense = angle_sense(joint, axis)
                 .filter(|_| !name.starts_with('e'))
                 .map_or_else(
-                    || format!("+ about {} (right-hand rule)", axis_name(axis)),
+                    || format!("+ about {}", axis_name(axis)),
                     |s| format!("+ {s}"),
                 );
             let title = if name.starts_with('e') {
@@ -309,7 +309,8 @@ fn figures(
             id: format!("{side}-angles"),
             caption: format!(
                 "Joint angles of the {}, degrees, against the file's time. Rows: joints; \
-                 columns: the angles in their sequence's order.",
+                 columns: the angles in their sequence's order. An angle named by its axis \
+                 (\"+ about Y\") is positive by the right-hand rule about it.",
                 side_name(arm.side)
             ),
             svg: render(
