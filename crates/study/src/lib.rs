@@ -16,6 +16,9 @@
 //! 5. the tables (CSV, JSON), the SVG figures and one self-contained HTML report with a
 //!    WebGL 3-D view are written ([`report`]).
 //!
+//! For a single trial, [`trial_page()`] builds the quick-look page `armdyn analyze` writes
+//! beside the trial's tables ([`mod@trial_page`]).
+//!
 //! [`run_study`] runs a study file ([`config`] describes it); [`demo()`] records a built-in
 //! synthetic cohort in armdyn's virtual lab and runs the study on it ([`mod@demo`]).
 //!
@@ -43,12 +46,14 @@ pub mod plot;
 pub mod repetitions;
 pub mod report;
 pub mod study;
+pub mod trial_page;
 pub mod variables;
 
 pub use batch::{BatchResult, TrialOutcome, analyze_study_trials};
 pub use config::StudyFile;
 pub use demo::{DemoSummary, demo, demo_with_progress};
 pub use study::{StudyResult, run_study, run_study_in};
+pub use trial_page::{page_output, trial_page};
 
 use std::path::PathBuf;
 

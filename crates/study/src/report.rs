@@ -716,7 +716,7 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
     figs.iter().find(|f| f.file == file)
 }
 
-fn view_json(view: &[ViewTrial]) -> String {
+pub(crate) fn view_json(view: &[ViewTrial]) -> String {
     fn flat(o: &mut String, name: &str, v: &[[f64; 3]]) {
         let _ = write!(o, "\"{name}\":[");
         for (i, p) in v.iter().flatten().enumerate() {
@@ -763,7 +763,7 @@ fn view_json(view: &[ViewTrial]) -> String {
     o.replace("</", "<\\/")
 }
 
-const CSS: &str = r#"
+pub(crate) const CSS: &str = r#"
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1600px;padding:0 24px 48px;color:#222;line-height:1.45}
 h1{font-size:1.7em;margin:24px 0 4px} h2{margin-top:36px;border-bottom:1px solid #ddd;padding-bottom:4px}
 figure{margin:16px 0} figure svg{width:100%;max-width:1100px;height:auto;display:block} figcaption{color:#444;font-size:.92em;margin-top:4px}
@@ -776,7 +776,7 @@ td.l,th.l{text-align:left} .sig{background:#fde2d2;font-weight:600} .note{backgr
 .swatch{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px;vertical-align:middle}
 "#;
 
-const ERROR_CATCHER: &str = r#"
+pub(crate) const ERROR_CATCHER: &str = r#"
 window.__armdynErrors = [];
 window.__armdynReport = function (msg) {
   window.__armdynErrors.push(msg);
@@ -796,7 +796,7 @@ document.addEventListener('DOMContentLoaded', function () {
 });
 "#;
 
-const VIEW_JS: &str = r#"
+pub(crate) const VIEW_JS: &str = r#"
 import * as THREE from "three";
 const status = document.getElementById('view-status');
 const canvas = document.getElementById('arm3d');
@@ -889,7 +889,7 @@ function main() {
   slider.max = String(frames - 1);
   const scale = 0.03; // m per N
   function show(k) {
-    const lines = ['t = ' + (k / rate).toFixed(2) + ' s'];
+    const lines = ['t = ' + ((data.t0 ?? 0) + k / rate).toFixed(2) + ' s'];
     for (const p of parts) {
       const s = p.s, o = p.o;
       const ij = v3(s.ij, k), low = v3(s.thorax_low, k), gh = v3(s.gh, k), ejc = v3(s.ejc, k),
@@ -933,7 +933,7 @@ function main() {
   document.body.dataset.drawnPixels = String(drawn);
   document.body.dataset.drawCalls = String(renderer.info.render.calls);
   if (drawn < 2000) { fail('The 3-D view rendered an empty picture (' + drawn + ' pixels drawn).'); return; }
-  status.textContent = '3-D view: ' + frames + ' frames at ' + rate + ' Hz (WebGL ' + (renderer.capabilities.isWebGL2 ? '2' : '1') + ').';
+  status.textContent = '3-D view: ' + frames + ' frames at ' + Number(rate.toFixed(2)) + ' Hz (WebGL ' + (renderer.capabilities.isWebGL2 ? '2' : '1') + ').';
   document.body.dataset.ready = '3d';
   let playing = false, t0 = 0, kStart = k0;
   const button = document.getElementById('play');
