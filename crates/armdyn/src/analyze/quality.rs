@@ -268,18 +268,20 @@ pub(crate) fn load_spikes(
             };
             d.abs()
         };
-        let mut roughness: Vec<f64> = (0..n).map(edge).filter(|v| v.is_finite()).collect();
+        let edges: Vec<f64> = (0..n).map(edge).collect();
+        let mut roughness: Vec<f64> = edges.iter().copied().filter(|v| v.is_finite()).collect();
         if roughness.is_empty() {
             continue;
         }
         let mid = roughness.len() / 2;
         let typical = *roughness.select_nth_unstable_by(mid, f64::total_cmp).1;
+        drop(roughness);
         let limit = (SPIKE_FRACTION_OF_PEAK * peak).max(SPIKE_MAD_FACTOR * typical);
         let mut window = Vec::with_capacity(2 * SPIKE_HALF_WINDOW + 1);
         // Signed: the load minus its running median, at the candidate frames (0 elsewhere).
         let departure: Vec<f64> = (0..n)
             .map(|k| {
-                if !x[k].is_finite() || edge(k).is_nan() || edge(k) <= 0.5 * limit {
+                if !x[k].is_finite() || edges[k].is_nan() || edges[k] <= 0.5 * limit {
                     return 0.0;
                 }
                 let (a, b) = (

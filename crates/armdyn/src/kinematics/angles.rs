@@ -60,12 +60,15 @@ pub fn joint_angles(
         }
         let d = sequence.decompose(&r);
         let mut a = d.angles;
-        let margin = if sequence.is_euler() {
-            a[1].sin().abs()
-        } else {
-            a[1].cos().abs()
-        };
-        let near_lock = d.gimbal_lock || margin < NEAR_LOCK_DEG.to_radians().sin();
+        // The middle angle within NEAR_LOCK_DEG of 0 or π (Euler, in [0, π]) or of ±π/2
+        // (Cardan, in [−π/2, π/2]): plain comparisons, no trigonometry per frame.
+        let lock = NEAR_LOCK_DEG.to_radians();
+        let near_lock = d.gimbal_lock
+            || if sequence.is_euler() {
+                a[1] < lock || a[1] > std::f64::consts::PI - lock
+            } else {
+                a[1].abs() > std::f64::consts::FRAC_PI_2 - lock
+            };
         if near_lock {
             // Unwrapping through the lock would add turns to the first and third angles
             // (e1 ≈ 630°, e3 ≈ −630°): the principal values are kept, and unwrapping starts
