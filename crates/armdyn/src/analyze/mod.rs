@@ -28,6 +28,7 @@ pub mod quality;
 pub mod rates;
 pub mod tracking;
 pub mod trial;
+pub mod uncertainty;
 
 pub use calibration::{
     CalibrationResidual, MarkerMovement, StaticTrial, StaticWindow, SubjectModel, WindowChoice,

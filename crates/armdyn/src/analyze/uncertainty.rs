@@ -1,0 +1,1148 @@
+//! Monte Carlo uncertainty bands of a trial's joint loads (`armdyn analyze --uncertainty N`,
+//! `[uncertainty]` in the subject file; docs/conventions.md §5.2).
+//!
+//! Each draw re-runs the analysis of the trial with its inputs drawn over four sources:
+//! - **BSP**: one table drawn uniformly from [`UncertaintyConfig::bsp_tables`] (de Leva 1996,
+//!   Zatsiorsky–Seluyanov scaled, Dumas et al. 2007 by default), applied to the drawn segment
+//!   lengths; explicit `[segments.*]` values stay as given (they were measured);
+//! - **joint centres**: GH, EJC and WJC each displaced in the static trial by an isotropic
+//!   Gaussian (SD per axis [`UncertaintyConfig::gh_sd_mm`], …); the anatomical frames and lengths
+//!   are rebuilt from the displaced centres exactly as calibration builds them;
+//! - **marker noise**: white Gaussian noise added to every coordinate of every tracking marker
+//!   of a segment, its SD from that segment's measured unfiltered fit residual (the median RMS
+//!   over the trial, `σ = rms·√(m / (3m − 6))` for `m` markers: the rigid fit leaves `3m − 6` of
+//!   the `3m` coordinates' degrees of freedom in the residual);
+//! - **cutoff**: the low-pass cutoff drawn uniformly within ± [`UncertaintyConfig::cutoff_half_width_hz`]
+//!   of the chosen one (markers and sensor alike).
+//!
+//! **Re-use.** The joint-centre draws never re-track: a calibration changed by the rigid
+//! transform `ΔT` of an anatomical frame gives, by the equivariance of the least-squares rigid
+//! fit, the tracked pose `T·ΔT` — so the nominal poses are post-multiplied. The BSP draws re-use
+//! the poses too; only marker-noise and cutoff draws re-track.
+//!
+//! **Percentiles.** Type 7 (linear interpolation between order statistics, numpy's default).
+//! Memory stays bounded without approximation: the 2.5 % and 97.5 % points of `N` draws need
+//! only the `⌊0.025 (N − 1)⌋ + 2` smallest and largest values of each (frame, column) cell, which
+//! [`TailQuantiles`] keeps (52 values per cell for `N` = 1 000: 21 MB for a 15 s, 100 Hz trial
+//! of one arm's 36 load columns, against 430 MB for all draws in f64). Draws run in parallel
+//! in chunks and are merged in draw order, so a seed gives the same bands on any thread count.
+//!
+//! **Which source dominates.** One-at-a-time draws: [`UncertaintyConfig::decomposition_draws`]
+//! more draws per source with only that source varied; per joint, each source's variance of the
+//! anatomical moment (and force) components, summed over the three components and averaged over
+//! the frames, and the largest named.
+
+use super::calibration::SubjectModel;
+use super::external_load::AnalogChannels;
+use super::trial::TrialOptions;
+use super::{AnalyzeError, crop_margin};
+use crate::kinematics::frames::{self, AnatomicalFrame, mid};
+use crate::kinematics::markers::MarkerData;
+use crate::kinematics::tracking::{SegmentTrack, TrialPoses, track};
+use crate::model::{ArmParameters, Joint, Side};
+use crate::subject::ConfigError;
+use armdyn_bsp::Table;
+use nalgebra::{Matrix3, Vector3};
+use rand::rngs::ChaCha8Rng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The `[uncertainty]` table of the subject file: the Monte Carlo draws and their spreads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintyConfig {
+    /// Draws per trial (0: no uncertainty bands; `analyze --uncertainty N` overrides it).
+    #[serde(default)]
+    pub draws: usize,
+    /// The seed: the same seed gives the same bands.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// SD of the glenohumeral centre's displacement per lab axis, mm.
+    #[serde(default = "default_gh_sd")]
+    pub gh_sd_mm: f64,
+    /// SD of the elbow centre's displacement per lab axis, mm.
+    #[serde(default = "default_ejc_sd")]
+    pub ejc_sd_mm: f64,
+    /// SD of the wrist centre's displacement per lab axis, mm.
+    #[serde(default = "default_wjc_sd")]
+    pub wjc_sd_mm: f64,
+    /// Half-width of the uniform draw of the low-pass cutoff around the chosen one, Hz.
+    #[serde(default = "default_cutoff_half_width")]
+    pub cutoff_half_width_hz: f64,
+    /// Add marker noise at the measured tracking residual.
+    #[serde(default = "default_true")]
+    pub marker_noise: bool,
+    /// The BSP tables drawn from, uniformly (empty: the subject's table only, no BSP spread).
+    #[serde(default = "default_tables")]
+    pub bsp_tables: Vec<Table>,
+    /// One-at-a-time draws per source for the decomposition (default: a fifth of `draws`, at
+    /// least 20; 0: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decomposition_draws: Option<usize>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_gh_sd() -> f64 {
+    5.0
+}
+fn default_ejc_sd() -> f64 {
+    2.5
+}
+fn default_wjc_sd() -> f64 {
+    2.5
+}
+fn default_cutoff_half_width() -> f64 {
+    1.0
+}
+fn default_true() -> bool {
+    true
+}
+fn default_tables() -> Vec<Table> {
+    vec![
+        Table::DeLeva,
+        Table::ZatsiorskySeluyanovScaled,
+        Table::Dumas2007,
+    ]
+}
+
+impl Default for UncertaintyConfig {
+    fn default() -> Self {
+        UncertaintyConfig {
+            draws: 0,
+            seed: default_seed(),
+            gh_sd_mm: default_gh_sd(),
+            ejc_sd_mm: default_ejc_sd(),
+            wjc_sd_mm: default_wjc_sd(),
+            cutoff_half_width_hz: default_cutoff_half_width(),
+            marker_noise: true,
+            bsp_tables: default_tables(),
+            decomposition_draws: None,
+        }
+    }
+}
+
+/// The most draws accepted (a typo's 10⁹ would run for days).
+pub const MAX_DRAWS: usize = 1_000_000;
+
+impl UncertaintyConfig {
+    /// Checks the values (`file` names the subject file in errors).
+    pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("uncertainty.{k}");
+        if self.draws > MAX_DRAWS {
+            return Err(ConfigError::new(
+                file,
+                key("draws"),
+                format!("{} draws: at most {MAX_DRAWS}", self.draws),
+            ));
+        }
+        for (k, v) in [
+            ("gh_sd_mm", self.gh_sd_mm),
+            ("ejc_sd_mm", self.ejc_sd_mm),
+            ("wjc_sd_mm", self.wjc_sd_mm),
+        ] {
+            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                return Err(ConfigError::new(
+                    file,
+                    key(k),
+                    format!("{v} mm: an SD is finite, 0–100 mm"),
+                ));
+            }
+        }
+        let w = self.cutoff_half_width_hz;
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(ConfigError::new(
+                file,
+                key("cutoff_half_width_hz"),
+                format!("{w} Hz: a half-width is finite and ≥ 0"),
+            ));
+        }
+        if self.decomposition_draws.is_some_and(|d| d > MAX_DRAWS) {
+            return Err(ConfigError::new(
+                file,
+                key("decomposition_draws"),
+                format!("at most {MAX_DRAWS}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The one-at-a-time draws per source.
+    pub fn decomposition(&self) -> usize {
+        self.decomposition_draws
+            .unwrap_or_else(|| (self.draws / 5).max(20).min(self.draws.max(20)))
+    }
+}
+
+/// A source of uncertainty.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Source {
+    /// The body segment parameter table.
+    Bsp,
+    /// The joint centres' locations.
+    JointCentres,
+    /// Marker noise at the tracking residual.
+    MarkerNoise,
+    /// The low-pass cutoff.
+    Cutoff,
+}
+
+impl Source {
+    /// Every source, in the order of the summary.
+    pub const ALL: [Source; 4] = [
+        Source::Bsp,
+        Source::JointCentres,
+        Source::MarkerNoise,
+        Source::Cutoff,
+    ];
+
+    /// Its name in the JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Bsp => "bsp",
+            Source::JointCentres => "joint-centres",
+            Source::MarkerNoise => "marker-noise",
+            Source::Cutoff => "cutoff",
+        }
+    }
+}
+
+/// Exact type-7 percentiles of a stream of values from the values' tails only: keeps the
+/// `k` smallest and `k` largest values (`k` = [`TailQuantiles::tail_len`]).
+#[derive(Debug, Clone)]
+pub struct TailQuantiles {
+    k: usize,
+    low: Vec<f64>,
+    high: Vec<f64>,
+    count: usize,
+    sum: f64,
+}
+
+impl TailQuantiles {
+    /// The tail length that gives the `p` and `1 − p` percentiles of up to `n` values exactly
+    /// (`⌊p (n − 1)⌋ + 2`, at most `n`).
+    pub fn tail_len(n: usize, p: f64) -> usize {
+        let p = p.min(1.0 - p);
+        ((p * n.saturating_sub(1) as f64).floor() as usize + 2).min(n.max(1))
+    }
+
+    /// For up to `n` values and the percentiles `p`, `1 − p`.
+    pub fn new(n: usize, p: f64) -> Self {
+        let k = Self::tail_len(n, p);
+        TailQuantiles {
+            k,
+            low: Vec::with_capacity(k),
+            high: Vec::with_capacity(k),
+            count: 0,
+            sum: 0.0,
+        }
+    }
+
+    /// Adds a value (a non-finite one is not counted).
+    pub fn push(&mut self, v: f64) {
+        tail_push(self.k, &mut self.low, &mut self.high, v);
+        if v.is_finite() {
+            self.count += 1;
+            self.sum += v;
+        }
+    }
+
+    /// The finite values pushed.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Their mean (NaN for none).
+    pub fn mean(&self) -> f64 {
+        if self.count == 0 {
+            f64::NAN
+        } else {
+            self.sum / self.count as f64
+        }
+    }
+
+    /// The type-7 `q` percentile (`q` within the tails kept; NaN for no values).
+    pub fn quantile(&self, q: f64) -> f64 {
+        tail_quantile(&self.low, &self.high, self.count, q)
+    }
+}
+
+/// Inserts `v` into the ascending `low` (the `k` smallest) and descending `high` (the `k`
+/// largest) tails.
+fn tail_push(k: usize, low: &mut Vec<f64>, high: &mut Vec<f64>, v: f64) {
+    if !v.is_finite() {
+        return;
+    }
+    if low.len() < k || v < low[k - 1] {
+        let i = low.partition_point(|&x| x <= v);
+        if low.len() == k {
+            low.pop();
+        }
+        low.insert(i, v);
+    }
+    if high.len() < k || v > high[k - 1] {
+        let i = high.partition_point(|&x| x >= v);
+        if high.len() == k {
+            high.pop();
+        }
+        high.insert(i, v);
+    }
+}
+
+/// The type-7 `q` percentile of `n` values whose `k` smallest are `low` (ascending) and `k`
+/// largest `high` (descending).
+fn tail_quantile(low: &[f64], high: &[f64], n: usize, q: f64) -> f64 {
+    if n == 0 {
+        return f64::NAN;
+    }
+    let h = q * (n - 1) as f64;
+    let i = h.floor() as usize;
+    let f = h - i as f64;
+    let j = (i + 1).min(n - 1);
+    // Order statistic r (ascending): from the low tail, or from the high tail counted down.
+    let stat = |r: usize| -> f64 {
+        if r < low.len() {
+            low[r]
+        } else if n - 1 - r < high.len() {
+            high[n - 1 - r]
+        } else {
+            f64::NAN
+        }
+    };
+    let (a, b) = (stat(i), stat(j));
+    if f == 0.0 { a } else { a + f * (b - a) }
+}
+
+/// The type-7 `q` percentile of ascending `sorted` (the reference [`TailQuantiles`] matches).
+pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let h = q * (sorted.len() - 1) as f64;
+    let i = h.floor() as usize;
+    let j = (i + 1).min(sorted.len() - 1);
+    let f = h - i as f64;
+    if f == 0.0 {
+        sorted[i]
+    } else {
+        sorted[i] + f * (sorted[j] - sorted[i])
+    }
+}
+
+/// The lower and upper percentiles of the bands.
+pub const BAND: (f64, f64) = (0.025, 0.975);
+
+/// One joint's spread per source (one-at-a-time draws).
+#[derive(Debug, Clone, Serialize)]
+pub struct JointSources {
+    /// The arm.
+    pub side: Side,
+    /// The joint.
+    pub joint: String,
+    /// Per source, the RMS over frames of the SD of the anatomical moment (the root of the
+    /// variance summed over fe, aa, rot), N·m.
+    pub moment_sd_nm: BTreeMap<String, f64>,
+    /// The same for the anatomical force, N.
+    pub force_sd_n: BTreeMap<String, f64>,
+    /// The source with the largest moment variance.
+    pub dominant_moment: String,
+    /// The source with the largest force variance.
+    pub dominant_force: String,
+    /// The same measure of the moment from the draws of all sources together, N·m (near the
+    /// root of the summed variances when the sources act independently).
+    pub moment_sd_all_nm: f64,
+}
+
+/// One load column's band.
+#[derive(Debug, Clone, Serialize)]
+pub struct ColumnBand {
+    /// The load column (as in `<trial>.csv`).
+    pub column: String,
+    /// The widest band (97.5 % − 2.5 %) over the frames.
+    pub max_width: Option<f64>,
+    /// The mean width over the frames.
+    pub mean_width: Option<f64>,
+    /// The fewest draws with a finite value at a frame where the nominal value is finite.
+    pub min_finite_draws: usize,
+}
+
+/// How the draws were made, and what they found (`<trial>_mc.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct UncertaintySummary {
+    /// The trial.
+    pub trial: String,
+    /// Draws of all sources together.
+    pub draws: usize,
+    /// The seed.
+    pub seed: u64,
+    /// One-at-a-time draws per source.
+    pub decomposition_draws: usize,
+    /// The BSP tables drawn from.
+    pub bsp_tables: Vec<String>,
+    /// Joint-centre SDs per lab axis, mm: GH, EJC, WJC.
+    pub joint_centre_sd_mm: [f64; 3],
+    /// Per segment (`r upper arm`), the marker noise SD added per coordinate, mm.
+    pub marker_noise_sd_mm: BTreeMap<String, f64>,
+    /// The cutoffs drawn from (uniform), Hz; `None` without filtering.
+    pub cutoff_range_hz: Option<[f64; 2]>,
+    /// The percentile method.
+    pub percentiles: String,
+    /// The sources that were varied.
+    pub sources: Vec<Source>,
+    /// Per load column, its band.
+    pub columns: Vec<ColumnBand>,
+    /// Per joint, which source dominates.
+    pub joints: Vec<JointSources>,
+}
+
+/// A trial's bands: per frame and load column, the mean and the 2.5 / 97.5 % bounds.
+#[derive(Debug, Clone)]
+pub struct UncertaintyResult {
+    /// The load columns (every arm's [`crate::output::load_columns`]).
+    pub columns: Vec<String>,
+    /// Frame times, s.
+    pub time_s: Vec<f64>,
+    /// Mean per frame and column, `[k · columns + c]`.
+    pub mean: Vec<f64>,
+    /// 2.5 % bound, same layout.
+    pub lo: Vec<f64>,
+    /// 97.5 % bound, same layout.
+    pub hi: Vec<f64>,
+    /// The summary.
+    pub summary: UncertaintySummary,
+}
+
+/// What drawn inputs differ from the nominal ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Varied {
+    bsp: bool,
+    centres: bool,
+    noise: bool,
+    cutoff: bool,
+}
+
+impl Varied {
+    fn only(s: Source) -> Self {
+        Varied {
+            bsp: s == Source::Bsp,
+            centres: s == Source::JointCentres,
+            noise: s == Source::MarkerNoise,
+            cutoff: s == Source::Cutoff,
+        }
+    }
+}
+
+/// The static landmarks of one arm (right-equivalent space), rebuilt from its calibration.
+#[derive(Debug, Clone, Copy)]
+struct ArmLandmarks {
+    gh: Vector3<f64>,
+    el: Vector3<f64>,
+    em: Vector3<f64>,
+    rs: Vector3<f64>,
+    us: Vector3<f64>,
+    hand: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+/// Everything the draws share.
+struct Prepared<'a> {
+    model: &'a SubjectModel,
+    markers: std::borrow::Cow<'a, MarkerData>,
+    analogs: &'a AnalogChannels,
+    options: &'a TrialOptions,
+    keep: Option<(usize, usize)>,
+    poses: Vec<TrialPoses>,
+    landmarks: Vec<Option<ArmLandmarks>>,
+    /// (marker index in `markers`, noise SD per coordinate, m).
+    noise: Vec<(usize, f64)>,
+    tables: Vec<Table>,
+    cutoff: Option<(f64, f64)>,
+    frames: usize,
+    width: usize,
+}
+
+fn landmark(
+    seg: &crate::kinematics::calibration::SegmentCalibration,
+    n: &str,
+) -> Option<Vector3<f64>> {
+    let f = &seg.static_frame;
+    seg.markers
+        .iter()
+        .zip(&seg.local)
+        .find(|(m, _)| m.get(1..) == Some(n))
+        .map(|(_, l)| f.rotation * l + f.origin)
+}
+
+/// The frame change `ΔT = F⁻¹·F'` (rotation, origin in `F`'s axes) from `f` to `g`.
+fn delta(f: &AnatomicalFrame, g: &AnatomicalFrame) -> (Matrix3<f64>, Vector3<f64>) {
+    (
+        f.rotation.transpose() * g.rotation,
+        f.rotation.transpose() * (g.origin - f.origin),
+    )
+}
+
+/// `T·ΔT` for every frame of `t`.
+fn moved(t: &SegmentTrack, d: &(Matrix3<f64>, Vector3<f64>)) -> SegmentTrack {
+    SegmentTrack {
+        kind: t.kind,
+        rotation: t.rotation.iter().map(|r| r * d.0).collect(),
+        origin: t
+            .origin
+            .iter()
+            .zip(&t.rotation)
+            .map(|(o, r)| o + r * d.1)
+            .collect(),
+        rms_m: t.rms_m.clone(),
+        markers: t.markers.clone(),
+    }
+}
+
+/// A standard normal deviate (Box–Muller; `1 − u` keeps the logarithm finite).
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+fn normal3(rng: &mut ChaCha8Rng, sd: f64) -> Vector3<f64> {
+    Vector3::new(normal(rng), normal(rng), normal(rng)) * sd
+}
+
+/// The draw's generator: the seed, the stream (0: all sources; 1–4: one source) and the draw.
+fn generator(seed: u64, stream: u64, draw: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng.set_word_pos(u128::from(draw) << 40);
+    rng
+}
+
+impl<'a> Prepared<'a> {
+    fn new(
+        model: &'a SubjectModel,
+        markers: &'a MarkerData,
+        analogs: &'a AnalogChannels,
+        options: &'a TrialOptions,
+        cfg: &UncertaintyConfig,
+    ) -> Result<Self, AnalyzeError> {
+        // The crop as `analyze_data` makes it: the part asked for and a margin.
+        let (markers, keep) = match &options.crop {
+            None => (std::borrow::Cow::Borrowed(markers), None),
+            Some(crop) => {
+                let tl = markers.timeline();
+                let range = crop.range(&tl).map_err(|message| AnalyzeError::Crop {
+                    file: markers.source.clone(),
+                    message,
+                })?;
+                let margin = crop_margin(markers.rate_hz);
+                let a = range.start.saturating_sub(margin);
+                let b = (range.end + margin).min(tl.frames);
+                let mut m = markers.clone();
+                m.crop(a..b);
+                (
+                    std::borrow::Cow::Owned(m),
+                    Some((range.start - a, range.len())),
+                )
+            }
+        };
+        let subject = &model.subject;
+        let opts = subject.processing.tracking();
+        let mut poses = Vec::new();
+        let mut landmarks = Vec::new();
+        let mut noise: Vec<(usize, f64)> = Vec::new();
+        for cal in &model.calibrations {
+            poses.push(track(cal, &markers, &subject.labels, &opts)?);
+            landmarks.push((|| {
+                Some(ArmLandmarks {
+                    gh: cal.upper_arm.static_frame.origin,
+                    el: landmark(&cal.upper_arm, "EL")?,
+                    em: landmark(&cal.upper_arm, "EM")?,
+                    rs: landmark(&cal.forearm, "RS")?,
+                    us: landmark(&cal.forearm, "US")?,
+                    hand: cal
+                        .hand
+                        .as_ref()
+                        .and_then(|h| Some((landmark(h, "MH2")?, landmark(h, "MH5")?))),
+                })
+            })());
+            // The unfiltered fit residual of each segment: noise and skin motion as measured.
+            let raw = crate::kinematics::tracking::TrackingOptions {
+                lowpass_hz: 0.0,
+                ..opts
+            };
+            let raw_poses = track(cal, &markers, &subject.labels, &raw)?;
+            for t in [
+                raw_poses.thorax.as_ref(),
+                raw_poses.clavicle.as_ref(),
+                Some(&raw_poses.upper_arm),
+                Some(&raw_poses.forearm),
+                raw_poses.hand.as_ref(),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let mut r: Vec<f64> = t.rms_m.iter().copied().filter(|x| x.is_finite()).collect();
+                if r.is_empty() || t.markers.len() < 3 {
+                    continue;
+                }
+                let mid = r.len() / 2;
+                let rms = *r.select_nth_unstable_by(mid, f64::total_cmp).1;
+                let m = t.markers.len() as f64;
+                let sd = rms * (m / (3.0 * m - 6.0)).sqrt();
+                for name in &t.markers {
+                    if let Some(i) = markers.find(name, &subject.labels)
+                        && !noise.iter().any(|(j, _)| *j == i)
+                    {
+                        noise.push((i, sd));
+                    }
+                }
+            }
+        }
+        let mut tables = cfg.bsp_tables.clone();
+        tables.dedup();
+        if tables.is_empty() {
+            tables.push(subject.bsp);
+        }
+        let fc = subject.processing.lowpass_hz;
+        let cutoff = (fc > 0.0 && cfg.cutoff_half_width_hz > 0.0).then(|| {
+            let nyquist = 0.45 * markers.rate_hz;
+            (
+                (fc - cfg.cutoff_half_width_hz).max(0.5),
+                (fc + cfg.cutoff_half_width_hz).min(nyquist),
+            )
+        });
+        let frames = keep.map_or(markers.frame_count(), |(_, n)| n);
+        let width = 36 * model.calibrations.len();
+        Ok(Prepared {
+            model,
+            markers,
+            analogs,
+            options,
+            keep,
+            poses,
+            landmarks,
+            noise,
+            tables,
+            cutoff,
+            frames,
+            width,
+        })
+    }
+
+    /// The sources this trial can vary under `cfg`.
+    fn sources(&self, cfg: &UncertaintyConfig) -> Vec<Source> {
+        let mut out = Vec::new();
+        if self.tables.len() > 1 || self.tables[0] != self.model.subject.bsp {
+            out.push(Source::Bsp);
+        }
+        if cfg.gh_sd_mm + cfg.ejc_sd_mm + cfg.wjc_sd_mm > 0.0
+            && self.landmarks.iter().all(Option::is_some)
+        {
+            out.push(Source::JointCentres);
+        }
+        if cfg.marker_noise && self.noise.iter().any(|n| n.1 > 0.0) {
+            out.push(Source::MarkerNoise);
+        }
+        if self.cutoff.is_some() {
+            out.push(Source::Cutoff);
+        }
+        out
+    }
+
+    /// One draw's load values, `[k · width + c]` over the kept frames.
+    fn draw(
+        &self,
+        cfg: &UncertaintyConfig,
+        varied: Varied,
+        mut rng: ChaCha8Rng,
+    ) -> Result<Vec<f64>, AnalyzeError> {
+        let model = self.model;
+        let mut subject = model.subject.clone();
+        if varied.bsp {
+            subject.bsp = self.tables[rng.random_range(0..self.tables.len())];
+        }
+        let sd = [cfg.gh_sd_mm, cfg.ejc_sd_mm, cfg.wjc_sd_mm].map(|s| s * 1e-3);
+        let centre_moves: Vec<[Vector3<f64>; 3]> = (0..model.calibrations.len())
+            .map(|_| {
+                if varied.centres {
+                    sd.map(|s| normal3(&mut rng, s))
+                } else {
+                    [Vector3::zeros(); 3]
+                }
+            })
+            .collect();
+        if varied.cutoff
+            && let Some((a, b)) = self.cutoff
+        {
+            subject.processing.lowpass_hz = a + (b - a) * rng.random::<f64>();
+        }
+        let noisy;
+        let markers: &MarkerData = if varied.noise {
+            let mut m = self.markers.as_ref().clone();
+            for &(i, s) in &self.noise {
+                for p in m.positions[i].iter_mut() {
+                    let e = normal3(&mut rng, s);
+                    if p.x.is_finite() {
+                        *p += e;
+                    }
+                }
+            }
+            noisy = m;
+            &noisy
+        } else {
+            &self.markers
+        };
+        let retrack = varied.noise || varied.cutoff;
+        let opts = subject.processing.tracking();
+        let mut out = vec![f64::NAN; self.frames * self.width];
+        let mut row = Vec::with_capacity(36);
+        let mut scratch = Vec::new();
+        for (i, cal) in model.calibrations.iter().enumerate() {
+            let tracked;
+            let base = if retrack {
+                tracked = track(cal, markers, &subject.labels, &opts)?;
+                &tracked
+            } else {
+                &self.poses[i]
+            };
+            let mut lengths = model.lengths[i];
+            let shifted;
+            let poses = match (&self.landmarks[i], varied.centres) {
+                (Some(l), true) => {
+                    let [dg, de, dw] = centre_moves[i];
+                    let (gh, el, em, rs, us) =
+                        (l.gh + dg, l.el + de, l.em + de, l.rs + dw, l.us + dw);
+                    let degenerate = |e: frames::FrameError| AnalyzeError::Static {
+                        file: model.static_window.file.clone().into(),
+                        message: format!("a drawn joint centre makes a degenerate frame: {e}"),
+                    };
+                    let ua = frames::upper_arm(&gh, &el, &em).map_err(degenerate)?;
+                    let fa = frames::forearm(&el, &em, &rs, &us).map_err(degenerate)?;
+                    let mut p = base.clone();
+                    p.upper_arm = moved(&base.upper_arm, &delta(&cal.upper_arm.static_frame, &ua));
+                    p.forearm = moved(&base.forearm, &delta(&cal.forearm.static_frame, &fa));
+                    lengths.upper_arm_m = (gh - mid(&el, &em)).norm();
+                    lengths.forearm_m = (mid(&el, &em) - mid(&rs, &us)).norm();
+                    if let (Some(h), Some(hc), Some((mh2, mh5))) = (&base.hand, &cal.hand, l.hand) {
+                        let hf = frames::hand(&rs, &us, &mh2, &mh5).map_err(degenerate)?;
+                        p.hand = Some(moved(h, &delta(&hc.static_frame, &hf)));
+                        lengths.hand_m = (mid(&rs, &us) - mid(&mh2, &mh5)).norm();
+                    }
+                    shifted = p;
+                    &shifted
+                }
+                _ => base,
+            };
+            let params = if varied.bsp || varied.centres {
+                ArmParameters::from(&subject.body_segment_parameters(
+                    cal.side,
+                    &lengths,
+                    &model.subject_path,
+                )?)
+            } else {
+                model.parameters[i]
+            };
+            let hand = super::tracking::hand_or_rigid(poses, lengths.forearm_m);
+            let kin = super::rates::arm_rates(poses, &hand, &params, markers.rate_hz);
+            scratch.clear();
+            let ext = super::external_load::hand_load(
+                &subject,
+                cal,
+                markers,
+                self.analogs,
+                poses,
+                &hand,
+                &mut scratch,
+            )?;
+            let mut loads = super::dynamics::arm_loads(
+                &params,
+                &kin,
+                &ext,
+                subject.gravity,
+                cal.mirror.as_ref(),
+            )?;
+            super::load_axes::express_loads(
+                &mut loads,
+                poses,
+                &hand,
+                subject.processing.load_axes,
+                &self.options.sequences,
+            );
+            if let Some(m) = cal.mirror {
+                m.reflect_loads(&mut loads);
+            }
+            let first = self.keep.map_or(0, |(a, _)| a);
+            for k in 0..self.frames {
+                row.clear();
+                crate::output::push_load_values(&loads, first + k, &mut row);
+                out[k * self.width + 36 * i..k * self.width + 36 * (i + 1)].copy_from_slice(&row);
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Welford's running mean and variance per cell, in draw order.
+struct Moments {
+    n: Vec<u32>,
+    mean: Vec<f64>,
+    m2: Vec<f64>,
+}
+
+impl Moments {
+    fn new(cells: usize) -> Self {
+        Moments {
+            n: vec![0; cells],
+            mean: vec![0.0; cells],
+            m2: vec![0.0; cells],
+        }
+    }
+
+    fn push_all(&mut self, draws: &[Vec<f64>]) {
+        self.n
+            .par_iter_mut()
+            .zip(self.mean.par_iter_mut())
+            .zip(self.m2.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, ((n, mean), m2))| {
+                for d in draws {
+                    let v = d[c];
+                    if v.is_finite() {
+                        *n += 1;
+                        let delta = v - *mean;
+                        *mean += delta / f64::from(*n);
+                        *m2 += delta * (v - *mean);
+                    }
+                }
+            });
+    }
+
+    fn variance(&self, c: usize) -> f64 {
+        if self.n[c] < 2 {
+            f64::NAN
+        } else {
+            self.m2[c] / f64::from(self.n[c] - 1)
+        }
+    }
+}
+
+/// Draws per parallel chunk (merged in draw order).
+const CHUNK: usize = 32;
+
+/// Runs `count` draws of `varied` on stream `stream`, handing each chunk to `merge` in order.
+fn run_draws(
+    prep: &Prepared<'_>,
+    cfg: &UncertaintyConfig,
+    varied: Varied,
+    stream: u64,
+    count: usize,
+    mut merge: impl FnMut(&[Vec<f64>]),
+) -> Result<(), AnalyzeError> {
+    let mut start = 0;
+    while start < count {
+        let end = (start + CHUNK).min(count);
+        let chunk: Vec<Vec<f64>> = (start..end)
+            .into_par_iter()
+            .map(|d| prep.draw(cfg, varied, generator(cfg.seed, stream, d as u64)))
+            .collect::<Result<_, _>>()?;
+        merge(&chunk);
+        start = end;
+    }
+    Ok(())
+}
+
+/// The Monte Carlo bands of one trial's loads (module docs). `cfg.draws` draws of all sources
+/// together, then [`UncertaintyConfig::decomposition`] draws of each source alone.
+pub fn uncertainty_bands(
+    model: &SubjectModel,
+    markers: &MarkerData,
+    analogs: &AnalogChannels,
+    options: &TrialOptions,
+    cfg: &UncertaintyConfig,
+) -> Result<UncertaintyResult, AnalyzeError> {
+    cfg.validate(&model.subject_path)?;
+    let n = cfg.draws.max(1);
+    let prep = Prepared::new(model, markers, analogs, options, cfg)?;
+    let sources = prep.sources(cfg);
+    let (frames, width) = (prep.frames, prep.width);
+    let cells = frames * width;
+    let all = Varied {
+        bsp: sources.contains(&Source::Bsp),
+        centres: sources.contains(&Source::JointCentres),
+        noise: sources.contains(&Source::MarkerNoise),
+        cutoff: sources.contains(&Source::Cutoff),
+    };
+    let k = TailQuantiles::tail_len(n, BAND.0);
+    let mut low = vec![f64::NAN; cells * k];
+    let mut high = vec![f64::NAN; cells * k];
+    let mut stats = vec![(0usize, 0.0f64, 0usize, 0usize); cells];
+    let mut all_moments = Moments::new(cells);
+    run_draws(&prep, cfg, all, 0, n, |chunk| {
+        low.par_chunks_mut(k)
+            .zip(high.par_chunks_mut(k))
+            .zip(stats.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, ((lo, hi), (count, sum, nl, nh)))| {
+                let mut l: Vec<f64> = lo[..*nl].to_vec();
+                let mut h: Vec<f64> = hi[..*nh].to_vec();
+                for d in chunk {
+                    let v = d[c];
+                    if v.is_finite() {
+                        *count += 1;
+                        *sum += v;
+                        tail_push(k, &mut l, &mut h, v);
+                    }
+                }
+                *nl = l.len();
+                *nh = h.len();
+                lo[..l.len()].copy_from_slice(&l);
+                hi[..h.len()].copy_from_slice(&h);
+            });
+        all_moments.push_all(chunk);
+    })?;
+    let mut mean = vec![f64::NAN; cells];
+    let mut lo = vec![f64::NAN; cells];
+    let mut hi = vec![f64::NAN; cells];
+    for c in 0..cells {
+        let (count, sum, nl, nh) = stats[c];
+        if count > 0 {
+            mean[c] = sum / count as f64;
+            let (l, h) = (&low[c * k..c * k + nl], &high[c * k..c * k + nh]);
+            lo[c] = tail_quantile(l, h, count, BAND.0);
+            hi[c] = tail_quantile(l, h, count, BAND.1);
+        }
+    }
+    drop((low, high));
+    // One at a time.
+    let m = cfg.decomposition();
+    let mut per_source: Vec<(Source, Moments)> = Vec::new();
+    if m >= 2 {
+        for (s, &source) in Source::ALL.iter().enumerate() {
+            if !sources.contains(&source) {
+                continue;
+            }
+            let mut mo = Moments::new(cells);
+            run_draws(&prep, cfg, Varied::only(source), s as u64 + 1, m, |chunk| {
+                mo.push_all(chunk)
+            })?;
+            per_source.push((source, mo));
+        }
+    }
+    let columns: Vec<String> = model
+        .calibrations
+        .iter()
+        .flat_map(|c| crate::output::load_columns(c.side))
+        .collect();
+    // The nominal values' finite frames, to count the draws there.
+    let nominal = prep.draw(
+        cfg,
+        Varied::only(Source::Bsp).none(),
+        generator(cfg.seed, 99, 0),
+    )?;
+    let bands: Vec<ColumnBand> = columns
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            let widths: Vec<f64> = (0..frames)
+                .map(|f| hi[f * width + c] - lo[f * width + c])
+                .filter(|w| w.is_finite())
+                .collect();
+            let min_finite = (0..frames)
+                .filter(|f| nominal[f * width + c].is_finite())
+                .map(|f| stats[f * width + c].0)
+                .min()
+                .unwrap_or(0);
+            ColumnBand {
+                column: name.clone(),
+                max_width: widths.iter().copied().reduce(f64::max),
+                mean_width: (!widths.is_empty())
+                    .then(|| widths.iter().sum::<f64>() / widths.len() as f64),
+                min_finite_draws: min_finite,
+            }
+        })
+        .collect();
+    let mean_var = |mo: &Moments, arm: usize, first: usize| -> f64 {
+        let mut total = 0.0;
+        let mut used = 0usize;
+        for f in 0..frames {
+            let v: f64 = (first..first + 3)
+                .map(|c| mo.variance(f * width + 36 * arm + c))
+                .sum();
+            if v.is_finite() {
+                total += v;
+                used += 1;
+            }
+        }
+        if used == 0 {
+            f64::NAN
+        } else {
+            total / used as f64
+        }
+    };
+    let mut joints = Vec::new();
+    for (arm, cal) in model.calibrations.iter().enumerate() {
+        for (j, joint) in [Joint::Shoulder, Joint::Elbow, Joint::Wrist]
+            .into_iter()
+            .enumerate()
+        {
+            // Columns of joint j: force x y z fe aa rot, then moment; anatomical at +3.
+            let (force, moment) = (12 * j + 3, 12 * j + 9);
+            let mut moment_sd = BTreeMap::new();
+            let mut force_sd = BTreeMap::new();
+            let mut best_m = (String::new(), -1.0);
+            let mut best_f = (String::new(), -1.0);
+            for (s, mo) in &per_source {
+                let (vm, vf) = (mean_var(mo, arm, moment), mean_var(mo, arm, force));
+                moment_sd.insert(s.name().to_string(), vm.sqrt());
+                force_sd.insert(s.name().to_string(), vf.sqrt());
+                if vm > best_m.1 {
+                    best_m = (s.name().to_string(), vm);
+                }
+                if vf > best_f.1 {
+                    best_f = (s.name().to_string(), vf);
+                }
+            }
+            joints.push(JointSources {
+                side: cal.side,
+                joint: joint.name().to_string(),
+                moment_sd_nm: moment_sd,
+                force_sd_n: force_sd,
+                dominant_moment: best_m.0,
+                dominant_force: best_f.0,
+                moment_sd_all_nm: mean_var(&all_moments, arm, moment).sqrt(),
+            });
+        }
+    }
+    let mut noise_sd = BTreeMap::new();
+    for (i, poses) in prep.poses.iter().enumerate() {
+        let side = model.calibrations[i].side;
+        for t in [
+            poses.thorax.as_ref(),
+            poses.clavicle.as_ref(),
+            Some(&poses.upper_arm),
+            Some(&poses.forearm),
+            poses.hand.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if let Some(&(_, sd)) = t
+                .markers
+                .iter()
+                .find_map(|name| prep.markers.find(name, &model.subject.labels))
+                .and_then(|idx| prep.noise.iter().find(|(j, _)| *j == idx))
+            {
+                noise_sd.insert(format!("{side} {}", t.kind.name()), sd * 1e3);
+            }
+        }
+    }
+    let timeline = super::timeline_of(&prep.markers, prep.keep);
+    Ok(UncertaintyResult {
+        time_s: (0..frames).map(|k| timeline.time_s(k)).collect(),
+        summary: UncertaintySummary {
+            trial: super::output_name(&markers.source),
+            draws: n,
+            seed: cfg.seed,
+            decomposition_draws: if per_source.is_empty() { 0 } else { m },
+            bsp_tables: prep.tables.iter().map(|t| t.name().to_string()).collect(),
+            joint_centre_sd_mm: [cfg.gh_sd_mm, cfg.ejc_sd_mm, cfg.wjc_sd_mm],
+            marker_noise_sd_mm: noise_sd,
+            cutoff_range_hz: prep.cutoff.map(|(a, b)| [a, b]),
+            percentiles: format!(
+                "type 7 (linear between order statistics) {} % and {} %, exact, from the {k} smallest and largest draws per frame and column",
+                100.0 * BAND.0,
+                100.0 * BAND.1
+            ),
+            sources,
+            columns: bands,
+            joints,
+        },
+        columns,
+        mean,
+        lo,
+        hi,
+    })
+}
+
+impl Varied {
+    /// Nothing varied: the nominal analysis.
+    fn none(self) -> Self {
+        Varied {
+            bsp: false,
+            centres: false,
+            noise: false,
+            cutoff: false,
+        }
+    }
+}
+
+/// The nominal loads as the draws compute them (nothing varied), `[k · 36·arms + c]`: the
+/// same numbers as [`super::analyze_data`]'s load columns (a check of the draw pipeline).
+pub fn nominal_loads(
+    model: &SubjectModel,
+    markers: &MarkerData,
+    analogs: &AnalogChannels,
+    options: &TrialOptions,
+) -> Result<Vec<f64>, AnalyzeError> {
+    let cfg = UncertaintyConfig::default();
+    let prep = Prepared::new(model, markers, analogs, options, &cfg)?;
+    prep.draw(&cfg, Varied::only(Source::Bsp).none(), generator(0, 0, 0))
+}
+
+/// Writes `<trial>_mc.csv` (time, then per load column `<col>_mc_mean`, `<col>_mc_lo`,
+/// `<col>_mc_hi`) and `<trial>_mc.json` (the [`UncertaintySummary`]) into `dir`.
+pub fn write_uncertainty(
+    result: &UncertaintyResult,
+    dir: &Path,
+) -> Result<Vec<std::path::PathBuf>, AnalyzeError> {
+    use std::io::Write;
+    let name = &result.summary.trial;
+    let csv = dir.join(format!("{name}_mc.csv"));
+    let json = dir.join(format!("{name}_mc.json"));
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| AnalyzeError::Io {
+            path: path.clone(),
+            source,
+        }
+    };
+    let mut f = crate::output::AtomicFile::create(&csv).map_err(io(&csv))?;
+    {
+        let w = f.writer();
+        let mut header = vec!["time_s".to_string()];
+        for c in &result.columns {
+            for s in ["mean", "lo", "hi"] {
+                header.push(format!("{c}_mc_{s}"));
+            }
+        }
+        writeln!(w, "{}", header.join(",")).map_err(io(&csv))?;
+        let width = result.columns.len();
+        let mut line = String::new();
+        for (k, t) in result.time_s.iter().enumerate() {
+            line.clear();
+            line.push_str(&format!("{t}"));
+            for c in 0..width {
+                for v in [&result.mean, &result.lo, &result.hi] {
+                    let x = v[k * width + c];
+                    line.push(',');
+                    if x.is_finite() {
+                        line.push_str(&format!("{x}"));
+                    }
+                }
+            }
+            writeln!(w, "{line}").map_err(io(&csv))?;
+        }
+    }
+    let mut j = crate::output::AtomicFile::create(&json).map_err(io(&json))?;
+    let text = serde_json::to_string_pretty(&result.summary).map_err(|e| AnalyzeError::Io {
+        path: json.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    j.writer().write_all(text.as_bytes()).map_err(io(&json))?;
+    crate::output::AtomicFile::commit_all(vec![f, j])
+        .map_err(|(path, source)| AnalyzeError::Io { path, source })?;
+    Ok(vec![csv, json])
+}

@@ -1,0 +1,218 @@
+//! Monte Carlo uncertainty bands (`armdyn::analyze::uncertainty`): the percentile code against
+//! closed forms and a full sort, the draw pipeline against `analyze_data`, seeded
+//! reproducibility, and bands that contain the truth of a virtual-lab trial whose true
+//! parameters (de Leva table, the exact joint centres, its cutoff) are among the draws.
+
+use armdyn::analyze::uncertainty::{
+    TailQuantiles, UncertaintyConfig, nominal_loads, percentile_sorted, uncertainty_bands,
+};
+use armdyn::analyze::{StaticTrial, SubjectModel, TrialOptions, analyze_data, calibrate_subject};
+use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn lab(duration_s: f64) -> (VirtualLab, SubjectModel) {
+    let cfg: SynthConfig = toml::from_str(&format!(
+        "duration_s = {duration_s}\nmarker_noise_mm = 0.3\n[shoulder]\nfe = {{ kind = \"sine\", offset_deg = 60, amplitude_deg = 40, period_s = 4, phase_deg = -90 }}\n[elbow]\nfe = {{ kind = \"sine\", offset_deg = 45, amplitude_deg = 30, period_s = 3 }}"
+    ))
+    .unwrap();
+    let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    (lab, model)
+}
+
+/// 0, 1, …, n − 1 in a scrambled order: the type-7 percentile q is q (n − 1) exactly.
+#[test]
+fn percentiles_of_a_permuted_range_are_closed_form() {
+    for n in [1usize, 2, 3, 10, 41, 1000, 1001] {
+        let mut t = TailQuantiles::new(n, 0.025);
+        for i in 0..n {
+            t.push(((i * 7919) % n) as f64);
+        }
+        assert_eq!(t.count(), n);
+        for q in [0.025, 0.975] {
+            let want = q * (n - 1) as f64;
+            assert!(
+                (t.quantile(q) - want).abs() < 1e-9,
+                "n {n} q {q}: {}",
+                t.quantile(q)
+            );
+        }
+        assert!((t.mean() - (n - 1) as f64 / 2.0).abs() < 1e-9);
+    }
+    // NaN is not a value.
+    let mut t = TailQuantiles::new(5, 0.025);
+    for v in [1.0, f64::NAN, 3.0] {
+        t.push(v);
+    }
+    assert_eq!(t.count(), 2);
+    assert!((t.quantile(0.975) - (1.0 + 0.975 * 2.0)).abs() < 1e-12);
+}
+
+proptest! {
+    /// The tails give the same percentiles as sorting every value.
+    #[test]
+    fn tail_percentiles_equal_the_full_sort(
+        values in proptest::collection::vec(-1e3f64..1e3, 1..400),
+        extra in 0usize..50,
+    ) {
+        // Capacity for more values than pushed (NaN draws leave cells short).
+        let mut t = TailQuantiles::new(values.len() + extra, 0.025);
+        for &v in &values {
+            t.push(v);
+        }
+        let mut sorted = values.clone();
+        sorted.sort_by(f64::total_cmp);
+        for q in [0.025, 0.975] {
+            prop_assert_eq!(t.quantile(q), percentile_sorted(&sorted, q));
+        }
+    }
+}
+
+/// With nothing drawn, the draw pipeline (poses re-used, loads recomputed) gives exactly the
+/// load columns of `analyze_data`.
+#[test]
+fn the_nominal_draw_is_the_analysis() {
+    let (lab, model) = lab(3.0);
+    let opts = TrialOptions::default();
+    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    let ours = nominal_loads(&model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    let mut row = Vec::new();
+    let mut worst = 0.0f64;
+    for k in 0..r.time_s.len() {
+        row.clear();
+        armdyn::output::push_load_values(&r.arms[0].loads, k, &mut row);
+        for (c, v) in row.iter().enumerate() {
+            let o = ours[k * 36 + c];
+            assert_eq!(v.is_finite(), o.is_finite(), "frame {k} column {c}");
+            if v.is_finite() {
+                worst = worst.max((v - o).abs());
+            }
+        }
+    }
+    assert_eq!(worst, 0.0);
+}
+
+/// The same seed gives identical bands, on one thread as on several; another seed differs.
+#[test]
+fn a_seed_gives_the_same_bands_on_any_thread_count() {
+    let (lab, model) = lab(2.0);
+    let opts = TrialOptions::default();
+    let mc = UncertaintyConfig {
+        draws: 40,
+        decomposition_draws: Some(10),
+        seed: 7,
+        ..Default::default()
+    };
+    let run = |threads: usize, mc: &UncertaintyConfig| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                uncertainty_bands(&model, &lab.dynamic_markers, &lab.analogs, &opts, mc).unwrap()
+            })
+    };
+    let a = run(1, &mc);
+    let b = run(3, &mc);
+    let same = |x: &[f64], y: &[f64]| {
+        x.len() == y.len()
+            && x.iter()
+                .zip(y)
+                .all(|(p, q)| p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()))
+    };
+    assert!(same(&a.lo, &b.lo) && same(&a.hi, &b.hi) && same(&a.mean, &b.mean));
+    let other = run(
+        2,
+        &UncertaintyConfig {
+            seed: 8,
+            ..mc.clone()
+        },
+    );
+    assert!(!same(&a.hi, &other.hi));
+    assert_eq!(a.summary.sources.len(), 4, "{:?}", a.summary.sources);
+}
+
+/// The virtual lab's true parameters are among the draws (its table is de Leva, its joint
+/// centres are exact, its cutoff is in the range): the 95 % bands contain the true loads at
+/// nearly every frame. Away from the filter's edges (10 frames) the truth must lie inside the
+/// band at ≥ 90 % of the frames of every anatomical moment column, and outside it by no more
+/// than 2 % of the joint's peak |moment component| (the zero-lag filter's own error at the peaks of
+/// acceleration is of that order: tests/virtual_lab.rs).
+#[test]
+fn the_bands_contain_the_truth_of_a_virtual_lab_trial() {
+    let (lab, model) = lab(6.0);
+    let opts = TrialOptions::default();
+    let mc = UncertaintyConfig {
+        draws: 200,
+        decomposition_draws: Some(20),
+        ..Default::default()
+    };
+    let r = uncertainty_bands(&model, &lab.dynamic_markers, &lab.analogs, &opts, &mc).unwrap();
+    let n = r.time_s.len();
+    let truth = &lab.trial.loads;
+    let mut row = Vec::new();
+    let skip = 10;
+    let width = r.columns.len();
+    let mut inside = vec![0usize; width];
+    let mut worst_out = vec![0.0f64; width];
+    let mut peak = vec![0.0f64; width];
+    let mut checked = 0;
+    for k in skip..n - skip {
+        row.clear();
+        armdyn::output::push_load_values(truth, k, &mut row);
+        checked += 1;
+        for c in 0..width {
+            let (lo, hi, t) = (r.lo[k * width + c], r.hi[k * width + c], row[c]);
+            assert!(lo <= hi, "{} frame {k}", r.columns[c]);
+            peak[c] = peak[c].max(t.abs());
+            if (lo..=hi).contains(&t) {
+                inside[c] += 1;
+            } else {
+                worst_out[c] = worst_out[c].max((t - hi).max(lo - t));
+            }
+        }
+    }
+    // Per joint, the peak |true moment| over its anatomical components.
+    let joint_peak = |c: usize| {
+        let j = c / 12;
+        (12 * j + 9..12 * j + 12)
+            .map(|i| peak[i])
+            .fold(0.0, f64::max)
+    };
+    for c in 0..width {
+        let name = &r.columns[c];
+        // Anatomical moments: fe aa rot of each joint.
+        if !name.contains("_moment_")
+            || name.contains("_moment_x")
+            || name.contains("_moment_y")
+            || name.contains("_moment_z")
+        {
+            continue;
+        }
+        let share = inside[c] as f64 / checked as f64;
+        eprintln!(
+            "{name}: truth inside the band at {:.1} % of frames, worst outside {:.4} N·m ({:.2} % of peak {:.3})",
+            100.0 * share,
+            worst_out[c],
+            100.0 * worst_out[c] / joint_peak(c),
+            joint_peak(c)
+        );
+        assert!(share >= 0.90, "{name}: {share}");
+        assert!(
+            worst_out[c] <= 0.02 * joint_peak(c),
+            "{name}: {} of {}",
+            worst_out[c],
+            joint_peak(c)
+        );
+    }
+    for j in &r.summary.joints {
+        eprintln!("{j:?}");
+        assert!(!j.dominant_moment.is_empty());
+    }
+}
