@@ -404,6 +404,9 @@ pub struct SubjectFile {
     /// The static pose (`[static]`).
     #[serde(default, rename = "static")]
     pub static_pose: StaticConfig,
+    /// Monte Carlo uncertainty bands (`[uncertainty]`; docs/conventions.md §5.2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::analyze::uncertainty::UncertaintyConfig>,
 }
 
 fn default_sides() -> Vec<Side> {
@@ -430,6 +433,7 @@ impl SubjectFile {
             sensor: None,
             processing: ProcessingConfig::default(),
             static_pose: StaticConfig::default(),
+            uncertainty: None,
         }
     }
 
@@ -445,6 +449,9 @@ impl SubjectFile {
     /// Checks values serde cannot: finiteness, signs, segment names, sensor consistency.
     pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
         let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
+        if let Some(u) = &self.uncertainty {
+            u.validate(file)?;
+        }
         for (key, v) in [("mass_kg", self.mass_kg), ("height_m", self.height_m)] {
             if !v.is_finite() || v <= 0.0 {
                 return err(key, format!("{v} must be a finite positive number"));

@@ -83,7 +83,7 @@ enum Command {
         trials: Vec<PathBuf>,
         /// Instead of one subject: every trial of every subject of a study file, in parallel,
         /// into OUT/<subject id>/ (processing options come from each subject file).
-        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "normalise", "power", "static_frames", "frames", "time"])]
+        #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "normalise", "power", "static_frames", "frames", "time", "uncertainty", "uncertainty_seed"])]
         study: Option<PathBuf>,
         /// Output directory (created if needed).
         #[arg(long)]
@@ -131,6 +131,15 @@ enum Command {
         /// tracked it with their residuals.
         #[arg(long, short)]
         verbose: bool,
+        /// Also run N Monte Carlo draws per trial (BSP table, joint centres, marker noise,
+        /// cutoff) and write <trial>_mc.csv (each load column's _mc_mean, _mc_lo, _mc_hi: the
+        /// mean and 2.5 / 97.5 % bounds) and <trial>_mc.json (which source dominates per
+        /// joint); overrides [uncertainty] draws.
+        #[arg(long, value_name = "N")]
+        uncertainty: Option<usize>,
+        /// The Monte Carlo seed (default [uncertainty] seed, 1): the same seed, the same bands.
+        #[arg(long, value_name = "SEED")]
+        uncertainty_seed: Option<u64>,
     },
     /// A group study: analyse every trial of a study file (groups of subjects), compare the
     /// groups with SPM and write the curves, statistics, figures and report.html.
@@ -269,6 +278,8 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             frames,
             time,
             verbose,
+            uncertainty,
+            uncertainty_seed,
         } => {
             let sequences = armdyn::analyze::AngleSequences {
                 sc: sc_sequence,
@@ -295,6 +306,8 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                         units,
                         static_frames,
                         verbose,
+                        uncertainty,
+                        uncertainty_seed,
                     },
                     out,
                 ),
@@ -498,6 +511,10 @@ struct Overrides {
     static_frames: Option<armdyn::analyze::Crop>,
     /// Print the markers and residuals per segment.
     verbose: bool,
+    /// `--uncertainty N`: Monte Carlo draws per trial.
+    uncertainty: Option<usize>,
+    /// `--uncertainty-seed`.
+    uncertainty_seed: Option<u64>,
 }
 
 /// `--sex`: male or female.
@@ -572,6 +589,8 @@ fn analyze(
         units,
         static_frames,
         verbose,
+        uncertainty,
+        uncertainty_seed,
     } = overrides;
     use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs};
     use rayon::prelude::*;
@@ -636,7 +655,73 @@ fn analyze(
             Err(e) => failed.push(e.to_string()),
         }
     }
+    uncertainty_outputs(
+        &model,
+        trials,
+        dir,
+        options,
+        (uncertainty, uncertainty_seed),
+        &results,
+        out,
+    )?;
     fail_if_any(&failed, results.len())
+}
+
+/// `--uncertainty N` (or `[uncertainty] draws`): the Monte Carlo bands of each trial that was
+/// analysed, into `<trial>_mc.csv` and `<trial>_mc.json`.
+fn uncertainty_outputs<T>(
+    model: &armdyn::analyze::SubjectModel,
+    trials: &[PathBuf],
+    dir: &Path,
+    options: &armdyn::analyze::TrialOptions,
+    (draws, seed): (Option<usize>, Option<u64>),
+    results: &[(PathBuf, Result<T, armdyn::analyze::AnalyzeError>)],
+    out: &mut String,
+) -> Result<()> {
+    use armdyn::analyze::uncertainty::{uncertainty_bands, write_uncertainty};
+    let mut cfg = model.subject.uncertainty.clone().unwrap_or_default();
+    if let Some(n) = draws {
+        cfg.draws = n;
+    }
+    if let Some(s) = seed {
+        cfg.seed = s;
+    }
+    if cfg.draws == 0 {
+        return Ok(());
+    }
+    for (t, r) in trials.iter().zip(results) {
+        if r.1.is_err() {
+            continue;
+        }
+        let (markers, analogs) = armdyn::analyze::read_trial(model, t)?;
+        let bands = uncertainty_bands(model, &markers, &analogs, options, &cfg)?;
+        let files = write_uncertainty(&bands, dir)?;
+        let s = &bands.summary;
+        out.push_str(&format!(
+            "{}: {} Monte Carlo draws (seed {}, {} per source alone) -> {}\n",
+            t.display(),
+            s.draws,
+            s.seed,
+            s.decomposition_draws,
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+        for j in &s.joints {
+            out.push_str(&format!(
+                "  {} {}: moment spread dominated by {} ({:.3} N·m of {:.3} N·m overall), force by {}\n",
+                j.side,
+                j.joint,
+                j.dominant_moment,
+                j.moment_sd_nm.get(&j.dominant_moment).copied().unwrap_or(f64::NAN),
+                j.moment_sd_all_nm,
+                j.dominant_force
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `--verbose`: the static window, its most moving marker, and each segment's calibrated

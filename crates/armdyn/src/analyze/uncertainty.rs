@@ -275,23 +275,32 @@ impl TailQuantiles {
 /// Inserts `v` into the ascending `low` (the `k` smallest) and descending `high` (the `k`
 /// largest) tails.
 fn tail_push(k: usize, low: &mut Vec<f64>, high: &mut Vec<f64>, v: f64) {
+    let (mut nl, mut nh) = (low.len(), high.len());
+    low.resize(k, f64::NAN);
+    high.resize(k, f64::NAN);
+    tail_insert(low, &mut nl, v, |a, b| a < b);
+    tail_insert(high, &mut nh, v, |a, b| a > b);
+    low.truncate(nl);
+    high.truncate(nh);
+}
+
+/// Inserts finite `v` into `tail[..*len]`, kept ordered by `before`, of capacity `tail.len()`.
+fn tail_insert(tail: &mut [f64], len: &mut usize, v: f64, before: impl Fn(f64, f64) -> bool) {
     if !v.is_finite() {
         return;
     }
-    if low.len() < k || v < low[k - 1] {
-        let i = low.partition_point(|&x| x <= v);
-        if low.len() == k {
-            low.pop();
-        }
-        low.insert(i, v);
+    let k = tail.len();
+    if *len == k && !before(v, tail[k - 1]) {
+        return;
     }
-    if high.len() < k || v > high[k - 1] {
-        let i = high.partition_point(|&x| x >= v);
-        if high.len() == k {
-            high.pop();
-        }
-        high.insert(i, v);
+    let mut i = (*len).min(k - 1);
+    // Shift the values after `v` one place on (the last falls off when full).
+    while i > 0 && before(v, tail[i - 1]) {
+        tail[i] = tail[i - 1];
+        i -= 1;
     }
+    tail[i] = v;
+    *len = (*len + 1).min(k);
 }
 
 /// The type-7 `q` percentile of `n` values whose `k` smallest are `low` (ascending) and `k`
@@ -501,15 +510,41 @@ fn moved(t: &SegmentTrack, d: &(Matrix3<f64>, Vector3<f64>)) -> SegmentTrack {
     }
 }
 
-/// A standard normal deviate (Box–Muller; `1 − u` keeps the logarithm finite).
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+/// Standard normal deviates, two at a time (Marsaglia's polar method: no trigonometry, one
+/// logarithm per pair; Marsaglia & Bray 1964, SIAM Rev 6:260).
+struct Normals {
+    rng: ChaCha8Rng,
+    spare: Option<f64>,
 }
 
-fn normal3(rng: &mut ChaCha8Rng, sd: f64) -> Vector3<f64> {
-    Vector3::new(normal(rng), normal(rng), normal(rng)) * sd
+impl Normals {
+    fn new(rng: ChaCha8Rng) -> Self {
+        Normals { rng, spare: None }
+    }
+
+    fn next(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        loop {
+            let u = 2.0 * self.rng.random::<f64>() - 1.0;
+            let v = 2.0 * self.rng.random::<f64>() - 1.0;
+            let s = u * u + v * v;
+            if s > 0.0 && s < 1.0 {
+                let f = (-2.0 * s.ln() / s).sqrt();
+                self.spare = Some(v * f);
+                return u * f;
+            }
+        }
+    }
+
+    fn vector(&mut self, sd: f64) -> Vector3<f64> {
+        Vector3::new(self.next(), self.next(), self.next()) * sd
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.rng.random::<f64>()
+    }
 }
 
 /// The draw's generator: the seed, the stream (0: all sources; 1–4: one source) and the draw.
@@ -657,18 +692,19 @@ impl<'a> Prepared<'a> {
         &self,
         cfg: &UncertaintyConfig,
         varied: Varied,
-        mut rng: ChaCha8Rng,
+        rng: ChaCha8Rng,
     ) -> Result<Vec<f64>, AnalyzeError> {
+        let mut rng = Normals::new(rng);
         let model = self.model;
         let mut subject = model.subject.clone();
         if varied.bsp {
-            subject.bsp = self.tables[rng.random_range(0..self.tables.len())];
+            subject.bsp = self.tables[rng.rng.random_range(0..self.tables.len())];
         }
         let sd = [cfg.gh_sd_mm, cfg.ejc_sd_mm, cfg.wjc_sd_mm].map(|s| s * 1e-3);
         let centre_moves: Vec<[Vector3<f64>; 3]> = (0..model.calibrations.len())
             .map(|_| {
                 if varied.centres {
-                    sd.map(|s| normal3(&mut rng, s))
+                    sd.map(|s| rng.vector(s))
                 } else {
                     [Vector3::zeros(); 3]
                 }
@@ -677,14 +713,14 @@ impl<'a> Prepared<'a> {
         if varied.cutoff
             && let Some((a, b)) = self.cutoff
         {
-            subject.processing.lowpass_hz = a + (b - a) * rng.random::<f64>();
+            subject.processing.lowpass_hz = a + (b - a) * rng.uniform();
         }
         let noisy;
         let markers: &MarkerData = if varied.noise {
             let mut m = self.markers.as_ref().clone();
             for &(i, s) in &self.noise {
                 for p in m.positions[i].iter_mut() {
-                    let e = normal3(&mut rng, s);
+                    let e = rng.vector(s);
                     if p.x.is_finite() {
                         *p += e;
                     }
@@ -886,20 +922,15 @@ pub fn uncertainty_bands(
             .zip(stats.par_iter_mut())
             .enumerate()
             .for_each(|(c, ((lo, hi), (count, sum, nl, nh)))| {
-                let mut l: Vec<f64> = lo[..*nl].to_vec();
-                let mut h: Vec<f64> = hi[..*nh].to_vec();
                 for d in chunk {
                     let v = d[c];
                     if v.is_finite() {
                         *count += 1;
                         *sum += v;
-                        tail_push(k, &mut l, &mut h, v);
+                        tail_insert(lo, nl, v, |a, b| a < b);
+                        tail_insert(hi, nh, v, |a, b| a > b);
                     }
                 }
-                *nl = l.len();
-                *nh = h.len();
-                lo[..l.len()].copy_from_slice(&l);
-                hi[..h.len()].copy_from_slice(&h);
             });
         all_moments.push_all(chunk);
     })?;
