@@ -216,3 +216,117 @@ fn the_bands_contain_the_truth_of_a_virtual_lab_trial() {
         assert!(!j.dominant_moment.is_empty());
     }
 }
+
+/// With one source left, it is the one named as dominant at every joint, and the others get
+/// no spread; with no source at all the bands collapse onto the nominal loads.
+#[test]
+fn the_decomposition_names_the_only_source_varied() {
+    let (lab, model) = lab(2.0);
+    let opts = TrialOptions::default();
+    let quiet = UncertaintyConfig {
+        draws: 30,
+        decomposition_draws: Some(10),
+        gh_sd_mm: 0.0,
+        ejc_sd_mm: 0.0,
+        wjc_sd_mm: 0.0,
+        cutoff_half_width_hz: 0.0,
+        marker_noise: false,
+        bsp_tables: vec![armdyn_bsp::Table::DeLeva],
+        ..Default::default()
+    };
+    let none =
+        uncertainty_bands(&model, &lab.dynamic_markers, &lab.analogs, &opts, &quiet).unwrap();
+    assert!(none.summary.sources.is_empty());
+    let nominal = nominal_loads(&model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    for (c, v) in nominal.iter().enumerate() {
+        if v.is_finite() {
+            assert_eq!((none.lo[c], none.hi[c]), (*v, *v), "cell {c}");
+        }
+    }
+    for (cfg, name) in [
+        (
+            UncertaintyConfig {
+                gh_sd_mm: 5.0,
+                ejc_sd_mm: 2.5,
+                wjc_sd_mm: 2.5,
+                ..quiet.clone()
+            },
+            "joint-centres",
+        ),
+        (
+            UncertaintyConfig {
+                bsp_tables: vec![armdyn_bsp::Table::DeLeva, armdyn_bsp::Table::Dumas2007],
+                ..quiet.clone()
+            },
+            "bsp",
+        ),
+        (
+            UncertaintyConfig {
+                cutoff_half_width_hz: 1.0,
+                ..quiet.clone()
+            },
+            "cutoff",
+        ),
+    ] {
+        let r = uncertainty_bands(&model, &lab.dynamic_markers, &lab.analogs, &opts, &cfg).unwrap();
+        assert_eq!(r.summary.sources.len(), 1);
+        for j in &r.summary.joints {
+            assert_eq!(j.dominant_moment, name, "{j:?}");
+            assert_eq!(j.moment_sd_nm.len(), 1, "{j:?}");
+            assert!(
+                j.moment_sd_nm[name] > 0.0 && j.moment_sd_all_nm > 0.0,
+                "{j:?}"
+            );
+        }
+    }
+}
+
+/// `[uncertainty]`: the defaults are those the subject-file reference states, and bad values
+/// are refused with the key named.
+#[test]
+fn the_uncertainty_table_has_its_documented_defaults_and_refuses_bad_values() {
+    let d: UncertaintyConfig = toml::from_str("").unwrap();
+    assert_eq!(d, UncertaintyConfig::default());
+    assert_eq!(
+        (
+            d.draws,
+            d.seed,
+            d.gh_sd_mm,
+            d.ejc_sd_mm,
+            d.wjc_sd_mm,
+            d.cutoff_half_width_hz
+        ),
+        (0, 1, 5.0, 2.5, 2.5, 1.0)
+    );
+    assert_eq!(d.decomposition_draws, None);
+    assert_eq!(
+        UncertaintyConfig {
+            draws: 1000,
+            ..d.clone()
+        }
+        .decomposition(),
+        200
+    );
+    assert_eq!(
+        UncertaintyConfig {
+            draws: 50,
+            ..d.clone()
+        }
+        .decomposition(),
+        20
+    );
+    for (text, key) in [
+        ("gh_sd_mm = -1.0", "uncertainty.gh_sd_mm"),
+        ("wjc_sd_mm = nan", "uncertainty.wjc_sd_mm"),
+        (
+            "cutoff_half_width_hz = -0.5",
+            "uncertainty.cutoff_half_width_hz",
+        ),
+        ("draws = 2000000", "uncertainty.draws"),
+    ] {
+        let c: UncertaintyConfig = toml::from_str(text).unwrap();
+        let e = c.validate(Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("s.toml"), "{text}: {e}");
+    }
+    assert!(toml::from_str::<UncertaintyConfig>("draw = 3").is_err());
+}

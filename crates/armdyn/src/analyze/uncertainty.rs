@@ -821,46 +821,53 @@ impl<'a> Prepared<'a> {
     }
 }
 
-/// Welford's running mean and variance per cell, in draw order.
-struct Moments {
+/// Running variance per cell, in draw order: sums of the deviations `d = v − v₀` from the
+/// nominal value `v₀` and of their squares (shifted sums: no cancellation for a spread small
+/// against the value, and no division per value).
+struct Moments<'a> {
+    shift: &'a [f64],
     n: Vec<u32>,
-    mean: Vec<f64>,
-    m2: Vec<f64>,
+    sum: Vec<f64>,
+    sum2: Vec<f64>,
 }
 
-impl Moments {
-    fn new(cells: usize) -> Self {
+impl<'a> Moments<'a> {
+    fn new(shift: &'a [f64]) -> Self {
+        let cells = shift.len();
         Moments {
+            shift,
             n: vec![0; cells],
-            mean: vec![0.0; cells],
-            m2: vec![0.0; cells],
+            sum: vec![0.0; cells],
+            sum2: vec![0.0; cells],
         }
     }
 
     fn push_all(&mut self, draws: &[Vec<f64>]) {
+        let shift = self.shift;
         self.n
             .par_iter_mut()
-            .zip(self.mean.par_iter_mut())
-            .zip(self.m2.par_iter_mut())
+            .zip(self.sum.par_iter_mut())
+            .zip(self.sum2.par_iter_mut())
             .enumerate()
-            .for_each(|(c, ((n, mean), m2))| {
+            .for_each(|(c, ((n, s), s2))| {
+                let v0 = if shift[c].is_finite() { shift[c] } else { 0.0 };
                 for d in draws {
-                    let v = d[c];
-                    if v.is_finite() {
+                    let x = d[c] - v0;
+                    if x.is_finite() {
                         *n += 1;
-                        let delta = v - *mean;
-                        *mean += delta / f64::from(*n);
-                        *m2 += delta * (v - *mean);
+                        *s += x;
+                        *s2 += x * x;
                     }
                 }
             });
     }
 
     fn variance(&self, c: usize) -> f64 {
+        let n = f64::from(self.n[c]);
         if self.n[c] < 2 {
             f64::NAN
         } else {
-            self.m2[c] / f64::from(self.n[c] - 1)
+            ((self.sum2[c] - self.sum[c] * self.sum[c] / n) / (n - 1.0)).max(0.0)
         }
     }
 }
@@ -915,7 +922,13 @@ pub fn uncertainty_bands(
     let mut low = vec![f64::NAN; cells * k];
     let mut high = vec![f64::NAN; cells * k];
     let mut stats = vec![(0usize, 0.0f64, 0usize, 0usize); cells];
-    let mut all_moments = Moments::new(cells);
+    // The nominal values: the shift of the variance sums, and the frames where a value exists.
+    let nominal = prep.draw(
+        cfg,
+        Varied::only(Source::Bsp).none(),
+        generator(cfg.seed, 99, 0),
+    )?;
+    let mut all_moments = Moments::new(&nominal);
     run_draws(&prep, cfg, all, 0, n, |chunk| {
         low.par_chunks_mut(k)
             .zip(high.par_chunks_mut(k))
@@ -955,7 +968,7 @@ pub fn uncertainty_bands(
             if !sources.contains(&source) {
                 continue;
             }
-            let mut mo = Moments::new(cells);
+            let mut mo = Moments::new(&nominal);
             run_draws(&prep, cfg, Varied::only(source), s as u64 + 1, m, |chunk| {
                 mo.push_all(chunk)
             })?;

@@ -336,6 +336,69 @@ pub const KEYS: &[KeyDoc] = &[
         meaning: "The subject is not upright: gravity is not checked against the posture.",
         example: "true",
     },
+    KeyDoc {
+        key: "uncertainty.draws",
+        kind: "integer",
+        default: "none (0)",
+        meaning: "Monte Carlo draws per trial (0: none; `analyze --uncertainty N` overrides): writes `<trial>_mc.csv` and `<trial>_mc.json` (conventions §5.2).",
+        example: "200",
+    },
+    KeyDoc {
+        key: "uncertainty.seed",
+        kind: "integer",
+        default: "none (1)",
+        meaning: "The draws' seed: the same seed gives the same bands (`--uncertainty-seed` overrides).",
+        example: "7",
+    },
+    KeyDoc {
+        key: "uncertainty.gh_sd_mm",
+        kind: "number, mm",
+        default: "none (5.0)",
+        meaning: "SD of the glenohumeral centre's displacement per lab axis.",
+        example: "8.0",
+    },
+    KeyDoc {
+        key: "uncertainty.ejc_sd_mm",
+        kind: "number, mm",
+        default: "none (2.5)",
+        meaning: "SD of the elbow centre's displacement per lab axis.",
+        example: "3.0",
+    },
+    KeyDoc {
+        key: "uncertainty.wjc_sd_mm",
+        kind: "number, mm",
+        default: "none (2.5)",
+        meaning: "SD of the wrist centre's displacement per lab axis.",
+        example: "3.0",
+    },
+    KeyDoc {
+        key: "uncertainty.cutoff_half_width_hz",
+        kind: "number, Hz",
+        default: "none (1.0)",
+        meaning: "The low-pass cutoff is drawn uniformly within ± this of the chosen one.",
+        example: "0.5",
+    },
+    KeyDoc {
+        key: "uncertainty.marker_noise",
+        kind: "true | false",
+        default: "none (true)",
+        meaning: "Add marker noise at each segment's measured (unfiltered) tracking residual.",
+        example: "false",
+    },
+    KeyDoc {
+        key: "uncertainty.bsp_tables",
+        kind: "list of table names",
+        default: "none ([\"de-leva\", \"zatsiorsky-seluyanov-scaled\", \"dumas-2007\"])",
+        meaning: "The body segment parameter tables drawn from, uniformly.",
+        example: "[\"de-leva\", \"dumas-2007\"]",
+    },
+    KeyDoc {
+        key: "uncertainty.decomposition_draws",
+        kind: "integer",
+        default: "none (draws / 5, at least 20)",
+        meaning: "One-at-a-time draws per source, to name the source that dominates each joint's spread (0: none).",
+        example: "40",
+    },
 ];
 
 /// The reference as Markdown: one table per section of the file.
@@ -355,6 +418,7 @@ pub fn markdown() -> String {
             Some("sensor") => "[sensor]",
             Some("processing") => "[processing]",
             Some("static") => "[static]",
+            Some("uncertainty") => "[uncertainty]",
             _ => "Top level",
         }
     };
