@@ -23,7 +23,7 @@
 //! **Percentiles.** Type 7 (linear interpolation between order statistics, numpy's default).
 //! Memory stays bounded without approximation: the 2.5 % and 97.5 % points of `N` draws need
 //! only the `⌊0.025 (N − 1)⌋ + 2` smallest and largest values of each (frame, column) cell, which
-//! [`TailQuantiles`] keeps (52 values per cell for `N` = 1 000: 21 MB for a 15 s, 100 Hz trial
+//! [`TailQuantiles`] keeps (52 values per cell for `N` = 1 000: 22 MB for a 15 s, 100 Hz trial
 //! of one arm's 36 load columns, against 430 MB for all draws in f64). Draws run in parallel
 //! in chunks and are merged in draw order, so a seed gives the same bands on any thread count.
 //!
