@@ -10,6 +10,20 @@ use armdyn::synth::{SynthConfig, virtual_lab};
 use std::path::Path;
 use std::time::Instant;
 
+/// This process's CPU time (user + system), s, from `/proc/self/stat` (clock ticks of 10 ms):
+/// on a shared machine the wall time depends on the other processes, the CPU time much less.
+fn cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // The fields after the command name's closing parenthesis; utime, stime are 14, 15.
+            let rest = s.rsplit_once(')')?.1;
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 fn main() {
     let env = |k: &str| std::env::var(k).ok().and_then(|s| s.parse::<usize>().ok());
     if let Some(t) = env("ARMDYN_BENCH_THREADS") {
@@ -37,12 +51,14 @@ fn main() {
     };
     let opts = TrialOptions::default();
     let mut best = f64::INFINITY;
+    let mut best_cpu = f64::INFINITY;
     let mut peak_width = 0.0;
     for _ in 0..3 {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), cpu_s());
         let r = uncertainty_bands(&model, &lab.dynamic_markers, &lab.analogs, &opts, &mc)
             .expect("bands");
         best = best.min(t0.elapsed().as_secs_f64());
+        best_cpu = best_cpu.min(cpu_s() - c0);
         peak_width = r
             .summary
             .columns
@@ -52,7 +68,7 @@ fn main() {
         std::hint::black_box(&r);
     }
     println!(
-        "uncertainty bands: {draws} draws + {} one-at-a-time per source of a {}-frame trial on {} thread(s): {best:.2} s (best of 3; widest band {peak_width:.2})",
+        "uncertainty bands: {draws} draws + {} one-at-a-time per source of a {}-frame trial on {} thread(s): {best:.2} s wall, {best_cpu:.2} s CPU (best of 3; widest band {peak_width:.2})",
         mc.decomposition(),
         lab.dynamic_markers.frame_count(),
         rayon::current_num_threads()
