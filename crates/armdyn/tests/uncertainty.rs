@@ -79,9 +79,22 @@ proptest! {
 #[test]
 fn the_nominal_draw_is_the_analysis() {
     let (lab, model) = lab(3.0);
-    let opts = TrialOptions::default();
-    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
-    let ours = nominal_loads(&model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    for crop in [None, Some(armdyn::analyze::Crop::frames(40, 200).unwrap())] {
+        same_as_analysis(
+            &lab,
+            &model,
+            TrialOptions {
+                crop,
+                ..Default::default()
+            },
+        );
+    }
+}
+
+fn same_as_analysis(lab: &VirtualLab, model: &SubjectModel, opts: TrialOptions) {
+    let r = analyze_data(model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    let ours = nominal_loads(model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    assert_eq!(ours.len(), r.time_s.len() * 36);
     let mut row = Vec::new();
     let mut worst = 0.0f64;
     for k in 0..r.time_s.len() {
