@@ -343,3 +343,63 @@ fn the_uncertainty_table_has_its_documented_defaults_and_refuses_bad_values() {
     }
     assert!(toml::from_str::<UncertaintyConfig>("draw = 3").is_err());
 }
+
+/// Draws that lose frames the nominal analysis has are named: with the rejection threshold
+/// just above the nominal (filtered) fit residual, noisy draws exceed it at some frames, and
+/// the bands there are over fewer draws — a MissingResult warning per column names it.
+#[test]
+fn bands_over_fewer_draws_are_named() {
+    let (lab, model) = lab(2.0);
+    let opts = TrialOptions::default();
+    let base = UncertaintyConfig {
+        draws: 20,
+        decomposition_draws: Some(0),
+        ..Default::default()
+    };
+    let clean =
+        uncertainty_bands(&model, &lab.dynamic_markers, &lab.analogs, &opts, &base).unwrap();
+    assert!(
+        clean.summary.warnings.is_empty(),
+        "{:?}",
+        clean.summary.warnings
+    );
+    // The nominal residual (the draws' filter keeps the same cutoff here).
+    let poses = armdyn::kinematics::tracking::track(
+        &model.calibrations[0],
+        &lab.dynamic_markers,
+        &model.subject.labels,
+        &model.subject.processing.tracking(),
+    )
+    .unwrap();
+    let worst = poses
+        .upper_arm
+        .rms_m
+        .iter()
+        .copied()
+        .filter(|r| r.is_finite())
+        .fold(0.0, f64::max);
+    let mut tight = model.clone();
+    tight.subject.processing.reject_residual_mm = worst * 1000.0 * 1.02;
+    let cfg = UncertaintyConfig {
+        cutoff_half_width_hz: 0.0,
+        bsp_tables: vec![],
+        gh_sd_mm: 0.0,
+        ejc_sd_mm: 0.0,
+        wjc_sd_mm: 0.0,
+        ..base
+    };
+    let r = uncertainty_bands(&tight, &lab.dynamic_markers, &lab.analogs, &opts, &cfg).unwrap();
+    let named: Vec<_> = r
+        .summary
+        .warnings
+        .iter()
+        .filter(|w| w.kind == armdyn::warning::WarningKind::MissingResult)
+        .collect();
+    assert!(!named.is_empty());
+    assert!(
+        named.iter().any(|w| w
+            .message
+            .contains("r_elbow_moment_fe_Nm: at some frames only")),
+        "{named:?}"
+    );
+}

@@ -697,6 +697,9 @@ fn uncertainty_outputs<T>(
         let bands = uncertainty_bands(model, &markers, &analogs, options, &cfg)?;
         let files = write_uncertainty(&bands, dir)?;
         let s = &bands.summary;
+        for w in &s.warnings {
+            print_warning(w);
+        }
         out.push_str(&format!(
             "{}: {} Monte Carlo draws (seed {}, {} per source alone) -> {}\n",
             t.display(),

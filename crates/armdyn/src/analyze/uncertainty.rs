@@ -407,6 +407,8 @@ pub struct UncertaintySummary {
     pub columns: Vec<ColumnBand>,
     /// Per joint, which source dominates.
     pub joints: Vec<JointSources>,
+    /// What could not be drawn as asked, and bands over fewer draws than asked.
+    pub warnings: Vec<crate::warning::Warning>,
 }
 
 /// A trial's bands: per frame and load column, the mean and the 2.5 / 97.5 % bounds.
@@ -1084,6 +1086,38 @@ pub fn uncertainty_bands(
         }
     }
     let timeline = super::timeline_of(&prep.markers, prep.keep);
+    let mut warnings = Vec::new();
+    use crate::warning::{Warning, WarningKind};
+    if cfg.gh_sd_mm + cfg.ejc_sd_mm + cfg.wjc_sd_mm > 0.0 {
+        for (cal, l) in model.calibrations.iter().zip(&prep.landmarks) {
+            if l.is_none() {
+                warnings.push(
+                    Warning::new(
+                        WarningKind::UnusedInput,
+                        format!(
+                            "{}: [uncertainty] joint-centre SDs are not drawn: the calibration lacks EL, EM, RS or US among its markers, so the frames cannot be rebuilt from displaced centres",
+                            cal.side
+                        ),
+                    )
+                    .side(cal.side),
+                );
+            }
+        }
+    }
+    for b in &bands {
+        if b.min_finite_draws < n && (b.min_finite_draws > 0 || b.max_width.is_some()) {
+            warnings.push(
+                Warning::new(
+                    WarningKind::MissingResult,
+                    format!(
+                        "{}: at some frames only {} of the {n} draws gave a value (the drawn inputs left the segment untracked or the loads not finite there); the band there is over those draws",
+                        b.column, b.min_finite_draws
+                    ),
+                )
+                .file(&markers.source),
+            );
+        }
+    }
     Ok(UncertaintyResult {
         time_s: (0..frames).map(|k| timeline.time_s(k)).collect(),
         summary: UncertaintySummary {
@@ -1103,6 +1137,7 @@ pub fn uncertainty_bands(
             sources,
             columns: bands,
             joints,
+            warnings,
         },
         columns,
         mean,
