@@ -68,3 +68,66 @@ fn analyze_writes_seeded_uncertainty_bands() {
     assert_eq!(json["joints"].as_array().unwrap().len(), 3);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Real data (skipped without /work/shared/data): the wheelchair TRC's forearm and hand borrow
+/// their joints' landmarks (no rigid cluster), so their fit residual, and the marker noise
+/// drawn from it, include the landmarks' relative motion: named, on stderr and in the JSON.
+#[test]
+fn a_non_rigid_segments_marker_noise_is_warned() {
+    let data = std::env::var_os("ARMDYN_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"))
+        })
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    if !data.is_file() {
+        eprintln!("skipped: {} is absent", data.display());
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-wc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let subject = dir.join("subject.toml");
+    std::fs::write(
+        &subject,
+        "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n[static]\nmax_movement_mm = 15\n[labels]\nRGH = \"RAC\"\nRUA1 = \"RAS\"\nRUA2 = \"RPS\"\nRUA3 = \"RAI\"\nRUA4 = \"RPI\"\nREL = \"RLE\"\nREM = \"RME\"\nRMH2 = \"R3M\"\nRMH5 = \"R5M\"\n[uncertainty]\ndraws = 30\n",
+    )
+    .unwrap();
+    let t = data.to_str().unwrap();
+    let out = dir.join("out");
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        subject.to_str().unwrap(),
+        "--static",
+        t,
+        "--static-frames",
+        "484:493",
+        "--frames",
+        "484:1079",
+        t,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.lines().any(|l| l.starts_with("warning: ")
+            && l.contains("r forearm: its markers are not one rigid cluster")),
+        "{e}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("wc3_mc.json")).unwrap()).unwrap();
+    assert_eq!(json["draws"], 30);
+    let w = json["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|w| w["kind"] == "tracking-residual" && w["segment"] == "forearm")
+        .unwrap_or_else(|| panic!("{json:#}"));
+    assert_eq!(
+        w["markers"],
+        serde_json::json!(["RRS", "RUS", "REL", "REM"])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1088,6 +1088,37 @@ pub fn uncertainty_bands(
     let timeline = super::timeline_of(&prep.markers, prep.keep);
     let mut warnings = Vec::new();
     use crate::warning::{Warning, WarningKind};
+    if sources.contains(&Source::MarkerNoise) {
+        for cal in &model.calibrations {
+            for seg in [
+                cal.thorax.as_ref(),
+                cal.clavicle.as_ref(),
+                Some(&cal.upper_arm),
+                Some(&cal.forearm),
+                cal.hand.as_ref(),
+            ]
+            .into_iter()
+            .flatten()
+            .filter(|s| !s.rigid)
+            {
+                let name = format!("{} {}", cal.side, seg.kind.name());
+                if let Some(sd) = noise_sd.get(&name) {
+                    warnings.push(
+                        Warning::new(
+                            WarningKind::TrackingResidual,
+                            format!(
+                                "{name}: its markers are not one rigid cluster (it borrows its joint's landmarks), so its fit residual, and the marker noise drawn from it ({sd:.1} mm per coordinate), include their relative motion: the marker-noise band overstates noise there"
+                            ),
+                        )
+                        .file(&markers.source)
+                        .side(cal.side)
+                        .segment(seg.kind.name())
+                        .markers(&seg.markers),
+                    );
+                }
+            }
+        }
+    }
     if cfg.gh_sd_mm + cfg.ejc_sd_mm + cfg.wjc_sd_mm > 0.0 {
         for (cal, l) in model.calibrations.iter().zip(&prep.landmarks) {
             if l.is_none() {
