@@ -1,0 +1,133 @@
+//! `armdyn analyze --uncertainty N`: the band files, seeded reproducibility from the command
+//! line, and the band around the nominal load column.
+
+use std::process::Command;
+
+fn armdyn(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_armdyn"))
+        .args(args)
+        .output()
+        .expect("run armdyn")
+}
+
+#[test]
+fn analyze_writes_seeded_uncertainty_bands() {
+    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.to_str().unwrap();
+    let o = armdyn(&["synth", "--out", d]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run = |out: &str, seed: &str| {
+        let o = armdyn(&[
+            "analyze",
+            "--subject",
+            &format!("{d}/subject.toml"),
+            "--static",
+            &format!("{d}/static.c3d"),
+            &format!("{d}/dynamic.c3d"),
+            "--out",
+            &format!("{d}/{out}"),
+            "--uncertainty",
+            "40",
+            "--uncertainty-seed",
+            seed,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let stdout = run("a", "3");
+    assert!(stdout.contains("40 Monte Carlo draws (seed 3"), "{stdout}");
+    assert!(
+        stdout.contains("shoulder: moment spread dominated by"),
+        "{stdout}"
+    );
+    run("b", "3");
+    let read = |p: &str| std::fs::read_to_string(dir.join(p)).unwrap();
+    assert_eq!(read("a/dynamic_mc.csv"), read("b/dynamic_mc.csv"));
+    // Every load column has its three band columns; the band holds its mean.
+    let mut r = csv::Reader::from_path(dir.join("a/dynamic_mc.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    assert_eq!(h.len(), 1 + 36 * 3);
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (m, lo, hi) = (
+        col("r_shoulder_moment_fe_Nm_mc_mean"),
+        col("r_shoulder_moment_fe_Nm_mc_lo"),
+        col("r_shoulder_moment_fe_Nm_mc_hi"),
+    );
+    let mut rows = 0;
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let v = |i: usize| rec[i].parse::<f64>().unwrap();
+        assert!(v(lo) <= v(m) && v(m) <= v(hi), "{rec:?}");
+        rows += 1;
+    }
+    assert_eq!(rows, 551);
+    let json: serde_json::Value = serde_json::from_str(&read("a/dynamic_mc.json")).unwrap();
+    assert_eq!(json["draws"], 40);
+    assert_eq!(json["joints"].as_array().unwrap().len(), 3);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Real data (skipped without /work/shared/data): the wheelchair TRC's forearm and hand borrow
+/// their joints' landmarks (no rigid cluster), so their fit residual, and the marker noise
+/// drawn from it, include the landmarks' relative motion: named, on stderr and in the JSON.
+#[test]
+fn a_non_rigid_segments_marker_noise_is_warned() {
+    let data = std::env::var_os("ARMDYN_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"))
+        })
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    if !data.is_file() {
+        eprintln!("skipped: {} is absent", data.display());
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-wc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let subject = dir.join("subject.toml");
+    std::fs::write(
+        &subject,
+        "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n[static]\nmax_movement_mm = 15\n[labels]\nRGH = \"RAC\"\nRUA1 = \"RAS\"\nRUA2 = \"RPS\"\nRUA3 = \"RAI\"\nRUA4 = \"RPI\"\nREL = \"RLE\"\nREM = \"RME\"\nRMH2 = \"R3M\"\nRMH5 = \"R5M\"\n[uncertainty]\ndraws = 30\n",
+    )
+    .unwrap();
+    let t = data.to_str().unwrap();
+    let out = dir.join("out");
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        subject.to_str().unwrap(),
+        "--static",
+        t,
+        "--static-frames",
+        "484:493",
+        "--frames",
+        "484:1079",
+        t,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.lines().any(|l| l.starts_with("warning: ")
+            && l.contains("r forearm: its markers are not one rigid cluster")),
+        "{e}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("wc3_mc.json")).unwrap()).unwrap();
+    assert_eq!(json["draws"], 30);
+    let w = json["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|w| w["kind"] == "tracking-residual" && w["segment"] == "forearm")
+        .unwrap_or_else(|| panic!("{json:#}"));
+    assert_eq!(
+        w["markers"],
+        serde_json::json!(["RRS", "RUS", "REL", "REM"])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
