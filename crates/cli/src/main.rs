@@ -688,6 +688,19 @@ fn analyze(
     // previous armdyn output (a `truth.csv` beside `truth.c3d`).
     let inputs = armdyn::output::analyze_inputs(&subject, subject_path, static_trial, trials);
     armdyn::output::check_analyze_outputs(&inputs, dir, trials, report)?;
+    let draws = uncertainty.or(subject.uncertainty.as_ref().map(|u| u.draws));
+    if draws.is_some_and(|n| n > 0) {
+        // The bands' files are outputs too: none may replace an input or a foreign file.
+        for t in trials {
+            let name = armdyn::analyze::output_name(t);
+            let (csv, json) = (
+                dir.join(format!("{name}_mc.csv")),
+                dir.join(format!("{name}_mc.json")),
+            );
+            armdyn::output::refuse_inputs_as_outputs(&inputs, &[csv.clone(), json.clone()])?;
+            armdyn::output::refuse_foreign_files(&json, &[csv])?;
+        }
+    }
     armdyn::input::refuse_special_files(&inputs, "input")?;
     let mut static_input = armdyn::analyze::StaticTrial::file(static_trial);
     if let Some(armdyn::analyze::Crop::Frames { first, last }) = static_frames {

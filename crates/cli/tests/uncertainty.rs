@@ -131,3 +131,41 @@ fn a_non_rigid_segments_marker_noise_is_warned() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The band files are outputs like the others: a file named `dynamic_mc.csv` in the output
+/// folder that is not armdyn's is refused before anything is written, and left as it was.
+#[test]
+fn a_foreign_file_named_like_the_bands_is_not_replaced() {
+    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-guard-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let d = dir.to_str().unwrap();
+    assert!(armdyn(&["synth", "--out", d]).status.success());
+    let foreign = dir.join("out/dynamic_mc.csv");
+    std::fs::write(&foreign, "someone's data\n").unwrap();
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        &format!("{d}/subject.toml"),
+        "--static",
+        &format!("{d}/static.c3d"),
+        &format!("{d}/dynamic.c3d"),
+        "--out",
+        &format!("{d}/out"),
+        "--uncertainty",
+        "5",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("dynamic_mc.csv"));
+    assert_eq!(
+        std::fs::read_to_string(&foreign).unwrap(),
+        "someone's data\n"
+    );
+    assert!(!dir.join("out/dynamic.csv").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
