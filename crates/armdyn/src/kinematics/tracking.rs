@@ -378,8 +378,11 @@ impl SegmentContext<'_> {
                     .collect()
             })
             .collect();
-        // 0. Coordinates no lab can hold: left out, and named.
+        // 0. Coordinates no lab can hold: left out, and named (the usual trial has none).
         for (j, st) in state.iter().enumerate() {
+            if !st.contains(&Sample::Gross) {
+                continue;
+            }
             let found: Vec<_> = episodes(st, |s| s == Sample::Gross)
                 .into_iter()
                 .map(|(a, b)| {
@@ -743,11 +746,18 @@ impl SegmentContext<'_> {
     fn residual_warnings(&self, t: &SegmentTrack, warnings: &mut Vec<Warning>) {
         let (cal, trial) = (self.cal, self.trial);
         let segment = t.kind.name();
+        // The usual segment stays under both limits: one pass tells.
+        let worst = t
+            .rms_m
+            .iter()
+            .copied()
+            .filter(|r| r.is_finite())
+            .fold(0.0f64, f64::max);
         for (limit_m, rejected) in [
             (self.opts.reject_residual_m, true),
             (self.opts.warn_residual_m, false),
         ] {
-            if limit_m <= 0.0 {
+            if limit_m <= 0.0 || worst <= limit_m {
                 continue;
             }
             let above: Vec<Sample> = t
