@@ -864,16 +864,7 @@ fn calibrate_model(
             reject_residual_m: 0.0,
         };
         if let Ok(poses) = track(&cal, markers, &subject.labels, &raw) {
-            for t in [
-                poses.thorax.as_ref(),
-                poses.clavicle.as_ref(),
-                Some(&poses.upper_arm),
-                Some(&poses.forearm),
-                poses.hand.as_ref(),
-            ]
-            .into_iter()
-            .flatten()
-            {
+            for t in poses.segments() {
                 let v: Vec<f64> = t.rms_m.iter().copied().filter(|x| x.is_finite()).collect();
                 if v.is_empty() {
                     continue;

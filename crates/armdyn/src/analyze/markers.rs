@@ -65,17 +65,7 @@ pub fn read_trial(
 /// suffix shared by two labels. Duplicates the analysis does not use are the reader's
 /// warnings.
 fn check_labels(model: &SubjectModel, markers: &MarkerData) -> Result<(), MarkerError> {
-    let segments = model.calibrations.iter().flat_map(|c| {
-        [
-            c.thorax.as_ref(),
-            c.clavicle.as_ref(),
-            Some(&c.upper_arm),
-            Some(&c.forearm),
-            c.hand.as_ref(),
-        ]
-        .into_iter()
-        .flatten()
-    });
+    let segments = model.calibrations.iter().flat_map(|c| c.segments());
     let sensor = model
         .subject
         .sensor

@@ -170,17 +170,10 @@ pub fn methods(model: &SubjectModel, result: &TrialResult) -> Methods {
             );
             joint_centres_m.insert("EJC".to_string(), physical(fa.origin));
             joint_centres_m.insert("WJC".to_string(), physical(wjc));
-            let markers = [
-                cal.thorax.as_ref(),
-                cal.clavicle.as_ref(),
-                Some(&cal.upper_arm),
-                Some(&cal.forearm),
-                cal.hand.as_ref(),
-            ]
-            .into_iter()
-            .flatten()
-            .map(|s| (s.kind.name().to_string(), s.markers.clone()))
-            .collect();
+            let markers = cal
+                .segments()
+                .map(|s| (s.kind.name().to_string(), s.markers.clone()))
+                .collect();
             ArmMethods {
                 side: cal.side,
                 segments: vec![

@@ -611,16 +611,7 @@ impl<'a> Prepared<'a> {
                 ..opts
             };
             let raw_poses = track(cal, &markers, &subject.labels, &raw)?;
-            for t in [
-                raw_poses.thorax.as_ref(),
-                raw_poses.clavicle.as_ref(),
-                Some(&raw_poses.upper_arm),
-                Some(&raw_poses.forearm),
-                raw_poses.hand.as_ref(),
-            ]
-            .into_iter()
-            .flatten()
-            {
+            for t in raw_poses.segments() {
                 let mut r: Vec<f64> = t.rms_m.iter().copied().filter(|x| x.is_finite()).collect();
                 if r.is_empty() || t.markers.len() < 3 {
                     continue;
@@ -1065,16 +1056,7 @@ pub fn uncertainty_bands(
     let mut noise_sd = BTreeMap::new();
     for (i, poses) in prep.poses.iter().enumerate() {
         let side = model.calibrations[i].side;
-        for t in [
-            poses.thorax.as_ref(),
-            poses.clavicle.as_ref(),
-            Some(&poses.upper_arm),
-            Some(&poses.forearm),
-            poses.hand.as_ref(),
-        ]
-        .into_iter()
-        .flatten()
-        {
+        for t in poses.segments() {
             if let Some(&(_, sd)) = t
                 .markers
                 .iter()
@@ -1090,17 +1072,7 @@ pub fn uncertainty_bands(
     use crate::warning::{Warning, WarningKind};
     if sources.contains(&Source::MarkerNoise) {
         for cal in &model.calibrations {
-            for seg in [
-                cal.thorax.as_ref(),
-                cal.clavicle.as_ref(),
-                Some(&cal.upper_arm),
-                Some(&cal.forearm),
-                cal.hand.as_ref(),
-            ]
-            .into_iter()
-            .flatten()
-            .filter(|s| !s.rigid)
-            {
+            for seg in cal.segments().filter(|s| !s.rigid) {
                 let name = format!("{} {}", cal.side, seg.kind.name());
                 if let Some(sd) = noise_sd.get(&name) {
                     warnings.push(

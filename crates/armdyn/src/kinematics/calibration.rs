@@ -72,6 +72,21 @@ pub struct Calibration {
     pub axis_warnings: Vec<crate::warning::Warning>,
 }
 
+impl Calibration {
+    /// The segments calibrated, proximal first: thorax, clavicle, upper arm, forearm, hand.
+    pub fn segments(&self) -> impl Iterator<Item = &SegmentCalibration> {
+        [
+            self.thorax.as_ref(),
+            self.clavicle.as_ref(),
+            Some(&self.upper_arm),
+            Some(&self.forearm),
+            self.hand.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+    }
+}
+
 /// A landmark pair that sets a segment's rotation about its long axis (EL–EM, RS–US,
 /// MH2–MH5) closer than this to the long axis, degrees, is ill-conditioned: anatomically the
 /// pairs lie across the long axis (70–90°), and the axis they give is `Y × pair`, whose

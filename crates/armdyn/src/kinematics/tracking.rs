@@ -107,6 +107,19 @@ pub struct TrialPoses {
 }
 
 impl TrialPoses {
+    /// The segments tracked, proximal first: thorax, clavicle, upper arm, forearm, hand.
+    pub fn segments(&self) -> impl Iterator<Item = &SegmentTrack> {
+        [
+            self.thorax.as_ref(),
+            self.clavicle.as_ref(),
+            Some(&self.upper_arm),
+            Some(&self.forearm),
+            self.hand.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+    }
+
     /// Keeps the frames `a..a + n` of every segment (cropping after an analysis over a margin).
     pub fn trim(&mut self, a: usize, n: usize) {
         for t in [
