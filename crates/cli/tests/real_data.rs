@@ -4,77 +4,10 @@
 //! on stderr and in the JSON. Skipped, with a message, where the data are absent.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn armdyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armdyn"))
-        .args(args)
-        .output()
-        .expect("run armdyn")
-}
-
-fn shared() -> PathBuf {
-    std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")))
-}
-
-/// The data file, or `None` (with a message) when the shared data are not there.
-fn data(path: &str) -> Option<PathBuf> {
-    let p = shared().join("data").join(path);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The pyomeca box-handling trial's label map (IRSST, Vicon).
-const PYOMECA: &str = r#"
-id = "P"
-mass_kg = 60
-height_m = 1.65
-sex = "female"
-[labels]
-IJ = "STER"
-PX = "XIPH"
-C7 = "T1"
-T8 = "T10"
-TH1 = "STERr"
-TH2 = "STERl"
-RSC = "CLAV_SC"
-RAC = "CLAV_AC"
-RCL1 = "CLAVm"
-RCL2 = "CLAV_ant"
-RCL3 = "CLAV_post"
-RCL4 = "CLAVl"
-RSHA = "ACRO_tip"
-RSHP = "SCAP_AA"
-REL = "EPICl"
-REM = "EPICm"
-RUA1 = "ARMl"
-RUA2 = "ARMm"
-RUA3 = "ARMp_up"
-RUA4 = "ARMp_do"
-RUA5 = "DELT"
-RRS = "STYLr"
-RUS = "STYLu"
-RFA1 = "LARMm"
-RFA2 = "LARMl"
-RFA3 = "LARM_elb"
-RFA4 = "LARM_ant"
-RFA5 = "STYLr_up"
-RMH2 = "INDEX"
-RMH5 = "LASTC"
-RHA1 = "MEDH"
-RHA2 = "LATH"
-RHA3 = "WRIST"
-"#;
+mod common;
+use common::{PYOMECA, armdyn, data, stderr};
 
 /// `armdyn analyze --subject S --static T [EXTRA…] T --out OUT`: a trial as its own static
 /// trial.

@@ -4,18 +4,10 @@
 //! armdyn's.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn armdyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armdyn"))
-        .args(args)
-        .output()
-        .expect("run armdyn")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{PYOMECA, armdyn, data, stderr};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
 fn synth(dir: &Path, config: &str) -> PathBuf {
@@ -262,14 +254,9 @@ fn a_long_trial_gives_a_bounded_page() {
 /// on the page. Skipped when the shared data are absent.
 #[test]
 fn pyomeca_gaps_are_shaded() {
-    let shared = std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
-    let trial = shared.join("data/pyomeca/markers_analogs.c3d");
-    if !trial.is_file() {
-        eprintln!("skipped: {} is not here", trial.display());
+    let Some(trial) = data("pyomeca/markers_analogs.c3d") else {
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
     let subject = dir.path().join("subject.toml");
     std::fs::write(&subject, PYOMECA).unwrap();
@@ -342,45 +329,3 @@ fn pyomeca_gaps_are_shaded() {
     assert!(spans.iter().any(|s| s["kind"] == "gap-rigid-filled"));
     assert!(page.contains("frames 138–169 (1.370–1.680 s)"));
 }
-
-/// The pyomeca box-handling trial's label map (IRSST, Vicon), as in real_data.rs.
-const PYOMECA: &str = r#"
-id = "P"
-mass_kg = 60
-height_m = 1.65
-sex = "female"
-[labels]
-IJ = "STER"
-PX = "XIPH"
-C7 = "T1"
-T8 = "T10"
-TH1 = "STERr"
-TH2 = "STERl"
-RSC = "CLAV_SC"
-RAC = "CLAV_AC"
-RCL1 = "CLAVm"
-RCL2 = "CLAV_ant"
-RCL3 = "CLAV_post"
-RCL4 = "CLAVl"
-RSHA = "ACRO_tip"
-RSHP = "SCAP_AA"
-REL = "EPICl"
-REM = "EPICm"
-RUA1 = "ARMl"
-RUA2 = "ARMm"
-RUA3 = "ARMp_up"
-RUA4 = "ARMp_do"
-RUA5 = "DELT"
-RRS = "STYLr"
-RUS = "STYLu"
-RFA1 = "LARMm"
-RFA2 = "LARMl"
-RFA3 = "LARM_elb"
-RFA4 = "LARM_ant"
-RFA5 = "STYLr_up"
-RMH2 = "INDEX"
-RMH5 = "LASTC"
-RHA1 = "MEDH"
-RHA2 = "LATH"
-RHA3 = "WRIST"
-"#;
