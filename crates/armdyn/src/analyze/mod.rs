@@ -346,30 +346,22 @@ fn missing_loads(
                     && j.moment[k].iter().all(|v| v.is_finite())
             })
     };
-    let mut out = Vec::new();
-    let mut start = None;
-    for k in 0..=n {
-        let missing = k < n && poses.upper_arm.tracked(k) && poses.forearm.tracked(k) && !finite(k);
-        match (missing, start) {
-            (true, None) => start = Some(k),
-            (false, Some(s)) => {
-                let span = timeline.span(s, k - 1);
-                out.push(
-                    Warning::new(
-                        WarningKind::MissingResult,
-                        format!(
-                            "{}: the joint loads are missing (not finite) in {span} though the arm is tracked there: a sensor sample missing or out of range (NaN, inf), or a value so large the dynamics overflow; their cells are empty",
-                            arm.side
-                        ),
-                    )
-                    .file(trial)
-                    .side(arm.side)
-                    .frames(span),
-                );
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    out
+    quality::runs(n, |k| {
+        poses.upper_arm.tracked(k) && poses.forearm.tracked(k) && !finite(k)
+    })
+    .into_iter()
+    .map(|r| {
+        let span = timeline.span(r.start, r.end - 1);
+        Warning::new(
+            WarningKind::MissingResult,
+            format!(
+                "{}: the joint loads are missing (not finite) in {span} though the arm is tracked there: a sensor sample missing or out of range (NaN, inf), or a value so large the dynamics overflow; their cells are empty",
+                arm.side
+            ),
+        )
+        .file(trial)
+        .side(arm.side)
+        .frames(span)
+    })
+    .collect()
 }

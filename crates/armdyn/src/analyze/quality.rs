@@ -88,6 +88,23 @@ pub(crate) fn quality(side: Side, t: &SegmentTrack) -> SegmentQuality {
     }
 }
 
+/// The maximal runs of frames `0..n` where `hit` holds.
+pub(crate) fn runs(n: usize, hit: impl Fn(usize) -> bool) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for k in 0..=n {
+        match (k < n && hit(k), start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                out.push(s..k);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// One warning for the frame ranges where a joint's sequence is at or near gimbal lock.
 pub(crate) fn gimbal_warnings(
     side: Side,
@@ -96,36 +113,26 @@ pub(crate) fn gimbal_warnings(
     timeline: &Timeline,
     file: &std::path::Path,
 ) -> Vec<Warning> {
-    let mut episodes = Vec::new();
-    let mut start = None;
-    for (k, &g) in a
-        .gimbal_lock
-        .iter()
-        .chain(std::iter::once(&false))
-        .enumerate()
-    {
-        match (g, start) {
-            (true, None) => start = Some(k),
-            (false, Some(s)) => {
-                let worst = (s..k)
-                    .map(|k| a.angles[k][1].to_degrees())
-                    .map(|b| {
-                        if a.sequence.is_euler() {
-                            b.min(180.0 - b)
-                        } else {
-                            90.0 - b.abs()
-                        }
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                episodes.push((
-                    timeline.span(s, k - 1),
-                    format!("{worst:.1}° from the lock"),
-                ));
-                start = None;
-            }
-            _ => {}
-        }
-    }
+    let episodes: Vec<_> = runs(a.gimbal_lock.len(), |k| a.gimbal_lock[k])
+        .into_iter()
+        .map(|r| {
+            let worst = r
+                .clone()
+                .map(|k| a.angles[k][1].to_degrees())
+                .map(|b| {
+                    if a.sequence.is_euler() {
+                        b.min(180.0 - b)
+                    } else {
+                        90.0 - b.abs()
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+            (
+                timeline.span(r.start, r.end - 1),
+                format!("{worst:.1}° from the lock"),
+            )
+        })
+        .collect();
     crate::warning::Warning::from_episodes(
         WarningKind::GimbalLock,
         format!(
