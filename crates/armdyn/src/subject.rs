@@ -426,6 +426,11 @@ pub struct SubjectFile {
     /// static trial (docs/conventions.md §4.1a).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probing: Option<crate::analyze::probing::ProbingConfig>,
+    /// Plug-in Gait upper body (`[plug_in_gait]`, or `preset = "plug-in-gait-upper"`): the
+    /// segments built from Vicon's markers and these measurements in every frame, with no
+    /// static trial (docs/conventions.md §2.2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plug_in_gait: Option<crate::analyze::plug_in_gait::PlugInGaitConfig>,
 }
 
 /// How a pose signal's axes lie on its segment (`[poses] axes`).
@@ -540,6 +545,23 @@ impl SubjectFile {
             uncertainty: None,
             poses: None,
             probing: None,
+            plug_in_gait: None,
+        }
+    }
+
+    /// True when the trials give the segments' poses themselves (`[poses]`: ROTATION
+    /// signals; `[plug_in_gait]`: Plug-in Gait's construction from the markers): no static
+    /// trial is calibrated.
+    pub fn posed_from_trials(&self) -> bool {
+        self.poses.is_some() || self.plug_in_gait.is_some()
+    }
+
+    /// The table that makes the trials pose the segments, for messages.
+    pub fn pose_table(&self) -> &'static str {
+        if self.plug_in_gait.is_some() {
+            "[plug_in_gait] (Plug-in Gait's segments from each trial's markers)"
+        } else {
+            "[poses] (the trials' ROTATION segment poses)"
         }
     }
 
@@ -574,6 +596,36 @@ impl SubjectFile {
         }
         if let Some(p) = &self.probing {
             p.validate(file, self)?;
+        }
+        if let Some(p) = &self.plug_in_gait {
+            p.validate(file)?;
+            if self.poses.is_some() {
+                return err(
+                    "plug_in_gait",
+                    "[plug_in_gait] builds the segments from Plug-in Gait's markers and [poses] takes them from ROTATION signals: give one of them".into(),
+                );
+            }
+            if self.probing.is_some() {
+                return err(
+                    "probing",
+                    "Plug-in Gait builds its joint centres from markers and measurements: probed landmarks do not apply".into(),
+                );
+            }
+            if self.processing.shoulder_centre
+                == crate::kinematics::calibration::ShoulderCentre::Score
+                || self.processing.functional_trial.is_some()
+            {
+                return err(
+                    "processing.shoulder_centre",
+                    "Plug-in Gait's shoulder centre is its chord construction from SHO: SCoRE and a functional trial do not apply".into(),
+                );
+            }
+            if self.uncertainty.as_ref().is_some_and(|u| u.draws > 0) {
+                return err(
+                    "uncertainty.draws",
+                    "the Monte Carlo bands perturb a static calibration, which Plug-in Gait does not have: not available with [plug_in_gait] yet".into(),
+                );
+            }
         }
         for (key, v) in [("mass_kg", self.mass_kg), ("height_m", self.height_m)] {
             if !v.is_finite() || v <= 0.0 {
@@ -887,6 +939,18 @@ impl ExplicitSegment {
             Matrix3::from_fn(|i, j| self.inertia_kgm2[i][j]),
         )
     }
+}
+
+/// The name of `known` closest to `name` (Levenshtein distance, case-insensitive) when it is
+/// near enough to be a typo of it: at most half its length in edits (at least 2).
+pub fn closest_name<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let wanted = name.to_ascii_uppercase();
+    known
+        .into_iter()
+        .map(|k| (strsim::levenshtein(&k.to_ascii_uppercase(), &wanted), k))
+        .min()
+        .filter(|(d, _)| *d <= (name.len() / 2).max(2))
+        .map(|(_, k)| k)
 }
 
 /// `r_upper_arm` → (Right, UpperArm).

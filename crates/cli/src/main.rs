@@ -808,13 +808,14 @@ fn analyze(
     // Before anything is read or written: no output replaces an input (the sensor CSV named
     // `{trial}.csv` in the output folder, a link to a trial), nor a file that is not a
     // previous armdyn output (a `truth.csv` beside `truth.c3d`).
-    let static_trial = match (static_trial, subject.poses.is_some()) {
+    let static_trial = match (static_trial, subject.posed_from_trials()) {
         (Some(_), true) => anyhow::bail!(
-            "{}: the subject file has [poses] (the trials' ROTATION segment poses): there is no static trial to give; drop --static",
-            subject_path.display()
+            "{}: the subject file has {}: there is no static trial to give; drop --static",
+            subject_path.display(),
+            subject.pose_table()
         ),
         (None, false) => anyhow::bail!(
-            "--static is required (the subject file has no [poses]: the segments are calibrated from a static trial)"
+            "--static is required (the subject file has neither [poses] nor [plug_in_gait]: the segments are calibrated from a static trial)"
         ),
         (Some(s), false) => Some(s),
         (None, true) => None,
@@ -828,9 +829,10 @@ fn analyze(
     );
     armdyn::output::check_analyze_outputs(&inputs, dir, trials, report)?;
     let draws = uncertainty.or(subject.uncertainty.as_ref().map(|u| u.draws));
-    if subject.poses.is_some() && draws.is_some_and(|n| n > 0) {
+    if subject.posed_from_trials() && draws.is_some_and(|n| n > 0) {
         anyhow::bail!(
-            "--uncertainty: the Monte Carlo bands perturb markers and their calibration, which a [poses] analysis does not have"
+            "--uncertainty: the Monte Carlo bands perturb markers and their static calibration, which an analysis with {} does not have",
+            subject.pose_table()
         );
     }
     if draws.is_some_and(|n| n > 0) {

@@ -414,20 +414,12 @@ fn check_labels(
     for (name, label) in &subject.labels {
         let key = format!("labels.{name}");
         if !known.contains(name) {
-            let suggestion = known
-                .iter()
-                .map(|k| {
-                    let d =
-                        strsim::levenshtein(&k.to_ascii_uppercase(), &name.to_ascii_uppercase());
-                    (d, k)
-                })
-                .min()
-                .filter(|(d, _)| *d <= (name.len() / 2).max(2));
+            let suggestion = crate::subject::closest_name(name, known.iter().map(String::as_str));
             return Err(ConfigError::new(
                 subject_path,
                 key,
                 match suggestion {
-                    Some((_, k)) => format!(
+                    Some(k) => format!(
                         "'{name}' is not a marker of the model (did you mean '{k}'?)"
                     ),
                     None => format!(

@@ -6,6 +6,7 @@ use super::AnalyzeError;
 use super::calibration::SubjectModel;
 use super::external_load::AnalogChannels;
 use crate::kinematics::markers::{MarkerData, MarkerError};
+use crate::subject::SubjectFile;
 use std::path::Path;
 
 /// Reads a dynamic trial: C3D (points, and the analog channels when the subject's sensor
@@ -15,9 +16,19 @@ pub fn read_trial(
     model: &SubjectModel,
     trial: &Path,
 ) -> Result<(MarkerData, AnalogChannels), AnalyzeError> {
-    let units = model.subject.processing.point_units.as_deref();
-    let csv_sensor = model
-        .subject
+    let (markers, analogs, _) = read_trial_files(&model.subject, trial)?;
+    check_labels(model, &markers)?;
+    Ok((markers, analogs))
+}
+
+/// As [`read_trial`] for `subject`, before any check against a calibration, also returning
+/// the C3D's parameter section (`None` for a TRC trial).
+pub fn read_trial_files(
+    subject: &SubjectFile,
+    trial: &Path,
+) -> Result<(MarkerData, AnalogChannels, Option<armdyn_c3d::Parameters>), AnalyzeError> {
+    let units = subject.processing.point_units.as_deref();
+    let csv_sensor = subject
         .sensor
         .as_ref()
         .and_then(|s| s.csv.as_ref().map(|c| (s, c)));
@@ -28,7 +39,7 @@ pub fn read_trial(
             trial,
             markers.rate_hz,
             markers.frame_count(),
-            model.subject.processing.lowpass_hz,
+            subject.processing.lowpass_hz,
         )
         .map(Some),
         None => Ok(None),
@@ -38,13 +49,12 @@ pub fn read_trial(
         .is_some_and(|e| e.eq_ignore_ascii_case("trc"))
     {
         let markers = MarkerData::read(trial, units)?;
-        check_labels(model, &markers)?;
         let analogs = from_csv(&markers)?.unwrap_or_default();
-        return Ok((markers, analogs));
+        return Ok((markers, analogs, None));
     }
     // The analog samples are decoded only when the sensor is in the C3D.
     let opts = armdyn_c3d::ReadOptions::default();
-    let mut c3d = if csv_sensor.is_some() || model.subject.sensor.is_none() {
+    let mut c3d = if csv_sensor.is_some() || subject.sensor.is_none() {
         armdyn_c3d::read_file_points(trial, &opts)
     } else {
         armdyn_c3d::read_file(trial, &opts)
@@ -52,12 +62,11 @@ pub fn read_trial(
     .map_err(MarkerError::from)?;
     // The points are moved out marker by marker: never two copies of them.
     let markers = MarkerData::take_from_c3d(&mut c3d, trial, units)?;
-    check_labels(model, &markers)?;
     let analogs = match from_csv(&markers)? {
         Some(a) => a,
         None => AnalogChannels::take_from_c3d(&mut c3d),
     };
-    Ok((markers, analogs))
+    Ok((markers, analogs, Some(std::mem::take(&mut c3d.parameters))))
 }
 
 /// Refuses a dynamic trial in which a marker the analysis tracks (a calibrated segment's

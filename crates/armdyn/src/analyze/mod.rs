@@ -24,6 +24,7 @@ pub mod load_axes;
 pub mod markers;
 pub mod methods;
 pub mod outputs;
+pub mod plug_in_gait;
 pub mod poses;
 pub mod probing;
 pub mod quality;
@@ -124,7 +125,7 @@ pub fn analyze_trial(
     trial: &Path,
     options: &TrialOptions,
 ) -> Result<TrialResult, AnalyzeError> {
-    if model.subject.poses.is_some() {
+    if model.subject.posed_from_trials() {
         let (markers, analogs, poses) =
             poses::read_pose_trial(&model.subject, &model.subject_path, trial)?;
         return analyze_with(model, &markers, &analogs, options, Some(&poses));
@@ -263,6 +264,7 @@ fn analyze_with(
             sequence,
             angles: vec![[f64::NAN; 3]; markers.frame_count()],
             gimbal_lock: vec![false; markers.frame_count()],
+            rewrapped: vec![false; markers.frame_count()],
         };
         if arm.sc.is_none() && cal.clavicle.is_some() && cal.thorax.is_some() {
             arm.sc = Some(untracked(sequences.sc));
@@ -300,6 +302,13 @@ fn analyze_with(
         for (joint, a) in outputs::angle_list(arm) {
             if let Some(a) = a {
                 warnings.extend(quality::gimbal_warnings(
+                    arm.side,
+                    joint.name(),
+                    a,
+                    &timeline,
+                    trial,
+                ));
+                warnings.extend(quality::rewrap_warnings(
                     arm.side,
                     joint.name(),
                     a,

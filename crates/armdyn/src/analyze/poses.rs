@@ -49,20 +49,71 @@ const KINDS: [SegmentKind; 5] = [
     SegmentKind::Hand,
 ];
 
-/// A mapped pose signal over the whole trial, in the physical lab: origin, anterior,
-/// proximal and right axes (NaN where the frame has no pose).
+/// A segment's pose over the whole trial, in the physical lab: origin (its proximal joint
+/// centre), anterior, proximal and right axes (NaN where the frame has no pose).
 #[derive(Debug, Clone)]
-struct Signal {
-    label: String,
-    origin: Vec<Vector3<f64>>,
-    anterior: Vec<Vector3<f64>>,
-    proximal: Vec<Vector3<f64>>,
-    right: Vec<Vector3<f64>>,
+pub struct Signal {
+    /// What poses it: the ROTATION signal's label, or a description of its construction.
+    pub label: String,
+    /// The subject-file key that makes it (for messages).
+    pub key: String,
+    /// The trial's markers it is built from (indices into its [`MarkerData`]); empty for a
+    /// ROTATION signal. A gap names those missing in it.
+    pub markers: Vec<usize>,
+    /// Origin, m.
+    pub origin: Vec<Vector3<f64>>,
+    /// ISB X.
+    pub anterior: Vec<Vector3<f64>>,
+    /// ISB Y.
+    pub proximal: Vec<Vector3<f64>>,
+    /// The subject's right (ISB Z of a right segment).
+    pub right: Vec<Vector3<f64>>,
+    /// The segment's distal end where the construction gives it (Plug-in Gait's hand
+    /// centre), m.
+    pub distal: Option<Vec<Vector3<f64>>>,
 }
 
 impl Signal {
+    /// A signal of `n` frames without a pose.
+    pub fn empty(label: String, key: String, markers: Vec<usize>, n: usize) -> Self {
+        let nan = vec![Vector3::repeat(f64::NAN); n];
+        Signal {
+            label,
+            key,
+            markers,
+            origin: nan.clone(),
+            anterior: nan.clone(),
+            proximal: nan.clone(),
+            right: nan,
+            distal: None,
+        }
+    }
+
     fn valid(&self, k: usize) -> bool {
         self.origin[k].x.is_finite()
+    }
+}
+
+/// Where a pose trial's segment poses come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PoseSource {
+    /// The C3D `ROTATION` signals, with their axis convention.
+    Rotation(PoseAxes),
+    /// Plug-in Gait's construction from the markers, with its measurements described.
+    PlugInGait(String),
+}
+
+impl PoseSource {
+    /// For the calibration note and messages.
+    fn describe(&self) -> String {
+        match self {
+            PoseSource::Rotation(axes) => {
+                format!("the ROTATION signals (axes = \"{}\")", axes.name())
+            }
+            PoseSource::PlugInGait(m) => {
+                format!("Plug-in Gait's construction from the markers ({m})")
+            }
+        }
     }
 }
 
@@ -76,18 +127,42 @@ pub fn isb_axes(axes: PoseAxes, m: &[[f64; 3]; 3]) -> [Vector3<f64>; 3] {
     }
 }
 
-/// A trial's segment poses, read from its `ROTATION` group.
+/// A trial's segment poses, read from its `ROTATION` group or built by Plug-in Gait.
 #[derive(Debug, Clone)]
 pub struct PoseTrial {
     /// The trial.
     pub source: PathBuf,
+    /// Where the poses come from.
+    pub from: PoseSource,
     /// Per side in `sides` order, per segment kind (in [`KINDS`] order) its signal.
     signals: Vec<[Option<Signal>; 5]>,
     sides: Vec<Side>,
+    /// Warnings of the construction (Plug-in Gait).
+    pub warnings: Vec<Warning>,
 }
 
 fn kind_index(kind: SegmentKind) -> usize {
     KINDS.iter().position(|k| *k == kind).unwrap_or(0)
+}
+
+impl PoseTrial {
+    /// A pose trial from signals built elsewhere: per side of `sides`, its thorax, clavicle,
+    /// upper arm, forearm and hand (each optional).
+    pub fn new(
+        source: PathBuf,
+        from: PoseSource,
+        sides: Vec<Side>,
+        signals: Vec<[Option<Signal>; 5]>,
+        warnings: Vec<Warning>,
+    ) -> Self {
+        PoseTrial {
+            source,
+            from,
+            signals,
+            sides,
+            warnings,
+        }
+    }
 }
 
 /// Reads trial `path`'s poses (and its analog channels or sensor CSV) as `subject`'s
@@ -99,6 +174,9 @@ pub fn read_pose_trial(
     subject_path: &Path,
     path: &Path,
 ) -> Result<(MarkerData, AnalogChannels, PoseTrial), AnalyzeError> {
+    if subject.plug_in_gait.is_some() {
+        return super::plug_in_gait::read_trial(subject, subject_path, path);
+    }
     let cfg = poses_config(subject, subject_path)?;
     let in_c3d_sensor = subject.sensor.as_ref().is_some_and(|s| s.csv.is_none());
     let opts = armdyn_c3d::ReadOptions {
@@ -154,14 +232,7 @@ pub fn read_pose_trial(
                     ),
                 )
             })?;
-            let nan = Vector3::repeat(f64::NAN);
-            let mut s = Signal {
-                label: rot.labels[i].clone(),
-                origin: vec![nan; n],
-                anterior: vec![nan; n],
-                proximal: vec![nan; n],
-                right: vec![nan; n],
-            };
+            let mut s = Signal::empty(rot.labels[i].clone(), key.to_string(), Vec::new(), n);
             for k in 0..n {
                 if let (Some(m), Some(o)) = (rot.rotation(i, k), rot.origin_m(i, k)) {
                     let [a, p, r] = isb_axes(cfg.axes, &m);
@@ -225,8 +296,10 @@ pub fn read_pose_trial(
         analogs,
         PoseTrial {
             source: path.to_path_buf(),
+            from: PoseSource::Rotation(cfg.axes),
             signals,
             sides: subject.sides.clone(),
+            warnings: Vec::new(),
         },
     ))
 }
@@ -285,9 +358,15 @@ impl PoseTrial {
         let filter = marker_filter(&opts, markers.rate_hz, &markers.source)?;
         let mut prep = MarkerPreparation::new(filter, opts.max_gap_frames, n);
         let timeline = markers.timeline();
-        let mut warnings = Vec::new();
         // The thorax is shared: its gaps are named once, with the first side.
         let first_side = self.sides.first() == Some(&side);
+        // The construction's own warnings: this side's, and those of no side once.
+        let mut warnings: Vec<Warning> = self
+            .warnings
+            .iter()
+            .filter(|w| w.side.map_or(first_side, |s| s == side))
+            .cloned()
+            .collect();
         let mut track = |kind: SegmentKind| -> Option<SegmentTrack> {
             let s = self.signal(side, kind)?;
             let mut scratch = Vec::new();
@@ -305,7 +384,7 @@ impl PoseTrial {
                 &mut prep,
                 &timeline,
                 opts.max_gap_frames,
-                &markers.source,
+                markers,
                 named,
             ))
         };
@@ -348,9 +427,10 @@ fn track_signal(
     prep: &mut MarkerPreparation,
     timeline: &Timeline,
     max_gap_frames: usize,
-    file: &Path,
+    markers: &MarkerData,
     warnings: &mut Vec<Warning>,
 ) -> SegmentTrack {
+    let file = markers.source.as_path();
     let n = range.len();
     let lateral = if side == Side::Right { 1.0 } else { -1.0 };
     let d = AXIS_POINT_M;
@@ -436,11 +516,33 @@ fn track_signal(
                 ),
             )
         };
+        // A built pose names the markers missing in the gap; a ROTATION signal, itself.
+        let missing: Vec<&str> = s
+            .markers
+            .iter()
+            .filter(|&&i| {
+                markers.positions[i][a..=b]
+                    .iter()
+                    .any(|p| !p.iter().all(|c| c.is_finite()))
+            })
+            .map(|&i| markers.labels[i].as_str())
+            .collect();
+        let why = match (s.markers.is_empty(), missing.as_slice()) {
+            (true, _) => "the ROTATION residual marks no pose".to_string(),
+            (false, []) => "the construction is degenerate there: coincident or collinear markers".to_string(),
+            (false, [one]) => format!("marker {one} missing"),
+            (false, many) => format!("markers {} missing", many.join(", ")),
+        };
+        let named: Vec<&str> = if s.markers.is_empty() {
+            vec![s.label.as_str()]
+        } else {
+            missing
+        };
         warnings.push(
             Warning::new(
                 kind_w,
                 format!(
-                    "{side} {segment}: pose '{}' missing in {span} ({frames} frame{}: the ROTATION residual marks no pose), {how}",
+                    "{side} {segment}: pose '{}' missing in {span} ({frames} frame{}: {why}), {how}",
                     s.label,
                     if frames == 1 { "" } else { "s" }
                 ),
@@ -448,7 +550,7 @@ fn track_signal(
             .file(file)
             .side(side)
             .segment(segment)
-            .markers(std::slice::from_ref(&s.label))
+            .markers(&named)
             .frames(span),
         );
     }
@@ -475,8 +577,7 @@ fn length_between(
     p: &Signal,
     d: &Signal,
     what: &str,
-    key: &str,
-    axes: PoseAxes,
+    from: &PoseSource,
     subject_path: &Path,
     trial: &Path,
 ) -> Result<f64, AnalyzeError> {
@@ -504,16 +605,16 @@ fn length_between(
     if !(y < 0.0 && o <= MAX_OFF_AXIS * l) {
         return Err(ConfigError::new(
             subject_path,
-            key,
+            d.key.as_str(),
             format!(
-                "{}: the origin of '{}' is not along the long axis of '{}' (median {:.1} mm along its proximal axis, {:.1} mm off it, of {:.1} mm): with axes = \"{}\" the next joint centre must lie along −Y (ISB); is this the right signal, and the right axes convention?",
+                "{}: the origin of '{}' is not along the long axis of '{}' (median {:.1} mm along its proximal axis, {:.1} mm off it, of {:.1} mm): from {} the next joint centre must lie along −Y (ISB); is this the right signal, and the right axes convention?",
                 trial.display(),
                 d.label,
                 p.label,
                 1000.0 * y,
                 1000.0 * o,
                 1000.0 * l,
-                axes.name()
+                from.describe()
             ),
         )
         .into());
@@ -529,7 +630,6 @@ pub fn pose_subject(
     subject_path: &Path,
     trial: &Path,
 ) -> Result<SubjectModel, AnalyzeError> {
-    let cfg = poses_config(subject, subject_path)?;
     let (markers, _, poses) = read_pose_trial(subject, subject_path, trial)?;
     let n = markers.frame_count();
     let timeline = markers.timeline();
@@ -537,7 +637,14 @@ pub fn pose_subject(
         subject: subject.clone(),
         subject_path: subject_path.to_path_buf(),
         static_window: StaticWindow {
-            file: format!("{} (ROTATION poses, no static trial)", trial.display()),
+            file: format!(
+                "{} ({} poses, no static trial)",
+                trial.display(),
+                match poses.from {
+                    PoseSource::Rotation(_) => "ROTATION",
+                    PoseSource::PlugInGait(_) => "Plug-in Gait",
+                }
+            ),
             choice: WindowChoice::Whole,
             frames: timeline.span(0, n.saturating_sub(1)),
             movement: Vec::new(),
@@ -567,34 +674,36 @@ pub fn pose_subject(
             .into());
         };
         let mirror = poses.mirror(side);
-        let upper_arm_m = length_between(
-            ua,
-            fa,
-            "upper arm",
-            cfg.label(side, SegmentKind::Forearm).1,
-            cfg.axes,
-            subject_path,
-            trial,
-        )?;
+        let upper_arm_m =
+            length_between(ua, fa, "upper arm", &poses.from, subject_path, trial)?;
         let hand = sig(SegmentKind::Hand);
         let forearm_m = match hand {
             Some(h) => Some(length_between(
                 fa,
                 h,
                 "forearm",
-                cfg.label(side, SegmentKind::Hand).1,
-                cfg.axes,
+                &poses.from,
                 subject_path,
                 trial,
             )?),
             None => None,
         };
+        // The hand's distal end, where the construction gives it (Plug-in Gait's HO).
+        let hand_m = hand.and_then(|h| {
+            let d = h.distal.as_ref()?;
+            median(
+                (0..n)
+                    .filter(|&k| h.valid(k) && d[k].x.is_finite())
+                    .map(|k| (d[k] - h.origin[k]).norm())
+                    .collect(),
+            )
+        });
         let from_stature = armdyn_bsp::SegmentLengths::from_stature(subject.height_m, subject.sex)
             .map_err(|e| ConfigError::new(subject_path, "height_m", e.to_string()))?;
         let lengths = armdyn_bsp::SegmentLengths {
             upper_arm_m,
             forearm_m: forearm_m.unwrap_or(from_stature.forearm_m),
-            hand_m: from_stature.hand_m,
+            hand_m: hand_m.unwrap_or(from_stature.hand_m),
             thorax_m: from_stature.thorax_m,
         };
         let note = |w: String| {
@@ -603,13 +712,13 @@ pub fn pose_subject(
                 .side(side)
         };
         model.warnings.push(note(format!(
-            "segments posed from the ROTATION signals ({}; axes = \"{}\"): joint centres are the pose origins, upper arm {:.3} m (GH → EJC){}; hand length from stature ({:.3} m): the poses do not give the hand's distal end",
+            "segments posed from {} ({}): joint centres are the pose origins, upper arm {:.3} m (GH → EJC){}{}",
+            poses.from.describe(),
             KINDS
                 .iter()
                 .filter_map(|k| sig(*k).map(|s| format!("{} '{}'", k.name(), s.label)))
                 .collect::<Vec<_>>()
                 .join(", "),
-            cfg.axes.name(),
             upper_arm_m,
             match forearm_m {
                 Some(f) => format!(", forearm {f:.3} m (EJC → WJC)"),
@@ -618,7 +727,13 @@ pub fn pose_subject(
                     lengths.forearm_m
                 ),
             },
-            lengths.hand_m
+            match hand_m {
+                Some(h) => format!(", hand {h:.3} m (WJC → hand centre)"),
+                None => format!(
+                    "; hand length from stature ({:.3} m): the poses do not give the hand's distal end",
+                    lengths.hand_m
+                ),
+            }
         )));
         let bsp = super::calibration::arm_parameters(
             subject,

@@ -149,6 +149,47 @@ pub(crate) fn gimbal_warnings(
     .collect()
 }
 
+/// One warning for the frames where a joint's first and third angles were brought back to
+/// their principal values near the lock (a 360° step in each, [`crate::kinematics::angles::REWRAP_DEG`]).
+pub(crate) fn rewrap_warnings(
+    side: Side,
+    joint: &str,
+    a: &JointAngles,
+    timeline: &Timeline,
+    file: &std::path::Path,
+) -> Vec<Warning> {
+    let names = crate::kinematics::angles::component_names(a.sequence);
+    let episodes: Vec<_> = runs(a.rewrapped.len(), |k| a.rewrapped[k])
+        .into_iter()
+        .map(|r| {
+            let k = r.start;
+            (
+                timeline.span(k, r.end - 1),
+                format!(
+                    "{} {:.1}° there",
+                    names[1],
+                    a.angles[k][1].to_degrees()
+                ),
+            )
+        })
+        .collect();
+    crate::warning::Warning::from_episodes(
+        WarningKind::GimbalLock,
+        format!(
+            "{side} {joint}: {} and {} pass within {}° of the {} sequence's lock and had gathered a full turn: they step back by 360° to their principal values",
+            names[0],
+            names[2],
+            crate::kinematics::angles::REWRAP_DEG,
+            a.sequence
+        ),
+        "near the lock the two angles swing together and only their combination is meaningful; a sequence whose lock the movement avoids reads more easily",
+        &episodes,
+    )
+    .map(|w| w.file(file).side(side))
+    .into_iter()
+    .collect()
+}
+
 /// The fastest joint rotation accepted between two frames, °/s: beyond it an angle has
 /// jumped (a swapped or glitching marker, a frame flip) rather than moved. The fastest
 /// recorded upper-limb rotations, the shoulder's internal rotation in a baseball pitch, reach
@@ -171,7 +212,7 @@ pub(crate) fn angle_jumps(
     let n = a.angles.len();
     // Per frame k ≥ 1: the largest step from k − 1, and which angle made it.
     let step = |k: usize| -> Option<(f64, usize)> {
-        if a.gimbal_lock[k] || a.gimbal_lock[k - 1] {
+        if a.gimbal_lock[k] || a.gimbal_lock[k - 1] || a.rewrapped[k] {
             return None;
         }
         (0..3)
@@ -396,6 +437,7 @@ mod tests {
             sequence: Sequence::ZXY,
             angles,
             gimbal_lock: vec![false; n],
+            rewrapped: vec![false; n],
         };
         let w = angle_jumps(Side::Left, "wrist", &a, &timeline(n), Path::new("t.c3d"));
         assert_eq!(w.len(), 1, "{w:?}");
@@ -500,6 +542,7 @@ mod tests {
             sequence: Sequence::ZXY,
             angles: vec![[0.0; 3]; 6],
             gimbal_lock: vec![false, true, true, false, false, true],
+            rewrapped: vec![false; 6],
         };
         let tl = Timeline {
             rate_hz: 100.0,
@@ -522,6 +565,7 @@ mod tests {
         assert_eq!((span.first, span.last), (2, 6));
         let none = JointAngles {
             gimbal_lock: vec![false; 6],
+            rewrapped: vec![false; 6],
             ..a
         };
         assert!(

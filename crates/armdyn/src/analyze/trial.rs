@@ -215,6 +215,7 @@ impl ArmResult {
         {
             trim(&mut ang.angles, a, n);
             trim(&mut ang.gimbal_lock, a, n);
+            trim(&mut ang.rewrapped, a, n);
         }
         for j in [
             &mut self.loads.wrist,

@@ -16,7 +16,19 @@ pub struct JointAngles {
     /// [`NEAR_LOCK_DEG`] of its singular value): the first and third angles are unreliable
     /// there.
     pub gimbal_lock: Vec<bool>,
+    /// Per frame, whether the first and third angles were brought back to their principal
+    /// values (−180°, 180°] there: near the lock ([`REWRAP_DEG`]) after unwrapping had carried
+    /// them a turn away. The angles step by 360° at such a frame.
+    pub rewrapped: Vec<bool>,
 }
+
+/// Within this of the lock (degrees; three times [`NEAR_LOCK_DEG`], where the two angles
+/// still move twice as fast as the orientation), unwrapped first and third
+/// angles that have gathered turns return to their principal values. A joint whose path
+/// passes near the lock again and again (each tennis serve's shoulder, for a Cardan sequence)
+/// would otherwise wind a turn each time (−1 800° after five serves); near the lock the two
+/// angles swing together anyway, so that is where the step is put, and it is named.
+pub const REWRAP_DEG: f64 = 3.0 * NEAR_LOCK_DEG;
 
 /// A middle angle within this of its singular value (0° or 180° for an Euler sequence such
 /// as the ISB shoulder's Y-X-Y, ±90° for a Cardan one), degrees, flags the frame as near
@@ -49,6 +61,7 @@ pub fn joint_angles(
     let n = proximal.len().min(distal.len());
     let mut angles = Vec::with_capacity(n);
     let mut gimbal_lock = Vec::with_capacity(n);
+    let mut rewrapped = vec![false; n];
     let mut previous: Option<[f64; 3]> = None;
     let decomposer = sequence.decomposer();
     for k in 0..n {
@@ -63,23 +76,31 @@ pub fn joint_angles(
         let mut a = d.angles;
         // The middle angle within NEAR_LOCK_DEG of 0 or π (Euler, in [0, π]) or of ±π/2
         // (Cardan, in [−π/2, π/2]): plain comparisons, no trigonometry per frame.
-        let lock = NEAR_LOCK_DEG.to_radians();
-        let near_lock = d.gimbal_lock
-            || if sequence.is_euler() {
-                a[1] < lock || a[1] > std::f64::consts::PI - lock
+        let middle = a[1];
+        let within = |deg: f64| {
+            let lock = deg.to_radians();
+            if sequence.is_euler() {
+                middle < lock || middle > std::f64::consts::PI - lock
             } else {
-                a[1].abs() > std::f64::consts::FRAC_PI_2 - lock
-            };
+                middle.abs() > std::f64::consts::FRAC_PI_2 - lock
+            }
+        };
+        let near_lock = d.gimbal_lock || within(NEAR_LOCK_DEG);
         if near_lock {
             // Unwrapping through the lock would add turns to the first and third angles
             // (e1 ≈ 630°, e3 ≈ −630°): the principal values are kept, and unwrapping starts
             // afresh after the lock.
             previous = None;
         } else {
+            let principal = a;
             if let Some(p) = previous {
                 for i in [0, 2] {
                     a[i] += std::f64::consts::TAU * ((p[i] - a[i]) / std::f64::consts::TAU).round();
                 }
+            }
+            if a != principal && within(REWRAP_DEG) {
+                a = principal;
+                rewrapped[k] = true;
             }
             previous = Some(a);
         }
@@ -90,6 +111,7 @@ pub fn joint_angles(
         sequence,
         angles,
         gimbal_lock,
+        rewrapped,
     }
 }
 
@@ -174,6 +196,38 @@ mod tests {
             }
         }
         assert!(flagged > 40, "{flagged} frames near the lock");
+    }
+
+    /// A Cardan path circling 15° from the lock four times, both outer angles winding
+    /// (−4 turns each if unwrapped): they stay principal, each frame's rotation is the same,
+    /// and the frames where they step back by a turn are flagged.
+    #[test]
+    fn cardan_angles_do_not_wind_near_the_lock() {
+        let n = 400;
+        let turns = |k: usize| -8.0 * std::f64::consts::PI * k as f64 / n as f64;
+        let dist: Vec<Matrix3<f64>> = (0..n)
+            .map(|k| Sequence::ZXY.compose([turns(k), 75f64.to_radians(), turns(k)]))
+            .collect();
+        let prox = vec![Matrix3::identity(); n];
+        let ja = joint_angles(&prox, &dist, Sequence::ZXY);
+        for (k, a) in ja.angles.iter().enumerate() {
+            assert!(
+                a[0].abs() <= std::f64::consts::PI + 1e-12
+                    && a[2].abs() <= std::f64::consts::PI + 1e-12,
+                "frame {k}: {a:?}"
+            );
+            assert!((Sequence::ZXY.compose(*a) - dist[k]).norm() < 1e-9, "frame {k}");
+        }
+        let steps = ja.rewrapped.iter().filter(|r| **r).count();
+        assert!((4..=8).contains(&steps), "{steps} steps");
+        assert!(!ja.gimbal_lock.iter().any(|g| *g), "15° from the lock is not flagged");
+        // 35° from the lock (outside REWRAP_DEG) the same path unwraps as before.
+        let dist: Vec<Matrix3<f64>> = (0..n)
+            .map(|k| Sequence::ZXY.compose([turns(k), 55f64.to_radians(), turns(k)]))
+            .collect();
+        let ja = joint_angles(&prox, &dist, Sequence::ZXY);
+        assert!(!ja.rewrapped.iter().any(|r| *r));
+        assert!((ja.angles[n - 1][0] - turns(n - 1)).abs() < 1e-9);
     }
 
     #[test]

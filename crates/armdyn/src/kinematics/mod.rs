@@ -12,6 +12,7 @@ pub mod calibration;
 pub mod cluster;
 pub mod frames;
 pub mod markers;
+pub mod plug_in_gait;
 pub mod probe;
 pub mod rates;
 pub mod score;

@@ -424,6 +424,12 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
     let want_theia = match opts.preset {
         Some(Preset::Theia3d) => true,
         Some(Preset::IsbClusters) => false,
+        Some(Preset::PlugInGaitUpper) => {
+            return Err(no_preset(
+                path,
+                "armdyn init does not propose a plug-in-gait-upper file yet".into(),
+            ));
+        }
         None => {
             !theia.is_empty()
                 && rec.markers.as_ref().is_none_or(|m| {

@@ -8,6 +8,10 @@
 //! - `theia3d`: Theia3D's segment poses (the C3D `ROTATION` group, docs/conventions.md §2.1),
 //!   with Theia3D's default model names: `torso_4X4`, `r_clavicle_4X4`, `r_uarm_4X4`,
 //!   `r_larm_4X4`, `r_hand_4X4` and the same with `l_` for each analysed side.
+//! - `plug-in-gait-upper`: Vicon's Plug-in Gait upper body (docs/conventions.md §2.2): markers
+//!   `C7 T10 CLAV STRN`, per arm `SHO ELB WRA WRB FIN` (`UPA FRM`, `RBAK` for labelling), the
+//!   joint centres by the chord construction from the subject measurements of
+//!   `[plug_in_gait]` or the trials' `PROCESSING` group, in every frame: no static trial.
 //!
 //! **Explicit keys win.** A key the file gives itself replaces the preset's value for that key
 //! only (`preset = "theia3d"` with `[poses] r_hand = "RightHand"` keeps Theia3D's other names).
@@ -36,15 +40,21 @@ pub enum Preset {
     IsbClusters,
     /// Theia3D's segment poses with its default model's names.
     Theia3d,
+    /// Vicon's Plug-in Gait upper body.
+    PlugInGaitUpper,
 }
 
 /// The presets armdyn supports, in the order it tries them.
-pub const SUPPORTED: [Preset; 2] = [Preset::IsbClusters, Preset::Theia3d];
+pub const SUPPORTED: [Preset; 3] = [
+    Preset::IsbClusters,
+    Preset::Theia3d,
+    Preset::PlugInGaitUpper,
+];
 
 /// Presets that are known but not built yet, with the reason.
 const NOT_YET: &[(&str, &str)] = &[(
-    "plug-in-gait-upper",
-    "Plug-in Gait builds its joint centres from marker widths and offsets (its chord construction), which armdyn does not implement yet",
+    "plug-in-gait",
+    "the full-body Plug-in Gait's lower limbs are outside armdyn's arm model; use plug-in-gait-upper for its upper body",
 )];
 
 impl Preset {
@@ -53,6 +63,7 @@ impl Preset {
         match self {
             Preset::IsbClusters => "isb-clusters",
             Preset::Theia3d => "theia3d",
+            Preset::PlugInGaitUpper => "plug-in-gait-upper",
         }
     }
 
@@ -64,6 +75,9 @@ impl Preset {
             }
             Preset::Theia3d => {
                 "Theia3D segment poses (C3D ROTATION group) with Theia3D's default model names"
+            }
+            Preset::PlugInGaitUpper => {
+                "Vicon Plug-in Gait upper body: joint centres by the chord construction from the subject measurements, in every frame"
             }
         }
     }
@@ -142,15 +156,38 @@ impl From<Preset> for String {
 pub fn apply(subject: &mut SubjectFile, file: &Path) -> Result<(), ConfigError> {
     match subject.preset {
         None => Ok(()),
-        Some(Preset::IsbClusters) => match subject.poses {
-            Some(_) => Err(ConfigError::new(
+        Some(Preset::IsbClusters) => match (&subject.poses, &subject.plug_in_gait) {
+            (Some(_), _) => Err(ConfigError::new(
                 file,
                 "poses",
                 "preset = \"isb-clusters\" is the marker model (a static trial and clusters); a [poses] table is the segment-pose model: drop one of them (preset = \"theia3d\" for Theia3D poses)",
             )),
-            None => Ok(()),
+            (None, Some(_)) => Err(ConfigError::new(
+                file,
+                "plug_in_gait",
+                "preset = \"isb-clusters\" is the cluster model (a static trial and clusters); [plug_in_gait] is Plug-in Gait's: drop one of them (preset = \"plug-in-gait-upper\")",
+            )),
+            (None, None) => Ok(()),
         },
+        Some(Preset::PlugInGaitUpper) => {
+            if subject.poses.is_some() {
+                return Err(ConfigError::new(
+                    file,
+                    "poses",
+                    "preset = \"plug-in-gait-upper\" builds the segments from Plug-in Gait's markers; a [poses] table takes them from ROTATION signals: drop one of them",
+                ));
+            }
+            subject.plug_in_gait.get_or_insert_with(Default::default);
+            Ok(())
+        }
         Some(p @ Preset::Theia3d) => {
+            if subject.plug_in_gait.is_some() {
+                return Err(ConfigError::new(
+                    file,
+                    "plug_in_gait",
+                    "preset = \"theia3d\" takes the segments from ROTATION poses; [plug_in_gait] builds them from Plug-in Gait's markers: drop one of them",
+                ));
+            }
             let preset = p.poses(&subject.sides).unwrap_or_default();
             let explicit = subject.poses.get_or_insert_with(PosesConfig::default);
             for (mine, theirs) in [
@@ -219,13 +256,13 @@ mod tests {
     }
 
     #[test]
-    fn plug_in_gait_and_unknown_presets_are_refused_by_name() {
-        let e = parse(&format!("{BASE}preset = \"plug-in-gait-upper\"\n"))
+    fn full_body_plug_in_gait_and_unknown_presets_are_refused_by_name() {
+        let e = parse(&format!("{BASE}preset = \"plug-in-gait\"\n"))
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("preset 'plug-in-gait-upper' is not yet supported")
-                && e.contains("isb-clusters, theia3d"),
+            e.contains("preset 'plug-in-gait' is not yet supported")
+                && e.contains("isb-clusters, theia3d, plug-in-gait-upper"),
             "{e}"
         );
         let e = parse(&format!("{BASE}preset = \"vicon\"\n"))
@@ -235,6 +272,38 @@ mod tests {
             e.contains("unknown preset 'vicon'") && e.contains("isb-clusters, theia3d"),
             "{e}"
         );
+    }
+
+    /// The preset makes the Plug-in Gait model; its measurements are checked for range and
+    /// unit; another model's table beside it is refused.
+    #[test]
+    fn plug_in_gait_upper_selects_the_model_and_checks_its_measurements() {
+        let s = parse(&format!(
+            "{BASE}preset = \"plug-in-gait-upper\"\n[plug_in_gait]\nr_elbow_width_mm = 75.0\n"
+        ))
+        .unwrap();
+        assert!(s.posed_from_trials() && s.poses.is_none());
+        assert_eq!(s.plug_in_gait.unwrap().r_elbow_width_mm, Some(75.0));
+        let s = parse(&format!("{BASE}preset = \"plug-in-gait-upper\"\n")).unwrap();
+        assert!(s.plug_in_gait.is_some(), "the preset alone makes the model");
+        let e = parse(&format!(
+            "{BASE}preset = \"plug-in-gait-upper\"\n[plug_in_gait]\nr_elbow_width_mm = 0.075\n"
+        ))
+        .unwrap_err();
+        assert_eq!(e.key, "plug_in_gait.r_elbow_width_mm", "{e}");
+        assert!(e.message.contains("metres or centimetres given?"), "{e}");
+        let e = parse(&format!(
+            "{BASE}preset = \"plug-in-gait-upper\"\n[plug_in_gait]\nr_elbow_widht_mm = 75.0\n"
+        ))
+        .unwrap_err();
+        assert!(e.to_string().contains("r_elbow_widht_mm"), "{e}");
+        for other in [
+            "preset = \"theia3d\"\n[plug_in_gait]\n",
+            "preset = \"isb-clusters\"\n[plug_in_gait]\n",
+            "preset = \"plug-in-gait-upper\"\n[poses]\nr_upper_arm = \"a\"\nr_forearm = \"b\"\n",
+        ] {
+            assert!(parse(&format!("{BASE}{other}")).is_err(), "{other}");
+        }
     }
 
     /// A file parsed without its preset expanded (plain `toml::from_str`) is refused by

@@ -79,9 +79,9 @@ pub const KEYS: &[KeyDoc] = &[
     },
     KeyDoc {
         key: "preset",
-        kind: "\"isb-clusters\" | \"theia3d\"",
+        kind: "\"isb-clusters\" | \"theia3d\" | \"plug-in-gait-upper\"",
         default: "none (the isb-clusters model)",
-        meaning: "The landmark and segment definitions the recording follows: isb-clusters (the canonical markers of conventions §2, from a static trial) or theia3d (Theia3D's ROTATION poses with its default names: torso_4X4, r_uarm_4X4, … for the analysed sides). Keys the file gives itself win over the preset's; isb-clusters with a [poses] table is an error. [labels] then only renames. plug-in-gait-upper is not yet supported.",
+        meaning: "The landmark and segment definitions the recording follows: isb-clusters (the canonical markers of conventions §2, from a static trial), theia3d (Theia3D's ROTATION poses with its default names: torso_4X4, r_uarm_4X4, … for the analysed sides) or plug-in-gait-upper (Vicon's Plug-in Gait upper body, conventions §2.2: markers C7 T10 CLAV STRN, per arm SHO ELB WRA WRB FIN, the measurements of [plug_in_gait]; no static trial). Keys the file gives itself win over the preset's; a table of another model (isb-clusters with [poses], theia3d with [plug_in_gait], …) is an error. [labels] then only renames.",
         example: "\"theia3d\"",
     },
     KeyDoc {
@@ -525,6 +525,69 @@ pub const KEYS: &[KeyDoc] = &[
         meaning: "Landmark NAME (RGH, REM, RRS, …; not also in [labels]) from this probing trial, relative to the subject file: the tip is expressed in the cluster of NAME's segment (GH, SHA, SHP, EL, EM: upper arm; RS, US: forearm; MH2, MH5: hand; SC, AC: clavicle; IJ, PX, C7, T8: thorax).",
         example: "\"probing_EM.c3d\"",
     },
+    KeyDoc {
+        key: "plug_in_gait.marker_diameter_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Plug-in Gait's marker diameter. With [plug_in_gait] (or preset = \"plug-in-gait-upper\"), `analyze` builds each frame's joint centres and segments from the Plug-in Gait markers (no static trial, no --static; conventions §2.2). Each measurement is taken from the trial's C3D PROCESSING group when it holds it (MarkerDiameter, RShoulderOffset or RightShoulderOffset, …), else from here; a difference above 0.5 mm is a warning; one neither gives is an error.",
+        example: "14.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.r_shoulder_offset_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Right shoulder offset: the vertical distance from the glenohumeral centre to the RSHO marker (PROCESSING RShoulderOffset). The shoulder centre lies this plus the marker radius from RSHO.",
+        example: "50.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.r_elbow_width_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Right elbow width, between the epicondyles (PROCESSING RElbowWidth). The elbow centre lies (width + marker diameter)/2 medial of RELB.",
+        example: "75.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.r_wrist_width_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Right wrist width: the wrist's thickness where the bar is attached (PROCESSING RWristWidth). The wrist centre lies (width + marker diameter)/2 palmar of the RWRA–RWRB midpoint.",
+        example: "55.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.r_hand_thickness_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Right hand thickness at the metacarpal heads (PROCESSING RHandThickness). The hand centre lies (thickness + marker diameter)/2 palmar of RFIN; its distance to the wrist centre is the hand's length.",
+        example: "30.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.l_shoulder_offset_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Left shoulder offset (PROCESSING LShoulderOffset).",
+        example: "50.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.l_elbow_width_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Left elbow width (PROCESSING LElbowWidth).",
+        example: "75.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.l_wrist_width_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Left wrist width (PROCESSING LWristWidth).",
+        example: "55.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.l_hand_thickness_mm",
+        kind: "number, mm",
+        default: "none",
+        meaning: "Left hand thickness (PROCESSING LHandThickness).",
+        example: "30.0",
+    },
 ];
 
 /// The reference as Markdown: one table per section of the file.
@@ -549,6 +612,7 @@ pub fn markdown() -> String {
             _ if key.starts_with("probing.landmarks.") => "[probing.landmarks]",
             _ if key.starts_with("probing.probe_markers.") => "[probing.probe_markers]",
             Some("probing") => "[probing]",
+            Some("plug_in_gait") => "[plug_in_gait]",
             _ => "Top level",
         }
     };
@@ -711,6 +775,7 @@ mod tests {
             "segments.<SEGMENT>",
             "poses",
             "probing",
+            "plug_in_gait",
         ] {
             for field in accepted_fields(table) {
                 let key = if table.is_empty() {
@@ -731,6 +796,7 @@ mod tests {
                     "probing",
                     "probing.landmarks",
                     "probing.probe_markers",
+                    "plug_in_gait",
                 ]
                 .contains(&key.as_str())
                 {
