@@ -384,12 +384,7 @@ pub fn read_trial(
     let n = markers.frame_count();
     let at = |i: usize, k: usize| markers.positions[i][k];
     let thorax_label = format!("Plug-in Gait thorax ({})", THORAX_MARKERS.join(" "));
-    let mut thorax = Signal::empty(
-        thorax_label,
-        "preset".into(),
-        thorax_ix.clone(),
-        n,
-    );
+    let mut thorax = Signal::empty(thorax_label, "preset".into(), thorax_ix.clone(), n);
     let thorax_frames: Vec<Option<pig::Thorax>> = (0..n)
         .map(|k| {
             let t = ThoraxMarkers {

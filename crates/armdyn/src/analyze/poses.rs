@@ -320,7 +320,8 @@ impl PoseTrial {
         &self.signals[i]
     }
 
-    fn signal(&self, side: Side, kind: SegmentKind) -> Option<&Signal> {
+    /// Arm `side`'s pose of `kind` (the thorax is the same for both sides), unfiltered.
+    pub fn signal(&self, side: Side, kind: SegmentKind) -> Option<&Signal> {
         self.side(side)[kind_index(kind)].as_ref()
     }
 
@@ -529,7 +530,9 @@ fn track_signal(
             .collect();
         let why = match (s.markers.is_empty(), missing.as_slice()) {
             (true, _) => "the ROTATION residual marks no pose".to_string(),
-            (false, []) => "the construction is degenerate there: coincident or collinear markers".to_string(),
+            (false, []) => {
+                "the construction is degenerate there: coincident or collinear markers".to_string()
+            }
             (false, [one]) => format!("marker {one} missing"),
             (false, many) => format!("markers {} missing", many.join(", ")),
         };
@@ -674,8 +677,7 @@ pub fn pose_subject(
             .into());
         };
         let mirror = poses.mirror(side);
-        let upper_arm_m =
-            length_between(ua, fa, "upper arm", &poses.from, subject_path, trial)?;
+        let upper_arm_m = length_between(ua, fa, "upper arm", &poses.from, subject_path, trial)?;
         let hand = sig(SegmentKind::Hand);
         let forearm_m = match hand {
             Some(h) => Some(length_between(

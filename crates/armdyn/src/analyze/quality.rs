@@ -165,11 +165,7 @@ pub(crate) fn rewrap_warnings(
             let k = r.start;
             (
                 timeline.span(k, r.end - 1),
-                format!(
-                    "{} {:.1}° there",
-                    names[1],
-                    a.angles[k][1].to_degrees()
-                ),
+                format!("{} {:.1}° there", names[1], a.angles[k][1].to_degrees()),
             )
         })
         .collect();

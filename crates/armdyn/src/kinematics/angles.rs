@@ -216,11 +216,17 @@ mod tests {
                     && a[2].abs() <= std::f64::consts::PI + 1e-12,
                 "frame {k}: {a:?}"
             );
-            assert!((Sequence::ZXY.compose(*a) - dist[k]).norm() < 1e-9, "frame {k}");
+            assert!(
+                (Sequence::ZXY.compose(*a) - dist[k]).norm() < 1e-9,
+                "frame {k}"
+            );
         }
         let steps = ja.rewrapped.iter().filter(|r| **r).count();
         assert!((4..=8).contains(&steps), "{steps} steps");
-        assert!(!ja.gimbal_lock.iter().any(|g| *g), "15° from the lock is not flagged");
+        assert!(
+            !ja.gimbal_lock.iter().any(|g| *g),
+            "15° from the lock is not flagged"
+        );
         // 35° from the lock (outside REWRAP_DEG) the same path unwraps as before.
         let dist: Vec<Matrix3<f64>> = (0..n)
             .map(|k| Sequence::ZXY.compose([turns(k), 55f64.to_radians(), turns(k)]))

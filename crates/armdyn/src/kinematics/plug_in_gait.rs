@@ -325,7 +325,10 @@ mod tests {
             // WJC on the palmar (here medial) side of the bar's midpoint.
             let mwp = (m.wra + m.wrb) * 0.5;
             assert!(((a.wjc - mwp).norm() - 0.0345).abs() < 1e-12);
-            assert!((mwp - a.wjc).y * lateral > 0.034, "{side}: WJC medial of the bar");
+            assert!(
+                (mwp - a.wjc).y * lateral > 0.034,
+                "{side}: WJC medial of the bar"
+            );
             // ISB axes: the upper arm's proximal is up, its lateral axis lateral, anterior
             // forward; the forearm's proximal points back.
             let lat = |ax: &IsbAxes| ax.right * if side == Side::Right { 1.0 } else { -1.0 };

@@ -1,0 +1,296 @@
+//! Plug-in Gait upper body on the kineticstoolkit tennis serve (`shared/data`), against
+//! pyCGM2 4.2's CGM1 run on the same file with the same measurements
+//! (crates/armdyn/dev/pycgm2_pig/: its dev script, README and outputs).
+
+mod common;
+
+use armdyn::analyze::plug_in_gait::read_trial;
+use armdyn::analyze::poses::pose_subject;
+use armdyn::analyze::{TrialOptions, analyze_trial};
+use armdyn::kinematics::SegmentKind;
+use armdyn::model::Side;
+use armdyn::subject::SubjectFile;
+use armdyn::warning::WarningKind;
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+
+const SUBJECT: &str = r#"
+id = "Derrick"
+mass_kg = 75.0
+height_m = 1.80
+sex = "male"
+sides = ["r", "l"]
+preset = "plug-in-gait-upper"
+
+[plug_in_gait]
+marker_diameter_mm = 14.0
+r_shoulder_offset_mm = 50.0
+r_elbow_width_mm = 75.0
+r_wrist_width_mm = 55.0
+r_hand_thickness_mm = 30.0
+l_shoulder_offset_mm = 50.0
+l_elbow_width_mm = 75.0
+l_wrist_width_mm = 55.0
+l_hand_thickness_mm = 30.0
+"#;
+
+fn serve(name: &str) -> PathBuf {
+    common::shared().join("data/kineticstoolkit").join(name)
+}
+
+fn reference(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    common::read_csv(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("dev/pycgm2_pig")
+            .join(name),
+    )
+}
+
+fn subject(extra: &str) -> SubjectFile {
+    SubjectFile::from_toml(&format!("{SUBJECT}{extra}"), Path::new("derrick.toml")).unwrap()
+}
+
+fn point(h: &[String], rows: &[Vec<f64>], name: &str, k: usize) -> Vector3<f64> {
+    let c = |a: &str| common::column(h, rows, &format!("{name}_{a}"))[k];
+    Vector3::new(c("x"), c("y"), c("z"))
+}
+
+/// Column `axis` (X, Y, Z) of pyCGM2's frame of `seg` at frame k.
+fn axis(h: &[String], rows: &[Vec<f64>], seg: &str, axis: &str, k: usize) -> Vector3<f64> {
+    let c = |a: &str| common::column(h, rows, &format!("{seg}_{axis}{a}"))[k];
+    Vector3::new(c("x"), c("y"), c("z"))
+}
+
+/// Every joint centre and every segment axis of every frame, before any filtering, equals
+/// pyCGM2's to about its CSV's 6-decimal rounding (5e-7): the joint centres within 2e-6 m
+/// (measured 6.2e-7), the axes within 4e-6 but in four glitching hand frames (unit vectors;
+/// pyCGM2's written frames are orthonormal to 1.6e-6).
+#[test]
+fn joint_centres_and_frames_equal_pycgm2s() {
+    let s = subject("");
+    let (markers, _, poses) = read_trial(
+        &s,
+        Path::new("derrick.toml"),
+        &serve("kinematics_tennis_serve.c3d"),
+    )
+    .unwrap();
+    let n = markers.frame_count();
+    assert_eq!(n, 1092);
+    let (ph, pr) = reference("serve_points.csv");
+    let (fh, fr) = reference("serve_frames.csv");
+    assert_eq!(pr.len(), n);
+    let (mut centre, mut axes) = (0.0f64, 0.0f64);
+    let mut worst = Vec::new();
+    for side in [Side::Right, Side::Left] {
+        let p = if side == Side::Right { "R" } else { "L" };
+        let sig = |k| poses.signal(side, k).unwrap();
+        let thorax = sig(SegmentKind::Thorax);
+        let (ua, fa, ha) = (
+            sig(SegmentKind::UpperArm),
+            sig(SegmentKind::Forearm),
+            sig(SegmentKind::Hand),
+        );
+        for k in 0..n {
+            for (ours, theirs) in [
+                (thorax.origin[k], point(&ph, &pr, "OT", k)),
+                (ua.origin[k], point(&ph, &pr, &format!("{p}SJC"), k)),
+                (fa.origin[k], point(&ph, &pr, &format!("{p}EJC"), k)),
+                (ha.origin[k], point(&ph, &pr, &format!("{p}WJC"), k)),
+                (
+                    ha.distal.as_ref().unwrap()[k],
+                    point(&ph, &pr, &format!("{p}HO"), k),
+                ),
+            ] {
+                centre = centre.max((ours - theirs).amax());
+            }
+            // pyCGM2's arm frames: X posterior, Y right, Z proximal; its thorax: X anterior,
+            // Y right, Z down (its README).
+            let arm = |seg: &str, s: &armdyn::analyze::poses::Signal| {
+                let a = |x| axis(&fh, &fr, &format!("{p}{seg}"), x, k);
+                [
+                    (s.anterior[k] + a("X")).amax(),
+                    (s.proximal[k] - a("Z")).amax(),
+                    (s.right[k] - a("Y")).amax(),
+                ]
+            };
+            let t = |x| axis(&fh, &fr, "Thorax", x, k);
+            for (name, d) in ["ua", "fa", "ha", "th"].into_iter().zip([
+                arm("UpperArm", ua),
+                arm("ForeArm", fa),
+                arm("Hand", ha),
+                [
+                    (thorax.anterior[k] - t("X")).amax(),
+                    (thorax.proximal[k] + t("Z")).amax(),
+                    (thorax.right[k] - t("Y")).amax(),
+                ],
+            ]) {
+                let m = d.into_iter().fold(0.0, f64::max);
+                if m > 4e-6 {
+                    worst.push(format!("{p} {name} frame {}", k + 1));
+                }
+                axes = axes.max(m);
+            }
+        }
+    }
+    eprintln!(
+        "largest difference from pyCGM2: joint centres {centre:.2e} m, axes {axes:.2e} (above 4e-6: {worst:?})"
+    );
+    assert!(centre < 2e-6, "{centre}");
+    // Four hand frames (the serves' marker glitches, LWRA on LWRB at frame 401) reach
+    // 9.6e-6 (0.0006°); every other frame and segment stays below 4e-6.
+    assert!(axes < 1.2e-5, "{axes}");
+    assert!(
+        worst.len() <= 4 && worst.iter().all(|w| w.contains("ha")),
+        "{worst:?}"
+    );
+}
+
+/// RMS of the finite differences of two series.
+fn rms(a: &[f64], b: &[f64]) -> (f64, usize) {
+    let d: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x - y)
+        .filter(|d| d.is_finite())
+        .collect();
+    (
+        (d.iter().map(|d| d * d).sum::<f64>() / d.len() as f64).sqrt(),
+        d.len(),
+    )
+}
+
+/// The whole analysis: unfiltered, the elbow flexion is pyCGM2's `ElbowAngles_X` (the
+/// angle between SJC–EJC and EJC–WJC) to its rounding; with the default 6 Hz filter it
+/// differs by the filter alone. Angles stay in physiological
+/// ranges; the data's marker spikes in the serves' fast phases are named.
+#[test]
+fn the_serve_analysed_as_a_user_would() {
+    let (ah, ar) = reference("serve_angles.csv");
+    let trial = serve("kinematics_tennis_serve.c3d");
+    let opts = TrialOptions::default();
+    // Measured: unfiltered 1.5e-5° (R) and 1.2e-5° (L) RMS, pyCGM2's rounding; with the
+    // 6 Hz filter 0.97° (R, the serving arm's fast phases) and 0.32° (L).
+    for (extra, tol) in [("[processing]\nlowpass_hz = 0.0\n", 5e-5), ("", 1.5)] {
+        let s = subject(extra);
+        let model = pose_subject(&s, Path::new("derrick.toml"), &trial).unwrap();
+        let r = analyze_trial(&model, &trial, &opts).unwrap();
+        for arm in &r.arms {
+            let p = if arm.side == Side::Right { "R" } else { "L" };
+            let ours: Vec<f64> = arm.elbow.angles.iter().map(|a| a[0].to_degrees()).collect();
+            let theirs = common::column(&ah, &ar, &format!("{p}ElbowAngles_X"));
+            let (d, count) = rms(&ours, &theirs);
+            eprintln!("{p} elbow flexion vs pyCGM2 ({extra:?}): RMS {d:.2e}° over {count} frames");
+            assert_eq!(count, 1092);
+            assert!(d < tol, "{p}: {d}");
+            // Physiological ranges: elbow flexion 20–140°, wrist flexion and deviation within
+            // ±90°, every angle principal (no winding turns).
+            let range = |v: &[f64]| {
+                v.iter()
+                    .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)))
+            };
+            let (lo, hi) = range(&ours);
+            assert!(lo > 20.0 && hi < 140.0, "{p} elbow {lo}..{hi}");
+            for (joint, a) in [
+                ("shoulder", arm.shoulder.as_ref().unwrap()),
+                ("wrist", arm.wrist.as_ref().unwrap()),
+            ] {
+                for i in 0..3 {
+                    let v: Vec<f64> = a.angles.iter().map(|x| x[i].to_degrees()).collect();
+                    let (lo, hi) = range(&v);
+                    assert!(
+                        lo >= -180.0 - 1e-9 && hi <= 180.0 + 1e-9,
+                        "{p} {joint} {i}: {lo}..{hi}"
+                    );
+                    if joint == "wrist" && i < 2 {
+                        assert!(lo > -90.0 && hi < 90.0, "{p} wrist {i}: {lo}..{hi}");
+                    }
+                }
+            }
+        }
+        let spikes: Vec<_> = r
+            .warnings
+            .iter()
+            .filter(|w| w.kind == WarningKind::LoadSpike && w.side == Some(Side::Right))
+            .collect();
+        if extra.is_empty() {
+            // pyCGM2's README notes right-arm marker spikes in each serve's fast phase
+            // (frames 190–200, 380–385, 556–561, 742–746, 926–931): each named there.
+            for frames in ["196", "384", "560", "744", "930"] {
+                assert!(
+                    spikes
+                        .iter()
+                        .any(|w| w.message.contains(&format!("frame {frames}"))
+                            || w.message.contains(&format!("frames {frames}"))),
+                    "no spike named at {frames}: {spikes:#?}"
+                );
+            }
+        }
+    }
+}
+
+/// The `_nan` variant: RSHO missing in 145 frames (10 runs). Runs up to `max_gap_frames`
+/// are filled, longer ones left empty; each is named with the marker and its frames; the
+/// left arm is untouched.
+#[test]
+fn the_gap_in_rsho_is_named_with_its_frames() {
+    let trial = serve("kinematics_tennis_serve_nan.c3d");
+    let s = subject("");
+    let model = pose_subject(&s, Path::new("derrick.toml"), &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let gaps: Vec<_> = r
+        .warnings
+        .iter()
+        .filter(|w| {
+            matches!(
+                w.kind,
+                WarningKind::GapCubicFilled | WarningKind::GapLeftEmpty
+            )
+        })
+        .collect();
+    // The upper arm, forearm and hand each lose the same 10 runs.
+    assert!(!gaps.is_empty());
+    for w in &gaps {
+        assert_eq!(w.side, Some(Side::Right), "{w:?}");
+        assert!(
+            w.message.contains("marker Derrick:RSHO missing"),
+            "{}",
+            w.message
+        );
+    }
+    let long = gaps
+        .iter()
+        .find(|w| w.message.contains("frames 661–702"))
+        .unwrap_or_else(|| panic!("{gaps:#?}"));
+    assert_eq!(long.kind, WarningKind::GapLeftEmpty);
+    let right = r.arms.iter().find(|a| a.side == Side::Right).unwrap();
+    let left = r.arms.iter().find(|a| a.side == Side::Left).unwrap();
+    assert!(
+        right.elbow.angles[680][0].is_nan(),
+        "a 42-frame gap is left empty"
+    );
+    assert!(right.elbow.angles[650][0].is_finite());
+    assert!(left.elbow.angles.iter().all(|a| a[0].is_finite()));
+}
+
+/// Measurements come from the trial's PROCESSING group first; a missing one is an error
+/// naming the key and the parameter.
+#[test]
+fn a_missing_measurement_names_both_places() {
+    let s = SubjectFile::from_toml(
+        &SUBJECT.replace("r_wrist_width_mm = 55.0\n", ""),
+        Path::new("derrick.toml"),
+    )
+    .unwrap();
+    let e = read_trial(
+        &s,
+        Path::new("derrick.toml"),
+        &serve("kinematics_tennis_serve.c3d"),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        e.contains("plug_in_gait.r_wrist_width_mm") && e.contains("PROCESSING:RWristWidth"),
+        "{e}"
+    );
+}
