@@ -294,3 +294,68 @@ fn a_missing_measurement_names_both_places() {
         "{e}"
     );
 }
+
+/// The serve rewritten with Nexus's `PROCESSING` measurements (in both of Vicon's
+/// spellings): the trial's values are used and said so; a subject-file value that differs
+/// is a warning naming both; the joint centres move with them.
+#[test]
+fn processing_parameters_win_and_a_difference_is_named() {
+    use armdyn::kinematics::markers::MarkerData;
+    use armdyn_c3d::{C3dWriter, Parameter};
+    let src = serve("kinematics_tennis_serve.c3d");
+    let m = MarkerData::read(&src, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let trial = dir.path().join("serve_processing.c3d");
+    let f = |name: &str, v: f32| Parameter::floats(name, vec![], vec![v]);
+    C3dWriter::new(m.rate_hz)
+        .points(
+            m.labels.clone(),
+            "m",
+            m.positions
+                .iter()
+                .map(|p| p.iter().map(|v| [v.x, v.y, v.z]).collect())
+                .collect(),
+        )
+        .parameter("PROCESSING", f("MarkerDiameter", 14.0))
+        .parameter("PROCESSING", f("RShoulderOffset", 60.0))
+        .parameter("PROCESSING", f("RightElbowWidth", 75.0))
+        .parameter("PROCESSING", f("RWristWidth", 55.0))
+        .parameter("PROCESSING", f("RHandThickness", 30.0))
+        .write_to_path(&trial)
+        .unwrap();
+    let s = subject("");
+    let (_, _, poses) = read_trial(&s, Path::new("derrick.toml"), &trial).unwrap();
+    let differs: Vec<_> = poses
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("differ"))
+        .collect();
+    assert_eq!(differs.len(), 1, "{differs:#?}");
+    assert!(
+        differs[0]
+            .message
+            .contains("PROCESSING:RShoulderOffset = 60.0 mm")
+            && differs[0]
+                .message
+                .contains("plug_in_gait.r_shoulder_offset_mm = 50.0 mm"),
+        "{}",
+        differs[0].message
+    );
+    // The shoulder centre is now 60 + 7 mm from RSHO.
+    let sho = m.find("RSHO", &s.labels).unwrap();
+    let ua = poses.signal(Side::Right, SegmentKind::UpperArm).unwrap();
+    let d = (ua.origin[0] - m.positions[sho][0]).norm();
+    assert!((d - 0.067).abs() < 1e-9, "{d}");
+    // Without the subject-file values, the trial's suffice for the right arm.
+    let only_left = SubjectFile::from_toml(
+        &SUBJECT
+            .lines()
+            .filter(|l| !l.starts_with("r_"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        Path::new("derrick.toml"),
+    )
+    .unwrap();
+    let (_, _, poses) = read_trial(&only_left, Path::new("derrick.toml"), &trial).unwrap();
+    assert!(poses.warnings.iter().all(|w| !w.message.contains("differ")));
+}

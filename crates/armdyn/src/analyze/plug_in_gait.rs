@@ -215,15 +215,16 @@ impl Measurements {
         })
     }
 
-    /// One line for the calibration note: each value in mm with its source.
-    pub fn describe(&self) -> String {
+    /// `side`'s values and the marker diameter in mm with their sources, for its
+    /// calibration note.
+    pub fn describe(&self, side: Side) -> String {
         let one = |name: &str, r: &Resolved| {
             format!("{name} {:.1} mm ({})", 1000.0 * r.value_m, r.source)
         };
         let mut parts = vec![one("marker diameter", &self.marker_diameter)];
-        for (side, v) in &self.sides {
+        if let Some((_, v)) = self.sides.iter().find(|(s, _)| *s == side) {
             for (m, r) in PER_SIDE.iter().zip(v) {
-                parts.push(one(&format!("{side} {}", m.vicon_name()), r));
+                parts.push(one(m.vicon_name(), r));
             }
         }
         parts.join(", ")
@@ -498,7 +499,13 @@ pub fn read_trial(
         analogs,
         PoseTrial::new(
             path.to_path_buf(),
-            PoseSource::PlugInGait(meas.describe()),
+            PoseSource::PlugInGait(
+                subject
+                    .sides
+                    .iter()
+                    .map(|&side| (side, meas.describe(side)))
+                    .collect(),
+            ),
             subject.sides.clone(),
             signals,
             warnings,

@@ -99,20 +99,24 @@ impl Signal {
 pub enum PoseSource {
     /// The C3D `ROTATION` signals, with their axis convention.
     Rotation(PoseAxes),
-    /// Plug-in Gait's construction from the markers, with its measurements described.
-    PlugInGait(String),
+    /// Plug-in Gait's construction from the markers, with each side's measurements
+    /// described.
+    PlugInGait(Vec<(Side, String)>),
 }
 
 impl PoseSource {
-    /// For the calibration note and messages.
-    fn describe(&self) -> String {
+    /// For the calibration note of `side` and messages.
+    fn describe(&self, side: Side) -> String {
         match self {
             PoseSource::Rotation(axes) => {
                 format!("the ROTATION signals (axes = \"{}\")", axes.name())
             }
-            PoseSource::PlugInGait(m) => {
-                format!("Plug-in Gait's construction from the markers ({m})")
-            }
+            PoseSource::PlugInGait(m) => format!(
+                "Plug-in Gait's construction from the markers ({})",
+                m.iter()
+                    .find(|(s, _)| *s == side)
+                    .map_or("", |(_, d)| d.as_str())
+            ),
         }
     }
 }
@@ -576,10 +580,12 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 
 /// The distance from `p`'s origin to `d`'s over the frames where both are posed (median),
 /// checked to lie along −Y_isb of `p` (refused otherwise: the axis convention is wrong).
+#[allow(clippy::too_many_arguments)]
 fn length_between(
     p: &Signal,
     d: &Signal,
     what: &str,
+    side: Side,
     from: &PoseSource,
     subject_path: &Path,
     trial: &Path,
@@ -617,7 +623,7 @@ fn length_between(
                 1000.0 * y,
                 1000.0 * o,
                 1000.0 * l,
-                from.describe()
+                from.describe(side)
             ),
         )
         .into());
@@ -677,13 +683,15 @@ pub fn pose_subject(
             .into());
         };
         let mirror = poses.mirror(side);
-        let upper_arm_m = length_between(ua, fa, "upper arm", &poses.from, subject_path, trial)?;
+        let upper_arm_m =
+            length_between(ua, fa, "upper arm", side, &poses.from, subject_path, trial)?;
         let hand = sig(SegmentKind::Hand);
         let forearm_m = match hand {
             Some(h) => Some(length_between(
                 fa,
                 h,
                 "forearm",
+                side,
                 &poses.from,
                 subject_path,
                 trial,
@@ -715,7 +723,7 @@ pub fn pose_subject(
         };
         model.warnings.push(note(format!(
             "segments posed from {} ({}): joint centres are the pose origins, upper arm {:.3} m (GH → EJC){}{}",
-            poses.from.describe(),
+            poses.from.describe(side),
             KINDS
                 .iter()
                 .filter_map(|k| sig(*k).map(|s| format!("{} '{}'", k.name(), s.label)))
