@@ -359,3 +359,117 @@ fn processing_parameters_win_and_a_difference_is_named() {
     let (_, _, poses) = read_trial(&only_left, Path::new("derrick.toml"), &trial).unwrap();
     assert!(poses.warnings.iter().all(|w| !w.message.contains("differ")));
 }
+
+/// A TRC trial (Plug-in Gait from any marker file) of a right elbow extending from 90° to
+/// straight: the elbow flexion follows the markers' geometry, and the frames within 10° of
+/// straight, where the upper arm's lateral axis is ill-defined, are named.
+#[test]
+fn a_straightening_elbow_is_named_where_the_upper_arm_axis_fails() {
+    let (n, rate) = (200usize, 100.0);
+    let flexion = |k: usize| 90f64.to_radians() * (1.0 - (k as f64 / 150.0).min(1.0));
+    let fixed = [
+        ("CLAV", Vector3::new(0.08, 0.0, 1.45)),
+        ("C7", Vector3::new(-0.06, 0.0, 1.52)),
+        ("STRN", Vector3::new(0.10, 0.0, 1.25)),
+        ("T10", Vector3::new(-0.10, 0.0, 1.22)),
+        ("RSHO", Vector3::new(0.0, -0.19, 1.50)),
+        ("RELB", Vector3::new(0.0, -0.22, 1.20)),
+    ];
+    let moving = |k: usize| {
+        let t = flexion(k);
+        let d = Vector3::new(t.sin(), 0.0, -t.cos());
+        let p = Vector3::new(t.cos(), 0.0, t.sin());
+        let (elb, lat) = (fixed[5].1, Vector3::zeros());
+        [
+            ("RWRA", elb + 0.26 * d + 0.025 * p + lat),
+            ("RWRB", elb + 0.26 * d - 0.025 * p + lat),
+            ("RFIN", elb + 0.34 * d + 0.5 * lat),
+        ]
+    };
+    let labels: Vec<String> = fixed
+        .iter()
+        .map(|(l, _)| l.to_string())
+        .chain(moving(0).iter().map(|(l, _)| l.to_string()))
+        .collect();
+    let mut text = format!(
+        "PathFileType\t4\t(X/Y/Z)\tpig.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{rate}\t{rate}\t{n}\t{}\tm\nFrame#\tTime",
+        labels.len()
+    );
+    for l in &labels {
+        text += &format!("\t{l}\t\t");
+    }
+    text += "\n\t";
+    for i in 1..=labels.len() {
+        text += &format!("\tX{i}\tY{i}\tZ{i}");
+    }
+    text += "\n";
+    for k in 0..n {
+        text += &format!("{}\t{}", k + 1, k as f64 / rate);
+        for p in fixed
+            .iter()
+            .map(|(_, p)| *p)
+            .chain(moving(k).map(|(_, p)| p))
+        {
+            text += &format!("\t{}\t{}\t{}", p.x, p.y, p.z);
+        }
+        text += "\n";
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let trial = dir.path().join("extension.trc");
+    std::fs::write(&trial, text).unwrap();
+    let s = SubjectFile::from_toml(
+        &SUBJECT
+            .replace("sides = [\"r\", \"l\"]", "sides = [\"r\"]")
+            .lines()
+            .filter(|l| !l.starts_with("l_"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        Path::new("s.toml"),
+    )
+    .unwrap();
+    let model = pose_subject(&s, Path::new("s.toml"), &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let straight: Vec<_> = r
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("within 10° of straight"))
+        .collect();
+    assert_eq!(straight.len(), 1, "{:#?}", r.warnings);
+    // The angle at ELB between SJC and the wrist bar reaches 170° at frame 141, where the
+    // forearm's own flexion is 6° (SJC lies 4° off the ELB line, on the other side).
+    let first: usize = straight[0]
+        .message
+        .split("frames ")
+        .nth(1)
+        .unwrap()
+        .split('–')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((135..=145).contains(&first), "{}", straight[0].message);
+    assert!(
+        straight[0].message.contains("–200"),
+        "{}",
+        straight[0].message
+    );
+    let fe = &r.arms[0].elbow.angles;
+    assert!(
+        (fe[20][0].to_degrees() - 78.0).abs() < 3.0,
+        "{}",
+        fe[20][0].to_degrees()
+    );
+    // The joint centres' lines lie up to 5° off the markers' (SJC 4° off the ELB line).
+    assert!(
+        (fe[100][0].to_degrees() - 30.0).abs() < 6.0,
+        "{}",
+        fe[100][0].to_degrees()
+    );
+    // Straight, the chord's stick has no plane to be normal to and the elbow centre slides
+    // back: the flexion reads 24° where the markers say 0°, inside the warned frames.
+    assert!(
+        fe[190][0].to_degrees() > 15.0,
+        "{}",
+        fe[190][0].to_degrees()
+    );
+}

@@ -341,8 +341,9 @@ fn side_prefix(side: Side) -> &'static str {
     }
 }
 
-/// An elbow within this many degrees of straight leaves Plug-in Gait's upper-arm axes
-/// ill-defined (their lateral axis is normal to the upper arm and the forearm): warned.
+/// An elbow within this many degrees of straight (the angle at ELB between SJC and the wrist
+/// bar) leaves Plug-in Gait's elbow centre and upper-arm axes ill-defined (both use the
+/// normal to that plane): warned.
 pub const STRAIGHT_ELBOW_DEG: f64 = 10.0;
 
 /// Reads trial `path` (C3D or TRC) and builds its segment poses by Plug-in Gait: the markers
@@ -483,7 +484,7 @@ pub fn read_trial(
                 Warning::new(
                     WarningKind::Calibration,
                     format!(
-                        "{side} upper arm: the elbow is within {STRAIGHT_ELBOW_DEG}° of straight in {span}: Plug-in Gait takes the upper arm's lateral axis normal to the upper arm and the forearm, which is ill-defined there; the upper arm's rotation about its long axis (and the shoulder's rotation angle, the loads in its axes) is unreliable in these frames"
+                        "{side} upper arm: the elbow is within {STRAIGHT_ELBOW_DEG}° of straight in {span} (SJC, {p}ELB and the wrist bar nearly in line): Plug-in Gait takes the elbow chord's stick and the upper arm's lateral axis normal to their plane, which is ill-defined there; the elbow centre, the upper arm's rotation about its long axis (the shoulder's rotation angle, the loads in its axes) are unreliable in these frames"
                     ),
                 )
                 .file(path)

@@ -107,8 +107,9 @@ pub struct Arm {
     pub forearm: IsbAxes,
     /// Hand: Y from HO to WJC, in the plane of HO, WJC and the wrist bar's midpoint.
     pub hand: IsbAxes,
-    /// The angle between the upper arm's long axis and the forearm's, rad (π when the
-    /// elbow is straight): the upper arm's right axis is undefined as it nears π.
+    /// The angle at ELB between SJC and the wrist bar's midpoint, rad (π when the elbow is
+    /// straight): as it nears π the plane of the three, which sets the elbow chord's stick
+    /// and the upper arm's lateral axis, is undefined.
     pub elbow_included_rad: f64,
 }
 
@@ -238,7 +239,7 @@ pub fn arm(side: Side, thorax: &Thorax, m: &ArmMarkers, s: &SideMeasurements) ->
         upper_arm,
         forearm,
         hand,
-        elbow_included_rad: z_ua.angle(&forearm_dir),
+        elbow_included_rad: (sjc - m.elb).angle(&(mwp - m.elb)),
     })
 }
 
@@ -268,7 +269,14 @@ mod tests {
             // The side: the component normal to X, against the stick's for h > 0.
             let perp = |p: Vector3<f64>| p - x * (p.dot(&x) / x.norm_squared());
             let side = perp(j - marker).dot(&perp(t));
-            prop_assert!(if h > 1e-6 { side < 0.0 } else if h < -1e-6 { side > 0.0 } else { true });
+            let on_its_side = if h > 1e-6 {
+                side < 0.0
+            } else if h < -1e-6 {
+                side > 0.0
+            } else {
+                true
+            };
+            prop_assert!(on_its_side, "h {h}, side {side}");
         }
     }
 
