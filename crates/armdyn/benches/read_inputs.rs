@@ -1,42 +1,31 @@
 //! Peak memory of reading each input kind (C3D trial, as markers alone and as the analysis
-//! reads it, TRC trial, sensor CSV, subject file) against the data it decodes, two ways.
-//! Each kind is read in a child process of this binary, which
-//! - resets its peak (`/proc/self/clear_refs`), notes its resident size, reads, and reports
-//!   the peak (`VmHWM`) minus that resident size, relative to the decoded arrays (or label
-//!   strings) counted by their element sizes (`peak/dec`);
-//! - counts heap bytes with a counting global allocator (`cap`): the peak in use during the
-//!   read above what was in use before it, relative to what the result still holds after it,
-//!   its true in-memory size with string headers and map nodes (`heap/res`). For the sensor
-//!   CSV the result is the channels resampled to the frames, so `peak/dec` (the columns read)
-//!   is its figure.
+//! reads it, TRC trial, sensor CSV, and each configuration kind: a subject file large by its
+//! label entries and a realistic 2 kB one, synth and simulate configurations large by a
+//! tabulated joint-angle profile) against the data it decodes, two ways (see
+//! `common/peak_memory.rs`): the resident-size peak against the decoded arrays or label
+//! strings (`peak/dec`), and the heap peak against what the result holds (`heap/res`). For
+//! the sensor CSV the result is the channels resampled to the frames, so `peak/dec` (the
+//! columns read) is its figure. The study file is measured by `armdyn-study`'s `read_study`.
 //!
 //! The inputs are written by the parent into a temporary folder.
 //! `cargo bench -p armdyn --bench read_inputs`; `ARMDYN_BENCH_FRAMES` overrides the number
 //! of frames (default 50 000). Linux only (reads /proc); prints a note elsewhere.
 
+#[path = "common/peak_memory.rs"]
+mod peak_memory;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Counts the heap bytes in use and their peak (the system allocator underneath, zeroed
 /// allocations included, so the resident-size figures are those without it): the decoded
 /// data's own size is what the read leaves allocated (the result: arrays, strings, map
 /// nodes), and the read's cost is the peak above what was in use before it.
 #[global_allocator]
-static HEAP: cap::Cap<std::alloc::System> = cap::Cap::new(std::alloc::System, usize::MAX);
+static HEAP: peak_memory::Heap = cap::Cap::new(std::alloc::System, usize::MAX);
 
 const MARKERS: usize = 40;
 const RATE: f64 = 100.0;
-
-fn status_kb(key: &str) -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with(key))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
-fn reset_peak() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
-}
 
 fn labels() -> Vec<String> {
     (0..MARKERS).map(|i| format!("M{i:02}")).collect()
@@ -126,6 +115,68 @@ fn write_inputs(dir: &Path, frames: usize) {
         k += 1;
     }
     std::fs::write(dir.join("subject.toml"), text).unwrap();
+    std::fs::write(dir.join("subject_small.toml"), small_subject()).unwrap();
+    // Synth and simulate configurations: what can make them large is a tabulated joint-angle
+    // profile (`kind = "table"`), two float arrays near the 4 MiB limit together.
+    let (times, values) = table_profile(250_000);
+    std::fs::write(
+        dir.join("synth.toml"),
+        format!("duration_s = 10.0\n[shoulder.fe]\nkind = \"table\"\ntime_s = [{times}]\nvalue_deg = [{values}]\n"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("simulate.toml"),
+        format!("duration_s = 10.0\n[elbow.fe]\nkind = \"table\"\ntime_s = [{times}]\nvalue_deg = [{values}]\n"),
+    )
+    .unwrap();
+}
+
+/// A realistic 2 kB subject file: anthropometry, two dozen labels, a calibrated sensor read
+/// from a CSV, processing options.
+fn small_subject() -> String {
+    let mut t = String::from(
+        "id = \"S01\"\nmass_kg = 31.5\nheight_m = 1.38\nsex = \"female\"\nage_years = 9.5\n\
+         sides = [\"r\"]\nbsp = \"de-leva\"\n\n[labels]\n",
+    );
+    for (i, l) in [
+        "C7", "T8", "IJ", "PX", "SC", "AC", "AA", "TS", "AI", "PC", "EM", "EL", "RS", "US", "MC2",
+        "MC5", "UA1", "UA2", "UA3", "FA1", "FA2", "FA3",
+    ]
+    .iter()
+    .enumerate()
+    {
+        t += &format!("r_{} = \"Subject01:R{l}{i}\"\n", l.to_lowercase());
+    }
+    t += "\n[sensor]\nside = \"r\"\norigin = \"r_hand\"\norigin_offset_m = [0.0, 0.0, 0.035]\n\
+          rotation = [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]\ncalibration = [\n";
+    for r in 0..6 {
+        let row: Vec<String> = (0..6)
+            .map(|c| {
+                format!(
+                    "{:.6}",
+                    if r == c {
+                        1.0
+                    } else {
+                        0.001 * (r * 6 + c) as f64
+                    }
+                )
+            })
+            .collect();
+        t += &format!("  [{}],\n", row.join(", "));
+    }
+    t += "]\n\n[sensor.csv]\nfile = \"{trial}_ft.csv\"\nrate_hz = 1000.0\nforce_columns = [1, 2, 3]\n\
+          moment_columns = [4, 5, 6]\nheader_rows = 1\ntime_column = 0\n\n[processing]\n\
+          lowpass_hz = 6.0\nmax_gap_frames = 10\n";
+    t
+}
+
+/// A tabulated profile of `n` samples: the times and the angles, as TOML array bodies.
+fn table_profile(n: usize) -> (String, String) {
+    let times: Vec<String> = (0..n).map(|k| format!("{:.5}", k as f64 * 1e-5)).collect();
+    let values: Vec<String> = (0..n)
+        .map(|k| format!("{:.2}", 30.0 * (k as f64 * 1e-5).sin()))
+        .collect();
+    (times.join(","), values.join(","))
 }
 
 /// In the child: reads one input kind, returns the result (kept alive while the heap it holds
@@ -192,7 +243,30 @@ fn read(kind: &str, dir: &Path, frames: usize) -> (Box<dyn std::any::Any>, usize
             let n = s.labels.iter().map(|(k, v)| k.len() + v.len()).sum();
             (Box::new(s), n)
         }
+        "subject file, 2 kB" => {
+            let s = armdyn::subject::SubjectFile::read(&dir.join("subject_small.toml")).unwrap();
+            let n = s.labels.iter().map(|(k, v)| k.len() + v.len()).sum();
+            (Box::new(s), n)
+        }
+        "synth config" => {
+            let c = armdyn::synth::SynthConfig::read(&dir.join("synth.toml")).unwrap();
+            let n = profile_floats(&c.shoulder.fe) * 8;
+            (Box::new(c), n)
+        }
+        "simulate config" => {
+            let c = armdyn::simulate::SimulationConfig::read(&dir.join("simulate.toml")).unwrap();
+            let n = profile_floats(&c.elbow.fe) * 8;
+            (Box::new(c), n)
+        }
         other => panic!("unknown kind {other}"),
+    }
+}
+
+/// The samples of a tabulated profile (times and angles).
+fn profile_floats(p: &armdyn::profile::Profile) -> usize {
+    match p {
+        armdyn::profile::Profile::Table { time_s, value_deg } => time_s.len() + value_deg.len(),
+        _ => 0,
     }
 }
 
@@ -201,23 +275,10 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(50_000);
-    if let (Ok(kind), Ok(dir)) = (
-        std::env::var("ARMDYN_READ_KIND"),
-        std::env::var("ARMDYN_READ_DIR"),
-    ) {
-        let before_reset = reset_peak();
-        let base = status_kb("VmRSS:").unwrap_or(0);
-        // Start-up's own peak (arguments, environment) is far below any input's.
-        let heap_base = HEAP.allocated();
-        let (result, decoded) = read(&kind, Path::new(&dir), frames);
-        let peak = status_kb("VmHWM:").unwrap_or(0);
-        let kept = HEAP.allocated() - heap_base;
-        let heap_peak = HEAP.max_allocated() - heap_base;
-        drop(result);
-        println!("{before_reset} {base} {peak} {decoded} {kept} {heap_peak}");
+    if peak_memory::child(&HEAP, |kind, dir| read(kind, dir, frames)) {
         return;
     }
-    if !Path::new("/proc/self/status").exists() {
+    if !peak_memory::supported() {
         println!("read_inputs: needs Linux /proc to measure peak memory; skipped");
         return;
     }
@@ -235,11 +296,7 @@ fn main() {
         frames * 10,
         size("subject.toml") as f64 / 1e6
     );
-    println!(
-        "{:30} {:>8} {:>11} {:>8} {:>8} {:>8} {:>9} {:>10}",
-        "input", "file MB", "decoded MB", "peak MB", "peak/dec", "heap MB", "result MB", "heap/res"
-    );
-    let exe = std::env::current_exe().unwrap();
+    peak_memory::header();
     for (kind, file) in [
         ("C3D trial", "trial.c3d"),
         ("C3D trial → markers", "trial.c3d"),
@@ -247,38 +304,15 @@ fn main() {
         ("C3D trial → markers + analogs", "trial.c3d"),
         ("sensor CSV", "trial.csv"),
         ("subject file", "subject.toml"),
+        ("subject file, 2 kB", "subject_small.toml"),
+        ("synth config", "synth.toml"),
+        ("simulate config", "simulate.toml"),
     ] {
-        let o = Command::new(&exe)
-            .env("ARMDYN_READ_KIND", kind)
-            .env("ARMDYN_READ_DIR", &dir)
-            .env("ARMDYN_BENCH_FRAMES", frames.to_string())
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&o.stdout);
-        let f: Vec<&str> = text.split_whitespace().collect();
-        if !o.status.success() || f.len() != 6 {
-            println!(
-                "{kind}: child failed: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-            continue;
-        }
-        let n = |i: usize| f[i].parse::<u64>().unwrap();
-        let (reset, base, peak, decoded, kept, heap_peak) =
-            (f[0] == "true", n(1), n(2), n(3), n(4), n(5));
-        let peak_mb = peak.saturating_sub(base) as f64 * 1024.0 / 1e6;
-        let dec_mb = decoded as f64 / 1e6;
-        let (kept_mb, heap_mb) = (kept as f64 / 1e6, heap_peak as f64 / 1e6);
-        println!(
-            "{kind:30} {:>8.1} {dec_mb:>11.1} {peak_mb:>8.1} {:>8.2} {heap_mb:>8.1} {kept_mb:>9.1} {:>10.2}{}",
-            size(file) as f64 / 1e6,
-            peak_mb / dec_mb,
-            heap_mb / kept_mb,
-            if reset {
-                ""
-            } else {
-                "  (peak not reset: includes start-up)"
-            }
+        peak_memory::run(
+            kind,
+            &dir,
+            file,
+            &[("ARMDYN_BENCH_FRAMES", frames.to_string())],
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
