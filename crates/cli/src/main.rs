@@ -702,9 +702,17 @@ fn init(
     }
     let missing = p.missing_body();
     if !missing.is_empty() {
+        let body = missing
+            .iter()
+            .any(|k| ["mass_kg", "height_m", "sex"].contains(k));
         eprintln!(
-            "armdyn init: fill in {} (the FILL_IN lines), or give --mass, --height and --sex",
-            missing.join(", ")
+            "armdyn init: fill in {} (the FILL_IN lines){}",
+            missing.join(", "),
+            if body {
+                ", or give --mass, --height and --sex"
+            } else {
+                ""
+            }
         );
     }
     if let Err(e) = &p.check {

@@ -113,6 +113,19 @@ impl Measurement {
         }
     }
 
+    /// The measurement a `[plug_in_gait]` key names without its side (`elbow_width_mm`).
+    pub fn from_key_stem(stem: &str) -> Option<Self> {
+        [
+            Measurement::MarkerDiameter,
+            Measurement::ShoulderOffset,
+            Measurement::ElbowWidth,
+            Measurement::WristWidth,
+            Measurement::HandThickness,
+        ]
+        .into_iter()
+        .find(|m| m.key(None) == format!("plug_in_gait.{stem}"))
+    }
+
     /// The plausible range, mm: a value outside it is in another unit or mistyped.
     pub fn range_mm(self) -> (f64, f64) {
         match self {
@@ -126,7 +139,7 @@ impl Measurement {
 
     /// The `PROCESSING` parameter names Vicon writes for it (`RShoulderOffset`,
     /// `RightShoulderOffset`; `MarkerDiameter`, `Marker Diameter`).
-    fn processing_names(self, side: Option<Side>) -> Vec<String> {
+    pub fn processing_names(self, side: Option<Side>) -> Vec<String> {
         let n = self.vicon_name();
         match side {
             Some(Side::Right) => vec![format!("R{n}"), format!("Right{n}")],
@@ -150,6 +163,24 @@ impl PlugInGaitConfig {
             (Measurement::WristWidth, false) => self.l_wrist_width_mm,
             (Measurement::HandThickness, false) => self.l_hand_thickness_mm,
         }
+    }
+
+    /// Sets the value of `field` (a key of the table, `r_elbow_width_mm`); an unknown field
+    /// is ignored.
+    pub fn set(&mut self, field: &str, v: f64) {
+        let slot = match field {
+            "marker_diameter_mm" => &mut self.marker_diameter_mm,
+            "r_shoulder_offset_mm" => &mut self.r_shoulder_offset_mm,
+            "r_elbow_width_mm" => &mut self.r_elbow_width_mm,
+            "r_wrist_width_mm" => &mut self.r_wrist_width_mm,
+            "r_hand_thickness_mm" => &mut self.r_hand_thickness_mm,
+            "l_shoulder_offset_mm" => &mut self.l_shoulder_offset_mm,
+            "l_elbow_width_mm" => &mut self.l_elbow_width_mm,
+            "l_wrist_width_mm" => &mut self.l_wrist_width_mm,
+            "l_hand_thickness_mm" => &mut self.l_hand_thickness_mm,
+            _ => return,
+        };
+        *slot = Some(v);
     }
 
     /// Checks each value given against its plausible range.

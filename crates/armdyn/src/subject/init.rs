@@ -12,6 +12,8 @@
 //! the annotated subject file, every key of [`KEYS`] commented with its meaning, unit and
 //! default.
 
+mod pig;
+
 use super::presets::Preset;
 use super::reference::{KEYS, KeyDoc};
 use super::{PoseAxes, SubjectFile};
@@ -293,6 +295,8 @@ struct Recording {
     /// Analog channels (0-based) that belong to force platforms.
     plate_channels: Vec<usize>,
     rotations: Option<armdyn_c3d::Rotations>,
+    /// A C3D's parameter section (Plug-in Gait's `PROCESSING` measurements).
+    parameters: Option<armdyn_c3d::Parameters>,
 }
 
 fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitError> {
@@ -305,6 +309,7 @@ fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitErr
             analog_labels: Vec::new(),
             plate_channels: Vec::new(),
             rotations: None,
+            parameters: None,
         });
     }
     crate::input::check_regular_file(path, "static trial").map_err(MarkerError::from)?;
@@ -325,6 +330,7 @@ fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitErr
             .flat_map(|p| p.channels.iter().flatten().copied())
             .collect(),
         rotations,
+        parameters: Some(std::mem::take(&mut c3d.parameters)),
     })
 }
 
@@ -368,6 +374,8 @@ pub struct Proposal {
     /// The check (the calibration `analyze` will run) on the proposal: `Err` with its message
     /// when `analyze` would refuse the file as it stands.
     pub check: Result<(), String>,
+    /// Plug-in Gait's measurement keys: the trial's `PROCESSING` value, or `None` to fill in.
+    pub plug_in_gait: Vec<(&'static str, Option<f64>)>,
 }
 
 /// Proposes a subject file for the static trial of `opts`.
@@ -400,6 +408,7 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
         warnings: Vec::new(),
         sensor: propose_sensor(&rec.analog_labels, &rec.plate_channels),
         check: Ok(()),
+        plug_in_gait: Vec::new(),
     };
     if let Some(s) = &p.sensor {
         p.notes.push(format!(
@@ -419,17 +428,27 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
         }
     }
     let theia = theia3d_sides(rec.rotations.as_ref());
+    // Plug-in Gait when asked, or when its arm markers are there and the isb-clusters model
+    // finds no arm.
+    let want_pig = match (opts.preset, rec.markers.as_ref()) {
+        (Some(Preset::PlugInGaitUpper), Some(_)) => true,
+        (None, Some(m)) => {
+            plug_in_gait(m).is_some() && {
+                let mut trial = p.clone();
+                isb_labels(m, &mut trial).is_err()
+            }
+        }
+        _ => false,
+    };
+    if let (true, Some(m)) = (want_pig, rec.markers.as_ref()) {
+        return pig::propose(opts, m, rec.parameters.as_ref(), subject, p, &subject_path);
+    }
     // Without --preset: Theia3D's poses when there are no markers, or when the markers give
     // no arm of the isb-clusters model.
     let want_theia = match opts.preset {
         Some(Preset::Theia3d) => true,
         Some(Preset::IsbClusters) => false,
-        Some(Preset::PlugInGaitUpper) => {
-            return Err(no_preset(
-                path,
-                "armdyn init does not propose a plug-in-gait-upper file yet".into(),
-            ));
-        }
+        Some(Preset::PlugInGaitUpper) => false,
         None => {
             !theia.is_empty()
                 && rec.markers.as_ref().is_none_or(|m| {
@@ -868,17 +887,16 @@ const PLUG_IN_GAIT_ARM: [&str; 8] = [
     "RSHO", "RELB", "RWRA", "RWRB", "LSHO", "LELB", "LWRA", "LWRB",
 ];
 
-/// When the labels are Plug-in Gait's upper body (four of its arm markers or more): the
-/// refusal of that preset, naming the markers found.
+/// When the labels are Plug-in Gait's upper body (four of its arm markers or more): what to
+/// say, naming the markers found.
 fn plug_in_gait(markers: &MarkerData) -> Option<String> {
     let found: Vec<&str> = PLUG_IN_GAIT_ARM
         .into_iter()
         .filter(|m| markers.labels.iter().any(|l| strip_prefix(l) == *m))
         .collect();
-    let refusal = "plug-in-gait-upper".parse::<Preset>().err()?;
     (found.len() >= 4).then(|| {
         format!(
-            "the labels are Plug-in Gait's upper body ({}), which has no epicondyle or styloid markers: {refusal}",
+            "the labels are Plug-in Gait's upper body ({}), which has no epicondyle or styloid markers: use --preset plug-in-gait-upper",
             found.join(", ")
         )
     })
@@ -1090,6 +1108,12 @@ impl Proposal {
             .zip(self.body_given)
             .filter(|(_, given)| !given)
             .map(|(k, _)| k)
+            .chain(
+                self.plug_in_gait
+                    .iter()
+                    .filter(|(_, v)| v.is_none())
+                    .map(|(k, _)| *k),
+            )
             .collect()
     }
 
@@ -1214,7 +1238,8 @@ impl Proposal {
                     || active
                         .keys()
                         .any(|a| a.rsplit_once('.').is_some_and(|(x, _)| x == t))
-                    || (t == "labels" && !self.labels.is_empty());
+                    || (t == "labels" && !self.labels.is_empty())
+                    || (t == "plug_in_gait" && !self.plug_in_gait.is_empty());
                 let header = if t.starts_with("segments.") {
                     "[segments.r_hand]".to_string()
                 } else {
@@ -1251,6 +1276,14 @@ impl Proposal {
                 line(&mut out, &format!("{name} = {v}"));
             } else if ["mass_kg", "height_m", "sex"].contains(&k.key) {
                 line(&mut out, &format!("# {name} = FILL_IN"));
+            } else if let Some((_, v)) = self.plug_in_gait.iter().find(|(key, _)| *key == k.key) {
+                match v {
+                    Some(v) => line(
+                        &mut out,
+                        &format!("{name} = {}  # the trial's PROCESSING", num(*v)),
+                    ),
+                    None => line(&mut out, &format!("# {name} = FILL_IN")),
+                }
             } else if let Some(v) = proposed.get(k.key) {
                 line(&mut out, &format!("# {name} = {v}  # proposed"));
             } else {
