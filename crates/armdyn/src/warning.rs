@@ -64,11 +64,13 @@ pub enum WarningKind {
     /// A probing trial whose probe or cluster markers fit their rigid geometry poorly
     /// (`[probing] max_fit_residual_mm`).
     ProbeFitResidual,
+    /// A joint angle outside the range the joint can reach (the elbow's carrying angle).
+    AngleRange,
 }
 
 impl WarningKind {
     /// Every kind, in the order of the guide's table (`docs/guide.md`).
-    pub const ALL: [WarningKind; 22] = [
+    pub const ALL: [WarningKind; 23] = [
         WarningKind::Reader,
         WarningKind::Units,
         WarningKind::GapRigidFilled,
@@ -91,6 +93,7 @@ impl WarningKind {
         WarningKind::UnusedInput,
         WarningKind::ProbeTipMotion,
         WarningKind::ProbeFitResidual,
+        WarningKind::AngleRange,
     ];
 
     /// The kind's place in [`WarningKind::ALL`]: a new kind must be added there (this match
@@ -119,6 +122,7 @@ impl WarningKind {
             WarningKind::UnusedInput => 19,
             WarningKind::ProbeTipMotion => 20,
             WarningKind::ProbeFitResidual => 21,
+            WarningKind::AngleRange => 22,
         }
     }
 

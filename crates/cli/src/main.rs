@@ -200,6 +200,12 @@ enum Command {
         /// [processing] point_units).
         #[arg(long, value_parser = parse_units)]
         units: Option<String>,
+        /// Probing trials, one landmark touched by a digitising probe in each (repeatable, or
+        /// several after one --probing): the probe is recognised from its markers, each
+        /// trial's landmark from its file name (checked against the probed point's position),
+        /// and the [probing] table is proposed; a trial that cannot be assigned is listed.
+        #[arg(long, value_name = "TRIAL", num_args = 1..)]
+        probing: Vec<PathBuf>,
     },
     /// Help: `armdyn help subject` prints every key of the subject file (type, unit, default,
     /// meaning); `armdyn help COMMAND` a command's options.
@@ -377,6 +383,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             static_frames,
             out: file,
             units,
+            probing,
         } => init(
             armdyn::subject::init::InitOptions {
                 static_trial,
@@ -390,6 +397,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                 },
                 subject_path: file.clone(),
                 units,
+                probing,
             },
             file.as_deref(),
             out,
@@ -671,10 +679,10 @@ fn init(
     out: &mut String,
 ) -> Result<()> {
     if let Some(f) = file {
-        armdyn::output::refuse_inputs_as_outputs(
-            std::slice::from_ref(&opts.static_trial),
-            &[f.to_path_buf()],
-        )?;
+        let inputs: Vec<PathBuf> = std::iter::once(opts.static_trial.clone())
+            .chain(opts.probing.iter().cloned())
+            .collect();
+        armdyn::output::refuse_inputs_as_outputs(&inputs, &[f.to_path_buf()])?;
         if std::fs::symlink_metadata(f).is_ok() {
             anyhow::bail!(
                 "{}: already exists: armdyn init never replaces a file (remove it, or choose another --out)",

@@ -313,6 +313,9 @@ fn analyze_with(
                     &timeline,
                     trial,
                 ));
+                if joint == Joint::Elbow {
+                    warnings.extend(quality::elbow_carrying_range(arm.side, a, &timeline, trial));
+                }
             }
         }
         for joint in [Joint::Shoulder, Joint::Elbow, Joint::Wrist] {

@@ -89,6 +89,19 @@ pub fn landmark_segment(name: &str) -> Option<(Option<Side>, SegmentKind)> {
 }
 
 impl ProbingConfig {
+    /// A table naming the probe `name` of [`PRESETS`], no landmarks yet, the defaults
+    /// elsewhere.
+    pub fn named(name: &str) -> Self {
+        ProbingConfig {
+            probe: Some(name.to_string()),
+            probe_markers: BTreeMap::new(),
+            landmarks: BTreeMap::new(),
+            window_s: default_window_s(),
+            max_tip_motion_mm: default_max_tip_motion_mm(),
+            max_fit_residual_mm: default_max_fit_residual_mm(),
+        }
+    }
+
     /// The probe's geometry (from `probe` or `probe_markers`).
     pub fn geometry(&self) -> Option<ProbeGeometry> {
         match &self.probe {

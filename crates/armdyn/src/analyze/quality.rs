@@ -236,6 +236,72 @@ pub(crate) fn angle_jumps(
     .collect()
 }
 
+/// The largest elbow carrying angle (its abduction–adduction, the X angle of a Cardan
+/// sequence) a result may show, degrees, either way. In life the carrying angle is 5–20° at
+/// full extension and the elbow's varus–valgus laxity a few degrees; skin markers add a few
+/// more. Beyond 30° the angle is not the bones' motion: a flexion axis (EL–EM) that is off the
+/// true one turns flexion into carrying angle (kinematic cross-talk), or a cluster slides on
+/// the skin.
+pub const MAX_ELBOW_CARRYING_DEG: f64 = 30.0;
+
+/// One warning for the runs of frames where the elbow's carrying angle is beyond
+/// ±[`MAX_ELBOW_CARRYING_DEG`] (Euler sequences, which have no carrying angle, are not
+/// checked).
+pub(crate) fn elbow_carrying_range(
+    side: Side,
+    a: &JointAngles,
+    timeline: &Timeline,
+    file: &std::path::Path,
+) -> Vec<Warning> {
+    if a.sequence.is_euler() {
+        return Vec::new();
+    }
+    let Some(i) = crate::kinematics::angles::component_names(a.sequence)
+        .iter()
+        .position(|c| *c == "aa")
+    else {
+        return Vec::new();
+    };
+    let limit = MAX_ELBOW_CARRYING_DEG.to_radians();
+    let out = |k: usize| a.angles[k][i].abs() > limit && a.angles[k][i].is_finite();
+    let runs = runs(a.angles.len(), out);
+    let episodes: Vec<(crate::warning::FrameSpan, String)> = runs
+        .iter()
+        .map(|r| {
+            let worst = a.angles[r.clone()]
+                .iter()
+                .map(|x| x[i])
+                .max_by(|x, y| x.abs().total_cmp(&y.abs()))
+                .unwrap_or(f64::NAN);
+            (
+                timeline.span(r.start, r.end - 1),
+                format!("up to {:.0}°", worst.to_degrees()),
+            )
+        })
+        .collect();
+    let worst = episodes_worst(a, &runs, i);
+    crate::warning::Warning::from_episodes(
+        WarningKind::AngleRange,
+        format!(
+            "{side} elbow: the carrying angle (aa) reaches {worst:.0}°, beyond ±{MAX_ELBOW_CARRYING_DEG}° (it is 5–20° at full extension, with a few degrees of laxity)"
+        ),
+        "not the bones' motion: a flexion axis (EL–EM) off the true one turns flexion into carrying angle, or a cluster slides on the skin; the elbow's aa and rot there, and the elbow and wrist loads in anatomical axes, are suspect: check the epicondyles (markers or probed points)",
+        &episodes,
+    )
+    .map(|w| w.file(file).side(side).segment("forearm"))
+    .into_iter()
+    .collect()
+}
+
+/// The carrying angle of largest magnitude over `runs`, degrees (signed).
+fn episodes_worst(a: &JointAngles, runs: &[std::ops::Range<usize>], i: usize) -> f64 {
+    runs.iter()
+        .flat_map(|r| a.angles[r.clone()].iter().map(|x| x[i]))
+        .max_by(|x, y| x.abs().total_cmp(&y.abs()))
+        .unwrap_or(f64::NAN)
+        .to_degrees()
+}
+
 /// A load with three significant digits (0.0123, 1.23, 123).
 fn significant(x: f64) -> String {
     let digits = (2 - x.abs().log10().floor() as i32).clamp(0, 6) as usize;
@@ -376,6 +442,59 @@ mod tests {
             offset: 0,
             frames,
         }
+    }
+
+    /// A carrying angle that swings to 45° in two pushes (frames 21–40 and 121–140 of 200 at
+    /// 100 Hz) is named once with both runs and its worst value; one that stays within 25° is
+    /// not, nor is an Euler sequence (which has no carrying angle).
+    #[test]
+    fn an_elbow_carrying_angle_out_of_range_is_named() {
+        let n = 200;
+        let angles: Vec<[f64; 3]> = (0..n)
+            .map(|k| {
+                let aa = if (20..40).contains(&k) || (120..140).contains(&k) {
+                    45.0
+                } else {
+                    12.0
+                };
+                [1.0, f64::to_radians(aa), 2.0]
+            })
+            .collect();
+        let a = JointAngles {
+            sequence: Sequence::ZXY,
+            angles,
+            gimbal_lock: vec![false; n],
+        };
+        let w = elbow_carrying_range(Side::Right, &a, &timeline(n), Path::new("t.c3d"));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(w[0].kind, WarningKind::AngleRange);
+        let span = w[0].frames.unwrap();
+        assert_eq!((span.first, span.last), (21, 140), "{}", w[0]);
+        assert!(
+            w[0].message
+                .contains("r elbow: the carrying angle (aa) reaches 45°")
+                && w[0].message.contains(" 2 times"),
+            "{}",
+            w[0]
+        );
+        let within = JointAngles {
+            angles: a
+                .angles
+                .iter()
+                .map(|v| [v[0], v[1].min(25f64.to_radians()), v[2]])
+                .collect(),
+            ..a.clone()
+        };
+        assert!(
+            elbow_carrying_range(Side::Right, &within, &timeline(n), Path::new("t.c3d")).is_empty()
+        );
+        let euler = JointAngles {
+            sequence: Sequence::YXY,
+            ..a
+        };
+        assert!(
+            elbow_carrying_range(Side::Right, &euler, &timeline(n), Path::new("t.c3d")).is_empty()
+        );
     }
 
     /// A smooth angle with one 2-frame glitch of 40° (4 000°/s at 100 Hz): named once, with

@@ -26,6 +26,8 @@ use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+pub mod probing;
+
 /// Standard gravity, m/s².
 const G: f64 = 9.81;
 
@@ -60,6 +62,9 @@ pub struct InitOptions {
     /// The marker unit (`mm`, `cm`, `m`) for a file whose own unit is missing or unknown
     /// (written as `[processing] point_units`).
     pub units: Option<String>,
+    /// Probing trials (one landmark touched by a digitising probe in each): proposed as the
+    /// `[probing]` table (see [`probing`]).
+    pub probing: Vec<PathBuf>,
 }
 
 /// Why no subject file could be proposed.
@@ -68,6 +73,15 @@ pub enum InitError {
     /// The static trial could not be read.
     #[error(transparent)]
     Markers(#[from] MarkerError),
+    /// The probing trials cannot be used as given (no known probe fits them, or the model
+    /// cannot take them).
+    #[error("{}: {message}", file.display())]
+    Probing {
+        /// The (first) probing trial.
+        file: PathBuf,
+        /// What is wrong and what to do.
+        message: String,
+    },
     /// No preset fits the recording: what is missing for the closest.
     #[error("{}: {message}", file.display())]
     NoPreset {
@@ -368,6 +382,10 @@ pub struct Proposal {
     /// The check (the calibration `analyze` will run) on the proposal: `Err` with its message
     /// when `analyze` would refuse the file as it stands.
     pub check: Result<(), String>,
+    /// The probing trials assigned to landmarks (`[probing.landmarks]`).
+    pub probed: Vec<probing::ProbedEntry>,
+    /// The probing trials left out, with why.
+    pub probing_left_out: Vec<probing::LeftOut>,
 }
 
 /// Proposes a subject file for the static trial of `opts`.
@@ -400,6 +418,29 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
         warnings: Vec::new(),
         sensor: propose_sensor(&rec.analog_labels, &rec.plate_channels),
         check: Ok(()),
+        probed: Vec::new(),
+        probing_left_out: Vec::new(),
+    };
+    let mut plan = if opts.probing.is_empty() {
+        None
+    } else {
+        if opts.preset == Some(Preset::Theia3d) {
+            return Err(InitError::Probing {
+                file: opts.probing[0].clone(),
+                message: "probing trials give landmarks for the isb-clusters model; preset theia3d takes segment poses and no landmarks".into(),
+            });
+        }
+        Some(probing::plan(
+            &opts.probing,
+            opts.units.as_deref(),
+            &subject_path,
+        )?)
+    };
+    let probed_names = |plan: &Option<probing::Plan>| -> Probed {
+        plan.as_ref().map_or_else(Probed::default, |pl| Probed {
+            names: pl.assigned.keys().cloned().collect(),
+            probe_labels: pl.probe_labels.clone(),
+        })
     };
     if let Some(s) = &p.sensor {
         p.notes.push(format!(
@@ -426,9 +467,10 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
         Some(Preset::IsbClusters) => false,
         None => {
             !theia.is_empty()
+                && plan.is_none()
                 && rec.markers.as_ref().is_none_or(|m| {
                     let mut trial = p.clone();
-                    isb_labels(m, &mut trial).is_err()
+                    isb_labels(m, &mut trial, &Probed::default()).is_err()
                 })
         }
     };
@@ -474,7 +516,37 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
         ));
     };
     subject.preset = Some(Preset::IsbClusters);
-    let (sides, thorax_up) = isb_labels(markers, &mut p)?;
+    // With probing trials: the labels with the probed landmarks, then the level check of the
+    // probed points in the static trial; a trial it leaves out changes what the labels find,
+    // so the labels are proposed again (at most once per trial).
+    let base = p.clone();
+    let (sides, thorax_up) = loop {
+        p = base.clone();
+        let found = isb_labels(markers, &mut p, &probed_names(&plan));
+        let Some(pl) = plan.as_mut() else {
+            break found?;
+        };
+        let (sides, up) = match found {
+            Ok(f) => f,
+            Err(e) => {
+                pl.report(&mut p);
+                return Err(e);
+            }
+        };
+        subject.sides = sides.clone();
+        subject.labels = p
+            .labels
+            .iter()
+            .map(|e| (e.canonical.clone(), e.label.clone()))
+            .collect();
+        subject.probing = Some(pl.config());
+        if !probing::check_levels(pl, &subject, &subject_path, markers) {
+            pl.report(&mut p);
+            p.probed = pl.assigned.values().cloned().collect();
+            p.probing_left_out = pl.left_out.clone();
+            break (sides, up);
+        }
+    };
     subject.sides = sides;
     subject.labels = p
         .labels
@@ -595,7 +667,14 @@ fn num(v: f64) -> String {
 /// Returns the sides and the static thorax's upward axis (when its four landmarks are found).
 type Sides = (Vec<Side>, Option<Vector3<f64>>);
 
-fn isb_labels(markers: &MarkerData, p: &mut Proposal) -> Result<Sides, InitError> {
+/// The landmarks that probing trials give (canonical names), and the probe's marker labels.
+#[derive(Debug, Clone, Default)]
+struct Probed {
+    names: std::collections::BTreeSet<String>,
+    probe_labels: Vec<String>,
+}
+
+fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result<Sides, InitError> {
     // Write labels without their subject prefix where that names one marker.
     let bare: Vec<&str> = markers.labels.iter().map(|l| strip_prefix(l)).collect();
     let written = |i: usize| {
@@ -671,8 +750,22 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal) -> Result<Sides, InitError
             Some(i)
         };
     let mut thorax_found = Vec::new();
+    // A landmark that is probed takes no static marker: the marker that would be it is noted.
+    let probed_instead = |name: &str, f: Option<(usize, Rank)>, p: &mut Proposal| {
+        if let Some((i, _)) = f {
+            p.notes.push(format!(
+                "'{}' would be {name}, which is probed instead: not used",
+                markers.labels[i]
+            ));
+        }
+    };
     for name in ["IJ", "PX", "C7", "T8"] {
         let f = pick(name, &|t, _| *t == Target::Thorax(name), &mut used, p);
+        if probed.names.contains(name) {
+            probed_instead(name, f, p);
+            thorax_found.push(name);
+            continue;
+        }
         if landmark(name.to_string(), f, &mut entries).is_some() {
             thorax_found.push(name);
         }
@@ -732,18 +825,25 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal) -> Result<Sides, InitError
         let on = |name: &'static str| {
             move |t: &Target, s: Option<Side>| *t == Target::Arm(name) && s == Some(side)
         };
-        let mut have = BTreeMap::new();
+        // Landmark → its static marker (None: probed).
+        let mut have: BTreeMap<&str, Option<usize>> = BTreeMap::new();
         for name in [
             "SC", "AC", "GH", "SHA", "SHP", "EL", "EM", "RS", "US", "MH2", "MH5",
         ] {
-            let f = pick(&format!("{letter}{name}"), &on(name), &mut used, p);
-            if let Some(i) = landmark(format!("{letter}{name}"), f, &mut entries) {
-                have.insert(name, i);
+            let cname = format!("{letter}{name}");
+            let f = pick(&cname, &on(name), &mut used, p);
+            if probed.names.contains(&cname) {
+                probed_instead(&cname, f, p);
+                have.insert(name, None);
+                continue;
+            }
+            if let Some(i) = landmark(cname, f, &mut entries) {
+                have.insert(name, Some(i));
             }
         }
         let shoulder =
             have.contains_key("GH") || (have.contains_key("SHA") && have.contains_key("SHP"));
-        if !shoulder && let Some(&i) = have.get("AC") {
+        if !shoulder && let Some(&Some(i)) = have.get("AC") {
             let label = written(i);
             // One label cannot be two keys: the shoulder centre matters more than the
             // clavicle's AC.
@@ -755,7 +855,7 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal) -> Result<Sides, InitError
                     "the acromion marker '{label}' stands in for the shoulder centre (a few cm above it: shoulder_centre = \"score\" with a functional trial is better)"
                 )),
             });
-            have.insert("GH", i);
+            have.insert("GH", Some(i));
         }
         let counts: Vec<(SegmentKind, usize)> = [
             SegmentKind::Clavicle,
@@ -788,8 +888,11 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal) -> Result<Sides, InitError
                 "SC", "AC", "GH", "SHA", "SHP", "EL", "EM", "RS", "US", "MH2", "MH5"
             ]
             .iter()
-            .filter(|n| have.contains_key(*n))
-            .copied()
+            .filter_map(|n| have.get(n).map(|i| if i.is_some() {
+                n.to_string()
+            } else {
+                format!("{n} (probed)")
+            }))
             .collect::<Vec<_>>()
             .join(" "),
             counts
@@ -819,8 +922,24 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal) -> Result<Sides, InitError
         }
     }
     p.notes.extend(report);
+    let probe_markers: Vec<&str> = (0..markers.labels.len())
+        .filter(|i| {
+            !used[*i]
+                && probed
+                    .probe_labels
+                    .iter()
+                    .any(|l| l == strip_prefix(&markers.labels[*i]))
+        })
+        .map(|i| markers.labels[i].as_str())
+        .collect();
+    if !probe_markers.is_empty() {
+        p.notes.push(format!(
+            "the probe's markers (not used in the static trial): {}",
+            probe_markers.join(", ")
+        ));
+    }
     let unknown: Vec<&str> = (0..markers.labels.len())
-        .filter(|i| !used[*i])
+        .filter(|i| !used[*i] && !probe_markers.contains(&markers.labels[*i].as_str()))
         .map(|i| markers.labels[i].as_str())
         .collect();
     if !unknown.is_empty() {
@@ -1169,6 +1288,9 @@ impl Proposal {
         if let Some(p) = s.preset {
             active.insert("preset", quote(p.name()));
         }
+        if let Some(probe) = s.probing.as_ref().and_then(|p| p.probe.as_ref()) {
+            active.insert("probing.probe", quote(probe));
+        }
         if let Some(u) = &s.processing.point_units {
             active.insert("processing.point_units", quote(u));
         }
@@ -1208,7 +1330,8 @@ impl Proposal {
                     || active
                         .keys()
                         .any(|a| a.rsplit_once('.').is_some_and(|(x, _)| x == t))
-                    || (t == "labels" && !self.labels.is_empty());
+                    || (t == "labels" && !self.labels.is_empty())
+                    || (t == "probing.landmarks" && !self.probed.is_empty());
                 let header = if t.starts_with("segments.") {
                     "[segments.r_hand]".to_string()
                 } else {
@@ -1237,6 +1360,31 @@ impl Proposal {
                         &mut out,
                         &format!("{} = {}{note}", e.canonical, quote(&e.label)),
                     );
+                }
+                continue;
+            }
+            if t == "probing.landmarks"
+                && (!self.probed.is_empty() || !self.probing_left_out.is_empty())
+            {
+                for e in &self.probed {
+                    for l in wrap(&format!("{}: {}", e.trial.display(), e.note), 88) {
+                        line(&mut out, &format!("# {l}"));
+                    }
+                    line(
+                        &mut out,
+                        &format!("{} = {}", e.canonical, quote(&e.written)),
+                    );
+                }
+                for l in &self.probing_left_out {
+                    for (k, l) in wrap(&format!("not used: {}: {}", l.trial.display(), l.why), 88)
+                        .into_iter()
+                        .enumerate()
+                    {
+                        line(
+                            &mut out,
+                            &format!("#{}{l}", if k == 0 { " " } else { "   " }),
+                        );
+                    }
                 }
                 continue;
             }
