@@ -516,37 +516,22 @@ pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
         ));
     };
     subject.preset = Some(Preset::IsbClusters);
-    // With probing trials: the labels with the probed landmarks, then the level check of the
-    // probed points in the static trial; a trial it leaves out changes what the labels find,
-    // so the labels are proposed again (at most once per trial).
-    let base = p.clone();
-    let (sides, thorax_up) = loop {
-        p = base.clone();
-        let found = isb_labels(markers, &mut p, &probed_names(&plan));
-        let Some(pl) = plan.as_mut() else {
-            break found?;
-        };
-        let (sides, up) = match found {
-            Ok(f) => f,
-            Err(e) => {
-                pl.report(&mut p);
-                return Err(e);
-            }
-        };
-        subject.sides = sides.clone();
-        subject.labels = p
-            .labels
-            .iter()
-            .map(|e| (e.canonical.clone(), e.label.clone()))
-            .collect();
-        subject.probing = Some(pl.config());
-        if !probing::check_levels(pl, &subject, &subject_path, markers) {
-            pl.report(&mut p);
-            p.probed = pl.assigned.values().cloned().collect();
-            p.probing_left_out = pl.left_out.clone();
-            break (sides, up);
+    let found = isb_labels(markers, &mut p, &probed_names(&plan));
+    let (sides, thorax_up) = match (found, &plan) {
+        (Err(InitError::NoPreset { file, message }), Some(pl)) if !pl.left_out.is_empty() => {
+            return Err(InitError::NoPreset {
+                file,
+                message: format!("{message}; {}", pl.left_out_text()),
+            });
         }
+        (found, _) => found?,
     };
+    if let Some(pl) = plan.take() {
+        pl.report(&mut p);
+        subject.probing = Some(pl.config());
+        p.probed = pl.assigned.into_values().collect();
+        p.probing_left_out = pl.left_out;
+    }
     subject.sides = sides;
     subject.labels = p
         .labels

@@ -13,24 +13,29 @@
 //!   - *side*: in the probing trial, the tip lies nearer the named side's arm clusters than
 //!     the other side's (by a factor [`SIDE_RATIO`]); a name without a side takes the side the
 //!     position gives;
-//!   - *level*: placed in the static trial with its segment's cluster (as `analyze` places it),
-//!     the arm's landmarks lie in the order shoulder, elbow, wrist, hand along the line from the
-//!     upper-arm cluster's centre to the forearm cluster's.
+//!   - *level*: in the probing trial, the tip's distances to the centres of that side's
+//!     upper-arm cluster (U) and forearm cluster (F), against their distance U–F, place it at
+//!     the shoulder (beyond U: farther from F than U is, and nearer U than F), at the elbow
+//!     (nearer both than they are to each other) or distal of the elbow (beyond F). These
+//!     relations hold whatever the elbow's flexion up to about 120° for clusters near the
+//!     segments' middles (law of cosines); a position that fits none of them checks nothing.
+//!     The landmark named must be at that level ([`level`]). Landmarks of one level (the two
+//!     styloids, the epicondyle and the olecranon) cannot be told apart by position: for them
+//!     the name decides alone.
 //!
 //! A trial whose name names no landmark of the model or several, whose position contradicts
-//! its name, that `analyze` could not probe, or that is a second trial of one landmark, is
-//! left out and listed with why (an `unused-input` warning, and a comment in the file): it is
-//! never guessed.
+//! its name, or that is a second trial of one landmark, is left out and listed with why (an
+//! `unused-input` warning, and a comment in the file): it is never guessed. What `analyze`
+//! then says of the probed landmarks (tip motion, fits) is `init`'s check of the file.
 
 use super::{InitError, Proposal, Rank, Target, recognise};
 use crate::analyze::probing::{PROBE_FIT_ERROR_MM, ProbingConfig, landmark_segment};
 use crate::kinematics::SegmentKind;
-use crate::kinematics::calibration::{MAX_CLUSTER_MARKERS, canonical, side_letter};
+use crate::kinematics::calibration::side_letter;
 use crate::kinematics::cluster::fit_rigid;
 use crate::kinematics::markers::MarkerData;
 use crate::kinematics::probe::{PRESETS, ProbeGeometry};
 use crate::model::Side;
-use crate::subject::SubjectFile;
 use crate::warning::{Warning, WarningKind};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -48,18 +53,22 @@ const NOT_IN_MODEL: &[(&str, &str)] = &[
     ("coracoid", "the coracoid process"),
 ];
 
-/// The level of an arm landmark along the arm: shoulder 0, elbow 1, wrist 2, hand 3.
-fn level(landmark: &str) -> Option<u8> {
+/// Where an arm landmark lies along the arm: 0 the shoulder, 1 the elbow, 2 distal of it
+/// (wrist, hand).
+fn level(landmark: &str) -> Option<usize> {
     match landmark {
         "GH" | "SHA" | "SHP" | "AC" => Some(0),
         "EL" | "EM" => Some(1),
-        "RS" | "US" => Some(2),
-        "MH2" | "MH5" => Some(3),
+        "RS" | "US" | "MH2" | "MH5" => Some(2),
         _ => None,
     }
 }
 
-const LEVEL_NAMES: [&str; 4] = ["shoulder", "elbow", "wrist", "hand"];
+const LEVEL_NAMES: [&str; 3] = [
+    "at the shoulder",
+    "at the elbow",
+    "distal of the elbow (wrist or hand)",
+];
 
 /// A probing trial assigned to a landmark.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,13 +119,16 @@ impl Plan {
         c
     }
 
-    fn leave_out(&mut self, canonical: &str, why: String) {
-        if let Some(e) = self.assigned.remove(canonical) {
-            self.left_out.push(LeftOut {
-                trial: e.trial,
-                why,
-            });
-        }
+    /// The trials left out, with why, in one sentence.
+    pub fn left_out_text(&self) -> String {
+        format!(
+            "probing trials not used: {}",
+            self.left_out
+                .iter()
+                .map(|l| format!("{} ({})", l.trial.display(), l.why))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )
     }
 
     /// Its notes and its left-out trials (as `unused-input` warnings) into the proposal.
@@ -412,6 +424,58 @@ fn side_by_position(trial: &Trial, probe: &ProbeGeometry) -> Option<(Side, Strin
     })
 }
 
+/// The level the tip's position gives in its own trial (0 shoulder, 1 elbow, 2 distal), with
+/// the distances for the messages; `None` when the side's upper-arm or forearm cluster is not
+/// in the trial, or the position fits no level.
+fn level_by_position(trial: &Trial, probe: &ProbeGeometry, side: Side) -> Option<(usize, String)> {
+    let tip = tips(probe, &trial.data);
+    let centre = |kind: SegmentKind| -> Option<Vec<Vector3<f64>>> {
+        let idx: Vec<usize> = (0..trial.data.labels.len())
+            .filter(|i| {
+                recognise(&trial.data.labels[*i]) == Some((Target::Cluster(kind), Some(side), 0))
+            })
+            .collect();
+        (!idx.is_empty()).then(|| {
+            (0..trial.data.frame_count())
+                .map(|k| {
+                    idx.iter()
+                        .map(|i| trial.data.positions[*i][k])
+                        .sum::<Vector3<f64>>()
+                        / idx.len() as f64
+                })
+                .collect()
+        })
+    };
+    let (u, f) = (
+        centre(SegmentKind::UpperArm)?,
+        centre(SegmentKind::Forearm)?,
+    );
+    let d = |a: &[Vector3<f64>], b: &[Vector3<f64>]| {
+        median(a.iter().zip(b).map(|(x, y)| (x - y).norm()).collect())
+    };
+    let t: Vec<Vector3<f64>> = tip.iter().map(|x| x.0).collect();
+    let (tu, tf, uf) = (d(&t, &u)?, d(&t, &f)?, d(&u, &f)?);
+    let lv = if tf > uf && tu < tf {
+        0
+    } else if tu < uf && tf < uf {
+        1
+    } else if tu > uf && tf < tu {
+        2
+    } else {
+        return None;
+    };
+    Some((
+        lv,
+        format!(
+            "its tip lies {:.0} mm from the {side} upper-arm cluster's centre and {:.0} mm from the forearm cluster's, which are {:.0} mm apart: {}",
+            tu * 1000.0,
+            tf * 1000.0,
+            uf * 1000.0,
+            LEVEL_NAMES[lv]
+        ),
+    ))
+}
+
 /// The path of `trial` as the subject file at `subject_path` will read it: as given when the
 /// subject file is in the current folder (or the path is absolute), else absolute.
 fn written_path(trial: &Path, subject_path: &Path) -> Result<String, String> {
@@ -490,9 +554,7 @@ pub(super) fn plan(
             (None, None) => {
                 plan.left_out.push(LeftOut {
                     trial: t.path.clone(),
-                    why: format!(
-                        "its name gives no side (R, L, right, left), and its position cannot tell (clusters of both arms are needed)"
-                    ),
+                    why: "its name gives no side (R, L, right, left), and its position cannot tell (clusters of both arms are needed)".to_string(),
                 });
                 continue;
             }
@@ -510,6 +572,23 @@ pub(super) fn plan(
             });
             continue;
         }
+        let by_level = level(named.landmark).and_then(|want| {
+            level_by_position(t, &geometry, side).map(|(got, why)| (want, got, why))
+        });
+        let how_level = match by_level {
+            Some((want, got, why)) if want != got => {
+                plan.left_out.push(LeftOut {
+                    trial: t.path.clone(),
+                    why: format!(
+                        "its name says {name}, which is {}, but {why}: the name and the position disagree",
+                        LEVEL_NAMES[want]
+                    ),
+                });
+                continue;
+            }
+            Some((_, _, why)) => format!("; {why}"),
+            None => String::new(),
+        };
         if let Some(e) = plan.assigned.get(&name) {
             plan.left_out.push(LeftOut {
                 trial: t.path.clone(),
@@ -543,118 +622,14 @@ pub(super) fn plan(
                 canonical: name.clone(),
                 trial: t.path.clone(),
                 written,
-                note: format!("the name says '{}'{stand_in}; {how_side}", named.words),
+                note: format!(
+                    "the name says '{}'{stand_in}; {how_side}{how_level}",
+                    named.words
+                ),
             },
         );
     }
     Ok(plan)
-}
-
-/// The level check: the probed landmarks, placed in the static trial with their segment's
-/// cluster as `analyze` places them, and the static trial's own arm landmarks must lie in the
-/// order shoulder, elbow, wrist, hand along the line from the upper-arm cluster's centre to
-/// the forearm cluster's. A probed landmark out of that order (the one with the most
-/// inversions first), or one `analyze` could not probe, is left out. Returns whether one was.
-pub(super) fn check_levels(
-    plan: &mut Plan,
-    subject: &SubjectFile,
-    subject_path: &Path,
-    static_markers: &MarkerData,
-) -> bool {
-    // Where each probed landmark lands in the static trial (the static trial's mean).
-    let mut placed: BTreeMap<String, Vector3<f64>> = BTreeMap::new();
-    for name in plan.assigned.keys().cloned().collect::<Vec<_>>() {
-        let mut scratch = Vec::new();
-        match crate::analyze::probing::probe_landmark(
-            subject,
-            subject_path,
-            &name,
-            static_markers,
-            &mut scratch,
-        ) {
-            Ok(p) => {
-                placed.insert(name, p.position_m);
-            }
-            Err(e) => {
-                plan.leave_out(&name, format!("analyze could not probe {name}: {e}"));
-                return true;
-            }
-        }
-    }
-    for side in [Side::Right, Side::Left] {
-        let letter = side_letter(side);
-        let centre = |kind: SegmentKind| {
-            let v: Vec<Vector3<f64>> = (1..=MAX_CLUSTER_MARKERS)
-                .map(|k| canonical(side, kind, &format!("{}{k}", kind.cluster_prefix())))
-                .filter_map(|m| static_markers.find(&m, &subject.labels))
-                .filter_map(|i| static_markers.mean(i))
-                .collect();
-            (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
-        };
-        let (Some(ua), Some(fa)) = (centre(SegmentKind::UpperArm), centre(SegmentKind::Forearm))
-        else {
-            continue;
-        };
-        let axis = fa - ua;
-        let len = axis.norm();
-        if len < 1e-6 {
-            continue;
-        }
-        // (name, level, position along the axis in m, probed)
-        let mut points: Vec<(String, u8, f64, bool)> = Vec::new();
-        for bare in [
-            "GH", "SHA", "SHP", "AC", "EL", "EM", "RS", "US", "MH2", "MH5",
-        ] {
-            let name = format!("{letter}{bare}");
-            let Some(lv) = level(bare) else { continue };
-            let (pos, probed) = match placed.get(&name) {
-                Some(p) => (Some(*p), true),
-                None => (
-                    static_markers
-                        .find(&name, &subject.labels)
-                        .and_then(|i| static_markers.mean(i)),
-                    false,
-                ),
-            };
-            if let Some(p) = pos {
-                points.push((name, lv, (p - ua).dot(&axis) / len, probed));
-            }
-        }
-        // Inversions: a lower level not proximal of a higher one.
-        let inversions = |a: &(String, u8, f64, bool)| -> Vec<String> {
-            points
-                .iter()
-                .filter(|b| (a.1 < b.1 && a.2 >= b.2) || (a.1 > b.1 && a.2 <= b.2))
-                .map(|b| {
-                    format!(
-                        "{:.0} mm {} of {} ({})",
-                        (a.2 - b.2).abs() * 1000.0,
-                        if a.2 > b.2 { "distal" } else { "proximal" },
-                        b.0,
-                        LEVEL_NAMES[b.1 as usize]
-                    )
-                })
-                .collect()
-        };
-        let worst = points
-            .iter()
-            .filter(|a| a.3)
-            .map(|a| (a, inversions(a)))
-            .filter(|(_, v)| !v.is_empty())
-            .max_by_key(|(_, v)| v.len());
-        if let Some((a, inv)) = worst {
-            let why = format!(
-                "placed in the static trial with its cluster, the {} landmark {} lies {} (along the line from the {side} upper-arm cluster's centre to the forearm cluster's): its name and its position disagree",
-                LEVEL_NAMES[a.1 as usize],
-                a.0,
-                inv.join(", ")
-            );
-            let name = a.0.clone();
-            plan.leave_out(&name, why);
-            return true;
-        }
-    }
-    false
 }
 
 #[cfg(test)]
