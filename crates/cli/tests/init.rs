@@ -640,3 +640,375 @@ fn plug_in_gait_recordings_are_named() {
         "{e}"
     );
 }
+
+/// The racing-wheelchair set of kineticstoolkit: its static trial, its five probing trials
+/// and its full trial (`None`, with a message, when the shared data are not here).
+fn racing_files() -> Option<(PathBuf, Vec<PathBuf>, PathBuf)> {
+    let k = "kineticstoolkit/kinematics_racing";
+    let st = data(&format!("{k}_static.c3d"))?;
+    let full = data(&format!("{k}_full.c3d"))?;
+    let mut probing = Vec::new();
+    for l in [
+        "acromion",
+        "medial_epicondyle",
+        "olecrane",
+        "radial_styloid",
+        "ulnar_styloid",
+    ] {
+        probing.push(data(&format!("{k}_probing_{l}_R.c3d"))?);
+    }
+    Some((st, probing, full))
+}
+
+/// A subject file's comments as one line: their wrapping removed.
+fn flat(text: &str) -> String {
+    text.replace("\n#", " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `armdyn init --static ST --probing P… ARGS…`.
+fn init_probing(st: &Path, probing: &[PathBuf], args: &[&str]) -> (String, Output) {
+    let mut a: Vec<&str> = vec!["--probing"];
+    a.extend(probing.iter().map(|p| s(p)));
+    a.extend_from_slice(args);
+    init(st, &a)
+}
+
+/// The largest change of a column between consecutive frames.
+fn largest_step(csv: &Path, name: &str) -> f64 {
+    let mut r = csv::Reader::from_path(csv).unwrap();
+    let i = r.headers().unwrap().iter().position(|c| c == name).unwrap();
+    let v: Vec<f64> = r
+        .records()
+        .map(|x| x.unwrap()[i].parse::<f64>().unwrap_or(f64::NAN))
+        .collect();
+    v.windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .filter(|d| d.is_finite())
+        .fold(0.0, f64::max)
+}
+
+/// The racing set with probed landmarks, run as a user runs it: `armdyn init --static
+/// kinematics_racing_static.c3d --probing kinematics_racing_probing_*_R.c3d`, then `armdyn
+/// analyze` with the file it wrote, as it stands, on the full trial.
+///
+/// init recognises the probe (ktk-racing) from its markers, assigns the acromion (standing in
+/// for GH), medial epicondyle and styloid trials from their names (each checked by the tip's
+/// side and level), lists the olecranon's trial as not used (the olecranon is no landmark of
+/// the model), and finds the hand-written file of the tests (crates/armdyn/dev/ktk_probing):
+/// the same `[probing.landmarks]`, the same arm clusters and lateral epicondyle, Y up.
+///
+/// The analysis (wheelchair racing propulsion, 10 pushes in 10 s) has physiological elbow
+/// angles and the warnings the data deserve, each judged:
+/// - `sensor`: no pushrim force in the file (the loads are gravity and inertia);
+/// - `calibration`: one note per probed landmark, no thorax (no shoulder angles), no hand
+///   landmarks (the hand is rigid with the forearm, its length from stature);
+/// - `unused-input`: the glove cluster (no MH2/MH5 to calibrate the hand);
+/// - `load-spike` at the wrist, frame 200 only: real, the first push's extension (106° to 9°
+///   in 0.17 s) is the trial's largest acceleration in every forearm and upper-arm marker at
+///   once (checked below on the markers themselves), not a one-marker artefact;
+/// - `angle-range`: the carrying angle reaches 62° in every push. It is not the elbow's
+///   motion: with each segment rigid with its skin cluster (armdyn's method, and
+///   kineticstoolkit's own functions with it give −10…64°, crates/armdyn/dev/ktk_probing),
+///   the upper-arm cluster slides on the skin during the pushes (the lateral epicondyle's
+///   marker moves 12 mm RMS, 25 mm at most, relative to it: crates/cli/tests/real_data.rs).
+#[test]
+fn racing_init_with_probing_then_analyze() {
+    let Some((st, probing, full)) = racing_files() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let subject = dir.path().join("racing.toml");
+    let (_, o) = init_probing(
+        &st,
+        &probing,
+        &[
+            "--mass",
+            "65",
+            "--height",
+            "1.75",
+            "--sex",
+            "male",
+            "--out",
+            s(&subject),
+        ],
+    );
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("kinematics_racing_probing_olecrane_R.c3d is not used")
+            && e.contains("names the olecranon, which is not a landmark of the model"),
+        "{e}"
+    );
+    let text = std::fs::read_to_string(&subject).unwrap();
+    let flat = flat(&text);
+    assert!(
+        flat.contains("the probe is ktk-racing: its markers Probe1, Probe2, Probe3, Probe4, Probe5, Probe6 are in every probing trial"),
+        "{text}"
+    );
+    let mine = parsed(&text);
+    let hand = parsed(
+        &include_str!("../../armdyn/dev/ktk_probing/racing.toml")
+            .replace("DATA_DIR", s(st.parent().unwrap()))
+            .replace("#PROCESSING", "")
+            .replace("#PROBING", ""),
+    );
+    assert_eq!(mine.gravity, [0.0, -9.81, 0.0]);
+    assert_eq!(mine.sides, vec![armdyn::model::Side::Right]);
+    let (mp, hp) = (mine.probing.unwrap(), hand.probing.unwrap());
+    assert_eq!(mp.probe.as_deref(), Some("ktk-racing"));
+    assert_eq!(mp.landmarks, hp.landmarks);
+    for (k, v) in &hand.labels {
+        assert_eq!(mine.labels.get(k), Some(v), "{k}");
+    }
+    // analyze with the file as init wrote it.
+    let out = dir.path().join("out");
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        s(&subject),
+        "--static",
+        s(&st),
+        s(&full),
+        "--out",
+        s(&out),
+        "--no-report",
+    ]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    let csv = out.join("kinematics_racing_full.csv");
+    // Flexion: racing pushes from near extension to about 110° (measured 7.6–109.3°);
+    // physiological 0–150°. Forearm rotation (ISB zero at full supination): the pronated
+    // grip of racing, measured 108–182°; 0–180° physiological, 190° allowed for the
+    // landmarks' error (as in crates/cli/tests/real_data.rs).
+    let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
+    eprintln!("elbow flexion {lo:.1}..{hi:.1}° over {n} frames");
+    assert!(n == 700 && lo > 0.0 && lo < 20.0 && hi > 90.0 && hi < 150.0);
+    let (lo, hi, _) = range_of(&csv, "r_elbow_angle_rot_deg");
+    eprintln!("forearm rotation {lo:.1}..{hi:.1}°");
+    assert!(lo > 90.0 && hi < 190.0, "{lo} {hi}");
+    // No angle spike: the largest step is 14.5° per frame (1 000°/s, the push's extension).
+    for c in ["r_elbow_angle_fe_deg", "r_elbow_angle_rot_deg"] {
+        let d = largest_step(&csv, c);
+        eprintln!("{c}: largest step {d:.1}°");
+        assert!(d < 20.0, "{c}: {d}");
+    }
+    // The hand-written file gives the same angles but for the static window: init's map
+    // also holds the glove and the sternum marker, whose stillness moves the stillest second
+    // by 9 frames (475–544 against 484–553). Measured: 0.031°, 0.022° and 0.030° at most
+    // (fe, aa, rot); 0.1° allowed.
+    let hand_out = analyze(
+        dir.path(),
+        "hand",
+        &include_str!("../../armdyn/dev/ktk_probing/racing.toml")
+            .replace("DATA_DIR", s(st.parent().unwrap()))
+            .replace("#PROCESSING", "")
+            .replace("#PROBING", ""),
+        &["--static", s(&st), s(&full)],
+    );
+    let column = |p: &Path, c: &str| -> Vec<f64> {
+        let mut r = csv::Reader::from_path(p).unwrap();
+        let i = r.headers().unwrap().iter().position(|h| h == c).unwrap();
+        r.records()
+            .map(|x| x.unwrap()[i].parse::<f64>().unwrap_or(f64::NAN))
+            .collect()
+    };
+    for c in [
+        "r_elbow_angle_fe_deg",
+        "r_elbow_angle_aa_deg",
+        "r_elbow_angle_rot_deg",
+    ] {
+        let (a, b) = (
+            column(&csv, c),
+            column(&hand_out.join("kinematics_racing_full.csv"), c),
+        );
+        let d = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        eprintln!("{c}: {d:.3}° at most from the hand-written file's");
+        assert!(d < 0.1, "{c}: {d}");
+    }
+    // The warnings, each judged (see above).
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("kinematics_racing_full.json")).unwrap(),
+    )
+    .unwrap();
+    let warnings = json["warnings"].as_array().unwrap();
+    let mut k = kinds(&out.join("kinematics_racing_full.json"));
+    k.sort();
+    k.dedup();
+    assert_eq!(
+        k,
+        [
+            "angle-range",
+            "calibration",
+            "load-spike",
+            "sensor",
+            "unused-input"
+        ],
+        "{warnings:#?}"
+    );
+    for name in ["RGH", "REM", "RRS", "RUS"] {
+        assert!(e.contains(&format!("warning: {name} probed in")), "{e}");
+    }
+    let spikes: Vec<&serde_json::Value> = warnings
+        .iter()
+        .filter(|w| w["kind"] == "load-spike")
+        .collect();
+    assert_eq!(spikes.len(), 1, "{spikes:#?}");
+    assert!(spikes[0]["message"].as_str().unwrap().contains("r wrist"));
+    let spike_frame = spikes[0]["frames"]["first"].as_u64().unwrap() as usize;
+    assert_eq!(spike_frame, 200);
+    // Real: each forearm and upper-arm marker has its largest acceleration of the trial within
+    // two frames of the spike (the file counts frames from 1).
+    let m = armdyn::kinematics::markers::MarkerData::read(&full, None).unwrap();
+    for label in [
+        "ForearmR1",
+        "ForearmR2",
+        "ForearmR3",
+        "ArmR1",
+        "ArmR2",
+        "ArmR3",
+    ] {
+        let i = m.labels.iter().position(|l| l == label).unwrap();
+        let x = &m.positions[i];
+        let peak = (1..x.len() - 1)
+            .map(|k| ((x[k + 1] - 2.0 * x[k] + x[k - 1]).norm(), k + 1))
+            .filter(|(a, _)| a.is_finite())
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap()
+            .1;
+        assert!(
+            peak.abs_diff(spike_frame) <= 2,
+            "{label}: largest acceleration at frame {peak}"
+        );
+    }
+    let range: Vec<&serde_json::Value> = warnings
+        .iter()
+        .filter(|w| w["kind"] == "angle-range")
+        .collect();
+    assert_eq!(range.len(), 1);
+    let msg = range[0]["message"].as_str().unwrap();
+    assert!(
+        range[0]["side"] == "r"
+            && msg.contains("r elbow: the carrying angle (aa) reaches 62°")
+            && msg.contains("19 times"),
+        "{msg}"
+    );
+    let unused: Vec<&str> = warnings
+        .iter()
+        .filter(|w| w["kind"] == "unused-input")
+        .map(|w| w["message"].as_str().unwrap())
+        .collect();
+    assert!(
+        unused.len() == 1 && unused[0].contains("r hand: its cluster markers RHA1 ('GloveR1')"),
+        "{unused:?}"
+    );
+    assert!(warnings.iter().any(|w| w["kind"] == "sensor"));
+}
+
+/// Each check of init's probing assignment, with the input that triggers it (the racing trials
+/// copied under other names into a temporary folder):
+/// - a name whose side the position contradicts (the acromion's trial named `_L`): not used,
+///   and without a shoulder no arm is left: refused, naming the trial and why;
+/// - two names swapped across levels (the medial epicondyle's and the radial styloid's
+///   trials): both not used, each with the distances that place it;
+/// - a name without a side: the side from the position; a name naming no landmark, and a
+///   second trial of one landmark: not used;
+/// - trials without the probe's markers: refused, naming what is missing.
+#[test]
+fn init_probing_checks_each_assignment() {
+    let Some((st, probing, _)) = racing_files() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let copy = |from: &Path, name: &str| {
+        let to = dir.path().join(name);
+        std::fs::copy(from, &to).unwrap();
+        to
+    };
+    let [acromion, epicondyle, olecranon, radial, ulnar] = &probing[..] else {
+        unreachable!()
+    };
+    let body = ["--mass", "65", "--height", "1.75", "--sex", "male"];
+    // Side.
+    let wrong_side = copy(acromion, "acromion_L.c3d");
+    let (_, o) = init_probing(
+        &st,
+        &[
+            wrong_side,
+            epicondyle.clone(),
+            radial.clone(),
+            ulnar.clone(),
+        ],
+        &body,
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("probing trials not used: ")
+            && e.contains("acromion_L.c3d (its name says side l, but its tip lies 123 mm from the r upper arm cluster, 500 mm from the l upper arm cluster: the name and the position disagree)"),
+        "{e}"
+    );
+    // Level: the epicondyle's and the radial styloid's trials swapped.
+    let (em, rs) = (
+        copy(radial, "medial_epicondyle_R.c3d"),
+        copy(epicondyle, "radial_styloid_R.c3d"),
+    );
+    let (_, o) = init_probing(&st, &[acromion.clone(), em, rs, ulnar.clone()], &body);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("medial_epicondyle_R.c3d (its name says REM, which is at the elbow, but its tip lies 298 mm from the r upper-arm cluster's centre and 150 mm from the forearm cluster's, which are 231 mm apart: distal of the elbow (wrist or hand): the name and the position disagree)")
+            && e.contains("radial_styloid_R.c3d (its name says RRS, which is distal of the elbow (wrist or hand), but its tip lies 169 mm from the r upper-arm cluster's centre and 176 mm from the forearm cluster's"),
+        "{e}"
+    );
+    // No side in the name, no landmark in the name, a landmark probed twice.
+    let (no_side, unnamed, twice) = (
+        copy(ulnar, "ulnar_styloid.c3d"),
+        copy(olecranon, "trial_03.c3d"),
+        copy(epicondyle, "MedialEpicondyleR.c3d"),
+    );
+    let (text, o) = init_probing(
+        &st,
+        &[
+            acromion.clone(),
+            epicondyle.clone(),
+            twice,
+            radial.clone(),
+            no_side.clone(),
+            unnamed,
+        ],
+        &body,
+    );
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("MedialEpicondyleR.c3d is not used: REM is already probed in")
+            && e.contains(
+                "trial_03.c3d is not used: its name 'trial_03' names no landmark of the model"
+            ),
+        "{e}"
+    );
+    let flat = flat(&text);
+    assert!(
+        flat.contains("the name says 'ulnar styloid'; side r from the position: its tip lies 60 mm from the r hand cluster, 385 mm from the l hand cluster"),
+        "{text}"
+    );
+    let p = parsed(&text).probing.unwrap();
+    assert_eq!(p.landmarks["RUS"], s(&no_side));
+    assert_eq!(p.landmarks.len(), 4);
+    // No probe.
+    let (_, o) = init_probing(&st, &[st.clone()], &body);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("no known probe fits the probing trials: ktk-racing (Probe1, Probe2, Probe3, Probe4, Probe5, Probe6): ")
+            && e.contains("holds 0 of its markers"),
+        "{e}"
+    );
+}
