@@ -43,6 +43,12 @@ pub(super) fn propose(
     subject_path: &Path,
 ) -> Result<Proposal, InitError> {
     let path = &opts.static_trial;
+    if let Some(first) = opts.probing.first() {
+        return Err(InitError::Probing {
+            file: first.clone(),
+            message: "probing trials give landmarks for the isb-clusters model; Plug-in Gait builds its joint centres from its own markers".into(),
+        });
+    }
     let missing_thorax: Vec<&str> = THORAX_MARKERS
         .into_iter()
         .filter(|m| label_of(markers, m).is_none())
