@@ -501,6 +501,7 @@ mod tests {
             sequence: Sequence::ZXY,
             angles,
             gimbal_lock: vec![false; n],
+            rewrapped: vec![false; n],
         };
         let w = elbow_carrying_range(Side::Right, &a, &timeline(n), Path::new("t.c3d"));
         assert_eq!(w.len(), 1, "{w:?}");

@@ -147,7 +147,8 @@ pub fn chord(
     let e = unit(x.cross(&x.cross(&t)))?;
     let x2 = x.norm_squared();
     let m = 1.0 - offset * offset / x2;
-    if !(m > 0.0) {
+    // NaN (non-finite points) and m ≤ 0 alike: no such point.
+    if m.is_nan() || m <= 0.0 {
         return None;
     }
     Some(marker + x * (offset * offset / x2) + e * (offset * m.sqrt()))
