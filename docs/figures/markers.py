@@ -392,8 +392,8 @@ def theia3d():
     # The right upper arm, enlarged, with its local axes at its origin.
     axes = Panel("Axes of r_uarm_4X4", "none", 0, left=0, right=0)
     axes.width = 330.0
-    o = (112.0, 120.0)
-    e = (98.0, 330.0)
+    o = (132.0, 120.0)
+    e = (118.0, 330.0)
     axes.items += limb(o, e, 56)
     axes.items.append(line(o, e, POSE[0], 8, 0.75))
     axes.items.append('<defs><marker id="ah" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" '
@@ -401,7 +401,7 @@ def theia3d():
     dz = (o[0] - e[0], o[1] - e[1])
     n = math.hypot(*dz)
     z_tip = (o[0] + dz[0] / n * 70, o[1] + dz[1] / n * 70)
-    x_tip = (o[0] - 85, o[1] - 6)
+    x_tip = (o[0] - 100, o[1] - 6)
     arrow = ' marker-end="url(#ah)"'
     axes.items.append(line(o, z_tip, "#212121", 2, extra=arrow))
     axes.items.append(line(o, x_tip, "#212121", 2, extra=arrow))
