@@ -1,42 +1,67 @@
 //! `docs/guide.md` works as written: every `armdyn` command of its `sh` blocks runs, in order,
-//! in a fresh folder, and succeeds; and its warning table names every kind of warning there is.
+//! in a fresh folder, and succeeds; its warning table names every kind of warning there is;
+//! and its figures are there, as `docs/figures/markers.py` writes them.
+//!
+//! A block fenced ```` ```sh data=DIR ```` runs on the real recordings of `shared/data/DIR`:
+//! in its own fresh folder holding copies of the files its commands name (an argument with
+//! one `*` is a pattern, expanded as a shell would, sorted). It is skipped, with a message,
+//! when they are not there.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+
+#[allow(dead_code)]
+mod common;
 
 fn guide() -> String {
     std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/guide.md"))
         .unwrap()
 }
 
-/// The lines of the guide's ```sh blocks.
-fn commands(text: &str) -> Vec<String> {
-    let mut out = Vec::new();
+/// The guide's ```sh blocks: their data folder (`data=DIR`, if any) and command lines.
+fn blocks(text: &str) -> Vec<(Option<String>, Vec<String>)> {
+    let mut out: Vec<(Option<String>, Vec<String>)> = Vec::new();
     let mut inside = false;
     for line in text.lines() {
         let t = line.trim();
-        if t.starts_with("```") {
-            inside = t == "```sh";
+        if let Some(info) = t.strip_prefix("```") {
+            let mut words = info.split_whitespace();
+            inside = !inside && words.next() == Some("sh");
+            if inside {
+                let data = words.find_map(|w| w.strip_prefix("data=").map(str::to_string));
+                out.push((data, Vec::new()));
+            }
             continue;
         }
         if inside && !t.is_empty() {
-            out.push(t.to_string());
+            out.last_mut().unwrap().1.push(t.to_string());
         }
     }
     out
 }
 
-#[test]
-fn the_guides_commands_run_as_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let cmds = commands(&guide());
-    assert!(cmds.len() >= 4, "{cmds:?}");
-    for c in &cmds {
-        let args: Vec<&str> = c.split_whitespace().collect();
+/// The file names in `dir` that `pattern` (one `*` at most) matches, sorted.
+fn expand(pattern: &str, dir: &Path) -> Vec<String> {
+    let Some((head, tail)) = pattern.split_once('*') else {
+        return vec![pattern.to_string()];
+    };
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.len() >= head.len() + tail.len() && n.starts_with(head) && n.ends_with(tail))
+        .collect();
+    names.sort();
+    names
+}
+
+/// Runs `commands` in `dir`, each as the guide writes it: all must succeed.
+fn run(commands: &[String], dir: &Path) {
+    for c in commands {
+        let args: Vec<String> = c.split_whitespace().flat_map(|a| expand(a, dir)).collect();
         assert_eq!(args[0], "armdyn", "{c}");
         let o = Command::new(env!("CARGO_BIN_EXE_armdyn"))
             .args(&args[1..])
-            .current_dir(dir.path())
+            .current_dir(dir)
             .output()
             .unwrap();
         assert!(
@@ -45,6 +70,19 @@ fn the_guides_commands_run_as_written() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
+}
+
+#[test]
+fn the_guides_commands_run_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let all = blocks(&guide());
+    let plain: Vec<String> = all
+        .iter()
+        .filter(|(d, _)| d.is_none())
+        .flat_map(|(_, c)| c.clone())
+        .collect();
+    assert!(plain.len() >= 4, "{plain:?}");
+    run(&plain, dir.path());
     for f in [
         "results/dynamic.csv",
         "results/dynamic.json",
@@ -56,6 +94,48 @@ fn the_guides_commands_run_as_written() {
     }
 }
 
+/// The blocks on real recordings (§8: `init --probing` on the racing set, then `analyze`).
+#[test]
+fn the_guides_commands_on_real_data_run_as_written() {
+    let all = blocks(&guide());
+    let with_data: Vec<&(Option<String>, Vec<String>)> =
+        all.iter().filter(|(d, _)| d.is_some()).collect();
+    assert!(!with_data.is_empty(), "the guide's racing block");
+    for (data, commands) in with_data {
+        let data = data.as_deref().unwrap();
+        let src = common::shared().join("data").join(data);
+        if !src.is_dir() {
+            eprintln!("skipped: {} is not here", src.display());
+            continue;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        for c in commands {
+            for a in c.split_whitespace() {
+                for name in expand(a, &src) {
+                    let from = src.join(&name);
+                    if from.is_file() && !dir.path().join(&name).exists() {
+                        std::fs::copy(&from, dir.path().join(&name)).unwrap();
+                    }
+                }
+            }
+        }
+        run(commands, dir.path());
+        if data == "kineticstoolkit" {
+            let text = std::fs::read_to_string(dir.path().join("racing.toml")).unwrap();
+            // The paths as the user gave them, relative to the subject file's folder.
+            assert!(
+                text.contains("RGH = \"kinematics_racing_probing_acromion_R.c3d\""),
+                "{text}"
+            );
+            assert!(
+                dir.path()
+                    .join("racing/kinematics_racing_full.csv")
+                    .is_file()
+            );
+        }
+    }
+}
+
 #[test]
 fn the_guide_explains_every_warning() {
     let text = guide();
@@ -63,5 +143,47 @@ fn the_guide_explains_every_warning() {
         assert_eq!(k.index(), i);
         let row = format!("| `{}` |", k.name());
         assert!(text.contains(&row), "the guide's table lacks {row}");
+    }
+}
+
+/// Every figure of the guide is in docs/, and the marker-placement figures are what their
+/// generator writes (run with python3; skipped, with a message, without it).
+#[test]
+fn the_guides_figures_are_there_and_reproducible() {
+    let docs = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs");
+    let text = guide();
+    let figures: Vec<&str> = text
+        .split("](figures/")
+        .skip(1)
+        .filter_map(|s| s.split(')').next())
+        .collect();
+    for want in [
+        "markers-isb-clusters.svg",
+        "markers-theia3d.svg",
+        "markers-probing.svg",
+        "markers-plug-in-gait-upper.svg",
+    ] {
+        assert!(figures.contains(&want), "the guide does not show {want}");
+    }
+    for f in &figures {
+        assert!(docs.join("figures").join(f).is_file(), "{f}");
+    }
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new("python3")
+        .arg(docs.join("figures/markers.py"))
+        .arg(out.path())
+        .output();
+    let Ok(o) = o else {
+        eprintln!("skipped: python3 is not here to regenerate the figures");
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in figures.iter().filter(|f| f.starts_with("markers-")) {
+        let made = std::fs::read_to_string(out.path().join(f)).unwrap();
+        let committed = std::fs::read_to_string(docs.join("figures").join(f)).unwrap();
+        assert!(
+            made == committed,
+            "docs/figures/{f} is not what docs/figures/markers.py writes: run `python3 docs/figures/markers.py`"
+        );
     }
 }
