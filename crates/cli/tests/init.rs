@@ -1003,7 +1003,7 @@ fn init_probing_checks_each_assignment() {
     assert_eq!(p.landmarks["RUS"], s(&no_side));
     assert_eq!(p.landmarks.len(), 4);
     // No probe.
-    let (_, o) = init_probing(&st, &[st.clone()], &body);
+    let (_, o) = init_probing(&st, std::slice::from_ref(&st), &body);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(

@@ -8,9 +8,11 @@
 //! `[labels]` map, the arm sides, the lab's gravity (from the static thorax, a C3D's
 //! `POINT:Y_SCREEN`, the markers' heights, or Theia3D's torso pose) and a static window, and
 //! checks the proposal the way `analyze` will: it calibrates the subject from the static
-//! trial (or poses it from the ROTATION group) with the same code. [`Proposal::render`] writes
-//! the annotated subject file, every key of [`KEYS`] commented with its meaning, unit and
-//! default.
+//! trial (or poses it from the ROTATION group) with the same code. With probing trials
+//! ([`InitOptions::probing`]) it proposes the `[probing]` table too ([`probing`]: the probe from
+//! its markers, each trial's landmark from its file name, checked by the probed point's
+//! position). [`Proposal::render`] writes the annotated subject file, every key of [`KEYS`]
+//! commented with its meaning, unit and default.
 
 use super::presets::Preset;
 use super::reference::{KEYS, KeyDoc};

@@ -19,7 +19,8 @@
 //!     (nearer both than they are to each other) or distal of the elbow (beyond F). These
 //!     relations hold whatever the elbow's flexion up to about 120° for clusters near the
 //!     segments' middles (law of cosines); a position that fits none of them checks nothing.
-//!     The landmark named must be at that level ([`level`]). Landmarks of one level (the two
+//!     The landmark named must be at that level (GH, SHA, SHP, AC: shoulder; EL, EM: elbow;
+//!     RS, US, MH2, MH5: distal). Landmarks of one level (the two
 //!     styloids, the epicondyle and the olecranon) cannot be told apart by position: for them
 //!     the name decides alone.
 //!
