@@ -120,7 +120,14 @@ fn the_guides_commands_on_real_data_run_as_written() {
             }
         }
         run(commands, dir.path());
-        if data == "kineticstoolkit" {
+        if commands.iter().any(|c| c.contains("tennis_serve")) {
+            let text = std::fs::read_to_string(dir.path().join("serve.toml")).unwrap();
+            assert!(
+                text.contains("preset = \"plug-in-gait-upper\"")
+                    && text.contains("# r_elbow_width_mm = FILL_IN"),
+                "{text}"
+            );
+        } else if data == "kineticstoolkit" {
             let text = std::fs::read_to_string(dir.path().join("racing.toml")).unwrap();
             // The paths as the user gave them, relative to the subject file's folder.
             assert!(
