@@ -126,6 +126,20 @@ impl Measurement {
         .find(|m| m.key(None) == format!("plug_in_gait.{stem}"))
     }
 
+    /// Its value in a C3D's `PROCESSING` group under one of Vicon's names, with that name.
+    pub fn from_processing(
+        self,
+        parameters: &armdyn_c3d::Parameters,
+        side: Option<Side>,
+    ) -> Option<(String, f64)> {
+        self.processing_names(side).into_iter().find_map(|n| {
+            parameters
+                .get("PROCESSING", &n)
+                .and_then(armdyn_c3d::Parameter::first_f64)
+                .map(|v| (n, v))
+        })
+    }
+
     /// The plausible range, mm: a value outside it is in another unit or mistyped.
     pub fn range_mm(self) -> (f64, f64) {
         match self {
@@ -275,13 +289,7 @@ pub fn resolve_measurements(
     let cfg = subject.plug_in_gait.clone().unwrap_or_default();
     let mut one = |m: Measurement, side: Option<Side>| -> Result<Resolved, AnalyzeError> {
         let names = m.processing_names(side);
-        let from_c3d = processing.and_then(|p| {
-            names.iter().find_map(|n| {
-                p.get("PROCESSING", n)
-                    .and_then(armdyn_c3d::Parameter::first_f64)
-                    .map(|v| (n.clone(), v))
-            })
-        });
+        let from_c3d = processing.and_then(|p| m.from_processing(p, side));
         let key = m.key(side);
         match (from_c3d, cfg.value(m, side)) {
             (Some((name, v)), mine) => {

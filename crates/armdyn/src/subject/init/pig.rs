@@ -158,14 +158,7 @@ pub(super) fn propose(
         let Some(m) = Measurement::from_key_stem(stem) else {
             continue;
         };
-        let vicon = m.processing_names(side);
-        let given = processing.and_then(|pr| {
-            vicon.iter().find_map(|n| {
-                pr.get("PROCESSING", n)
-                    .and_then(armdyn_c3d::Parameter::first_f64)
-                    .map(|v| (n.clone(), v))
-            })
-        });
+        let given = processing.and_then(|pr| m.from_processing(pr, side));
         let placeholder = PLACEHOLDER_MM
             .iter()
             .find(|(s, _)| *s == stem)
