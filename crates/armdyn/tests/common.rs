@@ -45,3 +45,33 @@ pub fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
         .unwrap_or_else(|| panic!("no column {name}"));
     rows.iter().map(|r| r[i]).collect()
 }
+
+/// Writes a TRC file (metres, `rate_hz`) of `labels` and their trajectories.
+pub fn write_trc(
+    path: &std::path::Path,
+    rate_hz: f64,
+    labels: &[String],
+    positions: &[Vec<nalgebra::Vector3<f64>>],
+) {
+    let n = positions[0].len();
+    let mut s = format!(
+        "PathFileType\t4\t(X/Y/Z)\tp.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{rate_hz}\t{rate_hz}\t{n}\t{}\tm\nFrame#\tTime",
+        labels.len()
+    );
+    for l in labels {
+        s += &format!("\t{l}\t\t");
+    }
+    s += "\n\t";
+    for i in 1..=labels.len() {
+        s += &format!("\tX{i}\tY{i}\tZ{i}");
+    }
+    s += "\n";
+    for k in 0..n {
+        s += &format!("{}\t{}", k + 1, k as f64 / rate_hz);
+        for p in positions {
+            s += &format!("\t{}\t{}\t{}", p[k].x, p[k].y, p[k].z);
+        }
+        s += "\n";
+    }
+    std::fs::write(path, s).unwrap();
+}

@@ -391,32 +391,23 @@ fn a_straightening_elbow_is_named_where_the_upper_arm_axis_fails() {
         .map(|(l, _)| l.to_string())
         .chain(moving(0).iter().map(|(l, _)| l.to_string()))
         .collect();
-    let mut text = format!(
-        "PathFileType\t4\t(X/Y/Z)\tpig.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{rate}\t{rate}\t{n}\t{}\tm\nFrame#\tTime",
-        labels.len()
-    );
-    for l in &labels {
-        text += &format!("\t{l}\t\t");
-    }
-    text += "\n\t";
-    for i in 1..=labels.len() {
-        text += &format!("\tX{i}\tY{i}\tZ{i}");
-    }
-    text += "\n";
-    for k in 0..n {
-        text += &format!("{}\t{}", k + 1, k as f64 / rate);
-        for p in fixed
-            .iter()
-            .map(|(_, p)| *p)
-            .chain(moving(k).map(|(_, p)| p))
-        {
-            text += &format!("\t{}\t{}\t{}", p.x, p.y, p.z);
-        }
-        text += "\n";
-    }
+    let positions: Vec<Vec<Vector3<f64>>> = (0..labels.len())
+        .map(|i| {
+            (0..n)
+                .map(|k| {
+                    fixed
+                        .iter()
+                        .map(|(_, p)| *p)
+                        .chain(moving(k).map(|(_, p)| p))
+                        .nth(i)
+                        .unwrap()
+                })
+                .collect()
+        })
+        .collect();
     let dir = tempfile::tempdir().unwrap();
     let trial = dir.path().join("extension.trc");
-    std::fs::write(&trial, text).unwrap();
+    common::write_trc(&trial, rate, &labels, &positions);
     let s = SubjectFile::from_toml(
         &SUBJECT
             .replace("sides = [\"r\", \"l\"]", "sides = [\"r\"]")

@@ -3,6 +3,8 @@
 //! folder, the agreement with kineticstoolkit's own computation (the golden output of
 //! `dev/ktk_probing/ktk_probing.py`) and with the file's own reconstructed landmarks.
 
+mod common;
+
 use armdyn::analyze::probing::{add_probed_landmarks, probe_landmark};
 use armdyn::analyze::{AnalyzeError, StaticTrial, calibrate_subject};
 use armdyn::kinematics::markers::MarkerData;
@@ -35,31 +37,6 @@ fn static_window() -> MarkerData {
         warnings: Vec::new(),
         vertical_hint: None,
     }
-}
-
-/// A TRC file (m) of `labels` and their trajectories.
-fn write_trc(path: &Path, labels: &[String], positions: &[Vec<Vector3<f64>>]) {
-    let n = positions[0].len();
-    let mut s = format!(
-        "PathFileType\t4\t(X/Y/Z)\tp.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{RATE}\t{RATE}\t{n}\t{}\tm\nFrame#\tTime",
-        labels.len()
-    );
-    for l in labels {
-        s += &format!("\t{l}\t\t");
-    }
-    s += "\n\t";
-    for i in 1..=labels.len() {
-        s += &format!("\tX{i}\tY{i}\tZ{i}");
-    }
-    s += "\n";
-    for k in 0..n {
-        s += &format!("{}\t{}", k + 1, k as f64 / RATE);
-        for p in positions {
-            s += &format!("\t{}\t{}\t{}", p[k].x, p[k].y, p[k].z);
-        }
-        s += "\n";
-    }
-    std::fs::write(path, s).unwrap();
 }
 
 /// How the synthetic probing trial goes wrong.
@@ -104,7 +81,7 @@ fn probing_trial(dir: &Path, landmark: Vector3<f64>, d: Defect) -> PathBuf {
         }
     }
     let path = dir.join("probing_em.trc");
-    write_trc(&path, &labels, &pos);
+    common::write_trc(&path, RATE, &labels, &pos);
     path
 }
 
