@@ -226,6 +226,48 @@ fn cropping_keeps_the_file_clock() {
     assert!(Crop::parse("1.5:x", true).is_err());
 }
 
+/// A gap in the crop's margin only is not named (it concerns no frame asked for); one that
+/// reaches into the part asked for is, with the file's frame numbers.
+#[test]
+fn a_crop_names_only_the_gaps_that_reach_its_frames() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let crop = Some(Crop::Frames {
+        first: 151,
+        last: 250,
+    });
+    let gaps = |missing: std::ops::Range<usize>, crop: Option<Crop>| -> Vec<String> {
+        let mut m = lab.dynamic_markers.clone();
+        let ua = m.find("RUA1", &Default::default()).unwrap();
+        for k in missing {
+            m.positions[ua][k] = nalgebra::Vector3::repeat(f64::NAN);
+        }
+        let opts = TrialOptions {
+            crop,
+            ..Default::default()
+        };
+        analyze_data(&model, &m, &lab.analogs, &opts)
+            .unwrap()
+            .warnings
+            .iter()
+            .filter(|w| w.message.contains("marker RUA1 is missing"))
+            .map(|w| w.message.clone())
+            .collect()
+    };
+    // 0-based 100..105 is frames 101–105: inside the 1 s margin before frame 151.
+    assert_eq!(gaps(100..105, None).len(), 1);
+    assert_eq!(gaps(100..105, crop.clone()), Vec::<String>::new());
+    // Frames 149–154, across the crop's start: named as the file counts them.
+    let across = gaps(148..154, crop);
+    assert_eq!(across.len(), 1, "{across:#?}");
+    assert!(across[0].contains("frames 149–154"), "{}", across[0]);
+}
+
 /// A landmark pair that defines no axis: the error names the static trial.
 #[test]
 fn a_degenerate_landmark_error_names_its_file() {

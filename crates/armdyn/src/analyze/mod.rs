@@ -339,6 +339,16 @@ fn analyze_with(
             }
         }
     }
+    if keep.is_some() && timeline.frames > 0 {
+        // A warning whose frames (all its episodes) lie in the analysis margin only, such as
+        // a gap there, concerns none of the frames asked for: dropped. One that reaches into
+        // them stays, naming the file's frames as they are.
+        let kept = timeline.span(0, timeline.frames - 1);
+        warnings.retain(|w| {
+            w.frames
+                .is_none_or(|f| f.last >= kept.first && f.first <= kept.last)
+        });
+    }
     Ok(TrialResult {
         name: output_name(trial),
         file: trial.to_path_buf(),
