@@ -263,9 +263,23 @@ fn a_crop_names_only_the_gaps_that_reach_its_frames() {
     assert_eq!(gaps(100..105, None).len(), 1);
     assert_eq!(gaps(100..105, crop.clone()), Vec::<String>::new());
     // Frames 149–154, across the crop's start: named as the file counts them.
-    let across = gaps(148..154, crop);
+    let across = gaps(148..154, crop.clone());
     assert_eq!(across.len(), 1, "{across:#?}");
     assert!(across[0].contains("frames 149–154"), "{}", across[0]);
+    // The sensor's bias window (the recording's first second, frames 1–100, outside the
+    // analysed 51–350) touches every frame: its warning stays.
+    let opts = TrialOptions {
+        crop,
+        ..Default::default()
+    };
+    let r = analyze_data(&model, &lab.dynamic_markers, &lab.analogs, &opts).unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.message.contains("its bias is the mean")),
+        "{:#?}",
+        r.warnings
+    );
 }
 
 /// A landmark pair that defines no axis: the error names the static trial.

@@ -340,13 +340,25 @@ fn analyze_with(
         }
     }
     if keep.is_some() && timeline.frames > 0 {
-        // A warning whose frames (all its episodes) lie in the analysis margin only, such as
-        // a gap there, concerns none of the frames asked for: dropped. One that reaches into
-        // them stays, naming the file's frames as they are.
+        // A marker or tracking warning whose frames (all its episodes) lie in the analysis
+        // margin only — a gap there — concerns none of the frames asked for: dropped. One that
+        // reaches into them stays, naming the file's frames as they are. Other kinds stay
+        // whatever their frames: the sensor's bias window at the recording's start touches
+        // every frame.
         let kept = timeline.span(0, timeline.frames - 1);
         warnings.retain(|w| {
-            w.frames
-                .is_none_or(|f| f.last >= kept.first && f.first <= kept.last)
+            let local = matches!(
+                w.kind,
+                WarningKind::GapRigidFilled
+                    | WarningKind::GapCubicFilled
+                    | WarningKind::GapLeftEmpty
+                    | WarningKind::MarkerOutlier
+                    | WarningKind::Untracked
+                    | WarningKind::TrackingResidual
+            );
+            !local
+                || w.frames
+                    .is_none_or(|f| f.last >= kept.first && f.first <= kept.last)
         });
     }
     Ok(TrialResult {
