@@ -270,6 +270,24 @@ fn the_gap_in_rsho_is_named_with_its_frames() {
     );
     assert!(right.elbow.angles[650][0].is_finite());
     assert!(left.elbow.angles.iter().all(|a| a[0].is_finite()));
+    // RSHO is filled on the marker (frames 193–196) before the construction, so the elbow
+    // keeps Plug-in Gait's flexion-only form there (a pose filled segment by segment gave
+    // 8° and −17° of carrying and rotation angle).
+    let off_axis = |k: usize| {
+        let a = right.elbow.angles[k];
+        a[1].to_degrees().abs().max(a[2].to_degrees().abs())
+    };
+    let gap = (190..200).map(off_axis).fold(0.0, f64::max);
+    let elsewhere = (0..1092)
+        .filter(|k| right.elbow.angles[*k][1].is_finite())
+        .map(off_axis)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "elbow off-axis angles: {gap:.3}° around the filled gap, {elsewhere:.3}° at most anywhere"
+    );
+    // Filtering each segment on its own leaves up to 3.0° in the serve's fast phases (0°
+    // unfiltered); the filled gap is no worse than that (2.5°).
+    assert!(gap <= elsewhere && elsewhere < 3.5, "{gap} {elsewhere}");
 }
 
 /// Measurements come from the trial's PROCESSING group first; a missing one is an error

@@ -422,8 +422,57 @@ pub fn read_trial(
         .iter()
         .map(|m| find(m.to_string()))
         .collect::<Result<_, _>>()?;
+    let arm_ix: Vec<Vec<usize>> = subject
+        .sides
+        .iter()
+        .map(|&side| {
+            ARM_MARKERS
+                .iter()
+                .map(|m| find(format!("{}{m}", side_prefix(side))))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
     let n = markers.frame_count();
-    let at = |i: usize, k: usize| markers.positions[i][k];
+    let timeline = markers.timeline();
+    // Marker gaps up to max_gap_frames are filled by a cubic on the markers themselves, so
+    // that the construction holds in the filled frames too (filling each segment's pose on
+    // its own would break the forearm's shared flexion axis there); longer ones stay gaps of
+    // the segments, named by the pose path.
+    let mut filled: std::collections::BTreeMap<usize, Vec<Vector3<f64>>> = Default::default();
+    for &i in thorax_ix.iter().chain(arm_ix.iter().flatten()) {
+        if filled.contains_key(&i) {
+            continue;
+        }
+        let (p, gaps) = fill_marker(&markers.positions[i], subject.processing.max_gap_frames);
+        // An arm's marker is that side's (a thorax marker is named once, with no side).
+        let side = subject
+            .sides
+            .iter()
+            .zip(&arm_ix)
+            .find(|(_, ix)| ix.contains(&i))
+            .map(|(s, _)| *s);
+        for g in gaps {
+            let span = timeline.span(g.start, g.start + g.len - 1);
+            let label = &markers.labels[i];
+            let mut w = Warning::new(
+                    WarningKind::GapCubicFilled,
+                    format!(
+                        "marker {label} missing in {span} ({} frame{}), filled by a cubic through its neighbouring samples before Plug-in Gait's construction",
+                        g.len,
+                        if g.len == 1 { "" } else { "s" }
+                    ),
+                )
+            .file(path)
+            .markers(std::slice::from_ref(label))
+            .frames(span);
+            if let Some(side) = side {
+                w = w.side(side);
+            }
+            warnings.push(w);
+        }
+        filled.insert(i, p);
+    }
+    let at = |i: usize, k: usize| filled[&i][k];
     let thorax_label = format!("Plug-in Gait thorax ({})", THORAX_MARKERS.join(" "));
     let mut thorax = Signal::empty(thorax_label, "preset".into(), thorax_ix.clone(), n);
     let thorax_frames: Vec<Option<pig::Thorax>> = (0..n)
@@ -446,14 +495,9 @@ pub fn read_trial(
             thorax.right[k] = t.axes.right;
         }
     }
-    let timeline = markers.timeline();
     let mut signals = Vec::new();
-    for &side in &subject.sides {
+    for (&side, ix) in subject.sides.iter().zip(&arm_ix) {
         let p = side_prefix(side);
-        let ix: Vec<usize> = ARM_MARKERS
-            .iter()
-            .map(|m| find(format!("{p}{m}")))
-            .collect::<Result<_, _>>()?;
         let s = meas.side(side).expect("resolved for every side");
         let names = |segment: &str, used: &[&str]| {
             format!(
@@ -465,7 +509,7 @@ pub fn read_trial(
             )
         };
         // Every arm centre depends on the shoulder's construction, hence on the thorax.
-        let deps: Vec<usize> = thorax_ix.iter().chain(&ix).copied().collect();
+        let deps: Vec<usize> = thorax_ix.iter().chain(ix.iter()).copied().collect();
         let mut ua = Signal::empty(
             names("upper arm", &["SHO", "ELB", "WRA", "WRB"]),
             "preset".into(),
@@ -487,7 +531,9 @@ pub fn read_trial(
         let mut hand_centre = vec![Vector3::repeat(f64::NAN); n];
         let mut straight = Vec::new();
         for k in 0..n {
-            let Some(t) = &thorax_frames[k] else { continue };
+            let Some(t) = &thorax_frames[k] else {
+                continue;
+            };
             let m = ArmMarkers {
                 sho: at(ix[0], k),
                 elb: at(ix[1], k),
@@ -551,6 +597,31 @@ pub fn read_trial(
             warnings,
         ),
     ))
+}
+
+/// A marker's trajectory with its gaps of up to `max_gap` frames filled by a cubic (each
+/// coordinate, [`armdyn_signal::fill_gaps_cubic`]), and the gaps filled.
+fn fill_marker(
+    positions: &[Vector3<f64>],
+    max_gap: usize,
+) -> (Vec<Vector3<f64>>, Vec<armdyn_signal::Gap>) {
+    let mut out = positions.to_vec();
+    if positions.iter().all(|p| p.iter().all(|c| c.is_finite())) {
+        return (out, Vec::new());
+    }
+    let mut filled = Vec::new();
+    for c in 0..3 {
+        let mut x: Vec<f64> = positions.iter().map(|p| p[c]).collect();
+        // A sample is missing in all its coordinates or none (the readers make it so).
+        let report = armdyn_signal::fill_gaps_cubic(&mut x, max_gap);
+        for (o, v) in out.iter_mut().zip(&x) {
+            o[c] = *v;
+        }
+        if c == 0 {
+            filled = report.filled;
+        }
+    }
+    (out, filled)
 }
 
 /// Runs of consecutive indices in sorted `v`, as (first, last).
