@@ -67,7 +67,9 @@ fn axis(h: &[String], rows: &[Vec<f64>], seg: &str, axis: &str, k: usize) -> Vec
 /// pyCGM2's written frames are orthonormal to 1.6e-6).
 #[test]
 fn joint_centres_and_frames_equal_pycgm2s() {
-    let s = subject("");
+    // Unfiltered: pyCGM2 does not filter (otherwise the markers are low-passed before the
+    // construction, as in Vicon's pipeline).
+    let s = subject("[processing]\nlowpass_hz = 0.0\n");
     let (markers, _, poses) = read_trial(
         &s,
         Path::new("derrick.toml"),
@@ -169,7 +171,8 @@ fn the_serve_analysed_as_a_user_would() {
     let trial = serve("kinematics_tennis_serve.c3d");
     let opts = TrialOptions::default();
     // Measured: unfiltered 1.5e-5° (R) and 1.2e-5° (L) RMS, pyCGM2's rounding; with the
-    // 6 Hz filter 0.97° (R, the serving arm's fast phases) and 0.32° (L).
+    // markers low-passed at 6 Hz before the construction 1.03° (R, the serving arm's fast
+    // phases) and 0.31° (L).
     for (extra, tol) in [("[processing]\nlowpass_hz = 0.0\n", 5e-5), ("", 1.5)] {
         let s = subject(extra);
         let model = pose_subject(&s, Path::new("derrick.toml"), &trial).unwrap();
@@ -214,14 +217,16 @@ fn the_serve_analysed_as_a_user_would() {
             .collect();
         if extra.is_empty() {
             // pyCGM2's README notes right-arm marker spikes in each serve's fast phase
-            // (frames 190–200, 380–385, 556–561, 742–746, 926–931): each named there.
-            for frames in ["196", "384", "560", "744", "930"] {
+            // (frames 190–200, 380–385, 556–561, 742–746, 926–931): a spike is named in each.
+            let named: Vec<usize> = spikes
+                .iter()
+                .flat_map(|w| w.episodes.iter().chain(w.frames.iter()))
+                .flat_map(|f| f.first..=f.last)
+                .collect();
+            for (a, b) in [(190, 200), (380, 385), (556, 561), (742, 746), (926, 931)] {
                 assert!(
-                    spikes
-                        .iter()
-                        .any(|w| w.message.contains(&format!("frame {frames}"))
-                            || w.message.contains(&format!("frames {frames}"))),
-                    "no spike named at {frames}: {spikes:#?}"
+                    named.iter().any(|k| (a..=b).contains(k)),
+                    "no spike named in frames {a}–{b}: {spikes:#?}"
                 );
             }
         }
@@ -270,24 +275,17 @@ fn the_gap_in_rsho_is_named_with_its_frames() {
     );
     assert!(right.elbow.angles[650][0].is_finite());
     assert!(left.elbow.angles.iter().all(|a| a[0].is_finite()));
-    // RSHO is filled on the marker (frames 193–196) before the construction, so the elbow
-    // keeps Plug-in Gait's flexion-only form there (a pose filled segment by segment gave
-    // 8° and −17° of carrying and rotation angle).
-    let off_axis = |k: usize| {
-        let a = right.elbow.angles[k];
-        a[1].to_degrees().abs().max(a[2].to_degrees().abs())
-    };
-    let gap = (190..200).map(off_axis).fold(0.0, f64::max);
-    let elsewhere = (0..1092)
+    // With the markers filled and filtered before the construction, the elbow's carrying
+    // and rotation angles are 0 in every frame, the filled gaps included (a pose filled or
+    // filtered segment by segment gave up to 8° and −17° there, 3° in the fast phases).
+    let off_axis = (0..1092)
         .filter(|k| right.elbow.angles[*k][1].is_finite())
-        .map(off_axis)
+        .map(|k| {
+            let a = right.elbow.angles[k];
+            a[1].to_degrees().abs().max(a[2].to_degrees().abs())
+        })
         .fold(0.0, f64::max);
-    eprintln!(
-        "elbow off-axis angles: {gap:.3}° around the filled gap, {elsewhere:.3}° at most anywhere"
-    );
-    // Filtering each segment on its own leaves up to 3.0° in the serve's fast phases (0°
-    // unfiltered); the filled gap is no worse than that (2.5°).
-    assert!(gap <= elsewhere && elsewhere < 3.5, "{gap} {elsewhere}");
+    assert!(off_axis < 1e-6, "{off_axis}");
 }
 
 /// Measurements come from the trial's PROCESSING group first; a missing one is an error
@@ -341,7 +339,7 @@ fn processing_parameters_win_and_a_difference_is_named() {
         .parameter("PROCESSING", f("RHandThickness", 30.0))
         .write_to_path(&trial)
         .unwrap();
-    let s = subject("");
+    let s = subject("[processing]\nlowpass_hz = 0.0\n");
     let (_, _, poses) = read_trial(&s, Path::new("derrick.toml"), &trial).unwrap();
     let differs: Vec<_> = poses
         .warnings

@@ -103,12 +103,17 @@ fn init_then_analyze_the_tennis_serve() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
-    // Physiological ranges (pyCGM2 on the same file: right elbow 28.5–122.2°, left
-    // 35.2–131.8°); shoulder angles stay principal (no winding turns).
+    // Physiological ranges (measured 25.5–122.1° right, 35.2–132.2° left after the 6 Hz
+    // filter; pyCGM2, unfiltered: 28.5–122.2°, 35.2–131.8°); the elbow is flexion only, as
+    // Plug-in Gait's is; shoulder angles stay principal (no winding turns).
     let csv = out.join("kinematics_tennis_serve.csv");
-    for (side, lo, hi) in [("r", 27.0, 124.0), ("l", 34.0, 133.0)] {
+    for (side, lo, hi) in [("r", 24.0, 124.0), ("l", 34.0, 134.0)] {
         let (a, b) = range_of(&csv, &format!("{side}_elbow_angle_fe_deg"));
         assert!(a > lo && b < hi, "{side} elbow {a}..{b}");
+        for c in ["aa", "rot"] {
+            let (a, b) = range_of(&csv, &format!("{side}_elbow_angle_{c}_deg"));
+            assert!(a > -1e-3 && b < 1e-3, "{side} elbow {c} {a}..{b}");
+        }
         for c in ["fe", "aa", "rot"] {
             let (a, b) = range_of(&csv, &format!("{side}_shoulder_angle_{c}_deg"));
             assert!(a >= -180.0 && b <= 180.0, "{side} shoulder {c} {a}..{b}");
@@ -128,5 +133,5 @@ fn init_then_analyze_the_tennis_serve() {
     );
     let nan_csv = out.join("kinematics_tennis_serve_nan.csv");
     let (a, b) = range_of(&nan_csv, "l_elbow_angle_fe_deg");
-    assert!(a > 34.0 && b < 133.0, "the left arm is untouched: {a}..{b}");
+    assert!(a > 34.0 && b < 134.0, "the left arm is untouched: {a}..{b}");
 }

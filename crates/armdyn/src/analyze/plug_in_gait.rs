@@ -19,6 +19,7 @@ use super::poses::{PoseSource, PoseTrial, Signal};
 use crate::kinematics::SegmentKind;
 use crate::kinematics::markers::MarkerData;
 use crate::kinematics::plug_in_gait::{self as pig, ArmMarkers, SideMeasurements, ThoraxMarkers};
+use crate::kinematics::tracking::{MarkerPreparation, marker_filter};
 use crate::model::Side;
 use crate::subject::{ConfigError, SubjectFile};
 use crate::warning::{Warning, WarningKind};
@@ -434,16 +435,27 @@ pub fn read_trial(
         .collect::<Result<_, _>>()?;
     let n = markers.frame_count();
     let timeline = markers.timeline();
-    // Marker gaps up to max_gap_frames are filled by a cubic on the markers themselves, so
-    // that the construction holds in the filled frames too (filling each segment's pose on
-    // its own would break the forearm's shared flexion axis there); longer ones stay gaps of
-    // the segments, named by the pose path.
+    // The markers are prepared as Vicon's pipeline does before Plug-in Gait: gaps up to
+    // max_gap_frames filled by a cubic, then the zero-lag low-pass; the construction then
+    // holds in every frame, filled or filtered (filling or filtering each segment's pose on
+    // its own would break the forearm's shared flexion axis). Longer gaps stay gaps of the
+    // segments, named by the pose path, which does not filter these poses again.
+    let opts = subject.processing.tracking();
+    let mut prep = MarkerPreparation::new(
+        marker_filter(&opts, markers.rate_hz, path)?,
+        opts.max_gap_frames,
+        n,
+    );
     let mut filled: std::collections::BTreeMap<usize, Vec<Vector3<f64>>> = Default::default();
     for &i in thorax_ix.iter().chain(arm_ix.iter().flatten()) {
         if filled.contains_key(&i) {
             continue;
         }
-        let (p, gaps) = fill_marker(&markers.positions[i], subject.processing.max_gap_frames);
+        let mut cols = MarkerPreparation::columns(&markers.positions[i], None);
+        let gaps = prep.fill_and_smooth(&mut cols);
+        let p: Vec<Vector3<f64>> = (0..n)
+            .map(|k| Vector3::new(cols[0][k], cols[1][k], cols[2][k]))
+            .collect();
         // An arm's marker is that side's (a thorax marker is named once, with no side).
         let side = subject
             .sides
@@ -597,31 +609,6 @@ pub fn read_trial(
             warnings,
         ),
     ))
-}
-
-/// A marker's trajectory with its gaps of up to `max_gap` frames filled by a cubic (each
-/// coordinate, [`armdyn_signal::fill_gaps_cubic`]), and the gaps filled.
-fn fill_marker(
-    positions: &[Vector3<f64>],
-    max_gap: usize,
-) -> (Vec<Vector3<f64>>, Vec<armdyn_signal::Gap>) {
-    let mut out = positions.to_vec();
-    if positions.iter().all(|p| p.iter().all(|c| c.is_finite())) {
-        return (out, Vec::new());
-    }
-    let mut filled = Vec::new();
-    for c in 0..3 {
-        let mut x: Vec<f64> = positions.iter().map(|p| p[c]).collect();
-        // A sample is missing in all its coordinates or none (the readers make it so).
-        let report = armdyn_signal::fill_gaps_cubic(&mut x, max_gap);
-        for (o, v) in out.iter_mut().zip(&x) {
-            o[c] = *v;
-        }
-        if c == 0 {
-            filled = report.filled;
-        }
-    }
-    (out, filled)
 }
 
 /// Runs of consecutive indices in sorted `v`, as (first, last).

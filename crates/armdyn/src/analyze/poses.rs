@@ -360,7 +360,12 @@ impl PoseTrial {
         let n = markers.frame_count();
         let range = markers.offset..markers.offset + n;
         let opts = subject.processing.tracking();
-        let filter = marker_filter(&opts, markers.rate_hz, &markers.source)?;
+        // Plug-in Gait's poses come from markers already filtered (and their construction
+        // must hold frame by frame): not filtered again.
+        let filter = match self.from {
+            PoseSource::PlugInGait(_) => None,
+            PoseSource::Rotation(_) => marker_filter(&opts, markers.rate_hz, &markers.source)?,
+        };
         let mut prep = MarkerPreparation::new(filter, opts.max_gap_frames, n);
         let timeline = markers.timeline();
         // The thorax is shared: its gaps are named once, with the first side.
