@@ -84,7 +84,9 @@ enum Command {
         #[arg(required_unless_present = "study")]
         trials: Vec<PathBuf>,
         /// Instead of one subject: every trial of every subject of a study file, in parallel,
-        /// into OUT/<subject id>/ (processing options come from each subject file).
+        /// into OUT/<subject id>/ (processing options come from each subject file; the study
+        /// file's `uncertainty` draws, or else each subject file's [uncertainty] draws, give
+        /// every trial its Monte Carlo bands, <trial>_mc.csv and _mc.json).
         #[arg(long, conflicts_with_all = ["subject", "static_trial", "trials", "units", "load_axes", "normalise", "power", "static_frames", "frames", "time", "uncertainty", "uncertainty_seed"])]
         study: Option<PathBuf>,
         /// Output directory (created if needed).
@@ -1125,6 +1127,9 @@ fn analyze_study(
             Ok(s) => {
                 let what = format!("{} {}", o.subject, o.trial.display());
                 print_trial(out, &what, s, &o.out_dir, o.calibration_warnings);
+                if let Some((s, files)) = &o.uncertainty {
+                    print_uncertainty(out, &o.trial, s, files);
+                }
             }
             Err(e) => failed.push(e.to_string()),
         }

@@ -7,10 +7,11 @@
 //! trials still finish, and each outcome says what happened.
 
 use crate::StudyError;
-use crate::config::StudyFile;
+use crate::config::{StudyFile, StudyUncertainty};
+use armdyn::analyze::uncertainty::{Source, UncertaintyConfig, UncertaintySummary};
 use armdyn::analyze::{
-    AngleSequences, SubjectModel, TrialSummary, analyze_trial, calibrate_subject,
-    check_distinct_outputs, write_outputs_with,
+    AngleSequences, SubjectModel, TrialSummary, analyze_trial, check_distinct_outputs,
+    write_outputs_with,
 };
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -30,6 +31,42 @@ pub struct TrialOutcome {
     /// How many of the summary's warnings, at its start, are the subject's calibration
     /// warnings (also in [`BatchResult::warnings`]); the rest are the trial's own.
     pub calibration_warnings: usize,
+    /// The trial's Monte Carlo bands, when the study file's `uncertainty` (or the subject
+    /// file's `[uncertainty] draws`) asks for draws: their summary and the files written
+    /// (`<trial>_mc.csv`, `<trial>_mc.json`), as `armdyn analyze --uncertainty` writes them.
+    pub uncertainty: Option<(UncertaintySummary, Vec<PathBuf>)>,
+}
+
+/// The per-trial Monte Carlo configuration of a batch subject, `None` without draws: the
+/// subject file's `[uncertainty]` (its SDs, half-width and, alone, its draws, as `armdyn
+/// analyze` uses them), with the study file's `uncertainty` over it as `--uncertainty N`
+/// overrides the subject file's draws: its draws, seed, tables and draws per source alone; a
+/// source it does not list is held nominal (no table spread, zero joint-centre SDs, no marker
+/// noise, no cutoff spread).
+pub fn batch_uncertainty(
+    study: Option<&StudyUncertainty>,
+    subject: &armdyn::subject::SubjectFile,
+) -> Option<UncertaintyConfig> {
+    let mut cfg = subject.uncertainty.clone().unwrap_or_default();
+    if let Some(u) = study {
+        cfg.draws = u.draws;
+        cfg.seed = u.seed;
+        cfg.decomposition_draws = Some(u.per_source());
+        let has = |s: Source| u.sources.contains(&s);
+        cfg.bsp_tables = if has(Source::Bsp) {
+            u.bsp_tables.clone()
+        } else {
+            Vec::new()
+        };
+        if !has(Source::JointCentres) {
+            (cfg.gh_sd_mm, cfg.ejc_sd_mm, cfg.wjc_sd_mm) = (0.0, 0.0, 0.0);
+        }
+        cfg.marker_noise &= has(Source::MarkerNoise);
+        if !has(Source::Cutoff) {
+            cfg.cutoff_half_width_hz = 0.0;
+        }
+    }
+    (cfg.draws > 0).then_some(cfg)
 }
 
 /// All outcomes of a batch, in study-file order, and the subjects' calibration warnings.
@@ -124,9 +161,51 @@ pub fn analyze_study_trials(
         inputs.extend(armdyn::output::analyze_inputs(
             &p.subject,
             &p.subject_path,
-            &p.static_trial,
+            p.model_file(),
             &p.trials,
         ));
+    }
+    // The Monte Carlo bands per trial: the study's `uncertainty` applied to every trial (a
+    // posed subject has no static calibration to perturb: refused, as `analyze
+    // --uncertainty` refuses it), their files checked as the other outputs.
+    if let Some(u) = &study.uncertainty
+        && u.draws == 0
+        && u.budget(study.groups.len()).0 > 0
+    {
+        return Err(armdyn::subject::ConfigError::new(
+            file,
+            "uncertainty.draws",
+            "0: analyze --study writes each trial's bands from the draws of all the sources \
+             together, so it needs draws > 0 (the draws per source alone only break them down); \
+             give draws, or leave the key out",
+        )
+        .into());
+    }
+    let mc: Vec<Option<UncertaintyConfig>> = prepared
+        .iter()
+        .map(|p| batch_uncertainty(study.uncertainty.as_ref(), &p.subject))
+        .collect();
+    if study.uncertainty.as_ref().is_some_and(|u| u.draws > 0) {
+        crate::study::check_uncertainty(&prepared, &study, file)?;
+    }
+    for (p, cfg) in prepared.iter().zip(&mc) {
+        if cfg.is_none() {
+            continue;
+        }
+        let out_dir = dir.join(&p.subject.id);
+        for t in &p.trials {
+            let name = armdyn::analyze::output_name(t);
+            let (csv, json) = (
+                out_dir.join(format!("{name}_mc.csv")),
+                out_dir.join(format!("{name}_mc.json")),
+            );
+            armdyn::output::refuse_inputs_as_outputs(&inputs, &[csv.clone(), json.clone()])
+                .and_then(|()| armdyn::output::refuse_foreign_files(&json, &[csv]))
+                .map_err(|e| StudyError::Trial {
+                    file: file.to_path_buf(),
+                    message: e.to_string(),
+                })?;
+        }
     }
     armdyn::input::refuse_special_files(&inputs, "input").map_err(|e| StudyError::Trial {
         file: e.path().to_path_buf(),
@@ -141,14 +220,7 @@ pub fn analyze_study_trials(
     }
     let models: Vec<Result<SubjectModel, String>> = prepared
         .par_iter()
-        .map(|p| {
-            calibrate_subject(
-                &p.subject,
-                &p.subject_path,
-                &armdyn::analyze::StaticTrial::file(&p.static_trial),
-            )
-            .map_err(|e| e.to_string())
-        })
+        .map(|p| p.model().map_err(|e| e.to_string()))
         .collect();
     let jobs = crate::study::trial_jobs(&prepared);
     let total = jobs.len();
@@ -161,7 +233,7 @@ pub fn analyze_study_trials(
             let out_dir = dir.join(&p.subject.id);
             let result = match &models[i] {
                 Err(e) => Err(StudyError::Trial {
-                    file: p.static_trial.clone(),
+                    file: p.model_file().to_path_buf(),
                     message: format!("subject {} not calibrated: {e}", p.subject.id),
                 }),
                 Ok(model) => std::fs::create_dir_all(&out_dir)
@@ -170,36 +242,63 @@ pub fn analyze_study_trials(
                         source,
                     })
                     .and_then(|()| {
-                        analyze_trial(
-                            model,
-                            trial,
-                            &armdyn::analyze::TrialOptions {
-                                sequences: *sequences,
-                                crop,
-                                keep_poses: pages,
-                            },
-                        )
-                        .and_then(|r| {
-                            if pages {
-                                let page = crate::trial_page::page_output(model, &r);
-                                write_outputs_with(model, &r, &out_dir, page)
-                            } else {
-                                write_outputs_with(model, &r, &out_dir, |_| Ok(Vec::new()))
-                            }
-                        })
-                        .map_err(|source| StudyError::Analyze {
-                            subject: p.subject.id.clone(),
-                            source,
-                        })
+                        let options = armdyn::analyze::TrialOptions {
+                            sequences: *sequences,
+                            crop,
+                            keep_poses: pages,
+                        };
+                        analyze_trial(model, trial, &options)
+                            .and_then(|r| {
+                                // The bands first, so that the trial page shows them.
+                                let bands = mc[i]
+                                    .as_ref()
+                                    .map(|cfg| {
+                                        let (markers, analogs) =
+                                            armdyn::analyze::read_trial(model, trial)?;
+                                        armdyn::analyze::uncertainty::uncertainty_bands(
+                                            model, &markers, &analogs, &options, cfg,
+                                        )
+                                    })
+                                    .transpose()?;
+                                let summary = if pages {
+                                    let page = crate::trial_page::page_output_with(
+                                        model,
+                                        &r,
+                                        bands.as_ref(),
+                                    );
+                                    write_outputs_with(model, &r, &out_dir, page)
+                                } else {
+                                    write_outputs_with(model, &r, &out_dir, |_| Ok(Vec::new()))
+                                }?;
+                                let mc = bands
+                                    .map(|b| {
+                                        let files =
+                                            armdyn::analyze::uncertainty::write_uncertainty(
+                                                &b, &out_dir,
+                                            )?;
+                                        Ok::<_, armdyn::analyze::AnalyzeError>((b.summary, files))
+                                    })
+                                    .transpose()?;
+                                Ok((summary, mc))
+                            })
+                            .map_err(|source| StudyError::Analyze {
+                                subject: p.subject.id.clone(),
+                                source,
+                            })
                     }),
             };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            let (result, uncertainty) = match result {
+                Ok((s, mc)) => (Ok(s), mc),
+                Err(e) => (Err(e), None),
+            };
             TrialOutcome {
                 subject: p.subject.id.clone(),
                 trial: trial.clone(),
                 out_dir,
                 result,
                 calibration_warnings: models[i].as_ref().map_or(0, |m| m.warnings.len()),
+                uncertainty,
             }
         })
         .collect();

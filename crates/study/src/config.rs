@@ -1,5 +1,6 @@
 //! The study file (TOML): one or two groups of subjects, each subject with its subject file,
-//! static trial and dynamic trials. Paths are relative to the study file. Unknown keys are
+//! static trial (none for a subject file whose trials pose the segments: `[poses]`, Plug-in
+//! Gait) and dynamic trials. Paths are relative to the study file. Unknown keys are
 //! errors. The cohort must be unambiguous: a trial belongs to one subject file and is listed
 //! once (or as disjoint crops), a static trial calibrates one subject file; the subjects'
 //! ids and arms are checked when the subject files are read ([`crate::study`]).
@@ -29,6 +30,9 @@
 //! # a trial may be cropped on its file's clock: frames = [FIRST, LAST] as the file counts
 //! # them, or time = [T0, T1] in seconds (times stay those of the uncropped file)
 //! trials = [{ file = "H02/flexion1.c3d", frames = [120, 900] }, "H02/flexion2.c3d"]
+//! [[groups.subjects]]
+//! subject = "H03/subject.toml"   # [poses] or Plug-in Gait: no static trial (none may be
+//! trials = ["H03/flexion1.c3d"]  # given); the model is posed from its first trial
 //!
 //! [[groups]]
 //! name = "affected"
@@ -213,9 +217,11 @@ pub struct GroupSpec {
 pub struct SubjectSpec {
     /// The subject file (SPEC §10).
     pub subject: PathBuf,
-    /// The static (calibration) trial.
-    #[serde(rename = "static")]
-    pub static_trial: PathBuf,
+    /// The static (calibration) trial; `None` for a subject file whose trials pose the
+    /// segments (`[poses]`, `[plug_in_gait]`: [`armdyn::subject::SubjectFile::posed_from_trials`]),
+    /// which must not give one ([`crate::study`] checks both when it reads the subject files).
+    #[serde(rename = "static", default)]
+    pub static_trial: Option<PathBuf>,
     /// The dynamic trials.
     pub trials: Vec<TrialSpec>,
     /// The arm compared (default: the subject file's first side).
@@ -279,7 +285,8 @@ impl StudyFile {
         Self::parse(&text, path)
     }
 
-    /// Reads a study file for a batch analysis ([`crate::batch`]): only the subjects matter, so
+    /// Reads a study file for a batch analysis ([`crate::batch`]): only the subjects and the
+    /// `uncertainty` draws (applied per trial) matter, so
     /// neither the study's rules (one or two groups, each trial of one subject, listed once)
     /// nor the files' existence are checked here (a missing trial fails alone when it is
     /// analysed; a subject listed twice is analysed once, with every trial of its entries).
@@ -289,6 +296,10 @@ impl StudyFile {
         let s: StudyFile = toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))?;
         if s.groups.iter().all(|g| g.subjects.is_empty()) {
             return Err(ConfigError::new(path, "groups", "lists no subject"));
+        }
+        // `analyze --study` applies the draws per trial: checked as for a study.
+        if let Some(u) = &s.uncertainty {
+            s.validate_uncertainty(u, path)?;
         }
         for (g, group) in s.groups.iter().enumerate() {
             for (i, subj) in group.subjects.iter().enumerate() {
@@ -319,19 +330,27 @@ impl StudyFile {
         for g in &self.groups {
             for subj in &g.subjects {
                 let sp = Self::resolve(study_path, &subj.subject);
-                let st = Self::resolve(study_path, &subj.static_trial);
+                let st = subj
+                    .static_trial
+                    .as_ref()
+                    .map(|p| Self::resolve(study_path, p));
                 let trials: Vec<PathBuf> = subj
                     .trials
                     .iter()
                     .map(|t| Self::resolve(study_path, t.path()))
                     .collect();
-                match armdyn::subject::SubjectFile::read(&sp) {
-                    Ok(subject) => {
-                        v.extend(armdyn::output::analyze_inputs(&subject, &sp, &st, &trials))
+                // A posed subject has no static trial: its first trial stands in its place
+                // (as for `armdyn analyze`).
+                match (
+                    armdyn::subject::SubjectFile::read(&sp),
+                    st.as_ref().or(trials.first()),
+                ) {
+                    (Ok(subject), Some(st)) => {
+                        v.extend(armdyn::output::analyze_inputs(&subject, &sp, st, &trials))
                     }
-                    Err(_) => {
+                    _ => {
                         v.push(sp);
-                        v.push(st);
+                        v.extend(st);
                         v.extend(trials);
                     }
                 }
@@ -433,17 +452,15 @@ impl StudyFile {
                 if subj.trials.is_empty() {
                     return err(key("trials"), "lists no dynamic trial".into());
                 }
-                let files = [
-                    (key("subject"), &subj.subject),
-                    (key("static"), &subj.static_trial),
-                ]
-                .into_iter()
-                .chain(
-                    subj.trials
-                        .iter()
-                        .enumerate()
-                        .map(|(t, p)| (format!("{}[{t}]", key("trials")), p.path())),
-                );
+                let files = [(key("subject"), &subj.subject)]
+                    .into_iter()
+                    .chain(subj.static_trial.iter().map(|p| (key("static"), p)))
+                    .chain(
+                        subj.trials
+                            .iter()
+                            .enumerate()
+                            .map(|(t, p)| (format!("{}[{t}]", key("trials")), p.path())),
+                    );
                 for (t, spec) in subj.trials.iter().enumerate() {
                     if let Err(e) = spec.crop() {
                         return err(format!("{}[{t}]", key("trials")), e);
@@ -532,32 +549,33 @@ impl StudyFile {
             for (s, subj) in group.subjects.iter().enumerate() {
                 let subject = Self::identity(path, &subj.subject);
                 let key = format!("groups[{g}].subjects[{s}]");
-                let file = Self::identity(path, &subj.static_trial);
-                if let Some((_, other)) = statics
-                    .iter()
-                    .find(|(f, o)| *f == file && o.subject != subject)
-                {
-                    return Err(ConfigError::new(
-                        path,
-                        format!("{key}.static"),
-                        format!(
-                            "{} is also the static trial of {} ({}), another subject file: a \
+                if let Some(file) = subj.static_trial.as_ref().map(|p| Self::identity(path, p)) {
+                    if let Some((_, other)) = statics
+                        .iter()
+                        .find(|(f, o)| *f == file && o.subject != subject)
+                    {
+                        return Err(ConfigError::new(
+                            path,
+                            format!("{key}.static"),
+                            format!(
+                                "{} is also the static trial of {} ({}), another subject file: a \
                              static trial calibrates one subject",
-                            file.display(),
-                            other.key,
-                            other.subject.display()
-                        ),
+                                file.display(),
+                                other.key,
+                                other.subject.display()
+                            ),
+                        ));
+                    }
+                    statics.push((
+                        file,
+                        Seen {
+                            key: format!("{key}.static"),
+                            subject: subject.clone(),
+                            entry: (g, s),
+                            crop: None,
+                        },
                     ));
                 }
-                statics.push((
-                    file,
-                    Seen {
-                        key: format!("{key}.static"),
-                        subject: subject.clone(),
-                        entry: (g, s),
-                        crop: None,
-                    },
-                ));
                 for (t, spec) in subj.trials.iter().enumerate() {
                     let tkey = format!("{key}.trials[{t}]");
                     let file = Self::identity(path, spec.path());

@@ -1,4 +1,4 @@
-//! Running a study: calibrate every subject, analyse every trial (in parallel), cut the
+//! Running a study: calibrate every subject (or pose it from its first trial), analyse every trial (in parallel), cut the
 //! repetitions, time-normalise them, average per subject and per group, test the groups with
 //! SPM{t}, and write the tables, figures and report.
 
@@ -302,7 +302,8 @@ pub(crate) struct Prepared {
     pub(crate) key: String,
     pub(crate) subject: SubjectFile,
     pub(crate) subject_path: PathBuf,
-    pub(crate) static_trial: PathBuf,
+    /// The static trial; `None` for a posed subject (its model from its first trial).
+    pub(crate) static_trial: Option<PathBuf>,
     pub(crate) trials: Vec<PathBuf>,
     /// The part of each trial to analyse.
     pub(crate) crops: Vec<Option<armdyn::analyze::Crop>>,
@@ -374,12 +375,45 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
                     ConfigError::new(&subject_path, "sides", "lists no side to analyse")
                 })?,
             };
+            let key = format!("groups[{g}].subjects[{s}]");
+            // As `armdyn analyze` with and without --static.
+            match (&spec.static_trial, subject.posed_from_trials()) {
+                (Some(_), true) => {
+                    return Err(ConfigError::new(
+                        path,
+                        format!("{key}.static"),
+                        format!(
+                            "{} has {}: there is no static trial to give (its model is posed \
+                             from its first trial); remove the key",
+                            subject_path.display(),
+                            subject.pose_table()
+                        ),
+                    )
+                    .into());
+                }
+                (None, false) => {
+                    return Err(ConfigError::new(
+                        path,
+                        format!("{key}.static"),
+                        format!(
+                            "missing: {} has neither [poses] nor [plug_in_gait], so its segments \
+                             are calibrated from a static trial",
+                            subject_path.display()
+                        ),
+                    )
+                    .into());
+                }
+                _ => {}
+            }
             out.push(Prepared {
                 group: g,
-                key: format!("groups[{g}].subjects[{s}]"),
+                key,
+                static_trial: spec
+                    .static_trial
+                    .as_ref()
+                    .map(|st| StudyFile::resolve(path, st)),
                 subject,
                 subject_path,
-                static_trial: StudyFile::resolve(path, &spec.static_trial),
                 trials: spec
                     .trials
                     .iter()
@@ -500,6 +534,67 @@ pub(crate) fn check_cohort(
     Ok(warnings)
 }
 
+impl Prepared {
+    /// The file the subject's model comes from: its static trial, or for a posed subject its
+    /// first trial.
+    pub(crate) fn model_file(&self) -> &Path {
+        self.static_trial
+            .as_deref()
+            .or(self.trials.first().map(PathBuf::as_path))
+            .unwrap_or(Path::new(""))
+    }
+
+    /// The subject's model: calibrated from its static trial, or for a posed subject
+    /// (`[poses]`, `[plug_in_gait]`) built from its first trial as `armdyn analyze` does
+    /// without `--static` (the whole trial, whatever its crop).
+    pub(crate) fn model(&self) -> Result<SubjectModel, armdyn::analyze::AnalyzeError> {
+        match &self.static_trial {
+            Some(st) => calibrate_subject(
+                &self.subject,
+                &self.subject_path,
+                &armdyn::analyze::StaticTrial::file(st),
+            ),
+            None => armdyn::analyze::poses::pose_subject(
+                &self.subject,
+                &self.subject_path,
+                self.model_file(),
+            ),
+        }
+    }
+}
+
+/// The study's Monte Carlo draws perturb each subject's static calibration (its joint
+/// centres) and its markers, which a posed subject does not have: refused, naming the key and
+/// the first posed subject (as `armdyn analyze --uncertainty` refuses them).
+pub(crate) fn check_uncertainty(
+    prepared: &[Prepared],
+    study: &StudyFile,
+    path: &Path,
+) -> Result<(), StudyError> {
+    let Some(u) = &study.uncertainty else {
+        return Ok(());
+    };
+    if u.budget(study.groups.len()).0 == 0 {
+        return Ok(());
+    }
+    match prepared.iter().find(|p| p.static_trial.is_none()) {
+        Some(p) => Err(ConfigError::new(
+            path,
+            "uncertainty",
+            format!(
+                "the Monte Carlo draws perturb each subject's markers and its static calibration, \
+                 which {} ({}) does not have: its subject file has {}; remove the key, or the \
+                 posed subjects",
+                p.key,
+                p.subject_path.display(),
+                p.subject.pose_table()
+            ),
+        )
+        .into()),
+        None => Ok(()),
+    }
+}
+
 /// Every (subject index, trial, its crop) of the prepared subjects, in study-file order.
 pub(crate) fn trial_jobs(
     prepared: &[Prepared],
@@ -519,16 +614,12 @@ fn analyse(
 ) -> Result<StudyResult, StudyError> {
     let prepared = prepare(study, path)?;
     let cohort_warnings = check_cohort(&prepared, study, path)?;
+    check_uncertainty(&prepared, study, path)?;
     let variables = all_variables();
     let models: Vec<SubjectModel> = prepared
         .par_iter()
         .map(|p| {
-            calibrate_subject(
-                &p.subject,
-                &p.subject_path,
-                &armdyn::analyze::StaticTrial::file(&p.static_trial),
-            )
-            .map_err(|source| StudyError::Analyze {
+            p.model().map_err(|source| StudyError::Analyze {
                 subject: p.subject.id.clone(),
                 source,
             })
@@ -1195,7 +1286,7 @@ mod tests {
                     key: "groups[0].subjects[0]".into(),
                     subject: subject.clone(),
                     subject_path: "s.toml".into(),
-                    static_trial: "static.c3d".into(),
+                    static_trial: Some("static.c3d".into()),
                     trials: vec!["dynamic.c3d".into()],
                     crops: vec![None],
                     side: Side::Left,
@@ -1242,7 +1333,7 @@ mod tests {
                 ..SubjectFile::default_child()
             },
             subject_path: "C07/subject.toml".into(),
-            static_trial: "C07/static.c3d".into(),
+            static_trial: Some("C07/static.c3d".into()),
             trials: vec!["C07/t.c3d".into()],
             crops: vec![None],
             side,
