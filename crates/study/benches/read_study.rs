@@ -53,7 +53,7 @@ fn read(kind: &str, dir: &Path) -> (Box<dyn std::any::Any>, usize) {
                     .iter()
                     .map(|e| {
                         e.subject.as_os_str().len()
-                            + e.static_trial.as_os_str().len()
+                            + e.static_trial.as_ref().map_or(0, |p| p.as_os_str().len())
                             + e.trials
                                 .iter()
                                 .map(|t| t.path().as_os_str().len())
