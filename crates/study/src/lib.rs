@@ -4,7 +4,8 @@
 //! obstetric brachial plexus palsy) doing repeated shoulder flexion/extension, or describes
 //! one group (or groups of one subject: mean ± SD, no test, and the report says why):
 //!
-//! 1. every subject is calibrated from its static trial and every dynamic trial analysed with
+//! 1. every subject is calibrated from its static trial (or, for a subject file with `[poses]`
+//!    or Plug-in Gait, posed from its first trial) and every dynamic trial analysed with
 //!    `armdyn::analyze` (in parallel across trials);
 //! 2. the movement cycles are found in the shoulder flexion angle ([`repetitions`]) and every
 //!    angle and net load component is time-normalised to 0–100 % (101 nodes), with its peaks
