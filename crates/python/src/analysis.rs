@@ -436,16 +436,109 @@ impl NativeTrial {
     }
 }
 
-/// `armdyn.analyze`: calibrates on the static trial, then analyses every trial in parallel
-/// without the GIL. Returns the calibration warnings and, per trial, a dict of its name,
-/// file, column names, values (frames × columns), JSON summary and the native result.
+/// What a posed subject (`[poses]` or `[plug_in_gait]`, docs/conventions.md §2.1–§2.2) cannot
+/// take, refused by argument as the command line refuses `--static`: a static trial, its
+/// frames, a functional trial, an in-memory trial (the poses are read from the trial's file)
+/// and an empty trial list (the model is built from the first trial). A subject calibrated
+/// from a static trial needs one.
+fn check_static_or_posed(
+    py: Python<'_>,
+    subject: &crate::subject::Subject,
+    static_trial: Option<&Borrowed<'_>>,
+    functional: bool,
+    static_frames: bool,
+    trials: &[Borrowed<'_>],
+) -> PyResult<()> {
+    let file = &subject.file;
+    let path = subject.path.as_path();
+    let refuse = |key: &str, message: String| {
+        raise(
+            py,
+            "ConfigError",
+            message,
+            vec![("file", path.into()), ("key", key.into())],
+        )
+    };
+    if !file.posed_from_trials() {
+        if static_trial.is_none() {
+            return Err(refuse(
+                "static",
+                format!(
+                    "static: {}: a static trial is required (the subject has neither [poses] nor [plug_in_gait]: the segments are calibrated from a static trial)",
+                    path.display()
+                ),
+            ));
+        }
+        return Ok(());
+    }
+    let table = file.pose_table();
+    if static_trial.is_some() {
+        return Err(refuse(
+            "static",
+            format!(
+                "static: {}: the subject has {table}: there is no static trial to give; pass static=None",
+                path.display()
+            ),
+        ));
+    }
+    if static_frames {
+        return Err(refuse(
+            "static_frames",
+            format!(
+                "static_frames: {}: the subject has {table}: there is no static trial to take frames from (frames= or time= crop the trials)",
+                path.display()
+            ),
+        ));
+    }
+    if functional {
+        return Err(refuse(
+            "functional",
+            format!(
+                "functional: {}: the subject has {table}: the shoulder centres come from the trials' poses, not from SCoRE on a functional trial; drop functional",
+                path.display()
+            ),
+        ));
+    }
+    if trials.is_empty() {
+        return Err(refuse(
+            "trials",
+            format!(
+                "trials: {}: the subject has {table}: the model is built from the first trial's poses; give at least one trial",
+                path.display()
+            ),
+        ));
+    }
+    for (i, t) in trials.iter().enumerate() {
+        if let Borrowed::Data(d) = t {
+            return Err(refuse(
+                "trials",
+                format!(
+                    "trials[{i}]: '{}' is an in-memory trial and the subject has {table}: the poses are built from the trial's file ({}); give the file's path (a C3d's .path)",
+                    d.get().markers.source.display(),
+                    if file.plug_in_gait.is_some() {
+                        "its markers and PROCESSING group"
+                    } else {
+                        "its ROTATION group"
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `armdyn.analyze`: calibrates on the static trial (or, for a subject posed from the trials,
+/// builds the model from the first trial's poses, `static_trial` being `None`), then analyses
+/// every trial in parallel without the GIL. Returns the calibration warnings and, per trial,
+/// a dict of its name, file, column names, values (frames × columns), JSON summary and the
+/// native result.
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (subject, static_trial, trials, functional = None, sequences = Vec::new(), load_axes = None, units = None, crop = None, static_frames = None))]
 pub fn analyze<'py>(
     py: Python<'py>,
     subject: &crate::subject::Subject,
-    static_trial: &Bound<'py, PyAny>,
+    static_trial: Option<Bound<'py, PyAny>>,
     trials: Vec<Bound<'py, PyAny>>,
     functional: Option<Bound<'py, PyAny>>,
     sequences: Vec<(String, String)>,
@@ -465,12 +558,20 @@ pub fn analyze<'py>(
             crop,
         },
     )?;
-    let static_b = Borrowed::new(static_trial)?;
+    let static_b = static_trial.as_ref().map(Borrowed::new).transpose()?;
     let functional_b = functional.as_ref().map(Borrowed::new).transpose()?;
     let trial_b = trials
         .iter()
         .map(Borrowed::new)
         .collect::<PyResult<Vec<_>>>()?;
+    check_static_or_posed(
+        py,
+        subject,
+        static_b.as_ref(),
+        functional_b.is_some(),
+        static_frames.is_some(),
+        &trial_b,
+    )?;
     let paths: Vec<PathBuf> = trial_b
         .iter()
         .map(|b| match b.input() {
@@ -480,18 +581,22 @@ pub fn analyze<'py>(
         .collect();
     let subject_path = subject.path.clone();
     let out = {
-        let static_in = static_b.input();
+        let static_in = static_b.as_ref().map(|b| b.input());
         let functional_in = functional_b.as_ref().map(|b| b.input());
         let inputs: Vec<Input<'_>> = trial_b.iter().map(|b| b.input()).collect();
         py.detach(|| -> Result<_, AnalyzeError> {
             an::check_distinct_outputs(&paths)?;
-            let model = Arc::new(calibrate(
-                &file,
-                &subject_path,
-                &static_in,
-                functional_in.as_ref(),
-                static_frames,
-            )?);
+            let model = Arc::new(match &static_in {
+                Some(static_in) => calibrate(
+                    &file,
+                    &subject_path,
+                    static_in,
+                    functional_in.as_ref(),
+                    static_frames,
+                )?,
+                // Posed from the trials (checked above: the first trial is a file).
+                None => an::poses::pose_subject(&file, &subject_path, &paths[0])?,
+            });
             let results: Vec<Result<_, AnalyzeError>> = inputs
                 .par_iter()
                 .map(|t| {

@@ -14,6 +14,11 @@ use std::path::{Path, PathBuf};
 /// (``Subject.from_toml(text)``) or from keyword arguments with the file's keys
 /// (``Subject(id="S01", mass_kg=30, height_m=1.35, sex="male", processing={"lowpass_hz": 6})``).
 /// A bad value raises ``armdyn.ConfigError`` with ``.file`` and ``.key``.
+///
+/// A ``preset`` (``"theia3d"``, ``"plug-in-gait-upper"``) is expanded into its tables
+/// (``[poses]``, ``[plug_in_gait]``) as the command line expands it, keys given explicitly
+/// winning; ``.preset`` names it and ``.posed`` says whether the trials pose the segments
+/// (then ``armdyn.analyze`` takes no static trial).
 #[pyclass(module = "armdyn", name = "Subject", frozen)]
 #[derive(Clone)]
 pub struct Subject {
@@ -148,6 +153,22 @@ impl Subject {
         self.file.bsp.to_string()
     }
 
+    /// The subject file's `preset` (`isb-clusters`, `theia3d`, `plug-in-gait-upper`), `None`
+    /// when it names none; already expanded into its tables (`[poses]`, `[plug_in_gait]`)
+    /// as the command line reads the file.
+    #[getter]
+    fn preset(&self) -> Option<&'static str> {
+        self.file.preset.map(|p| p.name())
+    }
+
+    /// True when the trials pose the segments themselves (`[poses]`: their ROTATION signals;
+    /// `[plug_in_gait]`: Plug-in Gait's construction from their markers): `analyze` then takes
+    /// no static trial.
+    #[getter]
+    fn posed(&self) -> bool {
+        self.file.posed_from_trials()
+    }
+
     /// Where the subject came from (a file, `<string>` or `<keyword arguments>`).
     #[getter]
     fn path(&self) -> String {
@@ -167,13 +188,18 @@ impl Subject {
 
     fn __repr__(&self) -> String {
         format!(
-            "Subject(id={:?}, mass_kg={}, height_m={}, sex={:?}, sides={:?}, bsp={:?})",
+            "Subject(id={:?}, mass_kg={}, height_m={}, sex={:?}, sides={:?}, bsp={:?}{})",
             self.file.id,
             self.file.mass_kg,
             self.file.height_m,
             self.file.sex.to_string(),
             self.sides(),
-            self.file.bsp.to_string()
+            self.file.bsp.to_string(),
+            match (self.preset(), self.posed()) {
+                (Some(p), _) => format!(", preset={p:?}"),
+                (None, true) => ", posed=True".to_string(),
+                (None, false) => String::new(),
+            }
         )
     }
 }
