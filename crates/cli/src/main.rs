@@ -836,6 +836,13 @@ fn analyze(
         (Some(s), false) => Some(s),
         (None, true) => None,
     };
+    if static_trial.is_none() && static_frames.is_some() {
+        anyhow::bail!(
+            "--static-frames: {}: the subject file has {}: there is no static trial to take frames from (--frames or --time crop the trials)",
+            subject_path.display(),
+            subject.pose_table()
+        );
+    }
     let inputs = armdyn::output::analyze_inputs(
         &subject,
         subject_path,

@@ -313,6 +313,15 @@ fn a_subject_without_poses_needs_a_static_trial_and_a_wrong_label_is_named() {
     );
     assert!(!o.status.success());
     assert!(stderr(&o).contains("drop --static"), "{}", stderr(&o));
+    // Nor does it take frames of a static trial (it used to ignore --static-frames).
+    let (o, _) = run(dir.path(), &subject_file(), &["--static-frames", "1:10"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--static-frames: ")
+            && stderr(&o).contains("no static trial to take frames from"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

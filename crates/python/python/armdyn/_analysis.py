@@ -232,8 +232,8 @@ def _input(x: Any) -> Any:
 
 def analyze(
     subject: Any,
-    static: TrialInput,
-    trials: Union[TrialInput, Sequence[TrialInput]],
+    static: Optional[TrialInput] = None,
+    trials: Union[TrialInput, Sequence[TrialInput], None] = None,
     *,
     functional: Optional[TrialInput] = None,
     shoulder_sequence: Optional[str] = None,
@@ -247,25 +247,36 @@ def analyze(
     static_frames: Optional[Tuple[int, int]] = None,
     warn: bool = True,
 ) -> List[TrialResult]:
-    """Calibrates the subject on the static trial, then analyses every trial (in parallel,
+    """Calibrates the subject on the static trial (or, for a subject posed from the trials,
+    builds its model from the first trial's poses), then analyses every trial (in parallel,
     without the GIL): joint angles and the net wrist, elbow and shoulder loads.
+
+    ``analyze(subject, static, trials)`` for the marker model (a static calibration);
+    ``analyze(subject, None, trials)`` or ``analyze(subject, trials=trials)`` for a subject
+    whose trials pose the segments (:attr:`Subject.posed`: a ``[poses]`` table or
+    ``preset = "theia3d"``, Theia3D/Visual3D ROTATION poses; ``[plug_in_gait]`` or
+    ``preset = "plug-in-gait-upper"``, Plug-in Gait's upper body built from the markers in
+    every frame), as the command line's ``armdyn analyze`` without ``--static``.
 
     Args:
         subject: an :class:`armdyn.Subject` (or a path to a subject file).
         static: the static calibration trial: a C3D/TRC path, a :class:`TrialData` or a
-            :class:`C3d`.
-        trials: one dynamic trial or a list of them (paths, :class:`TrialData`, :class:`C3d`).
+            :class:`C3d`; ``None`` for a posed subject (which refuses one).
+        trials: one dynamic trial or a list of them (paths, :class:`TrialData`, :class:`C3d`;
+            a posed subject's trials are paths, their poses being read from the files, and
+            its upper arm and forearm lengths come from the first trial).
         functional: the functional trial for ``shoulder_centre = "score"`` (default: the
-            subject file's ``[processing] functional_trial``).
+            subject file's ``[processing] functional_trial``); refused for a posed subject.
         shoulder_sequence, elbow_sequence, wrist_sequence, sc_sequence: angle sequences
             (``"ZXY"``, ISB ``"YXY"``... any of the 12), as the command line's flags.
         load_axes: ``"distal"``, ``"proximal"``, ``"jcs"`` or ``"jcs-projection"`` (overrides the subject file).
-        units: the point unit for files whose ``POINT:UNITS`` is missing or unknown.
+        units: the point unit for files without a known ``POINT:UNITS`` (and, for poses, the
+            ROTATION translations').
         frames: analyse only frames ``(first, last)`` of each trial, as the file counts them
             (``--frames``); ``time_s`` stays the uncropped file's time.
         time: analyse only the frames in ``(start, end)`` seconds (``--time``).
         static_frames: calibrate on frames ``(first, last)`` of the static trial
-            (``--static-frames``; default its stillest window).
+            (``--static-frames``; default its stillest window); refused for a posed subject.
         warn: issue the warnings as Python warnings (:class:`ArmdynWarning`) too.
 
     Returns:
@@ -274,12 +285,23 @@ def analyze(
     Raises:
         armdyn.ConfigError, armdyn.C3dError, armdyn.MarkerError, armdyn.KinematicsError,
         armdyn.SensorError, armdyn.FileError, armdyn.AnalysisError: the first trial (in
-        order) that failed, with the command line's message.
+        order) that failed, with the command line's message. A static trial given for a
+        posed subject, or missing for one calibrated from it, and ``functional``,
+        ``static_frames`` or an in-memory trial for a posed subject, are a
+        :class:`ConfigError` whose ``.key`` names the argument (``static``, ``functional``,
+        ``static_frames``, ``trials``).
     """
     from ._api import Subject
 
     if not isinstance(subject, Subject):
         subject = Subject.from_file(os.fspath(subject))
+    if trials is None:
+        hint = (
+            " (a posed subject takes no static trial: analyze(subject, None, trials) or analyze(subject, trials=trials))"
+            if subject.posed and static is not None
+            else ""
+        )
+        raise ConfigError(f"trials: no trials given{hint}", subject.path, key="trials")
     if isinstance(trials, (str, os.PathLike, TrialData, C3d)):
         trials = [trials]
     sequences = [
@@ -301,7 +323,7 @@ def analyze(
         crop = (f"{float(time[0])!r}:{float(time[1])!r}", True)
     calibration, dicts = _armdyn.analyze(
         subject,
-        _input(static),
+        None if static is None else _input(static),
         [_input(t) for t in trials],
         None if functional is None else _input(functional),
         sequences,

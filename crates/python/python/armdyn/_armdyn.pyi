@@ -30,7 +30,8 @@ def write_c3d(
 
 class Subject:
     """A validated subject file (SPEC §10): from keyword arguments named as its keys,
-    ``Subject.from_file(path)`` or ``Subject.from_toml(text)``."""
+    ``Subject.from_file(path)`` or ``Subject.from_toml(text)``; a ``preset`` is expanded as
+    the command line expands it."""
 
     def __init__(self, **kwargs: Any) -> None: ...
     @staticmethod
@@ -51,6 +52,12 @@ class Subject:
     def sides(self) -> List[str]: ...
     @property
     def bsp(self) -> str: ...
+    @property
+    def preset(self) -> Optional[str]:
+        """The file's ``preset`` (``isb-clusters``, ``theia3d``, ``plug-in-gait-upper``) or ``None``; already expanded."""
+    @property
+    def posed(self) -> bool:
+        """True when the trials pose the segments (``[poses]`` or ``[plug_in_gait]``): no static trial."""
     @property
     def path(self) -> str: ...
     def to_dict(self) -> Dict[str, Any]:
@@ -84,7 +91,7 @@ class NativeTrial:
 
 def analyze(
     subject: Subject,
-    static_trial: Union[str, NativeData],
+    static_trial: Optional[Union[str, NativeData]],
     trials: Sequence[Union[str, NativeData]],
     functional: Optional[Union[str, NativeData]] = None,
     sequences: Sequence[Tuple[str, str]] = ...,
@@ -93,7 +100,10 @@ def analyze(
     crop: Optional[Tuple[str, bool]] = None,
     static_frames: Optional[Tuple[int, int]] = None,
 ) -> Tuple[List[Dict[str, Any]], List[Dict[str, Any]]]:
-    """Calibration warning records and, per trial, name, file, column_names, values, summary, native."""
+    """Calibration warning records and, per trial, name, file, column_names, values, summary, native.
+
+    ``static_trial`` is ``None`` exactly when ``subject.posed`` (the model then comes from the
+    first trial's poses; the trials must be paths); otherwise a ``ConfigError`` names it."""
 
 class RustBench:
     """The Rust in-memory analysis of a virtual-lab trial, timed inside the module."""
