@@ -325,3 +325,21 @@ def test_in_memory_theia3d_trials_are_refused(theia):
     with pytest.raises(armdyn.ConfigError) as e:
         armdyn.analyze(subject, None, armdyn.read_c3d(THEIA))
     assert e.value.key == "trials" and "its ROTATION group" in str(e.value) and "[poses]" in str(e.value)
+
+
+@need_theia
+def test_a_study_refuses_a_posed_subject(tmp_path):
+    """armdyn.study calibrates every subject from its static trial: a posed subject is refused
+    (it used to be calibrated from the static trial's markers, which the model does not use)."""
+    for name, text, key in (("theia", THEIA_TOML, "poses"), ("derrick", PIG_TOML, "plug_in_gait")):
+        (tmp_path / f"{name}.toml").write_text(text)
+        study = tmp_path / f"{name}-study.toml"
+        study.write_text(
+            f'[[groups]]\nname = "a"\n[[groups.subjects]]\nsubject = "{name}.toml"\n'
+            f'static = "{THEIA}"\ntrials = ["{THEIA}"]\n'
+        )
+        with pytest.raises(armdyn.ConfigError) as e:
+            armdyn.study(study, tmp_path / "out")
+        assert e.value.key == key and e.value.file == str(tmp_path / f"{name}.toml"), (e.value.key, str(e.value))
+        assert "posed subjects are not in studies yet" in str(e.value)
+        assert not (tmp_path / "out").exists()

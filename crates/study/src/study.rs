@@ -357,6 +357,24 @@ pub(crate) fn prepare(study: &StudyFile, path: &Path) -> Result<Vec<Prepared>, S
         for (s, spec) in group.subjects.iter().enumerate() {
             let subject_path = StudyFile::resolve(path, &spec.subject);
             let subject = SubjectFile::read(&subject_path)?;
+            if subject.posed_from_trials() {
+                // A study calibrates every subject from its static trial; refused, not
+                // calibrated from markers the model does not use.
+                return Err(ConfigError::new(
+                    &subject_path,
+                    if subject.plug_in_gait.is_some() {
+                        "plug_in_gait"
+                    } else {
+                        "poses"
+                    },
+                    format!(
+                        "the subject has {} and study {} calibrates each subject from its static trial: posed subjects are not in studies yet; analyse its trials with `armdyn analyze` without --static",
+                        subject.pose_table(),
+                        path.display()
+                    ),
+                )
+                .into());
+            }
             let side = match spec.side {
                 Some(side) if subject.sides.contains(&side) => side,
                 Some(side) => {
