@@ -261,9 +261,9 @@ fn a_crop_names_only_the_gaps_that_reach_its_frames() {
     };
     // 0-based 100..105 is frames 101–105: inside the 1 s margin before frame 151.
     assert_eq!(gaps(100..105, None).len(), 1);
-    assert_eq!(gaps(100..105, crop.clone()), Vec::<String>::new());
+    assert_eq!(gaps(100..105, crop), Vec::<String>::new());
     // Frames 149–154, across the crop's start: named as the file counts them.
-    let across = gaps(148..154, crop.clone());
+    let across = gaps(148..154, crop);
     assert_eq!(across.len(), 1, "{across:#?}");
     assert!(across[0].contains("frames 149–154"), "{}", across[0]);
     // The sensor's bias window (the recording's first second, frames 1–100, outside the
