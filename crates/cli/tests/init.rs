@@ -12,7 +12,7 @@ use std::process::Output;
 
 #[allow(dead_code)]
 mod common;
-use common::{PYOMECA, armdyn, data, stderr};
+use common::{PYOMECA, armdyn, data, range_of, stderr};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -54,22 +54,6 @@ fn analyze(dir: &Path, name: &str, text: &str, args: &[&str]) -> PathBuf {
     let o = armdyn(&a);
     assert!(o.status.success(), "{}", stderr(&o));
     out
-}
-
-/// Minimum, maximum and count of the finite values of a column of `<trial>.csv`.
-fn range_of(csv: &Path, name: &str) -> (f64, f64, usize) {
-    let mut r = csv::Reader::from_path(csv).unwrap();
-    let i = r
-        .headers()
-        .unwrap()
-        .iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no column {name}"));
-    r.records()
-        .filter_map(|rec| rec.unwrap()[i].parse::<f64>().ok())
-        .fold((f64::INFINITY, f64::NEG_INFINITY, 0), |(a, b, n), v| {
-            (a.min(v), b.max(v), n + 1)
-        })
 }
 
 fn kinds(json: &Path) -> Vec<String> {

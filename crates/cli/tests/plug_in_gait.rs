@@ -7,7 +7,7 @@ use std::path::Path;
 
 #[allow(dead_code)]
 mod common;
-use common::{armdyn, data, stderr};
+use common::{armdyn, data, range_of, stderr};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -25,16 +25,6 @@ const MEASURED: [(&str, &str); 9] = [
     ("l_wrist_width_mm", "55.0"),
     ("l_hand_thickness_mm", "30.0"),
 ];
-
-/// Minimum and maximum of a column of an output CSV.
-fn range_of(csv: &Path, name: &str) -> (f64, f64) {
-    let mut r = csv::Reader::from_path(csv).unwrap();
-    let i = r.headers().unwrap().iter().position(|h| h == name).unwrap();
-    r.records()
-        .filter_map(|rec| rec.unwrap()[i].parse::<f64>().ok())
-        .filter(|v| v.is_finite())
-        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)))
-}
 
 #[test]
 fn init_then_analyze_the_tennis_serve() {
@@ -108,14 +98,14 @@ fn init_then_analyze_the_tennis_serve() {
     // Plug-in Gait's is; shoulder angles stay principal (no winding turns).
     let csv = out.join("kinematics_tennis_serve.csv");
     for (side, lo, hi) in [("r", 24.0, 124.0), ("l", 34.0, 134.0)] {
-        let (a, b) = range_of(&csv, &format!("{side}_elbow_angle_fe_deg"));
+        let (a, b, _) = range_of(&csv, &format!("{side}_elbow_angle_fe_deg"));
         assert!(a > lo && b < hi, "{side} elbow {a}..{b}");
         for c in ["aa", "rot"] {
-            let (a, b) = range_of(&csv, &format!("{side}_elbow_angle_{c}_deg"));
+            let (a, b, _) = range_of(&csv, &format!("{side}_elbow_angle_{c}_deg"));
             assert!(a > -1e-3 && b < 1e-3, "{side} elbow {c} {a}..{b}");
         }
         for c in ["fe", "aa", "rot"] {
-            let (a, b) = range_of(&csv, &format!("{side}_shoulder_angle_{c}_deg"));
+            let (a, b, _) = range_of(&csv, &format!("{side}_shoulder_angle_{c}_deg"));
             assert!(a >= -180.0 && b <= 180.0, "{side} shoulder {c} {a}..{b}");
         }
     }
@@ -132,6 +122,6 @@ fn init_then_analyze_the_tennis_serve() {
         "{err}"
     );
     let nan_csv = out.join("kinematics_tennis_serve_nan.csv");
-    let (a, b) = range_of(&nan_csv, "l_elbow_angle_fe_deg");
+    let (a, b, _) = range_of(&nan_csv, "l_elbow_angle_fe_deg");
     assert!(a > 34.0 && b < 134.0, "the left arm is untouched: {a}..{b}");
 }

@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
+#[allow(dead_code)]
 mod common;
 use common::{PYOMECA, armdyn, data, stderr};
 

@@ -87,3 +87,20 @@ pub fn guide_poses_subject() -> String {
     let block = section.split("```toml\n").nth(1).unwrap();
     block.split("```").next().unwrap().to_string()
 }
+
+/// Minimum, maximum and count of the finite values of column `name` of an output CSV.
+pub fn range_of(csv: &std::path::Path, name: &str) -> (f64, f64, usize) {
+    let mut r = csv::Reader::from_path(csv).unwrap();
+    let i = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    r.records()
+        .filter_map(|rec| rec.unwrap()[i].parse::<f64>().ok())
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY, 0), |(a, b, n), v| {
+            (a.min(v), b.max(v), n + 1)
+        })
+}
