@@ -611,21 +611,6 @@ impl SubjectFile {
                     "Plug-in Gait builds its joint centres from markers and measurements: probed landmarks do not apply".into(),
                 );
             }
-            if self.processing.shoulder_centre
-                == crate::kinematics::calibration::ShoulderCentre::Score
-                || self.processing.functional_trial.is_some()
-            {
-                return err(
-                    "processing.shoulder_centre",
-                    "Plug-in Gait's shoulder centre is its chord construction from SHO: SCoRE and a functional trial do not apply".into(),
-                );
-            }
-            if self.uncertainty.as_ref().is_some_and(|u| u.draws > 0) {
-                return err(
-                    "uncertainty.draws",
-                    "the Monte Carlo bands perturb a static calibration, which Plug-in Gait does not have: not available with [plug_in_gait] yet".into(),
-                );
-            }
         }
         for (key, v) in [("mass_kg", self.mass_kg), ("height_m", self.height_m)] {
             if !v.is_finite() || v <= 0.0 {
@@ -702,19 +687,29 @@ impl SubjectFile {
                     }
                 }
             }
+        }
+        // Both pose models: the shoulder centre comes with the trials' poses, and there is no
+        // static calibration for the Monte Carlo bands to perturb.
+        if self.posed_from_trials() {
             if self.processing.shoulder_centre
                 == crate::kinematics::calibration::ShoulderCentre::Score
                 || self.processing.functional_trial.is_some()
             {
                 return err(
                     "processing.shoulder_centre",
-                    "the shoulder centre is the upper arm pose's origin with [poses]: SCoRE and a functional trial do not apply".into(),
+                    format!(
+                        "with {} the shoulder centre comes from each trial (the upper arm pose's origin, or Plug-in Gait's chord from SHO): SCoRE and a functional trial do not apply",
+                        self.pose_table()
+                    ),
                 );
             }
             if self.uncertainty.as_ref().is_some_and(|u| u.draws > 0) {
                 return err(
                     "uncertainty.draws",
-                    "the Monte Carlo bands perturb markers and their calibration: not available with [poses] yet".into(),
+                    format!(
+                        "the Monte Carlo bands perturb a static calibration, which an analysis with {} does not have: not available yet",
+                        self.pose_table()
+                    ),
                 );
             }
         }

@@ -306,6 +306,36 @@ mod tests {
         }
     }
 
+    /// Both pose models refuse what needs a static calibration (SCoRE, a functional trial,
+    /// Monte Carlo draws), naming the key; Plug-in Gait also refuses probed landmarks.
+    #[test]
+    fn posed_subjects_refuse_what_needs_a_static_calibration() {
+        for model in [
+            "preset = \"theia3d\"\n",
+            "preset = \"plug-in-gait-upper\"\n",
+        ] {
+            for (extra, key) in [
+                (
+                    "[processing]\nshoulder_centre = \"score\"\n",
+                    "processing.shoulder_centre",
+                ),
+                (
+                    "[processing]\nfunctional_trial = \"f.c3d\"\n",
+                    "processing.shoulder_centre",
+                ),
+                ("[uncertainty]\ndraws = 5\n", "uncertainty.draws"),
+            ] {
+                let e = parse(&format!("{BASE}{model}{extra}")).unwrap_err();
+                assert_eq!(e.key, key, "{model}{extra}: {e}");
+            }
+        }
+        let e = parse(&format!(
+            "{BASE}preset = \"plug-in-gait-upper\"\n[probing]\nprobe = \"ktk-racing\"\n[probing.landmarks]\nREM = \"p.c3d\"\n"
+        ))
+        .unwrap_err();
+        assert_eq!(e.key, "probing", "{e}");
+    }
+
     /// A file parsed without its preset expanded (plain `toml::from_str`) is refused by
     /// `validate`, never analysed as another model.
     #[test]
