@@ -29,7 +29,7 @@ use std::path::Path;
 
 /// The `[plug_in_gait]` table: Plug-in Gait's subject measurements, mm (Vicon's own unit for
 /// them). A value the trial's C3D `PROCESSING` group holds is taken from there.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlugInGaitConfig {
     /// Marker diameter, mm (PROCESSING `MarkerDiameter`).
@@ -165,37 +165,25 @@ impl Measurement {
 }
 
 impl PlugInGaitConfig {
-    fn value(&self, m: Measurement, side: Option<Side>) -> Option<f64> {
+    /// The field of measurement `m` for `side` (`None` for the marker diameter).
+    pub fn slot_mut(&mut self, m: Measurement, side: Option<Side>) -> &mut Option<f64> {
         let right = side == Some(Side::Right);
         match (m, right) {
-            (Measurement::MarkerDiameter, _) => self.marker_diameter_mm,
-            (Measurement::ShoulderOffset, true) => self.r_shoulder_offset_mm,
-            (Measurement::ElbowWidth, true) => self.r_elbow_width_mm,
-            (Measurement::WristWidth, true) => self.r_wrist_width_mm,
-            (Measurement::HandThickness, true) => self.r_hand_thickness_mm,
-            (Measurement::ShoulderOffset, false) => self.l_shoulder_offset_mm,
-            (Measurement::ElbowWidth, false) => self.l_elbow_width_mm,
-            (Measurement::WristWidth, false) => self.l_wrist_width_mm,
-            (Measurement::HandThickness, false) => self.l_hand_thickness_mm,
+            (Measurement::MarkerDiameter, _) => &mut self.marker_diameter_mm,
+            (Measurement::ShoulderOffset, true) => &mut self.r_shoulder_offset_mm,
+            (Measurement::ElbowWidth, true) => &mut self.r_elbow_width_mm,
+            (Measurement::WristWidth, true) => &mut self.r_wrist_width_mm,
+            (Measurement::HandThickness, true) => &mut self.r_hand_thickness_mm,
+            (Measurement::ShoulderOffset, false) => &mut self.l_shoulder_offset_mm,
+            (Measurement::ElbowWidth, false) => &mut self.l_elbow_width_mm,
+            (Measurement::WristWidth, false) => &mut self.l_wrist_width_mm,
+            (Measurement::HandThickness, false) => &mut self.l_hand_thickness_mm,
         }
     }
 
-    /// Sets the value of `field` (a key of the table, `r_elbow_width_mm`); an unknown field
-    /// is ignored.
-    pub fn set(&mut self, field: &str, v: f64) {
-        let slot = match field {
-            "marker_diameter_mm" => &mut self.marker_diameter_mm,
-            "r_shoulder_offset_mm" => &mut self.r_shoulder_offset_mm,
-            "r_elbow_width_mm" => &mut self.r_elbow_width_mm,
-            "r_wrist_width_mm" => &mut self.r_wrist_width_mm,
-            "r_hand_thickness_mm" => &mut self.r_hand_thickness_mm,
-            "l_shoulder_offset_mm" => &mut self.l_shoulder_offset_mm,
-            "l_elbow_width_mm" => &mut self.l_elbow_width_mm,
-            "l_wrist_width_mm" => &mut self.l_wrist_width_mm,
-            "l_hand_thickness_mm" => &mut self.l_hand_thickness_mm,
-            _ => return,
-        };
-        *slot = Some(v);
+    fn value(&self, m: Measurement, side: Option<Side>) -> Option<f64> {
+        // Read through a copy: one mapping serves reading and writing.
+        *{ *self }.slot_mut(m, side)
     }
 
     /// Checks each value given against its plausible range.
@@ -287,7 +275,7 @@ pub fn resolve_measurements(
     processing: Option<&armdyn_c3d::Parameters>,
     warnings: &mut Vec<Warning>,
 ) -> Result<Measurements, AnalyzeError> {
-    let cfg = subject.plug_in_gait.clone().unwrap_or_default();
+    let cfg = subject.plug_in_gait.unwrap_or_default();
     let mut one = |m: Measurement, side: Option<Side>| -> Result<Resolved, AnalyzeError> {
         let names = m.processing_names(side);
         let from_c3d = processing.and_then(|p| m.from_processing(p, side));

@@ -172,7 +172,7 @@ pub(super) fn propose(
             }
             None => p.plug_in_gait.push((k.key, None)),
         }
-        cfg.set(field, value);
+        *cfg.slot_mut(m, side) = Some(value);
     }
     check.plug_in_gait = Some(cfg);
     let placeholders: Vec<&str> = p
