@@ -474,26 +474,25 @@ pub fn read_trial(
     }
     let at = |i: usize, k: usize| filled[&i][k];
     let thorax_label = format!("Plug-in Gait thorax ({})", THORAX_MARKERS.join(" "));
-    let mut thorax = Signal::empty(thorax_label, "preset".into(), thorax_ix.clone(), n);
-    let thorax_frames: Vec<Option<pig::Thorax>> = (0..n)
-        .map(|k| {
-            let t = ThoraxMarkers {
-                clav: at(thorax_ix[0], k),
-                c7: at(thorax_ix[1], k),
-                strn: at(thorax_ix[2], k),
-                t10: at(thorax_ix[3], k),
-            };
-            pig::thorax(&t, meas.marker_diameter.value_m)
-                .filter(|t| t.origin.iter().all(|c| c.is_finite()))
-        })
-        .collect();
-    for (k, t) in thorax_frames.iter().enumerate() {
-        if let Some(t) = t {
-            thorax.origin[k] = t.origin;
-            thorax.anterior[k] = t.axes.anterior;
-            thorax.proximal[k] = t.axes.proximal;
-            thorax.right[k] = t.axes.right;
-        }
+    let mut thorax = Signal::empty(thorax_label, "plug_in_gait".into(), thorax_ix.clone(), n);
+    let mut thorax_frames: Vec<Option<pig::Thorax>> = vec![None; n];
+    for (k, frame) in thorax_frames.iter_mut().enumerate() {
+        let t = ThoraxMarkers {
+            clav: at(thorax_ix[0], k),
+            c7: at(thorax_ix[1], k),
+            strn: at(thorax_ix[2], k),
+            t10: at(thorax_ix[3], k),
+        };
+        let Some(t) = pig::thorax(&t, meas.marker_diameter.value_m)
+            .filter(|t| t.origin.iter().all(|c| c.is_finite()))
+        else {
+            continue;
+        };
+        thorax.origin[k] = t.origin;
+        thorax.anterior[k] = t.axes.anterior;
+        thorax.proximal[k] = t.axes.proximal;
+        thorax.right[k] = t.axes.right;
+        *frame = Some(t);
     }
     let mut signals = Vec::new();
     for (&side, ix) in subject.sides.iter().zip(&arm_ix) {
@@ -512,24 +511,24 @@ pub fn read_trial(
         let deps: Vec<usize> = thorax_ix.iter().chain(ix.iter()).copied().collect();
         let mut ua = Signal::empty(
             names("upper arm", &["SHO", "ELB", "WRA", "WRB"]),
-            "preset".into(),
+            "plug_in_gait".into(),
             deps.clone(),
             n,
         );
         let mut fa = Signal::empty(
             names("forearm", &["SHO", "ELB", "WRA", "WRB"]),
-            "preset".into(),
+            "plug_in_gait".into(),
             deps.clone(),
             n,
         );
         let mut ha = Signal::empty(
             names("hand", &["SHO", "ELB", "WRA", "WRB", "FIN"]),
-            "preset".into(),
+            "plug_in_gait".into(),
             deps,
             n,
         );
         let mut hand_centre = vec![Vector3::repeat(f64::NAN); n];
-        let mut straight = Vec::new();
+        let mut straight = vec![false; n];
         for k in 0..n {
             let Some(t) = &thorax_frames[k] else {
                 continue;
@@ -559,12 +558,12 @@ pub fn read_trial(
             set(&mut ha, a.wjc, &a.hand);
             hand_centre[k] = a.hand_centre;
             if a.elbow_included_rad.to_degrees() > 180.0 - STRAIGHT_ELBOW_DEG {
-                straight.push(k);
+                straight[k] = true;
             }
         }
         ha.distal = Some(hand_centre);
-        for (a, b) in runs(&straight) {
-            let span = timeline.span(a, b);
+        for r in super::quality::runs(n, |k| straight[k]) {
+            let span = timeline.span(r.start, r.end - 1);
             warnings.push(
                 Warning::new(
                     WarningKind::Calibration,
@@ -597,18 +596,6 @@ pub fn read_trial(
             warnings,
         ),
     ))
-}
-
-/// Runs of consecutive indices in sorted `v`, as (first, last).
-fn runs(v: &[usize]) -> Vec<(usize, usize)> {
-    let mut out: Vec<(usize, usize)> = Vec::new();
-    for &k in v {
-        match out.last_mut() {
-            Some((_, b)) if *b + 1 == k => *b = k,
-            _ => out.push((k, k)),
-        }
-    }
-    out
 }
 
 /// Refuses a `[labels]` name that is not a marker of the Plug-in Gait model (with the
