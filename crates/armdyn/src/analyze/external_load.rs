@@ -896,10 +896,8 @@ fn sensor_marker_frames(
                     "sensor marker '{name}' is not in the trial ([sensor] markers = {names:?})"
                 ),
             })?;
-        let mut c = MarkerPreparation::columns(&trial.positions[i], None);
-        let tl = trial.timeline();
-        for g in prep.fill_and_smooth(&mut c) {
-            let span = tl.span(g.start, g.start + g.len - 1);
+        let (c, filled) = prep.prepare_marker(&trial.positions[i], &trial.timeline());
+        for span in filled {
             warnings.push(
                 Warning::new(
                     WarningKind::GapCubicFilled,

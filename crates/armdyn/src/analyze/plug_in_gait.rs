@@ -439,8 +439,7 @@ pub fn read_trial(
         if filled.contains_key(&i) {
             continue;
         }
-        let mut cols = MarkerPreparation::columns(&markers.positions[i], None);
-        let gaps = prep.fill_and_smooth(&mut cols);
+        let (cols, filled_gaps) = prep.prepare_marker(&markers.positions[i], &timeline);
         let p: Vec<Vector3<f64>> = (0..n)
             .map(|k| Vector3::new(cols[0][k], cols[1][k], cols[2][k]))
             .collect();
@@ -451,15 +450,14 @@ pub fn read_trial(
             .zip(&arm_ix)
             .find(|(_, ix)| ix.contains(&i))
             .map(|(s, _)| *s);
-        for g in gaps {
-            let span = timeline.span(g.start, g.start + g.len - 1);
+        for span in filled_gaps {
+            let frames = span.last + 1 - span.first;
             let label = &markers.labels[i];
             let mut w = Warning::new(
                     WarningKind::GapCubicFilled,
                     format!(
-                        "marker {label} missing in {span} ({} frame{}), filled by a cubic through its neighbouring samples before Plug-in Gait's construction",
-                        g.len,
-                        if g.len == 1 { "" } else { "s" }
+                        "marker {label} missing in {span} ({frames} frame{}), filled by a cubic through its neighbouring samples before Plug-in Gait's construction",
+                        if frames == 1 { "" } else { "s" }
                     ),
                 )
             .file(path)

@@ -187,6 +187,23 @@ impl MarkerPreparation {
         }
         filled
     }
+
+    /// One marker's trajectory `raw`, gap-filled and low-passed as [`Self::fill_and_smooth`]
+    /// does, as x, y, z columns, with the frames of each gap filled (`timeline`'s
+    /// numbering).
+    pub fn prepare_marker(
+        &mut self,
+        raw: &[Vector3<f64>],
+        timeline: &super::markers::Timeline,
+    ) -> ([Vec<f64>; 3], Vec<crate::warning::FrameSpan>) {
+        let mut cols = Self::columns(raw, None);
+        let filled = self
+            .fill_and_smooth(&mut cols)
+            .into_iter()
+            .map(|g| timeline.span(g.start, g.start + g.len - 1))
+            .collect();
+        (cols, filled)
+    }
 }
 
 /// The low-pass filter of `opts` at `rate_hz` (none for a cutoff of 0).
