@@ -106,6 +106,27 @@ pub(crate) fn runs(n: usize, hit: impl Fn(usize) -> bool) -> Vec<std::ops::Range
     out
 }
 
+/// One `gimbal-lock` warning for the runs of frames that `flags` marks, each run's detail
+/// from `detail`.
+fn flagged_runs(
+    side: Side,
+    flags: &[bool],
+    timeline: &Timeline,
+    file: &std::path::Path,
+    what: String,
+    advice: &str,
+    detail: impl Fn(std::ops::Range<usize>) -> String,
+) -> Vec<Warning> {
+    let episodes: Vec<_> = runs(flags.len(), |k| flags[k])
+        .into_iter()
+        .map(|r| (timeline.span(r.start, r.end - 1), detail(r)))
+        .collect();
+    crate::warning::Warning::from_episodes(WarningKind::GimbalLock, what, advice, &episodes)
+        .map(|w| w.file(file).side(side))
+        .into_iter()
+        .collect()
+}
+
 /// One warning for the frame ranges where a joint's sequence is at or near gimbal lock.
 pub(crate) fn gimbal_warnings(
     side: Side,
@@ -114,11 +135,19 @@ pub(crate) fn gimbal_warnings(
     timeline: &Timeline,
     file: &std::path::Path,
 ) -> Vec<Warning> {
-    let episodes: Vec<_> = runs(a.gimbal_lock.len(), |k| a.gimbal_lock[k])
-        .into_iter()
-        .map(|r| {
+    flagged_runs(
+        side,
+        &a.gimbal_lock,
+        timeline,
+        file,
+        format!(
+            "{side} {joint}: the {} sequence is at or near gimbal lock (its middle angle within {}° of the singular value)",
+            a.sequence,
+            crate::kinematics::angles::NEAR_LOCK_DEG
+        ),
+        "the first and third angles are unreliable there, only their combination is meaningful; try another sequence",
+        |r| {
             let worst = r
-                .clone()
                 .map(|k| a.angles[k][1].to_degrees())
                 .map(|b| {
                     if a.sequence.is_euler() {
@@ -128,25 +157,9 @@ pub(crate) fn gimbal_warnings(
                     }
                 })
                 .fold(f64::INFINITY, f64::min);
-            (
-                timeline.span(r.start, r.end - 1),
-                format!("{worst:.1}° from the lock"),
-            )
-        })
-        .collect();
-    crate::warning::Warning::from_episodes(
-        WarningKind::GimbalLock,
-        format!(
-            "{side} {joint}: the {} sequence is at or near gimbal lock (its middle angle within {}° of the singular value)",
-            a.sequence,
-            crate::kinematics::angles::NEAR_LOCK_DEG
-        ),
-        "the first and third angles are unreliable there, only their combination is meaningful; try another sequence",
-        &episodes,
+            format!("{worst:.1}° from the lock")
+        },
     )
-    .map(|w| w.file(file).side(side))
-    .into_iter()
-    .collect()
 }
 
 /// One warning for the frames where a joint's first and third angles were brought back to
@@ -159,18 +172,11 @@ pub(crate) fn rewrap_warnings(
     file: &std::path::Path,
 ) -> Vec<Warning> {
     let names = crate::kinematics::angles::component_names(a.sequence);
-    let episodes: Vec<_> = runs(a.rewrapped.len(), |k| a.rewrapped[k])
-        .into_iter()
-        .map(|r| {
-            let k = r.start;
-            (
-                timeline.span(k, r.end - 1),
-                format!("{} {:.1}° there", names[1], a.angles[k][1].to_degrees()),
-            )
-        })
-        .collect();
-    crate::warning::Warning::from_episodes(
-        WarningKind::GimbalLock,
+    flagged_runs(
+        side,
+        &a.rewrapped,
+        timeline,
+        file,
         format!(
             "{side} {joint}: {} and {} pass within {}° of the {} sequence's lock and had gathered a full turn: they step back by 360° to their principal values",
             names[0],
@@ -179,11 +185,14 @@ pub(crate) fn rewrap_warnings(
             a.sequence
         ),
         "near the lock the two angles swing together and only their combination is meaningful; a sequence whose lock the movement avoids reads more easily",
-        &episodes,
+        |r| {
+            format!(
+                "{} {:.1}° there",
+                names[1],
+                a.angles[r.start][1].to_degrees()
+            )
+        },
     )
-    .map(|w| w.file(file).side(side))
-    .into_iter()
-    .collect()
 }
 
 /// The fastest joint rotation accepted between two frames, °/s: beyond it an angle has
