@@ -87,6 +87,15 @@ const PER_SIDE: [Measurement; 4] = [
     Measurement::HandThickness,
 ];
 
+/// Every measurement of `sides`' arms, with its side, after the marker diameter (no side).
+pub fn measurements(sides: &[Side]) -> Vec<(Measurement, Option<Side>)> {
+    let mut all = vec![(Measurement::MarkerDiameter, None)];
+    for &side in sides {
+        all.extend(PER_SIDE.map(|m| (m, Some(side))));
+    }
+    all
+}
+
 impl Measurement {
     /// Vicon's name, without the side (`ShoulderOffset`).
     pub fn vicon_name(self) -> &'static str {
@@ -112,19 +121,6 @@ impl Measurement {
             Some(s) => format!("plug_in_gait.{s}_{stem}"),
             None => format!("plug_in_gait.{stem}"),
         }
-    }
-
-    /// The measurement a `[plug_in_gait]` key names without its side (`elbow_width_mm`).
-    pub fn from_key_stem(stem: &str) -> Option<Self> {
-        [
-            Measurement::MarkerDiameter,
-            Measurement::ShoulderOffset,
-            Measurement::ElbowWidth,
-            Measurement::WristWidth,
-            Measurement::HandThickness,
-        ]
-        .into_iter()
-        .find(|m| m.key(None) == format!("plug_in_gait.{stem}"))
     }
 
     /// Its value in a C3D's `PROCESSING` group under one of Vicon's names, with that name.
@@ -188,11 +184,7 @@ impl PlugInGaitConfig {
 
     /// Checks each value given against its plausible range.
     pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
-        let mut all = vec![(Measurement::MarkerDiameter, None)];
-        for side in [Side::Right, Side::Left] {
-            all.extend(PER_SIDE.map(|m| (m, Some(side))));
-        }
-        for (m, side) in all {
+        for (m, side) in measurements(&[Side::Right, Side::Left]) {
             if let Some(v) = self.value(m, side) {
                 check_range(m, v).map_err(|msg| ConfigError::new(file, m.key(side), msg))?;
             }

@@ -5,7 +5,9 @@
 //! as `analyze` will, with placeholder measurements for those still to fill in.
 
 use super::{InitError, InitOptions, LabelEntry, Proposal, no_preset, strip_prefix};
-use crate::analyze::plug_in_gait::{ARM_MARKERS, LABELLING_MARKERS, Measurement, THORAX_MARKERS};
+use crate::analyze::plug_in_gait::{
+    ARM_MARKERS, LABELLING_MARKERS, Measurement, THORAX_MARKERS, measurements,
+};
 use crate::kinematics::markers::MarkerData;
 use crate::model::Side;
 use crate::subject::SubjectFile;
@@ -15,12 +17,12 @@ use std::path::Path;
 /// Typical adult measurements (mm) that stand in, for the check only, for those still to
 /// fill in: they move the joint centres by millimetres, never whether `analyze` accepts the
 /// file.
-const PLACEHOLDER_MM: [(&str, f64); 5] = [
-    ("marker_diameter_mm", 14.0),
-    ("shoulder_offset_mm", 45.0),
-    ("elbow_width_mm", 70.0),
-    ("wrist_width_mm", 50.0),
-    ("hand_thickness_mm", 25.0),
+const PLACEHOLDER_MM: [(Measurement, f64); 5] = [
+    (Measurement::MarkerDiameter, 14.0),
+    (Measurement::ShoulderOffset, 45.0),
+    (Measurement::ElbowWidth, 70.0),
+    (Measurement::WristWidth, 50.0),
+    (Measurement::HandThickness, 25.0),
 ];
 
 /// The label of canonical marker `name`: one whose part after a `Subject:` prefix is it,
@@ -141,27 +143,16 @@ pub(super) fn propose(
     // Measurements: the trial's PROCESSING values, else to fill in.
     let mut check = subject.clone();
     let mut cfg = crate::analyze::plug_in_gait::PlugInGaitConfig::default();
-    for k in super::KEYS
-        .iter()
-        .filter(|k| k.key.starts_with("plug_in_gait."))
-    {
-        let field = &k.key["plug_in_gait.".len()..];
-        let side = match field.split_at_checked(2) {
-            Some(("r_", _)) => Some(Side::Right),
-            Some(("l_", _)) => Some(Side::Left),
-            _ => None,
-        };
-        if side.is_some_and(|s| !sides.contains(&s)) {
-            continue;
-        }
-        let stem = side.map_or(field, |_| &field[2..]);
-        let Some(m) = Measurement::from_key_stem(stem) else {
+    for (m, side) in measurements(&sides) {
+        // The reference's own `'static` key, which the rendered file lists.
+        let key = m.key(side);
+        let Some(k) = super::KEYS.iter().find(|k| k.key == key) else {
             continue;
         };
         let given = processing.and_then(|pr| m.from_processing(pr, side));
         let placeholder = PLACEHOLDER_MM
             .iter()
-            .find(|(s, _)| *s == stem)
+            .find(|(p, _)| *p == m)
             .map_or(0.0, |(_, v)| *v);
         let value = given.as_ref().map_or(placeholder, |(_, v)| *v);
         match given {
@@ -187,7 +178,7 @@ pub(super) fn propose(
             placeholders.join(", "),
             PLACEHOLDER_MM
                 .iter()
-                .map(|(k, v)| format!("{k} {v}"))
+                .map(|(m, v)| format!("{} {v}", m.vicon_name()))
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
