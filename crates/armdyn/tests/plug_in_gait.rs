@@ -391,6 +391,38 @@ fn processing_parameters_win_and_a_difference_is_named() {
     .unwrap();
     let (_, _, poses) = read_trial(&only_left, Path::new("derrick.toml"), &trial).unwrap();
     assert!(poses.warnings.iter().all(|w| !w.message.contains("differ")));
+    // `armdyn init` takes the trial's PROCESSING values into the file it proposes, and
+    // leaves the left arm's (not in the trial) to fill in.
+    let p = armdyn::subject::init::propose(&armdyn::subject::init::InitOptions {
+        static_trial: trial.clone(),
+        preset: None,
+        mass_kg: Some(75.0),
+        height_m: Some(1.8),
+        sex: Some(armdyn_bsp::Sex::Male),
+        static_frames: None,
+        subject_path: None,
+        units: None,
+        probing: Vec::new(),
+    })
+    .unwrap();
+    let text = p.render();
+    for line in [
+        "marker_diameter_mm = 14.0  # the trial's PROCESSING",
+        "r_shoulder_offset_mm = 60.0  # the trial's PROCESSING",
+        "r_elbow_width_mm = 75.0  # the trial's PROCESSING",
+        "# l_elbow_width_mm = FILL_IN",
+    ] {
+        assert!(text.contains(line), "{line}\n{text}");
+    }
+    assert_eq!(
+        p.missing_body(),
+        [
+            "plug_in_gait.l_shoulder_offset_mm",
+            "plug_in_gait.l_elbow_width_mm",
+            "plug_in_gait.l_wrist_width_mm",
+            "plug_in_gait.l_hand_thickness_mm"
+        ]
+    );
 }
 
 /// A TRC trial (Plug-in Gait from any marker file) of a right elbow extending from 90° to
