@@ -1,6 +1,7 @@
 //! Segment poses as input (`[poses]`, docs/conventions.md §2.1): the C3D `ROTATION` signals of
 //! Theia3D or Visual3D give each segment's pose directly, in place of the static calibration
-//! and the marker tracking.
+//! and the marker tracking. Plug-in Gait's segments ([`super::plug_in_gait`], §2.2), built
+//! from markers frame by frame, take the same path as [`PoseSource::PlugInGait`] poses.
 //!
 //! - **Frames.** A signal's 4×4 matrix takes its local coordinates to the lab. With
 //!   `axes = "theia3d"` its origin is the segment's proximal joint, Z runs from the distal end
@@ -10,12 +11,14 @@
 //!   right-equivalent space as marker data are (§2), its lateral axis being −X.
 //! - **Joint centres** are the pose origins: the upper arm's is GH, the forearm's EJC, the
 //!   hand's WJC. Segment lengths are the median distances between consecutive origins
-//!   ([`pose_subject`]); the hand's comes from stature (the poses do not give its distal end).
-//!   The thorax and clavicles give orientations only.
+//!   ([`pose_subject`]); the hand's from its distal end where the construction gives one
+//!   (Plug-in Gait's hand centre), else from stature. The thorax and clavicles give
+//!   orientations only.
 //! - **Frames without a pose** (a negative `ROTATION` residual) are gaps: filled by a cubic up
-//!   to `max_gap_frames`, else left empty, each named in a warning. The poses are then
+//!   to `max_gap_frames`, else left empty, each named in a warning. ROTATION poses are then
 //!   low-passed at `lowpass_hz` as marker trajectories are: the origin and three points 0.1 m
-//!   along the axes, refitted as a rigid body in each frame.
+//!   along the axes, refitted as a rigid body in each frame. (Plug-in Gait's markers were
+//!   low-passed before the construction: its poses are not filtered again.)
 
 use super::AnalyzeError;
 use super::calibration::{StaticWindow, SubjectModel, WindowChoice};
