@@ -988,17 +988,18 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
     Ok((sides, thorax.map(|t| t.0)))
 }
 
-/// Plug-in Gait's upper-body arm markers (Vicon's shoulder, elbow and wrist-bar markers).
-const PLUG_IN_GAIT_ARM: [&str; 8] = [
-    "RSHO", "RELB", "RWRA", "RWRB", "LSHO", "LELB", "LWRA", "LWRB",
-];
-
-/// When the labels are Plug-in Gait's upper body (four of its arm markers or more): what to
-/// say, naming the markers found.
+/// When the labels are Plug-in Gait's upper body (four or more of its shoulder, elbow and
+/// wrist-bar markers, [`crate::analyze::plug_in_gait::ARM_MARKERS`] but FIN, on either arm):
+/// what to say, naming the markers found.
 fn plug_in_gait(markers: &MarkerData) -> Option<String> {
-    let found: Vec<&str> = PLUG_IN_GAIT_ARM
+    let found: Vec<String> = ["R", "L"]
         .into_iter()
-        .filter(|m| markers.labels.iter().any(|l| strip_prefix(l) == *m))
+        .flat_map(|s| {
+            crate::analyze::plug_in_gait::ARM_MARKERS[..4]
+                .iter()
+                .map(move |m| format!("{s}{m}"))
+        })
+        .filter(|m| markers.labels.iter().any(|l| strip_prefix(l) == m))
         .collect();
     (found.len() >= 4).then(|| {
         format!(
