@@ -26,6 +26,18 @@ fe = { kind = "sine", offset_deg = 45, amplitude_deg = 30, period_s = 2 }
     .unwrap()
 }
 
+/// The virtual lab of [`config`] and its subject calibrated from its static trial.
+fn lab_and_model() -> (armdyn::synth::VirtualLab, armdyn::analyze::SubjectModel) {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    (lab, model)
+}
+
 /// A static trial whose first second moves (every marker sways by 40 mm): the stillest 1 s
 /// window lies in the still part, and the calibration equals the one from a still trial.
 #[test]
@@ -158,13 +170,7 @@ fn a_large_calibration_residual_is_warned() {
 /// same values as the uncropped trial at the same frames.
 #[test]
 fn cropping_keeps_the_file_clock() {
-    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
-    let model = calibrate_subject(
-        &lab.subject,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
+    let (lab, model) = lab_and_model();
     let whole = analyze_data(
         &model,
         &lab.dynamic_markers,
@@ -230,13 +236,7 @@ fn cropping_keeps_the_file_clock() {
 /// reaches into the part asked for is, with the file's frame numbers.
 #[test]
 fn a_crop_names_only_the_gaps_that_reach_its_frames() {
-    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
-    let model = calibrate_subject(
-        &lab.subject,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
+    let (lab, model) = lab_and_model();
     let crop = Some(Crop::Frames {
         first: 151,
         last: 250,
