@@ -72,11 +72,22 @@ pub struct Sequence {
 
 /// An error building a [`Sequence`] from a name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "unknown rotation sequence '{0}': expected three axis letters with no two consecutive \
-     alike, e.g. ZXY, Z-X-Y or YXY"
-)]
-pub struct SequenceParseError(pub String);
+pub enum SequenceParseError {
+    /// Not three axis letters with no two consecutive alike.
+    #[error(
+        "unknown rotation sequence '{0}': expected three axis letters with no two consecutive \
+         alike, e.g. ZXY, Z-X-Y or YXY"
+    )]
+    Unknown(String),
+    /// Lowercase axes: extrinsic in other tools (scipy), so reading them as intrinsic would
+    /// silently give other angles.
+    #[error(
+        "'{0}': write the axes in capitals ({upper}), the intrinsic sequence about the moving \
+         axes; lowercase means extrinsic axes in other tools",
+        upper = .0.to_ascii_uppercase()
+    )]
+    Lowercase(String),
+}
 
 impl Sequence {
     /// ISB default for shoulder, elbow and wrist (SPEC §4): flexion/extension (Z), then the
@@ -253,19 +264,22 @@ impl FromStr for Sequence {
             .chars()
             .filter(|c| !matches!(c, '-' | ' ' | '_'))
             .collect();
-        let axis = |c: char| match c.to_ascii_uppercase() {
+        if letters.iter().any(|c| c.is_ascii_lowercase()) {
+            return Err(SequenceParseError::Lowercase(s.to_string()));
+        }
+        let axis = |c: char| match c {
             'X' => Some(Axis::X),
             'Y' => Some(Axis::Y),
             'Z' => Some(Axis::Z),
             _ => None,
         };
         if letters.len() != 3 {
-            return Err(SequenceParseError(s.to_string()));
+            return Err(SequenceParseError::Unknown(s.to_string()));
         }
         let parsed: Option<Vec<Axis>> = letters.into_iter().map(axis).collect();
         parsed
             .and_then(|a| Sequence::new(a[0], a[1], a[2]))
-            .ok_or_else(|| SequenceParseError(s.to_string()))
+            .ok_or_else(|| SequenceParseError::Unknown(s.to_string()))
     }
 }
 
@@ -354,7 +368,12 @@ mod tests {
         for s in Sequence::all() {
             assert_eq!(s.to_string().parse::<Sequence>().unwrap(), s);
         }
-        assert_eq!("zxy".parse::<Sequence>().unwrap(), Sequence::ZXY);
+        // Lowercase means extrinsic axes in scipy: refused, not read as intrinsic.
+        for lower in ["zxy", "yxy", "Y-x-Y"] {
+            let e = lower.parse::<Sequence>().unwrap_err();
+            assert!(matches!(e, SequenceParseError::Lowercase(_)), "{lower}");
+            assert!(e.to_string().contains("write the axes in capitals"), "{e}");
+        }
         assert!("XXY".parse::<Sequence>().is_err());
         assert!("XY".parse::<Sequence>().is_err());
         assert!("ABC".parse::<Sequence>().is_err());

@@ -345,6 +345,22 @@ pub enum LoadAxes {
     JcsProjection,
 }
 
+impl std::str::FromStr for LoadAxes {
+    type Err = String;
+    /// `distal`, `proximal`, `jcs` or `jcs-projection` (the subject file's spelling).
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "distal" => Ok(LoadAxes::Distal),
+            "proximal" => Ok(LoadAxes::Proximal),
+            "jcs" => Ok(LoadAxes::Jcs),
+            "jcs-projection" => Ok(LoadAxes::JcsProjection),
+            other => Err(format!(
+                "'{other}' is not distal, proximal, jcs or jcs-projection"
+            )),
+        }
+    }
+}
+
 impl Default for ProcessingConfig {
     fn default() -> Self {
         ProcessingConfig {

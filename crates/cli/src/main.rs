@@ -681,31 +681,15 @@ fn init(
     out: &mut String,
 ) -> Result<()> {
     if let Some(f) = file {
-        let inputs: Vec<PathBuf> = std::iter::once(opts.static_trial.clone())
-            .chain(opts.probing.iter().cloned())
-            .collect();
-        armdyn::output::refuse_inputs_as_outputs(&inputs, &[f.to_path_buf()])?;
-        if std::fs::symlink_metadata(f).is_ok() {
-            anyhow::bail!(
-                "{}: already exists: armdyn init never replaces a file (remove it, or choose another --out)",
-                f.display()
-            );
-        }
+        armdyn::subject::init::check_out(&opts, f)?;
     }
     let p = armdyn::subject::init::propose(&opts)?;
-    let text = p.render();
     match file {
         Some(f) => {
-            // create_new: a file that appeared since the check is not replaced either.
-            std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(f)
-                .and_then(|mut w| std::io::Write::write_all(&mut w, text.as_bytes()))
-                .with_context(|| format!("{}: cannot write", f.display()))?;
+            p.write_new(f)?;
             eprintln!("wrote {}", f.display());
         }
-        None => out.push_str(&text),
+        None => out.push_str(&p.render()),
     }
     for w in &p.warnings {
         print_warning(w);
@@ -743,32 +727,16 @@ fn parse_table(s: &str) -> Result<armdyn_bsp::Table, String> {
     s.parse().map_err(|e: armdyn_bsp::BspError| e.to_string())
 }
 
-/// A joint-angle sequence in capitals (`ZXY`, `Y-X-Y`): intrinsic, about the moving axes.
-/// Lowercase is refused: it means extrinsic axes in other tools (scipy), and reading `yxy` as
-/// intrinsic would silently give other angles.
+/// A joint-angle sequence in capitals (`ZXY`, `Y-X-Y`), by the library's rule (lowercase is
+/// refused: extrinsic in other tools).
 fn parse_sequence(s: &str) -> Result<armdyn::rotation::Sequence, String> {
-    if s.chars().any(|c| c.is_ascii_lowercase()) {
-        return Err(format!(
-            "'{s}': write the axes in capitals ({}), the intrinsic sequence about the moving axes; lowercase means extrinsic axes in other tools",
-            s.to_ascii_uppercase()
-        ));
-    }
     s.parse()
         .map_err(|e: armdyn::rotation::SequenceParseError| e.to_string())
 }
 
 /// `--load-axes`: distal, proximal, jcs or jcs-projection.
 fn parse_load_axes(s: &str) -> Result<armdyn::subject::LoadAxes, String> {
-    use armdyn::subject::LoadAxes;
-    match s {
-        "distal" => Ok(LoadAxes::Distal),
-        "proximal" => Ok(LoadAxes::Proximal),
-        "jcs" => Ok(LoadAxes::Jcs),
-        "jcs-projection" => Ok(LoadAxes::JcsProjection),
-        other => Err(format!(
-            "'{other}' is not distal, proximal, jcs or jcs-projection"
-        )),
-    }
+    s.parse()
 }
 
 /// `--units`: mm, cm or m.
@@ -798,6 +766,8 @@ fn analyze(
     overrides: Overrides,
     out: &mut String,
 ) -> Result<()> {
+    use armdyn::analyze::run::{AnalysisRequest, ArgNames, Bands, TrialInput, TrialSource};
+    use rayon::prelude::*;
     let Overrides {
         load_axes,
         normalise,
@@ -809,81 +779,25 @@ fn analyze(
         uncertainty,
         uncertainty_seed,
     } = overrides;
-    use armdyn::analyze::{analyze_trial, calibrate_subject, write_outputs_with};
-    use rayon::prelude::*;
-    armdyn::analyze::check_distinct_outputs(trials)?;
-    let mut subject = armdyn::subject::SubjectFile::read(subject_path)?;
-    if let Some(axes) = load_axes {
-        subject.processing.load_axes = axes;
-    }
-    subject.processing.normalise |= normalise;
-    subject.processing.power |= power;
-    // The flags may turn on what the subject file's own check would refuse.
-    subject.validate(subject_path)?;
-    if let Some(u) = units {
-        subject.processing.point_units = Some(u);
-    }
-    // Before anything is read or written: no output replaces an input (the sensor CSV named
-    // `{trial}.csv` in the output folder, a link to a trial), nor a file that is not a
-    // previous armdyn output (a `truth.csv` beside `truth.c3d`).
-    let static_trial = match (static_trial, subject.posed_from_trials()) {
-        (Some(_), true) => anyhow::bail!(
-            "{}: the subject file has {}: there is no static trial to give; drop --static",
-            subject_path.display(),
-            subject.pose_table()
-        ),
-        (None, false) => anyhow::bail!(
-            "--static is required (the subject file has neither [poses] nor [plug_in_gait]: the segments are calibrated from a static trial)"
-        ),
-        (Some(s), false) => Some(s),
-        (None, true) => None,
+    let subject = armdyn::subject::SubjectFile::read(subject_path)?;
+    let mut request = AnalysisRequest::new(subject, subject_path, ArgNames::CLI);
+    request.static_trial = static_trial.map(TrialSource::File);
+    request.static_frames = static_frames;
+    request.trials = trials.iter().map(|t| TrialInput::file(t)).collect();
+    request.options = *options;
+    request.overrides = armdyn::analyze::run::Overrides {
+        load_axes,
+        normalise,
+        power,
+        point_units: units,
     };
-    if static_trial.is_none() && static_frames.is_some() {
-        anyhow::bail!(
-            "--static-frames: {}: the subject file has {}: there is no static trial to take frames from (--frames or --time crop the trials)",
-            subject_path.display(),
-            subject.pose_table()
-        );
-    }
-    let inputs = armdyn::output::analyze_inputs(
-        &subject,
-        subject_path,
-        // With poses, the first trial stands in the static trial's place.
-        static_trial.unwrap_or(&trials[0]),
-        trials,
-    );
-    armdyn::output::check_analyze_outputs(&inputs, dir, trials, report)?;
-    let draws = uncertainty.or(subject.uncertainty.as_ref().map(|u| u.draws));
-    if subject.posed_from_trials() && draws.is_some_and(|n| n > 0) {
-        anyhow::bail!(
-            "--uncertainty: the Monte Carlo bands perturb markers and their static calibration, which an analysis with {} does not have",
-            subject.pose_table()
-        );
-    }
-    if draws.is_some_and(|n| n > 0) {
-        // The bands' files are outputs too: none may replace an input or a foreign file.
-        for t in trials {
-            let name = armdyn::analyze::output_name(t);
-            let (csv, json) = (
-                dir.join(format!("{name}_mc.csv")),
-                dir.join(format!("{name}_mc.json")),
-            );
-            armdyn::output::refuse_inputs_as_outputs(&inputs, &[csv.clone(), json.clone()])?;
-            armdyn::output::refuse_foreign_files(&json, &[csv])?;
-        }
-    }
-    armdyn::input::refuse_special_files(&inputs, "input")?;
-    let model = match static_trial {
-        Some(static_trial) => {
-            let mut static_input = armdyn::analyze::StaticTrial::file(static_trial);
-            if let Some(armdyn::analyze::Crop::Frames { first, last }) = static_frames {
-                static_input = static_input.frames(first, last);
-            }
-            calibrate_subject(&subject, subject_path, &static_input)?
-        }
-        // Segment poses: the lengths from the first trial's pose origins.
-        None => armdyn::analyze::poses::pose_subject(&subject, subject_path, &trials[0])?,
+    request.bands = Bands::Override {
+        draws: uncertainty,
+        seed: uncertainty_seed,
     };
+    let analysis = request.validate()?;
+    analysis.check_outputs(dir, report, &[])?;
+    let model = analysis.model()?;
     if verbose {
         print_calibration(out, &model);
     }
@@ -895,47 +809,15 @@ fn analyze(
         indicatif::ProgressBar::hidden()
     };
     bar.set_length(trials.len() as u64);
-    let mc = mc_config(&model, uncertainty, uncertainty_seed);
-    type Mc = (
-        armdyn::analyze::uncertainty::UncertaintySummary,
-        Vec<PathBuf>,
-    );
-    type Outcome =
-        Result<(armdyn::analyze::TrialSummary, Option<Mc>), armdyn::analyze::AnalyzeError>;
-    let results: Vec<(PathBuf, Outcome)> = trials
-        .par_iter()
-        .map(|t| {
-            let r = analyze_trial(&model, t, options).and_then(|r| {
-                // The bands first, so that the trial page shows them.
-                let bands = mc
-                    .as_ref()
-                    .map(|cfg| {
-                        let (markers, analogs) = armdyn::analyze::read_trial(&model, t)?;
-                        armdyn::analyze::uncertainty::uncertainty_bands(
-                            &model, &markers, &analogs, options, cfg,
-                        )
-                    })
-                    .transpose()?;
-                let summary = if report {
-                    write_outputs_with(
-                        &model,
-                        &r,
-                        dir,
-                        armdyn_study::page_output_with(&model, &r, bands.as_ref()),
-                    )
-                } else {
-                    write_outputs_with(&model, &r, dir, |_| Ok(Vec::new()))
-                }?;
-                let mc = bands
-                    .map(|b| {
-                        let files = armdyn::analyze::uncertainty::write_uncertainty(&b, dir)?;
-                        Ok::<_, armdyn::analyze::AnalyzeError>((b.summary, files))
-                    })
-                    .transpose()?;
-                Ok((summary, mc))
-            });
+    let page: Option<armdyn::analyze::run::Page> = report.then_some(armdyn_study::trial_page::page);
+    let results: Vec<_> = (0..analysis.len())
+        .into_par_iter()
+        .map(|i| {
+            let r = analysis
+                .run_trial(&model, i)
+                .and_then(|run| run.write(&model, dir, page));
             bar.inc(1);
-            (t.clone(), r)
+            r
         })
         .collect();
     bar.finish_and_clear();
@@ -943,14 +825,20 @@ fn analyze(
         print_warning(w);
     }
     let mut failed = Vec::new();
-    for (t, r) in &results {
+    for (t, r) in trials.iter().zip(&results) {
         match r {
-            Ok((s, mc)) => {
-                print_trial(out, &t.display().to_string(), s, dir, model.warnings.len());
+            Ok(w) => {
+                print_trial(
+                    out,
+                    &t.display().to_string(),
+                    &w.summary,
+                    dir,
+                    model.warnings.len(),
+                );
                 if verbose {
-                    print_segments(out, s);
+                    print_segments(out, &w.summary);
                 }
-                if let Some((s, files)) = mc {
+                if let Some((s, files)) = &w.bands {
                     print_uncertainty(out, t, s, files);
                 }
             }
@@ -958,23 +846,6 @@ fn analyze(
         }
     }
     fail_if_any(&failed, results.len())
-}
-
-/// The Monte Carlo configuration of `analyze` (`--uncertainty N`, `--uncertainty-seed S`
-/// over the subject file's `[uncertainty]`), `None` without draws.
-fn mc_config(
-    model: &armdyn::analyze::SubjectModel,
-    draws: Option<usize>,
-    seed: Option<u64>,
-) -> Option<armdyn::analyze::uncertainty::UncertaintyConfig> {
-    let mut cfg = model.subject.uncertainty.clone().unwrap_or_default();
-    if let Some(n) = draws {
-        cfg.draws = n;
-    }
-    if let Some(s) = seed {
-        cfg.seed = s;
-    }
-    (cfg.draws > 0).then_some(cfg)
 }
 
 /// A trial's Monte Carlo bands on the terminal: the files, and the dominant source per joint.

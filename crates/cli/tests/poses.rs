@@ -300,7 +300,7 @@ fn a_subject_without_poses_needs_a_static_trial_and_a_wrong_label_is_named() {
     let (o, _) = run(dir.path(), &markers, &[]);
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("--static is required"),
+        stderr(&o).contains("--static: a static trial is required"),
         "{}",
         stderr(&o)
     );

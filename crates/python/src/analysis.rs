@@ -4,7 +4,7 @@
 //! marker data to and from numpy, and the mapping of their errors to Python exceptions.
 
 use crate::convert::to_py;
-use crate::errors::{self, Attr, one_line, raise};
+use crate::errors::{self, one_line, raise};
 use armdyn::analyze::{
     self as an, AnalogChannels, AnalyzeError, AngleSequences, Crop, StaticTrial, SubjectModel,
     TrialOptions, TrialResult, TrialSummary,
@@ -13,14 +13,13 @@ use armdyn::kinematics::KinematicsError;
 use armdyn::kinematics::angles::JointAngles;
 use armdyn::kinematics::markers::{MarkerData, MarkerError};
 use armdyn::model::Anatomical;
-use armdyn::subject::{LoadAxes, SubjectFile};
+use armdyn::subject::LoadAxes;
 use nalgebra::Vector3;
 use numpy::ndarray::{Array2, Array3, ArrayView2, ArrayView3, Axis};
 use numpy::{PyArray, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rayon::prelude::*;
-use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -28,6 +27,19 @@ use std::sync::Arc;
 enum Input<'a> {
     File(PathBuf),
     Data(&'a NativeData),
+}
+
+impl Input<'_> {
+    /// As the library's trial run takes it.
+    fn source(&self) -> an::run::TrialSource<'_> {
+        match self {
+            Input::File(p) => an::run::TrialSource::File(p),
+            Input::Data(d) => an::run::TrialSource::Data {
+                markers: &d.markers,
+                analogs: &d.analogs,
+            },
+        }
+    }
 }
 
 /// An in-memory trial in armdyn's own layout: the marker trajectories (per marker, per frame)
@@ -139,22 +151,11 @@ impl<'py> Borrowed<'py> {
     }
 }
 
-/// The marker data of a trial: read from its file, or borrowed from the in-memory trial.
-fn markers_of<'a>(
-    input: &Input<'a>,
-    units: Option<&str>,
-) -> Result<Cow<'a, MarkerData>, AnalyzeError> {
-    match input {
-        Input::File(p) => Ok(Cow::Owned(MarkerData::read(p, units)?)),
-        Input::Data(d) => Ok(Cow::Borrowed(&d.markers)),
-    }
-}
-
 /// Options of `analyze` that override the subject file (as the command line's flags do).
 pub struct Options {
     /// Joint → sequence name (`shoulder`, `elbow`, `wrist`, `sc`).
     pub sequences: Vec<(String, String)>,
-    /// `distal`, `proximal` or `jcs`.
+    /// `distal`, `proximal`, `jcs` or `jcs-projection`.
     pub load_axes: Option<String>,
     /// The point unit for files without a known `POINT:UNITS`.
     pub units: Option<String>,
@@ -163,112 +164,59 @@ pub struct Options {
     pub crop: Option<(String, bool)>,
 }
 
-fn options(py: Python<'_>, subject: &mut SubjectFile, o: &Options) -> PyResult<TrialOptions> {
+/// The arguments parsed by the library's own parsers (the command line's value parsers), as
+/// a request's options and overrides.
+fn options(py: Python<'_>, o: Options) -> PyResult<(TrialOptions, an::run::Overrides)> {
+    let refuse = |key: &str, message: String| {
+        raise(
+            py,
+            "ConfigError",
+            format!("{key}: {message}"),
+            vec![("key", key.into())],
+        )
+    };
     let mut seq = AngleSequences::default();
     for (joint, name) in &o.sequences {
-        let parsed = name.parse::<armdyn::rotation::Sequence>().map_err(|e| {
-            raise(
-                py,
-                "ConfigError",
-                format!("{joint}_sequence: {e}"),
-                vec![("key", Attr::from(format!("{joint}_sequence").as_str()))],
-            )
-        });
         let target = match joint.as_str() {
             "shoulder" => &mut seq.shoulder,
             "elbow" => &mut seq.elbow,
             "wrist" => &mut seq.wrist,
             "sc" => &mut seq.sc,
             other => {
-                return Err(raise(
-                    py,
-                    "ConfigError",
-                    format!("sequences: '{other}' is not shoulder, elbow, wrist or sc"),
-                    vec![("key", "sequences".into())],
+                return Err(refuse(
+                    "sequences",
+                    format!("'{other}' is not shoulder, elbow, wrist or sc"),
                 ));
             }
         };
-        *target = parsed?;
+        *target = name
+            .parse::<armdyn::rotation::Sequence>()
+            .map_err(|e| refuse(&format!("{joint}_sequence"), e.to_string()))?;
     }
-    if let Some(axes) = &o.load_axes {
-        subject.processing.load_axes = match axes.as_str() {
-            "distal" => LoadAxes::Distal,
-            "proximal" => LoadAxes::Proximal,
-            "jcs" => LoadAxes::Jcs,
-            "jcs-projection" => LoadAxes::JcsProjection,
-            other => {
-                return Err(raise(
-                    py,
-                    "ConfigError",
-                    format!("load_axes: '{other}' is not distal, proximal, jcs or jcs-projection"),
-                    vec![("key", "load_axes".into())],
-                ));
-            }
-        };
-    }
-    if let Some(u) = &o.units {
-        if armdyn_c3d::units_to_metres(u).is_none() {
-            return Err(raise(
-                py,
-                "ConfigError",
-                format!("units: unknown unit '{u}' (mm, cm or m)"),
-                vec![("key", "units".into())],
-            ));
-        }
-        subject.processing.point_units = Some(u.clone());
-    }
+    let load_axes = o
+        .load_axes
+        .map(|axes| axes.parse::<LoadAxes>())
+        .transpose()
+        .map_err(|m| refuse("load_axes", m))?;
     let crop = match &o.crop {
-        Some((text, time)) => Some(Crop::parse(text, *time).map_err(|m| {
-            let key = if *time { "time" } else { "frames" };
-            raise(
-                py,
-                "ConfigError",
-                format!("{key}: {m}"),
-                vec![("key", key.into())],
-            )
-        })?),
+        Some((text, time)) => Some(
+            Crop::parse(text, *time)
+                .map_err(|m| refuse(if *time { "time" } else { "frames" }, m))?,
+        ),
         None => None,
     };
-    Ok(TrialOptions {
-        sequences: seq,
-        crop,
-        keep_poses: false,
-    })
-}
-
-/// Calibrates from the static trial (and the functional trial of `shoulder_centre = "score"`:
-/// given, or the subject file's `[processing] functional_trial`), on `static_frames` if given.
-fn calibrate(
-    subject: &SubjectFile,
-    subject_path: &Path,
-    static_trial: &Input<'_>,
-    functional: Option<&Input<'_>>,
-    static_frames: Option<(usize, usize)>,
-) -> Result<SubjectModel, AnalyzeError> {
-    let units = subject.processing.point_units.as_deref();
-    let functional = functional.map(|f| markers_of(f, units)).transpose()?;
-    let mut input = match static_trial {
-        Input::File(p) => StaticTrial::file(p),
-        Input::Data(d) => StaticTrial::data(&d.markers),
-    };
-    if let Some(f) = functional.as_deref() {
-        input = input.functional(f);
-    }
-    if let Some((first, last)) = static_frames {
-        input = input.frames(first, last);
-    }
-    an::calibrate_subject(subject, subject_path, &input)
-}
-
-fn analyze_one(
-    model: &SubjectModel,
-    trial: &Input<'_>,
-    opts: &TrialOptions,
-) -> Result<TrialResult, AnalyzeError> {
-    match trial {
-        Input::File(p) => an::analyze_trial(model, p, opts),
-        Input::Data(d) => an::analyze_data(model, &d.markers, &d.analogs, opts),
-    }
+    Ok((
+        TrialOptions {
+            sequences: seq,
+            crop,
+            keep_poses: false,
+        },
+        an::run::Overrides {
+            load_axes,
+            point_units: o.units,
+            ..Default::default()
+        },
+    ))
 }
 
 /// Where the values of one table column come from.
@@ -436,102 +384,13 @@ impl NativeTrial {
     }
 }
 
-/// What a posed subject (`[poses]` or `[plug_in_gait]`, docs/conventions.md §2.1–§2.2) cannot
-/// take, refused by argument as the command line refuses `--static`: a static trial, its
-/// frames, a functional trial, an in-memory trial (the poses are read from the trial's file)
-/// and an empty trial list (the model is built from the first trial). A subject calibrated
-/// from a static trial needs one.
-fn check_static_or_posed(
-    py: Python<'_>,
-    subject: &crate::subject::Subject,
-    static_trial: Option<&Borrowed<'_>>,
-    functional: bool,
-    static_frames: bool,
-    trials: &[Borrowed<'_>],
-) -> PyResult<()> {
-    let file = &subject.file;
-    let path = subject.path.as_path();
-    let refuse = |key: &str, message: String| {
-        raise(
-            py,
-            "ConfigError",
-            message,
-            vec![("file", path.into()), ("key", key.into())],
-        )
-    };
-    if !file.posed_from_trials() {
-        if static_trial.is_none() {
-            return Err(refuse(
-                "static",
-                format!(
-                    "static: {}: a static trial is required (the subject has neither [poses] nor [plug_in_gait]: the segments are calibrated from a static trial)",
-                    path.display()
-                ),
-            ));
-        }
-        return Ok(());
-    }
-    let table = file.pose_table();
-    if static_trial.is_some() {
-        return Err(refuse(
-            "static",
-            format!(
-                "static: {}: the subject has {table}: there is no static trial to give; pass static=None",
-                path.display()
-            ),
-        ));
-    }
-    if static_frames {
-        return Err(refuse(
-            "static_frames",
-            format!(
-                "static_frames: {}: the subject has {table}: there is no static trial to take frames from (frames= or time= crop the trials)",
-                path.display()
-            ),
-        ));
-    }
-    if functional {
-        return Err(refuse(
-            "functional",
-            format!(
-                "functional: {}: the subject has {table}: the shoulder centres come from the trials' poses, not from SCoRE on a functional trial; drop functional",
-                path.display()
-            ),
-        ));
-    }
-    if trials.is_empty() {
-        return Err(refuse(
-            "trials",
-            format!(
-                "trials: {}: the subject has {table}: the model is built from the first trial's poses; give at least one trial",
-                path.display()
-            ),
-        ));
-    }
-    for (i, t) in trials.iter().enumerate() {
-        if let Borrowed::Data(d) = t {
-            return Err(refuse(
-                "trials",
-                format!(
-                    "trials[{i}]: '{}' is an in-memory trial and the subject has {table}: the poses are built from the trial's file ({}); give the file's path (a C3d's .path)",
-                    d.get().markers.source.display(),
-                    if file.plug_in_gait.is_some() {
-                        "its markers and PROCESSING group"
-                    } else {
-                        "its ROTATION group"
-                    }
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// `armdyn.analyze`: calibrates on the static trial (or, for a subject posed from the trials,
-/// builds the model from the first trial's poses, `static_trial` being `None`), then analyses
-/// every trial in parallel without the GIL. Returns the calibration warnings and, per trial,
-/// a dict of its name, file, column names, values (frames × columns), JSON summary and the
-/// native result.
+/// `armdyn.analyze`: one trial run of the library ([`an::run::AnalysisRequest`], its rules
+/// and messages the command line's): calibrates on the static trial (or, for a subject posed
+/// from the trials, builds the model from the first trial's poses, `static_trial` being
+/// `None`), then analyses every trial in parallel without the GIL. Returns the calibration
+/// warnings and, per trial, a dict of its name, file, column names, values (frames ×
+/// columns), JSON summary, the Monte Carlo bands' summary (`[uncertainty] draws`, else
+/// `None`) and the native result.
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (subject, static_trial, trials, functional = None, sequences = Vec::new(), load_axes = None, units = None, crop = None, static_frames = None))]
@@ -547,11 +406,10 @@ pub fn analyze<'py>(
     crop: Option<(String, bool)>,
     static_frames: Option<(usize, usize)>,
 ) -> PyResult<(Bound<'py, PyAny>, Vec<Bound<'py, PyDict>>)> {
-    let mut file = subject.file.clone();
-    let seq = options(
+    use an::run::{AnalysisRequest, ArgNames, TrialInput};
+    let (trial_options, overrides) = options(
         py,
-        &mut file,
-        &Options {
+        Options {
             sequences,
             load_axes,
             units,
@@ -564,55 +422,52 @@ pub fn analyze<'py>(
         .iter()
         .map(Borrowed::new)
         .collect::<PyResult<Vec<_>>>()?;
-    check_static_or_posed(
-        py,
-        subject,
-        static_b.as_ref(),
-        functional_b.is_some(),
-        static_frames.is_some(),
-        &trial_b,
-    )?;
-    let paths: Vec<PathBuf> = trial_b
+    let static_frames = static_frames
+        .map(|(first, last)| Crop::frames(first, last))
+        .transpose()
+        .map_err(|m| {
+            raise(
+                py,
+                "ConfigError",
+                format!("static_frames: {m}"),
+                vec![("key", "static_frames".into())],
+            )
+        })?;
+    let static_in = static_b.as_ref().map(|b| b.input());
+    let functional_in = functional_b.as_ref().map(|b| b.input());
+    let inputs: Vec<Input<'_>> = trial_b.iter().map(|b| b.input()).collect();
+    let mut request = AnalysisRequest::new(subject.file.clone(), &subject.path, ArgNames::PYTHON);
+    request.static_trial = static_in.as_ref().map(Input::source);
+    request.functional = functional_in.as_ref().map(Input::source);
+    request.static_frames = static_frames;
+    request.trials = inputs
         .iter()
-        .map(|b| match b.input() {
-            Input::File(p) => p,
-            Input::Data(d) => d.markers.source.clone(),
+        .map(|t| TrialInput {
+            source: t.source(),
+            crop: None,
         })
         .collect();
-    let subject_path = subject.path.clone();
-    let out = {
-        let static_in = static_b.as_ref().map(|b| b.input());
-        let functional_in = functional_b.as_ref().map(|b| b.input());
-        let inputs: Vec<Input<'_>> = trial_b.iter().map(|b| b.input()).collect();
-        py.detach(|| -> Result<_, AnalyzeError> {
-            an::check_distinct_outputs(&paths)?;
-            let model = Arc::new(match &static_in {
-                Some(static_in) => calibrate(
-                    &file,
-                    &subject_path,
-                    static_in,
-                    functional_in.as_ref(),
-                    static_frames,
-                )?,
-                // Posed from the trials (checked above: the first trial is a file).
-                None => an::poses::pose_subject(&file, &subject_path, &paths[0])?,
-            });
-            let results: Vec<Result<_, AnalyzeError>> = inputs
-                .par_iter()
-                .map(|t| {
-                    let r = analyze_one(&model, t, &seq)?;
-                    let (cols, data, ranges) = table(&r);
-                    let s = summary(&model, &r, &cols, &ranges);
-                    Ok((r, cols, data, s))
-                })
-                .collect();
-            Ok((model, results))
-        })
-    };
+    request.options = trial_options;
+    request.overrides = overrides;
+    let out = py.detach(|| -> Result<_, AnalyzeError> {
+        let analysis = request.validate()?;
+        let model = Arc::new(analysis.model()?);
+        let results: Vec<Result<_, AnalyzeError>> = (0..analysis.len())
+            .into_par_iter()
+            .map(|i| {
+                let run = analysis.run_trial(&model, i)?;
+                let (cols, data, ranges) = table(&run.result);
+                let s = summary(&model, &run.result, &cols, &ranges);
+                Ok((run, cols, data, s))
+            })
+            .collect();
+        Ok((model, results))
+    });
     let (model, results) = out.map_err(|e| error(py, &e))?;
     let mut dicts = Vec::with_capacity(results.len());
     for r in results {
-        let (result, cols, data, s) = r.map_err(|e| error(py, &e))?;
+        let (run, cols, data, s) = r.map_err(|e| error(py, &e))?;
+        let result = run.result;
         let d = PyDict::new(py);
         let n = result.time_s.len();
         d.set_item("name", &result.name)?;
@@ -626,6 +481,12 @@ pub fn analyze<'py>(
         d.set_item("values", PyArray::from_owned_array(py, values))?;
         d.set_item("calibration_warnings", model.warnings.len())?;
         d.set_item("summary", to_py(py, &s)?)?;
+        let bands = run
+            .bands
+            .as_ref()
+            .map(|b| to_py(py, &b.summary))
+            .transpose()?;
+        d.set_item("uncertainty", bands)?;
         d.set_item(
             "native",
             Py::new(
@@ -733,6 +594,7 @@ pub fn error_with(py: Python<'_>, e: &AnalyzeError, message: String) -> PyErr {
             message,
             vec![("file", second.as_path().into())],
         ),
+        AnalyzeError::Output(o) => raise(py, "FileError", message, vec![("file", o.path().into())]),
     }
 }
 

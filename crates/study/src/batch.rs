@@ -8,11 +8,9 @@
 
 use crate::StudyError;
 use crate::config::{StudyFile, StudyUncertainty};
+use armdyn::analyze::run::{Analysis, Bands};
 use armdyn::analyze::uncertainty::{Source, UncertaintyConfig, UncertaintySummary};
-use armdyn::analyze::{
-    AngleSequences, SubjectModel, TrialSummary, analyze_trial, check_distinct_outputs,
-    write_outputs_with,
-};
+use armdyn::analyze::{AngleSequences, SubjectModel, TrialSummary};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -148,26 +146,6 @@ pub fn analyze_study_trials(
         }
     }
     let prepared = keep;
-    for p in &prepared {
-        check_distinct_outputs(&p.trials).map_err(|source| StudyError::Analyze {
-            subject: p.subject.id.clone(),
-            source,
-        })?;
-    }
-    // Before anything is written: no output replaces an input of the study (any subject's),
-    // and no existing file named like an output is someone else's.
-    let mut inputs = vec![file.to_path_buf()];
-    for p in &prepared {
-        inputs.extend(armdyn::output::analyze_inputs(
-            &p.subject,
-            &p.subject_path,
-            p.model_file(),
-            &p.trials,
-        ));
-    }
-    // The Monte Carlo bands per trial: the study's `uncertainty` applied to every trial (a
-    // posed subject has no static calibration to perturb: refused, as `analyze
-    // --uncertainty` refuses it), their files checked as the other outputs.
     if let Some(u) = &study.uncertainty
         && u.draws == 0
         && u.budget(study.groups.len()).0 > 0
@@ -181,55 +159,56 @@ pub fn analyze_study_trials(
         )
         .into());
     }
-    let mc: Vec<Option<UncertaintyConfig>> = prepared
-        .iter()
-        .map(|p| batch_uncertainty(study.uncertainty.as_ref(), &p.subject))
-        .collect();
     if study.uncertainty.as_ref().is_some_and(|u| u.draws > 0) {
         crate::study::check_uncertainty(&prepared, &study, file)?;
     }
-    for (p, cfg) in prepared.iter().zip(&mc) {
-        if cfg.is_none() {
-            continue;
-        }
-        let out_dir = dir.join(&p.subject.id);
-        for t in &p.trials {
-            let name = armdyn::analyze::output_name(t);
-            let (csv, json) = (
-                out_dir.join(format!("{name}_mc.csv")),
-                out_dir.join(format!("{name}_mc.json")),
-            );
-            armdyn::output::refuse_inputs_as_outputs(&inputs, &[csv.clone(), json.clone()])
-                .and_then(|()| armdyn::output::refuse_foreign_files(&json, &[csv]))
-                .map_err(|e| StudyError::Trial {
-                    file: file.to_path_buf(),
-                    message: e.to_string(),
-                })?;
-        }
+    // One trial run per subject, through the library's rules; the per-trial Monte Carlo
+    // bands are the study's `uncertainty` applied to every trial.
+    let analyses: Vec<Analysis<'_>> = prepared
+        .iter()
+        .map(|p| {
+            p.analysis(
+                sequences,
+                pages,
+                Bands::Config(batch_uncertainty(study.uncertainty.as_ref(), &p.subject)),
+            )
+            .map_err(|source| StudyError::Analyze {
+                subject: p.subject.id.clone(),
+                source,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    // Before anything is written: no output replaces an input of the study (any subject's),
+    // and no existing file named like an output is someone else's.
+    let mut inputs = vec![file.to_path_buf()];
+    for a in &analyses {
+        inputs.extend(a.inputs());
     }
-    armdyn::input::refuse_special_files(&inputs, "input").map_err(|e| StudyError::Trial {
-        file: e.path().to_path_buf(),
-        message: e.reason(),
-    })?;
-    for p in &prepared {
-        armdyn::output::check_analyze_outputs(&inputs, &dir.join(&p.subject.id), &p.trials, pages)
+    for (p, a) in prepared.iter().zip(&analyses) {
+        a.check_outputs(&dir.join(&p.subject.id), pages, &inputs)
             .map_err(|e| StudyError::Trial {
                 file: file.to_path_buf(),
                 message: e.to_string(),
             })?;
     }
-    let models: Vec<Result<SubjectModel, String>> = prepared
+    let models: Vec<Result<SubjectModel, String>> = analyses
         .par_iter()
-        .map(|p| p.model().map_err(|e| e.to_string()))
+        .map(|a| a.model().map_err(|e| e.to_string()))
         .collect();
-    let jobs = crate::study::trial_jobs(&prepared);
+    let jobs: Vec<(usize, usize)> = analyses
+        .iter()
+        .enumerate()
+        .flat_map(|(i, a)| (0..a.len()).map(move |j| (i, j)))
+        .collect();
     let total = jobs.len();
     let done = AtomicUsize::new(0);
     progress(0, total);
+    let page: Option<armdyn::analyze::run::Page> = pages.then_some(crate::trial_page::page);
     let outcomes = jobs
         .par_iter()
-        .map(|&(i, trial, crop)| {
+        .map(|&(i, j)| {
             let p = &prepared[i];
+            let trial = &p.trials[j];
             let out_dir = dir.join(&p.subject.id);
             let result = match &models[i] {
                 Err(e) => Err(StudyError::Trial {
@@ -242,45 +221,9 @@ pub fn analyze_study_trials(
                         source,
                     })
                     .and_then(|()| {
-                        let options = armdyn::analyze::TrialOptions {
-                            sequences: *sequences,
-                            crop,
-                            keep_poses: pages,
-                        };
-                        analyze_trial(model, trial, &options)
-                            .and_then(|r| {
-                                // The bands first, so that the trial page shows them.
-                                let bands = mc[i]
-                                    .as_ref()
-                                    .map(|cfg| {
-                                        let (markers, analogs) =
-                                            armdyn::analyze::read_trial(model, trial)?;
-                                        armdyn::analyze::uncertainty::uncertainty_bands(
-                                            model, &markers, &analogs, &options, cfg,
-                                        )
-                                    })
-                                    .transpose()?;
-                                let summary = if pages {
-                                    let page = crate::trial_page::page_output_with(
-                                        model,
-                                        &r,
-                                        bands.as_ref(),
-                                    );
-                                    write_outputs_with(model, &r, &out_dir, page)
-                                } else {
-                                    write_outputs_with(model, &r, &out_dir, |_| Ok(Vec::new()))
-                                }?;
-                                let mc = bands
-                                    .map(|b| {
-                                        let files =
-                                            armdyn::analyze::uncertainty::write_uncertainty(
-                                                &b, &out_dir,
-                                            )?;
-                                        Ok::<_, armdyn::analyze::AnalyzeError>((b.summary, files))
-                                    })
-                                    .transpose()?;
-                                Ok((summary, mc))
-                            })
+                        analyses[i]
+                            .run_trial(model, j)
+                            .and_then(|run| run.write(model, &out_dir, page))
                             .map_err(|source| StudyError::Analyze {
                                 subject: p.subject.id.clone(),
                                 source,
@@ -289,7 +232,7 @@ pub fn analyze_study_trials(
             };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             let (result, uncertainty) = match result {
-                Ok((s, mc)) => (Ok(s), mc),
+                Ok(w) => (Ok(w.summary), w.bands),
                 Err(e) => (Err(e), None),
             };
             TrialOutcome {

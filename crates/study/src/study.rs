@@ -6,7 +6,7 @@ use crate::StudyError;
 use crate::config::StudyFile;
 use crate::repetitions::detect_repetitions;
 use crate::variables::{CYCLE_VARIABLE, SPM_VARIABLES, Variable, all_variables};
-use armdyn::analyze::{SubjectModel, TrialOptions, analyze_trial, calibrate_subject};
+use armdyn::analyze::{SubjectModel, TrialOptions, analyze_trial};
 use armdyn::model::Side;
 use armdyn::subject::{ConfigError, SubjectFile};
 use armdyn_stats::{PermutationSpmT, SpmT, mean_sd, time_normalise, ttest2};
@@ -544,22 +544,46 @@ impl Prepared {
             .unwrap_or(Path::new(""))
     }
 
-    /// The subject's model: calibrated from its static trial, or for a posed subject
-    /// (`[poses]`, `[plug_in_gait]`) built from its first trial as `armdyn analyze` does
-    /// without `--static` (the whole trial, whatever its crop).
+    /// The subject's trial run (the library's rules applied): its static trial, or for a
+    /// posed subject (`[poses]`, `[plug_in_gait]`) its first trial's poses as `armdyn analyze`
+    /// uses them without `--static` (the whole trial, whatever its crop); its trials with
+    /// their crops.
+    pub(crate) fn analysis(
+        &self,
+        sequences: &armdyn::analyze::AngleSequences,
+        keep_poses: bool,
+        bands: armdyn::analyze::run::Bands,
+    ) -> Result<armdyn::analyze::run::Analysis<'_>, armdyn::analyze::AnalyzeError> {
+        use armdyn::analyze::run::{AnalysisRequest, ArgNames, TrialInput, TrialSource};
+        let mut request =
+            AnalysisRequest::new(self.subject.clone(), &self.subject_path, ArgNames::STUDY);
+        request.static_trial = self.static_trial.as_deref().map(TrialSource::File);
+        request.trials = self
+            .trials
+            .iter()
+            .zip(&self.crops)
+            .map(|(t, &crop)| TrialInput {
+                source: TrialSource::File(t),
+                crop,
+            })
+            .collect();
+        request.options = TrialOptions {
+            sequences: *sequences,
+            crop: None,
+            keep_poses,
+        };
+        request.bands = bands;
+        request.validate()
+    }
+
+    /// The subject's model ([`Self::analysis`]'s), without bands.
     pub(crate) fn model(&self) -> Result<SubjectModel, armdyn::analyze::AnalyzeError> {
-        match &self.static_trial {
-            Some(st) => calibrate_subject(
-                &self.subject,
-                &self.subject_path,
-                &armdyn::analyze::StaticTrial::file(st),
-            ),
-            None => armdyn::analyze::poses::pose_subject(
-                &self.subject,
-                &self.subject_path,
-                self.model_file(),
-            ),
-        }
+        self.analysis(
+            &Default::default(),
+            false,
+            armdyn::analyze::run::Bands::Config(None),
+        )?
+        .model()
     }
 }
 
@@ -1247,7 +1271,7 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use armdyn::analyze::{StaticTrial, analyze_data};
+    use armdyn::analyze::{StaticTrial, analyze_data, calibrate_subject};
     use armdyn::subject::LoadAxes;
 
     /// The 3-D view's force arrow is the lab force: the same whatever `load_axes` says (it

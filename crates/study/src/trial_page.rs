@@ -990,27 +990,19 @@ fn uncertainty_html(h: &mut String, u: &UncertaintyResult, name: &str) {
     h.push_str("</table>\n");
 }
 
-/// The trial page as an extra output of [`armdyn::analyze::write_outputs_with`]:
-/// `<trial>.html`, written and committed with the trial's other files.
-pub fn page_output<'a>(
-    model: &'a SubjectModel,
-    result: &'a TrialResult,
-) -> impl FnOnce(&TrialSummary) -> ExtraOutputs + 'a {
-    page_output_with(model, result, None)
-}
-
-/// As [`page_output`], with the trial's Monte Carlo bands ([`trial_page_with`]).
-pub fn page_output_with<'a>(
-    model: &'a SubjectModel,
-    result: &'a TrialResult,
-    bands: Option<&'a UncertaintyResult>,
-) -> impl FnOnce(&TrialSummary) -> ExtraOutputs + 'a {
-    move |summary| {
-        let name = format!("{}.html", result.name);
-        trial_page_with(model, result, summary, bands)
-            .map(|page| vec![(name.clone(), page)])
-            .map_err(|e| (name, format!("the trial page could not be drawn: {e}")))
-    }
+/// The trial page as the trial run's extra output ([`armdyn::analyze::run::Page`]):
+/// `<trial>.html` with the trial's Monte Carlo bands if any, written and committed with the
+/// trial's other files.
+pub fn page(
+    model: &SubjectModel,
+    result: &TrialResult,
+    bands: Option<&UncertaintyResult>,
+    summary: &TrialSummary,
+) -> ExtraOutputs {
+    let name = format!("{}.html", result.name);
+    trial_page_with(model, result, summary, bands)
+        .map(|page| vec![(name.clone(), page)])
+        .map_err(|e| (name, format!("the trial page could not be drawn: {e}")))
 }
 
 #[cfg(test)]

@@ -9,7 +9,8 @@ use crate::kinematics::markers::{MarkerData, MarkerError};
 use crate::subject::SubjectFile;
 use std::path::Path;
 
-/// Reads a dynamic trial: C3D (points, and the analog channels when the subject's sensor
+/// Reads a dynamic trial (its labels are checked by the analysis that takes it, file or
+/// in-memory alike): C3D (points, and the analog channels when the subject's sensor
 /// takes them from the C3D; none otherwise), or TRC markers (with the sensor from
 /// `[sensor.csv]` if any; a TRC has no analog channels).
 pub fn read_trial(
@@ -17,7 +18,6 @@ pub fn read_trial(
     trial: &Path,
 ) -> Result<(MarkerData, AnalogChannels), AnalyzeError> {
     let (markers, analogs, _) = read_trial_files(&model.subject, trial)?;
-    check_labels(model, &markers)?;
     Ok((markers, analogs))
 }
 
@@ -73,7 +73,7 @@ pub fn read_trial_files(
 /// marker, a sensor marker) names more than one marker: a duplicated label, or a `Subject:`
 /// suffix shared by two labels. Duplicates the analysis does not use are the reader's
 /// warnings.
-fn check_labels(model: &SubjectModel, markers: &MarkerData) -> Result<(), MarkerError> {
+pub(crate) fn check_labels(model: &SubjectModel, markers: &MarkerData) -> Result<(), MarkerError> {
     let segments = model.calibrations.iter().flat_map(|c| c.segments());
     let sensor = model
         .subject

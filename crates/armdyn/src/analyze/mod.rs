@@ -29,6 +29,7 @@ pub mod poses;
 pub mod probing;
 pub mod quality;
 pub mod rates;
+pub mod run;
 pub mod tracking;
 pub mod trial;
 pub mod uncertainty;
@@ -107,6 +108,9 @@ pub enum AnalyzeError {
         /// What is wrong.
         message: String,
     },
+    /// An output that would replace an input or a file that is not armdyn's.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// Two trials would write the same output files.
     #[error("{} and {} would both write {}.csv/.sto/.json: rename one", first.display(), second.display(), name)]
     SameOutput {
@@ -152,6 +156,7 @@ pub fn analyze_data(
     analogs: &AnalogChannels,
     options: &TrialOptions,
 ) -> Result<TrialResult, AnalyzeError> {
+    markers::check_labels(model, markers)?;
     analyze_with(model, markers, analogs, options, None)
 }
 

@@ -986,6 +986,7 @@ pub fn uncertainty_bands(
     cfg: &UncertaintyConfig,
 ) -> Result<UncertaintyResult, AnalyzeError> {
     cfg.validate(&model.subject_path)?;
+    super::markers::check_labels(model, markers)?;
     let n = cfg.draws.max(1);
     let prep = TrialDraws::new(model, markers, analogs, options, cfg)?;
     let sources = prep.sources(cfg);
