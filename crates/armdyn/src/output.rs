@@ -67,6 +67,15 @@ pub enum OutputError {
         /// The path.
         path: PathBuf,
     },
+    /// The output exists, and this output never replaces a file (`init --out`).
+    #[error(
+        "{}: already exists: armdyn init never replaces a file (remove it, or choose another --out)",
+        path.display()
+    )]
+    Exists {
+        /// The existing file.
+        path: PathBuf,
+    },
     /// A file system error.
     #[error("{}: {source}", path.display())]
     Io {
@@ -84,6 +93,7 @@ impl OutputError {
             OutputError::ReplacesInput { output, .. } => output,
             OutputError::ForeignFile { path, .. }
             | OutputError::NotAFolder { path }
+            | OutputError::Exists { path }
             | OutputError::Io { path, .. } => path,
         }
     }
@@ -384,6 +394,28 @@ impl AtomicFile {
         self.finish()?;
         let _lock = FolderLock::exclusive(parent_dir(&self.target))?;
         self.rename()
+    }
+
+    /// As [`Self::commit`], but never replacing a file: a file that exists at the target by
+    /// then (one that appeared since a check) is an `AlreadyExists` error, and the temporary
+    /// file is removed.
+    pub fn commit_new(mut self) -> io::Result<()> {
+        self.finish()?;
+        let _lock = FolderLock::exclusive(parent_dir(&self.target))?;
+        let tmp = self
+            .tmp
+            .take()
+            .ok_or_else(|| io::Error::other("already committed"))?;
+        match tmp.persist_noclobber(&self.target) {
+            Ok(()) => {
+                self.done = None;
+                Ok(())
+            }
+            Err(e) => {
+                self.tmp = Some(e.path);
+                Err(e.error)
+            }
+        }
     }
 
     /// Commits several files together: all are flushed first, and only then renamed, while

@@ -568,6 +568,28 @@ fn analyze_a_study_file_and_refuse_colliding_outputs() {
         out.to_str().unwrap(),
     ]);
     assert_user_error(&o, &["1 of 3 trials failed", "A1", "nothere.c3d"]);
+    // A study's crop that reaches past the trial is refused for that trial, as on the command
+    // line (the trial has 151 frames).
+    std::fs::write(
+        dir.join("crop.toml"),
+        "[[groups]]\nname = \"all\"\n\
+         [[groups.subjects]]\nsubject = \"A1/subject.toml\"\nstatic = \"A1/static.c3d\"\ntrials = [{ file = \"A1/dynamic.c3d\", frames = [1, 100000] }]\n",
+    )
+    .unwrap();
+    let o = armdyn(&[
+        "analyze",
+        "--study",
+        dir.join("crop.toml").to_str().unwrap(),
+        "--out",
+        dir.join("crop").to_str().unwrap(),
+    ]);
+    assert_user_error(
+        &o,
+        &[
+            "dynamic.c3d",
+            "frames 1–100000 reach outside the file's frames 1–151",
+        ],
+    );
     for id in ["A1", "A2"] {
         for ext in ["csv", "sto", "json"] {
             assert!(
@@ -715,6 +737,49 @@ fn cropping_and_static_frames_from_the_command_line() {
         &["--out", out.to_str().unwrap(), "--frames", "9000:9100"],
     );
     assert_user_error(&o, &["dynamic.c3d", "outside the file's frames 1–551"]);
+    // A range that reaches past the file's ends is refused too (it used to be clamped without
+    // a word), naming the file's frames and times; one exactly at the ends is the whole file.
+    for (flag, range) in [
+        ("--frames", "500:600"),
+        ("--frames", "0:551"),
+        ("--time", "0:100"),
+        ("--time", "5:5.51"),
+    ] {
+        let o = run(&args, &["--out", out.to_str().unwrap(), flag, range]);
+        assert_user_error(
+            &o,
+            &[
+                "dynamic.c3d",
+                "reach",
+                "outside the file's frames 1–551 (0.000–5.500 s)",
+            ],
+        );
+    }
+    for (flag, range) in [("--frames", "1:551"), ("--time", "0:5.5")] {
+        let o = run(&args, &["--out", out.to_str().unwrap(), flag, range]);
+        assert!(o.status.success(), "{flag} {range}: {}", stderr(&o));
+        assert_eq!(json(&out.join("dynamic.json"))["frames"], 551);
+    }
+    // A huge time is printed in scientific notation, not with 301 digits.
+    let o = run(
+        &args,
+        &["--out", out.to_str().unwrap(), "--time", "0:1e300"],
+    );
+    assert_user_error(&o, &["0–1e300 s reaches outside"]);
+    assert!(!stderr(&o).contains("00000000"), "{}", stderr(&o));
+    // The static trial's frames: the same rule, naming the key.
+    let o = run(
+        &args,
+        &["--out", out.to_str().unwrap(), "--static-frames", "1:1000"],
+    );
+    assert_user_error(
+        &o,
+        &[
+            "static.frames",
+            "reach outside the file's frames 1–",
+            "static.c3d",
+        ],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

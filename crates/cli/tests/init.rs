@@ -265,6 +265,56 @@ fn init_refuses_what_it_cannot_do() {
     );
     assert!(o.status.success() && text.is_empty(), "{}", stderr(&o));
     parsed(&std::fs::read_to_string(&fresh).unwrap());
+    // The values given are checked by the rules `analyze` applies to the file it reads: a
+    // mass it would refuse is refused here (exit 1, naming the key), the draft still shown.
+    for mass in ["2000", "1e308", "0.5"] {
+        let (text, o) = init(&st, &["--mass", mass, "--height", "1.35", "--sex", "male"]);
+        assert_eq!(o.status.code(), Some(1), "--mass {mass}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("analyze refuses it as it stands") && e.contains("mass_kg"),
+            "--mass {mass}: {e}"
+        );
+        assert!(text.contains("mass_kg"), "the draft is still written");
+    }
+    // --out on a full disk: the file is written atomically, so nothing is left behind and the
+    // next init --out is not refused by a 0-byte file. (A 16 KiB tmpfs; skipped where this
+    // process may not mount one.)
+    let full = dir.path().join("full");
+    std::fs::create_dir(&full).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=16k", "tmpfs", s(&full)])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if mounted {
+        // Fill it up.
+        let _ = std::fs::write(full.join("filler"), vec![0u8; 64 * 1024]);
+        let out = full.join("subject.toml");
+        let (_, o) = init(
+            &st,
+            &[
+                "--out",
+                s(&out),
+                "--mass",
+                "30",
+                "--height",
+                "1.35",
+                "--sex",
+                "male",
+            ],
+        );
+        let listing: Vec<String> = std::fs::read_dir(&full)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        let umount = std::process::Command::new("umount").arg(&full).status();
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("subject.toml"), "{}", stderr(&o));
+        assert_eq!(listing, ["filler"], "nothing but the filler is left");
+        assert!(umount.is_ok_and(|s| s.success()));
+    } else {
+        eprintln!("skipped the full-disk case: cannot mount a tmpfs here");
+    }
     // theia3d asked of a marker file.
     let (_, o) = init(&st, &["--preset", "theia3d"]);
     assert_eq!(o.status.code(), Some(1));

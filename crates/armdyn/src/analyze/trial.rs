@@ -70,11 +70,15 @@ impl Crop {
     /// The frames in `start_s..=end_s` on the file's clock, or why not.
     pub fn time(start_s: f64, end_s: f64) -> Result<Crop, String> {
         if !(start_s.is_finite() && end_s.is_finite() && start_s >= 0.0) {
-            return Err(format!("{start_s}–{end_s} s: times are finite and ≥ 0"));
+            return Err(format!(
+                "{}: times are finite and ≥ 0",
+                Crop::Time { start_s, end_s }
+            ));
         }
         if start_s > end_s {
             return Err(format!(
-                "'{start_s}:{end_s}': the start comes after the end"
+                "{}: the start comes after the end",
+                Crop::Time { start_s, end_s }
             ));
         }
         Ok(Crop::Time { start_s, end_s })
@@ -104,33 +108,41 @@ impl Crop {
         }
     }
 
-    /// The held-frame indices of `timeline` that this crop selects, or why none.
+    /// The held-frame indices of `timeline` that this crop selects, or why not: a crop that
+    /// reaches outside the file (a frame before its first or after its last, a time more
+    /// than half a frame beyond its first or last frame's) is refused, naming the file's
+    /// frames and times; one exactly at the file's ends is the whole file.
     pub fn range(&self, timeline: &Timeline) -> Result<std::ops::Range<usize>, String> {
         let n = timeline.frames;
         let first_held = timeline.frame_number(0);
+        let last_held = first_held + n.saturating_sub(1);
+        let file = || {
+            format!(
+                "the file's frames {first_held}–{last_held} ({}–{} s)",
+                seconds(timeline.time_s(0)),
+                seconds(timeline.time_s(n.saturating_sub(1)))
+            )
+        };
+        if n == 0 {
+            return Err(format!("{self}: the file holds no frames"));
+        }
         let (a, b) = match *self {
             Crop::Frames { first, last } => {
-                let last_held = first_held + n.saturating_sub(1);
-                if n == 0 || last < first_held || first > last_held {
-                    return Err(format!(
-                        "frames {first}–{last} are outside the file's frames {first_held}–{last_held}"
-                    ));
+                if first < first_held || last > last_held {
+                    return Err(format!("{self} reach outside {}", file()));
                 }
-                (
-                    first.max(first_held) - first_held,
-                    last.min(last_held) - first_held,
-                )
+                (first - first_held, last - first_held)
             }
             Crop::Time { start_s, end_s } => {
                 let r = timeline.rate_hz;
+                let half = 0.5 / r;
+                if start_s < timeline.time_s(0) - half || end_s > timeline.time_s(n - 1) + half {
+                    return Err(format!("{self} reaches outside {}", file()));
+                }
                 let a = ((start_s * r).ceil() as usize).saturating_sub(timeline.offset);
                 let b = ((end_s * r).floor() as usize).saturating_sub(timeline.offset);
-                if n == 0 || a >= n || b < a {
-                    return Err(format!(
-                        "{start_s}–{end_s} s holds none of the file's frames ({:.3}–{:.3} s)",
-                        timeline.time_s(0),
-                        timeline.time_s(n.saturating_sub(1))
-                    ));
+                if a >= n || b < a {
+                    return Err(format!("{self} holds none of {}", file()));
                 }
                 (a, b.min(n - 1))
             }
@@ -139,11 +151,30 @@ impl Crop {
     }
 }
 
+/// A time in seconds for a message: three decimals, or in scientific notation when that
+/// would be long (`1e300 s` is not printed with 301 digits).
+pub(crate) fn seconds(t: f64) -> String {
+    if t.abs() >= 1e6 {
+        format!("{t:e}")
+    } else {
+        format!("{t:.3}")
+    }
+}
+
 impl std::fmt::Display for Crop {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Crop::Frames { first, last } => write!(f, "frames {first}–{last}"),
-            Crop::Time { start_s, end_s } => write!(f, "{start_s}–{end_s} s"),
+            Crop::Time { start_s, end_s } => {
+                let t = |v: f64| {
+                    if v.abs() >= 1e6 {
+                        format!("{v:e}")
+                    } else {
+                        format!("{v}")
+                    }
+                };
+                write!(f, "{}–{} s", t(*start_s), t(*end_s))
+            }
         }
     }
 }

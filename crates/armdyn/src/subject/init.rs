@@ -400,6 +400,60 @@ pub struct Proposal {
 
 /// Proposes a subject file for the static trial of `opts`.
 pub fn propose(opts: &InitOptions) -> Result<Proposal, InitError> {
+    let mut p = draft(opts)?;
+    // The rules `analyze` applies to every subject file it reads, on the values given (a body
+    // mass of 2 000 kg is refused here, not only when the file is analysed).
+    if p.check.is_ok() {
+        let path = opts
+            .subject_path
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("subject.toml"));
+        p.check = p.subject.validate(&path).map_err(|e| e.to_string());
+    }
+    Ok(p)
+}
+
+/// Refuses `--out` before anything is proposed: an existing file (init never replaces one) or
+/// one of the inputs (the static and probing trials).
+pub fn check_out(opts: &InitOptions, out: &Path) -> Result<(), crate::output::OutputError> {
+    let inputs: Vec<PathBuf> = std::iter::once(opts.static_trial.clone())
+        .chain(opts.probing.iter().cloned())
+        .collect();
+    crate::output::refuse_inputs_as_outputs(&inputs, &[out.to_path_buf()])?;
+    if std::fs::symlink_metadata(out).is_ok() {
+        return Err(crate::output::OutputError::Exists {
+            path: out.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+impl Proposal {
+    /// Writes the rendered subject file to `out` atomically (a temporary file renamed into
+    /// place: a full disk leaves no file), never replacing a file, even one that appeared
+    /// since [`check_out`].
+    pub fn write_new(&self, out: &Path) -> Result<(), crate::output::OutputError> {
+        use std::io::Write;
+        let io = |source| crate::output::OutputError::Io {
+            path: out.to_path_buf(),
+            source,
+        };
+        let mut f = crate::output::AtomicFile::create(out).map_err(io)?;
+        f.writer().write_all(self.render().as_bytes()).map_err(io)?;
+        f.commit_new().map_err(|e| {
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                crate::output::OutputError::Exists {
+                    path: out.to_path_buf(),
+                }
+            } else {
+                io(e)
+            }
+        })
+    }
+}
+
+/// The proposal before the subject-file rules ([`propose`] applies them).
+fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
     let path = &opts.static_trial;
     let rec = read_recording(path, opts.units.as_deref())?;
     let subject_path = opts
