@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import threading
 import warnings
@@ -255,3 +256,59 @@ def test_crop_and_static_frames_as_the_command_line(subject, lab, cli, tmp_path)
     with pytest.raises(armdyn.ConfigError) as e:
         armdyn.analyze(subject, lab["static"], lab["dynamic"], frames=(300, 101))
     assert e.value.key == "frames"
+
+
+def test_the_command_line_and_python_refuse_alike(subject, lab, cli, tmp_path):
+    """The input rules live in the library's trial run: the command line and Python refuse the
+    same inputs with the same message (a lowercase sequence, a duplicated marker label, a crop
+    outside the file, an implausible body mass)."""
+
+    def cli_error(*args, code=1):
+        p = subprocess.run([str(cli), "analyze", *args, "--out", str(tmp_path / "out")], capture_output=True, text=True)
+        assert p.returncode == code, p.stderr
+        return p.stderr
+
+    base = ["--subject", lab["subject"], "--static", lab["static"], lab["dynamic"]]
+    # Lowercase means extrinsic axes in scipy: refused, not read as intrinsic Y-X-Y.
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.analyze(subject, lab["static"], lab["dynamic"], shoulder_sequence="yxy")
+    message = "'yxy': write the axes in capitals (YXY), the intrinsic sequence about the moving axes; lowercase means extrinsic axes in other tools"
+    assert e.value.key == "shoulder_sequence" and message in str(e.value), str(e.value)
+    assert message in cli_error(*base, "--shoulder-sequence", "yxy", code=2)
+    # Two markers labelled RUA1 in a trial: which one to track is a guess.
+    dyn = armdyn.read_c3d(lab["dynamic"])
+    i = dyn.labels.index("RUA1")
+    labels = dyn.labels + ["RUA1"]
+    points = np.concatenate([dyn.points, dyn.points[:, i : i + 1] + 0.01], axis=1)
+    twice = str(tmp_path / "twice.c3d")
+    armdyn.write_c3d(twice, points, labels, dyn.point_rate, analogs=dyn.analogs, analog_labels=dyn.analog_labels, analog_rate=dyn.analog_rate)
+    memory = armdyn.TrialData(points, labels, dyn.point_rate, dyn.analogs, dyn.analog_labels, dyn.analog_layout_rate, name=twice)
+    with pytest.raises(armdyn.MarkerError) as e:
+        armdyn.analyze(subject, lab["static"], memory)
+    err = cli_error("--subject", lab["subject"], "--static", lab["static"], twice)
+    assert "RUA1" in str(e.value) and err.strip().endswith(str(e.value)), (err, str(e.value))
+    # A crop that reaches past the trial's last frame.
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.analyze(subject, lab["static"], lab["dynamic"], frames=(500, 600))
+    err = cli_error(*base, "--frames", "500:600")
+    assert "reach outside the file's frames" in str(e.value) and err.strip().endswith(str(e.value)), (err, str(e.value))
+    # A body mass in grams.
+    text = open(lab["subject"]).read()
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text(re.sub(r"mass_kg = [0-9.]+", "mass_kg = 2000.0", text, count=1))
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.Subject.from_file(str(heavy))
+    err = cli_error("--subject", str(heavy), "--static", lab["static"], lab["dynamic"])
+    assert e.value.key == "mass_kg" and err.strip().endswith(str(e.value)), (err, str(e.value))
+
+
+def test_uncertainty_draws_of_the_subject_file_are_not_ignored(lab, tmp_path):
+    """`[uncertainty] draws` in the subject file makes the bands, as `armdyn analyze` does
+    (Python used to ignore the key)."""
+    text = open(lab["subject"]).read()
+    path = tmp_path / "subject.toml"
+    path.write_text(text + "\n[uncertainty]\ndraws = 3\nseed = 5\n")
+    r = armdyn.analyze(armdyn.Subject.from_file(str(path)), lab["static"], lab["dynamic"])[0]
+    assert r.uncertainty is not None and r.uncertainty["draws"] == 3 and r.uncertainty["seed"] == 5
+    plain = armdyn.analyze(armdyn.Subject.from_file(lab["subject"]), lab["static"], lab["dynamic"])[0]
+    assert plain.uncertainty is None

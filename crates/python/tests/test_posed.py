@@ -300,7 +300,7 @@ def test_a_posed_subject_refuses_what_does_not_apply(serve, lab, subject):
         return e.value
 
     e = refused("static", pig, SERVE, [SERVE])
-    assert e.file == path and "the subject has [plug_in_gait]" in str(e) and "pass static=None" in str(e)
+    assert e.file == path and "the subject file has [plug_in_gait]" in str(e) and "pass static=None" in str(e)
     e = refused("trials", pig, [SERVE])
     assert "analyze(subject, None, trials)" in str(e)
     e = refused("static_frames", pig, None, [SERVE], static_frames=(1, 10))
@@ -311,8 +311,8 @@ def test_a_posed_subject_refuses_what_does_not_apply(serve, lab, subject):
     assert "give at least one trial" in str(e)
     c3d = armdyn.read_c3d(SERVE)
     for memory in (c3d, armdyn.TrialData.from_c3d(c3d, name="serve in memory")):
-        e = refused("trials", pig, None, [str(SERVE_NAN), memory])
-        assert str(e).startswith("trials[1]: ") and "its markers and PROCESSING group" in str(e), str(e)
+        e = refused("trials[1]", pig, None, [str(SERVE_NAN), memory])
+        assert "trials[1]: '" in str(e) and "is an in-memory trial" in str(e) and "its markers and PROCESSING group" in str(e), str(e)
     # The marker model: a static trial is required, by argument.
     e = refused("static", subject, None, [lab["dynamic"]])
     assert e.file == subject.path and "a static trial is required" in str(e)
@@ -325,7 +325,7 @@ def test_in_memory_theia3d_trials_are_refused(theia):
     subject, *_ = theia
     with pytest.raises(armdyn.ConfigError) as e:
         armdyn.analyze(subject, None, armdyn.read_c3d(THEIA))
-    assert e.value.key == "trials" and "its ROTATION group" in str(e.value) and "[poses]" in str(e.value)
+    assert e.value.key == "trials[0]" and "its ROTATION group" in str(e.value) and "[poses]" in str(e.value)
 
 
 @need_theia

@@ -234,7 +234,7 @@ impl<'a> AnalysisRequest<'a> {
         if trials.is_empty() {
             return Err(refuse(
                 names.trials,
-                "no trial to analyse: give at least one".to_string(),
+                "no trial to analyse: give at least one trial".to_string(),
             ));
         }
         if posed {
@@ -269,10 +269,9 @@ impl<'a> AnalysisRequest<'a> {
             for (i, t) in trials.iter().enumerate() {
                 if let TrialSource::Data { markers, .. } = t.source {
                     return Err(refuse(
-                        names.trials,
+                        &format!("{}[{i}]", names.trials),
                         format!(
-                            "{}[{i}]: '{}' is an in-memory trial and the subject file has {table}: the poses are built from the trial's file ({}); give the file's path",
-                            names.trials,
+                            "'{}' is an in-memory trial and the subject file has {table}: the poses are built from the trial's file ({}); give the file's path",
                             markers.source.display(),
                             if subject.plug_in_gait.is_some() {
                                 "its markers and PROCESSING group"

@@ -151,6 +151,9 @@ class TrialResult(Mapping[str, np.ndarray]):
             ``segment``, ``markers``, ``frames`` (first/last as the file counts them, and
             times).
         trial_warnings: the trial's own warnings (without the calibration's).
+        uncertainty: with the subject file's ``[uncertainty] draws``, the Monte Carlo bands'
+            summary (as ``<trial>_mc.json``: draws, seed, the dominant source per joint), as
+            ``armdyn analyze`` makes it; else ``None``.
     """
 
     def __init__(self, d: Dict[str, Any]) -> None:
@@ -165,6 +168,7 @@ class TrialResult(Mapping[str, np.ndarray]):
         self.warnings: List[str] = [w["message"] for w in self.warning_records]
         self.trial_warnings: List[str] = self.warnings[d["calibration_warnings"]:]
         self.quality: List[Dict[str, Any]] = self.summary["segments"]
+        self.uncertainty: Optional[Dict[str, Any]] = d.get("uncertainty")
 
     def __getitem__(self, column: str) -> np.ndarray:
         try:
