@@ -205,6 +205,20 @@ fn default_bias_seconds() -> f64 {
     1.0
 }
 
+/// The sizes of gravity accepted as Earth's, m/s² (9.78 at the equator, 9.83 at the poles,
+/// less at altitude): outside them a unit is wrong (cm/s², 98.1) unless the subject file
+/// says the gravity is deliberately not Earth's (`gravity_not_earth = true`).
+pub const EARTH_GRAVITY_M_S2: std::ops::RangeInclusive<f64> = 9.5..=10.0;
+
+/// A size for messages: plain when ordinary, in scientific notation when absurd.
+fn significant(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) {
+        format!("{}", (v * 1e4).round() / 1e4)
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// The lightest body mass accepted, kg (a preterm newborn weighs about 1 kg).
 pub const MIN_BODY_MASS_KG: f64 = 1.0;
 /// The heaviest body mass accepted, kg (above any recorded human's).
@@ -392,6 +406,10 @@ pub struct SubjectFile {
     /// Gravity in the lab frame, m/s².
     #[serde(default = "default_gravity")]
     pub gravity: [f64; 3],
+    /// `gravity` is deliberately not Earth's (another planet's, scaled, or zero for a test):
+    /// its size is then not held to [`EARTH_GRAVITY_M_S2`], and a warning says so.
+    #[serde(default)]
+    pub gravity_not_earth: bool,
     /// BSP table (SPEC §7).
     #[serde(default)]
     pub bsp: Table,
@@ -535,6 +553,7 @@ impl SubjectFile {
             age_years: None,
             sides: vec![Side::Right],
             gravity: default_gravity(),
+            gravity_not_earth: false,
             bsp: Table::DeLeva,
             preset: None,
             labels: BTreeMap::new(),
@@ -580,6 +599,40 @@ impl SubjectFile {
         presets::apply(&mut s, path)?;
         s.validate(path)?;
         Ok(s)
+    }
+
+    /// The size of `gravity` is not Earth's ([`EARTH_GRAVITY_M_S2`]) and `gravity_not_earth`
+    /// does not say it is deliberate: the error naming `gravity` (a wrong unit, usually).
+    pub fn gravity_size_error(&self, file: &Path) -> Option<ConfigError> {
+        let g = Vector3::from(self.gravity).norm();
+        (!self.gravity_not_earth && !EARTH_GRAVITY_M_S2.contains(&g)).then(|| {
+            ConfigError::new(
+                file,
+                "gravity",
+                format!(
+                    "{:?} m/s² has a size of {} m/s², not Earth's ({}–{} m/s²): is the unit wrong (cm/s², or g instead of m/s²)? For a deliberate gravity (another planet's, scaled, or zero) set gravity_not_earth = true",
+                    self.gravity,
+                    significant(g),
+                    EARTH_GRAVITY_M_S2.start(),
+                    EARTH_GRAVITY_M_S2.end()
+                ),
+            )
+        })
+    }
+
+    /// The warning that `gravity` is deliberately not Earth's (`gravity_not_earth` with a
+    /// size outside [`EARTH_GRAVITY_M_S2`]), for every analysis's warnings.
+    pub fn gravity_note(&self) -> Option<String> {
+        let g = Vector3::from(self.gravity).norm();
+        (self.gravity_not_earth && !EARTH_GRAVITY_M_S2.contains(&g)).then(|| {
+            format!(
+                "gravity = {:?} m/s² (size {} m/s²) is not Earth's ({}–{} m/s²), as gravity_not_earth = true says: the loads are those under this gravity",
+                self.gravity,
+                significant(g),
+                EARTH_GRAVITY_M_S2.start(),
+                EARTH_GRAVITY_M_S2.end()
+            )
+        })
     }
 
     /// Checks values serde cannot: finiteness, signs, segment names, sensor consistency.
@@ -657,6 +710,9 @@ impl SubjectFile {
                 "processing.normalise",
                 "body weight m·|g| is 0 with gravity = [0, 0, 0]: nothing to normalise by".into(),
             );
+        }
+        if let Some(e) = self.gravity_size_error(file) {
+            return Err(e);
         }
         if self.sides.is_empty() {
             return err("sides", "name at least one side (r, l)".into());
@@ -786,6 +842,20 @@ impl SubjectFile {
                     "sensor.side",
                     format!("side '{}' is not among the analysed sides", s.side),
                 );
+            }
+            for (i, c) in s.channels.iter().enumerate() {
+                if let Some(j) = s.channels[..i].iter().position(|d| d == c) {
+                    const NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+                    return err(
+                        "sensor.channels",
+                        format!(
+                            "analog channel '{}' is given twice (for {} and {}): each of Fx Fy Fz Mx My Mz needs its own channel",
+                            crate::input::escape_control(c),
+                            NAMES[j],
+                            NAMES[i]
+                        ),
+                    );
+                }
             }
             let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
             if !s.scale.as_ref().is_none_or(|v| finite(v))

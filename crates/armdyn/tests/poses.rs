@@ -54,6 +54,21 @@ fn write_trial(
     isb: bool,
     hold: Option<f64>,
 ) -> PathBuf {
+    write_trial_edited(dir, name, missing, isb, hold, &|_, _| {})
+}
+
+/// The poses of each label per frame (`None`: no pose).
+type Poses = Vec<Vec<Option<[[f64; 4]; 4]>>>;
+
+/// [`write_trial`], its poses edited by `edit` (the labels, the poses) before writing.
+fn write_trial_edited(
+    dir: &Path,
+    name: &str,
+    missing: &[(&str, std::ops::Range<usize>)],
+    isb: bool,
+    hold: Option<f64>,
+    edit: &dyn Fn(&[&str], &mut Poses),
+) -> PathBuf {
     let mirror = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
     let flip_x = mirror; // diag(−1, 1, 1) in the local frame too
     let labels = [
@@ -65,7 +80,7 @@ fn write_trial(
         "l_larm_4X4",
         "l_hand_4X4",
     ];
-    let mut poses: Vec<Vec<Option<[[f64; 4]; 4]>>> = vec![Vec::new(); labels.len()];
+    let mut poses: Poses = vec![Vec::new(); labels.len()];
     for k in 0..FRAMES {
         let torso_o = Vector3::new(0.0, 0.0, 1.45);
         let sh = Vector3::new(0.18, 0.0, 1.40);
@@ -90,6 +105,7 @@ fn write_trial(
             poses[i][k] = None;
         }
     }
+    edit(&labels, &mut poses);
     let path = dir.join(name);
     C3dWriter::new(RATE)
         .points(vec![], "mm", vec![])
@@ -267,5 +283,153 @@ fn a_held_forearm_gives_the_static_moments() {
         let w = g * (p.forearm.mass_kg + p.hand.mass_kg);
         assert!((f - w).abs() < 1e-6 * w, "{f} vs {w}");
     }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The lab's vertical checks `gravity` on posed subjects as on calibrated ones: this Z-up
+/// trial with `gravity = [0, -9.81, 0]` (a Y-up lab's) is refused, naming the key and the
+/// thorax pose that contradicts it, where it gave shoulder moments of the wrong size; with
+/// `[static] lying` it is taken as given. Gravity's size comes first: −98.1 (a unit slip) is
+/// refused by the subject file, Mars's −3.71 is accepted with `gravity_not_earth`, named,
+/// and its loads scale with it.
+#[test]
+fn posed_gravity_is_checked_against_the_thorax_poses() {
+    let dir = tmp("gravity");
+    let trial = write_trial(
+        &dir,
+        "hold.c3d",
+        &[],
+        false,
+        Some(std::f64::consts::FRAC_PI_2),
+    );
+    let (s, sp) = subject(&dir, "gravity = [0.0, -9.81, 0.0]", "theia3d");
+    let e = pose_subject(&s, &sp, &trial).unwrap_err().to_string();
+    assert!(
+        e.contains("subject.toml: gravity")
+            && e.contains("90° from the thorax pose 'torso_4X4'")
+            && e.contains("looks like Z"),
+        "{e}"
+    );
+    let (lying, lp) = subject(
+        &dir,
+        "gravity = [0.0, -9.81, 0.0]\n[static]\nlying = true",
+        "theia3d",
+    );
+    assert!(pose_subject(&lying, &lp, &trial).is_ok());
+    // Earth's: the elbow moment of the held forearm.
+    let (earth, ep) = subject(&dir, "", "theia3d");
+    let model = pose_subject(&earth, &ep, &trial).unwrap();
+    assert!(
+        !model
+            .warnings
+            .iter()
+            .any(|w| w.message.contains("gravity_not_earth"))
+    );
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let on_earth = r.arms[0].loads.elbow.moment[FRAMES / 2].norm();
+    // A unit slip: refused before anything is read, naming the size.
+    let p = dir.join("slip.toml");
+    std::fs::write(
+        &p,
+        "id = \"S\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, 0.0, -98.1]\n",
+    )
+    .unwrap();
+    let e = SubjectFile::read(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("slip.toml: gravity")
+            && e.contains("size of 98.1 m/s², not Earth's (9.5–10 m/s²)")
+            && e.contains("gravity_not_earth = true"),
+        "{e}"
+    );
+    let (mars, mp) = subject(
+        &dir,
+        "gravity = [0.0, 0.0, -3.71]\ngravity_not_earth = true",
+        "theia3d",
+    );
+    let model = pose_subject(&mars, &mp, &trial).unwrap();
+    let w = model
+        .warnings
+        .iter()
+        .find(|w| w.message.contains("gravity_not_earth"))
+        .unwrap_or_else(|| panic!("{:#?}", model.warnings));
+    assert!(w.message.contains("size 3.71 m/s²"), "{}", w.message);
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let on_mars = r.arms[0].loads.elbow.moment[FRAMES / 2].norm();
+    assert!(
+        (on_mars / on_earth - 3.71 / 9.81).abs() < 1e-6,
+        "{on_mars} vs {on_earth}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `[poses]` with the right and left signals exchanged (`r_upper_arm = "l_uarm_4X4"`, …):
+/// the "right" shoulder lies 180 mm on the subject's left of the thorax's sagittal plane,
+/// which no shoulder can: refused, naming the key, the signal and the distance. The same
+/// file mapped as it is runs.
+#[test]
+fn exchanged_arms_are_refused() {
+    let dir = tmp("swap");
+    let trial = write_trial(&dir, "swap.c3d", &[], false, None);
+    let (s, sp) = subject(&dir, "", "theia3d");
+    assert!(pose_subject(&s, &sp, &trial).is_ok());
+    let mut swapped = s.clone();
+    let p = swapped.poses.as_mut().unwrap();
+    std::mem::swap(&mut p.r_upper_arm, &mut p.l_upper_arm);
+    std::mem::swap(&mut p.r_forearm, &mut p.l_forearm);
+    std::mem::swap(&mut p.r_hand, &mut p.l_hand);
+    let e = pose_subject(&swapped, &sp, &trial).unwrap_err().to_string();
+    assert!(
+        e.contains("subject.toml: poses.r_upper_arm")
+            && e.contains("the r upper arm's pose 'l_uarm_4X4'")
+            && e.contains("on the subject's left, 180 mm across")
+            && e.contains("exchanged"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A ROTATION translation of 3e38 mm in one frame (an export fault) is left out of that
+/// frame, as a marker coordinate beyond 100 m is on the marker path: named with the signal
+/// and the frame as the file counts it, and filled as a gap; the loads stay the held
+/// forearm's statics in every frame (they were 1.5e38 N there).
+#[test]
+fn a_translation_beyond_100_m_is_left_out_and_named() {
+    let dir = tmp("far");
+    let trial = write_trial_edited(
+        &dir,
+        "far.c3d",
+        &[],
+        false,
+        Some(std::f64::consts::FRAC_PI_2),
+        &|labels, poses| {
+            let i = labels.iter().position(|l| *l == "r_larm_4X4").unwrap();
+            poses[i][120].as_mut().unwrap()[0][3] = 3e38;
+        },
+    );
+    let (s, sp) = subject(&dir, "", "theia3d");
+    let model = pose_subject(&s, &sp, &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let w = r
+        .warnings
+        .iter()
+        .find(|w| w.kind == WarningKind::MarkerOutlier)
+        .unwrap_or_else(|| panic!("{:#?}", r.warnings));
+    assert!(
+        w.message
+            .contains("r forearm: pose 'r_larm_4X4' has a translation beyond 100 m")
+            && w.message.contains("frame 121"),
+        "{}",
+        w.message
+    );
+    assert_eq!(w.frames.unwrap().first, 121);
+    let right = &r.arms[0];
+    let f = |k: usize| right.loads.elbow.force[k].norm();
+    assert!(
+        (f(120) - f(60)).abs() < 1e-3 * f(60),
+        "{} vs {}",
+        f(120),
+        f(60)
+    );
+    assert!(right.loads.shoulder.force.iter().all(|v| v.norm() < 100.0));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -183,6 +183,7 @@ pub fn calibrate_subject(
     )?;
     model.probed = probed;
     check_gravity(&model, &markers, &mut label_warnings)?;
+    label_warnings.extend(gravity_warning(subject, subject_path));
     label_warnings.extend(unused_clusters(&model, &full));
     label_warnings.extend(super::external_load::no_sensor_warning(
         subject,
@@ -261,19 +262,72 @@ fn unused_clusters(model: &SubjectModel, full: &MarkerData) -> Vec<Warning> {
 /// upright subject, degrees: a wrong `gravity` (a Y-up lab with the default −Z) is 90° off.
 pub const MAX_THORAX_TILT_DEG: f64 = 45.0;
 
-/// Refuses a `gravity` that the static thorax contradicts (more than 45° between its long
-/// axis and −gravity), unless `[static] lying`; warns when there is no thorax to check with.
+/// The warning of a gravity deliberately not Earth's ([`SubjectFile::gravity_note`]).
+pub(crate) fn gravity_warning(subject: &SubjectFile, subject_path: &Path) -> Option<Warning> {
+    subject
+        .gravity_note()
+        .map(|m| Warning::new(WarningKind::Calibration, m).file(subject_path))
+}
+
+/// The thorax's upward (long, ISB Y) axis in the lab that a `gravity` is checked against, and
+/// what it is (for the message: "the static thorax", "the thorax poses 'torso_4X4' of
+/// trial.c3d (their mean over 412 frames)").
+#[derive(Debug, Clone)]
+pub(crate) struct ThoraxUp {
+    /// The axis in the lab (any length).
+    pub up: nalgebra::Vector3<f64>,
+    /// What it is.
+    pub what: String,
+}
+
+/// The static trial's gravity check ([`check_gravity_against`] with the static thorax).
 fn check_gravity(
     model: &SubjectModel,
     markers: &MarkerData,
     warnings: &mut Vec<Warning>,
 ) -> Result<(), AnalyzeError> {
-    let subject = &model.subject;
-    if subject.static_pose.lying {
-        return Ok(());
+    // The long axis Y lies in the sagittal plane, which the left arm's reflection keeps.
+    let thorax = model
+        .calibrations
+        .iter()
+        .find_map(|c| c.thorax.as_ref())
+        .map(|t| ThoraxUp {
+            up: t.static_frame.rotation.column(1).into_owned(),
+            what: "the static thorax".into(),
+        });
+    check_gravity_against(
+        &model.subject,
+        &model.subject_path,
+        thorax,
+        markers,
+        "the static trial",
+        warnings,
+    )
+}
+
+/// The gravity check of every pose source (the static calibration, ROTATION poses, Plug-in
+/// Gait), once it has poses: `gravity`'s size first (Earth's, unless `gravity_not_earth`);
+/// then, unless `[static] lying`, its direction — refused when `thorax`'s upward axis is more
+/// than [`MAX_THORAX_TILT_DEG`] from −gravity; without a thorax, against the file's own
+/// vertical (a C3D's POINT:Y_SCREEN) or the heights of `markers` (the data of `source`),
+/// with a warning when neither tells.
+pub(crate) fn check_gravity_against(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    thorax: Option<ThoraxUp>,
+    markers: &MarkerData,
+    source: &str,
+    warnings: &mut Vec<Warning>,
+) -> Result<(), AnalyzeError> {
+    if let Some(e) = subject.gravity_size_error(subject_path) {
+        return Err(e.into());
     }
     let g = nalgebra::Vector3::from(subject.gravity);
-    let Some(thorax) = model.calibrations.iter().find_map(|c| c.thorax.as_ref()) else {
+    // Zero gravity (deliberate, `gravity_not_earth`) has no direction to check.
+    if subject.static_pose.lying || g.norm() == 0.0 {
+        return Ok(());
+    }
+    let Some(thorax) = thorax else {
         // Without a thorax, the file's own word on the lab's vertical (a C3D's POINT:Y_SCREEN)
         // where it has one.
         if let Some(up) = markers.vertical_hint {
@@ -282,7 +336,7 @@ fn check_gravity(
                 let axis = ["X", "Y", "Z"][up.iamax()];
                 let sign = if up[up.iamax()] > 0.0 { "+" } else { "−" };
                 return Err(ConfigError::new(
-                    &model.subject_path,
+                    subject_path,
                     "gravity",
                     format!(
                         "{:?} m/s² is {angle:.0}° from the lab's upward axis {sign}{axis} that {} states (POINT:Y_SCREEN; no thorax to check the posture with): set gravity accordingly, or set [static] lying = true",
@@ -299,36 +353,38 @@ fn check_gravity(
         // vertical is that axis.
         if let Some((axis, below_m)) = floor_contradicts(markers, &g) {
             return Err(ConfigError::new(
-                &model.subject_path,
+                subject_path,
                 "gravity",
                 format!(
-                    "{:?} m/s² puts the static trial's markers {:.2} m below the lab's floor (median height along −gravity; no thorax to check the posture with), while along {axis} every marker is at a human height: the lab's vertical looks like {axis} (set gravity accordingly), or set [static] lying = true",
+                    "{:?} m/s² puts {source}'s markers {:.2} m below the lab's floor (median height along −gravity; no thorax to check the posture with), while along {axis} every marker is at a human height: the lab's vertical looks like {axis} (set gravity accordingly), or set [static] lying = true",
                     subject.gravity, -below_m
                 ),
             )
             .into());
         }
-        warnings.push(Warning::new(
-            WarningKind::Calibration,
-            format!(
-                "no thorax in the static trial: gravity = {:?} cannot be checked against the subject's posture (only against the markers' heights)",
-                subject.gravity
-            ),
-        ));
+        warnings.push(
+            Warning::new(
+                WarningKind::Calibration,
+                format!(
+                    "no thorax in {source}: gravity = {:?} cannot be checked against the subject's posture (only against the markers' heights)",
+                    subject.gravity
+                ),
+            )
+            .file(&markers.source),
+        );
         return Ok(());
     };
-    // The long axis Y lies in the sagittal plane, which the left arm's reflection keeps.
-    let up = thorax.static_frame.rotation.column(1).into_owned();
+    let up = thorax.up;
     let angle = up.angle(&(-g)).to_degrees();
     if angle.is_nan() || angle > MAX_THORAX_TILT_DEG {
         let axis = ["X", "Y", "Z"][up.iamax()];
         let sign = if up[up.iamax()] > 0.0 { "" } else { "−" };
         return Err(ConfigError::new(
-            &model.subject_path,
+            subject_path,
             "gravity",
             format!(
-                "{:?} m/s² is {angle:.0}° from the static thorax's upward axis (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
-                subject.gravity
+                "{:?} m/s² is {angle:.0}° from {}'s upward axis (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
+                subject.gravity, thorax.what
             ),
         )
         .into());

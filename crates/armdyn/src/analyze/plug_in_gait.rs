@@ -19,7 +19,9 @@ use super::poses::{PoseSource, PoseTrial, Signal};
 use crate::kinematics::SegmentKind;
 use crate::kinematics::markers::MarkerData;
 use crate::kinematics::plug_in_gait::{self as pig, ArmMarkers, SideMeasurements, ThoraxMarkers};
-use crate::kinematics::tracking::{MarkerPreparation, marker_filter};
+use crate::kinematics::tracking::{
+    MAX_COORDINATE_M, MarkerPreparation, leave_out_far, marker_filter,
+};
 use crate::model::Side;
 use crate::subject::{ConfigError, SubjectFile};
 use crate::warning::{Warning, WarningKind};
@@ -374,7 +376,7 @@ pub fn read_trial(
     subject_path: &Path,
     path: &Path,
 ) -> Result<(MarkerData, AnalogChannels, PoseTrial), AnalyzeError> {
-    let (markers, analogs, params) = super::markers::read_trial_files(subject, path)?;
+    let (mut markers, analogs, params) = super::markers::read_trial_files(subject, path)?;
     check_labels(subject, subject_path, &markers)?;
     let mut warnings = Vec::new();
     let meas = resolve_measurements(subject, subject_path, path, params.as_ref(), &mut warnings)?;
@@ -431,10 +433,6 @@ pub fn read_trial(
         if filled.contains_key(&i) {
             continue;
         }
-        let (cols, filled_gaps) = prep.prepare_marker(&markers.positions[i], &timeline);
-        let p: Vec<Vector3<f64>> = (0..n)
-            .map(|k| Vector3::new(cols[0][k], cols[1][k], cols[2][k]))
-            .collect();
         // An arm's marker is that side's (a thorax marker is named once, with no side).
         let side = subject
             .sides
@@ -442,6 +440,27 @@ pub fn read_trial(
             .zip(&arm_ix)
             .find(|(_, ix)| ix.contains(&i))
             .map(|(s, _)| *s);
+        // A coordinate no lab can hold: left out (a gap), as on the marker path.
+        let far = leave_out_far(&mut markers.positions[i], &timeline);
+        let label = markers.labels[i].clone();
+        if let Some(mut w) = Warning::from_episodes(
+            WarningKind::MarkerOutlier,
+            format!(
+                "marker {label} has a coordinate beyond {MAX_COORDINATE_M} m (a reconstruction or export fault)"
+            ),
+            "left out there, before Plug-in Gait's construction (a gap: filled by a cubic up to max_gap_frames)",
+            &far,
+        ) {
+            w = w.file(path).markers(std::slice::from_ref(&label));
+            if let Some(side) = side {
+                w = w.side(side);
+            }
+            warnings.push(w);
+        }
+        let (cols, filled_gaps) = prep.prepare_marker(&markers.positions[i], &timeline);
+        let p: Vec<Vector3<f64>> = (0..n)
+            .map(|k| Vector3::new(cols[0][k], cols[1][k], cols[2][k]))
+            .collect();
         for span in filled_gaps {
             let frames = span.last + 1 - span.first;
             let label = &markers.labels[i];

@@ -27,7 +27,9 @@ use crate::kinematics::calibration::{Calibration, SegmentCalibration};
 use crate::kinematics::cluster::fit_rigid;
 use crate::kinematics::frames::AnatomicalFrame;
 use crate::kinematics::markers::{MarkerData, MarkerError, Timeline};
-use crate::kinematics::tracking::{MarkerPreparation, SegmentTrack, TrialPoses, marker_filter};
+use crate::kinematics::tracking::{
+    MAX_COORDINATE_M, MarkerPreparation, SegmentTrack, TrialPoses, leave_out_far, marker_filter,
+};
 use crate::kinematics::{Mirror, SegmentKind};
 use crate::model::{ArmParameters, Side};
 use crate::subject::{ConfigError, PoseAxes, PosesConfig, SubjectFile};
@@ -176,14 +178,30 @@ impl PoseTrial {
 /// `[poses]` maps them. The returned [`MarkerData`] holds one trajectory per mapped signal
 /// (its origin, labelled by the signal), after the file's own points if it has any: it gives
 /// the trial's clock, crops and the 3-D view.
+///
+/// Every pose source's poses then pass [`check_poses`]: gravity against the thorax, and each
+/// arm on its side of it.
 pub fn read_pose_trial(
     subject: &SubjectFile,
     subject_path: &Path,
     path: &Path,
 ) -> Result<(MarkerData, AnalogChannels, PoseTrial), AnalyzeError> {
-    if subject.plug_in_gait.is_some() {
-        return super::plug_in_gait::read_trial(subject, subject_path, path);
-    }
+    let (markers, analogs, mut poses) = if subject.plug_in_gait.is_some() {
+        super::plug_in_gait::read_trial(subject, subject_path, path)?
+    } else {
+        read_rotation_trial(subject, subject_path, path)?
+    };
+    check_poses(subject, subject_path, &markers, &mut poses)?;
+    Ok((markers, analogs, poses))
+}
+
+/// A trial's `ROTATION` poses as `[poses]` maps them (translations beyond
+/// [`MAX_COORDINATE_M`] left out, named).
+fn read_rotation_trial(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    path: &Path,
+) -> Result<(MarkerData, AnalogChannels, PoseTrial), AnalyzeError> {
     let cfg = poses_config(subject, subject_path)?;
     let in_c3d_sensor = subject.sensor.as_ref().is_some_and(|s| s.csv.is_none());
     let opts = armdyn_c3d::ReadOptions {
@@ -220,6 +238,13 @@ pub fn read_pose_trial(
         .into());
     }
     let n = rot.frame_count;
+    let timeline = Timeline {
+        rate_hz: rot.rate_hz,
+        first_frame: c3d.points.first_frame as usize,
+        offset: 0,
+        frames: n,
+    };
+    let mut far_warnings = Vec::new();
     let mut signals = Vec::new();
     let mut origins: Vec<(String, Vec<Vector3<f64>>)> = Vec::new();
     for &side in &subject.sides {
@@ -249,7 +274,32 @@ pub fn read_pose_trial(
                     s.right[k] = r;
                 }
             }
+            // A translation no lab can hold: the frame has no pose (named once per signal).
+            let far = leave_out_far(&mut s.origin, &timeline);
             if !origins.iter().any(|(l, _)| *l == s.label) {
+                let segment = if kind == SegmentKind::Thorax {
+                    "thorax".to_string()
+                } else {
+                    format!("{side} {}", kind.name())
+                };
+                let mut w = Warning::from_episodes(
+                    WarningKind::MarkerOutlier,
+                    format!(
+                        "{segment}: pose '{}' has a translation beyond {MAX_COORDINATE_M} m (a reconstruction or export fault)",
+                        s.label
+                    ),
+                    "left out there (no pose: a gap)",
+                    &far,
+                )
+                .map(|w| {
+                    w.file(path)
+                        .segment(kind.name())
+                        .markers(std::slice::from_ref(&s.label))
+                });
+                if kind != SegmentKind::Thorax {
+                    w = w.map(|w| w.side(side));
+                }
+                far_warnings.extend(w);
                 origins.push((s.label.clone(), s.origin.clone()));
             }
             per[kind_index(kind)] = Some(s);
@@ -306,9 +356,143 @@ pub fn read_pose_trial(
             from: PoseSource::Rotation(cfg.axes),
             signals,
             sides: subject.sides.clone(),
-            warnings: Vec::new(),
+            warnings: far_warnings,
         },
     ))
+}
+
+/// The checks every pose source's poses pass once read (ROTATION signals, Plug-in Gait), as
+/// the static calibration's do:
+///
+/// - **gravity** against the thorax's long axis, its mean over the trial's posed frames
+///   (or, without a thorax pose, the markers' heights), by the marker path's own check
+///   ([`super::calibration::check_gravity_against`]: its size first, `[static] lying`
+///   honoured);
+/// - **sides**: each arm's shoulder centre (the upper arm's origin) must lie on its own side
+///   of the thorax's sagittal plane (through its origin, normal to its right axis), in the
+///   median over the frames where both are posed: refused otherwise (the right and left
+///   signals are exchanged; a shoulder cannot cross the midline). The elbow and wrist can
+///   (a hand on the other shoulder): a forearm or hand whose median is across is a warning.
+pub fn check_poses(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    markers: &MarkerData,
+    poses: &mut PoseTrial,
+) -> Result<(), AnalyzeError> {
+    let trial = poses.source.clone();
+    // The axis convention first: a wrong one also turns the thorax's long axis.
+    for &side in &poses.sides {
+        let sig = |k| poses.signal(side, k);
+        let chain = [
+            sig(SegmentKind::UpperArm),
+            sig(SegmentKind::Forearm),
+            sig(SegmentKind::Hand),
+        ];
+        for (what, pair) in ["upper arm", "forearm"].iter().zip(chain.windows(2)) {
+            if let [Some(p), Some(d)] = pair {
+                length_between(p, d, what, side, &poses.from, subject_path, &trial)?;
+            }
+        }
+    }
+    let thorax = poses
+        .sides
+        .first()
+        .and_then(|&s| poses.signal(s, SegmentKind::Thorax))
+        .cloned();
+    let up = thorax.as_ref().and_then(|t| {
+        let axes: Vec<Vector3<f64>> = (0..t.origin.len())
+            .filter(|&k| t.valid(k))
+            .filter_map(|k| t.proximal[k].try_normalize(0.0))
+            .collect();
+        (!axes.is_empty()).then(|| super::calibration::ThoraxUp {
+            up: axes.iter().sum::<Vector3<f64>>() / axes.len() as f64,
+            what: format!(
+                "the thorax pose '{}' of {} (its mean over {} frames)",
+                t.label,
+                trial.display(),
+                axes.len()
+            ),
+        })
+    });
+    super::calibration::check_gravity_against(
+        subject,
+        subject_path,
+        up,
+        markers,
+        &format!("the poses of {}", trial.display()),
+        &mut poses.warnings,
+    )?;
+    let Some(t) = thorax else {
+        return Ok(());
+    };
+    let mut warnings = Vec::new();
+    for &side in &poses.sides {
+        let own = if side == Side::Right { 1.0 } else { -1.0 };
+        let (here, there) = if side == Side::Right {
+            ("right", "left")
+        } else {
+            ("left", "right")
+        };
+        for kind in [
+            SegmentKind::UpperArm,
+            SegmentKind::Forearm,
+            SegmentKind::Hand,
+        ] {
+            let Some(s) = poses.signal(side, kind) else {
+                continue;
+            };
+            let lateral: Vec<f64> = (0..s.origin.len().min(t.origin.len()))
+                .filter(|&k| s.valid(k) && t.valid(k))
+                .filter_map(|k| {
+                    let r = t.right[k].try_normalize(0.0)?;
+                    Some(own * (s.origin[k] - t.origin[k]).dot(&r))
+                })
+                .collect();
+            let frames = lateral.len();
+            let Some(m) = median(lateral) else {
+                continue;
+            };
+            if m >= 0.0 {
+                continue;
+            }
+            let (joint, what) = match kind {
+                SegmentKind::UpperArm => ("shoulder centre", "upper arm"),
+                SegmentKind::Forearm => ("elbow centre", "forearm"),
+                _ => ("wrist centre", "hand"),
+            };
+            let found = format!(
+                "{}: the {side} {what}'s pose '{}' has its origin (the {joint}) on the subject's {there}, {:.0} mm across the thorax's sagittal plane (the plane of '{}' through its origin, normal to its right axis; median over {frames} frames)",
+                trial.display(),
+                s.label,
+                -1000.0 * m,
+                t.label
+            );
+            if kind == SegmentKind::UpperArm {
+                return Err(ConfigError::new(
+                    subject_path,
+                    s.key.as_str(),
+                    format!(
+                        "{found}: a {here} shoulder cannot lie there. Are the {here} and {there} arms exchanged (the signals or markers mapped to {side} are the {there} arm's)?"
+                    ),
+                )
+                .into());
+            }
+            warnings.push(
+                Warning::new(
+                    WarningKind::Calibration,
+                    format!(
+                        "{found}: the {here} arm reaches across the body for most of the trial, or the {here} and {there} arms are exchanged"
+                    ),
+                )
+                .file(&trial)
+                .side(side)
+                .segment(kind.name())
+                .markers(std::slice::from_ref(&s.label)),
+            );
+        }
+    }
+    poses.warnings.extend(warnings);
+    Ok(())
 }
 
 fn poses_config<'a>(
@@ -541,7 +725,9 @@ fn track_signal(
             .map(|&i| markers.labels[i].as_str())
             .collect();
         let why = match (s.markers.is_empty(), missing.as_slice()) {
-            (true, _) => "the ROTATION residual marks no pose".to_string(),
+            (true, _) => {
+                "the ROTATION residual marks no pose, or its translation was left out".to_string()
+            }
             (false, []) => {
                 "the construction is degenerate there: coincident or collinear markers".to_string()
             }
@@ -677,6 +863,9 @@ pub fn pose_subject(
             .map(|w| Warning::new(WarningKind::Reader, w.clone()).file(trial))
             .collect(),
     };
+    model
+        .warnings
+        .extend(super::calibration::gravity_warning(subject, subject_path));
     model
         .warnings
         .extend(super::external_load::no_sensor_warning(subject, trial));

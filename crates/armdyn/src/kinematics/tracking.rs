@@ -50,6 +50,53 @@ impl Default for TrackingOptions {
 /// an outlier, whatever `outlier_m`.
 pub const MAX_COORDINATE_M: f64 = 100.0;
 
+/// Leaves out the samples of one trajectory (a marker, a pose's origin) with a coordinate
+/// beyond [`MAX_COORDINATE_M`] (set to NaN, a gap), as the marker path does for every pose
+/// source: the episodes left out, as the file counts its frames, each with its farthest
+/// coordinate (for [`Warning::from_episodes`]); none in the usual trial.
+pub fn leave_out_far(
+    positions: &mut [Vector3<f64>],
+    timeline: &super::markers::Timeline,
+) -> Vec<(crate::warning::FrameSpan, String)> {
+    let far = |v: &Vector3<f64>| {
+        v.iter().all(|c| c.is_finite()) && v.iter().any(|c| c.abs() > MAX_COORDINATE_M)
+    };
+    if !positions.iter().any(far) {
+        return Vec::new();
+    }
+    let state: Vec<Sample> = positions
+        .iter()
+        .map(|v| {
+            if far(v) {
+                Sample::Gross
+            } else {
+                Sample::Measured
+            }
+        })
+        .collect();
+    let found = episodes(&state, |s| s == Sample::Gross)
+        .into_iter()
+        .map(|(a, b)| {
+            let hits: Vec<usize> = (a..=b).filter(|&k| state[k] == Sample::Gross).collect();
+            let far_m = hits
+                .iter()
+                .map(|&k| positions[k].amax())
+                .fold(0.0f64, f64::max);
+            let span = timeline.span(a, b);
+            (
+                span,
+                frames_detail(hits.len(), span, format!("{far_m:.3e} m")),
+            )
+        })
+        .collect();
+    for (p, s) in positions.iter_mut().zip(&state) {
+        if *s == Sample::Gross {
+            *p = Vector3::repeat(f64::NAN);
+        }
+    }
+    found
+}
+
 /// The poses of one segment over a trial (NaN where untracked).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SegmentTrack {

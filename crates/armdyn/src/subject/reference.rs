@@ -67,8 +67,15 @@ pub const KEYS: &[KeyDoc] = &[
         key: "gravity",
         kind: "[x, y, z], m/s², lab axes",
         default: "[0.0, 0.0, -9.81]",
-        meaning: "Gravity in the lab: checked against the static thorax (a Y-up lab needs [0, -9.81, 0]).",
+        meaning: "Gravity in the lab: its size must be Earth's (9.5–10.0 m/s²) and its direction is checked against the thorax (the static trial's, or the trials' poses) or the markers' heights (a Y-up lab needs [0, -9.81, 0]).",
         example: "[0.0, -9.81, 0.0]",
+    },
+    KeyDoc {
+        key: "gravity_not_earth",
+        kind: "true | false",
+        default: "false",
+        meaning: "The gravity is deliberately not Earth's (another planet's, scaled, or zero): its size is not checked, and a warning says so.",
+        example: "true",
     },
     KeyDoc {
         key: "bsp",
