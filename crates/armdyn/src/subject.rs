@@ -601,10 +601,20 @@ impl SubjectFile {
         Ok(s)
     }
 
+    /// The size of `gravity`, m/s² (without overflow: 1e300 is 1e300).
+    pub fn gravity_size(&self) -> f64 {
+        let g = Vector3::from(self.gravity);
+        let big = g.amax();
+        if big == 0.0 || !big.is_finite() {
+            return big;
+        }
+        big * (g / big).norm()
+    }
+
     /// The size of `gravity` is not Earth's ([`EARTH_GRAVITY_M_S2`]) and `gravity_not_earth`
     /// does not say it is deliberate: the error naming `gravity` (a wrong unit, usually).
     pub fn gravity_size_error(&self, file: &Path) -> Option<ConfigError> {
-        let g = Vector3::from(self.gravity).norm();
+        let g = self.gravity_size();
         (!self.gravity_not_earth && !EARTH_GRAVITY_M_S2.contains(&g)).then(|| {
             ConfigError::new(
                 file,
@@ -623,7 +633,7 @@ impl SubjectFile {
     /// The warning that `gravity` is deliberately not Earth's (`gravity_not_earth` with a
     /// size outside [`EARTH_GRAVITY_M_S2`]), for every analysis's warnings.
     pub fn gravity_note(&self) -> Option<String> {
-        let g = Vector3::from(self.gravity).norm();
+        let g = self.gravity_size();
         (self.gravity_not_earth && !EARTH_GRAVITY_M_S2.contains(&g)).then(|| {
             format!(
                 "gravity = {:?} m/s² (size {} m/s²) is not Earth's ({}–{} m/s²), as gravity_not_earth = true says: the loads are those under this gravity",

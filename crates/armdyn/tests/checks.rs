@@ -589,3 +589,84 @@ fn a_subject_without_a_sensor_is_warned_that_the_hands_carry_nothing() {
     let w = find(&without.warnings, WarningKind::Sensor, "no [sensor]");
     assert!(w.message.contains("gravity"), "{w}");
 }
+
+/// Gravity's size is checked before its direction, on every path: −98.1 m/s² (a unit slip,
+/// shoulder moments 10× too large) and −1e300 are refused, naming the key and the size (not
+/// the direction, which −1e300 has right); Mars's −3.71 with `gravity_not_earth = true` is
+/// accepted, named in a warning, and its loads are those under Mars's gravity.
+#[test]
+fn gravity_of_the_wrong_size_is_refused_unless_said_deliberate() {
+    let mut lab = lab();
+    for (g, size) in [
+        (-98.1, "98.1 m/s²"),
+        (-0.981, "0.981 m/s²"),
+        (-1e300, "1.000e300 m/s²"),
+    ] {
+        lab.subject.gravity = [0.0, 0.0, g];
+        let e = lab
+            .subject
+            .validate(Path::new("subject.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("subject.toml: gravity")
+                && e.contains(&format!("has a size of {size}, not Earth's (9.5–10 m/s²)"))
+                && e.contains("gravity_not_earth = true")
+                && !e.contains('°'),
+            "{e}"
+        );
+        // The library path, without validate, says the same first.
+        let e = model(&lab, &lab.static_markers).unwrap_err().to_string();
+        assert!(e.contains(&format!("has a size of {size}")), "{e}");
+    }
+    lab.subject.gravity = [0.0, 0.0, -9.81];
+    lab.subject.validate(Path::new("subject.toml")).unwrap();
+    let earth = analyse(&lab, &lab.dynamic_markers);
+    lab.subject.gravity = [0.0, 0.0, -3.71];
+    lab.subject.gravity_not_earth = true;
+    lab.subject.validate(Path::new("subject.toml")).unwrap();
+    let m = model(&lab, &lab.static_markers).unwrap();
+    let w = find(&m.warnings, WarningKind::Calibration, "gravity_not_earth");
+    assert!(w.message.contains("size 3.71 m/s²"), "{w}");
+    let mars = analyse(&lab, &lab.dynamic_markers);
+    lab.subject.gravity = [0.0, 0.0, 0.0];
+    let none = analyse(&lab, &lab.dynamic_markers);
+    // The loads are linear in gravity: Mars's are zero gravity's plus 3.71/9.81 of what
+    // Earth's gravity adds.
+    let at = |r: &TrialResult, k: usize| r.arms[0].loads.shoulder.moment[k];
+    let mut worst = 0.0f64;
+    for k in 0..earth.arms[0].loads.shoulder.moment.len() {
+        let want = at(&none, k) + 3.71 / 9.81 * (at(&earth, k) - at(&none, k));
+        if want.iter().all(|v| v.is_finite()) {
+            worst = worst.max((at(&mars, k) - want).norm());
+        }
+    }
+    assert!(worst < 1e-9, "{worst}");
+    // Gravity's share is not nothing (the arm raised 150°).
+    let weight = (0..earth.arms[0].loads.shoulder.moment.len())
+        .map(|k| (at(&earth, k) - at(&none, k)).norm())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    assert!(weight > 1.0, "{weight}");
+}
+
+/// A sensor channel named twice (`channels = ["Fx", "Fx", …]`, the wrist force 10 N off) is
+/// refused by the subject file, naming the key, the channel and the components; six distinct
+/// channels pass.
+#[test]
+fn a_sensor_channel_named_twice_is_refused() {
+    let mut lab = lab();
+    lab.subject.validate(Path::new("subject.toml")).unwrap();
+    lab.subject.sensor.as_mut().unwrap().channels =
+        ["Fx", "Fx", "Fx", "Fx", "Fx", "Fx"].map(String::from);
+    let e = lab
+        .subject
+        .validate(Path::new("subject.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("subject.toml: sensor.channels")
+            && e.contains("'Fx' is given twice (for Fx and Fy)"),
+        "{e}"
+    );
+}

@@ -529,3 +529,116 @@ fn a_straightening_elbow_is_named_where_the_upper_arm_axis_fails() {
         fe[190][0].to_degrees()
     );
 }
+
+/// Plug-in Gait's thorax checks the lab's vertical as the static thorax does on the marker
+/// path: the serve (a Z-up lab) with `gravity = [0, -9.81, 0]` is refused, naming the key and
+/// the thorax that contradicts it (it gave shoulder moments of the wrong size). With every
+/// `R…` arm marker mapped to the `L…` one and back, the "right" shoulder lies on the
+/// subject's left of the thorax's sagittal plane: refused, naming it. The serve as it is runs
+/// (`the_serve_analysed_as_a_user_would`).
+#[test]
+fn the_serve_checks_gravity_and_sides_against_its_thorax() {
+    let trial = serve("kinematics_tennis_serve.c3d");
+    let mut s = subject("");
+    s.gravity = [0.0, -9.81, 0.0];
+    let e = pose_subject(&s, Path::new("derrick.toml"), &trial)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("derrick.toml: gravity")
+            && e.contains("from the thorax pose 'Plug-in Gait thorax (CLAV C7 STRN T10)'")
+            && e.contains("looks like Z"),
+        "{e}"
+    );
+    let mut s = subject("");
+    for m in armdyn::analyze::plug_in_gait::ARM_MARKERS {
+        s.labels.insert(format!("R{m}"), format!("L{m}"));
+        s.labels.insert(format!("L{m}"), format!("R{m}"));
+    }
+    let e = pose_subject(&s, Path::new("derrick.toml"), &trial)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("derrick.toml: plug_in_gait")
+            && e.contains("the r upper arm's pose 'Plug-in Gait r upper arm")
+            && e.contains("on the subject's left")
+            && e.contains("exchanged"),
+        "{e}"
+    );
+}
+
+/// A marker coordinate of 3e38 mm in one frame (an export fault) is left out before Plug-in
+/// Gait's construction, as on the marker path (`MAX_COORDINATE_M`): named with the marker and
+/// the frame as the file counts it, the gap filled; the loads stay those of the clean file
+/// (the far sample gave 7.5e40 N).
+#[test]
+fn a_marker_beyond_100_m_is_left_out_before_the_construction() {
+    use armdyn::kinematics::markers::MarkerData;
+    let m = MarkerData::read(&serve("kinematics_tennis_serve.c3d"), None).unwrap();
+    let i = m.labels.iter().position(|l| l.ends_with(":RWRA")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let write = |far: bool, name: &str| {
+        let data: Vec<Vec<[f64; 3]>> = m
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                p.iter()
+                    .enumerate()
+                    .map(|(k, v)| {
+                        if far && j == i && k == 500 {
+                            [3e38, v.y * 1000.0, v.z * 1000.0]
+                        } else {
+                            [v.x * 1000.0, v.y * 1000.0, v.z * 1000.0]
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let path = dir.path().join(name);
+        armdyn_c3d::C3dWriter::new(m.rate_hz)
+            .first_frame(m.first_frame as u32)
+            .points(m.labels.clone(), "mm", data)
+            .write_to_path(&path)
+            .unwrap();
+        path
+    };
+    let (clean, far) = (write(false, "clean.c3d"), write(true, "far.c3d"));
+    let s = subject("");
+    let analyse = |trial: &Path| {
+        let model = pose_subject(&s, Path::new("derrick.toml"), trial).unwrap();
+        analyze_trial(&model, trial, &TrialOptions::default()).unwrap()
+    };
+    let (a, b) = (analyse(&clean), analyse(&far));
+    let w = b
+        .warnings
+        .iter()
+        .find(|w| w.kind == WarningKind::MarkerOutlier)
+        .unwrap_or_else(|| panic!("{:#?}", b.warnings));
+    let frame = m.first_frame + 500;
+    assert!(
+        w.message.contains("RWRA has a coordinate beyond 100 m")
+            && w.message.contains(&format!("frame {frame}"))
+            && w.side == Some(Side::Right),
+        "{}",
+        w.message
+    );
+    assert!(
+        !a.warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::MarkerOutlier)
+    );
+    let worst = |r: &armdyn::analyze::TrialResult| {
+        r.arms[0]
+            .loads
+            .shoulder
+            .force
+            .iter()
+            .map(|f| f.norm())
+            .filter(|f| f.is_finite())
+            .fold(0.0, f64::max)
+    };
+    let (fa, fb) = (worst(&a), worst(&b));
+    eprintln!("largest right shoulder force: clean {fa:.1} N, with the far sample {fb:.1} N");
+    assert!(fb < 1.5 * fa, "{fb} vs {fa}");
+}
