@@ -446,3 +446,48 @@ const TOL_FILE_MM: f64 = 0.75;
 /// over the full trial), so the tutorial's upper-arm landmarks move with it between the
 /// static and the probing trials.
 const TUTORIAL_MM: [std::ops::Range<f64>; 4] = [15.0..18.0, 32.0..36.0, 0.0..1.0, 0.0..1.0];
+
+/// The racing set with a probing trial in the wrong place: the radial and ulnar styloids'
+/// trials exchanged (the forearm turned 180°) are refused, naming both landmarks and trials;
+/// the shoulder landmark taken from the radial styloid's trial (elbow flexion 269°) is
+/// refused, naming it and its trial. The set as it is calibrates (its landmarks against
+/// kineticstoolkit's: `racing_probed_landmarks_agree_with_kineticstoolkit_and_the_file`).
+#[test]
+fn racing_landmarks_from_the_wrong_probing_trial_are_refused() {
+    let Some(st) = shared_data("kinematics_racing_static.c3d") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = racing_subject(dir.path(), st.parent().unwrap());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let calibrate = |text: &str| {
+        std::fs::write(&path, text).unwrap();
+        let s = SubjectFile::read(&path).unwrap();
+        calibrate_subject(&s, &path, &StaticTrial::file(&st)).map(|_| ())
+    };
+    calibrate(&text).unwrap();
+    let swapped = text
+        .replace("probing_radial_styloid_R", "SWAP")
+        .replace("probing_ulnar_styloid_R", "probing_radial_styloid_R")
+        .replace("SWAP", "probing_ulnar_styloid_R");
+    let e = calibrate(&swapped).unwrap_err().to_string();
+    eprintln!("{e}");
+    assert!(
+        e.contains("racing.toml: probing.landmarks.RRS")
+            && e.contains("radial styloid RRS (probed in")
+            && e.contains("kinematics_racing_probing_ulnar_styloid_R.c3d)")
+            && e.contains("ulnar styloid RUS (probed in")
+            && e.contains("kinematics_racing_probing_radial_styloid_R.c3d)")
+            && e.contains("exchanged"),
+        "{e}"
+    );
+    let wrong = text.replace("probing_acromion_R", "probing_radial_styloid_R");
+    let e = calibrate(&wrong).unwrap_err().to_string();
+    eprintln!("{e}");
+    assert!(
+        e.contains("racing.toml: probing.landmarks.RGH")
+            && e.contains("shoulder landmark RGH (probed in")
+            && e.contains("kinematics_racing_probing_radial_styloid_R.c3d)"),
+        "{e}"
+    );
+}

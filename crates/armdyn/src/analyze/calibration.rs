@@ -174,6 +174,7 @@ pub fn calibrate_subject(
         &mut markers,
         &mut label_warnings,
     )?;
+    super::probing::check_probed_places(subject, subject_path, &markers, &probed)?;
     let mut model = calibrate_model(
         subject,
         subject_path,

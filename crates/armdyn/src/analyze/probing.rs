@@ -484,3 +484,205 @@ pub fn add_probed_landmarks(
     }
     Ok(out)
 }
+
+/// The largest angle at the elbow between a probed shoulder landmark (or styloid) and its
+/// segment's cluster, degrees: a cluster sits on the segment, a few centimetres off its long
+/// axis.
+pub const MAX_OFF_SEGMENT_DEG: f64 = 45.0;
+
+/// The range of the radial styloid's direction from the ulnar styloid about the forearm's
+/// long axis accepted in the static trial, degrees: 0 where it is lateral (the anatomical
+/// position, the forearm supinated), 90 anterior (neutral, the thumb forward), up to 150 in
+/// pronation beyond neutral; −60 allows some supination beyond the anatomical position.
+/// Styloids exchanged put it 180° off: medial-posterior (−90 from neutral, 180 from the
+/// anatomical position).
+pub const STYLOID_DIRECTION_DEG: std::ops::RangeInclusive<f64> = -60.0..=150.0;
+
+/// Checks that the probed landmarks lie where they can on the static trial's arm (§4.1a),
+/// each rule against references the probing does not give (the segments' clusters, the
+/// stature's segment lengths):
+///
+/// - **styloids exchanged**: the radial styloid must lie lateral, anterior or (pronated)
+///   medial-anterior of the ulnar styloid about the forearm's long axis, lateral being the
+///   elbow's EM → EL for either side ([`STYLOID_DIRECTION_DEG`]);
+/// - **a shoulder landmark** (GH, SHA, SHP) must lie farther from the forearm's cluster than
+///   the upper arm's cluster does;
+/// - **an epicondyle** (EL, EM) must lie within the stature's upper-arm length of the upper
+///   arm's cluster and its forearm length of the forearm's;
+/// - **a styloid** (RS, US) must lie at the forearm's distal end: farther from the elbow
+///   (mid EL–EM) than the forearm's cluster, and within 1.5 forearm lengths of it.
+///
+/// A landmark that breaks a rule is refused, named with its probing trial (a landmark taken
+/// from another landmark's trial). Rules whose references are absent are not made.
+pub fn check_probed_places(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    markers: &MarkerData,
+    probed: &[ProbedLandmark],
+) -> Result<(), AnalyzeError> {
+    if probed.is_empty() {
+        return Ok(());
+    }
+    let labels = &subject.labels;
+    let stature = armdyn_bsp::SegmentLengths::from_stature(subject.height_m, subject.sex)
+        .map_err(|e| ConfigError::new(subject_path, "height_m", e.to_string()))?;
+    let at = |name: &str| markers.find(name, labels).and_then(|i| markers.mean(i));
+    let trial_of = |name: &str| probed.iter().find(|p| p.name == name).map(|p| &p.trial);
+    let described = |name: &str| match trial_of(name) {
+        Some(t) => format!("{name} (probed in {})", t.display()),
+        None => format!("{name} (from the static trial)"),
+    };
+    let refuse = |name: &str, message: String| -> AnalyzeError {
+        ConfigError::new(
+            subject_path,
+            format!("probing.landmarks.{name}"),
+            format!("{message}? (static trial {})", markers.source.display()),
+        )
+        .into()
+    };
+    let mm = |v: f64| format!("{:.0} mm", 1000.0 * v);
+    for &side in &subject.sides {
+        let name = |l: &str| canonical(side, SegmentKind::UpperArm, l);
+        let centroid = |kind: SegmentKind| {
+            let v: Vec<Vector3<f64>> = (1..=MAX_CLUSTER_MARKERS)
+                .filter_map(|k| {
+                    at(&canonical(
+                        side,
+                        kind,
+                        &format!("{}{k}", kind.cluster_prefix()),
+                    ))
+                })
+                .collect();
+            (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
+        };
+        let (ua, fa) = (
+            centroid(SegmentKind::UpperArm),
+            centroid(SegmentKind::Forearm),
+        );
+        let is_probed = |l: &str| trial_of(&name(l)).is_some();
+        // Styloids exchanged: their direction about the forearm's long axis.
+        let (el, em, rs, us) = (
+            at(&name("EL")),
+            at(&name("EM")),
+            at(&name("RS")),
+            at(&name("US")),
+        );
+        if let (Some(el), Some(em), Some(rs), Some(us)) = (el, em, rs, us)
+            && (is_probed("RS") || is_probed("US"))
+        {
+            let axis = (0.5 * (el + em) - 0.5 * (rs + us)).try_normalize(1e-9);
+            let flat = |v: Vector3<f64>, a: &Vector3<f64>| v - a * v.dot(a);
+            if let Some(y) = axis
+                && let Some(lateral) = flat(el - em, &y).try_normalize(1e-9)
+            {
+                let own = if side == Side::Right { 1.0 } else { -1.0 };
+                let anterior = own * y.cross(&lateral);
+                let d = flat(rs - us, &y);
+                let phi = d.dot(&anterior).atan2(d.dot(&lateral)).to_degrees();
+                if d.norm() > 1e-6 && !STYLOID_DIRECTION_DEG.contains(&phi) {
+                    let (rs_name, us_name) = (name("RS"), name("US"));
+                    return Err(refuse(
+                        if is_probed("RS") { &rs_name } else { &us_name },
+                        format!(
+                            "{side} forearm: the radial styloid {} lies at {:.0}° of the ulnar styloid {} about the forearm's long axis (0° lateral, the anatomical position; 90° anterior, neutral; a forearm in a static trial reaches {}° to {}°), where no forearm turns; exchanged, they would lie at {:.0}°. Are the radial and ulnar styloids' trials (or labels) exchanged",
+                            described(&rs_name),
+                            phi,
+                            described(&us_name),
+                            STYLOID_DIRECTION_DEG.start(),
+                            STYLOID_DIRECTION_DEG.end(),
+                            if phi > 0.0 { phi - 180.0 } else { phi + 180.0 }
+                        ),
+                    ));
+                }
+            }
+        }
+        let elbow = match (el, em) {
+            (Some(a), Some(b)) => Some(0.5 * (a + b)),
+            (a, b) => a.or(b),
+        };
+        for l in ["GH", "SHA", "SHP"] {
+            let n = name(l);
+            let (Some(p), true) = (at(&n), is_probed(l)) else {
+                continue;
+            };
+            if let (Some(e), Some(ua)) = (elbow, ua) {
+                let angle = (p - e).angle(&(ua - e)).to_degrees();
+                let (d, cluster) = ((p - e).norm(), (ua - e).norm());
+                if angle > MAX_OFF_SEGMENT_DEG || d <= cluster {
+                    return Err(refuse(
+                        &n,
+                        format!(
+                            "{side} upper arm: the shoulder landmark {} lies {} from the elbow (mid EL–EM), {angle:.0}° off the line from the elbow through the upper arm's cluster ({} from the elbow; limit {MAX_OFF_SEGMENT_DEG}°): a shoulder lies along the upper arm, beyond its cluster from the elbow. Is its probing trial another landmark's",
+                            described(&n),
+                            mm(d),
+                            mm(cluster)
+                        ),
+                    ));
+                }
+            } else if let (Some(ua), Some(fa)) = (ua, fa) {
+                let (d, limit) = ((p - fa).norm(), (ua - fa).norm());
+                if d <= limit {
+                    return Err(refuse(
+                        &n,
+                        format!(
+                            "{side} upper arm: the shoulder landmark {} lies {} from the forearm's cluster, no farther than the upper arm's cluster ({}): a shoulder lies beyond the upper arm from the forearm. Is its probing trial another landmark's",
+                            described(&n),
+                            mm(d),
+                            mm(limit)
+                        ),
+                    ));
+                }
+            }
+        }
+        for (l, p) in [("EL", el), ("EM", em)] {
+            let n = name(l);
+            let Some(p) = p.filter(|_| is_probed(l)) else {
+                continue;
+            };
+            for (cluster, c, limit, what) in [
+                ("upper arm", ua, stature.upper_arm_m, "upper-arm"),
+                ("forearm", fa, stature.forearm_m, "forearm"),
+            ] {
+                let Some(c) = c else {
+                    continue;
+                };
+                let d = (p - c).norm();
+                if d > limit {
+                    return Err(refuse(
+                        &n,
+                        format!(
+                            "{side} elbow: the epicondyle {} lies {} from the {cluster}'s cluster, farther than the {what} length a stature of {} m gives ({}): an epicondyle lies at the elbow, between the upper arm's and the forearm's clusters. Is its probing trial another landmark's",
+                            described(&n),
+                            mm(d),
+                            subject.height_m,
+                            mm(limit)
+                        ),
+                    ));
+                }
+            }
+        }
+        for (l, p) in [("RS", rs), ("US", us)] {
+            let n = name(l);
+            let (Some(p), Some(e), Some(fa), true) = (p, elbow, fa, is_probed(l)) else {
+                continue;
+            };
+            let (d, cluster) = ((p - e).norm(), (fa - e).norm());
+            let angle = (p - e).angle(&(fa - e)).to_degrees();
+            let far = 1.5 * stature.forearm_m;
+            if d <= cluster || (p - fa).norm() > far || angle > MAX_OFF_SEGMENT_DEG {
+                return Err(refuse(
+                    &n,
+                    format!(
+                        "{side} forearm: the styloid {} lies {} from the elbow (mid EL–EM), {angle:.0}° off the line from the elbow through the forearm's cluster ({} from the elbow), and {} from that cluster: a styloid lies at the forearm's distal end, beyond its cluster from the elbow, within {MAX_OFF_SEGMENT_DEG}° of that line and {} of the cluster. Is its probing trial another landmark's",
+                        described(&n),
+                        mm(d),
+                        mm(cluster),
+                        mm((p - fa).norm()),
+                        mm(far)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
