@@ -491,3 +491,124 @@ fn racing_landmarks_from_the_wrong_probing_trial_are_refused() {
         "{e}"
     );
 }
+
+/// The racing set mirrored through x = 0 into a left arm (the probe's geometry mirrored in
+/// `[probing.probe_markers]`): the left arm calibrates, its probed landmarks the mirror
+/// images of the right's, and the checks of the probed places hold for the left side; its
+/// styloid trials exchanged are refused as the right's are.
+#[test]
+fn a_mirrored_left_probing_set_calibrates_and_its_exchanged_styloids_are_refused() {
+    let Some(st) = shared_data("kinematics_racing_static.c3d") else {
+        return;
+    };
+    let data = st.parent().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    // The right set's landmarks, and a thorax for the left arm's reflection (the set has
+    // none): upright (the lab's +Y), its right along the elbow's EM → EL, its midline 0.18 m
+    // medial of the shoulder landmark.
+    let rpath = racing_subject(dir.path(), data);
+    let right = calibrate_subject(
+        &SubjectFile::read(&rpath).unwrap(),
+        &rpath,
+        &StaticTrial::file(&st),
+    )
+    .unwrap();
+    let probed = |n: &str| {
+        right
+            .probed
+            .iter()
+            .find(|p| p.name == n)
+            .unwrap()
+            .position_m
+    };
+    let static_r = MarkerData::read(&st, None).unwrap();
+    let el = static_r
+        .mean(
+            static_r
+                .find("LateralEpicondyleR", &Default::default())
+                .unwrap(),
+        )
+        .unwrap();
+    let up = Vector3::y();
+    let lateral = el - probed("REM");
+    let r = (lateral - up * lateral.dot(&up)).normalize();
+    let anterior = up.cross(&r);
+    let ij = probed("RGH") - 0.18 * r;
+    let thorax = [
+        ("IJ", ij),
+        ("PX", ij - 0.18 * up + 0.03 * anterior),
+        ("C7", ij + 0.06 * up - 0.12 * anterior),
+        ("T8", ij - 0.14 * up - 0.14 * anterior),
+    ];
+    let mirror = |name: &str, extra: &[(&str, Vector3<f64>)]| {
+        let mut m = MarkerData::read(&data.join(name), None).unwrap();
+        let n = m.frame_count();
+        for (l, p) in extra {
+            m.labels.push(l.to_string());
+            m.positions.push(vec![*p; n]);
+        }
+        let pos: Vec<Vec<Vector3<f64>>> = m
+            .positions
+            .iter()
+            .map(|p| p.iter().map(|v| Vector3::new(-v.x, v.y, v.z)).collect())
+            .collect();
+        let out = dir.path().join(name.replace(".c3d", "_mirrored.trc"));
+        common::write_trc(&out, m.rate_hz, &m.labels, &pos);
+        out
+    };
+    let static_l = mirror("kinematics_racing_static.c3d", &thorax);
+    let trial = |what: &str| {
+        mirror(&format!("kinematics_racing_probing_{what}_R.c3d"), &[])
+            .display()
+            .to_string()
+    };
+    let probe: String = ProbeGeometry::preset("ktk-racing")
+        .map(|g| {
+            g.labels
+                .iter()
+                .zip(&g.points)
+                .map(|(l, p)| format!("{l} = [{}, {}, {}]\n", -p.x, p.y, p.z))
+                .collect()
+        })
+        .unwrap();
+    let (gh, em, rs, us) = (
+        trial("acromion"),
+        trial("medial_epicondyle"),
+        trial("radial_styloid"),
+        trial("ulnar_styloid"),
+    );
+    let text = |rs: &str, us: &str| {
+        format!(
+            "id = \"L\"\nmass_kg = 65\nheight_m = 1.75\nsex = \"male\"\nsides = [\"l\"]\ngravity = [0.0, -9.81, 0.0]\n[labels]\nLEL = \"LateralEpicondyleR\"\nLUA1 = \"ArmR1\"\nLUA2 = \"ArmR2\"\nLUA3 = \"ArmR3\"\nLFA1 = \"ForearmR1\"\nLFA2 = \"ForearmR2\"\nLFA3 = \"ForearmR3\"\n[probing.probe_markers]\n{probe}[probing.landmarks]\nLGH = \"{gh}\"\nLEM = \"{em}\"\nLRS = \"{rs}\"\nLUS = \"{us}\"\n"
+        )
+    };
+    let path = dir.path().join("left.toml");
+    let calibrate = |t: String| {
+        std::fs::write(&path, t).unwrap();
+        let s = SubjectFile::read(&path).unwrap();
+        calibrate_subject(&s, &path, &StaticTrial::file(&static_l))
+    };
+    let model = calibrate(text(&rs, &us)).unwrap();
+    // The right set's landmarks, mirrored.
+    for (l, r) in ["LGH", "LEM", "LRS", "LUS"]
+        .iter()
+        .zip(["RGH", "REM", "RRS", "RUS"])
+    {
+        let pl = model.probed.iter().find(|p| p.name == *l).unwrap();
+        let pr = right.probed.iter().find(|p| p.name == r).unwrap();
+        let mirrored = Vector3::new(-pr.position_m.x, pr.position_m.y, pr.position_m.z);
+        // TRC text keeps about 1e-6 m.
+        assert!(
+            (pl.position_m - mirrored).norm() < 1e-4,
+            "{l}: {} vs {mirrored}",
+            pl.position_m
+        );
+    }
+    let e = calibrate(text(&us, &rs)).unwrap_err().to_string();
+    assert!(
+        e.contains("left.toml: probing.landmarks.LRS")
+            && e.contains("l forearm: the radial styloid LRS")
+            && e.contains("exchanged"),
+        "{e}"
+    );
+}
