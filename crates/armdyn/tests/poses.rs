@@ -3,6 +3,8 @@
 //! right), gaps in the ROTATION validity, the ISB axis convention, and the static loads of a
 //! forearm held horizontal.
 
+mod common;
+
 use armdyn::analyze::poses::pose_subject;
 use armdyn::analyze::{TrialOptions, analyze_trial};
 use armdyn::subject::SubjectFile;
@@ -432,4 +434,54 @@ fn a_translation_beyond_100_m_is_left_out_and_named() {
     );
     assert!(right.loads.shoulder.force.iter().all(|v| v.norm() < 100.0));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The Theia3D example (`ezc3d-testfiles/C3DRotationExample.c3d`, a Z-up lab) with the
+/// guide's `[poses]` table: as it is, it is posed; with `gravity = [0, -9.81, 0]` (right
+/// shoulder moment 17.7 N·m instead of 4.7) it is refused, naming the thorax pose; with
+/// every `r_…` signal exchanged for its `l_…` one it is refused, naming the right upper arm.
+#[test]
+fn the_theia3d_example_checks_gravity_and_sides_against_its_thorax() {
+    let trial = common::shared().join("data/ezc3d-testfiles/C3DRotationExample.c3d");
+    if !trial.is_file() {
+        eprintln!("skipped: {} is not here", trial.display());
+        return;
+    }
+    let text = "id = \"THEIA01\"\nmass_kg = 75.0\nheight_m = 1.78\nsex = \"male\"\nsides = [\"r\", \"l\"]\n#EXTRA\n[poses]\naxes = \"theia3d\"\nthorax = \"torso_4X4\"\nr_clavicle = \"r_clavicle_4X4\"\nr_upper_arm = \"r_uarm_4X4\"\nr_forearm = \"r_larm_4X4\"\nr_hand = \"r_hand_4X4\"\nl_clavicle = \"l_clavicle_4X4\"\nl_upper_arm = \"l_uarm_4X4\"\nl_forearm = \"l_larm_4X4\"\nl_hand = \"l_hand_4X4\"\n";
+    let p = Path::new("theia.toml");
+    let read = |t: &str| SubjectFile::from_toml(t, p).unwrap();
+    let model = pose_subject(&read(text), p, &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    assert!(
+        !r.warnings
+            .iter()
+            .any(|w| w.message.contains("across the thorax")),
+        "{:#?}",
+        r.warnings
+    );
+    let e = pose_subject(
+        &read(&text.replace("#EXTRA", "gravity = [0.0, -9.81, 0.0]")),
+        p,
+        &trial,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("theia.toml: gravity") && e.contains("from the thorax pose 'torso_4X4'"),
+        "{e}"
+    );
+    let swapped = text
+        .replace("= \"r_", "= \"TMP_")
+        .replace("= \"l_", "= \"r_")
+        .replace("= \"TMP_", "= \"l_");
+    let e = pose_subject(&read(&swapped), p, &trial)
+        .unwrap_err()
+        .to_string();
+    eprintln!("{e}");
+    assert!(
+        e.contains("theia.toml: poses.r_upper_arm")
+            && e.contains("the r upper arm's pose 'l_uarm_4X4'")
+            && e.contains("on the subject's left"),
+        "{e}"
+    );
 }
