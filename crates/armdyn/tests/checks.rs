@@ -670,3 +670,29 @@ fn a_sensor_channel_named_twice_is_refused() {
         "{e}"
     );
 }
+
+/// The virtual lab's static trial reflected through the thorax's sagittal plane: the right
+/// arm's markers are then on the subject's left (a right/left exchange of the labels); the
+/// calibration refuses it, naming the shoulder and the distance. The trial as it is
+/// calibrates.
+#[test]
+fn a_right_arm_on_the_left_of_the_thorax_is_refused() {
+    let lab = lab();
+    let m = model(&lab, &lab.static_markers).unwrap();
+    let t = m.calibrations[0].thorax.as_ref().unwrap();
+    let (o, z) = (
+        t.static_frame.origin,
+        t.static_frame.rotation.column(2).into_owned(),
+    );
+    let mut s = lab.static_markers.clone();
+    for p in s.positions.iter_mut().flatten() {
+        *p -= 2.0 * (*p - o).dot(&z) * z;
+    }
+    let e = model(&lab, &s).unwrap_err().to_string();
+    assert!(
+        e.contains("subject.toml: labels")
+            && e.contains("the r shoulder centre (GH) lies on the subject's left")
+            && e.contains("exchanged"),
+        "{e}"
+    );
+}

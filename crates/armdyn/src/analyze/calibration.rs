@@ -184,6 +184,7 @@ pub fn calibrate_subject(
     )?;
     model.probed = probed;
     check_gravity(&model, &markers, &mut label_warnings)?;
+    check_sides(&model)?;
     label_warnings.extend(gravity_warning(subject, subject_path));
     label_warnings.extend(unused_clusters(&model, &full));
     label_warnings.extend(super::external_load::no_sensor_warning(
@@ -262,6 +263,38 @@ fn unused_clusters(model: &SubjectModel, full: &MarkerData) -> Vec<Warning> {
 /// The largest angle between the static thorax's long axis and −gravity accepted for an
 /// upright subject, degrees: a wrong `gravity` (a Y-up lab with the default −Z) is 90° off.
 pub const MAX_THORAX_TILT_DEG: f64 = 45.0;
+
+/// Refuses an arm whose shoulder centre lies on the other side of the static thorax's
+/// sagittal plane (in the arm's right-equivalent space, where every arm is a right one: its
+/// GH must lie along the thorax's +Z): the right and left markers are exchanged. The pose
+/// sources make the same check ([`super::poses::check_poses`]).
+fn check_sides(model: &SubjectModel) -> Result<(), AnalyzeError> {
+    for cal in &model.calibrations {
+        let Some(t) = cal.thorax.as_ref() else {
+            continue;
+        };
+        let z = t.static_frame.rotation.column(2);
+        let d = (cal.upper_arm.static_frame.origin - t.static_frame.origin).dot(&z);
+        if d < 0.0 {
+            let (here, there) = match cal.side {
+                Side::Right => ("right", "left"),
+                Side::Left => ("left", "right"),
+            };
+            return Err(ConfigError::new(
+                &model.subject_path,
+                "labels",
+                format!(
+                    "{}: the {} shoulder centre (GH) lies on the subject's {there}, {:.0} mm across the static thorax's sagittal plane: a {here} shoulder cannot lie there. Are the right and left markers exchanged (in the trial's labels or in [labels])?",
+                    model.static_window.file,
+                    cal.side,
+                    -1000.0 * d
+                ),
+            )
+            .into());
+        }
+    }
+    Ok(())
+}
 
 /// The warning of a gravity deliberately not Earth's ([`SubjectFile::gravity_note`]).
 pub(crate) fn gravity_warning(subject: &SubjectFile, subject_path: &Path) -> Option<Warning> {
