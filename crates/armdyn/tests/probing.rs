@@ -490,6 +490,31 @@ fn racing_landmarks_from_the_wrong_probing_trial_are_refused() {
             && e.contains("kinematics_racing_probing_radial_styloid_R.c3d)"),
         "{e}"
     );
+    // The medial epicondyle and a styloid taken from other landmarks' trials.
+    for (from, to, name, what) in [
+        (
+            "probing_medial_epicondyle_R",
+            "probing_ulnar_styloid_R",
+            "REM",
+            "epicondyle REM",
+        ),
+        (
+            "probing_ulnar_styloid_R",
+            "probing_medial_epicondyle_R",
+            "RUS",
+            "styloid RUS",
+        ),
+    ] {
+        let wrong = text.replacen(from, to, 1);
+        let e = calibrate(&wrong).unwrap_err().to_string();
+        eprintln!("{e}");
+        assert!(
+            e.contains(&format!("racing.toml: probing.landmarks.{name}"))
+                && e.contains(&format!("{what} (probed in"))
+                && e.contains(&format!("kinematics_racing_{to}.c3d)")),
+            "{e}"
+        );
+    }
 }
 
 /// The racing set mirrored through x = 0 into a left arm (the probe's geometry mirrored in

@@ -512,8 +512,10 @@ pub const STYLOID_DIRECTION_DEG: std::ops::RangeInclusive<f64> = -60.0..=150.0;
 /// - **a styloid** (RS, US) must lie at the forearm's distal end: farther from the elbow
 ///   (mid EL–EM) than the forearm's cluster, and within 1.5 forearm lengths of it.
 ///
-/// A landmark that breaks a rule is refused, named with its probing trial (a landmark taken
-/// from another landmark's trial). Rules whose references are absent are not made.
+/// The places are checked first, then the styloids' direction (which depends on the
+/// epicondyles). A landmark that breaks a rule is refused, named with its probing trial (a
+/// landmark taken from another landmark's trial). Rules whose references are absent are not
+/// made.
 pub fn check_probed_places(
     subject: &SubjectFile,
     subject_path: &Path,
@@ -560,42 +562,12 @@ pub fn check_probed_places(
             centroid(SegmentKind::Forearm),
         );
         let is_probed = |l: &str| trial_of(&name(l)).is_some();
-        // Styloids exchanged: their direction about the forearm's long axis.
         let (el, em, rs, us) = (
             at(&name("EL")),
             at(&name("EM")),
             at(&name("RS")),
             at(&name("US")),
         );
-        if let (Some(el), Some(em), Some(rs), Some(us)) = (el, em, rs, us)
-            && (is_probed("RS") || is_probed("US"))
-        {
-            let axis = (0.5 * (el + em) - 0.5 * (rs + us)).try_normalize(1e-9);
-            let flat = |v: Vector3<f64>, a: &Vector3<f64>| v - a * v.dot(a);
-            if let Some(y) = axis
-                && let Some(lateral) = flat(el - em, &y).try_normalize(1e-9)
-            {
-                let own = if side == Side::Right { 1.0 } else { -1.0 };
-                let anterior = own * y.cross(&lateral);
-                let d = flat(rs - us, &y);
-                let phi = d.dot(&anterior).atan2(d.dot(&lateral)).to_degrees();
-                if d.norm() > 1e-6 && !STYLOID_DIRECTION_DEG.contains(&phi) {
-                    let (rs_name, us_name) = (name("RS"), name("US"));
-                    return Err(refuse(
-                        if is_probed("RS") { &rs_name } else { &us_name },
-                        format!(
-                            "{side} forearm: the radial styloid {} lies at {:.0}° of the ulnar styloid {} about the forearm's long axis (0° lateral, the anatomical position; 90° anterior, neutral; a forearm in a static trial reaches {}° to {}°), where no forearm turns; exchanged, they would lie at {:.0}°. Are the radial and ulnar styloids' trials (or labels) exchanged",
-                            described(&rs_name),
-                            phi,
-                            described(&us_name),
-                            STYLOID_DIRECTION_DEG.start(),
-                            STYLOID_DIRECTION_DEG.end(),
-                            if phi > 0.0 { phi - 180.0 } else { phi + 180.0 }
-                        ),
-                    ));
-                }
-            }
-        }
         let elbow = match (el, em) {
             (Some(a), Some(b)) => Some(0.5 * (a + b)),
             (a, b) => a.or(b),
@@ -681,6 +653,37 @@ pub fn check_probed_places(
                         mm(far)
                     ),
                 ));
+            }
+        }
+        // Styloids exchanged (their places checked): their direction about the forearm's
+        // long axis.
+        if let (Some(el), Some(em), Some(rs), Some(us)) = (el, em, rs, us)
+            && (is_probed("RS") || is_probed("US"))
+        {
+            let axis = (0.5 * (el + em) - 0.5 * (rs + us)).try_normalize(1e-9);
+            let flat = |v: Vector3<f64>, a: &Vector3<f64>| v - a * v.dot(a);
+            if let Some(y) = axis
+                && let Some(lateral) = flat(el - em, &y).try_normalize(1e-9)
+            {
+                let own = if side == Side::Right { 1.0 } else { -1.0 };
+                let anterior = own * y.cross(&lateral);
+                let d = flat(rs - us, &y);
+                let phi = d.dot(&anterior).atan2(d.dot(&lateral)).to_degrees();
+                if d.norm() > 1e-6 && !STYLOID_DIRECTION_DEG.contains(&phi) {
+                    let (rs_name, us_name) = (name("RS"), name("US"));
+                    return Err(refuse(
+                        if is_probed("RS") { &rs_name } else { &us_name },
+                        format!(
+                            "{side} forearm: the radial styloid {} lies at {:.0}° of the ulnar styloid {} about the forearm's long axis (0° lateral, the anatomical position; 90° anterior, neutral; a forearm in a static trial reaches {}° to {}°), where no forearm turns; exchanged, they would lie at {:.0}°. Are the radial and ulnar styloids' trials (or labels) exchanged",
+                            described(&rs_name),
+                            phi,
+                            described(&us_name),
+                            STYLOID_DIRECTION_DEG.start(),
+                            STYLOID_DIRECTION_DEG.end(),
+                            if phi > 0.0 { phi - 180.0 } else { phi + 180.0 }
+                        ),
+                    ));
+                }
             }
         }
     }
