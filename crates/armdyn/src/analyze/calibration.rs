@@ -356,11 +356,13 @@ pub(crate) fn check_gravity_against(
     if let Some(e) = subject.gravity_size_error(subject_path) {
         return Err(e.into());
     }
+    // Its direction only (scaled so that a deliberate 1e300 does not overflow); zero gravity
+    // (deliberate, `gravity_not_earth`) has none to check.
     let g = nalgebra::Vector3::from(subject.gravity);
-    // Zero gravity (deliberate, `gravity_not_earth`) has no direction to check.
-    if subject.static_pose.lying || g.norm() == 0.0 {
+    if subject.static_pose.lying || g.amax() == 0.0 {
         return Ok(());
     }
+    let g = g / g.amax();
     let Some(thorax) = thorax else {
         // Without a thorax, the file's own word on the lab's vertical (a C3D's POINT:Y_SCREEN)
         // where it has one.
