@@ -16,6 +16,12 @@
 //!
 //! Every stage reports through typed [`crate::warning::Warning`]s (what, where, frames as the
 //! file counts them, times), which end in the JSON summary.
+//!
+//! Every front end (the CLI's `analyze` and `analyze --study`, the study, Python) enters
+//! through [`run`]: an [`run::AnalysisRequest`] whose `validate()` applies every input rule
+//! once, then [`run::Analysis::model`] (stage 2, or the trials' poses) and
+//! [`run::Analysis::run_trial`] (stages 1 and 3–8, and the Monte Carlo bands on the same
+//! data).
 
 pub mod calibration;
 pub mod dynamics;
