@@ -81,6 +81,18 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// The path is not a regular file (a FIFO, a device, a socket, a folder): refused by its
+    /// type before it is opened, so that a FIFO never blocks the reader.
+    #[error(
+        "{}: the C3D file is {kind}, not a regular file: give the path of the file itself",
+        .path.display()
+    )]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is (`a FIFO (named pipe)`, `a directory`, `a character device`).
+        kind: &'static str,
+    },
     /// An error in a named file.
     #[error("{}: {source}", .path.display())]
     InFile {
@@ -103,7 +115,7 @@ impl Error {
     /// Wrap this error with the path of the file it concerns.
     pub fn in_file(self, path: impl Into<PathBuf>) -> Error {
         match self {
-            e @ (Error::Io { .. } | Error::InFile { .. }) => e,
+            e @ (Error::Io { .. } | Error::NotAFile { .. } | Error::InFile { .. }) => e,
             e => Error::InFile {
                 path: path.into(),
                 source: Box::new(e),

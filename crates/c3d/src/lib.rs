@@ -96,4 +96,4 @@ pub use points::{Points, units_to_metres};
 pub use reader::{C3d, ReadOptions, read_file, read_file_points};
 pub use rotations::Rotations;
 pub use summary::Summary;
-pub use writer::C3dWriter;
+pub use writer::{C3dWriter, MAX_POINT_RATE_HZ};

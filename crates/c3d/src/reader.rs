@@ -50,6 +50,9 @@ pub struct C3d {
 
 /// Read a C3D file. Errors name the file.
 ///
+/// A path that is not a regular file (a FIFO, a device, a folder) is refused by its type
+/// before it is opened ([`Error::NotAFile`]).
+///
 /// The header and parameter section are read first; the data section is then decoded in
 /// chunks of whole frames straight into the output arrays.
 pub fn read_file(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<C3d, Error> {
@@ -83,9 +86,59 @@ fn read_prefix(f: &mut std::fs::File, buf: &mut Vec<u8>, upto: usize) -> std::io
     Ok(())
 }
 
+/// What a file type is, for messages; `None` for a regular file.
+fn special_kind(t: std::fs::FileType) -> Option<&'static str> {
+    if t.is_file() {
+        return None;
+    }
+    if t.is_dir() {
+        return Some("a directory");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a FIFO (named pipe)");
+        }
+        if t.is_char_device() {
+            return Some("a character device");
+        }
+        if t.is_block_device() {
+            return Some("a block device");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Refuses a path that leads (through links) to anything but a regular file, by its type
+/// and before it is opened: opening a FIFO would block until a writer appears, and a device
+/// (`/dev/zero`) never ends.
+fn check_regular_file(path: &Path) -> Result<(), Error> {
+    let meta = std::fs::metadata(path).map_err(io_err(path))?;
+    match special_kind(meta.file_type()) {
+        None => Ok(()),
+        Some(kind) => Err(Error::NotAFile {
+            path: path.to_path_buf(),
+            kind,
+        }),
+    }
+}
+
 fn read_file_inner(path: &Path, opts: &ReadOptions, analogs: bool) -> Result<C3d, Error> {
+    check_regular_file(path)?;
     let mut f = std::fs::File::open(path).map_err(io_err(path))?;
-    let file_len = f.metadata().map_err(io_err(path))?.len();
+    let meta = f.metadata().map_err(io_err(path))?;
+    // The path may have been replaced between the check and the opening.
+    if let Some(kind) = special_kind(meta.file_type()) {
+        return Err(Error::NotAFile {
+            path: path.to_path_buf(),
+            kind,
+        });
+    }
+    let file_len = meta.len();
     let file_len = usize::try_from(file_len).map_err(|_| Error::Data {
         offset: 0,
         message: "file too large for this platform".into(),
@@ -474,7 +527,7 @@ impl Meta {
                         &mut w,
                         WarningKind::HeaderParameterMismatch,
                         format!(
-                            "header frame rate {} differs from POINT:RATE {r}; POINT:RATE is used",
+                            "the header's frame rate {} Hz differs from POINT:RATE {r} Hz; POINT:RATE ({r} Hz) is used",
                             header.frame_rate
                         ),
                     );
@@ -524,7 +577,8 @@ impl Meta {
                     &mut w,
                     WarningKind::HeaderParameterMismatch,
                     format!(
-                        "ANALOG:RATE / POINT:RATE = {ratio} differs from the header's {spf} analog samples per frame; the header is used"
+                        "ANALOG:RATE {ar} Hz / POINT:RATE {point_rate} Hz = {ratio} differs from the header's {spf} analog samples per frame; the header's {spf} samples per frame are used, so the analog channels are at {} Hz (POINT:RATE × {spf})",
+                        point_rate * spf as f64
                     ),
                 );
             }

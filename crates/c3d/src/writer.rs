@@ -10,6 +10,21 @@ use crate::parameters::{Parameter, Parameters};
 use std::io::Write;
 use std::path::Path;
 
+/// The highest point (frame) rate the writer accepts, Hz: a million frames per second, above
+/// any motion-capture or high-speed camera system. Higher rates are a unit mix-up, and past
+/// `f32::MAX` the header and `POINT:RATE` would store infinity.
+pub const MAX_POINT_RATE_HZ: f64 = 1e6;
+
+/// A value for a message: in exponent form when very large or small (`1e300`, not its 301
+/// digits).
+fn value_text(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Builder for a C3D file.
 ///
 /// Points are given per marker as a vector over frames of `[x, y, z]` in `units`; NaN (any
@@ -187,8 +202,14 @@ impl C3dWriter {
 
     fn layout(&self) -> Result<(usize, usize), Error> {
         let err = |m: String| Err(Error::Write(m));
-        if !(self.point_rate.is_finite() && self.point_rate > 0.0) {
-            return err(format!("point rate {} must be positive", self.point_rate));
+        if !(self.point_rate.is_finite()
+            && self.point_rate > 0.0
+            && self.point_rate <= MAX_POINT_RATE_HZ)
+        {
+            return err(format!(
+                "point rate {} Hz is not a frame rate (more than 0 and at most {MAX_POINT_RATE_HZ:e} Hz)",
+                value_text(self.point_rate)
+            ));
         }
         if self.labels.len() != self.points.len() {
             return err(format!(
@@ -234,6 +255,15 @@ impl C3dWriter {
                 return err(format!(
                     "analog rate {} Hz is not an integer multiple of the point rate {} Hz",
                     self.analog_rate, self.point_rate
+                ));
+            }
+            // The header stores the analog samples per frame in 16 bits.
+            if ratio > 65535.0 {
+                return err(format!(
+                    "analog rate {} Hz is {} × the point rate {} Hz (at most 65535 analog samples per frame)",
+                    value_text(self.analog_rate),
+                    value_text(ratio),
+                    value_text(self.point_rate)
                 ));
             }
             ratio.round() as usize

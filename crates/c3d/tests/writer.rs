@@ -267,6 +267,51 @@ fn atomic_write_to_path() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// A point rate that is no frame rate (1e300 Hz stored infinity in the header and
+/// POINT:RATE) is refused with the value and the range; the highest rate accepted writes and
+/// reads back.
+#[test]
+fn absurd_rates_are_refused() {
+    let one = |rate: f64| {
+        C3dWriter::new(rate)
+            .points(vec!["A".into()], "mm", vec![vec![[1.0, 2.0, 3.0]; 4]])
+            .write_to_vec()
+    };
+    for (rate, shown) in [
+        (1e300, "1e300"),
+        (2e6, "2e6"),
+        (f64::INFINITY, "inf"),
+        (0.0, "0"),
+        (-100.0, "-100"),
+    ] {
+        let e = one(rate).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("point rate {shown} Hz")) && e.contains("at most 1e6 Hz"),
+            "{e}"
+        );
+    }
+    let bytes = one(armdyn_c3d::MAX_POINT_RATE_HZ).unwrap();
+    let c = armdyn_c3d::C3d::from_bytes(&bytes, &strict()).unwrap();
+    assert_eq!(c.points.rate_hz, 1e6);
+    assert_eq!(c.header.frame_rate, 1e6);
+    // An analog rate past the header's 16-bit samples per frame.
+    let e = C3dWriter::new(100.0)
+        .frames(2)
+        .analogs(
+            1e300,
+            vec!["X".into()],
+            vec!["V".into()],
+            vec![vec![0.0; 3]],
+        )
+        .write_to_vec()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("analog rate 1e300 Hz") && e.contains("65535"),
+        "{e}"
+    );
+}
+
 #[test]
 fn rewrite_a_real_file() {
     let src = read_file(
