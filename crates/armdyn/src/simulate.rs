@@ -345,8 +345,8 @@ impl SimulationConfig {
             "shorten duration_s, lower sample_rate_hz or give fewer iro_deg values",
         )
         .map_err(|e| e.in_file(file))?;
-        if let Some(v) = self.iro_deg.iter().find(|v| !v.is_finite()) {
-            return err("iro_deg", format!("{v} is not finite"));
+        for &v in &self.iro_deg {
+            check_iro("iro_deg", v, file)?;
         }
         for (k, v) in [
             ("lengths.upper_arm_m", self.lengths.upper_arm_m),
@@ -369,6 +369,26 @@ impl SimulationConfig {
         self.external_force.validate("external_force", file)?;
         Ok(())
     }
+}
+
+/// The largest internal rotation (either way) accepted, degrees: half a turn of the humerus
+/// about its long axis; beyond it the same pose is reached by a smaller angle, and a value
+/// like 1e300 is no angle at all.
+pub const MAX_IRO_DEG: f64 = 180.0;
+
+/// Refuses an internal rotation outside ±[`MAX_IRO_DEG`] (or not finite) under `key`.
+pub(crate) fn check_iro(key: &str, v: f64, file: &Path) -> Result<(), ConfigError> {
+    if (-MAX_IRO_DEG..=MAX_IRO_DEG).contains(&v) {
+        return Ok(());
+    }
+    Err(ConfigError::new(
+        file,
+        key,
+        format!(
+            "{}° is not an internal rotation (−{MAX_IRO_DEG}° to {MAX_IRO_DEG}°: half a turn either way)",
+            armdyn_bsp::value_text(v)
+        ),
+    ))
 }
 
 /// The thorax frame in the lab: upright, facing lab +X, lab Z up (Vicon default), so

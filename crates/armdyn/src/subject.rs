@@ -205,10 +205,9 @@ fn default_bias_seconds() -> f64 {
     1.0
 }
 
-/// The lightest body mass accepted, kg (a preterm newborn weighs about 1 kg).
-pub const MIN_BODY_MASS_KG: f64 = 1.0;
-/// The heaviest body mass accepted, kg (above any recorded human's).
-pub const MAX_BODY_MASS_KG: f64 = 650.0;
+/// The body mass and stature ranges accepted (1–650 kg, 0.4–2.6 m): the BSP tables' own,
+/// so that `armdyn bsp`, the virtual lab and the simulation refuse what the subject file does.
+pub use armdyn_bsp::{MAX_BODY_MASS_KG, MAX_STATURE_M, MIN_BODY_MASS_KG, MIN_STATURE_M};
 /// The lowest non-zero low-pass cutoff accepted, Hz: below it the filter removes the
 /// movement itself.
 pub const MIN_LOWPASS_HZ: f64 = 0.5;
@@ -617,7 +616,7 @@ impl SubjectFile {
                 return err(key, format!("{v} must be a finite positive number"));
             }
         }
-        if self.height_m > 2.6 {
+        if self.height_m > MAX_STATURE_M {
             return err(
                 "height_m",
                 format!(
@@ -626,7 +625,7 @@ impl SubjectFile {
                 ),
             );
         }
-        if self.height_m < 0.4 {
+        if self.height_m < MIN_STATURE_M {
             return err(
                 "height_m",
                 format!(

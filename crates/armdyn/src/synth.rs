@@ -407,6 +407,10 @@ impl Noise {
     }
 }
 
+/// The largest marker noise accepted, mm (an SD per coordinate): as the Monte Carlo joint
+/// centre SDs' 0–100 mm; more is not noise on a marker but a marker elsewhere.
+pub const MAX_MARKER_NOISE_MM: f64 = 100.0;
+
 fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
     let err = |k: &str, m: String| Err(ConfigError::new(file, k, m));
     cfg.subject.validate(file).map_err(|mut e| {
@@ -444,12 +448,16 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
         "shorten duration_s or static_s, or lower point_rate_hz",
     )
     .map_err(|e| e.in_file(file))?;
-    if !cfg.marker_noise_mm.is_finite() || cfg.marker_noise_mm < 0.0 {
-        return err("marker_noise_mm", "must be finite and non-negative".into());
+    if !(0.0..=MAX_MARKER_NOISE_MM).contains(&cfg.marker_noise_mm) {
+        return err(
+            "marker_noise_mm",
+            format!(
+                "{} mm is not a marker noise (an SD per coordinate, 0–{MAX_MARKER_NOISE_MM} mm)",
+                armdyn_bsp::value_text(cfg.marker_noise_mm)
+            ),
+        );
     }
-    if !cfg.iro_deg.is_finite() {
-        return err("iro_deg", "must be finite".into());
-    }
+    crate::simulate::check_iro("iro_deg", cfg.iro_deg, file)?;
     if let Some(s) = &cfg.sensor {
         let ratio = s.analog_rate_hz / cfg.point_rate_hz;
         if !ratio.is_finite() || ratio < 1.0 || (ratio - ratio.round()).abs() > 1e-9 {

@@ -145,6 +145,25 @@ use tables::{DeLevaRow, DumasRow, ZsSegment};
 /// fraction of body mass. de Leva: 4.9 % (male), 4.5 % (female); Dumas 2007: 4.7 %, 4.0 %.
 pub const ARM_MASS_FRACTION_RANGE: (f64, f64) = (0.02, 0.10);
 
+/// The lightest body mass accepted, kg (a preterm newborn weighs about 1 kg).
+pub const MIN_BODY_MASS_KG: f64 = 1.0;
+/// The heaviest body mass accepted, kg (above any recorded human's).
+pub const MAX_BODY_MASS_KG: f64 = 650.0;
+/// The shortest stature accepted, m (a newborn measures about 0.5 m).
+pub const MIN_STATURE_M: f64 = 0.4;
+/// The tallest stature accepted, m (a stature in centimetres is far above it).
+pub const MAX_STATURE_M: f64 = 2.6;
+
+/// A value for a message: in exponent form when very large or small (`1e308`, not its 309
+/// digits).
+pub fn value_text(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Relative tolerance of the symmetry and triangle-inequality checks.
 pub const INERTIA_REL_TOL: f64 = 1e-9;
 
@@ -371,7 +390,9 @@ pub struct Anthropometry {
 }
 
 impl Anthropometry {
-    /// Checks that mass and height are finite and positive.
+    /// Checks that mass and height are finite and positive, and human: a body mass within
+    /// [`MIN_BODY_MASS_KG`]–[`MAX_BODY_MASS_KG`], a stature within
+    /// [`MIN_STATURE_M`]–[`MAX_STATURE_M`] ([`BspError::Implausible`]).
     pub fn validate(&self) -> Result<(), BspError> {
         for (quantity, value) in [("mass_kg", self.mass_kg), ("height_m", self.height_m)] {
             if !value.is_finite() || value <= 0.0 {
@@ -382,8 +403,45 @@ impl Anthropometry {
                 });
             }
         }
-        Ok(())
+        check_body_mass(self.mass_kg)?;
+        check_stature(self.height_m)
     }
+}
+
+/// Refuses a body mass outside [`MIN_BODY_MASS_KG`]–[`MAX_BODY_MASS_KG`].
+pub fn check_body_mass(mass_kg: f64) -> Result<(), BspError> {
+    if (MIN_BODY_MASS_KG..=MAX_BODY_MASS_KG).contains(&mass_kg) {
+        return Ok(());
+    }
+    Err(BspError::Implausible {
+        quantity: "mass_kg",
+        value: mass_kg,
+        unit: "kg",
+        what: "body mass",
+        min: MIN_BODY_MASS_KG,
+        max: MAX_BODY_MASS_KG,
+        hint: "grams or pounds given?",
+    })
+}
+
+/// Refuses a stature outside [`MIN_STATURE_M`]–[`MAX_STATURE_M`].
+pub fn check_stature(height_m: f64) -> Result<(), BspError> {
+    if (MIN_STATURE_M..=MAX_STATURE_M).contains(&height_m) {
+        return Ok(());
+    }
+    Err(BspError::Implausible {
+        quantity: "height_m",
+        value: height_m,
+        unit: "m",
+        what: "stature",
+        min: MIN_STATURE_M,
+        max: MAX_STATURE_M,
+        hint: if height_m > MAX_STATURE_M {
+            "centimetres given?"
+        } else {
+            "a newborn measures about 0.5 m"
+        },
+    })
 }
 
 /// Segment lengths (m) between the joint centres that define each segment's frame.
@@ -403,6 +461,9 @@ impl SegmentLengths {
     /// Segment lengths from stature, by de Leva's (1996, Table 4) mean segment lengths relative
     /// to the reference stature: male 281.7 / 268.9 / 86.2 / 170.7 mm of 1741 mm, female
     /// 275.1 / 264.3 / 78.0 / 142.5 mm of 1735 mm (upper arm, forearm, hand, upper trunk).
+    ///
+    /// A stature outside [`MIN_STATURE_M`]–[`MAX_STATURE_M`] is refused
+    /// ([`BspError::Implausible`]).
     pub fn from_stature(height_m: f64, sex: Sex) -> Result<Self, BspError> {
         if !height_m.is_finite() || height_m <= 0.0 {
             return Err(BspError::InvalidInput {
@@ -411,6 +472,7 @@ impl SegmentLengths {
                 reason: "must be finite and positive",
             });
         }
+        check_stature(height_m)?;
         let r = tables::de_leva(sex);
         let k = height_m / r.stature_m;
         Ok(Self {
@@ -684,6 +746,28 @@ pub enum BspError {
         value: f64,
         /// Why it was refused.
         reason: &'static str,
+    },
+    /// A whole-body input is finite and positive but not a human's (a body mass in grams, a
+    /// stature in centimetres).
+    #[error(
+        "{quantity} = {} {unit} is not a human {what} ({min}–{max} {unit}; {hint})",
+        value_text(*value)
+    )]
+    Implausible {
+        /// `mass_kg` or `height_m`.
+        quantity: &'static str,
+        /// The value given.
+        value: f64,
+        /// Its unit (`kg`, `m`).
+        unit: &'static str,
+        /// What it is (`body mass`, `stature`).
+        what: &'static str,
+        /// The smallest value accepted.
+        min: f64,
+        /// The largest value accepted.
+        max: f64,
+        /// The likely mistake.
+        hint: &'static str,
     },
     /// A segment length is not finite and positive.
     #[error("{segment}: length_m = {value} must be finite and positive")]
@@ -1036,14 +1120,29 @@ fn scale_segment(reference: &SegmentParameters, k_mass: f64, k_len: f64) -> Segm
     }
 }
 
+/// The stature below which de Leva's and Dumas's adult samples hold no one, m.
+const ADULT_MIN_STATURE_M: f64 = 1.50;
+/// The body mass below which de Leva's and Dumas's adult samples hold no one, kg.
+const ADULT_MIN_MASS_KG: f64 = 40.0;
+
 fn adult_size_warning(table: Table, who: &Anthropometry, warnings: &mut Vec<String>) {
     // The adult samples behind de Leva (Zatsiorsky et al. 1990: young adults, mean 1.74 m) and
-    // Dumas 2007 (McConville 1980, Young 1983: adults) hold no children.
-    if who.height_m < 1.50 || who.mass_kg < 40.0 {
+    // Dumas 2007 (McConville 1980, Young 1983: adults) hold no children. The note names what
+    // is below the adults' (a short and heavy subject is short, not small).
+    let mut below = Vec::new();
+    if who.height_m < ADULT_MIN_STATURE_M {
+        below.push(format!("shorter than {ADULT_MIN_STATURE_M:.2} m"));
+    }
+    if who.mass_kg < ADULT_MIN_MASS_KG {
+        below.push(format!("lighter than {ADULT_MIN_MASS_KG} kg"));
+    }
+    if !below.is_empty() {
         warnings.push(format!(
-            "{table}: the subject ({} kg, {} m) is smaller than the adults the table was measured on; \
+            "{table}: the subject ({} kg, {} m) is {}, unlike the adults the table was measured on; \
              adult mass fractions and radii of gyration are applied unchanged",
-            who.mass_kg, who.height_m
+            value_text(who.mass_kg),
+            value_text(who.height_m),
+            below.join(" and ")
         ));
     }
 }

@@ -125,10 +125,76 @@ fn default_boy_de_leva_is_sane() {
     // Upper arm about the flexion axis: ~ 0.81 kg × (0.269 × 0.218 m)² ≈ 2.8e-3 kg·m².
     assert!((2.0e-3..3.5e-3).contains(&bsp.upper_arm.inertia_kgm2[(2, 2)]));
     assert!(
+        bsp.warnings.iter().any(|w| w.contains(
+            "the subject (30 kg, 1.35 m) is shorter than 1.50 m and lighter than 40 kg, unlike the adults"
+        )),
+        "{:?}",
         bsp.warnings
-            .iter()
-            .any(|w| w.contains("smaller than the adults"))
     );
+}
+
+/// The de Leva note names what is below the adults' sample: a short, heavy subject is
+/// short (it had been called "smaller than the adults" at any mass); an adult-sized one gets
+/// no note.
+#[test]
+fn the_adult_size_note_names_what_is_below_the_adults() {
+    let note = |mass: f64, height: f64| -> Vec<String> {
+        let lengths = SegmentLengths::from_stature(height, Sex::Male).unwrap();
+        body_segment_parameters(Table::DeLeva, &male(mass, height), &lengths)
+            .unwrap()
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("unlike the adults"))
+            .collect()
+    };
+    let heavy = note(200.0, 1.45);
+    assert_eq!(heavy.len(), 1, "{heavy:?}");
+    assert!(
+        heavy[0].contains("(200 kg, 1.45 m) is shorter than 1.50 m, unlike")
+            && !heavy[0].contains("lighter")
+            && !heavy[0].contains("smaller"),
+        "{heavy:?}"
+    );
+    let light = note(35.0, 1.70);
+    assert!(
+        light[0].contains("is lighter than 40 kg, unlike"),
+        "{light:?}"
+    );
+    assert!(note(70.0, 1.75).is_empty());
+}
+
+/// Body masses and statures outside the subject file's ranges (1–650 kg, 0.4–2.6 m) are
+/// refused by the table itself, naming the value and the range; the limits are accepted.
+#[test]
+fn absurd_body_measures_are_refused() {
+    let bsp = |mass: f64, height: f64| {
+        let lengths = SegmentLengths {
+            upper_arm_m: 0.3,
+            forearm_m: 0.27,
+            hand_m: 0.09,
+            thorax_m: 0.17,
+        };
+        body_segment_parameters(Table::DeLeva, &male(mass, height), &lengths)
+    };
+    let e = bsp(1e308, 1.75).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "mass_kg = 1e308 kg is not a human body mass (1–650 kg; grams or pounds given?)"
+    );
+    let e = bsp(70.0, 135.0).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "height_m = 135 m is not a human stature (0.4–2.6 m; centimetres given?)"
+    );
+    assert!(bsp(0.5, 1.75).unwrap_err().to_string().contains("0.5 kg"));
+    assert!(bsp(70.0, 0.3).unwrap_err().to_string().contains("newborn"));
+    let e = SegmentLengths::from_stature(135.0, Sex::Female).unwrap_err();
+    assert!(matches!(e, BspError::Implausible { .. }), "{e}");
+    // The limits themselves (the arm-mass check passes with these lengths).
+    assert!(SegmentLengths::from_stature(MAX_STATURE_M, Sex::Male).is_ok());
+    assert!(SegmentLengths::from_stature(MIN_STATURE_M, Sex::Male).is_ok());
+    assert!(bsp(MAX_BODY_MASS_KG, 1.75).is_ok());
+    assert!(bsp(MIN_BODY_MASS_KG, 0.5).is_ok());
 }
 
 #[test]

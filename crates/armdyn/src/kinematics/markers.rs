@@ -169,12 +169,25 @@ impl MarkerData {
     /// As [`Self::from_c3d`], taking the points out of `c3d` (which keeps its header,
     /// parameters and analog channels): each marker's coordinates are released as soon as
     /// they are converted, so the C3D's arrays and the positions are never both held whole.
+    ///
+    /// `c3d.points` keeps its rate, first frame, units and scale (no markers are left in it):
+    /// the analog channels' rate is the point rate times the samples per frame of the data
+    /// layout ([`crate::analyze::AnalogChannels::take_from_c3d`]), also when `POINT:RATE`
+    /// differs from the header's rate and `ANALOG:RATE` from both.
     pub fn take_from_c3d(
         c3d: &mut armdyn_c3d::C3d,
         path: &Path,
         units: Option<&str>,
     ) -> Result<Self, MarkerError> {
-        let points = std::mem::take(&mut c3d.points);
+        let kept = armdyn_c3d::Points {
+            units: c3d.points.units.clone(),
+            to_metres: c3d.points.to_metres,
+            rate_hz: c3d.points.rate_hz,
+            first_frame: c3d.points.first_frame,
+            scale: c3d.points.scale,
+            ..Default::default()
+        };
+        let points = std::mem::replace(&mut c3d.points, kept);
         Self::convert_c3d(c3d, points, path, units)
     }
 
