@@ -35,7 +35,9 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
         /// Internal rotations in degrees, comma-separated (overrides the configuration).
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        // allow_hyphen_values: `-50,-10` is one value (allow_negative_numbers takes only a
+        // value that is a number as a whole, and `-50,-10` is split after parsing).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         iro: Option<Vec<f64>>,
         /// Output directory (created if needed).
         #[arg(long)]
@@ -242,28 +244,107 @@ macro_rules! outp {
 }
 
 /// Writes the command's output; a closed pipe (`armdyn c3d F | head`) is not an error.
-fn emit(text: &str) {
+///
+/// Console text (`escape` true) may hold user-provided text (ids, labels, paths) with control
+/// characters: they are escaped line by line ([`armdyn::input::escape_control`]). JSON output
+/// (`escape` false) is written as it is: [`to_json`] escaped its strings already, as JSON.
+fn emit(text: &str, escape: bool) {
     use std::io::Write;
     let mut stdout = std::io::stdout().lock();
-    // User-provided text (ids, labels, paths) may hold control characters: escaped, line by
-    // line.
-    let text: String = text
-        .split_inclusive('\n')
-        .map(|l| match l.strip_suffix('\n') {
-            Some(body) => armdyn::input::escape_control(body) + "\n",
-            None => armdyn::input::escape_control(l),
-        })
-        .collect();
+    let text: String = if escape {
+        text.split_inclusive('\n')
+            .map(|l| match l.strip_suffix('\n') {
+                Some(body) => armdyn::input::escape_control(body) + "\n",
+                None => armdyn::input::escape_control(l),
+            })
+            .collect()
+    } else {
+        text.to_string()
+    };
     let _ = stdout
         .write_all(text.as_bytes())
         .and_then(|()| stdout.flush());
 }
 
+/// serde_json's pretty printer, with every control character left in a string (DEL and the
+/// C1 controls U+0080–U+009F, which JSON allows raw) written as a `\uXXXX` escape too: the
+/// output is JSON that parses to the same text and is safe to print on a terminal.
+struct ControlEscaping<'a>(serde_json::ser::PrettyFormatter<'a>);
+
+impl serde_json::ser::Formatter for ControlEscaping<'_> {
+    fn write_string_fragment<W: ?Sized + std::io::Write>(
+        &mut self,
+        writer: &mut W,
+        fragment: &str,
+    ) -> std::io::Result<()> {
+        let mut start = 0;
+        for (i, c) in fragment.char_indices() {
+            if c.is_control() {
+                writer.write_all(&fragment.as_bytes()[start..i])?;
+                write!(writer, "\\u{:04x}", c as u32)?;
+                start = i + c.len_utf8();
+            }
+        }
+        writer.write_all(&fragment.as_bytes()[start..])
+    }
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.begin_array(w)
+    }
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.end_array(w)
+    }
+    fn begin_array_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        self.0.begin_array_value(w, first)
+    }
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.end_array_value(w)
+    }
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.begin_object(w)
+    }
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.end_object(w)
+    }
+    fn begin_object_key<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        self.0.begin_object_key(w, first)
+    }
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.begin_object_value(w)
+    }
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.0.end_object_value(w)
+    }
+}
+
+/// `value` as pretty-printed JSON for the terminal (see [`ControlEscaping`]).
+fn to_json<T: serde::Serialize + ?Sized>(value: &T) -> Result<String> {
+    let mut buf = Vec::new();
+    let mut ser = serde_json::Serializer::with_formatter(
+        &mut buf,
+        ControlEscaping(serde_json::ser::PrettyFormatter::new()),
+    );
+    value.serialize(&mut ser)?;
+    Ok(String::from_utf8(buf)?)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // JSON on stdout is escaped as JSON (to_json), not as console text.
+    let json = matches!(
+        cli.command,
+        Command::C3d { json: true, .. } | Command::Bsp { json: true, .. }
+    );
     let mut out = String::new();
     let result = run(cli, &mut out);
-    emit(&out);
+    emit(&out, !json);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -483,7 +564,7 @@ fn simulate(
         cfg.sample_rate_hz
     );
     for w in &sim.bsp.warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
     outln!(
         out,
@@ -515,10 +596,15 @@ fn bsp(
         sex,
     };
     let lengths = SegmentLengths::from_stature(height, sex).context("--height")?;
-    let bsp = armdyn_bsp::body_segment_parameters(table, &who, &lengths)
-        .with_context(|| format!("table {table} for {mass} kg, {height} m, {sex}"))?;
+    let bsp = armdyn_bsp::body_segment_parameters(table, &who, &lengths).with_context(|| {
+        format!(
+            "table {table} for {} kg, {} m, {sex}",
+            armdyn_bsp::value_text(mass),
+            armdyn_bsp::value_text(height)
+        )
+    })?;
     if json {
-        outln!(out, "{}", serde_json::to_string_pretty(&bsp)?);
+        outln!(out, "{}", to_json(&bsp)?);
     } else {
         outp!(out, "{}", armdyn_bsp::render_table(&bsp));
     }
@@ -545,7 +631,7 @@ fn c3d(
     let c3d = armdyn_c3d::read_file(file, &opts)?;
     let summary = c3d.summary();
     if json {
-        outln!(out, "{}", serde_json::to_string_pretty(&summary)?);
+        outln!(out, "{}", to_json(&summary)?);
     } else {
         outln!(out, "{}", file.display());
         outp!(out, "{summary}");
@@ -574,7 +660,7 @@ fn trc(file: &Path, json: bool, strict: bool, units: Option<&str>, out: &mut Str
             "markers": m.labels,
             "warnings": m.warnings,
         });
-        outln!(out, "{}", serde_json::to_string_pretty(&summary)?);
+        outln!(out, "{}", to_json(&summary)?);
         return Ok(());
     }
     outln!(out, "{}", file.display());
@@ -1091,9 +1177,15 @@ fn print_trial(
 /// segment, markers, frames and times where they apply).
 fn print_warning(w: &armdyn::warning::Warning) {
     match &w.file {
-        Some(f) if !w.message.contains(f.as_str()) => eprintln!("warning: {f}: {}", w.message),
-        _ => eprintln!("warning: {}", w.message),
+        Some(f) if !w.message.contains(f.as_str()) => warn(&format!("{f}: {}", w.message)),
+        _ => warn(&w.message),
     }
+}
+
+/// A warning line on stderr, its control characters escaped (a NUL or a newline in a subject
+/// id, an escape sequence in a label), as the errors are.
+fn warn(text: &str) {
+    eprintln!("warning: {}", armdyn::input::escape_control(text));
 }
 
 /// The error of a batch in which some trials failed (one line naming each).
@@ -1126,7 +1218,7 @@ fn analyze_study(
     })?;
     bar.finish_and_clear();
     for w in &r.warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
     let mut failed = Vec::new();
     for o in &r.outcomes {
@@ -1180,7 +1272,7 @@ fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
     let result = armdyn_study::run_study_in(file, &out_dir, &progress)?;
     bar.finish_and_clear();
     for w in &result.warnings {
-        eprintln!("warning: {w}");
+        warn(w);
     }
     outln!(
         out,

@@ -135,6 +135,21 @@ force_N = [0.0, 0.0, -20.0]
             .contains("l_elbow_angle_fe_deg")
     );
     assert_eq!(text.lines().count(), 1 + 2 * 201);
+    // Negative rotations after a space (`--iro=-50,-10` always worked).
+    let o = armdyn(&[
+        "simulate",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--iro",
+        "-50,-10",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("2 runs"), "{text}");
+    let csv = std::fs::read_to_string(out.join("simulation.csv")).unwrap();
+    assert!(csv.contains("-50"), "{}", &csv[..300.min(csv.len())]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -178,6 +193,69 @@ fn bad_configs_exit_1_naming_file_and_key() {
             "output written for a bad config: {text}"
         );
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Absurd magnitudes are refused by the library (bsp tables, virtual lab, simulation) with
+/// the value and the plausible range; the values at the limits still run.
+#[test]
+fn absurd_magnitudes_are_refused_with_the_range() {
+    let bsp = |mass: &str, height: &str| {
+        armdyn(&["bsp", "--mass", mass, "--height", height, "--sex", "male"])
+    };
+    assert_user_error(
+        &bsp("1e308", "1.75"),
+        &["mass_kg = 1e308 kg is not a human body mass (1–650 kg; grams or pounds given?)"],
+    );
+    assert_user_error(
+        &bsp("70", "135"),
+        &[
+            "--height",
+            "height_m = 135 m is not a human stature (0.4–2.6 m; centimetres given?)",
+        ],
+    );
+    for (mass, height) in [("650", "2.6"), ("40", "1.5")] {
+        let o = bsp(mass, height);
+        assert!(o.status.success(), "{mass} kg, {height} m: {}", stderr(&o));
+    }
+
+    let dir = temp_dir("absurd");
+    let synth = |noise: &str| {
+        let cfg = dir.join("lab.toml");
+        std::fs::write(&cfg, format!("marker_noise_mm = {noise}\n")).unwrap();
+        let out = dir.join(format!("lab-{noise}"));
+        armdyn(&[
+            "synth",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    assert_user_error(
+        &synth("1e300"),
+        &[
+            "lab.toml",
+            "marker_noise_mm",
+            "1e300 mm is not a marker noise (an SD per coordinate, 0–100 mm)",
+        ],
+    );
+    let o = synth("100");
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let out = dir.join("sim");
+    let simulate = |iro: &str| armdyn(&["simulate", "--iro", iro, "--out", out.to_str().unwrap()]);
+    assert_user_error(
+        &simulate("1e300"),
+        &[
+            "iro_deg",
+            "1e300° is not an internal rotation (−180° to 180°",
+        ],
+    );
+    assert_user_error(&simulate("0,-181"), &["iro_deg", "-181°"]);
+    assert!(!out.exists());
+    let o = simulate("-180,180");
+    assert!(o.status.success(), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -351,6 +429,65 @@ fn c3d_summary_and_json_match_the_oracle() {
     assert_eq!(ours["analogs"]["count"], reference["analogs"]["count"]);
 }
 
+/// Every C3D file of the shared data that reads.
+fn shared_c3d_files() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("c3d")) {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&shared().join("data"), &mut files);
+    files.sort();
+    files
+}
+
+/// `c3d --json` is JSON on every file that reads, control characters in parameter strings
+/// included (MACsample.c3d holds a C1 control, U+008F, which the console escaping had written
+/// as `\u{8f}`); the summary text keeps the console escaping.
+#[test]
+fn c3d_json_is_json_on_every_shared_file() {
+    let files = shared_c3d_files();
+    if files.is_empty() {
+        eprintln!("skipped: no shared data");
+        return;
+    }
+    let mut read = 0;
+    for f in &files {
+        let o = armdyn(&["c3d", "--json", f.to_str().unwrap()]);
+        if !o.status.success() {
+            continue;
+        }
+        read += 1;
+        let v: Result<serde_json::Value, _> = serde_json::from_slice(&o.stdout);
+        assert!(v.is_ok(), "{}: not JSON: {:?}", f.display(), v.err());
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(
+            !text.chars().any(|c| c.is_control() && c != '\n'),
+            "{}: a raw control character on stdout",
+            f.display()
+        );
+    }
+    assert!(read >= 50, "{read} of {} files read", files.len());
+    let mac = shared().join("data/c3d-org-samples/sample06/MACsample.c3d");
+    let o = armdyn(&["c3d", "--json", mac.to_str().unwrap()]);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.contains("\\u008f") && !text.contains("\\u{8f}"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v.to_string().contains('\u{8f}'));
+}
+
 #[test]
 fn unreadable_c3d_files_exit_1_with_the_reason() {
     let empty = shared().join("data/btkdata-others/Empty.c3d");
@@ -367,6 +504,50 @@ fn unreadable_c3d_files_exit_1_with_the_reason() {
         &armdyn(&["c3d", "/nonexistent/x.c3d"]),
         &["/nonexistent/x.c3d"],
     );
+}
+
+/// `armdyn c3d` on a FIFO is refused by the reader (as every other input is), and does not
+/// block waiting for a writer: run with a timeout so that a regression fails, not hangs.
+#[cfg(unix)]
+#[test]
+fn c3d_on_a_fifo_is_refused() {
+    let dir = temp_dir("fifo");
+    let fifo = dir.join("trial.c3d");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_armdyn"))
+        .args(["c3d", fifo.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(30) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("armdyn c3d blocked on a FIFO for 30 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_user_error(
+        &o,
+        &[
+            "trial.c3d",
+            "the C3D file is a FIFO (named pipe), not a regular file",
+        ],
+    );
+    // The neighbour: a regular file at the same path reads.
+    std::fs::remove_file(&fifo).unwrap();
+    std::fs::copy(
+        shared().join("data/c3d-org-samples/sample01/Eb015si.c3d"),
+        &fifo,
+    )
+    .unwrap();
+    let o = armdyn(&["c3d", fifo.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// synth → analyze from the command line: the outputs other tools open, close to the truth.
@@ -428,6 +609,56 @@ fn synth_then_analyze() {
         worst < 0.1 * peak,
         "shoulder Fz worst error {worst} N of {peak} N"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A trial whose POINT:RATE (120 Hz) differs from its header's rate (100 Hz), with the
+/// sensor's ANALOG:RATE 1000 Hz: the analysis had blamed the sensor ("the analog rate 1000 Hz
+/// is not an integer multiple of the marker rate 120 Hz"); the file's rates are what the
+/// warnings name, with the rate used, and the analysis runs on the data layout's rates.
+#[test]
+fn a_point_rate_unlike_the_headers_is_named_not_the_sensor() {
+    let dir = temp_dir("rates");
+    let d = dir.to_str().unwrap();
+    let o = armdyn(&["synth", "--out", d]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut bytes = std::fs::read(dir.join("dynamic.c3d")).unwrap();
+    // POINT:RATE: the parameter record `4, group 1, "RATE", offset (2), type 4, 0 dims, f32`.
+    let at = (512..bytes.len() - 12)
+        .find(|&j| bytes[j..j + 4] == *b"RATE" && bytes[j - 1] == 1 && bytes[j - 2] == 4)
+        .expect("POINT:RATE");
+    assert_eq!(bytes[at + 8..at + 12], 100f32.to_le_bytes());
+    bytes[at + 8..at + 12].copy_from_slice(&120f32.to_le_bytes());
+    let trial = dir.join("rates.c3d");
+    std::fs::write(&trial, &bytes).unwrap();
+    let out = dir.join("out");
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        &format!("{d}/subject.toml"),
+        "--static",
+        &format!("{d}/static.c3d"),
+        trial.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-report",
+    ]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(!e.contains("not an integer multiple"), "{e}");
+    assert!(
+        e.contains("the header's frame rate 100 Hz differs from POINT:RATE 120 Hz; POINT:RATE (120 Hz) is used"),
+        "{e}"
+    );
+    assert!(
+        e.contains("the analog channels are at 1200 Hz (POINT:RATE × 10)"),
+        "{e}"
+    );
+    let t = String::from_utf8(o.stdout).unwrap();
+    assert!(t.contains("at 120 Hz"), "{t}");
+    // The file as written (the neighbour): no rate warning.
+    let o = armdyn(&["c3d", &format!("{d}/dynamic.c3d")]);
+    assert!(!String::from_utf8(o.stdout).unwrap().contains("POINT:RATE"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -857,6 +1088,54 @@ fn study_of_one_subject_per_group_and_an_ambiguous_cohort() {
             "'H01'",
             "in both groups",
         ],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A subject id holding a NUL and a newline (TOML escapes) reaches the study's warnings
+/// escaped, on one line, as in the errors: no raw control byte on stderr.
+#[test]
+fn study_warnings_escape_control_characters_of_ids() {
+    let dir = temp_dir("study-nul");
+    let o = armdyn(&["demo", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let base = dir.join("cohort/healthy/H01");
+    let subject = std::fs::read_to_string(base.join("subject.toml")).unwrap();
+    assert!(subject.contains("id = \"H01\""));
+    std::fs::write(
+        base.join("nul.toml"),
+        subject.replace("id = \"H01\"", "id = \"H\\u000001\\nX\""),
+    )
+    .unwrap();
+    let entry = |base: &str, file: &str| {
+        format!(
+            "[[groups.subjects]]\nsubject = \"cohort/{base}/{file}\"\n\
+             static = \"cohort/{base}/static.c3d\"\ntrials = [\"cohort/{base}/flexion1.c3d\"]\n"
+        )
+    };
+    let study = dir.join("nul.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "out = \"nul\"\n[[groups]]\nname = \"healthy\"\n{}[[groups]]\nname = \"affected\"\n{}",
+            entry("healthy/H01", "nul.toml"),
+            entry("affected/A01", "subject.toml")
+        ),
+    )
+    .unwrap();
+    let o = armdyn(&["study", study.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    // The de Leva note on the (child) subject is a warning that names the id.
+    let line = e
+        .lines()
+        .find(|l| l.starts_with("warning: H\\u{0}01\\nX: de-leva"))
+        .unwrap_or_else(|| panic!("no escaped warning in {e:?}"));
+    assert!(line.contains("shorter"), "{line}");
+    assert!(!e.contains('\0'), "a raw NUL on stderr: {e:?}");
+    assert!(
+        e.lines().all(|l| l.starts_with("warning: ")),
+        "a warning split over lines: {e:?}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
