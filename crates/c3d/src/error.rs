@@ -69,6 +69,10 @@ pub enum Error {
     /// `POINT:UNITS` is not a known length unit and the caller did not override it.
     #[error("unknown POINT:UNITS {0:?}: state the unit explicitly (ReadOptions::point_units)")]
     UnknownUnits(String),
+    /// The unit given to override `POINT:UNITS` ([`crate::ReadOptions::point_units`]) is not a
+    /// length unit.
+    #[error("unknown point unit {0:?} given for POINT:UNITS (mm, cm or m)")]
+    UnknownUnitOverride(String),
     /// The writer was given inconsistent input.
     #[error("cannot write C3D: {0}")]
     Write(String),

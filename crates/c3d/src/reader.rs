@@ -23,7 +23,7 @@ pub struct ReadOptions {
     /// Refuse any recoverable oddity: the first warning becomes [`Error::Strict`].
     pub strict: bool,
     /// Override `POINT:UNITS` (e.g. `"mm"`) when it is missing, empty or unknown. An unknown
-    /// override is an [`Error::UnknownUnits`].
+    /// override is an [`Error::UnknownUnitOverride`].
     pub point_units: Option<String>,
 }
 
@@ -870,7 +870,8 @@ impl Meta {
         let units = stored_units.clone().unwrap_or_default();
         let mut to_metres = units_to_metres(&units);
         if let Some(u) = &opts.point_units {
-            to_metres = Some(units_to_metres(u).ok_or_else(|| Error::UnknownUnits(u.clone()))?);
+            to_metres =
+                Some(units_to_metres(u).ok_or_else(|| Error::UnknownUnitOverride(u.clone()))?);
         } else if l.npoints > 0 && to_metres.is_none() {
             warn(
                 &mut warnings,

@@ -323,7 +323,9 @@ pub(crate) fn decode(
         .map(|s| s.trim().to_string());
     let units = stored_units.clone().unwrap_or_default();
     let to_metres = match units_override {
-        Some(u) => Some(units_to_metres(u).ok_or_else(|| Error::UnknownUnits(u.to_string()))?),
+        Some(u) => {
+            Some(units_to_metres(u).ok_or_else(|| Error::UnknownUnitOverride(u.to_string()))?)
+        }
         None => units_to_metres(&units),
     };
     if to_metres.is_none() {

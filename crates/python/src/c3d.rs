@@ -1,6 +1,6 @@
 //! `read_c3d`: a C3D file as numpy arrays, zero-copy where the layout allows.
 
-use crate::errors;
+use crate::{convert, errors};
 use numpy::PyArray;
 use numpy::ndarray::{Array1, Array2, Array3, IxDyn, ShapeBuilder};
 use pyo3::IntoPyObjectExt;
@@ -21,6 +21,9 @@ pub fn read_c3d<'py>(
     strict: bool,
     units: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if let Some(u) = &units {
+        errors::units_arg(py, u)?;
+    }
     let opts = armdyn_c3d::ReadOptions {
         strict,
         point_units: units,
@@ -257,24 +260,13 @@ pub fn write_c3d(
     units: String,
     events: Vec<(String, f64)>,
 ) -> PyResult<()> {
-    let k = armdyn_c3d::units_to_metres(&units).ok_or_else(|| {
-        errors::raise(
-            py,
-            "ConfigError",
-            format!("units: unknown unit '{units}' (mm, cm or m)"),
-            vec![("key", "units".into())],
-        )
-    })?;
+    let k = errors::units_arg(py, &units)?;
     let p = points.as_array();
     let a = analogs.as_ref().map(|a| a.as_array());
-    let r = py.detach(|| {
-        let data: Vec<Vec<[f64; 3]>> = (0..p.shape()[1])
-            .map(|i| {
-                (0..p.shape()[0])
-                    .map(|f| [p[[f, i, 0]] / k, p[[f, i, 1]] / k, p[[f, i, 2]] / k])
-                    .collect()
-            })
-            .collect();
+    // The copies in the writer's layout are allocated fallibly: an array too large for the
+    // memory raises MemoryError.
+    let r = py.detach(|| -> Result<Result<(), armdyn_c3d::Error>, convert::AllocError> {
+        let data = convert::points_per_marker(&p, k)?;
         let mut w = armdyn_c3d::C3dWriter::new(rate).points(labels, &units, data);
         if let Some(a) = a {
             let n = a.shape()[0];
@@ -284,13 +276,13 @@ pub fn write_c3d(
                 analog_rate.unwrap_or(rate),
                 analog_labels,
                 u,
-                a.outer_iter().map(|c| c.to_vec()).collect(),
+                convert::channels(&a)?,
             );
         }
         for (label, t) in &events {
             w = w.event(label, *t);
         }
-        w.write_to_path(&path)
+        Ok(w.write_to_path(&path))
     });
-    r.map_err(|e| errors::c3d(py, &e))
+    r?.map_err(|e| errors::c3d(py, &e))
 }

@@ -94,3 +94,96 @@ pub fn py_to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
         v.get_type().name()?
     )))
 }
+
+/// A failed allocation: what it was for and its size.
+#[derive(Debug)]
+pub struct AllocError {
+    /// What the memory was for (`points`, `analogs`).
+    pub what: String,
+    /// The bytes asked for.
+    pub bytes: u128,
+}
+
+impl From<AllocError> for PyErr {
+    fn from(e: AllocError) -> Self {
+        crate::errors::memory(&e.what, e.bytes)
+    }
+}
+
+/// An empty vector with room for `n` elements, or an [`AllocError`] when the memory cannot be
+/// had (`Vec::try_reserve_exact`: an array of 10^8 frames from numpy must raise
+/// `MemoryError`, not abort the interpreter).
+pub fn try_vec<T>(n: usize, what: &dyn Fn() -> String) -> Result<Vec<T>, AllocError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| AllocError {
+        what: what(),
+        bytes: n as u128 * std::mem::size_of::<T>() as u128,
+    })?;
+    Ok(v)
+}
+
+/// Checks that `bytes` can be allocated, by reserving them at once and releasing them
+/// (nothing is written: no page is touched). For a conversion done by code that allocates
+/// infallibly: a `MemoryError` before it starts instead of an abort during it.
+pub fn check_allocatable(bytes: u128, what: &dyn Fn() -> String) -> Result<(), AllocError> {
+    let fail = || AllocError {
+        what: what(),
+        bytes,
+    };
+    let n = usize::try_from(bytes).map_err(|_| fail())?;
+    let mut v: Vec<u8> = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| fail())?;
+    Ok(())
+}
+
+/// `(frames × markers × 3)` points in metres as the C3D writer's per-marker triples divided by
+/// `k` (metres per stored unit), allocated fallibly.
+pub fn points_per_marker(
+    p: &numpy::ndarray::ArrayView3<'_, f64>,
+    k: f64,
+) -> Result<Vec<Vec<[f64; 3]>>, AllocError> {
+    let (frames, markers) = (p.shape()[0], p.shape()[1]);
+    let what = || format!("points: {frames} frames × {markers} markers");
+    // One check of the whole before the first marker is filled.
+    check_allocatable(frames as u128 * markers as u128 * 24, &what)?;
+    let mut out = try_vec(markers, &what)?;
+    for i in 0..markers {
+        let mut v = try_vec(frames, &what)?;
+        v.extend((0..frames).map(|f| [p[[f, i, 0]] / k, p[[f, i, 1]] / k, p[[f, i, 2]] / k]));
+        out.push(v);
+    }
+    Ok(out)
+}
+
+/// `(channels × samples)` analog samples as one vector per channel, allocated fallibly.
+pub fn channels(a: &numpy::ndarray::ArrayView2<'_, f64>) -> Result<Vec<Vec<f64>>, AllocError> {
+    let (n, samples) = (a.shape()[0], a.shape()[1]);
+    let what = || format!("analogs: {n} channels × {samples} samples");
+    check_allocatable(n as u128 * samples as u128 * 8, &what)?;
+    let mut out = try_vec(n, &what)?;
+    for c in a.outer_iter() {
+        let mut v = try_vec(samples, &what)?;
+        v.extend(c.iter().copied());
+        out.push(v);
+    }
+    Ok(out)
+}
+
+/// Checks, before `armdyn.TrialData` converts its arrays, that their copy in armdyn's layout
+/// can be allocated: `frames × markers` 3-vectors and `channels × samples` analog samples
+/// (a `MemoryError` otherwise, the interpreter still running).
+#[pyfunction]
+pub fn check_trial_memory(
+    frames: usize,
+    markers: usize,
+    channels: usize,
+    samples: usize,
+) -> PyResult<()> {
+    let bytes = frames as u128 * markers as u128 * 24 + channels as u128 * samples as u128 * 8;
+    check_allocatable(bytes, &|| {
+        format!(
+            "TrialData: {frames} frames × {markers} markers and {channels} analog channels × {samples} samples"
+        )
+    })?;
+    Ok(())
+}

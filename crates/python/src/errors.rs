@@ -100,6 +100,14 @@ pub fn c3d_with(py: Python<'_>, e: &armdyn_c3d::Error, message: String) -> PyErr
                 file = Some(path.as_path());
                 inner = source;
             }
+            E::NotAFile { path, .. } => {
+                return raise(
+                    py,
+                    "FileError",
+                    message,
+                    vec![("file", path.as_path().into())],
+                );
+            }
             E::Io { path, source } => {
                 return raise(
                     py,
@@ -199,4 +207,29 @@ pub fn study(py: Python<'_>, e: &armdyn_study::StudyError) -> PyErr {
         S::Simulation(s) => simulation(py, s),
         _ => raise(py, "StudyError", message, vec![]),
     }
+}
+
+/// The `units` argument of `read_c3d` and `write_c3d` as metres per unit, or a `ConfigError`
+/// naming the argument.
+pub fn units_arg(py: Python<'_>, units: &str) -> PyResult<f64> {
+    armdyn_c3d::units_to_metres(units).ok_or_else(|| {
+        raise(
+            py,
+            "ConfigError",
+            format!(
+                "units: unknown unit '{}' (mm, cm or m)",
+                armdyn::input::escape_control(units)
+            ),
+            vec![("key", "units".into())],
+        )
+    })
+}
+
+/// Python's `MemoryError` for an allocation of `bytes` that failed (`what` says for what):
+/// the interpreter keeps running, where the allocator would abort it.
+pub fn memory(what: &str, bytes: u128) -> PyErr {
+    pyo3::exceptions::PyMemoryError::new_err(format!(
+        "{what}: cannot allocate {} (not enough memory, or the process's limit)",
+        armdyn::input::human_bytes(u64::try_from(bytes).unwrap_or(u64::MAX))
+    ))
 }

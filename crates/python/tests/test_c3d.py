@@ -241,3 +241,93 @@ def test_write_read_round_trip(tmp_path):
     assert np.isnan(c.points[7, 1]).all() and c.residuals[7, 1] == -1
     assert np.allclose(c.analogs, an.astype(np.float32))
     assert c.events[0]["label"] == "Go"
+
+
+def test_a_fifo_is_refused_not_waited_on(tmp_path):
+    """A FIFO is refused by the reader before it is opened (opening it would block until a
+    writer appears); a regular file at the same path reads. Run in a subprocess with a
+    timeout, so that a regression fails instead of hanging the test run."""
+    import os
+    import subprocess
+    import sys
+
+    fifo = tmp_path / "trial.c3d"
+    os.mkfifo(fifo)
+    code = (
+        "import sys, armdyn\n"
+        "try:\n"
+        "    armdyn.read_c3d(sys.argv[1])\n"
+        "except armdyn.FileError as e:\n"
+        "    print(type(e).__name__, e.file, '|', e)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code, str(fifo)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"FileError {fifo} |"), r.stdout
+    assert "the C3D file is a FIFO (named pipe), not a regular file" in r.stdout
+    fifo.unlink()
+    armdyn.write_c3d(fifo, np.zeros((10, 1, 3)), ["A"], 100.0)
+    assert armdyn.read_c3d(fifo).labels == ["A"]
+
+
+def test_an_unknown_units_argument_names_the_argument(tmp_path):
+    """`units=` names itself and the units allowed, not an internal Rust API."""
+    p = tmp_path / "t.c3d"
+    armdyn.write_c3d(p, np.zeros((10, 1, 3)), ["A"], 100.0)
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.read_c3d(p, units="furlong")
+    assert str(e.value) == "units: unknown unit 'furlong' (mm, cm or m)"
+    assert e.value.key == "units" and "ReadOptions" not in str(e.value)
+    with pytest.raises(armdyn.ConfigError, match=r"^units: unknown unit 'furlong' \(mm, cm or m\)$"):
+        armdyn.write_c3d(p, np.zeros((10, 1, 3)), ["A"], 100.0, units="furlong")
+    assert armdyn.read_c3d(p, units="cm").labels == ["A"]
+
+
+def test_an_absurd_rate_is_refused(tmp_path):
+    """rate=1e300 had stored infinity as the frame rate; the writer refuses it with the value
+    and the range, and the highest rate accepted writes."""
+    p = tmp_path / "t.c3d"
+    with pytest.raises(armdyn.C3dError, match=r"point rate 1e300 Hz is not a frame rate \(more than 0 and at most 1e6 Hz\)"):
+        armdyn.write_c3d(p, np.zeros((10, 1, 3)), ["A"], 1e300)
+    assert not p.exists()
+    armdyn.write_c3d(p, np.zeros((10, 1, 3)), ["A"], 1e6)
+    assert armdyn.read_c3d(p).point_rate == 1e6
+
+
+_HUGE = r"""
+import resource, sys
+import numpy as np
+import armdyn
+# 1.5 GB of address space: the 10^8-frame copy (2.4 GB) cannot be had.
+limit = 1500 * 1024 * 1024
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+points = np.broadcast_to(np.zeros(3), (100_000_000, 1, 3))  # no memory of its own
+for name, call in [
+    ("write_c3d", lambda: armdyn.write_c3d(sys.argv[1], points, ["A"], 100.0)),
+    ("TrialData", lambda: armdyn.TrialData(points, ["A"], 100.0)),
+]:
+    try:
+        call()
+        print(name, "no error")
+    except MemoryError as e:
+        print(name, "MemoryError", e)
+# The interpreter is still running and can work.
+armdyn.write_c3d(sys.argv[1], np.zeros((10, 1, 3)), ["A"], 100.0)
+print("ok", armdyn.read_c3d(sys.argv[1]).labels)
+"""
+
+
+def test_an_array_too_large_for_the_memory_raises_memory_error(tmp_path):
+    """10^8 frames given to write_c3d or TrialData, with the address space limited to
+    1.5 GB: a MemoryError (the allocator had aborted the interpreter, SIGABRT, "memory
+    allocation of 2400000000 bytes failed"), and the interpreter keeps working."""
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-c", _HUGE, str(tmp_path / "t.c3d")], capture_output=True, text=True, timeout=300
+    )
+    assert r.returncode == 0, (r.returncode, r.stdout, r.stderr)
+    lines = r.stdout.splitlines()
+    assert lines[0].startswith("write_c3d MemoryError points: 100000000 frames × 1 markers: cannot allocate 2.2 GiB"), r.stdout
+    assert lines[1].startswith("TrialData MemoryError TrialData: 100000000 frames × 1 markers"), r.stdout
+    assert lines[2] == "ok ['A']", r.stdout
