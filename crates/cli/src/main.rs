@@ -1251,11 +1251,33 @@ fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
     b
 }
 
+/// The bar's style while the permutation tests run: relabelling evaluations (each
+/// relabelling twice: the maximum, then the clusters), the time spent and the time left.
+fn relabelings_style() -> indicatif::ProgressStyle {
+    indicatif::ProgressStyle::with_template(
+        "{bar:30} {human_pos}/{human_len} permutation-test relabellings {elapsed}, about {eta} left",
+    )
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+}
+
 fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
+    use std::sync::atomic::{AtomicU64, Ordering};
     let bar = progress_bar("trials");
-    let progress = |done: usize, total: usize| {
+    let trials = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
+    };
+    // Then the permutation tests' relabellings (minutes with max_permutations = 10^7 and
+    // 15 subjects per group), on the same bar, with the time left.
+    let (work, done) = (AtomicU64::new(0), AtomicU64::new(0));
+    let relabelings = |more_total: u64, more_done: u64| {
+        let total = work.fetch_add(more_total, Ordering::Relaxed) + more_total;
+        let now = done.fetch_add(more_done, Ordering::Relaxed) + more_done;
+        if more_total > 0 && now == 0 {
+            bar.set_style(relabelings_style());
+        }
+        bar.set_length(total);
+        bar.set_position(now);
     };
     // Before anything is written: no output of the study replaces one of its inputs.
     let spec = armdyn_study::StudyFile::read(file)?;
@@ -1269,7 +1291,14 @@ fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {
         &armdyn_study::report::planned_outputs(&out_dir),
     )?;
     armdyn::input::refuse_special_files(&inputs, "input")?;
-    let result = armdyn_study::run_study_in(file, &out_dir, &progress)?;
+    let result = armdyn_study::run_study_with(
+        file,
+        &out_dir,
+        &armdyn_study::Progress {
+            trials: &trials,
+            relabelings: &relabelings,
+        },
+    )?;
     bar.finish_and_clear();
     for w in &result.warnings {
         warn(w);

@@ -124,6 +124,10 @@ fn next_combination(c: &mut [usize], n: usize) -> bool {
     false
 }
 
+/// How many relabelling evaluations [`TTest2::inference_permutation_progress`] does between
+/// two calls of its `progress`.
+pub const PROGRESS_STEP: u64 = 1 << 14;
+
 /// The most memory the null distribution of a permutation test may take: 800 MB, that is
 /// 10^8 relabellings (8 bytes each). Relabellings themselves are generated, never stored.
 pub const MAX_NULL_BYTES: u64 = 800_000_000;
@@ -270,6 +274,44 @@ impl TTest2 {
         seed: u64,
         metric: ClusterMetric,
     ) -> Result<PermutationSpmT, StatsError> {
+        self.inference_permutation_progress(
+            alpha,
+            two_tailed,
+            max_permutations,
+            seed,
+            metric,
+            &|_| {},
+        )
+    }
+
+    /// The relabelling evaluations [`TTest2::inference_permutation_progress`] reports for
+    /// these groups: every relabelling it uses ([`PermutationSpmT::n_permutations`]: all, or
+    /// half of them, when they number at most `max_permutations`, else `max_permutations`)
+    /// twice, once per pass.
+    pub fn permutation_work(&self, two_tailed: bool, max_permutations: usize) -> u64 {
+        let total = binomial((self.n_a + self.n_b) as u64, self.n_a as u64);
+        let exact_count = if two_tailed && self.n_a == self.n_b {
+            total / 2
+        } else {
+            total
+        };
+        2 * exact_count.min(max_permutations as u64)
+    }
+
+    /// As [`TTest2::inference_permutation_metric`], calling `progress(k)` as it goes with the
+    /// `k` relabelling evaluations done since the previous call (every [`PROGRESS_STEP`],
+    /// and the rest at the end): the calls add up to
+    /// [`TTest2::permutation_work`]. 10^7 relabellings of 15 vs 15 curves take minutes; a
+    /// front end shows how far they are.
+    pub fn inference_permutation_progress(
+        &self,
+        alpha: f64,
+        two_tailed: bool,
+        max_permutations: usize,
+        seed: u64,
+        metric: ClusterMetric,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<PermutationSpmT, StatsError> {
         if !(alpha > 0.0 && alpha <= 0.5) {
             return Err(StatsError::InvalidAlpha(alpha));
         }
@@ -314,7 +356,16 @@ impl TTest2 {
         // First pass: the null distribution of the maximum.
         let mut maxima = Vec::with_capacity(n_perm);
         let mut labellings = relabelings();
+        let mut unreported = 0u64;
+        let tick = |unreported: &mut u64| {
+            *unreported += 1;
+            if *unreported == PROGRESS_STEP {
+                progress(PROGRESS_STEP);
+                *unreported = 0;
+            }
+        };
         while let Some(a) = labellings.next_rows() {
+            tick(&mut unreported);
             self.relabelled_t(a, &mut ws);
             let m = if two_tailed {
                 ws.t.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.abs()))
@@ -345,6 +396,7 @@ impl TTest2 {
         let mut labellings = relabelings();
         let mut i = 0usize;
         while let Some(a) = labellings.next_rows() {
+            tick(&mut unreported);
             self.relabelled_t(a, &mut ws);
             let cl = find_clusters(&ws.t, u, two_tailed);
             let largest = cl.iter().map(metric_of).fold(0.0, f64::max);
@@ -359,6 +411,9 @@ impl TTest2 {
                 }
             }
             i += 1;
+        }
+        if unreported > 0 {
+            progress(unreported);
         }
         let clusters = observed
             .into_iter()

@@ -229,3 +229,60 @@ fn relabelings_are_never_stored_and_the_bomb_is_refused() {
     assert!(!r.exact && r.n_permutations == 20_000);
     assert_eq!(r.n_relabelings, 155_117_520);
 }
+
+/// The progress of a long permutation test (15 vs 15 curves, random relabellings): the
+/// reported evaluations add up to `permutation_work`, arrive in steps, and the result is the
+/// one without progress; an exact test (4 vs 4, halved) reports its 2 × 35.
+#[test]
+fn permutation_progress_adds_up_to_the_work() {
+    use std::sync::Mutex;
+    let mut rng = Rng(7);
+    let a = rng.group(15, 101, 15.0);
+    let b = rng.group(15, 101, 15.0);
+    let tt = ttest2(&a, &b).unwrap();
+    let calls = Mutex::new(Vec::new());
+    let n = 50_000;
+    let with = tt
+        .inference_permutation_progress(0.05, true, n, 3, ClusterMetric::Extent, &|k| {
+            calls.lock().unwrap().push(k)
+        })
+        .unwrap();
+    let calls = calls.into_inner().unwrap();
+    assert_eq!(tt.permutation_work(true, n), 2 * n as u64);
+    assert_eq!(calls.iter().sum::<u64>(), 2 * n as u64);
+    assert!(calls.len() >= 6, "{} calls", calls.len());
+    assert!(
+        calls[..calls.len() - 1]
+            .iter()
+            .all(|&k| k == armdyn_stats::perm::PROGRESS_STEP)
+    );
+    assert_eq!(with, tt.inference_permutation(0.05, true, n, 3).unwrap());
+    let small = ttest2(&rng.group(4, 101, 15.0), &rng.group(4, 101, 15.0)).unwrap();
+    let total = std::sync::atomic::AtomicU64::new(0);
+    let r = small
+        .inference_permutation_progress(0.05, true, 10_000, 0, ClusterMetric::Extent, &|k| {
+            total.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
+        })
+        .unwrap();
+    assert_eq!(r.n_permutations, 35);
+    assert_eq!(total.into_inner(), 70);
+    assert_eq!(small.permutation_work(true, 10_000), 70);
+    assert_eq!(small.permutation_work(false, 10_000), 140);
+}
+
+/// How long 10^6 random relabellings of 15 vs 15 curves of 101 nodes take (the study's
+/// largest max_permutations is 10^7 per variable): run by hand,
+/// `cargo test -p armdyn-stats --release --test permutation -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn time_a_million_relabellings_of_15_vs_15() {
+    let mut rng = Rng(9);
+    let tt = ttest2(&rng.group(15, 101, 15.0), &rng.group(15, 101, 15.0)).unwrap();
+    let t = std::time::Instant::now();
+    let r = tt.inference_permutation(0.05, true, 1_000_000, 1).unwrap();
+    eprintln!(
+        "{} relabellings: {:.2} s",
+        r.n_permutations,
+        t.elapsed().as_secs_f64()
+    );
+}

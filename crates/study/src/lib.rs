@@ -54,7 +54,7 @@ pub mod variables;
 pub use batch::{BatchResult, TrialOutcome, analyze_study_trials};
 pub use config::StudyFile;
 pub use demo::{DemoSummary, demo, demo_with_progress};
-pub use study::{StudyResult, run_study, run_study_in};
+pub use study::{Progress, StudyResult, run_study, run_study_in, run_study_with};
 pub use trial_page::{page_output, page_output_with, trial_page, trial_page_with};
 
 use std::path::PathBuf;

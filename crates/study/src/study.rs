@@ -327,7 +327,15 @@ pub fn run_study(
 ) -> Result<StudyResult, StudyError> {
     let study = StudyFile::read(path)?;
     let out = StudyFile::resolve(path, &study.out);
-    run_loaded(&study, path, &out, progress)
+    run_loaded(
+        &study,
+        path,
+        &out,
+        &Progress {
+            trials: progress,
+            relabelings: &|_, _| {},
+        },
+    )
 }
 
 /// As [`run_study`], writing into `out_dir` instead of the study file's `out`.
@@ -335,6 +343,34 @@ pub fn run_study_in(
     path: &Path,
     out_dir: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, StudyError> {
+    run_study_with(
+        path,
+        out_dir,
+        &Progress {
+            trials: progress,
+            relabelings: &|_, _| {},
+        },
+    )
+}
+
+/// What a study reports as it runs, from worker threads: the trials, then the relabellings
+/// of the permutation tests (with `max_permutations = 10000000` and 15 subjects per group
+/// they take minutes: a front end shows how far they are).
+pub struct Progress<'a> {
+    /// `(done, total)` trials analysed.
+    pub trials: &'a (dyn Fn(usize, usize) + Sync),
+    /// `(more_total, more_done)` relabelling evaluations: each permutation test adds its
+    /// work ([`armdyn_stats::TTest2::permutation_work`]) to the total as it starts, then
+    /// what it has done as it goes; when every test has finished, the two sums are equal.
+    pub relabelings: &'a (dyn Fn(u64, u64) + Sync),
+}
+
+/// As [`run_study_in`], reporting the permutation tests' progress too.
+pub fn run_study_with(
+    path: &Path,
+    out_dir: &Path,
+    progress: &Progress<'_>,
 ) -> Result<StudyResult, StudyError> {
     let study = StudyFile::read(path)?;
     run_loaded(&study, path, out_dir, progress)
@@ -344,7 +380,7 @@ fn run_loaded(
     study: &StudyFile,
     path: &Path,
     out_dir: &Path,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &Progress<'_>,
 ) -> Result<StudyResult, StudyError> {
     let mut result = analyse(study, path, progress)?;
     result.out_dir = out_dir.to_path_buf();
@@ -610,8 +646,10 @@ pub(crate) fn trial_jobs(
 fn analyse(
     study: &StudyFile,
     path: &Path,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &Progress<'_>,
 ) -> Result<StudyResult, StudyError> {
+    let relabelings = progress.relabelings;
+    let progress = progress.trials;
     let prepared = prepare(study, path)?;
     let cohort_warnings = check_cohort(&prepared, study, path)?;
     check_uncertainty(&prepared, study, path)?;
@@ -735,7 +773,7 @@ fn analyse(
             .filter_map(|name| variables.iter().position(|v| v.name == *name))
             .collect::<Vec<_>>()
             .par_iter()
-            .map(|&v| spm_test(study, &variables[v], v, &subjects, &groups))
+            .map(|&v| spm_test(study, &variables[v], v, &subjects, &groups, relabelings))
             .collect()
     };
     // The 3-D view: the first trial of each group's first subject.
@@ -778,8 +816,16 @@ fn analyse(
                     })
                 })
                 .collect::<Result<_, StudyError>>()?;
-            let draws =
-                crate::uncertainty::run(u, study, &prepared, &models, &data, &variables, &spm)?;
+            let draws = crate::uncertainty::run(
+                u,
+                study,
+                &prepared,
+                &models,
+                &data,
+                &variables,
+                &spm,
+                relabelings,
+            )?;
             warnings.extend(draws.warnings.iter().cloned());
             Some(draws)
         }
@@ -961,6 +1007,7 @@ fn spm_test(
     v: usize,
     subjects: &[SubjectResult],
     groups: &[GroupResult],
+    relabelings: &(dyn Fn(u64, u64) + Sync),
 ) -> SpmResult {
     let curves = |g: &GroupResult| -> Vec<Vec<f64>> {
         g.subjects
@@ -985,7 +1032,12 @@ fn spm_test(
                 Ok(s) => r.rft = Some(s),
                 Err(e) => r.error = Some(format!("RFT: {e}")),
             }
-            match tt.inference_permutation(study.alpha, true, study.max_permutations, 1) {
+            match crate::uncertainty::permutation_test(
+                &tt,
+                study.alpha,
+                study.max_permutations,
+                relabelings,
+            ) {
                 Ok(p) => r.permutation = Some(p),
                 Err(e) => r.error = Some(format!("permutation: {e}")),
             }

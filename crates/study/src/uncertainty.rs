@@ -414,6 +414,8 @@ struct Cohort<'a> {
     alpha: f64,
     max_permutations: usize,
     spec: &'a StudyUncertainty,
+    /// Where the permutation tests report their relabellings.
+    relabelings: &'a (dyn Fn(u64, u64) + Sync),
 }
 
 impl Cohort<'_> {
@@ -490,11 +492,12 @@ impl Cohort<'_> {
             }
             tests.push(
                 if self.groups == 2 && per_group.iter().all(|g| g.len() >= 2) {
-                    compare(
+                    compare_with(
                         &per_group[1],
                         &per_group[0],
                         self.alpha,
                         self.max_permutations,
+                        self.relabelings,
                     )
                 } else {
                     DrawTests {
@@ -516,8 +519,44 @@ impl Cohort<'_> {
     }
 }
 
+/// The study's two-tailed permutation test (extent metric, seed 1), its relabelling
+/// evaluations reported to `relabelings` (see [`crate::study::Progress`]).
+pub(crate) fn permutation_test(
+    tt: &armdyn_stats::TTest2,
+    alpha: f64,
+    max_permutations: usize,
+    relabelings: &(dyn Fn(u64, u64) + Sync),
+) -> Result<armdyn_stats::PermutationSpmT, armdyn_stats::StatsError> {
+    let work = tt.permutation_work(true, max_permutations);
+    relabelings(work, 0);
+    let r = tt.inference_permutation_progress(
+        alpha,
+        true,
+        max_permutations,
+        1,
+        armdyn_stats::ClusterMetric::Extent,
+        &|k| relabelings(0, k),
+    );
+    if r.is_err() {
+        // Refused before it started: its work is done.
+        relabelings(0, work);
+    }
+    r
+}
+
 /// Both tests of `a − b` as the study runs them, reduced to their significant clusters.
 pub fn compare(a: &[Vec<f64>], b: &[Vec<f64>], alpha: f64, max_permutations: usize) -> DrawTests {
+    compare_with(a, b, alpha, max_permutations, &|_, _| {})
+}
+
+/// As [`compare`], reporting the permutation test's relabellings to `relabelings`.
+pub(crate) fn compare_with(
+    a: &[Vec<f64>],
+    b: &[Vec<f64>],
+    alpha: f64,
+    max_permutations: usize,
+    relabelings: &(dyn Fn(u64, u64) + Sync),
+) -> DrawTests {
     let sig = |cs: &[armdyn_stats::Cluster], alpha: f64| {
         cs.iter()
             .filter(|c| c.p < alpha)
@@ -530,8 +569,7 @@ pub fn compare(a: &[Vec<f64>], b: &[Vec<f64>], alpha: f64, max_permutations: usi
                 .inference_rft(alpha, true)
                 .ok()
                 .map(|s| sig(&s.clusters, s.alpha)),
-            permutation: tt
-                .inference_permutation(alpha, true, max_permutations, 1)
+            permutation: permutation_test(&tt, alpha, max_permutations, relabelings)
                 .ok()
                 .map(|s| sig(&s.clusters, s.alpha)),
         },
@@ -546,6 +584,7 @@ pub fn compare(a: &[Vec<f64>], b: &[Vec<f64>], alpha: f64, max_permutations: usi
 const CHUNK: usize = 8;
 
 /// Every draw of the study: `trials` read once, the nominal results to compare against.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run(
     spec: &StudyUncertainty,
     study: &crate::config::StudyFile,
@@ -554,6 +593,7 @@ pub(crate) fn run(
     trials: &[TrialData],
     variables: &[Variable],
     nominal: &[crate::study::SpmResult],
+    relabelings: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<StudyDraws, StudyError> {
     let mut warnings = Vec::new();
     let cfgs: Vec<UncertaintyConfig> = models
@@ -633,6 +673,7 @@ pub(crate) fn run(
         alpha: study.alpha,
         max_permutations: study.max_permutations,
         spec,
+        relabelings,
     };
     // The sets: all sources together, then each source alone.
     let mut sets: Vec<(DrawSet, usize)> = vec![(DrawSet::All, spec.draws)];

@@ -545,3 +545,49 @@ fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The permutation tests report their relabellings as they run (`run_study_with`): every
+/// test's work (here 30 random relabellings of 4 vs 4, each evaluated twice) is added to the
+/// total and all of it is done by the end, the nine SPM variables at least; the results are
+/// those of `run_study`.
+#[test]
+fn permutation_progress_is_reported_and_adds_up() {
+    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+    let dir = out_dir("progress");
+    let study = armdyn_study::demo::write_cohort(&dir, 1, Some("out")).unwrap();
+    let text = std::fs::read_to_string(&study).unwrap();
+    std::fs::write(&study, format!("max_permutations = 30\n{text}")).unwrap();
+    let (total, done, calls, trials) = (
+        AtomicU64::new(0),
+        AtomicU64::new(0),
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+    );
+    let r = armdyn_study::run_study_with(
+        &study,
+        &dir.join("out"),
+        &armdyn_study::Progress {
+            trials: &|d, _| {
+                trials.fetch_max(d, Ordering::Relaxed);
+            },
+            relabelings: &|t, d| {
+                total.fetch_add(t, Ordering::Relaxed);
+                done.fetch_add(d, Ordering::Relaxed);
+                calls.fetch_add(1, Ordering::Relaxed);
+            },
+        },
+    )
+    .unwrap();
+    let (total, done) = (total.into_inner(), done.into_inner());
+    assert_eq!(trials.into_inner(), 8);
+    assert_eq!(total, done);
+    assert!(total >= 9 * 60 && total % 60 == 0, "{total}");
+    assert!(calls.into_inner() >= 2 * 9);
+    let p = r.spm[0].permutation.as_ref().unwrap();
+    assert_eq!((p.n_permutations, p.exact), (30, false));
+    let plain = armdyn_study::run_study(&study, &|_, _| {}).unwrap();
+    for (a, b) in r.spm.iter().zip(&plain.spm) {
+        assert_eq!(a.permutation, b.permutation, "{}", a.variable);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
