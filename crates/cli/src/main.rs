@@ -1255,7 +1255,7 @@ fn progress_bar(what: &'static str) -> indicatif::ProgressBar {
 /// relabelling twice: the maximum, then the clusters), the time spent and the time left.
 fn relabelings_style() -> indicatif::ProgressStyle {
     indicatif::ProgressStyle::with_template(
-        "{bar:30} {human_pos}/{human_len} permutation-test relabellings {elapsed}, about {eta} left",
+        "{bar:25} {human_pos}/{human_len} relabellings {elapsed}, ~{eta} left",
     )
     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
 }
