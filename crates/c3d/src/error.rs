@@ -69,6 +69,10 @@ pub enum Error {
     /// `POINT:UNITS` is not a known length unit and the caller did not override it.
     #[error("unknown POINT:UNITS {0:?}: state the unit explicitly (ReadOptions::point_units)")]
     UnknownUnits(String),
+    /// The unit given to override `POINT:UNITS` ([`crate::ReadOptions::point_units`]) is not a
+    /// length unit.
+    #[error("unknown point unit {0:?} given for POINT:UNITS (mm, cm or m)")]
+    UnknownUnitOverride(String),
     /// The writer was given inconsistent input.
     #[error("cannot write C3D: {0}")]
     Write(String),
@@ -80,6 +84,18 @@ pub enum Error {
         /// The underlying error.
         #[source]
         source: std::io::Error,
+    },
+    /// The path is not a regular file (a FIFO, a device, a socket, a folder): refused by its
+    /// type before it is opened, so that a FIFO never blocks the reader.
+    #[error(
+        "{}: the C3D file is {kind}, not a regular file: give the path of the file itself",
+        .path.display()
+    )]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is (`a FIFO (named pipe)`, `a directory`, `a character device`).
+        kind: &'static str,
     },
     /// An error in a named file.
     #[error("{}: {source}", .path.display())]
@@ -103,7 +119,7 @@ impl Error {
     /// Wrap this error with the path of the file it concerns.
     pub fn in_file(self, path: impl Into<PathBuf>) -> Error {
         match self {
-            e @ (Error::Io { .. } | Error::InFile { .. }) => e,
+            e @ (Error::Io { .. } | Error::NotAFile { .. } | Error::InFile { .. }) => e,
             e => Error::InFile {
                 path: path.into(),
                 source: Box::new(e),
