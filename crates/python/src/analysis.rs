@@ -3,7 +3,7 @@
 //! files and of in-memory arrays, the table columns, the JSON summary, the library writer,
 //! marker data to and from numpy, and the mapping of their errors to Python exceptions.
 
-use crate::convert::to_py;
+use crate::convert::{AllocError, to_py, try_vec};
 use crate::errors::{self, one_line, raise};
 use armdyn::analyze::{
     self as an, AnalogChannels, AnalyzeError, AngleSequences, Crop, StaticTrial, SubjectModel,
@@ -69,12 +69,13 @@ impl NativeData {
         analog_rate: f64,
         warnings: Vec<String>,
         first_frame: usize,
-    ) -> Self {
+    ) -> PyResult<Self> {
         let p = points.as_array();
         let a = analogs.as_ref().map(|a| a.as_array());
-        py.detach(|| {
+        py.detach(|| -> Result<Self, AllocError> {
             let (positions, data) = rayon::join(|| positions(&p), || a.as_ref().map(flat));
-            NativeData {
+            let (positions, data) = (positions?, data.transpose()?);
+            Ok(NativeData {
                 markers: MarkerData {
                     source: PathBuf::from(&name),
                     rate_hz: rate,
@@ -96,8 +97,9 @@ impl NativeData {
                     },
                     _ => AnalogChannels::default(),
                 },
-            }
+            })
         })
+        .map_err(PyErr::from)
     }
 
     /// The trial's name (its outputs' name is the file stem of it).
@@ -107,26 +109,40 @@ impl NativeData {
     }
 }
 
-/// Per-marker trajectories from (frames × markers × 3), one marker per task.
-fn positions(p: &ArrayView3<'_, f64>) -> Vec<Vec<Vector3<f64>>> {
-    (0..p.shape()[1])
+/// Per-marker trajectories from (frames × markers × 3), one marker per task, allocated
+/// fallibly (an array too large for the memory is a `MemoryError`, not an abort).
+fn positions(p: &ArrayView3<'_, f64>) -> Result<Vec<Vec<Vector3<f64>>>, AllocError> {
+    let (frames, markers) = (p.shape()[0], p.shape()[1]);
+    let what = || format!("TrialData: {frames} frames × {markers} markers");
+    (0..markers)
         .into_par_iter()
         .map(|i| {
-            p.index_axis(Axis(1), i)
-                .rows()
-                .into_iter()
-                .map(|r| Vector3::new(r[0], r[1], r[2]))
-                .collect()
+            let mut v = try_vec(frames, &what)?;
+            v.extend(
+                p.index_axis(Axis(1), i)
+                    .rows()
+                    .into_iter()
+                    .map(|r| Vector3::new(r[0], r[1], r[2])),
+            );
+            Ok(v)
         })
         .collect()
 }
 
-/// (channels × samples) as one flat array, channel after channel.
-fn flat(a: &ArrayView2<'_, f64>) -> Vec<f64> {
+/// (channels × samples) as one flat array, channel after channel, allocated fallibly.
+fn flat(a: &ArrayView2<'_, f64>) -> Result<Vec<f64>, AllocError> {
+    let mut v = try_vec(a.len(), &|| {
+        format!(
+            "TrialData: {} analog channels × {} samples",
+            a.shape()[0],
+            a.shape()[1]
+        )
+    })?;
     match a.as_slice() {
-        Some(s) => s.to_vec(),
-        None => a.iter().copied().collect(),
+        Some(s) => v.extend_from_slice(s),
+        None => v.extend(a.iter().copied()),
     }
+    Ok(v)
 }
 
 /// The Python objects behind an [`Input`]: a path or a `NativeData`.

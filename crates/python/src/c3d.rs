@@ -265,24 +265,26 @@ pub fn write_c3d(
     let a = analogs.as_ref().map(|a| a.as_array());
     // The copies in the writer's layout are allocated fallibly: an array too large for the
     // memory raises MemoryError.
-    let r = py.detach(|| -> Result<Result<(), armdyn_c3d::Error>, convert::AllocError> {
-        let data = convert::points_per_marker(&p, k)?;
-        let mut w = armdyn_c3d::C3dWriter::new(rate).points(labels, &units, data);
-        if let Some(a) = a {
-            let n = a.shape()[0];
-            let mut u = analog_units;
-            u.resize(n, String::new());
-            w = w.analogs(
-                analog_rate.unwrap_or(rate),
-                analog_labels,
-                u,
-                convert::channels(&a)?,
-            );
-        }
-        for (label, t) in &events {
-            w = w.event(label, *t);
-        }
-        Ok(w.write_to_path(&path))
-    });
+    let r = py.detach(
+        || -> Result<Result<(), armdyn_c3d::Error>, convert::AllocError> {
+            let data = convert::points_per_marker(&p, k)?;
+            let mut w = armdyn_c3d::C3dWriter::new(rate).points(labels, &units, data);
+            if let Some(a) = a {
+                let n = a.shape()[0];
+                let mut u = analog_units;
+                u.resize(n, String::new());
+                w = w.analogs(
+                    analog_rate.unwrap_or(rate),
+                    analog_labels,
+                    u,
+                    convert::channels(&a)?,
+                );
+            }
+            for (label, t) in &events {
+                w = w.event(label, *t);
+            }
+            Ok(w.write_to_path(&path))
+        },
+    );
     r?.map_err(|e| errors::c3d(py, &e))
 }

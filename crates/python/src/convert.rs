@@ -168,22 +168,3 @@ pub fn channels(a: &numpy::ndarray::ArrayView2<'_, f64>) -> Result<Vec<Vec<f64>>
     }
     Ok(out)
 }
-
-/// Checks, before `armdyn.TrialData` converts its arrays, that their copy in armdyn's layout
-/// can be allocated: `frames × markers` 3-vectors and `channels × samples` analog samples
-/// (a `MemoryError` otherwise, the interpreter still running).
-#[pyfunction]
-pub fn check_trial_memory(
-    frames: usize,
-    markers: usize,
-    channels: usize,
-    samples: usize,
-) -> PyResult<()> {
-    let bytes = frames as u128 * markers as u128 * 24 + channels as u128 * samples as u128 * 8;
-    check_allocatable(bytes, &|| {
-        format!(
-            "TrialData: {frames} frames × {markers} markers and {channels} analog channels × {samples} samples"
-        )
-    })?;
-    Ok(())
-}

@@ -16,7 +16,6 @@ use pyo3::prelude::*;
 fn _armdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(c3d::read_c3d, m)?)?;
     m.add_function(wrap_pyfunction!(c3d::write_c3d, m)?)?;
-    m.add_function(wrap_pyfunction!(convert::check_trial_memory, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::analyze, m)?)?;
     m.add_function(wrap_pyfunction!(misc::bsp, m)?)?;
     m.add_function(wrap_pyfunction!(misc::simulate, m)?)?;

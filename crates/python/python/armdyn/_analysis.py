@@ -72,14 +72,8 @@ class TrialData:
         self.name = str(name)
         self.warnings = list(warnings or [])
         self.first_frame = int(first_frame)
-        if _native is None:
-            # MemoryError (the interpreter still running) where the copy cannot be had.
-            _armdyn.check_trial_memory(
-                self.points.shape[0],
-                self.points.shape[1],
-                0 if self.analogs is None else self.analogs.shape[0],
-                0 if self.analogs is None else self.analogs.shape[1],
-            )
+        # NativeData copies fallibly: MemoryError (the interpreter still running) where the
+        # copy cannot be had.
         self._data = _native if _native is not None else _armdyn.NativeData(
             self.name,
             self.points,

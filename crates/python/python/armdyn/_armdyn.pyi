@@ -28,10 +28,6 @@ def write_c3d(
 ) -> None:
     """Writes a float C3D file from (frames, markers, 3) points in metres."""
 
-def check_trial_memory(frames: int, markers: int, channels: int, samples: int) -> None:
-    """Raises MemoryError when TrialData's copy of (frames × markers) points and
-    (channels × samples) analog samples cannot be allocated."""
-
 class Subject:
     """A validated subject file (SPEC §10): from keyword arguments named as its keys,
     ``Subject.from_file(path)`` or ``Subject.from_toml(text)``; a ``preset`` is expanded as
