@@ -9,6 +9,7 @@
 //! a run. Errors name the file, the limit and what to do, and never quote the file's content.
 //! What the limits are and why is written for users in `docs/files.md`.
 
+use armdyn_c3d::reader::special_kind;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -136,33 +137,6 @@ pub fn human_bytes(n: u64) -> String {
         }
     }
     format!("{n} bytes")
-}
-
-/// What a file type is, for messages; `None` for a regular file.
-fn special_kind(t: std::fs::FileType) -> Option<&'static str> {
-    if t.is_file() {
-        return None;
-    }
-    if t.is_dir() {
-        return Some("a directory");
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return Some("a FIFO (named pipe)");
-        }
-        if t.is_char_device() {
-            return Some("a character device");
-        }
-        if t.is_block_device() {
-            return Some("a block device");
-        }
-        if t.is_socket() {
-            return Some("a socket");
-        }
-    }
-    Some("not a regular file")
 }
 
 /// Checks that `path` leads (through links) to a regular file, without opening it.

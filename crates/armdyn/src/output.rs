@@ -371,13 +371,19 @@ impl AtomicFile {
         Ok(())
     }
 
-    /// Renames the finished temporary file over the target.
-    fn rename(&mut self) -> io::Result<()> {
+    /// Renames the finished temporary file over the target (`noclobber`: only if no file is
+    /// there, else an `AlreadyExists` error and the temporary file is removed on drop).
+    fn rename(&mut self, noclobber: bool) -> io::Result<()> {
         let tmp = self
             .tmp
             .take()
             .ok_or_else(|| io::Error::other("already committed"))?;
-        match tmp.persist(&self.target) {
+        let persisted = if noclobber {
+            tmp.persist_noclobber(&self.target)
+        } else {
+            tmp.persist(&self.target)
+        };
+        match persisted {
             Ok(()) => {
                 self.done = None;
                 Ok(())
@@ -393,7 +399,7 @@ impl AtomicFile {
     pub fn commit(mut self) -> io::Result<()> {
         self.finish()?;
         let _lock = FolderLock::exclusive(parent_dir(&self.target))?;
-        self.rename()
+        self.rename(false)
     }
 
     /// As [`Self::commit`], but never replacing a file: a file that exists at the target by
@@ -402,20 +408,7 @@ impl AtomicFile {
     pub fn commit_new(mut self) -> io::Result<()> {
         self.finish()?;
         let _lock = FolderLock::exclusive(parent_dir(&self.target))?;
-        let tmp = self
-            .tmp
-            .take()
-            .ok_or_else(|| io::Error::other("already committed"))?;
-        match tmp.persist_noclobber(&self.target) {
-            Ok(()) => {
-                self.done = None;
-                Ok(())
-            }
-            Err(e) => {
-                self.tmp = Some(e.path);
-                Err(e.error)
-            }
-        }
+        self.rename(true)
     }
 
     /// Commits several files together: all are flushed first, and only then renamed, while
@@ -438,7 +431,7 @@ impl AtomicFile {
             locks.push(FolderLock::exclusive(d).map_err(|e| (d.clone(), e))?);
         }
         for f in files.iter_mut() {
-            f.rename().map_err(|e| (f.target.clone(), e))?;
+            f.rename(false).map_err(|e| (f.target.clone(), e))?;
         }
         drop(locks);
         Ok(())

@@ -86,8 +86,9 @@ fn read_prefix(f: &mut std::fs::File, buf: &mut Vec<u8>, upto: usize) -> std::io
     Ok(())
 }
 
-/// What a file type is, for messages; `None` for a regular file.
-fn special_kind(t: std::fs::FileType) -> Option<&'static str> {
+/// What a file type is, for messages (`a FIFO (named pipe)`, `a directory`…); `None` for a
+/// regular file. (Also used by armdyn's bounded text readers.)
+pub fn special_kind(t: std::fs::FileType) -> Option<&'static str> {
     if t.is_file() {
         return None;
     }
