@@ -21,3 +21,42 @@ pub(crate) fn arm_loads(
     let g = mirror.map_or(g, |m| m.polar(&g));
     Ok(inverse_dynamics(params, kin, external, &g)?)
 }
+
+/// Stages 4–7 for one arm, as the analysis and every Monte Carlo draw run them: the hand (or a
+/// rigid stand-in of `forearm_m`), the rates, the hand's external load (its warnings into
+/// `warnings`), Newton–Euler, the load axes and, with `derived`, the normalised loads and the
+/// joint power; for a left arm the lab components reflected back into the physical lab.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn arm_chain(
+    subject: &crate::subject::SubjectFile,
+    cal: &crate::kinematics::calibration::Calibration,
+    params: &ArmParameters,
+    poses: &crate::kinematics::tracking::TrialPoses,
+    forearm_m: f64,
+    markers: &crate::kinematics::markers::MarkerData,
+    analogs: &super::AnalogChannels,
+    sequences: &super::AngleSequences,
+    derived: bool,
+    warnings: &mut Vec<crate::warning::Warning>,
+) -> Result<ArmLoads, AnalyzeError> {
+    let hand = super::tracking::hand_or_rigid(poses, forearm_m);
+    let kin = super::rates::arm_rates(poses, &hand, params, markers.rate_hz);
+    let ext =
+        super::external_load::hand_load(subject, cal, markers, analogs, poses, &hand, warnings)?;
+    let mut loads = arm_loads(params, &kin, &ext, subject.gravity, cal.mirror.as_ref())?;
+    super::load_axes::express_loads(
+        &mut loads,
+        poses,
+        &hand,
+        subject.processing.load_axes,
+        sequences,
+    );
+    if derived {
+        super::load_axes::derived_loads(&mut loads, subject, poses, &kin)?;
+    }
+    drop(hand);
+    if let Some(m) = cal.mirror {
+        m.reflect_loads(&mut loads);
+    }
+    Ok(loads)
+}

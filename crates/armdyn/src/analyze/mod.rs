@@ -209,7 +209,6 @@ fn analyze_with(
             (&cropped, Some((range.start - a, range.len())))
         }
     };
-    let rate = markers.rate_hz;
     let sequences = &options.sequences;
     let mut warnings: Vec<Warning> = markers
         .warnings
@@ -225,24 +224,18 @@ fn analyze_with(
         };
         warnings.append(&mut poses.warnings);
         let params = model.parameters[i];
-        let hand = tracking::hand_or_rigid(&poses, model.lengths[i].forearm_m);
-        let kin = rates::arm_rates(&poses, &hand, &params, rate);
-        let ext =
-            external_load::hand_load(subject, cal, markers, analogs, &poses, &hand, &mut warnings)?;
-        let mut loads =
-            dynamics::arm_loads(&params, &kin, &ext, subject.gravity, cal.mirror.as_ref())?;
-        load_axes::express_loads(
-            &mut loads,
+        let loads = dynamics::arm_chain(
+            subject,
+            cal,
+            &params,
             &poses,
-            &hand,
-            subject.processing.load_axes,
+            model.lengths[i].forearm_m,
+            markers,
+            analogs,
             sequences,
-        );
-        load_axes::derived_loads(&mut loads, subject, &poses, &kin)?;
-        drop(hand);
-        if let Some(m) = cal.mirror {
-            m.reflect_loads(&mut loads);
-        }
+            true,
+            &mut warnings,
+        )?;
         let angles = |p: Option<&crate::kinematics::tracking::SegmentTrack>,
                       d: Option<&crate::kinematics::tracking::SegmentTrack>,
                       seq| {

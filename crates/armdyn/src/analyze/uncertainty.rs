@@ -860,35 +860,19 @@ impl<'a> TrialDraws<'a> {
             } else {
                 model.parameters[i]
             };
-            let hand = super::tracking::hand_or_rigid(poses, lengths.forearm_m);
-            let kin = super::rates::arm_rates(poses, &hand, &params, markers.rate_hz);
             scratch.clear();
-            let ext = super::external_load::hand_load(
+            let loads = super::dynamics::arm_chain(
                 &subject,
                 cal,
+                &params,
+                poses,
+                lengths.forearm_m,
                 markers,
                 self.analogs,
-                poses,
-                &hand,
+                &self.options.sequences,
+                false,
                 &mut scratch,
             )?;
-            let mut loads = super::dynamics::arm_loads(
-                &params,
-                &kin,
-                &ext,
-                subject.gravity,
-                cal.mirror.as_ref(),
-            )?;
-            super::load_axes::express_loads(
-                &mut loads,
-                poses,
-                &hand,
-                subject.processing.load_axes,
-                &self.options.sequences,
-            );
-            if let Some(m) = cal.mirror {
-                m.reflect_loads(&mut loads);
-            }
             let first = self.keep.map_or(0, |(a, _)| a);
             for k in 0..self.frames {
                 row.clear();
