@@ -24,4 +24,5 @@ pub mod rotation;
 pub mod simulate;
 pub mod subject;
 pub mod synth;
+pub mod vocabulary;
 pub mod warning;

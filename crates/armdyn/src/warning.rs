@@ -5,7 +5,7 @@
 //! [`Warning::message`] once, and the JSON summary carries the whole record, so a script can
 //! filter by [`WarningKind`] or frame range instead of parsing text.
 
-use crate::model::Side;
+use crate::vocabulary::Side;
 use serde::Serialize;
 use std::fmt;
 
