@@ -532,9 +532,9 @@ impl PosesConfig {
     pub fn label(
         &self,
         side: Side,
-        kind: crate::kinematics::SegmentKind,
+        kind: crate::vocabulary::SegmentKind,
     ) -> (Option<&str>, &'static str) {
-        use crate::kinematics::SegmentKind as K;
+        use crate::vocabulary::SegmentKind as K;
         let right = side == Side::Right;
         let (v, key) = match (kind, right) {
             (K::Thorax, _) => (&self.thorax, "poses.thorax"),
@@ -753,7 +753,7 @@ impl SubjectFile {
             );
         }
         if let Some(p) = &self.poses {
-            use crate::kinematics::SegmentKind as K;
+            use crate::vocabulary::SegmentKind as K;
             for &side in &self.sides {
                 for kind in [K::UpperArm, K::Forearm] {
                     if let (None, key) = p.label(side, kind) {
@@ -1102,7 +1102,7 @@ mod tests {
         let s = parse(&format!("{base}{arms}")).unwrap();
         let p = s.poses.unwrap();
         assert_eq!(p.axes, PoseAxes::Theia3d);
-        use crate::kinematics::SegmentKind as K;
+        use crate::vocabulary::SegmentKind as K;
         assert_eq!(
             p.label(Side::Left, K::Forearm),
             (Some("l_larm_4X4"), "poses.l_forearm")

@@ -30,3 +30,60 @@ impl fmt::Display for Side {
         f.write_str(self.prefix())
     }
 }
+
+/// The segments of the kinematic model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SegmentKind {
+    /// Thorax (one for both arms).
+    Thorax,
+    /// Clavicle.
+    Clavicle,
+    /// Upper arm (humerus).
+    UpperArm,
+    /// Forearm.
+    Forearm,
+    /// Hand.
+    Hand,
+}
+
+impl SegmentKind {
+    /// Name for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            SegmentKind::Thorax => "thorax",
+            SegmentKind::Clavicle => "clavicle",
+            SegmentKind::UpperArm => "upper arm",
+            SegmentKind::Forearm => "forearm",
+            SegmentKind::Hand => "hand",
+        }
+    }
+
+    /// The cluster marker prefix (SPEC §3): `TH`, `CL`, `UA`, `FA`, `HA`.
+    pub fn cluster_prefix(self) -> &'static str {
+        match self {
+            SegmentKind::Thorax => "TH",
+            SegmentKind::Clavicle => "CL",
+            SegmentKind::UpperArm => "UA",
+            SegmentKind::Forearm => "FA",
+            SegmentKind::Hand => "HA",
+        }
+    }
+
+    /// Whether `name` (canonical, e.g. `RUA2` or `TH1`) is one of this segment's cluster
+    /// markers rather than a landmark.
+    pub fn is_cluster_marker(self, name: &str) -> bool {
+        let p = self.cluster_prefix();
+        name.starts_with(p) || name.trim_start_matches(['R', 'L']).starts_with(p)
+    }
+
+    /// The landmarks on the segment's surface, which track it when present.
+    pub fn landmarks(self) -> &'static [&'static str] {
+        match self {
+            SegmentKind::Thorax => &["IJ", "PX", "C7", "T8"],
+            SegmentKind::Clavicle => &["SC", "AC"],
+            SegmentKind::UpperArm => &["EL", "EM"],
+            SegmentKind::Forearm => &["RS", "US"],
+            SegmentKind::Hand => &["MH2", "MH5"],
+        }
+    }
+}
