@@ -140,7 +140,7 @@ pub fn inverse_dynamics(
         wrist: JointLoads::zeros(n),
         elbow: JointLoads::zeros(n),
         shoulder: JointLoads::zeros(n),
-        axes: crate::subject::LoadAxes::Distal,
+        axes: crate::vocabulary::LoadAxes::Distal,
         normalise: None,
     };
     inverse_dynamics_into(params, kinematics, external, gravity, &mut loads)?;

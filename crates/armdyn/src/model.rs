@@ -187,7 +187,7 @@ pub struct ArmLoads {
     /// The axes of the anatomical components (`force_anatomical`, `moment_anatomical`):
     /// the dynamics computes them in the distal segment's axes; the load-axes stage may
     /// re-express them.
-    pub axes: crate::subject::LoadAxes,
+    pub axes: crate::vocabulary::LoadAxes,
     /// The body weight and height the loads are also written normalised by (`None`: not
     /// written).
     pub normalise: Option<BodyScale>,

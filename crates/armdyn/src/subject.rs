@@ -41,6 +41,7 @@ pub mod presets;
 pub mod reference;
 
 use crate::model::{ArmParameters, Side};
+pub use crate::vocabulary::LoadAxes;
 use armdyn_bsp::{
     Anthropometry, BodySegmentParameters, Segment, SegmentLengths, SegmentParameters, Sex, Table,
 };
@@ -338,41 +339,6 @@ fn default_tracking_residual_mm() -> f64 {
 }
 fn default_reject_residual_mm() -> f64 {
     25.0
-}
-
-/// The axes in which the `fe aa rot` components of the joint loads are reported.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LoadAxes {
-    /// The distal segment's anatomical axes (SPEC §5 default: the seed's `R_Wᵀ·F`).
-    #[default]
-    Distal,
-    /// The proximal segment's anatomical axes (thorax for the shoulder).
-    Proximal,
-    /// The joint coordinate system (Grood & Suntay 1983): proximal Z, floating axis, distal Y,
-    /// as the non-orthogonal decomposition (`G⁻¹·v`; components sum to the vector).
-    Jcs,
-    /// The projections on the rotation axes of each joint's angle sequence (`Gᵀ·v`): for the
-    /// moment, the generalized forces of a joint with these axes (OpenSim's inverse dynamics
-    /// of a CustomJoint with the same axes, which reports the load on the child, is their
-    /// negative).
-    JcsProjection,
-}
-
-impl std::str::FromStr for LoadAxes {
-    type Err = String;
-    /// `distal`, `proximal`, `jcs` or `jcs-projection` (the subject file's spelling).
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "distal" => Ok(LoadAxes::Distal),
-            "proximal" => Ok(LoadAxes::Proximal),
-            "jcs" => Ok(LoadAxes::Jcs),
-            "jcs-projection" => Ok(LoadAxes::JcsProjection),
-            other => Err(format!(
-                "'{other}' is not distal, proximal, jcs or jcs-projection"
-            )),
-        }
-    }
 }
 
 impl Default for ProcessingConfig {
