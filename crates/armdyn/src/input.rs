@@ -111,9 +111,9 @@ impl InputError {
             .map_or(text.clone(), str::to_string)
     }
 
-    /// As a [`crate::subject::ConfigError`] on the key `(file)`.
-    pub fn into_config_error(self) -> crate::subject::ConfigError {
-        crate::subject::ConfigError::new(self.path(), "(file)", self.reason())
+    /// As a [`crate::vocabulary::ConfigError`] on the key `(file)`.
+    pub fn into_config_error(self) -> crate::vocabulary::ConfigError {
+        crate::vocabulary::ConfigError::new(self.path(), "(file)", self.reason())
     }
 }
 
@@ -519,9 +519,9 @@ impl MemoryError {
             .map_or(text.clone(), str::to_string)
     }
 
-    /// As a [`crate::subject::ConfigError`] of `file`, on the error's key.
-    pub fn in_file(&self, file: &Path) -> crate::subject::ConfigError {
-        crate::subject::ConfigError::new(file, self.key.clone(), self.reason())
+    /// As a [`crate::vocabulary::ConfigError`] of `file`, on the error's key.
+    pub fn in_file(&self, file: &Path) -> crate::vocabulary::ConfigError {
+        crate::vocabulary::ConfigError::new(file, self.key.clone(), self.reason())
     }
 }
 

@@ -41,7 +41,7 @@ pub mod presets;
 pub mod reference;
 
 use crate::model::{ArmParameters, Side};
-pub use crate::vocabulary::LoadAxes;
+pub use crate::vocabulary::{ConfigError, LoadAxes};
 use armdyn_bsp::{
     Anthropometry, BodySegmentParameters, Segment, SegmentLengths, SegmentParameters, Sex, Table,
 };
@@ -49,43 +49,6 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// An error in a configuration or subject file, naming the file and the key.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}: {key}: {message}", file.display())]
-pub struct ConfigError {
-    /// The file (or `<built-in>` for defaults).
-    pub file: PathBuf,
-    /// The key, dotted (`segments.r_hand.mass_kg`), or the TOML location.
-    pub key: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl ConfigError {
-    /// A new error.
-    pub fn new(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
-        ConfigError {
-            file: file.to_path_buf(),
-            key: key.into(),
-            message: message.into(),
-        }
-    }
-
-    /// From a TOML parse error: its message names the key and line.
-    pub fn from_toml(file: &Path, e: &toml::de::Error) -> Self {
-        let message = e.message().to_string();
-        let key = match e.span() {
-            Some(_) => {
-                // The toml crate's Display has the line/column and a caret; keep it compact.
-                let text = e.to_string();
-                text.lines().next().unwrap_or("").trim().to_string()
-            }
-            None => "(file)".to_string(),
-        };
-        ConfigError::new(file, key, message)
-    }
-}
 
 /// Explicit inertial parameters of one segment (`[segments.r_hand]`).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]

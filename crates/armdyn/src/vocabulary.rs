@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::path::{Path, PathBuf};
 
 /// Body side. Left-side data are reflected into a right-equivalent arm (SPEC §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -121,5 +122,42 @@ impl std::str::FromStr for LoadAxes {
                 "'{other}' is not distal, proximal, jcs or jcs-projection"
             )),
         }
+    }
+}
+
+/// An error in a configuration or subject file, naming the file and the key.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {key}: {message}", file.display())]
+pub struct ConfigError {
+    /// The file (or `<built-in>` for defaults).
+    pub file: PathBuf,
+    /// The key, dotted (`segments.r_hand.mass_kg`), or the TOML location.
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl ConfigError {
+    /// A new error.
+    pub fn new(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
+        ConfigError {
+            file: file.to_path_buf(),
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    /// From a TOML parse error: its message names the key and line.
+    pub fn from_toml(file: &Path, e: &toml::de::Error) -> Self {
+        let message = e.message().to_string();
+        let key = match e.span() {
+            Some(_) => {
+                // The toml crate's Display has the line/column and a caret; keep it compact.
+                let text = e.to_string();
+                text.lines().next().unwrap_or("").trim().to_string()
+            }
+            None => "(file)".to_string(),
+        };
+        ConfigError::new(file, key, message)
     }
 }
