@@ -480,7 +480,7 @@ fn csv_hint(frames: usize, frame_rate_hz: f64, csv_rate_hz: f64) -> String {
 
 /// The sensor CSV of a trial: `[sensor.csv] file` with `{trial}` replaced by the trial's file
 /// stem, relative to the trial's folder.
-pub fn sensor_csv_path(csv: &crate::subject::ForceCsv, trial: &Path) -> PathBuf {
+pub fn sensor_csv_path(csv: &crate::config::ForceCsv, trial: &Path) -> PathBuf {
     let stem = trial
         .file_stem()
         .map_or(String::new(), |s| s.to_string_lossy().into_owned());

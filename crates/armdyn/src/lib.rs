@@ -13,6 +13,7 @@
 //! - [`dynamics`]: the Newton–Euler recursion hand → forearm → upper arm.
 #![doc = ""]
 pub mod analyze;
+pub mod config;
 pub mod dynamics;
 pub mod forward;
 pub mod input;

@@ -40,6 +40,7 @@ pub mod init;
 pub mod presets;
 pub mod reference;
 
+pub use crate::config::ForceCsv;
 use crate::model::{ArmParameters, Side};
 pub use crate::vocabulary::{ConfigError, LoadAxes};
 use armdyn_bsp::{
@@ -118,32 +119,6 @@ pub struct SensorConfig {
     /// The channels come from a separate CSV file instead of the trial's analog data.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub csv: Option<ForceCsv>,
-}
-
-/// Force data from a separate CSV file (e.g. an instrumented wheelchair wheel).
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct ForceCsv {
-    /// The file, relative to the trial's folder; `{trial}` stands for the trial's file stem.
-    pub file: String,
-    /// Sample rate, Hz.
-    pub rate_hz: f64,
-    /// 0-based columns of Fx, Fy, Fz.
-    pub force_columns: [usize; 3],
-    /// 0-based columns of Mx, My, Mz about the sensor origin; absent: a pure force there.
-    #[serde(default)]
-    pub moment_columns: Option<[usize; 3]>,
-    /// The sensor's clock at the trial's first frame is `−time_offset_s`: sample time
-    /// `t_sensor = t_trial − time_offset_s` (synchronisation).
-    #[serde(default)]
-    pub time_offset_s: f64,
-    /// Lines to skip before the numbers.
-    #[serde(default)]
-    pub header_rows: usize,
-    /// 0-based column of the sample times, s (absent: sample `i` is at `i / rate_hz`). Times
-    /// must strictly increase at `rate_hz`; they are then the sensor's clock.
-    #[serde(default)]
-    pub time_column: Option<usize>,
 }
 
 fn default_channels() -> [String; 6] {
