@@ -32,3 +32,35 @@ pub struct ForceCsv {
     #[serde(default)]
     pub time_column: Option<usize>,
 }
+
+/// Tracking options (from the subject file's `[processing]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingOptions {
+    /// Effective low-pass cutoff of the zero-lag Butterworth filter, Hz; 0 disables filtering.
+    pub lowpass_hz: f64,
+    /// Longest marker gap filled by a cubic where the rigid-body fill cannot be used (fewer
+    /// than 3 other markers of the cluster visible), frames.
+    pub max_gap_frames: usize,
+    /// A marker whose distance to another marker of its cluster differs from the calibrated
+    /// one by more than this is an outlier in that frame (left out and filled), m; 0 disables
+    /// the check.
+    pub outlier_m: f64,
+    /// A frame whose fit residual (RMS over the segment's markers) exceeds this is named in
+    /// a [`crate::warning::WarningKind::TrackingResidual`] warning, m; 0 disables the warning.
+    pub warn_residual_m: f64,
+    /// A frame whose fit residual exceeds this gets no pose (no rigid body fits the markers
+    /// there), m; 0 disables the rejection.
+    pub reject_residual_m: f64,
+}
+
+impl Default for TrackingOptions {
+    fn default() -> Self {
+        TrackingOptions {
+            lowpass_hz: 6.0,
+            max_gap_frames: 10,
+            outlier_m: 0.020,
+            warn_residual_m: 0.010,
+            reject_residual_m: 0.025,
+        }
+    }
+}

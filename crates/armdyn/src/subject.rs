@@ -213,8 +213,8 @@ pub struct ProcessingConfig {
 
 impl ProcessingConfig {
     /// The tracking options these settings give.
-    pub fn tracking(&self) -> crate::kinematics::tracking::TrackingOptions {
-        crate::kinematics::tracking::TrackingOptions {
+    pub fn tracking(&self) -> crate::config::TrackingOptions {
+        crate::config::TrackingOptions {
             lowpass_hz: self.lowpass_hz,
             max_gap_frames: self.max_gap_frames,
             outlier_m: self.marker_outlier_mm / 1000.0,
