@@ -179,7 +179,7 @@ pub struct ProcessingConfig {
     pub max_gap_frames: usize,
     /// How the shoulder centre is found in the static trial.
     #[serde(default)]
-    pub shoulder_centre: crate::kinematics::calibration::ShoulderCentre,
+    pub shoulder_centre: crate::config::ShoulderCentre,
     /// The axes of the anatomical load components.
     #[serde(default)]
     pub load_axes: LoadAxes,
@@ -677,8 +677,7 @@ impl SubjectFile {
         // Both pose models: the shoulder centre comes with the trials' poses, and there is no
         // static calibration for the Monte Carlo bands to perturb.
         if self.posed_from_trials() {
-            if self.processing.shoulder_centre
-                == crate::kinematics::calibration::ShoulderCentre::Score
+            if self.processing.shoulder_centre == crate::config::ShoulderCentre::Score
                 || self.processing.functional_trial.is_some()
             {
                 return err(

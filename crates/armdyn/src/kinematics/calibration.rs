@@ -10,20 +10,7 @@ use crate::model::Side;
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 
-/// How the shoulder (glenohumeral) joint centre is found in the static trial.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ShoulderCentre {
-    /// `GH` if present, else the midpoint of `SHA` and `SHP`.
-    #[default]
-    Auto,
-    /// The `GH` marker (a virtual or digitised landmark).
-    Marker,
-    /// The midpoint of the anterior and posterior shoulder markers `SHA`, `SHP`.
-    Midpoint,
-    /// The functional SCoRE method over a movement trial ([`calibrate_score`]).
-    Score,
-}
+pub use crate::config::ShoulderCentre;
 
 /// One segment's calibration: its tracking markers in its anatomical frame.
 #[derive(Debug, Clone, PartialEq)]
