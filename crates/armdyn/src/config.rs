@@ -5,6 +5,7 @@
 //! (checks, derived values) stays with the algorithm that uses them, in `impl` blocks there;
 //! the old paths re-export them.
 
+use armdyn_bsp::Table;
 use serde::{Deserialize, Serialize};
 
 /// Force data from a separate CSV file (e.g. an instrumented wheelchair wheel).
@@ -78,4 +79,80 @@ pub enum ShoulderCentre {
     Midpoint,
     /// The functional SCoRE method over a movement trial ([`crate::kinematics::calibration::calibrate_score`]).
     Score,
+}
+
+/// The `[uncertainty]` table of the subject file: the Monte Carlo draws and their spreads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintyConfig {
+    /// Draws per trial (0: no uncertainty bands; `analyze --uncertainty N` overrides it).
+    #[serde(default)]
+    pub draws: usize,
+    /// The seed: the same seed gives the same bands.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// SD of the glenohumeral centre's displacement per lab axis, mm.
+    #[serde(default = "default_gh_sd")]
+    pub gh_sd_mm: f64,
+    /// SD of the elbow centre's displacement per lab axis, mm.
+    #[serde(default = "default_ejc_sd")]
+    pub ejc_sd_mm: f64,
+    /// SD of the wrist centre's displacement per lab axis, mm.
+    #[serde(default = "default_wjc_sd")]
+    pub wjc_sd_mm: f64,
+    /// Half-width of the uniform draw of the low-pass cutoff around the chosen one, Hz.
+    #[serde(default = "default_cutoff_half_width")]
+    pub cutoff_half_width_hz: f64,
+    /// Add marker noise at the measured tracking residual.
+    #[serde(default = "default_true")]
+    pub marker_noise: bool,
+    /// The BSP tables drawn from, uniformly (empty: the subject's table only, no BSP spread).
+    #[serde(default = "default_tables")]
+    pub bsp_tables: Vec<Table>,
+    /// One-at-a-time draws per source for the decomposition (default: a fifth of `draws`, at
+    /// least 20; 0: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decomposition_draws: Option<usize>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_gh_sd() -> f64 {
+    5.0
+}
+fn default_ejc_sd() -> f64 {
+    2.5
+}
+fn default_wjc_sd() -> f64 {
+    2.5
+}
+fn default_cutoff_half_width() -> f64 {
+    1.0
+}
+fn default_true() -> bool {
+    true
+}
+fn default_tables() -> Vec<Table> {
+    vec![
+        Table::DeLeva,
+        Table::ZatsiorskySeluyanovScaled,
+        Table::Dumas2007,
+    ]
+}
+
+impl Default for UncertaintyConfig {
+    fn default() -> Self {
+        UncertaintyConfig {
+            draws: 0,
+            seed: default_seed(),
+            gh_sd_mm: default_gh_sd(),
+            ejc_sd_mm: default_ejc_sd(),
+            wjc_sd_mm: default_wjc_sd(),
+            cutoff_half_width_hz: default_cutoff_half_width(),
+            marker_noise: true,
+            bsp_tables: default_tables(),
+            decomposition_draws: None,
+        }
+    }
 }

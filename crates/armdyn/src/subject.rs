@@ -354,7 +354,7 @@ pub struct SubjectFile {
     pub static_pose: StaticConfig,
     /// Monte Carlo uncertainty bands (`[uncertainty]`; docs/conventions.md §5.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub uncertainty: Option<crate::analyze::uncertainty::UncertaintyConfig>,
+    pub uncertainty: Option<crate::config::UncertaintyConfig>,
     /// Segment poses as input (`[poses]`): the trials' C3D `ROTATION` signals give the
     /// segments directly, with no static trial and no marker tracking (docs/conventions.md
     /// §2.1).
