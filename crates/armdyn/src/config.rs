@@ -7,6 +7,7 @@
 
 use armdyn_bsp::Table;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Force data from a separate CSV file (e.g. an instrumented wheelchair wheel).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -153,6 +154,59 @@ impl Default for UncertaintyConfig {
             marker_noise: true,
             bsp_tables: default_tables(),
             decomposition_draws: None,
+        }
+    }
+}
+
+/// The `[probing]` table of the subject file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbingConfig {
+    /// A named probe of [`PRESETS`](crate::kinematics::probe::PRESETS) (or `probe_markers`, not both).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<String>,
+    /// The probe's markers: label → position in the probe's frame, m, tip at the origin.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub probe_markers: BTreeMap<String, [f64; 3]>,
+    /// Landmark (canonical name, e.g. `REM`) → its probing trial, relative to the subject
+    /// file.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub landmarks: BTreeMap<String, String>,
+    /// The shortest still part, s.
+    #[serde(default = "default_window_s")]
+    pub window_s: f64,
+    /// Warn when the tip moves more than this from its mean, relative to the cluster, over
+    /// the stillest window, mm.
+    #[serde(default = "default_max_tip_motion_mm")]
+    pub max_tip_motion_mm: f64,
+    /// Warn when the probe's (or the cluster's) rigid fit has a mean RMS residual above this
+    /// over the still part, mm.
+    #[serde(default = "default_max_fit_residual_mm")]
+    pub max_fit_residual_mm: f64,
+}
+
+fn default_window_s() -> f64 {
+    0.5
+}
+fn default_max_tip_motion_mm() -> f64 {
+    2.0
+}
+fn default_max_fit_residual_mm() -> f64 {
+    1.0
+}
+
+impl ProbingConfig {
+    /// A table naming the probe `name` of
+    /// [`PRESETS`](crate::kinematics::probe::PRESETS), no landmarks yet, the defaults
+    /// elsewhere.
+    pub fn named(name: &str) -> Self {
+        ProbingConfig {
+            probe: Some(name.to_string()),
+            probe_markers: BTreeMap::new(),
+            landmarks: BTreeMap::new(),
+            window_s: default_window_s(),
+            max_tip_motion_mm: default_max_tip_motion_mm(),
+            max_fit_residual_mm: default_max_fit_residual_mm(),
         }
     }
 }

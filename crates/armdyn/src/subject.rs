@@ -363,7 +363,7 @@ pub struct SubjectFile {
     /// Probed landmarks (`[probing]`): landmarks taken from probing trials instead of the
     /// static trial (docs/conventions.md §4.1a).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub probing: Option<crate::analyze::probing::ProbingConfig>,
+    pub probing: Option<crate::config::ProbingConfig>,
     /// Plug-in Gait upper body (`[plug_in_gait]`, or `preset = "plug-in-gait-upper"`): the
     /// segments built from Vicon's markers and these measurements in every frame, with no
     /// static trial (docs/conventions.md §2.2).
