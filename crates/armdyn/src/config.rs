@@ -162,7 +162,8 @@ impl Default for UncertaintyConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProbingConfig {
-    /// A named probe of [`PRESETS`](crate::kinematics::probe::PRESETS) (or `probe_markers`, not both).
+    /// A named probe of [`PRESETS`](crate::kinematics::probe::PRESETS) (or `probe_markers`,
+    /// not both).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probe: Option<String>,
     /// The probe's markers: label → position in the probe's frame, m, tip at the origin.
@@ -209,4 +210,41 @@ impl ProbingConfig {
             max_fit_residual_mm: default_max_fit_residual_mm(),
         }
     }
+}
+
+/// The `[plug_in_gait]` table: Plug-in Gait's subject measurements, mm (Vicon's own unit for
+/// them). A value the trial's C3D `PROCESSING` group holds is taken from there.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlugInGaitConfig {
+    /// Marker diameter, mm (PROCESSING `MarkerDiameter`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_diameter_mm: Option<f64>,
+    /// Right shoulder offset: the vertical distance from the glenohumeral centre to the
+    /// acromioclavicular marker RSHO, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_shoulder_offset_mm: Option<f64>,
+    /// Right elbow width: between the humeral epicondyles, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_elbow_width_mm: Option<f64>,
+    /// Right wrist width: the wrist's thickness (anterior–posterior) where the wrist bar is
+    /// attached, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_wrist_width_mm: Option<f64>,
+    /// Right hand thickness: between the dorsal and palmar surfaces at the metacarpal heads,
+    /// mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_hand_thickness_mm: Option<f64>,
+    /// Left shoulder offset, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l_shoulder_offset_mm: Option<f64>,
+    /// Left elbow width, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l_elbow_width_mm: Option<f64>,
+    /// Left wrist width, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l_wrist_width_mm: Option<f64>,
+    /// Left hand thickness, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l_hand_thickness_mm: Option<f64>,
 }

@@ -368,7 +368,7 @@ pub struct SubjectFile {
     /// segments built from Vicon's markers and these measurements in every frame, with no
     /// static trial (docs/conventions.md §2.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plug_in_gait: Option<crate::analyze::plug_in_gait::PlugInGaitConfig>,
+    pub plug_in_gait: Option<crate::config::PlugInGaitConfig>,
 }
 
 /// How a pose signal's axes lie on its segment (`[poses] axes`).
