@@ -718,17 +718,24 @@ pub fn analyze_inputs(
     v
 }
 
+/// The name of a trial's outputs (`<name>.csv`, `.sto`, `.json`): its file stem.
+pub fn output_name(trial: &Path) -> String {
+    trial
+        .file_stem()
+        .map_or_else(|| "trial".to_string(), |s| s.to_string_lossy().into_owned())
+}
+
 /// The files `armdyn analyze` writes for a trial into `dir`: `<stem>.csv`, `.sto`, `.json`
 /// (the `.json` last: it marks a complete set, see [`refuse_foreign_files`]).
 pub fn analyze_outputs(dir: &Path, trial: &Path) -> [PathBuf; 3] {
-    let name = crate::analyze::output_name(trial);
+    let name = output_name(trial);
     ["csv", "sto", "json"].map(|ext| dir.join(format!("{name}.{ext}")))
 }
 
 /// The trial page `armdyn analyze` writes for a trial into `dir` unless `--no-report`:
 /// `<stem>.html`.
 pub fn analyze_page(dir: &Path, trial: &Path) -> PathBuf {
-    dir.join(format!("{}.html", crate::analyze::output_name(trial)))
+    dir.join(format!("{}.html", output_name(trial)))
 }
 
 /// The checks before `armdyn analyze` writes anything into `dir`: no output replaces one of

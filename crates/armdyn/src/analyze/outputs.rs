@@ -14,12 +14,7 @@ use crate::warning::Warning;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-/// The name of a trial's outputs (`<name>.csv`, `.sto`, `.json`): its file stem.
-pub fn output_name(trial: &Path) -> String {
-    trial
-        .file_stem()
-        .map_or_else(|| "trial".to_string(), |s| s.to_string_lossy().into_owned())
-}
+pub use crate::output::output_name;
 
 /// Checks that no two trials of a batch would write the same outputs (same file stem in
 /// different folders): they would overwrite each other's results.
