@@ -299,11 +299,6 @@ impl C3d {
         };
         block.max(1).saturating_sub(1) * 512
     }
-
-    /// The JSON/terminal summary of this file.
-    pub fn summary(&self) -> crate::summary::Summary {
-        crate::summary::Summary::new(self)
-    }
 }
 
 /// How the data section is laid out.

@@ -314,6 +314,13 @@ fn groups(p: &Parameters) -> Vec<GroupSummary> {
         .collect()
 }
 
+impl C3d {
+    /// The JSON/terminal summary of this file.
+    pub fn summary(&self) -> Summary {
+        Summary::new(self)
+    }
+}
+
 impl Summary {
     /// Build the summary of a decoded file.
     pub fn new(c: &C3d) -> Summary {
