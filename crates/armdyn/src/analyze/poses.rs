@@ -366,7 +366,7 @@ fn read_rotation_trial(
 ///
 /// - **gravity** against the thorax's long axis, its mean over the trial's posed frames
 ///   (or, without a thorax pose, the markers' heights), by the marker path's own check
-///   ([`super::calibration::check_gravity_against`]: its size first, `[static] lying`
+///   (`analyze::calibration::check_gravity_against`: its size first, `[static] lying`
 ///   honoured);
 /// - **sides**: each arm's shoulder centre (the upper arm's origin) must lie on its own side
 ///   of the thorax's sagittal plane (through its origin, normal to its right axis), in the
