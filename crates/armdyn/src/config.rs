@@ -78,7 +78,8 @@ pub enum ShoulderCentre {
     Marker,
     /// The midpoint of the anterior and posterior shoulder markers `SHA`, `SHP`.
     Midpoint,
-    /// The functional SCoRE method over a movement trial ([`crate::kinematics::calibration::calibrate_score`]).
+    /// The functional SCoRE method over a movement trial
+    /// ([`crate::kinematics::calibration::calibrate_score`]).
     Score,
 }
 
