@@ -112,9 +112,9 @@ impl InputError {
             .map_or(text.clone(), str::to_string)
     }
 
-    /// As a [`crate::subject::ConfigError`] on the key `(file)`.
-    pub fn into_config_error(self) -> crate::subject::ConfigError {
-        crate::subject::ConfigError::new(self.path(), "(file)", self.reason())
+    /// As a [`crate::vocabulary::ConfigError`] on the key `(file)`.
+    pub fn into_config_error(self) -> crate::vocabulary::ConfigError {
+        crate::vocabulary::ConfigError::new(self.path(), "(file)", self.reason())
     }
 }
 
@@ -454,7 +454,7 @@ fn csv_hint(frames: usize, frame_rate_hz: f64, csv_rate_hz: f64) -> String {
 
 /// The sensor CSV of a trial: `[sensor.csv] file` with `{trial}` replaced by the trial's file
 /// stem, relative to the trial's folder.
-pub fn sensor_csv_path(csv: &crate::subject::ForceCsv, trial: &Path) -> PathBuf {
+pub fn sensor_csv_path(csv: &crate::config::ForceCsv, trial: &Path) -> PathBuf {
     let stem = trial
         .file_stem()
         .map_or(String::new(), |s| s.to_string_lossy().into_owned());
@@ -493,9 +493,9 @@ impl MemoryError {
             .map_or(text.clone(), str::to_string)
     }
 
-    /// As a [`crate::subject::ConfigError`] of `file`, on the error's key.
-    pub fn in_file(&self, file: &Path) -> crate::subject::ConfigError {
-        crate::subject::ConfigError::new(file, self.key.clone(), self.reason())
+    /// As a [`crate::vocabulary::ConfigError`] of `file`, on the error's key.
+    pub fn in_file(&self, file: &Path) -> crate::vocabulary::ConfigError {
+        crate::vocabulary::ConfigError::new(file, self.key.clone(), self.reason())
     }
 }
 

@@ -40,7 +40,9 @@ pub mod init;
 pub mod presets;
 pub mod reference;
 
+pub use crate::config::ForceCsv;
 use crate::model::{ArmParameters, Side};
+pub use crate::vocabulary::{ConfigError, LoadAxes};
 use armdyn_bsp::{
     Anthropometry, BodySegmentParameters, Segment, SegmentLengths, SegmentParameters, Sex, Table,
 };
@@ -48,43 +50,6 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// An error in a configuration or subject file, naming the file and the key.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}: {key}: {message}", file.display())]
-pub struct ConfigError {
-    /// The file (or `<built-in>` for defaults).
-    pub file: PathBuf,
-    /// The key, dotted (`segments.r_hand.mass_kg`), or the TOML location.
-    pub key: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl ConfigError {
-    /// A new error.
-    pub fn new(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
-        ConfigError {
-            file: file.to_path_buf(),
-            key: key.into(),
-            message: message.into(),
-        }
-    }
-
-    /// From a TOML parse error: its message names the key and line.
-    pub fn from_toml(file: &Path, e: &toml::de::Error) -> Self {
-        let message = e.message().to_string();
-        let key = match e.span() {
-            Some(_) => {
-                // The toml crate's Display has the line/column and a caret; keep it compact.
-                let text = e.to_string();
-                text.lines().next().unwrap_or("").trim().to_string()
-            }
-            None => "(file)".to_string(),
-        };
-        ConfigError::new(file, key, message)
-    }
-}
 
 /// Explicit inertial parameters of one segment (`[segments.r_hand]`).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -156,32 +121,6 @@ pub struct SensorConfig {
     pub csv: Option<ForceCsv>,
 }
 
-/// Force data from a separate CSV file (e.g. an instrumented wheelchair wheel).
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct ForceCsv {
-    /// The file, relative to the trial's folder; `{trial}` stands for the trial's file stem.
-    pub file: String,
-    /// Sample rate, Hz.
-    pub rate_hz: f64,
-    /// 0-based columns of Fx, Fy, Fz.
-    pub force_columns: [usize; 3],
-    /// 0-based columns of Mx, My, Mz about the sensor origin; absent: a pure force there.
-    #[serde(default)]
-    pub moment_columns: Option<[usize; 3]>,
-    /// The sensor's clock at the trial's first frame is `−time_offset_s`: sample time
-    /// `t_sensor = t_trial − time_offset_s` (synchronisation).
-    #[serde(default)]
-    pub time_offset_s: f64,
-    /// Lines to skip before the numbers.
-    #[serde(default)]
-    pub header_rows: usize,
-    /// 0-based column of the sample times, s (absent: sample `i` is at `i / rate_hz`). Times
-    /// must strictly increase at `rate_hz`; they are then the sensor's clock.
-    #[serde(default)]
-    pub time_column: Option<usize>,
-}
-
 fn default_channels() -> [String; 6] {
     ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].map(String::from)
 }
@@ -239,7 +178,7 @@ pub struct ProcessingConfig {
     pub max_gap_frames: usize,
     /// How the shoulder centre is found in the static trial.
     #[serde(default)]
-    pub shoulder_centre: crate::kinematics::calibration::ShoulderCentre,
+    pub shoulder_centre: crate::config::ShoulderCentre,
     /// The axes of the anatomical load components.
     #[serde(default)]
     pub load_axes: LoadAxes,
@@ -273,8 +212,8 @@ pub struct ProcessingConfig {
 
 impl ProcessingConfig {
     /// The tracking options these settings give.
-    pub fn tracking(&self) -> crate::kinematics::tracking::TrackingOptions {
-        crate::kinematics::tracking::TrackingOptions {
+    pub fn tracking(&self) -> crate::config::TrackingOptions {
+        crate::config::TrackingOptions {
             lowpass_hz: self.lowpass_hz,
             max_gap_frames: self.max_gap_frames,
             outlier_m: self.marker_outlier_mm / 1000.0,
@@ -337,41 +276,6 @@ fn default_tracking_residual_mm() -> f64 {
 }
 fn default_reject_residual_mm() -> f64 {
     25.0
-}
-
-/// The axes in which the `fe aa rot` components of the joint loads are reported.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LoadAxes {
-    /// The distal segment's anatomical axes (SPEC §5 default: the seed's `R_Wᵀ·F`).
-    #[default]
-    Distal,
-    /// The proximal segment's anatomical axes (thorax for the shoulder).
-    Proximal,
-    /// The joint coordinate system (Grood & Suntay 1983): proximal Z, floating axis, distal Y,
-    /// as the non-orthogonal decomposition (`G⁻¹·v`; components sum to the vector).
-    Jcs,
-    /// The projections on the rotation axes of each joint's angle sequence (`Gᵀ·v`): for the
-    /// moment, the generalized forces of a joint with these axes (OpenSim's inverse dynamics
-    /// of a CustomJoint with the same axes, which reports the load on the child, is their
-    /// negative).
-    JcsProjection,
-}
-
-impl std::str::FromStr for LoadAxes {
-    type Err = String;
-    /// `distal`, `proximal`, `jcs` or `jcs-projection` (the subject file's spelling).
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "distal" => Ok(LoadAxes::Distal),
-            "proximal" => Ok(LoadAxes::Proximal),
-            "jcs" => Ok(LoadAxes::Jcs),
-            "jcs-projection" => Ok(LoadAxes::JcsProjection),
-            other => Err(format!(
-                "'{other}' is not distal, proximal, jcs or jcs-projection"
-            )),
-        }
-    }
 }
 
 impl Default for ProcessingConfig {
@@ -449,7 +353,7 @@ pub struct SubjectFile {
     pub static_pose: StaticConfig,
     /// Monte Carlo uncertainty bands (`[uncertainty]`; docs/conventions.md §5.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub uncertainty: Option<crate::analyze::uncertainty::UncertaintyConfig>,
+    pub uncertainty: Option<crate::config::UncertaintyConfig>,
     /// Segment poses as input (`[poses]`): the trials' C3D `ROTATION` signals give the
     /// segments directly, with no static trial and no marker tracking (docs/conventions.md
     /// §2.1).
@@ -458,12 +362,12 @@ pub struct SubjectFile {
     /// Probed landmarks (`[probing]`): landmarks taken from probing trials instead of the
     /// static trial (docs/conventions.md §4.1a).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub probing: Option<crate::analyze::probing::ProbingConfig>,
+    pub probing: Option<crate::config::ProbingConfig>,
     /// Plug-in Gait upper body (`[plug_in_gait]`, or `preset = "plug-in-gait-upper"`): the
     /// segments built from Vicon's markers and these measurements in every frame, with no
     /// static trial (docs/conventions.md §2.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plug_in_gait: Option<crate::analyze::plug_in_gait::PlugInGaitConfig>,
+    pub plug_in_gait: Option<crate::config::PlugInGaitConfig>,
 }
 
 /// How a pose signal's axes lie on its segment (`[poses] axes`).
@@ -531,9 +435,9 @@ impl PosesConfig {
     pub fn label(
         &self,
         side: Side,
-        kind: crate::kinematics::SegmentKind,
+        kind: crate::vocabulary::SegmentKind,
     ) -> (Option<&str>, &'static str) {
-        use crate::kinematics::SegmentKind as K;
+        use crate::vocabulary::SegmentKind as K;
         let right = side == Side::Right;
         let (v, key) = match (kind, right) {
             (K::Thorax, _) => (&self.thorax, "poses.thorax"),
@@ -752,7 +656,7 @@ impl SubjectFile {
             );
         }
         if let Some(p) = &self.poses {
-            use crate::kinematics::SegmentKind as K;
+            use crate::vocabulary::SegmentKind as K;
             for &side in &self.sides {
                 for kind in [K::UpperArm, K::Forearm] {
                     if let (None, key) = p.label(side, kind) {
@@ -772,8 +676,7 @@ impl SubjectFile {
         // Both pose models: the shoulder centre comes with the trials' poses, and there is no
         // static calibration for the Monte Carlo bands to perturb.
         if self.posed_from_trials() {
-            if self.processing.shoulder_centre
-                == crate::kinematics::calibration::ShoulderCentre::Score
+            if self.processing.shoulder_centre == crate::config::ShoulderCentre::Score
                 || self.processing.functional_trial.is_some()
             {
                 return err(
@@ -1101,7 +1004,7 @@ mod tests {
         let s = parse(&format!("{base}{arms}")).unwrap();
         let p = s.poses.unwrap();
         assert_eq!(p.axes, PoseAxes::Theia3d);
-        use crate::kinematics::SegmentKind as K;
+        use crate::vocabulary::SegmentKind as K;
         assert_eq!(
             p.label(Side::Left, K::Forearm),
             (Some("l_larm_4X4"), "poses.l_forearm")
