@@ -51,6 +51,46 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// How the segments get their poses: the one branch point between the pose sources; every
+/// stage after posing is the same for all three.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PoseSource {
+    /// Marker clusters tracked on a static calibration (landmarks, joint centres, ISB frames).
+    Markers,
+    /// The trials' ROTATION segment poses (`[poses]`: Theia3D, Visual3D).
+    Rotation,
+    /// Plug-in Gait's upper body, constructed from each trial's markers (`[plug_in_gait]`).
+    PlugInGait,
+}
+
+impl PoseSource {
+    /// Whether the trials pose the segments (no static trial is calibrated).
+    pub fn from_trials(self) -> bool {
+        self != PoseSource::Markers
+    }
+
+    /// The subject-file table that chooses it, for messages.
+    pub fn table(self) -> &'static str {
+        match self {
+            PoseSource::Markers => "no [poses] or [plug_in_gait] (markers on a static calibration)",
+            PoseSource::Rotation => "[poses] (the trials' ROTATION segment poses)",
+            PoseSource::PlugInGait => {
+                "[plug_in_gait] (Plug-in Gait's segments from each trial's markers)"
+            }
+        }
+    }
+
+    /// What of a trial file the poses are built from, for messages.
+    pub fn trial_data(self) -> &'static str {
+        match self {
+            PoseSource::Markers => "its markers, on the static calibration",
+            PoseSource::Rotation => "its ROTATION group",
+            PoseSource::PlugInGait => "its markers and PROCESSING group",
+        }
+    }
+}
+
 /// Explicit inertial parameters of one segment (`[segments.r_hand]`).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -487,20 +527,29 @@ impl SubjectFile {
         }
     }
 
-    /// True when the trials give the segments' poses themselves (`[poses]`: ROTATION
-    /// signals; `[plug_in_gait]`: Plug-in Gait's construction from the markers): no static
-    /// trial is calibrated.
-    pub fn posed_from_trials(&self) -> bool {
-        self.poses.is_some() || self.plug_in_gait.is_some()
+    /// How the segments get their poses: from a static calibration of markers, or from the
+    /// trials themselves (`[poses]`: ROTATION signals; `[plug_in_gait]`: Plug-in Gait's
+    /// construction from the markers, which wins over `[poses]`).
+    pub fn pose_source(&self) -> PoseSource {
+        if self.plug_in_gait.is_some() {
+            PoseSource::PlugInGait
+        } else if self.poses.is_some() {
+            PoseSource::Rotation
+        } else {
+            PoseSource::Markers
+        }
     }
 
-    /// The table that makes the trials pose the segments, for messages.
+    /// True when the trials give the segments' poses themselves: no static trial is
+    /// calibrated ([`PoseSource::from_trials`]).
+    pub fn posed_from_trials(&self) -> bool {
+        self.pose_source().from_trials()
+    }
+
+    /// The table that makes the trials pose the segments, for messages
+    /// ([`PoseSource::table`]).
     pub fn pose_table(&self) -> &'static str {
-        if self.plug_in_gait.is_some() {
-            "[plug_in_gait] (Plug-in Gait's segments from each trial's markers)"
-        } else {
-            "[poses] (the trials' ROTATION segment poses)"
-        }
+        self.pose_source().table()
     }
 
     /// Reads and validates a subject file.

@@ -151,6 +151,30 @@ fn elbow_flexion_is_the_written_angle_on_both_arms_and_gaps_are_named() {
         assert!((l.forearm_m - L_FA).abs() < 1e-6, "{l:?}");
     }
     let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    // The poses come from the trial's file: in-memory markers cannot pose this model, and the
+    // library says so (it used to track them as if calibrated).
+    let markers = armdyn::kinematics::markers::MarkerData {
+        source: trial.clone(),
+        rate_hz: 100.0,
+        first_frame: 1,
+        offset: 0,
+        labels: Vec::new(),
+        positions: Vec::new(),
+        warnings: Vec::new(),
+        vertical_hint: None,
+    };
+    let e = armdyn::analyze::analyze_data(
+        &model,
+        &markers,
+        &Default::default(),
+        &TrialOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("in-memory trial") && e.contains("its ROTATION group"),
+        "{e}"
+    );
     for arm in &r.arms {
         for k in 0..FRAMES {
             let fe = arm.elbow.angles[k][0].to_degrees();

@@ -135,13 +135,17 @@ pub fn analyze_trial(
     trial: &Path,
     options: &TrialOptions,
 ) -> Result<TrialResult, AnalyzeError> {
-    if model.subject.posed_from_trials() {
-        let (markers, analogs, poses) =
-            poses::read_pose_trial(&model.subject, &model.subject_path, trial)?;
-        return analyze_with(model, &markers, &analogs, options, Some(&poses));
+    match model.subject.pose_source() {
+        crate::subject::PoseSource::Markers => {
+            let (markers, analogs) = read_trial(model, trial)?;
+            analyze_data(model, &markers, &analogs, options)
+        }
+        _ => {
+            let (markers, analogs, poses) =
+                poses::read_pose_trial(&model.subject, &model.subject_path, trial)?;
+            analyze_with(model, &markers, &analogs, options, Some(&poses))
+        }
     }
-    let (markers, analogs) = read_trial(model, trial)?;
-    analyze_data(model, &markers, &analogs, options)
 }
 
 /// Frames analysed on each side of a crop and then dropped, so that the filter's and the
@@ -162,6 +166,20 @@ pub fn analyze_data(
     analogs: &AnalogChannels,
     options: &TrialOptions,
 ) -> Result<TrialResult, AnalyzeError> {
+    let source = model.subject.pose_source();
+    if source.from_trials() {
+        return Err(ConfigError::new(
+            &model.subject_path,
+            "trials",
+            format!(
+                "'{}' is an in-memory trial and the subject file has {}: the poses are built from the trial's file ({}); analyse the file",
+                markers.source.display(),
+                source.table(),
+                source.trial_data()
+            ),
+        )
+        .into());
+    }
     markers::check_labels(model, markers)?;
     analyze_with(model, markers, analogs, options, None)
 }

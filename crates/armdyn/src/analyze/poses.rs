@@ -186,10 +186,11 @@ pub fn read_pose_trial(
     subject_path: &Path,
     path: &Path,
 ) -> Result<(MarkerData, AnalogChannels, PoseTrial), AnalyzeError> {
-    let (markers, analogs, mut poses) = if subject.plug_in_gait.is_some() {
-        super::plug_in_gait::read_trial(subject, subject_path, path)?
-    } else {
-        read_rotation_trial(subject, subject_path, path)?
+    let (markers, analogs, mut poses) = match subject.pose_source() {
+        crate::subject::PoseSource::PlugInGait => {
+            super::plug_in_gait::read_trial(subject, subject_path, path)?
+        }
+        _ => read_rotation_trial(subject, subject_path, path)?,
     };
     check_poses(subject, subject_path, &markers, &mut poses)?;
     Ok((markers, analogs, poses))

@@ -14,7 +14,7 @@ use super::external_load::AnalogChannels;
 use super::outputs::{ExtraOutputs, TrialSummary, check_distinct_outputs, output_name};
 use super::trial::{Crop, TrialOptions, TrialResult};
 use super::uncertainty::{UncertaintyConfig, UncertaintyResult, UncertaintySummary};
-use super::{AnalyzeError, analyze_data, analyze_with, poses};
+use super::{AnalyzeError, analyze_data, poses};
 use crate::kinematics::markers::MarkerData;
 use crate::subject::{ConfigError, LoadAxes, SubjectFile};
 use std::path::{Path, PathBuf};
@@ -230,7 +230,8 @@ impl<'a> AnalysisRequest<'a> {
             }
             subject.processing.point_units = Some(u);
         }
-        let posed = subject.posed_from_trials();
+        let source = subject.pose_source();
+        let posed = source.from_trials();
         if trials.is_empty() {
             return Err(refuse(
                 names.trials,
@@ -238,7 +239,7 @@ impl<'a> AnalysisRequest<'a> {
             ));
         }
         if posed {
-            let table = subject.pose_table();
+            let table = source.table();
             if static_trial.is_some() {
                 return Err(refuse(
                     names.static_trial,
@@ -273,11 +274,7 @@ impl<'a> AnalysisRequest<'a> {
                         format!(
                             "'{}' is an in-memory trial and the subject file has {table}: the poses are built from the trial's file ({}); give the file's path",
                             markers.source.display(),
-                            if subject.plug_in_gait.is_some() {
-                                "its markers and PROCESSING group"
-                            } else {
-                                "its ROTATION group"
-                            }
+                            source.trial_data()
                         ),
                     ));
                 }
@@ -314,7 +311,7 @@ impl<'a> AnalysisRequest<'a> {
                     names.uncertainty,
                     format!(
                         "the Monte Carlo bands perturb markers and their static calibration, which an analysis with {} does not have",
-                        subject.pose_table()
+                        source.table()
                     ),
                 ));
             }
@@ -481,12 +478,10 @@ impl<'a> Analysis<'a> {
         };
         let read;
         let (markers, analogs) = match t.source {
+            // Posed from the trial itself (no bands: validated).
             TrialSource::File(p) if model.subject.posed_from_trials() => {
-                let (markers, analogs, poses) =
-                    poses::read_pose_trial(&model.subject, &model.subject_path, p)?;
-                let result = analyze_with(model, &markers, &analogs, &options, Some(&poses))?;
                 return Ok(TrialRun {
-                    result,
+                    result: super::analyze_trial(model, p, &options)?,
                     bands: None,
                 });
             }
