@@ -79,12 +79,14 @@
 //!   §6.1 and §6.4.
 
 pub mod dist;
+pub mod effect;
 pub mod error;
 pub mod perm;
 pub mod rft;
 pub mod spm;
 pub mod util;
 
+pub use effect::{Effect, effect, holm};
 pub use error::{Group, StatsError};
 pub use perm::{ClusterMetric, PermutationSpmT};
 pub use spm::{Cluster, SpmT, TTest2, ttest2};

@@ -6,7 +6,7 @@
 //! two-tailed) forms the null distribution of the field maximum, whose 100(1 − α) percentile
 //! (linear interpolation, as numpy's default and spm1d) is the critical threshold. Clusters of
 //! each relabelled t curve above that threshold give the null distribution of the largest
-//! cluster metric (extent or integral), from which each observed cluster gets a FWER-corrected
+//! cluster metric (integral by default, or extent or height), from which each observed cluster gets a FWER-corrected
 //! p-value `#{metric_perm ≥ metric_obs} / n_perm`.
 //!
 //! * **Exact** when the number of relabellings is at most `max_permutations`: all
@@ -25,13 +25,32 @@ use crate::error::StatsError;
 use crate::spm::{Cluster, Scratch, TTest2, find_clusters, t_curve};
 
 /// The cluster statistic whose permutation distribution gives cluster p-values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+///
+/// The default is the integral, as spm1d's `cluster_metric='MaxClusterIntegral'`: the extent
+/// cannot tell apart two clusters that both cover the whole domain (they tie, whatever their
+/// heights), the integral can. Serialised (and read from a study file) in lower case:
+/// `"extent"`, `"integral"`, `"height"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
 pub enum ClusterMetric {
     /// Cluster extent (node units, interpolated ends).
-    #[default]
     Extent,
-    /// Integral of |t| − t* over the cluster.
+    /// Integral of |t| − t* over the cluster (trapezoids, interpolated ends; the default).
+    #[default]
     Integral,
+    /// The cluster's peak |t|.
+    Height,
+}
+
+impl ClusterMetric {
+    /// `extent`, `integral` or `height`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ClusterMetric::Extent => "extent",
+            ClusterMetric::Integral => "integral",
+            ClusterMetric::Height => "height",
+        }
+    }
 }
 
 /// Result of permutation inference on a two-sample SPM{t} (what a report plots).
@@ -243,7 +262,8 @@ struct Workspace {
 }
 
 impl TTest2 {
-    /// Permutation inference with the extent metric for cluster p-values; see
+    /// Permutation inference with the default metric ([`ClusterMetric::Integral`]) for
+    /// cluster p-values; see
     /// [`TTest2::inference_permutation_metric`].
     pub fn inference_permutation(
         &self,
@@ -257,7 +277,7 @@ impl TTest2 {
             two_tailed,
             max_permutations,
             seed,
-            ClusterMetric::Extent,
+            ClusterMetric::default(),
         )
     }
 
@@ -389,6 +409,7 @@ impl TTest2 {
         let metric_of = |c: &crate::spm::RawCluster| match metric {
             ClusterMetric::Extent => c.extent,
             ClusterMetric::Integral => c.integral,
+            ClusterMetric::Height => c.peak.abs(),
         };
         let mut observed = Vec::new();
         let mut observed_metric = Vec::new();

@@ -243,7 +243,7 @@ fn permutation_progress_adds_up_to_the_work() {
     let calls = Mutex::new(Vec::new());
     let n = 50_000;
     let with = tt
-        .inference_permutation_progress(0.05, true, n, 3, ClusterMetric::Extent, &|k| {
+        .inference_permutation_progress(0.05, true, n, 3, ClusterMetric::Integral, &|k| {
             calls.lock().unwrap().push(k)
         })
         .unwrap();
@@ -260,7 +260,7 @@ fn permutation_progress_adds_up_to_the_work() {
     let small = ttest2(&rng.group(4, 101, 15.0), &rng.group(4, 101, 15.0)).unwrap();
     let total = std::sync::atomic::AtomicU64::new(0);
     let r = small
-        .inference_permutation_progress(0.05, true, 10_000, 0, ClusterMetric::Extent, &|k| {
+        .inference_permutation_progress(0.05, true, 10_000, 0, ClusterMetric::Integral, &|k| {
             total.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
         })
         .unwrap();

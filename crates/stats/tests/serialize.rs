@@ -67,6 +67,6 @@ fn results_serialise_with_the_documented_fields() {
         assert!(perm.get(key).is_some(), "PermutationSpmT lacks {key}");
     }
     assert_eq!(perm["n_relabelings"], 70);
-    assert_eq!(perm["metric"], "Extent");
+    assert_eq!(perm["metric"], "integral");
     assert!(perm["seed"].is_null());
 }
