@@ -10,8 +10,17 @@
 //! out = "results"            # output directory, relative to this file (default "results")
 //! alpha = 0.05               # SPM significance level, two-tailed (default 0.05)
 //! max_permutations = 10000   # permutation SPM: exact when the relabelings fit (default 10000)
+//! cluster_metric = "integral" # permutation cluster score: "integral" (default, as spm1d),
+//!                            # "extent" or "height"
+//! primary = "shoulder_force_fe_abs_N"   # optional: the primary outcome (a compared variable);
+//!                            # the others are secondary, their p-values Holm-corrected
 //! uncertainty = 200          # optional: Monte Carlo draws, the group comparison per draw
 //!                            # (crate::uncertainty; or a table, see [`StudyUncertainty`])
+//!
+//! [min_meaningful]           # optional: the smallest difference of group means that
+//! angle_deg = 5.0            # matters, per kind of variable (these are the defaults; see
+//! force_N = 1.5              # [`MinMeaningful`]): a significant difference below it is
+//! moment_Nm = 0.2            # reported "below the meaningful difference"
 //!
 //! [repetitions]              # optional, see armdyn_study::repetitions
 //! low = 0.2
@@ -67,6 +76,18 @@ pub struct StudyFile {
     /// Largest number of relabelings of the permutation SPM.
     #[serde(default = "default_permutations")]
     pub max_permutations: usize,
+    /// The permutation test's cluster metric (default the integral, as spm1d).
+    #[serde(default)]
+    pub cluster_metric: armdyn_stats::ClusterMetric,
+    /// The primary outcome: one of the compared variables
+    /// ([`crate::variables::SPM_VARIABLES`]). The headline speaks of it; the other variables
+    /// are secondary, their p-values Holm-corrected. Without it every variable is tested at
+    /// `alpha` uncorrected, and the report says so.
+    #[serde(default)]
+    pub primary: Option<String>,
+    /// The smallest meaningful difference of group means, per kind of variable.
+    #[serde(default)]
+    pub min_meaningful: MinMeaningful,
     /// Repetition detection.
     #[serde(default)]
     pub repetitions: RepetitionOptions,
@@ -76,6 +97,68 @@ pub struct StudyFile {
     pub uncertainty: Option<StudyUncertainty>,
     /// The two groups.
     pub groups: Vec<GroupSpec>,
+}
+
+/// The smallest difference of two group means that matters (`[min_meaningful]`), per kind
+/// of variable: a significant difference whose largest |difference of means| is below it
+/// has the verdict "below the meaningful difference" ([`crate::verdict`]).
+///
+/// The defaults (docs/files.md gives the reasoning):
+///
+/// * **angles 5°**: the between-session measurement errors reported for upper-limb joint
+///   angles by optical motion capture in children are of a few degrees, up to about 5° for
+///   the shoulder (Jaspers et al. 2011, *Gait Posture* 33:568–575, children with hemiplegic
+///   cerebral palsy), and errors above 5° are commonly taken as a concern (McGinley et al.
+///   2009, *Gait Posture* 29:360–369): a smaller difference of means is within what a
+///   repeated measurement could change;
+/// * **forces 1.5 N** and **moments 0.2 N·m**: no minimal detectable change is published
+///   for net shoulder loads in children; these are the load changes a 5° error of the arm's
+///   orientation makes for a child's arm (weight ≈ 15 N, centre of mass ≈ 0.15 m from the
+///   shoulder): 15 N · sin 5° ≈ 1.3 N and 15 N · 0.15 m · sin 5° ≈ 0.2 N·m.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MinMeaningful {
+    /// Joint angles, degrees.
+    #[serde(default = "default_mm_angle", rename = "angle_deg")]
+    pub angle_deg: f64,
+    /// Net joint forces, N.
+    #[serde(default = "default_mm_force", rename = "force_N")]
+    pub force_n: f64,
+    /// Net joint moments, N·m.
+    #[serde(default = "default_mm_moment", rename = "moment_Nm")]
+    pub moment_nm: f64,
+}
+
+impl Default for MinMeaningful {
+    fn default() -> Self {
+        MinMeaningful {
+            angle_deg: default_mm_angle(),
+            force_n: default_mm_force(),
+            moment_nm: default_mm_moment(),
+        }
+    }
+}
+
+impl MinMeaningful {
+    /// The threshold for a kind of variable, in its unit.
+    pub fn of(&self, q: crate::variables::Quantity) -> f64 {
+        use crate::variables::Quantity;
+        match q {
+            Quantity::Angle => self.angle_deg,
+            Quantity::Force => self.force_n,
+            Quantity::Moment => self.moment_nm,
+        }
+    }
+}
+
+fn default_mm_angle() -> f64 {
+    5.0
+}
+fn default_mm_force() -> f64 {
+    1.5
+}
+fn default_mm_moment() -> f64 {
+    0.2
 }
 
 fn default_title() -> String {
@@ -413,6 +496,26 @@ impl StudyFile {
                     self.max_permutations,
                     armdyn::input::human_bytes(self.max_permutations as u64 * 8),
                     armdyn::input::human_bytes(MAX_PERMUTATIONS as u64 * 8),
+                ),
+            );
+        }
+        for (k, v) in [
+            ("min_meaningful.angle_deg", self.min_meaningful.angle_deg),
+            ("min_meaningful.force_N", self.min_meaningful.force_n),
+            ("min_meaningful.moment_Nm", self.min_meaningful.moment_nm),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return err(k.into(), format!("must be a finite number ≥ 0, got {v}"));
+            }
+        }
+        if let Some(p) = &self.primary
+            && !crate::variables::SPM_VARIABLES.contains(&p.as_str())
+        {
+            return err(
+                "primary".into(),
+                format!(
+                    "'{p}' is not a compared variable; give one of {}",
+                    crate::variables::SPM_VARIABLES.join(", ")
                 ),
             );
         }

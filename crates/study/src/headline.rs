@@ -265,6 +265,7 @@ mod tests {
             }),
             error: None,
             headline: None,
+            ..Default::default()
         }
     }
 

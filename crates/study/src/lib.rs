@@ -50,6 +50,7 @@ pub mod study;
 pub mod trial_page;
 pub mod uncertainty;
 pub mod variables;
+pub mod verdict;
 
 pub use batch::{BatchResult, TrialOutcome, analyze_study_trials};
 pub use config::StudyFile;

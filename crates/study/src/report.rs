@@ -741,10 +741,16 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
         "<p>Two-sample SPM{{t}} (equal variances) over the subjects' mean curves, t = {} − {}, \
      α = {} two-tailed. The critical threshold t* and the cluster p-values come from random \
      field theory (1-D t field, smoothness estimated from the residuals). A non-parametric \
-     permutation SPM{{t}} (maximum |t| distribution, cluster extent) is the cross-check.</p>",
+     permutation SPM{{t}} (maximum |t| distribution; clusters scored by their {}) is the \
+     cross-check.</p>",
         esc(&gb.name),
         esc(&ga.name),
-        r.alpha
+        r.alpha,
+        match r.cluster_metric {
+            armdyn_stats::ClusterMetric::Integral => "integral of |t| − t*, as spm1d's default",
+            armdyn_stats::ClusterMetric::Extent => "extent",
+            armdyn_stats::ClusterMetric::Height => "height (peak |t|)",
+        }
     );
     if let Some(p) = perm {
         let _ = writeln!(
@@ -780,7 +786,9 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             let _ = writeln!(
                 h,
                 "<li{}><b>{}</b>: {}</li>",
-                if v.agreement.disagree() {
+                if s.verdict == Some(crate::verdict::Verdict::TestsDisagree)
+                    || (s.verdict.is_none() && v.agreement.disagree())
+                {
                     " class=\"disagree\""
                 } else {
                     ""
@@ -793,12 +801,12 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
     *h += "</ul>\n";
     *h += "<table><tr><th class=\"l\">variable</th><th>FWHM (%)</th><th>RFT t*</th><th class=\"l\">RFT clusters (p)</th>\
       <th>permutation t*</th><th class=\"l\">permutation clusters (p)</th><th>max |t|</th>\
-      <th>permutation p of max |t|</th><th>largest |difference of means|</th></tr>\n";
+      <th>permutation p of max |t|</th><th>largest difference of means (95 % CI)</th><th>Hedges' g</th></tr>\n";
     for s in &r.spm {
         let Some(rft) = &s.rft else {
             let _ = writeln!(
                 h,
-                "<tr><td class=\"l\">{}</td><td colspan=\"8\" class=\"l\">not computed: {}</td></tr>",
+                "<tr><td class=\"l\">{}</td><td colspan=\"9\" class=\"l\">not computed: {}</td></tr>",
                 esc(&s.label),
                 esc(s.error.as_deref().unwrap_or(""))
             );
@@ -822,20 +830,19 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
                 .collect::<Vec<_>>()
                 .join("<br>")
         };
-        // The effect's size next to its significance: max over nodes of |mean A − mean B|.
-        let (diff, unit) = r.variable(&s.variable).map_or((f64::NAN, ""), |v| {
-            let d = r.groups[1].mean[v]
-                .iter()
-                .zip(&r.groups[0].mean[v])
-                .map(|(a, b)| (a - b).abs())
-                .filter(|d| d.is_finite())
-                .fold(f64::NAN, f64::max);
-            let unit = match r.variables[v].quantity {
-                crate::variables::Quantity::Angle => "deg",
-                crate::variables::Quantity::Force => "N",
-                crate::variables::Quantity::Moment => "N·m",
-            };
-            (d, unit)
+        // The effect's size next to its significance: where |mean A − mean B| is largest.
+        let (diff, g) = s.effect.as_ref().map_or(("–".into(), "–".into()), |e| {
+            (
+                format!(
+                    "{} {} at {:.0} % ({} to {})",
+                    crate::verdict::sig3(e.difference),
+                    if e.unit == "Nm" { "N·m" } else { e.unit },
+                    e.at_pct,
+                    crate::verdict::sig3(e.ci95[0]),
+                    crate::verdict::sig3(e.ci95[1])
+                ),
+                fmt(e.hedges_g, 2),
+            )
         });
         let maxt = rft
             .t
@@ -845,7 +852,7 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             .fold(0.0f64, |m, x| m.max(x.abs()));
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{} {}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&s.label),
             fmt(rft.fwhm, 1),
             fmt(rft.t_critical, 3),
@@ -860,8 +867,8 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             s.permutation
                 .as_ref()
                 .map_or("–".into(), |p| fmt(p.p_max, 4)),
-            fmt(diff, 3),
-            unit
+            esc(&diff),
+            g
         );
     }
     *h += "</table>\n";
@@ -874,6 +881,93 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             *h += &figure_html(f);
         }
     }
+}
+
+/// The verdicts, one row per variable: role, verdict, the effect with its CI, both tests' p
+/// (Holm-corrected for secondary variables), and how many tests were run.
+fn verdict_table(h: &mut String, r: &StudyResult) {
+    let n = r.spm.len();
+    let mm = &r.min_meaningful;
+    let _ = writeln!(
+        h,
+        "<p id=\"verdicts\">Verdicts (<code>spm.json</code>: <code>verdict</code>, <code>effect</code>): \
+         <i>difference</i> when both tests are significant and the largest difference of the group \
+         means exceeds the minimal meaningful difference ({} deg for angles, {} N for forces, {} N·m \
+         for moments); <i>below the meaningful difference</i> when a test is significant but the \
+         difference is no larger; <i>tests disagree</i> when only one test is significant; \
+         <i>no difference</i> when neither is. The 95 % CI is t-based (pooled SD) at the node of the \
+         largest difference; it does not allow for that node having been chosen. {}</p>",
+        mm.angle_deg,
+        mm.force_n,
+        mm.moment_nm,
+        match &r.primary {
+            Some(p) => format!(
+                "Primary outcome: <b>{}</b>, tested at α = {}; the other {} variables are \
+                 secondary, each test's p Holm-corrected over them.",
+                esc(&r
+                    .spm
+                    .iter()
+                    .find(|s| &s.variable == p)
+                    .map_or(p.clone(), |s| s.label.clone())),
+                r.alpha,
+                n.saturating_sub(1)
+            ),
+            None => format!(
+                "<b>No primary outcome is named</b> (<code>primary</code> in the study file): {n} \
+                 variables are each tested twice at α = {} without correction, so about {:.1} \
+                 significant results are expected by chance alone if nothing differs.",
+                r.alpha,
+                2.0 * n as f64 * r.alpha
+            ),
+        }
+    );
+    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">role</th><th class=\"l\">verdict</th>\
+           <th class=\"l\">largest difference of means (95 % CI; Hedges' g)</th><th>meaningful</th>\
+           <th>RFT p</th><th>permutation p</th></tr>\n";
+    for s in &r.spm {
+        let verdict = s.verdict.map_or("not computed", |v| v.name());
+        let style = match s.verdict {
+            Some(crate::verdict::Verdict::Difference) => " style=\"background:#e8f5e9\"",
+            Some(crate::verdict::Verdict::TestsDisagree) => " style=\"background:#fff4e5\"",
+            Some(crate::verdict::Verdict::BelowMeaningful) => " style=\"background:#f3f3f3\"",
+            _ => "",
+        };
+        let role = match s.role {
+            crate::verdict::Role::Primary => "primary",
+            crate::verdict::Role::Secondary => "secondary (Holm)",
+            crate::verdict::Role::Uncorrected => "uncorrected",
+        };
+        let ps = |p: Option<f64>, adj: Option<f64>| match (p, adj) {
+            (Some(p), Some(a)) => format!(
+                "{} (raw {})",
+                esc(fmt_p(a).trim_start_matches("= ")),
+                esc(fmt_p(p).trim_start_matches("= "))
+            ),
+            (Some(p), None) => esc(fmt_p(p).trim_start_matches("= ")),
+            _ => "–".into(),
+        };
+        let raw = s.p.unwrap_or(crate::verdict::TestP {
+            rft: None,
+            permutation: None,
+        });
+        let adj = s.p_holm;
+        let _ = writeln!(
+            h,
+            "<tr{style}><td class=\"l\">{}</td><td class=\"l\">{role}</td><td class=\"l\"><b>{verdict}</b></td>\
+             <td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&s.label),
+            s.effect.as_ref().map_or("–".into(), |e| esc(&e.text())),
+            s.effect.as_ref().map_or("–".into(), |e| format!(
+                "{} (&gt; {} {})",
+                if e.meaningful { "yes" } else { "no" },
+                e.min_meaningful,
+                if e.unit == "Nm" { "N·m" } else { e.unit }
+            )),
+            ps(raw.rft, adj.and_then(|a| a.rft)),
+            ps(raw.permutation, adj.and_then(|a| a.permutation)),
+        );
+    }
+    *h += "</table>\n";
 }
 
 /// A p-value for display: `= 0.0123` or `< 0.0001`.
@@ -1211,7 +1305,9 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                 }
             })
             .collect();
-        let verdict = match (&r.no_test, r.spm_of("shoulder_force_fe_abs_N")) {
+        // The headline speaks of the primary outcome when the study names one.
+        let lead_var = r.primary.as_deref().unwrap_or("shoulder_force_fe_abs_N");
+        let verdict = match (&r.no_test, r.spm_of(lead_var)) {
             (Some(why), _) => format!("No statistical test: {}.", esc(why)),
             (None, Some(s)) => {
                 let h = s
@@ -1231,8 +1327,13 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                             p.n_permutations, p.min_p
                         )
                     });
+                let of = if lead_var == "shoulder_force_fe_abs_N" {
+                    String::new()
+                } else {
+                    format!(" of the primary outcome, {},", esc(&s.label))
+                };
                 format!(
-                    "SPM{{t}} ({} − {}), α = {}: <b>{}</b>{}{floor}",
+                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b>{}{floor}",
                     esc(&s.group_a),
                     esc(&s.group_b),
                     r.alpha,
@@ -1242,8 +1343,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             }
             (None, None) => String::new(),
         };
-        let robust = robustness_sentence(r, "shoulder_force_fe_abs_N")
-            .map_or(String::new(), |s| format!(" {s}"));
+        let robust = robustness_sentence(r, lead_var).map_or(String::new(), |s| format!(" {s}"));
         let _ = writeln!(
             h,
             "<p class=\"note\" id=\"headline\"><b>Shoulder |F_fe|</b> (force along the humeral \
@@ -1251,6 +1351,9 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             peaks.join(", "),
             verdict
         );
+    }
+    if r.no_test.is_none() && !r.spm.is_empty() {
+        verdict_table(&mut h, r);
     }
     h += "<nav>Contents: <a href=\"#view3d\">3-D view</a> · <a href=\"#subjects\">subjects</a> · <a href=\"#fig5\">Figures 5–6</a> · \
           <a href=\"#groups\">group curves</a> · <a href=\"#spm\">SPM</a> · <a href=\"#robustness\">robustness</a> · <a href=\"#peaks\">peaks</a> · \

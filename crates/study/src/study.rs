@@ -93,7 +93,7 @@ pub struct GroupResult {
 }
 
 /// The SPM tests of one variable: t = second group − first group.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct SpmResult {
     /// Variable name.
     pub variable: String,
@@ -109,8 +109,20 @@ pub struct SpmResult {
     pub permutation: Option<PermutationSpmT>,
     /// Why a test could not be computed.
     pub error: Option<String>,
-    /// Both tests' verdicts in words, and whether they agree ([`crate::headline`]).
+    /// Both tests' verdicts in words, and whether they agree ([`crate::headline`]); its
+    /// opening sentence is the [`SpmResult::verdict`] ([`crate::verdict::assess`]).
     pub headline: Option<crate::headline::Headline>,
+    /// The largest difference of the group means, its 95 % CI, Hedges' g and whether it
+    /// exceeds the study's minimal meaningful difference (`None` if it cannot be computed).
+    pub effect: Option<crate::verdict::EffectSummary>,
+    /// Primary, secondary (Holm-corrected) or uncorrected (no primary named).
+    pub role: crate::verdict::Role,
+    /// Each test's smallest cluster p.
+    pub p: Option<crate::verdict::TestP>,
+    /// The same Holm-corrected over the secondary variables (secondary variables only).
+    pub p_holm: Option<crate::verdict::TestP>,
+    /// The verdict (`None` when a test or the effect could not be computed).
+    pub verdict: Option<crate::verdict::Verdict>,
 }
 
 impl SpmResult {
@@ -177,6 +189,12 @@ pub struct StudyResult {
     pub files: Vec<PathBuf>,
     /// Significance level.
     pub alpha: f64,
+    /// The permutation test's cluster metric.
+    pub cluster_metric: armdyn_stats::ClusterMetric,
+    /// The primary outcome, if the study file names one.
+    pub primary: Option<String>,
+    /// The minimal meaningful differences.
+    pub min_meaningful: crate::config::MinMeaningful,
     /// The compared variables.
     pub variables: Vec<Variable>,
     /// Subjects, group by group.
@@ -263,7 +281,6 @@ impl StudyResult {
                 );
                 continue;
             };
-            let disagree = r.headline.as_ref().is_some_and(|h| h.agreement.disagree());
             s += &format!(
                 "  SPM {:<28} RFT t* = {:.2}: {}; permutation t* = {:.2}: {}{}\n",
                 r.variable,
@@ -271,11 +288,8 @@ impl StudyResult {
                 clusters(&rft.clusters, rft.alpha),
                 perm.t_critical,
                 clusters(&perm.clusters, perm.alpha),
-                if disagree {
-                    "  ← the tests disagree"
-                } else {
-                    ""
-                }
+                r.verdict
+                    .map_or(String::new(), |v| format!("  → {}", v.name()))
             );
         }
         if let Some(p) = self.spm.iter().find_map(|r| r.permutation.as_ref()) {
@@ -792,13 +806,15 @@ fn analyse(
     let spm = if no_test.is_some() {
         Vec::new()
     } else {
-        SPM_VARIABLES
+        let mut spm: Vec<SpmResult> = SPM_VARIABLES
             .iter()
             .filter_map(|name| variables.iter().position(|v| v.name == *name))
             .collect::<Vec<_>>()
             .par_iter()
             .map(|&v| spm_test(study, &variables[v], v, &subjects, &groups, relabelings))
-            .collect()
+            .collect();
+        crate::verdict::assess(&mut spm, study.primary.as_deref(), study.alpha);
+        spm
     };
     // The 3-D view: the first trial of each group's first subject.
     let mut view = Vec::new();
@@ -863,6 +879,9 @@ fn analyse(
         report: PathBuf::new(),
         files: Vec::new(),
         alpha: study.alpha,
+        cluster_metric: study.cluster_metric,
+        primary: study.primary.clone(),
+        min_meaningful: study.min_meaningful,
         variables,
         subjects,
         groups,
@@ -1049,7 +1068,12 @@ fn spm_test(
         permutation: None,
         error: None,
         headline: None,
+        ..Default::default()
     };
+    let unit = var.quantity.unit();
+    r.effect = armdyn_stats::effect(&a, &b).ok().map(|e| {
+        crate::verdict::EffectSummary::new(&e, unit, study.min_meaningful.of(var.quantity))
+    });
     match ttest2(&a, &b) {
         Ok(tt) => {
             match tt.inference_rft(study.alpha, true) {
@@ -1060,6 +1084,7 @@ fn spm_test(
                 &tt,
                 study.alpha,
                 study.max_permutations,
+                study.cluster_metric,
                 relabelings,
             ) {
                 Ok(p) => r.permutation = Some(p),
@@ -1288,10 +1313,26 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
     }
     write_file(&mut files, &dir.join("peak_summary.csv"), s.as_bytes())?;
     #[derive(Serialize)]
+    struct MinMeaningfulJson {
+        angle_deg: f64,
+        #[serde(rename = "force_N")]
+        force_n: f64,
+        #[serde(rename = "moment_Nm")]
+        moment_nm: f64,
+    }
+    #[derive(Serialize)]
     struct SpmFile<'a> {
         title: &'a str,
         alpha: f64,
         two_tailed: bool,
+        /// The permutation test's cluster metric.
+        cluster_metric: armdyn_stats::ClusterMetric,
+        /// The primary outcome (`None`: every variable tested at `alpha`, uncorrected).
+        primary: Option<&'a str>,
+        /// How secondary variables are corrected.
+        multiplicity: &'static str,
+        /// The minimal meaningful differences.
+        min_meaningful: MinMeaningfulJson,
         /// `None` for a descriptive study (`no_test` says why).
         contrast: Option<String>,
         no_test: Option<&'a str>,
@@ -1303,6 +1344,18 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
         title: &r.title,
         alpha: r.alpha,
         two_tailed: true,
+        cluster_metric: r.cluster_metric,
+        primary: r.primary.as_deref(),
+        multiplicity: if r.primary.is_some() {
+            "holm over the secondary variables, per test"
+        } else {
+            "none: no primary outcome named, every variable tested at alpha"
+        },
+        min_meaningful: MinMeaningfulJson {
+            angle_deg: r.min_meaningful.angle_deg,
+            force_n: r.min_meaningful.force_n,
+            moment_nm: r.min_meaningful.moment_nm,
+        },
         contrast: (r.groups.len() == 2 && r.no_test.is_none())
             .then(|| format!("{} minus {}", r.groups[1].name, r.groups[0].name)),
         no_test: r.no_test.as_deref(),

@@ -413,6 +413,7 @@ struct Cohort<'a> {
     columns: Vec<usize>,
     alpha: f64,
     max_permutations: usize,
+    metric: armdyn_stats::ClusterMetric,
     spec: &'a StudyUncertainty,
     /// Where the permutation tests report their relabellings.
     relabelings: &'a (dyn Fn(u64, u64) + Sync),
@@ -497,6 +498,7 @@ impl Cohort<'_> {
                         &per_group[0],
                         self.alpha,
                         self.max_permutations,
+                        self.metric,
                         self.relabelings,
                     )
                 } else {
@@ -519,24 +521,20 @@ impl Cohort<'_> {
     }
 }
 
-/// The study's two-tailed permutation test (extent metric, seed 1), its relabelling
-/// evaluations reported to `relabelings` (see [`crate::study::Progress`]).
+/// The study's two-tailed permutation test (the study's cluster metric, seed 1), its
+/// relabelling evaluations reported to `relabelings` (see [`crate::study::Progress`]).
 pub(crate) fn permutation_test(
     tt: &armdyn_stats::TTest2,
     alpha: f64,
     max_permutations: usize,
+    metric: armdyn_stats::ClusterMetric,
     relabelings: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<armdyn_stats::PermutationSpmT, armdyn_stats::StatsError> {
     let work = tt.permutation_work(true, max_permutations);
     relabelings(work, 0);
-    let r = tt.inference_permutation_progress(
-        alpha,
-        true,
-        max_permutations,
-        1,
-        armdyn_stats::ClusterMetric::Extent,
-        &|k| relabelings(0, k),
-    );
+    let r = tt.inference_permutation_progress(alpha, true, max_permutations, 1, metric, &|k| {
+        relabelings(0, k)
+    });
     if r.is_err() {
         // Refused before it started: its work is done.
         relabelings(0, work);
@@ -544,9 +542,17 @@ pub(crate) fn permutation_test(
     r
 }
 
-/// Both tests of `a − b` as the study runs them, reduced to their significant clusters.
+/// Both tests of `a − b` as the study runs them (the default cluster metric, the integral),
+/// reduced to their significant clusters.
 pub fn compare(a: &[Vec<f64>], b: &[Vec<f64>], alpha: f64, max_permutations: usize) -> DrawTests {
-    compare_with(a, b, alpha, max_permutations, &|_, _| {})
+    compare_with(
+        a,
+        b,
+        alpha,
+        max_permutations,
+        armdyn_stats::ClusterMetric::default(),
+        &|_, _| {},
+    )
 }
 
 /// As [`compare`], reporting the permutation test's relabellings to `relabelings`.
@@ -555,6 +561,7 @@ pub(crate) fn compare_with(
     b: &[Vec<f64>],
     alpha: f64,
     max_permutations: usize,
+    metric: armdyn_stats::ClusterMetric,
     relabelings: &(dyn Fn(u64, u64) + Sync),
 ) -> DrawTests {
     let sig = |cs: &[armdyn_stats::Cluster], alpha: f64| {
@@ -569,7 +576,7 @@ pub(crate) fn compare_with(
                 .inference_rft(alpha, true)
                 .ok()
                 .map(|s| sig(&s.clusters, s.alpha)),
-            permutation: permutation_test(&tt, alpha, max_permutations, relabelings)
+            permutation: permutation_test(&tt, alpha, max_permutations, metric, relabelings)
                 .ok()
                 .map(|s| sig(&s.clusters, s.alpha)),
         },
@@ -672,6 +679,7 @@ pub(crate) fn run(
         columns,
         alpha: study.alpha,
         max_permutations: study.max_permutations,
+        metric: study.cluster_metric,
         spec,
         relabelings,
     };
@@ -1082,6 +1090,7 @@ mod tests {
             permutation: Some(tt.inference_permutation(0.05, true, 10_000, 1).unwrap()),
             error: None,
             headline: None,
+            ..Default::default()
         }
     }
 
