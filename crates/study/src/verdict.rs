@@ -290,6 +290,137 @@ mod tests {
         }
     }
 
+    use armdyn_stats::{Cluster, PermutationSpmT, SpmT};
+
+    fn cluster(p: f64) -> Cluster {
+        Cluster {
+            start: 10.0,
+            end: 90.0,
+            extent: 80.0,
+            extent_resels: 8.0,
+            peak_t: 8.0,
+            integral: 100.0,
+            p,
+            sign: 1,
+        }
+    }
+
+    /// A variable whose RFT smallest cluster p is `pr` and permutation's `pp` (`None`: no
+    /// cluster), with a largest difference of `diff` deg (meaningful above 5).
+    fn var(name: &str, pr: Option<f64>, pp: Option<f64>, diff: f64) -> SpmResult {
+        let mut s = SpmResult {
+            variable: name.into(),
+            label: name.into(),
+            group_a: "affected".into(),
+            group_b: "healthy".into(),
+            rft: Some(SpmT {
+                t: vec![0.0; 101],
+                df: 6.0,
+                fwhm: 10.0,
+                resels: [1.0, 10.0],
+                alpha: 0.05,
+                two_tailed: true,
+                t_critical: 4.0,
+                clusters: pr.into_iter().map(cluster).collect(),
+            }),
+            permutation: Some(PermutationSpmT {
+                t: vec![0.0; 101],
+                df: 6.0,
+                alpha: 0.05,
+                two_tailed: true,
+                t_critical: 3.0,
+                clusters: pp.into_iter().map(cluster).collect(),
+                metric: armdyn_stats::ClusterMetric::Integral,
+                p_max: 0.01,
+                n_permutations: 1000,
+                n_relabelings: 1000,
+                exact: true,
+                seed: None,
+                min_p: 0.001,
+            }),
+            ..Default::default()
+        };
+        let e = armdyn_stats::Effect {
+            max_abs_difference: diff,
+            difference: diff,
+            at_pct: 50.0,
+            ci95: [diff - 1.0, diff + 1.0],
+            hedges_g: 2.0,
+        };
+        s.effect = Some(EffectSummary::new(&e, "deg", 5.0));
+        s.headline = Some(crate::headline::headline(&s));
+        s
+    }
+
+    /// Holm by hand over 3 secondary variables: RFT p 0.01, 0.02, 0.04 → 0.03, 0.04, 0.04;
+    /// permutation p 0.001, 0.03, (none: 1) → 0.003, 0.06, 1.
+    #[test]
+    fn primary_and_holm_corrected_secondaries() {
+        let mut spm = vec![
+            var("p", Some(0.04), Some(0.04), 10.0),
+            var("s1", Some(0.01), Some(0.001), 10.0),
+            var("s2", Some(0.02), Some(0.03), 10.0),
+            var("s3", Some(0.04), None, 10.0),
+        ];
+        assess(&mut spm, Some("p"), 0.05);
+        assert_eq!(spm[0].role, Role::Primary);
+        assert!(spm[0].p_holm.is_none());
+        assert_eq!(
+            spm[0].verdict,
+            Some(Verdict::Difference),
+            "the primary at α"
+        );
+        let adj: Vec<(f64, f64)> = spm[1..]
+            .iter()
+            .map(|s| {
+                assert_eq!(s.role, Role::Secondary);
+                let h = s.p_holm.unwrap();
+                (h.rft.unwrap(), h.permutation.unwrap())
+            })
+            .collect();
+        for (got, want) in adj.iter().zip([(0.03, 0.003), (0.04, 0.06), (0.04, 1.0)]) {
+            assert!(
+                (got.0 - want.0).abs() < 1e-15 && (got.1 - want.1).abs() < 1e-15,
+                "{adj:?}"
+            );
+        }
+        assert_eq!(spm[1].verdict, Some(Verdict::Difference));
+        // Raw p 0.03 < α, but 0.06 after Holm: only RFT survives.
+        assert_eq!(spm[2].verdict, Some(Verdict::TestsDisagree));
+        assert_eq!(spm[3].verdict, Some(Verdict::TestsDisagree));
+        let h = spm[2].headline.as_ref().unwrap();
+        assert!(h.summary.starts_with("The tests disagree"), "{}", h.summary);
+        assert!(
+            h.summary.contains("Holm-corrected over 3 secondary"),
+            "{}",
+            h.summary
+        );
+        assert!(h.text.contains("Uncorrected: "), "{}", h.text);
+
+        // No primary: every variable at α, uncorrected.
+        let mut spm = vec![
+            var("a", Some(0.02), Some(0.03), 10.0),
+            var("b", Some(0.02), Some(0.03), 0.1),
+            var("c", None, None, 10.0),
+        ];
+        assess(&mut spm, None, 0.05);
+        assert!(
+            spm.iter()
+                .all(|s| s.role == Role::Uncorrected && s.p_holm.is_none())
+        );
+        assert_eq!(spm[0].verdict, Some(Verdict::Difference));
+        assert_eq!(spm[1].verdict, Some(Verdict::BelowMeaningful));
+        assert_eq!(spm[2].verdict, Some(Verdict::NoDifference));
+        let s = &spm[1].headline.as_ref().unwrap().summary;
+        assert!(s.starts_with("Below the meaningful difference"), "{s}");
+        assert!(s.contains("0.100 deg at 50 %"), "{s}");
+        // A test not computed: no verdict.
+        let mut spm = vec![var("a", Some(0.02), Some(0.03), 10.0)];
+        spm[0].permutation = None;
+        assess(&mut spm, None, 0.05);
+        assert_eq!(spm[0].verdict, None);
+    }
+
     #[test]
     fn sig3_rounds() {
         assert_eq!(sig3(24.123), "24.1");
