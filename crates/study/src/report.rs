@@ -78,6 +78,9 @@ fn fig_err(file: &str, e: impl std::fmt::Display) -> StudyError {
 /// The panel size of the study's figures, px (three to a row: see [`crate::plot`]).
 const PANEL: (u32, u32) = (460, 420);
 
+/// The minimal meaningful difference's lines on the group figures.
+const MEANINGFUL: plotters::style::RGBColor = plotters::style::RGBColor(110, 110, 110);
+
 /// Shading of the clusters random field theory finds significant.
 const RFT_SPAN: plotters::style::RGBColor = plotters::style::RGBColor(150, 150, 150);
 
@@ -206,6 +209,25 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
                     dashed: false,
                 });
             }
+            // The minimal meaningful difference as dashed lines around the first group's
+            // mean: the second group's mean outside them differs by more than it.
+            if r.no_test.is_none() && r.groups.len() == 2 {
+                let mm = r.min_meaningful.of(r.variables[v].quantity);
+                for sign in [-1.0, 1.0] {
+                    p.lines.push(Line {
+                        label: None,
+                        colour: MEANINGFUL,
+                        points: series(
+                            &r.groups[0].mean[v]
+                                .iter()
+                                .map(|m| m + sign * mm)
+                                .collect::<Vec<_>>(),
+                        ),
+                        width: 1,
+                        dashed: true,
+                    });
+                }
+            }
             p.spans = cluster_spans(r, &r.variables[v].name);
             p
         })
@@ -217,6 +239,12 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
             "a group of one subject: ± SD over its repetitions",
             plotters::style::RGBColor(120, 120, 120),
             0.22,
+        ));
+    }
+    if r.no_test.is_none() && r.groups.len() == 2 {
+        legend.push(LegendEntry::dashed(
+            format!("{} mean ± minimal meaningful difference", r.groups[0].name),
+            MEANINGFUL,
         ));
     }
     legend.extend(span_legend(&panels));
@@ -946,6 +974,19 @@ fn verdict_table(h: &mut String, r: &StudyResult) {
             (Some(p), None) => esc(fmt_p(p).trim_start_matches("= ")),
             _ => "–".into(),
         };
+        let none = (
+            s.rft.as_ref().is_some_and(|t| t.clusters.is_empty()),
+            s.permutation
+                .as_ref()
+                .is_some_and(|t| t.clusters.is_empty()),
+        );
+        let ps = |p: Option<f64>, adj: Option<f64>, none: bool| {
+            if none {
+                "no cluster".to_string()
+            } else {
+                ps(p, adj)
+            }
+        };
         let raw = s.p.unwrap_or(crate::verdict::TestP {
             rft: None,
             permutation: None,
@@ -963,8 +1004,8 @@ fn verdict_table(h: &mut String, r: &StudyResult) {
                 e.min_meaningful,
                 if e.unit == "Nm" { "N·m" } else { e.unit }
             )),
-            ps(raw.rft, adj.and_then(|a| a.rft)),
-            ps(raw.permutation, adj.and_then(|a| a.permutation)),
+            ps(raw.rft, adj.and_then(|a| a.rft), none.0),
+            ps(raw.permutation, adj.and_then(|a| a.permutation), none.1),
         );
     }
     *h += "</table>\n";

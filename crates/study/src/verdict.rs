@@ -110,11 +110,11 @@ impl EffectSummary {
         }
     }
 
-    /// `24.1 deg at 37 % (95 % CI 20.3 to 27.9; g = 5.10)`.
+    /// `24.1 deg at 37 %, 95 % CI 20.3 to 27.9, Hedges' g = 5.10`.
     pub fn text(&self) -> String {
         let unit = if self.unit == "Nm" { "N·m" } else { self.unit };
         format!(
-            "{} {unit} at {:.0} % (95 % CI {} to {}; Hedges' g = {:.2})",
+            "{} {unit} at {:.0} %, 95 % CI {} to {}, Hedges' g = {:.2}",
             sig3(self.difference),
             self.at_pct,
             sig3(self.ci95[0]),
@@ -259,7 +259,7 @@ fn verdict_sentence(
         Role::Primary => "; primary outcome".into(),
         Role::Uncorrected => String::new(),
     };
-    format!("{what} ({}){corr}.", e.text())
+    format!("{what}: {}{corr}.", e.text())
 }
 
 #[cfg(test)]

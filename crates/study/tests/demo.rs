@@ -281,71 +281,148 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Issue 14 item 3 on the demo cohort: RFT finds the shoulder |F_fe| difference over 13–86 %
-/// (p < 0.0001) while the exact permutation test gives the cluster p = 2/35 = 0.057. The
-/// headline says they disagree, leads with the permutation test, and gives both p beside
-/// both thresholds; the terminal summary and spm.json say so too.
+/// Issue 24 item 1 on the demo cohort. The permutation test scores clusters by their
+/// integral (spm1d's default): shoulder |F_fe| (13–86 % by RFT, p < 0.0001) and the shoulder
+/// rotation angle (the cohort's 24° design difference, 0–100 %) reach the smallest p the 35
+/// relabelling pairs allow, 1/35 = 0.0286 (with the extent every relabelling covering the
+/// whole domain tied: 2/35 = 0.0571), so both tests find them: verdict `difference`. The
+/// 0.1° shoulder aa difference is significant but `below the meaningful difference`. Every
+/// test in spm.json carries its effect with a CI; the headline and the verdict table say so.
 #[test]
-fn the_demo_headline_states_both_tests_and_their_disagreement() {
-    use armdyn_study::headline::{Agreement, Test};
+fn the_demo_verdicts_follow_its_design() {
+    use armdyn_study::verdict::{Role, Verdict};
     let dir = out_dir("headline");
     let s = armdyn_study::demo(&dir).unwrap();
-    let fe = s.study.spm_of("shoulder_force_fe_abs_N").unwrap();
-    let h = fe.headline.as_ref().unwrap();
-    assert_eq!(h.agreement, Agreement::OnlyRft, "{}", h.text);
-    assert_eq!(h.lead, Test::Permutation);
-    let perm = fe.permutation.as_ref().unwrap();
-    assert!(fe.significant_permutation().is_empty());
-    assert!((perm.clusters[0].p - 2.0 / 35.0).abs() < 1e-12);
-    let t = &h.text;
-    let (p_at, r_at) = (
-        t.find("The permutation test gives t* = 2.50").expect(t),
-        t.find("Random field theory (SPM/RFT) gives t* = 4.87")
-            .expect(t),
-    );
-    assert!(p_at < r_at, "{t}");
+    let r = &s.study;
+    assert_eq!(r.cluster_metric, armdyn_stats::ClusterMetric::Integral);
+    for v in ["shoulder_force_fe_abs_N", "shoulder_angle_rot_deg"] {
+        let t = r.spm_of(v).unwrap();
+        assert_eq!(
+            t.verdict,
+            Some(Verdict::Difference),
+            "{v}: {:?}",
+            t.headline
+        );
+        let perm = t.permutation.as_ref().unwrap();
+        assert_eq!(perm.metric, armdyn_stats::ClusterMetric::Integral);
+        assert!(!t.significant_permutation().is_empty(), "{v}");
+        assert!((perm.clusters[0].p - 1.0 / 35.0).abs() < 1e-12, "{v}");
+        assert!(!t.significant().is_empty(), "{v}");
+        let e = t.effect.as_ref().unwrap();
+        assert!(e.meaningful);
+        assert!(e.ci95[0] < e.difference && e.difference < e.ci95[1]);
+        assert!(e.ci95[0] > 0.0, "{v}: the CI excludes 0: {:?}", e.ci95);
+        assert_eq!(t.role, Role::Uncorrected);
+    }
+    let rot = r
+        .spm_of("shoulder_angle_rot_deg")
+        .unwrap()
+        .effect
+        .as_ref()
+        .unwrap();
     assert!(
-        t.contains("cluster p = 0.0571") && t.contains("cluster p < 0.0001"),
-        "{t}"
+        (rot.max_abs_difference - 24.0).abs() < 3.0,
+        "{}",
+        rot.max_abs_difference
     );
+    let aa = r.spm_of("shoulder_angle_aa_deg").unwrap();
+    assert_eq!(aa.verdict, Some(Verdict::BelowMeaningful));
+    let e = aa.effect.as_ref().unwrap();
+    assert!(e.max_abs_difference < 0.2 && !e.meaningful && e.min_meaningful == 5.0);
+    // Headline box: the verdict first, with the effect and its CI.
+    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    let h = fe.headline.as_ref().unwrap();
+    assert!(
+        h.summary
+            .starts_with("Difference: both tests are significant"),
+        "{}",
+        h.summary
+    );
+    assert!(
+        h.summary.contains("95 % CI") && h.summary.contains("Hedges' g"),
+        "{}",
+        h.summary
+    );
+    assert!(h.text.contains("cluster p = 0.0286") && h.text.contains("cluster p < 0.0001"));
     let html = std::fs::read_to_string(&s.report).unwrap();
     let box_start = html.find("id=\"headline\"").unwrap();
     let headline = &html[box_start..box_start + html[box_start..].find("</p>").unwrap()];
-    assert!(headline.contains("The two tests disagree"), "{headline}");
-    assert!(headline.contains("cluster p = 0.0571"), "{headline}");
+    assert!(headline.contains("Difference: both tests"), "{headline}");
     assert!(
         headline.contains("cannot give a p below 0.0286"),
         "{headline}"
     );
-    assert!(!headline.starts_with("significant where"), "{headline}");
-    assert!(html.contains("class=\"disagree\""));
+    assert!(!headline.contains("disagree"), "{headline}");
+    // The verdict table, with the multiplicity note.
+    let table = &html[html.find("id=\"verdicts\"").unwrap()..];
+    let table = &table[..table.find("</table>").unwrap()];
+    assert!(table.contains("No primary outcome is named"), "{table}");
+    assert!(
+        table.contains("9 variables are each tested twice"),
+        "{table}"
+    );
+    assert!(
+        table.contains("<b>below the meaningful difference</b>"),
+        "{table}"
+    );
     let summary = s.summary();
     assert!(
         summary
             .lines()
-            .any(|l| l.contains("shoulder_force_fe_abs_N") && l.contains("the tests disagree")),
+            .any(|l| l.contains("shoulder_force_fe_abs_N") && l.contains("→ difference")),
         "{summary}"
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("spm.json")).unwrap()).unwrap();
-    let test = json["tests"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|t| t["variable"] == "shoulder_force_fe_abs_N")
-        .unwrap();
-    assert_eq!(test["headline"]["agreement"], "only_rft");
-    assert_eq!(test["headline"]["lead"], "permutation");
+    assert_eq!(json["cluster_metric"], "integral");
+    assert!(json["primary"].is_null());
+    assert_eq!(json["min_meaningful"]["angle_deg"], 5.0);
+    let tests = json["tests"].as_array().unwrap();
+    assert_eq!(tests.len(), 9);
+    for t in tests {
+        let e = &t["effect"];
+        for k in ["max_abs_difference", "at_pct", "hedges_g", "min_meaningful"] {
+            assert!(e[k].is_number(), "{}: effect.{k}", t["variable"]);
+        }
+        let ci = e["ci95"].as_array().unwrap();
+        assert!(
+            ci.len() == 2 && ci[0].as_f64() <= ci[1].as_f64(),
+            "{}",
+            t["variable"]
+        );
+        assert!(e["meaningful"].is_boolean());
+        assert!(
+            [
+                "difference",
+                "no difference",
+                "below the meaningful difference",
+                "tests disagree"
+            ]
+            .contains(&t["verdict"].as_str().unwrap()),
+            "{}",
+            t["verdict"]
+        );
+        assert_eq!(t["permutation"]["metric"], "integral");
+    }
+    let by = |v: &str| tests.iter().find(|t| t["variable"] == v).unwrap();
+    assert_eq!(by("shoulder_force_fe_abs_N")["verdict"], "difference");
+    assert_eq!(by("shoulder_angle_rot_deg")["verdict"], "difference");
+    assert_eq!(
+        by("shoulder_angle_aa_deg")["verdict"],
+        "below the meaningful difference"
+    );
     // The SPM figure labels each threshold with its t* and its clusters' p.
     let svg = std::fs::read_to_string(dir.join("figures/spm_shoulder_forces.svg")).unwrap();
     for label in [
         "RFT t* = 4.87",
         "perm. t* = 2.50",
         "cluster p &lt; 0.0001",
-        "cluster p = 0.0571",
+        "cluster p = 0.0286",
     ] {
         assert!(svg.contains(&format!("\n{label}\n")), "{label}");
     }
+    let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_angles.svg")).unwrap();
+    assert!(svg.contains("healthy mean ± minimal meaningful difference"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
