@@ -810,6 +810,63 @@ mod tests {
         );
     }
 
+    /// Issue 24: the permutation metric, the primary outcome and the minimal meaningful
+    /// differences, with their defaults.
+    #[test]
+    fn metric_primary_and_min_meaningful() {
+        use armdyn_stats::ClusterMetric;
+        let p = dir().join("study.toml");
+        let s = StudyFile::parse(&study(&two_groups()), &p).unwrap();
+        assert_eq!(s.cluster_metric, ClusterMetric::Integral);
+        assert_eq!(s.primary, None);
+        assert_eq!(s.min_meaningful, MinMeaningful::default());
+        assert_eq!(
+            (
+                s.min_meaningful.angle_deg,
+                s.min_meaningful.force_n,
+                s.min_meaningful.moment_nm
+            ),
+            (5.0, 1.5, 0.2)
+        );
+        let text = format!(
+            "cluster_metric = \"extent\"\nprimary = \"shoulder_angle_rot_deg\"\n\
+             [min_meaningful]\nforce_N = 3\n{}",
+            two_groups()
+        );
+        let s = StudyFile::parse(&study(&text), &p).unwrap();
+        assert_eq!(s.cluster_metric, ClusterMetric::Extent);
+        assert_eq!(s.primary.as_deref(), Some("shoulder_angle_rot_deg"));
+        assert_eq!(s.min_meaningful.force_n, 3.0);
+        assert_eq!(s.min_meaningful.angle_deg, 5.0);
+        let m = |q| s.min_meaningful.of(q);
+        use crate::variables::Quantity;
+        assert_eq!(
+            (m(Quantity::Angle), m(Quantity::Force), m(Quantity::Moment)),
+            (5.0, 3.0, 0.2)
+        );
+        let text = format!("cluster_metric = \"height\"\n{}", two_groups());
+        assert_eq!(
+            StudyFile::parse(&study(&text), &p).unwrap().cluster_metric,
+            ClusterMetric::Height
+        );
+        let text = format!("cluster_metric = \"size\"\n{}", two_groups());
+        let e = StudyFile::parse(&study(&text), &p).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("unknown variant `size`, expected one of `extent`, `integral`, `height`"),
+            "{e}"
+        );
+        let text = format!("primary = \"elbow_angle_fe_deg\"\n{}", two_groups());
+        let e = StudyFile::parse(&study(&text), &p).unwrap_err();
+        assert_eq!(e.key, "primary");
+        assert!(e.message.contains("shoulder_force_fe_abs_N"), "{e}");
+        let text = format!("[min_meaningful]\nmoment_Nm = -1\n{}", two_groups());
+        let e = StudyFile::parse(&study(&text), &p).unwrap_err();
+        assert_eq!(e.key, "min_meaningful.moment_Nm");
+        let text = format!("[min_meaningful]\nangle = 2\n{}", two_groups());
+        assert!(StudyFile::parse(&study(&text), &p).is_err(), "unknown key");
+    }
+
     #[test]
     fn errors_name_the_file_and_key() {
         let p = dir().join("study.toml");
