@@ -14,6 +14,9 @@
 //! 4. the groups are compared with a two-sample SPM{t} (random field theory, α = 0.05
 //!    two-tailed) and a permutation SPM{t} as the cross-check (`armdyn_stats`); the headline
 //!    states both and, where they disagree, leads with the more conservative ([`headline`]);
+//!    each variable gets its effect (largest difference of means, 95 % CI, Hedges' g) and a
+//!    verdict — difference, no difference, below the meaningful difference, tests disagree —
+//!    with the primary outcome and Holm over the secondary ones ([`verdict`]);
 //! 5. the tables (CSV, JSON), the SVG figures and one self-contained HTML report with a
 //!    WebGL 3-D view are written ([`report`]).
 //!
