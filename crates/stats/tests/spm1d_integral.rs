@@ -5,6 +5,11 @@
 //!
 //! `cargo test -p armdyn-stats --test spm1d_integral -- --nocapture` prints the p-values.
 //!
+//! The p-values agree exactly, the metric values do not: spm1d integrates `t − t*` with unit
+//! spacing over the interpolated points of the observed cluster and over the nodes alone for
+//! the relabelled ones, this crate over the interpolated points with their true spacing for
+//! both. On these cohorts (clusters well apart in size) that changes no rank.
+//!
 //! The extent metric is not compared: spm1d's null distribution of the extent counts the
 //! nodes above t* while its observed extent is the interpolated length, so the two are on
 //! different scales (two_bumps_5v5's small cluster: spm1d p = 0.0159, here 0.0079, both
