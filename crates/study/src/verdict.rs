@@ -124,7 +124,7 @@ impl EffectSummary {
     }
 }
 
-/// Three significant figures (at most 3 decimals), for effect sizes in text.
+/// Three significant figures (at most 6 decimals), for effect sizes in text.
 pub(crate) fn sig3(v: f64) -> String {
     if !v.is_finite() {
         return "–".into();
@@ -136,8 +136,11 @@ pub(crate) fn sig3(v: f64) -> String {
         1
     } else if a >= 1.0 {
         2
-    } else {
+    } else if a == 0.0 {
         3
+    } else {
+        // Three significant figures, at most 6 decimals.
+        (2 - a.log10().floor() as i32).clamp(3, 6) as usize
     };
     format!("{v:.d$}")
 }
@@ -426,6 +429,9 @@ mod tests {
         assert_eq!(sig3(24.123), "24.1");
         assert_eq!(sig3(0.1084), "0.108");
         assert_eq!(sig3(-3.456), "-3.46");
+        assert_eq!(sig3(-0.0000871), "-0.000087");
+        assert_eq!(sig3(0.0029), "0.00290");
+        assert_eq!(sig3(0.0), "0.000");
         assert_eq!(sig3(f64::NAN), "–");
     }
 }
