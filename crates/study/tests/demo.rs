@@ -668,3 +668,69 @@ fn permutation_progress_is_reported_and_adds_up() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 24 item 3: with `primary` the headline speaks of the primary outcome, tested at α;
+/// the other 8 variables are secondary, each test's p Holm-corrected over them. On the demo
+/// cohort the permutation p of the rotation angle, 1/35, becomes 8/35 = 0.229: only RFT's
+/// p survives, so its verdict is `tests disagree`; shoulder |F_fe| keeps `difference`.
+#[test]
+fn a_primary_outcome_corrects_the_others() {
+    use armdyn_study::verdict::{Role, Verdict};
+    let dir = out_dir("primary");
+    let study = armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
+    let text = std::fs::read_to_string(&study)
+        .unwrap()
+        .replace(armdyn_study::demo::DEMO_UNCERTAINTY, "")
+        .replace(
+            "out = \"results\"\n",
+            "out = \"results\"\nprimary = \"shoulder_force_fe_abs_N\"\n",
+        );
+    assert!(text.contains("primary = "));
+    let path = dir.join("study-primary.toml");
+    std::fs::write(&path, text).unwrap();
+    let r = armdyn_study::run_study_in(&path, &dir.join("out"), &|_, _| {}).unwrap();
+    assert_eq!(r.primary.as_deref(), Some("shoulder_force_fe_abs_N"));
+    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    assert_eq!(fe.role, Role::Primary);
+    assert!(fe.p_holm.is_none());
+    assert_eq!(fe.verdict, Some(Verdict::Difference));
+    let rot = r.spm_of("shoulder_angle_rot_deg").unwrap();
+    assert_eq!(rot.role, Role::Secondary);
+    let adj = rot.p_holm.unwrap();
+    let raw = rot.p.unwrap();
+    assert!((raw.permutation.unwrap() - 1.0 / 35.0).abs() < 1e-12);
+    // Holm over 8: the permutation p's of the secondary variables are 1/35 (aa angle,
+    // rotation angle, |M_aa|) and 1 (no cluster): the smallest three become 8/35.
+    assert!(
+        (adj.permutation.unwrap() - 8.0 / 35.0).abs() < 1e-12,
+        "{adj:?}"
+    );
+    assert!(adj.rft.unwrap() < 0.05, "{adj:?}");
+    assert_eq!(rot.verdict, Some(Verdict::TestsDisagree));
+    assert!(
+        r.spm
+            .iter()
+            .filter(|s| s.variable != "shoulder_force_fe_abs_N")
+            .all(|s| s.role == Role::Secondary)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/spm.json")).unwrap()).unwrap();
+    assert_eq!(json["primary"], "shoulder_force_fe_abs_N");
+    assert_eq!(
+        json["multiplicity"],
+        "holm over the secondary variables, per test"
+    );
+    let t = json["tests"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["variable"] == "shoulder_angle_rot_deg")
+        .unwrap();
+    assert_eq!(t["role"], "secondary");
+    assert_eq!(t["verdict"], "tests disagree");
+    assert!(t["p_holm"]["permutation"].as_f64().unwrap() > 0.2);
+    let html = std::fs::read_to_string(&r.report).unwrap();
+    assert!(html.contains("Primary outcome: <b>shoulder |F_fe| (N)</b>"));
+    assert!(html.contains("secondary (Holm)"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
