@@ -131,7 +131,8 @@ fn permutation_threshold_matches_spm1d() {
         assert!(dz < 1e-9, "{name}: permutation t* differs by {dz}");
         // Same threshold and t curve, so the same clusters. Cluster p-values are not compared:
         // spm1d's non-parametric cluster p is capped at alpha and its metric integrates over
-        // unit spacing; ours is the plain permutation p of the interpolated metric.
+        // unit spacing; ours is the plain permutation p of the interpolated metric. Where
+        // spm1d's p is below alpha they agree exactly: tests/spm1d_integral.rs.
         let integral = tt
             .inference_permutation_metric(
                 f(&g["alpha"]),
