@@ -12,6 +12,53 @@
 //! - [`model`]: sides, joints, segments, and the structure-of-arrays trial data;
 //! - [`dynamics`]: the Newton–Euler recursion hand → forearm → upper arm.
 //!
+//! ## One trial, end to end
+//!
+//! The virtual lab records a known movement (markers and a force sensor at the hand) in
+//! memory; one trial run ([`analyze::run`]) calibrates on its static trial and analyses the
+//! dynamic one; the shoulder load equals the lab's truth. (Without marker noise and the
+//! low-pass filter off, exactly: 1e-6 of its peak, but for the four frames at each end, where
+//! the five-point differences fall back to one-sided ones.)
+//!
+//! ```
+//! use armdyn::analyze::run::{AnalysisRequest, ArgNames, TrialInput, TrialSource};
+//! use std::path::Path;
+//!
+//! let cfg: armdyn::synth::SynthConfig = toml::from_str(
+//!     "duration_s = 2.0\nmarker_noise_mm = 0.0\n\
+//!      [shoulder]\nfe = { kind = \"sine\", offset_deg = 60, amplitude_deg = 30, period_s = 2 }\n\
+//!      [sensor]\nrest_s = 0.0\nbias = [0, 0, 0, 0, 0, 0]",
+//! )?;
+//! let lab = armdyn::synth::virtual_lab(&cfg, Path::new("<example>"))?;
+//! let mut subject = lab.subject.clone();
+//! subject.processing.lowpass_hz = 0.0;
+//!
+//! let no_analogs = Default::default();
+//! let mut request = AnalysisRequest::new(subject, Path::new("subject.toml"), ArgNames::CLI);
+//! request.static_trial = Some(TrialSource::Data {
+//!     markers: &lab.static_markers,
+//!     analogs: &no_analogs,
+//! });
+//! request.trials = vec![TrialInput {
+//!     source: TrialSource::Data {
+//!         markers: &lab.dynamic_markers,
+//!         analogs: &lab.analogs,
+//!     },
+//!     crop: None,
+//! }];
+//! let analysis = request.validate()?; // every input rule, once
+//! let model = analysis.model()?; // static calibration: joint centres, frames, BSPs
+//! let result = analysis.run_trial(&model, 0)?.result; // tracking → Newton–Euler
+//!
+//! let ours = &result.arms[0].loads.shoulder.force; // lab axes, N
+//! let truth = &lab.trial.loads.shoulder.force;
+//! let peak = truth.iter().map(|f| f.norm()).fold(0.0, f64::max);
+//! for k in 4..ours.len() - 4 {
+//!     assert!((ours[k] - truth[k]).norm() < 1e-6 * peak, "frame {k}");
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! ## Layers
 //!
 //! The modules are layered: a module uses only modules of its own layer or of the layers
