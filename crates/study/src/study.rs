@@ -6,7 +6,7 @@ use crate::StudyError;
 use crate::config::StudyFile;
 use crate::repetitions::detect_repetitions;
 use crate::variables::{CYCLE_VARIABLE, SPM_VARIABLES, Variable, all_variables};
-use armdyn::analyze::{SubjectModel, TrialOptions, analyze_trial};
+use armdyn::analyze::{SubjectModel, TrialOptions};
 use armdyn::model::Side;
 use armdyn::subject::{ConfigError, SubjectFile};
 use armdyn_stats::{PermutationSpmT, SpmT, mean_sd, time_normalise, ttest2};
@@ -625,16 +625,6 @@ impl Prepared {
         request.bands = bands;
         request.validate()
     }
-
-    /// The subject's model ([`Self::analysis`]'s), without bands.
-    pub(crate) fn model(&self) -> Result<SubjectModel, armdyn::analyze::AnalyzeError> {
-        self.analysis(
-            &Default::default(),
-            false,
-            armdyn::analyze::run::Bands::Config(None),
-        )?
-        .model()
-    }
 }
 
 /// The study's Monte Carlo draws perturb each subject's static calibration (its joint
@@ -669,14 +659,12 @@ pub(crate) fn check_uncertainty(
     }
 }
 
-/// Every (subject index, trial, its crop) of the prepared subjects, in study-file order.
-pub(crate) fn trial_jobs(
-    prepared: &[Prepared],
-) -> Vec<(usize, &PathBuf, Option<armdyn::analyze::Crop>)> {
+/// Every (subject index, trial index, trial) of the prepared subjects, in study-file order.
+pub(crate) fn trial_jobs(prepared: &[Prepared]) -> Vec<(usize, usize, &PathBuf)> {
     prepared
         .iter()
         .enumerate()
-        .flat_map(|(i, p)| p.trials.iter().zip(&p.crops).map(move |(t, c)| (i, t, *c)))
+        .flat_map(|(i, p)| p.trials.iter().enumerate().map(move |(j, t)| (i, j, t)))
         .collect()
 }
 
@@ -692,10 +680,26 @@ fn analyse(
     let cohort_warnings = check_cohort(&prepared, study, path)?;
     check_uncertainty(&prepared, study, path)?;
     let variables = all_variables();
+    // One trial run per subject (the library's rules); the poses kept for the 3-D view.
+    let analyses: Vec<armdyn::analyze::run::Analysis<'_>> = prepared
+        .iter()
+        .map(|p| {
+            p.analysis(
+                &Default::default(),
+                true,
+                armdyn::analyze::run::Bands::Config(None),
+            )
+            .map_err(|source| StudyError::Analyze {
+                subject: p.subject.id.clone(),
+                source,
+            })
+        })
+        .collect::<Result<_, _>>()?;
     let models: Vec<SubjectModel> = prepared
         .par_iter()
-        .map(|p| {
-            p.model().map_err(|source| StudyError::Analyze {
+        .zip(&analyses)
+        .map(|(p, a)| {
+            a.model().map_err(|source| StudyError::Analyze {
                 subject: p.subject.id.clone(),
                 source,
             })
@@ -707,8 +711,17 @@ fn analyse(
     progress(0, total);
     let trials: Vec<TrialCurves> = jobs
         .par_iter()
-        .map(|&(i, trial, crop)| {
-            let r = trial_curves(&prepared[i], &models[i], i, trial, crop, &variables, study);
+        .map(|&(i, j, trial)| {
+            let r = trial_curves(
+                &prepared[i],
+                &analyses[i],
+                &models[i],
+                i,
+                j,
+                trial,
+                &variables,
+                study,
+            );
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })
@@ -837,7 +850,8 @@ fn analyse(
             let data: Vec<crate::uncertainty::TrialData> = jobs
                 .par_iter()
                 .zip(repetition_frames)
-                .map(|(&(i, trial, crop), repetitions)| {
+                .map(|(&(i, j, trial), repetitions)| {
+                    let crop = prepared[i].crops[j];
                     let (markers, analogs) = armdyn::analyze::read_trial(&models[i], trial)
                         .map_err(|source| StudyError::Analyze {
                             subject: prepared[i].subject.id.clone(),
@@ -921,30 +935,32 @@ pub(crate) fn no_test_reason(groups: &[GroupResult]) -> Option<String> {
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn trial_curves(
     p: &Prepared,
+    analysis: &armdyn::analyze::run::Analysis<'_>,
     model: &SubjectModel,
     subject: usize,
+    index: usize,
     trial: &Path,
-    crop: Option<armdyn::analyze::Crop>,
     variables: &[Variable],
     study: &StudyFile,
 ) -> Result<TrialCurves, StudyError> {
     // The subject's first trial (the first entry: a file may be listed as two crops) also
     // gives the 3-D view, from its poses.
-    let first = p
-        .trials
-        .first()
-        .is_some_and(|t| std::ptr::eq(t.as_path(), trial));
-    let options = TrialOptions {
-        crop,
-        keep_poses: first,
-        ..Default::default()
-    };
-    let result = analyze_trial(model, trial, &options).map_err(|source| StudyError::Analyze {
-        subject: p.subject.id.clone(),
-        source,
-    })?;
+    let first = index == 0;
+    let mut result = analysis
+        .run_trial(model, index)
+        .map_err(|source| StudyError::Analyze {
+            subject: p.subject.id.clone(),
+            source,
+        })?
+        .result;
+    if !first {
+        for arm in &mut result.arms {
+            arm.poses = None;
+        }
+    }
     let arm = result
         .arms
         .iter()
