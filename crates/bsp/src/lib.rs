@@ -83,6 +83,27 @@
 //!   violates the triangle inequality by 5 %. The published *female thorax* (r_xy 0.22 with
 //!   r_xx 0.29, r_yy 0.27) violates it under either reading; for it the products are dropped
 //!   (principal radii kept) and a warning is returned — the thorax does not enter the arm loads.
+//! * **`dempster`** — Dempster W.T. (1955) *Space requirements of the seated operator*, WADC
+//!   Technical Report 55-159, as tabulated by Winter D.A. (2009) *Biomechanics and Motor Control
+//!   of Human Movement*, 4th ed., Wiley, Table 4.1 (upper arm: glenohumeral axis → elbow axis,
+//!   0.028 of body mass, COM at 0.436 from proximal, radius of gyration about the COM 0.322;
+//!   forearm: elbow axis → ulnar styloid, 0.016, 0.430, 0.303; hand: wrist axis → knuckle II of
+//!   the middle finger, 0.006, 0.506, 0.297). Moments about the transverse axes X and Z
+//!   m·(r·L)²; Dempster's data are planar and give no moment about the long axis, which is
+//!   taken as a slender rod's ([`DEMPSTER_AXIAL_FRACTION`] of the transverse one; Plug-in Gait
+//!   sets it to 0). *Hand*: Dempster's hand runs to knuckle II, 1.5 × the model's hand length
+//!   (wrist centre → metacarpal heads), the proportion Plug-in Gait uses (its hand is
+//!   2 × WJC→HO, knuckle II at 0.75 of it); `length_m` of the hand is that Dempster length.
+//!   *Thorax*: Winter's Dempster thorax (C7-T1 → T12-L1, 0.216) has no radius of gyration and
+//!   is not the model's IJ → PX segment; de Leva's upper trunk is used (the thorax does not
+//!   enter the arm's loads).
+//! * **`dempster-plug-in-gait`** — the same rows as Vicon's Plug-in Gait applies them (pyCGM2
+//!   4.2's port: `pyCGM2/Model/bodySegmentParameters.py`, `Bsp.TABLE`): the radius of gyration
+//!   is Winter's radius about the **proximal end** (0.542, 0.526, 0.587), taken about the COM;
+//!   everything else as `dempster`. With it armdyn reproduces the kinetics Nexus writes into a
+//!   C3D (SPEC §2.2, `crates/armdyn/tests/plug_in_gait.rs`); it over-estimates the transverse
+//!   moments of inertia about the COM by (0.542/0.322)² ≈ 2.8 (upper arm), 3.0 (forearm),
+//!   3.9 (hand), so use it to compare with Nexus, not as a body model.
 //! * **Explicit values** from the subject file: [`SegmentParameters::explicit`] validates them
 //!   and [`BodySegmentParameters::replace`] puts them in place of a table's segment.
 //!
@@ -109,6 +130,9 @@
 //!   mean subject (masses within 1.3 %, moments within 1 %, all four segments; see the tests).
 //! * Dumas 2007: the shared kineticstoolkit CSV (unit test), kineticstoolkit's 2025 table and
 //!   HuMoD's implementation.
+//! * Dempster/Winter: the shared BMClab `BSP_DempsterWinter.txt` (unit test) and pyCGM2 4.2's
+//!   table (`crates/bsp/dev/dempster/`: its script reads pyCGM2's `Bsp.TABLE` and
+//!   `Bsp.setParameters` and writes `pycgm2_dempster.json`, which a unit test compares).
 //!
 //! # Example
 //! ```
@@ -139,7 +163,7 @@ use serde::{Deserialize, Serialize};
 
 mod tables;
 
-use tables::{DeLevaRow, DumasRow, ZsSegment};
+use tables::{DeLevaRow, DempsterRow, DumasRow, ZsSegment};
 
 /// Smallest and largest plausible mass of the whole arm (upper arm + forearm + hand) as a
 /// fraction of body mass. de Leva: 4.9 % (male), 4.5 % (female); Dumas 2007: 4.7 %, 4.0 %.
@@ -309,23 +333,35 @@ pub enum Table {
     /// Dumas, Chèze & Verriest (2007), with products of inertia.
     #[serde(rename = "dumas-2007")]
     Dumas2007,
+    /// Dempster (1955) as Winter (2009, Table 4.1) tabulates it: radii of gyration about the
+    /// COM, a slender rod about the long axis.
+    #[serde(rename = "dempster")]
+    Dempster,
+    /// Dempster (1955) as Vicon's Plug-in Gait applies it: Winter's radii about the *proximal
+    /// end* taken about the COM, a slender rod about the long axis (to reproduce Nexus).
+    #[serde(rename = "dempster-plug-in-gait")]
+    DempsterPlugInGait,
 }
 
 impl Table {
     /// Every table, default first.
-    pub const ALL: [Table; 4] = [
+    pub const ALL: [Table; 6] = [
         Table::DeLeva,
         Table::ZatsiorskySeluyanov,
         Table::ZatsiorskySeluyanovScaled,
         Table::Dumas2007,
+        Table::Dempster,
+        Table::DempsterPlugInGait,
     ];
 
     /// The names accepted by [`FromStr`], default first (for CLI help).
-    pub const NAMES: [&'static str; 4] = [
+    pub const NAMES: [&'static str; 6] = [
         "de-leva",
         "zatsiorsky-seluyanov",
         "zatsiorsky-seluyanov-scaled",
         "dumas-2007",
+        "dempster",
+        "dempster-plug-in-gait",
     ];
 
     /// The table's name (`de-leva`, …).
@@ -335,6 +371,8 @@ impl Table {
             Table::ZatsiorskySeluyanov => Self::NAMES[1],
             Table::ZatsiorskySeluyanovScaled => Self::NAMES[2],
             Table::Dumas2007 => Self::NAMES[3],
+            Table::Dempster => Self::NAMES[4],
+            Table::DempsterPlugInGait => Self::NAMES[5],
         }
     }
 
@@ -352,6 +390,12 @@ impl Table {
             }
             Table::Dumas2007 => {
                 "Dumas R., Cheze L., Verriest J.-P. (2007) J Biomech 40(3):543-553, Table 2"
+            }
+            Table::Dempster => {
+                "Dempster W.T. (1955) WADC TR 55-159, as in Winter D.A. (2009) Biomechanics and Motor Control of Human Movement, Table 4.1; radii about the COM"
+            }
+            Table::DempsterPlugInGait => {
+                "Dempster (1955) via Winter (2009) Table 4.1 as Vicon's Plug-in Gait applies it: radii about the proximal end taken about the COM"
             }
         }
     }
@@ -373,7 +417,7 @@ impl FromStr for Table {
             .ok_or_else(|| BspError::UnknownName {
                 what: "BSP table",
                 name: s.to_string(),
-                expected: "de-leva, zatsiorsky-seluyanov, zatsiorsky-seluyanov-scaled, dumas-2007",
+                expected: "de-leva, zatsiorsky-seluyanov, zatsiorsky-seluyanov-scaled, dumas-2007, dempster, dempster-plug-in-gait",
             })
     }
 }
@@ -944,6 +988,35 @@ fn zs_eval(seg: Segment, zs: &ZsSegment, who: &Anthropometry) -> Result<(f64, [f
 
 const KGCM2_TO_KGM2: f64 = 1e-4;
 
+/// The moment about the long axis of a Dempster segment, as a fraction of the transverse
+/// moment: Dempster's (planar) data and Winter's table give none, and Plug-in Gait sets it to
+/// zero (a slender rod); armdyn keeps every tensor positive-definite, so it is this small
+/// fraction, whose effect on the loads is of its order (10⁻⁶ of the inertial moment).
+pub const DEMPSTER_AXIAL_FRACTION: f64 = 1e-6;
+
+/// A Dempster segment of `length_m` (the model's length; the hand's is scaled by
+/// [`tables::DEMPSTER_HAND_LENGTH_RATIO`] first): COM on −Y, transverse moments
+/// m·(r·L)² about X and Z with r about the COM (`proximal_radius` false) or Winter's radius about
+/// the proximal end (Plug-in Gait), the long-axis moment [`DEMPSTER_AXIAL_FRACTION`] of it.
+fn dempster_segment(
+    row: &DempsterRow,
+    body_kg: f64,
+    length_m: f64,
+    proximal_radius: bool,
+) -> SegmentParameters {
+    let m = row.mass * body_kg;
+    let r = if proximal_radius {
+        row.r_proximal
+    } else {
+        row.r_com
+    };
+    let it = m * (r * length_m).powi(2);
+    SegmentParameters {
+        length_m,
+        ..principal_segment(m, row.com, length_m, [it, DEMPSTER_AXIAL_FRACTION * it, it])
+    }
+}
+
 fn dumas_segment(row: &DumasRow, body_kg: f64, length_m: f64) -> SegmentParameters {
     let m = row.mass * body_kg;
     let ml2 = m * length_m * length_m;
@@ -1089,6 +1162,27 @@ pub fn body_segment_parameters(
             ] {
                 out.push(dumas_checked(seg, row, who, len, &mut warnings)?);
             }
+        }
+        Table::Dempster | Table::DempsterPlugInGait => {
+            adult_size_warning(table, who, &mut warnings);
+            let proximal = table == Table::DempsterPlugInGait;
+            for (row, len) in [
+                (&tables::DEMPSTER_UPPER_ARM, lengths.upper_arm_m),
+                (&tables::DEMPSTER_FOREARM, lengths.forearm_m),
+                (
+                    &tables::DEMPSTER_HAND,
+                    lengths.hand_m * tables::DEMPSTER_HAND_LENGTH_RATIO,
+                ),
+            ] {
+                out.push(dempster_segment(row, who.mass_kg, len, proximal));
+            }
+            // Winter's Dempster thorax (C7-T1 to T12-L1) has no radius of gyration and is not
+            // the model's IJ-PX thorax; the thorax does not enter the arm's loads.
+            out.push(de_leva_segment(
+                &reference.upper_trunk,
+                who.mass_kg,
+                lengths.thorax_m,
+            ));
         }
     }
 

@@ -320,3 +320,50 @@ pub(crate) fn dumas(sex: Sex) -> &'static DumasSubject {
         Sex::Female => &DUMAS_FEMALE,
     }
 }
+
+/// One row of Dempster's (1955) segment table as Winter tabulates it (*Biomechanics and Motor
+/// Control of Human Movement*, 4th ed. 2009, Table 4.1): fractions of body mass and of segment
+/// length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DempsterRow {
+    /// Segment mass / body mass.
+    pub mass: f64,
+    /// COM distance from the proximal end / segment length.
+    pub com: f64,
+    /// Radius of gyration about the COM / segment length.
+    pub r_com: f64,
+    /// Radius of gyration about the proximal end / segment length (the column Plug-in Gait
+    /// takes about the COM).
+    pub r_proximal: f64,
+}
+
+/// Winter (2009) Table 4.1, "Upper arm" (glenohumeral axis / elbow axis). Checked against
+/// BMClab `BSP_DempsterWinter.txt` and pyCGM2 4.2 `bodySegmentParameters.Bsp.TABLE`.
+pub(crate) const DEMPSTER_UPPER_ARM: DempsterRow = DempsterRow {
+    mass: 0.028,
+    com: 0.436,
+    r_com: 0.322,
+    r_proximal: 0.542,
+};
+
+/// Winter (2009) Table 4.1, "Forearm" (elbow axis / ulnar styloid). Same checks.
+pub(crate) const DEMPSTER_FOREARM: DempsterRow = DempsterRow {
+    mass: 0.016,
+    com: 0.430,
+    r_com: 0.303,
+    r_proximal: 0.526,
+};
+
+/// Winter (2009) Table 4.1, "Hand" (wrist axis / knuckle II of the middle finger). Same checks.
+pub(crate) const DEMPSTER_HAND: DempsterRow = DempsterRow {
+    mass: 0.006,
+    com: 0.506,
+    r_com: 0.297,
+    r_proximal: 0.587,
+};
+
+/// Dempster's hand length (wrist axis → knuckle II) per model hand length (wrist centre → the
+/// metacarpal heads: Plug-in Gait's WJC → HO, the marker model's WJC → mid(MH2, MH5)), as
+/// Plug-in Gait takes it: its hand runs WJC → 2·(HO − WJC) (Nexus's `HNO`) and knuckle II lies
+/// at 0.75 of that (pyCGM2 4.2 `cgm.py::_hand_Anatomicalcalibrate`, "Knuckle_II_Proportion").
+pub(crate) const DEMPSTER_HAND_LENGTH_RATIO: f64 = 2.0 * 0.75;

@@ -894,3 +894,164 @@ fn every_table_succeeds_for_adults() {
         }
     }
 }
+
+// ------------------------------------------------- Dempster (Winter 2009, Table 4.1)
+
+#[test]
+fn embedded_numbers_match_shared_dempster_winter() {
+    let Some(dir) = shared_dir() else { return };
+    let rows = read_rows(&dir.join("data/bmclab-bsp-tables/BSP_DempsterWinter.txt"));
+    assert_eq!(
+        rows[0][..8],
+        [
+            "Segment",
+            "Definition",
+            "Mass",
+            "CM prox",
+            "CM dist",
+            "Rg CM",
+            "Rg prox",
+            "Rg dist"
+        ]
+    );
+    for (name, ours) in [
+        ("Upper arm", tables::DEMPSTER_UPPER_ARM),
+        ("Forearm", tables::DEMPSTER_FOREARM),
+        ("Hand", tables::DEMPSTER_HAND),
+    ] {
+        let r = rows.iter().find(|r| r[0] == name).expect(name);
+        let got = [num(&r[2]), num(&r[3]), num(&r[5]), num(&r[6])];
+        let want = [ours.mass, ours.com, ours.r_com, ours.r_proximal];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-12, "{name}: {got:?} vs {want:?}");
+        }
+        // Winter's columns are consistent: COM distal = 1 − proximal, and the parallel-axis
+        // theorem r_prox² = r_com² + com² to the table's three decimals.
+        assert!((num(&r[4]) - (1.0 - ours.com)).abs() < 1e-9, "{name}");
+        let parallel = (ours.r_com.powi(2) + ours.com.powi(2)).sqrt();
+        assert!(
+            (parallel - ours.r_proximal).abs() < 2e-3,
+            "{name}: {parallel}"
+        );
+    }
+}
+
+/// pyCGM2 4.2's Dempster table and its `Bsp.setParameters` evaluated at 85 kg with the pyCGM
+/// recording's right-arm lengths (crates/bsp/dev/dempster/, its script and JSON) equal armdyn's
+/// `dempster-plug-in-gait`: the same masses, COM and transverse moments, and pyCGM2's zero
+/// long-axis moment is armdyn's slender rod.
+#[test]
+fn dempster_plug_in_gait_matches_pycgm2() {
+    let text = include_str!("../dev/dempster/pycgm2_dempster.json");
+    let j: serde_json::Value = serde_json::from_str(text).unwrap();
+    assert_eq!(j["pycgm2_version"], "4.2");
+    let ev = j["evaluated"].as_array().unwrap();
+    let get = |label: &str| ev.iter().find(|e| e["label"] == label).unwrap();
+    let mm = |e: &serde_json::Value| e["length_mm"].as_f64().unwrap() * 1e-3;
+    let (ua, fa, ha) = (get("UpperArm"), get("ForeArm"), get("Hand"));
+    let who = male(ua["bodymass_kg"].as_f64().unwrap(), 1.679);
+    let lengths = SegmentLengths {
+        upper_arm_m: mm(ua),
+        forearm_m: mm(fa),
+        // pyCGM2's hand length is 2·|WJC − HO|; armdyn's model hand length is |WJC − HO|.
+        hand_m: mm(ha) / 2.0,
+        thorax_m: 0.17,
+    };
+    let bsp = body_segment_parameters(Table::DempsterPlugInGait, &who, &lengths).unwrap();
+    for (seg, e) in [
+        (Segment::UpperArm, ua),
+        (Segment::Forearm, fa),
+        (Segment::Hand, ha),
+    ] {
+        let p = bsp.get(seg);
+        let mass = e["mass_kg"].as_f64().unwrap();
+        let com: Vec<f64> = e["com_mm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap() * 1e-3)
+            .collect();
+        let i: Vec<f64> = e["inertia_kgmm2"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap() * 1e-6)
+            .collect();
+        assert!(
+            (p.mass_kg - mass).abs() < 1e-12,
+            "{seg}: {} vs {mass}",
+            p.mass_kg
+        );
+        // pyCGM2: COM on its Z (proximal) axis, negative; armdyn: on Y (proximal).
+        assert!(com[0] == 0.0 && com[1] == 0.0, "{seg}: {com:?}");
+        assert!(
+            (p.com_m.y - com[2]).abs() < 1e-12,
+            "{seg}: {} vs {}",
+            p.com_m.y,
+            com[2]
+        );
+        assert!(p.com_m.x == 0.0 && p.com_m.z == 0.0);
+        // Transverse: pyCGM2's Ixx = Iyy (its X posterior, Y lateral) are armdyn's X and Z.
+        let ii = &p.inertia_kgm2;
+        for (ours, theirs) in [(ii[(0, 0)], i[0]), (ii[(2, 2)], i[1])] {
+            assert!(
+                (ours / theirs - 1.0).abs() < 1e-12,
+                "{seg}: {ours} vs {theirs}"
+            );
+        }
+        assert_eq!(i[2], 0.0, "{seg}: pyCGM2's long-axis moment");
+        assert!((ii[(1, 1)] / ii[(0, 0)] - crate::DEMPSTER_AXIAL_FRACTION).abs() < 1e-15);
+    }
+    // The table itself: mass %, COM % and radius % of pyCGM2's TABLE are Winter's numbers,
+    // the hand's scaled by Plug-in Gait's 0.75 (knuckle II at 0.75 of the 2·|WJC − HO| hand).
+    let t = &j["table"];
+    for (label, row, k) in [
+        ("UpperArm", tables::DEMPSTER_UPPER_ARM, 1.0),
+        ("ForeArm", tables::DEMPSTER_FOREARM, 1.0),
+        ("Hand", tables::DEMPSTER_HAND, 0.75),
+    ] {
+        let r = &t[label];
+        let f = |key: &str, i: usize| r[key][i].as_f64().unwrap() / 100.0;
+        assert!((r["mass_percent"].as_f64().unwrap() / 100.0 - row.mass).abs() < 1e-12);
+        assert!((f("com_percent", 2) - row.com * k).abs() < 1e-12, "{label}");
+        assert!(
+            (f("radius_percent", 0) - row.r_proximal * k).abs() < 1e-12,
+            "{label}"
+        );
+        assert!(
+            (f("radius_percent", 1) - row.r_proximal * k).abs() < 1e-12,
+            "{label}"
+        );
+        assert_eq!(f("radius_percent", 2), 0.0);
+    }
+}
+
+/// `dempster` uses Winter's radii about the COM (a smaller tensor than Plug-in Gait's), the same
+/// masses and COM; the hand's COM at 0.506 of 1.5 × the model's hand length.
+#[test]
+fn dempster_uses_the_radii_about_the_com() {
+    let who = male(80.0, 1.80);
+    let l = SegmentLengths {
+        upper_arm_m: 0.30,
+        forearm_m: 0.26,
+        hand_m: 0.09,
+        thorax_m: 0.18,
+    };
+    let d = body_segment_parameters(Table::Dempster, &who, &l).unwrap();
+    let p = body_segment_parameters(Table::DempsterPlugInGait, &who, &l).unwrap();
+    assert!((d.upper_arm.mass_kg - 0.028 * 80.0).abs() < 1e-12);
+    assert!((d.upper_arm.com_m.y + 0.436 * 0.30).abs() < 1e-12);
+    let m = 0.028 * 80.0;
+    assert!((d.upper_arm.inertia_kgm2[(0, 0)] - m * (0.322f64 * 0.30).powi(2)).abs() < 1e-12);
+    assert!((d.upper_arm.inertia_kgm2[(2, 2)] - m * (0.322f64 * 0.30).powi(2)).abs() < 1e-12);
+    assert!((p.upper_arm.inertia_kgm2[(2, 2)] - m * (0.542f64 * 0.30).powi(2)).abs() < 1e-12);
+    assert!((d.hand.com_m.y + 0.506 * 1.5 * 0.09).abs() < 1e-12);
+    assert!((d.hand.length_m - 0.135).abs() < 1e-12);
+    assert_eq!(d.hand.com_m, p.hand.com_m);
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    assert_eq!("dempster".parse::<Table>().unwrap(), Table::Dempster);
+    assert_eq!(
+        "dempster-plug-in-gait".parse::<Table>().unwrap(),
+        Table::DempsterPlugInGait
+    );
+}

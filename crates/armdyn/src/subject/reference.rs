@@ -79,9 +79,9 @@ pub const KEYS: &[KeyDoc] = &[
     },
     KeyDoc {
         key: "bsp",
-        kind: "\"de-leva\" | \"zatsiorsky-seluyanov\" | \"zatsiorsky-seluyanov-scaled\" | \"dumas-2007\"",
+        kind: "\"de-leva\" | \"zatsiorsky-seluyanov\" | \"zatsiorsky-seluyanov-scaled\" | \"dumas-2007\" | \"dempster\" | \"dempster-plug-in-gait\"",
         default: "\"de-leva\"",
-        meaning: "Body segment parameter table.",
+        meaning: "Body segment parameter table (conventions §7). dempster-plug-in-gait is Dempster's table as Vicon's Plug-in Gait applies it: with the plug-in-gait-upper preset and [processing] lowpass_hz = 0 it reproduces the kinetics Nexus writes (guide, Plug-in Gait).",
         example: "\"dumas-2007\"",
     },
     KeyDoc {
