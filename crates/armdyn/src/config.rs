@@ -248,4 +248,10 @@ pub struct PlugInGaitConfig {
     /// Left hand thickness, mm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub l_hand_thickness_mm: Option<f64>,
+    /// Each frame's segment lengths (the joint-centre distances SJC–EJC, EJC–WJC, WJC–hand
+    /// centre, which Plug-in Gait's construction lets vary) scale the segments' COM distance
+    /// (and inertia, as the length squared) in that frame, as Nexus does; `false` (default):
+    /// one length per segment, the median, a rigid segment.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub per_frame_lengths: bool,
 }

@@ -176,7 +176,47 @@ pub fn inverse_dynamics_into(
     gravity: &Vector3<f64>,
     out: &mut ArmLoads,
 ) -> Result<(), DynamicsError> {
+    inverse_dynamics_scaled_into(params, kinematics, None, external, gravity, out)
+}
+
+/// As [`inverse_dynamics`], for segments whose length varies from frame to frame (Plug-in
+/// Gait's): in frame k each segment's COM is at `com_m · s` and its inertia `inertia_kgm2 · s²`,
+/// with `s = scales[segment][k]` (upper arm, forearm, hand), its mass unchanged. The
+/// kinematics must have been computed with the same scales
+/// ([`crate::kinematics::rates::segment_kinematics_scaled`]).
+pub fn inverse_dynamics_scaled(
+    params: &ArmParameters,
+    kinematics: &ArmKinematics,
+    scales: Option<&[Vec<f64>; 3]>,
+    external: &ExternalWrench,
+    gravity: &Vector3<f64>,
+) -> Result<ArmLoads, DynamicsError> {
     let n = kinematics.upper_arm.origin.len();
+    let mut loads = ArmLoads {
+        wrist: JointLoads::zeros(n),
+        elbow: JointLoads::zeros(n),
+        shoulder: JointLoads::zeros(n),
+        axes: crate::vocabulary::LoadAxes::Distal,
+        normalise: None,
+    };
+    inverse_dynamics_scaled_into(params, kinematics, scales, external, gravity, &mut loads)?;
+    Ok(loads)
+}
+
+fn inverse_dynamics_scaled_into(
+    params: &ArmParameters,
+    kinematics: &ArmKinematics,
+    scales: Option<&[Vec<f64>; 3]>,
+    external: &ExternalWrench,
+    gravity: &Vector3<f64>,
+    out: &mut ArmLoads,
+) -> Result<(), DynamicsError> {
+    let n = kinematics.upper_arm.origin.len();
+    if let Some(s) = scales {
+        check_len("upper-arm length scale", s[0].len(), n)?;
+        check_len("forearm length scale", s[1].len(), n)?;
+        check_len("hand length scale", s[2].len(), n)?;
+    }
     check_segment("upper-arm kinematics", &kinematics.upper_arm, n)?;
     check_segment("forearm kinematics", &kinematics.forearm, n)?;
     check_segment("hand kinematics", &kinematics.hand, n)?;
@@ -209,7 +249,19 @@ pub fn inverse_dynamics_into(
         };
         for s in 0..3 {
             let state = segs[s].state(k);
-            let w = net_joint_wrench(inertial[s], &state, gravity, &distal);
+            let w = match scales {
+                None => net_joint_wrench(inertial[s], &state, gravity, &distal),
+                Some(sc) => {
+                    // hand, forearm, upper arm here; scales are upper arm, forearm, hand.
+                    let f = sc[2 - s][k];
+                    let p = InertialParameters {
+                        mass_kg: inertial[s].mass_kg,
+                        com_m: inertial[s].com_m * f,
+                        inertia_kgm2: inertial[s].inertia_kgm2 * (f * f),
+                    };
+                    net_joint_wrench(&p, &state, gravity, &distal)
+                }
+            };
             let joint = &mut *outs[s];
             joint.force[k] = w.force;
             joint.moment[k] = w.moment;

@@ -144,11 +144,13 @@ fn rms_of_peak(ours: &[[f64; 3]], theirs: &[[f64; 3]]) -> f64 {
 
 /// Vicon Nexus's own Plug-in Gait kinetics, stored in the pyCGM recording (subject "Test",
 /// 85 kg; 323 frames at 120 Hz): `armdyn init` on its static, the marker diameter (Nexus's
-/// 14 mm, not in its PROCESSING group) filled in, and the two settings the guide gives to
-/// reproduce Nexus — `bsp = "dempster-plug-in-gait"` and `lowpass_hz = 0` — then `analyze`.
-/// The joint forces (N/kg × 85) and moments (N·mm/kg × 85 / 1000) Nexus wrote as points are
-/// compared by magnitude (Nexus gives them in its own segment axes, armdyn's CSV in the lab's),
-/// per joint and side, as RMS of the difference over Nexus's peak.
+/// 14 mm, not in its PROCESSING group) filled in, and the three settings the guide gives to
+/// reproduce Nexus — `bsp = "dempster-plug-in-gait"`, `lowpass_hz = 0` and
+/// `per_frame_lengths = true` — then `analyze`. The joint forces (N/kg × 85) and moments
+/// (N·mm/kg × 85 / 1000) Nexus wrote as points are compared by magnitude (Nexus gives them in
+/// its own segment axes, armdyn's CSV in the lab's), per joint and side, as RMS of the
+/// difference over Nexus's peak. Without `per_frame_lengths` (one median length per segment)
+/// the wrists differ most: the hand's WJC–HO distance varies by ±6 % (left) in the trial.
 #[test]
 fn nexus_kinetics_are_reproduced() {
     let dir = common::shared().join("data-labs/pycgm");
@@ -176,38 +178,6 @@ fn nexus_kinetics_are_reproduced() {
     let text = std::fs::read_to_string(&proposed).unwrap();
     assert!(text.contains("preset = \"plug-in-gait-upper\""), "{text}");
     assert!(text.contains("r_elbow_width_mm = 92.0"), "{text}");
-    let filled = text
-        .replace(
-            "# marker_diameter_mm = FILL_IN",
-            "marker_diameter_mm = 14.0",
-        )
-        .replace("# bsp = \"de-leva\"", "bsp = \"dempster-plug-in-gait\"")
-        .replace("# lowpass_hz = 6.0", "lowpass_hz = 0.0");
-    assert_ne!(filled, text);
-    std::fs::write(&proposed, &filled).unwrap();
-    let out = tmp.path().join("out");
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        s(&proposed),
-        "--out",
-        s(&out),
-        "--no-report",
-        s(&trial),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let mut csv = csv::Reader::from_path(out.join("Movement_trial.csv")).unwrap();
-    let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
-    let rows: Vec<Vec<f64>> = csv
-        .records()
-        .map(|r| {
-            r.unwrap()
-                .iter()
-                .map(|c| c.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    assert_eq!(rows.len(), 323);
     let c3d = armdyn_c3d::read_file(&trial, &Default::default()).unwrap();
     let p = &c3d.points;
     let nexus = |name: &str, scale: f64| -> Vec<[f64; 3]> {
@@ -216,45 +186,107 @@ fn nexus_kinetics_are_reproduced() {
             .map(|k| [p.x(i)[k] * scale, p.y(i)[k] * scale, p.z(i)[k] * scale])
             .collect()
     };
-    let ours = |name: &str, unit: &str| -> Vec<[f64; 3]> {
-        let col = |c: &str| {
-            let name = format!("{name}_{c}_{unit}");
-            header
-                .iter()
-                .position(|h| *h == name)
-                .unwrap_or_else(|| panic!("{name}"))
-        };
-        let (x, y, z) = (col("x"), col("y"), col("z"));
-        rows.iter().map(|r| [r[x], r[y], r[z]]).collect()
-    };
     let mass = 85.0;
-    // Tolerances just above the measured agreement (RMS of peak, %): forces r 0.23 / 0.19 /
-    // 0.51, l 0.15 / 0.40 / 1.14 (shoulder, elbow, wrist); moments r 0.09 / 0.19 / 0.87,
-    // l 0.18 / 0.29 / 1.06. De Leva with the default 6 Hz filter: 1.6–1.9 % and 3.0–5.7 %.
-    let mut measured = Vec::new();
-    for (side, prefix, tols) in [
-        ("r", "R", [(0.3, 0.15), (0.25, 0.25), (0.6, 1.0)]),
-        ("l", "L", [(0.2, 0.25), (0.45, 0.35), (1.2, 1.15)]),
+    // Tolerances (RMS of peak, %) just above the measured agreement, per side: (force, moment)
+    // at the shoulder, elbow, wrist. Per-frame lengths: forces 0.01 % everywhere, moments
+    // r 0.04 / 0.12 / 0.27, l 0.05 / 0.13 / 0.27. Median lengths: forces r 0.23 / 0.19 / 0.51,
+    // l 0.15 / 0.40 / 1.14, moments r 0.09 / 0.19 / 0.87, l 0.18 / 0.29 / 1.06. (De Leva
+    // with the default 6 Hz filter: 1.6–1.9 % and 3.0–5.7 %.)
+    for (per_frame, r_tols, l_tols) in [
+        (
+            true,
+            [(0.05, 0.08), (0.05, 0.2), (0.05, 0.35)],
+            [(0.05, 0.08), (0.05, 0.2), (0.05, 0.35)],
+        ),
+        (
+            false,
+            [(0.3, 0.15), (0.25, 0.25), (0.6, 1.0)],
+            [(0.2, 0.25), (0.45, 0.35), (1.2, 1.15)],
+        ),
     ] {
-        for ((joint, name), (force_tol, moment_tol)) in [
-            ("shoulder", "Shoulder"),
-            ("elbow", "Elbow"),
-            ("wrist", "Wrist"),
-        ]
-        .into_iter()
-        .zip(tols)
-        {
-            let f = rms_of_peak(
-                &ours(&format!("{side}_{joint}_force"), "N"),
-                &nexus(&format!("{prefix}{name}Force"), mass),
+        let filled = text
+            .replace(
+                "# marker_diameter_mm = FILL_IN",
+                "marker_diameter_mm = 14.0",
+            )
+            .replace("# bsp = \"de-leva\"", "bsp = \"dempster-plug-in-gait\"")
+            .replace("# lowpass_hz = 6.0", "lowpass_hz = 0.0")
+            .replace(
+                "# per_frame_lengths = false",
+                &format!("per_frame_lengths = {per_frame}"),
             );
-            let m = rms_of_peak(
-                &ours(&format!("{side}_{joint}_moment"), "Nm"),
-                &nexus(&format!("{prefix}{name}Moment"), mass / 1000.0),
-            );
-            measured.push(format!("{side} {joint}: force {f:.2} %, moment {m:.2} %"));
-            assert!(f < force_tol && m < moment_tol, "{measured:#?}");
+        assert_eq!(filled.matches(" = 14.0\n").count(), 1, "{filled}");
+        assert!(
+            filled.contains("\nbsp = \"dempster-plug-in-gait\""),
+            "{filled}"
+        );
+        assert!(filled.contains("\nlowpass_hz = 0.0"), "{filled}");
+        assert!(
+            filled.contains(&format!("\nper_frame_lengths = {per_frame}")),
+            "{filled}"
+        );
+        std::fs::write(&proposed, &filled).unwrap();
+        let out = tmp.path().join(format!("out-{per_frame}"));
+        let o = armdyn(&[
+            "analyze",
+            "--subject",
+            s(&proposed),
+            "--out",
+            s(&out),
+            "--no-report",
+            s(&trial),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut csv = csv::Reader::from_path(out.join("Movement_trial.csv")).unwrap();
+        let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+        let rows: Vec<Vec<f64>> = csv
+            .records()
+            .map(|r| {
+                r.unwrap()
+                    .iter()
+                    .map(|c| c.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows.len(), 323);
+        let ours = |name: &str, unit: &str| -> Vec<[f64; 3]> {
+            let col = |c: &str| {
+                let name = format!("{name}_{c}_{unit}");
+                header
+                    .iter()
+                    .position(|h| *h == name)
+                    .unwrap_or_else(|| panic!("{name}"))
+            };
+            let (x, y, z) = (col("x"), col("y"), col("z"));
+            rows.iter().map(|r| [r[x], r[y], r[z]]).collect()
+        };
+        let mut measured = Vec::new();
+        for (side, prefix, tols) in [("r", "R", r_tols), ("l", "L", l_tols)] {
+            for ((joint, name), (force_tol, moment_tol)) in [
+                ("shoulder", "Shoulder"),
+                ("elbow", "Elbow"),
+                ("wrist", "Wrist"),
+            ]
+            .into_iter()
+            .zip(tols)
+            {
+                let f = rms_of_peak(
+                    &ours(&format!("{side}_{joint}_force"), "N"),
+                    &nexus(&format!("{prefix}{name}Force"), mass),
+                );
+                let m = rms_of_peak(
+                    &ours(&format!("{side}_{joint}_moment"), "Nm"),
+                    &nexus(&format!("{prefix}{name}Moment"), mass / 1000.0),
+                );
+                measured.push(format!("{side} {joint}: force {f:.3} %, moment {m:.3} %"));
+                assert!(
+                    f < force_tol && m < moment_tol,
+                    "per_frame_lengths = {per_frame}: {measured:#?}"
+                );
+            }
         }
+        eprintln!(
+            "agreement with Nexus (RMS of peak), per_frame_lengths = {per_frame}: {measured:#?}"
+        );
     }
-    eprintln!("agreement with Nexus (RMS of peak): {measured:#?}");
 }

@@ -3,7 +3,7 @@
 //! reflected into it.
 
 use super::AnalyzeError;
-use crate::dynamics::inverse_dynamics;
+use crate::dynamics::inverse_dynamics_scaled;
 use crate::kinematics::Mirror;
 use crate::model::{ArmKinematics, ArmLoads, ArmParameters, ExternalWrench};
 use nalgebra::Vector3;
@@ -13,24 +13,28 @@ use nalgebra::Vector3;
 pub(crate) fn arm_loads(
     params: &ArmParameters,
     kin: &ArmKinematics,
+    scales: Option<&[Vec<f64>; 3]>,
     external: &ExternalWrench,
     gravity: [f64; 3],
     mirror: Option<&Mirror>,
 ) -> Result<ArmLoads, AnalyzeError> {
     let g = Vector3::from(gravity);
     let g = mirror.map_or(g, |m| m.polar(&g));
-    Ok(inverse_dynamics(params, kin, external, &g)?)
+    Ok(inverse_dynamics_scaled(params, kin, scales, external, &g)?)
 }
 
 /// Stages 4–7 for one arm, as the analysis and every Monte Carlo draw run them: the hand (or a
 /// rigid stand-in of `forearm_m`), the rates, the hand's external load (its warnings into
 /// `warnings`), Newton–Euler, the load axes and, with `derived`, the normalised loads and the
 /// joint power; for a left arm the lab components reflected back into the physical lab.
+/// `scales`: each frame's segment lengths over the parameters' (Plug-in Gait's
+/// `per_frame_lengths`; `None`: rigid segments).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn arm_chain(
     subject: &crate::subject::SubjectFile,
     cal: &crate::kinematics::calibration::Calibration,
     params: &ArmParameters,
+    scales: Option<&[Vec<f64>; 3]>,
     poses: &crate::kinematics::tracking::TrialPoses,
     forearm_m: f64,
     markers: &crate::kinematics::markers::MarkerData,
@@ -40,10 +44,17 @@ pub(crate) fn arm_chain(
     warnings: &mut Vec<crate::warning::Warning>,
 ) -> Result<ArmLoads, AnalyzeError> {
     let hand = super::tracking::hand_or_rigid(poses, forearm_m);
-    let kin = super::rates::arm_rates(poses, &hand, params, markers.rate_hz);
+    let kin = super::rates::arm_rates(poses, &hand, params, scales, markers.rate_hz);
     let ext =
         super::external_load::hand_load(subject, cal, markers, analogs, poses, &hand, warnings)?;
-    let mut loads = arm_loads(params, &kin, &ext, subject.gravity, cal.mirror.as_ref())?;
+    let mut loads = arm_loads(
+        params,
+        &kin,
+        scales,
+        &ext,
+        subject.gravity,
+        cal.mirror.as_ref(),
+    )?;
     super::load_axes::express_loads(
         &mut loads,
         poses,

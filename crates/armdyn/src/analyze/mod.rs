@@ -224,10 +224,26 @@ fn analyze_with(
         };
         warnings.append(&mut poses.warnings);
         let params = model.parameters[i];
+        // Plug-in Gait's segments, each frame at its own length (`per_frame_lengths`).
+        let scales = pose_input
+            .filter(|_| {
+                subject
+                    .plug_in_gait
+                    .as_ref()
+                    .is_some_and(|p| p.per_frame_lengths)
+            })
+            .and_then(|p| {
+                p.length_scales(
+                    side,
+                    markers.offset..markers.offset + markers.frame_count(),
+                    &model.lengths[i],
+                )
+            });
         let loads = dynamics::arm_chain(
             subject,
             cal,
             &params,
+            scales.as_ref(),
             &poses,
             model.lengths[i].forearm_m,
             markers,

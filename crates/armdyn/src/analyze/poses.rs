@@ -534,6 +534,30 @@ impl PoseTrial {
         })
     }
 
+    /// Each frame's upper-arm, forearm and hand length (SJC–EJC, EJC–WJC, WJC–the hand's
+    /// distal end: the pose origins and the hand's `distal`) over `lengths`, for the frames
+    /// `range` of the trial; NaN where a pose is missing. `None` without a hand pose or its
+    /// distal end (Plug-in Gait's `per_frame_lengths`).
+    pub fn length_scales(
+        &self,
+        side: Side,
+        range: std::ops::Range<usize>,
+        lengths: &armdyn_bsp::SegmentLengths,
+    ) -> Option<[Vec<f64>; 3]> {
+        let ua = self.signal(side, SegmentKind::UpperArm)?;
+        let fa = self.signal(side, SegmentKind::Forearm)?;
+        let ha = self.signal(side, SegmentKind::Hand)?;
+        let ho = ha.distal.as_ref()?;
+        let ratio = |a: &[Vector3<f64>], b: &[Vector3<f64>], l: f64| -> Vec<f64> {
+            range.clone().map(|k| (a[k] - b[k]).norm() / l).collect()
+        };
+        Some([
+            ratio(&ua.origin, &fa.origin, lengths.upper_arm_m),
+            ratio(&fa.origin, &ha.origin, lengths.forearm_m),
+            ratio(&ha.origin, ho, lengths.hand_m),
+        ])
+    }
+
     /// Arm `side`'s poses over `markers`' frames (`markers.offset ..`, a crop of the trial),
     /// in the right-equivalent space: gaps filled up to `max_gap_frames` and low-passed as
     /// marker trajectories are, each gap named in a warning.

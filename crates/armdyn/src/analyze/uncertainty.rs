@@ -791,6 +791,7 @@ impl<'a> TrialDraws<'a> {
                 &subject,
                 cal,
                 &params,
+                None,
                 poses,
                 lengths.forearm_m,
                 markers,

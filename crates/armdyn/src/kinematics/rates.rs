@@ -19,6 +19,17 @@ pub fn segment_kinematics(
     com_local: &Vector3<f64>,
     rate_hz: f64,
 ) -> SegmentKinematics {
+    segment_kinematics_scaled(track, com_local, None, rate_hz)
+}
+
+/// As [`segment_kinematics`], the COM of frame k at `com_local · scale[k]` (a segment whose
+/// length varies from frame to frame, as Plug-in Gait's; `None`: rigid).
+pub fn segment_kinematics_scaled(
+    track: &SegmentTrack,
+    com_local: &Vector3<f64>,
+    scale: Option<&[f64]>,
+    rate_hz: f64,
+) -> SegmentKinematics {
     let n = track.origin.len();
     let series = |f: &dyn Fn(usize) -> f64| (0..n).map(f).collect::<Vec<f64>>();
     // Ṙ element by element.
@@ -40,7 +51,7 @@ pub fn segment_kinematics(
         .map(|c| derivative(&series(&|k| omega[k][c]), rate_hz))
         .collect();
     let com: Vec<Vector3<f64>> = (0..n)
-        .map(|k| track.origin[k] + track.rotation[k] * com_local)
+        .map(|k| track.origin[k] + track.rotation[k] * (com_local * scale.map_or(1.0, |s| s[k])))
         .collect();
     let acc_c: Vec<Vec<f64>> = (0..3)
         .map(|c| derivative(&derivative(&series(&|k| com[k][c]), rate_hz), rate_hz))

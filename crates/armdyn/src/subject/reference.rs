@@ -595,6 +595,13 @@ pub const KEYS: &[KeyDoc] = &[
         meaning: "Left hand thickness (PROCESSING LHandThickness).",
         example: "30.0",
     },
+    KeyDoc {
+        key: "plug_in_gait.per_frame_lengths",
+        kind: "true | false",
+        default: "false",
+        meaning: "Each frame's segment lengths (SJC–EJC, EJC–WJC, WJC–hand centre, which Plug-in Gait's construction lets vary) scale the segments' centre of mass and inertia in that frame, as Nexus does; false: one length per segment (the median), rigid segments. With bsp = \"dempster-plug-in-gait\" and [processing] lowpass_hz = 0 it reproduces the kinetics Nexus writes (guide, Plug-in Gait).",
+        example: "true",
+    },
 ];
 
 /// The reference as Markdown: one table per section of the file.
