@@ -642,3 +642,88 @@ fn a_marker_beyond_100_m_is_left_out_before_the_construction() {
     eprintln!("largest right shoulder force: clean {fa:.1} N, with the far sample {fb:.1} N");
     assert!(fb < 1.5 * fa, "{fb} vs {fa}");
 }
+
+/// pyCGM's recording holds Nexus's own Plug-in Gait points: armdyn's joint centres are its
+/// `CLO` (SJC), `HUO` (EJC) and `RAO` (WJC), and Nexus's hand end `HNO` is WJC + 2·(HO − WJC)
+/// (Plug-in Gait's hand length, conventions §7), to the C3D's float precision. The segments'
+/// per-frame lengths over their medians (`per_frame_lengths`) are 1 at the median and vary
+/// most at the hand (±6 % on the left).
+#[test]
+fn joint_centres_equal_nexus_and_the_segments_are_not_rigid() {
+    let trial = common::shared().join("data-labs/pycgm/Movement_trial.c3d");
+    if !trial.is_file() {
+        eprintln!("skipped: {} is not here", trial.display());
+        return;
+    }
+    // As `armdyn init` proposes it from Static_trial.c3d (the measurements are the trial's
+    // PROCESSING values), the marker diameter filled in, and the Nexus settings.
+    let toml = r#"
+id = "Test"
+mass_kg = 85.0
+height_m = 1.679
+sex = "male"
+sides = ["r", "l"]
+gravity = [0.0, 0.0, -9.81]
+preset = "plug-in-gait-upper"
+bsp = "dempster-plug-in-gait"
+
+[processing]
+lowpass_hz = 0.0
+
+[plug_in_gait]
+marker_diameter_mm = 14.0
+per_frame_lengths = true
+"#;
+    let s = SubjectFile::from_toml(toml, Path::new("test.toml")).unwrap();
+    let (_, _, poses) = read_trial(&s, Path::new("test.toml"), &trial).unwrap();
+    let c = armdyn_c3d::read_file(&trial, &Default::default()).unwrap();
+    let p = &c.points;
+    let nexus = |name: &str, k: usize| {
+        let i = p.index_of(name).unwrap();
+        Vector3::new(p.x(i)[k], p.y(i)[k], p.z(i)[k]) * 1e-3
+    };
+    let n = p.frame_count;
+    assert_eq!(n, 323);
+    let model = pose_subject(&s, Path::new("test.toml"), &trial).unwrap();
+    for (i, side) in [Side::Right, Side::Left].into_iter().enumerate() {
+        let l = if side == Side::Right { "R" } else { "L" };
+        let sig = |k| poses.signal(side, k).unwrap();
+        let (ua, fa, ha) = (
+            sig(SegmentKind::UpperArm),
+            sig(SegmentKind::Forearm),
+            sig(SegmentKind::Hand),
+        );
+        let mut worst = 0.0f64;
+        for k in 0..n {
+            let ho = ha.distal.as_ref().unwrap()[k];
+            for (ours, theirs) in [
+                (ua.origin[k], nexus(&format!("{l}CLO"), k)),
+                (fa.origin[k], nexus(&format!("{l}HUO"), k)),
+                (ha.origin[k], nexus(&format!("{l}RAO"), k)),
+                (
+                    ha.origin[k] + (ho - ha.origin[k]) * 2.0,
+                    nexus(&format!("{l}HNO"), k),
+                ),
+            ] {
+                worst = worst.max((ours - theirs).norm());
+            }
+        }
+        // Measured 1.7e-7 m (the C3D's float32 millimetres).
+        assert!(worst < 1e-6, "{l}: {worst}");
+        let scales = poses.length_scales(side, 0..n, &model.lengths[i]).unwrap();
+        for (seg, s) in ["upper arm", "forearm", "hand"].iter().zip(&scales) {
+            let mut v = s.clone();
+            v.sort_by(f64::total_cmp);
+            let (lo, med, hi) = (v[0], v[n / 2], v[n - 1]);
+            eprintln!("{l} {seg}: length / median {lo:.3}–{hi:.3}");
+            assert!((med - 1.0).abs() < 1e-9, "{l} {seg}: {med}");
+            assert!(lo > 0.9 && hi < 1.1, "{l} {seg}: {lo}..{hi}");
+        }
+        let (lo, hi) = scales[2]
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+        if side == Side::Left {
+            assert!(lo < 0.96 && hi > 1.04, "the left hand varies: {lo}..{hi}");
+        }
+    }
+}
