@@ -598,7 +598,7 @@ pub const KEYS: &[KeyDoc] = &[
     KeyDoc {
         key: "plug_in_gait.per_frame_lengths",
         kind: "true | false",
-        default: "false",
+        default: "none (false)",
         meaning: "Each frame's segment lengths (SJC–EJC, EJC–WJC, WJC–hand centre, which Plug-in Gait's construction lets vary) scale the segments' centre of mass and inertia in that frame, as Nexus does; false: one length per segment (the median), rigid segments. With bsp = \"dempster-plug-in-gait\" and [processing] lowpass_hz = 0 it reproduces the kinetics Nexus writes (guide, Plug-in Gait).",
         example: "true",
     },
