@@ -54,7 +54,8 @@ enum Command {
         /// male or female.
         #[arg(long, value_parser = parse_sex)]
         sex: armdyn_bsp::Sex,
-        /// de-leva (default), zatsiorsky-seluyanov, zatsiorsky-seluyanov-scaled, dumas-2007.
+        /// de-leva (default), zatsiorsky-seluyanov, zatsiorsky-seluyanov-scaled, dumas-2007, dempster,
+        /// dempster-plug-in-gait.
         #[arg(long, default_value = "de-leva", value_parser = parse_table)]
         table: armdyn_bsp::Table,
         /// Print JSON instead of a table.
