@@ -391,6 +391,64 @@ mod tests {
         assert_relative_eq!(loads.shoulder.moment[0], expect, epsilon = 1e-12);
     }
 
+    /// A segment at `s` times its length (Plug-in Gait's `per_frame_lengths`) is the rigid
+    /// segment with COM × s and inertia × s², mass unchanged; wrong-length scales are an error.
+    #[test]
+    fn scaled_segments_are_the_rigid_ones_with_scaled_parameters() {
+        let params = ArmParameters {
+            upper_arm: segment(2.1, 0.3),
+            forearm: segment(1.2, 0.27),
+            hand: segment(0.45, 0.1),
+        };
+        let r = Sequence::ZXY.compose([0.4, 0.1, -0.3]);
+        let (w, dw, a) = (
+            Vector3::new(1.0, -2.0, 0.5),
+            Vector3::new(-3.0, 0.2, 4.0),
+            Vector3::new(0.5, 1.5, -2.0),
+        );
+        let kin = ArmKinematics {
+            upper_arm: one_frame(Vector3::new(0.1, 0.2, 1.4), r, w, dw, a),
+            forearm: one_frame(Vector3::new(0.2, 0.0, 1.2), r, w, dw, a),
+            hand: one_frame(Vector3::new(0.3, -0.1, 1.0), r, w, dw, a),
+        };
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let ext = ExternalWrench::none(1);
+        let s = [1.03, 0.98, 1.06];
+        let scaled =
+            inverse_dynamics_scaled(&params, &kin, Some(&s.map(|v| vec![v])), &ext, &g).unwrap();
+        let by = |p: &InertialParameters, f: f64| InertialParameters {
+            mass_kg: p.mass_kg,
+            com_m: p.com_m * f,
+            inertia_kgm2: p.inertia_kgm2 * (f * f),
+        };
+        let rigid = ArmParameters {
+            upper_arm: by(&params.upper_arm, s[0]),
+            forearm: by(&params.forearm, s[1]),
+            hand: by(&params.hand, s[2]),
+        };
+        let want = inverse_dynamics(&rigid, &kin, &ext, &g).unwrap();
+        for (a, b) in [
+            (&scaled.wrist, &want.wrist),
+            (&scaled.elbow, &want.elbow),
+            (&scaled.shoulder, &want.shoulder),
+        ] {
+            assert_relative_eq!(a.force[0], b.force[0], epsilon = 1e-12);
+            assert_relative_eq!(a.moment[0], b.moment[0], epsilon = 1e-12);
+        }
+        let ones = inverse_dynamics_scaled(
+            &params,
+            &kin,
+            Some(&[vec![1.0], vec![1.0], vec![1.0]]),
+            &ext,
+            &g,
+        )
+        .unwrap();
+        let plain = inverse_dynamics(&params, &kin, &ext, &g).unwrap();
+        assert_eq!(ones.shoulder.moment, plain.shoulder.moment);
+        let short = [vec![1.0], vec![], vec![1.0]];
+        assert!(inverse_dynamics_scaled(&params, &kin, Some(&short), &ext, &g).is_err());
+    }
+
     #[test]
     fn massless_chain_transmits_the_external_load() {
         let m = InertialParameters::massless();
