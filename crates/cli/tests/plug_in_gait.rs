@@ -212,8 +212,8 @@ fn nexus_kinetics_are_reproduced() {
             .replace("# bsp = \"de-leva\"", "bsp = \"dempster-plug-in-gait\"")
             .replace("# lowpass_hz = 6.0", "lowpass_hz = 0.0")
             .replace(
-                "# per_frame_lengths = false",
-                &format!("per_frame_lengths = {per_frame}"),
+                "[plug_in_gait]\n",
+                &format!("[plug_in_gait]\nper_frame_lengths = {per_frame}\n"),
             );
         assert_eq!(filled.matches(" = 14.0\n").count(), 1, "{filled}");
         assert!(
