@@ -79,9 +79,9 @@ pub const KEYS: &[KeyDoc] = &[
     },
     KeyDoc {
         key: "bsp",
-        kind: "\"de-leva\" | \"zatsiorsky-seluyanov\" | \"zatsiorsky-seluyanov-scaled\" | \"dumas-2007\"",
+        kind: "\"de-leva\" | \"zatsiorsky-seluyanov\" | \"zatsiorsky-seluyanov-scaled\" | \"dumas-2007\" | \"dempster\" | \"dempster-plug-in-gait\"",
         default: "\"de-leva\"",
-        meaning: "Body segment parameter table.",
+        meaning: "Body segment parameter table (conventions §7). dempster-plug-in-gait is Dempster's table as Vicon's Plug-in Gait applies it: with the plug-in-gait-upper preset and [processing] lowpass_hz = 0 it reproduces the kinetics Nexus writes (guide, Plug-in Gait).",
         example: "\"dumas-2007\"",
     },
     KeyDoc {
@@ -594,6 +594,13 @@ pub const KEYS: &[KeyDoc] = &[
         default: "none",
         meaning: "Left hand thickness (PROCESSING LHandThickness).",
         example: "30.0",
+    },
+    KeyDoc {
+        key: "plug_in_gait.per_frame_lengths",
+        kind: "true | false",
+        default: "none (false)",
+        meaning: "Each frame's segment lengths (SJC–EJC, EJC–WJC, WJC–hand centre, which Plug-in Gait's construction lets vary) scale the segments' centre of mass and inertia in that frame, as Nexus does; false: one length per segment (the median), rigid segments. With bsp = \"dempster-plug-in-gait\" and [processing] lowpass_hz = 0 it reproduces the kinetics Nexus writes (guide, Plug-in Gait).",
+        example: "true",
     },
 ];
 
