@@ -135,16 +135,7 @@ pub fn inverse_dynamics(
     external: &ExternalWrench,
     gravity: &Vector3<f64>,
 ) -> Result<ArmLoads, DynamicsError> {
-    let n = kinematics.upper_arm.origin.len();
-    let mut loads = ArmLoads {
-        wrist: JointLoads::zeros(n),
-        elbow: JointLoads::zeros(n),
-        shoulder: JointLoads::zeros(n),
-        axes: crate::vocabulary::LoadAxes::Distal,
-        normalise: None,
-    };
-    inverse_dynamics_into(params, kinematics, external, gravity, &mut loads)?;
-    Ok(loads)
+    inverse_dynamics_scaled(params, kinematics, None, external, gravity)
 }
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), DynamicsError> {

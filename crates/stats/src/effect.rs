@@ -58,32 +58,8 @@ pub fn hedges_correction(df: f64) -> f64 {
 /// ```
 pub fn effect(a: &[Vec<f64>], b: &[Vec<f64>]) -> Result<Effect, StatsError> {
     let q = a.first().map_or(0, Vec::len);
-    for (group, curves) in [(Group::A, a), (Group::B, b)] {
-        if curves.len() < 2 {
-            return Err(StatsError::TooFewCurves {
-                group,
-                n: curves.len(),
-            });
-        }
-        for (i, c) in curves.iter().enumerate() {
-            if c.len() != q {
-                return Err(StatsError::UnequalLength {
-                    group,
-                    curve: i,
-                    len: c.len(),
-                    expected: q,
-                });
-            }
-            if let Some((node, &value)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(StatsError::NonFinite {
-                    group,
-                    curve: i,
-                    node,
-                    value,
-                });
-            }
-        }
-    }
+    crate::spm::check_group(a, Group::A, q)?;
+    crate::spm::check_group(b, Group::B, q)?;
     if q < 1 {
         return Err(StatsError::TooFewNodes { nodes: q });
     }

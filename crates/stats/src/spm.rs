@@ -81,7 +81,13 @@ pub(crate) struct RawCluster {
     pub sign: i8,
 }
 
-fn check_group(curves: &[Vec<f64>], group: Group, expected: usize) -> Result<(), StatsError> {
+/// Refuses a group of fewer than two curves, a curve of another length than `expected`, or a
+/// non-finite value, naming the group, curve and node.
+pub(crate) fn check_group(
+    curves: &[Vec<f64>],
+    group: Group,
+    expected: usize,
+) -> Result<(), StatsError> {
     if curves.len() < 2 {
         return Err(StatsError::TooFewCurves {
             group,
