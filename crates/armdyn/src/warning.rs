@@ -66,11 +66,14 @@ pub enum WarningKind {
     ProbeFitResidual,
     /// A joint angle outside the range the joint can reach (the elbow's carrying angle).
     AngleRange,
+    /// A 3-marker cluster that is not rigid in some frames, where the distances cannot tell
+    /// which marker moved: its pose is left out of those frames (a gap).
+    ClusterAmbiguous,
 }
 
 impl WarningKind {
     /// Every kind, in the order of the guide's table (`docs/guide.md`).
-    pub const ALL: [WarningKind; 23] = [
+    pub const ALL: [WarningKind; 24] = [
         WarningKind::Reader,
         WarningKind::Units,
         WarningKind::GapRigidFilled,
@@ -94,6 +97,7 @@ impl WarningKind {
         WarningKind::ProbeTipMotion,
         WarningKind::ProbeFitResidual,
         WarningKind::AngleRange,
+        WarningKind::ClusterAmbiguous,
     ];
 
     /// The kind's place in [`WarningKind::ALL`]: a new kind must be added there (this match
@@ -123,6 +127,7 @@ impl WarningKind {
             WarningKind::ProbeTipMotion => 20,
             WarningKind::ProbeFitResidual => 21,
             WarningKind::AngleRange => 22,
+            WarningKind::ClusterAmbiguous => 23,
         }
     }
 

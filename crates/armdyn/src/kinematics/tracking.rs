@@ -355,6 +355,9 @@ enum Sample {
     Outlier,
     /// Present but beyond [`MAX_COORDINATE_M`]: left out.
     Gross,
+    /// Present in a frame where its 3-marker cluster is not rigid and distances cannot tell
+    /// which marker moved: left out with the others (the pose has a gap).
+    Ambiguous,
 }
 
 /// Two runs of missing frames closer than this are reported as one episode (a flickering
@@ -498,6 +501,7 @@ impl SegmentContext<'_> {
         //    a static posture that differs from the trial's shift a pair's distance for the
         //    whole trial; a glitch, swap or ghost departs from it). Squared bounds: no sqrt.
         let mut outlier_excess: Vec<Vec<f64>> = vec![Vec::new(); m];
+        let mut ambiguous_excess: Vec<f64> = Vec::new();
         if self.opts.outlier_m > 0.0 && seg.rigid {
             let tol = self.opts.outlier_m;
             let stride = n.div_ceil(2000).max(1);
@@ -544,50 +548,81 @@ impl SegmentContext<'_> {
                 }
                 loop {
                     let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
+                    // The pairs of the counted markers off their typical distance (by more
+                    // than half the tolerance), and by how much.
+                    let off: Vec<(usize, usize, f64)> = pairs
+                        .iter()
+                        .filter(|p| included[p.0] && included[p.1])
+                        .filter_map(|&(i, j, d, lo2, hi2)| {
+                            let d2 = (at(&coords, i, k) - at(&coords, j, k)).norm_squared();
+                            (!(lo2..=hi2).contains(&d2))
+                                .then(|| (i, j, (d2.sqrt() - d).abs()))
+                        })
+                        .collect();
+                    if off.is_empty() {
+                        break;
+                    }
                     let (worst, excess) = if counted.len() >= 4 {
-                        // The residual of each marker against the fit of the others.
-                        let mut worst = (counted[0], 0.0f64);
+                        // Leave one out: the marker whose removal leaves the others rigid (no
+                        // pair of theirs off) and, among those, the best fit of the others.
+                        // Not the marker the all-marker fit puts farthest: that fit smears a
+                        // displaced marker's error onto its neighbours, and a neighbour with
+                        // the longer lever then looks the worst.
+                        let mut best: Option<(usize, usize, f64, f64)> = None;
                         for &j in &counted {
+                            let rest_off =
+                                off.iter().filter(|p| p.0 != j && p.1 != j).count();
+                            let own_off = off.len() - rest_off;
+                            if own_off == 0 {
+                                continue;
+                            }
                             l_fit.clear();
                             o_fit.clear();
                             for &i in counted.iter().filter(|&&i| i != j) {
                                 l_fit.push(local[i]);
                                 o_fit.push(at(&coords, i, k));
                             }
-                            if let Ok(fit) = fit_rigid(&l_fit, &o_fit) {
-                                let r = (fit.rotation * local[j] + fit.translation
-                                    - at(&coords, j, k))
-                                .norm();
-                                // Overflow (a NaN residual) is as far off as can be.
-                                let r = if r.is_nan() { f64::INFINITY } else { r };
-                                if r > worst.1 {
-                                    worst = (j, r);
-                                }
+                            let Ok(fit) = fit_rigid(&l_fit, &o_fit) else {
+                                continue;
+                            };
+                            let r = (fit.rotation * local[j] + fit.translation
+                                - at(&coords, j, k))
+                            .norm();
+                            // Overflow (a NaN residual) is as far off as can be.
+                            let r = if r.is_nan() { f64::INFINITY } else { r };
+                            let rms = if fit.rms_m.is_nan() {
+                                f64::INFINITY
+                            } else {
+                                fit.rms_m
+                            };
+                            let better = best.is_none_or(|(_, b_off, b_rms, _)| {
+                                (rest_off, rms) < (b_off, b_rms)
+                            });
+                            if better {
+                                best = Some((j, rest_off, rms, r));
                             }
                         }
-                        worst
+                        match best {
+                            // The others are rigid without it: it is the one that moved.
+                            Some((j, 0, _, r)) => (j, r),
+                            // No one marker explains it (two moved, or soft tissue): the
+                            // one whose removal fits the others best, if it is far off.
+                            Some((j, _, _, r)) if r > tol => (j, r),
+                            _ => break,
+                        }
                     } else if counted.len() == 3 {
-                        // Three markers: the one whose two distances are both off.
-                        let off = |i: usize, j: usize| {
-                            pairs
-                                .iter()
-                                .find(|p| (p.0, p.1) == (i.min(j), i.max(j)))
-                                .map_or(0.0, |p| {
-                                    ((at(&coords, i, k) - at(&coords, j, k)).norm() - p.2).abs()
-                                })
-                        };
-                        let (a, b, c) = (counted[0], counted[1], counted[2]);
-                        let (ab, ac, bc) = (off(a, b), off(a, c), off(b, c));
-                        [(a, ab.min(ac)), (b, ab.min(bc)), (c, ac.min(bc))]
-                            .into_iter()
-                            .max_by(|x, y| x.1.total_cmp(&y.1))
-                            .unwrap_or((a, 0.0))
+                        // Three markers: distances alone cannot tell a displaced marker from
+                        // its two neighbours (the two others moved together would change
+                        // the same distances). The pose is left out of the frame, a gap.
+                        let excess = off.iter().map(|p| p.2).fold(0.0f64, f64::max);
+                        for &j in &counted {
+                            state[j][k] = Sample::Ambiguous;
+                        }
+                        note_excess(&mut ambiguous_excess, n, k, excess);
+                        break;
                     } else {
                         break;
                     };
-                    if excess <= tol {
-                        break;
-                    }
                     included[worst] = false;
                     state[worst][k] = Sample::Outlier;
                     note_excess(&mut outlier_excess[worst], n, k, excess);
@@ -622,6 +657,79 @@ impl SegmentContext<'_> {
                     "left out there and filled",
                     &found,
                 ));
+            }
+            // 3-marker frames that no one marker explains: the pose is left out, one warning
+            // for the segment with its markers.
+            if !ambiguous_excess.is_empty() {
+                let amb: Vec<Sample> = ambiguous_excess
+                    .iter()
+                    .map(|x| {
+                        if x.is_nan() {
+                            Sample::Measured
+                        } else {
+                            Sample::Ambiguous
+                        }
+                    })
+                    .collect();
+                for (j, st) in state.iter().enumerate() {
+                    for k in (0..n).filter(|&k| st[k] == Sample::Ambiguous) {
+                        for c in coords[j].iter_mut() {
+                            c[k] = f64::NAN;
+                        }
+                    }
+                }
+                let found: Vec<_> = episodes(&amb, |s| s == Sample::Ambiguous)
+                    .into_iter()
+                    .map(|(a, b)| {
+                        let count = amb[a..=b]
+                            .iter()
+                            .filter(|&&s| s == Sample::Ambiguous)
+                            .count();
+                        let worst_mm = 1000.0
+                            * ambiguous_excess[a..=b]
+                                .iter()
+                                .copied()
+                                .filter(|x| x.is_finite())
+                                .fold(0.0f64, f64::max);
+                        let span = self.timeline.span(a, b);
+                        (
+                            span,
+                            frames_detail(
+                                count,
+                                span,
+                                format!("a distance off by up to {}", millimetres(worst_mm)),
+                            ),
+                        )
+                    })
+                    .collect();
+                let in_frame: Vec<&String> = names
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| state[j].contains(&Sample::Ambiguous))
+                    .map(|(_, name)| name)
+                    .collect();
+                let list = in_frame
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                warnings.extend(
+                    Warning::from_episodes(
+                        WarningKind::ClusterAmbiguous,
+                        format!(
+                            "{} {segment}: its cluster of 3 markers ({list}) is not rigid, and three distances cannot tell which marker moved",
+                            cal.side
+                        ),
+                        "the pose is left out there (a gap in all its markers, filled as gaps are); check the labelling, or add a fourth marker to the cluster",
+                        &found,
+                    )
+                    .map(|w| {
+                        w.file(&trial.source)
+                            .side(cal.side)
+                            .segment(segment)
+                            .markers(&in_frame)
+                    }),
+                );
             }
         }
 
