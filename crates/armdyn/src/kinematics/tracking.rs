@@ -521,14 +521,14 @@ impl SegmentContext<'_> {
                         let mid = sample.len() / 2;
                         *sample.select_nth_unstable_by(mid, f64::total_cmp).1
                     };
-                    let lo = (d - 0.5 * tol).max(0.0);
-                    (i, j, d, lo * lo, (d + 0.5 * tol) * (d + 0.5 * tol))
+                    let lo = (d - 0.25 * tol).max(0.0);
+                    (i, j, d, lo * lo, (d + 0.25 * tol) * (d + 0.25 * tol))
                 })
                 .collect();
             let mut included = vec![false; m];
             let (mut l_fit, mut o_fit) = (Vec::with_capacity(m), Vec::with_capacity(m));
-            // A cheap trigger, pair by pair over whole columns: a pair off its distance by half
-            // the tolerance (a missing marker gives NaN, which never triggers).
+            // A cheap trigger, pair by pair over whole columns: a pair off its distance by a
+            // quarter of the tolerance (a missing marker gives NaN, which never triggers).
             let mut triggered = vec![false; n];
             for &(i, j, _, lo2, hi2) in &pairs {
                 // Slices of exactly `n` let the compiler drop the bounds checks (and vectorise).
@@ -549,14 +549,13 @@ impl SegmentContext<'_> {
                 loop {
                     let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
                     // The pairs of the counted markers off their typical distance (by more
-                    // than half the tolerance), and by how much.
+                    // than a quarter of the tolerance), and by how much.
                     let off: Vec<(usize, usize, f64)> = pairs
                         .iter()
                         .filter(|p| included[p.0] && included[p.1])
                         .filter_map(|&(i, j, d, lo2, hi2)| {
                             let d2 = (at(&coords, i, k) - at(&coords, j, k)).norm_squared();
-                            (!(lo2..=hi2).contains(&d2))
-                                .then(|| (i, j, (d2.sqrt() - d).abs()))
+                            (!(lo2..=hi2).contains(&d2)).then(|| (i, j, (d2.sqrt() - d).abs()))
                         })
                         .collect();
                     if off.is_empty() {
@@ -570,8 +569,7 @@ impl SegmentContext<'_> {
                         // the longer lever then looks the worst.
                         let mut best: Option<(usize, usize, f64, f64)> = None;
                         for &j in &counted {
-                            let rest_off =
-                                off.iter().filter(|p| p.0 != j && p.1 != j).count();
+                            let rest_off = off.iter().filter(|p| p.0 != j && p.1 != j).count();
                             let own_off = off.len() - rest_off;
                             if own_off == 0 {
                                 continue;
@@ -585,9 +583,8 @@ impl SegmentContext<'_> {
                             let Ok(fit) = fit_rigid(&l_fit, &o_fit) else {
                                 continue;
                             };
-                            let r = (fit.rotation * local[j] + fit.translation
-                                - at(&coords, j, k))
-                            .norm();
+                            let r = (fit.rotation * local[j] + fit.translation - at(&coords, j, k))
+                                .norm();
                             // Overflow (a NaN residual) is as far off as can be.
                             let r = if r.is_nan() { f64::INFINITY } else { r };
                             let rms = if fit.rms_m.is_nan() {
@@ -603,8 +600,9 @@ impl SegmentContext<'_> {
                             }
                         }
                         match best {
-                            // The others are rigid without it: it is the one that moved.
-                            Some((j, 0, _, r)) => (j, r),
+                            // The others are rigid without it: it is the one that moved,
+                            // left out when they put it more than half the tolerance away.
+                            Some((j, 0, _, r)) if r > 0.5 * tol => (j, r),
                             // No one marker explains it (two moved, or soft tissue): the
                             // one whose removal fits the others best, if it is far off.
                             Some((j, _, _, r)) if r > tol => (j, r),
@@ -615,6 +613,9 @@ impl SegmentContext<'_> {
                         // its two neighbours (the two others moved together would change
                         // the same distances). The pose is left out of the frame, a gap.
                         let excess = off.iter().map(|p| p.2).fold(0.0f64, f64::max);
+                        if excess <= 0.5 * tol {
+                            break;
+                        }
                         for &j in &counted {
                             state[j][k] = Sample::Ambiguous;
                         }
