@@ -275,10 +275,13 @@ pub fn marker_filter(
 ///
 /// Per segment, over its calibrated markers present in the trial:
 /// 1. **Outliers.** In every frame, each pair of visible markers is compared with its
-///    distance in this trial; where one is off by half of `outlier_m`, each marker is compared
-///    with where the fit of the others puts it, and one that is further than `outlier_m` (a
-///    reconstruction glitch, a swap, a ghost) is left out of that frame (with three markers,
-///    the one whose two distances are both off).
+///    distance in this trial; where one is off by a quarter of `outlier_m`, with four or more
+///    markers the one whose removal leaves the others rigid (no pair of theirs off) is left
+///    out of that frame when the fit of the others puts it more than half of `outlier_m` away
+///    (a reconstruction glitch, a swap, a ghost); when no one marker leaves the others rigid,
+///    the one whose removal fits the others best, if further than `outlier_m`. With three
+///    markers, a distance off by more than half of `outlier_m` cannot be blamed on one of
+///    them: the pose is left out of that frame (all three markers, a gap).
 /// 2. **Rigid-body fill.** A marker missing (or left out) in a frame where at least 3 others
 ///    are visible is put where the cluster says it is: the least-squares fit of the visible
 ///    markers' calibrated positions, applied to its own. The set of markers behind a pose then
