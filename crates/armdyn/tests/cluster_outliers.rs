@@ -153,13 +153,22 @@ fn each_marker_in_turn(
         Vector3::new(-0.7, -0.4, -0.5),
     ];
     // (mm, frames)
-    let cases = [(12.0, 1), (15.0, 5), (20.0, 5), (30.0, 3), (40.0, 10)];
+    let cases = [(15.0, 1), (15.0, 5), (20.0, 5), (30.0, 3), (40.0, 10)];
     let mut worst = (0.0f64, 0.0f64);
     let mut failures = Vec::new();
     for (m, name) in cluster.iter().enumerate() {
         let i = dynamic.find(name, &Default::default()).unwrap();
         for (c, &(mm, frames)) in cases.iter().enumerate() {
-            let dir = directions[(m + c) % directions.len()].normalize();
+            // Away from the cluster's centre (which changes the marker's distances to its
+            // neighbours), tilted by one of the lab directions.
+            let centroid: Vector3<f64> = cluster
+                .iter()
+                .map(|n| dynamic.positions[dynamic.find(n, &Default::default()).unwrap()][centre])
+                .sum::<Vector3<f64>>()
+                / cluster.len() as f64;
+            let radial: Vector3<f64> = (dynamic.positions[i][centre] - centroid).normalize();
+            let dir: Vector3<f64> =
+                (radial + directions[(m + c) % directions.len()].normalize() * 0.5).normalize();
             let mut d = dynamic.clone();
             let a = centre - frames / 2;
             for v in &mut d.positions[i][a..a + frames] {
@@ -289,4 +298,27 @@ fn a_3_marker_cluster_says_it_cannot_tell_and_leaves_the_pose_out() {
         100.0 * load
     );
     assert!(angle.is_finite() && load.is_finite());
+    assert!(r.arms[0].elbow.angles[centre][0].is_finite());
+}
+
+/// A displacement across the cluster's plane keeps the marker's distances to its neighbours
+/// (to first order): the distances cannot see it. What it costs (not an outlier by the rule).
+#[test]
+fn a_displacement_the_distances_cannot_see_costs_little() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    let centre = fastest_frame(&lab, false);
+    let clean = analyse(&lab, &lab.static_markers, &lab.dynamic_markers);
+    let i = lab
+        .dynamic_markers
+        .find("RUA1", &Default::default())
+        .unwrap();
+    let mut d = lab.dynamic_markers.clone();
+    d.positions[i][centre] += Vector3::new(0.6, -0.5, 0.62).normalize() * 0.012;
+    let r = analyse(&lab, &lab.static_markers, &d);
+    let (angle, load) = differences(&r, &clean, 4);
+    eprintln!(
+        "RUA1 12 mm × 1 frame across the cluster: angles within {angle:.3}°, loads within {:.3} % of peak",
+        100.0 * load
+    );
+    assert!(angle < 2.0 && load < 0.06, "{angle}° {load}");
 }

@@ -153,7 +153,7 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
         .find(|l| l.contains("marker RHA3 is missing"))
         .unwrap_or_else(|| panic!("{e}"));
     assert!(
-        gap.contains("r hand") && gap.contains("frames 138–169 (1.370–1.680 s)"),
+        gap.contains("r hand") && gap.contains("frames 138–175 (1.370–1.740 s)"),
         "{gap}"
     );
     // The same warnings in the JSON, typed.

@@ -275,7 +275,7 @@ pub fn marker_filter(
 ///
 /// Per segment, over its calibrated markers present in the trial:
 /// 1. **Outliers.** In every frame, each pair of visible markers is compared with its
-///    distance in this trial; where one is off by a quarter of `outlier_m`, with four or more
+///    distance in this trial; where one is off by half of `outlier_m`, with four or more
 ///    markers the one whose removal leaves the others rigid (no pair of theirs off) is left
 ///    out of that frame when the fit of the others puts it more than half of `outlier_m` away
 ///    (a reconstruction glitch, a swap, a ghost); when no one marker leaves the others rigid,
@@ -524,14 +524,14 @@ impl SegmentContext<'_> {
                         let mid = sample.len() / 2;
                         *sample.select_nth_unstable_by(mid, f64::total_cmp).1
                     };
-                    let lo = (d - 0.25 * tol).max(0.0);
-                    (i, j, d, lo * lo, (d + 0.25 * tol) * (d + 0.25 * tol))
+                    let lo = (d - 0.5 * tol).max(0.0);
+                    (i, j, d, lo * lo, (d + 0.5 * tol) * (d + 0.5 * tol))
                 })
                 .collect();
             let mut included = vec![false; m];
             let (mut l_fit, mut o_fit) = (Vec::with_capacity(m), Vec::with_capacity(m));
-            // A cheap trigger, pair by pair over whole columns: a pair off its distance by a
-            // quarter of the tolerance (a missing marker gives NaN, which never triggers).
+            // A cheap trigger, pair by pair over whole columns: a pair off its distance by half
+            // the tolerance (a missing marker gives NaN, which never triggers).
             let mut triggered = vec![false; n];
             for &(i, j, _, lo2, hi2) in &pairs {
                 // Slices of exactly `n` let the compiler drop the bounds checks (and vectorise).
@@ -552,7 +552,7 @@ impl SegmentContext<'_> {
                 loop {
                     let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
                     // The pairs of the counted markers off their typical distance (by more
-                    // than a quarter of the tolerance), and by how much.
+                    // than half the tolerance), and by how much.
                     let off: Vec<(usize, usize, f64)> = pairs
                         .iter()
                         .filter(|p| included[p.0] && included[p.1])
