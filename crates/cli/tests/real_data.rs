@@ -162,7 +162,13 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
         .find(|w| w["kind"] == "gap-rigid-filled" && w["markers"][0] == "RHA3")
         .unwrap();
     assert_eq!(w["side"], "r");
-    assert_eq!(w["frames"]["first"], 138);
+    // From frame 52: RHA3 (WRIST, on the wrist) departs from INDEX by 12–17 mm and from LATH
+    // by 10–14 mm while the other hand pairs stay within 4 mm; the others rigid without it,
+    // it is left out (issue 22) and filled from them.
+    assert_eq!(w["frames"]["first"], 52);
+    for l in lines.iter().filter(|l| l.contains("RHA3")) {
+        eprintln!("{l}");
+    }
 }
 
 /// kineticstoolkit's racing trial (OptiTrack, Y-up) with the default gravity (−Z): it has no
