@@ -129,12 +129,15 @@ fn differences(a: &TrialResult, b: &TrialResult, skip: usize) -> (f64, f64) {
     (angle, load)
 }
 
-/// Displaces each marker of a cluster in turn and checks the blame and the cost.
+/// Displaces each marker of a cluster in turn and checks the blame and the cost. With
+/// `lab_directions`, in fixed lab directions (which the rotating cluster sees change, some
+/// frames across the cluster where distances cannot see them): only the blame is checked.
 fn each_marker_in_turn(
     cluster: &[&str],
     stat: &MarkerData,
     dynamic: &MarkerData,
     lab: &VirtualLab,
+    lab_directions: bool,
 ) {
     let centre = fastest_frame(lab, false);
     let clean = analyse(lab, stat, dynamic);
@@ -153,7 +156,11 @@ fn each_marker_in_turn(
         Vector3::new(-0.7, -0.4, -0.5),
     ];
     // (mm, frames)
-    let cases = [(15.0, 1), (15.0, 5), (20.0, 5), (30.0, 3), (40.0, 10)];
+    let cases: &[(f64, usize)] = if lab_directions {
+        &[(30.0, 3), (30.0, 5), (40.0, 10)]
+    } else {
+        &[(15.0, 1), (15.0, 5), (20.0, 5), (30.0, 3), (40.0, 10)]
+    };
     let mut worst = (0.0f64, 0.0f64);
     let mut failures = Vec::new();
     for (m, name) in cluster.iter().enumerate() {
@@ -167,8 +174,12 @@ fn each_marker_in_turn(
                 .sum::<Vector3<f64>>()
                 / cluster.len() as f64;
             let radial: Vector3<f64> = (dynamic.positions[i][centre] - centroid).normalize();
-            let dir: Vector3<f64> =
-                (radial + directions[(m + c) % directions.len()].normalize() * 0.5).normalize();
+            let tilt = directions[(m + c) % directions.len()].normalize();
+            let dir: Vector3<f64> = if lab_directions {
+                tilt
+            } else {
+                (radial + tilt * 0.5).normalize()
+            };
             let mut d = dynamic.clone();
             let a = centre - frames / 2;
             for v in &mut d.positions[i][a..a + frames] {
@@ -193,7 +204,16 @@ fn each_marker_in_turn(
                 .first()
                 .and_then(|w| w.frames)
                 .is_some_and(|span| span.first <= a + 1 && span.last + 1 >= a + frames - 1);
-            if !(ok_name && ok_span && angle <= 1.0 && load <= 0.02) {
+            let ok_cost = angle <= 1.0 && load <= 0.02;
+            // In lab directions, frames where the displacement lies across the cluster change
+            // no distance by half the tolerance: not seen, but never blamed on a neighbour.
+            let only_it = named.iter().all(|w| w.markers == [displaced.as_str()]);
+            let ok = if lab_directions {
+                only_it
+            } else {
+                ok_name && ok_span && ok_cost
+            };
+            if !ok {
                 failures.push(format!(
                     "{name} {mm} mm × {frames}: named {:?}, angles {angle:.3}°, loads {:.3} %",
                     named
@@ -221,6 +241,7 @@ fn a_displaced_marker_of_a_4_marker_cluster_is_the_one_left_out() {
         &lab.static_markers,
         &lab.dynamic_markers,
         &lab,
+        false,
     );
 }
 
@@ -240,6 +261,38 @@ fn a_displaced_marker_of_a_5_marker_cluster_is_the_one_left_out() {
         &stat,
         &dynamic,
         &lab,
+        false,
+    );
+}
+
+/// The defect: a marker displaced by 30–40 mm in a fixed lab direction had a
+/// neighbour blamed (RUA2 40 mm × 10 frames: RUA4 left out, angles 205° off; RUA4 30 mm × 3:
+/// RUA1, 16.5° and 72 % of the peak load). Now only the displaced marker is ever named (in
+/// the frames where its distances show it).
+#[test]
+fn a_neighbour_is_never_blamed() {
+    let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
+    each_marker_in_turn(
+        &["RUA1", "RUA2", "RUA3", "RUA4"],
+        &lab.static_markers,
+        &lab.dynamic_markers,
+        &lab,
+        true,
+    );
+    let (mut stat, mut dynamic) = (lab.static_markers.clone(), lab.dynamic_markers.clone());
+    append(
+        &mut stat,
+        &mut dynamic,
+        "RUA5",
+        &["RUA1", "RUA2", "RUA3", "RUA4"],
+        &[1.5, 0.5, -0.5, -0.5],
+    );
+    each_marker_in_turn(
+        &["RUA1", "RUA2", "RUA3", "RUA4", "RUA5"],
+        &stat,
+        &dynamic,
+        &lab,
+        true,
     );
 }
 
