@@ -352,6 +352,16 @@ fn a_3_marker_cluster_says_it_cannot_tell_and_leaves_the_pose_out() {
     );
     assert!(angle.is_finite() && load.is_finite());
     assert!(r.arms[0].elbow.angles[centre][0].is_finite());
+    // Those frames are marked as reconstructed in the quality (and the JSON).
+    let q = |r: &TrialResult| {
+        r.arms[0]
+            .quality
+            .iter()
+            .find(|q| q.segment == "r forearm")
+            .unwrap()
+            .reconstructed_frames
+    };
+    assert_eq!((q(&clean), q(&r)), (0, frames));
 }
 
 /// A displacement across the cluster's plane keeps the marker's distances to its neighbours

@@ -67,6 +67,10 @@ pub struct SegmentQuality {
     pub max_residual_mm: f64,
     /// The markers that tracked it (canonical names).
     pub markers: Vec<String>,
+    /// Frames whose pose was fitted from fewer than 3 of the segment's own measured markers
+    /// (the rest filled by a cubic, or a 3-marker cluster's pose left out and bridged): a
+    /// reconstruction, not a measurement.
+    pub reconstructed_frames: usize,
 }
 
 /// A segment's tracking quality over a trial.
@@ -86,6 +90,7 @@ pub(crate) fn quality(side: Side, t: &SegmentTrack) -> SegmentQuality {
             1000.0 * v.iter().copied().fold(0.0, f64::max)
         },
         markers: t.markers.clone(),
+        reconstructed_frames: t.reconstructed.iter().filter(|&&r| r).count(),
     }
 }
 

@@ -107,6 +107,7 @@ mod tests {
             origin,
             rms_m: vec![0.0; n],
             markers: Vec::new(),
+            reconstructed: Vec::new(),
             rotation,
         };
         let k = segment_kinematics(&track, &Vector3::zeros(), 100.0);
@@ -146,6 +147,7 @@ mod tests {
             origin: vec![Vector3::zeros(); n],
             rms_m: vec![0.0; n],
             markers: Vec::new(),
+            reconstructed: Vec::new(),
             rotation,
         };
         let com = Vector3::new(0.0, -0.1, 0.0);

@@ -110,6 +110,10 @@ pub struct SegmentTrack {
     pub rms_m: Vec<f64>,
     /// The markers that tracked it (canonical names).
     pub markers: Vec<String>,
+    /// Per frame, whether the pose was fitted from fewer than 3 of the segment's own measured
+    /// markers (the rest filled by a cubic, or the pose left out and bridged); empty where no
+    /// frame was.
+    pub reconstructed: Vec<bool>,
 }
 
 impl SegmentTrack {
@@ -123,6 +127,9 @@ impl SegmentTrack {
         trim(&mut self.rotation, a, n);
         trim(&mut self.origin, a, n);
         trim(&mut self.rms_m, a, n);
+        if !self.reconstructed.is_empty() {
+            trim(&mut self.reconstructed, a, n);
+        }
     }
 }
 
@@ -856,6 +863,7 @@ impl SegmentContext<'_> {
             origin: vec![nan3; n],
             rms_m: vec![f64::NAN; n],
             markers: names.clone(),
+            reconstructed: Vec::new(),
         };
         let mut untracked_from: Option<usize> = None;
         for k in 0..=n {
@@ -877,6 +885,13 @@ impl SegmentContext<'_> {
                         if !rejected {
                             t.rotation[k] = fit.rotation;
                             t.origin[k] = fit.translation;
+                            let own = state.iter().filter(|st| st[k] == Sample::Measured).count();
+                            if own < 3 {
+                                if t.reconstructed.is_empty() {
+                                    t.reconstructed = vec![false; n];
+                                }
+                                t.reconstructed[k] = true;
+                            }
                         }
                         !rejected
                     }
