@@ -362,6 +362,18 @@ fn a_3_marker_cluster_says_it_cannot_tell_and_leaves_the_pose_out() {
             .reconstructed_frames
     };
     assert_eq!((q(&clean), q(&r)), (0, frames));
+    // An angle jump or load spike there says the pose was reconstructed.
+    for w in r
+        .warnings
+        .iter()
+        .filter(|w| matches!(w.kind, WarningKind::AngleJump | WarningKind::LoadSpike))
+    {
+        eprintln!("{w}");
+        let span = w.frames.unwrap();
+        if span.first <= a + frames && span.last > a {
+            assert!(w.message.contains("reconstructed pose"), "{w}");
+        }
+    }
 }
 
 /// A displacement across the cluster's plane keeps the marker's distances to its neighbours

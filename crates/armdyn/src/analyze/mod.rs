@@ -217,6 +217,8 @@ fn analyze_with(
         .map(|w| Warning::new(WarningKind::Reader, w.clone()).file(trial))
         .collect();
     let mut arms = Vec::new();
+    // Per arm, per frame: a segment's pose reconstructed there (quality::note_reconstructed).
+    let mut reconstructed: Vec<Vec<bool>> = Vec::new();
     for (i, cal) in model.calibrations.iter().enumerate() {
         let side = cal.side;
         let mut poses = match pose_input {
@@ -302,6 +304,24 @@ fn analyze_with(
             .map(|t| quality::quality(side, t))
             .collect();
         }
+        reconstructed.push(arm.poses.as_ref().map_or(Vec::new(), |p| {
+            let tracks = [
+                Some(&p.upper_arm),
+                Some(&p.forearm),
+                p.thorax.as_ref(),
+                p.clavicle.as_ref(),
+                p.hand.as_ref(),
+            ];
+            let n = p.upper_arm.origin.len();
+            (0..n)
+                .map(|k| {
+                    tracks
+                        .iter()
+                        .flatten()
+                        .any(|t| t.reconstructed.get(k) == Some(&true))
+                })
+                .collect()
+        }));
         if !options.keep_poses {
             // Freed here, as the arm's other intermediate arrays are.
             arm.poses = None;
@@ -309,7 +329,8 @@ fn analyze_with(
         arms.push(arm);
     }
     let timeline = timeline_of(markers, keep);
-    for arm in &arms {
+    for (arm, recon) in arms.iter().zip(&reconstructed) {
+        let from = warnings.len();
         for (joint, a) in outputs::angle_list(arm) {
             if let Some(a) = a {
                 warnings.extend(quality::gimbal_warnings(
@@ -348,6 +369,9 @@ fn analyze_with(
                     trial,
                 ));
             }
+        }
+        for w in &mut warnings[from..] {
+            quality::note_reconstructed(w, recon, &timeline);
         }
     }
     if keep.is_some() && timeline.frames > 0 {

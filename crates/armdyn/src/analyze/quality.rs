@@ -369,6 +369,29 @@ pub const SPIKE_HALF_WINDOW: usize = 5;
 /// roughness (the median departure of a frame from the line through its two neighbours).
 pub const SPIKE_MAD_FACTOR: f64 = 20.0;
 
+/// An angle jump or load spike over frames where a segment's pose is reconstructed (fitted
+/// from fewer than 3 of its own markers: a cubic fill, a 3-marker pose left out and bridged)
+/// says so: a step of the fill, not a marker artefact.
+pub(crate) fn note_reconstructed(w: &mut Warning, reconstructed: &[bool], timeline: &Timeline) {
+    if !matches!(w.kind, WarningKind::AngleJump | WarningKind::LoadSpike) {
+        return;
+    }
+    let Some(span) = w.frames else { return };
+    let first = timeline.frame_number(0);
+    let (a, b) = (
+        span.first.saturating_sub(first),
+        span.last.saturating_sub(first),
+    );
+    let count = (a..=b.min(reconstructed.len().saturating_sub(1)))
+        .filter(|&k| reconstructed.get(k) == Some(&true))
+        .count();
+    if count > 0 {
+        w.message.push_str(&format!(
+            " ({count} of these frames have a reconstructed pose, fitted from fewer than 3 of its segment's own markers: a step of the fill, not a marker artefact)"
+        ));
+    }
+}
+
 /// One warning per run of frames where a joint's force or moment magnitude spikes.
 pub(crate) fn load_spikes(
     side: Side,
@@ -493,6 +516,33 @@ mod tests {
             offset: 0,
             frames,
         }
+    }
+
+    /// A load spike over reconstructed frames says so; one elsewhere, or another kind, not.
+    #[test]
+    fn a_spike_over_a_reconstructed_pose_is_named_as_such() {
+        let tl = timeline(100);
+        let mut recon = vec![false; 100];
+        recon[40..45].fill(true);
+        let spike = |a: usize, b: usize, kind: WarningKind| {
+            Warning::new(kind, "r elbow: force spikes".to_string()).frames(tl.span(a, b))
+        };
+        let mut w = spike(41, 43, WarningKind::LoadSpike);
+        note_reconstructed(&mut w, &recon, &tl);
+        assert!(
+            w.message
+                .contains("3 of these frames have a reconstructed pose"),
+            "{w}"
+        );
+        let mut w = spike(60, 62, WarningKind::AngleJump);
+        note_reconstructed(&mut w, &recon, &tl);
+        assert!(!w.message.contains("reconstructed"), "{w}");
+        let mut w = spike(41, 43, WarningKind::MarkerOutlier);
+        note_reconstructed(&mut w, &recon, &tl);
+        assert!(!w.message.contains("reconstructed"), "{w}");
+        let mut w = spike(41, 43, WarningKind::LoadSpike);
+        note_reconstructed(&mut w, &[], &tl);
+        assert!(!w.message.contains("reconstructed"), "{w}");
     }
 
     /// A carrying angle that swings to 45° in two pushes (frames 21–40 and 121–140 of 200 at
