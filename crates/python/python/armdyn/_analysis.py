@@ -145,7 +145,8 @@ class TrialResult(Mapping[str, np.ndarray]):
         summary: the JSON summary (``<trial>.json``) as a dict: peaks and ranges per column,
             tracking quality, suggested low-pass cutoff, warnings.
         quality: per tracked segment, ``segment``, ``tracked_frames``, ``mean_residual_mm``,
-            ``max_residual_mm``...
+            ``max_residual_mm``, ``reconstructed_frames`` (posed from fewer than 3 of its own
+            markers)...
         warnings: calibration and trial warnings, one line each (as the command line prints
             them).
         warning_records: the same as typed records: ``kind`` (``gap-cubic-filled``,
