@@ -414,6 +414,56 @@ fn exchanged_arms_are_refused() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The right arm turned rigidly about the shoulder to point across the body (90° about the
+/// anterior axis: the elbow 120 mm left of the midline, the forearm and hand across it for the
+/// whole trial): the shoulder is on its side, so it is not refused (an arm can reach across
+/// the body), but the forearm and hand across the thorax's sagittal plane are named.
+#[test]
+fn an_arm_reaching_across_the_midline_is_warned() {
+    let dir = tmp("across");
+    let (s, sp) = subject(&dir, "", "theia3d");
+    let clean = write_trial(&dir, "clean.c3d", &[], false, None);
+    let across = |w: &armdyn::warning::Warning| w.message.contains("reaches across the body");
+    let model = pose_subject(&s, &sp, &clean).unwrap();
+    let r = analyze_trial(&model, &clean, &TrialOptions::default()).unwrap();
+    assert!(!model.warnings.iter().chain(&r.warnings).any(across));
+    let turn = |labels: &[&str], poses: &mut Poses| {
+        // Ry(90°) maps the hanging arm's −Z onto −X (to the subject's left).
+        let ry = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+        let sh = Vector3::new(0.18, 0.0, 1.40);
+        for name in ["r_uarm_4X4", "r_larm_4X4", "r_hand_4X4"] {
+            let i = labels.iter().position(|l| *l == name).unwrap();
+            for m in poses[i].iter_mut().flatten() {
+                let r = Matrix3::from_fn(|a, b| m[a][b]);
+                let o = Vector3::new(m[0][3], m[1][3], m[2][3]) / 1000.0;
+                *m = pose(&(ry * r), &(sh + ry * (o - sh)));
+            }
+        }
+    };
+    let trial = write_trial_edited(&dir, "across.c3d", &[], false, None, &turn);
+    let model = pose_subject(&s, &sp, &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let named: Vec<&str> = model
+        .warnings
+        .iter()
+        .chain(&r.warnings)
+        .filter(|w| across(w))
+        .map(|w| w.message.as_str())
+        .collect();
+    assert!(
+        named.len() == 2
+            && named[0].contains(
+                "the r forearm's pose 'r_larm_4X4' has its origin (the elbow centre) on the subject's left, 120 mm across"
+            )
+            && named[1].contains("the r hand's pose 'r_hand_4X4'")
+            && named
+                .iter()
+                .all(|m| m.contains("the right arm reaches across the body")),
+        "{named:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A ROTATION translation of 3e38 mm in one frame (an export fault) is left out of that
 /// frame, as a marker coordinate beyond 100 m is on the marker path: named with the signal
 /// and the frame as the file counts it, and filled as a gap; the loads stay the held
