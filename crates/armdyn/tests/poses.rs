@@ -464,6 +464,35 @@ fn an_arm_reaching_across_the_midline_is_warned() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Without a thorax pose (no `thorax` in `[poses]`) and no markers, gravity cannot be checked
+/// against the posture: the analysis runs and says so in a named warning.
+#[test]
+fn poses_without_a_thorax_say_gravity_is_unchecked() {
+    let dir = tmp("nothorax");
+    let trial = write_trial(&dir, "nothorax.c3d", &[], false, None);
+    let (s, sp) = subject(&dir, "", "theia3d");
+    let text = std::fs::read_to_string(&sp)
+        .unwrap()
+        .replace("thorax = \"torso_4X4\"\n", "");
+    std::fs::write(&sp, &text).unwrap();
+    let no_thorax = SubjectFile::read(&sp).unwrap();
+    assert!(no_thorax.poses.as_ref().unwrap().thorax.is_none() && s.poses.is_some());
+    let model = pose_subject(&no_thorax, &sp, &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let w = model
+        .warnings
+        .iter()
+        .chain(&r.warnings)
+        .find(|w| {
+            w.message
+                .contains("gravity = [0.0, 0.0, -9.81] cannot be checked")
+        })
+        .unwrap_or_else(|| panic!("{:?}", r.warnings));
+    assert_eq!(w.kind, armdyn::warning::WarningKind::Calibration);
+    assert!(w.message.starts_with("no thorax in"), "{}", w.message);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A ROTATION translation of 3e38 mm in one frame (an export fault) is left out of that
 /// frame, as a marker coordinate beyond 100 m is on the marker path: named with the signal
 /// and the frame as the file counts it, and filled as a gap; the loads stay the held
