@@ -127,6 +127,17 @@ fn subject(dir: &Path, extra: &str, axes: &str) -> (SubjectFile, PathBuf) {
     (SubjectFile::read(&p).unwrap(), p)
 }
 
+/// `trial` posed with the test subject (Theia3D axes, no extra keys) and analysed.
+fn posed(
+    dir: &Path,
+    trial: &Path,
+) -> (armdyn::analyze::SubjectModel, armdyn::analyze::TrialResult) {
+    let (s, sp) = subject(dir, "", "theia3d");
+    let model = pose_subject(&s, &sp, trial).unwrap();
+    let r = analyze_trial(&model, trial, &TrialOptions::default()).unwrap();
+    (model, r)
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("armdyn-poses-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
@@ -280,9 +291,7 @@ fn a_held_forearm_gives_the_static_moments() {
         false,
         Some(std::f64::consts::FRAC_PI_2),
     );
-    let (s, sp) = subject(&dir, "", "theia3d");
-    let model = pose_subject(&s, &sp, &trial).unwrap();
-    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let (model, r) = posed(&dir, &trial);
     let g = 9.81;
     for (i, arm) in r.arms.iter().enumerate() {
         let p = &model.parameters[i];
@@ -421,11 +430,9 @@ fn exchanged_arms_are_refused() {
 #[test]
 fn an_arm_reaching_across_the_midline_is_warned() {
     let dir = tmp("across");
-    let (s, sp) = subject(&dir, "", "theia3d");
     let clean = write_trial(&dir, "clean.c3d", &[], false, None);
     let across = |w: &armdyn::warning::Warning| w.message.contains("reaches across the body");
-    let model = pose_subject(&s, &sp, &clean).unwrap();
-    let r = analyze_trial(&model, &clean, &TrialOptions::default()).unwrap();
+    let (model, r) = posed(&dir, &clean);
     assert!(!model.warnings.iter().chain(&r.warnings).any(across));
     let turn = |labels: &[&str], poses: &mut Poses| {
         // Ry(90°) maps the hanging arm's −Z onto −X (to the subject's left).
@@ -441,8 +448,7 @@ fn an_arm_reaching_across_the_midline_is_warned() {
         }
     };
     let trial = write_trial_edited(&dir, "across.c3d", &[], false, None, &turn);
-    let model = pose_subject(&s, &sp, &trial).unwrap();
-    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let (model, r) = posed(&dir, &trial);
     let named: Vec<&str> = model
         .warnings
         .iter()
@@ -511,9 +517,7 @@ fn a_translation_beyond_100_m_is_left_out_and_named() {
             poses[i][120].as_mut().unwrap()[0][3] = 3e38;
         },
     );
-    let (s, sp) = subject(&dir, "", "theia3d");
-    let model = pose_subject(&s, &sp, &trial).unwrap();
-    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let (_, r) = posed(&dir, &trial);
     let w = r
         .warnings
         .iter()
