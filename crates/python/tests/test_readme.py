@@ -49,3 +49,22 @@ def test_readme_commands_in_a_clean_virtualenv(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip(), "the example printed nothing"
     assert sys.prefix != str(env_dir)
+
+
+@pytest.mark.skipif(os.environ.get("ARMDYN_TEST_README") != "1", reason="set ARMDYN_TEST_README=1 (CI does): fetches maturin from PyPI")
+def test_pip_install_without_rust_says_what_to_install_in_one_line(tmp_path):
+    """`pip install ./crates/python` on a machine without cargo: the build backend's one line
+    (install Rust), not maturin's traceback."""
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=True)
+    # PATH without cargo: the virtualenv and the system's own folders only.
+    path = os.pathsep.join([str(env_dir / "bin"), "/usr/bin", "/bin"])
+    env = {"HOME": str(tmp_path), "PATH": path, "VIRTUAL_ENV": str(env_dir)}
+    assert subprocess.run(["sh", "-c", "command -v cargo"], env=env, capture_output=True).returncode != 0
+    r = subprocess.run([str(env_dir / "bin" / "pip"), "install", str(REPO / "crates" / "python")],
+                       env=env, capture_output=True, text=True)
+    assert r.returncode != 0
+    ours = [l.strip() for l in (r.stdout + r.stderr).splitlines() if l.strip().startswith("armdyn:")]
+    assert ours == [ours[0]] * len(ours) and len(ours) >= 1, r.stderr[-3000:]
+    assert "install Rust from https://rustup.rs" in ours[0]
+    assert "Traceback" not in r.stdout + r.stderr, r.stderr[-3000:]
