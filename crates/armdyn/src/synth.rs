@@ -6,7 +6,11 @@
 //!
 //! Markers sit at fixed places in the ISB segment frames, scaled with stature; the static
 //! pose is the anatomical position (every joint angle 0). Noise is Gaussian, per coordinate,
-//! seeded (deterministic).
+//! seeded (deterministic). `[soft_tissue] amplitude_mm` makes the arm's cluster markers slide
+//! on their bones with the joint angles ([`SoftTissue`]), so that the tracking can be judged
+//! against a known truth under skin motion: at 10 mm the segment-wise tracking's elbow axial
+//! rotation is 10.9° RMS off and the elbow moment 17 % of its peak (test
+//! `soft_tissue_artefact_reaches_the_angles_and_loads`).
 
 use crate::dynamics::inverse_dynamics;
 use crate::forward::{
@@ -76,7 +80,34 @@ pub struct SynthConfig {
     /// The force/torque sensor at the hand (none if absent).
     #[serde(default = "default_sensor")]
     pub sensor: Option<SynthSensor>,
+    /// Soft-tissue artefact of the cluster markers (none if absent).
+    #[serde(default)]
+    pub soft_tissue: Option<SoftTissue>,
 }
+
+/// Soft-tissue artefact: each cluster marker of the upper arm, forearm and hand slides on its
+/// bone as a smooth function of the joint proximal to its segment (shoulder, elbow, wrist).
+///
+/// With `φ` the joint's rotation vector (rad, in the proximal segment's axes; zero in the
+/// static trial's anatomical position, so the calibration sees the markers where they are
+/// fixed), marker `m` is displaced in its segment's frame by
+/// `d_m = amplitude · Σₖ e_{m,k} · sin(φₖ / 2)`, where `e_{m,k}` are unit directions drawn per
+/// marker and axis from `seed`: a rotation of 180° about one axis moves every marker by
+/// `amplitude_mm`, a flexion of 90° by 0.71 × `amplitude_mm`. The markers of one cluster move
+/// differently (the cluster deforms) and all of them move (it also slides as a whole), as skin
+/// does over a bone (Leardini et al. 2005, Gait Posture 21:212; Dumas et al. 2014, J Biomech
+/// 47:476, model it as a function of the joint angles too). Landmarks, the thorax cluster and
+/// a tracked sensor's markers are rigid.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SoftTissue {
+    /// The displacement a 180° rotation about one joint axis gives, mm (0–50).
+    pub amplitude_mm: f64,
+}
+
+/// The largest soft-tissue amplitude accepted, mm: the largest artefacts measured on the
+/// upper limb reach 30–40 mm (Cutti et al. 2005, humerus at 130° elevation).
+pub const MAX_SOFT_TISSUE_MM: f64 = 50.0;
 
 fn right() -> Side {
     Side::Right
@@ -390,6 +421,80 @@ pub enum SynthError {
     Output(#[from] crate::output::OutputError),
 }
 
+/// The soft-tissue artefact of one trial ([`SoftTissue`]): per dynamic marker its directions
+/// and the joint that drives it, per frame the joints' rotation vectors.
+struct SoftTissueArtefact {
+    amplitude_m: f64,
+    /// Per dynamic marker: the joint (0 shoulder, 1 elbow, 2 wrist) and the three directions.
+    markers: Vec<Option<(usize, [Vector3<f64>; 3])>>,
+    /// Per joint and frame: `sin(φ / 2)` per component of the rotation vector.
+    half_sines: [Vec<Vector3<f64>>; 3],
+}
+
+impl SoftTissueArtefact {
+    fn new(cfg: &SynthConfig, markers: &[&VirtualMarker], tr: &ChainTrajectory) -> Self {
+        let Some(st) = cfg.soft_tissue.as_ref().filter(|s| s.amplitude_mm > 0.0) else {
+            return SoftTissueArtefact {
+                amplitude_m: 0.0,
+                markers: vec![None; markers.len()],
+                half_sines: Default::default(),
+            };
+        };
+        // Its own stream, so that the marker noise does not change with the artefact.
+        let mut rng = Noise(cfg.seed.wrapping_mul(0xD1B5_4A32_D192_ED03) | 1);
+        let mut direction = || {
+            let v = Vector3::new(rng.gauss(), rng.gauss(), rng.gauss());
+            v / v.norm().max(f64::MIN_POSITIVE)
+        };
+        let sensor: Vec<String> = SENSOR_MARKERS
+            .iter()
+            .map(|(n, _)| canonical(cfg.side, SegmentKind::Hand, n))
+            .collect();
+        let markers = markers
+            .iter()
+            .map(|m| {
+                let joint = match m.segment {
+                    SegmentKind::UpperArm => 0,
+                    SegmentKind::Forearm => 1,
+                    SegmentKind::Hand if !sensor.contains(&m.name) => 2,
+                    _ => return None,
+                };
+                Some((joint, [direction(), direction(), direction()]))
+            })
+            .collect();
+        let kin = &tr.kinematics;
+        let relative = |prox: &[Matrix3<f64>], dist: &[Matrix3<f64>]| -> Vec<Vector3<f64>> {
+            prox.iter()
+                .zip(dist)
+                .map(|(p, d)| {
+                    let phi =
+                        nalgebra::Rotation3::from_matrix_unchecked(p.transpose() * d).scaled_axis();
+                    phi.map(|c| (c / 2.0).sin())
+                })
+                .collect()
+        };
+        SoftTissueArtefact {
+            amplitude_m: st.amplitude_mm / 1000.0,
+            markers,
+            half_sines: [
+                relative(&tr.thorax_rotation, &kin.upper_arm.rotation),
+                relative(&kin.upper_arm.rotation, &kin.forearm.rotation),
+                relative(&kin.forearm.rotation, &kin.hand.rotation),
+            ],
+        }
+    }
+
+    /// Marker `i`'s displacement on its bone in frame `f` (segment frame, m; zero for a
+    /// rigid marker).
+    fn displacement(&self, i: usize, f: usize) -> Vector3<f64> {
+        let Some((joint, e)) = self.markers[i].as_ref() else {
+            return Vector3::zeros();
+        };
+        let s = self.half_sines[*joint][f];
+        (e[0] * s.x + e[1] * s.y + e[2] * s.z) * self.amplitude_m
+    }
+}
+
 /// Deterministic Gaussian noise (xorshift64* and Box–Muller).
 struct Noise(u64);
 
@@ -454,6 +559,17 @@ fn check(cfg: &SynthConfig, file: &Path) -> Result<(), ConfigError> {
             format!(
                 "{} mm is not a marker noise (an SD per coordinate, 0–{MAX_MARKER_NOISE_MM} mm)",
                 armdyn_bsp::value_text(cfg.marker_noise_mm)
+            ),
+        );
+    }
+    if let Some(st) = &cfg.soft_tissue
+        && !(0.0..=MAX_SOFT_TISSUE_MM).contains(&st.amplitude_mm)
+    {
+        return err(
+            "soft_tissue.amplitude_mm",
+            format!(
+                "{} mm is not a soft-tissue artefact (0–{MAX_SOFT_TISSUE_MM} mm)",
+                armdyn_bsp::value_text(st.amplitude_mm)
             ),
         );
     }
@@ -711,11 +827,12 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
     let mut noise = Noise(cfg.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     let sigma = cfg.marker_noise_mm / 1000.0;
     let place = |m: &VirtualMarker,
+                 slide: Vector3<f64>,
                  poses: &dyn Fn(SegmentKind) -> (Matrix3<f64>, Vector3<f64>),
                  noise: &mut Noise|
      -> Vector3<f64> {
         let (r, o) = poses(m.segment);
-        let mut p = o + r * m.local;
+        let mut p = o + r * (m.local + slide);
         if let Some(mi) = mirror {
             p = mi.apply(&p);
         }
@@ -754,7 +871,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
             .iter()
             .map(|m| {
                 (0..ns)
-                    .map(|_| place(m, &static_pose, &mut noise))
+                    .map(|_| place(m, Vector3::zeros(), &static_pose, &mut noise))
                     .collect()
             })
             .collect(),
@@ -765,9 +882,11 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
     // Dynamic trial: clusters only.
     let tr = &trial.trajectory;
     let dyn_markers: Vec<&VirtualMarker> = markers.iter().filter(|m| m.dynamic).collect();
+    let artefact = SoftTissueArtefact::new(cfg, &dyn_markers, tr);
     let mut positions: Vec<Vec<Vector3<f64>>> = dyn_markers
         .iter()
-        .map(|m| {
+        .enumerate()
+        .map(|(i, m)| {
             (0..times.len())
                 .map(|f| {
                     let pose = |s: SegmentKind| {
@@ -787,7 +906,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
                             SegmentKind::Hand => (kin.hand.rotation[f], kin.hand.origin[f]),
                         }
                     };
-                    place(m, &pose, &mut noise)
+                    place(m, artefact.displacement(i, f), &pose, &mut noise)
                 })
                 .collect()
         })

@@ -626,3 +626,160 @@ fn sensor_scale_and_calibration() {
         }
     }
 }
+
+/// RMS angle error per joint and component (degrees; [shoulder, elbow, wrist] × [fe, aa, rot])
+/// and RMS load error per joint (shoulder, elbow; moment in anatomical axes, % of its peak) of
+/// an in-memory virtual-lab run at the given cutoff.
+fn soft_tissue_errors(cfg: &SynthConfig, lowpass: f64) -> ([[f64; 3]; 3], [f64; 2]) {
+    let lab = virtual_lab(cfg, Path::new("<test>")).unwrap();
+    let mut subject = lab.subject.clone();
+    subject.processing.lowpass_hz = lowpass;
+    let model = calibrate_subject(
+        &subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let r = analyze_data(
+        &model,
+        &lab.dynamic_markers,
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    let arm = &r.arms[0];
+    let truth = &lab.trial.trajectory.angles;
+    let mut angles = [[0.0; 3]; 3];
+    for (j, ours) in [
+        arm.shoulder.as_ref().unwrap(),
+        &arm.elbow,
+        arm.wrist.as_ref().unwrap(),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for (c, out) in angles[j].iter_mut().enumerate() {
+            let sq: f64 = truth
+                .iter()
+                .enumerate()
+                .map(|(k, t)| {
+                    ((ours.angles[k][c] - [t.shoulder, t.elbow, t.wrist][j][c].angle).to_degrees())
+                        .powi(2)
+                })
+                .sum();
+            *out = (sq / truth.len() as f64).sqrt();
+        }
+    }
+    let mut loads = [0.0; 2];
+    for (out, joint) in loads
+        .iter_mut()
+        .zip([armdyn::model::Joint::Shoulder, armdyn::model::Joint::Elbow])
+    {
+        let (o, t) = (
+            arm.loads.joint(joint).unwrap(),
+            lab.trial.loads.joint(joint).unwrap(),
+        );
+        let peak = t
+            .moment_anatomical
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.norm()));
+        // The four frames at each end: one-sided differences there (as above).
+        let n = t.moment_anatomical.len();
+        let sq: f64 = (4..n - 4)
+            .map(|k| {
+                (o.moment_anatomical[k] - t.moment_anatomical[k])
+                    .norm()
+                    .powi(2)
+            })
+            .sum();
+        *out = 100.0 * (sq / (n - 8) as f64).sqrt() / peak;
+    }
+    (angles, loads)
+}
+
+/// The virtual lab's soft-tissue artefact (`[soft_tissue] amplitude_mm`): absent or zero it
+/// changes nothing; at 10 mm it reaches the angles and the loads of the segment-wise tracking
+/// (`[kinematics] solver = "segments"`), by the amounts measured here, and the static trial
+/// stays exact.
+#[test]
+fn soft_tissue_artefact_reaches_the_angles_and_loads() {
+    let base = smooth();
+    let with = |mm: f64| {
+        let mut c = base.clone();
+        c.soft_tissue = Some(armdyn::synth::SoftTissue { amplitude_mm: mm });
+        c
+    };
+    let plain = virtual_lab(&base, Path::new("<test>")).unwrap();
+    let zero = virtual_lab(&with(0.0), Path::new("<test>")).unwrap();
+    assert_eq!(
+        plain.dynamic_markers.positions,
+        zero.dynamic_markers.positions
+    );
+    let sta = virtual_lab(&with(10.0), Path::new("<test>")).unwrap();
+    assert_eq!(plain.static_markers.positions, sta.static_markers.positions);
+    // Every cluster marker of the arm slides, by at most √3 × the amplitude; the thorax
+    // cluster does not.
+    let mut moved = Vec::new();
+    for (i, label) in sta.dynamic_markers.labels.iter().enumerate() {
+        let d = plain.dynamic_markers.positions[i]
+            .iter()
+            .zip(&sta.dynamic_markers.positions[i])
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0f64, f64::max);
+        assert!(d <= 10e-3 * 3f64.sqrt() + 1e-12, "{label}: {d}");
+        // The thorax's markers carry no side letter; the clavicle's cluster is `RCL…`.
+        if !label.starts_with('R') || label.starts_with("RCL") {
+            assert_eq!(d, 0.0, "{label}");
+        } else {
+            assert!(d > 1e-3, "{label} moved only {d} m");
+        }
+        moved.push(format!("{label} {:.1} mm", d * 1e3));
+    }
+    eprintln!("largest displacement per marker: {moved:?}");
+    let names = ["shoulder", "elbow", "wrist"];
+    for lowpass in [0.0, 6.0] {
+        let (a0, l0) = soft_tissue_errors(&base, lowpass);
+        let (a10, l10) = soft_tissue_errors(&with(10.0), lowpass);
+        for j in 0..3 {
+            eprintln!(
+                "lowpass {lowpass} Hz, {} fe/aa/rot RMS error: {:.3?}° without, {:.3?}° with 10 mm",
+                names[j], a0[j], a10[j]
+            );
+        }
+        eprintln!(
+            "lowpass {lowpass} Hz, shoulder/elbow moment RMS error: {l0:.3?} % of peak without, {l10:.3?} % with 10 mm"
+        );
+        // Without the artefact: exact (no filter) or the filter's own error.
+        let clean = if lowpass == 0.0 { 1e-6 } else { 0.6 };
+        assert!(a0.iter().flatten().all(|e| *e < clean), "{a0:?}");
+        // The artefact's own error: at least 0.3° in every component of the elbow and the
+        // shoulder, and within 15° (a 10 mm slide over a 25–60 mm cluster; measured up to 10.9°,
+        // the elbow's axial rotation).
+        for j in 0..2 {
+            for c in 0..3 {
+                assert!(
+                    a10[j][c] > a0[j][c] + 0.3 && a10[j][c] < 15.0,
+                    "{} {c}: {:?}",
+                    names[j],
+                    a10[j]
+                );
+            }
+        }
+        assert!(l10[0] > l0[0] && l10[1] > l0[1], "{l0:?} {l10:?}");
+    }
+    // An amplitude no skin has is refused, naming the key; the largest accepted is not.
+    let e = virtual_lab(&with(80.0), Path::new("synth.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("soft_tissue.amplitude_mm") && e.contains("80 mm"),
+        "{e}"
+    );
+    assert!(
+        virtual_lab(
+            &with(armdyn::synth::MAX_SOFT_TISSUE_MM),
+            Path::new("synth.toml")
+        )
+        .is_ok()
+    );
+}
