@@ -302,7 +302,7 @@ impl SimulationConfig {
     /// Reads a configuration file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
         let text = crate::input::read_config(path, "simulation configuration")
-            .map_err(crate::input::InputError::into_config_error)?;
+            .map_err(crate::vocabulary::ConfigError::from_input)?;
         let c: SimulationConfig =
             toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))?;
         Ok(c)

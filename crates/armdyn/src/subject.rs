@@ -555,7 +555,7 @@ impl SubjectFile {
     /// Reads and validates a subject file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
         let text = crate::input::read_config(path, "subject file")
-            .map_err(crate::input::InputError::into_config_error)?;
+            .map_err(crate::vocabulary::ConfigError::from_input)?;
         Self::from_toml(&text, path)
     }
 

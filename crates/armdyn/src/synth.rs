@@ -267,7 +267,7 @@ impl SynthConfig {
     /// Reads a configuration file.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
         let text = crate::input::read_config(path, "synth configuration")
-            .map_err(crate::input::InputError::into_config_error)?;
+            .map_err(crate::vocabulary::ConfigError::from_input)?;
         toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))
     }
 }

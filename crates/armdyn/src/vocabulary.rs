@@ -138,6 +138,11 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
+    /// A configuration file that could not be read, on the key `(file)`.
+    pub fn from_input(e: crate::input::InputError) -> Self {
+        ConfigError::new(e.path(), "(file)", e.reason())
+    }
+
     /// A new error.
     pub fn new(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
         ConfigError {

@@ -86,33 +86,7 @@ fn read_prefix(f: &mut std::fs::File, buf: &mut Vec<u8>, upto: usize) -> std::io
     Ok(())
 }
 
-/// What a file type is, for messages (`a FIFO (named pipe)`, `a directory`…); `None` for a
-/// regular file. (Also used by armdyn's bounded text readers.)
-pub fn special_kind(t: std::fs::FileType) -> Option<&'static str> {
-    if t.is_file() {
-        return None;
-    }
-    if t.is_dir() {
-        return Some("a directory");
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return Some("a FIFO (named pipe)");
-        }
-        if t.is_char_device() {
-            return Some("a character device");
-        }
-        if t.is_block_device() {
-            return Some("a block device");
-        }
-        if t.is_socket() {
-            return Some("a socket");
-        }
-    }
-    Some("not a regular file")
-}
+pub use armdyn_files::read::special_kind;
 
 /// Refuses a path that leads (through links) to anything but a regular file, by its type
 /// and before it is opened: opening a FIFO would block until a writer appears, and a device

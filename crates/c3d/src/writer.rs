@@ -571,56 +571,23 @@ impl C3dWriter {
     /// (`.armdyn-tmp.` + 12 random characters + `.` + the file's name): a link planted in the
     /// folder is never followed. It holds an exclusive advisory lock while it exists (so that
     /// armdyn's cleanup of killed runs' leftovers leaves it alone) and is removed on every
-    /// error.
+    /// error. (The recipe is [`armdyn_files::write::AtomicFile`]'s, as for every file armdyn
+    /// writes; it also removes what killed runs left in the folder.)
     pub fn write_to_path(&self, path: impl AsRef<Path>) -> Result<(), Error> {
         let path = path.as_ref();
         self.layout().map_err(|e| e.in_file(path))?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => std::path::PathBuf::from("."),
-        };
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "out.c3d".into());
-        let mut end = name.len().min(200);
-        while !name.is_char_boundary(end) {
-            end -= 1;
-        }
-        let suffix = format!(".{}", &name[..end]);
         let ioe = |p: &Path| {
             let p = p.to_path_buf();
             move |source| Error::Io { path: p, source }
         };
-        let mut builder = tempfile::Builder::new();
-        builder
-            .prefix(".armdyn-tmp.")
-            .suffix(&suffix)
-            .rand_bytes(12);
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
-        }
-        let (file, tmp) = builder.tempfile_in(&dir).map_err(ioe(&dir))?.into_parts();
-        // The TempPath removes the file on every early return.
-        file.lock().map_err(ioe(&tmp))?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, &file);
-        self.write_to(&mut out).map_err(|e| match e {
-            Error::Io { source, .. } => Error::Io {
-                path: tmp.to_path_buf(),
-                source,
-            },
+        let mut file = armdyn_files::write::AtomicFile::create(path).map_err(ioe(path))?;
+        let tmp = file
+            .temporary_path()
+            .map_or_else(|| path.to_path_buf(), Path::to_path_buf);
+        self.write_to(file.writer()).map_err(|e| match e {
+            Error::Io { source, .. } => Error::Io { path: tmp, source },
             e => e,
         })?;
-        out.flush().map_err(ioe(&tmp))?;
-        drop(out);
-        file.sync_all().map_err(ioe(&tmp))?;
-        tmp.persist(path).map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            source: e.error,
-        })?;
-        drop(file);
-        Ok(())
+        file.commit().map_err(ioe(path))
     }
 }

@@ -364,7 +364,7 @@ impl StudyFile {
     /// Reads, parses and checks a study file; paths stay as written (see [`StudyFile::resolve`]).
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
         let text = armdyn::input::read_config(path, "study file")
-            .map_err(armdyn::input::InputError::into_config_error)?;
+            .map_err(armdyn::vocabulary::ConfigError::from_input)?;
         Self::parse(&text, path)
     }
 
@@ -375,7 +375,7 @@ impl StudyFile {
     /// analysed; a subject listed twice is analysed once, with every trial of its entries).
     pub fn read_for_batch(path: &Path) -> Result<Self, ConfigError> {
         let text = armdyn::input::read_config(path, "study file")
-            .map_err(armdyn::input::InputError::into_config_error)?;
+            .map_err(armdyn::vocabulary::ConfigError::from_input)?;
         let s: StudyFile = toml::from_str(&text).map_err(|e| ConfigError::from_toml(path, &e))?;
         if s.groups.iter().all(|g| g.subjects.is_empty()) {
             return Err(ConfigError::new(path, "groups", "lists no subject"));
