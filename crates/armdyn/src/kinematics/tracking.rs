@@ -340,6 +340,75 @@ enum Sample {
     Ambiguous,
 }
 
+/// The markers of one segment present in a trial, prepared step by step by
+/// [`SegmentContext::track_segment`].
+struct Cluster {
+    /// Canonical names.
+    names: Vec<String>,
+    /// Calibrated positions in the anatomical frame, m.
+    local: Vec<Vector3<f64>>,
+    /// x, y, z columns (mirrored for a left arm), m.
+    coords: Vec<[Vec<f64>; 3]>,
+    /// Per marker and frame, how the sample was obtained.
+    state: Vec<Vec<Sample>>,
+}
+
+/// Marker `j`'s position in frame `k`.
+fn at(coords: &[[Vec<f64>; 3]], j: usize, k: usize) -> Vector3<f64> {
+    Vector3::new(coords[j][0][k], coords[j][1][k], coords[j][2][k])
+}
+
+/// Step 2: the rigid-body fill from the cluster's visible markers (before filtering): per
+/// marker, the frames filled (empty where none).
+fn fill_from_cluster(cluster: &mut Cluster) -> Vec<Vec<bool>> {
+    let m = cluster.names.len();
+    let n = cluster.state.first().map_or(0, Vec::len);
+    let Cluster {
+        local,
+        coords,
+        state,
+        ..
+    } = cluster;
+    let mut rigid_filled: Vec<Vec<bool>> = vec![Vec::new(); m];
+    let (mut l_buf, mut o_buf) = (Vec::with_capacity(m), Vec::with_capacity(m));
+    let mut missing = vec![0u8; n];
+    for st in state.iter() {
+        for (c, s) in missing.iter_mut().zip(st) {
+            *c += u8::from(*s != Sample::Measured);
+        }
+    }
+    for k in 0..n {
+        let absent = usize::from(missing[k]);
+        if absent == 0 || m - absent.min(m) < 3 {
+            continue;
+        }
+        l_buf.clear();
+        o_buf.clear();
+        for j in 0..m {
+            if state[j][k] == Sample::Measured {
+                l_buf.push(local[j]);
+                o_buf.push(at(coords, j, k));
+            }
+        }
+        let Ok(fit) = fit_rigid(&l_buf, &o_buf) else {
+            continue;
+        };
+        for j in 0..m {
+            if state[j][k] != Sample::Measured {
+                let p = fit.rotation * local[j] + fit.translation;
+                for c in 0..3 {
+                    coords[j][c][k] = p[c];
+                }
+                if rigid_filled[j].is_empty() {
+                    rigid_filled[j] = vec![false; n];
+                }
+                rigid_filled[j][k] = true;
+            }
+        }
+    }
+    rigid_filled
+}
+
 /// Two runs of missing frames closer than this are reported as one episode (a flickering
 /// marker is one warning, not one per frame).
 const EPISODE_JOIN_FRAMES: usize = 5;
@@ -352,8 +421,29 @@ impl SegmentContext<'_> {
         prep: &mut MarkerPreparation,
         warnings: &mut Vec<Warning>,
     ) -> Result<Option<SegmentTrack>, KinematicsError> {
+        let Some(mut cluster) = self.gather(seg, required, warnings)? else {
+            return Ok(None);
+        };
+        self.leave_out_gross(&mut cluster, seg.kind, warnings);
+        if self.opts.outlier_m > 0.0 && seg.rigid {
+            self.leave_out_outliers(&mut cluster, seg.kind, warnings);
+        }
+        let rigid_filled = fill_from_cluster(&mut cluster);
+        self.fill_smooth_and_report(&mut cluster, &rigid_filled, prep, seg.kind, warnings);
+        let t = self.fit_poses(&cluster, seg.kind, warnings);
+        self.residual_warnings(&t, warnings);
+        Ok(Some(t))
+    }
+
+    /// The segment's calibrated markers present in the trial, as x, y, z columns (mirrored),
+    /// with each sample's state; `None` (a warning) or an error (`required`) with fewer than 3.
+    fn gather(
+        &self,
+        seg: &SegmentCalibration,
+        required: bool,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Option<Cluster>, KinematicsError> {
         let (cal, trial) = (self.cal, self.trial);
-        let n = trial.frame_count();
         let segment = seg.kind.name();
         // Markers of this segment present in the trial, as x, y, z columns (mirrored).
         let mut local = Vec::new();
@@ -415,15 +505,11 @@ impl SegmentContext<'_> {
             );
             return Ok(None);
         }
-        let m = names.len();
-        let at = |coords: &[[Vec<f64>; 3]], j: usize, k: usize| {
-            Vector3::new(coords[j][0][k], coords[j][1][k], coords[j][2][k])
-        };
         // Tight loops over each marker's columns (this runs on every frame of every trial).
         // One test for the usual sample: a NaN fails the comparisons too. (Measured with
         // callgrind, this costs the least of the forms tried: a separate pass per column, a
         // running maximum and a flag of `|`-ed comparisons all cost more.)
-        let mut state: Vec<Vec<Sample>> = coords
+        let state: Vec<Vec<Sample>> = coords
             .iter()
             .map(|[x, y, z]| {
                 x.iter()
@@ -444,7 +530,29 @@ impl SegmentContext<'_> {
                     .collect()
             })
             .collect();
-        // 0. Coordinates no lab can hold: left out, and named (the usual trial has none).
+        Ok(Some(Cluster {
+            names,
+            local,
+            coords,
+            state,
+        }))
+    }
+
+    /// Step 0: coordinates no lab can hold, left out and named (the usual trial has none).
+    fn leave_out_gross(
+        &self,
+        cluster: &mut Cluster,
+        kind: SegmentKind,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let n = self.trial.frame_count();
+        let segment = kind.name();
+        let Cluster {
+            names,
+            coords,
+            state,
+            ..
+        } = cluster;
         for (j, st) in state.iter().enumerate() {
             if !st.contains(&Sample::Gross) {
                 continue;
@@ -455,7 +563,7 @@ impl SegmentContext<'_> {
                     let count = st[a..=b].iter().filter(|&&s| s == Sample::Gross).count();
                     let far = (a..=b)
                         .filter(|&k| st[k] == Sample::Gross)
-                        .map(|k| at(&coords, j, k).amax())
+                        .map(|k| at(coords, j, k).amax())
                         .fold(0.0f64, f64::max);
                     let span = self.timeline.span(a, b);
                     (span, frames_detail(count, span, format!("{far:.3e} m")))
@@ -475,286 +583,324 @@ impl SegmentContext<'_> {
                 }
             }
         }
+    }
 
-        // 1. Outliers, by the inter-marker distances: each pair's calibrated distance plus its
-        //    typical offset in this trial (the median over up to 2 000 frames: soft tissue and
-        //    a static posture that differs from the trial's shift a pair's distance for the
-        //    whole trial; a glitch, swap or ghost departs from it). Squared bounds: no sqrt.
+    /// Step 1: outliers by the inter-marker distances, left out and named; a 3-marker
+    /// cluster that cannot tell which marker moved loses its pose in those frames.
+    fn leave_out_outliers(
+        &self,
+        cluster: &mut Cluster,
+        kind: SegmentKind,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let (outlier_excess, ambiguous_excess) = self.find_outliers(cluster);
+        self.report_outliers(cluster, &outlier_excess, kind, warnings);
+        if !ambiguous_excess.is_empty() {
+            self.report_ambiguous(cluster, &ambiguous_excess, kind, warnings);
+        }
+    }
+
+    /// Marks the outliers (and the ambiguous 3-marker frames) in the cluster's states, and
+    /// returns per marker and frame the excess of its worst distance (NaN elsewhere, empty
+    /// where none), and per frame the ambiguous frames' excess.
+    ///
+    /// Each pair's calibrated distance plus its typical offset in this trial (the median over
+    /// up to 2 000 frames: soft tissue and a static posture that differs from the trial's
+    /// shift a pair's distance for the whole trial; a glitch, swap or ghost departs from it).
+    /// Squared bounds: no sqrt.
+    fn find_outliers(&self, cluster: &mut Cluster) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let n = self.trial.frame_count();
+        let m = cluster.names.len();
+        let Cluster {
+            local,
+            coords,
+            state,
+            ..
+        } = cluster;
         let mut outlier_excess: Vec<Vec<f64>> = vec![Vec::new(); m];
         let mut ambiguous_excess: Vec<f64> = Vec::new();
-        if self.opts.outlier_m > 0.0 && seg.rigid {
-            let tol = self.opts.outlier_m;
-            let stride = n.div_ceil(2000).max(1);
-            let mut sample = Vec::with_capacity(n / stride + 1);
-            let pairs: Vec<(usize, usize, f64, f64, f64)> = (0..m)
-                .flat_map(|i| (i + 1..m).map(move |j| (i, j)))
-                .map(|(i, j)| {
-                    sample.clear();
-                    sample.extend((0..n).step_by(stride).filter_map(|k| {
-                        let d = (at(&coords, i, k) - at(&coords, j, k)).norm();
-                        d.is_finite().then_some(d)
-                    }));
-                    let cal = (local[i] - local[j]).norm();
-                    let d = if sample.is_empty() {
-                        cal
-                    } else {
-                        let mid = sample.len() / 2;
-                        *sample.select_nth_unstable_by(mid, f64::total_cmp).1
-                    };
-                    let lo = (d - 0.5 * tol).max(0.0);
-                    (i, j, d, lo * lo, (d + 0.5 * tol) * (d + 0.5 * tol))
-                })
-                .collect();
-            let mut included = vec![false; m];
-            let (mut l_fit, mut o_fit) = (Vec::with_capacity(m), Vec::with_capacity(m));
-            // A cheap trigger, pair by pair over whole columns: a pair off its distance by half
-            // the tolerance (a missing marker gives NaN, which never triggers).
-            let mut triggered = vec![false; n];
-            for &(i, j, _, lo2, hi2) in &pairs {
-                // Slices of exactly `n` let the compiler drop the bounds checks (and vectorise).
-                let ([xi, yi, zi], [xj, yj, zj]) = (&coords[i], &coords[j]);
-                let (xi, yi, zi, xj, yj, zj) =
-                    (&xi[..n], &yi[..n], &zi[..n], &xj[..n], &yj[..n], &zj[..n]);
-                let t = &mut triggered[..n];
-                for k in 0..n {
-                    let (dx, dy, dz) = (xi[k] - xj[k], yi[k] - yj[k], zi[k] - zj[k]);
-                    let d2 = dx * dx + dy * dy + dz * dz;
-                    t[k] |= d2 < lo2 || d2 > hi2;
-                }
+        let tol = self.opts.outlier_m;
+        let stride = n.div_ceil(2000).max(1);
+        let mut sample = Vec::with_capacity(n / stride + 1);
+        let pairs: Vec<(usize, usize, f64, f64, f64)> = (0..m)
+            .flat_map(|i| (i + 1..m).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                sample.clear();
+                sample.extend((0..n).step_by(stride).filter_map(|k| {
+                    let d = (at(coords, i, k) - at(coords, j, k)).norm();
+                    d.is_finite().then_some(d)
+                }));
+                let cal = (local[i] - local[j]).norm();
+                let d = if sample.is_empty() {
+                    cal
+                } else {
+                    let mid = sample.len() / 2;
+                    *sample.select_nth_unstable_by(mid, f64::total_cmp).1
+                };
+                let lo = (d - 0.5 * tol).max(0.0);
+                (i, j, d, lo * lo, (d + 0.5 * tol) * (d + 0.5 * tol))
+            })
+            .collect();
+        let mut included = vec![false; m];
+        let (mut l_fit, mut o_fit) = (Vec::with_capacity(m), Vec::with_capacity(m));
+        // A cheap trigger, pair by pair over whole columns: a pair off its distance by half
+        // the tolerance (a missing marker gives NaN, which never triggers).
+        let mut triggered = vec![false; n];
+        for &(i, j, _, lo2, hi2) in &pairs {
+            // Slices of exactly `n` let the compiler drop the bounds checks (and vectorise).
+            let ([xi, yi, zi], [xj, yj, zj]) = (&coords[i], &coords[j]);
+            let (xi, yi, zi, xj, yj, zj) =
+                (&xi[..n], &yi[..n], &zi[..n], &xj[..n], &yj[..n], &zj[..n]);
+            let t = &mut triggered[..n];
+            for k in 0..n {
+                let (dx, dy, dz) = (xi[k] - xj[k], yi[k] - yj[k], zi[k] - zj[k]);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                t[k] |= d2 < lo2 || d2 > hi2;
             }
-            for k in (0..n).filter(|&k| triggered[k]) {
-                for (inc, st) in included.iter_mut().zip(&state) {
-                    *inc = st[k] == Sample::Measured;
-                }
-                loop {
-                    let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
-                    // The pairs of the counted markers off their typical distance (by more
-                    // than half the tolerance), and by how much.
-                    let off: Vec<(usize, usize, f64)> = pairs
-                        .iter()
-                        .filter(|p| included[p.0] && included[p.1])
-                        .filter_map(|&(i, j, d, lo2, hi2)| {
-                            let d2 = (at(&coords, i, k) - at(&coords, j, k)).norm_squared();
-                            (!(lo2..=hi2).contains(&d2)).then(|| (i, j, (d2.sqrt() - d).abs()))
-                        })
-                        .collect();
-                    if off.is_empty() {
-                        break;
-                    }
-                    let (worst, excess) = if counted.len() >= 4 {
-                        // Leave one out: the marker whose removal leaves the others rigid (no
-                        // pair of theirs off) and, among those, the best fit of the others.
-                        // Not the marker the all-marker fit puts farthest: that fit smears a
-                        // displaced marker's error onto its neighbours, and a neighbour with
-                        // the longer lever then looks the worst.
-                        let mut best: Option<(usize, usize, f64, f64)> = None;
-                        for &j in &counted {
-                            let rest_off = off.iter().filter(|p| p.0 != j && p.1 != j).count();
-                            let own_off = off.len() - rest_off;
-                            if own_off == 0 {
-                                continue;
-                            }
-                            l_fit.clear();
-                            o_fit.clear();
-                            for &i in counted.iter().filter(|&&i| i != j) {
-                                l_fit.push(local[i]);
-                                o_fit.push(at(&coords, i, k));
-                            }
-                            let Ok(fit) = fit_rigid(&l_fit, &o_fit) else {
-                                continue;
-                            };
-                            let r = (fit.rotation * local[j] + fit.translation - at(&coords, j, k))
-                                .norm();
-                            // Overflow (a NaN residual) is as far off as can be.
-                            let r = if r.is_nan() { f64::INFINITY } else { r };
-                            let rms = if fit.rms_m.is_nan() {
-                                f64::INFINITY
-                            } else {
-                                fit.rms_m
-                            };
-                            let better = best.is_none_or(|(_, b_off, b_rms, _)| {
-                                (rest_off, rms) < (b_off, b_rms)
-                            });
-                            if better {
-                                best = Some((j, rest_off, rms, r));
-                            }
-                        }
-                        match best {
-                            // The others are rigid without it: it is the one that moved,
-                            // left out when they put it more than half the tolerance away.
-                            Some((j, 0, _, r)) if r > 0.5 * tol => (j, r),
-                            // No one marker explains it (two moved, or soft tissue): the
-                            // one whose removal fits the others best, if it is far off.
-                            Some((j, _, _, r)) if r > tol => (j, r),
-                            _ => break,
-                        }
-                    } else if counted.len() == 3 {
-                        // Three markers: distances alone cannot tell a displaced marker from
-                        // its two neighbours (the two others moved together would change
-                        // the same distances). The pose is left out of the frame, a gap.
-                        let excess = off.iter().map(|p| p.2).fold(0.0f64, f64::max);
-                        if excess <= 0.5 * tol {
-                            break;
-                        }
-                        for &j in &counted {
-                            state[j][k] = Sample::Ambiguous;
-                        }
-                        note_excess(&mut ambiguous_excess, n, k, excess);
-                        break;
-                    } else {
-                        break;
-                    };
-                    included[worst] = false;
-                    state[worst][k] = Sample::Outlier;
-                    note_excess(&mut outlier_excess[worst], n, k, excess);
-                }
+        }
+        for k in (0..n).filter(|&k| triggered[k]) {
+            for (inc, st) in included.iter_mut().zip(state.iter()) {
+                *inc = st[k] == Sample::Measured;
             }
-            for (j, st) in state.iter().enumerate() {
-                let mut found = Vec::new();
-                for (a, b) in episodes(st, |s| s == Sample::Outlier) {
-                    for k in (a..=b).filter(|&k| st[k] == Sample::Outlier) {
-                        for c in coords[j].iter_mut() {
-                            c[k] = f64::NAN;
+            loop {
+                let counted: Vec<usize> = (0..m).filter(|&j| included[j]).collect();
+                // The pairs of the counted markers off their typical distance (by more
+                // than half the tolerance), and by how much.
+                let off: Vec<(usize, usize, f64)> = pairs
+                    .iter()
+                    .filter(|p| included[p.0] && included[p.1])
+                    .filter_map(|&(i, j, d, lo2, hi2)| {
+                        let d2 = (at(coords, i, k) - at(coords, j, k)).norm_squared();
+                        (!(lo2..=hi2).contains(&d2)).then(|| (i, j, (d2.sqrt() - d).abs()))
+                    })
+                    .collect();
+                if off.is_empty() {
+                    break;
+                }
+                let (worst, excess) = if counted.len() >= 4 {
+                    // Leave one out: the marker whose removal leaves the others rigid (no
+                    // pair of theirs off) and, among those, the best fit of the others.
+                    // Not the marker the all-marker fit puts farthest: that fit smears a
+                    // displaced marker's error onto its neighbours, and a neighbour with
+                    // the longer lever then looks the worst.
+                    let mut best: Option<(usize, usize, f64, f64)> = None;
+                    for &j in &counted {
+                        let rest_off = off.iter().filter(|p| p.0 != j && p.1 != j).count();
+                        let own_off = off.len() - rest_off;
+                        if own_off == 0 {
+                            continue;
+                        }
+                        l_fit.clear();
+                        o_fit.clear();
+                        for &i in counted.iter().filter(|&&i| i != j) {
+                            l_fit.push(local[i]);
+                            o_fit.push(at(coords, i, k));
+                        }
+                        let Ok(fit) = fit_rigid(&l_fit, &o_fit) else {
+                            continue;
+                        };
+                        let r =
+                            (fit.rotation * local[j] + fit.translation - at(coords, j, k)).norm();
+                        // Overflow (a NaN residual) is as far off as can be.
+                        let r = if r.is_nan() { f64::INFINITY } else { r };
+                        let rms = if fit.rms_m.is_nan() {
+                            f64::INFINITY
+                        } else {
+                            fit.rms_m
+                        };
+                        let better = best
+                            .is_none_or(|(_, b_off, b_rms, _)| (rest_off, rms) < (b_off, b_rms));
+                        if better {
+                            best = Some((j, rest_off, rms, r));
                         }
                     }
-                    let count = st[a..=b].iter().filter(|&&s| s == Sample::Outlier).count();
-                    let worst_mm = outlier_excess[j][a..=b]
+                    match best {
+                        // The others are rigid without it: it is the one that moved,
+                        // left out when they put it more than half the tolerance away.
+                        Some((j, 0, _, r)) if r > 0.5 * tol => (j, r),
+                        // No one marker explains it (two moved, or soft tissue): the
+                        // one whose removal fits the others best, if it is far off.
+                        Some((j, _, _, r)) if r > tol => (j, r),
+                        _ => break,
+                    }
+                } else if counted.len() == 3 {
+                    // Three markers: distances alone cannot tell a displaced marker from
+                    // its two neighbours (the two others moved together would change
+                    // the same distances). The pose is left out of the frame, a gap.
+                    let excess = off.iter().map(|p| p.2).fold(0.0f64, f64::max);
+                    if excess <= 0.5 * tol {
+                        break;
+                    }
+                    for &j in &counted {
+                        state[j][k] = Sample::Ambiguous;
+                    }
+                    note_excess(&mut ambiguous_excess, n, k, excess);
+                    break;
+                } else {
+                    break;
+                };
+                included[worst] = false;
+                state[worst][k] = Sample::Outlier;
+                note_excess(&mut outlier_excess[worst], n, k, excess);
+            }
+        }
+        (outlier_excess, ambiguous_excess)
+    }
+
+    /// Leaves the outliers out (NaN) and names them, one warning per marker.
+    fn report_outliers(
+        &self,
+        cluster: &mut Cluster,
+        outlier_excess: &[Vec<f64>],
+        kind: SegmentKind,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let segment = kind.name();
+        let Cluster {
+            names,
+            coords,
+            state,
+            ..
+        } = cluster;
+        for (j, st) in state.iter().enumerate() {
+            let mut found = Vec::new();
+            for (a, b) in episodes(st, |s| s == Sample::Outlier) {
+                for k in (a..=b).filter(|&k| st[k] == Sample::Outlier) {
+                    for c in coords[j].iter_mut() {
+                        c[k] = f64::NAN;
+                    }
+                }
+                let count = st[a..=b].iter().filter(|&&s| s == Sample::Outlier).count();
+                let worst_mm = outlier_excess[j][a..=b]
+                    .iter()
+                    .copied()
+                    .filter(|x| x.is_finite())
+                    .fold(0.0f64, f64::max)
+                    * 1000.0;
+                let span = self.timeline.span(a, b);
+                found.push((
+                    span,
+                    frames_detail(count, span, format!("up to {}", millimetres(worst_mm))),
+                ));
+            }
+            warnings.extend(self.marker_warning(
+                WarningKind::MarkerOutlier,
+                segment,
+                &names[j],
+                "disagrees with its cluster".to_string(),
+                "left out there and filled",
+                &found,
+            ));
+        }
+    }
+
+    /// Leaves the ambiguous 3-marker frames out (NaN in all their markers): one warning for
+    /// the segment with its markers.
+    fn report_ambiguous(
+        &self,
+        cluster: &mut Cluster,
+        ambiguous_excess: &[f64],
+        kind: SegmentKind,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let (cal, trial) = (self.cal, self.trial);
+        let n = trial.frame_count();
+        let segment = kind.name();
+        let Cluster {
+            names,
+            coords,
+            state,
+            ..
+        } = cluster;
+        let amb: Vec<Sample> = ambiguous_excess
+            .iter()
+            .map(|x| {
+                if x.is_nan() {
+                    Sample::Measured
+                } else {
+                    Sample::Ambiguous
+                }
+            })
+            .collect();
+        for (j, st) in state.iter().enumerate() {
+            for k in (0..n).filter(|&k| st[k] == Sample::Ambiguous) {
+                for c in coords[j].iter_mut() {
+                    c[k] = f64::NAN;
+                }
+            }
+        }
+        let found: Vec<_> = episodes(&amb, |s| s == Sample::Ambiguous)
+            .into_iter()
+            .map(|(a, b)| {
+                let count = amb[a..=b]
+                    .iter()
+                    .filter(|&&s| s == Sample::Ambiguous)
+                    .count();
+                let worst_mm = 1000.0
+                    * ambiguous_excess[a..=b]
                         .iter()
                         .copied()
                         .filter(|x| x.is_finite())
-                        .fold(0.0f64, f64::max)
-                        * 1000.0;
-                    let span = self.timeline.span(a, b);
-                    found.push((
+                        .fold(0.0f64, f64::max);
+                let span = self.timeline.span(a, b);
+                (
+                    span,
+                    frames_detail(
+                        count,
                         span,
-                        frames_detail(count, span, format!("up to {}", millimetres(worst_mm))),
-                    ));
-                }
-                warnings.extend(self.marker_warning(
-                    WarningKind::MarkerOutlier,
-                    segment,
-                    &names[j],
-                    "disagrees with its cluster".to_string(),
-                    "left out there and filled",
-                    &found,
-                ));
-            }
-            // 3-marker frames that no one marker explains: the pose is left out, one warning
-            // for the segment with its markers.
-            if !ambiguous_excess.is_empty() {
-                let amb: Vec<Sample> = ambiguous_excess
-                    .iter()
-                    .map(|x| {
-                        if x.is_nan() {
-                            Sample::Measured
-                        } else {
-                            Sample::Ambiguous
-                        }
-                    })
-                    .collect();
-                for (j, st) in state.iter().enumerate() {
-                    for k in (0..n).filter(|&k| st[k] == Sample::Ambiguous) {
-                        for c in coords[j].iter_mut() {
-                            c[k] = f64::NAN;
-                        }
-                    }
-                }
-                let found: Vec<_> = episodes(&amb, |s| s == Sample::Ambiguous)
-                    .into_iter()
-                    .map(|(a, b)| {
-                        let count = amb[a..=b]
-                            .iter()
-                            .filter(|&&s| s == Sample::Ambiguous)
-                            .count();
-                        let worst_mm = 1000.0
-                            * ambiguous_excess[a..=b]
-                                .iter()
-                                .copied()
-                                .filter(|x| x.is_finite())
-                                .fold(0.0f64, f64::max);
-                        let span = self.timeline.span(a, b);
-                        (
-                            span,
-                            frames_detail(
-                                count,
-                                span,
-                                format!("a distance off by up to {}", millimetres(worst_mm)),
-                            ),
-                        )
-                    })
-                    .collect();
-                let in_frame: Vec<&String> = names
-                    .iter()
-                    .enumerate()
-                    .filter(|&(j, _)| state[j].contains(&Sample::Ambiguous))
-                    .map(|(_, name)| name)
-                    .collect();
-                let list = in_frame
-                    .iter()
-                    .map(|s| s.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                warnings.extend(
-                    Warning::from_episodes(
-                        WarningKind::ClusterAmbiguous,
-                        format!(
-                            "{} {segment}: its cluster of 3 markers ({list}) is not rigid, and three distances cannot tell which marker moved",
-                            cal.side
-                        ),
-                        "the pose is left out there (a gap in all its markers, filled as gaps are); check the labelling, or add a fourth marker to the cluster",
-                        &found,
-                    )
-                    .map(|w| {
-                        w.file(&trial.source)
-                            .side(cal.side)
-                            .segment(segment)
-                            .markers(&in_frame)
-                    }),
-                );
-            }
-        }
+                        format!("a distance off by up to {}", millimetres(worst_mm)),
+                    ),
+                )
+            })
+            .collect();
+        let in_frame: Vec<&String> = names
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| state[j].contains(&Sample::Ambiguous))
+            .map(|(_, name)| name)
+            .collect();
+        let list = in_frame
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+        warnings.extend(
+            Warning::from_episodes(
+                WarningKind::ClusterAmbiguous,
+                format!(
+                    "{} {segment}: its cluster of 3 markers ({list}) is not rigid, and three distances cannot tell which marker moved",
+                    cal.side
+                ),
+                "the pose is left out there (a gap in all its markers, filled as gaps are); check the labelling, or add a fourth marker to the cluster",
+                &found,
+            )
+            .map(|w| {
+                w.file(&trial.source)
+                    .side(cal.side)
+                    .segment(segment)
+                    .markers(&in_frame)
+            }),
+        );
+    }
 
-        // 2. Rigid-body fill from the cluster's visible markers (before filtering).
-        let mut rigid_filled: Vec<Vec<bool>> = vec![Vec::new(); m];
-        let (mut l_buf, mut o_buf) = (Vec::with_capacity(m), Vec::with_capacity(m));
-        let mut missing = vec![0u8; n];
-        for st in &state {
-            for (c, s) in missing.iter_mut().zip(st) {
-                *c += u8::from(*s != Sample::Measured);
-            }
-        }
-        for k in 0..n {
-            let absent = usize::from(missing[k]);
-            if absent == 0 || m - absent.min(m) < 3 {
-                continue;
-            }
-            l_buf.clear();
-            o_buf.clear();
-            for j in 0..m {
-                if state[j][k] == Sample::Measured {
-                    l_buf.push(local[j]);
-                    o_buf.push(at(&coords, j, k));
-                }
-            }
-            let Ok(fit) = fit_rigid(&l_buf, &o_buf) else {
-                continue;
-            };
-            for j in 0..m {
-                if state[j][k] != Sample::Measured {
-                    let p = fit.rotation * local[j] + fit.translation;
-                    for c in 0..3 {
-                        coords[j][c][k] = p[c];
-                    }
-                    if rigid_filled[j].is_empty() {
-                        rigid_filled[j] = vec![false; n];
-                    }
-                    rigid_filled[j][k] = true;
-                }
-            }
-        }
-
-        // 3–4. Cubic fill of what remains, low-pass; report every gap episode, one warning per
-        //      marker and way of filling.
+    /// Steps 3–4: the cubic fill of what remains and the low-pass; every gap episode
+    /// reported, one warning per marker and way of filling.
+    fn fill_smooth_and_report(
+        &self,
+        cluster: &mut Cluster,
+        rigid_filled: &[Vec<bool>],
+        prep: &mut MarkerPreparation,
+        kind: SegmentKind,
+        warnings: &mut Vec<Warning>,
+    ) {
+        let segment = kind.name();
+        let m = cluster.names.len();
+        let Cluster {
+            names,
+            coords,
+            state,
+            ..
+        } = cluster;
         for j in 0..m {
             prep.fill_and_smooth(&mut coords[j]);
             let (mut rigid, mut cubic, mut empty) = (Vec::new(), Vec::new(), Vec::new());
@@ -824,11 +970,30 @@ impl SegmentContext<'_> {
                 ));
             }
         }
+    }
 
-        // The per-frame fit of the prepared markers.
+    /// The per-frame fit of the prepared markers; frames without a pose are one warning per
+    /// episode.
+    fn fit_poses(
+        &self,
+        cluster: &Cluster,
+        kind: SegmentKind,
+        warnings: &mut Vec<Warning>,
+    ) -> SegmentTrack {
+        let (cal, trial) = (self.cal, self.trial);
+        let n = trial.frame_count();
+        let segment = kind.name();
+        let Cluster {
+            names,
+            local,
+            coords,
+            state,
+        } = cluster;
+        let m = names.len();
+        let (mut l_buf, mut o_buf) = (Vec::with_capacity(m), Vec::with_capacity(m));
         let nan3 = Vector3::repeat(f64::NAN);
         let mut t = SegmentTrack {
-            kind: seg.kind,
+            kind,
             rotation: vec![Matrix3::repeat(f64::NAN); n],
             origin: vec![nan3; n],
             rms_m: vec![f64::NAN; n],
@@ -841,7 +1006,7 @@ impl SegmentContext<'_> {
                 l_buf.clear();
                 o_buf.clear();
                 for (j, l) in local.iter().enumerate() {
-                    let p = at(&coords, j, k);
+                    let p = at(coords, j, k);
                     if p.x.is_finite() && p.y.is_finite() && p.z.is_finite() {
                         l_buf.push(*l);
                         o_buf.push(p);
@@ -884,7 +1049,7 @@ impl SegmentContext<'_> {
                         .file(&trial.source)
                         .side(cal.side)
                         .segment(segment)
-                        .markers(&names)
+                        .markers(names)
                         .frames(span),
                     );
                     untracked_from = None;
@@ -892,8 +1057,7 @@ impl SegmentContext<'_> {
                 _ => {}
             }
         }
-        self.residual_warnings(&t, warnings);
-        Ok(Some(t))
+        t
     }
 
     /// One warning for the `episodes` of one problem (`what`) with marker `name`.
