@@ -12,7 +12,9 @@
 //! max_permutations = 10000   # permutation SPM: exact when the relabelings fit (default 10000)
 //! cluster_metric = "integral" # permutation cluster score: "integral" (default, as spm1d),
 //!                            # "extent" or "height"
-//! primary = "shoulder_force_fe_abs_N"   # optional: the primary outcome (a compared variable);
+//! curves = "signed"         # what the group figures and tests compare: "signed" components
+//!                            # (default) or "magnitude" (|F|, |M|; the angles stay signed)
+//! primary = "shoulder_force_fe_N"   # optional: the primary outcome (a compared variable);
 //!                            # the others are secondary, their p-values Holm-corrected
 //! uncertainty = 200          # optional: Monte Carlo draws, the group comparison per draw
 //!                            # (crate::uncertainty; or a table, see [`StudyUncertainty`])
@@ -79,8 +81,12 @@ pub struct StudyFile {
     /// The permutation test's cluster metric (default the integral, as spm1d).
     #[serde(default)]
     pub cluster_metric: armdyn_stats::ClusterMetric,
+    /// What the group figures and tests compare: the signed components (default) or their
+    /// magnitudes ([`crate::variables::Curves`]).
+    #[serde(default)]
+    pub curves: crate::variables::Curves,
     /// The primary outcome: one of the compared variables
-    /// ([`crate::variables::SPM_VARIABLES`]). The headline speaks of it; the other variables
+    /// ([`crate::variables::Curves::spm_variables`]). The headline speaks of it; the other variables
     /// are secondary, their p-values Holm-corrected. Without it every variable is tested at
     /// `alpha` uncorrected, and the report says so.
     #[serde(default)]
@@ -182,7 +188,7 @@ fn default_permutations() -> usize {
 ///
 /// ```toml
 /// [uncertainty]
-/// draws = 200          # draws of all the sources together
+/// draws = 200          # draws of all the sources together (default 100)
 /// seed = 1             # the same seed, the same report
 /// sources = ["bsp", "joint-centres", "marker-noise", "cutoff"]   # the default: all four
 /// bsp_tables = ["de-leva", "zatsiorsky-seluyanov-scaled", "dumas-2007"]   # the default
@@ -192,8 +198,9 @@ fn default_permutations() -> usize {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StudyUncertainty {
-    /// Draws of all the sources together.
-    #[serde(default)]
+    /// Draws of all the sources together (default 100: the fewest whose bands are the
+    /// 2.5–97.5 % points, [`crate::uncertainty::QUANTILE_DRAWS`]).
+    #[serde(default = "default_draws")]
     pub draws: usize,
     /// The seed.
     #[serde(default = "default_seed")]
@@ -209,6 +216,9 @@ pub struct StudyUncertainty {
     pub source_draws: Option<usize>,
 }
 
+fn default_draws() -> usize {
+    crate::uncertainty::QUANTILE_DRAWS
+}
 fn default_seed() -> u64 {
     1
 }
@@ -241,7 +251,7 @@ impl StudyUncertainty {
     /// the bands), and per draw its clusters (a bound of 64 bytes per test and variable).
     pub fn budget(&self, groups: usize) -> (usize, u64) {
         use armdyn::analyze::uncertainty::{BAND, TailQuantiles};
-        let variables = crate::uncertainty::MC_VARIABLES.len() as u64;
+        let variables = crate::uncertainty::MC_VARIABLE_COUNT as u64;
         let alone = self
             .sources
             .iter()
@@ -508,14 +518,16 @@ impl StudyFile {
                 return err(k.into(), format!("must be a finite number ≥ 0, got {v}"));
             }
         }
+        let compared = self.curves.spm_variables();
         if let Some(p) = &self.primary
-            && !crate::variables::SPM_VARIABLES.contains(&p.as_str())
+            && !compared.contains(&p.as_str())
         {
             return err(
                 "primary".into(),
                 format!(
-                    "'{p}' is not a compared variable; give one of {}",
-                    crate::variables::SPM_VARIABLES.join(", ")
+                    "'{p}' is not a compared variable with curves = \"{}\"; give one of {}",
+                    self.curves.name(),
+                    compared.join(", ")
                 ),
             );
         }
@@ -859,7 +871,32 @@ mod tests {
         let text = format!("primary = \"elbow_angle_fe_deg\"\n{}", two_groups());
         let e = StudyFile::parse(&study(&text), &p).unwrap_err();
         assert_eq!(e.key, "primary");
-        assert!(e.message.contains("shoulder_force_fe_abs_N"), "{e}");
+        assert!(e.message.contains("shoulder_force_fe_N"), "{e}");
+        assert!(!e.message.contains("shoulder_force_fe_abs_N"), "{e}");
+        // `curves`: signed by default; the magnitudes on request, with their own variables.
+        use crate::variables::Curves;
+        assert_eq!(
+            StudyFile::parse(&study(&two_groups()), &p).unwrap().curves,
+            Curves::Signed
+        );
+        let text = format!(
+            "curves = \"magnitude\"\nprimary = \"shoulder_force_fe_abs_N\"\n{}",
+            two_groups()
+        );
+        assert_eq!(
+            StudyFile::parse(&study(&text), &p).unwrap().curves,
+            Curves::Magnitude
+        );
+        let text = format!("primary = \"shoulder_force_fe_abs_N\"\n{}", two_groups());
+        let e = StudyFile::parse(&study(&text), &p).unwrap_err();
+        assert!(e.message.contains("curves = \"signed\""), "{e}");
+        let text = format!("curves = \"abs\"\n{}", two_groups());
+        let e = StudyFile::parse(&study(&text), &p).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("unknown variant `abs`, expected `signed` or `magnitude`"),
+            "{e}"
+        );
         let text = format!("[min_meaningful]\nmoment_Nm = -1\n{}", two_groups());
         let e = StudyFile::parse(&study(&text), &p).unwrap_err();
         assert_eq!(e.key, "min_meaningful.moment_Nm");

@@ -82,12 +82,22 @@ pub struct Headline {
     pub text: String,
 }
 
+/// A range of the movement as its ends read, `13–86 %`; one that starts and ends at the
+/// same whole percent (a one-node cluster) reads `21 %`, not `21–21 %`.
+pub fn pct_range(start: f64, end: f64) -> String {
+    let (a, b) = (format!("{start:.0}"), format!("{end:.0}"));
+    if a == b {
+        format!("{a} %")
+    } else {
+        format!("{a}–{b} %")
+    }
+}
+
 /// `13–86 % (affected > healthy, cluster p < 0.0001)`: the cluster's p next to it.
 fn cluster_text(c: &Cluster, a: &str, b: &str) -> String {
     format!(
-        "{:.0}–{:.0} % ({} {} {}, cluster p {})",
-        c.start,
-        c.end,
+        "{} ({} {} {}, cluster p {})",
+        pct_range(c.start, c.end),
         a,
         if c.sign > 0 { ">" } else { "<" },
         b,

@@ -93,6 +93,61 @@ fn panel_for(r: &StudyResult, v: usize) -> Panel {
     )
 }
 
+/// What a group panel of variable `v` shows, for its SVG `<desc>`: the axis, each group
+/// mean's peak (largest magnitude, where), the significant clusters with their p.
+fn group_summary(r: &StudyResult, v: usize) -> String {
+    let var = &r.variables[v];
+    let mut parts = vec![var.axis_label()];
+    for g in &r.groups {
+        let m = &g.mean[v];
+        if let Some((i, x)) = m
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.is_finite())
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        {
+            parts.push(format!(
+                "{} mean peaks at {} at {i} %",
+                g.name,
+                crate::plot::sig(*x)
+            ));
+        }
+    }
+    if let Some(s) = r.spm_of(&var.name) {
+        for (name, inf) in [
+            ("RFT", s.rft.as_ref().map(|i| (&i.clusters, i.alpha))),
+            (
+                "permutation",
+                s.permutation.as_ref().map(|i| (&i.clusters, i.alpha)),
+            ),
+        ] {
+            let Some((clusters, alpha)) = inf else {
+                continue;
+            };
+            let sig: Vec<String> = clusters
+                .iter()
+                .filter(|c| c.p < alpha)
+                .map(|c| {
+                    format!(
+                        "{} ({})",
+                        crate::headline::pct_range(c.start, c.end),
+                        spm1d_p(c.p)
+                    )
+                })
+                .collect();
+            parts.push(if sig.is_empty() {
+                format!("no significant {name} cluster")
+            } else {
+                format!("significant {name} clusters {}", sig.join(", "))
+            });
+        }
+        if let Some(v) = s.verdict {
+            parts.push(format!("verdict: {}", v.name()));
+        }
+    }
+    parts.join("; ")
+}
+
 /// The legend entries of the groups, `healthy (n = 4)`.
 fn group_legend(r: &StudyResult, suffix: &str) -> Vec<LegendEntry> {
     r.groups
@@ -160,6 +215,7 @@ fn per_subject(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
         .filter_map(|n| r.variable(n))
         .map(|v| {
             let mut p = panel_for(r, v);
+            p.summary = Some(group_summary(r, v));
             p.lines = r
                 .subjects
                 .iter()
@@ -229,6 +285,7 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
                 }
             }
             p.spans = cluster_spans(r, &r.variables[v].name);
+            p.summary = Some(group_summary(r, v));
             p
         })
         .collect();
@@ -262,7 +319,7 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
 }
 
 /// The group means with their Monte Carlo band (2.5–97.5 % of the draws of all sources of
-/// the group's mean curve), the significant clusters shaded as in the group figures.
+/// the group's mean curve, or their min–max below 100 draws), the significant clusters shaded as in the group figures.
 fn mc_figure(
     r: &StudyResult,
     u: &crate::uncertainty::StudyDraws,
@@ -294,15 +351,30 @@ fn mc_figure(
                 });
             }
             p.spans = cluster_spans(r, name);
+            let widest = (0..r.groups.len())
+                .filter_map(|g| u.band(g, name))
+                .flat_map(|b| b.lo.iter().zip(&b.hi).map(|(l, h)| h - l))
+                .filter(|w| w.is_finite())
+                .fold(0.0f64, f64::max);
+            p.summary = Some(format!(
+                "{}; the Monte Carlo bands ({} of {} draws) are at most {} wide",
+                group_summary(r, v),
+                u.band,
+                u.draws,
+                crate::plot::sig(widest)
+            ));
             p
         })
         .collect();
     let mut legend = group_legend(r, ", mean");
-    legend.push(LegendEntry::fill(
-        format!("2.5–97.5 % of the group mean over {} draws", u.draws),
-        plotters::style::RGBColor(120, 120, 120),
-        0.22,
-    ));
+    // The bands in their group's colour: distinct from the grey of the significant clusters.
+    for (g, gr) in r.groups.iter().enumerate() {
+        legend.push(LegendEntry::fill(
+            format!("{}: {} of the mean over {} draws", gr.name, u.band, u.draws),
+            group_colour(g),
+            0.22,
+        ));
+    }
     legend.extend(span_legend(&panels));
     Figure {
         file,
@@ -324,11 +396,15 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
          re-analyses every trial with that draw's inputs (one BSP table and one cutoff for the \
          whole cohort, each subject's joint centres displaced once for all its trials, marker \
          noise per trial), cuts the repetitions where the nominal analysis found them, and \
-         repeats both tests of each absolute shoulder load. {} A cluster <i>survives</i> a draw when the same test \
+         repeats both tests of each {} shoulder load. {} A cluster <i>survives</i> a draw when the same test \
          finds a significant cluster of the same sign overlapping it. Every draw's clusters are in \
          <code>uncertainty_draws.csv</code>, the counts in <code>uncertainty.json</code>, the bands in \
          <code>group_curves_mc.csv</code>. The angles' comparison is not redrawn.</p>",
         esc(&crate::headline::upper_first(&u.method())),
+        match u.curves {
+            crate::variables::Curves::Signed => "signed",
+            crate::variables::Curves::Magnitude => "absolute",
+        },
         if u.source_draws > 0 {
             format!(
                 "Then {} draws of each source alone (the BSP alone: every table once).",
@@ -354,52 +430,48 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
     }
 }
 
-/// Per compared load variable, both tests' survival counts.
+/// One line of a test's robustness for the condensed table: per nominal significant
+/// cluster `13–86 %: 10 of 10 draws, 3 of 3 tables alone`, or for a test that found none, in
+/// how many draws it finds one.
+fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
+    let own: Vec<String> = v
+        .clusters
+        .iter()
+        .filter(|s| s.test == test)
+        .map(|s| {
+            let mut t = format!(
+                "{}: {}",
+                crate::headline::pct_range(s.cluster.start, s.cluster.end),
+                s.all.map_or("–".into(), |a| format!("{} draws", a.text()))
+            );
+            if !s.tables.is_empty() {
+                let kept = s.tables.iter().filter(|(_, k)| *k).count();
+                let _ = write!(t, ", {kept} of {} tables alone", s.tables.len());
+            }
+            t
+        })
+        .collect();
+    if !own.is_empty() {
+        return own.join("; ");
+    }
+    match v.any_significant.iter().find(|(t, _)| *t == test) {
+        Some((_, c)) => format!("none nominal; any in {} draws", c.text()),
+        None => "none nominal".into(),
+    }
+}
+
+/// Per compared load variable, one row: how often each test's nominal significant clusters
+/// survive the draws (the counts by table and by source alone are in `uncertainty.json`).
 fn survival_table(h: &mut String, u: &crate::uncertainty::StudyDraws) {
-    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">how often the nominal significant clusters survive</th>\
-           <th>draws with any significant cluster (RFT / permutation)</th></tr>\n";
+    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">RFT: nominal clusters, draws significant</th>\
+           <th class=\"l\">permutation: nominal clusters, draws significant</th></tr>\n";
     for v in &u.variables {
-        let survival = [Test::Rft, Test::Permutation]
-            .map(|t| {
-                esc(&crate::headline::upper_first(
-                    &crate::uncertainty::test_text(v, t),
-                ))
-            })
-            .join(".<br>");
-        // Where the surviving clusters lie over the draws.
-        let extents: Vec<String> = v
-            .clusters
-            .iter()
-            .filter_map(|s| {
-                let e = s.extent?;
-                Some(format!(
-                    "{} {:.0}–{:.0} % cluster over the draws it survives: {}",
-                    match s.test {
-                        Test::Rft => "RFT",
-                        Test::Permutation => "permutation",
-                    },
-                    s.cluster.start,
-                    s.cluster.end,
-                    e.text()
-                ))
-            })
-            .collect();
-        let survival = if extents.is_empty() {
-            survival
-        } else {
-            format!("{survival}.<br><i>{}.</i>", esc(&extents.join("; ")))
-        };
-        let any = v
-            .any_significant
-            .iter()
-            .map(|(_, c)| c.text())
-            .collect::<Vec<_>>()
-            .join(" / ");
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{survival}</td><td>{}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
             esc(&v.label),
-            if any.is_empty() { "–".into() } else { any }
+            esc(&survival_cell(v, Test::Rft)),
+            esc(&survival_cell(v, Test::Permutation))
         );
     }
     *h += "</table>\n";
@@ -427,23 +499,54 @@ fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
     ))
 }
 
-/// SPM{t} curves with both thresholds, each labelled with its t* and each cluster with its p
-/// next to the threshold it crossed; the significant clusters shaded as in the group figures.
+/// A p-value as spm1d's figures print it: `p = 0.029`, or `p < 0.001` below 0.0005.
+pub(crate) fn spm1d_p(p: f64) -> String {
+    if !p.is_finite() {
+        "p –".into()
+    } else if p < 0.0005 {
+        "p < 0.001".into()
+    } else {
+        format!("p = {p:.3}")
+    }
+}
+
+/// SPM{t} curves, one test per panel: a row of random field theory's panels, then a row of
+/// the permutation test's, each with its ±t* (labelled) and each cluster's p (as spm1d
+/// prints it) beside the threshold it crossed; its significant clusters shaded.
 fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
     use plotters::style::RGBColor;
-    let panels: Vec<Panel> = names
-        .iter()
-        .filter_map(|n| r.spm_of(n))
-        .map(|s| {
+    let tested: Vec<&crate::study::SpmResult> = names.iter().filter_map(|n| r.spm_of(n)).collect();
+    let mut panels = Vec::new();
+    for test in [Test::Rft, Test::Permutation] {
+        for s in &tested {
+            let caption = r
+                .variable(&s.variable)
+                .map_or_else(|| s.label.clone(), |v| r.variables[v].caption());
+            // The test's threshold, clusters and α.
+            let (name, colour, inference) = match test {
+                Test::Rft => (
+                    "RFT",
+                    THRESHOLD,
+                    s.rft.as_ref().map(|i| (i.t_critical, &i.clusters, i.alpha)),
+                ),
+                Test::Permutation => (
+                    "permutation",
+                    PERMUTATION,
+                    s.permutation
+                        .as_ref()
+                        .map(|i| (i.t_critical, &i.clusters, i.alpha)),
+                ),
+            };
             let mut p = Panel::new(
-                r.variable(&s.variable)
-                    .map_or_else(|| s.label.clone(), |v| r.variables[v].caption()),
+                caption,
                 "movement (%)",
-                format!("SPM{{t}}, + {} > {}", s.group_a, s.group_b),
+                format!("SPM{{t}} ({name}), + {} > {}", s.group_a, s.group_b),
             );
             p.headroom = 0.12;
-            let Some(rft) = &s.rft else {
-                return p;
+            let (Some(rft), Some((t, clusters, alpha))) = (&s.rft, inference) else {
+                p.summary = Some(format!("{name} not computed"));
+                panels.push(p);
+                continue;
             };
             p.lines.push(Line {
                 label: None,
@@ -452,7 +555,18 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                 width: 2,
                 dashed: false,
             });
-            // The labels go on the side of zero the curve reaches least.
+            for sign in [1.0, -1.0] {
+                p.lines.push(Line {
+                    label: None,
+                    colour,
+                    points: vec![(0.0, sign * t), (100.0, sign * t)],
+                    width: 2,
+                    dashed: true,
+                });
+            }
+            // The threshold's label on the side of zero the curve reaches least, beyond the
+            // threshold; each cluster's p on the threshold's inner side (inside a cluster the
+            // curve is beyond it), at the cluster's middle.
             let reach = |sign: f64| {
                 rft.t
                     .iter()
@@ -460,75 +574,79 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                     .fold(0.0f64, |m, x| m.max(sign * x))
             };
             let side = if reach(1.0) >= reach(-1.0) { -1.0 } else { 1.0 };
-            // `outer`: the label beyond the threshold (random field theory's, the larger t*)
-            // or toward zero (the permutation test's); `at`: where along its clusters the p goes.
-            let mut threshold = |t: f64,
-                                 colour,
-                                 name: &str,
-                                 clusters: &[armdyn_stats::Cluster],
-                                 outer: bool,
-                                 at: f64| {
-                for sign in [1.0, -1.0] {
-                    p.lines.push(Line {
-                        label: None,
-                        colour,
-                        points: vec![(0.0, sign * t), (100.0, sign * t)],
-                        width: 2,
-                        dashed: true,
-                    });
-                }
-                // The threshold's value at its left end, and each cluster's p beside the
-                // threshold it crossed (clusters shorter than 10 % are in the table only).
-                // Inside a cluster the curve is beyond the threshold: the p goes on the
-                // threshold's inner side, where the curve is not; the two tests' p at a third
-                // and two thirds of their clusters, so that they do not overlap.
+            p.notes.push(Note {
+                x: 1.0,
+                y: side * t,
+                text: format!("t* = {t:.2}"),
+                colour,
+                align: Align::Left,
+                above: side > 0.0,
+            });
+            for c in clusters {
+                let mid = (c.start + c.end) / 2.0;
                 p.notes.push(Note {
-                    x: 1.0,
-                    y: side * t,
-                    text: format!("{name} t* = {t:.2}"),
+                    x: mid.clamp(12.0, 88.0),
+                    y: f64::from(c.sign) * t,
+                    text: spm1d_p(c.p),
                     colour,
-                    align: Align::Left,
-                    above: (side > 0.0) == outer,
+                    align: Align::Centre,
+                    above: c.sign < 0,
                 });
-                for c in clusters.iter().filter(|c| c.end - c.start >= 10.0).take(2) {
-                    p.notes.push(Note {
-                        x: c.start + at * (c.end - c.start),
-                        y: f64::from(c.sign) * t,
-                        text: format!("cluster p {}", fmt_p(c.p)),
-                        colour,
-                        align: Align::Centre,
-                        above: c.sign < 0,
-                    });
-                }
-            };
-            threshold(
-                rft.t_critical,
-                THRESHOLD,
-                "RFT",
-                &rft.clusters,
-                true,
-                1.0 / 3.0,
-            );
-            if let Some(perm) = &s.permutation {
-                threshold(
-                    perm.t_critical,
-                    PERMUTATION,
-                    "perm.",
-                    &perm.clusters,
-                    false,
-                    2.0 / 3.0,
-                );
             }
-            p.spans = cluster_spans(r, &s.variable);
-            p
-        })
-        .collect();
+            let sig: Vec<&armdyn_stats::Cluster> =
+                clusters.iter().filter(|c| c.p < alpha).collect();
+            p.spans = sig
+                .iter()
+                .map(|c| Span {
+                    start: c.start,
+                    end: c.end,
+                    colour: match test {
+                        Test::Rft => RFT_SPAN,
+                        Test::Permutation => PERMUTATION,
+                    },
+                    height: 1.0,
+                })
+                .collect();
+            let maxt = reach(1.0).max(reach(-1.0));
+            let clusters = if clusters.is_empty() {
+                "no cluster".to_string()
+            } else {
+                clusters
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "cluster {} ({}, {})",
+                            crate::headline::pct_range(c.start, c.end),
+                            if c.sign > 0 { "t > t*" } else { "t < −t*" },
+                            spm1d_p(c.p)
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            };
+            p.summary = Some(format!(
+                "SPM{{t}} ({} minus {}), max |t| {maxt:.2}, {name} threshold t* = {t:.2}: {clusters}",
+                s.group_a, s.group_b
+            ));
+            panels.push(p);
+        }
+    }
+    let has = |c| panels.iter().flat_map(|p| &p.spans).any(|s| s.colour == c);
     let mut legend = vec![
         LegendEntry::line("SPM{t}", RGBColor(30, 30, 30)),
-        LegendEntry::dashed("RFT threshold ±t*", THRESHOLD),
-        LegendEntry::dashed("permutation threshold ±t*", PERMUTATION),
+        LegendEntry::dashed("RFT threshold ±t* (top row)", THRESHOLD),
+        LegendEntry::dashed("permutation threshold ±t* (bottom row)", PERMUTATION),
     ];
-    legend.extend(span_legend(&panels));
+    if has(RFT_SPAN) {
+        legend.push(LegendEntry::fill("significant by RFT", RFT_SPAN, 0.22));
+    }
+    if has(PERMUTATION) {
+        legend.push(LegendEntry::fill(
+            "significant by permutation",
+            PERMUTATION,
+            0.22,
+        ));
+    }
     Figure {
         file,
         caption: title.to_string(),
@@ -552,12 +670,13 @@ const ANGLES: [&str; 3] = [
     "shoulder_angle_aa_deg",
     "shoulder_angle_rot_deg",
 ];
-const FORCES: [&str; 3] = [
+/// The peaks table's loads: peaks are magnitudes whatever the curves compared.
+const ABS_FORCES: [&str; 3] = [
     "shoulder_force_fe_abs_N",
     "shoulder_force_aa_abs_N",
     "shoulder_force_rot_abs_N",
 ];
-const MOMENTS: [&str; 3] = [
+const ABS_MOMENTS: [&str; 3] = [
     "shoulder_moment_fe_abs_Nm",
     "shoulder_moment_aa_abs_Nm",
     "shoulder_moment_rot_abs_Nm",
@@ -637,6 +756,14 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         })?;
     }
     write_tables(r)?;
+    let (forces, moments) = (r.curves.forces(), r.curves.moments());
+    let (force_t, moment_t) = match r.curves {
+        crate::variables::Curves::Signed => ("Shoulder net force", "Shoulder net moment"),
+        crate::variables::Curves::Magnitude => (
+            "Absolute shoulder net force",
+            "Absolute shoulder net moment",
+        ),
+    };
     let mut figures = vec![
         per_subject(
             r,
@@ -646,8 +773,11 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         ),
         per_subject(
             r,
-            &FORCES,
-            "Figure 6 — absolute shoulder net force in the humeral anatomical axes per subject",
+            &forces,
+            &format!(
+                "Figure 6 — {} in the humeral anatomical axes per subject",
+                force_t.to_lowercase()
+            ),
             "fig6_shoulder_forces.svg",
         ),
         group_bands(
@@ -658,14 +788,14 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         ),
         group_bands(
             r,
-            &FORCES,
-            "Absolute shoulder net force: group mean ± SD",
+            &forces,
+            &format!("{force_t}: group mean ± SD"),
             "group_shoulder_forces.svg",
         ),
         group_bands(
             r,
-            &MOMENTS,
-            "Absolute shoulder net moment: group mean ± SD",
+            &moments,
+            &format!("{moment_t}: group mean ± SD"),
             "group_shoulder_moments.svg",
         ),
     ];
@@ -674,8 +804,8 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         figures.extend([
             spm_figure(
                 r,
-                &FORCES,
-                "SPM{t} of the absolute shoulder net force",
+                &forces,
+                &format!("SPM{{t}} of the {}", force_t.to_lowercase()),
                 "spm_shoulder_forces.svg",
             ),
             spm_figure(
@@ -686,8 +816,8 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
             ),
             spm_figure(
                 r,
-                &MOMENTS,
-                "SPM{t} of the absolute shoulder net moment",
+                &moments,
+                &format!("SPM{{t}} of the {}", moment_t.to_lowercase()),
                 "spm_shoulder_moments.svg",
             ),
         ]);
@@ -699,15 +829,15 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
             mc_figure(
                 r,
                 u,
-                &FORCES,
-                "Absolute shoulder net force: group means and their Monte Carlo bands",
+                &forces,
+                &format!("{force_t}: group means and their Monte Carlo bands"),
                 "mc_shoulder_forces.svg",
             ),
             mc_figure(
                 r,
                 u,
-                &MOMENTS,
-                "Absolute shoulder net moment: group means and their Monte Carlo bands",
+                &moments,
+                &format!("{moment_t}: group means and their Monte Carlo bands"),
                 "mc_shoulder_moments.svg",
             ),
         ]);
@@ -847,10 +977,9 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             c.iter()
                 .map(|c| {
                     format!(
-                        "<span class=\"{}\">{:.0}–{:.0} % (t {}, p {})</span>",
+                        "<span class=\"{}\">{} (t {}, p {})</span>",
                         if c.p < alpha { "sig" } else { "" },
-                        c.start,
-                        c.end,
+                        crate::headline::pct_range(c.start, c.end),
                         if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
                         esc(&fmt_p(c.p))
                     )
@@ -1347,7 +1476,8 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             })
             .collect();
         // The headline speaks of the primary outcome when the study names one.
-        let lead_var = r.primary.as_deref().unwrap_or("shoulder_force_fe_abs_N");
+        let lead_fe = r.curves.forces()[0];
+        let lead_var = r.primary.as_deref().unwrap_or(lead_fe);
         let verdict = match (&r.no_test, r.spm_of(lead_var)) {
             (Some(why), _) => format!("No statistical test: {}.", esc(why)),
             (None, Some(s)) => {
@@ -1368,8 +1498,14 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                             p.n_permutations, p.min_p
                         )
                     });
-                let of = if lead_var == "shoulder_force_fe_abs_N" {
-                    String::new()
+                let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
+                let of = if lead_var == lead_fe {
+                    match (r.curves, sense) {
+                        (crate::variables::Curves::Signed, Some(p)) => {
+                            format!(" of the signed F_fe (+ {p})")
+                        }
+                        _ => String::new(),
+                    }
                 } else {
                     format!(" of the primary outcome, {},", esc(&s.label))
                 };
@@ -1502,11 +1638,16 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         let _ = write!(h, "<th>{}</th>", esc(&g.name));
     }
     h += "</tr>\n";
-    for n in ANGLES.iter().chain(&FORCES).chain(&MOMENTS).chain(&[
-        "elbow_force_fe_abs_N",
-        "elbow_moment_fe_abs_Nm",
-        "wrist_force_fe_abs_N",
-    ]) {
+    for n in ANGLES
+        .iter()
+        .chain(&ABS_FORCES)
+        .chain(&ABS_MOMENTS)
+        .chain(&[
+            "elbow_force_fe_abs_N",
+            "elbow_moment_fe_abs_Nm",
+            "wrist_force_fe_abs_N",
+        ])
+    {
         if let Some(v) = vi(n) {
             let _ = write!(
                 h,

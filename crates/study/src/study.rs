@@ -5,7 +5,7 @@
 use crate::StudyError;
 use crate::config::StudyFile;
 use crate::repetitions::detect_repetitions;
-use crate::variables::{CYCLE_VARIABLE, SPM_VARIABLES, Variable, all_variables};
+use crate::variables::{CYCLE_VARIABLE, Variable, all_variables};
 use armdyn::analyze::{SubjectModel, TrialOptions};
 use armdyn::model::Side;
 use armdyn::subject::{ConfigError, SubjectFile};
@@ -195,6 +195,8 @@ pub struct StudyResult {
     pub primary: Option<String>,
     /// The minimal meaningful differences.
     pub min_meaningful: crate::config::MinMeaningful,
+    /// Whether the figures and tests compare signed curves or magnitudes.
+    pub curves: crate::variables::Curves,
     /// The compared variables.
     pub variables: Vec<Variable>,
     /// Subjects, group by group.
@@ -263,9 +265,8 @@ impl StudyResult {
                 cs.iter()
                     .map(|c| {
                         format!(
-                            "{:.0}–{:.0} % (p {}{})",
-                            c.start,
-                            c.end,
+                            "{} (p {}{})",
+                            crate::headline::pct_range(c.start, c.end),
                             crate::report::fmt_p(c.p),
                             if c.p < alpha { "" } else { ", n.s." }
                         )
@@ -324,11 +325,40 @@ pub(crate) struct Prepared {
     pub(crate) side: Side,
 }
 
+/// Warnings as `who: what`, one line per message: a message several subjects or trials
+/// share (the same BSP note for every subject) is one line naming how many and which
+/// (`… (8 subjects or trials: H01, H02, …)`), in the order the messages first appear.
+pub fn merge_warnings(items: Vec<(String, String)>) -> Vec<String> {
+    let mut order: Vec<(String, Vec<String>)> = Vec::new();
+    for (who, what) in items {
+        match order.iter_mut().find(|(w, _)| *w == what) {
+            Some((_, whos)) => {
+                if !whos.contains(&who) {
+                    whos.push(who);
+                }
+            }
+            None => order.push((what, vec![who])),
+        }
+    }
+    order
+        .into_iter()
+        .map(|(what, whos)| match whos.as_slice() {
+            [one] => format!("{one}: {what}"),
+            _ => format!(
+                "{what} ({} subjects or trials: {})",
+                whos.len(),
+                whos.join(", ")
+            ),
+        })
+        .collect()
+}
+
 /// One analysed trial, reduced to its repetitions.
 struct TrialCurves {
     subject: usize,
     repetitions: Vec<RepetitionCurves>,
-    warnings: Vec<String>,
+    /// Its warnings: who (subject and trial) and what.
+    warnings: Vec<(String, String)>,
     /// The 3-D view of the subject's first trial, from its poses (no tracking again).
     view: Option<Result<ViewTrial, String>>,
 }
@@ -728,11 +758,15 @@ fn analyse(
         .collect::<Result<_, _>>()?;
 
     let mut warnings: Vec<String> = cohort_warnings;
-    warnings.extend(
-        models
-            .iter()
-            .flat_map(|m| m.warnings.iter().map(|w| format!("{}: {w}", m.subject.id))),
-    );
+    // The subjects' and trials' warnings, one line per message with who it concerns.
+    let mut who_what: Vec<(String, String)> = models
+        .iter()
+        .flat_map(|m| {
+            m.warnings
+                .iter()
+                .map(|w| (m.subject.id.clone(), w.to_string()))
+        })
+        .collect();
     let mut subjects: Vec<SubjectResult> = prepared
         .iter()
         .map(|p| SubjectResult {
@@ -757,9 +791,10 @@ fn analyse(
         if t.view.is_some() {
             views[t.subject] = t.view;
         }
-        warnings.extend(t.warnings);
+        who_what.extend(t.warnings);
         subjects[t.subject].repetitions.extend(t.repetitions);
     }
+    warnings.extend(merge_warnings(who_what));
     for s in &mut subjects {
         for v in 0..variables.len() {
             let curves: Vec<Vec<f64>> = s.repetitions.iter().map(|r| r.curves[v].clone()).collect();
@@ -819,7 +854,9 @@ fn analyse(
     let spm = if no_test.is_some() {
         Vec::new()
     } else {
-        let mut spm: Vec<SpmResult> = SPM_VARIABLES
+        let mut spm: Vec<SpmResult> = study
+            .curves
+            .spm_variables()
             .iter()
             .filter_map(|name| variables.iter().position(|v| v.name == *name))
             .collect::<Vec<_>>()
@@ -896,6 +933,7 @@ fn analyse(
         cluster_metric: study.cluster_metric,
         primary: study.primary.clone(),
         min_meaningful: study.min_meaningful,
+        curves: study.curves,
         variables,
         subjects,
         groups,
@@ -996,10 +1034,11 @@ fn trial_curves(
             ),
         });
     }
-    let mut warnings: Vec<String> = result
+    let who = format!("{} {}", p.subject.id, result.name);
+    let mut warnings: Vec<(String, String)> = result
         .warnings
         .iter()
-        .map(|w| format!("{} {}: {w}", p.subject.id, result.name))
+        .map(|w| (who.clone(), w.to_string()))
         .collect();
     let repetitions = reps
         .iter()
@@ -1045,10 +1084,9 @@ fn trial_curves(
         })
         .collect();
     if reps.len() < 2 {
-        warnings.push(format!(
-            "{}: only {} complete repetition found",
-            trial.display(),
-            reps.len()
+        warnings.push((
+            trial.display().to_string(),
+            format!("only {} complete repetition found", reps.len()),
         ));
     }
     let view = first.then(|| view_trial(p, model, arm, &result.name).map_err(|e| e.to_string()));
@@ -1343,6 +1381,8 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
         two_tailed: bool,
         /// The permutation test's cluster metric.
         cluster_metric: armdyn_stats::ClusterMetric,
+        /// `signed` components or their `magnitude`s.
+        curves: crate::variables::Curves,
         /// The primary outcome (`None`: every variable tested at `alpha`, uncorrected).
         primary: Option<&'a str>,
         /// How secondary variables are corrected.
@@ -1361,6 +1401,7 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
         alpha: r.alpha,
         two_tailed: true,
         cluster_metric: r.cluster_metric,
+        curves: r.curves,
         primary: r.primary.as_deref(),
         multiplicity: if r.primary.is_some() {
             "holm over the secondary variables, per test"

@@ -41,12 +41,18 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
 
-/// The variables whose comparison is repeated per draw: the tested load variables (the
-/// sources are inputs of the loads; the angles' comparison is not redrawn).
-pub const MC_VARIABLES: [&str; 6] = {
-    let s = crate::variables::SPM_VARIABLES;
+/// The variables whose comparison is repeated per draw: the tested load variables, signed
+/// or magnitudes as the study compares them (the sources are inputs of the loads; the
+/// angles' comparison is not redrawn). Each draw's curves are those of the nominal study:
+/// signed loads are drawn signed, so that the bands are of the curves the study plots (a
+/// band of |M| drawn around a mean near zero lies above the mean's own magnitude).
+pub fn mc_variables(curves: crate::variables::Curves) -> [&'static str; 6] {
+    let s = curves.spm_variables();
     [s[3], s[4], s[5], s[6], s[7], s[8]]
-};
+}
+
+/// The number of redrawn variables.
+pub const MC_VARIABLE_COUNT: usize = 6;
 
 /// What a set of draws varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -132,7 +138,7 @@ impl DrawTests {
     }
 }
 
-/// One draw's outcome: what it drew and, per [`MC_VARIABLES`], both tests' clusters.
+/// One draw's outcome: what it drew and, per [`mc_variables`], both tests' clusters.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DrawOutcome {
     /// The set.
@@ -209,11 +215,9 @@ impl Extent {
     /// `starts 11–15 %, ends 84–88 % (split in 3 draws)`.
     pub fn text(&self) -> String {
         format!(
-            "starts {:.0}–{:.0} %, ends {:.0}–{:.0} %{}",
-            self.start[0],
-            self.start[1],
-            self.end[0],
-            self.end[1],
+            "starts {}, ends {}{}",
+            crate::headline::pct_range(self.start[0], self.start[1]),
+            crate::headline::pct_range(self.end[0], self.end[1]),
             if self.split > 0 {
                 format!(
                     " (split into separate clusters in {} draw{})",
@@ -252,15 +256,45 @@ pub struct GroupBand {
     pub variable: String,
     /// Mean per node.
     pub mean: Vec<f64>,
-    /// 2.5 % per node.
+    /// The lower edge per node: 2.5 % of the draws, or their minimum below
+    /// [`QUANTILE_DRAWS`] draws ([`StudyDraws::band`] names which).
     pub lo: Vec<f64>,
-    /// 97.5 % per node.
+    /// The upper edge per node: 97.5 %, or the maximum.
     pub hi: Vec<f64>,
+}
+
+/// The fewest draws whose band is given as the 2.5–97.5 % points: with fewer, the 2.5 % point
+/// of the draws rests on one or two of them, so the band is their minimum to maximum (and is
+/// labelled so).
+pub const QUANTILE_DRAWS: usize = 100;
+
+/// The quantiles a band of `draws` draws spans: [`BAND`], or 0–1 (min–max) below
+/// [`QUANTILE_DRAWS`].
+pub fn band_quantiles(draws: usize) -> (f64, f64) {
+    if draws >= QUANTILE_DRAWS {
+        BAND
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// What a band of `draws` draws spans, in words: `2.5–97.5 %` or `min–max`.
+pub fn band_name(draws: usize) -> &'static str {
+    if draws >= QUANTILE_DRAWS {
+        "2.5–97.5 %"
+    } else {
+        "min–max"
+    }
 }
 
 /// What the draws found.
 #[derive(Debug, Clone, Serialize)]
 pub struct StudyDraws {
+    /// What the draws compare: signed loads or their magnitudes, as the nominal study.
+    pub curves: crate::variables::Curves,
+    /// What the bands span: `2.5–97.5 %` of the draws, or `min–max` below
+    /// [`QUANTILE_DRAWS`] draws.
+    pub band: &'static str,
     /// Draws of all sources together.
     pub draws: usize,
     /// The seed.
@@ -327,9 +361,8 @@ pub fn survival_text(s: &Survival) -> String {
         Test::Permutation => "the permutation test's",
     };
     let mut parts = vec![format!(
-        "{who} {:.0}–{:.0} % cluster is significant in {}",
-        c.start,
-        c.end,
+        "{who} {} cluster is significant in {}",
+        crate::headline::pct_range(c.start, c.end),
         s.all
             .map_or("no draw of all sources (none asked)".into(), |a| {
                 let by: Vec<String> = s
@@ -409,8 +442,8 @@ struct Cohort<'a> {
     /// joint-centre SDs (mm).
     subjects: Vec<(usize, usize, usize, [f64; 3])>,
     groups: usize,
-    /// Per MC variable, its column.
-    columns: Vec<usize>,
+    /// Per MC variable, its column and whether it is a magnitude.
+    columns: Vec<(usize, bool)>,
     alpha: f64,
     max_permutations: usize,
     metric: armdyn_stats::ClusterMetric,
@@ -468,9 +501,10 @@ impl Cohort<'_> {
                         source,
                     })?;
             let width = 36 * arms;
-            for (v, &c) in self.columns.iter().enumerate() {
+            for (v, &(c, abs)) in self.columns.iter().enumerate() {
+                let value = |x: f64| if abs { x.abs() } else { x };
                 let series: Vec<f64> = (0..trial.draws.frames())
-                    .map(|k| loads[k * width + 36 * arm + c].abs())
+                    .map(|k| value(loads[k * width + 36 * arm + c]))
                     .collect();
                 for &(a, b) in &trial.repetitions {
                     reps[trial.subject][v].push(time_normalise(&series[a..=b], NODES));
@@ -645,14 +679,15 @@ pub(crate) fn run(
             repetitions: t.repetitions.clone(),
         });
     }
-    let columns: Vec<usize> = MC_VARIABLES
+    let names = mc_variables(study.curves);
+    let columns: Vec<(usize, bool)> = names
         .iter()
         .map(|n| {
-            variables
+            let v = variables
                 .iter()
                 .find(|v| v.name == *n)
-                .and_then(column)
-                .expect("built-in load variable")
+                .expect("built-in load variable");
+            (column(v).expect("a load variable"), v.abs)
         })
         .collect();
     let cohort = Cohort {
@@ -693,7 +728,7 @@ pub(crate) fn run(
         };
         sets.push((DrawSet::Alone(s), n));
     }
-    let vars = MC_VARIABLES.len();
+    let vars = names.len();
     let cells = cohort.groups * vars * NODES;
     let mut tails: Vec<TailQuantiles> = (0..cells)
         .map(|_| TailQuantiles::new(spec.draws, BAND.0))
@@ -721,19 +756,20 @@ pub(crate) fn run(
     let mut bands = Vec::new();
     if spec.draws > 0 {
         for g in 0..cohort.groups {
-            for (v, name) in MC_VARIABLES.iter().enumerate() {
+            for (v, name) in names.iter().enumerate() {
                 let cell = |i: usize| &tails[g * vars * NODES + v * NODES + i];
+                let (lo, hi) = band_quantiles(spec.draws);
                 bands.push(GroupBand {
                     group: g,
                     variable: name.to_string(),
                     mean: (0..NODES).map(|i| cell(i).mean()).collect(),
-                    lo: (0..NODES).map(|i| cell(i).quantile(BAND.0)).collect(),
-                    hi: (0..NODES).map(|i| cell(i).quantile(BAND.1)).collect(),
+                    lo: (0..NODES).map(|i| cell(i).quantile(lo)).collect(),
+                    hi: (0..NODES).map(|i| cell(i).quantile(hi)).collect(),
                 });
             }
         }
     }
-    let variables_out = MC_VARIABLES
+    let variables_out = names
         .iter()
         .enumerate()
         .map(|(v, name)| {
@@ -742,9 +778,11 @@ pub(crate) fn run(
         })
         .collect();
     if cohort.groups == 2 {
-        warnings.extend(untested_draws(&outcomes));
+        warnings.extend(untested_draws(&names, &outcomes));
     }
     Ok(StudyDraws {
+        curves: study.curves,
+        band: band_name(spec.draws),
         draws: spec.draws,
         seed: spec.seed,
         sources: spec.sources.clone(),
@@ -763,9 +801,9 @@ pub(crate) fn run(
 
 /// Per variable and test, the draws whose test could not be computed (a drawn input left a
 /// subject's curve without a value somewhere): the counts leave them out, which this says.
-pub fn untested_draws(outcomes: &[DrawOutcome]) -> Vec<String> {
+pub fn untested_draws(names: &[&str], outcomes: &[DrawOutcome]) -> Vec<String> {
     let mut out = Vec::new();
-    for (v, name) in MC_VARIABLES.iter().enumerate() {
+    for (v, name) in names.iter().enumerate() {
         for test in [Test::Rft, Test::Permutation] {
             let failed: Vec<String> = outcomes
                 .iter()
@@ -787,7 +825,7 @@ pub fn untested_draws(outcomes: &[DrawOutcome]) -> Vec<String> {
     out
 }
 
-/// The survival counts of variable `v` (index in [`MC_VARIABLES`]).
+/// The survival counts of variable `v` (index in [`mc_variables`]).
 pub fn summarise(
     v: usize,
     name: &str,
@@ -976,7 +1014,7 @@ pub(crate) fn write_tables(
     let mut s = String::from("set,draw,table,variable,test,n_significant,start,end,sign,p\n");
     for o in &u.outcomes {
         let table = o.table.map_or("", |t| t.name());
-        for (v, t) in MC_VARIABLES.iter().zip(&o.tests) {
+        for (v, t) in mc_variables(u.curves).iter().zip(&o.tests) {
             for test in [Test::Rft, Test::Permutation] {
                 let name = match test {
                     Test::Rft => "rft",
@@ -1025,6 +1063,16 @@ pub(crate) fn write_tables(
 mod tests {
     use super::*;
     use crate::study::SpmResult;
+
+    /// The magnitudes' redrawn variables, as the unit tests' fixtures name them.
+    const MC: [&str; 6] = [
+        "shoulder_force_fe_abs_N",
+        "shoulder_force_aa_abs_N",
+        "shoulder_force_rot_abs_N",
+        "shoulder_moment_fe_abs_Nm",
+        "shoulder_moment_aa_abs_Nm",
+        "shoulder_moment_rot_abs_Nm",
+    ];
 
     /// Six smooth subject curves around `10 + 2 sin` (deterministic, different per subject).
     fn subjects(offset: u64) -> Vec<Vec<f64>> {
@@ -1082,7 +1130,7 @@ mod tests {
     fn nominal(a: &[Vec<f64>], b: &[Vec<f64>]) -> SpmResult {
         let tt = ttest2(b, a).unwrap();
         SpmResult {
-            variable: MC_VARIABLES[0].into(),
+            variable: MC[0].into(),
             label: "shoulder |F_fe| (N)".into(),
             group_a: "b".into(),
             group_b: "a".into(),
@@ -1148,7 +1196,7 @@ mod tests {
         ] {
             let (nom, outcomes, expected) = draws(delta, n);
             assert_eq!(nom.significant().len(), 1, "one nominal RFT cluster");
-            let v = summarise(0, MC_VARIABLES[0], Some(&nom), &outcomes, &spec(n));
+            let v = summarise(0, MC[0], Some(&nom), &outcomes, &spec(n));
             let rft = v.clusters.iter().find(|s| s.test == Test::Rft).unwrap();
             let all = rft.all.unwrap();
             assert_eq!(all.draws, n);
@@ -1185,7 +1233,7 @@ mod tests {
         }
         let (nom, outcomes, _) = draws(0.0, 10);
         assert!(nom.significant().is_empty());
-        let v = summarise(0, MC_VARIABLES[0], Some(&nom), &outcomes, &spec(10));
+        let v = summarise(0, MC[0], Some(&nom), &outcomes, &spec(10));
         assert!(v.clusters.iter().all(|s| s.test != Test::Rft));
         assert!(
             test_text(&v, Test::Rft).contains("finds no significant cluster in the nominal study")
@@ -1196,12 +1244,18 @@ mod tests {
     /// the one `<trial>.csv` names after it.
     #[test]
     fn the_redrawn_variables_are_the_tested_loads_and_their_columns() {
-        use crate::variables::{Quantity, SPM_VARIABLES, all_variables};
+        use crate::variables::{Curves, Quantity, all_variables};
         let vars = all_variables();
-        for n in MC_VARIABLES {
-            assert!(SPM_VARIABLES.contains(&n));
-            let v = vars.iter().find(|v| v.name == n).unwrap();
-            assert!(v.abs && column(v).is_some(), "{n}");
+        assert_eq!(mc_variables(Curves::Magnitude), MC);
+        for curves in [Curves::Signed, Curves::Magnitude] {
+            for n in mc_variables(curves) {
+                assert!(curves.spm_variables().contains(&n));
+                let v = vars.iter().find(|v| v.name == n).unwrap();
+                assert!(
+                    v.abs == (curves == Curves::Magnitude) && column(v).is_some(),
+                    "{n}"
+                );
+            }
         }
         let cols = armdyn::output::load_columns(armdyn::model::Side::Right);
         let mut seen = 0;
@@ -1227,9 +1281,9 @@ mod tests {
     #[test]
     fn untested_draws_are_named_and_not_counted() {
         let (nom, mut outcomes, _) = draws(8.0, 6);
-        assert!(untested_draws(&outcomes).is_empty());
+        assert!(untested_draws(&MC, &outcomes).is_empty());
         outcomes[2].tests[0].rft = None;
-        let w = untested_draws(&outcomes);
+        let w = untested_draws(&MC, &outcomes);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(
             w[0].starts_with("shoulder_force_fe_abs_N: random field theory")
@@ -1237,7 +1291,7 @@ mod tests {
             "{}",
             w[0]
         );
-        let v = summarise(0, MC_VARIABLES[0], Some(&nom), &outcomes, &spec(6));
+        let v = summarise(0, MC[0], Some(&nom), &outcomes, &spec(6));
         let rft = v.clusters.iter().find(|s| s.test == Test::Rft).unwrap();
         assert_eq!(rft.all.unwrap().draws, 5);
     }

@@ -1,7 +1,8 @@
 //! The curves a study compares: every joint angle and every net load component of one arm,
-//! plus the absolute values of the anatomical load components (the seed plots |F|).
+//! plus the absolute values of the anatomical load components (|F|, as the original figures
+//! plotted; compared with `curves = "magnitude"`, [`Curves`]).
 //!
-//! Names follow SPEC §9 without the side prefix (a study may compare a left affected arm with
+//! Names follow docs/conventions.md's column names without the side prefix (a study may compare a left affected arm with
 //! a right healthy one; the arm is chosen per subject): `{joint}_{quantity}_{component}_{unit}`,
 //! e.g. `shoulder_angle_fe_deg`, `shoulder_force_fe_N`, and `shoulder_force_fe_abs_N` for
 //! `|F_fe|`.
@@ -241,8 +242,53 @@ pub fn all_variables() -> Vec<Variable> {
     v
 }
 
-/// The variables tested with SPM: the shoulder angles, and the absolute shoulder force and
-/// moment along the anatomical axes.
+/// What the group figures and tests compare (`curves` in the study file): the signed
+/// components (the default: the direction of a load is part of the finding, and |·| makes
+/// cusps at zero crossings and biases Monte Carlo means away from zero), or their magnitudes
+/// |F|, |M| as the original figures plotted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Curves {
+    /// The signed components, positive in the sense [`Variable::positive`] names.
+    #[default]
+    Signed,
+    /// The loads' magnitudes |F_fe| …; the angles stay signed.
+    Magnitude,
+}
+
+impl Curves {
+    /// `signed` or `magnitude`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Curves::Signed => "signed",
+            Curves::Magnitude => "magnitude",
+        }
+    }
+
+    /// The variables tested with SPM: the shoulder angles (always signed), then the shoulder
+    /// force and moment along the anatomical axes, signed or as magnitudes.
+    pub fn spm_variables(self) -> [&'static str; 9] {
+        match self {
+            Curves::Signed => SPM_VARIABLES_SIGNED,
+            Curves::Magnitude => SPM_VARIABLES,
+        }
+    }
+
+    /// The compared shoulder force components (fe, aa, rot).
+    pub fn forces(self) -> [&'static str; 3] {
+        let s = self.spm_variables();
+        [s[3], s[4], s[5]]
+    }
+
+    /// The compared shoulder moment components (fe, aa, rot).
+    pub fn moments(self) -> [&'static str; 3] {
+        let s = self.spm_variables();
+        [s[6], s[7], s[8]]
+    }
+}
+
+/// The variables tested with SPM with `curves = "magnitude"`: the shoulder angles, and the
+/// absolute shoulder force and moment along the anatomical axes.
 pub const SPM_VARIABLES: [&str; 9] = [
     "shoulder_angle_fe_deg",
     "shoulder_angle_aa_deg",
@@ -253,6 +299,20 @@ pub const SPM_VARIABLES: [&str; 9] = [
     "shoulder_moment_fe_abs_Nm",
     "shoulder_moment_aa_abs_Nm",
     "shoulder_moment_rot_abs_Nm",
+];
+
+/// The variables tested with SPM by default (`curves = "signed"`): the shoulder angles and
+/// the signed shoulder force and moment along the anatomical axes.
+pub const SPM_VARIABLES_SIGNED: [&str; 9] = [
+    "shoulder_angle_fe_deg",
+    "shoulder_angle_aa_deg",
+    "shoulder_angle_rot_deg",
+    "shoulder_force_fe_N",
+    "shoulder_force_aa_N",
+    "shoulder_force_rot_N",
+    "shoulder_moment_fe_Nm",
+    "shoulder_moment_aa_Nm",
+    "shoulder_moment_rot_Nm",
 ];
 
 /// The variable the repetitions are detected in.
@@ -270,7 +330,11 @@ mod tests {
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), v.len());
-        for n in SPM_VARIABLES.iter().chain([&CYCLE_VARIABLE]) {
+        for n in SPM_VARIABLES
+            .iter()
+            .chain(&SPM_VARIABLES_SIGNED)
+            .chain([&CYCLE_VARIABLE])
+        {
             assert!(names.contains(n), "{n}");
         }
         assert!(names.contains(&"elbow_moment_x_Nm"));

@@ -52,15 +52,16 @@ fn demo_reproduces_the_seed_finding() {
     let (h, _) = s.peak_fe_n(0);
     let (a, _) = s.peak_fe_n(1);
     assert!(a > 2.0 * h, "peak |F_fe| healthy {h} N, affected {a} N");
-    // ... and SPM marks where: a cluster with p < 0.05 through mid-movement, t > 0.
-    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    // ... and SPM marks where: a cluster with p < 0.05 through mid-movement, t < 0 (the
+    // signed F_fe, positive along lateral Z: the affected group's is the more medial).
+    let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     let sig = fe.significant();
     assert!(
         !sig.is_empty(),
         "no significant cluster on |F_fe|: {:?}",
         fe.rft
     );
-    assert!(sig.iter().all(|c| c.sign > 0));
+    assert!(sig.iter().all(|c| c.sign < 0));
     assert!(
         sig.iter()
             .any(|c| c.start < 50.0 && c.end > 50.0 && c.p < 0.05)
@@ -75,7 +76,7 @@ fn demo_reproduces_the_seed_finding() {
         perm.p_max
     );
     // The other force components are similar: no cluster.
-    for v in ["shoulder_force_aa_abs_N", "shoulder_force_rot_abs_N"] {
+    for v in ["shoulder_force_aa_N", "shoulder_force_rot_N"] {
         let t = r.spm_of(v).unwrap();
         assert!(
             t.significant().is_empty(),
@@ -121,7 +122,7 @@ fn demo_reproduces_the_seed_finding() {
     }
     let csv = std::fs::read_to_string(dir.join("group_curves.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * r.variables.len() * 101);
-    assert!(csv.contains("\naffected,shoulder_force_fe_abs_N,50,"));
+    assert!(csv.contains("\naffected,shoulder_force_fe_N,50,"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("spm.json")).unwrap()).unwrap();
     assert_eq!(json["tests"].as_array().unwrap().len(), 9);
@@ -158,7 +159,7 @@ fn demo_reproduces_the_seed_finding() {
     let head = head.split("</p>").next().unwrap();
     assert!(head.contains("<b>Robustness</b>"), "{head}");
     assert!(
-        head.contains("13–86 % cluster is significant in 10 of 10 draws of all sources")
+        head.contains("9–90 % cluster is significant in 10 of 10 draws of all sources")
             && head.contains("with each of the 3 BSP tables alone"),
         "{head}"
     );
@@ -218,7 +219,7 @@ fn several_trials_per_subject_are_pooled_per_subject() {
         assert_eq!(trials.len(), 2);
     }
     // Different noise in the two trials: the subject SD curve is not zero, but small.
-    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    let v = r.variable("shoulder_force_fe_N").unwrap();
     let a01 = r.subjects.iter().find(|s| s.id == "A01").unwrap();
     let sd_max = a01.sd[v].iter().copied().fold(0.0f64, f64::max);
     assert!(sd_max > 0.0 && sd_max < 1.0, "{sd_max}");
@@ -274,7 +275,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
         let iro = members.iter().find(|m| m.id == subj.id).unwrap().iro_deg;
         assert!((subj.mean[rot][50] - iro).abs() < 1.0, "{}", subj.id);
     }
-    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    let v = r.variable("shoulder_force_fe_N").unwrap();
     assert!(r.groups[1].peak_abs_mean[v] > 2.0 * r.groups[0].peak_abs_mean[v]);
     assert_eq!(r.view.len(), 2);
     assert!(r.view[1].label.contains("left, mirrored"));
@@ -282,7 +283,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
 }
 
 /// Issue 24 item 1 on the demo cohort. The permutation test scores clusters by their
-/// integral (spm1d's default): shoulder |F_fe| (13–86 % by RFT, p < 0.0001) and the shoulder
+/// integral (spm1d's default): shoulder F_fe (9–90 % by RFT, p < 0.0001) and the shoulder
 /// rotation angle (the cohort's 24° design difference, 0–100 %) reach the smallest p the 35
 /// relabelling pairs allow, 1/35 = 0.0286 (with the extent every relabelling covering the
 /// whole domain tied: 2/35 = 0.0571), so both tests find them: verdict `difference`. The
@@ -295,7 +296,7 @@ fn the_demo_verdicts_follow_its_design() {
     let s = armdyn_study::demo(&dir).unwrap();
     let r = &s.study;
     assert_eq!(r.cluster_metric, armdyn_stats::ClusterMetric::Integral);
-    for v in ["shoulder_force_fe_abs_N", "shoulder_angle_rot_deg"] {
+    for v in ["shoulder_force_fe_N", "shoulder_angle_rot_deg"] {
         let t = r.spm_of(v).unwrap();
         assert_eq!(
             t.verdict,
@@ -311,7 +312,11 @@ fn the_demo_verdicts_follow_its_design() {
         let e = t.effect.as_ref().unwrap();
         assert!(e.meaningful);
         assert!(e.ci95[0] < e.difference && e.difference < e.ci95[1]);
-        assert!(e.ci95[0] > 0.0, "{v}: the CI excludes 0: {:?}", e.ci95);
+        assert!(
+            e.ci95[0] > 0.0 || e.ci95[1] < 0.0,
+            "{v}: the CI excludes 0: {:?}",
+            e.ci95
+        );
         assert_eq!(t.role, Role::Uncorrected);
     }
     let rot = r
@@ -330,7 +335,7 @@ fn the_demo_verdicts_follow_its_design() {
     let e = aa.effect.as_ref().unwrap();
     assert!(e.max_abs_difference < 0.2 && !e.meaningful && e.min_meaningful == 5.0);
     // Headline box: the verdict first, with the effect and its CI.
-    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     let h = fe.headline.as_ref().unwrap();
     assert!(
         h.summary
@@ -369,7 +374,7 @@ fn the_demo_verdicts_follow_its_design() {
     assert!(
         summary
             .lines()
-            .any(|l| l.contains("shoulder_force_fe_abs_N") && l.contains("→ difference")),
+            .any(|l| l.contains("shoulder_force_fe_N") && l.contains("→ difference")),
         "{summary}"
     );
     let json: serde_json::Value =
@@ -405,22 +410,25 @@ fn the_demo_verdicts_follow_its_design() {
         assert_eq!(t["permutation"]["metric"], "integral");
     }
     let by = |v: &str| tests.iter().find(|t| t["variable"] == v).unwrap();
-    assert_eq!(by("shoulder_force_fe_abs_N")["verdict"], "difference");
+    assert_eq!(by("shoulder_force_fe_N")["verdict"], "difference");
     assert_eq!(by("shoulder_angle_rot_deg")["verdict"], "difference");
     assert_eq!(
         by("shoulder_angle_aa_deg")["verdict"],
         "below the meaningful difference"
     );
-    // The SPM figure labels each threshold with its t* and its clusters' p.
+    // The signed force: the affected group's F_fe is the more negative (a larger force
+    // toward medial, −Z), the rotation angle the larger (more internal).
+    assert!(fe.effect.as_ref().unwrap().difference < -3.0);
+    assert!(rot.difference > 20.0);
+    // The SPM figure: one test per panel, each threshold labelled with its t* and each
+    // cluster with its p as spm1d prints it.
     let svg = std::fs::read_to_string(dir.join("figures/spm_shoulder_forces.svg")).unwrap();
-    for label in [
-        "RFT t* = 4.87",
-        "perm. t* = 2.50",
-        "cluster p &lt; 0.0001",
-        "cluster p = 0.0286",
-    ] {
+    for label in ["t* = 4.69", "t* = 2.94", "p &lt; 0.001", "p = 0.029"] {
         assert!(svg.contains(&format!("\n{label}\n")), "{label}");
     }
+    assert!(svg.contains("SPM{t} (RFT), + affected &gt; healthy"));
+    assert!(svg.contains("SPM{t} (permutation), + affected &gt; healthy"));
+    assert!(!svg.contains("perm. t*"), "one test per panel");
     let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_angles.svg")).unwrap();
     assert!(svg.contains("healthy mean ± minimal meaningful difference"));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -462,7 +470,7 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
         why.contains("one group") && why.contains("not tested"),
         "{why}"
     );
-    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    let v = r.variable("shoulder_force_fe_N").unwrap();
     assert!(
         r.groups[0].sd[v][50] > 0.0,
         "an SD between the three subjects"
@@ -683,14 +691,14 @@ fn a_primary_outcome_corrects_the_others() {
         .replace(armdyn_study::demo::DEMO_UNCERTAINTY, "")
         .replace(
             "out = \"results\"\n",
-            "out = \"results\"\nprimary = \"shoulder_force_fe_abs_N\"\n",
+            "out = \"results\"\nprimary = \"shoulder_force_fe_N\"\n",
         );
     assert!(text.contains("primary = "));
     let path = dir.join("study-primary.toml");
     std::fs::write(&path, text).unwrap();
     let r = armdyn_study::run_study_in(&path, &dir.join("out"), &|_, _| {}).unwrap();
-    assert_eq!(r.primary.as_deref(), Some("shoulder_force_fe_abs_N"));
-    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    assert_eq!(r.primary.as_deref(), Some("shoulder_force_fe_N"));
+    let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     assert_eq!(fe.role, Role::Primary);
     assert!(fe.p_holm.is_none());
     assert_eq!(fe.verdict, Some(Verdict::Difference));
@@ -700,7 +708,7 @@ fn a_primary_outcome_corrects_the_others() {
     let raw = rot.p.unwrap();
     assert!((raw.permutation.unwrap() - 1.0 / 35.0).abs() < 1e-12);
     // Holm over 8: the permutation p's of the secondary variables are 1/35 (aa angle,
-    // rotation angle, |M_aa|) and 1 (no cluster): the smallest three become 8/35.
+    // rotation angle, M_aa) and 1 (no cluster): the smallest three become 8/35.
     assert!(
         (adj.permutation.unwrap() - 8.0 / 35.0).abs() < 1e-12,
         "{adj:?}"
@@ -710,12 +718,12 @@ fn a_primary_outcome_corrects_the_others() {
     assert!(
         r.spm
             .iter()
-            .filter(|s| s.variable != "shoulder_force_fe_abs_N")
+            .filter(|s| s.variable != "shoulder_force_fe_N")
             .all(|s| s.role == Role::Secondary)
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("out/spm.json")).unwrap()).unwrap();
-    assert_eq!(json["primary"], "shoulder_force_fe_abs_N");
+    assert_eq!(json["primary"], "shoulder_force_fe_N");
     assert_eq!(
         json["multiplicity"],
         "holm over the secondary variables, per test"
@@ -730,7 +738,7 @@ fn a_primary_outcome_corrects_the_others() {
     assert_eq!(t["verdict"], "tests disagree");
     assert!(t["p_holm"]["permutation"].as_f64().unwrap() > 0.2);
     let html = std::fs::read_to_string(&r.report).unwrap();
-    assert!(html.contains("Primary outcome: <b>shoulder |F_fe| (N)</b>"));
+    assert!(html.contains("Primary outcome: <b>shoulder F_fe (N)</b>"));
     assert!(html.contains("secondary (Holm)"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -8,7 +8,15 @@
 //! sized for the figure to stay readable when a page scales it down to about 850 px wide (a
 //! 900 px window): with three 520 px panels a 20 px tick label is shown at about 11 px. Tick
 //! labels carry the decimals their step needs, the same for every tick of an axis ("10", not
-//! "10.0"; "0.05" beside "0.10"), and never a negative zero.
+//! "10.0"; "0.05" beside "0.10"), never a negative zero, and never two alike.
+//!
+//! **Readable by rule** (each tested on the SVG text): a y axis spans at least its quantity's
+//! minimum ([`Panel::min_span`]: 2° for angles, 1 N, 0.1 N·m, from the unit in the axis
+//! description), so float noise is not drawn as a movement pattern; the y tick labels get the
+//! room their longest label needs, so they never run into the axis description; a note sits
+//! a few pixels clear of the line it labels, and notes that would overlap are moved apart.
+//! Every SVG carries a `<title>` (the figure's title) and a `<desc>` (per panel its
+//! [`Panel::summary`], or the y range drawn) for readers who cannot see it.
 
 pub mod simulation;
 
@@ -137,6 +145,26 @@ pub struct Panel {
     pub include_zero: bool,
     /// Extra room above the data, as a fraction of its range (for the panel's own legend).
     pub headroom: f64,
+    /// The smallest y span drawn, in data units (centred on the data): [`Panel::new`] sets it
+    /// from the unit in `y_desc` ([`min_span_of`]); 0 leaves the axis to the data.
+    pub min_span: f64,
+    /// What the panel shows in words, for the SVG's `<desc>` (the numbers a reader needs:
+    /// group means' peaks, cluster ranges, p). `None`: its caption, axis and y range.
+    pub summary: Option<String>,
+}
+
+/// The smallest y span for an axis described as `y_desc`: 2 for degrees `(deg)`, 1 for
+/// newtons `(N)`, 0.1 for newton-metres `(N·m)`, else 0 (the data's own range).
+pub fn min_span_of(y_desc: &str) -> f64 {
+    if y_desc.contains("(deg)") || y_desc.contains("(°)") {
+        2.0
+    } else if y_desc.contains("(N·m)") || y_desc.contains("(Nm)") {
+        0.1
+    } else if y_desc.contains("(N)") {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 impl Panel {
@@ -146,10 +174,13 @@ impl Panel {
         x_desc: impl Into<String>,
         y_desc: impl Into<String>,
     ) -> Self {
+        let y_desc = y_desc.into();
         Panel {
             title: title.into(),
             x_desc: x_desc.into(),
-            y_desc: y_desc.into(),
+            min_span: min_span_of(&y_desc),
+            summary: None,
+            y_desc,
             lines: Vec::new(),
             bands: Vec::new(),
             spans: Vec::new(),
@@ -352,6 +383,20 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
     if p.include_zero && y.0.is_finite() {
         y = (y.0.min(0.0), y.1.max(0.0));
     }
+    // The quantity's smallest span, centred on the data, from zero when the data start or
+    // end there and zero is asked for.
+    if y.0.is_finite() && y.1 - y.0 < p.min_span {
+        let (span, mid) = (p.min_span, (y.0 + y.1) / 2.0);
+        let (mut lo, mut hi) = (mid - span / 2.0, mid + span / 2.0);
+        if p.include_zero && !(y.0 == 0.0 && y.1 == 0.0) {
+            if y.0 >= 0.0 && lo < 0.0 {
+                (lo, hi) = (0.0, span);
+            } else if y.1 <= 0.0 && hi > 0.0 {
+                (lo, hi) = (-span, 0.0);
+            }
+        }
+        y = (lo, hi);
+    }
     let pad = |r: (f64, f64), lo: f64, hi: f64| {
         if !r.0.is_finite() {
             return (0.0, 1.0);
@@ -364,6 +409,10 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
 
 /// Tick labels per axis (plotters' default of about ten crowds large text).
 const TICKS: usize = 6;
+
+/// The px of a y label area beside its tick labels: plotters' tick mark and gap (about 15 px)
+/// and the rotated axis description (its font's 1.2 em line, 23 px), with 14 px to spare.
+const Y_DESC_ROOM: i32 = 52;
 
 /// The decimals a tick label needs: those of the step between the ticks plotters puts on
 /// `range` when asked for at most `ticks`.
@@ -385,6 +434,24 @@ pub fn tick_decimals(range: (f64, f64), ticks: usize) -> usize {
         .unwrap_or(9)
 }
 
+/// The y tick values plotters draws on `range` (at most [`TICKS`]) and the decimals that
+/// label them all differently (those of the step, more if rounding makes two alike).
+fn ticks_of(range: (f64, f64)) -> (Vec<f64>, usize) {
+    let coord: RangedCoordf64 = (range.0..range.1).into();
+    let k = coord.key_points(TICKS);
+    let mut d = tick_decimals(range, TICKS);
+    while d < 9 {
+        let mut labels: Vec<String> = k.iter().map(|v| tick_label(*v, d)).collect();
+        labels.sort();
+        labels.dedup();
+        if labels.len() == k.len() {
+            break;
+        }
+        d += 1;
+    }
+    (k, d)
+}
+
 /// A tick label with `decimals` decimals, a typographic minus, and no negative zero.
 pub fn tick_label(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
@@ -395,6 +462,34 @@ pub fn tick_label(v: f64, decimals: usize) -> String {
         return s.trim_start_matches('-').to_string();
     }
     s.replacen('-', "\u{2212}", 1)
+}
+
+/// The px between a note and the point (line) it labels.
+const NOTE_GAP: i32 = 6;
+
+/// A text's box on the figure, px.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextBox {
+    /// Left edge.
+    pub left: i32,
+    /// Top edge.
+    pub top: i32,
+    /// Right edge.
+    pub right: i32,
+    /// Bottom edge.
+    pub bottom: i32,
+}
+
+impl TextBox {
+    /// Whether the two boxes share any area.
+    pub fn overlaps(&self, o: &TextBox) -> bool {
+        self.left < o.right && o.left < self.right && self.top < o.bottom && o.top < self.bottom
+    }
+}
+
+/// The height of a text line at `size` (plotters' size / 1.24 px, and 1.2 em).
+fn text_height(size: u32) -> i32 {
+    (1.2 * f64::from(size) / 1.24).round() as i32
 }
 
 /// Rough width of a text in px (the SVG backend cannot measure; sans-serif averages about
@@ -547,7 +642,74 @@ pub fn render(
         }
         root.present().map_err(|e| e.to_string())?;
     }
-    Ok(svg)
+    Ok(describe(svg, title, &description(panels)))
+}
+
+/// The text alternative of `panels`: per panel its [`Panel::summary`], or its caption, axis
+/// and the range of its lines.
+pub fn description(panels: &[Panel]) -> String {
+    panels
+        .iter()
+        .map(|p| {
+            if let Some(s) = &p.summary {
+                return format!("{}: {s}", p.title);
+            }
+            let ys = p
+                .lines
+                .iter()
+                .flat_map(|l| &l.points)
+                .map(|q| q.1)
+                .filter(|v| v.is_finite());
+            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            if lo.is_finite() {
+                format!("{}: {} from {} to {}", p.title, p.y_desc, sig(lo), sig(hi))
+            } else {
+                format!("{}: {}, no data", p.title, p.y_desc)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(". ")
+}
+
+/// A number for a description: 3 significant digits, a typographic minus.
+pub fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            "–".into()
+        };
+    }
+    let d = (2 - v.abs().log10().floor() as i32).clamp(0, 9) as usize;
+    tick_label(v, d)
+}
+
+/// `svg` with a `<title>` and a `<desc>` first inside its root element (escaped), and
+/// `role="img"`, so that screen readers announce the figure by them.
+pub fn describe(svg: String, title: &str, desc: &str) -> String {
+    let e = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let Some(open) = svg.find("<svg") else {
+        return svg;
+    };
+    let Some(end) = svg[open..].find('>').map(|k| open + k) else {
+        return svg;
+    };
+    let mut out = String::with_capacity(svg.len() + desc.len() + title.len() + 64);
+    out.push_str(&svg[..end]);
+    out.push_str(" role=\"img\">");
+    out.push_str(&format!(
+        "\n<title>{}</title>\n<desc>{}</desc>",
+        e(title),
+        e(desc)
+    ));
+    out.push_str(&svg[end + 1..]);
+    out
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -555,16 +717,22 @@ fn draw_panel<DB: DrawingBackend>(
     p: &Panel,
 ) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = bounds(p);
-    let (dx, dy) = (
-        tick_decimals((x0, x1), TICKS),
-        tick_decimals((y0, y1), TICKS),
-    );
+    let (_, dx) = ticks_of((x0, x1));
+    let (yticks, dy) = ticks_of((y0, y1));
+    // The y label area holds the longest tick label, the tick mark and the axis description
+    // beside it (the description's line is about 1.2 em high), so that they never overlap.
+    let longest = yticks
+        .iter()
+        .map(|v| text_width(&tick_label(*v, dy), font::TICK))
+        .max()
+        .unwrap_or(0);
+    let y_area = (longest + Y_DESC_ROOM).max(70) as u32;
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, ("sans-serif", font::CAPTION))
         .margin(12)
         .margin_right(22)
         .x_label_area_size(70)
-        .y_label_area_size(100)
+        .y_label_area_size(y_area)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
     let xf = move |v: &f64| tick_label(*v, dx);
@@ -646,22 +814,57 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
+    // Notes: a gap of NOTE_GAP px from the point they label (a threshold line), and moved
+    // further out, away from it, while they would overlap a note already placed.
+    let base = area.get_base_pixel();
+    let mut placed: Vec<TextBox> = Vec::new();
     for n in &p.notes {
         let h = match n.align {
             Align::Left => HPos::Left,
             Align::Centre => HPos::Center,
             Align::Right => HPos::Right,
         };
-        let pos = Pos::new(h, if n.above { VPos::Bottom } else { VPos::Top });
-        chart
-            .draw_series(std::iter::once(Text::new(
-                n.text.clone(),
-                (n.x, n.y),
-                TextStyle::from(("sans-serif", font::NOTE).into_font())
-                    .color(&n.colour)
-                    .pos(pos),
-            )))
-            .map_err(|e| e.to_string())?;
+        let (px, py) = chart.backend_coord(&(n.x, n.y));
+        let (px, py) = (px - base.0, py - base.1);
+        let w = text_width(&n.text, font::NOTE);
+        let ht = text_height(font::NOTE);
+        let left = match n.align {
+            Align::Left => px,
+            Align::Centre => px - w / 2,
+            Align::Right => px - w,
+        };
+        let mut top = if n.above {
+            py - NOTE_GAP - ht
+        } else {
+            py + NOTE_GAP
+        };
+        for _ in 0..20 {
+            let b = TextBox {
+                left,
+                top,
+                right: left + w,
+                bottom: top + ht,
+            };
+            match placed.iter().find(|o| o.overlaps(&b)) {
+                Some(o) if n.above => top = o.top - ht - 2,
+                Some(o) => top = o.bottom + 2,
+                None => break,
+            }
+        }
+        placed.push(TextBox {
+            left,
+            top,
+            right: left + w,
+            bottom: top + ht,
+        });
+        area.draw_text(
+            &n.text,
+            &TextStyle::from(("sans-serif", font::NOTE).into_font())
+                .color(&n.colour)
+                .pos(Pos::new(h, VPos::Top)),
+            (px, top),
+        )
+        .map_err(|e| e.to_string())?;
     }
     if labelled {
         // The panel's own legend goes to its emptiest corner.
