@@ -564,9 +564,9 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                     dashed: true,
                 });
             }
-            // The threshold's label on the side of zero the curve reaches least, beyond the
-            // threshold; each cluster's p on the threshold's inner side (inside a cluster the
-            // curve is beyond it), at the cluster's middle.
+            // The threshold's label on the side of zero the curve reaches least, each
+            // cluster's p at the cluster's middle, both on the threshold's inner side (inside a
+            // cluster the curve is beyond it); the figure keeps them off the line and apart.
             let reach = |sign: f64| {
                 rft.t
                     .iter()
@@ -574,13 +574,14 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                     .fold(0.0f64, |m, x| m.max(sign * x))
             };
             let side = if reach(1.0) >= reach(-1.0) { -1.0 } else { 1.0 };
+            // Toward zero: inside the axes whatever the side.
             p.notes.push(Note {
                 x: 1.0,
                 y: side * t,
                 text: format!("t* = {t:.2}"),
                 colour,
                 align: Align::Left,
-                above: side > 0.0,
+                above: side < 0.0,
             });
             for c in clusters {
                 let mid = (c.start + c.end) / 2.0;
@@ -848,7 +849,7 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
             write_file(&mut files, &fig_dir.join(f.file), f.svg.as_bytes())?;
         }
     }
-    // The seed's simulation (Figures 3 and 4), drawn by crate::plot::simulation.
+    // The original study's simulation (Figures 3 and 4), drawn by crate::plot::simulation.
     let sim = armdyn::simulate::run(
         &armdyn::simulate::SimulationConfig::default(),
         Path::new("<built-in simulation>"),
@@ -856,7 +857,7 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
     for (file, caption, draw) in [
         (
             "figure3_simulation.svg",
-            "Figure 3 — the seed's simulation: a 30 kg, 1.35 m boy flexes the shoulder 0° → 150° → 0° \
+            "Figure 3 — the simulation of the original study: a 30 kg, 1.35 m boy flexes the shoulder 0° → 150° → 0° \
              in 4 s at internal rotations 0–50°; the absolute shoulder force along the humeral \
              flexion/extension axis grows with internal rotation",
             crate::plot::simulation::figure3 as DrawFn,
@@ -1598,7 +1599,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     }
     h += "</table>\n";
 
-    h += "<h2 id=\"fig5\">Shoulder angles and forces per subject (the seed's Figures 5 and 6)</h2>\n";
+    h += "<h2 id=\"fig5\">Shoulder angles and forces per subject (Figures 5 and 6 of the original study)</h2>\n";
     for f in ["fig5_shoulder_angles.svg", "fig6_shoulder_forces.svg"] {
         if let Some(f) = find(figs, f) {
             h += &figure_html(f);
@@ -1675,7 +1676,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     h += "</table>\n";
 
     // Simulation.
-    h += "<h2 id=\"simulation\">The seed's simulation (Figures 3 and 4)</h2>\n\
+    h += "<h2 id=\"simulation\">The simulation of the original study (Figures 3 and 4)</h2>\n\
           <p>The model the study's finding rests on: the same movement at increasing internal rotation of the \
           humerus turns the shoulder force in the humeral frame from the ab/adduction axis toward the \
           flexion/extension axis (<code>armdyn simulate</code> defaults).</p>\n";

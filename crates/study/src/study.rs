@@ -325,30 +325,85 @@ pub(crate) struct Prepared {
     pub(crate) side: Side,
 }
 
-/// Warnings as `who: what`, one line per message: a message several subjects or trials
-/// share (the same BSP note for every subject) is one line naming how many and which
-/// (`… (8 subjects or trials: H01, H02, …)`), in the order the messages first appear.
+/// Warnings as `who: what`, one line per kind of message: messages that differ only in
+/// their numbers (the same BSP note for every subject, with each one's mass and height) are
+/// one line, the numbers that differ shown as `…` (the subjects table has them), naming how
+/// many and which (`… (8 subjects or trials: H01, H02, …)`), in the order they first appear.
 pub fn merge_warnings(items: Vec<(String, String)>) -> Vec<String> {
-    let mut order: Vec<(String, Vec<String>)> = Vec::new();
+    // A message's kind: its text with every run of digits as `#`.
+    let kind = |m: &str| {
+        let mut k = String::with_capacity(m.len());
+        let mut digits = false;
+        for c in m.chars() {
+            if c.is_ascii_digit() {
+                if !digits {
+                    k.push('#');
+                }
+                digits = true;
+            } else {
+                digits = false;
+                k.push(c);
+            }
+        }
+        k
+    };
+    let mut order: Vec<(String, Vec<String>, Vec<String>)> = Vec::new();
     for (who, what) in items {
-        match order.iter_mut().find(|(w, _)| *w == what) {
-            Some((_, whos)) => {
+        let k = kind(&what);
+        match order.iter_mut().find(|(key, ..)| *key == k) {
+            Some((_, whos, whats)) => {
                 if !whos.contains(&who) {
                     whos.push(who);
                 }
+                whats.push(what);
             }
-            None => order.push((what, vec![who])),
+            None => order.push((k, vec![who], vec![what])),
         }
     }
     order
         .into_iter()
-        .map(|(what, whos)| match whos.as_slice() {
-            [one] => format!("{one}: {what}"),
-            _ => format!(
-                "{what} ({} subjects or trials: {})",
-                whos.len(),
-                whos.join(", ")
-            ),
+        .map(|(_, whos, whats)| {
+            let what = if whats.iter().all(|w| *w == whats[0]) {
+                whats[0].clone()
+            } else {
+                // Token by token: a token that differs between the messages has its digits
+                // (and the decimal point between them) replaced by `…`.
+                let split: Vec<Vec<&str>> = whats.iter().map(|w| w.split(' ').collect()).collect();
+                split[0]
+                    .iter()
+                    .enumerate()
+                    .map(|(i, tok)| {
+                        if split.iter().all(|t| t.get(i) == Some(tok)) {
+                            (*tok).to_string()
+                        } else {
+                            let mut o = String::new();
+                            let mut digits = false;
+                            for c in tok.chars() {
+                                if c.is_ascii_digit() || (digits && c == '.') {
+                                    if !digits {
+                                        o.push('…');
+                                    }
+                                    digits = true;
+                                } else {
+                                    digits = false;
+                                    o.push(c);
+                                }
+                            }
+                            o
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            match whos.as_slice() {
+                [one] if whats.len() == 1 => format!("{one}: {what}"),
+                [one] => format!("{one}: {what} ({} times)", whats.len()),
+                _ => format!(
+                    "{what} ({} subjects or trials: {})",
+                    whos.len(),
+                    whos.join(", ")
+                ),
+            }
         })
         .collect()
 }
@@ -1432,6 +1487,45 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
 
 #[cfg(test)]
 mod tests {
+
+    /// The same note for eight subjects, differing only in their numbers, is one line with
+    /// the count and the subjects; a message for one trial keeps its own line; a different
+    /// message is not merged into it.
+    #[test]
+    fn warnings_of_one_kind_are_merged_with_a_count() {
+        let note = |kg: u32, m: f64| {
+            format!(
+                "de-leva: the subject ({kg} kg, {m} m) is shorter than 1.50 m and lighter than 40 kg"
+            )
+        };
+        let mut items: Vec<(String, String)> = (0..8)
+            .map(|i| (format!("S{i}"), note(25 + i, 1.2 + 0.01 * f64::from(i))))
+            .collect();
+        items.insert(
+            3,
+            (
+                "S1 flexion1".into(),
+                "marker RUA2 is missing — frames 4–7".into(),
+            ),
+        );
+        items.push((
+            "S9".into(),
+            "de-leva: the table is applied unchanged".into(),
+        ));
+        let w = merge_warnings(items);
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert_eq!(
+            w[0],
+            "de-leva: the subject (… kg, … m) is shorter than 1.50 m and lighter than 40 kg \
+             (8 subjects or trials: S0, S1, S2, S3, S4, S5, S6, S7)"
+        );
+        assert_eq!(w[1], "S1 flexion1: marker RUA2 is missing — frames 4–7");
+        assert_eq!(w[2], "S9: de-leva: the table is applied unchanged");
+        // Identical messages keep their numbers.
+        let w = merge_warnings(vec![("a".into(), "x 1".into()), ("b".into(), "x 1".into())]);
+        assert_eq!(w, vec!["x 1 (2 subjects or trials: a, b)".to_string()]);
+    }
+
     use super::*;
     use armdyn::analyze::{StaticTrial, analyze_data, calibrate_subject};
     use armdyn::subject::LoadAxes;

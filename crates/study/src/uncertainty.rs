@@ -331,7 +331,7 @@ impl StudyDraws {
     }
 
     /// What was drawn, in words: `200 draws of the BSP table (de-leva, …), the joint
-    /// centres, the marker noise and the cutoff, seed 1`.
+    /// centres, the marker noise and the cutoff, random seed 1`.
     pub fn method(&self) -> String {
         let names: Vec<String> = self
             .sources
@@ -348,7 +348,7 @@ impl StudyDraws {
             [one] => one.clone(),
             [init @ .., last] => format!("{} and {last}", init.join(", ")),
         };
-        format!("{} draws of {list}, seed {}", self.draws, self.seed)
+        format!("{} draws of {list}, random seed {}", self.draws, self.seed)
     }
 }
 

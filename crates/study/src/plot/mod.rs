@@ -838,6 +838,12 @@ fn draw_panel<DB: DrawingBackend>(
         } else {
             py + NOTE_GAP
         };
+        // Inside the plotting area.
+        let (plot_top, plot_bottom) = (
+            chart.backend_coord(&(x0, y1)).1 - base.1,
+            chart.backend_coord(&(x0, y0)).1 - base.1,
+        );
+        top = top.clamp(plot_top, (plot_bottom - ht).max(plot_top));
         for _ in 0..20 {
             let b = TextBox {
                 left,
@@ -899,6 +905,128 @@ fn draw_panel<DB: DrawingBackend>(
             .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod svg_text {
+    //! The `<text>` elements of an SVG plotters wrote, with their boxes estimated as the
+    //! figures are laid out (0.55 em per character, 1.2 em high), for the figure rules' tests.
+    use super::TextBox;
+
+    /// One `<text>`.
+    #[derive(Debug, Clone)]
+    pub struct SvgText {
+        /// Its content (as written: escaped).
+        pub text: String,
+        /// Font size, px.
+        pub size: f64,
+        /// `start`, `middle` or `end`.
+        pub anchor: String,
+        /// Rotated (the y-axis description).
+        pub rotated: bool,
+        /// Its box, px.
+        pub bbox: TextBox,
+        /// Its fill colour.
+        pub fill: String,
+    }
+
+    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+        let key = format!(" {name}=\"");
+        let at = tag.find(&key)? + key.len();
+        Some(&tag[at..at + tag[at..].find('"')?])
+    }
+
+    /// Every `<text>` of `svg`.
+    pub fn texts(svg: &str) -> Vec<SvgText> {
+        let mut out = Vec::new();
+        let mut rest = svg;
+        while let Some(k) = rest.find("<text") {
+            rest = &rest[k..];
+            let close = rest.find('>').expect("a text tag ends");
+            let tag = &rest[..close];
+            let end = rest.find("</text>").expect("a text element ends");
+            let text = rest[close + 1..end].trim().to_string();
+            rest = &rest[end..];
+            let num = |n: &str| attr(tag, n).and_then(|v| v.parse::<f64>().ok());
+            let (x, y) = (num("x").unwrap_or(0.0), num("y").unwrap_or(0.0));
+            let size = num("font-size").unwrap_or(16.0);
+            let anchor = attr(tag, "text-anchor").unwrap_or("start").to_string();
+            let rotated = attr(tag, "transform").is_some_and(|t| t.contains("rotate"));
+            let w = 0.55
+                * size
+                * text
+                    .replace("&amp;", "&")
+                    .replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .chars()
+                    .count() as f64;
+            let h = 1.2 * size;
+            // plotters' dy: 0.76em puts the top at y, 0.5ex centres, −0.5ex or none: baseline.
+            let top = match attr(tag, "dy") {
+                Some(d) if d.starts_with("0.76em") => y,
+                Some(d) if d.starts_with("0.5ex") => y - h / 2.0,
+                _ => y - 0.9 * size,
+            };
+            let left = match anchor.as_str() {
+                "middle" => x - w / 2.0,
+                "end" => x - w,
+                _ => x,
+            };
+            let bbox = if rotated {
+                // Rotated a quarter turn about (x, y): the text runs along y.
+                TextBox {
+                    left: (x - h / 2.0) as i32,
+                    top: (y - w / 2.0) as i32,
+                    right: (x + h / 2.0) as i32,
+                    bottom: (y + w / 2.0) as i32,
+                }
+            } else {
+                TextBox {
+                    left: left as i32,
+                    top: top as i32,
+                    right: (left + w) as i32,
+                    bottom: (top + h) as i32,
+                }
+            };
+            out.push(SvgText {
+                text,
+                size,
+                anchor,
+                rotated,
+                bbox,
+                fill: attr(tag, "fill").unwrap_or("").to_string(),
+            });
+        }
+        out
+    }
+
+    /// The pairs of texts whose boxes overlap.
+    pub fn overlaps(texts: &[SvgText]) -> Vec<(String, String)> {
+        let mut v = Vec::new();
+        for (i, a) in texts.iter().enumerate() {
+            for b in &texts[i + 1..] {
+                if a.bbox.overlaps(&b.bbox) {
+                    v.push((a.text.clone(), b.text.clone()));
+                }
+            }
+        }
+        v
+    }
+
+    /// The y tick labels: right-aligned, not rotated, at the tick font's size.
+    pub fn y_ticks(svg: &str) -> Vec<String> {
+        let px = f64::from(super::font::TICK) / 1.24;
+        texts(svg)
+            .into_iter()
+            .filter(|t| t.anchor == "end" && !t.rotated && (t.size - px).abs() < 0.01)
+            .map(|t| t.text)
+            .collect()
+    }
+
+    /// A tick label's value (a typographic minus read as `-`).
+    pub fn value(label: &str) -> f64 {
+        label.replace('\u{2212}', "-").parse().expect("a number")
+    }
 }
 
 #[cfg(test)]
@@ -1004,6 +1132,223 @@ mod tests {
         // A short band is kept whole.
         let s = decimate_band(&x[..10], &lower[..10], &upper[..10], 400);
         assert_eq!(s.lower, lower[..10].to_vec());
+    }
+
+    fn flat_panel(y_desc: &str, y: f64, noise: f64) -> Panel {
+        let mut p = Panel::new("flat", "time (s)", y_desc);
+        p.include_zero = false;
+        p.lines.push(Line {
+            label: None,
+            colour: GROUP_A,
+            points: (0..101)
+                .map(|i| (i as f64, y + noise * (i as f64 * 0.3).sin()))
+                .collect(),
+            width: 2,
+            dashed: false,
+        });
+        p
+    }
+
+    /// A constant angle with float noise (1e-5°) is drawn on a 2° axis, not as a wave on an
+    /// axis of 0.00006…−0.00004; a force on at least 1 N, a moment on 0.1 N·m; the tick
+    /// labels are all different (no "0", "0", "0"). A unitless axis keeps the data's range.
+    #[test]
+    fn axes_span_their_quantity_minimum_with_distinct_ticks() {
+        use svg_text::{value, y_ticks};
+        for (desc, min, y) in [
+            ("fe angle (deg), + flexion", 2.0, 0.0),
+            ("fe angle (deg), + flexion", 2.0, 37.0),
+            ("F_fe (N), + along lateral Z", 1.0, -3.0),
+            ("M_fe (N·m), + about lateral Z", 0.1, 0.5),
+        ] {
+            let svg = render("t", &[], &[flat_panel(desc, y, 1e-5)], 1, (460, 420)).unwrap();
+            let ticks = y_ticks(&svg);
+            assert!(ticks.len() >= 3, "{desc}: {ticks:?}");
+            let mut d = ticks.clone();
+            d.sort();
+            d.dedup();
+            assert_eq!(d.len(), ticks.len(), "{desc}: repeated ticks {ticks:?}");
+            let v: Vec<f64> = ticks.iter().map(|t| value(t)).collect();
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(*x), b.max(*x))
+                });
+            // The ticks span most of the axis: the axis spans at least the minimum.
+            assert!(hi - lo >= 0.5 * min - 1e-12, "{desc}: {ticks:?}");
+            assert!(lo <= y && y <= hi, "{desc}: the data {y} inside {ticks:?}");
+            assert!(
+                ticks.iter().all(|t| t.len() <= 6),
+                "{desc}: no float-noise labels {ticks:?}"
+            );
+        }
+        // The rule is a minimum: a wide range is drawn as it is.
+        let svg = render(
+            "t",
+            &[],
+            &[flat_panel("fe angle (deg)", 0.0, 60.0)],
+            1,
+            (460, 420),
+        )
+        .unwrap();
+        let v: Vec<f64> = y_ticks(&svg).iter().map(|t| value(t)).collect();
+        assert!(
+            v.iter().any(|x| *x <= -40.0) && v.iter().any(|x| *x >= 40.0),
+            "{v:?}"
+        );
+        // Unitless (SPM{t}): the data's own range.
+        let svg = render("t", &[], &[flat_panel("SPM{t}", 0.0, 1e-3)], 1, (460, 420)).unwrap();
+        let v: Vec<f64> = y_ticks(&svg).iter().map(|t| value(t)).collect();
+        assert!(v.iter().all(|x| x.abs() < 0.01), "{v:?}");
+        assert_eq!(min_span_of("x (deg)"), 2.0);
+        assert_eq!(min_span_of("x (N)"), 1.0);
+        assert_eq!(min_span_of("x (N·m)"), 0.1);
+        assert_eq!(min_span_of("SPM{t}"), 0.0);
+    }
+
+    /// Ticks that plotters would label alike at the step's decimals get more decimals.
+    #[test]
+    fn tick_labels_are_never_repeated() {
+        for range in [(0.0, 1e-7), (1e6, 1e6 + 0.5), (-0.003, 0.004), (0.0, 100.0)] {
+            let (k, d) = ticks_of(range);
+            let mut labels: Vec<String> = k.iter().map(|v| tick_label(*v, d)).collect();
+            let n = labels.len();
+            labels.sort();
+            labels.dedup();
+            assert_eq!(labels.len(), n, "{range:?}: {labels:?}");
+        }
+    }
+
+    /// Long negative tick labels, an axis description, threshold labels and cluster p-values
+    /// near the threshold lines, two panels and a legend strip: no text box overlaps another,
+    /// and no note straddles the line it labels.
+    #[test]
+    fn no_label_box_overlaps_another() {
+        let t: Vec<(f64, f64)> = (0..101)
+            .map(|i| (i as f64, -12345.5 * (i as f64 * 0.05).sin()))
+            .collect();
+        let mut panels = Vec::new();
+        for k in 0..2 {
+            let mut p = Panel::new(
+                format!("panel {k}"),
+                "movement (%)",
+                "SPM{t} (RFT), + affected > healthy",
+            );
+            p.headroom = 0.12;
+            p.lines.push(Line {
+                label: None,
+                colour: GROUP_A,
+                points: t.clone(),
+                width: 2,
+                dashed: false,
+            });
+            for sign in [1.0, -1.0] {
+                p.lines.push(Line {
+                    label: None,
+                    colour: THRESHOLD,
+                    points: vec![(0.0, sign * 6000.0), (100.0, sign * 6000.0)],
+                    width: 2,
+                    dashed: true,
+                });
+            }
+            // A threshold label and two cluster p's at the same place: they must be moved
+            // apart, and each kept off the line.
+            for (x, text, above) in [
+                (1.0, "t* = 6000.00", true),
+                (2.0, "p < 0.001", true),
+                (3.0, "p = 0.029", true),
+                (50.0, "p = 0.029", false),
+            ] {
+                p.notes.push(Note {
+                    x,
+                    y: if above { 6000.0 } else { -6000.0 },
+                    text: text.into(),
+                    colour: THRESHOLD,
+                    align: Align::Left,
+                    above,
+                });
+            }
+            panels.push(p);
+        }
+        let legend = [
+            LegendEntry::line("SPM{t}", GROUP_A),
+            LegendEntry::dashed("RFT threshold ±t*", THRESHOLD),
+        ];
+        let svg = render("A figure", &legend, &panels, 2, (460, 420)).unwrap();
+        let texts = svg_text::texts(&svg);
+        assert!(
+            texts.iter().any(|t| t.text == "\u{2212}10000"),
+            "long negative ticks: {:?}",
+            svg_text::y_ticks(&svg)
+        );
+        let bad = svg_text::overlaps(&texts);
+        assert!(bad.is_empty(), "overlapping labels: {bad:?}");
+        // The threshold lines' pixel heights, from their dashes (horizontal polylines in the
+        // threshold's colour).
+        let red = "#CC0000";
+        let mut lines_y: Vec<i32> = Vec::new();
+        for l in svg.split("<polyline").skip(1) {
+            let tag = &l[..l.find("/>").unwrap_or(l.len())];
+            if !tag.contains(red) {
+                continue;
+            }
+            let pts = tag
+                .split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            let ys: Vec<i32> = pts
+                .split_whitespace()
+                .map(|p| p.split(',').nth(1).unwrap().parse::<f64>().unwrap() as i32)
+                .collect();
+            if ys.windows(2).all(|w| w[0] == w[1]) {
+                lines_y.push(ys[0]);
+            }
+        }
+        assert!(!lines_y.is_empty());
+        for n in texts.iter().filter(|t| t.fill == red) {
+            for &y in &lines_y {
+                assert!(
+                    !(n.bbox.top <= y && y <= n.bbox.bottom),
+                    "{} ({:?}) straddles the line at y = {y}",
+                    n.text,
+                    n.bbox
+                );
+            }
+        }
+    }
+
+    /// Every figure has a `<title>` and a `<desc>`: the panel's summary when it has one, else
+    /// its axis and the range of its lines.
+    #[test]
+    fn figures_carry_a_title_and_a_description() {
+        let mut a = flat_panel("fe angle (deg), + flexion", 10.0, 5.0);
+        a.title = "shoulder <fe>".into();
+        let mut b = flat_panel("F_fe (N)", 0.0, 1.0);
+        b.summary = Some("healthy mean peaks at 2.1 N at 40 %".into());
+        let svg = render("Angles & forces", &[], &[a, b], 2, (460, 420)).unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.contains("role=\"img\""));
+        assert!(
+            svg.contains("<title>Angles &amp; forces</title>"),
+            "{}",
+            &svg[..400]
+        );
+        let desc = &svg[svg.find("<desc>").unwrap()..svg.find("</desc>").unwrap()];
+        assert!(
+            desc.contains("shoulder &lt;fe&gt;: fe angle (deg), + flexion from 5.0")
+                && desc.contains(" to 15.0."),
+            "{desc}"
+        );
+        assert!(
+            desc.contains("flat: healthy mean peaks at 2.1 N at 40 %"),
+            "{desc}"
+        );
+        // One of each, inside the root element.
+        assert_eq!(svg.matches("<title>").count(), 1);
+        assert!(svg.find("<title>").unwrap() < svg.find("<rect").unwrap_or(usize::MAX));
     }
 
     #[test]
