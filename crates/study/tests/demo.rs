@@ -742,3 +742,128 @@ fn a_primary_outcome_corrects_the_others() {
     assert!(html.contains("secondary (Holm)"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 24 items 2, 3, 5 and 6 on the demo. Signed curves: the Monte Carlo band of each
+/// group mean holds that mean (at 10 draws, its min–max: at ≥ 90 % of the nodes); with
+/// `curves = "magnitude"` the |M_rot| mean lay outside its band at every node (the |·| of
+/// each draw biased upward), which is why the default changed, and the verdicts of the
+/// magnitudes are those the demo had. The report: the bands labelled min–max below 100 draws
+/// in the group colours (not the clusters' grey), one robustness row per variable, the eight
+/// de Leva notes one line, no "seed"/"SPEC", and every figure readable and described.
+#[test]
+fn signed_curves_and_a_readable_report() {
+    use armdyn_study::plot::svg_text;
+    use armdyn_study::verdict::Verdict;
+    let dir = out_dir("signed");
+    let s = armdyn_study::demo(&dir).unwrap();
+    let r = &s.study;
+    assert_eq!(r.curves, armdyn_study::variables::Curves::Signed);
+    let u = r.uncertainty.as_ref().unwrap();
+    assert_eq!((u.draws, u.band), (10, "min–max"));
+    let inside = |r: &armdyn_study::StudyResult, name: &str, g: usize| {
+        let u = r.uncertainty.as_ref().unwrap();
+        let b = u.band(g, name).unwrap();
+        let m = &r.groups[g].mean[r.variable(name).unwrap()];
+        (0..101)
+            .filter(|&i| b.lo[i] <= m[i] && m[i] <= b.hi[i])
+            .count()
+    };
+    for name in armdyn_study::uncertainty::mc_variables(r.curves) {
+        assert!(!name.contains("_abs"), "{name}");
+        for g in 0..2 {
+            let k = inside(r, name, g);
+            assert!(
+                k >= 91,
+                "{name} group {g}: the mean inside its band at {k} of 101 nodes"
+            );
+        }
+    }
+    // The magnitudes, as the study file may still ask.
+    let text = std::fs::read_to_string(&s.study_file)
+        .unwrap()
+        .replace("out = \"..\"\n", "out = \"..\"\ncurves = \"magnitude\"\n");
+    assert!(text.contains("curves = \"magnitude\""));
+    let path = dir.join("cohort/study-magnitude.toml");
+    std::fs::write(&path, text).unwrap();
+    let m = armdyn_study::run_study_in(&path, &dir.join("magnitude"), &|_, _| {}).unwrap();
+    assert_eq!(m.spm[3].variable, "shoulder_force_fe_abs_N");
+    for (v, want) in [
+        ("shoulder_force_fe_abs_N", Verdict::Difference),
+        ("shoulder_angle_rot_deg", Verdict::Difference),
+        ("shoulder_angle_aa_deg", Verdict::BelowMeaningful),
+    ] {
+        assert_eq!(m.spm_of(v).unwrap().verdict, Some(want), "{v}");
+    }
+    assert_eq!(
+        inside(&m, "shoulder_moment_rot_abs_Nm", 0),
+        0,
+        "the |·| bias"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("magnitude/spm.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["curves"], "magnitude");
+
+    let html = std::fs::read_to_string(&s.report).unwrap();
+    // Bands: min–max, in the group colours; never "2.5–97.5 %" at 10 draws.
+    assert!(html.contains("healthy: min–max of the mean over 10 draws"));
+    assert!(
+        !html.contains("2.5–97.5"),
+        "a 10-draw band is not a 2.5–97.5 % band"
+    );
+    // The robustness table: one row per redrawn variable, each cell one line.
+    let rob = &html[html.find("id=\"robustness\"").unwrap()..];
+    let rob = &rob[rob.find("<table>").unwrap()..rob.find("</table>").unwrap()];
+    assert_eq!(rob.matches("<tr>").count(), 1 + 6, "{rob}");
+    assert!(!rob.contains("<br>"), "{rob}");
+    assert!(
+        rob.contains("9–90 %: 10 of 10 draws, 3 of 3 tables alone"),
+        "{rob}"
+    );
+    // The eight de Leva notes: one line naming the eight subjects.
+    assert_eq!(html.matches("de-leva: the subject").count(), 1, "merged");
+    assert!(html.contains(
+        "de-leva: the subject (… kg, … m) is shorter than 1.50 m and lighter than 40 kg"
+    ));
+    assert!(html.contains("(8 subjects or trials: H01, H02, H03, H04, A01, A02, A03, A04)"));
+    // Words users do not have.
+    for word in ["seed's", "SPEC", "the seed"] {
+        assert!(!html.contains(word), "{word}");
+    }
+    // The signed axes name their positive sense; single-node clusters read "21 %".
+    assert!(html.contains("F_fe (N), + along lateral Z"));
+    assert!(html.contains("21 % (t &gt; t*"), "a one-node cluster");
+    assert!(!html.contains("21–21 %"));
+    // Every figure: a title and a description with its numbers; no label box overlapping
+    // another; per panel, y ticks all different.
+    for f in armdyn_study::report::FIGURE_FILES {
+        let svg = std::fs::read_to_string(dir.join("figures").join(f)).unwrap();
+        assert!(svg.contains("<title>") && svg.contains("<desc>"), "{f}");
+        let texts = svg_text::texts(&svg);
+        let bad = svg_text::overlaps(&texts);
+        assert!(bad.is_empty(), "{f}: overlapping labels {bad:?}");
+        for ticks in svg_text::y_ticks_per_panel(&svg) {
+            let mut d = ticks.clone();
+            d.sort();
+            d.dedup();
+            assert_eq!(d.len(), ticks.len(), "{f}: repeated ticks {ticks:?}");
+        }
+    }
+    let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_forces.svg")).unwrap();
+    let desc = &svg[svg.find("<desc>").unwrap()..svg.find("</desc>").unwrap()];
+    assert!(
+        desc.contains("F_fe (N), + along lateral Z; healthy mean peaks at ")
+            && desc.contains("significant RFT clusters 9–90 % (p &lt; 0.001)")
+            && desc.contains("verdict: difference"),
+        "{desc}"
+    );
+    // Angles: at least 2° of axis even where the groups' means are flat (the aa angle).
+    let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_angles.svg")).unwrap();
+    for ticks in svg_text::y_ticks_per_panel(&svg) {
+        let v: Vec<f64> = ticks.iter().map(|t| svg_text::value(t)).collect();
+        let span = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(span >= 1.0, "{ticks:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -727,9 +727,34 @@ fn draw_panel<DB: DrawingBackend>(
         .max()
         .unwrap_or(0);
     let y_area = (longest + Y_DESC_ROOM).max(70) as u32;
+    // The caption in its own strip, with room below it for the top tick label (centred on
+    // the plot's top edge, it reaches half a line above it).
+    // A caption wider than the panel is set smaller (down to 18).
+    let width = area.dim_in_pixel().0 as i32;
+    let caption_size = (18..=font::CAPTION)
+        .rev()
+        .find(|&s| text_width(&p.title, s) <= width - 16)
+        .unwrap_or(18);
+    let caption_h = 12 + text_height(font::CAPTION) + text_height(font::TICK) / 2 + 6;
+    let (cap, area) = area.split_vertically(caption_h as u32);
+    cap.draw_text(
+        &p.title,
+        &TextStyle::from(("sans-serif", caption_size).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Top)),
+        (cap.dim_in_pixel().0 as i32 / 2, 12),
+    )
+    .map_err(|e| e.to_string())?;
+    let area = &area;
+    // The y-axis description runs along the plot's height: a long one is set smaller (down
+    // to 16) so that it stays beside the plot, clear of the caption.
+    let plot_h = area.dim_in_pixel().1 as i32 - 70 - 12;
+    let axis_size = (16..=font::AXIS)
+        .rev()
+        .find(|&s| text_width(&p.y_desc, s) <= plot_h - 8)
+        .unwrap_or(16);
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", font::CAPTION))
         .margin(12)
+        .margin_top(0)
         .margin_right(22)
         .x_label_area_size(70)
         .y_label_area_size(y_area)
@@ -744,7 +769,7 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
         .label_style(("sans-serif", font::TICK))
-        .axis_desc_style(("sans-serif", font::AXIS))
+        .axis_desc_style(("sans-serif", axis_size))
         .x_desc(p.x_desc.as_str())
         .y_desc(p.y_desc.as_str())
         .light_line_style(RGBColor(240, 240, 240))
@@ -907,10 +932,10 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-#[cfg(test)]
-pub(crate) mod svg_text {
+pub mod svg_text {
     //! The `<text>` elements of an SVG plotters wrote, with their boxes estimated as the
-    //! figures are laid out (0.55 em per character, 1.2 em high), for the figure rules' tests.
+    //! figures are laid out (0.55 em per character, 1.2 em high): what the figure rules are
+    //! checked on (no label box overlapping another, distinct ticks).
     use super::TextBox;
 
     /// One `<text>`.
@@ -962,10 +987,15 @@ pub(crate) mod svg_text {
                     .count() as f64;
             let h = 1.2 * size;
             // plotters' dy: 0.76em puts the top at y, 0.5ex centres, −0.5ex or none: baseline.
-            let top = match attr(tag, "dy") {
-                Some(d) if d.starts_with("0.76em") => y,
-                Some(d) if d.starts_with("0.5ex") => y - h / 2.0,
-                _ => y - 0.9 * size,
+            let dy = attr(tag, "dy").unwrap_or("");
+            let top = if dy.starts_with("0.76em") {
+                y
+            } else if dy.starts_with("0.5ex") {
+                y - 0.65 * size
+            } else if dy.starts_with("-0.5ex") {
+                y - 1.15 * size
+            } else {
+                y - 0.9 * size
             };
             let left = match anchor.as_str() {
                 "middle" => x - w / 2.0,
@@ -973,11 +1003,12 @@ pub(crate) mod svg_text {
                 _ => x,
             };
             let bbox = if rotated {
-                // Rotated a quarter turn about (x, y): the text runs along y.
+                // Turned a quarter about (x, y), centred there along y; its line (below y
+                // before the turn, by dy = 0.76em) to the right of x.
                 TextBox {
-                    left: (x - h / 2.0) as i32,
+                    left: x as i32,
                     top: (y - w / 2.0) as i32,
-                    right: (x + h / 2.0) as i32,
+                    right: (x + h) as i32,
                     bottom: (y + w / 2.0) as i32,
                 }
             } else {
@@ -1000,13 +1031,16 @@ pub(crate) mod svg_text {
         out
     }
 
-    /// The pairs of texts whose boxes overlap.
-    pub fn overlaps(texts: &[SvgText]) -> Vec<(String, String)> {
+    /// The pairs of texts whose boxes overlap, each with its box.
+    pub fn overlaps(texts: &[SvgText]) -> Vec<String> {
         let mut v = Vec::new();
         for (i, a) in texts.iter().enumerate() {
             for b in &texts[i + 1..] {
                 if a.bbox.overlaps(&b.bbox) {
-                    v.push((a.text.clone(), b.text.clone()));
+                    v.push(format!(
+                        "{:?} {:?} / {:?} {:?}",
+                        a.text, a.bbox, b.text, b.bbox
+                    ));
                 }
             }
         }
@@ -1021,6 +1055,36 @@ pub(crate) mod svg_text {
             .filter(|t| t.anchor == "end" && !t.rotated && (t.size - px).abs() < 0.01)
             .map(|t| t.text)
             .collect()
+    }
+
+    /// The y tick labels per panel: grouped by their x, split where the gap between two
+    /// ticks is more than 1.5 times the smallest (the next panel down).
+    pub fn y_ticks_per_panel(svg: &str) -> Vec<Vec<String>> {
+        let px = f64::from(super::font::TICK) / 1.24;
+        let mut ticks: Vec<(i32, i32, String)> = texts(svg)
+            .into_iter()
+            .filter(|t| t.anchor == "end" && !t.rotated && (t.size - px).abs() < 0.01)
+            .map(|t| (t.bbox.right, t.bbox.top, t.text))
+            .collect();
+        ticks.sort();
+        let mut out: Vec<Vec<String>> = Vec::new();
+        let mut i = 0;
+        while i < ticks.len() {
+            let x = ticks[i].0;
+            let col: Vec<&(i32, i32, String)> =
+                ticks[i..].iter().take_while(|t| t.0 == x).collect();
+            i += col.len();
+            let min_gap = col.windows(2).map(|w| w[1].1 - w[0].1).min().unwrap_or(0);
+            let mut panel = vec![col[0].2.clone()];
+            for w in col.windows(2) {
+                if w[1].1 - w[0].1 > min_gap * 3 / 2 {
+                    out.push(std::mem::take(&mut panel));
+                }
+                panel.push(w[1].2.clone());
+            }
+            out.push(panel);
+        }
+        out
     }
 
     /// A tick label's value (a typographic minus read as `-`).
