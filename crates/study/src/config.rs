@@ -1056,6 +1056,15 @@ mod tests {
         );
         // Both draws sets and the BSP alone (two tables) in the budget.
         assert_eq!(u.budget(2).0, 5 + 2);
+        // A table without `draws`: 100, the fewest whose bands are the 2.5–97.5 % points.
+        let u = parse("[uncertainty]\nseed = 3")
+            .unwrap()
+            .uncertainty
+            .unwrap();
+        assert_eq!(u.draws, 100);
+        assert_eq!(crate::uncertainty::band_name(u.draws), "2.5–97.5 %");
+        assert_eq!(crate::uncertainty::band_quantiles(99), (0.0, 1.0));
+        assert_eq!(crate::uncertainty::band_name(99), "min–max");
         // Refusals: each names the study file, and the key or the bad value.
         let refused = |head: &str, key: &str, words: &[&str]| {
             let e = parse(head).unwrap_err();

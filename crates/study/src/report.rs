@@ -76,7 +76,7 @@ fn fig_err(file: &str, e: impl std::fmt::Display) -> StudyError {
 }
 
 /// The panel size of the study's figures, px (three to a row: see [`crate::plot`]).
-const PANEL: (u32, u32) = (460, 420);
+const PANEL: (u32, u32) = (460, 460);
 
 /// The minimal meaningful difference's lines on the group figures.
 const MEANINGFUL: plotters::style::RGBColor = plotters::style::RGBColor(110, 110, 110);

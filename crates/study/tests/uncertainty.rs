@@ -6,7 +6,7 @@
 
 use armdyn::analyze::uncertainty::Source;
 use armdyn_study::headline::Test;
-use armdyn_study::uncertainty::{DrawSet, MC_VARIABLES};
+use armdyn_study::uncertainty::{DrawSet, mc_variables};
 use armdyn_study::{StudyResult, run_study_in};
 use std::path::{Path, PathBuf};
 
@@ -50,7 +50,8 @@ fn the_comparison_is_repeated_per_draw_and_reproducible() {
             o.set == DrawSet::Alone(Source::Bsp) && o.table == Some(armdyn_bsp::Table::DeLeva)
         })
         .unwrap();
-    for (v, name) in MC_VARIABLES.iter().enumerate() {
+    let names = mc_variables(r.curves);
+    for (v, name) in names.iter().enumerate() {
         let s = r.spm_of(name).unwrap();
         for (test, nominal) in [
             (Test::Rft, s.significant()),
@@ -71,16 +72,16 @@ fn the_comparison_is_repeated_per_draw_and_reproducible() {
         }
     }
 
-    // The large true difference: random field theory's shoulder |F_fe| cluster (13–86 %)
+    // The large true difference: random field theory's shoulder F_fe cluster (9–90 %)
     // survives every draw, each table alone and each source alone.
-    let fe = u.of("shoulder_force_fe_abs_N").unwrap();
+    let fe = u.of("shoulder_force_fe_N").unwrap();
     let rft = fe.clusters.iter().find(|s| s.test == Test::Rft).unwrap();
     assert!(
         rft.cluster.start < 20.0 && rft.cluster.end > 80.0,
         "{rft:?}"
     );
     assert_eq!(rft.all.unwrap().of, 8, "{rft:?}");
-    // Where it lies over the draws: every draw's matching clusters overlap 13–86 %.
+    // Where it lies over the draws: every draw's matching clusters overlap 9–90 %.
     let e = rft.extent.unwrap();
     assert!(
         e.start[1] < rft.cluster.end && e.end[0] > rft.cluster.start,
@@ -98,7 +99,7 @@ fn the_comparison_is_repeated_per_draw_and_reproducible() {
     );
 
     // The bands hold the mean of the draws, and have a width.
-    assert_eq!(u.bands.len(), 2 * MC_VARIABLES.len());
+    assert_eq!(u.bands.len(), 2 * names.len());
     let mut widest = 0.0f64;
     for b in &u.bands {
         for i in 0..b.mean.len() {
@@ -118,7 +119,7 @@ fn the_comparison_is_repeated_per_draw_and_reproducible() {
     let head = html.split("id=\"headline\"").nth(1).unwrap();
     let head = head.split("</p>").next().unwrap();
     assert!(
-        head.contains("field theory&#39;s 13–86 % cluster is significant in 8 of 8 draws"),
+        head.contains("field theory&#39;s 9–90 % cluster is significant in 8 of 8 draws"),
         "robustness sentence: {head}"
     );
     assert!(html.contains("id=\"robustness\""));
@@ -219,7 +220,7 @@ fn only_the_listed_sources_are_drawn() {
     let r = run(&one, "out");
     assert!(r.no_test.is_some());
     let u = r.uncertainty.as_ref().unwrap();
-    assert_eq!(u.bands.len(), MC_VARIABLES.len());
+    assert_eq!(u.bands.len(), mc_variables(r.curves).len());
     for v in &u.variables {
         assert!(v.clusters.is_empty());
         assert!(v.any_significant.iter().all(|(_, c)| c.draws == 0), "{v:?}");
