@@ -1191,10 +1191,14 @@ fn study_warnings_escape_control_characters_of_ids() {
     let o = armdyn(&["study", study.to_str().unwrap()]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
-    // The de Leva note on the (child) subject is a warning that names the id.
+    // The de Leva note on the (child) subjects is a warning that names the ids (one line
+    // for both: the same note with other numbers).
     let line = e
         .lines()
-        .find(|l| l.starts_with("warning: H\\u{0}01\\nX: de-leva"))
+        .find(|l| {
+            l.starts_with("warning: de-leva")
+                && l.contains("(2 subjects or trials: H\\u{0}01\\nX, A01)")
+        })
         .unwrap_or_else(|| panic!("no escaped warning in {e:?}"));
     assert!(line.contains("shorter"), "{line}");
     assert!(!e.contains('\0'), "a raw NUL on stderr: {e:?}");

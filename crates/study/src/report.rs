@@ -538,9 +538,9 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                 ),
             };
             let mut p = Panel::new(
-                caption,
+                format!("{caption} ({name})"),
                 "movement (%)",
-                format!("SPM{{t}} ({name}), + {} > {}", s.group_a, s.group_b),
+                format!("SPM{{t}}, + {} > {}", s.group_a, s.group_b),
             );
             p.headroom = 0.12;
             let (Some(rft), Some((t, clusters, alpha))) = (&s.rft, inference) else {
@@ -583,14 +583,21 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                 align: Align::Left,
                 above: side < 0.0,
             });
+            // A cluster narrower than its label gets it beside it, off the curve's peak.
             for c in clusters {
-                let mid = (c.start + c.end) / 2.0;
+                let (x, align) = if c.end - c.start >= 20.0 {
+                    (((c.start + c.end) / 2.0).clamp(12.0, 88.0), Align::Centre)
+                } else if c.end < 70.0 {
+                    (c.end + 2.0, Align::Left)
+                } else {
+                    (c.start - 2.0, Align::Right)
+                };
                 p.notes.push(Note {
-                    x: mid.clamp(12.0, 88.0),
+                    x,
                     y: f64::from(c.sign) * t,
                     text: spm1d_p(c.p),
                     colour,
-                    align: Align::Centre,
+                    align,
                     above: c.sign < 0,
                 });
             }

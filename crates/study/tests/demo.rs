@@ -426,8 +426,9 @@ fn the_demo_verdicts_follow_its_design() {
     for label in ["t* = 4.69", "t* = 2.94", "p &lt; 0.001", "p = 0.029"] {
         assert!(svg.contains(&format!("\n{label}\n")), "{label}");
     }
-    assert!(svg.contains("SPM{t} (RFT), + affected &gt; healthy"));
-    assert!(svg.contains("SPM{t} (permutation), + affected &gt; healthy"));
+    assert!(svg.contains("shoulder F on the flexion/extension axis (RFT)"));
+    assert!(svg.contains("shoulder F on the flexion/extension axis (permutation)"));
+    assert!(svg.contains("SPM{t}, + affected &gt; healthy"));
     assert!(!svg.contains("perm. t*"), "one test per panel");
     let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_angles.svg")).unwrap();
     assert!(svg.contains("healthy mean ± minimal meaningful difference"));
