@@ -726,7 +726,6 @@ fn draw_panel<DB: DrawingBackend>(
         .map(|v| text_width(&tick_label(*v, dy), font::TICK))
         .max()
         .unwrap_or(0);
-    let y_area = (longest + Y_DESC_ROOM).max(70) as u32;
     // The caption in its own strip, with room below it for the top tick label (centred on
     // the plot's top edge, it reaches half a line above it).
     // A caption wider than the panel is set smaller (down to 18).
@@ -745,13 +744,32 @@ fn draw_panel<DB: DrawingBackend>(
     )
     .map_err(|e| e.to_string())?;
     let area = &area;
-    // The y-axis description runs along the plot's height: a long one is set smaller (down
-    // to 16) so that it stays beside the plot, clear of the caption.
+    // The y-axis description runs along the plot's height: one too long for it goes on two
+    // lines (after its comma: "F_fe (N)," / "+ along lateral Z"), and is set smaller only if
+    // even those do not fit (down to 16), so that it stays beside the plot, clear of the
+    // caption.
     let plot_h = area.dim_in_pixel().1 as i32 - 70 - 12;
-    let axis_size = (16..=font::AXIS)
-        .rev()
-        .find(|&s| text_width(&p.y_desc, s) <= plot_h - 8)
-        .unwrap_or(16);
+    let fits = |lines: &[&str], size: u32| lines.iter().all(|l| text_width(l, size) <= plot_h - 8);
+    let whole = [p.y_desc.as_str()];
+    let split: Vec<&str> = match p.y_desc.split_once(", ") {
+        Some((a, b)) => vec![a, b],
+        None => vec![p.y_desc.as_str()],
+    };
+    let (y_lines, axis_size): (Vec<String>, u32) = if fits(&whole, font::AXIS) {
+        (vec![p.y_desc.clone()], font::AXIS)
+    } else {
+        let size = (16..=font::AXIS)
+            .rev()
+            .find(|&s| fits(&split, s))
+            .unwrap_or(16);
+        let mut lines: Vec<String> = split.iter().map(|l| l.to_string()).collect();
+        if lines.len() == 2 {
+            lines[0].push(',');
+        }
+        (lines, size)
+    };
+    let desc_h = text_height(axis_size);
+    let y_area = (longest + Y_DESC_ROOM + desc_h * (y_lines.len() as i32 - 1)).max(70) as u32;
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .margin_top(0)
@@ -760,6 +778,19 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_area_size(y_area)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    // The y description, turned a quarter, centred on the plot's height.
+    {
+        let base = area.get_base_pixel();
+        let (_, ys) = chart.plotting_area().get_pixel_range();
+        let mid = (ys.start + ys.end) / 2 - base.1;
+        let style = TextStyle::from(("sans-serif", axis_size).into_font())
+            .transform(FontTransform::Rotate270)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        for (i, line) in y_lines.iter().enumerate() {
+            area.draw_text(line, &style, (12 + i as i32 * desc_h, mid))
+                .map_err(|e| e.to_string())?;
+        }
+    }
     let xf = move |v: &f64| tick_label(*v, dx);
     let yf = move |v: &f64| tick_label(*v, dy);
     chart
@@ -769,9 +800,8 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
         .label_style(("sans-serif", font::TICK))
-        .axis_desc_style(("sans-serif", axis_size))
+        .axis_desc_style(("sans-serif", font::AXIS))
         .x_desc(p.x_desc.as_str())
-        .y_desc(p.y_desc.as_str())
         .light_line_style(RGBColor(240, 240, 240))
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
