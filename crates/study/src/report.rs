@@ -487,15 +487,18 @@ fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
         Test::Rft => Test::Permutation,
         Test::Permutation => Test::Rft,
     };
+    let name = |t: Test| match t {
+        Test::Rft => "RFT",
+        Test::Permutation => "permutation",
+    };
     Some(format!(
-        "<b>Robustness</b> ({}; <a href=\"#robustness\">details</a>): {}. {}.",
-        esc(&u.method()),
-        esc(&crate::headline::upper_first(
-            &crate::uncertainty::test_text(v, lead)
-        )),
-        esc(&crate::headline::upper_first(
-            &crate::uncertainty::test_text(v, other)
-        ))
+        "<b>Robustness</b> over {} Monte Carlo draws of the inputs (<a href=\"#robustness\">details</a>): \
+         {} {}; {} {}.",
+        u.draws,
+        name(lead),
+        esc(&survival_cell(v, lead)),
+        name(other),
+        esc(&survival_cell(v, other))
     ))
 }
 
@@ -1517,13 +1520,14 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                 } else {
                     format!(" of the primary outcome, {},", esc(&s.label))
                 };
+                // The verdict only: each test's threshold and clusters are in the SPM section.
                 format!(
-                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b>{}{floor}",
+                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b> (<a href=\"#spm\">both \
+                     tests</a>).{floor}",
                     esc(&s.group_a),
                     esc(&s.group_b),
                     r.alpha,
-                    esc(&h.summary),
-                    esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text)),
+                    esc(h.summary.trim_end_matches('.')),
                 )
             }
             (None, None) => String::new(),

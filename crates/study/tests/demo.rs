@@ -159,8 +159,8 @@ fn demo_reproduces_the_seed_finding() {
     let head = head.split("</p>").next().unwrap();
     assert!(head.contains("<b>Robustness</b>"), "{head}");
     assert!(
-        head.contains("9–90 % cluster is significant in 10 of 10 draws of all sources")
-            && head.contains("with each of the 3 BSP tables alone"),
+        head.contains("RFT 9–90 %: 10 of 10 draws, 3 of 3 tables alone")
+            && head.contains("permutation 3–97 %: 10 of 10 draws"),
         "{head}"
     );
     // The study file re-runs to the same place.
@@ -358,6 +358,13 @@ fn the_demo_verdicts_follow_its_design() {
         "{headline}"
     );
     assert!(!headline.contains("disagree"), "{headline}");
+    // Short: the verdict, not each test's thresholds (those are in the SPM section).
+    assert!(!headline.contains("t* ="), "{headline}");
+    assert!(
+        headline.len() < 1_000,
+        "{} bytes: {headline}",
+        headline.len()
+    );
     // The verdict table, with the multiplicity note.
     let table = &html[html.find("id=\"verdicts\"").unwrap()..];
     let table = &table[..table.find("</table>").unwrap()];

@@ -119,7 +119,7 @@ fn the_comparison_is_repeated_per_draw_and_reproducible() {
     let head = html.split("id=\"headline\"").nth(1).unwrap();
     let head = head.split("</p>").next().unwrap();
     assert!(
-        head.contains("field theory&#39;s 9–90 % cluster is significant in 8 of 8 draws"),
+        head.contains("RFT 9–90 %: 8 of 8 draws, 3 of 3 tables alone"),
         "robustness sentence: {head}"
     );
     assert!(html.contains("id=\"robustness\""));
