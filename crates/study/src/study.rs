@@ -5,7 +5,7 @@
 use crate::StudyError;
 use crate::config::StudyFile;
 use crate::repetitions::detect_repetitions;
-use crate::variables::{CYCLE_VARIABLE, SPM_VARIABLES, Variable, all_variables};
+use crate::variables::{CYCLE_VARIABLE, Variable, all_variables};
 use armdyn::analyze::{SubjectModel, TrialOptions};
 use armdyn::model::Side;
 use armdyn::subject::{ConfigError, SubjectFile};
@@ -195,6 +195,8 @@ pub struct StudyResult {
     pub primary: Option<String>,
     /// The minimal meaningful differences.
     pub min_meaningful: crate::config::MinMeaningful,
+    /// Whether the figures and tests compare signed curves or magnitudes.
+    pub curves: crate::variables::Curves,
     /// The compared variables.
     pub variables: Vec<Variable>,
     /// Subjects, group by group.
@@ -263,9 +265,8 @@ impl StudyResult {
                 cs.iter()
                     .map(|c| {
                         format!(
-                            "{:.0}–{:.0} % (p {}{})",
-                            c.start,
-                            c.end,
+                            "{} (p {}{})",
+                            crate::headline::pct_range(c.start, c.end),
                             crate::report::fmt_p(c.p),
                             if c.p < alpha { "" } else { ", n.s." }
                         )
@@ -324,11 +325,95 @@ pub(crate) struct Prepared {
     pub(crate) side: Side,
 }
 
+/// Warnings as `who: what`, one line per kind of message: messages that differ only in
+/// their numbers (the same BSP note for every subject, with each one's mass and height) are
+/// one line, the numbers that differ shown as `…` (the subjects table has them), naming how
+/// many and which (`… (8 subjects or trials: H01, H02, …)`), in the order they first appear.
+pub fn merge_warnings(items: Vec<(String, String)>) -> Vec<String> {
+    // A message's kind: its text with every run of digits as `#`.
+    let kind = |m: &str| {
+        let mut k = String::with_capacity(m.len());
+        let mut digits = false;
+        for c in m.chars() {
+            if c.is_ascii_digit() {
+                if !digits {
+                    k.push('#');
+                }
+                digits = true;
+            } else {
+                digits = false;
+                k.push(c);
+            }
+        }
+        k
+    };
+    let mut order: Vec<(String, Vec<String>, Vec<String>)> = Vec::new();
+    for (who, what) in items {
+        let k = kind(&what);
+        match order.iter_mut().find(|(key, ..)| *key == k) {
+            Some((_, whos, whats)) => {
+                if !whos.contains(&who) {
+                    whos.push(who);
+                }
+                whats.push(what);
+            }
+            None => order.push((k, vec![who], vec![what])),
+        }
+    }
+    order
+        .into_iter()
+        .map(|(_, whos, whats)| {
+            let what = if whats.iter().all(|w| *w == whats[0]) {
+                whats[0].clone()
+            } else {
+                // Token by token: a token that differs between the messages has its digits
+                // (and the decimal point between them) replaced by `…`.
+                let split: Vec<Vec<&str>> = whats.iter().map(|w| w.split(' ').collect()).collect();
+                split[0]
+                    .iter()
+                    .enumerate()
+                    .map(|(i, tok)| {
+                        if split.iter().all(|t| t.get(i) == Some(tok)) {
+                            (*tok).to_string()
+                        } else {
+                            let mut o = String::new();
+                            let mut digits = false;
+                            for c in tok.chars() {
+                                if c.is_ascii_digit() || (digits && c == '.') {
+                                    if !digits {
+                                        o.push('…');
+                                    }
+                                    digits = true;
+                                } else {
+                                    digits = false;
+                                    o.push(c);
+                                }
+                            }
+                            o
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            match whos.as_slice() {
+                [one] if whats.len() == 1 => format!("{one}: {what}"),
+                [one] => format!("{one}: {what} ({} times)", whats.len()),
+                _ => format!(
+                    "{what} ({} subjects or trials: {})",
+                    whos.len(),
+                    whos.join(", ")
+                ),
+            }
+        })
+        .collect()
+}
+
 /// One analysed trial, reduced to its repetitions.
 struct TrialCurves {
     subject: usize,
     repetitions: Vec<RepetitionCurves>,
-    warnings: Vec<String>,
+    /// Its warnings: who (subject and trial) and what.
+    warnings: Vec<(String, String)>,
     /// The 3-D view of the subject's first trial, from its poses (no tracking again).
     view: Option<Result<ViewTrial, String>>,
 }
@@ -728,11 +813,15 @@ fn analyse(
         .collect::<Result<_, _>>()?;
 
     let mut warnings: Vec<String> = cohort_warnings;
-    warnings.extend(
-        models
-            .iter()
-            .flat_map(|m| m.warnings.iter().map(|w| format!("{}: {w}", m.subject.id))),
-    );
+    // The subjects' and trials' warnings, one line per message with who it concerns.
+    let mut who_what: Vec<(String, String)> = models
+        .iter()
+        .flat_map(|m| {
+            m.warnings
+                .iter()
+                .map(|w| (m.subject.id.clone(), w.to_string()))
+        })
+        .collect();
     let mut subjects: Vec<SubjectResult> = prepared
         .iter()
         .map(|p| SubjectResult {
@@ -757,9 +846,10 @@ fn analyse(
         if t.view.is_some() {
             views[t.subject] = t.view;
         }
-        warnings.extend(t.warnings);
+        who_what.extend(t.warnings);
         subjects[t.subject].repetitions.extend(t.repetitions);
     }
+    warnings.extend(merge_warnings(who_what));
     for s in &mut subjects {
         for v in 0..variables.len() {
             let curves: Vec<Vec<f64>> = s.repetitions.iter().map(|r| r.curves[v].clone()).collect();
@@ -819,7 +909,9 @@ fn analyse(
     let spm = if no_test.is_some() {
         Vec::new()
     } else {
-        let mut spm: Vec<SpmResult> = SPM_VARIABLES
+        let mut spm: Vec<SpmResult> = study
+            .curves
+            .spm_variables()
             .iter()
             .filter_map(|name| variables.iter().position(|v| v.name == *name))
             .collect::<Vec<_>>()
@@ -896,6 +988,7 @@ fn analyse(
         cluster_metric: study.cluster_metric,
         primary: study.primary.clone(),
         min_meaningful: study.min_meaningful,
+        curves: study.curves,
         variables,
         subjects,
         groups,
@@ -996,10 +1089,11 @@ fn trial_curves(
             ),
         });
     }
-    let mut warnings: Vec<String> = result
+    let who = format!("{} {}", p.subject.id, result.name);
+    let mut warnings: Vec<(String, String)> = result
         .warnings
         .iter()
-        .map(|w| format!("{} {}: {w}", p.subject.id, result.name))
+        .map(|w| (who.clone(), w.to_string()))
         .collect();
     let repetitions = reps
         .iter()
@@ -1045,10 +1139,9 @@ fn trial_curves(
         })
         .collect();
     if reps.len() < 2 {
-        warnings.push(format!(
-            "{}: only {} complete repetition found",
-            trial.display(),
-            reps.len()
+        warnings.push((
+            trial.display().to_string(),
+            format!("only {} complete repetition found", reps.len()),
         ));
     }
     let view = first.then(|| view_trial(p, model, arm, &result.name).map_err(|e| e.to_string()));
@@ -1343,6 +1436,8 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
         two_tailed: bool,
         /// The permutation test's cluster metric.
         cluster_metric: armdyn_stats::ClusterMetric,
+        /// `signed` components or their `magnitude`s.
+        curves: crate::variables::Curves,
         /// The primary outcome (`None`: every variable tested at `alpha`, uncorrected).
         primary: Option<&'a str>,
         /// How secondary variables are corrected.
@@ -1361,6 +1456,7 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
         alpha: r.alpha,
         two_tailed: true,
         cluster_metric: r.cluster_metric,
+        curves: r.curves,
         primary: r.primary.as_deref(),
         multiplicity: if r.primary.is_some() {
             "holm over the secondary variables, per test"
@@ -1391,6 +1487,45 @@ pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
 
 #[cfg(test)]
 mod tests {
+
+    /// The same note for eight subjects, differing only in their numbers, is one line with
+    /// the count and the subjects; a message for one trial keeps its own line; a different
+    /// message is not merged into it.
+    #[test]
+    fn warnings_of_one_kind_are_merged_with_a_count() {
+        let note = |kg: u32, m: f64| {
+            format!(
+                "de-leva: the subject ({kg} kg, {m} m) is shorter than 1.50 m and lighter than 40 kg"
+            )
+        };
+        let mut items: Vec<(String, String)> = (0..8)
+            .map(|i| (format!("S{i}"), note(25 + i, 1.2 + 0.01 * f64::from(i))))
+            .collect();
+        items.insert(
+            3,
+            (
+                "S1 flexion1".into(),
+                "marker RUA2 is missing — frames 4–7".into(),
+            ),
+        );
+        items.push((
+            "S9".into(),
+            "de-leva: the table is applied unchanged".into(),
+        ));
+        let w = merge_warnings(items);
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert_eq!(
+            w[0],
+            "de-leva: the subject (… kg, … m) is shorter than 1.50 m and lighter than 40 kg \
+             (8 subjects or trials: S0, S1, S2, S3, S4, S5, S6, S7)"
+        );
+        assert_eq!(w[1], "S1 flexion1: marker RUA2 is missing — frames 4–7");
+        assert_eq!(w[2], "S9: de-leva: the table is applied unchanged");
+        // Identical messages keep their numbers.
+        let w = merge_warnings(vec![("a".into(), "x 1".into()), ("b".into(), "x 1".into())]);
+        assert_eq!(w, vec!["x 1 (2 subjects or trials: a, b)".to_string()]);
+    }
+
     use super::*;
     use armdyn::analyze::{StaticTrial, analyze_data, calibrate_subject};
     use armdyn::subject::LoadAxes;
