@@ -69,11 +69,17 @@ pub enum WarningKind {
     /// A 3-marker cluster that is not rigid in some frames, where the distances cannot tell
     /// which marker moved: its pose is left out of those frames (a gap).
     ClusterAmbiguous,
+    /// A static cluster marker that lies on none of the calibrated segments (off its own
+    /// segment's axis or beyond its joint centres, and on no other).
+    OffSegment,
+    /// A static marker that does not move while the others do, or that sits at the lab's
+    /// origin: a placeholder, left out of the gravity check.
+    FrozenMarker,
 }
 
 impl WarningKind {
     /// Every kind, in the order of the guide's table (`docs/guide.md`).
-    pub const ALL: [WarningKind; 24] = [
+    pub const ALL: [WarningKind; 26] = [
         WarningKind::Reader,
         WarningKind::Units,
         WarningKind::GapRigidFilled,
@@ -98,6 +104,8 @@ impl WarningKind {
         WarningKind::ProbeFitResidual,
         WarningKind::AngleRange,
         WarningKind::ClusterAmbiguous,
+        WarningKind::OffSegment,
+        WarningKind::FrozenMarker,
     ];
 
     /// The kind's place in [`WarningKind::ALL`]: a new kind must be added there (this match
@@ -128,6 +136,8 @@ impl WarningKind {
             WarningKind::ProbeFitResidual => 21,
             WarningKind::AngleRange => 22,
             WarningKind::ClusterAmbiguous => 23,
+            WarningKind::OffSegment => 24,
+            WarningKind::FrozenMarker => 25,
         }
     }
 

@@ -571,3 +571,126 @@ fn a_y_up_lab_with_the_default_gravity_is_refused() {
         "{e}"
     );
 }
+
+/// Prints where every cluster marker of `model` lies about every segment: the measure behind
+/// [`armdyn::analyze::marker_positions`]'s limits.
+fn print_places(name: &str, model: &armdyn::analyze::SubjectModel) {
+    use armdyn::analyze::marker_positions::geometry;
+    let (axes, markers) = geometry(&model.calibrations);
+    for a in &axes {
+        eprintln!("{name}: {} length {:.0} mm", a.name(), a.length_m() * 1000.0);
+    }
+    for m in &markers {
+        let own = axes
+            .iter()
+            .find(|a| a.kind == m.kind && (a.side == m.side || a.kind == armdyn::kinematics::SegmentKind::Thorax))
+            .unwrap();
+        let (t, r) = own.place(&m.position);
+        let others: Vec<String> = axes
+            .iter()
+            .filter(|a| *a != own)
+            .map(|a| {
+                let (t, r) = a.place(&m.position);
+                format!("{} t {:.2} r/L {:.2} ({:.2})", a.name(), t, r / a.length_m(), r / a.radius_m())
+            })
+            .collect();
+        eprintln!(
+            "{name}: {} on {}: t {t:.2} r {:.0} mm r/L {:.2} | {}",
+            m.marker,
+            own.name(),
+            r * 1000.0,
+            r / own.length_m(),
+            others.join("; ")
+        );
+    }
+}
+
+#[test]
+fn measure_movement() {
+    use armdyn::analyze::marker_positions::movement;
+    let sh = common::shared();
+    for f in ["data/pyomeca/markers_analogs.c3d", "data/kineticstoolkit/kinematics_racing_full.c3d", "data/kineticstoolkit/kinematics_racing_static.c3d", "data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc",
+        "data-labs/openma/UpperLimbStatic.c3d", "data-labs/rancho/5858_static.c3d", "data-labs/rancho/5858_free.c3d", "data-labs/opensim-rajagopal/subject01_static.trc", "data-labs/pycgm/Static_trial.c3d", "data-labs/openma/PiG_Calibration4.c3d", "data-labs/opencap/walk.trc", "data-labs/derived/UpperLimbStatic_synthetic_flex.c3d"] {
+        let p = sh.join(f);
+        if !p.is_file() { eprintln!("no {f}"); continue; }
+        let d = MarkerData::read(&p, None).unwrap();
+        let m = movement(&d);
+        let mut v: Vec<(f64, String, [f64; 3])> = m.iter().zip(&d.labels).filter_map(|(x, l)| x.map(|(r, mean)| (r * 1000.0, l.clone(), [mean.x, mean.y, mean.z]))).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let med = v[v.len() / 2].0;
+        eprintln!("{f}: {} markers, median rms {med:.3} mm; stillest: {:?}", v.len(), &v[..v.len().min(3)]);
+        let mut o: Vec<(f64, String)> = v.iter().map(|(_, l, m)| ((m[0]*m[0]+m[1]*m[1]+m[2]*m[2]).sqrt()*1000.0, l.clone())).collect();
+        o.sort_by(|a, b| a.0.total_cmp(&b.0));
+        eprintln!("   nearest the origin: {:?}", &o[..o.len().min(2)]);
+        eprintln!("   vertical hint {:?}", d.vertical_hint);
+    }
+    let lab = armdyn::synth::virtual_lab(&toml::from_str("").unwrap(), Path::new("<t>")).unwrap();
+    let m = movement(&lab.static_markers);
+    let mut v: Vec<f64> = m.iter().flatten().map(|x| x.0 * 1000.0).collect();
+    v.sort_by(|a, b| a.total_cmp(b));
+    eprintln!("virtual: min {:.3} median {:.3}", v[0], v[v.len() / 2]);
+}
+
+#[test]
+fn measure_marker_places() {
+    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    if path.is_file() {
+        let d = MarkerData::read(&path, None).unwrap();
+        let map = [
+            ("IJ", "STER"), ("PX", "XIPH"), ("C7", "T1"), ("T8", "T10"), ("TH1", "STERr"), ("TH2", "STERl"),
+            ("RSC", "CLAV_SC"), ("RAC", "CLAV_AC"), ("RCL1", "CLAVm"), ("RCL2", "CLAV_ant"), ("RCL3", "CLAV_post"), ("RCL4", "CLAVl"),
+            ("RSHA", "ACRO_tip"), ("RSHP", "SCAP_AA"), ("REL", "EPICl"), ("REM", "EPICm"),
+            ("RUA1", "ARMl"), ("RUA2", "ARMm"), ("RUA3", "ARMp_up"), ("RUA4", "ARMp_do"), ("RUA5", "DELT"),
+            ("RRS", "STYLr"), ("RUS", "STYLu"), ("RFA1", "LARMm"), ("RFA2", "LARMl"), ("RFA3", "LARM_elb"), ("RFA4", "LARM_ant"), ("RFA5", "STYLr_up"),
+            ("RMH2", "INDEX"), ("RMH5", "LASTC"), ("RHA1", "MEDH"), ("RHA2", "LATH"), ("RHA3", "WRIST"),
+        ];
+        let s = subject(60.0, 1.65, "female", &map);
+        let m = calibrate_subject(&s, Path::new("p.toml"), &StaticTrial::data(&d)).unwrap();
+        print_places("pyomeca", &m);
+    }
+    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
+    if path.is_file() {
+        let d = MarkerData::read(&path, None).unwrap();
+        let map = [
+            ("RGH", "AcromionR"), ("REL", "LateralEpicondyleR"), ("REM", "MedialEpicondyleR"), ("RRS", "RadialStyloidR"), ("RUS", "UlnarStyloidR"),
+            ("RUA1", "ArmR1"), ("RUA2", "ArmR2"), ("RUA3", "ArmR3"), ("RFA1", "ForearmR1"), ("RFA2", "ForearmR2"), ("RFA3", "ForearmR3"),
+        ];
+        let mut s = subject(65.0, 1.75, "male", &map);
+        s.gravity = [0.0, -9.81, 0.0];
+        let m = calibrate_subject(&s, Path::new("r.toml"), &StaticTrial::data(&d)).unwrap();
+        print_places("racing", &m);
+    }
+    let (window, map) = wheelchair_window();
+    let mut s = subject(70.0, 1.75, "male", &map);
+    s.gravity = [0.0, -9.81, 0.0];
+    let m = calibrate_subject(&s, Path::new("w.toml"), &StaticTrial::data(&window)).unwrap();
+    print_places("fei-nta", &m);
+    let labs = common::shared().join("data-labs");
+    let d = MarkerData::read(&labs.join("derived/UpperLimbStatic_renamed.c3d"), None).unwrap();
+    let mut map = vec![];
+    for side in ["R", "L"] {
+        for (k, v) in [("GH", "Acromion"), ("EL", "Epi.Lat"), ("UA1", "HeadHum"), ("UA2", "Biceps"), ("FA1", "Arm")] {
+            let v = match v { "Epi.Lat" => format!("LateralEpicondyle{side}"), v => format!("{side}.{v}") };
+            map.push((format!("{side}{k}"), v));
+        }
+        map.push((format!("{side}EM"), format!("MedialEpicondyle{side}")));
+        map.push((format!("{side}RS"), format!("RadialStyloid{side}")));
+        map.push((format!("{side}US"), format!("UlnarStyloid{side}")));
+        map.push((format!("{side}MH2"), format!("MH2{side}")));
+        map.push((format!("{side}MH5"), format!("MH5{side}")));
+    }
+    let map: Vec<(&str, &str)> = map.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
+    let mut s = subject(70.0, 1.75, "male", &map);
+    s.sides = vec![armdyn::model::Side::Right, armdyn::model::Side::Left];
+    let m = calibrate_subject(&s, Path::new("l.toml"), &StaticTrial::data(&d)).unwrap();
+    print_places("lyon", &m);
+    let d = MarkerData::read(&labs.join("opensim-rajagopal/subject01_static.trc"), None).unwrap();
+    let map = [("RGH", "RSJC"), ("REL", "RLEL"), ("REM", "RMEL"), ("RRS", "RFAradius"), ("RUS", "RFAulna"), ("RUA1", "RUA1"), ("RUA2", "RUA2"), ("RUA3", "RUA3"), ("RFA1", "RFAsuperior")];
+    let mut s = subject(70.0, 1.75, "male", &map);
+    s.gravity = [0.0, -9.81, 0.0];
+    let m = calibrate_subject(&s, Path::new("o.toml"), &StaticTrial::data(&d)).unwrap();
+    print_places("rajagopal", &m);
+    let lab = armdyn::synth::virtual_lab(&toml::from_str("").unwrap(), Path::new("<t>")).unwrap();
+    let m = calibrate_subject(&lab.subject, Path::new("v.toml"), &StaticTrial::data(&lab.static_markers)).unwrap();
+    print_places("virtual", &m);
+}

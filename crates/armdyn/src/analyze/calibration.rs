@@ -183,7 +183,10 @@ pub fn calibrate_subject(
         static_window,
     )?;
     model.probed = probed;
-    check_gravity(&model, &markers, &mut label_warnings)?;
+    label_warnings.extend(super::marker_positions::check(&model, &full.source)?);
+    let frozen = super::marker_positions::frozen_markers(&full);
+    label_warnings.extend(frozen_warnings(subject, &full, &frozen));
+    check_gravity(&model, &markers, &frozen, &mut label_warnings)?;
     check_sides(&model)?;
     label_warnings.extend(gravity_warning(subject, subject_path));
     label_warnings.extend(unused_clusters(&model, &full));
@@ -314,29 +317,155 @@ pub(crate) struct ThoraxUp {
     pub what: String,
 }
 
-/// The static trial's gravity check ([`check_gravity_against`] with the static thorax).
+/// The static trial's gravity check ([`check_gravity_against`] with the static thorax): the
+/// `frozen` markers of the static trial ([`super::marker_positions::frozen_markers`]) are left
+/// out of it — a thorax that rests on one of them is no evidence, and their heights are not
+/// counted.
 fn check_gravity(
     model: &SubjectModel,
     markers: &MarkerData,
+    frozen: &[super::marker_positions::FrozenMarker],
     warnings: &mut Vec<Warning>,
 ) -> Result<(), AnalyzeError> {
+    let labels = &model.subject.labels;
+    let named = |n: &str| match labels.get(n) {
+        Some(l) => format!("{n} '{l}'"),
+        None => n.to_string(),
+    };
+    let is_frozen = |n: &str| {
+        let label = labels.get(n).map_or(n, String::as_str);
+        frozen
+            .iter()
+            .any(|f| f.label == label || f.label.rsplit(':').next() == Some(label))
+    };
+    let landmarks = SegmentKind::Thorax.landmarks();
+    let thorax_frozen: Vec<String> = landmarks
+        .iter()
+        .filter(|n| is_frozen(n))
+        .map(|n| named(n))
+        .collect();
     // The long axis Y lies in the sagittal plane, which the left arm's reflection keeps.
     let thorax = model
         .calibrations
         .iter()
         .find_map(|c| c.thorax.as_ref())
+        .filter(|_| thorax_frozen.is_empty())
         .map(|t| ThoraxUp {
             up: t.static_frame.rotation.column(1).into_owned(),
-            what: "the static thorax".into(),
+            what: format!(
+                "the static thorax ({})",
+                landmarks
+                    .iter()
+                    .map(|n| named(n))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
         });
-    check_gravity_against(
+    let left_out = LeftOut {
+        markers: frozen.iter().map(|f| f.label.clone()).collect(),
+        no_thorax: (!thorax_frozen.is_empty()).then(|| {
+            format!(
+                "the static thorax rests on the frozen {} (left out)",
+                thorax_frozen.join(", ")
+            )
+        }),
+    };
+    check_gravity_with(
         &model.subject,
         &model.subject_path,
         thorax,
         markers,
         "the static trial",
+        &left_out,
         warnings,
     )
+}
+
+/// The `frozen-marker` warnings of the static trial's frozen markers
+/// ([`super::marker_positions::frozen_markers`]) that the calibration uses, each named with
+/// its canonical name and label; those it does not use are named together.
+fn frozen_warnings(
+    subject: &SubjectFile,
+    full: &MarkerData,
+    frozen: &[super::marker_positions::FrozenMarker],
+) -> Vec<Warning> {
+    use super::marker_positions::{FROZEN_RMS_MM, ORIGIN_RADIUS_MM};
+    let moving: Vec<f64> = super::marker_positions::movement(full)
+        .iter()
+        .flatten()
+        .map(|(r, _)| r * 1000.0)
+        .collect();
+    let mut sorted = moving.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    let used = calibration_names(subject);
+    let mut out = Vec::new();
+    let mut unused = Vec::new();
+    for f in frozen {
+        let how = {
+            let mut how = Vec::new();
+            if f.rms_mm < FROZEN_RMS_MM {
+                how.push(format!(
+                    "does not move ({:.3} mm RMS over the static trial, while its markers move {median:.1} mm by their median)",
+                    f.rms_mm
+                ));
+            }
+            if f.mean.norm() * 1000.0 < ORIGIN_RADIUS_MM {
+                how.push(format!(
+                    "sits {:.0} mm from the lab's origin (within {ORIGIN_RADIUS_MM} mm), at ({:.1}, {:.1}, {:.1}) mm",
+                    f.mean.norm() * 1000.0,
+                    f.mean.x * 1000.0,
+                    f.mean.y * 1000.0,
+                    f.mean.z * 1000.0
+                ));
+            }
+            how.join(" and ")
+        };
+        let names: Vec<&String> = used
+            .iter()
+            .filter(|n| full.find(n, &subject.labels) == Some(f.index))
+            .collect();
+        if names.is_empty() {
+            unused.push(format!("'{}' ({how})", f.label));
+            continue;
+        }
+        let canonical: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        out.push(
+            Warning::new(
+                WarningKind::FrozenMarker,
+                format!(
+                    "{} ('{}') {how}: a placeholder, not a marker on the subject; it is left out of the gravity check, and what it defines is suspect (check the static trial's marker)",
+                    canonical.join(", "),
+                    f.label
+                ),
+            )
+            .file(&full.source)
+            .markers(&canonical),
+        );
+    }
+    if !unused.is_empty() {
+        out.push(
+            Warning::new(
+                WarningKind::FrozenMarker,
+                format!(
+                    "the static trial's markers {}, which the calibration does not use: placeholders, left out of the gravity check",
+                    unused.join(", ")
+                ),
+            )
+            .file(&full.source),
+        );
+    }
+    out
+}
+
+/// What the static trial's gravity evidence leaves out: frozen markers (their labels), and
+/// why the static thorax is no evidence.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LeftOut {
+    /// Labels of the markers whose heights are not counted.
+    pub markers: Vec<String>,
+    /// Why there is no thorax to check against, when there is one in the model.
+    pub no_thorax: Option<String>,
 }
 
 /// The gravity check of every pose source (the static calibration, ROTATION poses, Plug-in
@@ -353,6 +482,27 @@ pub(crate) fn check_gravity_against(
     source: &str,
     warnings: &mut Vec<Warning>,
 ) -> Result<(), AnalyzeError> {
+    check_gravity_with(
+        subject,
+        subject_path,
+        thorax,
+        markers,
+        source,
+        &LeftOut::default(),
+        warnings,
+    )
+}
+
+/// [`check_gravity_against`], with the markers and the thorax the evidence leaves out.
+fn check_gravity_with(
+    subject: &SubjectFile,
+    subject_path: &Path,
+    thorax: Option<ThoraxUp>,
+    markers: &MarkerData,
+    source: &str,
+    left_out: &LeftOut,
+    warnings: &mut Vec<Warning>,
+) -> Result<(), AnalyzeError> {
     if let Some(e) = subject.gravity_size_error(subject_path) {
         return Err(e.into());
     }
@@ -363,7 +513,12 @@ pub(crate) fn check_gravity_against(
         return Ok(());
     }
     let g = g / g.amax();
+    let heights = Heights::new(markers, left_out);
     let Some(thorax) = thorax else {
+        let no_thorax = left_out
+            .no_thorax
+            .as_deref()
+            .unwrap_or("no thorax to check the posture with");
         // Without a thorax, the file's own word on the lab's vertical (a C3D's POINT:Y_SCREEN)
         // where it has one.
         if let Some(up) = markers.vertical_hint {
@@ -375,7 +530,7 @@ pub(crate) fn check_gravity_against(
                     subject_path,
                     "gravity",
                     format!(
-                        "{:?} m/s² is {angle:.0}° from the lab's upward axis {sign}{axis} that {} states (POINT:Y_SCREEN; no thorax to check the posture with): set gravity accordingly, or set [static] lying = true",
+                        "{:?} m/s² is {angle:.0}° from the lab's upward axis {sign}{axis} that {} states (POINT:Y_SCREEN; {no_thorax}): set gravity accordingly, or set [static] lying = true",
                         subject.gravity,
                         markers.source.display()
                     ),
@@ -387,13 +542,19 @@ pub(crate) fn check_gravity_against(
         // Else the markers' heights: a subject below the lab's floor along
         // −gravity, while another axis puts every marker at a human height, is a lab whose
         // vertical is that axis.
-        if let Some((axis, below_m)) = floor_contradicts(markers, &g) {
+        if let Some(below_m) = heights.below_floor(&-g)
+            && let axes = heights.human_axes()
+            && !axes.is_empty()
+        {
+            let axis = axes.join(" or ");
             return Err(ConfigError::new(
                 subject_path,
                 "gravity",
                 format!(
-                    "{:?} m/s² puts {source}'s markers {:.2} m below the lab's floor (median height along −gravity; no thorax to check the posture with), while along {axis} every marker is at a human height: the lab's vertical looks like {axis} (set gravity accordingly), or set [static] lying = true",
-                    subject.gravity, -below_m
+                    "{:?} m/s² puts {source}'s markers {:.2} m below the lab's floor (median height along −gravity of {}; {no_thorax}), while along {axis} every marker is at a human height: the lab's vertical looks like {axis} (set gravity accordingly), or set [static] lying = true",
+                    subject.gravity,
+                    -below_m,
+                    heights.named()
                 ),
             )
             .into());
@@ -401,10 +562,17 @@ pub(crate) fn check_gravity_against(
         warnings.push(
             Warning::new(
                 WarningKind::Calibration,
-                format!(
-                    "no thorax in {source}: gravity = {:?} cannot be checked against the subject's posture (only against the markers' heights)",
-                    subject.gravity
-                ),
+                match &left_out.no_thorax {
+                    None => format!(
+                        "no thorax in {source}: gravity = {:?} cannot be checked against the subject's posture (only against the markers' heights)",
+                        subject.gravity
+                    ),
+                    Some(why) => format!(
+                        "{why}: gravity = {:?} cannot be checked against the subject's posture (only against the heights of {})",
+                        subject.gravity,
+                        heights.named()
+                    ),
+                },
             )
             .file(&markers.source),
         );
@@ -413,17 +581,40 @@ pub(crate) fn check_gravity_against(
     let up = thorax.up;
     let angle = up.angle(&(-g)).to_degrees();
     if angle.is_nan() || angle > MAX_THORAX_TILT_DEG {
-        let axis = ["X", "Y", "Z"][up.iamax()];
-        let sign = if up[up.iamax()] > 0.0 { "" } else { "−" };
-        return Err(ConfigError::new(
-            subject_path,
-            "gravity",
-            format!(
-                "{:?} m/s² is {angle:.0}° from {}'s upward axis (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
-                subject.gravity, thorax.what
-            ),
-        )
-        .into());
+        let i = up.iamax();
+        let axis = ["X", "Y", "Z"][i];
+        let sign = if up[i] > 0.0 { "" } else { "−" };
+        let refuse = |m: String| Err(ConfigError::new(subject_path, "gravity", m).into());
+        // Never the advice that most markers contradict: a thorax whose upward axis puts them
+        // below the lab's floor rests on wrong landmarks.
+        if let Some(below_m) = heights.below_floor(&nalgebra::Vector3::ith(i, up[i].signum())) {
+            let other = match markers.vertical_hint {
+                Some(h) => format!(
+                    "; {} states that the lab's vertical is {}{} (POINT:Y_SCREEN)",
+                    markers.source.display(),
+                    if h[h.iamax()] > 0.0 { "+" } else { "−" },
+                    ["X", "Y", "Z"][h.iamax()]
+                ),
+                None => match heights.human_axes().as_slice() {
+                    [] => String::new(),
+                    axes => format!(
+                        "; along {} every marker is at a human height",
+                        axes.join(" or ")
+                    ),
+                },
+            };
+            return refuse(format!(
+                "{:?} m/s² is {angle:.0}° from the upward axis of {} (limit {MAX_THORAX_TILT_DEG}°), which points along {sign}{axis}; but along {sign}{axis} {source}'s markers lie {:.2} m below the lab's floor (median height of {}): the thorax landmarks are not where their labels say (check them in [labels] and in the static trial){other}",
+                subject.gravity,
+                thorax.what,
+                -below_m,
+                heights.named()
+            ));
+        }
+        return refuse(format!(
+            "{:?} m/s² is {angle:.0}° from the upward axis of {} (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
+            subject.gravity, thorax.what
+        ));
     }
     Ok(())
 }
@@ -431,50 +622,97 @@ pub(crate) fn check_gravity_against(
 /// Heights above the lab's floor that a marker on a seated or standing subject can have, m.
 const HUMAN_HEIGHTS_M: std::ops::RangeInclusive<f64> = 0.05..=2.5;
 
-/// The axis (`+Y`, …) along which every marker of the static trial is at a human height, when
-/// along −`gravity` most of them are below the floor (more than 5 cm), with their median
-/// height: the sign of a lab whose vertical is not `gravity`'s.
-fn floor_contradicts(
-    markers: &MarkerData,
-    gravity: &nalgebra::Vector3<f64>,
-) -> Option<(String, f64)> {
-    let up = -gravity.try_normalize(0.0)?;
-    let means: Vec<nalgebra::Vector3<f64>> = markers
-        .positions
-        .iter()
-        .filter_map(|p| {
-            let finite: Vec<&nalgebra::Vector3<f64>> = p
-                .iter()
-                .filter(|v| v.iter().all(|c| c.is_finite()))
-                .collect();
-            (!finite.is_empty()).then(|| {
-                finite.iter().copied().sum::<nalgebra::Vector3<f64>>() / finite.len() as f64
+/// The markers' mean positions that the gravity check's heights rest on (those of
+/// [`LeftOut`] left out), with their labels.
+struct Heights<'a> {
+    means: Vec<(&'a str, nalgebra::Vector3<f64>)>,
+    left_out: &'a [String],
+}
+
+impl<'a> Heights<'a> {
+    fn new(markers: &'a MarkerData, left_out: &'a LeftOut) -> Self {
+        let means = markers
+            .labels
+            .iter()
+            .zip(&markers.positions)
+            .filter(|(l, _)| !left_out.markers.contains(l))
+            .filter_map(|(l, p)| {
+                let finite: Vec<&nalgebra::Vector3<f64>> = p
+                    .iter()
+                    .filter(|v| v.iter().all(|c| c.is_finite()))
+                    .collect();
+                (!finite.is_empty()).then(|| {
+                    (
+                        l.as_str(),
+                        finite.iter().copied().sum::<nalgebra::Vector3<f64>>()
+                            / finite.len() as f64,
+                    )
+                })
             })
-        })
-        .collect();
-    if means.len() < 3 {
-        return None;
+            .collect();
+        Heights {
+            means,
+            left_out: &left_out.markers,
+        }
     }
-    let mut heights: Vec<f64> = means.iter().map(|m| m.dot(&up)).collect();
-    let mid = heights.len() / 2;
-    let median = *heights.select_nth_unstable_by(mid, f64::total_cmp).1;
-    if median > -0.05 {
-        return None;
+
+    /// The markers' median height along `up` (any length), when it is more than 5 cm below
+    /// the lab's floor (most markers contradict `up`); `None` with fewer than 3 markers.
+    fn below_floor(&self, up: &nalgebra::Vector3<f64>) -> Option<f64> {
+        let up = up.try_normalize(0.0)?;
+        if self.means.len() < 3 {
+            return None;
+        }
+        let mut heights: Vec<f64> = self.means.iter().map(|(_, m)| m.dot(&up)).collect();
+        let mid = heights.len() / 2;
+        let median = *heights.select_nth_unstable_by(mid, f64::total_cmp).1;
+        (median < -0.05).then_some(median)
     }
-    (0..3)
-        .flat_map(|axis| [(axis, 1.0), (axis, -1.0)])
-        .find(|&(axis, sign)| {
-            means
-                .iter()
-                .all(|m| HUMAN_HEIGHTS_M.contains(&(sign * m[axis])))
-        })
-        .map(|(axis, sign)| {
-            let name = ["X", "Y", "Z"][axis];
-            (
-                format!("{}{name}", if sign > 0.0 { "+" } else { "−" }),
-                median,
+
+    /// The signed lab axes (`+Y`, …) along which every marker is at a human height.
+    fn human_axes(&self) -> Vec<String> {
+        (0..3)
+            .flat_map(|axis| [(axis, 1.0), (axis, -1.0)])
+            .filter(|&(axis, sign)| {
+                self.means
+                    .iter()
+                    .all(|(_, m)| HUMAN_HEIGHTS_M.contains(&(sign * m[axis])))
+            })
+            .map(|(axis, sign)| {
+                format!(
+                    "{}{}",
+                    if sign > 0.0 { "+" } else { "−" },
+                    ["X", "Y", "Z"][axis]
+                )
+            })
+            .collect()
+    }
+
+    /// "its 12 markers (MAN, XIP, …; left out, frozen: 'T3')", for a message.
+    fn named(&self) -> String {
+        const SHOWN: usize = 8;
+        let mut names: Vec<&str> = self.means.iter().take(SHOWN).map(|(l, _)| *l).collect();
+        if self.means.len() > SHOWN {
+            names.push("…");
+        }
+        let left = if self.left_out.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; left out, frozen: {}",
+                self.left_out
+                    .iter()
+                    .map(|l| format!("'{l}'"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
-        })
+        };
+        format!(
+            "its {} markers ({}{left})",
+            self.means.len(),
+            names.join(", ")
+        )
+    }
 }
 
 /// Checks `[labels]` against the model and the static trial: an unknown canonical name is an

@@ -27,6 +27,7 @@ pub mod calibration;
 pub mod dynamics;
 pub mod external_load;
 pub mod load_axes;
+pub mod marker_positions;
 pub mod markers;
 pub mod methods;
 pub mod outputs;
