@@ -8,8 +8,61 @@ use armdyn::analyze::{
 };
 use armdyn::kinematics::markers::MarkerData;
 use armdyn::subject::SubjectFile;
+use armdyn::warning::WarningKind;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// pyomeca's box-handling label map (IRSST, Vicon).
+const PYOMECA_MAP: [(&str, &str); 33] = [
+    ("IJ", "STER"),
+    ("PX", "XIPH"),
+    ("C7", "T1"),
+    ("T8", "T10"),
+    ("TH1", "STERr"),
+    ("TH2", "STERl"),
+    ("RSC", "CLAV_SC"),
+    ("RAC", "CLAV_AC"),
+    ("RCL1", "CLAVm"),
+    ("RCL2", "CLAV_ant"),
+    ("RCL3", "CLAV_post"),
+    ("RCL4", "CLAVl"),
+    ("RSHA", "ACRO_tip"),
+    ("RSHP", "SCAP_AA"),
+    ("REL", "EPICl"),
+    ("REM", "EPICm"),
+    ("RUA1", "ARMl"),
+    ("RUA2", "ARMm"),
+    ("RUA3", "ARMp_up"),
+    ("RUA4", "ARMp_do"),
+    ("RUA5", "DELT"),
+    ("RRS", "STYLr"),
+    ("RUS", "STYLu"),
+    ("RFA1", "LARMm"),
+    ("RFA2", "LARMl"),
+    ("RFA3", "LARM_elb"),
+    ("RFA4", "LARM_ant"),
+    ("RFA5", "STYLr_up"),
+    ("RMH2", "INDEX"),
+    ("RMH5", "LASTC"),
+    ("RHA1", "MEDH"),
+    ("RHA2", "LATH"),
+    ("RHA3", "WRIST"),
+];
+
+/// kineticstoolkit's racing-wheelchair label map.
+const RACING_MAP: [(&str, &str); 11] = [
+    ("RGH", "AcromionR"),
+    ("REL", "LateralEpicondyleR"),
+    ("REM", "MedialEpicondyleR"),
+    ("RRS", "RadialStyloidR"),
+    ("RUS", "UlnarStyloidR"),
+    ("RUA1", "ArmR1"),
+    ("RUA2", "ArmR2"),
+    ("RUA3", "ArmR3"),
+    ("RFA1", "ForearmR1"),
+    ("RFA2", "ForearmR2"),
+    ("RFA3", "ForearmR3"),
+];
 
 fn subject(mass: f64, height: f64, sex: &str, labels: &[(&str, &str)]) -> SubjectFile {
     let mut s: SubjectFile = toml::from_str(&format!(
@@ -572,125 +625,281 @@ fn a_y_up_lab_with_the_default_gravity_is_refused() {
     );
 }
 
-/// Prints where every cluster marker of `model` lies about every segment: the measure behind
-/// [`armdyn::analyze::marker_positions`]'s limits.
-fn print_places(name: &str, model: &armdyn::analyze::SubjectModel) {
-    use armdyn::analyze::marker_positions::geometry;
+/// Where every cluster marker of `model` lies about its own segment, printed: the measure
+/// behind `armdyn::analyze::marker_positions::extent`; none may be misplaced.
+fn check_places(name: &str, model: &armdyn::analyze::SubjectModel) {
+    use armdyn::analyze::marker_positions::{geometry, misplaced};
     let (axes, markers) = geometry(&model.calibrations);
-    for a in &axes {
-        eprintln!("{name}: {} length {:.0} mm", a.name(), a.length_m() * 1000.0);
-    }
     for m in &markers {
         let own = axes
             .iter()
-            .find(|a| a.kind == m.kind && (a.side == m.side || a.kind == armdyn::kinematics::SegmentKind::Thorax))
+            .find(|a| {
+                a.kind == m.kind
+                    && (a.side == m.side || a.kind == armdyn::kinematics::SegmentKind::Thorax)
+            })
             .unwrap();
         let (t, r) = own.place(&m.position);
-        let others: Vec<String> = axes
-            .iter()
-            .filter(|a| *a != own)
-            .map(|a| {
-                let (t, r) = a.place(&m.position);
-                format!("{} t {:.2} r/L {:.2} ({:.2})", a.name(), t, r / a.length_m(), r / a.radius_m())
-            })
-            .collect();
         eprintln!(
-            "{name}: {} on {}: t {t:.2} r {:.0} mm r/L {:.2} | {}",
+            "{name}: {} on the {} ({:.0} mm): t {t:.2}, {:.0} mm = {:.2} of its length from its axis",
             m.marker,
             own.name(),
+            own.length_m() * 1000.0,
             r * 1000.0,
-            r / own.length_m(),
-            others.join("; ")
+            r / own.length_m()
         );
     }
+    let off = misplaced(&model.calibrations);
+    assert!(off.is_empty(), "{name}: {off:#?}");
+    assert!(
+        !model
+            .warnings
+            .iter()
+            .any(|w| w.kind == WarningKind::OffSegment || w.kind == WarningKind::FrozenMarker),
+        "{name}: {:#?}",
+        model.warnings
+    );
 }
 
-#[test]
-fn measure_movement() {
-    use armdyn::analyze::marker_positions::movement;
-    let sh = common::shared();
-    for f in ["data/pyomeca/markers_analogs.c3d", "data/kineticstoolkit/kinematics_racing_full.c3d", "data/kineticstoolkit/kinematics_racing_static.c3d", "data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc",
-        "data-labs/openma/UpperLimbStatic.c3d", "data-labs/rancho/5858_static.c3d", "data-labs/rancho/5858_free.c3d", "data-labs/opensim-rajagopal/subject01_static.trc", "data-labs/pycgm/Static_trial.c3d", "data-labs/openma/PiG_Calibration4.c3d", "data-labs/opencap/walk.trc", "data-labs/derived/UpperLimbStatic_synthetic_flex.c3d"] {
-        let p = sh.join(f);
-        if !p.is_file() { eprintln!("no {f}"); continue; }
-        let d = MarkerData::read(&p, None).unwrap();
-        let m = movement(&d);
-        let mut v: Vec<(f64, String, [f64; 3])> = m.iter().zip(&d.labels).filter_map(|(x, l)| x.map(|(r, mean)| (r * 1000.0, l.clone(), [mean.x, mean.y, mean.z]))).collect();
-        v.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let med = v[v.len() / 2].0;
-        eprintln!("{f}: {} markers, median rms {med:.3} mm; stillest: {:?}", v.len(), &v[..v.len().min(3)]);
-        let mut o: Vec<(f64, String)> = v.iter().map(|(_, l, m)| ((m[0]*m[0]+m[1]*m[1]+m[2]*m[2]).sqrt()*1000.0, l.clone())).collect();
-        o.sort_by(|a, b| a.0.total_cmp(&b.0));
-        eprintln!("   nearest the origin: {:?}", &o[..o.len().min(2)]);
-        eprintln!("   vertical hint {:?}", d.vertical_hint);
+/// A recording of `shared/data-labs`, or `None` (with a message) when it is not here.
+fn lab_file(name: &str) -> Option<std::path::PathBuf> {
+    let p = common::shared().join("data-labs").join(name);
+    if p.is_file() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} is not here", p.display());
+        None
     }
-    let lab = armdyn::synth::virtual_lab(&toml::from_str("").unwrap(), Path::new("<t>")).unwrap();
-    let m = movement(&lab.static_markers);
-    let mut v: Vec<f64> = m.iter().flatten().map(|x| x.0 * 1000.0).collect();
-    v.sort_by(|a, b| a.total_cmp(b));
-    eprintln!("virtual: min {:.3} median {:.3}", v[0], v[v.len() / 2]);
 }
 
-#[test]
-fn measure_marker_places() {
-    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
-    if path.is_file() {
-        let d = MarkerData::read(&path, None).unwrap();
-        let map = [
-            ("IJ", "STER"), ("PX", "XIPH"), ("C7", "T1"), ("T8", "T10"), ("TH1", "STERr"), ("TH2", "STERl"),
-            ("RSC", "CLAV_SC"), ("RAC", "CLAV_AC"), ("RCL1", "CLAVm"), ("RCL2", "CLAV_ant"), ("RCL3", "CLAV_post"), ("RCL4", "CLAVl"),
-            ("RSHA", "ACRO_tip"), ("RSHP", "SCAP_AA"), ("REL", "EPICl"), ("REM", "EPICm"),
-            ("RUA1", "ARMl"), ("RUA2", "ARMm"), ("RUA3", "ARMp_up"), ("RUA4", "ARMp_do"), ("RUA5", "DELT"),
-            ("RRS", "STYLr"), ("RUS", "STYLu"), ("RFA1", "LARMm"), ("RFA2", "LARMl"), ("RFA3", "LARM_elb"), ("RFA4", "LARM_ant"), ("RFA5", "STYLr_up"),
-            ("RMH2", "INDEX"), ("RMH5", "LASTC"), ("RHA1", "MEDH"), ("RHA2", "LATH"), ("RHA3", "WRIST"),
-        ];
-        let s = subject(60.0, 1.65, "female", &map);
-        let m = calibrate_subject(&s, Path::new("p.toml"), &StaticTrial::data(&d)).unwrap();
-        print_places("pyomeca", &m);
-    }
-    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
-    if path.is_file() {
-        let d = MarkerData::read(&path, None).unwrap();
-        let map = [
-            ("RGH", "AcromionR"), ("REL", "LateralEpicondyleR"), ("REM", "MedialEpicondyleR"), ("RRS", "RadialStyloidR"), ("RUS", "UlnarStyloidR"),
-            ("RUA1", "ArmR1"), ("RUA2", "ArmR2"), ("RUA3", "ArmR3"), ("RFA1", "ForearmR1"), ("RFA2", "ForearmR2"), ("RFA3", "ForearmR3"),
-        ];
-        let mut s = subject(65.0, 1.75, "male", &map);
-        s.gravity = [0.0, -9.81, 0.0];
-        let m = calibrate_subject(&s, Path::new("r.toml"), &StaticTrial::data(&d)).unwrap();
-        print_places("racing", &m);
-    }
-    let (window, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
-    s.gravity = [0.0, -9.81, 0.0];
-    let m = calibrate_subject(&s, Path::new("w.toml"), &StaticTrial::data(&window)).unwrap();
-    print_places("fei-nta", &m);
-    let labs = common::shared().join("data-labs");
-    let d = MarkerData::read(&labs.join("derived/UpperLimbStatic_renamed.c3d"), None).unwrap();
-    let mut map = vec![];
+/// The Lyon ISB set's label map (the renamed file's labels): both arms, `HeadHum` and
+/// `Biceps` on the upper arm, and `Arm` — mid-forearm — as `forearm`'s cluster marker
+/// (`RFA1`) or, wrongly, as the upper arm's (`RUA3`).
+fn lyon_subject(arm_on: &str) -> SubjectFile {
+    let mut map = Vec::new();
     for side in ["R", "L"] {
-        for (k, v) in [("GH", "Acromion"), ("EL", "Epi.Lat"), ("UA1", "HeadHum"), ("UA2", "Biceps"), ("FA1", "Arm")] {
-            let v = match v { "Epi.Lat" => format!("LateralEpicondyle{side}"), v => format!("{side}.{v}") };
+        for (k, v) in [
+            ("GH", format!("{side}.Acromion")),
+            ("EL", format!("LateralEpicondyle{side}")),
+            ("EM", format!("MedialEpicondyle{side}")),
+            ("RS", format!("RadialStyloid{side}")),
+            ("US", format!("UlnarStyloid{side}")),
+            ("MH2", format!("MH2{side}")),
+            ("MH5", format!("MH5{side}")),
+            ("UA1", format!("{side}.HeadHum")),
+            ("UA2", format!("{side}.Biceps")),
+            (arm_on, format!("{side}.Arm")),
+        ] {
             map.push((format!("{side}{k}"), v));
         }
-        map.push((format!("{side}EM"), format!("MedialEpicondyle{side}")));
-        map.push((format!("{side}RS"), format!("RadialStyloid{side}")));
-        map.push((format!("{side}US"), format!("UlnarStyloid{side}")));
-        map.push((format!("{side}MH2"), format!("MH2{side}")));
-        map.push((format!("{side}MH5"), format!("MH5{side}")));
     }
     let map: Vec<(&str, &str)> = map.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
     let mut s = subject(70.0, 1.75, "male", &map);
     s.sides = vec![armdyn::model::Side::Right, armdyn::model::Side::Left];
-    let m = calibrate_subject(&s, Path::new("l.toml"), &StaticTrial::data(&d)).unwrap();
-    print_places("lyon", &m);
-    let d = MarkerData::read(&labs.join("opensim-rajagopal/subject01_static.trc"), None).unwrap();
-    let map = [("RGH", "RSJC"), ("REL", "RLEL"), ("REM", "RMEL"), ("RRS", "RFAradius"), ("RUS", "RFAulna"), ("RUA1", "RUA1"), ("RUA2", "RUA2"), ("RUA3", "RUA3"), ("RFA1", "RFAsuperior")];
+    s.static_pose = SubjectFile::default_child().static_pose;
+    s
+}
+
+/// The good recordings' cluster markers all lie on their segments (their distances printed:
+/// the limits of `marker_positions::extent` were chosen from them), and none of their static
+/// markers is frozen: pyomeca's box handling, the racing wheelchair, the fei-nta wheelchair
+/// TRC, the Lyon ISB set (with `Arm` on the forearm), OpenSim's Rajagopal static.
+#[test]
+fn the_good_recordings_markers_lie_on_their_segments() {
+    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let d = MarkerData::read(&path, None).unwrap();
+    let s = subject(60.0, 1.65, "female", &PYOMECA_MAP);
+    let m = calibrate_subject(&s, Path::new("p.toml"), &StaticTrial::data(&d)).unwrap();
+    check_places("pyomeca", &m);
+    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
+    let d = MarkerData::read(&path, None).unwrap();
+    let mut s = subject(65.0, 1.75, "male", &RACING_MAP);
+    s.gravity = [0.0, -9.81, 0.0];
+    let m = calibrate_subject(&s, Path::new("r.toml"), &StaticTrial::data(&d)).unwrap();
+    check_places("racing", &m);
+    let (window, map) = wheelchair_window();
     let mut s = subject(70.0, 1.75, "male", &map);
     s.gravity = [0.0, -9.81, 0.0];
-    let m = calibrate_subject(&s, Path::new("o.toml"), &StaticTrial::data(&d)).unwrap();
-    print_places("rajagopal", &m);
-    let lab = armdyn::synth::virtual_lab(&toml::from_str("").unwrap(), Path::new("<t>")).unwrap();
-    let m = calibrate_subject(&lab.subject, Path::new("v.toml"), &StaticTrial::data(&lab.static_markers)).unwrap();
-    print_places("virtual", &m);
+    let m = calibrate_subject(&s, Path::new("w.toml"), &StaticTrial::data(&window)).unwrap();
+    check_places("fei-nta", &m);
+    if let Some(p) = lab_file("derived/UpperLimbStatic_renamed.c3d") {
+        let m = calibrate_subject(&lyon_subject("FA1"), Path::new("l.toml"), &StaticTrial::file(&p))
+            .unwrap();
+        check_places("lyon", &m);
+    }
+    if let Some(p) = lab_file("opensim-rajagopal/subject01_static.trc") {
+        let map = [
+            ("RGH", "RSJC"),
+            ("REL", "RLEL"),
+            ("REM", "RMEL"),
+            ("RRS", "RFAradius"),
+            ("RUS", "RFAulna"),
+            ("RUA1", "RUA1"),
+            ("RUA2", "RUA2"),
+            ("RUA3", "RUA3"),
+            ("RFA1", "RFAsuperior"),
+        ];
+        let mut s = subject(70.0, 1.75, "male", &map);
+        s.gravity = [0.0, -9.81, 0.0];
+        s.static_pose = SubjectFile::default_child().static_pose;
+        let m = calibrate_subject(&s, Path::new("o.toml"), &StaticTrial::file(&p)).unwrap();
+        check_places("rajagopal", &m);
+    }
+}
+
+/// Issue 23, W1: the Lyon set's `R.Arm` sits mid-forearm (139 mm from the elbow centre).
+/// Mapped to the upper arm it made the upper arm follow the forearm: on the synthetic flexion
+/// (elbow 0 → 80 → 0° with the upper arm still) 0° of elbow motion and 70° of shoulder
+/// motion, no warning. Now the calibration refuses it, naming the marker, both segments and
+/// the distances; on the forearm, the flexion is right: the forearm turns 80.0° relative to
+/// the upper arm (the ISB flexion component 84.3° r, 81.6° l), the shoulder angles stay
+/// within 0.01°.
+#[test]
+fn a_forearm_marker_mapped_to_the_upper_arm_is_refused() {
+    let (Some(st), Some(flex)) = (
+        lab_file("derived/UpperLimbStatic_renamed.c3d"),
+        lab_file("derived/UpperLimbStatic_synthetic_flex.c3d"),
+    ) else {
+        return;
+    };
+    let e = calibrate_subject(&lyon_subject("UA3"), Path::new("lyon.toml"), &StaticTrial::file(&st))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    eprintln!("{e}");
+    for part in [
+        "lyon.toml: labels.RUA3: RUA3 ('R.Arm') is mapped to the r upper arm but lies on the r forearm",
+        "130 mm from the r upper arm's axis (radius 103 mm), 49 mm beyond the elbow centre",
+        "41 mm from the r forearm's axis (radius 87 mm)",
+        "map it to the r forearm",
+    ] {
+        assert!(e.contains(part), "{part}: {e}");
+    }
+    let s = lyon_subject("FA1");
+    let model = calibrate_subject(&s, Path::new("lyon.toml"), &StaticTrial::file(&st)).unwrap();
+    let dynamic = MarkerData::read(&flex, None).unwrap();
+    let result = analyze_data(
+        &model,
+        &dynamic,
+        &AnalogChannels::default(),
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    let (cols, rows) = table(&result);
+    let col = |name: &str| cols.iter().position(|c| c == name).unwrap();
+    for side in ["r", "l"] {
+        // The forearm's rotation relative to the upper arm, from the first frame: the
+        // synthetic flexion's 0 → 80 → 0° about the epicondyle axis.
+        let angles = |k: usize| {
+            ["fe", "aa", "rot"]
+                .map(|c| rows[k][col(&format!("{side}_elbow_angle_{c}_deg"))].to_radians())
+        };
+        let zxy = armdyn::rotation::Sequence::ZXY;
+        let start = zxy.compose(angles(0));
+        let turn = (0..rows.len())
+            .map(|k| {
+                let r = start.transpose() * zxy.compose(angles(k));
+                ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos().to_degrees()
+            })
+            .fold(0.0, f64::max);
+        let (lo, hi, n) = range_deg(&result, &format!("{side}_elbow_angle_fe_deg"));
+        eprintln!(
+            "{side} elbow: turns {turn:.3}° about the epicondyle axis; flexion {lo:.2}..{hi:.2}° over {n} frames"
+        );
+        for c in ["aa", "rot"] {
+            let (lo, hi, _) = range_deg(&result, &format!("{side}_elbow_angle_{c}_deg"));
+            eprintln!("{side} elbow {c} {lo:.3}..{hi:.3}°");
+        }
+        // Measured: 80.004° both sides. The ISB flexion component is 84.3° (r) and 81.6°
+        // (l): the epicondyle axis, about which the file turns the forearm, is oblique to
+        // the humerus's Z (the rest is in aa and rot).
+        assert!((turn - 80.0).abs() <= 0.1 && n == 300, "{side} elbow turns {turn}°");
+        assert!((80.0..=86.0).contains(&(hi - lo)), "{side} elbow {lo}..{hi}");
+        for c in ["fe", "aa", "rot"] {
+            let (lo, hi, _) = range_deg(&result, &format!("{side}_shoulder_angle_{c}_deg"));
+            eprintln!("{side} shoulder {c} {lo:.3}..{hi:.3}°");
+            assert!(hi - lo <= 0.01, "{side} shoulder {c} moves {lo}..{hi}");
+        }
+    }
+}
+
+/// Issue 23, W2: in the Rancho wheelchair static, `T3` sits at (2.8, 1.3, 1.3) mm in every
+/// frame (a placeholder at the lab's origin). Mapped as C7, it turned the static thorax and
+/// the gravity check said "the lab's vertical looks like −X"; following it gave the arm's
+/// weight horizontal. Now it is named (`frozen-marker`) and left out of the gravity check,
+/// which is right about the Z-up lab: −Z passes (the file's POINT:Y_SCREEN, +Z), +X is
+/// refused naming +Z. A thorax that is wrong without a frozen marker (C7 moved in memory to
+/// 0.1 m from the origin) is refused too, and never with the −X that every marker contradicts.
+#[test]
+fn a_frozen_static_marker_is_named_and_left_out_of_the_gravity_check() {
+    let Some(st) = lab_file("rancho/5858_static.c3d") else {
+        return;
+    };
+    let map = [
+        ("IJ", "MAN"),
+        ("PX", "XIP"),
+        ("C7", "T3"),
+        ("T8", "T10"),
+        ("RGH", "RTB"),
+        ("REL", "RLEP"),
+        ("REM", "RMEP"),
+        ("RRS", "RRSP"),
+        ("RUS", "RUSP"),
+        ("RUA1", "RUA"),
+        ("RFA1", "RULN"),
+    ];
+    let mut s = subject(70.0, 1.75, "male", &map);
+    s.static_pose = SubjectFile::default_child().static_pose;
+    let data = MarkerData::read(&st, None).unwrap();
+    let model = calibrate_subject(&s, Path::new("rancho.toml"), &StaticTrial::data(&data)).unwrap();
+    let frozen: Vec<&armdyn::warning::Warning> = model
+        .warnings
+        .iter()
+        .filter(|w| w.kind == WarningKind::FrozenMarker)
+        .collect();
+    eprintln!("{frozen:#?}");
+    assert_eq!(frozen.len(), 1, "{:#?}", model.warnings);
+    assert_eq!(frozen[0].markers, vec!["C7".to_string()]);
+    for part in [
+        "C7 ('T3') does not move (0.002 mm RMS",
+        "sits 3 mm from the lab's origin",
+        "left out of the gravity check",
+    ] {
+        assert!(frozen[0].message.contains(part), "{part}: {}", frozen[0].message);
+    }
+    // The old advice, followed: refused, naming the file's vertical and the frozen landmark.
+    s.gravity = [9.81, 0.0, 0.0];
+    let e = calibrate_subject(&s, Path::new("rancho.toml"), &StaticTrial::data(&data))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    eprintln!("{e}");
+    assert!(
+        e.contains("rancho.toml: gravity")
+            && e.contains("90° from the lab's upward axis +Z")
+            && e.contains("the static thorax rests on the frozen C7 'T3'"),
+        "{e}"
+    );
+    // A wrong thorax landmark that moves (not frozen, away from the origin): refused, the
+    // evidence named, and no vertical proposed along which every marker is below the floor.
+    let mut moved = data.clone();
+    let t3 = moved.labels.iter().position(|l| l == "T3").unwrap();
+    let xip = moved.labels.iter().position(|l| l == "XIP").unwrap();
+    let jitter: Vec<nalgebra::Vector3<f64>> = moved.positions[xip]
+        .iter()
+        .map(|p| p - moved.positions[xip][0] + nalgebra::Vector3::new(0.1, 0.1, 0.1))
+        .collect();
+    moved.positions[t3] = jitter;
+    s.gravity = [0.0, 0.0, -9.81];
+    let e = calibrate_subject(&s, Path::new("rancho.toml"), &StaticTrial::data(&moved))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    eprintln!("{e}");
+    assert!(
+        e.contains("the static thorax (IJ 'MAN', PX 'XIP', C7 'T3', T8 'T10')")
+            && e.contains("the thorax landmarks are not where their labels say")
+            && e.contains("states that the lab's vertical is +Z")
+            && !e.contains("looks like"),
+        "{e}"
+    );
 }

@@ -385,3 +385,71 @@ pub fn frozen_markers(data: &MarkerData) -> Vec<FrozenMarker> {
         })
         .collect()
 }
+
+/// A proposed cluster marker that lies on another segment ([`place_proposed`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Moved {
+    /// Its proposed canonical name (`RUA1`).
+    pub from: String,
+    /// Its new canonical name on the segment it lies on (`RFA1`); `None`: left out.
+    pub to: Option<String>,
+    /// Its label.
+    pub label: String,
+    /// Why, for the proposal: where it lies about both segments.
+    pub note: String,
+}
+
+/// For `armdyn init`: moves each cluster marker of `subject`'s label map that lies on another
+/// segment than the one proposed ([`misplaced`], on the static trial's mean positions, each
+/// side calibrated as `analyze` calibrates it) to that segment's first free cluster name, or
+/// leaves it out when it has none; `subject.labels` is updated. A side that cannot be
+/// calibrated as proposed is not checked (the proposal's check says why).
+pub fn place_proposed(
+    subject: &mut crate::subject::SubjectFile,
+    markers: &MarkerData,
+) -> Vec<Moved> {
+    let calibrations: Vec<Calibration> = subject
+        .sides
+        .iter()
+        .filter_map(|&side| {
+            crate::kinematics::calibration::calibrate(
+                markers,
+                side,
+                &subject.labels,
+                subject.processing.shoulder_centre,
+            )
+            .ok()
+        })
+        .collect();
+    let mut out = Vec::new();
+    for m in misplaced(&calibrations) {
+        let (Some(other), Some(label)) = (&m.lies_on, subject.labels.get(&m.marker).cloned())
+        else {
+            continue;
+        };
+        let to = (1..=crate::kinematics::calibration::MAX_CLUSTER_MARKERS)
+            .map(|k| {
+                canonical(
+                    other.side,
+                    other.kind,
+                    &format!("{}{k}", other.kind.cluster_prefix()),
+                )
+            })
+            .find(|n| !subject.labels.contains_key(n) && markers.find(n, &subject.labels).is_none());
+        subject.labels.remove(&m.marker);
+        if let Some(to) = &to {
+            subject.labels.insert(to.clone(), label.clone());
+        }
+        let message = m.message.replacen(&m.marker, &format!("'{label}' (as {})", m.marker), 1);
+        out.push(Moved {
+            note: match &to {
+                Some(to) => format!("{message}: proposed as {to}"),
+                None => format!("{message}: left out ({} has no free cluster name)", other.name()),
+            },
+            from: m.marker,
+            to,
+            label,
+        });
+    }
+    out
+}

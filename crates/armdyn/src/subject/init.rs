@@ -619,6 +619,14 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         .iter()
         .map(|e| (e.canonical.clone(), e.label.clone()))
         .collect();
+    // A cluster marker that lies on another segment moves there (analyze would refuse it).
+    for m in crate::analyze::marker_positions::place_proposed(&mut subject, markers) {
+        p.labels.retain(|e| e.canonical != m.from);
+        if let Some(canonical) = m.to {
+            p.labels.push(LabelEntry { canonical, label: m.label, note: None });
+        }
+        p.notes.push(m.note);
+    }
     subject.static_pose.frames = opts.static_frames;
     subject.gravity = match thorax_up {
         Some(up) => thorax_gravity(&up, markers, &mut p),
