@@ -696,3 +696,114 @@ fn a_right_arm_on_the_left_of_the_thorax_is_refused() {
         "{e}"
     );
 }
+
+/// Issue 23: a cluster marker must lie on the segment it is mapped to. Exchanged between the
+/// upper arm and the forearm (RUA4 ↔ RFA1 in `[labels]`), each lies on the other's segment:
+/// refused, naming the marker, both segments and the distances. The lab's own map passes
+/// with no `off-segment` warning (its markers lie 0.13–0.19 of the length from the axis).
+#[test]
+fn a_cluster_marker_on_another_segment_is_refused() {
+    let lab = lab();
+    let clean = model(&lab, &lab.static_markers).unwrap();
+    assert!(
+        !clean
+            .warnings
+            .iter()
+            .any(|w| matches!(w.kind, WarningKind::OffSegment | WarningKind::FrozenMarker)),
+        "{:#?}",
+        clean.warnings
+    );
+    let mut swapped = lab.subject.clone();
+    swapped.labels.insert("RUA4".into(), "RFA1".into());
+    swapped.labels.insert("RFA1".into(), "RUA4".into());
+    let e = calibrate_subject(
+        &swapped,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .map(|_| ())
+    .unwrap_err();
+    let AnalyzeError::Config(c) = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(c.key, "labels.RUA4", "{e}");
+    for part in [
+        "RUA4 ('RFA1') is mapped to the r upper arm but lies on the r forearm",
+        "mm from the r upper arm's axis",
+        "mm from the r forearm's axis",
+        "map it to the r forearm",
+    ] {
+        assert!(c.message.contains(part), "{part}: {e}");
+    }
+}
+
+/// A cluster marker that lies on no segment (moved 0.5 m off along each axis in the static
+/// trial) is named in an `off-segment` warning with its segment and distance, not refused.
+#[test]
+fn a_cluster_marker_on_no_segment_is_warned() {
+    let lab = lab();
+    let mut st = lab.static_markers.clone();
+    let i = st.labels.iter().position(|l| l == "RUA1").unwrap();
+    for p in &mut st.positions[i] {
+        *p += Vector3::new(0.5, 0.5, 0.5);
+    }
+    let m = model(&lab, &st).unwrap();
+    let w = find(&m.warnings, WarningKind::OffSegment, "RUA1");
+    assert!(
+        w.message
+            .contains("RUA1 lies off the r upper arm, and on no other segment")
+            && w.segment.as_deref() == Some("upper arm")
+            && w.markers == vec!["RUA1".to_string()],
+        "{w:#?}"
+    );
+}
+
+/// Issue 23: a static marker that does not move while the others do (T8 held at its first
+/// position), or that sits at the lab's origin (an extra label at (1, 2, 3) mm), is named in a
+/// `frozen-marker` warning and left out of the gravity check: the thorax that rests on T8 is
+/// no evidence, and the markers' heights are checked without them.
+#[test]
+fn a_frozen_static_marker_is_named() {
+    let lab = lab();
+    let mut st = lab.static_markers.clone();
+    let t8 = st.labels.iter().position(|l| l == "T8").unwrap();
+    let first = st.positions[t8][0];
+    st.positions[t8].iter_mut().for_each(|p| *p = first);
+    st.labels.push("placeholder".into());
+    let n = st.positions[0].len();
+    st.positions
+        .push(vec![Vector3::new(0.001, 0.002, 0.003); n]);
+    let m = model(&lab, &st).unwrap();
+    let w = find(&m.warnings, WarningKind::FrozenMarker, "T8");
+    assert!(
+        w.message.contains("T8 does not move (0.000 mm RMS")
+            && w.message.contains("left out of the gravity check")
+            && w.markers == vec!["T8".to_string()],
+        "{w:#?}"
+    );
+    find(
+        &m.warnings,
+        WarningKind::FrozenMarker,
+        "markers 'placeholder' (does not move (0.000 mm RMS over the static trial, while its markers move",
+    );
+    let g = find(
+        &m.warnings,
+        WarningKind::Calibration,
+        "the static thorax rests on the frozen T8 (left out): gravity = [0.0, 0.0, -9.81] cannot be checked",
+    );
+    assert!(
+        g.message.contains("left out, frozen: 'T8', 'placeholder'"),
+        "{g:#?}"
+    );
+    // Refused when the heights contradict gravity, with the thorax left out.
+    let mut up = lab.subject.clone();
+    up.gravity = [0.0, 0.0, 9.81];
+    let e = calibrate_subject(&up, Path::new("subject.toml"), &StaticTrial::data(&st))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("below the lab's floor") && e.contains("the static thorax rests on the frozen T8"),
+        "{e}"
+    );
+}

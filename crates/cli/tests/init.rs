@@ -1060,3 +1060,59 @@ fn init_probing_checks_each_assignment() {
         "{e}"
     );
 }
+
+/// Issue 23, W1: on the Lyon ISB set (labels renamed to spellings init knows), `R.Arm` — a
+/// marker mid-forearm, 139 mm from the elbow centre — used to be proposed for the upper-arm
+/// cluster. init now measures where it lies and proposes it for the forearm, saying why; a
+/// subject file that maps it to the upper arm is refused by `analyze`, naming both segments.
+#[test]
+fn init_puts_the_lyon_forearm_marker_on_the_forearm() {
+    let st = common::shared().join("data-labs/derived/UpperLimbStatic_renamed.c3d");
+    let flex = common::shared().join("data-labs/derived/UpperLimbStatic_synthetic_flex.c3d");
+    if !st.is_file() || !flex.is_file() {
+        eprintln!("skipped: {} is not here", st.display());
+        return;
+    }
+    let (text, o) = init(&st, &["--mass", "70", "--height", "1.75", "--sex", "male"]);
+    eprintln!("{}", stderr(&o));
+    let mine = parsed(&text);
+    for (side, label) in [("R", "R.Arm"), ("L", "L.Arm")] {
+        let on: Vec<&String> = mine
+            .labels
+            .iter()
+            .filter(|(_, v)| *v == label)
+            .map(|(k, _)| k)
+            .collect();
+        assert!(
+            on.iter().all(|k| k.starts_with(&format!("{side}FA"))),
+            "{label} is proposed as {on:?}"
+        );
+    }
+    let flat = flat(&text);
+    assert!(
+        flat.contains("'R.Arm' (as RUA1) is mapped to the r upper arm but lies on the r forearm")
+            && flat.contains("proposed as RFA1"),
+        "{text}"
+    );
+    // Mapped to the upper arm by hand: refused, naming the marker and both segments.
+    let dir = tempfile::tempdir().unwrap();
+    let wrong = text.replace("RFA1 = \"R.Arm\"", "RUA1 = \"R.Arm\"");
+    let subject = write(dir.path(), "lyon.toml", &wrong);
+    let o = armdyn(&[
+        "analyze",
+        "--subject",
+        s(&subject),
+        "--static",
+        s(&st),
+        s(&flex),
+        "--out",
+        s(&dir.path().join("out")),
+        "--no-report",
+    ]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("labels.RUA1: RUA1 ('R.Arm') is mapped to the r upper arm but lies on the r forearm"),
+        "{e}"
+    );
+}

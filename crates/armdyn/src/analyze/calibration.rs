@@ -434,9 +434,13 @@ fn frozen_warnings(
             Warning::new(
                 WarningKind::FrozenMarker,
                 format!(
-                    "{} ('{}') {how}: a placeholder, not a marker on the subject; it is left out of the gravity check, and what it defines is suspect (check the static trial's marker)",
+                    "{}{} {how}: a placeholder, not a marker on the subject; it is left out of the gravity check, and what it defines is suspect (check the static trial's marker)",
                     canonical.join(", "),
-                    f.label
+                    if canonical.iter().any(|n| *n == f.label) {
+                        String::new()
+                    } else {
+                        format!(" ('{}')", f.label)
+                    }
                 ),
             )
             .file(&full.source)

@@ -290,9 +290,12 @@ pub(crate) fn check(
 ) -> Result<Vec<Warning>, super::AnalyzeError> {
     let mut warnings = Vec::new();
     for m in misplaced(&model.calibrations) {
-        let label = model.subject.labels.get(&m.marker).unwrap_or(&m.marker);
-        let named = format!("{} ('{label}')", m.marker);
-        let message = m.message.replacen(&m.marker, &named, 1);
+        let message = match model.subject.labels.get(&m.marker) {
+            Some(label) => m
+                .message
+                .replacen(&m.marker, &format!("{} ('{label}')", m.marker), 1),
+            None => m.message.clone(),
+        };
         match &m.lies_on {
             Some(other) => {
                 return Err(crate::subject::ConfigError::new(
