@@ -803,7 +803,8 @@ fn a_frozen_static_marker_is_named() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("below the lab's floor") && e.contains("the static thorax rests on the frozen T8"),
+        e.contains("below the lab's floor")
+            && e.contains("the static thorax rests on the frozen T8"),
         "{e}"
     );
 }

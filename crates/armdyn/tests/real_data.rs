@@ -722,8 +722,12 @@ fn the_good_recordings_markers_lie_on_their_segments() {
     let m = calibrate_subject(&s, Path::new("w.toml"), &StaticTrial::data(&window)).unwrap();
     check_places("fei-nta", &m);
     if let Some(p) = lab_file("derived/UpperLimbStatic_renamed.c3d") {
-        let m = calibrate_subject(&lyon_subject("FA1"), Path::new("l.toml"), &StaticTrial::file(&p))
-            .unwrap();
+        let m = calibrate_subject(
+            &lyon_subject("FA1"),
+            Path::new("l.toml"),
+            &StaticTrial::file(&p),
+        )
+        .unwrap();
         check_places("lyon", &m);
     }
     if let Some(p) = lab_file("opensim-rajagopal/subject01_static.trc") {
@@ -761,10 +765,14 @@ fn a_forearm_marker_mapped_to_the_upper_arm_is_refused() {
     ) else {
         return;
     };
-    let e = calibrate_subject(&lyon_subject("UA3"), Path::new("lyon.toml"), &StaticTrial::file(&st))
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let e = calibrate_subject(
+        &lyon_subject("UA3"),
+        Path::new("lyon.toml"),
+        &StaticTrial::file(&st),
+    )
+    .map(|_| ())
+    .unwrap_err()
+    .to_string();
     eprintln!("{e}");
     for part in [
         "lyon.toml: labels.RUA3: RUA3 ('R.Arm') is mapped to the r upper arm but lies on the r forearm",
@@ -798,7 +806,10 @@ fn a_forearm_marker_mapped_to_the_upper_arm_is_refused() {
         let turn = (0..rows.len())
             .map(|k| {
                 let r = start.transpose() * zxy.compose(angles(k));
-                ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos().to_degrees()
+                ((r.trace() - 1.0) / 2.0)
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees()
             })
             .fold(0.0, f64::max);
         let (lo, hi, n) = range_deg(&result, &format!("{side}_elbow_angle_fe_deg"));
@@ -812,8 +823,14 @@ fn a_forearm_marker_mapped_to_the_upper_arm_is_refused() {
         // Measured: 80.004° both sides. The ISB flexion component is 84.3° (r) and 81.6°
         // (l): the epicondyle axis, about which the file turns the forearm, is oblique to
         // the humerus's Z (the rest is in aa and rot).
-        assert!((turn - 80.0).abs() <= 0.1 && n == 300, "{side} elbow turns {turn}°");
-        assert!((80.0..=86.0).contains(&(hi - lo)), "{side} elbow {lo}..{hi}");
+        assert!(
+            (turn - 80.0).abs() <= 0.1 && n == 300,
+            "{side} elbow turns {turn}°"
+        );
+        assert!(
+            (80.0..=86.0).contains(&(hi - lo)),
+            "{side} elbow {lo}..{hi}"
+        );
         for c in ["fe", "aa", "rot"] {
             let (lo, hi, _) = range_deg(&result, &format!("{side}_shoulder_angle_{c}_deg"));
             eprintln!("{side} shoulder {c} {lo:.3}..{hi:.3}°");
@@ -864,7 +881,11 @@ fn a_frozen_static_marker_is_named_and_left_out_of_the_gravity_check() {
         "sits 3 mm from the lab's origin",
         "left out of the gravity check",
     ] {
-        assert!(frozen[0].message.contains(part), "{part}: {}", frozen[0].message);
+        assert!(
+            frozen[0].message.contains(part),
+            "{part}: {}",
+            frozen[0].message
+        );
     }
     // The old advice, followed: refused, naming the file's vertical and the frozen landmark.
     s.gravity = [9.81, 0.0, 0.0];

@@ -1096,7 +1096,9 @@ fn init_puts_the_lyon_forearm_marker_on_the_forearm() {
     );
     // Mapped to the upper arm by hand: refused, naming the marker and both segments.
     let dir = tempfile::tempdir().unwrap();
-    let wrong = text.replace("RFA1 = \"R.Arm\"", "RUA1 = \"R.Arm\"");
+    let wrong = text
+        .replace("RFA1 = \"R.Arm\"", "RUA1 = \"R.Arm\"")
+        .replace("LFA1 = \"L.Arm\"", "LUA1 = \"L.Arm\"");
     let subject = write(dir.path(), "lyon.toml", &wrong);
     let o = armdyn(&[
         "analyze",
@@ -1112,7 +1114,9 @@ fn init_puts_the_lyon_forearm_marker_on_the_forearm() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
-        e.contains("labels.RUA1: RUA1 ('R.Arm') is mapped to the r upper arm but lies on the r forearm"),
+        e.contains(
+            "labels.RUA1: RUA1 ('R.Arm') is mapped to the r upper arm but lies on the r forearm"
+        ),
         "{e}"
     );
 }

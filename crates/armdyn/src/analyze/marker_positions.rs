@@ -7,9 +7,9 @@
 
 use crate::kinematics::SegmentKind;
 use crate::kinematics::calibration::{Calibration, SegmentCalibration, canonical};
+use crate::kinematics::markers::MarkerData;
 use crate::model::Side;
 use crate::warning::{Warning, WarningKind};
-use crate::kinematics::markers::MarkerData;
 use nalgebra::Vector3;
 
 /// Where a segment's cluster markers may lie about its axis: their axial position `t` (0 at
@@ -358,7 +358,9 @@ pub fn movement(data: &MarkerData) -> Vec<Option<(f64, Vector3<f64>)>> {
             let (sq, n) = data.positions[i]
                 .iter()
                 .filter(|p| p.iter().all(|c| c.is_finite()))
-                .fold((0.0, 0usize), |(s, n), p| (s + (p - mean).norm_squared(), n + 1));
+                .fold((0.0, 0usize), |(s, n), p| {
+                    (s + (p - mean).norm_squared(), n + 1)
+                });
             Some(((sq / n as f64).sqrt(), mean))
         })
         .collect()
@@ -438,16 +440,23 @@ pub fn place_proposed(
                     &format!("{}{k}", other.kind.cluster_prefix()),
                 )
             })
-            .find(|n| !subject.labels.contains_key(n) && markers.find(n, &subject.labels).is_none());
+            .find(|n| {
+                !subject.labels.contains_key(n) && markers.find(n, &subject.labels).is_none()
+            });
         subject.labels.remove(&m.marker);
         if let Some(to) = &to {
             subject.labels.insert(to.clone(), label.clone());
         }
-        let message = m.message.replacen(&m.marker, &format!("'{label}' (as {})", m.marker), 1);
+        let message = m
+            .message
+            .replacen(&m.marker, &format!("'{label}' (as {})", m.marker), 1);
         out.push(Moved {
             note: match &to {
                 Some(to) => format!("{message}: proposed as {to}"),
-                None => format!("{message}: left out ({} has no free cluster name)", other.name()),
+                None => format!(
+                    "{message}: left out ({} has no free cluster name)",
+                    other.name()
+                ),
             },
             from: m.marker,
             to,

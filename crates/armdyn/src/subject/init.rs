@@ -623,7 +623,11 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
     for m in crate::analyze::marker_positions::place_proposed(&mut subject, markers) {
         p.labels.retain(|e| e.canonical != m.from);
         if let Some(canonical) = m.to {
-            p.labels.push(LabelEntry { canonical, label: m.label, note: None });
+            p.labels.push(LabelEntry {
+                canonical,
+                label: m.label,
+                note: None,
+            });
         }
         p.notes.push(m.note);
     }
