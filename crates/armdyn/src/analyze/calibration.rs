@@ -436,7 +436,7 @@ fn frozen_warnings(
                 format!(
                     "{}{} {how}: a placeholder, not a marker on the subject; it is left out of the gravity check, and what it defines is suspect (check the static trial's marker)",
                     canonical.join(", "),
-                    if canonical.iter().any(|n| *n == f.label) {
+                    if canonical.contains(&f.label) {
                         String::new()
                     } else {
                         format!(" ('{}')", f.label)
