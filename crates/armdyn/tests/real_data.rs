@@ -917,8 +917,9 @@ fn a_frozen_static_marker_is_named_and_left_out_of_the_gravity_check() {
         .to_string();
     eprintln!("{e}");
     assert!(
-        e.contains("the static thorax (IJ 'MAN', PX 'XIP', C7 'T3', T8 'T10')")
-            && e.contains("the thorax landmarks are not where their labels say")
+        e.contains(
+            "from the static thorax's upward axis (from IJ 'MAN', PX 'XIP', C7 'T3', T8 'T10')"
+        ) && e.contains("the thorax landmarks are not where their labels say")
             && e.contains("states that the lab's vertical is +Z")
             && !e.contains("looks like"),
         "{e}"

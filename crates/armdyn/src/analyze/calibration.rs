@@ -352,16 +352,16 @@ fn check_gravity(
         .filter(|_| thorax_frozen.is_empty())
         .map(|t| ThoraxUp {
             up: t.static_frame.rotation.column(1).into_owned(),
-            what: format!(
-                "the static thorax ({})",
-                landmarks
-                    .iter()
-                    .map(|n| named(n))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            what: "the static thorax".into(),
         });
     let left_out = LeftOut {
+        thorax_rests_on: Some(
+            landmarks
+                .iter()
+                .map(|n| named(n))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
         markers: frozen.iter().map(|f| f.label.clone()).collect(),
         no_thorax: (!thorax_frozen.is_empty()).then(|| {
             format!(
@@ -470,6 +470,8 @@ pub(crate) struct LeftOut {
     pub markers: Vec<String>,
     /// Why there is no thorax to check against, when there is one in the model.
     pub no_thorax: Option<String>,
+    /// The landmarks the thorax rests on, with their labels (`IJ 'MAN', PX 'XIP', …`).
+    pub thorax_rests_on: Option<String>,
 }
 
 /// The gravity check of every pose source (the static calibration, ROTATION poses, Plug-in
@@ -589,6 +591,10 @@ fn check_gravity_with(
         let axis = ["X", "Y", "Z"][i];
         let sign = if up[i] > 0.0 { "" } else { "−" };
         let refuse = |m: String| Err(ConfigError::new(subject_path, "gravity", m).into());
+        let rests_on = left_out
+            .thorax_rests_on
+            .as_ref()
+            .map_or(String::new(), |l| format!(" (from {l})"));
         // Never the advice that most markers contradict: a thorax whose upward axis puts them
         // below the lab's floor rests on wrong landmarks.
         if let Some(below_m) = heights.below_floor(&nalgebra::Vector3::ith(i, up[i].signum())) {
@@ -608,7 +614,7 @@ fn check_gravity_with(
                 },
             };
             return refuse(format!(
-                "{:?} m/s² is {angle:.0}° from the upward axis of {} (limit {MAX_THORAX_TILT_DEG}°), which points along {sign}{axis}; but along {sign}{axis} {source}'s markers lie {:.2} m below the lab's floor (median height of {}): the thorax landmarks are not where their labels say (check them in [labels] and in the static trial){other}",
+                "{:?} m/s² is {angle:.0}° from {}'s upward axis{rests_on} (limit {MAX_THORAX_TILT_DEG}°), which points along {sign}{axis}; but along {sign}{axis} {source}'s markers lie {:.2} m below the lab's floor (median height of {}): the thorax landmarks are not where their labels say (check them in [labels] and in the static trial){other}",
                 subject.gravity,
                 thorax.what,
                 -below_m,
@@ -616,7 +622,7 @@ fn check_gravity_with(
             ));
         }
         return refuse(format!(
-            "{:?} m/s² is {angle:.0}° from the upward axis of {} (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
+            "{:?} m/s² is {angle:.0}° from {}'s upward axis{rests_on} (limit {MAX_THORAX_TILT_DEG}°): the lab's vertical looks like {sign}{axis} (set gravity accordingly), or set [static] lying = true for a subject who is not upright",
             subject.gravity, thorax.what
         ));
     }
