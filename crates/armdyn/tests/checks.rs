@@ -761,7 +761,8 @@ fn a_cluster_marker_on_no_segment_is_warned() {
 /// Issue 23: a static marker that does not move while the others do (T8 held at its first
 /// position), or that sits at the lab's origin (an extra label at (1, 2, 3) mm), is named in a
 /// `frozen-marker` warning and left out of the gravity check: the thorax that rests on T8 is
-/// no evidence, and the markers' heights are checked without them.
+/// no evidence, and the markers' heights are checked without them. A marker seen in one frame
+/// is not called still.
 #[test]
 fn a_frozen_static_marker_is_named() {
     let lab = lab();
@@ -773,7 +774,18 @@ fn a_frozen_static_marker_is_named() {
     let n = st.positions[0].len();
     st.positions
         .push(vec![Vector3::new(0.001, 0.002, 0.003); n]);
+    // Its valid neighbour: a marker seen in one frame only, away from the origin, is not
+    // called still.
+    st.labels.push("glimpse".into());
+    let mut once = vec![Vector3::from_element(f64::NAN); n];
+    once[0] = Vector3::new(0.3, 0.3, 1.0);
+    st.positions.push(once);
     let m = model(&lab, &st).unwrap();
+    assert!(
+        !m.warnings.iter().any(|w| w.message.contains("glimpse")),
+        "{:#?}",
+        m.warnings
+    );
     let w = find(&m.warnings, WarningKind::FrozenMarker, "T8");
     assert!(
         w.message.contains("T8 does not move (0.000 mm RMS")

@@ -339,8 +339,14 @@ pub struct FrozenMarker {
 }
 
 /// A static marker that moves less than this (RMS about its mean over the whole static
-/// trial), mm, while the others move ([`MOVING_RMS_MM`]), is frozen.
+/// trial, seen in at least [`FROZEN_MIN_FRAMES`] frames), mm, while the others move
+/// ([`MOVING_RMS_MM`]), is frozen. Measured: the Rancho static's placeholder `T3`, 0.002 mm;
+/// the stillest real markers, on a wheelchair's frame, 0.015 mm (racing static) and 0.08 mm
+/// (Lyon); on a subject, 1 mm and more.
 pub const FROZEN_RMS_MM: f64 = 0.01;
+
+/// A marker seen in fewer frames than this is never called still (one frame does not move).
+pub const FROZEN_MIN_FRAMES: usize = 10;
 
 /// The median movement of the static trial's markers above which a marker that does not move
 /// is frozen, mm.
@@ -380,7 +386,13 @@ pub fn frozen_markers(data: &MarkerData) -> Vec<FrozenMarker> {
         .enumerate()
         .filter_map(|(index, m)| {
             let (r, mean) = (*m)?;
-            let still = r * 1000.0 < FROZEN_RMS_MM && median * 1000.0 > MOVING_RMS_MM;
+            let seen = data.positions[index]
+                .iter()
+                .filter(|p| p.iter().all(|c| c.is_finite()))
+                .count();
+            let still = r * 1000.0 < FROZEN_RMS_MM
+                && median * 1000.0 > MOVING_RMS_MM
+                && seen >= FROZEN_MIN_FRAMES;
             (still || mean.norm() * 1000.0 < ORIGIN_RADIUS_MM).then(|| FrozenMarker {
                 index,
                 label: data.labels[index].clone(),
