@@ -3,7 +3,11 @@
 //! centres (or the landmarks that define it), within a radius scaled by the segment's length.
 //! A marker that lies on another segment instead is refused, naming both; one that lies on
 //! none is named in an `off-segment` warning. `armdyn init` runs the same measure on its
-//! proposal ([`misplaced`]) and moves such a marker to the segment it lies on.
+//! proposal ([`place_proposed`]) and moves such a marker to the segment it lies on.
+//!
+//! Also here: the static trial's frozen markers ([`frozen_markers`]), placeholders that do
+//! not move while the others do, or that sit at the lab's origin, which the gravity check
+//! leaves out (`calibration::check_gravity`).
 
 use crate::kinematics::SegmentKind;
 use crate::kinematics::calibration::{Calibration, SegmentCalibration, canonical};
