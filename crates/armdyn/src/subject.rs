@@ -37,6 +37,7 @@
 //! ```
 
 pub mod init;
+pub mod marker_sets;
 pub mod presets;
 pub mod reference;
 

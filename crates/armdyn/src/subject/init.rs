@@ -23,6 +23,7 @@ use crate::analyze::{AnalyzeError, StaticTrial, calibrate_subject};
 use crate::kinematics::SegmentKind;
 use crate::kinematics::calibration::{MAX_CLUSTER_MARKERS, canonical};
 use crate::kinematics::markers::{MarkerData, MarkerError};
+use super::marker_sets::MarkerSet;
 use crate::model::Side;
 use crate::warning::{Warning, WarningKind};
 use armdyn_bsp::Sex;
@@ -31,6 +32,29 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub mod probing;
+
+/// A label's landmark role is taken (bit of the per-label roles in `isb_labels`).
+const LANDMARK: u8 = 1;
+/// A label's tracking-marker role is taken.
+const TRACKING: u8 = 2;
+
+/// A landmark's name for messages.
+fn landmark_name(n: &str) -> &'static str {
+    match n {
+        "IJ" => "incisura jugularis",
+        "PX" => "xiphoid process",
+        "C7" => "7th cervical vertebra",
+        "T8" => "8th thoracic vertebra",
+        "GH" => "shoulder centre (GH, SHA and SHP, or an acromion marker)",
+        "EL" => "lateral epicondyle",
+        "EM" => "medial epicondyle",
+        "RS" => "radial styloid",
+        "US" => "ulnar styloid",
+        "MH2" => "second metacarpal head (optional: without it and MH5 there is no hand)",
+        "MH5" => "fifth metacarpal head (optional: without it and MH2 there is no hand)",
+        _ => "landmark",
+    }
+}
 
 /// Standard gravity, m/s².
 const G: f64 = 9.81;
@@ -69,6 +93,9 @@ pub struct InitOptions {
     /// Probing trials (one landmark touched by a digitising probe in each): proposed as the
     /// `[probing]` table (see [`probing`]).
     pub probing: Vec<PathBuf>,
+    /// A file whose `[marker_set]` table (a subject file's, or a file of that table alone)
+    /// names the lab's labels and their roles; it is searched before the built-in sets.
+    pub marker_set: Option<PathBuf>,
 }
 
 /// Why no subject file could be proposed.
@@ -86,6 +113,20 @@ pub enum InitError {
         /// What is wrong and what to do.
         message: String,
     },
+    /// The `--marker-set` file cannot be read or its table is wrong.
+    #[error(transparent)]
+    MarkerSet(#[from] crate::vocabulary::ConfigError),
+    /// No arm of the isb-clusters model is found: the best draft is in `draft`, its open
+    /// questions as `FILL_IN` lines, and `message` says what is missing.
+    #[error("{}: {message}", file.display())]
+    Refused {
+        /// The static trial.
+        file: PathBuf,
+        /// What was found and what is missing.
+        message: String,
+        /// The draft subject file, to be written all the same.
+        draft: Box<Proposal>,
+    },
     /// No preset fits the recording: what is missing for the closest.
     #[error("{}: {message}", file.display())]
     NoPreset {
@@ -94,6 +135,16 @@ pub enum InitError {
         /// What was found and what is missing.
         message: String,
     },
+}
+
+impl InitError {
+    /// The draft written all the same when the proposal is refused.
+    pub fn draft(&self) -> Option<&Proposal> {
+        match self {
+            InitError::Refused { draft, .. } => Some(draft),
+            _ => None,
+        }
+    }
 }
 
 /// Where a recognised label goes in the model.
@@ -278,12 +329,45 @@ fn sided(k: &str) -> Vec<(Side, &str)> {
 /// What a label names in the isb-clusters model: its target, side (`None`: not in the label),
 /// the spelling's rank and its cluster number where it carries one.
 fn recognise(label: &str) -> Option<(Target, Option<Side>, Rank)> {
+    recognise_all(label, None).into_iter().next()
+}
+
+/// Every role a label plays (one, or a landmark and a tracking marker: Rancho's `RTB`): the
+/// user's `[marker_set]` first, then the whole labels of [`WHOLE_LABELS`], the built-in marker
+/// sets ([`super::marker_sets`]), and the spellings of [`SPELLINGS`].
+fn recognise_all(
+    label: &str,
+    user: Option<&MarkerSet>,
+) -> Vec<(Target, Option<Side>, Rank)> {
     let k = key(strip_prefix(label));
-    if let Some((t, r)) = lookup(WHOLE_LABELS, &k).or_else(|| lookup(SPELLINGS, &k)) {
+    if let Some(r) = user.and_then(|u| u.roles(label)) {
+        return from_role(&r);
+    }
+    if let Some((t, r)) = lookup(WHOLE_LABELS, &k) {
+        return vec![(t, None, r)];
+    }
+    if let Some(r) = super::marker_sets::builtin_roles(label) {
+        return from_role(&r);
+    }
+    recognise_spelling(&k).into_iter().collect()
+}
+
+/// The targets of a marker-set role.
+fn from_role(r: &super::marker_sets::Role) -> Vec<(Target, Option<Side>, Rank)> {
+    let rank = Rank::from(r.stands_in);
+    let landmark = r.landmark.map(|l| (target(l), r.side, rank));
+    let tracking = r.tracking.map(|k| (Target::Cluster(k), r.side, 0));
+    landmark.into_iter().chain(tracking).collect()
+}
+
+/// What a label's key names by the spellings of [`SPELLINGS`] (a side mark and a cluster
+/// number taken off).
+fn recognise_spelling(k: &str) -> Option<(Target, Option<Side>, Rank)> {
+    if let Some((t, r)) = lookup(SPELLINGS, k) {
         return Some((t, None, r));
     }
     let arm = |t: &Target| !matches!(t, Target::Thorax(_));
-    for (side, rest) in sided(&k) {
+    for (side, rest) in sided(k) {
         if let Some((t, r)) = lookup(SPELLINGS, rest).filter(|(t, _)| arm(t)) {
             return Some((t, Some(side), r));
         }
@@ -396,6 +480,11 @@ pub struct Proposal {
     pub probed: Vec<probing::ProbedEntry>,
     /// The probing trials left out, with why.
     pub probing_left_out: Vec<probing::LeftOut>,
+    /// The open questions of a refused proposal: canonical name and why it is open, written
+    /// as `FILL_IN` lines of `[labels]`.
+    pub open: Vec<(String, String)>,
+    /// The sides some of whose markers were found (a refused proposal's `sides`).
+    pub open_sides: Vec<Side>,
 }
 
 /// Proposes a subject file for the static trial of `opts`.
@@ -485,6 +574,8 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         plug_in_gait: Vec::new(),
         probed: Vec::new(),
         probing_left_out: Vec::new(),
+        open: Vec::new(),
+        open_sides: Vec::new(),
     };
     let mut plan = if opts.probing.is_empty() {
         None
@@ -524,6 +615,18 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
             ));
         }
     }
+    let user_set = opts
+        .marker_set
+        .as_deref()
+        .map(super::marker_sets::read_table)
+        .transpose()?;
+    if let (Some(f), Some(u)) = (&opts.marker_set, &user_set) {
+        p.notes.push(format!(
+            "labels named by the [marker_set] of {} ({} labels) before the built-in sets",
+            f.display(),
+            u.markers.len()
+        ));
+    }
     let theia = theia3d_sides(rec.rotations.as_ref());
     // Plug-in Gait when asked, or when its arm markers are there and the isb-clusters model
     // finds no arm.
@@ -532,7 +635,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         (None, Some(m)) => {
             plan.is_none() && plug_in_gait(m).is_some() && {
                 let mut trial = p.clone();
-                isb_labels(m, &mut trial, &Probed::default()).is_err()
+                isb_labels(m, &mut trial, &Probed::default(), user_set.as_ref()).is_err()
             }
         }
         _ => false,
@@ -551,7 +654,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
                 && plan.is_none()
                 && rec.markers.as_ref().is_none_or(|m| {
                     let mut trial = p.clone();
-                    isb_labels(m, &mut trial, &Probed::default()).is_err()
+                    isb_labels(m, &mut trial, &Probed::default(), user_set.as_ref()).is_err()
                 })
         }
     };
@@ -597,12 +700,42 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         ));
     };
     subject.preset = Some(Preset::IsbClusters);
-    let found = isb_labels(markers, &mut p, &probed_names(&plan));
+    let found = isb_labels(markers, &mut p, &probed_names(&plan), user_set.as_ref());
     let (sides, thorax_up) = match (found, &plan) {
         (Err(InitError::NoPreset { file, message }), Some(pl)) if !pl.left_out.is_empty() => {
             return Err(InitError::NoPreset {
                 file,
                 message: format!("{message}; {}", pl.left_out_text()),
+            });
+        }
+        (Err(InitError::NoPreset { file, message }), None) => {
+            // The best draft all the same: what was found, the open questions as FILL_IN.
+            subject.sides = if p.open_sides.is_empty() {
+                vec![Side::Right]
+            } else {
+                p.open_sides.clone()
+            };
+            subject.labels = p
+                .labels
+                .iter()
+                .map(|e| (e.canonical.clone(), e.label.clone()))
+                .collect();
+            subject.static_pose.frames = opts.static_frames;
+            subject.gravity = hint_gravity(markers, &mut p);
+            if p.open.is_empty() {
+                for n in ["GH", "EL", "EM", "RS", "US"] {
+                    p.open.push((
+                        format!("R{n}"),
+                        format!("{}: no label of the static trial is it", landmark_name(n)),
+                    ));
+                }
+            }
+            p.check = Err(message.clone());
+            p.subject = subject;
+            return Err(InitError::Refused {
+                file,
+                message,
+                draft: Box::new(p),
             });
         }
         (found, _) => found?,
@@ -740,7 +873,12 @@ struct Probed {
     probe_labels: Vec<String>,
 }
 
-fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result<Sides, InitError> {
+fn isb_labels(
+    markers: &MarkerData,
+    p: &mut Proposal,
+    probed: &Probed,
+    user: Option<&MarkerSet>,
+) -> Result<Sides, InitError> {
     // Write labels without their subject prefix where that names one marker.
     let bare: Vec<&str> = markers.labels.iter().map(|l| strip_prefix(l)).collect();
     let written = |i: usize| {
@@ -750,8 +888,13 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
             markers.labels[i].clone()
         }
     };
+    // A label may play two roles (a landmark and a tracking marker): one entry per role.
     let found: Vec<(usize, Target, Option<Side>, Rank)> = (0..markers.labels.len())
-        .filter_map(|i| recognise(&markers.labels[i]).map(|(t, s, r)| (i, t, s, r)))
+        .flat_map(|i| {
+            recognise_all(&markers.labels[i], user)
+                .into_iter()
+                .map(move |(t, s, r)| (i, t, s, r))
+        })
         .collect();
     // Labels without a side mark take the side their position gives.
     let unsided: Vec<usize> = found
@@ -769,15 +912,16 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
     let side_of = |s: Option<Side>| s.or(geometric);
     let mut entries = Vec::new();
     // Thorax landmarks and cluster.
-    let mut used = vec![false; markers.labels.len()];
+    // Per label, the roles taken: LANDMARK, TRACKING.
+    let mut used = vec![0u8; markers.labels.len()];
     let pick = |name: &str,
                 want: &dyn Fn(&Target, Option<Side>) -> bool,
-                used: &mut Vec<bool>,
+                used: &mut Vec<u8>,
                 p: &mut Proposal|
      -> Option<(usize, Rank)> {
         let mut c: Vec<(usize, Rank)> = found
             .iter()
-            .filter(|(i, t, s, _)| !used[*i] && want(t, side_of(*s)))
+            .filter(|(i, t, s, _)| used[*i] & LANDMARK == 0 && want(t, side_of(*s)))
             .map(|(i, _, _, r)| (*i, *r))
             .collect();
         c.sort_by_key(|(_, r)| *r);
@@ -797,7 +941,7 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
             ));
             return None;
         }
-        used[best.0] = true;
+        used[best.0] |= LANDMARK;
         Some(best)
     };
     let landmark =
@@ -837,11 +981,11 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
         }
     }
     let cluster =
-        |side: Side, kind: SegmentKind, used: &mut Vec<bool>, entries: &mut Vec<LabelEntry>| {
+        |side: Side, kind: SegmentKind, used: &mut Vec<u8>, entries: &mut Vec<LabelEntry>| {
             let members: Vec<usize> = found
                 .iter()
                 .filter(|(i, t, s, _)| {
-                    !used[*i]
+                    used[*i] & TRACKING == 0
                         && *t == Target::Cluster(kind)
                         && (kind == SegmentKind::Thorax || side_of(*s) == Some(side))
                 })
@@ -855,7 +999,7 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
                 .collect();
             let mut free = (1..=MAX_CLUSTER_MARKERS).filter(|k| !own.contains(k));
             for &i in &members {
-                used[i] = true;
+                used[i] |= TRACKING;
                 if own.iter().any(|k| written(i) == name(*k)) {
                     continue;
                 }
@@ -875,14 +1019,26 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
             .into_iter()
             .filter(|n| !thorax_found.contains(n))
             .collect();
+        let acromia = missing.iter().all(|n| ["PX", "T8"].contains(n));
         p.warnings.push(Warning::new(
             WarningKind::Calibration,
             format!(
-                "thorax: {} not found among the labels{}: without all four landmarks there is no thorax (no shoulder angles relative to it)",
+                "thorax: {} not found among the labels{}: {}",
                 missing.join(", "),
-                if th > 0 { format!(" ({th} cluster markers found)") } else { String::new() }
+                if th > 0 { format!(" ({th} cluster markers found)") } else { String::new() },
+                if acromia {
+                    "the thorax is then defined from IJ, C7 and the two acromia (AC, or the shoulder centres) where both arms have them, its axial rotation from the acromia; else there is no thorax (no shoulder angles relative to it)"
+                } else {
+                    "without IJ and C7 (with PX and T8, or with both acromia) there is no thorax (no shoulder angles relative to it)"
+                }
             ),
         ));
+        for n in &missing {
+            p.open.push((
+                n.to_string(),
+                format!("{}: no label of the static trial is it", landmark_name(n)),
+            ));
+        }
     }
     let mut sides = Vec::new();
     let mut report = Vec::new();
@@ -943,6 +1099,16 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
             .filter(|n| *n != "GH" || !shoulder)
             .map(|n| format!("{letter}{n}"))
             .collect();
+        p.open_sides.push(side);
+        for n in &missing {
+            p.open.push((
+                n.clone(),
+                format!(
+                    "{side} {}: no label of the static trial is it",
+                    landmark_name(&n[1..])
+                ),
+            ));
+        }
         let few: Vec<String> = counts
             .iter()
             .filter(|(k, n)| *n < 3 && *k != SegmentKind::Clavicle)
@@ -990,7 +1156,7 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
     p.notes.extend(report);
     let probe_markers: Vec<&str> = (0..markers.labels.len())
         .filter(|i| {
-            !used[*i]
+            used[*i] == 0
                 && probed
                     .probe_labels
                     .iter()
@@ -1005,7 +1171,7 @@ fn isb_labels(markers: &MarkerData, p: &mut Proposal, probed: &Probed) -> Result
         ));
     }
     let unknown: Vec<&str> = (0..markers.labels.len())
-        .filter(|i| !used[*i] && !probe_markers.contains(&markers.labels[*i].as_str()))
+        .filter(|i| used[*i] == 0 && !probe_markers.contains(&markers.labels[*i].as_str()))
         .map(|i| markers.labels[i].as_str())
         .collect();
     if !unknown.is_empty() {
@@ -1424,6 +1590,11 @@ impl Proposal {
             }
             doc_line(&mut out, k);
             if t == "labels" {
+                if self.check.is_err() {
+                    for (name, why) in &self.open {
+                        line(&mut out, &format!("# {name} = FILL_IN  # {why}"));
+                    }
+                }
                 for e in &self.labels {
                     let note = e
                         .note
