@@ -380,6 +380,11 @@ pub struct SubjectFile {
     /// Canonical landmark name (with side prefix) → label in the C3D.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub labels: BTreeMap<String, String>,
+    /// The lab's marker set (`[marker_set]`): its labels and their roles, which `armdyn init
+    /// --marker-set` reads to propose `[labels]` ([`marker_sets`]); `analyze` checks it and
+    /// takes the labels from `[labels]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_set: Option<marker_sets::MarkerSet>,
     /// Explicit segment parameters, keyed `r_upper_arm`, `l_hand`, …
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub segments: BTreeMap<String, ExplicitSegment>,
@@ -517,6 +522,7 @@ impl SubjectFile {
             bsp: Table::DeLeva,
             preset: None,
             labels: BTreeMap::new(),
+            marker_set: None,
             segments: BTreeMap::new(),
             sensor: None,
             processing: ProcessingConfig::default(),
@@ -619,6 +625,9 @@ impl SubjectFile {
         let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
         if let Some(u) = &self.uncertainty {
             u.validate(file)?;
+        }
+        if let Some(m) = &self.marker_set {
+            m.validate(file, "marker_set")?;
         }
         if self.preset == Some(presets::Preset::Theia3d) && self.poses.is_none() {
             return err(

@@ -403,6 +403,7 @@ fn processing_parameters_win_and_a_difference_is_named() {
         subject_path: None,
         units: None,
         probing: Vec::new(),
+        marker_set: None,
     })
     .unwrap();
     let text = p.render();

@@ -211,6 +211,11 @@ enum Command {
         /// and the [probing] table is proposed; a trial that cannot be assigned is listed.
         #[arg(long, value_name = "TRIAL", num_args = 1..)]
         probing: Vec<PathBuf>,
+        /// A TOML file whose [marker_set] table (a subject file's, or that table alone) names
+        /// the lab's labels and their roles (landmark, tracking marker, or both); searched
+        /// before the built-in sets (`armdyn help subject`).
+        #[arg(long, value_name = "FILE")]
+        marker_set: Option<PathBuf>,
     },
     /// Help: `armdyn help subject` prints every key of the subject file (type, unit, default,
     /// meaning); `armdyn help COMMAND` a command's options.
@@ -468,6 +473,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
             out: file,
             units,
             probing,
+            marker_set,
         } => init(
             armdyn::subject::init::InitOptions {
                 static_trial,
@@ -482,6 +488,7 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                 subject_path: file.clone(),
                 units,
                 probing,
+                marker_set,
             },
             file.as_deref(),
             out,
@@ -770,7 +777,25 @@ fn init(
     if let Some(f) = file {
         armdyn::subject::init::check_out(&opts, f)?;
     }
-    let p = armdyn::subject::init::propose(&opts)?;
+    let p = match armdyn::subject::init::propose(&opts) {
+        Ok(p) => p,
+        Err(e) => {
+            // A refused proposal still writes its draft, the open questions as FILL_IN lines.
+            if let Some(d) = e.draft() {
+                match file {
+                    Some(f) => {
+                        d.write_new(f)?;
+                        eprintln!("wrote the draft {}", f.display());
+                    }
+                    None => out.push_str(&d.render()),
+                }
+                for w in &d.warnings {
+                    print_warning(w);
+                }
+            }
+            return Err(e.into());
+        }
+    };
     match file {
         Some(f) => {
             p.write_new(f)?;

@@ -693,7 +693,9 @@ fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyE
                 ("label", label.as_str().into()),
             ],
         ),
-        KinematicsError::TooFewMarkers { file, .. } | KinematicsError::Processing { file, .. } => {
+        KinematicsError::TooFewMarkers { file, .. }
+        | KinematicsError::Processing { file, .. }
+        | KinematicsError::NoThoraxToMirror { file, .. } => {
             raise(
                 py,
                 "KinematicsError",

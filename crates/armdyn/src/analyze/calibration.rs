@@ -477,6 +477,23 @@ fn floor_contradicts(
         })
 }
 
+/// Whether a canonical name is a cluster (tracking) marker (`RUA1`, `TH2`) rather than a
+/// landmark (`RGH`, `MH2`).
+fn is_cluster_name(name: &str) -> bool {
+    let base = name.trim_end_matches(|c: char| c.is_ascii_digit());
+    let bare = base.strip_prefix(['R', 'L']).unwrap_or(base);
+    base.len() < name.len()
+        && [
+            SegmentKind::Thorax,
+            SegmentKind::Clavicle,
+            SegmentKind::UpperArm,
+            SegmentKind::Forearm,
+            SegmentKind::Hand,
+        ]
+        .iter()
+        .any(|k| base == k.cluster_prefix() || bare == k.cluster_prefix())
+}
+
 /// Checks `[labels]` against the model and the static trial: an unknown canonical name is an
 /// error (with the closest known name), as are two names on one label and a mapped landmark
 /// missing from the static trial; a mapped cluster marker missing from it is a warning.
@@ -507,14 +524,19 @@ fn check_labels(
         let key = format!("labels.{name}");
         if !known.contains(name) {
             let suggestion = crate::subject::closest_name(name, known.iter().map(String::as_str));
+            // A lab's own label written as the key: the marker sets say which marker it is.
+            let lab = crate::subject::marker_sets::canonical_of(name);
             return Err(ConfigError::new(
                 subject_path,
                 key,
-                match suggestion {
-                    Some(k) => format!(
+                match (lab, suggestion) {
+                    (Some((k, set)), _) => format!(
+                        "'{name}' is not a marker of the model but a label of the {set} marker set, where it is {k}: write {k} = \"{name}\""
+                    ),
+                    (None, Some(k)) => format!(
                         "'{name}' is not a marker of the model (did you mean '{k}'?)"
                     ),
-                    None => format!(
+                    (None, None) => format!(
                         "'{name}' is not a marker of the model (landmarks such as IJ, RGH, REL, REM, RRS, RUS; clusters such as RUA1, RFA1)"
                     ),
                 },
@@ -539,11 +561,15 @@ fn check_labels(
                 .markers(&[name.as_str(), label.as_str()]),
             );
         }
-        if let Some(other) = by_label.insert(label.as_str(), name.as_str()) {
+        // One label in two roles is allowed: a landmark and a tracking marker (Rancho's RTB,
+        // the shoulder's landmark and an upper-arm cluster marker).
+        if let Some(other) = by_label.insert(label.as_str(), name.as_str())
+            && is_cluster_name(other) == is_cluster_name(name)
+        {
             return Err(ConfigError::new(
                 subject_path,
                 key,
-                format!("label '{label}' is also given to '{other}': one label names one marker"),
+                format!("label '{label}' is also given to '{other}': one label names one marker (or one landmark and one tracking marker)"),
             )
             .into());
         }

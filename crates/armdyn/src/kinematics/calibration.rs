@@ -194,6 +194,83 @@ impl Static<'_> {
     }
 }
 
+/// The landmarks a thorax is defined from (docs/conventions.md §2).
+#[derive(Debug, Clone, PartialEq)]
+enum ThoraxDefinition {
+    /// ISB: IJ, PX, C7, T8 (Plug-in Gait's CLAV, STRN, C7, T10 mapped to them).
+    Isb,
+    /// IJ, C7 and the two acromia (canonical names: `RAC`/`LAC`, else the shoulder centres
+    /// `RGH`/`LGH`), right first.
+    Acromia {
+        /// The right acromion's canonical name.
+        right: String,
+        /// The left acromion's canonical name.
+        left: String,
+    },
+}
+
+impl ThoraxDefinition {
+    /// The definition in the mirrored space of a left arm: the acromia change sides.
+    fn mirrored(&self, mirrored: bool) -> ThoraxDefinition {
+        match self {
+            ThoraxDefinition::Acromia { right, left } if mirrored => ThoraxDefinition::Acromia {
+                right: left.clone(),
+                left: right.clone(),
+            },
+            d => d.clone(),
+        }
+    }
+
+    /// The frame from the static trial's mean positions.
+    fn frame(&self, st: &Static) -> Result<AnatomicalFrame, frames::FrameError> {
+        let get = |n: &str| st.get(n).unwrap_or_else(|| unreachable!("{n} was found"));
+        match self {
+            ThoraxDefinition::Isb => {
+                frames::thorax(&get("IJ"), &get("PX"), &get("C7"), &get("T8"))
+            }
+            ThoraxDefinition::Acromia { right, left } => {
+                frames::thorax_from_acromia(&get("IJ"), &get("C7"), &get(right), &get(left))
+            }
+        }
+    }
+}
+
+/// The thorax definition the static trial allows: ISB's when IJ, PX, C7 and T8 are there,
+/// else IJ, C7 and both acromia; `Err` names exactly what is missing.
+fn thorax_definition(st: &Static) -> Result<ThoraxDefinition, String> {
+    let missing: Vec<&str> = ["IJ", "PX", "C7", "T8"]
+        .into_iter()
+        .filter(|n| st.get(n).is_none())
+        .collect();
+    if missing.is_empty() {
+        return Ok(ThoraxDefinition::Isb);
+    }
+    let acromion = |side: Side| {
+        ["AC", "GH"]
+            .into_iter()
+            .map(|n| canonical(side, SegmentKind::Clavicle, n))
+            .find(|n| st.get(n).is_some())
+    };
+    if missing.iter().all(|n| ["PX", "T8"].contains(n)) {
+        match (acromion(Side::Right), acromion(Side::Left)) {
+            (Some(right), Some(left)) => return Ok(ThoraxDefinition::Acromia { right, left }),
+            (r, l) => {
+                let absent: Vec<&str> = [("RAC (or RGH)", r), ("LAC (or LGH)", l)]
+                    .into_iter()
+                    .filter(|(_, f)| f.is_none())
+                    .map(|(n, _)| n)
+                    .collect();
+                return Err(format!(
+                    "{} (or, with IJ and C7, both acromia: {} missing)",
+                    missing.join(", "),
+                    absent.join(" and ")
+                ));
+            }
+        }
+    }
+    Err(missing.join(", "))
+}
+
 /// A degenerate-landmark error naming the static trial.
 fn degenerate(source: frames::FrameError, data: &MarkerData) -> KinematicsError {
     KinematicsError::Frame {
@@ -262,34 +339,31 @@ fn calibrate_inner(
         labels,
         mirror: None,
     };
-    let thorax_points = (
-        plain.get("IJ"),
-        plain.get("PX"),
-        plain.get("C7"),
-        plain.get("T8"),
-    );
-    let physical_thorax = match thorax_points {
-        (Some(ij), Some(px), Some(c7), Some(t8)) => Some((
-            ij,
-            frames::thorax(&ij, &px, &c7, &t8).map_err(|e| degenerate(e, data))?,
-        )),
-        _ if side == Side::Left => {
+    let definition = thorax_definition(&plain);
+    let physical_thorax = match &definition {
+        Ok(d) => Some(d.frame(&plain).map_err(|e| degenerate(e, data))?),
+        Err(missing) if side == Side::Left => {
             // The left arm is reflected through the thorax sagittal plane: it needs the thorax.
-            for n in ["IJ", "PX", "C7", "T8"] {
-                plain.require(n)?;
-            }
-            None
+            return Err(KinematicsError::NoThoraxToMirror {
+                missing: missing.clone(),
+                file: data.source.clone(),
+            });
         }
-        _ => {
+        Err(missing) => {
             warnings.push(format!(
-                "{side}: no thorax landmarks (IJ, PX, C7, T8) in the static trial: no shoulder or sternoclavicular angles"
+                "{side}: no thorax landmarks: {missing} missing from the static trial (a thorax needs IJ, PX, C7 and T8, or IJ, C7 and both acromia): no shoulder or sternoclavicular angles"
             ));
             None
         }
     };
+    if let Ok(ThoraxDefinition::Acromia { right, left }) = &definition {
+        warnings.push(format!(
+            "{side} thorax: no PX/T8: defined from IJ, C7 and the acromia {right} and {left} (docs/conventions.md §2): its axial rotation and lateral bending are the acromia's, which move with the shoulder girdle, and its flexion differs from ISB's by the slope of the C7–IJ line"
+        ));
+    }
     let mirror = match (side, &physical_thorax) {
-        (Side::Left, Some((ij, f))) => Some(Mirror {
-            point: *ij,
+        (Side::Left, Some(f)) => Some(Mirror {
+            point: f.origin,
             normal: f.rotation.column(2).into_owned(),
         }),
         _ => None,
@@ -300,17 +374,14 @@ fn calibrate_inner(
         mirror,
     };
     let name = |kind: SegmentKind, n: &str| canonical(side, kind, n);
-    let thorax_frame = match physical_thorax {
-        Some(_) => Some(
-            frames::thorax(
-                &st.require("IJ")?,
-                &st.require("PX")?,
-                &st.require("C7")?,
-                &st.require("T8")?,
-            )
-            .map_err(|e| degenerate(e, data))?,
-        ),
-        None => None,
+    // In the (mirrored) right-equivalent space; a left arm's acromia change sides.
+    let thorax_frame = match (&definition, physical_thorax) {
+        (Ok(d), Some(_)) => Some(d.mirrored(mirror.is_some()).frame(&st).map_err(|e| degenerate(e, data))?),
+        _ => None,
+    };
+    let thorax_extra: Vec<String> = match &definition {
+        Ok(ThoraxDefinition::Acromia { right, left }) => vec![right.clone(), left.clone()],
+        _ => Vec::new(),
     };
 
     let gh = match shoulder {
@@ -389,6 +460,10 @@ fn calibrate_inner(
                    warnings: &mut Vec<String>|
      -> Result<Option<SegmentCalibration>, KinematicsError> {
         let mut names: Vec<String> = kind.landmarks().iter().map(|n| name(kind, n)).collect();
+        if kind == SegmentKind::Thorax {
+            // A thorax defined from the acromia is tracked with them too.
+            names.extend(thorax_extra.iter().cloned());
+        }
         names.extend(
             (1..=MAX_CLUSTER_MARKERS).map(|k| name(kind, &format!("{}{k}", kind.cluster_prefix()))),
         );

@@ -92,6 +92,28 @@ pub fn thorax(
     Ok(frame(x, y, z, *ij))
 }
 
+/// Thorax without PX and T8 (docs/conventions.md §2): origin IJ; Z from the left acromion to
+/// the right one; X from C7 to IJ, made normal to Z; Y = Z × X (proximal). The long axis is
+/// then normal to the acromion line and to the C7–IJ line, so that the thorax's axial rotation
+/// and lateral bending follow the acromia (which move with the shoulder girdle) and its
+/// flexion differs from ISB's by the inclination of the C7–IJ line.
+pub fn thorax_from_acromia(
+    ij: &Vector3<f64>,
+    c7: &Vector3<f64>,
+    right_acromion: &Vector3<f64>,
+    left_acromion: &Vector3<f64>,
+) -> Result<AnatomicalFrame, FrameError> {
+    let z = unit(
+        right_acromion - left_acromion,
+        "thorax",
+        "Z (right acromion − left acromion)",
+    )?;
+    let x = unit(ij - c7, "thorax", "X (IJ − C7)")?;
+    let x = unit(x - z * x.dot(&z), "thorax", "X (IJ − C7 normal to Z)")?;
+    let y = z.cross(&x);
+    Ok(frame(x, y, z, *ij))
+}
+
 /// Clavicle: origin SC; Z = AC − SC; X = Y_thorax × Z; Y = Z × X.
 pub fn clavicle(
     sc: &Vector3<f64>,
@@ -199,6 +221,25 @@ mod tests {
         assert_relative_eq!(h.rotation, Matrix3::identity(), epsilon = 1e-12);
         let c = clavicle(&v(0.02, 1.4, 0.02), &v(0.02, 1.4, 0.17), &Vector3::y()).unwrap();
         assert_relative_eq!(c.rotation, Matrix3::identity(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn thorax_from_acromia_is_normal_to_both_lines() {
+        let v = Vector3::new;
+        // Upright, Z right: IJ in front of and below C7, acromia level.
+        let (ij, c7) = (v(0.06, 1.40, 0.0), v(-0.06, 1.46, 0.0));
+        let (r, l) = (v(-0.01, 1.45, 0.19), v(-0.01, 1.45, -0.19));
+        let f = thorax_from_acromia(&ij, &c7, &r, &l).unwrap();
+        assert_relative_eq!(f.rotation.column(2).into_owned(), Vector3::z(), epsilon = 1e-12);
+        // The long axis is normal to C7–IJ: tilted back from the lab's vertical by its slope.
+        let y = f.rotation.column(1).into_owned();
+        assert_relative_eq!(y.dot(&(ij - c7)), 0.0, epsilon = 1e-12);
+        assert_relative_eq!(y.angle(&Vector3::y()), (0.06f64 / 0.12).atan(), epsilon = 1e-12);
+        assert_eq!(f.origin, ij);
+        assert_relative_eq!(f.rotation.determinant(), 1.0, epsilon = 1e-12);
+        // Acromia on the C7–IJ line's direction: no frame.
+        let e = thorax_from_acromia(&ij, &c7, &ij, &c7).unwrap_err();
+        assert!(e.to_string().contains("normal to Z"), "{e}");
     }
 
     #[test]

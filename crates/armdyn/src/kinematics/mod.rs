@@ -73,6 +73,15 @@ pub enum KinematicsError {
         /// The static trial.
         file: PathBuf,
     },
+    /// A left arm without a thorax: it is mirrored into a right-equivalent arm through the
+    /// thorax's sagittal plane.
+    #[error("{}: the left arm is mirrored into a right-equivalent arm through the thorax's sagittal plane, and there is no thorax: {missing} missing from the static trial (a thorax is IJ, PX, C7 and T8, or IJ, C7 and both acromia); give them in [labels], or analyse the right arm only (sides = [\"r\"])", file.display())]
+    NoThoraxToMirror {
+        /// The thorax landmarks missing.
+        missing: String,
+        /// The static trial.
+        file: PathBuf,
+    },
     /// Not enough markers to track a segment.
     #[error("{}: {message}", file.display())]
     TooFewMarkers {

@@ -1230,7 +1230,8 @@ fn plug_in_gait(markers: &MarkerData) -> Option<String> {
 }
 
 /// The static thorax's upward (long) and rightward axes from its landmarks' mean positions
-/// (ISB: Y = mid(IJ, C7) − mid(PX, T8), X from C7 to IJ, Z = X × Y to the right).
+/// (ISB: Y = mid(IJ, C7) − mid(PX, T8), X from C7 to IJ, Z = X × Y to the right; without PX
+/// or T8, the frame of IJ, C7 and the acromia, [`crate::kinematics::frames::thorax_from_acromia`]).
 fn thorax_axes(
     markers: &MarkerData,
     found: &[(usize, Target, Option<Side>, Rank)],
@@ -1242,10 +1243,34 @@ fn thorax_axes(
             .min_by_key(|(_, _, _, r)| *r)
             .and_then(|(i, ..)| markers.mean(*i))
     };
-    let (ij, px, c7, t8) = (mean("IJ")?, mean("PX")?, mean("C7")?, mean("T8")?);
-    let up = ((ij + c7) / 2.0 - (px + t8) / 2.0).try_normalize(1e-9)?;
-    let right = (ij - c7).cross(&up).try_normalize(1e-9)?;
-    Some((up, right, ij))
+    let (ij, c7) = (mean("IJ")?, mean("C7")?);
+    if let (Some(px), Some(t8)) = (mean("PX"), mean("T8")) {
+        let up = ((ij + c7) / 2.0 - (px + t8) / 2.0).try_normalize(1e-9)?;
+        let right = (ij - c7).cross(&up).try_normalize(1e-9)?;
+        return Some((up, right, ij));
+    }
+    // The acromia (AC, else a GH stand-in) of both sides, sided by their labels.
+    let acromion = |side: Side| {
+        ["AC", "GH"].into_iter().find_map(|n| {
+            found
+                .iter()
+                .filter(|(_, t, s, _)| *t == Target::Arm(n) && *s == Some(side))
+                .min_by_key(|(_, _, _, r)| *r)
+                .and_then(|(i, ..)| markers.mean(*i))
+        })
+    };
+    let f = crate::kinematics::frames::thorax_from_acromia(
+        &ij,
+        &c7,
+        &acromion(Side::Right)?,
+        &acromion(Side::Left)?,
+    )
+    .ok()?;
+    Some((
+        f.rotation.column(1).into_owned(),
+        f.rotation.column(2).into_owned(),
+        ij,
+    ))
 }
 
 /// The side of labels that carry none: right of the static thorax's sagittal plane or left of

@@ -99,6 +99,27 @@ pub const KEYS: &[KeyDoc] = &[
         example: "\"Child01:RGH\"",
     },
     KeyDoc {
+        key: "marker_set.name",
+        kind: "text",
+        default: "none (\"subject file\")",
+        meaning: "The lab's own marker set, named in init's notes. `armdyn init --marker-set FILE` reads the [marker_set] table of FILE (this file, or one holding that table alone) and looks the static trial's labels up in it before its built-in sets (ISB clusters, Plug-in Gait, Lyon, OpenSim Rajagopal, arm26, Rancho, OpenCap, Visual3D-style; guide, init); `analyze` checks the table and takes the labels from [labels].",
+        example: "\"our lab\"",
+    },
+    KeyDoc {
+        key: "marker_set.title",
+        kind: "text",
+        default: "none",
+        meaning: "A longer title of the marker set.",
+        example: "\"Our lab's upper-limb set, 2026\"",
+    },
+    KeyDoc {
+        key: "marker_set.marker",
+        kind: "array of tables: label, left, landmark, tracking, stands_in, note",
+        default: "none",
+        meaning: "One entry per label: label (the right arm's spelling, or a thorax marker's), left (the left arm's spelling), landmark (IJ, PX, C7, T8, SC, AC, GH, SHA, SHP, EL, EM, RS, US, MH2, MH5: the segment follows), tracking (thorax, clavicle, upper_arm, forearm, hand: a tracking marker of that segment); both landmark and tracking: one marker in two roles (Rancho's RTB: the shoulder centre's stand-in and an upper-arm marker). stands_in = true: a neighbour used in the landmark's place (said in a note). Labels match case- and punctuation-insensitively.",
+        example: "[{ label = \"RTB\", left = \"LTB\", landmark = \"GH\", stands_in = true, tracking = \"upper_arm\" }, { label = \"RLEP\", left = \"LLEP\", landmark = \"EL\" }]",
+    },
+    KeyDoc {
         key: "segments.<SEGMENT>.mass_kg",
         kind: "number, kg",
         default: "required in the table",
@@ -617,6 +638,7 @@ pub fn markdown() -> String {
         match key.split('.').next() {
             _ if key.starts_with("sensor.csv.") => "[sensor.csv]",
             Some("labels") => "[labels]",
+            Some("marker_set") => "[marker_set]",
             Some("segments") => "[segments.<SEGMENT>]",
             Some("sensor") => "[sensor]",
             Some("processing") => "[processing]",
@@ -790,6 +812,7 @@ mod tests {
             "poses",
             "probing",
             "plug_in_gait",
+            "marker_set",
         ] {
             for field in accepted_fields(table) {
                 let key = if table.is_empty() {
@@ -811,6 +834,7 @@ mod tests {
                     "probing.landmarks",
                     "probing.probe_markers",
                     "plug_in_gait",
+                    "marker_set",
                 ]
                 .contains(&key.as_str())
                 {
