@@ -187,8 +187,9 @@ impl MarkerSet {
         Ok(())
     }
 
-    /// The roles of `label` in this set (matched case- and punctuation-insensitively, a Vicon
-    /// subject prefix removed).
+    /// The roles of `label` in this set (matched case-insensitively, a Vicon subject prefix
+    /// removed; punctuation counts: Lyon's wheelchair marker `R.FRM` is not Plug-in Gait's
+    /// forearm marker `RFRM`).
     pub fn roles(&self, label: &str) -> Option<Role> {
         let k = key_of(super::init::strip_prefix(label));
         self.markers.iter().find_map(|m| {
@@ -219,13 +220,9 @@ impl MarkerSet {
     }
 }
 
-/// A label's key: lowercase ASCII letters and digits only.
+/// A label's key: lowercase, without surrounding white space.
 fn key_of(label: &str) -> String {
-    label
-        .chars()
-        .filter(char::is_ascii_alphanumeric)
-        .map(|c| c.to_ascii_lowercase())
-        .collect()
+    label.trim().to_lowercase()
 }
 
 /// Reads the `[marker_set]` table of a TOML file (a subject file, or a file holding that
@@ -361,8 +358,11 @@ mod tests {
             (rtb.landmark, rtb.tracking, rtb.stands_in),
             (Some("GH"), Some(SegmentKind::UpperArm), true)
         );
-        // The Lyon forearm marker that its name would misplace is in no table.
+        // The Lyon forearm marker that its name would misplace is in no table, and Lyon's
+        // wheelchair marker R.FRM is not Plug-in Gait's forearm marker RFRM.
         assert_eq!(builtin_roles("R.Arm"), None);
+        assert_eq!(builtin_roles("R.FRM"), None);
+        assert!(builtin_roles("r.epi.lat").is_some());
         assert_eq!(canonical_of("RLEL"), Some(("REL".into(), "rajagopal".into())));
         assert_eq!(canonical_of("RUPA"), Some(("RUA1".into(), "visual3d".into())));
     }

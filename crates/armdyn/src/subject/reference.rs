@@ -116,7 +116,7 @@ pub const KEYS: &[KeyDoc] = &[
         key: "marker_set.marker",
         kind: "array of tables: label, left, landmark, tracking, stands_in, note",
         default: "none",
-        meaning: "One entry per label: label (the right arm's spelling, or a thorax marker's), left (the left arm's spelling), landmark (IJ, PX, C7, T8, SC, AC, GH, SHA, SHP, EL, EM, RS, US, MH2, MH5: the segment follows), tracking (thorax, clavicle, upper_arm, forearm, hand: a tracking marker of that segment); both landmark and tracking: one marker in two roles (Rancho's RTB: the shoulder centre's stand-in and an upper-arm marker). stands_in = true: a neighbour used in the landmark's place (said in a note). Labels match case- and punctuation-insensitively.",
+        meaning: "One entry per label: label (the right arm's spelling, or a thorax marker's), left (the left arm's spelling), landmark (IJ, PX, C7, T8, SC, AC, GH, SHA, SHP, EL, EM, RS, US, MH2, MH5: the segment follows), tracking (thorax, clavicle, upper_arm, forearm, hand: a tracking marker of that segment); both landmark and tracking: one marker in two roles (Rancho's RTB: the shoulder centre's stand-in and an upper-arm marker). stands_in = true: a neighbour used in the landmark's place (said in a note). Labels match case-insensitively (punctuation counts), a Vicon subject prefix removed.",
         example: "[{ label = \"RTB\", left = \"LTB\", landmark = \"GH\", stands_in = true, tracking = \"upper_arm\" }, { label = \"RLEP\", left = \"LLEP\", landmark = \"EL\" }]",
     },
     KeyDoc {
