@@ -165,19 +165,33 @@ fn a_thorax_from_ij_c7_and_the_acromia() {
         isb_frame.rotation.column(2).into_owned(),
         t.static_frame.rotation.column(2).into_owned(),
     );
-    assert!(zi.angle(&za).to_degrees() < 0.5, "{}", zi.angle(&za).to_degrees());
+    assert!(
+        zi.angle(&za).to_degrees() < 0.5,
+        "{}",
+        zi.angle(&za).to_degrees()
+    );
     let ij = s.mean(s.find("IJ", &Default::default()).unwrap()).unwrap();
     let c7 = s.mean(s.find("C7", &Default::default()).unwrap()).unwrap();
     let y = t.static_frame.rotation.column(1).into_owned();
     assert!(y.dot(&(ij - c7)).abs() < 1e-9);
     assert!(t.markers.contains(&"RAC".to_string()) && t.markers.contains(&"LAC".to_string()));
-    let r = analyze_data(&m, &lab.dynamic_markers, &lab.analogs, &TrialOptions::default())
-        .unwrap();
+    let r = analyze_data(
+        &m,
+        &lab.dynamic_markers,
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
     let shoulder = r.arms[0]
         .shoulder
         .as_ref()
         .expect("shoulder angles relative to the thorax");
-    assert!(shoulder.angles.iter().all(|a| a.iter().all(|v| v.is_finite())));
+    assert!(
+        shoulder
+            .angles
+            .iter()
+            .all(|a| a.iter().all(|v| v.is_finite()))
+    );
     // The valid neighbour's neighbour: no left acromion, no thorax, and why.
     let mut s = lab.static_markers.clone();
     hide(&mut s, "PX");
@@ -207,8 +221,15 @@ fn one_label_in_a_landmark_and_a_tracking_role() {
     let one = model(&subject, &s).unwrap();
     subject.labels.insert("RGH".into(), "RTB".into());
     let both = model(&subject, &s).unwrap_or_else(|e| panic!("{e}"));
-    let (ua1, ua2) = (&one.calibrations[0].upper_arm, &both.calibrations[0].upper_arm);
-    assert!(ua2.markers.contains(&"RUA1".to_string()), "{:?}", ua2.markers);
+    let (ua1, ua2) = (
+        &one.calibrations[0].upper_arm,
+        &both.calibrations[0].upper_arm,
+    );
+    assert!(
+        ua2.markers.contains(&"RUA1".to_string()),
+        "{:?}",
+        ua2.markers
+    );
     assert_eq!(ua1.markers, ua2.markers);
     // The shoulder centre is now the marker: the upper arm runs from it.
     let rtb = s.mean(i).unwrap();
@@ -240,15 +261,21 @@ fn a_labs_label_as_a_key_is_answered_with_its_model_name() {
     let lab = lab();
     let mut subject = lab.subject.clone();
     subject.labels.insert("RLEL".into(), "REL".into());
-    let e = model(&subject, &lab.static_markers).unwrap_err().to_string();
+    let e = model(&subject, &lab.static_markers)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("labels.RLEL")
-            && e.contains("a label of the rajagopal marker set, where it is REL: write REL = \"RLEL\""),
+            && e.contains(
+                "a label of the rajagopal marker set, where it is REL: write REL = \"RLEL\""
+            ),
         "{e}"
     );
     let mut subject = lab.subject.clone();
     subject.labels.insert("RGHH".into(), "RGH".into());
-    let e = model(&subject, &lab.static_markers).unwrap_err().to_string();
+    let e = model(&subject, &lab.static_markers)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("did you mean 'RGH'"), "{e}");
 }
 

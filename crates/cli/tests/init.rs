@@ -680,7 +680,12 @@ fn plug_in_gait_recordings_are_named() {
     assert!(text.contains("preset = \"plug-in-gait-upper\""), "{text}");
     let (text, o) = init(&trial, &["--preset", "isb-clusters"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text.is_empty());
+    // The refused proposal's draft is written all the same, its open questions as FILL_IN.
+    assert!(
+        text.contains("# analyze REFUSES this file as it stands")
+            && text.contains("# REM = FILL_IN  # r medial epicondyle"),
+        "{text}"
+    );
     let e = stderr(&o);
     assert!(
         e.contains("the labels are Plug-in Gait's upper body (RSHO, RELB, RWRA, RWRB")
@@ -1058,5 +1063,331 @@ fn init_probing_checks_each_assignment() {
         e.contains("no known probe fits the probing trials: ktk-racing (Probe1, Probe2, Probe3, Probe4, Probe5, Probe6): ")
             && e.contains("holds 0 of its markers"),
         "{e}"
+    );
+}
+
+// ---- issue 23: the next lab's recording (the data-labs recordings) ----
+
+/// A recording of `shared/data-labs`, or `None` (with a message) when it is not here.
+fn lab_file(path: &str) -> Option<PathBuf> {
+    let p = common::shared().join("data-labs").join(path);
+    if p.is_file() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} is not here", p.display());
+        None
+    }
+}
+
+/// The label map's lines `NAME = "label"` of a proposed file.
+fn label_lines(text: &str) -> BTreeMap<String, String> {
+    parsed(text).labels
+}
+
+/// `armdyn analyze` of `trial` with `static_trial`, the subject file `text`: the output CSV.
+fn analyze_trial(dir: &Path, name: &str, text: &str, static_trial: &Path, trial: &Path) -> PathBuf {
+    let out = analyze(dir, name, text, &["--static", s(static_trial), s(trial)]);
+    let stem = trial.file_stem().unwrap().to_string_lossy().into_owned();
+    out.join(format!("{stem}.csv"))
+}
+
+/// Largest absolute value of a column.
+fn peak(csv: &Path, name: &str) -> f64 {
+    let (lo, hi, _) = range_of(csv, name);
+    lo.abs().max(hi.abs())
+}
+
+/// The Lyon ISB set (OpenMA), with its own labels and renamed: init knows its spellings from
+/// the Lyon table, and a user's [marker_set] places `R.Arm` (mid-forearm in this recording)
+/// on the forearm, where its name would not. (Without it, init proposes `R.Arm` for the upper
+/// arm: the position check of issue 23 item 2 refuses that; here it is placed explicitly.)
+/// The synthetic elbow flexion (0 → 80° → 0 about the epicondyle axis, the upper arm still)
+/// gives an elbow flexion range near 80° and constant shoulder angles.
+#[test]
+fn lyon_init_then_analyze() {
+    let (Some(original), Some(renamed), Some(flex)) = (
+        lab_file("openma/UpperLimbStatic.c3d"),
+        lab_file("derived/UpperLimbStatic_renamed.c3d"),
+        lab_file("derived/UpperLimbStatic_synthetic_flex.c3d"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let set = write(
+        dir.path(),
+        "lyon_set.toml",
+        "[marker_set]\nname = \"lyon, R.Arm on the forearm\"\n[[marker_set.marker]]\nlabel = \"R.Arm\"\nleft = \"L.Arm\"\ntracking = \"forearm\"\n",
+    );
+    let body = ["--mass", "70", "--height", "1.75", "--sex", "male"];
+    let mut args = body.to_vec();
+    args.extend(["--marker-set", s(&set)]);
+    let (text, o) = init(&original, &args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        text.contains("labels named by the [marker_set] of"),
+        "{text}"
+    );
+    let labels = label_lines(&text);
+    for (k, v) in [
+        ("REL", "R.Epi.Lat"),
+        ("REM", "R.Epi.Med"),
+        ("RRS", "R.Wrist.Rad"),
+        ("RUS", "R.Wrist.Ulna"),
+        ("RMH2", "R.D2M1"),
+        ("RMH5", "R.D5M1"),
+        ("RGH", "R.Acromion"),
+        ("RUA1", "R.Biceps"),
+        ("RFA1", "R.Arm"),
+        ("LEL", "L.Epi.Lat"),
+        ("LFA1", "L.Arm"),
+    ] {
+        assert_eq!(labels.get(k).map(String::as_str), Some(v), "{k}\n{text}");
+    }
+    // Lyon's wheelchair markers (R.FRM …) are no one's forearm.
+    assert!(!labels.values().any(|v| v.contains("FRM")), "{labels:?}");
+    let csv = analyze_trial(dir.path(), "lyon_original", &text, &original, &original);
+    let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
+    assert_eq!(n, 146);
+    assert!(hi - lo < 2.0 && (60.0..75.0).contains(&lo), "{lo} {hi}");
+    // The renamed labels and the synthetic flexion.
+    let (text, o) = init(&renamed, &args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = analyze_trial(dir.path(), "lyon_flex", &text, &renamed, &flex);
+    for side in ["r", "l"] {
+        let (lo, hi, n) = range_of(&csv, &format!("{side}_elbow_angle_fe_deg"));
+        assert_eq!(n, 300);
+        assert!(
+            (78.0..86.0).contains(&(hi - lo)),
+            "{side} elbow range {}",
+            hi - lo
+        );
+        for c in ["fe", "aa", "rot"] {
+            let (lo, hi, _) = range_of(&csv, &format!("{side}_shoulder_angle_{c}_deg"));
+            assert!(hi - lo < 1.0, "{side} shoulder {c} range {}", hi - lo);
+        }
+    }
+}
+
+/// Rancho's wheelchair set: MAN XIP T10 for the thorax, `RTB` both the shoulder centre's
+/// stand-in and an upper-arm marker (one label in two roles, no copied trajectory). The
+/// static trial's `T3` is a frozen placeholder at the lab origin (issue 23 item 2 names it):
+/// here its C7 line is left out by hand and the gravity set to the file's `+Z`, so the arm
+/// runs without a thorax. With the pushrim force (lab-aligned, applied at the hand) the
+/// shoulder moment grows.
+#[test]
+fn rancho_init_then_analyze_with_and_without_the_pushrim() {
+    let (Some(st), Some(free)) = (
+        lab_file("rancho/5858_static.c3d"),
+        lab_file("rancho/5858_free.c3d"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (text, o) = init(&st, &["--mass", "70", "--height", "1.75", "--sex", "male"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let labels = label_lines(&text);
+    for (k, v) in [
+        ("IJ", "MAN"),
+        ("PX", "XIP"),
+        ("T8", "T10"),
+        ("RGH", "RTB"),
+        ("RUA1", "RTB"),
+        ("RUA2", "RUA"),
+        ("REL", "RLEP"),
+        ("REM", "RMEP"),
+        ("RRS", "RRSP"),
+        ("RUS", "RUSP"),
+        ("RMH2", "RM3"),
+        ("RFA1", "RULN"),
+    ] {
+        assert_eq!(labels.get(k).map(String::as_str), Some(v), "{k}\n{text}");
+    }
+    let text: String = text
+        .lines()
+        .filter(|l| *l != "C7 = \"T3\"  # 'T3' stands in for C7")
+        .map(|l| {
+            if l.starts_with("gravity = ") {
+                "gravity = [0.0, 0.0, -9.81]".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(!label_lines(&text).contains_key("C7"));
+    let csv = analyze_trial(dir.path(), "rancho", &text, &st, &free);
+    let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
+    assert_eq!(n, 400);
+    assert!((50.0..70.0).contains(&(hi - lo)), "elbow range {}", hi - lo);
+    let without = peak(&csv, "r_shoulder_moment_fe_Nm");
+    let pushrim = text.replacen(
+        "# [sensor]\n",
+        "[sensor]\nside = \"r\"\nchannels = [\"WHLCHR FX\", \"WHLCHR FY\", \"WHLCHR FZ\", \"WHLCHR TQ\", \"HAND ANGLE\", \"WHL ANGLE\"]\nscale = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]\nrotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\norigin = \"r_hand\"\nbias_seconds = 0.0\n",
+        1,
+    );
+    assert_ne!(pushrim, text);
+    let csv = analyze_trial(dir.path(), "rancho_pushrim", &pushrim, &st, &free);
+    let with = peak(&csv, "r_shoulder_moment_fe_Nm");
+    let force = peak(&csv, "r_shoulder_force_x_N");
+    eprintln!(
+        "rancho: elbow range {:.1}°, peak shoulder fe moment {without:.2} N·m without, {with:.2} N·m with the pushrim (|Fx| ≤ {force:.1} N)",
+        hi - lo
+    );
+    assert!(with > without + 5.0, "{with} {without}");
+}
+
+/// OpenCap's augmented markers: init knows them; there is no IJ, PX or T8, so no thorax, and
+/// the left arm, mirrored through the thorax, is refused with that reason (the draft still
+/// written). The right arm alone, with OpenCap's Y-up gravity given, is analysed.
+#[test]
+fn opencap_right_arm_init_then_analyze() {
+    let Some(walk) = lab_file("opencap/walk.trc") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (text, o) = init(
+        &walk,
+        &[
+            "--mass",
+            "83",
+            "--height",
+            "1.86",
+            "--sex",
+            "male",
+            "--static-frames",
+            "100:101",
+        ],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("the left arm is mirrored into a right-equivalent arm through the thorax's sagittal plane, and there is no thorax: IJ, PX, T8 missing"),
+        "{e}"
+    );
+    assert!(
+        text.contains("# IJ = FILL_IN  # incisura jugularis: no label of the static trial is it"),
+        "{text}"
+    );
+    let labels = label_lines(&text);
+    for (k, v) in [
+        ("C7", "C7_study"),
+        ("RGH", "r_shoulder_study"),
+        ("RUA1", "r_shoulder_study"),
+        ("REL", "r_lelbow_study"),
+        ("REM", "r_melbow_study"),
+        ("RRS", "r_lwrist_study"),
+        ("RUS", "r_mwrist_study"),
+        ("LEL", "L_lelbow_study"),
+    ] {
+        assert_eq!(labels.get(k).map(String::as_str), Some(v), "{k}\n{text}");
+    }
+    let right: String = text
+        .lines()
+        .map(|l| match l {
+            l if l.starts_with("sides = ") => "sides = [\"r\"]".to_string(),
+            l if l.starts_with("gravity = ") => "gravity = [0.0, -9.81, 0.0]".to_string(),
+            l => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let csv = analyze_trial(dir.path(), "opencap", &right, &walk, &walk);
+    let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
+    eprintln!("opencap: r elbow flexion {lo:.1}–{hi:.1}° in {n} of 222 frames");
+    assert!(n > 50 && lo > 0.0 && hi < 150.0, "{lo} {hi} {n}");
+    // The augmented markers are not rigid: the frames without a pose are named.
+    let json = csv.with_extension("json");
+    assert!(
+        kinds(&json)
+            .iter()
+            .any(|k| k == "segment-missing" || k == "tracking-residual"),
+        "{:?}",
+        kinds(&json)
+    );
+}
+
+/// OpenSim's Rajagopal set: CLAV as IJ and C7 with no PX or T8 give the thorax of IJ, C7 and
+/// the acromia (warned); the running trial is analysed with shoulder angles. The running
+/// trial as a static trial is refused (not still), its draft written. arm26's three markers
+/// are refused, naming the medial epicondyle and ulnar styloid it lacks, with the draft's
+/// FILL_IN lines.
+#[test]
+fn opensim_rajagopal_and_arm26_init() {
+    let (Some(st), Some(run)) = (
+        lab_file("opensim-rajagopal/subject01_static.trc"),
+        lab_file("opensim-rajagopal/subject01_run.trc"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let body = ["--mass", "75", "--height", "1.8", "--sex", "male"];
+    let (text, o) = init(&st, &body);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{e}");
+    assert!(
+        e.contains("defined from IJ, C7 and the acromia RAC and LAC"),
+        "{e}"
+    );
+    let labels = label_lines(&text);
+    for (k, v) in [
+        ("IJ", "CLAV"),
+        ("RAC", "RACR"),
+        ("RGH", "RSJC"),
+        ("REL", "RLEL"),
+        ("REM", "RMEL"),
+        ("RRS", "RFAradius"),
+        ("RUS", "RFAulna"),
+        ("RFA1", "RFAsuperior"),
+        ("LAC", "LACR"),
+    ] {
+        assert_eq!(labels.get(k).map(String::as_str), Some(v), "{k}\n{text}");
+    }
+    assert_eq!(parsed(&text).gravity, [0.0, -9.81, 0.0]);
+    let csv = analyze_trial(dir.path(), "rajagopal", &text, &st, &run);
+    let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
+    let (slo, shi, sn) = range_of(&csv, "r_shoulder_angle_fe_deg");
+    eprintln!(
+        "rajagopal run: r elbow {lo:.1}–{hi:.1}°, r shoulder fe {slo:.1}–{shi:.1}°, peak r shoulder fe moment {:.2} N·m",
+        peak(&csv, "r_shoulder_moment_fe_Nm")
+    );
+    assert_eq!((n, sn), (510, 510));
+    assert!(
+        (35.0..60.0).contains(&(hi - lo)) && (30.0..60.0).contains(&(shi - slo)),
+        "{lo} {hi} {slo} {shi}"
+    );
+    let (text, o) = init(&run, &body);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("the static trial is not still"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        text.contains("# PX = FILL_IN") && text.contains("IJ = \"CLAV\""),
+        "{text}"
+    );
+    let Some(arm26) = data("opensim-arm26/arm26_elbow_flex.trc") else {
+        return;
+    };
+    let (text, o) = init(&arm26, &body);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("no arm of the isb-clusters model") && e.contains("REM, RUS"),
+        "{e}"
+    );
+    assert!(
+        text.contains("# REM = FILL_IN  # r medial epicondyle: no label of the static trial is it")
+            && text.contains("# RUS = FILL_IN  # r ulnar styloid")
+            && text.contains("# analyze REFUSES this file as it stands"),
+        "{text}"
+    );
+    let labels = label_lines(&text);
+    assert_eq!(
+        labels.get("REL").map(String::as_str),
+        Some("r_humerus_epicondyle")
+    );
+    assert_eq!(
+        labels.get("RRS").map(String::as_str),
+        Some("r_radius_styloid")
     );
 }

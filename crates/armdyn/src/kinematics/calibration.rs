@@ -225,9 +225,7 @@ impl ThoraxDefinition {
     fn frame(&self, st: &Static) -> Result<AnatomicalFrame, frames::FrameError> {
         let get = |n: &str| st.get(n).unwrap_or_else(|| unreachable!("{n} was found"));
         match self {
-            ThoraxDefinition::Isb => {
-                frames::thorax(&get("IJ"), &get("PX"), &get("C7"), &get("T8"))
-            }
+            ThoraxDefinition::Isb => frames::thorax(&get("IJ"), &get("PX"), &get("C7"), &get("T8")),
             ThoraxDefinition::Acromia { right, left } => {
                 frames::thorax_from_acromia(&get("IJ"), &get("C7"), &get(right), &get(left))
             }
@@ -376,7 +374,11 @@ fn calibrate_inner(
     let name = |kind: SegmentKind, n: &str| canonical(side, kind, n);
     // In the (mirrored) right-equivalent space; a left arm's acromia change sides.
     let thorax_frame = match (&definition, physical_thorax) {
-        (Ok(d), Some(_)) => Some(d.mirrored(mirror.is_some()).frame(&st).map_err(|e| degenerate(e, data))?),
+        (Ok(d), Some(_)) => Some(
+            d.mirrored(mirror.is_some())
+                .frame(&st)
+                .map_err(|e| degenerate(e, data))?,
+        ),
         _ => None,
     };
     let thorax_extra: Vec<String> = match &definition {

@@ -230,11 +230,19 @@ mod tests {
         let (ij, c7) = (v(0.06, 1.40, 0.0), v(-0.06, 1.46, 0.0));
         let (r, l) = (v(-0.01, 1.45, 0.19), v(-0.01, 1.45, -0.19));
         let f = thorax_from_acromia(&ij, &c7, &r, &l).unwrap();
-        assert_relative_eq!(f.rotation.column(2).into_owned(), Vector3::z(), epsilon = 1e-12);
+        assert_relative_eq!(
+            f.rotation.column(2).into_owned(),
+            Vector3::z(),
+            epsilon = 1e-12
+        );
         // The long axis is normal to C7–IJ: tilted back from the lab's vertical by its slope.
         let y = f.rotation.column(1).into_owned();
         assert_relative_eq!(y.dot(&(ij - c7)), 0.0, epsilon = 1e-12);
-        assert_relative_eq!(y.angle(&Vector3::y()), (0.06f64 / 0.12).atan(), epsilon = 1e-12);
+        assert_relative_eq!(
+            y.angle(&Vector3::y()),
+            (0.06f64 / 0.12).atan(),
+            epsilon = 1e-12
+        );
         assert_eq!(f.origin, ij);
         assert_relative_eq!(f.rotation.determinant(), 1.0, epsilon = 1e-12);
         // Acromia on the C7–IJ line's direction: no frame.

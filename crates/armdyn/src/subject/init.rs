@@ -16,6 +16,7 @@
 
 mod pig;
 
+use super::marker_sets::MarkerSet;
 use super::presets::Preset;
 use super::reference::{KEYS, KeyDoc};
 use super::{PoseAxes, SubjectFile};
@@ -23,7 +24,6 @@ use crate::analyze::{AnalyzeError, StaticTrial, calibrate_subject};
 use crate::kinematics::SegmentKind;
 use crate::kinematics::calibration::{MAX_CLUSTER_MARKERS, canonical};
 use crate::kinematics::markers::{MarkerData, MarkerError};
-use super::marker_sets::MarkerSet;
 use crate::model::Side;
 use crate::warning::{Warning, WarningKind};
 use armdyn_bsp::Sex;
@@ -335,10 +335,7 @@ fn recognise(label: &str) -> Option<(Target, Option<Side>, Rank)> {
 /// Every role a label plays (one, or a landmark and a tracking marker: Rancho's `RTB`): the
 /// user's `[marker_set]` first, then the whole labels of [`WHOLE_LABELS`], the built-in marker
 /// sets ([`super::marker_sets`]), and the spellings of [`SPELLINGS`].
-fn recognise_all(
-    label: &str,
-    user: Option<&MarkerSet>,
-) -> Vec<(Target, Option<Side>, Rank)> {
+fn recognise_all(label: &str, user: Option<&MarkerSet>) -> Vec<(Target, Option<Side>, Rank)> {
     let k = key(strip_prefix(label));
     if let Some(r) = user.and_then(|u| u.roles(label)) {
         return from_role(&r);

@@ -171,7 +171,11 @@ impl MarkerSet {
                 return Err(ConfigError::new(
                     file,
                     format!("{at}.tracking"),
-                    format!("'{}' is the thorax landmark {l}: it cannot track the {}", m.label, t.kind().name()),
+                    format!(
+                        "'{}' is the thorax landmark {l}: it cannot track the {}",
+                        m.label,
+                        t.kind().name()
+                    ),
                 ));
             }
             for l in std::iter::once(&m.label).chain(m.left.as_ref()) {
@@ -179,7 +183,9 @@ impl MarkerSet {
                     return Err(ConfigError::new(
                         file,
                         format!("{at}.label"),
-                        format!("'{l}' is listed twice: one label has one entry (give both roles in it)"),
+                        format!(
+                            "'{l}' is listed twice: one label has one entry (give both roles in it)"
+                        ),
                     ));
                 }
             }
@@ -250,11 +256,23 @@ pub fn read_table(file: &Path) -> Result<MarkerSet, ConfigError> {
 const SOURCES: [(&str, &str); 7] = [
     ("lyon.toml", include_str!("../../marker_sets/lyon.toml")),
     ("rancho.toml", include_str!("../../marker_sets/rancho.toml")),
-    ("rajagopal.toml", include_str!("../../marker_sets/rajagopal.toml")),
+    (
+        "rajagopal.toml",
+        include_str!("../../marker_sets/rajagopal.toml"),
+    ),
     ("arm26.toml", include_str!("../../marker_sets/arm26.toml")),
-    ("opencap.toml", include_str!("../../marker_sets/opencap.toml")),
-    ("visual3d.toml", include_str!("../../marker_sets/visual3d.toml")),
-    ("plug-in-gait.toml", include_str!("../../marker_sets/plug-in-gait.toml")),
+    (
+        "opencap.toml",
+        include_str!("../../marker_sets/opencap.toml"),
+    ),
+    (
+        "visual3d.toml",
+        include_str!("../../marker_sets/visual3d.toml"),
+    ),
+    (
+        "plug-in-gait.toml",
+        include_str!("../../marker_sets/plug-in-gait.toml"),
+    ),
 ];
 
 /// The built-in marker sets (parsed once; a table that does not parse is a bug the tests
@@ -265,8 +283,8 @@ pub fn builtin() -> &'static [MarkerSet] {
         SOURCES
             .iter()
             .map(|(file, text)| {
-                let set: MarkerSet = toml::from_str(text)
-                    .unwrap_or_else(|e| panic!("marker_sets/{file}: {e}"));
+                let set: MarkerSet =
+                    toml::from_str(text).unwrap_or_else(|e| panic!("marker_sets/{file}: {e}"));
                 set.validate(Path::new(file), "marker_set")
                     .unwrap_or_else(|e| panic!("{e}"));
                 set
@@ -284,7 +302,9 @@ pub fn builtin_roles(label: &str) -> Option<Role> {
 /// messages: `RLEL` → `REL` in rajagopal).
 pub fn canonical_of(label: &str) -> Option<(String, String)> {
     let r = builtin_roles(label)?;
-    let letter = r.side.map_or("", crate::kinematics::calibration::side_letter);
+    let letter = r
+        .side
+        .map_or("", crate::kinematics::calibration::side_letter);
     let name = match (r.landmark, r.tracking) {
         (Some(l), _) => format!("{letter}{l}"),
         (None, Some(k)) => format!("{letter}{}1", k.cluster_prefix()),
@@ -363,8 +383,14 @@ mod tests {
         assert_eq!(builtin_roles("R.Arm"), None);
         assert_eq!(builtin_roles("R.FRM"), None);
         assert!(builtin_roles("r.epi.lat").is_some());
-        assert_eq!(canonical_of("RLEL"), Some(("REL".into(), "rajagopal".into())));
-        assert_eq!(canonical_of("RUPA"), Some(("RUA1".into(), "visual3d".into())));
+        assert_eq!(
+            canonical_of("RLEL"),
+            Some(("REL".into(), "rajagopal".into()))
+        );
+        assert_eq!(
+            canonical_of("RUPA"),
+            Some(("RUA1".into(), "visual3d".into()))
+        );
     }
 
     #[test]
@@ -375,15 +401,22 @@ mod tests {
         };
         assert!(parse("[[marker]]\nlabel = \"A\"\nleft = \"B\"\nlandmark = \"EL\"\ntracking = \"upper_arm\"\n").is_ok());
         let e = parse("[[marker]]\nlabel = \"A\"\nlandmark = \"ELL\"\n").unwrap_err();
-        assert!(e.to_string().contains("'ELL' is not a landmark") && e.to_string().contains("did you mean 'EL'"), "{e}");
+        assert!(
+            e.to_string().contains("'ELL' is not a landmark")
+                && e.to_string().contains("did you mean 'EL'"),
+            "{e}"
+        );
         let e = parse("[[marker]]\nlabel = \"A\"\n").unwrap_err();
         assert!(e.to_string().contains("'A' has no role"), "{e}");
         let e = parse("[[marker]]\nlabel = \"A\"\nleft = \"B\"\nlandmark = \"IJ\"\n").unwrap_err();
         assert!(e.to_string().contains("marker_set.marker[0].left"), "{e}");
-        let e = parse("[[marker]]\nlabel = \"A\"\nlandmark = \"PX\"\ntracking = \"hand\"\n").unwrap_err();
+        let e = parse("[[marker]]\nlabel = \"A\"\nlandmark = \"PX\"\ntracking = \"hand\"\n")
+            .unwrap_err();
         assert!(e.to_string().contains("cannot track the hand"), "{e}");
         let e = parse("[[marker]]\nlabel = \"A\"\nlandmark = \"EL\"\n[[marker]]\nlabel = \"a\"\ntracking = \"hand\"\n").unwrap_err();
         assert!(e.to_string().contains("listed twice"), "{e}");
-        assert!(toml::from_str::<MarkerSet>("[[marker]]\nlabel = \"A\"\ntracking = \"leg\"\n").is_err());
+        assert!(
+            toml::from_str::<MarkerSet>("[[marker]]\nlabel = \"A\"\ntracking = \"leg\"\n").is_err()
+        );
     }
 }
