@@ -1145,6 +1145,18 @@ fn lyon_init_then_analyze() {
     }
     // Lyon's wheelchair markers (R.FRM …) are no one's forearm.
     assert!(!labels.values().any(|v| v.contains("FRM")), "{labels:?}");
+    // The draft carries the table: init reads it back from the draft itself.
+    assert!(
+        text.contains("[marker_set]\n")
+            && text.contains("{ label = \"R.Arm\", left = \"L.Arm\", tracking = \"forearm\" },"),
+        "{text}"
+    );
+    let draft = write(dir.path(), "draft.toml", &text);
+    let mut again = body.to_vec();
+    again.extend(["--marker-set", s(&draft)]);
+    let (text2, o) = init(&original, &again);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(label_lines(&text2), labels);
     let csv = analyze_trial(dir.path(), "lyon_original", &text, &original, &original);
     let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
     assert_eq!(n, 146);

@@ -617,6 +617,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         .as_deref()
         .map(super::marker_sets::read_table)
         .transpose()?;
+    subject.marker_set = user_set.clone();
     if let (Some(f), Some(u)) = (&opts.marker_set, &user_set) {
         p.notes.push(format!(
             "labels named by the [marker_set] of {} ({} labels) before the built-in sets",
@@ -1547,6 +1548,13 @@ impl Proposal {
         active.insert("gravity", show(&Vector3::from(s.gravity)));
         if let Some(p) = s.preset {
             active.insert("preset", quote(p.name()));
+        }
+        if let Some(m) = &s.marker_set {
+            active.insert("marker_set.name", quote(&m.name));
+            if let Some(t) = &m.title {
+                active.insert("marker_set.title", quote(t));
+            }
+            active.insert("marker_set.marker", m.inline_markers());
         }
         if let Some(probe) = s.probing.as_ref().and_then(|p| p.probe.as_ref()) {
             active.insert("probing.probe", quote(probe));

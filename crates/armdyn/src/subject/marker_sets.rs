@@ -44,6 +44,17 @@ pub enum TrackedSegment {
 }
 
 impl TrackedSegment {
+    /// The subject file's spelling (`upper_arm`).
+    pub fn name(self) -> &'static str {
+        match self {
+            TrackedSegment::Thorax => "thorax",
+            TrackedSegment::Clavicle => "clavicle",
+            TrackedSegment::UpperArm => "upper_arm",
+            TrackedSegment::Forearm => "forearm",
+            TrackedSegment::Hand => "hand",
+        }
+    }
+
     /// The model's segment.
     pub fn kind(self) -> SegmentKind {
         match self {
@@ -191,6 +202,36 @@ impl MarkerSet {
             }
         }
         Ok(())
+    }
+
+    /// The `marker` key's value as the subject file writes it: an array of inline tables, one
+    /// per line.
+    pub fn inline_markers(&self) -> String {
+        let q = |t: &str| toml::Value::String(t.to_string()).to_string();
+        let rows: Vec<String> = self
+            .markers
+            .iter()
+            .map(|m| {
+                let mut parts = vec![format!("label = {}", q(&m.label))];
+                if let Some(l) = &m.left {
+                    parts.push(format!("left = {}", q(l)));
+                }
+                if let Some(l) = &m.landmark {
+                    parts.push(format!("landmark = {}", q(l)));
+                }
+                if m.stands_in {
+                    parts.push("stands_in = true".into());
+                }
+                if let Some(t) = m.tracking {
+                    parts.push(format!("tracking = {}", q(t.name())));
+                }
+                if let Some(n) = &m.note {
+                    parts.push(format!("note = {}", q(n)));
+                }
+                format!("  {{ {} }},", parts.join(", "))
+            })
+            .collect();
+        format!("[\n{}\n]", rows.join("\n"))
     }
 
     /// The roles of `label` in this set (matched case-insensitively, a Vicon subject prefix
@@ -418,5 +459,11 @@ mod tests {
         assert!(
             toml::from_str::<MarkerSet>("[[marker]]\nlabel = \"A\"\ntracking = \"leg\"\n").is_err()
         );
+        // As the subject file writes it, it reads back the same.
+        let set: MarkerSet =
+            toml::from_str(include_str!("../../marker_sets/rancho.toml")).unwrap();
+        let text = format!("name = \"rancho\"\nmarker = {}\n", set.inline_markers());
+        let back: MarkerSet = toml::from_str(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back.markers, set.markers);
     }
 }
