@@ -460,8 +460,7 @@ mod tests {
             toml::from_str::<MarkerSet>("[[marker]]\nlabel = \"A\"\ntracking = \"leg\"\n").is_err()
         );
         // As the subject file writes it, it reads back the same.
-        let set: MarkerSet =
-            toml::from_str(include_str!("../../marker_sets/rancho.toml")).unwrap();
+        let set: MarkerSet = toml::from_str(include_str!("../../marker_sets/rancho.toml")).unwrap();
         let text = format!("name = \"rancho\"\nmarker = {}\n", set.inline_markers());
         let back: MarkerSet = toml::from_str(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
         assert_eq!(back.markers, set.markers);
