@@ -1034,7 +1034,15 @@ fn isb_labels(
         for n in &missing {
             p.open.push((
                 n.to_string(),
-                format!("{}: no label of the static trial is it", landmark_name(n)),
+                format!(
+                    "{}: no label of the static trial is it{}",
+                    landmark_name(n),
+                    if acromia {
+                        " (without PX and T8 the thorax is IJ, C7 and the acromia)"
+                    } else {
+                        ""
+                    }
+                ),
             ));
         }
     }
