@@ -13,6 +13,9 @@ use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use nalgebra::Vector3;
 use std::path::Path;
 
+#[allow(dead_code)]
+mod common;
+
 fn lab() -> VirtualLab {
     let cfg: SynthConfig = toml::from_str(
         r#"
@@ -298,4 +301,67 @@ fn a_subject_files_marker_set_is_checked() {
         e.contains("marker_set.marker[0].landmark") && e.contains("'GHJ' is not a landmark"),
         "{e}"
     );
+}
+
+/// Plug-in Gait's thorax markers (CLAV, STRN, C7, T10) in an isb-clusters recording: `init`
+/// reads them from the Plug-in Gait table as IJ, PX, C7 and T8 (CLAV was a clavicle cluster
+/// marker by its spelling), and the thorax is ISB's construction on them.
+#[test]
+fn plug_in_gait_thorax_markers_give_the_isb_thorax() {
+    let lab = lab();
+    let isb = model(&lab.subject, &lab.static_markers).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut labels = lab.static_markers.labels.clone();
+    for l in labels.iter_mut() {
+        let new = match l.as_str() {
+            "IJ" => "CLAV",
+            "PX" => "STRN",
+            "T8" => "T10",
+            _ => continue,
+        };
+        *l = new.to_string();
+    }
+    let trc = dir.path().join("static.trc");
+    common::write_trc(
+        &trc,
+        lab.static_markers.rate_hz,
+        &labels,
+        &lab.static_markers.positions,
+    );
+    let p = armdyn::subject::init::propose(&armdyn::subject::init::InitOptions {
+        static_trial: trc.clone(),
+        preset: None,
+        mass_kg: Some(30.0),
+        height_m: Some(1.35),
+        sex: Some(armdyn_bsp::Sex::Male),
+        static_frames: None,
+        subject_path: None,
+        units: None,
+        probing: Vec::new(),
+        marker_set: None,
+    })
+    .unwrap();
+    p.check.as_ref().unwrap();
+    let get = |k: &str| p.subject.labels.get(k).map(String::as_str);
+    assert_eq!(
+        (get("IJ"), get("PX"), get("T8")),
+        (Some("CLAV"), Some("STRN"), Some("T10"))
+    );
+    assert!(
+        !p.subject
+            .labels
+            .iter()
+            .any(|(k, v)| v == "CLAV" && k != "IJ"),
+        "{:?}",
+        p.subject.labels
+    );
+    let data = MarkerData::read(&trc, None).unwrap();
+    let mut subject = lab.subject.clone();
+    subject.labels = p.subject.labels.clone();
+    let pig = model(&subject, &data).unwrap();
+    let (a, b) = (
+        isb.calibrations[0].thorax.as_ref().unwrap().static_frame,
+        pig.calibrations[0].thorax.as_ref().unwrap().static_frame,
+    );
+    assert!((a.rotation - b.rotation).norm() < 1e-6 && (a.origin - b.origin).norm() < 1e-6);
 }
