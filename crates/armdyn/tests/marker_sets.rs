@@ -13,7 +13,6 @@ use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use nalgebra::Vector3;
 use std::path::Path;
 
-#[allow(dead_code)]
 mod common;
 
 fn lab() -> VirtualLab {
