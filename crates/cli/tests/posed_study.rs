@@ -164,9 +164,9 @@ fn a_study_of_plug_in_gait_subjects() {
     let o = armdyn(&["study", s(&study), "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
-    // The models are posed (the warnings say from what).
+    // The models are posed (the warnings say from what, merged over the subjects they concern).
     assert!(
-        err.contains("D1: ") && err.contains("r segments posed from Plug-in Gait"),
+        err.contains("r segments posed from Plug-in Gait") && err.contains("subjects or trials: D1, D2)"),
         "{err}"
     );
     for f in [
