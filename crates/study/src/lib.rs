@@ -46,6 +46,7 @@ pub mod batch;
 pub mod config;
 pub mod demo;
 pub mod headline;
+pub mod page;
 pub mod plot;
 pub mod repetitions;
 pub mod report;

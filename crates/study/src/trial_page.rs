@@ -18,8 +18,9 @@
 //! per kind, and the list to [`MAX_LISTED_WARNINGS`] warnings. The shaded intervals are also
 //! in the page as JSON (`<script type="application/json" id="marked-spans">`), for checks.
 
+use crate::page::view_json;
 use crate::plot::{Band, LegendEntry, Line, Panel, Span, decimate, decimate_band, render};
-use crate::report::{CSS, ERROR_CATCHER, THREE_JS, VIEW_JS, base64, esc, view_json};
+use crate::report::esc;
 use crate::study::arm_view;
 use crate::variables::{Quantity, all_variables};
 use armdyn::analyze::uncertainty::UncertaintyResult;
@@ -811,35 +812,21 @@ pub fn trial_page_with(
         })
         .collect();
 
-    let mut h = String::with_capacity(1_500_000);
     let title = esc(&format!("{} — {}", result.name, summary.subject));
-    let _ = writeln!(
-        h,
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{title}</title>\n<style>{CSS}\n.small{{color:#555;font-size:.88em}} h3{{margin-top:22px}}\
-         \ntd.kind{{white-space:nowrap}} .wide{{overflow-x:auto}}\
-         \n.timeline{{max-width:1100px;margin:12px 0 20px}} .tl-title{{font-weight:600;margin-bottom:4px}}\
-         \n.tl-row{{display:flex;align-items:center;margin:3px 0}} .tl-kind{{flex:0 0 150px;font-size:.88em}}\
-         \n.tl-track{{position:relative;flex:1;height:16px;background:#f3f3f3}} .tl-track span{{position:absolute;top:0;bottom:0}}\
-         \n.tl-axis{{background:none;height:18px;border-top:1px solid #999;font-size:.8em}} .tl-axis span{{transform:translateX(-50%);top:2px}}</style>\n<script>{ERROR_CATCHER}</script>"
-    );
-    if !views.is_empty() {
-        let _ = writeln!(
-            h,
-            "<!-- three.js r170, MIT licence, Copyright 2010-2024 Three.js Authors; inlined below as a data: URL module. -->\n\
-             <script type=\"importmap\">{{\"imports\":{{\"three\":\"data:text/javascript;base64,{}\"}}}}</script>",
-            base64(THREE_JS.as_bytes())
-        );
-    }
-    let _ = writeln!(
-        h,
-        "</head>\n<body data-ready=\"{}\">\n<div id=\"js-errors\" hidden></div>",
+    let mut h = crate::page::head(
+        &title,
+        "\n.small{color:#555;font-size:.88em} h3{margin-top:22px}\
+         \ntd.kind{white-space:nowrap} .wide{overflow-x:auto}\
+         \n.timeline{max-width:1100px;margin:12px 0 20px} .tl-title{font-weight:600;margin-bottom:4px}\
+         \n.tl-row{display:flex;align-items:center;margin:3px 0} .tl-kind{flex:0 0 150px;font-size:.88em}\
+         \n.tl-track{position:relative;flex:1;height:16px;background:#f3f3f3} .tl-track span{position:absolute;top:0;bottom:0}\
+         \n.tl-axis{background:none;height:18px;border-top:1px solid #999;font-size:.8em} .tl-axis span{transform:translateX(-50%);top:2px}",
+        !views.is_empty(),
         if views.is_empty() {
             "no-view"
         } else {
             "loading"
-        }
+        },
     );
     let arms: Vec<&str> = result.arms.iter().map(|a| side_name(a.side)).collect();
     let _ = writeln!(
@@ -924,23 +911,19 @@ pub fn trial_page_with(
              and shoulder girdle; blue: upper arm, forearm, hand. At the shoulder: the humeral X axis \
              (anterior, red) and Z axis (lateral, dark blue); the shoulder net force (black) and its \
              component along the humeral Z axis, F_fe (magenta), 30 mm per N. Play runs the trial in real \
-             time; the slider picks a frame.</p>\n\
-             <div id=\"view-status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
-             <canvas id=\"arm3d\" width=\"1100\" height=\"600\"></canvas>\n<div class=\"controls\">\
-             <button id=\"play\" type=\"button\">Play</button> <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\"></div>\n\
-             <div id=\"readout\"></div>\n\
-             <script type=\"application/json\" id=\"pose-data\">{}</script>\n<script type=\"module\">{VIEW_JS}</script>",
+             time; the slider picks a frame.</p>",
             num(views[0].rate_hz, 1),
-            // The file's clock: the view's frame 0 is the trial's first analysed frame.
-            view_json(&views).replacen(
-                '{',
-                &format!(
-                    "{{\"t0\":{},",
-                    result.time_s.first().copied().unwrap_or(0.0)
-                ),
-                1
-            )
         );
+        // The file's clock: the view's frame 0 is the trial's first analysed frame.
+        let pose = view_json(&views).replacen(
+            '{',
+            &format!(
+                "{{\"t0\":{},",
+                result.time_s.first().copied().unwrap_or(0.0)
+            ),
+            1,
+        );
+        h.push_str(&crate::page::view_html("", &pose));
     }
     methods_html(&mut h, summary);
     warnings_html(&mut h, &summary.warnings);
