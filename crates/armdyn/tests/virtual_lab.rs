@@ -626,3 +626,81 @@ fn sensor_scale_and_calibration() {
         }
     }
 }
+
+/// The hand load the result exposes (`ArmResult::hand_load`, which the trial page plots) is
+/// the sensor's load as the dynamics applied it, in the physical lab: without noise, filter or
+/// bias it is the virtual lab's true external force and moment, right and left (a left arm's
+/// reflected back from its right-equivalent space); the applied point follows the hand.
+#[test]
+fn the_hand_load_is_the_true_external_load_in_the_physical_lab() {
+    for side in [Side::Right, Side::Left] {
+        let cfg = SynthConfig { side, ..analytic() };
+        let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
+        let mut subject = lab.subject.clone();
+        subject.processing.lowpass_hz = 0.0;
+        let model = calibrate_subject(
+            &subject,
+            Path::new("subject.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .unwrap();
+        let r = analyze_data(
+            &model,
+            &lab.dynamic_markers,
+            &lab.analogs,
+            &TrialOptions {
+                keep_poses: true,
+                ..TrialOptions::default()
+            },
+        )
+        .unwrap();
+        let h = r.arms[0].hand_load.as_ref().expect("a sensor on this arm");
+        assert_eq!(h.lowpass_hz, 0.0);
+        let n = lab.trial.external_force.len();
+        assert_eq!(h.force_n.len(), n);
+        let scale = lab
+            .trial
+            .external_force
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.norm()));
+        assert!(scale > 1.0, "the virtual sensor pushes: {scale} N");
+        for k in 0..n {
+            let (f, m) = (&lab.trial.external_force[k], &lab.trial.external_moment[k]);
+            assert!(
+                (h.force_n[k] - f).norm() < 1e-6 * scale,
+                "{side:?} F at {k}"
+            );
+            assert!(
+                (h.moment_nm[k] - m).norm() < 1e-6 * scale.max(1.0),
+                "{side:?} M at {k}"
+            );
+        }
+        // The applied point is at the hand: an arm's length from the shoulder centre (both in
+        // the physical lab).
+        let gh = r.arms[0].poses.as_ref().unwrap().upper_arm.origin[0];
+        let gh = r.arms[0].mirror.map_or(gh, |m| m.apply(&gh));
+        let dist = (h.point_m[0] - gh).norm();
+        assert!(
+            dist < 1.0 && dist > 0.2,
+            "{side:?}: point {dist} m from the shoulder"
+        );
+    }
+    // No sensor, no hand load.
+    let mut cfg = analytic();
+    cfg.sensor = None;
+    let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
+    let model = calibrate_subject(
+        &lab.subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let r = analyze_data(
+        &model,
+        &lab.dynamic_markers,
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap();
+    assert!(r.arms[0].hand_load.is_none());
+}

@@ -246,7 +246,7 @@ fn angle_joints(arm: &ArmResult) -> Vec<(Joint, &JointAngles)> {
 fn side_name(side: Side) -> &'static str {
     match side {
         Side::Right => "right arm",
-        Side::Left => "left arm (mirrored to a right arm: SPEC §2)",
+        Side::Left => "left arm (mirrored to a right arm)",
     }
 }
 
@@ -381,7 +381,67 @@ fn figures(
             )?,
         });
     }
+    if let Some(hl) = &arm.hand_load {
+        out.push(hand_load_figure(t, hl, arm.side, spans, legend)?);
+    }
     Ok(out)
+}
+
+/// The sensor's load on the hand as the dynamics applied it: force, moment about the applied
+/// point and the point itself, lab axes (a left arm's in the physical lab).
+fn hand_load_figure(
+    t: &[f64],
+    hl: &armdyn::analyze::HandLoad,
+    side: Side,
+    spans: &[Span],
+    legend: &[LegendEntry],
+) -> Result<Figure, String> {
+    let arm = match side {
+        Side::Right => "right arm",
+        Side::Left => "left arm",
+    };
+    let mut panels = Vec::new();
+    for (what, v, unit, sense) in [
+        ("F", &hl.force_n, "N", "along"),
+        ("M", &hl.moment_nm, "N·m", "about"),
+        ("point", &hl.point_m, "m", ""),
+    ] {
+        for (i, c) in ["X", "Y", "Z"].into_iter().enumerate() {
+            let y: Vec<f64> = v.iter().map(|p| p[i]).collect();
+            let mut p = if what == "point" {
+                Panel::new(
+                    format!("applied point {c}"),
+                    "time (s)",
+                    format!("point {c} (m), lab {c}"),
+                )
+            } else {
+                Panel::new(
+                    format!("hand {what}_{}", c.to_lowercase()),
+                    "time (s)",
+                    format!("{what}_{} ({unit}), + {sense} lab {c}", c.to_lowercase()),
+                )
+            };
+            p.lines.push(Line {
+                label: None,
+                colour: crate::plot::GROUP_A,
+                points: decimate(t, &y, MAX_POINTS),
+                width: 2,
+                dashed: false,
+            });
+            p.spans = spans.to_vec();
+            panels.push(p);
+        }
+    }
+    Ok(Figure {
+        id: format!("{side}-hand-load"),
+        caption: format!(
+            "The force/torque sensor's load on the hand of the {arm}, as the dynamics applied it \
+             (the methods' sensor table says how it was made): the force on the hand (N) and the \
+             moment on it about the applied point (N·m), both in the lab axes, and the applied \
+             point, the sensor origin (m, lab)."
+        ),
+        svg: render(&format!("Hand load, {arm}"), legend, &panels, 3, PANEL)?,
+    })
 }
 
 /// The Monte Carlo band of one load variable of an arm (`<column>_mc_lo` … `_mc_hi` of
@@ -688,6 +748,8 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
     }
     h.push_str("</table>\n");
 
+    sensor_html(h, m.sensor.as_ref());
+
     if !m.labels.is_empty() {
         h.push_str("<h3>Marker labels</h3>\n<table><tr><th class=\"l\">marker</th><th class=\"l\">label in the file</th></tr>\n");
         for (k, v) in &m.labels {
@@ -697,36 +759,194 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
     }
 }
 
+/// The sensor's settings (methods' `sensor`), or that nothing acts on the hands.
+fn sensor_html(h: &mut String, sensor: Option<&armdyn::analyze::methods::SensorMethods>) {
+    h.push_str("<h3 id=\"sensor\">Hand load</h3>\n");
+    let Some(s) = sensor else {
+        h.push_str(
+            "<p>No force/torque sensor (<code>[sensor]</code>): nothing is applied to the hands; \
+             the joint loads are those of gravity and of the segments' own inertia.</p>\n",
+        );
+        return;
+    };
+    let fmt_row = |v: &[f64]| v.iter().map(|x| num(*x, 4)).collect::<Vec<_>>().join(", ");
+    let calibration = match (s.calibration.as_str(), &s.scale, &s.matrix) {
+        ("scale", Some(sc), _) => format!("per-channel scale: {}", fmt_row(sc)),
+        ("matrix", _, Some(m)) => format!(
+            "6×6 matrix, rows: {}",
+            m.iter()
+                .map(|r| format!("[{}]", fmt_row(r)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        ),
+        _ => "none: the channels are in N and N·m".to_string(),
+    };
+    let rows = [
+        ("hand", side_name(s.side).to_string()),
+        ("source", esc(&s.source)),
+        (
+            "channels (Fx, Fy, Fz, Mx, My, Mz)",
+            s.channels
+                .iter()
+                .map(|c| format!("<code>{}</code>", esc(c)))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        ("calibration", esc(&calibration)),
+        (
+            "bias window",
+            if s.bias_seconds > 0.0 {
+                format!(
+                    "the mean of the first {} s of the recording (a load-free rest), removed from every frame",
+                    num(s.bias_seconds, 3)
+                )
+            } else {
+                "none: no bias removed".to_string()
+            },
+        ),
+        (
+            "filter",
+            if s.lowpass_hz > 0.0 {
+                format!(
+                    "zero-lag Butterworth low-pass, {} Hz (as the markers)",
+                    num(s.lowpass_hz, 2)
+                )
+            } else {
+                "none".to_string()
+            },
+        ),
+        (
+            "rotation (sensor → lab)",
+            format!(
+                "{} ({}): {}",
+                s.rotation
+                    .iter()
+                    .map(|r| format!("[{}]", fmt_row(r)))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                esc(&s.rotation_from),
+                esc(&s.orientation)
+            ),
+        ),
+        ("applied point", esc(&s.point)),
+        (
+            "the channels give",
+            match s.reports {
+                armdyn::subject::SensorReports::ForceOnHand => "the force on the hand",
+                armdyn::subject::SensorReports::ForceByHand => "the force by the hand (negated)",
+            }
+            .to_string(),
+        ),
+    ];
+    h.push_str("<table id=\"sensor-methods\">\n");
+    for (k, v) in rows {
+        row(h, &[esc(k), v]);
+    }
+    h.push_str("</table>\n");
+}
+
+/// Warnings of one kind over one frame range of one file, merged for the list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergedWarning {
+    /// The kind.
+    pub kind: WarningKind,
+    /// The file concerned.
+    pub file: Option<String>,
+    /// The frames (none: the warning names no frames).
+    pub frames: Option<armdyn::warning::FrameSpan>,
+    /// How many warnings it stands for.
+    pub count: usize,
+    /// Their distinct messages, in order.
+    pub messages: Vec<String>,
+}
+
+/// `warnings` merged: one entry per kind, file and frame range, in the order each first
+/// appears.
+pub fn merge_warnings(warnings: &[Warning]) -> Vec<MergedWarning> {
+    let mut out: Vec<MergedWarning> = Vec::new();
+    let key = |f: &Option<armdyn::warning::FrameSpan>| f.map(|f| (f.first, f.last));
+    for w in warnings {
+        match out
+            .iter_mut()
+            .find(|m| m.kind == w.kind && m.file == w.file && key(&m.frames) == key(&w.frames))
+        {
+            Some(m) => {
+                m.count += 1;
+                if !m.messages.contains(&w.message) {
+                    m.messages.push(w.message.clone());
+                }
+            }
+            None => out.push(MergedWarning {
+                kind: w.kind,
+                file: w.file.clone(),
+                frames: w.frames,
+                count: 1,
+                messages: vec![w.message.clone()],
+            }),
+        }
+    }
+    out
+}
+
+/// Distinct messages shown per merged line at most.
+const MESSAGES_PER_LINE: usize = 3;
+
 fn warnings_html(h: &mut String, warnings: &[Warning]) {
     let _ = writeln!(h, "<h2 id=\"warnings\">Warnings ({})</h2>", warnings.len());
     if warnings.is_empty() {
         h.push_str("<p>None.</p>\n");
         return;
     }
+    let merged = merge_warnings(warnings);
+    let _ = writeln!(
+        h,
+        "<p>{} line{}: warnings of one kind over the same frames of the same file are merged \
+         (the count says how many; every warning is in the trial's JSON summary).</p>",
+        merged.len(),
+        if merged.len() == 1 { "" } else { "s" }
+    );
     h.push_str(
         "<table id=\"warning-list\"><tr><th class=\"l\">kind</th><th class=\"l\">frames (as the file counts them)</th>\
-         <th class=\"l\">message</th></tr>\n",
+         <th>count</th><th class=\"l\">message</th></tr>\n",
     );
-    for w in warnings.iter().take(MAX_LISTED_WARNINGS) {
-        let c = kind_colour(w.kind);
+    for m in merged.iter().take(MAX_LISTED_WARNINGS) {
+        let c = kind_colour(m.kind);
+        let mut text: Vec<String> = m
+            .messages
+            .iter()
+            .take(MESSAGES_PER_LINE)
+            .map(|t| esc(t))
+            .collect();
+        if m.messages.len() > MESSAGES_PER_LINE {
+            text.push(format!(
+                "… and {} other message{}",
+                m.messages.len() - MESSAGES_PER_LINE,
+                if m.messages.len() - MESSAGES_PER_LINE == 1 {
+                    ""
+                } else {
+                    "s"
+                }
+            ));
+        }
         let _ = writeln!(
             h,
-            "<tr><td class=\"l kind\"><span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}</td>\
-             <td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+            "<tr><td class=\"l kind\"><span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}</td>\
+             <td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
             c.0,
             c.1,
             c.2,
-            esc(&kind_name(w.kind)),
-            w.frames.map_or("–".into(), |f| esc(&f.to_string())),
-            esc(&w.message)
+            esc(&kind_name(m.kind)),
+            m.frames.map_or("–".into(), |f| esc(&f.to_string())),
+            m.count,
+            text.join("<br>")
         );
     }
     h.push_str("</table>\n");
-    if warnings.len() > MAX_LISTED_WARNINGS {
+    if merged.len() > MAX_LISTED_WARNINGS {
         let _ = writeln!(
             h,
-            "<p>… and {} more (all of them in the trial's JSON summary).</p>",
-            warnings.len() - MAX_LISTED_WARNINGS
+            "<p>… and {} more lines (all the warnings in the trial's JSON summary).</p>",
+            merged.len() - MAX_LISTED_WARNINGS
         );
     }
 }
@@ -874,9 +1094,18 @@ pub fn trial_page_with(
          and shaded on the curves in their kind's colour (a one-frame warning at least 0.4 % of the trial \
          wide; the static trial's are only listed); the list is <a href=\"#warnings\">below</a>.</p>\n",
     );
-    h.push_str(
-        "<nav>Contents: <a href=\"#curves\">curves</a> · <a href=\"#view3d\">3-D view</a> · \
-         <a href=\"#methods\">methods</a> · <a href=\"#warnings\">warnings</a></nav>\n<h2 id=\"curves\">Curves</h2>\n",
+    let hand_load = result
+        .arms
+        .iter()
+        .find(|a| a.hand_load.is_some())
+        .map_or(String::new(), |a| {
+            format!("<a href=\"#fig-{}-hand-load\">hand load</a> · ", a.side)
+        });
+    let _ = writeln!(
+        h,
+        "<nav aria-label=\"Contents\">Contents: <a href=\"#curves\">curves</a> · {hand_load}<a href=\"#view3d\">3-D view</a> · \
+         <a href=\"#methods\">methods</a> · <a href=\"#sensor\">sensor</a> · <a href=\"#warnings\">warnings ({})</a></nav>\n<h2 id=\"curves\">Curves</h2>",
+        summary.warnings.len()
     );
     if let Some(u) = bands {
         uncertainty_html(&mut h, u, &result.name);

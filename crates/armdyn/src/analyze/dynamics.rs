@@ -43,6 +43,29 @@ pub(crate) fn arm_chain(
     derived: bool,
     warnings: &mut Vec<crate::warning::Warning>,
 ) -> Result<ArmLoads, AnalyzeError> {
+    arm_chain_with_load(
+        subject, cal, params, scales, poses, forearm_m, markers, analogs, sequences, derived,
+        warnings,
+    )
+    .map(|(loads, _)| loads)
+}
+
+/// As [`arm_chain`], also returning the hand's external load as applied (right-equivalent
+/// space, as the dynamics saw it).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn arm_chain_with_load(
+    subject: &crate::subject::SubjectFile,
+    cal: &crate::kinematics::calibration::Calibration,
+    params: &ArmParameters,
+    scales: Option<&[Vec<f64>; 3]>,
+    poses: &crate::kinematics::tracking::TrialPoses,
+    forearm_m: f64,
+    markers: &crate::kinematics::markers::MarkerData,
+    analogs: &super::AnalogChannels,
+    sequences: &super::AngleSequences,
+    derived: bool,
+    warnings: &mut Vec<crate::warning::Warning>,
+) -> Result<(ArmLoads, ExternalWrench), AnalyzeError> {
     let hand = super::tracking::hand_or_rigid(poses, forearm_m);
     let kin = super::rates::arm_rates(poses, &hand, params, scales, markers.rate_hz);
     let ext =
@@ -69,5 +92,5 @@ pub(crate) fn arm_chain(
     if let Some(m) = cal.mirror {
         m.reflect_loads(&mut loads);
     }
-    Ok(loads)
+    Ok((loads, ext))
 }

@@ -43,6 +43,114 @@ pub struct Methods {
     pub gravity_m_s2: [f64; 3],
     /// The label map: canonical marker name → the file's label.
     pub labels: BTreeMap<String, String>,
+    /// The force/torque sensor on the hand (`None`: no `[sensor]`, nothing applied to the
+    /// hands).
+    pub sensor: Option<SensorMethods>,
+}
+
+/// The force/torque sensor on a hand: where its load comes from and how it was made.
+#[derive(Debug, Clone, Serialize)]
+pub struct SensorMethods {
+    /// The hand holding it.
+    pub side: Side,
+    /// Where its channels come from: the trial's analog channels or a CSV file.
+    pub source: String,
+    /// The channels of Fx, Fy, Fz, Mx, My, Mz: analog labels, or the CSV's 0-based columns
+    /// (`"none"` for moments a CSV does not give).
+    pub channels: Vec<String>,
+    /// How the channels become N and N·m: `"none"`, `"scale"` (per channel) or
+    /// `"matrix"` (6×6).
+    pub calibration: String,
+    /// The per-channel scale (with `calibration = "scale"`).
+    pub scale: Option<[f64; 6]>,
+    /// The 6×6 calibration matrix, rows (with `calibration = "matrix"`).
+    pub matrix: Option<[[f64; 6]; 6]>,
+    /// The bias: the mean of the first `bias_seconds` of the recording (a load-free rest),
+    /// removed from every frame (0: no bias removed).
+    pub bias_seconds: f64,
+    /// The zero-lag low-pass cutoff applied to the channels, Hz (0: none).
+    pub lowpass_hz: f64,
+    /// The sensor → lab rotation in use (rows); with `markers`, the sensor → marker-frame
+    /// mounting.
+    pub rotation: [[f64; 3]; 3],
+    /// Whether `rotation` was given (`"given"`) or is the default (`"default"`).
+    pub rotation_from: String,
+    /// How the sensor's axes reach the lab.
+    pub orientation: String,
+    /// Where the load acts (the sensor origin; the moment is about it).
+    pub point: String,
+    /// Whether the channels give the force on the hand or by it (then negated).
+    pub reports: crate::subject::SensorReports,
+}
+
+/// The methods entry of the subject's sensor; `lowpass_hz` as the trial applied it.
+fn sensor_methods(s: &crate::subject::SensorConfig, lowpass_hz: f64) -> SensorMethods {
+    let (source, channels) = match &s.csv {
+        Some(c) => (
+            format!("CSV file {} at {} Hz", c.file, c.rate_hz),
+            c.force_columns
+                .iter()
+                .map(|i| format!("column {i}"))
+                .chain(match c.moment_columns {
+                    Some(m) => m.map(|i| format!("column {i}")).to_vec(),
+                    None => vec!["none".to_string(); 3],
+                })
+                .collect(),
+        ),
+        None => (
+            "the trial's analog channels".to_string(),
+            s.channels.to_vec(),
+        ),
+    };
+    let calibration = match (&s.calibration, &s.scale) {
+        (Some(_), _) => "matrix",
+        (None, Some(_)) => "scale",
+        (None, None) => "none",
+    };
+    let orientation = match (&s.markers, &s.origin, &s.origin_m) {
+        (Some(m), _, _) => format!(
+            "tracked by its markers {}: lab = R_markers(t) · rotation · sensor",
+            m.join(", ")
+        ),
+        _ => {
+            "fixed in the lab: lab = rotation · sensor, whatever the hand's orientation".to_string()
+        }
+    };
+    let offset = s.origin_offset_m.unwrap_or([0.0; 3]);
+    let point = match (&s.origin_m, &s.markers, &s.origin) {
+        (Some(p), _, _) => format!("fixed in the lab at ({}, {}, {}) m", p[0], p[1], p[2]),
+        (None, Some(m), _) => format!(
+            "the marker {} + ({}, {}, {}) m in the marker frame",
+            m[0], offset[0], offset[1], offset[2]
+        ),
+        (None, None, seg) => format!(
+            "the {} origin + ({}, {}, {}) m in its anatomical axes",
+            seg.as_deref().unwrap_or("hand"),
+            offset[0],
+            offset[1],
+            offset[2]
+        ),
+    };
+    SensorMethods {
+        side: s.side,
+        source,
+        channels,
+        calibration: calibration.to_string(),
+        scale: s.scale,
+        matrix: s.calibration,
+        bias_seconds: s.bias_seconds,
+        lowpass_hz,
+        rotation: s.effective_rotation(),
+        rotation_from: if s.rotation.is_some() {
+            "given"
+        } else {
+            "default"
+        }
+        .to_string(),
+        orientation,
+        point,
+        reports: s.reports,
+    }
 }
 
 /// One arm's segment parameters, lengths and joint centres.
@@ -241,5 +349,14 @@ pub fn methods(model: &SubjectModel, result: &TrialResult) -> Methods {
         .to_string(),
         gravity_m_s2: subject.gravity,
         labels: subject.labels.clone(),
+        sensor: subject.sensor.as_ref().map(|s| {
+            let applied = result
+                .arms
+                .iter()
+                .find(|a| a.side == s.side)
+                .and_then(|a| a.hand_load.as_ref())
+                .map_or(0.0, |h| h.lowpass_hz);
+            sensor_methods(s, applied)
+        }),
     }
 }

@@ -54,7 +54,7 @@ pub use outputs::{
     output_name, summarize, table, write_outputs, write_outputs_with,
 };
 pub use quality::SegmentQuality;
-pub use trial::{AngleSequences, ArmResult, Crop, TrialOptions, TrialResult};
+pub use trial::{AngleSequences, ArmResult, Crop, HandLoad, TrialOptions, TrialResult};
 
 use crate::kinematics::KinematicsError;
 use crate::kinematics::angles::{JointAngles, joint_angles};
@@ -259,7 +259,7 @@ fn analyze_with(
                     &model.lengths[i],
                 )
             });
-        let loads = dynamics::arm_chain(
+        let (loads, ext) = dynamics::arm_chain_with_load(
             subject,
             cal,
             &params,
@@ -298,6 +298,7 @@ fn analyze_with(
             parameters: params,
             quality: Vec::new(),
             suggested_lowpass_hz: quality::suggest_cutoff(markers, cal, &subject.labels),
+            hand_load: hand_load(subject, cal, ext, analogs),
         };
         // A segment calibrated but not tracked in this trial keeps its columns, empty.
         let untracked = |sequence| JointAngles {
@@ -482,4 +483,35 @@ fn missing_loads(
         .frames(span)
     })
     .collect()
+}
+
+/// The sensor's load on `cal`'s hand in the physical lab (the dynamics applied `ext` in the
+/// arm's right-equivalent space), `None` without a sensor on that arm.
+fn hand_load(
+    subject: &crate::subject::SubjectFile,
+    cal: &crate::kinematics::calibration::Calibration,
+    ext: crate::model::ExternalWrench,
+    analogs: &AnalogChannels,
+) -> Option<trial::HandLoad> {
+    subject.sensor.as_ref().filter(|s| s.side == cal.side)?;
+    // A plane reflection is its own inverse.
+    let (force_n, moment_nm, point_m) = match cal.mirror {
+        None => (ext.force, ext.moment, ext.point),
+        Some(m) => (
+            ext.force.iter().map(|v| m.polar(v)).collect(),
+            ext.moment.iter().map(|v| m.axial(v)).collect(),
+            ext.point.iter().map(|p| m.apply(p)).collect(),
+        ),
+    };
+    let cutoff = subject.processing.lowpass_hz;
+    Some(trial::HandLoad {
+        force_n,
+        moment_nm,
+        point_m,
+        lowpass_hz: if cutoff > 0.0 && !analogs.prefiltered {
+            cutoff
+        } else {
+            0.0
+        },
+    })
 }

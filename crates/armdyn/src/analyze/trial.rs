@@ -230,6 +230,24 @@ pub struct ArmResult {
     /// Winter's residual analysis on the upper-arm markers: the suggested low-pass cutoff, Hz
     /// (the median over their coordinates; `None` if too few samples).
     pub suggested_lowpass_hz: Option<f64>,
+    /// The force/torque sensor's load on the hand as the dynamics applied it, physical lab
+    /// (`None`: no sensor on this arm).
+    pub hand_load: Option<HandLoad>,
+}
+
+/// The external load on an arm's hand from its force/torque sensor, per frame, in the
+/// physical lab (a left arm's reflected back from its right-equivalent space).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandLoad {
+    /// The force on the hand, lab axes, N.
+    pub force_n: Vec<nalgebra::Vector3<f64>>,
+    /// The moment on the hand about `point_m`, lab axes, N·m.
+    pub moment_nm: Vec<nalgebra::Vector3<f64>>,
+    /// The point of application (the sensor origin), lab, m.
+    pub point_m: Vec<nalgebra::Vector3<f64>>,
+    /// The low-pass cutoff applied to the sensor's channels, Hz (0: none, also for channels
+    /// the source had already filtered).
+    pub lowpass_hz: f64,
 }
 
 impl ArmResult {
@@ -261,6 +279,11 @@ impl ArmResult {
         }
         if let Some(p) = self.poses.as_mut() {
             p.trim(a, n);
+        }
+        if let Some(h) = self.hand_load.as_mut() {
+            trim(&mut h.force_n, a, n);
+            trim(&mut h.moment_nm, a, n);
+            trim(&mut h.point_m, a, n);
         }
     }
 }
