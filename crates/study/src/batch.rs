@@ -191,6 +191,11 @@ pub fn analyze_study_trials(
                 message: e.to_string(),
             })?;
     }
+    // The trial pages share one copy of three.js, `<dir>/armdyn-3d.js`: not an input, and
+    // not someone else's file of that name.
+    if pages {
+        write_shared_script(dir, &inputs, file)?;
+    }
     let models: Vec<Result<SubjectModel, String>> = analyses
         .par_iter()
         .map(|a| a.model().map_err(|e| e.to_string()))
@@ -203,7 +208,7 @@ pub fn analyze_study_trials(
     let total = jobs.len();
     let done = AtomicUsize::new(0);
     progress(0, total);
-    let page: Option<armdyn::analyze::run::Page> = pages.then_some(crate::trial_page::page);
+    let page: Option<armdyn::analyze::run::Page> = pages.then_some(crate::trial_page::study_page);
     let outcomes = jobs
         .par_iter()
         .map(|&(i, j)| {
@@ -252,6 +257,38 @@ pub fn analyze_study_trials(
         .flat_map(|(p, m)| m.warnings.iter().map(|w| format!("{}: {w}", p.subject.id)))
         .collect();
     Ok(BatchResult { outcomes, warnings })
+}
+
+/// Writes the trial pages' shared script, [`crate::page::SHARED_SCRIPT`], into `dir`, refusing
+/// it where it would replace one of `inputs` or a file of that name armdyn did not write.
+fn write_shared_script(dir: &Path, inputs: &[PathBuf], study: &Path) -> Result<(), StudyError> {
+    let path = dir.join(crate::page::SHARED_SCRIPT);
+    armdyn::output::refuse_inputs_as_outputs(inputs, std::slice::from_ref(&path))
+        .map_err(crate::report::output_error)?;
+    if path.exists() {
+        let mut head = vec![0u8; crate::page::SHARED_SCRIPT_HEAD.len()];
+        let ours = std::fs::File::open(&path)
+            .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+            .is_ok()
+            && head == crate::page::SHARED_SCRIPT_HEAD.as_bytes();
+        if !ours {
+            return Err(StudyError::Trial {
+                file: study.to_path_buf(),
+                message: format!(
+                    "{} is not the trial pages' script armdyn writes: move it, or choose another output folder",
+                    path.display()
+                ),
+            });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|source| StudyError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    armdyn::output::atomic_write(&path, |w| {
+        std::io::Write::write_all(w, crate::page::shared_script().as_bytes())
+    })
+    .map_err(|source| StudyError::Io { path, source })
 }
 
 #[cfg(test)]

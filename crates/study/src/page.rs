@@ -78,12 +78,15 @@ pub(crate) const CSS: &str = r#"
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1600px;padding:0 24px 48px;color:#222;line-height:1.45}
 h1{font-size:1.7em;margin:24px 0 4px} h2{margin-top:36px;border-bottom:1px solid #ddd;padding-bottom:4px}
 figure{margin:16px 0} figure svg{width:100%;max-width:1100px;height:auto;display:block} figcaption{color:#444;font-size:.92em;margin-top:4px}
-.file{color:#888} ul.verdicts li{margin:4px 0} ul.verdicts li.disagree{background:#fff4e5;border-left:4px solid #d55e00;padding:2px 8px} table{border-collapse:collapse;margin:8px 0;font-size:.92em} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right} th{background:#f3f3f3}
+.file{color:#595959} ul.verdicts li{margin:4px 0} ul.verdicts li.disagree{background:#fff4e5;border-left:4px solid #d55e00;padding:2px 8px} table{border-collapse:collapse;margin:8px 0;font-size:.92em} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right} th{background:#f3f3f3}
 td.l,th.l{text-align:left} .sig{background:#fde2d2;font-weight:600} .note{background:#f6f8fa;border-left:4px solid #0072b2;padding:8px 12px}
 #js-errors{background:#fee;border:2px solid #c00;color:#900;padding:8px;white-space:pre-wrap;font-family:monospace}
 #view-status{font-weight:600;margin:6px 0} #view-status.fail{color:#b00;background:#fee;padding:8px;border:2px solid #c00}
-#arm3d{width:100%;max-width:1100px;aspect-ratio:1100/600;border:1px solid #ccc;display:block;background:#f7f7f7}
-.controls{margin:6px 0} .controls input[type=range]{width:520px;vertical-align:middle} #readout{font-family:monospace;white-space:pre}
+#arm3d{width:100%;max-width:1100px;aspect-ratio:1100/600;border:1px solid #ccc;display:block;background:#f7f7f7;touch-action:none}
+#arm3d:focus-visible{outline:3px solid #0072b2;outline-offset:2px} .hint{font-size:.88em;color:#555;margin:4px 0}
+.controls{margin:6px 0} .controls input[type=range]{width:min(520px,60%);vertical-align:middle} #readout{font-family:monospace;white-space:pre;overflow-x:auto}
+table{display:block;max-width:100%;overflow-x:auto} code{overflow-wrap:anywhere} nav{line-height:1.8}
+@media (max-width:600px){body{padding:0 10px 32px} h1{font-size:1.35em} .controls input[type=range]{width:100%}}
 .swatch{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px;vertical-align:middle}
 "#;
 
@@ -108,7 +111,7 @@ document.addEventListener('DOMContentLoaded', function () {
 "#;
 
 pub(crate) const VIEW_JS: &str = r#"
-import * as THREE from "three";
+let THREE;
 const status = document.getElementById('view-status');
 const canvas = document.getElementById('arm3d');
 function fail(msg) {
@@ -173,8 +176,24 @@ function main() {
   const camera = new THREE.PerspectiveCamera(38, W / H, 0.05, 50);
   camera.up.set(0, 0, 1);
   const zc = (data.subjects[0].gh[2] ?? 1.0) - 0.05;
-  camera.position.set(1.9, -1.2, zc + 0.95);
-  camera.lookAt(0, 0, zc - 0.05);
+  // The camera orbits the target (drag, wheel, pinch, keys): spherical coordinates about it.
+  const home = new THREE.Vector3(1.9, -1.2, zc + 0.95);
+  const target = new THREE.Vector3(0, 0, zc - 0.05);
+  const orbit = { r: 1, theta: 0, phi: 1 };
+  function place() {
+    orbit.phi = Math.min(Math.max(orbit.phi, 0.05), Math.PI - 0.05);
+    orbit.r = Math.min(Math.max(orbit.r, 0.4), 12);
+    const s = Math.sin(orbit.phi);
+    camera.position.set(target.x + orbit.r * s * Math.cos(orbit.theta),
+      target.y + orbit.r * s * Math.sin(orbit.theta), target.z + orbit.r * Math.cos(orbit.phi));
+    camera.lookAt(target);
+  }
+  function reset() {
+    const d = home.clone().sub(target);
+    orbit.r = d.length(); orbit.theta = Math.atan2(d.y, d.x); orbit.phi = Math.acos(d.z / orbit.r);
+    place();
+  }
+  reset();
   const up = new THREE.Vector3(0, 1, 0);
   const v3 = (arr, k) => arr[3 * k] === null || arr[3 * k] === undefined ? null
     : new THREE.Vector3(arr[3 * k], arr[3 * k + 1], arr[3 * k + 2]);
@@ -246,6 +265,64 @@ function main() {
   if (drawn < 2000) { fail('The 3-D view rendered an empty picture (' + drawn + ' pixels drawn).'); return; }
   status.textContent = '3-D view: ' + frames + ' frames at ' + Number(rate.toFixed(2)) + ' Hz (WebGL ' + (renderer.capabilities.isWebGL2 ? '2' : '1') + ').';
   document.body.dataset.ready = '3d';
+  const redraw = () => renderer.render(scene, camera);
+  const turn = (dt, dp) => { orbit.theta += dt; orbit.phi += dp; place(); redraw(); };
+  const zoom = f => { orbit.r *= f; place(); redraw(); };
+  const pointers = new Map();
+  canvas.addEventListener('pointerdown', e => {
+    pointers.set(e.pointerId, { x: e.clientX, y: e.clientY });
+    try { canvas.setPointerCapture(e.pointerId); } catch (_) { /* a synthetic pointer */ }
+  });
+  const release = e => pointers.delete(e.pointerId);
+  canvas.addEventListener('pointerup', release);
+  canvas.addEventListener('pointercancel', release);
+  canvas.addEventListener('pointermove', e => {
+    const p = pointers.get(e.pointerId);
+    if (!p) return;
+    if (pointers.size === 1) {
+      turn(-(e.clientX - p.x) * 0.008, -(e.clientY - p.y) * 0.008);
+    } else if (pointers.size === 2) {
+      // Pinch: the distance between the two fingers scales the distance to the target.
+      const q = [...pointers.entries()].find(([id]) => id !== e.pointerId)[1];
+      const before = Math.hypot(p.x - q.x, p.y - q.y), after = Math.hypot(e.clientX - q.x, e.clientY - q.y);
+      if (before > 0 && after > 0) zoom(before / after);
+    }
+    p.x = e.clientX; p.y = e.clientY;
+  });
+  canvas.addEventListener('wheel', e => { e.preventDefault(); zoom(Math.exp(e.deltaY * 0.0015)); }, { passive: false });
+  canvas.addEventListener('keydown', e => {
+    const k = e.key, step = 0.08;
+    if (k === 'ArrowLeft') turn(step, 0);
+    else if (k === 'ArrowRight') turn(-step, 0);
+    else if (k === 'ArrowUp') turn(0, -step);
+    else if (k === 'ArrowDown') turn(0, step);
+    else if (k === '+' || k === '=') zoom(1 / 1.15);
+    else if (k === '-' || k === '_') zoom(1.15);
+    else if (k === '0' || k === 'Home') { reset(); redraw(); }
+    else return;
+    e.preventDefault();
+  });
+  // For the browser test (page address ending in #orbit-test): a key, a wheel turn and a drag
+  // must each move the camera; the result in <body data-orbit>.
+  if (location.hash === '#orbit-test') {
+    const pos = () => camera.position.clone();
+    const moved = (a) => a.distanceTo(camera.position) > 1e-3;
+    const checks = [];
+    let a = pos();
+    canvas.dispatchEvent(new KeyboardEvent('keydown', { key: 'ArrowLeft', bubbles: true }));
+    checks.push(['key', moved(a)]);
+    a = pos(); const r0 = orbit.r;
+    canvas.dispatchEvent(new WheelEvent('wheel', { deltaY: -400, bubbles: true, cancelable: true }));
+    checks.push(['wheel', moved(a) && orbit.r < r0]);
+    a = pos();
+    const pe = (type, x) => new PointerEvent(type, { pointerId: 7, clientX: x, clientY: 100, bubbles: true });
+    canvas.dispatchEvent(pe('pointerdown', 100));
+    canvas.dispatchEvent(pe('pointermove', 160));
+    canvas.dispatchEvent(pe('pointerup', 160));
+    checks.push(['drag', moved(a)]);
+    const bad = checks.filter(c => !c[1]).map(c => c[0]);
+    document.body.dataset.orbit = bad.length ? 'failed: ' + bad.join(', ') : 'ok';
+  }
   let playing = false, t0 = 0, kStart = k0;
   const button = document.getElementById('play');
   button.addEventListener('click', () => {
@@ -259,44 +336,200 @@ function main() {
     requestAnimationFrame(tick);
   }
 }
-try { main(); } catch (e) { window.__armdynReport('3-D view: ' + e.message); fail('The 3-D view failed: ' + e.message); }
+try {
+  const url = window.__armdynThreeURL;
+  if (!url) throw new Error('three.js is missing from this page');
+  THREE = await import(url);
+  main();
+} catch (e) {
+  const shared = document.querySelector('script[data-three]');
+  const why = shared && !window.__armdynThreeURL
+    ? 'the shared script ' + shared.getAttribute('src') + ' beside the trial folders did not load'
+    : e.message;
+  window.__armdynReport('3-D view: ' + why);
+  fail('The 3-D view failed: ' + why + '.');
+}
+"#;
+
+/// How a page carries three.js for its 3-D view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Three<'a> {
+    /// No 3-D view.
+    None,
+    /// Inside the page, as a `data:` URL (a single file that needs nothing beside it).
+    Inline,
+    /// The shared script [`SHARED_SCRIPT`] at this relative address (a study's trial pages).
+    Shared(&'a str),
+}
+
+/// The name of the script a study writes once beside its subjects' folders, which their trial
+/// pages load instead of each carrying three.js ([`shared_script`]).
+pub const SHARED_SCRIPT: &str = "armdyn-3d.js";
+
+/// The first line of [`shared_script`], by which armdyn knows the file as its own.
+pub const SHARED_SCRIPT_HEAD: &str =
+    "/* armdyn: three.js for the 3-D view of the trial pages in the folders beside this file. */";
+
+/// The shared script's text: three.js r170 (its MIT licence header kept inside), handed to the
+/// pages as a `blob:` module address in `window.__armdynThreeURL`. A classic script, since
+/// browsers refuse module scripts from `file:` addresses.
+pub fn shared_script() -> String {
+    format!(
+        "{SHARED_SCRIPT_HEAD}\nwindow.__armdynThreeURL = URL.createObjectURL(new Blob([{}], {{ type: 'text/javascript' }}));\n",
+        serde_json::to_string(THREE_JS).unwrap_or_default()
+    )
+}
+
+/// Makes a table that is wider than the page keyboard-scrollable (`tabindex="0"`, and a name),
+/// as the page loads and when it is resized.
+const SCROLL_JS: &str = r#"
+(function () {
+  function mark() {
+    document.querySelectorAll('table').forEach(function (t) {
+      if (t.scrollWidth > t.clientWidth + 1) {
+        t.setAttribute('tabindex', '0');
+        if (!t.hasAttribute('aria-label')) t.setAttribute('aria-label', 'table, scrolls sideways');
+      } else if (t.getAttribute('aria-label') === 'table, scrolls sideways') {
+        t.removeAttribute('tabindex'); t.removeAttribute('aria-label');
+      }
+    });
+  }
+  document.addEventListener('DOMContentLoaded', mark);
+  window.addEventListener('resize', mark);
+})();
 "#;
 
 /// The page's `<head>` and the opening of its `<body>`: `title` (already HTML-escaped), the
-/// shared style sheet with `extra_css` after it, the error catcher and, with `three`, three.js.
-/// `ready` is the `<body data-ready>` state the page starts in.
-pub(crate) fn head(title: &str, extra_css: &str, three: bool, ready: &str) -> String {
+/// shared style sheet with `extra_css` after it, the error catcher and three.js as `three`
+/// says. `ready` is the `<body data-ready>` state the page starts in.
+pub(crate) fn head(title: &str, extra_css: &str, three: Three<'_>, ready: &str) -> String {
     let mut h = String::with_capacity(1_000_000);
     let _ = writeln!(
         h,
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{title}</title>\n<style>{CSS}{extra_css}</style>\n<script>{ERROR_CATCHER}</script>"
+         <title>{title}</title>\n<style>{CSS}{extra_css}</style>\n<script>{ERROR_CATCHER}{SCROLL_JS}</script>"
     );
-    if three {
+    match three {
+        Three::None => {}
         // three.js as a data: module (the licence header travels inside it).
-        let _ = writeln!(
-            h,
-            "<!-- three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors; \
-             inlined below as a data: URL module. -->\n<script type=\"importmap\">{{\"imports\":{{\"three\":\"data:text/javascript;base64,{}\"}}}}</script>",
-            base64(THREE_JS.as_bytes())
-        );
+        Three::Inline => {
+            let _ = writeln!(
+                h,
+                "<!-- three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors; \
+                 inlined below as a data: URL module. -->\n<script>window.__armdynThreeURL = \"data:text/javascript;base64,{}\";</script>",
+                base64(THREE_JS.as_bytes())
+            );
+        }
+        Three::Shared(src) => {
+            let _ = writeln!(
+                h,
+                "<!-- three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors; \
+                 in the shared script below. -->\n<script data-three src=\"{}\"></script>",
+                crate::report::esc(src)
+            );
+        }
     }
     let _ = writeln!(
         h,
-        "</head>\n<body data-ready=\"{ready}\">\n<div id=\"js-errors\" hidden></div>"
+        "</head>\n<body data-ready=\"{ready}\">\n<div id=\"js-errors\" role=\"alert\" hidden></div>"
     );
     h
 }
 
-/// The 3-D view: its status line, canvas and controls (with `legend` HTML after the slider),
-/// the readout, the pose data (`pose_json`, from [`view_json`]) and the script that draws them.
-pub(crate) fn view_html(legend: &str, pose_json: &str) -> String {
+/// `v` rounded to `d` decimals with a true minus sign.
+fn num(v: f64, d: usize) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    let s = format!("{v:.d$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s.replacen('-', "\u{2212}", 1)
+    }
+}
+
+/// The 3-D view's text alternative: per trial shown, its frames and the numbers the view
+/// draws — the largest shoulder net force |F| and the range of F_fe, with their times (`t0`:
+/// the time of the view's first frame, s).
+pub fn view_description(view: &[ViewTrial], t0: f64) -> Vec<String> {
+    view.iter()
+        .map(|v| {
+            let rate = v.rate_hz.max(1e-9);
+            let t = |k: usize| num(t0 + k as f64 / rate, 2);
+            let mut s = format!(
+                "{}: {} frames at {} Hz ({} s).",
+                v.label,
+                v.ij.len(),
+                num(v.rate_hz, 1),
+                num(v.ij.len().saturating_sub(1) as f64 / rate, 2)
+            );
+            let norm = |f: &[f64; 3]| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            let peak = v
+                .force
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| f.iter().all(|c| c.is_finite()))
+                .max_by(|a, b| norm(a.1).total_cmp(&norm(b.1)));
+            if let Some((k, f)) = peak {
+                let _ = write!(
+                    s,
+                    " Shoulder net force |F|: largest {} N at t = {} s.",
+                    num(norm(f), 1),
+                    t(k)
+                );
+            }
+            let fe: Vec<(usize, f64)> = v
+                .force_fe
+                .iter()
+                .copied()
+                .enumerate()
+                .filter(|(_, x)| x.is_finite())
+                .collect();
+            let lo = fe.iter().min_by(|a, b| a.1.total_cmp(&b.1));
+            let hi = fe.iter().max_by(|a, b| a.1.total_cmp(&b.1));
+            if let (Some(lo), Some(hi)) = (lo, hi) {
+                let _ = write!(
+                    s,
+                    " F_fe (along the humeral flexion/extension axis): from {} N at t = {} s to {} N at t = {} s.",
+                    num(lo.1, 1),
+                    t(lo.0),
+                    num(hi.1, 1),
+                    t(hi.0)
+                );
+            }
+            if peak.is_none() && fe.is_empty() {
+                s.push_str(" No shoulder force to show.");
+            }
+            s
+        })
+        .collect()
+}
+
+/// The 3-D view: its status line, canvas (a described image that takes the keyboard) and
+/// labelled controls (with `legend` HTML after the slider), the readout, the text alternative
+/// ([`view_description`] of `view`, first frame at `t0` s), the pose data (`pose_json`, from
+/// [`view_json`]) and the script that draws them.
+pub(crate) fn view_html(legend: &str, view: &[ViewTrial], t0: f64, pose_json: &str) -> String {
+    let mut text = String::new();
+    for d in view_description(view, t0) {
+        let _ = write!(text, "<li>{}</li>", crate::report::esc(&d));
+    }
     format!(
-        "<div id=\"view-status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
-         <canvas id=\"arm3d\" width=\"1100\" height=\"600\"></canvas>\n<div class=\"controls\">\
-         <button id=\"play\" type=\"button\">Play</button> <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\"> {legend}</div>\n\
-         <div id=\"readout\"></div>\n\
+        "<div id=\"view-status\" role=\"status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
+         <canvas id=\"arm3d\" width=\"1100\" height=\"600\" tabindex=\"0\" role=\"img\" \
+         aria-label=\"3-D view of the arm and the shoulder force; described below the controls\" \
+         aria-describedby=\"view-text\"></canvas>\n\
+         <p class=\"hint\" id=\"view-keys\">Turn the view: drag, or arrow keys with the view focused; zoom: wheel, pinch, \
+         or + and −; 0 resets.</p>\n<div class=\"controls\">\
+         <button id=\"play\" type=\"button\">Play</button> <label for=\"frame\">Frame</label> \
+         <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\" aria-describedby=\"readout\"> {legend}</div>\n\
+         <div id=\"readout\" aria-label=\"values at the frame shown\"></div>\n\
+         <div id=\"view-text\"><p>What the 3-D view shows, in numbers:</p><ul>{text}</ul></div>\n\
          <script type=\"application/json\" id=\"pose-data\">{pose_json}</script>\n<script type=\"module\">{VIEW_JS}</script>\n"
     )
 }

@@ -1027,7 +1027,7 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
 
 fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     let title = esc(&r.title);
-    let mut h = crate::page::head(&title, "", true, "loading");
+    let mut h = crate::page::head(&title, "", crate::page::Three::Inline, "loading");
     let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
     let groups: Vec<String> = r
         .groups
@@ -1146,14 +1146,14 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         let c = group_colour(g);
         let _ = write!(
             legend,
-            "<span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}",
+            "<span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}",
             c.0,
             c.1,
             c.2,
             esc(&gr.name)
         );
     }
-    h += &crate::page::view_html(&legend, &view_json(&r.view));
+    h += &crate::page::view_html(&legend, &r.view, 0.0, &view_json(&r.view));
 
     // Subjects.
     h += "<h2 id=\"subjects\">Subjects</h2>\n<table><tr><th class=\"l\">subject</th><th class=\"l\">group</th>\

@@ -970,6 +970,17 @@ pub fn trial_page_with(
     summary: &TrialSummary,
     bands: Option<&UncertaintyResult>,
 ) -> Result<String, String> {
+    trial_page_three(model, result, summary, bands, crate::page::Three::Inline)
+}
+
+/// As [`trial_page_with`], with three.js carried as `three` says.
+pub fn trial_page_three(
+    model: &SubjectModel,
+    result: &TrialResult,
+    summary: &TrialSummary,
+    bands: Option<&UncertaintyResult>,
+    three: crate::page::Three<'_>,
+) -> Result<String, String> {
     let rate = summary.rate_hz;
     let duration = match (result.time_s.first(), result.time_s.last()) {
         (Some(a), Some(b)) => b - a,
@@ -1040,8 +1051,13 @@ pub fn trial_page_with(
          \n.timeline{max-width:1100px;margin:12px 0 20px} .tl-title{font-weight:600;margin-bottom:4px}\
          \n.tl-row{display:flex;align-items:center;margin:3px 0} .tl-kind{flex:0 0 150px;font-size:.88em}\
          \n.tl-track{position:relative;flex:1;height:16px;background:#f3f3f3} .tl-track span{position:absolute;top:0;bottom:0}\
-         \n.tl-axis{background:none;height:18px;border-top:1px solid #999;font-size:.8em} .tl-axis span{transform:translateX(-50%);top:2px}",
-        !views.is_empty(),
+         \n.tl-axis{background:none;height:18px;border-top:1px solid #999;font-size:.8em} .tl-axis span{transform:translateX(-50%);top:2px}\
+         \n@media (max-width:600px){.tl-kind{flex-basis:96px}}",
+        if views.is_empty() {
+            crate::page::Three::None
+        } else {
+            three
+        },
         if views.is_empty() {
             "no-view"
         } else {
@@ -1144,21 +1160,23 @@ pub fn trial_page_with(
             num(views[0].rate_hz, 1),
         );
         // The file's clock: the view's frame 0 is the trial's first analysed frame.
-        let pose = view_json(&views).replacen(
-            '{',
-            &format!(
-                "{{\"t0\":{},",
-                result.time_s.first().copied().unwrap_or(0.0)
-            ),
-            1,
-        );
-        h.push_str(&crate::page::view_html("", &pose));
+        let t0 = result.time_s.first().copied().unwrap_or(0.0);
+        let pose = view_json(&views).replacen('{', &format!("{{\"t0\":{t0},"), 1);
+        h.push_str(&crate::page::view_html("", &views, t0, &pose));
     }
     methods_html(&mut h, summary);
     warnings_html(&mut h, &summary.warnings);
-    h.push_str(
+    let _ = write!(
+        h,
         "<footer><p class=\"small\">Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-         Copyright © 2010-2024 three.js authors), embedded in this page.</p></footer>\n</body>\n</html>\n",
+         Copyright © 2010-2024 three.js authors), {}.</p></footer>\n</body>\n</html>\n",
+        match three {
+            crate::page::Three::Shared(src) => format!(
+                "loaded from the study's shared script <code>{}</code>",
+                esc(src)
+            ),
+            _ => "embedded in this page".to_string(),
+        }
     );
     Ok(h)
 }
@@ -1211,8 +1229,37 @@ pub fn page(
     bands: Option<&UncertaintyResult>,
     summary: &TrialSummary,
 ) -> ExtraOutputs {
+    page_three(model, result, bands, summary, crate::page::Three::Inline)
+}
+
+/// The trial page of a study's trial (`analyze --study`), written in `<dir>/<subject id>/`:
+/// as [`page`], but loading three.js from the study's one shared script,
+/// `<dir>/`[`crate::page::SHARED_SCRIPT`], instead of carrying its own copy.
+pub fn study_page(
+    model: &SubjectModel,
+    result: &TrialResult,
+    bands: Option<&UncertaintyResult>,
+    summary: &TrialSummary,
+) -> ExtraOutputs {
+    let src = format!("../{}", crate::page::SHARED_SCRIPT);
+    page_three(
+        model,
+        result,
+        bands,
+        summary,
+        crate::page::Three::Shared(&src),
+    )
+}
+
+fn page_three(
+    model: &SubjectModel,
+    result: &TrialResult,
+    bands: Option<&UncertaintyResult>,
+    summary: &TrialSummary,
+    three: crate::page::Three<'_>,
+) -> ExtraOutputs {
     let name = format!("{}.html", result.name);
-    trial_page_with(model, result, summary, bands)
+    trial_page_three(model, result, summary, bands, three)
         .map(|page| vec![(name.clone(), page)])
         .map_err(|e| (name, format!("the trial page could not be drawn: {e}")))
 }
