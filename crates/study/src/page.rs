@@ -83,8 +83,8 @@ td.l,th.l{text-align:left} .sig{background:#fde2d2;font-weight:600} .note{backgr
 #js-errors{background:#fee;border:2px solid #c00;color:#900;padding:8px;white-space:pre-wrap;font-family:monospace}
 #view-status{font-weight:600;margin:6px 0} #view-status.fail{color:#b00;background:#fee;padding:8px;border:2px solid #c00}
 #arm3d{width:100%;max-width:1100px;aspect-ratio:1100/600;border:1px solid #ccc;display:block;background:#f7f7f7;touch-action:none}
-#arm3d:focus-visible{outline:3px solid #0072b2;outline-offset:2px} .hint{font-size:.88em;color:#555;margin:4px 0}
-.controls{margin:6px 0} .controls input[type=range]{width:min(520px,60%);vertical-align:middle} #readout{font-family:monospace;white-space:pre;overflow-x:auto}
+#arm3d:focus-visible{outline:3px solid #0072b2;outline-offset:2px} .hint,.small{font-size:.88em;color:#555;margin:4px 0}
+.controls{margin:6px 0} .controls input[type=range]{width:min(520px,60%);vertical-align:middle} #readout{font-family:monospace;white-space:pre-wrap}
 table{display:block;max-width:100%;overflow-x:auto} code{overflow-wrap:anywhere} nav{line-height:1.8}
 @media (max-width:600px){body{padding:0 10px 32px} h1{font-size:1.35em} .controls input[type=range]{width:100%}}
 .swatch{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px;vertical-align:middle}
@@ -432,9 +432,14 @@ pub(crate) fn head(title: &str, extra_css: &str, three: Three<'_>, ready: &str) 
     }
     let _ = writeln!(
         h,
-        "</head>\n<body data-ready=\"{ready}\">\n<div id=\"js-errors\" role=\"alert\" hidden></div>"
+        "</head>\n<body data-ready=\"{ready}\">\n<div id=\"js-errors\" role=\"alert\" hidden></div>\n<main>"
     );
     h
+}
+
+/// The end of a page that [`head`] began: `footer` (HTML) after the main content.
+pub(crate) fn foot(footer: &str) -> String {
+    format!("</main>\n<footer><p class=\"small\">{footer}</p></footer>\n</body>\n</html>\n")
 }
 
 /// `v` rounded to `d` decimals with a true minus sign.
@@ -492,7 +497,13 @@ pub fn view_description(view: &[ViewTrial], t0: f64) -> Vec<String> {
                 .collect();
             let lo = fe.iter().min_by(|a, b| a.1.total_cmp(&b.1));
             let hi = fe.iter().max_by(|a, b| a.1.total_cmp(&b.1));
-            if let (Some(lo), Some(hi)) = (lo, hi) {
+            if let (Some(lo), Some(hi)) = (lo, hi)
+                && lo.1.abs().max(hi.1.abs()) < 0.05
+            {
+                s.push_str(
+                    " F_fe (along the humeral flexion/extension axis): 0.0 N throughout (|F_fe| < 0.05 N).",
+                );
+            } else if let (Some(lo), Some(hi)) = (lo, hi) {
                 let _ = write!(
                     s,
                     " F_fe (along the humeral flexion/extension axis): from {} N at t = {} s to {} N at t = {} s.",
@@ -571,5 +582,86 @@ mod tests {
         assert_eq!(s["ij"][2], 1.2346);
         assert_eq!(s["fe3"][0], 2.5);
         assert_eq!(s["frames"], 1);
+    }
+
+    fn trial(force: Vec<[f64; 3]>, fe: Vec<f64>) -> ViewTrial {
+        let n = force.len();
+        ViewTrial {
+            label: "A1 <right>".into(),
+            group: 0,
+            rate_hz: 50.0,
+            ij: vec![[0.0; 3]; n],
+            thorax_low: vec![[0.0; 3]; n],
+            gh: vec![[0.0; 3]; n],
+            ejc: vec![[0.0; 3]; n],
+            wjc: vec![[0.0; 3]; n],
+            hand_end: vec![[0.0; 3]; n],
+            ua_x: vec![[1.0, 0.0, 0.0]; n],
+            ua_z: vec![[0.0, 0.0, 1.0]; n],
+            force,
+            force_fe: fe,
+        }
+    }
+
+    #[test]
+    fn the_view_is_described_with_its_numbers() {
+        let v = trial(
+            vec![[1.0, 0.0, 0.0], [3.0, 4.0, 0.0], [f64::NAN; 3], [0.0, 2.0, 0.0]],
+            vec![-2.25, 1.0, f64::NAN, 3.5],
+        );
+        let d = view_description(&[v], 1.0);
+        assert_eq!(
+            d,
+            ["A1 <right>: 4 frames at 50.0 Hz (0.06 s). Shoulder net force |F|: largest 5.0 N at \
+              t = 1.02 s. F_fe (along the humeral flexion/extension axis): from \u{2212}2.2 N at t = \
+              1.00 s to 3.5 N at t = 1.06 s."]
+        );
+        // A force that rounds to zero is said to be zero, without times.
+        let d = view_description(&[trial(vec![[0.01, 0.0, 0.0]; 3], vec![0.01, -0.02, 0.0])], 0.0);
+        assert!(d[0].ends_with("0.0 N throughout (|F_fe| < 0.05 N)."), "{}", d[0]);
+        // Nothing finite: said so.
+        let d = view_description(&[trial(vec![[f64::NAN; 3]; 2], vec![f64::NAN; 2])], 0.0);
+        assert!(d[0].ends_with("No shoulder force to show."), "{}", d[0]);
+        // In the page: escaped, listed, and the canvas described by it.
+        let html = view_html("", &[trial(vec![[1.0, 0.0, 0.0]], vec![1.0])], 0.0, "{}");
+        assert!(html.contains("<li>A1 &lt;right&gt;: 1 frames"));
+        assert!(html.contains("aria-describedby=\"view-text\""));
+        assert!(html.contains("<label for=\"frame\">Frame</label>"));
+        assert!(html.contains("<canvas id=\"arm3d\" width=\"1100\" height=\"600\" tabindex=\"0\" role=\"img\""));
+    }
+
+    #[test]
+    fn three_js_travels_inline_shared_or_not_at_all() {
+        let inline = head("t", "", Three::Inline, "loading");
+        assert!(inline.contains("window.__armdynThreeURL = \"data:text/javascript;base64,"));
+        assert!(inline.len() > THREE_JS.len());
+        let shared = head("t", "", Three::Shared("../armdyn-3d.js"), "loading");
+        assert!(shared.contains("<script data-three src=\"../armdyn-3d.js\"></script>"));
+        assert!(!shared.contains("base64,") && shared.len() < 20_000, "{}", shared.len());
+        let none = head("t", "", Three::None, "no-view");
+        assert!(!none.contains("__armdynThreeURL") && !none.contains("data-three"));
+        // The shared script: armdyn's head line, then three.js as one JS string, whole.
+        let js = shared_script();
+        assert!(js.starts_with(SHARED_SCRIPT_HEAD));
+        let a = js.find("new Blob([").unwrap() + 10;
+        let b = js.rfind("], { type: 'text/javascript' })").unwrap();
+        let src: String = serde_json::from_str(&js[a..b]).unwrap();
+        assert_eq!(src, THREE_JS);
+        // Every page ends its <main> before the footer.
+        assert!(inline.ends_with("<main>\n") && foot("x").starts_with("</main>\n<footer>"));
+    }
+
+    #[test]
+    fn file_names_are_aa_contrast_on_white() {
+        // WCAG 2 relative luminance and contrast ratio of the .file colour on white.
+        let hex = CSS.split(".file{color:#").nth(1).unwrap();
+        let c = u32::from_str_radix(&hex[..6], 16).unwrap();
+        let lin = |v: u32| {
+            let s = f64::from(v) / 255.0;
+            if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
+        };
+        let l = 0.2126 * lin(c >> 16) + 0.7152 * lin((c >> 8) & 255) + 0.0722 * lin(c & 255);
+        let ratio = 1.05 / (l + 0.05);
+        assert!(ratio >= 4.5, "contrast {ratio:.2}");
     }
 }

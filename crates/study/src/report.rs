@@ -1295,8 +1295,10 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         }
         h += "</ul>\n";
     }
-    h += "<footer><p>Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-          Copyright © 2010-2024 three.js authors), embedded in this page.</p></footer>\n</body>\n</html>\n";
+    h += &crate::page::foot(
+        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+         Copyright © 2010-2024 three.js authors), embedded in this page.",
+    );
     h
 }
 

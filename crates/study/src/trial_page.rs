@@ -1166,10 +1166,9 @@ pub fn trial_page_three(
     }
     methods_html(&mut h, summary);
     warnings_html(&mut h, &summary.warnings);
-    let _ = write!(
-        h,
-        "<footer><p class=\"small\">Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-         Copyright © 2010-2024 three.js authors), {}.</p></footer>\n</body>\n</html>\n",
+    h += &crate::page::foot(&format!(
+        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+         Copyright © 2010-2024 three.js authors), {}.",
         match three {
             crate::page::Three::Shared(src) => format!(
                 "loaded from the study's shared script <code>{}</code>",
@@ -1177,7 +1176,7 @@ pub fn trial_page_three(
             ),
             _ => "embedded in this page".to_string(),
         }
-    );
+    ));
     Ok(h)
 }
 
@@ -1364,5 +1363,52 @@ mod tests {
         assert_eq!(m.iter().map(|s| s.warnings).sum::<usize>(), 10_000);
         assert_eq!(m[0].first, 0);
         assert_eq!(m.last().unwrap().last, 29_997);
+    }
+
+    #[test]
+    fn warnings_merge_per_kind_file_and_frames() {
+        let mut ws = vec![
+            w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 10, 21, Some(Side::Right)),
+            w(WarningKind::GimbalLock, 10, 20, None),
+            Warning::new(WarningKind::Bsp, "de-leva: a child"),
+            Warning::new(WarningKind::Bsp, "de-leva: a child"),
+            Warning::new(WarningKind::Bsp, "de-leva: another segment"),
+        ];
+        ws[1].message = "y".into();
+        // The same kind and frames in another file is another line.
+        let mut other = w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right));
+        other.file = Some("static.c3d".into());
+        ws.push(other);
+        let m = merge_warnings(&ws);
+        let got: Vec<_> = m
+            .iter()
+            .map(|m| (m.kind, m.frames.map(|f| (f.first, f.last)), m.count, m.messages.len()))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (WarningKind::GapRigidFilled, Some((10, 20)), 2, 2),
+                (WarningKind::GapRigidFilled, Some((10, 21)), 1, 1),
+                (WarningKind::GimbalLock, Some((10, 20)), 1, 1),
+                (WarningKind::Bsp, None, 3, 2),
+                (WarningKind::GapRigidFilled, Some((10, 20)), 1, 1),
+            ]
+        );
+        assert_eq!(m.iter().map(|m| m.count).sum::<usize>(), ws.len());
+        // In the page: one row per line, with the count.
+        let mut h = String::new();
+        warnings_html(&mut h, &ws);
+        assert_eq!(h.matches("<tr><td class=\"l kind\">").count(), 5);
+        assert!(h.contains("<h2 id=\"warnings\">Warnings (8)</h2>"));
+        assert!(h.contains("5 lines: warnings of one kind"));
+        assert!(
+            h.contains(
+                "bsp</td><td class=\"l\">–</td><td>3</td>\
+                 <td class=\"l\">de-leva: a child<br>de-leva: another segment</td>"
+            ),
+            "{h}"
+        );
     }
 }

@@ -116,19 +116,15 @@ fn sensor_methods(s: &crate::subject::SensorConfig, lowpass_hz: f64) -> SensorMe
             "fixed in the lab: lab = rotation · sensor, whatever the hand's orientation".to_string()
         }
     };
-    let offset = s.origin_offset_m.unwrap_or([0.0; 3]);
+    // To 0.1 mm.
+    let xyz = |p: [f64; 3]| format!("({:.4}, {:.4}, {:.4}) m", p[0], p[1], p[2]);
+    let offset = xyz(s.origin_offset_m.unwrap_or([0.0; 3]));
     let point = match (&s.origin_m, &s.markers, &s.origin) {
-        (Some(p), _, _) => format!("fixed in the lab at ({}, {}, {}) m", p[0], p[1], p[2]),
-        (None, Some(m), _) => format!(
-            "the marker {} + ({}, {}, {}) m in the marker frame",
-            m[0], offset[0], offset[1], offset[2]
-        ),
+        (Some(p), _, _) => format!("fixed in the lab at {}", xyz(*p)),
+        (None, Some(m), _) => format!("the marker {} + {offset} in the marker frame", m[0]),
         (None, None, seg) => format!(
-            "the {} origin + ({}, {}, {}) m in its anatomical axes",
-            seg.as_deref().unwrap_or("hand"),
-            offset[0],
-            offset[1],
-            offset[2]
+            "the {} origin + {offset} in its anatomical axes",
+            seg.as_deref().unwrap_or("hand")
         ),
     };
     SensorMethods {
