@@ -12,6 +12,7 @@ use common::{PYOMECA, armdyn, data, stderr};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
 fn synth(dir: &Path, config: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
     let cfg = dir.join("cfg.toml");
     std::fs::write(&cfg, config).unwrap();
     let lab = dir.join("lab");
@@ -107,7 +108,7 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     assert!(page.starts_with("<!doctype html>"));
     assert_eq!(network_references(&page), Vec::<String>::new());
     // three.js travels inside the page.
-    assert!(page.contains("\"three\":\"data:text/javascript;base64,"));
+    assert!(page.contains("window.__armdynThreeURL = \"data:text/javascript;base64,"));
     // The methods block, as tables: version, BSP values, cutoff, sequences, load axes.
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
@@ -164,11 +165,11 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     );
     assert_eq!(shaded["start_s"], gap["frames"]["start_s"]);
     assert_eq!(shaded["end_s"], gap["frames"]["end_s"]);
-    // Sky blue (86, 180, 233), translucent: one interval in each of the 30 curve panels (12
-    // angles: shoulder, elbow, wrist, sc; 9 forces, 9 moments), and the swatch of each
-    // figure's legend.
+    // Sky blue (86, 180, 233), translucent: one interval in each of the 39 curve panels (12
+    // angles: shoulder, elbow, wrist, sc; 9 forces, 9 moments; the hand load's 9), and the
+    // swatch of each figure's legend.
     let fills = page.matches("opacity=\"0.22\" fill=\"#56B4E9\"").count();
-    assert_eq!(fills, 30 + 3, "shaded rectangles");
+    assert_eq!(fills, 39 + 4, "shaded rectangles");
     assert!(page.contains("frames 201–240 (2.000–2.390 s)"));
     // And on the time axis, in its kind's lane (2.00–2.39 s of a 0–6 s trial).
     assert!(page.contains("<div class=\"timeline\" id=\"timeline-r\">"));
@@ -180,6 +181,154 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     assert!(page.contains("<td class=\"l kind\">") && page.contains(">bsp</td>"));
     // The 3-D view's poses.
     assert!(page.contains("<script type=\"application/json\" id=\"pose-data\">{\"t0\":0,"));
+}
+
+/// The hand load: plotted (force, moment about the applied point, the point; lab axes), its
+/// settings in the JSON's `methods.sensor` and the methods' sensor table, linked from the
+/// Contents; and the page's accessibility: a described 3-D view, a labelled slider, a
+/// `<main>` landmark.
+#[test]
+fn the_hand_load_is_plotted_and_its_settings_stated() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab = synth(dir.path(), "duration_s = 3.0\n");
+    let out = dir.path().join("out");
+    let o = analyze(&lab, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let s = &json["methods"]["sensor"];
+    assert_eq!(s["side"], "r");
+    assert_eq!(
+        s["channels"],
+        serde_json::json!(["Fx", "Fy", "Fz", "Mx", "My", "Mz"])
+    );
+    assert_eq!(s["calibration"], "none");
+    assert_eq!(s["bias_seconds"], 1.0);
+    assert_eq!(s["lowpass_hz"], json["methods"]["filter"]["cutoff_hz"]);
+    assert_eq!(
+        s["rotation"],
+        serde_json::json!([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+    );
+    assert_eq!(s["rotation_from"], "given");
+    assert_eq!(s["reports"], "force_on_hand");
+    assert!(
+        s["point"]
+            .as_str()
+            .unwrap()
+            .starts_with("the r_hand origin + (0.0000, "),
+        "{}",
+        s["point"]
+    );
+    // The figure: nine panels with their signed lab axes.
+    assert!(page.contains("<figure id=\"fig-r-hand-load\">"));
+    for label in [
+        "F_x (N), + along lab X",
+        "F_z (N), + along lab Z",
+        "M_y (N·m), + about lab Y",
+        "point Z (m), lab Z",
+    ] {
+        assert!(page.contains(label), "{label}");
+    }
+    // The table.
+    assert!(page.contains("<table id=\"sensor-methods\">"));
+    for cell in [
+        "<code>Fx</code>, <code>Fy</code>, <code>Fz</code>, <code>Mx</code>, <code>My</code>, <code>Mz</code>",
+        "the mean of the first 1.000 s of the recording (a load-free rest), removed from every frame",
+        "zero-lag Butterworth low-pass, 6.00 Hz",
+        "[\u{2212}1.0000, 0.0000, 0.0000] [0.0000, \u{2212}1.0000, 0.0000] [0.0000, 0.0000, 1.0000] (given)",
+        "none: the channels are in N and N·m",
+    ] {
+        assert!(page.contains(cell), "{cell}");
+    }
+    // Contents.
+    assert!(page.contains("<a href=\"#fig-r-hand-load\">hand load</a>"));
+    assert!(page.contains("<a href=\"#sensor\">sensor</a>"));
+    let n = json["warnings"].as_array().unwrap().len();
+    assert!(page.contains(&format!("<a href=\"#warnings\">warnings ({n})</a>")));
+    // Accessibility: the view described in numbers, the slider labelled, one main landmark.
+    assert!(page.contains("aria-describedby=\"view-text\""));
+    assert!(
+        page.contains("<div id=\"view-text\"><p>What the 3-D view shows, in numbers:</p><ul><li>")
+    );
+    assert!(page.contains("Shoulder net force |F|: largest "));
+    assert!(page.contains("<label for=\"frame\">Frame</label>"));
+    assert_eq!(page.matches("<main>").count(), 1);
+    assert!(!page.contains("color:#888"));
+
+    // Without a sensor: no figure, and the methods say nothing acts on the hands.
+    let lab = synth(&dir.path().join("nosensor"), "duration_s = 2.0\n");
+    let sub = lab.join("subject.toml");
+    let text = std::fs::read_to_string(&sub).unwrap();
+    let a = text.find("[sensor]").unwrap();
+    let b = a + text[a..].find("\n\n").unwrap();
+    std::fs::write(&sub, format!("{}{}", &text[..a], &text[b + 2..])).unwrap();
+    let out = dir.path().join("out2");
+    let o = analyze(&lab, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    assert!(json["methods"]["sensor"].is_null());
+    assert!(!page.contains("hand-load"));
+    assert!(page.contains("No force/torque sensor (<code>[sensor]</code>)"));
+}
+
+/// `analyze --study` writes three.js once, `OUT/armdyn-3d.js`, which the trial pages load
+/// instead of each carrying a copy; a file of that name that is not armdyn's is not replaced.
+#[test]
+fn a_study_s_trial_pages_share_one_script() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut subjects = String::new();
+    for id in ["A1", "B1"] {
+        let lab = synth(&dir.path().join(id), "duration_s = 2.0\n");
+        let sub = lab.join("subject.toml");
+        let text = std::fs::read_to_string(&sub).unwrap();
+        let at = text.find("\nid = ").unwrap() + 1;
+        let end = at + text[at..].find('\n').unwrap();
+        std::fs::write(
+            &sub,
+            format!("{}id = \"{id}\"{}", &text[..at], &text[end..]),
+        )
+        .unwrap();
+        subjects.push_str(&format!(
+            "[[groups]]\nname = \"g{id}\"\n[[groups.subjects]]\nsubject = \"{id}/lab/subject.toml\"\n\
+             static = \"{id}/lab/static.c3d\"\ntrials = [\"{id}/lab/dynamic.c3d\"]\n"
+        ));
+    }
+    let study = dir.path().join("study.toml");
+    std::fs::write(&study, subjects).unwrap();
+    let out = dir.path().join("out");
+    let run = || {
+        armdyn(&[
+            "analyze",
+            "--study",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = run();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shared = std::fs::read_to_string(out.join("armdyn-3d.js")).unwrap();
+    assert!(shared.starts_with("/* armdyn: three.js for the 3-D view"));
+    assert!(shared.contains("SPDX-License-Identifier: MIT") && shared.contains("WebGLRenderer"));
+    for id in ["A1", "B1"] {
+        let page = std::fs::read_to_string(out.join(id).join("dynamic.html")).unwrap();
+        assert!(page.contains("<script data-three src=\"../armdyn-3d.js\"></script>"));
+        assert!(!page.contains("base64,"), "{id} carries its own three.js");
+        assert!(!page.contains("WebGLRenderer"), "{id} carries three.js");
+        assert_eq!(network_references(&page), Vec::<String>::new());
+    }
+    // Someone else's armdyn-3d.js: refused, named, left alone.
+    std::fs::write(out.join("armdyn-3d.js"), "my script").unwrap();
+    let o = run();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("armdyn-3d.js"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("armdyn-3d.js")).unwrap(),
+        "my script"
+    );
 }
 
 /// `--no-report`: the CSV, STO and JSON, no page; and a `dynamic.html` that is not armdyn's

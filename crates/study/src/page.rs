@@ -606,19 +606,33 @@ mod tests {
     #[test]
     fn the_view_is_described_with_its_numbers() {
         let v = trial(
-            vec![[1.0, 0.0, 0.0], [3.0, 4.0, 0.0], [f64::NAN; 3], [0.0, 2.0, 0.0]],
+            vec![
+                [1.0, 0.0, 0.0],
+                [3.0, 4.0, 0.0],
+                [f64::NAN; 3],
+                [0.0, 2.0, 0.0],
+            ],
             vec![-2.25, 1.0, f64::NAN, 3.5],
         );
         let d = view_description(&[v], 1.0);
         assert_eq!(
             d,
-            ["A1 <right>: 4 frames at 50.0 Hz (0.06 s). Shoulder net force |F|: largest 5.0 N at \
+            [
+                "A1 <right>: 4 frames at 50.0 Hz (0.06 s). Shoulder net force |F|: largest 5.0 N at \
               t = 1.02 s. F_fe (along the humeral flexion/extension axis): from \u{2212}2.2 N at t = \
-              1.00 s to 3.5 N at t = 1.06 s."]
+              1.00 s to 3.5 N at t = 1.06 s."
+            ]
         );
         // A force that rounds to zero is said to be zero, without times.
-        let d = view_description(&[trial(vec![[0.01, 0.0, 0.0]; 3], vec![0.01, -0.02, 0.0])], 0.0);
-        assert!(d[0].ends_with("0.0 N throughout (|F_fe| < 0.05 N)."), "{}", d[0]);
+        let d = view_description(
+            &[trial(vec![[0.01, 0.0, 0.0]; 3], vec![0.01, -0.02, 0.0])],
+            0.0,
+        );
+        assert!(
+            d[0].ends_with("0.0 N throughout (|F_fe| < 0.05 N)."),
+            "{}",
+            d[0]
+        );
         // Nothing finite: said so.
         let d = view_description(&[trial(vec![[f64::NAN; 3]; 2], vec![f64::NAN; 2])], 0.0);
         assert!(d[0].ends_with("No shoulder force to show."), "{}", d[0]);
@@ -627,7 +641,9 @@ mod tests {
         assert!(html.contains("<li>A1 &lt;right&gt;: 1 frames"));
         assert!(html.contains("aria-describedby=\"view-text\""));
         assert!(html.contains("<label for=\"frame\">Frame</label>"));
-        assert!(html.contains("<canvas id=\"arm3d\" width=\"1100\" height=\"600\" tabindex=\"0\" role=\"img\""));
+        assert!(html.contains(
+            "<canvas id=\"arm3d\" width=\"1100\" height=\"600\" tabindex=\"0\" role=\"img\""
+        ));
     }
 
     #[test]
@@ -637,7 +653,11 @@ mod tests {
         assert!(inline.len() > THREE_JS.len());
         let shared = head("t", "", Three::Shared("../armdyn-3d.js"), "loading");
         assert!(shared.contains("<script data-three src=\"../armdyn-3d.js\"></script>"));
-        assert!(!shared.contains("base64,") && shared.len() < 20_000, "{}", shared.len());
+        assert!(
+            !shared.contains("base64,") && shared.len() < 20_000,
+            "{}",
+            shared.len()
+        );
         let none = head("t", "", Three::None, "no-view");
         assert!(!none.contains("__armdynThreeURL") && !none.contains("data-three"));
         // The shared script: armdyn's head line, then three.js as one JS string, whole.
@@ -658,7 +678,11 @@ mod tests {
         let c = u32::from_str_radix(&hex[..6], 16).unwrap();
         let lin = |v: u32| {
             let s = f64::from(v) / 255.0;
-            if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
+            if s <= 0.04045 {
+                s / 12.92
+            } else {
+                ((s + 0.055) / 1.055).powf(2.4)
+            }
         };
         let l = 0.2126 * lin(c >> 16) + 0.7152 * lin((c >> 8) & 255) + 0.0722 * lin(c & 255);
         let ratio = 1.05 / (l + 0.05);

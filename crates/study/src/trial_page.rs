@@ -1384,7 +1384,14 @@ mod tests {
         let m = merge_warnings(&ws);
         let got: Vec<_> = m
             .iter()
-            .map(|m| (m.kind, m.frames.map(|f| (f.first, f.last)), m.count, m.messages.len()))
+            .map(|m| {
+                (
+                    m.kind,
+                    m.frames.map(|f| (f.first, f.last)),
+                    m.count,
+                    m.messages.len(),
+                )
+            })
             .collect();
         assert_eq!(
             got,
