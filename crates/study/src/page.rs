@@ -1,7 +1,7 @@
 //! The pieces every armdyn page shares: its style sheet, the script that catches and shows
 //! script errors, the WebGL 3-D view (three.js and the code that draws the arm), and the
 //! 3-D view's pose data as JSON. The study report ([`crate::report`]) and the trial page
-//! ([`crate::trial_page`]) are built from them.
+//! ([`mod@crate::trial_page`]) are built from them.
 
 use crate::study::ViewTrial;
 use std::fmt::Write as _;
