@@ -317,7 +317,10 @@ fn a_study_s_trial_pages_share_one_script() {
         let page = std::fs::read_to_string(out.join(id).join("dynamic.html")).unwrap();
         assert!(page.contains("<script data-three src=\"../armdyn-3d.js\"></script>"));
         assert!(!page.contains("base64,"), "{id} carries its own three.js");
-        assert!(!page.contains("SPDX-License-Identifier"), "{id} carries three.js");
+        assert!(
+            !page.contains("SPDX-License-Identifier"),
+            "{id} carries three.js"
+        );
         assert_eq!(network_references(&page), Vec::<String>::new());
     }
     // Someone else's armdyn-3d.js: refused, named, left alone.

@@ -302,8 +302,8 @@ function main() {
     else return;
     e.preventDefault();
   });
-  // For the browser test (page address ending in #orbit-test): a key, a wheel turn and a drag
-  // must each move the camera; the result in <body data-orbit>.
+  // For the browser test (page address ending in #orbit-test): a key, a wheel turn, a drag and
+  // a pinch must each move the camera; the result in <body data-orbit>.
   if (location.hash === '#orbit-test') {
     const pos = () => camera.position.clone();
     const moved = (a) => a.distanceTo(camera.position) > 1e-3;
@@ -320,6 +320,15 @@ function main() {
     canvas.dispatchEvent(pe('pointermove', 160));
     canvas.dispatchEvent(pe('pointerup', 160));
     checks.push(['drag', moved(a)]);
+    // Two fingers moving apart: closer.
+    const r1 = orbit.r;
+    const pt = (type, id, x) => new PointerEvent(type, { pointerId: id, clientX: x, clientY: 200, bubbles: true });
+    canvas.dispatchEvent(pt('pointerdown', 11, 100));
+    canvas.dispatchEvent(pt('pointerdown', 12, 200));
+    canvas.dispatchEvent(pt('pointermove', 12, 300));
+    canvas.dispatchEvent(pt('pointerup', 12, 300));
+    canvas.dispatchEvent(pt('pointerup', 11, 100));
+    checks.push(['pinch', orbit.r < 0.9 * r1]);
     const bad = checks.filter(c => !c[1]).map(c => c[0]);
     document.body.dataset.orbit = bad.length ? 'failed: ' + bad.join(', ') : 'ok';
   }

@@ -2,15 +2,23 @@
 //! `.json` (`armdyn analyze`, unless `--no-report`).
 //!
 //! One self-contained file, like the study report ([`crate::report`]), from the same building
-//! blocks: inline SVG figures ([`crate::plot`]), the WebGL 3-D view with three.js inlined as a
-//! `data:` module, and every text HTML-escaped. It holds
+//! blocks ([`mod@crate::page`]): inline SVG figures ([`crate::plot`]), the WebGL 3-D view with
+//! three.js inlined as a `data:` module, and every text HTML-escaped. It holds
 //! - per arm, the signed angle, force and moment curves against time, each axis naming its
 //!   positive sense;
 //! - the frames of every warning that names frames (gaps filled or left empty, outliers,
 //!   untracked frames, residuals, gimbal lock, jumps, spikes) shaded on those curves,
 //!   coloured by kind, with the list of all warnings;
-//! - the 3-D view of the trial from its analysed poses;
-//! - the methods block ([`armdyn::analyze::TrialSummary::methods`]) as tables.
+//! - with a force/torque sensor on an arm, its load on the hand ([`armdyn::analyze::HandLoad`]):
+//!   force, moment about the applied point and the point, lab axes;
+//! - the 3-D view of the trial from its analysed poses, with its text alternative
+//!   ([`crate::page::view_description`]);
+//! - the methods block ([`armdyn::analyze::TrialSummary::methods`]) as tables, with the
+//!   sensor's settings;
+//! - the warnings, merged one line per kind, file and frame range ([`merge_warnings`]).
+//!
+//! A study's pages (`analyze --study`, [`study_page`]) load three.js from the study's one
+//! shared script instead of each carrying it.
 //!
 //! Its size is bounded whatever the trial's length: each curve is decimated to at most
 //! [`MAX_POINTS`] points (per bucket its minimum and maximum, so no peak is lost), the 3-D
