@@ -52,15 +52,16 @@ fn demo_reproduces_the_seed_finding() {
     let (h, _) = s.peak_fe_n(0);
     let (a, _) = s.peak_fe_n(1);
     assert!(a > 2.0 * h, "peak |F_fe| healthy {h} N, affected {a} N");
-    // ... and SPM marks where: a cluster with p < 0.05 through mid-movement, t > 0.
-    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    // ... and SPM marks where: a cluster with p < 0.05 through mid-movement, t < 0 (the
+    // signed F_fe, positive along lateral Z: the affected group's is the more medial).
+    let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     let sig = fe.significant();
     assert!(
         !sig.is_empty(),
         "no significant cluster on |F_fe|: {:?}",
         fe.rft
     );
-    assert!(sig.iter().all(|c| c.sign > 0));
+    assert!(sig.iter().all(|c| c.sign < 0));
     assert!(
         sig.iter()
             .any(|c| c.start < 50.0 && c.end > 50.0 && c.p < 0.05)
@@ -75,7 +76,7 @@ fn demo_reproduces_the_seed_finding() {
         perm.p_max
     );
     // The other force components are similar: no cluster.
-    for v in ["shoulder_force_aa_abs_N", "shoulder_force_rot_abs_N"] {
+    for v in ["shoulder_force_aa_N", "shoulder_force_rot_N"] {
         let t = r.spm_of(v).unwrap();
         assert!(
             t.significant().is_empty(),
@@ -121,7 +122,7 @@ fn demo_reproduces_the_seed_finding() {
     }
     let csv = std::fs::read_to_string(dir.join("group_curves.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * r.variables.len() * 101);
-    assert!(csv.contains("\naffected,shoulder_force_fe_abs_N,50,"));
+    assert!(csv.contains("\naffected,shoulder_force_fe_N,50,"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("spm.json")).unwrap()).unwrap();
     assert_eq!(json["tests"].as_array().unwrap().len(), 9);
@@ -158,8 +159,8 @@ fn demo_reproduces_the_seed_finding() {
     let head = head.split("</p>").next().unwrap();
     assert!(head.contains("<b>Robustness</b>"), "{head}");
     assert!(
-        head.contains("13–86 % cluster is significant in 10 of 10 draws of all sources")
-            && head.contains("with each of the 3 BSP tables alone"),
+        head.contains("RFT 9–90 %: 10 of 10 draws, 3 of 3 tables alone")
+            && head.contains("permutation 3–97 %: 10 of 10 draws"),
         "{head}"
     );
     // The study file re-runs to the same place.
@@ -218,7 +219,7 @@ fn several_trials_per_subject_are_pooled_per_subject() {
         assert_eq!(trials.len(), 2);
     }
     // Different noise in the two trials: the subject SD curve is not zero, but small.
-    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    let v = r.variable("shoulder_force_fe_N").unwrap();
     let a01 = r.subjects.iter().find(|s| s.id == "A01").unwrap();
     let sd_max = a01.sd[v].iter().copied().fold(0.0f64, f64::max);
     assert!(sd_max > 0.0 && sd_max < 1.0, "{sd_max}");
@@ -274,7 +275,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
         let iro = members.iter().find(|m| m.id == subj.id).unwrap().iro_deg;
         assert!((subj.mean[rot][50] - iro).abs() < 1.0, "{}", subj.id);
     }
-    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    let v = r.variable("shoulder_force_fe_N").unwrap();
     assert!(r.groups[1].peak_abs_mean[v] > 2.0 * r.groups[0].peak_abs_mean[v]);
     assert_eq!(r.view.len(), 2);
     assert!(r.view[1].label.contains("left, mirrored"));
@@ -282,7 +283,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
 }
 
 /// Issue 24 item 1 on the demo cohort. The permutation test scores clusters by their
-/// integral (spm1d's default): shoulder |F_fe| (13–86 % by RFT, p < 0.0001) and the shoulder
+/// integral (spm1d's default): shoulder F_fe (9–90 % by RFT, p < 0.0001) and the shoulder
 /// rotation angle (the cohort's 24° design difference, 0–100 %) reach the smallest p the 35
 /// relabelling pairs allow, 1/35 = 0.0286 (with the extent every relabelling covering the
 /// whole domain tied: 2/35 = 0.0571), so both tests find them: verdict `difference`. The
@@ -295,7 +296,7 @@ fn the_demo_verdicts_follow_its_design() {
     let s = armdyn_study::demo(&dir).unwrap();
     let r = &s.study;
     assert_eq!(r.cluster_metric, armdyn_stats::ClusterMetric::Integral);
-    for v in ["shoulder_force_fe_abs_N", "shoulder_angle_rot_deg"] {
+    for v in ["shoulder_force_fe_N", "shoulder_angle_rot_deg"] {
         let t = r.spm_of(v).unwrap();
         assert_eq!(
             t.verdict,
@@ -311,7 +312,11 @@ fn the_demo_verdicts_follow_its_design() {
         let e = t.effect.as_ref().unwrap();
         assert!(e.meaningful);
         assert!(e.ci95[0] < e.difference && e.difference < e.ci95[1]);
-        assert!(e.ci95[0] > 0.0, "{v}: the CI excludes 0: {:?}", e.ci95);
+        assert!(
+            e.ci95[0] > 0.0 || e.ci95[1] < 0.0,
+            "{v}: the CI excludes 0: {:?}",
+            e.ci95
+        );
         assert_eq!(t.role, Role::Uncorrected);
     }
     let rot = r
@@ -330,7 +335,7 @@ fn the_demo_verdicts_follow_its_design() {
     let e = aa.effect.as_ref().unwrap();
     assert!(e.max_abs_difference < 0.2 && !e.meaningful && e.min_meaningful == 5.0);
     // Headline box: the verdict first, with the effect and its CI.
-    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     let h = fe.headline.as_ref().unwrap();
     assert!(
         h.summary
@@ -353,6 +358,13 @@ fn the_demo_verdicts_follow_its_design() {
         "{headline}"
     );
     assert!(!headline.contains("disagree"), "{headline}");
+    // Short: the verdict, not each test's thresholds (those are in the SPM section).
+    assert!(!headline.contains("t* ="), "{headline}");
+    assert!(
+        headline.len() < 1_000,
+        "{} bytes: {headline}",
+        headline.len()
+    );
     // The verdict table, with the multiplicity note.
     let table = &html[html.find("id=\"verdicts\"").unwrap()..];
     let table = &table[..table.find("</table>").unwrap()];
@@ -369,7 +381,7 @@ fn the_demo_verdicts_follow_its_design() {
     assert!(
         summary
             .lines()
-            .any(|l| l.contains("shoulder_force_fe_abs_N") && l.contains("→ difference")),
+            .any(|l| l.contains("shoulder_force_fe_N") && l.contains("→ difference")),
         "{summary}"
     );
     let json: serde_json::Value =
@@ -405,22 +417,26 @@ fn the_demo_verdicts_follow_its_design() {
         assert_eq!(t["permutation"]["metric"], "integral");
     }
     let by = |v: &str| tests.iter().find(|t| t["variable"] == v).unwrap();
-    assert_eq!(by("shoulder_force_fe_abs_N")["verdict"], "difference");
+    assert_eq!(by("shoulder_force_fe_N")["verdict"], "difference");
     assert_eq!(by("shoulder_angle_rot_deg")["verdict"], "difference");
     assert_eq!(
         by("shoulder_angle_aa_deg")["verdict"],
         "below the meaningful difference"
     );
-    // The SPM figure labels each threshold with its t* and its clusters' p.
+    // The signed force: the affected group's F_fe is the more negative (a larger force
+    // toward medial, −Z), the rotation angle the larger (more internal).
+    assert!(fe.effect.as_ref().unwrap().difference < -3.0);
+    assert!(rot.difference > 20.0);
+    // The SPM figure: one test per panel, each threshold labelled with its t* and each
+    // cluster with its p as spm1d prints it.
     let svg = std::fs::read_to_string(dir.join("figures/spm_shoulder_forces.svg")).unwrap();
-    for label in [
-        "RFT t* = 4.87",
-        "perm. t* = 2.50",
-        "cluster p &lt; 0.0001",
-        "cluster p = 0.0286",
-    ] {
+    for label in ["t* = 4.69", "t* = 2.94", "p &lt; 0.001", "p = 0.029"] {
         assert!(svg.contains(&format!("\n{label}\n")), "{label}");
     }
+    assert!(svg.contains("shoulder F on the flexion/extension axis (RFT)"));
+    assert!(svg.contains("shoulder F on the flexion/extension axis (permutation)"));
+    assert!(svg.contains("SPM{t}, + affected &gt; healthy"));
+    assert!(!svg.contains("perm. t*"), "one test per panel");
     let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_angles.svg")).unwrap();
     assert!(svg.contains("healthy mean ± minimal meaningful difference"));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -462,7 +478,7 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
         why.contains("one group") && why.contains("not tested"),
         "{why}"
     );
-    let v = r.variable("shoulder_force_fe_abs_N").unwrap();
+    let v = r.variable("shoulder_force_fe_N").unwrap();
     assert!(
         r.groups[0].sd[v][50] > 0.0,
         "an SD between the three subjects"
@@ -683,14 +699,14 @@ fn a_primary_outcome_corrects_the_others() {
         .replace(armdyn_study::demo::DEMO_UNCERTAINTY, "")
         .replace(
             "out = \"results\"\n",
-            "out = \"results\"\nprimary = \"shoulder_force_fe_abs_N\"\n",
+            "out = \"results\"\nprimary = \"shoulder_force_fe_N\"\n",
         );
     assert!(text.contains("primary = "));
     let path = dir.join("study-primary.toml");
     std::fs::write(&path, text).unwrap();
     let r = armdyn_study::run_study_in(&path, &dir.join("out"), &|_, _| {}).unwrap();
-    assert_eq!(r.primary.as_deref(), Some("shoulder_force_fe_abs_N"));
-    let fe = r.spm_of("shoulder_force_fe_abs_N").unwrap();
+    assert_eq!(r.primary.as_deref(), Some("shoulder_force_fe_N"));
+    let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     assert_eq!(fe.role, Role::Primary);
     assert!(fe.p_holm.is_none());
     assert_eq!(fe.verdict, Some(Verdict::Difference));
@@ -700,7 +716,7 @@ fn a_primary_outcome_corrects_the_others() {
     let raw = rot.p.unwrap();
     assert!((raw.permutation.unwrap() - 1.0 / 35.0).abs() < 1e-12);
     // Holm over 8: the permutation p's of the secondary variables are 1/35 (aa angle,
-    // rotation angle, |M_aa|) and 1 (no cluster): the smallest three become 8/35.
+    // rotation angle, M_aa) and 1 (no cluster): the smallest three become 8/35.
     assert!(
         (adj.permutation.unwrap() - 8.0 / 35.0).abs() < 1e-12,
         "{adj:?}"
@@ -710,12 +726,12 @@ fn a_primary_outcome_corrects_the_others() {
     assert!(
         r.spm
             .iter()
-            .filter(|s| s.variable != "shoulder_force_fe_abs_N")
+            .filter(|s| s.variable != "shoulder_force_fe_N")
             .all(|s| s.role == Role::Secondary)
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("out/spm.json")).unwrap()).unwrap();
-    assert_eq!(json["primary"], "shoulder_force_fe_abs_N");
+    assert_eq!(json["primary"], "shoulder_force_fe_N");
     assert_eq!(
         json["multiplicity"],
         "holm over the secondary variables, per test"
@@ -730,7 +746,132 @@ fn a_primary_outcome_corrects_the_others() {
     assert_eq!(t["verdict"], "tests disagree");
     assert!(t["p_holm"]["permutation"].as_f64().unwrap() > 0.2);
     let html = std::fs::read_to_string(&r.report).unwrap();
-    assert!(html.contains("Primary outcome: <b>shoulder |F_fe| (N)</b>"));
+    assert!(html.contains("Primary outcome: <b>shoulder F_fe (N)</b>"));
     assert!(html.contains("secondary (Holm)"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 24 items 2, 3, 5 and 6 on the demo. Signed curves: the Monte Carlo band of each
+/// group mean holds that mean (at 10 draws, its min–max: at ≥ 90 % of the nodes); with
+/// `curves = "magnitude"` the |M_rot| mean lay outside its band at every node (the |·| of
+/// each draw biased upward), which is why the default changed, and the verdicts of the
+/// magnitudes are those the demo had. The report: the bands labelled min–max below 100 draws
+/// in the group colours (not the clusters' grey), one robustness row per variable, the eight
+/// de Leva notes one line, no "seed"/"SPEC", and every figure readable and described.
+#[test]
+fn signed_curves_and_a_readable_report() {
+    use armdyn_study::plot::svg_text;
+    use armdyn_study::verdict::Verdict;
+    let dir = out_dir("signed");
+    let s = armdyn_study::demo(&dir).unwrap();
+    let r = &s.study;
+    assert_eq!(r.curves, armdyn_study::variables::Curves::Signed);
+    let u = r.uncertainty.as_ref().unwrap();
+    assert_eq!((u.draws, u.band), (10, "min–max"));
+    let inside = |r: &armdyn_study::StudyResult, name: &str, g: usize| {
+        let u = r.uncertainty.as_ref().unwrap();
+        let b = u.band(g, name).unwrap();
+        let m = &r.groups[g].mean[r.variable(name).unwrap()];
+        (0..101)
+            .filter(|&i| b.lo[i] <= m[i] && m[i] <= b.hi[i])
+            .count()
+    };
+    for name in armdyn_study::uncertainty::mc_variables(r.curves) {
+        assert!(!name.contains("_abs"), "{name}");
+        for g in 0..2 {
+            let k = inside(r, name, g);
+            assert!(
+                k >= 91,
+                "{name} group {g}: the mean inside its band at {k} of 101 nodes"
+            );
+        }
+    }
+    // The magnitudes, as the study file may still ask.
+    let text = std::fs::read_to_string(&s.study_file)
+        .unwrap()
+        .replace("out = \"..\"\n", "out = \"..\"\ncurves = \"magnitude\"\n");
+    assert!(text.contains("curves = \"magnitude\""));
+    let path = dir.join("cohort/study-magnitude.toml");
+    std::fs::write(&path, text).unwrap();
+    let m = armdyn_study::run_study_in(&path, &dir.join("magnitude"), &|_, _| {}).unwrap();
+    assert_eq!(m.spm[3].variable, "shoulder_force_fe_abs_N");
+    for (v, want) in [
+        ("shoulder_force_fe_abs_N", Verdict::Difference),
+        ("shoulder_angle_rot_deg", Verdict::Difference),
+        ("shoulder_angle_aa_deg", Verdict::BelowMeaningful),
+    ] {
+        assert_eq!(m.spm_of(v).unwrap().verdict, Some(want), "{v}");
+    }
+    assert_eq!(
+        inside(&m, "shoulder_moment_rot_abs_Nm", 0),
+        0,
+        "the |·| bias"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("magnitude/spm.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["curves"], "magnitude");
+
+    let html = std::fs::read_to_string(&s.report).unwrap();
+    // Bands: min–max, in the group colours; never "2.5–97.5 %" at 10 draws.
+    assert!(html.contains("healthy: min–max of the mean over 10 draws"));
+    assert!(
+        !html.contains("2.5–97.5"),
+        "a 10-draw band is not a 2.5–97.5 % band"
+    );
+    // The robustness table: one row per redrawn variable, each cell one line.
+    let rob = &html[html.find("id=\"robustness\"").unwrap()..];
+    let rob = &rob[rob.find("<table>").unwrap()..rob.find("</table>").unwrap()];
+    assert_eq!(rob.matches("<tr>").count(), 1 + 6, "{rob}");
+    assert!(!rob.contains("<br>"), "{rob}");
+    assert!(
+        rob.contains("9–90 %: 10 of 10 draws, 3 of 3 tables alone"),
+        "{rob}"
+    );
+    // The eight de Leva notes: one line naming the eight subjects.
+    assert_eq!(html.matches("de-leva: the subject").count(), 1, "merged");
+    assert!(html.contains(
+        "de-leva: the subject (… kg, … m) is shorter than 1.50 m and lighter than 40 kg"
+    ));
+    assert!(html.contains("(8 subjects or trials: H01, H02, H03, H04, A01, A02, A03, A04)"));
+    // Words users do not have.
+    for word in ["seed's", "SPEC", "the seed"] {
+        assert!(!html.contains(word), "{word}");
+    }
+    // The signed axes name their positive sense; single-node clusters read "21 %".
+    assert!(html.contains("F_fe (N), + along lateral Z"));
+    assert!(html.contains("21 % (t &gt; t*"), "a one-node cluster");
+    assert!(!html.contains("21–21 %"));
+    // Every figure: a title and a description with its numbers; no label box overlapping
+    // another; per panel, y ticks all different.
+    for f in armdyn_study::report::FIGURE_FILES {
+        let svg = std::fs::read_to_string(dir.join("figures").join(f)).unwrap();
+        assert!(svg.contains("<title>") && svg.contains("<desc>"), "{f}");
+        let texts = svg_text::texts(&svg);
+        let bad = svg_text::overlaps(&texts);
+        assert!(bad.is_empty(), "{f}: overlapping labels {bad:?}");
+        for ticks in svg_text::y_ticks_per_panel(&svg) {
+            let mut d = ticks.clone();
+            d.sort();
+            d.dedup();
+            assert_eq!(d.len(), ticks.len(), "{f}: repeated ticks {ticks:?}");
+        }
+    }
+    let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_forces.svg")).unwrap();
+    let desc = &svg[svg.find("<desc>").unwrap()..svg.find("</desc>").unwrap()];
+    assert!(
+        desc.contains("F_fe (N), + along lateral Z; healthy mean peaks at ")
+            && desc.contains("significant RFT clusters 9–90 % (p &lt; 0.001)")
+            && desc.contains("verdict: difference"),
+        "{desc}"
+    );
+    // Angles: at least 2° of axis even where the groups' means are flat (the aa angle).
+    let svg = std::fs::read_to_string(dir.join("figures/group_shoulder_angles.svg")).unwrap();
+    for ticks in svg_text::y_ticks_per_panel(&svg) {
+        let v: Vec<f64> = ticks.iter().map(|t| svg_text::value(t)).collect();
+        let span = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(span >= 1.0, "{ticks:?}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
