@@ -2,15 +2,23 @@
 //! `.json` (`armdyn analyze`, unless `--no-report`).
 //!
 //! One self-contained file, like the study report ([`crate::report`]), from the same building
-//! blocks: inline SVG figures ([`crate::plot`]), the WebGL 3-D view with three.js inlined as a
-//! `data:` module, and every text HTML-escaped. It holds
+//! blocks ([`mod@crate::page`]): inline SVG figures ([`crate::plot`]), the WebGL 3-D view with
+//! three.js inlined as a `data:` module, and every text HTML-escaped. It holds
 //! - per arm, the signed angle, force and moment curves against time, each axis naming its
 //!   positive sense;
 //! - the frames of every warning that names frames (gaps filled or left empty, outliers,
 //!   untracked frames, residuals, gimbal lock, jumps, spikes) shaded on those curves,
 //!   coloured by kind, with the list of all warnings;
-//! - the 3-D view of the trial from its analysed poses;
-//! - the methods block ([`armdyn::analyze::TrialSummary::methods`]) as tables.
+//! - with a force/torque sensor on an arm, its load on the hand ([`armdyn::analyze::HandLoad`]):
+//!   force, moment about the applied point and the point, lab axes;
+//! - the 3-D view of the trial from its analysed poses, with its text alternative
+//!   ([`crate::page::view_description`]);
+//! - the methods block ([`armdyn::analyze::TrialSummary::methods`]) as tables, with the
+//!   sensor's settings;
+//! - the warnings, merged one line per kind, file and frame range ([`merge_warnings`]).
+//!
+//! A study's pages (`analyze --study`, [`study_page`]) load three.js from the study's one
+//! shared script instead of each carrying it.
 //!
 //! Its size is bounded whatever the trial's length: each curve is decimated to at most
 //! [`MAX_POINTS`] points (per bucket its minimum and maximum, so no peak is lost), the 3-D
@@ -18,8 +26,9 @@
 //! per kind, and the list to [`MAX_LISTED_WARNINGS`] warnings. The shaded intervals are also
 //! in the page as JSON (`<script type="application/json" id="marked-spans">`), for checks.
 
+use crate::page::view_json;
 use crate::plot::{Band, LegendEntry, Line, Panel, Span, decimate, decimate_band, render};
-use crate::report::{CSS, ERROR_CATCHER, THREE_JS, VIEW_JS, base64, esc, view_json};
+use crate::report::esc;
 use crate::study::arm_view;
 use crate::variables::{Quantity, all_variables};
 use armdyn::analyze::uncertainty::UncertaintyResult;
@@ -245,7 +254,7 @@ fn angle_joints(arm: &ArmResult) -> Vec<(Joint, &JointAngles)> {
 fn side_name(side: Side) -> &'static str {
     match side {
         Side::Right => "right arm",
-        Side::Left => "left arm (mirrored to a right arm: SPEC §2)",
+        Side::Left => "left arm (mirrored to a right arm)",
     }
 }
 
@@ -380,7 +389,67 @@ fn figures(
             )?,
         });
     }
+    if let Some(hl) = &arm.hand_load {
+        out.push(hand_load_figure(t, hl, arm.side, spans, legend)?);
+    }
     Ok(out)
+}
+
+/// The sensor's load on the hand as the dynamics applied it: force, moment about the applied
+/// point and the point itself, lab axes (a left arm's in the physical lab).
+fn hand_load_figure(
+    t: &[f64],
+    hl: &armdyn::analyze::HandLoad,
+    side: Side,
+    spans: &[Span],
+    legend: &[LegendEntry],
+) -> Result<Figure, String> {
+    let arm = match side {
+        Side::Right => "right arm",
+        Side::Left => "left arm",
+    };
+    let mut panels = Vec::new();
+    for (what, v, unit, sense) in [
+        ("F", &hl.force_n, "N", "along"),
+        ("M", &hl.moment_nm, "N·m", "about"),
+        ("point", &hl.point_m, "m", ""),
+    ] {
+        for (i, c) in ["X", "Y", "Z"].into_iter().enumerate() {
+            let y: Vec<f64> = v.iter().map(|p| p[i]).collect();
+            let mut p = if what == "point" {
+                Panel::new(
+                    format!("applied point {c}"),
+                    "time (s)",
+                    format!("point {c} (m), lab {c}"),
+                )
+            } else {
+                Panel::new(
+                    format!("hand {what}_{}", c.to_lowercase()),
+                    "time (s)",
+                    format!("{what}_{} ({unit}), + {sense} lab {c}", c.to_lowercase()),
+                )
+            };
+            p.lines.push(Line {
+                label: None,
+                colour: crate::plot::GROUP_A,
+                points: decimate(t, &y, MAX_POINTS),
+                width: 2,
+                dashed: false,
+            });
+            p.spans = spans.to_vec();
+            panels.push(p);
+        }
+    }
+    Ok(Figure {
+        id: format!("{side}-hand-load"),
+        caption: format!(
+            "The force/torque sensor's load on the hand of the {arm}, as the dynamics applied it \
+             (the methods' sensor table says how it was made): the force on the hand (N) and the \
+             moment on it about the applied point (N·m), both in the lab axes, and the applied \
+             point, the sensor origin (m, lab)."
+        ),
+        svg: render(&format!("Hand load, {arm}"), legend, &panels, 3, PANEL)?,
+    })
 }
 
 /// The Monte Carlo band of one load variable of an arm (`<column>_mc_lo` … `_mc_hi` of
@@ -687,6 +756,8 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
     }
     h.push_str("</table>\n");
 
+    sensor_html(h, m.sensor.as_ref());
+
     if !m.labels.is_empty() {
         h.push_str("<h3>Marker labels</h3>\n<table><tr><th class=\"l\">marker</th><th class=\"l\">label in the file</th></tr>\n");
         for (k, v) in &m.labels {
@@ -696,36 +767,194 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
     }
 }
 
+/// The sensor's settings (methods' `sensor`), or that nothing acts on the hands.
+fn sensor_html(h: &mut String, sensor: Option<&armdyn::analyze::methods::SensorMethods>) {
+    h.push_str("<h3 id=\"sensor\">Hand load</h3>\n");
+    let Some(s) = sensor else {
+        h.push_str(
+            "<p>No force/torque sensor (<code>[sensor]</code>): nothing is applied to the hands; \
+             the joint loads are those of gravity and of the segments' own inertia.</p>\n",
+        );
+        return;
+    };
+    let fmt_row = |v: &[f64]| v.iter().map(|x| num(*x, 4)).collect::<Vec<_>>().join(", ");
+    let calibration = match (s.calibration.as_str(), &s.scale, &s.matrix) {
+        ("scale", Some(sc), _) => format!("per-channel scale: {}", fmt_row(sc)),
+        ("matrix", _, Some(m)) => format!(
+            "6×6 matrix, rows: {}",
+            m.iter()
+                .map(|r| format!("[{}]", fmt_row(r)))
+                .collect::<Vec<_>>()
+                .join(" ")
+        ),
+        _ => "none: the channels are in N and N·m".to_string(),
+    };
+    let rows = [
+        ("hand", side_name(s.side).to_string()),
+        ("source", esc(&s.source)),
+        (
+            "channels (Fx, Fy, Fz, Mx, My, Mz)",
+            s.channels
+                .iter()
+                .map(|c| format!("<code>{}</code>", esc(c)))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        ("calibration", esc(&calibration)),
+        (
+            "bias window",
+            if s.bias_seconds > 0.0 {
+                format!(
+                    "the mean of the first {} s of the recording (a load-free rest), removed from every frame",
+                    num(s.bias_seconds, 3)
+                )
+            } else {
+                "none: no bias removed".to_string()
+            },
+        ),
+        (
+            "filter",
+            if s.lowpass_hz > 0.0 {
+                format!(
+                    "zero-lag Butterworth low-pass, {} Hz (as the markers)",
+                    num(s.lowpass_hz, 2)
+                )
+            } else {
+                "none".to_string()
+            },
+        ),
+        (
+            "rotation (sensor → lab)",
+            format!(
+                "{} ({}): {}",
+                s.rotation
+                    .iter()
+                    .map(|r| format!("[{}]", fmt_row(r)))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                esc(&s.rotation_from),
+                esc(&s.orientation)
+            ),
+        ),
+        ("applied point", esc(&s.point)),
+        (
+            "the channels give",
+            match s.reports {
+                armdyn::subject::SensorReports::ForceOnHand => "the force on the hand",
+                armdyn::subject::SensorReports::ForceByHand => "the force by the hand (negated)",
+            }
+            .to_string(),
+        ),
+    ];
+    h.push_str("<table id=\"sensor-methods\">\n");
+    for (k, v) in rows {
+        row(h, &[esc(k), v]);
+    }
+    h.push_str("</table>\n");
+}
+
+/// Warnings of one kind over one frame range of one file, merged for the list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergedWarning {
+    /// The kind.
+    pub kind: WarningKind,
+    /// The file concerned.
+    pub file: Option<String>,
+    /// The frames (none: the warning names no frames).
+    pub frames: Option<armdyn::warning::FrameSpan>,
+    /// How many warnings it stands for.
+    pub count: usize,
+    /// Their distinct messages, in order.
+    pub messages: Vec<String>,
+}
+
+/// `warnings` merged: one entry per kind, file and frame range, in the order each first
+/// appears.
+pub fn merge_warnings(warnings: &[Warning]) -> Vec<MergedWarning> {
+    let mut out: Vec<MergedWarning> = Vec::new();
+    let key = |f: &Option<armdyn::warning::FrameSpan>| f.map(|f| (f.first, f.last));
+    for w in warnings {
+        match out
+            .iter_mut()
+            .find(|m| m.kind == w.kind && m.file == w.file && key(&m.frames) == key(&w.frames))
+        {
+            Some(m) => {
+                m.count += 1;
+                if !m.messages.contains(&w.message) {
+                    m.messages.push(w.message.clone());
+                }
+            }
+            None => out.push(MergedWarning {
+                kind: w.kind,
+                file: w.file.clone(),
+                frames: w.frames,
+                count: 1,
+                messages: vec![w.message.clone()],
+            }),
+        }
+    }
+    out
+}
+
+/// Distinct messages shown per merged line at most.
+const MESSAGES_PER_LINE: usize = 3;
+
 fn warnings_html(h: &mut String, warnings: &[Warning]) {
     let _ = writeln!(h, "<h2 id=\"warnings\">Warnings ({})</h2>", warnings.len());
     if warnings.is_empty() {
         h.push_str("<p>None.</p>\n");
         return;
     }
+    let merged = merge_warnings(warnings);
+    let _ = writeln!(
+        h,
+        "<p>{} line{}: warnings of one kind over the same frames of the same file are merged \
+         (the count says how many; every warning is in the trial's JSON summary).</p>",
+        merged.len(),
+        if merged.len() == 1 { "" } else { "s" }
+    );
     h.push_str(
         "<table id=\"warning-list\"><tr><th class=\"l\">kind</th><th class=\"l\">frames (as the file counts them)</th>\
-         <th class=\"l\">message</th></tr>\n",
+         <th>count</th><th class=\"l\">message</th></tr>\n",
     );
-    for w in warnings.iter().take(MAX_LISTED_WARNINGS) {
-        let c = kind_colour(w.kind);
+    for m in merged.iter().take(MAX_LISTED_WARNINGS) {
+        let c = kind_colour(m.kind);
+        let mut text: Vec<String> = m
+            .messages
+            .iter()
+            .take(MESSAGES_PER_LINE)
+            .map(|t| esc(t))
+            .collect();
+        if m.messages.len() > MESSAGES_PER_LINE {
+            text.push(format!(
+                "… and {} other message{}",
+                m.messages.len() - MESSAGES_PER_LINE,
+                if m.messages.len() - MESSAGES_PER_LINE == 1 {
+                    ""
+                } else {
+                    "s"
+                }
+            ));
+        }
         let _ = writeln!(
             h,
-            "<tr><td class=\"l kind\"><span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}</td>\
-             <td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+            "<tr><td class=\"l kind\"><span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}</td>\
+             <td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
             c.0,
             c.1,
             c.2,
-            esc(&kind_name(w.kind)),
-            w.frames.map_or("–".into(), |f| esc(&f.to_string())),
-            esc(&w.message)
+            esc(&kind_name(m.kind)),
+            m.frames.map_or("–".into(), |f| esc(&f.to_string())),
+            m.count,
+            text.join("<br>")
         );
     }
     h.push_str("</table>\n");
-    if warnings.len() > MAX_LISTED_WARNINGS {
+    if merged.len() > MAX_LISTED_WARNINGS {
         let _ = writeln!(
             h,
-            "<p>… and {} more (all of them in the trial's JSON summary).</p>",
-            warnings.len() - MAX_LISTED_WARNINGS
+            "<p>… and {} more lines (all the warnings in the trial's JSON summary).</p>",
+            merged.len() - MAX_LISTED_WARNINGS
         );
     }
 }
@@ -748,6 +977,17 @@ pub fn trial_page_with(
     result: &TrialResult,
     summary: &TrialSummary,
     bands: Option<&UncertaintyResult>,
+) -> Result<String, String> {
+    trial_page_three(model, result, summary, bands, crate::page::Three::Inline)
+}
+
+/// As [`trial_page_with`], with three.js carried as `three` says.
+pub fn trial_page_three(
+    model: &SubjectModel,
+    result: &TrialResult,
+    summary: &TrialSummary,
+    bands: Option<&UncertaintyResult>,
+    three: crate::page::Three<'_>,
 ) -> Result<String, String> {
     let rate = summary.rate_hz;
     let duration = match (result.time_s.first(), result.time_s.last()) {
@@ -811,35 +1051,26 @@ pub fn trial_page_with(
         })
         .collect();
 
-    let mut h = String::with_capacity(1_500_000);
     let title = esc(&format!("{} — {}", result.name, summary.subject));
-    let _ = writeln!(
-        h,
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{title}</title>\n<style>{CSS}\n.small{{color:#555;font-size:.88em}} h3{{margin-top:22px}}\
-         \ntd.kind{{white-space:nowrap}} .wide{{overflow-x:auto}}\
-         \n.timeline{{max-width:1100px;margin:12px 0 20px}} .tl-title{{font-weight:600;margin-bottom:4px}}\
-         \n.tl-row{{display:flex;align-items:center;margin:3px 0}} .tl-kind{{flex:0 0 150px;font-size:.88em}}\
-         \n.tl-track{{position:relative;flex:1;height:16px;background:#f3f3f3}} .tl-track span{{position:absolute;top:0;bottom:0}}\
-         \n.tl-axis{{background:none;height:18px;border-top:1px solid #999;font-size:.8em}} .tl-axis span{{transform:translateX(-50%);top:2px}}</style>\n<script>{ERROR_CATCHER}</script>"
-    );
-    if !views.is_empty() {
-        let _ = writeln!(
-            h,
-            "<!-- three.js r170, MIT licence, Copyright 2010-2024 Three.js Authors; inlined below as a data: URL module. -->\n\
-             <script type=\"importmap\">{{\"imports\":{{\"three\":\"data:text/javascript;base64,{}\"}}}}</script>",
-            base64(THREE_JS.as_bytes())
-        );
-    }
-    let _ = writeln!(
-        h,
-        "</head>\n<body data-ready=\"{}\">\n<div id=\"js-errors\" hidden></div>",
+    let mut h = crate::page::head(
+        &title,
+        "\n.small{color:#555;font-size:.88em} h3{margin-top:22px}\
+         \ntd.kind{white-space:nowrap} .wide{overflow-x:auto}\
+         \n.timeline{max-width:1100px;margin:12px 0 20px} .tl-title{font-weight:600;margin-bottom:4px}\
+         \n.tl-row{display:flex;align-items:center;margin:3px 0} .tl-kind{flex:0 0 150px;font-size:.88em}\
+         \n.tl-track{position:relative;flex:1;height:16px;background:#f3f3f3} .tl-track span{position:absolute;top:0;bottom:0}\
+         \n.tl-axis{background:none;height:18px;border-top:1px solid #999;font-size:.8em} .tl-axis span{transform:translateX(-50%);top:2px}\
+         \n@media (max-width:600px){.tl-kind{flex-basis:96px}}",
+        if views.is_empty() {
+            crate::page::Three::None
+        } else {
+            three
+        },
         if views.is_empty() {
             "no-view"
         } else {
             "loading"
-        }
+        },
     );
     let arms: Vec<&str> = result.arms.iter().map(|a| side_name(a.side)).collect();
     let _ = writeln!(
@@ -887,9 +1118,18 @@ pub fn trial_page_with(
          and shaded on the curves in their kind's colour (a one-frame warning at least 0.4 % of the trial \
          wide; the static trial's are only listed); the list is <a href=\"#warnings\">below</a>.</p>\n",
     );
-    h.push_str(
-        "<nav>Contents: <a href=\"#curves\">curves</a> · <a href=\"#view3d\">3-D view</a> · \
-         <a href=\"#methods\">methods</a> · <a href=\"#warnings\">warnings</a></nav>\n<h2 id=\"curves\">Curves</h2>\n",
+    let hand_load = result
+        .arms
+        .iter()
+        .find(|a| a.hand_load.is_some())
+        .map_or(String::new(), |a| {
+            format!("<a href=\"#fig-{}-hand-load\">hand load</a> · ", a.side)
+        });
+    let _ = writeln!(
+        h,
+        "<nav aria-label=\"Contents\">Contents: <a href=\"#curves\">curves</a> · {hand_load}<a href=\"#view3d\">3-D view</a> · \
+         <a href=\"#methods\">methods</a> · <a href=\"#sensor\">sensor</a> · <a href=\"#warnings\">warnings ({})</a></nav>\n<h2 id=\"curves\">Curves</h2>",
+        summary.warnings.len()
     );
     if let Some(u) = bands {
         uncertainty_html(&mut h, u, &result.name);
@@ -924,30 +1164,27 @@ pub fn trial_page_with(
              and shoulder girdle; blue: upper arm, forearm, hand. At the shoulder: the humeral X axis \
              (anterior, red) and Z axis (lateral, dark blue); the shoulder net force (black) and its \
              component along the humeral Z axis, F_fe (magenta), 30 mm per N. Play runs the trial in real \
-             time; the slider picks a frame.</p>\n\
-             <div id=\"view-status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
-             <canvas id=\"arm3d\" width=\"1100\" height=\"600\"></canvas>\n<div class=\"controls\">\
-             <button id=\"play\" type=\"button\">Play</button> <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\"></div>\n\
-             <div id=\"readout\"></div>\n\
-             <script type=\"application/json\" id=\"pose-data\">{}</script>\n<script type=\"module\">{VIEW_JS}</script>",
+             time; the slider picks a frame.</p>",
             num(views[0].rate_hz, 1),
-            // The file's clock: the view's frame 0 is the trial's first analysed frame.
-            view_json(&views).replacen(
-                '{',
-                &format!(
-                    "{{\"t0\":{},",
-                    result.time_s.first().copied().unwrap_or(0.0)
-                ),
-                1
-            )
         );
+        // The file's clock: the view's frame 0 is the trial's first analysed frame.
+        let t0 = result.time_s.first().copied().unwrap_or(0.0);
+        let pose = view_json(&views).replacen('{', &format!("{{\"t0\":{t0},"), 1);
+        h.push_str(&crate::page::view_html("", &views, t0, &pose));
     }
     methods_html(&mut h, summary);
     warnings_html(&mut h, &summary.warnings);
-    h.push_str(
-        "<footer><p class=\"small\">Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-         Copyright © 2010-2024 three.js authors), embedded in this page.</p></footer>\n</body>\n</html>\n",
-    );
+    h += &crate::page::foot(&format!(
+        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+         Copyright © 2010-2024 three.js authors), {}.",
+        match three {
+            crate::page::Three::Shared(src) => format!(
+                "loaded from the study's shared script <code>{}</code>",
+                esc(src)
+            ),
+            _ => "embedded in this page".to_string(),
+        }
+    ));
     Ok(h)
 }
 
@@ -999,8 +1236,37 @@ pub fn page(
     bands: Option<&UncertaintyResult>,
     summary: &TrialSummary,
 ) -> ExtraOutputs {
+    page_three(model, result, bands, summary, crate::page::Three::Inline)
+}
+
+/// The trial page of a study's trial (`analyze --study`), written in `<dir>/<subject id>/`:
+/// as [`page`], but loading three.js from the study's one shared script,
+/// `<dir>/`[`crate::page::SHARED_SCRIPT`], instead of carrying its own copy.
+pub fn study_page(
+    model: &SubjectModel,
+    result: &TrialResult,
+    bands: Option<&UncertaintyResult>,
+    summary: &TrialSummary,
+) -> ExtraOutputs {
+    let src = format!("../{}", crate::page::SHARED_SCRIPT);
+    page_three(
+        model,
+        result,
+        bands,
+        summary,
+        crate::page::Three::Shared(&src),
+    )
+}
+
+fn page_three(
+    model: &SubjectModel,
+    result: &TrialResult,
+    bands: Option<&UncertaintyResult>,
+    summary: &TrialSummary,
+    three: crate::page::Three<'_>,
+) -> ExtraOutputs {
     let name = format!("{}.html", result.name);
-    trial_page_with(model, result, summary, bands)
+    trial_page_three(model, result, summary, bands, three)
         .map(|page| vec![(name.clone(), page)])
         .map_err(|e| (name, format!("the trial page could not be drawn: {e}")))
 }
@@ -1105,5 +1371,59 @@ mod tests {
         assert_eq!(m.iter().map(|s| s.warnings).sum::<usize>(), 10_000);
         assert_eq!(m[0].first, 0);
         assert_eq!(m.last().unwrap().last, 29_997);
+    }
+
+    #[test]
+    fn warnings_merge_per_kind_file_and_frames() {
+        let mut ws = vec![
+            w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right)),
+            w(WarningKind::GapRigidFilled, 10, 21, Some(Side::Right)),
+            w(WarningKind::GimbalLock, 10, 20, None),
+            Warning::new(WarningKind::Bsp, "de-leva: a child"),
+            Warning::new(WarningKind::Bsp, "de-leva: a child"),
+            Warning::new(WarningKind::Bsp, "de-leva: another segment"),
+        ];
+        ws[1].message = "y".into();
+        // The same kind and frames in another file is another line.
+        let mut other = w(WarningKind::GapRigidFilled, 10, 20, Some(Side::Right));
+        other.file = Some("static.c3d".into());
+        ws.push(other);
+        let m = merge_warnings(&ws);
+        let got: Vec<_> = m
+            .iter()
+            .map(|m| {
+                (
+                    m.kind,
+                    m.frames.map(|f| (f.first, f.last)),
+                    m.count,
+                    m.messages.len(),
+                )
+            })
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (WarningKind::GapRigidFilled, Some((10, 20)), 2, 2),
+                (WarningKind::GapRigidFilled, Some((10, 21)), 1, 1),
+                (WarningKind::GimbalLock, Some((10, 20)), 1, 1),
+                (WarningKind::Bsp, None, 3, 2),
+                (WarningKind::GapRigidFilled, Some((10, 20)), 1, 1),
+            ]
+        );
+        assert_eq!(m.iter().map(|m| m.count).sum::<usize>(), ws.len());
+        // In the page: one row per line, with the count.
+        let mut h = String::new();
+        warnings_html(&mut h, &ws);
+        assert_eq!(h.matches("<tr><td class=\"l kind\">").count(), 5);
+        assert!(h.contains("<h2 id=\"warnings\">Warnings (8)</h2>"));
+        assert!(h.contains("5 lines: warnings of one kind"));
+        assert!(
+            h.contains(
+                "bsp</td><td class=\"l\">–</td><td>3</td>\
+                 <td class=\"l\">de-leva: a child<br>de-leva: another segment</td>"
+            ),
+            "{h}"
+        );
     }
 }
