@@ -194,3 +194,100 @@ fn the_guides_figures_are_there_and_reproducible() {
         );
     }
 }
+
+/// Guide §9 with the sensor: the draft `init` writes from the virtual lab's static trial has no
+/// `[sensor]` (the static trial has no analog channels), and its loads are the arm's alone, as
+/// the guide says with their peak; with the `[sensor]` table of `lab/subject.toml` copied in,
+/// as the guide says to, the peak is §2's. Both numbers are the guide's own text.
+#[test]
+fn the_guides_init_section_runs_with_the_sensor() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let guide = guide();
+    let section = &guide[guide.find("## 9. Start with `armdyn init`").unwrap()..];
+    let section = &section[..section.find("\n## 10.").unwrap()];
+    let run_ok = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_armdyn"))
+            .args(args)
+            .current_dir(d)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    run_ok(&["synth", "--out", "lab"]);
+    let analyse = |subject: &str, out: &str| {
+        let err = run_ok(&[
+            "analyze",
+            "--subject",
+            subject,
+            "--static",
+            "lab/static.c3d",
+            "lab/dynamic.c3d",
+            "--out",
+            out,
+            "--no-report",
+        ]);
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(out).join("dynamic.json")).unwrap(),
+        )
+        .unwrap();
+        let peak = json["columns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["column"] == "r_shoulder_moment_fe_Nm")
+            .unwrap()["peak_abs"]
+            .as_f64()
+            .unwrap();
+        (peak, err)
+    };
+    let (with_sensor, _) = analyse("lab/subject.toml", "results");
+    run_ok(&[
+        "init",
+        "--static",
+        "lab/static.c3d",
+        "--mass",
+        "30",
+        "--height",
+        "1.35",
+        "--sex",
+        "male",
+        "--out",
+        "lab-init.toml",
+    ]);
+    let draft = std::fs::read_to_string(d.join("lab-init.toml")).unwrap();
+    assert!(!draft.lines().any(|l| l.trim() == "[sensor]"), "{draft}");
+    let (alone, err) = analyse("lab-init.toml", "from-init");
+    assert!(err.contains("no [sensor]"), "{err}");
+    // The guide's figures, to the digits it prints.
+    let text = section.replace('\n', " ");
+    for (what, v) in [("from-init", alone), ("results", with_sensor)] {
+        assert!(
+            text.contains(&format!("{v:.2} N·m")),
+            "§9 should give {what}'s {v:.2} N·m"
+        );
+    }
+    assert!((alone - with_sensor).abs() > 1.0, "{alone} {with_sensor}");
+    // The guide's step: the [sensor] table of lab/subject.toml copied into the draft.
+    let lab = std::fs::read_to_string(d.join("lab/subject.toml")).unwrap();
+    let start = lab.find("[sensor]").unwrap();
+    let end = lab[start + 1..]
+        .find("\n[")
+        .map_or(lab.len(), |e| start + 1 + e);
+    std::fs::write(
+        d.join("lab-init.toml"),
+        format!("{draft}\n{}\n", &lab[start..end]),
+    )
+    .unwrap();
+    let (copied, err) = analyse("lab-init.toml", "from-init-sensor");
+    assert!(!err.contains("no [sensor]"), "{err}");
+    assert!(
+        (copied - with_sensor).abs() < 0.005,
+        "with the sensor copied in: {copied} N·m, §2: {with_sensor} N·m"
+    );
+}

@@ -166,7 +166,8 @@ fn a_study_of_plug_in_gait_subjects() {
     let err = stderr(&o);
     // The models are posed (the warnings say from what, merged over the subjects they concern).
     assert!(
-        err.contains("r segments posed from Plug-in Gait") && err.contains("subjects or trials: D1, D2)"),
+        err.contains("r segments posed from Plug-in Gait")
+            && err.contains("subjects or trials: D1, D2)"),
         "{err}"
     );
     for f in [
