@@ -77,9 +77,18 @@ fn analyze_writes_seeded_uncertainty_bands() {
     // says what they are.
     let page = read("a/dynamic.html");
     assert!(page.contains("id=\"uncertainty\""), "the bands' note");
+    // Below 100 draws a band is the draws' min–max, and says so.
     assert!(
-        page.contains("2.5–97.5 % of 40 Monte Carlo draws"),
+        page.contains("min–max of 40 Monte Carlo draws"),
         "the legend"
+    );
+    assert!(
+        json["percentiles"]
+            .as_str()
+            .unwrap()
+            .starts_with("min–max of the 40 draws"),
+        "{}",
+        json["percentiles"]
     );
     analyze("c", &[]);
     let plain = read("c/dynamic.html");

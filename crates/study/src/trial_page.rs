@@ -218,7 +218,7 @@ fn load_sense(q: Quantity, c: &str, axes: LoadAxes) -> String {
 }
 
 /// The positive sense of angle component `i` of `sequence` at `joint` (the right-hand rule
-/// about the component's axis, named anatomically: SPEC §4, docs/conventions.md §2).
+/// about the component's axis, named anatomically: docs/conventions.md §2 and §3.1).
 fn angle_sense(joint: Joint, axis: Axis) -> Option<&'static str> {
     match (joint, axis) {
         (Joint::Sternoclavicular, _) => None,
@@ -368,7 +368,11 @@ fn figures(
         let mut legend = legend.to_vec();
         if let Some(u) = bands.filter(|_| panels.iter().any(|p| !p.bands.is_empty())) {
             legend.push(LegendEntry::fill(
-                format!("2.5–97.5 % of {} Monte Carlo draws", u.summary.draws),
+                format!(
+                    "{} of {} Monte Carlo draws",
+                    armdyn::analyze::uncertainty::band_name(u.summary.draws),
+                    u.summary.draws
+                ),
                 colour,
                 0.22,
             ));

@@ -263,29 +263,7 @@ pub struct GroupBand {
     pub hi: Vec<f64>,
 }
 
-/// The fewest draws whose band is given as the 2.5–97.5 % points: with fewer, the 2.5 % point
-/// of the draws rests on one or two of them, so the band is their minimum to maximum (and is
-/// labelled so).
-pub const QUANTILE_DRAWS: usize = 100;
-
-/// The quantiles a band of `draws` draws spans: [`BAND`], or 0–1 (min–max) below
-/// [`QUANTILE_DRAWS`].
-pub fn band_quantiles(draws: usize) -> (f64, f64) {
-    if draws >= QUANTILE_DRAWS {
-        BAND
-    } else {
-        (0.0, 1.0)
-    }
-}
-
-/// What a band of `draws` draws spans, in words: `2.5–97.5 %` or `min–max`.
-pub fn band_name(draws: usize) -> &'static str {
-    if draws >= QUANTILE_DRAWS {
-        "2.5–97.5 %"
-    } else {
-        "min–max"
-    }
-}
+pub use armdyn::analyze::uncertainty::{QUANTILE_DRAWS, band_name, band_quantiles};
 
 /// What the draws found.
 #[derive(Debug, Clone, Serialize)]

@@ -272,6 +272,31 @@ pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
 /// The lower and upper percentiles of the bands.
 pub const BAND: (f64, f64) = (0.025, 0.975);
 
+/// The fewest draws whose band is given as the [`BAND`] percentiles: with fewer, the 2.5 %
+/// point of the draws rests on one or two of them, so the band is their minimum to maximum
+/// (and is labelled so). The one rule for every band armdyn draws (`analyze --uncertainty`,
+/// the study's bands, the pages).
+pub const QUANTILE_DRAWS: usize = 100;
+
+/// The quantiles a band of `draws` draws spans: [`BAND`], or 0–1 (min–max) below
+/// [`QUANTILE_DRAWS`].
+pub fn band_quantiles(draws: usize) -> (f64, f64) {
+    if draws >= QUANTILE_DRAWS {
+        BAND
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// What a band of `draws` draws spans, in words: `2.5–97.5 %` or `min–max`.
+pub fn band_name(draws: usize) -> &'static str {
+    if draws >= QUANTILE_DRAWS {
+        "2.5–97.5 %"
+    } else {
+        "min–max"
+    }
+}
+
 /// One joint's spread per source (one-at-a-time draws).
 #[derive(Debug, Clone, Serialize)]
 pub struct JointSources {
@@ -911,6 +936,7 @@ pub fn uncertainty_bands(
         cutoff: sources.contains(&Source::Cutoff),
     };
     let k = TailQuantiles::tail_len(n, BAND.0);
+    let band = band_quantiles(n);
     let mut low = vec![f64::NAN; cells * k];
     let mut high = vec![f64::NAN; cells * k];
     let mut stats = vec![(0usize, 0.0f64, 0usize, 0usize); cells];
@@ -947,8 +973,8 @@ pub fn uncertainty_bands(
         if count > 0 {
             mean[c] = sum / count as f64;
             let (l, h) = (&low[c * k..c * k + nl], &high[c * k..c * k + nh]);
-            lo[c] = tail_quantile(l, h, count, BAND.0);
-            hi[c] = tail_quantile(l, h, count, BAND.1);
+            lo[c] = tail_quantile(l, h, count, band.0);
+            hi[c] = tail_quantile(l, h, count, band.1);
         }
     }
     drop((low, high));
@@ -1131,11 +1157,17 @@ pub fn uncertainty_bands(
             joint_centre_sd_mm: [cfg.gh_sd_mm, cfg.ejc_sd_mm, cfg.wjc_sd_mm],
             marker_noise_sd_mm: noise_sd,
             cutoff_range_hz: prep.cutoff.map(|(a, b)| [a, b]),
-            percentiles: format!(
-                "type 7 (linear between order statistics) {} % and {} %, exact, from the {k} smallest and largest draws per frame and column",
-                100.0 * BAND.0,
-                100.0 * BAND.1
-            ),
+            percentiles: if n >= QUANTILE_DRAWS {
+                format!(
+                    "type 7 (linear between order statistics) {} % and {} %, exact, from the {k} smallest and largest draws per frame and column",
+                    100.0 * BAND.0,
+                    100.0 * BAND.1
+                )
+            } else {
+                format!(
+                    "min–max of the {n} draws per frame and column (fewer than {QUANTILE_DRAWS} draws: their 2.5 % and 97.5 % points would rest on one or two draws)"
+                )
+            },
             sources,
             columns: bands,
             joints,
