@@ -1,0 +1,34 @@
+//! `armdyn bsp`.
+
+use crate::print::*;
+use anyhow::{Context, Result};
+
+pub(crate) fn bsp(
+    mass: f64,
+    height: f64,
+    sex: armdyn_bsp::Sex,
+    table: armdyn_bsp::Table,
+    json: bool,
+    out: &mut String,
+) -> Result<()> {
+    use armdyn_bsp::{Anthropometry, SegmentLengths};
+    let who = Anthropometry {
+        mass_kg: mass,
+        height_m: height,
+        sex,
+    };
+    let lengths = SegmentLengths::from_stature(height, sex).context("--height")?;
+    let bsp = armdyn_bsp::body_segment_parameters(table, &who, &lengths).with_context(|| {
+        format!(
+            "table {table} for {} kg, {} m, {sex}",
+            armdyn_bsp::value_text(mass),
+            armdyn_bsp::value_text(height)
+        )
+    })?;
+    if json {
+        outln!(out, "{}", to_json(&bsp)?);
+    } else {
+        outp!(out, "{}", armdyn_bsp::render_table(&bsp));
+    }
+    Ok(())
+}
