@@ -29,31 +29,10 @@ pub(crate) fn arm_loads(
 /// joint power; for a left arm the lab components reflected back into the physical lab.
 /// `scales`: each frame's segment lengths over the parameters' (Plug-in Gait's
 /// `per_frame_lengths`; `None`: rigid segments).
+/// Returns the loads and the hand's external load as applied (right-equivalent space, as the
+/// dynamics saw it).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn arm_chain(
-    subject: &crate::subject::SubjectFile,
-    cal: &crate::kinematics::calibration::Calibration,
-    params: &ArmParameters,
-    scales: Option<&[Vec<f64>; 3]>,
-    poses: &crate::kinematics::tracking::TrialPoses,
-    forearm_m: f64,
-    markers: &crate::kinematics::markers::MarkerData,
-    analogs: &super::AnalogChannels,
-    sequences: &super::AngleSequences,
-    derived: bool,
-    warnings: &mut Vec<crate::warning::Warning>,
-) -> Result<ArmLoads, AnalyzeError> {
-    arm_chain_with_load(
-        subject, cal, params, scales, poses, forearm_m, markers, analogs, sequences, derived,
-        warnings,
-    )
-    .map(|(loads, _)| loads)
-}
-
-/// As [`arm_chain`], also returning the hand's external load as applied (right-equivalent
-/// space, as the dynamics saw it).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn arm_chain_with_load(
     subject: &crate::subject::SubjectFile,
     cal: &crate::kinematics::calibration::Calibration,
     params: &ArmParameters,

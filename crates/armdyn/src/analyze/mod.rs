@@ -260,7 +260,7 @@ fn analyze_with(
                     &model.lengths[i],
                 )
             });
-        let (loads, ext) = dynamics::arm_chain_with_load(
+        let (loads, ext) = dynamics::arm_chain(
             subject,
             cal,
             &params,

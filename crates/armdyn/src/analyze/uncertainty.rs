@@ -813,7 +813,7 @@ impl<'a> TrialDraws<'a> {
                 model.parameters[i]
             };
             scratch.clear();
-            let loads = super::dynamics::arm_chain(
+            let (loads, _) = super::dynamics::arm_chain(
                 &subject,
                 cal,
                 &params,
