@@ -180,7 +180,7 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     // The subject's calibration warning (no frames of this trial) is listed, not drawn.
     assert!(page.contains("<td class=\"l kind\">") && page.contains(">bsp</td>"));
     // The 3-D view's poses.
-    assert!(page.contains("<script type=\"application/json\" id=\"pose-data\">{\"t0\":0,"));
+    assert!(page.contains("<script type=\"application/json\" id=\"pose-data\">{\"t0\":0.0,"));
 }
 
 /// The hand load: plotted (force, moment about the applied point, the point; lab axes), its

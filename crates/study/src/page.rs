@@ -9,69 +9,89 @@ use std::fmt::Write as _;
 /// three.js r170 `build/three.module.min.js` (MIT licence; see `assets/three.LICENSE`).
 pub const THREE_JS: &str = include_str!("../assets/three.module.min.js");
 
-/// Standard base64 (RFC 4648, with padding).
+/// Standard base64 (RFC 4648, with padding), for the `data:` URL of three.js in a page alone.
 pub fn base64(data: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut o = String::with_capacity(data.len().div_ceil(3) * 4);
-    for c in data.chunks(3) {
-        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for (i, shift) in [18, 12, 6, 0].into_iter().enumerate() {
-            if i <= c.len() {
-                o.push(T[((n >> shift) & 63) as usize] as char);
-            } else {
-                o.push('=');
-            }
-        }
-    }
-    o
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(data)
 }
 
-pub(crate) fn view_json(view: &[ViewTrial]) -> String {
-    fn flat(o: &mut String, name: &str, v: &[[f64; 3]]) {
-        let _ = write!(o, "\"{name}\":[");
-        for (i, p) in v.iter().flatten().enumerate() {
-            if i > 0 {
-                o.push(',');
-            }
-            if p.is_finite() {
-                let _ = write!(o, "{}", (p * 1e4).round() / 1e4);
-            } else {
-                o.push_str("null");
-            }
-        }
-        o.push_str("],");
+/// A trajectory as the 3-D view reads it: x, y, z of every frame in one flat array, metres
+/// rounded to 0.1 mm (a tenth of a marker's resolution, and a third of the page's size),
+/// `null` where missing.
+struct Flat<'a>(&'a [[f64; 3]]);
+
+impl serde::Serialize for Flat<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().flatten().map(|p| {
+            let r = (p * 1e4).round() / 1e4;
+            r.is_finite().then_some(r)
+        }))
     }
-    let mut o = String::from("{\"subjects\":[");
-    for (i, v) in view.iter().enumerate() {
-        if i > 0 {
-            o.push(',');
-        }
-        let _ = write!(
-            o,
-            "{{\"label\":{},\"group\":{},\"rate_hz\":{},\"frames\":{},",
-            serde_json::to_string(&v.label).unwrap_or_else(|_| "\"\"".into()),
-            v.group,
-            v.rate_hz,
-            v.ij.len()
-        );
-        flat(&mut o, "ij", &v.ij);
-        flat(&mut o, "thorax_low", &v.thorax_low);
-        flat(&mut o, "gh", &v.gh);
-        flat(&mut o, "ejc", &v.ejc);
-        flat(&mut o, "wjc", &v.wjc);
-        flat(&mut o, "hand_end", &v.hand_end);
-        flat(&mut o, "ua_x", &v.ua_x);
-        flat(&mut o, "ua_z", &v.ua_z);
-        flat(&mut o, "force", &v.force);
-        let fe: Vec<[f64; 3]> = v.force_fe.iter().map(|f| [*f, 0.0, 0.0]).collect();
-        flat(&mut o, "fe3", &fe);
-        o.pop();
-        o.push('}');
-    }
-    o.push_str("]}");
-    // Inside <script type="application/json">: no "</" may appear.
-    o.replace("</", "<\\/")
+}
+
+/// One trial of the 3-D view's pose data.
+#[derive(serde::Serialize)]
+struct ViewSubject<'a> {
+    label: &'a str,
+    group: usize,
+    rate_hz: f64,
+    frames: usize,
+    ij: Flat<'a>,
+    thorax_low: Flat<'a>,
+    gh: Flat<'a>,
+    ejc: Flat<'a>,
+    wjc: Flat<'a>,
+    hand_end: Flat<'a>,
+    ua_x: Flat<'a>,
+    ua_z: Flat<'a>,
+    force: Flat<'a>,
+    /// The shoulder force along the humeral flexion axis, as x of a vector per frame.
+    fe3: Flat<'a>,
+}
+
+/// The 3-D view's pose data.
+#[derive(serde::Serialize)]
+struct ViewData<'a> {
+    /// The time of the first frame, s (a trial page; none in the report).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    t0: Option<f64>,
+    subjects: Vec<ViewSubject<'a>>,
+}
+
+/// The 3-D view's pose data as JSON for a `<script type="application/json">` element (no
+/// `</` in it); `t0`: the time of the first frame, for a trial page.
+pub(crate) fn view_json(view: &[ViewTrial], t0: Option<f64>) -> String {
+    let fe: Vec<Vec<[f64; 3]>> = view
+        .iter()
+        .map(|v| v.force_fe.iter().map(|f| [*f, 0.0, 0.0]).collect())
+        .collect();
+    let data = ViewData {
+        t0,
+        subjects: view
+            .iter()
+            .zip(&fe)
+            .map(|(v, fe)| ViewSubject {
+                label: &v.label,
+                group: v.group,
+                rate_hz: v.rate_hz,
+                frames: v.ij.len(),
+                ij: Flat(&v.ij),
+                thorax_low: Flat(&v.thorax_low),
+                gh: Flat(&v.gh),
+                ejc: Flat(&v.ejc),
+                wjc: Flat(&v.wjc),
+                hand_end: Flat(&v.hand_end),
+                ua_x: Flat(&v.ua_x),
+                ua_z: Flat(&v.ua_z),
+                force: Flat(&v.force),
+                fe3: Flat(fe),
+            })
+            .collect(),
+    };
+    // Plain data: serialising it cannot fail.
+    serde_json::to_string(&data)
+        .unwrap_or_default()
+        .replace("</", "<\\/")
 }
 
 pub(crate) const CSS: &str = r#"
@@ -582,7 +602,7 @@ mod tests {
             force: vec![[0.0; 3]],
             force_fe: vec![2.5],
         };
-        let j = view_json(&[v]);
+        let j = view_json(&[v], None);
         assert!(!j.contains("</"));
         let parsed: serde_json::Value = serde_json::from_str(&j).unwrap();
         let s = &parsed["subjects"][0];

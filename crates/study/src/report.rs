@@ -1301,7 +1301,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             esc(&gr.name)
         );
     }
-    h += &crate::page::view_html(&legend, &r.view, 0.0, &view_json(&r.view));
+    h += &crate::page::view_html(&legend, &r.view, 0.0, &view_json(&r.view, None));
 
     // Subjects.
     h += "<h2 id=\"subjects\">Subjects</h2>\n<table><tr><th class=\"l\">subject</th><th class=\"l\">group</th>\

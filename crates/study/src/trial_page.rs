@@ -1173,7 +1173,7 @@ pub fn trial_page_three(
         );
         // The file's clock: the view's frame 0 is the trial's first analysed frame.
         let t0 = result.time_s.first().copied().unwrap_or(0.0);
-        let pose = view_json(&views).replacen('{', &format!("{{\"t0\":{t0},"), 1);
+        let pose = view_json(&views, Some(t0));
         h.push_str(&crate::page::view_html("", &views, t0, &pose));
     }
     methods_html(&mut h, summary);
