@@ -1338,12 +1338,33 @@ pub(crate) fn num(v: f64) -> String {
     }
 }
 
-/// A CSV text field, quoted when needed.
-pub(crate) fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
+/// A CSV table being written: its header, then [`Table::row`]s (the `csv` crate quotes a field
+/// that needs it: a comma, a quote or a line break in a group's or subject's name).
+pub(crate) struct Table(csv::Writer<Vec<u8>>);
+
+impl Table {
+    /// A table with these column names.
+    pub(crate) fn new(header: &[&str]) -> Self {
+        let mut w = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(Vec::new());
+        // Writing into memory cannot fail.
+        let _ = w.write_record(header);
+        Table(w)
+    }
+
+    /// One row.
+    pub(crate) fn row<I, T>(&mut self, fields: I)
+    where
+        I: IntoIterator<Item = T>,
+        T: AsRef<[u8]>,
+    {
+        let _ = self.0.write_record(fields);
+    }
+
+    /// The table's bytes.
+    pub(crate) fn bytes(self) -> Vec<u8> {
+        self.0.into_inner().unwrap_or_default()
     }
 }
 
@@ -1351,76 +1372,104 @@ pub(crate) fn field(s: &str) -> String {
 pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
     let mut files = std::mem::take(&mut r.files);
     let dir = r.out_dir.clone();
-    let mut s = String::from("group,variable,percent,mean,sd,n_subjects\n");
+    let mut t = Table::new(&["group", "variable", "percent", "mean", "sd", "n_subjects"]);
     for g in &r.groups {
+        let n = g.subjects.len().to_string();
         for (v, var) in r.variables.iter().enumerate() {
             for i in 0..NODES {
-                s += &format!(
-                    "{},{},{i},{},{},{}\n",
-                    field(&g.name),
-                    var.name,
-                    num(g.mean[v][i]),
-                    num(g.sd[v][i]),
-                    g.subjects.len()
-                );
+                t.row([
+                    g.name.as_str(),
+                    &var.name,
+                    &i.to_string(),
+                    &num(g.mean[v][i]),
+                    &num(g.sd[v][i]),
+                    &n,
+                ]);
             }
         }
     }
-    write_file(&mut files, &dir.join("group_curves.csv"), s.as_bytes())?;
-    let mut s = String::from("group,subject,variable,percent,mean,sd,n_repetitions\n");
+    write_file(&mut files, &dir.join("group_curves.csv"), &t.bytes())?;
+    let mut t = Table::new(&[
+        "group",
+        "subject",
+        "variable",
+        "percent",
+        "mean",
+        "sd",
+        "n_repetitions",
+    ]);
     for subj in &r.subjects {
-        let g = field(&r.groups[subj.group].name);
+        let (g, n) = (
+            &r.groups[subj.group].name,
+            subj.repetitions.len().to_string(),
+        );
         for (v, var) in r.variables.iter().enumerate() {
             for i in 0..NODES {
-                s += &format!(
-                    "{g},{},{},{i},{},{},{}\n",
-                    field(&subj.id),
-                    var.name,
-                    num(subj.mean[v][i]),
-                    num(subj.sd[v][i]),
-                    subj.repetitions.len()
-                );
+                t.row([
+                    g.as_str(),
+                    &subj.id,
+                    &var.name,
+                    &i.to_string(),
+                    &num(subj.mean[v][i]),
+                    &num(subj.sd[v][i]),
+                    &n,
+                ]);
             }
         }
     }
-    write_file(&mut files, &dir.join("subject_curves.csv"), s.as_bytes())?;
-    let mut s =
-        String::from("group,subject,trial,repetition,start_s,end_s,variable,min,max,peak_abs\n");
+    write_file(&mut files, &dir.join("subject_curves.csv"), &t.bytes())?;
+    let mut t = Table::new(&[
+        "group",
+        "subject",
+        "trial",
+        "repetition",
+        "start_s",
+        "end_s",
+        "variable",
+        "min",
+        "max",
+        "peak_abs",
+    ]);
     for subj in &r.subjects {
-        let g = field(&r.groups[subj.group].name);
+        let g = &r.groups[subj.group].name;
         for rep in &subj.repetitions {
             for (v, var) in r.variables.iter().enumerate() {
                 let p = rep.peaks[v];
-                s += &format!(
-                    "{g},{},{},{},{},{},{},{},{},{}\n",
-                    field(&subj.id),
-                    field(&rep.trial),
-                    rep.index,
-                    num(rep.start_s),
-                    num(rep.end_s),
-                    var.name,
-                    num(p.min),
-                    num(p.max),
-                    num(p.peak_abs)
-                );
+                t.row([
+                    g.as_str(),
+                    &subj.id,
+                    &rep.trial,
+                    &rep.index.to_string(),
+                    &num(rep.start_s),
+                    &num(rep.end_s),
+                    &var.name,
+                    &num(p.min),
+                    &num(p.max),
+                    &num(p.peak_abs),
+                ]);
             }
         }
     }
-    write_file(&mut files, &dir.join("peaks.csv"), s.as_bytes())?;
-    let mut s = String::from("group,variable,n_subjects,peak_abs_mean,peak_abs_sd\n");
+    write_file(&mut files, &dir.join("peaks.csv"), &t.bytes())?;
+    let mut t = Table::new(&[
+        "group",
+        "variable",
+        "n_subjects",
+        "peak_abs_mean",
+        "peak_abs_sd",
+    ]);
     for g in &r.groups {
         for (v, var) in r.variables.iter().enumerate() {
-            s += &format!(
-                "{},{},{},{},{}\n",
-                field(&g.name),
-                var.name,
-                g.subjects.len(),
-                num(g.peak_abs_mean[v]),
-                num(g.peak_abs_sd[v])
-            );
+            t.row([
+                g.name.as_str(),
+                &var.name,
+                &g.subjects.len().to_string(),
+                &num(g.peak_abs_mean[v]),
+                &num(g.peak_abs_sd[v]),
+            ]);
         }
     }
-    write_file(&mut files, &dir.join("peak_summary.csv"), s.as_bytes())?;
+    write_file(&mut files, &dir.join("peak_summary.csv"), &t.bytes())?;
     #[derive(Serialize)]
     struct MinMeaningfulJson {
         angle_deg: f64,
@@ -1527,6 +1576,20 @@ mod tests {
     }
 
     use super::*;
+
+    /// A name with a comma, a quote or a line break is quoted, as RFC 4180 says; the rest, and
+    /// empty cells (missing values), are written as they are.
+    #[test]
+    fn tables_quote_the_fields_that_need_it() {
+        let mut t = Table::new(&["group", "value"]);
+        t.row(["a,\"b\"", "1.5"]);
+        t.row(["two\nlines", ""]);
+        t.row(["plain", &num(f64::NAN)]);
+        assert_eq!(
+            String::from_utf8(t.bytes()).unwrap(),
+            "group,value\n\"a,\"\"b\"\"\",1.5\n\"two\nlines\",\nplain,\n"
+        );
+    }
     use armdyn::analyze::{StaticTrial, analyze_data, calibrate_subject};
     use armdyn::subject::LoadAxes;
 

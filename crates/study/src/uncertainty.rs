@@ -979,7 +979,7 @@ pub(crate) fn write_tables(
     r: &crate::study::StudyResult,
     files: &mut Vec<PathBuf>,
 ) -> Result<(), StudyError> {
-    use crate::study::{field, num, write_file};
+    use crate::study::{num, write_file};
     let Some(u) = &r.uncertainty else {
         return Ok(());
     };
@@ -989,51 +989,66 @@ pub(crate) fn write_tables(
         source: std::io::Error::other(e),
     })?;
     write_file(files, &dir.join("uncertainty.json"), json.as_bytes())?;
-    let mut s = String::from("set,draw,table,variable,test,n_significant,start,end,sign,p\n");
+    let mut t = crate::study::Table::new(&[
+        "set",
+        "draw",
+        "table",
+        "variable",
+        "test",
+        "n_significant",
+        "start",
+        "end",
+        "sign",
+        "p",
+    ]);
     for o in &u.outcomes {
         let table = o.table.map_or("", |t| t.name());
-        for (v, t) in mc_variables(u.curves).iter().zip(&o.tests) {
+        let draw = o.draw.to_string();
+        for (v, tests) in mc_variables(u.curves).iter().zip(&o.tests) {
             for test in [Test::Rft, Test::Permutation] {
                 let name = match test {
                     Test::Rft => "rft",
                     Test::Permutation => "permutation",
                 };
-                let head = format!("{},{},{table},{v},{name}", o.set.name(), o.draw);
-                match t.of(test) {
-                    None => s += &format!("{head},,,,,\n"),
-                    Some([]) => s += &format!("{head},0,,,,\n"),
+                let head = [o.set.name(), draw.as_str(), table, v, name];
+                match tests.of(test) {
+                    None => t.row(head.iter().copied().chain(["", "", "", "", ""])),
+                    Some([]) => t.row(head.iter().copied().chain(["0", "", "", "", ""])),
                     Some(cs) => {
                         for c in cs {
-                            s += &format!(
-                                "{head},{},{},{},{},{}\n",
-                                cs.len(),
+                            let cells = [
+                                cs.len().to_string(),
                                 num(c.start),
                                 num(c.end),
-                                c.sign,
-                                num(c.p)
-                            );
+                                c.sign.to_string(),
+                                num(c.p),
+                            ];
+                            t.row(head.iter().copied().chain(cells.iter().map(String::as_str)));
                         }
                     }
                 }
             }
         }
     }
-    write_file(files, &dir.join("uncertainty_draws.csv"), s.as_bytes())?;
-    let mut s = String::from("group,variable,percent,mc_mean,mc_lo,mc_hi,draws\n");
+    write_file(files, &dir.join("uncertainty_draws.csv"), &t.bytes())?;
+    let mut t = crate::study::Table::new(&[
+        "group", "variable", "percent", "mc_mean", "mc_lo", "mc_hi", "draws",
+    ]);
+    let draws = u.draws.to_string();
     for b in &u.bands {
         for i in 0..NODES {
-            s += &format!(
-                "{},{},{i},{},{},{},{}\n",
-                field(&r.groups[b.group].name),
-                b.variable,
-                num(b.mean[i]),
-                num(b.lo[i]),
-                num(b.hi[i]),
-                u.draws
-            );
+            t.row([
+                r.groups[b.group].name.as_str(),
+                &b.variable,
+                &i.to_string(),
+                &num(b.mean[i]),
+                &num(b.lo[i]),
+                &num(b.hi[i]),
+                &draws,
+            ]);
         }
     }
-    write_file(files, &dir.join("group_curves_mc.csv"), s.as_bytes())?;
+    write_file(files, &dir.join("group_curves_mc.csv"), &t.bytes())?;
     Ok(())
 }
 
