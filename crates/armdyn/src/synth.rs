@@ -748,6 +748,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
         source: PathBuf::from("static.c3d"),
         first_frame: 1,
         offset: 0,
+        start_s: 0.0,
         rate_hz: cfg.point_rate_hz,
         labels: markers.iter().map(|m| label(&m.name)).collect(),
         positions: markers
@@ -810,6 +811,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
         source: PathBuf::from("dynamic.c3d"),
         first_frame: 1,
         offset: 0,
+        start_s: 0.0,
         rate_hz: cfg.point_rate_hz,
         labels: dyn_markers.iter().map(|m| label(&m.name)).collect(),
         positions,

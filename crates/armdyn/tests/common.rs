@@ -53,6 +53,18 @@ pub fn write_trc(
     labels: &[String],
     positions: &[Vec<nalgebra::Vector3<f64>>],
 ) {
+    write_trc_from(path, rate_hz, labels, positions, 1, 0.0);
+}
+
+/// As [`write_trc`], its first row numbered `first_frame` (`Frame#`) at `start_s` (`Time`).
+pub fn write_trc_from(
+    path: &std::path::Path,
+    rate_hz: f64,
+    labels: &[String],
+    positions: &[Vec<nalgebra::Vector3<f64>>],
+    first_frame: usize,
+    start_s: f64,
+) {
     let n = positions[0].len();
     let mut s = format!(
         "PathFileType\t4\t(X/Y/Z)\tp.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{rate_hz}\t{rate_hz}\t{n}\t{}\tm\nFrame#\tTime",
@@ -67,7 +79,13 @@ pub fn write_trc(
     }
     s += "\n";
     for k in 0..n {
-        s += &format!("{}\t{}", k + 1, k as f64 / rate_hz);
+        let t = if start_s == 0.0 {
+            k as f64 / rate_hz
+        } else {
+            // As a lab's exporter prints it: the time to 6 decimals.
+            ((start_s + k as f64 / rate_hz) * 1e6).round() / 1e6
+        };
+        s += &format!("{}\t{t}", first_frame + k);
         for p in positions {
             s += &format!("\t{}\t{}\t{}", p[k].x, p[k].y, p[k].z);
         }

@@ -727,3 +727,72 @@ per_frame_lengths = true
         }
     }
 }
+
+/// The file's clock on Nexus recordings (issue 23): pyCGM's movement trial starts at file
+/// frame 695, so its CSV's `time_s` is `(695 + k − 1) / 120` (5.783 s first, not 0) and its
+/// `frame` 695 + k; OpenMA's Plug-in Gait motion trial (file frames 307–595 at 100 Hz) holds
+/// Nexus's 11 gait events (EVENT:TIMES), and each falls on a frame of the file whose `time_s`
+/// is the event's time (to the C3D's float32) — on the old clock (0 at the first frame) they
+/// would have been 3.06 s late or past the trial's end.
+#[test]
+fn time_s_is_nexus_clock_and_its_events_fall_on_their_frames() {
+    let trial = common::shared().join("data-labs/pycgm/Movement_trial.c3d");
+    let gait = common::shared().join("data-labs/openma/PiG_Motion4_noFF_noHO.c3d");
+    if !trial.is_file() || !gait.is_file() {
+        eprintln!("skipped: the data-labs recordings are not here");
+        return;
+    }
+    let toml = r#"
+id = "Test"
+mass_kg = 85.0
+height_m = 1.679
+sex = "male"
+sides = ["r"]
+gravity = [0.0, 0.0, -9.81]
+preset = "plug-in-gait-upper"
+
+[plug_in_gait]
+marker_diameter_mm = 14.0
+"#;
+    let s = SubjectFile::from_toml(toml, Path::new("test.toml")).unwrap();
+    let model = pose_subject(&s, Path::new("test.toml"), &trial).unwrap();
+    let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("armdyn-nexus-clock-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    armdyn::analyze::write_outputs(&model, &r, &dir).unwrap();
+    let (h, rows) = common::read_csv(&dir.join("Movement_trial.csv"));
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(h[..2], ["time_s", "frame"]);
+    assert_eq!(rows.len(), 323);
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row[0], (694 + k) as f64 / 120.0, "row {k}");
+        assert_eq!(row[1], (695 + k) as f64, "row {k}");
+    }
+    let tl = armdyn::kinematics::markers::MarkerData::read(&gait, None)
+        .unwrap()
+        .timeline();
+    assert_eq!((tl.frame_number(0), tl.frames), (307, 289));
+    let events = armdyn_c3d::read_file(&gait, &Default::default())
+        .unwrap()
+        .events;
+    assert_eq!(events.len(), 11);
+    for e in &events {
+        let k = ((e.time - tl.time_s(0)) * tl.rate_hz).round();
+        assert!(
+            k >= 0.0 && (k as usize) < tl.frames,
+            "{} at {} s outside the trial",
+            e.label,
+            e.time
+        );
+        let k = k as usize;
+        assert!(
+            (tl.time_s(k) - e.time).abs() < 1e-5,
+            "{} at {} s: frame {} is at {} s",
+            e.label,
+            e.time,
+            tl.frame_number(k),
+            tl.time_s(k)
+        );
+        assert_eq!(tl.frame_number(k), (e.time * 100.0).round() as usize + 1);
+    }
+}

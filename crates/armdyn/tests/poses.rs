@@ -169,6 +169,7 @@ fn elbow_flexion_is_the_written_angle_on_both_arms_and_gaps_are_named() {
         rate_hz: 100.0,
         first_frame: 1,
         offset: 0,
+        start_s: 0.0,
         labels: Vec::new(),
         positions: Vec::new(),
         warnings: Vec::new(),

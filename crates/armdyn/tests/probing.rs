@@ -32,6 +32,7 @@ fn static_window() -> MarkerData {
         rate_hz: RATE,
         first_frame: 1,
         offset: 0,
+        start_s: 0.0,
         labels: vec!["A1".into(), "A2".into(), "A3".into()],
         positions: cluster().into_iter().map(|p| vec![p; 20]).collect(),
         warnings: Vec::new(),

@@ -2,6 +2,8 @@
 //! calibration residual, cropping on the file's clock, one unit rule for every file, and the
 //! errors that name their file.
 
+mod common;
+
 use armdyn::analyze::{
     AnalyzeError, Crop, StaticTrial, TrialOptions, WindowChoice, analyze_data, calibrate_subject,
 };
@@ -164,6 +166,88 @@ fn a_large_calibration_residual_is_warned() {
         w.message.contains("RUA3") && w.message.contains("max_residual_mm"),
         "{w}"
     );
+}
+
+/// `time_s` is the file's own time and `frame` its frame number (issue 23): a TRC whose
+/// `Time` column starts at 0.23 s on `Frame#` 23 (as OpenSim's Rajagopal running trial;
+/// `(23 − 1) / 100` would be one frame off) writes `time_s` 0.23, 0.24, … and `frame` 23, 24, …
+/// in its CSV and STO, the JSON keeps both, a time crop is on that clock, and one outside it
+/// is refused naming the file's frames and times.
+#[test]
+fn time_s_and_frame_are_the_files_own_clock() {
+    let (lab, _) = lab_and_model();
+    // The markers only (a TRC holds no analog channels).
+    let mut subject = lab.subject.clone();
+    subject.sensor = None;
+    let model = calibrate_subject(
+        &subject,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let m = &lab.dynamic_markers;
+    let dir = std::env::temp_dir().join(format!("armdyn-clock-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trc = dir.join("late.trc");
+    common::write_trc_from(&trc, m.rate_hz, &m.labels, &m.positions, 23, 0.23);
+    let r = armdyn::analyze::analyze_trial(&model, &trc, &TrialOptions::default()).unwrap();
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    armdyn::analyze::write_outputs(&model, &r, &out).unwrap();
+    let (h, rows) = common::read_csv(&out.join("late.csv"));
+    assert_eq!(h[..2], ["time_s", "frame"]);
+    let n = m.frame_count();
+    assert_eq!(rows.len(), n);
+    for (k, row) in rows.iter().enumerate() {
+        let file_time = ((0.23 + k as f64 / m.rate_hz) * 1e6).round() / 1e6;
+        assert!((row[0] - file_time).abs() < 1e-12, "row {k}: {}", row[0]);
+        assert_eq!(row[1], (23 + k) as f64, "row {k}");
+    }
+    let sto = std::fs::read_to_string(out.join("late.sto")).unwrap();
+    let mut lines = sto.lines().skip_while(|l| *l != "endheader").skip(1);
+    assert!(lines.next().unwrap().starts_with("time\tframe\t"));
+    assert!(
+        lines.next().unwrap().starts_with("0.23\t23\t"),
+        "{sto:.400}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("late.json")).unwrap()).unwrap();
+    assert_eq!(json["first_frame"], 23);
+    assert_eq!(json["start_s"], 0.23);
+    assert_eq!(json["last_frame"], 23 + n - 1);
+    assert!(
+        json["columns"][0]["column"]
+            .as_str()
+            .unwrap()
+            .ends_with("_deg")
+    );
+    // A time crop is on the same clock: 0.5–1.0 s is frames 50–100.
+    let crop = |c: Crop| {
+        armdyn::analyze::analyze_trial(
+            &model,
+            &trc,
+            &TrialOptions {
+                crop: Some(c),
+                ..Default::default()
+            },
+        )
+    };
+    let part = crop(Crop::time(0.5, 1.0).unwrap()).unwrap();
+    assert_eq!(part.timeline.frame_number(0), 50);
+    assert_eq!(part.time_s.len(), 51);
+    assert!((part.time_s[0] - 0.5).abs() < 1e-12, "{}", part.time_s[0]);
+    let e = crop(Crop::time(0.1, 1.0).unwrap()).unwrap_err().to_string();
+    assert!(e.contains("frames 23–") && e.contains("(0.230–"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    // The Rajagopal running trial itself: its first row is Frame# 23 at Time 0.23.
+    let run = common::shared().join("data-labs/opensim-rajagopal/subject01_run.trc");
+    if run.is_file() {
+        let tl = armdyn::kinematics::markers::MarkerData::read(&run, None)
+            .unwrap()
+            .timeline();
+        assert_eq!((tl.frame_number(0), tl.time_s(0)), (23, 0.23));
+        assert_eq!(tl.time_s(1), 0.24);
+    }
 }
 
 /// A crop keeps the file's frame numbers and clock, and (analysed over a 1 s margin) gives the

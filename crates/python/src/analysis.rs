@@ -81,6 +81,8 @@ impl NativeData {
                     rate_hz: rate,
                     first_frame,
                     offset: 0,
+                    // A recording read in Python (ezc3d, …) is on the C3D clock.
+                    start_s: armdyn::kinematics::markers::c3d_start_s(first_frame, rate),
                     labels,
                     positions,
                     warnings,
@@ -238,6 +240,8 @@ fn options(py: Python<'_>, o: Options) -> PyResult<(TrialOptions, an::run::Overr
 /// Where the values of one table column come from.
 enum Source<'a> {
     Time(&'a [f64]),
+    /// The file's frame numbers.
+    Frame(&'a armdyn::kinematics::markers::Timeline),
     /// An angle series and its component index (radians; written in degrees).
     Angle(&'a JointAngles, usize),
     /// A load series (lab axes) and its component.
@@ -253,7 +257,10 @@ fn sources<'a>(result: &'a TrialResult, names: &[String]) -> Option<Vec<Source<'
     use armdyn::kinematics::angles::component_names;
     use armdyn::model::Joint;
     use armdyn::output::{LOAD_COMPONENTS, column_name};
-    let mut cols = vec![("time_s".to_string(), Source::Time(&result.time_s))];
+    let mut cols = vec![
+        ("time_s".to_string(), Source::Time(&result.time_s)),
+        ("frame".to_string(), Source::Frame(&result.timeline)),
+    ];
     for arm in &result.arms {
         let joints = [
             (Joint::Sternoclavicular, arm.sc.as_ref()),
@@ -329,6 +336,11 @@ fn table(result: &TrialResult) -> (Vec<String>, Vec<f64>, Vec<Range>) {
             .map(|(col, s)| {
                 match *s {
                     Source::Time(t) => col.copy_from_slice(t),
+                    Source::Frame(tl) => {
+                        for (k, x) in col.iter_mut().enumerate() {
+                            *x = tl.frame_number(k) as f64;
+                        }
+                    }
                     Source::Angle(a, i) => {
                         for (x, v) in col.iter_mut().zip(&a.angles) {
                             *x = v[i].to_degrees();

@@ -47,10 +47,15 @@ pub fn table(result: &TrialResult) -> (Vec<String>, Vec<Vec<f64>>) {
     (cols, rows)
 }
 
-/// The column names of a trial's table (SPEC §9).
+/// The clock columns that open a trial's table: `time_s` on the file's own clock (a TRC
+/// file's `Time`, a C3D file's `(frame − 1) / rate`) and `frame` as the file counts frames.
+pub const CLOCK_COLUMNS: [&str; 2] = ["time_s", "frame"];
+
+/// The column names of a trial's table (SPEC §9): [`CLOCK_COLUMNS`], then per arm its angles
+/// and loads.
 pub fn columns(result: &TrialResult) -> Vec<String> {
     use crate::output::{column_name, load_columns};
-    let mut cols = vec!["time_s".to_string()];
+    let mut cols: Vec<String> = CLOCK_COLUMNS.iter().map(|c| c.to_string()).collect();
     for arm in &result.arms {
         for (joint, angles) in angle_list(arm) {
             let Some(a) = angles else { continue };
@@ -144,6 +149,7 @@ impl<'a> TableRows<'a> {
     /// Appends frame `k`'s values in [`columns`] order.
     pub fn fill(&self, k: usize, row: &mut Vec<f64>) {
         row.push(self.result.time_s[k]);
+        row.push(self.result.timeline.frame_number(k) as f64);
         for (arm, angles) in self.result.arms.iter().zip(&self.angles) {
             for (a, order) in angles {
                 row.extend(order.map(|i| a.angles[k][i].to_degrees()));
@@ -215,6 +221,10 @@ pub struct TrialSummary {
     pub first_frame: usize,
     /// The file's number of the last frame analysed.
     pub last_frame: usize,
+    /// The time of the first frame analysed on the file's own clock (the table's `time_s`), s.
+    pub start_s: f64,
+    /// The time of the last frame analysed on the file's own clock, s.
+    pub end_s: f64,
     /// The static pose's window.
     pub static_window: StaticWindow,
     /// The calibration residual per segment.
@@ -242,7 +252,7 @@ pub struct TrialSummary {
 }
 
 /// The JSON summary of a trial, from its table's columns (as [`columns`]) and each column's
-/// (min, max, peak |value|, finite frames), `time_s` first.
+/// (min, max, peak |value|, finite frames), the [`CLOCK_COLUMNS`] first.
 pub fn summarize(
     model: &SubjectModel,
     result: &TrialResult,
@@ -258,6 +268,8 @@ pub fn summarize(
         last_frame: result
             .timeline
             .frame_number(result.timeline.frames.saturating_sub(1)),
+        start_s: result.time_s.first().copied().unwrap_or(f64::NAN),
+        end_s: result.time_s.last().copied().unwrap_or(f64::NAN),
         static_window: model.static_window.clone(),
         calibration_residuals: model.residuals.clone(),
         subject: model.subject.id.clone(),
@@ -267,7 +279,7 @@ pub fn summarize(
         columns: cols
             .iter()
             .zip(ranges)
-            .skip(1)
+            .skip(CLOCK_COLUMNS.len())
             .map(|(c, &(min, max, peak_abs, valid_frames))| {
                 let measured = |v: f64| (valid_frames > 0).then_some(v);
                 ColumnSummary {

@@ -244,6 +244,10 @@ fn read_rotation_trial(
         first_frame: c3d.points.first_frame as usize,
         offset: 0,
         frames: n,
+        start_s: crate::kinematics::markers::c3d_start_s(
+            c3d.points.first_frame as usize,
+            rot.rate_hz,
+        ),
     };
     let mut far_warnings = Vec::new();
     let mut signals = Vec::new();
@@ -315,6 +319,7 @@ fn read_rotation_trial(
             rate_hz: rot.rate_hz,
             first_frame: c3d.points.first_frame as usize,
             offset: 0,
+            start_s: timeline.start_s,
             labels: Vec::new(),
             positions: Vec::new(),
             warnings: c3d.warnings.iter().map(|w| w.to_string()).collect(),

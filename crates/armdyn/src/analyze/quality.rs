@@ -514,6 +514,7 @@ mod tests {
             rate_hz: 100.0,
             first_frame: 1,
             offset: 0,
+            start_s: 0.0,
             frames,
         }
     }
@@ -728,6 +729,7 @@ mod tests {
             rate_hz: 100.0,
             first_frame: 1,
             offset: 0,
+            start_s: 0.0,
             frames: 6,
         };
         let w = gimbal_warnings(Side::Right, "shoulder", &a, &tl, Path::new("t.c3d"));

@@ -36,7 +36,8 @@ impl Default for AngleSequences {
 }
 
 /// The part of a trial to analyse, on the file's own clock: frames as the file counts them
-/// (first and last, inclusive), or times in seconds (0 at the file's first frame).
+/// (first and last, inclusive), or times in seconds as the outputs' `time_s` gives them (a
+/// TRC file's `Time`, a C3D file's `(frame − 1) / rate`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Crop {
@@ -139,8 +140,13 @@ impl Crop {
                 if start_s < timeline.time_s(0) - half || end_s > timeline.time_s(n - 1) + half {
                     return Err(format!("{self} reaches outside {}", file()));
                 }
-                let a = ((start_s * r).ceil() as usize).saturating_sub(timeline.offset);
-                let b = ((end_s * r).floor() as usize).saturating_sub(timeline.offset);
+                // Indices in the file, a millionth of a frame's rounding allowed (0.07 s at
+                // 100 Hz is frame 7, though 0.07 × 100 = 7.000000000000001).
+                let tol = 1e-6;
+                let file_a = (timeline.file_index_at(start_s) - tol).ceil().max(0.0) as usize;
+                let file_b = (timeline.file_index_at(end_s) + tol).floor().max(0.0) as usize;
+                let a = file_a.saturating_sub(timeline.offset);
+                let b = file_b.saturating_sub(timeline.offset);
                 if a >= n || b < a {
                     return Err(format!("{self} holds none of {}", file()));
                 }

@@ -342,8 +342,10 @@ pub struct UncertaintySummary {
 pub struct UncertaintyResult {
     /// The load columns (every arm's [`crate::output::load_columns`]).
     pub columns: Vec<String>,
-    /// Frame times, s.
+    /// Frame times on the file's own clock (as the trial's table's `time_s`), s.
     pub time_s: Vec<f64>,
+    /// Frame numbers as the file counts them (the trial's table's `frame`).
+    pub frame: Vec<usize>,
     /// Mean per frame and column, `[k · columns + c]`.
     pub mean: Vec<f64>,
     /// 2.5 % bound, same layout.
@@ -1122,6 +1124,7 @@ pub fn uncertainty_bands(
     }
     Ok(UncertaintyResult {
         time_s: (0..frames).map(|k| timeline.time_s(k)).collect(),
+        frame: (0..frames).map(|k| timeline.frame_number(k)).collect(),
         summary: UncertaintySummary {
             trial: super::output_name(&markers.source),
             draws: n,
@@ -1193,7 +1196,10 @@ pub fn write_uncertainty(
     let mut f = crate::output::AtomicFile::create(&csv).map_err(io(&csv))?;
     {
         let w = f.writer();
-        let mut header = vec!["time_s".to_string()];
+        let mut header: Vec<String> = super::outputs::CLOCK_COLUMNS
+            .iter()
+            .map(|c| c.to_string())
+            .collect();
         for c in &result.columns {
             for s in ["mean", "lo", "hi"] {
                 header.push(format!("{c}_mc_{s}"));
@@ -1204,7 +1210,7 @@ pub fn write_uncertainty(
         let mut line = String::new();
         for (k, t) in result.time_s.iter().enumerate() {
             line.clear();
-            line.push_str(&format!("{t}"));
+            line.push_str(&format!("{t},{}", result.frame[k]));
             for c in 0..width {
                 for v in [&result.mean, &result.lo, &result.hi] {
                     let x = v[k * width + c];

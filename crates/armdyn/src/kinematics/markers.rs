@@ -17,6 +17,10 @@ pub struct MarkerData {
     pub first_frame: usize,
     /// Index in the file of `positions[k = 0]`: 0, or where a crop starts.
     pub offset: usize,
+    /// The time of the file's first stored frame on the file's own clock, s: a TRC file's
+    /// first `Time`, a C3D file's `(first_frame − 1) / rate` (Vicon Nexus's convention, so its
+    /// events' times fall on their frames); 0 for data that never was a file.
+    pub start_s: f64,
     /// Labels as stored.
     pub labels: Vec<String>,
     /// Positions per marker, per frame.
@@ -270,6 +274,7 @@ impl MarkerData {
             rate_hz: p.rate_hz,
             first_frame: p.first_frame as usize,
             offset: 0,
+            start_s: c3d_start_s(p.first_frame as usize, p.rate_hz),
             labels: std::mem::take(&mut p.labels),
             positions,
             warnings,
@@ -505,6 +510,8 @@ impl MarkerData {
                 rate_hz: rate,
                 first_frame: first_frame.unwrap_or(1),
                 offset: 0,
+                // The file's Time column where it has one, else its Frame# at DataRate.
+                start_s: first_time.unwrap_or_else(|| c3d_start_s(first_frame.unwrap_or(1), rate)),
                 labels,
                 positions,
                 warnings,
@@ -526,6 +533,7 @@ impl MarkerData {
             first_frame: self.first_frame,
             offset: self.offset,
             frames: self.frame_count(),
+            start_s: self.start_s,
         }
     }
 
@@ -638,8 +646,15 @@ fn resolve_units(
     }
 }
 
+/// The time of a C3D file's first stored frame on its own clock, s: `(first_frame − 1) /
+/// rate`, as Vicon Nexus counts it (frame 1 at 0 s; its events' times fall on their frames).
+pub fn c3d_start_s(first_frame: usize, rate_hz: f64) -> f64 {
+    first_frame.saturating_sub(1) as f64 / rate_hz
+}
+
 /// The clock of a trial's frames: the rate as the file states it, the file's own frame
-/// numbers, and times on the file's clock (0 at its first stored frame), also after cropping.
+/// numbers, and times on the file's own clock (a TRC file's `Time`, a C3D file's
+/// `(frame − 1) / rate`), also after cropping.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Timeline {
     /// Frame rate, Hz.
@@ -650,6 +665,9 @@ pub struct Timeline {
     pub offset: usize,
     /// Frames held.
     pub frames: usize,
+    /// The time of the file's first stored frame on its own clock, s (see
+    /// [`MarkerData::start_s`]).
+    pub start_s: f64,
 }
 
 impl Timeline {
@@ -658,9 +676,28 @@ impl Timeline {
         self.first_frame + self.offset + k
     }
 
-    /// The time of held frame `k` on the file's clock, s.
+    /// The file's start in frame periods (`start_s · rate`), a whole number where it is
+    /// one to within a millionth of a frame (so that times are whole frames over the rate,
+    /// 0.24 s not 0.24000000000000002 s).
+    fn start_periods(&self) -> f64 {
+        let n = self.start_s * self.rate_hz;
+        if (n - n.round()).abs() < 1e-6 {
+            n.round()
+        } else {
+            n
+        }
+    }
+
+    /// The time of held frame `k` on the file's own clock, s: the file's start plus `k`
+    /// frames (after any crop) at the rate.
     pub fn time_s(&self, k: usize) -> f64 {
-        (self.offset + k) as f64 / self.rate_hz
+        (self.start_periods() + (self.offset + k) as f64) / self.rate_hz
+    }
+
+    /// The index in the file (not in the held frames) of the frame at time `t` on the
+    /// file's clock, in frame periods (fractional between frames).
+    pub fn file_index_at(&self, t: f64) -> f64 {
+        t * self.rate_hz - self.start_periods()
     }
 
     /// The held frames `a..=b` as the file counts them, with their times.
