@@ -19,6 +19,7 @@ sides = ["r"]
 [sensor]
 side = "r"
 origin_m = [0.0, 0.0, 0.0]
+rotation = [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
 [sensor.csv]
 file = "{trial}.csv"
 rate_hz = 240.0

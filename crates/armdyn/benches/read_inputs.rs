@@ -217,6 +217,7 @@ fn read(kind: &str, dir: &Path, frames: usize) -> (Box<dyn std::any::Any>, usize
             let subject: armdyn::subject::SubjectFile = toml::from_str(
                 "id = \"B\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\
                  [sensor]\nside = \"r\"\norigin_m = [0.0, 0.0, 0.0]\n\
+                 rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n\
                  [sensor.csv]\nfile = \"{trial}.csv\"\nrate_hz = 1000.0\nforce_columns = [1, 2, 3]\n\
                  moment_columns = [4, 5, 6]\nheader_rows = 1\ntime_column = 0\n",
             )

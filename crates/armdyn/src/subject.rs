@@ -5,7 +5,8 @@
 //! The sensor's origin is placed in exactly one of three ways: `origin_m` (fixed in the lab),
 //! `origin` (a segment, with `origin_offset_m` in its anatomical axes), or `markers` (three
 //! markers on the sensor; their frame then also turns the channels into the lab, and
-//! `rotation` is the sensor's mounting on that frame, the identity if absent):
+//! `rotation` is the sensor's mounting on that frame). `rotation` is required: there is no
+//! default orientation of a sensor.
 //!
 //! ```
 //! use armdyn::subject::SubjectFile;
@@ -22,12 +23,18 @@
 //! side = "r"
 //! markers = ["FT1", "FT2", "FT3"]    # origin, on +X, on the +Y side
 //! origin_offset_m = [0.0, 0.0, 0.01] # the measuring origin 1 cm along the markers' Z
+//! rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] # axes along the markers'
 //! reports = "force_by_hand"
 //! "#;
 //! let subject: SubjectFile = toml::from_str(text)?;
 //! subject.validate(Path::new("subject.toml"))?;
 //! let sensor = subject.sensor.as_ref().unwrap();
-//! assert_eq!(sensor.effective_rotation()[0][0], 1.0); // the identity mounting
+//! assert_eq!(sensor.rotation.unwrap()[0][0], 1.0); // the identity mounting
+//!
+//! // Without `rotation`: an error naming the key.
+//! let open: SubjectFile = toml::from_str(&text.replace("rotation =", "# rotation ="))?;
+//! let e = open.validate(Path::new("subject.toml")).unwrap_err();
+//! assert_eq!(e.key, "sensor.rotation");
 //!
 //! // A typo is an error naming the key.
 //! let typo = text.replace("origin_offset_m", "origin_ofset_m");
@@ -129,9 +136,10 @@ pub struct SensorConfig {
     /// 6×6 calibration matrix (exclusive with `scale`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calibration: Option<[[f64; 6]; 6]>,
-    /// Sensor → lab rotation; default the seed's diag(−1, −1, 1). With `markers`, the
-    /// sensor → marker-frame mounting instead, default the identity (see
-    /// [`SensorConfig::effective_rotation`]).
+    /// Sensor → lab rotation (`F_lab = rotation · F_sensor`). With `markers`, the sensor →
+    /// marker-frame mounting instead. Required ([`SubjectFile::validate`] refuses a
+    /// `[sensor]` without it, see [`SensorConfig::missing_rotation`]): it is an `Option` so
+    /// that the refusal can say why.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation: Option<[[f64; 3]; 3]>,
     /// The segment the sensor moves with (e.g. `r_hand`).
@@ -165,20 +173,23 @@ fn default_channels() -> [String; 6] {
     ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].map(String::from)
 }
 impl SensorConfig {
-    /// The rotation in use: as given, else the seed's sensor → lab diag(−1, −1, 1) for a sensor
-    /// fixed in the lab or moving with a segment, and the identity mounting for a sensor
-    /// tracked by its markers (whose frame then carries the orientation).
-    pub fn effective_rotation(&self) -> [[f64; 3]; 3] {
-        match (self.rotation, &self.markers) {
-            (Some(r), _) => r,
-            (None, Some(_)) => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            (None, None) => default_sensor_rotation(),
-        }
+    /// Why a `[sensor]` without `rotation` is refused, and what to state (the message of the
+    /// `sensor.rotation` error).
+    pub fn missing_rotation(&self) -> String {
+        let what = if self.markers.is_some() {
+            "the sensor's mounting on its markers' frame (the identity [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] when the three markers lie on the sensor's own origin, +X axis and +Y side)"
+        } else {
+            "the sensor → lab rotation, F_lab = rotation · F_sensor: row i holds the sensor axes' components along lab axis i (the identity [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] for a sensor whose axes are the lab's; a force platform's axes are in the C3D's FORCE_PLATFORM:CORNERS, which `armdyn init` reads)"
+        };
+        format!(
+            "required with a [sensor]: state {what}. There is no default: a wrong orientation turns the force over without any sign in the results (the diag(-1, -1, 1) once assumed flips Fx and Fy of a lab-aligned sensor: on the Rancho pushrim the peak shoulder flexion moment went from 11.7 to 16.6 N·m)"
+        )
     }
-}
 
-fn default_sensor_rotation() -> [[f64; 3]; 3] {
-    [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]
+    /// The rotation as the file states it, or the `sensor.rotation` error's message.
+    pub fn stated_rotation(&self) -> Result<[[f64; 3]; 3], String> {
+        self.rotation.ok_or_else(|| self.missing_rotation())
+    }
 }
 fn default_bias_seconds() -> f64 {
     1.0
@@ -862,7 +873,10 @@ impl SubjectFile {
                     "must be finite and non-negative".into(),
                 );
             }
-            let rotation = s.effective_rotation();
+            let rotation = match s.stated_rotation() {
+                Ok(r) => r,
+                Err(m) => return err("sensor.rotation", m),
+            };
             let r = Matrix3::from_fn(|i, j| rotation[i][j]);
             if !r.iter().all(|x| x.is_finite())
                 || (r.transpose() * r - Matrix3::identity()).norm() > 1e-6
@@ -1182,20 +1196,24 @@ lowpass_hz = 6.0
         );
         let s = parse(&tracked).unwrap();
         assert_eq!(s.sensor.unwrap().markers.unwrap()[2], "FT3");
-        // Without `rotation`: the seed's sensor → lab rotation, or for a tracked sensor the
-        // identity mounting (the markers' frame carries the orientation).
+        // Without `rotation`: an error naming the key and what to state, for a sensor in the
+        // lab or on a segment (the sensor → lab rotation) and a tracked one (its mounting).
         let no_rotation = |t: &str| {
             let t = t.replace(
                 "rotation = [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]\n",
                 "",
             );
-            parse(&t).unwrap().sensor.unwrap().effective_rotation()
+            parse(&t).unwrap_err()
         };
-        assert_eq!(no_rotation(SPEC_EXAMPLE)[0][0], -1.0);
-        assert_eq!(
-            no_rotation(&tracked),
-            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        let e = no_rotation(SPEC_EXAMPLE);
+        assert_eq!(e.key, "sensor.rotation");
+        assert!(
+            e.message.contains("sensor → lab rotation") && e.message.contains("no default"),
+            "{e}"
         );
+        let e = no_rotation(&tracked);
+        assert_eq!(e.key, "sensor.rotation");
+        assert!(e.message.contains("mounting on its markers' frame"), "{e}");
         let both = SPEC_EXAMPLE.replace(
             "origin = \"r_hand\"",
             "origin = \"r_hand\"\nmarkers = [\"FT1\", \"FT2\", \"FT3\"]",

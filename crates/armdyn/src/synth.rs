@@ -175,7 +175,8 @@ pub struct SynthSensor {
     /// Noise standard deviation of the moment channels, N·m.
     #[serde(default)]
     pub moment_noise_nm: f64,
-    /// Sensor → lab rotation (SPEC §6 default diag(−1, −1, 1)).
+    /// Sensor → lab rotation of the simulated sensor (default diag(−1, −1, 1), the seed's);
+    /// the lab's `subject.toml` states it (a subject file's `[sensor]` requires it).
     #[serde(default = "sensor_rotation")]
     pub rotation: [[f64; 3]; 3],
     /// Sensor origin in the hand frame, m (default the hand's end point).

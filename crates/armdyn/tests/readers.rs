@@ -54,7 +54,8 @@ fn csv_settings(file: &str, rate_hz: f64, time_column: Option<usize>) -> ForceCs
 }
 
 fn sensor() -> SensorConfig {
-    toml::from_str("side = \"r\"\norigin = \"r_hand\"").unwrap()
+    toml::from_str("side = \"r\"\norigin = \"r_hand\"\nrotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]")
+        .unwrap()
 }
 
 /// Reads `text` as the sensor CSV of trial `t.c3d` (40 frames at 20 Hz).

@@ -131,7 +131,8 @@ enum Command {
         /// time_s stays the time of the uncropped file.
         #[arg(long, value_parser = parse_frames, conflicts_with = "time")]
         frames: Option<armdyn::analyze::Crop>,
-        /// Analyse only the frames in T0:T1 seconds of each trial (the file's clock).
+        /// Analyse only the frames in T0:T1 seconds of each trial, on the file's own clock (the
+        /// outputs' time_s: a TRC file's Time, a C3D file's (frame − 1) / rate).
         #[arg(long, value_parser = parse_time)]
         time: Option<armdyn::analyze::Crop>,
         /// Also print the static window, and per segment the markers that calibrated and

@@ -373,13 +373,29 @@ fn sensor_channels_and_subject_prefixes() {
         text.contains("# channels = [\"Force.Fx1\", \"Force.Fy1\", \"Force.Fz1\", \"Moment.Mx1\", \"Moment.My1\", \"Moment.Mz1\"]  # proposed"),
         "{text}"
     );
-    // Uncommented, with the mounting stated, the proposal is a valid [sensor].
+    // The rotation is required and the channels do not tell the sensor's axes: an open
+    // question. Uncommented without it, the proposal is refused naming the key; with the
+    // rotation stated, it is a valid [sensor].
+    assert!(
+        text.contains(
+            "# rotation = FILL_IN  # open question: the file does not give the sensor's axes"
+        ),
+        "{text}"
+    );
     let sensor = text
         .replace("# [sensor]\n", "[sensor]\n")
         .replace("# side = \"r\"  # proposed", "side = \"r\"")
         .replace("# channels = [\"Force", "channels = [\"Force")
         .replace("# origin = \"r_hand\"  # proposed", "origin = \"r_hand\"");
-    let s2 = parsed(&sensor);
+    let e = SubjectFile::from_toml(&sensor, Path::new("subject.toml")).unwrap_err();
+    assert!(
+        e.to_string().contains("sensor.rotation") && e.to_string().contains("no default"),
+        "{e}"
+    );
+    let s2 = parsed(&sensor.replace(
+        "# rotation = FILL_IN",
+        "rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] #",
+    ));
     assert_eq!(s2.sensor.unwrap().channels[5], "Moment.Mz1");
 }
 

@@ -66,7 +66,13 @@ pub(crate) fn hand_load(
         )?),
         None => None,
     };
-    let rotation = sensor.effective_rotation();
+    // A subject file states it (`validate`); a subject made in code may not.
+    let rotation = sensor
+        .stated_rotation()
+        .map_err(|message| AnalyzeError::Sensor {
+            file: markers.source.clone(),
+            message: format!("sensor.rotation: {message}"),
+        })?;
     let mount = Matrix3::from_fn(|i, j| rotation[i][j]);
     for k in 0..n {
         // Sensor → lab: the fixed rotation, or the markers' frame times the mounting.

@@ -509,7 +509,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
     };
     if let Some(s) = &p.sensor {
         p.notes.push(format!(
-            "analog channels {} look like a force/torque sensor: [sensor] below proposes them (commented out: state its side, mounting and origin, then uncomment)",
+            "analog channels {} look like a force/torque sensor: [sensor] below proposes them (commented out: state its side, origin and rotation, then uncomment; the file does not give the sensor's axes, so its rotation is an open question, FILL_IN)",
             s.channels.join(" ")
         ));
         if !s.others.is_empty() {
@@ -1414,7 +1414,7 @@ impl Proposal {
                 if t == "sensor" && self.sensor.is_some() {
                     line(
                         &mut out,
-                        "# Proposed from the analog channels: state the sensor's mounting (rotation) and origin, then uncomment.",
+                        "# Proposed from the analog channels: state the sensor's rotation (FILL_IN) and origin, then uncomment.",
                     );
                 }
                 line(
@@ -1476,6 +1476,14 @@ impl Proposal {
                 }
             } else if let Some(v) = proposed.get(k.key) {
                 line(&mut out, &format!("# {name} = {v}  # proposed"));
+            } else if k.key == "sensor.rotation" && self.sensor.is_some() {
+                // Required, and analog channels alone do not tell the sensor's axes.
+                line(
+                    &mut out,
+                    &format!(
+                        "# {name} = FILL_IN  # open question: the file does not give the sensor's axes (no FORCE_PLATFORM corners, no markers on it); state the sensor → lab rotation"
+                    ),
+                );
             } else {
                 line(&mut out, &format!("# {name} = {}", value_of(k)));
             }

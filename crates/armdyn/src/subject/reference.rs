@@ -150,8 +150,8 @@ pub const KEYS: &[KeyDoc] = &[
     KeyDoc {
         key: "sensor.rotation",
         kind: "3×3 rotation",
-        default: "none (diag(−1, −1, 1); with markers, the identity)",
-        meaning: "Sensor → lab rotation; with markers, the sensor → marker-frame mounting.",
+        default: "required in the table",
+        meaning: "Sensor → lab rotation (F_lab = rotation · F_sensor); with markers, the sensor → marker-frame mounting. No default: a wrong orientation turns the force over silently.",
         example: "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
     },
     KeyDoc {
@@ -692,6 +692,7 @@ mod tests {
     }
 
     const BASE: &str = "id = \"S\"\nmass_kg = 30.0\nheight_m = 1.35\nsex = \"male\"\n";
+    const ROTATION: &str = "rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n";
 
     /// A subject file with every key set to its example.
     fn full() -> String {
@@ -749,7 +750,7 @@ mod tests {
     /// The fields each table of the subject file accepts, as the code's own deserializer
     /// lists them when it refuses an unknown key (`expected one of …`).
     fn accepted_fields(table: &str) -> Vec<String> {
-        let base = format!("{BASE}[sensor]\nside = \"r\"\norigin = \"r_hand\"\n");
+        let base = format!("{BASE}[sensor]\nside = \"r\"\norigin = \"r_hand\"\n{ROTATION}");
         let text = match table {
             "" => format!("zzz_unknown = 1\n{base}"),
             "sensor" => format!("{base}zzz_unknown = 1\n"),
@@ -827,7 +828,7 @@ mod tests {
     /// Every default the reference states is the code's.
     #[test]
     fn the_reference_defaults_are_the_codes() {
-        let minimal: SubjectFile = toml::from_str(&format!("{BASE}[sensor]\nside = \"r\"\norigin = \"r_hand\"\n[sensor.csv]\nfile = \"f.csv\"\nrate_hz = 100.0\nforce_columns = [0, 1, 2]\n")).unwrap();
+        let minimal: SubjectFile = toml::from_str(&format!("{BASE}[sensor]\nside = \"r\"\norigin = \"r_hand\"\n{ROTATION}[sensor.csv]\nfile = \"f.csv\"\nrate_hz = 100.0\nforce_columns = [0, 1, 2]\n")).unwrap();
         let written = toml::Value::try_from(&minimal).unwrap();
         let mut values = BTreeMap::new();
         flatten("", &written, &mut values);
