@@ -140,6 +140,29 @@ impl WarningKind {
     }
 }
 
+/// How much a record matters to the numbers: a warning says a result may be wrong (or
+/// missing) and where; a note says how a result was made (a method, an assumption, what the
+/// recording does not give) without doubting it. The command line prints `warning:` or
+/// `note:`; the JSON carries it as `severity`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Severity {
+    /// A result that may be wrong or is missing.
+    #[default]
+    Warning,
+    /// Informational: how the result was made.
+    Note,
+}
+
+impl fmt::Display for Severity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Severity::Warning => "warning",
+            Severity::Note => "note",
+        })
+    }
+}
+
 /// A frame range, counted as the file counts its frames (a C3D file's first frame number is
 /// in its header, a TRC file's in its `Frame#` column), with the times of its first and last
 /// frame on the file's clock.
@@ -175,6 +198,8 @@ impl fmt::Display for FrameSpan {
 pub struct Warning {
     /// What kind of problem.
     pub kind: WarningKind,
+    /// A warning, or an informational note ([`Severity`]).
+    pub severity: Severity,
     /// The one-line message (it names the side, segment, markers and frames where they apply).
     pub message: String,
     /// The file concerned.
@@ -196,6 +221,147 @@ pub struct Warning {
     /// `frames` spans them all, these say which frames between them are concerned.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub episodes: Vec<FrameSpan>,
+    /// A posed trial's missing pose, kept so that [`merge_pose_gaps`] can merge the segments
+    /// missing over the same frames into one warning.
+    #[serde(skip)]
+    pub(crate) pose_gap: Option<Box<PoseGap>>,
+}
+
+/// A segment's pose missing over a run of frames of a posed trial (what a gap warning says,
+/// as parts).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct PoseGap {
+    /// The arm.
+    pub side: Side,
+    /// The segment (`upper arm`).
+    pub segment: String,
+    /// The pose's name (a ROTATION label, a Plug-in Gait construction).
+    pub pose: String,
+    /// Frames in the run.
+    pub frames: usize,
+    /// Why it is missing (`marker RSHO missing`).
+    pub why: String,
+    /// What was done (`filled by a cubic …`).
+    pub how: String,
+}
+
+impl PoseGap {
+    /// The one-line message of one segment's gap.
+    pub fn message(&self, span: &FrameSpan) -> String {
+        format!(
+            "{} {}: pose '{}' missing in {span} ({}), {}",
+            self.side,
+            self.segment,
+            self.pose,
+            self.frames_why(),
+            self.how
+        )
+    }
+
+    fn frames_why(&self) -> String {
+        format!(
+            "{} frame{}: {}",
+            self.frames,
+            if self.frames == 1 { "" } else { "s" },
+            self.why
+        )
+    }
+}
+
+/// Merges a posed trial's gap warnings that say the same of the same frames (same kind, file,
+/// frames, cause and treatment) for several segments, of one arm or both, into one warning
+/// naming every segment and pose (its `side` and `segment` set only when they are one); the
+/// others are kept as they are, in order. One missing frame of every pose is then one line,
+/// not one per segment.
+pub(crate) fn merge_pose_gaps(warnings: Vec<Warning>) -> Vec<Warning> {
+    type Key = (
+        WarningKind,
+        Option<String>,
+        Option<(usize, usize)>,
+        String,
+        String,
+    );
+    let key = |w: &Warning| -> Option<Key> {
+        let g = w.pose_gap.as_ref()?;
+        Some((
+            w.kind,
+            w.file.clone(),
+            w.frames.map(|f| (f.first, f.last)),
+            g.why.clone(),
+            g.how.clone(),
+        ))
+    };
+    // Each output slot: a group of mergeable warnings (by key), or one warning kept as is.
+    let mut slots: Vec<(Option<Key>, Vec<Warning>)> = Vec::new();
+    for w in warnings {
+        match key(&w) {
+            Some(k) => match slots.iter_mut().find(|(g, _)| g.as_ref() == Some(&k)) {
+                Some((_, group)) => group.push(w),
+                None => slots.push((Some(k), vec![w])),
+            },
+            None => slots.push((None, vec![w])),
+        }
+    }
+    slots.into_iter().map(|(_, group)| merged(group)).collect()
+}
+
+/// One warning for gap warnings that differ only in their side, segment and pose.
+fn merged(mut group: Vec<Warning>) -> Warning {
+    if group.len() == 1 {
+        return group.remove(0);
+    }
+    let gaps: Vec<PoseGap> = group
+        .iter()
+        .filter_map(|w| w.pose_gap.as_deref().cloned())
+        .collect();
+    let first = &group[0];
+    let span = first.frames.expect("a gap warning has its frames");
+    // Per side, in order: `r thorax, upper arm, forearm`.
+    let mut sides: Vec<(Side, Vec<&str>)> = Vec::new();
+    for g in &gaps {
+        match sides.iter_mut().find(|(s, _)| *s == g.side) {
+            Some((_, segs)) => segs.push(&g.segment),
+            None => sides.push((g.side, vec![&g.segment])),
+        }
+    }
+    let who = sides
+        .iter()
+        .map(|(s, segs)| format!("{s} {}", segs.join(", ")))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let poses = gaps
+        .iter()
+        .map(|g| format!("'{}'", g.pose))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut markers: Vec<String> = Vec::new();
+    for w in &group {
+        for m in &w.markers {
+            if !markers.contains(m) {
+                markers.push(m.clone());
+            }
+        }
+    }
+    let g = &gaps[0];
+    let mut w = Warning::new(
+        first.kind,
+        format!(
+            "{who}: poses {poses} missing in {span} ({}), {}",
+            g.frames_why(),
+            g.how
+        ),
+    )
+    .frames(span)
+    .markers(&markers);
+    w.severity = first.severity;
+    w.file = first.file.clone();
+    if sides.len() == 1 {
+        w.side = Some(sides[0].0);
+        if sides[0].1.len() == 1 {
+            w.segment = Some(sides[0].1[0].to_string());
+        }
+    }
+    w
 }
 
 impl Warning {
@@ -203,6 +369,7 @@ impl Warning {
     pub fn new(kind: WarningKind, message: impl Into<String>) -> Self {
         Warning {
             kind,
+            severity: Severity::Warning,
             message: message.into(),
             file: None,
             side: None,
@@ -210,7 +377,14 @@ impl Warning {
             markers: Vec::new(),
             frames: None,
             episodes: Vec::new(),
+            pose_gap: None,
         }
+    }
+
+    /// An informational note rather than a warning ([`Severity::Note`]).
+    pub fn note(mut self) -> Self {
+        self.severity = Severity::Note;
+        self
     }
 
     /// With the file concerned.

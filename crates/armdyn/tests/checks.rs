@@ -344,6 +344,30 @@ fn loads_missing_in_tracked_frames_are_named() {
     let w = find(&r.warnings, WarningKind::MissingResult, "loads are missing");
     let span = w.frames.unwrap();
     assert!(span.first <= 101 && span.last >= 110, "{w}");
+    assert!(w.message.contains("a sensor sample missing"), "{w}");
+}
+
+/// Without a sensor, loads missing where the arm is tracked are not blamed on "a sensor
+/// sample": with the hand's markers gone for 20 frames (beyond the gap filling) the message
+/// names the hand not posed there.
+#[test]
+fn loads_missing_without_a_sensor_name_the_real_cause() {
+    let mut lab = lab();
+    lab.subject.sensor = None;
+    let mut d = lab.dynamic_markers.clone();
+    for n in ["RHA1", "RHA2", "RHA3"] {
+        let i = d.find(n, &Default::default()).unwrap();
+        d.positions[i][100..120].fill(Vector3::repeat(f64::NAN));
+    }
+    let model = model(&lab, &lab.static_markers).unwrap();
+    let r = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default()).unwrap();
+    let w = find(&r.warnings, WarningKind::MissingResult, "loads are missing");
+    assert!(
+        w.message.contains("the hand is not posed there") && !w.message.contains("sensor sample"),
+        "{w}"
+    );
+    let span = w.frames.unwrap();
+    assert!(span.first <= 101 && span.last >= 120, "{w}");
 }
 
 /// Trials of 1–4 frames used to give empty loads with exit 0: refused, with the count.

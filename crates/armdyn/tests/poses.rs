@@ -593,3 +593,56 @@ fn the_theia3d_example_checks_gravity_and_sides_against_its_thorax() {
         "{e}"
     );
 }
+
+/// One missing frame of every pose, twice, used to give one warning per segment and episode
+/// (14 lines here); merged in the library per frame range across segments and arms (issue
+/// 23), it is one warning per episode, naming every segment and pose, with the markers of
+/// all; a gap of one segment alone keeps its own warning (its side and segment set).
+#[test]
+fn missing_poses_over_the_same_frames_are_one_warning() {
+    let dir = tmp("merged");
+    let all = [
+        "torso_4X4",
+        "r_uarm_4X4",
+        "r_larm_4X4",
+        "r_hand_4X4",
+        "l_uarm_4X4",
+        "l_larm_4X4",
+        "l_hand_4X4",
+    ];
+    let mut missing: Vec<(&str, std::ops::Range<usize>)> = Vec::new();
+    for l in all {
+        missing.push((l, 60..61));
+        missing.push((l, 120..121));
+    }
+    missing.push(("r_hand_4X4", 150..153));
+    let trial = write_trial(&dir, "merged.c3d", &missing, false, None);
+    let (_, r) = posed(&dir, &trial);
+    let gaps: Vec<_> = r
+        .warnings
+        .iter()
+        .filter(|w| w.kind == WarningKind::GapCubicFilled)
+        .collect();
+    assert_eq!(gaps.len(), 3, "{gaps:#?}");
+    for (w, frame) in gaps.iter().zip([61, 121]) {
+        assert!(
+            w.message.starts_with(
+                "r thorax, upper arm, forearm, hand; l upper arm, forearm, hand: poses 'torso_4X4', 'r_uarm_4X4'"
+            ) && w.message.contains(&format!("missing in frame {frame} ("))
+                && w.message.contains("(1 frame: "),
+            "{w}"
+        );
+        assert_eq!((w.side, w.segment.as_deref()), (None, None), "{w:?}");
+        assert_eq!(w.markers.len(), 7, "{w:?}");
+        assert_eq!(w.frames.unwrap().first, frame);
+    }
+    let alone = gaps[2];
+    assert!(
+        alone
+            .message
+            .starts_with("r hand: pose 'r_hand_4X4' missing in frames 151–153"),
+        "{alone}"
+    );
+    assert_eq!(alone.segment.as_deref(), Some("hand"));
+    std::fs::remove_dir_all(&dir).ok();
+}

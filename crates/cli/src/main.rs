@@ -1047,12 +1047,14 @@ fn print_trial(
 }
 
 /// A warning on stderr, once, with the file it concerns (the message names the side,
-/// segment, markers, frames and times where they apply).
+/// segment, markers, frames and times where they apply), as `warning:` or `note:` as the
+/// library typed it ([`armdyn::warning::Severity`]).
 fn print_warning(w: &armdyn::warning::Warning) {
-    match &w.file {
-        Some(f) if !w.message.contains(f.as_str()) => warn(&format!("{f}: {}", w.message)),
-        _ => warn(&w.message),
-    }
+    let text = match &w.file {
+        Some(f) if !w.message.contains(f.as_str()) => format!("{f}: {}", w.message),
+        _ => w.message.clone(),
+    };
+    eprintln!("{}: {}", w.severity, armdyn::input::escape_control(&text));
 }
 
 /// A warning line on stderr, its control characters escaped (a NUL or a newline in a subject

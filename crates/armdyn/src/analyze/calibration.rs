@@ -298,9 +298,11 @@ fn check_sides(model: &SubjectModel) -> Result<(), AnalyzeError> {
 
 /// The warning of a gravity deliberately not Earth's ([`SubjectFile::gravity_note`]).
 pub(crate) fn gravity_warning(subject: &SubjectFile, subject_path: &Path) -> Option<Warning> {
-    subject
-        .gravity_note()
-        .map(|m| Warning::new(WarningKind::Calibration, m).file(subject_path))
+    subject.gravity_note().map(|m| {
+        Warning::new(WarningKind::Calibration, m)
+            .note()
+            .file(subject_path)
+    })
 }
 
 /// The thorax's upward (long, ISB Y) axis in the lab that a `gravity` is checked against, and
@@ -406,6 +408,7 @@ pub(crate) fn check_gravity_against(
                     subject.gravity
                 ),
             )
+            .note()
             .file(&markers.source),
         );
         return Ok(());
@@ -905,6 +908,7 @@ fn calibrate_model(
     };
     let note = |side: Side, w: &str| {
         Warning::new(WarningKind::Calibration, format!("{side} {w}"))
+            .note()
             .file(static_trial)
             .side(side)
     };
@@ -953,6 +957,12 @@ fn calibrate_model(
         let bsp = arm_parameters(subject, subject_path, side, &lengths, &mut model.warnings)?;
         model.warnings.extend(cal.warnings.iter().map(|w| {
             Warning::new(WarningKind::Calibration, w.clone())
+                .file(static_trial)
+                .side(side)
+        }));
+        model.warnings.extend(cal.notes.iter().map(|w| {
+            Warning::new(WarningKind::Calibration, w.clone())
+                .note()
                 .file(static_trial)
                 .side(side)
         }));

@@ -15,14 +15,16 @@ use armdyn_bsp::Segment;
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
-/// With no `[sensor]` nothing acts on the hands: a warning, since a forgotten table would
-/// otherwise give loads silently short of the hand's force.
+/// With no `[sensor]` nothing acts on the hands: said on every analysis (a forgotten table
+/// would otherwise give loads silently short of the hand's force), as a note: the subject
+/// file states it, and the loads are right for what it states.
 pub(crate) fn no_sensor_warning(subject: &SubjectFile, file: &Path) -> Option<Warning> {
     subject.sensor.is_none().then(|| {
         Warning::new(
             WarningKind::Sensor,
             "no [sensor]: nothing is applied to the hands, so the joint loads are those of gravity and of the segments' own inertia only".to_string(),
         )
+        .note()
         .file(file)
     })
 }

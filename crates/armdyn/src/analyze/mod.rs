@@ -316,7 +316,14 @@ fn analyze_with(
             arm.trim(a, len);
         }
         if let Some(p) = &arm.poses {
-            warnings.extend(missing_loads(&arm, p, &timeline_of(markers, keep), trial));
+            let sensed = subject.sensor.as_ref().is_some_and(|s| s.side == side);
+            warnings.extend(missing_loads(
+                &arm,
+                p,
+                &timeline_of(markers, keep),
+                trial,
+                sensed,
+            ));
         }
         if let Some(p) = &arm.poses {
             arm.quality = [
@@ -423,6 +430,8 @@ fn analyze_with(
                     .is_none_or(|f| f.last >= kept.first && f.first <= kept.last)
         });
     }
+    // A posed trial's segments missing over the same frames: one warning, not one each.
+    let warnings = crate::warning::merge_pose_gaps(warnings);
     Ok(TrialResult {
         name: output_name(trial),
         file: trial.to_path_buf(),
@@ -447,13 +456,16 @@ fn timeline_of(
 }
 
 /// Names the frames where the arm is tracked (upper arm and forearm posed) but a joint load
-/// is not finite: an analog sample missing or out of range, or an overflow. (Untracked frames
-/// are named by tracking.)
+/// is not finite, with the causes that can apply there: the hand not posed, a segment not
+/// posed at a neighbouring frame (the accelerations need the frames on each side), a sensor
+/// sample missing or out of range (only with a sensor on this arm, `sensed`), or an overflow.
+/// (Untracked frames are named by tracking.)
 fn missing_loads(
     arm: &ArmResult,
     poses: &crate::kinematics::tracking::TrialPoses,
     timeline: &crate::kinematics::markers::Timeline,
     trial: &Path,
+    sensed: bool,
 ) -> Vec<Warning> {
     let n = arm.loads.shoulder.force.len();
     let finite = |k: usize| {
@@ -470,10 +482,37 @@ fn missing_loads(
     .into_iter()
     .map(|r| {
         let span = timeline.span(r.start, r.end - 1);
+        let posed = |k: usize| {
+            poses.upper_arm.tracked(k)
+                && poses.forearm.tracked(k)
+                && poses.hand.as_ref().is_none_or(|h| h.tracked(k))
+        };
+        let mut causes = Vec::new();
+        if let Some(h) = &poses.hand
+            && r.clone().any(|k| !h.tracked(k))
+        {
+            causes.push("the hand is not posed there (the loads start from it)".to_string());
+        }
+        let before = r.start.checked_sub(1);
+        let after = (r.end < n).then_some(r.end);
+        if [before, after].into_iter().flatten().any(|k| !posed(k)) {
+            causes.push(
+                "a segment is not posed at a neighbouring frame (the accelerations need the frames on each side)"
+                    .to_string(),
+            );
+        }
+        // Where the poses explain it, that is the cause; else what the inputs can do.
+        let causes = if !causes.is_empty() {
+            causes.join(", and ")
+        } else if sensed {
+            "a sensor sample missing or out of range (NaN, inf), or a value so large the dynamics overflow".to_string()
+        } else {
+            "a value so large the dynamics overflow (there is no sensor on this arm)".to_string()
+        };
         Warning::new(
             WarningKind::MissingResult,
             format!(
-                "{}: the joint loads are missing (not finite) in {span} though the arm is tracked there: a sensor sample missing or out of range (NaN, inf), or a value so large the dynamics overflow; their cells are empty",
+                "{}: the joint loads are missing (not finite) in {span} though the arm is tracked there: {causes}; their cells are empty",
                 arm.side
             ),
         )

@@ -322,7 +322,10 @@ fn read_rotation_trial(
             start_s: timeline.start_s,
             labels: Vec::new(),
             positions: Vec::new(),
-            warnings: c3d.warnings.iter().map(|w| w.to_string()).collect(),
+            warnings: crate::kinematics::markers::c3d_reader_warnings(
+                &c3d,
+                subject.processing.point_units.is_some(),
+            ),
             vertical_hint: None,
         }
     };
@@ -770,21 +773,23 @@ fn track_signal(
         } else {
             missing
         };
-        warnings.push(
-            Warning::new(
-                kind_w,
-                format!(
-                    "{side} {segment}: pose '{}' missing in {span} ({frames} frame{}: {why}), {how}",
-                    s.label,
-                    if frames == 1 { "" } else { "s" }
-                ),
-            )
+        let gap = crate::warning::PoseGap {
+            side,
+            segment: segment.to_string(),
+            pose: s.label.clone(),
+            frames,
+            why,
+            how,
+        };
+        let mut w = Warning::new(kind_w, gap.message(&span))
             .file(file)
             .side(side)
             .segment(segment)
             .markers(&named)
-            .frames(span),
-        );
+            .frames(span);
+        // Merged with the other segments' over the same frames (`merge_pose_gaps`).
+        w.pose_gap = Some(Box::new(gap));
+        warnings.push(w);
     }
     t
 }
@@ -946,6 +951,7 @@ pub fn pose_subject(
         };
         let note = |w: String| {
             Warning::new(WarningKind::Calibration, format!("{side} {w}"))
+                .note()
                 .file(trial)
                 .side(side)
         };
@@ -1030,6 +1036,7 @@ pub fn pose_subject(
             forearm_length_m: lengths.forearm_m,
             hand_length_m: None,
             warnings: Vec::new(),
+            notes: Vec::new(),
             axis_warnings: Vec::new(),
         };
         model.parameters.push(ArmParameters::from(&bsp));

@@ -372,7 +372,9 @@ pub fn probe_landmark(
             ));
         }
     }
-    warnings.push(base(
+    // How the landmark was probed: a note (the checks above warn).
+    warnings.push(
+        base(
         WarningKind::Calibration,
         format!(
             "{name} probed in {}: tip averaged over {frames}, moving {:.2} mm RMS (at most {:.2} mm) relative to the {side} {} cluster ({}); probe fit {probe_residual_mm:.2} mm, cluster fit {cluster_residual_mm:.2} mm RMS",
@@ -382,7 +384,8 @@ pub fn probe_landmark(
             segment.name(),
             cluster.join(", ")
         ),
-    ));
+    )
+    .note());
     Ok(ProbedLandmark {
         name: name.to_string(),
         trial,

@@ -53,8 +53,11 @@ pub struct Calibration {
     pub forearm_length_m: f64,
     /// WJC → mid(MH2, MH5), m (None without hand landmarks).
     pub hand_length_m: Option<f64>,
-    /// Notes for the user.
+    /// What may make a result wrong (a segment tracked without a cluster, …).
     pub warnings: Vec<String>,
+    /// How the calibration was made, informational (what the static trial does not give:
+    /// no thorax, clavicle or hand landmarks; the SCoRE shoulder centre).
+    pub notes: Vec<String>,
     /// Landmark pairs that define an axis poorly ([`axis_pair_check`]).
     pub axis_warnings: Vec<crate::warning::Warning>,
 }
@@ -240,7 +243,7 @@ pub fn calibrate_score(
     let f = &provisional.upper_arm.static_frame;
     let gh = f.rotation * fit.centre_distal + f.origin;
     let mut cal = calibrate_inner(data, side, labels, ShoulderCentre::Score, Some(gh))?;
-    cal.warnings.push(format!(
+    cal.notes.push(format!(
         "{side} shoulder centre by SCoRE over {} ({} frames, RMS {:.2} mm)",
         functional.source.display(),
         fit.frames,
@@ -257,6 +260,7 @@ fn calibrate_inner(
     gh_override: Option<Vector3<f64>>,
 ) -> Result<Calibration, KinematicsError> {
     let mut warnings = Vec::new();
+    let mut notes = Vec::new();
     let plain = Static {
         data,
         labels,
@@ -281,7 +285,7 @@ fn calibrate_inner(
             None
         }
         _ => {
-            warnings.push(format!(
+            notes.push(format!(
                 "{side}: no thorax landmarks (IJ, PX, C7, T8) in the static trial: no shoulder or sternoclavicular angles"
             ));
             None
@@ -482,7 +486,7 @@ fn calibrate_inner(
             )?
         }
         _ => {
-            warnings.push(format!(
+            notes.push(format!(
                 "{side} clavicle: no SC/AC landmarks, no sternoclavicular angles"
             ));
             None
@@ -509,7 +513,7 @@ fn calibrate_inner(
             )
         }
         _ => {
-            warnings.push(format!("{side} hand: no MH2/MH5 landmarks; the hand moves with the forearm (no wrist angles)"));
+            notes.push(format!("{side} hand: no MH2/MH5 landmarks; the hand moves with the forearm (no wrist angles)"));
             (None, None)
         }
     };
@@ -525,6 +529,7 @@ fn calibrate_inner(
         forearm_length_m: (ejc - wjc).norm(),
         hand_length_m,
         warnings,
+        notes,
         axis_warnings,
     })
 }

@@ -201,12 +201,7 @@ impl MarkerData {
         path: &Path,
         units: Option<&str>,
     ) -> Result<Self, MarkerError> {
-        let mut warnings: Vec<String> = c3d
-            .warnings
-            .iter()
-            .filter(|w| !(units.is_some() && w.kind == armdyn_c3d::WarningKind::Units))
-            .map(|w| w.to_string())
-            .collect();
+        let mut warnings = c3d_reader_warnings(c3d, units.is_some());
         let unreadable = |reason: String| MarkerError::PointSection {
             file: path.to_path_buf(),
             offset: c3d.data_start_byte(),
@@ -644,6 +639,19 @@ fn resolve_units(
             units: stored.to_string(),
         }),
     }
+}
+
+/// The C3D reader's warnings that concern an arm analysis: all but those about force
+/// platforms (armdyn uses no plate: a sensor's channels are read by their labels, a plate's
+/// geometry and computed forces never), and but a units warning when the units are stated.
+pub fn c3d_reader_warnings(c3d: &armdyn_c3d::C3d, units_stated: bool) -> Vec<String> {
+    use armdyn_c3d::WarningKind;
+    c3d.warnings
+        .iter()
+        .filter(|w| w.kind != WarningKind::ForcePlatform)
+        .filter(|w| !(units_stated && w.kind == WarningKind::Units))
+        .map(|w| w.to_string())
+        .collect()
 }
 
 /// The time of a C3D file's first stored frame on its own clock, s: `(first_frame − 1) /
