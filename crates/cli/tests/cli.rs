@@ -34,7 +34,7 @@ fn assert_user_error(o: &Output, needles: &[&str]) {
     assert_eq!(o.status.code(), Some(1), "stderr: {all}");
     let e: String = all
         .lines()
-        .filter(|l| !l.starts_with("warning: "))
+        .filter(|l| !l.starts_with("warning: ") && !l.starts_with("note: "))
         .collect::<Vec<_>>()
         .join("\n");
     assert_eq!(e.trim_end().lines().count(), 1, "not one line: {all}");
@@ -1199,7 +1199,8 @@ fn study_warnings_escape_control_characters_of_ids() {
     assert!(line.contains("shorter"), "{line}");
     assert!(!e.contains('\0'), "a raw NUL on stderr: {e:?}");
     assert!(
-        e.lines().all(|l| l.starts_with("warning: ")),
+        e.lines()
+            .all(|l| l.starts_with("warning: ") || l.starts_with("note: ")),
         "a warning split over lines: {e:?}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

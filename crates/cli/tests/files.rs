@@ -40,7 +40,9 @@ fn assert_user_error(o: &Output, needles: &[&str]) {
     let lines: Vec<&str> = all
         .trim_end()
         .lines()
-        .filter(|l| !l.starts_with("warning:") && !l.starts_with("  warning:"))
+        .filter(|l| {
+            !l.starts_with("warning:") && !l.starts_with("  warning:") && !l.starts_with("note:")
+        })
         .collect();
     assert_eq!(lines.len(), 1, "not one error line: {all}");
     let e = lines[0];

@@ -917,7 +917,7 @@ fn racing_init_with_probing_then_analyze() {
         "{warnings:#?}"
     );
     for name in ["RGH", "REM", "RRS", "RUS"] {
-        assert!(e.contains(&format!("warning: {name} probed in")), "{e}");
+        assert!(e.contains(&format!("note: {name} probed in")), "{e}");
     }
     let spikes: Vec<&serde_json::Value> = warnings
         .iter()

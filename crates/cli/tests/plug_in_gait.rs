@@ -236,7 +236,22 @@ fn nexus_kinetics_are_reproduced() {
             "--no-report",
             s(&trial),
         ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(o.status.success(), "{e}");
+        // The four force platforms' reader notices (ORIGIN z) concern no arm analysis: not
+        // printed (they were, twice: for the posed model and for the trial). The poses'
+        // construction is a note, printed once per arm.
+        assert!(!e.contains("force platform"), "{e}");
+        for side in ["r", "l"] {
+            let posed = format!("{side} segments posed from Plug-in Gait's construction");
+            assert_eq!(
+                e.lines()
+                    .filter(|l| l.starts_with("note: ") && l.contains(&posed))
+                    .count(),
+                1,
+                "{e}"
+            );
+        }
         let mut csv = csv::Reader::from_path(out.join("Movement_trial.csv")).unwrap();
         let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
         let rows: Vec<Vec<f64>> = csv

@@ -74,7 +74,7 @@ fn assert_user_error(o: &Output, needles: &[&str]) {
     assert_eq!(o.status.code(), Some(1), "stderr: {all}");
     let e: Vec<&str> = all
         .lines()
-        .filter(|l| !l.starts_with("warning: "))
+        .filter(|l| !l.starts_with("warning: ") && !l.starts_with("note: "))
         .collect();
     assert_eq!(e.len(), 1, "not one line: {all}");
     for n in needles {

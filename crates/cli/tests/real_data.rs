@@ -357,9 +357,33 @@ fn racing_with_probed_landmarks_gives_elbow_angles() {
     // No spike: the largest step between frames (70 Hz) is 14.5° (flexion, 1 000°/s in the
     // push), below the 3 000°/s of an angle jump.
     assert!(largest_step(&fe) < 20.0 && largest_step(&rot) < 20.0);
+    // Informational notes are printed as `note:` (issue 23/24: this run printed 12 lines as
+    // `warning:`); the only warnings are the data's own flags (the carrying angle beyond
+    // ±30°, one wrist-moment spike), none of the probing's, calibration's or sensor's notes.
     for name in ["RGH", "REM", "RRS", "RUS"] {
-        assert!(e.contains(&format!("warning: {name} probed in")), "{e}");
+        assert!(e.contains(&format!("note: {name} probed in")), "{e}");
     }
+    for note in [
+        "no [sensor]",
+        "no thorax landmarks",
+        "no SC/AC landmarks",
+        "no MH2/MH5 landmarks",
+        "hand length from stature",
+        "cannot be checked against the subject's posture",
+    ] {
+        assert!(
+            e.lines()
+                .any(|l| l.starts_with("note: ") && l.contains(note)),
+            "{note}: {e}"
+        );
+    }
+    let warned: Vec<&str> = e.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert!(
+        warned.len() == 2
+            && warned[0].contains("r elbow: the carrying angle")
+            && warned[1].contains("r wrist: the moment magnitude spikes"),
+        "{e}"
+    );
     assert!(
         e.contains("RRS probed in") && e.contains("frames 15–76"),
         "the radial styloid's still part: {e}"
