@@ -182,7 +182,7 @@ impl SensorConfig {
             "the sensor → lab rotation, F_lab = rotation · F_sensor: row i holds the sensor axes' components along lab axis i (the identity [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] for a sensor whose axes are the lab's; a force platform's axes are in the C3D's FORCE_PLATFORM:CORNERS, which `armdyn init` reads)"
         };
         format!(
-            "required with a [sensor]: state {what}. There is no default: a wrong orientation turns the force over without any sign in the results (the diag(-1, -1, 1) once assumed flips Fx and Fy of a lab-aligned sensor: on the Rancho pushrim the peak shoulder flexion moment went from 11.7 to 16.6 N·m)"
+            "required with a [sensor]: state {what}. There is no default: a wrong orientation turns the force over without any sign in the results (the diag(-1, -1, 1) once assumed silently flips Fx and Fy of a lab-aligned sensor)"
         )
     }
 

@@ -348,7 +348,10 @@ fn merged(mut group: Vec<Warning>) -> Warning {
         format!(
             "{who}: poses {poses} missing in {span} ({}), {}",
             g.frames_why(),
-            g.how
+            g.how.replace(
+                "the segment is not tracked there and its cells are empty",
+                "the segments are not tracked there and their cells are empty"
+            )
         ),
     )
     .frames(span)

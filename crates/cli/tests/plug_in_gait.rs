@@ -117,7 +117,8 @@ fn init_then_analyze_the_tennis_serve() {
         "{err}"
     );
     assert!(
-        err.contains("kinematics_tennis_serve_nan.c3d: r upper arm: pose 'Plug-in Gait r upper arm (RSHO RELB RWRA RWRB)' missing in frames 661–702")
+        // One warning for the three segments the missing RSHO leaves without a pose.
+        err.contains("kinematics_tennis_serve_nan.c3d: r upper arm, forearm, hand: poses 'Plug-in Gait r upper arm (RSHO RELB RWRA RWRB)', 'Plug-in Gait r forearm (RSHO RELB RWRA RWRB)', 'Plug-in Gait r hand (RSHO RELB RWRA RWRB RFIN)' missing in frames 661–702")
             && err.contains("marker Derrick:RSHO missing"),
         "{err}"
     );

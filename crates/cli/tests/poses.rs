@@ -192,10 +192,19 @@ fn the_markerless_trial_gives_physiological_angles_and_gravity_loads() {
         e.contains("gravity and of the segments' own inertia only"),
         "{e}"
     );
-    // The frames without a pose (first and last two) are named per segment, the thorax once.
+    // The frames without a pose (first and last two): one warning each, naming the nine
+    // segments and poses (they were 18 warnings, one per segment, the thorax once).
     let empty: Vec<&serde_json::Value> =
         w.iter().filter(|w| w["kind"] == "gap-left-empty").collect();
-    assert_eq!(empty.len(), 2 * 9, "{empty:?}");
+    assert_eq!(empty.len(), 2, "{empty:?}");
+    for g in &empty {
+        assert_eq!(g["markers"].as_array().unwrap().len(), 9, "{g}");
+        let m = g["message"].as_str().unwrap();
+        assert!(
+            m.starts_with("r thorax, clavicle, upper arm, forearm, hand; l clavicle, upper arm, forearm, hand: poses 'torso_4X4'"),
+            "{m}"
+        );
+    }
     assert!(empty.iter().all(|w| {
         let f = &w["frames"];
         (f["first"] == 1 && f["last"] == 1) || (f["first"] == 339 && f["last"] == 340)

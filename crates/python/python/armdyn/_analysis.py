@@ -131,7 +131,7 @@ class TrialResult(Mapping[str, np.ndarray]):
     """One analysed trial: the CSV's columns as numpy arrays, and its quality, warnings and
     JSON summary.
 
-    It is a read-only mapping from column name (as in ``<trial>.csv``: ``time_s``,
+    It is a read-only mapping from column name (as in ``<trial>.csv``: ``time_s``, ``frame``,
     ``r_shoulder_angle_fe_deg``, ``r_shoulder_force_fe_N``...) to a ``(frames,)`` array, so
     ``result["r_elbow_moment_fe_Nm"]``, ``list(result)`` and ``dict(result)`` work. Values are
     float64 as computed (the CSV rounds them to float32), NaN where the CSV has an empty cell.
@@ -141,7 +141,9 @@ class TrialResult(Mapping[str, np.ndarray]):
         file: the trial file (or the in-memory trial's name).
         column_names: the columns in CSV order.
         values: ``(frames, columns)`` float64, every column; ``result[c]`` are views of it.
-        time: frame times, s (the ``time_s`` column).
+        time: frame times, s (the ``time_s`` column: the file's own clock, a TRC file's
+            ``Time``, a C3D file's ``(frame - 1) / rate``); ``result["frame"]`` are the frame
+            numbers as the file counts them.
         summary: the JSON summary (``<trial>.json``) as a dict: peaks and ranges per column,
             tracking quality, suggested low-pass cutoff, warnings.
         quality: per tracked segment, ``segment``, ``tracked_frames``, ``mean_residual_mm``,
