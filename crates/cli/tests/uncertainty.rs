@@ -54,7 +54,9 @@ fn analyze_writes_seeded_uncertainty_bands() {
     // Every load column has its three band columns; the band holds its mean.
     let mut r = csv::Reader::from_path(dir.join("a/dynamic_mc.csv")).unwrap();
     let h = r.headers().unwrap().clone();
-    assert_eq!(h.len(), 1 + 36 * 3);
+    // time_s and frame, then three band columns per load column.
+    assert_eq!(h.len(), 2 + 36 * 3);
+    assert_eq!((&h[0], &h[1]), ("time_s", "frame"));
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     let (m, lo, hi) = (
         col("r_shoulder_moment_fe_Nm_mc_mean"),
