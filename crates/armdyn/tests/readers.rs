@@ -569,6 +569,32 @@ fn trc_times_must_strictly_increase_and_frame_numbers_are_checked() {
     assert!(e.contains("64 times the file's size"), "{e}");
 }
 
+/// The file's clock (issue 23): a TRC's start is its first row's `Time` (0.23 s at `Frame#`
+/// 23, not `(23 − 1) / 100`), then one frame per `1 / DataRate`; a first row without a `Time`
+/// is one frame before the next row's; a file without any `Time` starts at its first
+/// `(Frame# − 1) / DataRate`.
+#[test]
+fn a_trc_starts_at_its_first_rows_time() {
+    let file = Path::new("x.trc");
+    let tl = MarkerData::from_trc(&trc(&[(23, 0.23), (24, 0.24), (25, 0.25)]), file, None)
+        .unwrap()
+        .timeline();
+    assert_eq!(
+        (tl.frame_number(0), tl.time_s(0), tl.time_s(2)),
+        (23, 0.23, 0.25)
+    );
+    let untimed = trc(&[(23, 0.23), (24, 0.24)]).replace("23\t0.23\t", "23\t\t");
+    let tl = MarkerData::from_trc(&untimed, file, None)
+        .unwrap()
+        .timeline();
+    assert_eq!((tl.time_s(0), tl.time_s(1)), (0.23, 0.24));
+    let timeless = untimed.replace("24\t0.24\t", "24\t\t");
+    let tl = MarkerData::from_trc(&timeless, file, None)
+        .unwrap()
+        .timeline();
+    assert_eq!((tl.time_s(0), tl.time_s(1)), (0.22, 0.23));
+}
+
 /// The file is decoded line by line; the result equals parsing the whole text.
 #[test]
 fn a_trc_file_streams_to_what_its_text_parses_to() {

@@ -369,6 +369,9 @@ impl MarkerData {
         }
         let mut first_frame = None;
         let mut first_time: Option<f64> = None;
+        // The file's start: the first row's Time, or the first Time given less the rows
+        // before it at DataRate.
+        let mut start_time: Option<f64> = None;
         let mut last_time: Option<(usize, f64)> = None; // line, Time
         let mut last_frame_no: Option<usize> = None;
         let mut frame_jumps = 0usize;
@@ -429,6 +432,7 @@ impl MarkerData {
                         ));
                     }
                     first_time.get_or_insert(t);
+                    start_time.get_or_insert(t - positions[0].len() as f64 / rate);
                     last_time = Some((li, t));
                 }
             }
@@ -506,7 +510,7 @@ impl MarkerData {
                 first_frame: first_frame.unwrap_or(1),
                 offset: 0,
                 // The file's Time column where it has one, else its Frame# at DataRate.
-                start_s: first_time.unwrap_or_else(|| c3d_start_s(first_frame.unwrap_or(1), rate)),
+                start_s: start_time.unwrap_or_else(|| c3d_start_s(first_frame.unwrap_or(1), rate)),
                 labels,
                 positions,
                 warnings,
