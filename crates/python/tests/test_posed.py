@@ -79,10 +79,10 @@ def cli_analyze(cli, subject, trials, out, *extra):
 
 
 def printed(records):
-    """The command line's stderr lines of warning records (`print_warning`: the file first,
-    unless the message names it)."""
+    """The command line's stderr lines of warning records (`print_warning`: `warning:` or
+    `note:` as the record's severity says, then the file, unless the message names it)."""
     return [
-        f"warning: {w['file']}: {w['message']}" if w.get("file") and w["file"] not in w["message"] else f"warning: {w['message']}"
+        f"{w['severity']}: {w['file']}: {w['message']}" if w.get("file") and w["file"] not in w["message"] else f"{w['severity']}: {w['message']}"
         for w in records
     ]
 
@@ -212,7 +212,8 @@ def test_theia3d_poses_equal_the_command_line(theia):
     for side in ("r", "l"):
         assert any(m.startswith(f"{side} segments posed from") for m in r.warnings), r.warnings
         assert np.isfinite(r[f"{side}_elbow_angle_fe_deg"]).sum() > 300
-    assert any("l hand: pose 'l_hand_4X4' missing in frame 1 " in m for m in r.trial_warnings), r.trial_warnings
+    # The frames without any pose: one warning naming every segment (not one per segment).
+    assert any(m.startswith("r thorax, clavicle, upper arm, forearm, hand; l clavicle, upper arm, forearm, hand: poses 'torso_4X4'") and " missing in frame 1 " in m for m in r.trial_warnings), r.trial_warnings
     assert err.splitlines() == printed(r.warning_records)
     # The keyword form is the same call.
     k = armdyn.analyze(subject, trials=str(THEIA), warn=False)[0]
@@ -273,7 +274,7 @@ def test_plug_in_gait_serve_equals_the_command_line(serve):
 @need_serve
 def test_plug_in_gait_warnings_reach_python(serve):
     _, _, err, (r, nan), issued = serve
-    gap = [m for m in nan.trial_warnings if "r upper arm: pose 'Plug-in Gait r upper arm (RSHO RELB RWRA RWRB)' missing in frames 661–702" in m]
+    gap = [m for m in nan.trial_warnings if "r upper arm, forearm, hand: poses 'Plug-in Gait r upper arm (RSHO RELB RWRA RWRB)', 'Plug-in Gait r forearm (RSHO RELB RWRA RWRB)', 'Plug-in Gait r hand (RSHO RELB RWRA RWRB RFIN)' missing in frames 661–702" in m]
     assert gap and "marker Derrick:RSHO missing" in gap[0], nan.trial_warnings
     assert not any("RSHO missing" in m for m in r.warnings)
     assert any("no [sensor]" in m for m in r.warnings)
