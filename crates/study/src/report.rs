@@ -13,12 +13,12 @@ use crate::headline::Test;
 use crate::plot::{
     Align, Band, LegendEntry, Line, Note, PERMUTATION, Panel, Span, THRESHOLD, group_colour, render,
 };
-use crate::study::{NODES, StudyResult, ViewTrial, write_file, write_tables};
+use crate::study::{NODES, StudyResult, write_file, write_tables};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// three.js r170 `build/three.module.min.js` (MIT licence; see `assets/three.LICENSE`).
-pub const THREE_JS: &str = include_str!("../assets/three.module.min.js");
+use crate::page::view_json;
+pub use crate::page::{THREE_JS, base64};
 
 /// HTML-escapes text for element content and quoted attribute values.
 pub fn esc(s: &str) -> String {
@@ -31,24 +31,6 @@ pub fn esc(s: &str) -> String {
             '"' => o.push_str("&quot;"),
             '\'' => o.push_str("&#39;"),
             c => o.push(c),
-        }
-    }
-    o
-}
-
-/// Standard base64 (RFC 4648, with padding).
-pub fn base64(data: &[u8]) -> String {
-    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut o = String::with_capacity(data.len().div_ceil(3) * 4);
-    for c in data.chunks(3) {
-        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for (i, shift) in [18, 12, 6, 0].into_iter().enumerate() {
-            if i <= c.len() {
-                o.push(T[((n >> shift) & 63) as usize] as char);
-            } else {
-                o.push('=');
-            }
         }
     }
     o
@@ -76,7 +58,7 @@ fn fig_err(file: &str, e: impl std::fmt::Display) -> StudyError {
 }
 
 /// The panel size of the study's figures, px (three to a row: see [`crate::plot`]).
-const PANEL: (u32, u32) = (460, 420);
+const PANEL: (u32, u32) = (460, 460);
 
 /// The minimal meaningful difference's lines on the group figures.
 const MEANINGFUL: plotters::style::RGBColor = plotters::style::RGBColor(110, 110, 110);
@@ -91,6 +73,61 @@ fn panel_for(r: &StudyResult, v: usize) -> Panel {
         "movement (%)",
         r.variables[v].axis_label(),
     )
+}
+
+/// What a group panel of variable `v` shows, for its SVG `<desc>`: the axis, each group
+/// mean's peak (largest magnitude, where), the significant clusters with their p.
+fn group_summary(r: &StudyResult, v: usize) -> String {
+    let var = &r.variables[v];
+    let mut parts = vec![var.axis_label()];
+    for g in &r.groups {
+        let m = &g.mean[v];
+        if let Some((i, x)) = m
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.is_finite())
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        {
+            parts.push(format!(
+                "{} mean peaks at {} at {i} %",
+                g.name,
+                crate::plot::sig(*x)
+            ));
+        }
+    }
+    if let Some(s) = r.spm_of(&var.name) {
+        for (name, inf) in [
+            ("RFT", s.rft.as_ref().map(|i| (&i.clusters, i.alpha))),
+            (
+                "permutation",
+                s.permutation.as_ref().map(|i| (&i.clusters, i.alpha)),
+            ),
+        ] {
+            let Some((clusters, alpha)) = inf else {
+                continue;
+            };
+            let sig: Vec<String> = clusters
+                .iter()
+                .filter(|c| c.p < alpha)
+                .map(|c| {
+                    format!(
+                        "{} ({})",
+                        crate::headline::pct_range(c.start, c.end),
+                        spm1d_p(c.p)
+                    )
+                })
+                .collect();
+            parts.push(if sig.is_empty() {
+                format!("no significant {name} cluster")
+            } else {
+                format!("significant {name} clusters {}", sig.join(", "))
+            });
+        }
+        if let Some(v) = s.verdict {
+            parts.push(format!("verdict: {}", v.name()));
+        }
+    }
+    parts.join("; ")
 }
 
 /// The legend entries of the groups, `healthy (n = 4)`.
@@ -160,6 +197,7 @@ fn per_subject(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
         .filter_map(|n| r.variable(n))
         .map(|v| {
             let mut p = panel_for(r, v);
+            p.summary = Some(group_summary(r, v));
             p.lines = r
                 .subjects
                 .iter()
@@ -229,6 +267,7 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
                 }
             }
             p.spans = cluster_spans(r, &r.variables[v].name);
+            p.summary = Some(group_summary(r, v));
             p
         })
         .collect();
@@ -262,7 +301,7 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
 }
 
 /// The group means with their Monte Carlo band (2.5–97.5 % of the draws of all sources of
-/// the group's mean curve), the significant clusters shaded as in the group figures.
+/// the group's mean curve, or their min–max below 100 draws), the significant clusters shaded as in the group figures.
 fn mc_figure(
     r: &StudyResult,
     u: &crate::uncertainty::StudyDraws,
@@ -294,15 +333,30 @@ fn mc_figure(
                 });
             }
             p.spans = cluster_spans(r, name);
+            let widest = (0..r.groups.len())
+                .filter_map(|g| u.band(g, name))
+                .flat_map(|b| b.lo.iter().zip(&b.hi).map(|(l, h)| h - l))
+                .filter(|w| w.is_finite())
+                .fold(0.0f64, f64::max);
+            p.summary = Some(format!(
+                "{}; the Monte Carlo bands ({} of {} draws) are at most {} wide",
+                group_summary(r, v),
+                u.band,
+                u.draws,
+                crate::plot::sig(widest)
+            ));
             p
         })
         .collect();
     let mut legend = group_legend(r, ", mean");
-    legend.push(LegendEntry::fill(
-        format!("2.5–97.5 % of the group mean over {} draws", u.draws),
-        plotters::style::RGBColor(120, 120, 120),
-        0.22,
-    ));
+    // The bands in their group's colour: distinct from the grey of the significant clusters.
+    for (g, gr) in r.groups.iter().enumerate() {
+        legend.push(LegendEntry::fill(
+            format!("{}: {} of the mean over {} draws", gr.name, u.band, u.draws),
+            group_colour(g),
+            0.22,
+        ));
+    }
     legend.extend(span_legend(&panels));
     Figure {
         file,
@@ -324,11 +378,15 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
          re-analyses every trial with that draw's inputs (one BSP table and one cutoff for the \
          whole cohort, each subject's joint centres displaced once for all its trials, marker \
          noise per trial), cuts the repetitions where the nominal analysis found them, and \
-         repeats both tests of each absolute shoulder load. {} A cluster <i>survives</i> a draw when the same test \
+         repeats both tests of each {} shoulder load. {} A cluster <i>survives</i> a draw when the same test \
          finds a significant cluster of the same sign overlapping it. Every draw's clusters are in \
          <code>uncertainty_draws.csv</code>, the counts in <code>uncertainty.json</code>, the bands in \
          <code>group_curves_mc.csv</code>. The angles' comparison is not redrawn.</p>",
         esc(&crate::headline::upper_first(&u.method())),
+        match u.curves {
+            crate::variables::Curves::Signed => "signed",
+            crate::variables::Curves::Magnitude => "absolute",
+        },
         if u.source_draws > 0 {
             format!(
                 "Then {} draws of each source alone (the BSP alone: every table once).",
@@ -354,52 +412,48 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
     }
 }
 
-/// Per compared load variable, both tests' survival counts.
+/// One line of a test's robustness for the condensed table: per nominal significant
+/// cluster `13–86 %: 10 of 10 draws, 3 of 3 tables alone`, or for a test that found none, in
+/// how many draws it finds one.
+fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
+    let own: Vec<String> = v
+        .clusters
+        .iter()
+        .filter(|s| s.test == test)
+        .map(|s| {
+            let mut t = format!(
+                "{}: {}",
+                crate::headline::pct_range(s.cluster.start, s.cluster.end),
+                s.all.map_or("–".into(), |a| format!("{} draws", a.text()))
+            );
+            if !s.tables.is_empty() {
+                let kept = s.tables.iter().filter(|(_, k)| *k).count();
+                let _ = write!(t, ", {kept} of {} tables alone", s.tables.len());
+            }
+            t
+        })
+        .collect();
+    if !own.is_empty() {
+        return own.join("; ");
+    }
+    match v.any_significant.iter().find(|(t, _)| *t == test) {
+        Some((_, c)) => format!("none nominal; any in {} draws", c.text()),
+        None => "none nominal".into(),
+    }
+}
+
+/// Per compared load variable, one row: how often each test's nominal significant clusters
+/// survive the draws (the counts by table and by source alone are in `uncertainty.json`).
 fn survival_table(h: &mut String, u: &crate::uncertainty::StudyDraws) {
-    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">how often the nominal significant clusters survive</th>\
-           <th>draws with any significant cluster (RFT / permutation)</th></tr>\n";
+    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">RFT: nominal clusters, draws significant</th>\
+           <th class=\"l\">permutation: nominal clusters, draws significant</th></tr>\n";
     for v in &u.variables {
-        let survival = [Test::Rft, Test::Permutation]
-            .map(|t| {
-                esc(&crate::headline::upper_first(
-                    &crate::uncertainty::test_text(v, t),
-                ))
-            })
-            .join(".<br>");
-        // Where the surviving clusters lie over the draws.
-        let extents: Vec<String> = v
-            .clusters
-            .iter()
-            .filter_map(|s| {
-                let e = s.extent?;
-                Some(format!(
-                    "{} {:.0}–{:.0} % cluster over the draws it survives: {}",
-                    match s.test {
-                        Test::Rft => "RFT",
-                        Test::Permutation => "permutation",
-                    },
-                    s.cluster.start,
-                    s.cluster.end,
-                    e.text()
-                ))
-            })
-            .collect();
-        let survival = if extents.is_empty() {
-            survival
-        } else {
-            format!("{survival}.<br><i>{}.</i>", esc(&extents.join("; ")))
-        };
-        let any = v
-            .any_significant
-            .iter()
-            .map(|(_, c)| c.text())
-            .collect::<Vec<_>>()
-            .join(" / ");
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{survival}</td><td>{}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
             esc(&v.label),
-            if any.is_empty() { "–".into() } else { any }
+            esc(&survival_cell(v, Test::Rft)),
+            esc(&survival_cell(v, Test::Permutation))
         );
     }
     *h += "</table>\n";
@@ -415,35 +469,69 @@ fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
         Test::Rft => Test::Permutation,
         Test::Permutation => Test::Rft,
     };
+    let name = |t: Test| match t {
+        Test::Rft => "RFT",
+        Test::Permutation => "permutation",
+    };
     Some(format!(
-        "<b>Robustness</b> ({}; <a href=\"#robustness\">details</a>): {}. {}.",
-        esc(&u.method()),
-        esc(&crate::headline::upper_first(
-            &crate::uncertainty::test_text(v, lead)
-        )),
-        esc(&crate::headline::upper_first(
-            &crate::uncertainty::test_text(v, other)
-        ))
+        "<b>Robustness</b> over {} Monte Carlo draws of the inputs (<a href=\"#robustness\">details</a>): \
+         {} {}; {} {}.",
+        u.draws,
+        name(lead),
+        esc(&survival_cell(v, lead)),
+        name(other),
+        esc(&survival_cell(v, other))
     ))
 }
 
-/// SPM{t} curves with both thresholds, each labelled with its t* and each cluster with its p
-/// next to the threshold it crossed; the significant clusters shaded as in the group figures.
+/// A p-value as spm1d's figures print it: `p = 0.029`, or `p < 0.001` below 0.0005.
+pub(crate) fn spm1d_p(p: f64) -> String {
+    if !p.is_finite() {
+        "p –".into()
+    } else if p < 0.0005 {
+        "p < 0.001".into()
+    } else {
+        format!("p = {p:.3}")
+    }
+}
+
+/// SPM{t} curves, one test per panel: a row of random field theory's panels, then a row of
+/// the permutation test's, each with its ±t* (labelled) and each cluster's p (as spm1d
+/// prints it) beside the threshold it crossed; its significant clusters shaded.
 fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
     use plotters::style::RGBColor;
-    let panels: Vec<Panel> = names
-        .iter()
-        .filter_map(|n| r.spm_of(n))
-        .map(|s| {
+    let tested: Vec<&crate::study::SpmResult> = names.iter().filter_map(|n| r.spm_of(n)).collect();
+    let mut panels = Vec::new();
+    for test in [Test::Rft, Test::Permutation] {
+        for s in &tested {
+            let caption = r
+                .variable(&s.variable)
+                .map_or_else(|| s.label.clone(), |v| r.variables[v].caption());
+            // The test's threshold, clusters and α.
+            let (name, colour, inference) = match test {
+                Test::Rft => (
+                    "RFT",
+                    THRESHOLD,
+                    s.rft.as_ref().map(|i| (i.t_critical, &i.clusters, i.alpha)),
+                ),
+                Test::Permutation => (
+                    "permutation",
+                    PERMUTATION,
+                    s.permutation
+                        .as_ref()
+                        .map(|i| (i.t_critical, &i.clusters, i.alpha)),
+                ),
+            };
             let mut p = Panel::new(
-                r.variable(&s.variable)
-                    .map_or_else(|| s.label.clone(), |v| r.variables[v].caption()),
+                format!("{caption} ({name})"),
                 "movement (%)",
                 format!("SPM{{t}}, + {} > {}", s.group_a, s.group_b),
             );
             p.headroom = 0.12;
-            let Some(rft) = &s.rft else {
-                return p;
+            let (Some(rft), Some((t, clusters, alpha))) = (&s.rft, inference) else {
+                p.summary = Some(format!("{name} not computed"));
+                panels.push(p);
+                continue;
             };
             p.lines.push(Line {
                 label: None,
@@ -452,7 +540,18 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                 width: 2,
                 dashed: false,
             });
-            // The labels go on the side of zero the curve reaches least.
+            for sign in [1.0, -1.0] {
+                p.lines.push(Line {
+                    label: None,
+                    colour,
+                    points: vec![(0.0, sign * t), (100.0, sign * t)],
+                    width: 2,
+                    dashed: true,
+                });
+            }
+            // The threshold's label on the side of zero the curve reaches least, each
+            // cluster's p at the cluster's middle, both on the threshold's inner side (inside a
+            // cluster the curve is beyond it); the figure keeps them off the line and apart.
             let reach = |sign: f64| {
                 rft.t
                     .iter()
@@ -460,75 +559,87 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                     .fold(0.0f64, |m, x| m.max(sign * x))
             };
             let side = if reach(1.0) >= reach(-1.0) { -1.0 } else { 1.0 };
-            // `outer`: the label beyond the threshold (random field theory's, the larger t*)
-            // or toward zero (the permutation test's); `at`: where along its clusters the p goes.
-            let mut threshold = |t: f64,
-                                 colour,
-                                 name: &str,
-                                 clusters: &[armdyn_stats::Cluster],
-                                 outer: bool,
-                                 at: f64| {
-                for sign in [1.0, -1.0] {
-                    p.lines.push(Line {
-                        label: None,
-                        colour,
-                        points: vec![(0.0, sign * t), (100.0, sign * t)],
-                        width: 2,
-                        dashed: true,
-                    });
-                }
-                // The threshold's value at its left end, and each cluster's p beside the
-                // threshold it crossed (clusters shorter than 10 % are in the table only).
-                // Inside a cluster the curve is beyond the threshold: the p goes on the
-                // threshold's inner side, where the curve is not; the two tests' p at a third
-                // and two thirds of their clusters, so that they do not overlap.
+            // Toward zero: inside the axes whatever the side.
+            p.notes.push(Note {
+                x: 1.0,
+                y: side * t,
+                text: format!("t* = {t:.2}"),
+                colour,
+                align: Align::Left,
+                above: side < 0.0,
+            });
+            // A cluster narrower than its label gets it beside it, off the curve's peak.
+            for c in clusters {
+                let (x, align) = if c.end - c.start >= 20.0 {
+                    (((c.start + c.end) / 2.0).clamp(12.0, 88.0), Align::Centre)
+                } else if c.end < 70.0 {
+                    (c.end + 2.0, Align::Left)
+                } else {
+                    (c.start - 2.0, Align::Right)
+                };
                 p.notes.push(Note {
-                    x: 1.0,
-                    y: side * t,
-                    text: format!("{name} t* = {t:.2}"),
+                    x,
+                    y: f64::from(c.sign) * t,
+                    text: spm1d_p(c.p),
                     colour,
-                    align: Align::Left,
-                    above: (side > 0.0) == outer,
+                    align,
+                    above: c.sign < 0,
                 });
-                for c in clusters.iter().filter(|c| c.end - c.start >= 10.0).take(2) {
-                    p.notes.push(Note {
-                        x: c.start + at * (c.end - c.start),
-                        y: f64::from(c.sign) * t,
-                        text: format!("cluster p {}", fmt_p(c.p)),
-                        colour,
-                        align: Align::Centre,
-                        above: c.sign < 0,
-                    });
-                }
-            };
-            threshold(
-                rft.t_critical,
-                THRESHOLD,
-                "RFT",
-                &rft.clusters,
-                true,
-                1.0 / 3.0,
-            );
-            if let Some(perm) = &s.permutation {
-                threshold(
-                    perm.t_critical,
-                    PERMUTATION,
-                    "perm.",
-                    &perm.clusters,
-                    false,
-                    2.0 / 3.0,
-                );
             }
-            p.spans = cluster_spans(r, &s.variable);
-            p
-        })
-        .collect();
+            let sig: Vec<&armdyn_stats::Cluster> =
+                clusters.iter().filter(|c| c.p < alpha).collect();
+            p.spans = sig
+                .iter()
+                .map(|c| Span {
+                    start: c.start,
+                    end: c.end,
+                    colour: match test {
+                        Test::Rft => RFT_SPAN,
+                        Test::Permutation => PERMUTATION,
+                    },
+                    height: 1.0,
+                })
+                .collect();
+            let maxt = reach(1.0).max(reach(-1.0));
+            let clusters = if clusters.is_empty() {
+                "no cluster".to_string()
+            } else {
+                clusters
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "cluster {} ({}, {})",
+                            crate::headline::pct_range(c.start, c.end),
+                            if c.sign > 0 { "t > t*" } else { "t < −t*" },
+                            spm1d_p(c.p)
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            };
+            p.summary = Some(format!(
+                "SPM{{t}} ({} minus {}), max |t| {maxt:.2}, {name} threshold t* = {t:.2}: {clusters}",
+                s.group_a, s.group_b
+            ));
+            panels.push(p);
+        }
+    }
+    let has = |c| panels.iter().flat_map(|p| &p.spans).any(|s| s.colour == c);
     let mut legend = vec![
         LegendEntry::line("SPM{t}", RGBColor(30, 30, 30)),
-        LegendEntry::dashed("RFT threshold ±t*", THRESHOLD),
-        LegendEntry::dashed("permutation threshold ±t*", PERMUTATION),
+        LegendEntry::dashed("RFT threshold ±t* (top row)", THRESHOLD),
+        LegendEntry::dashed("permutation threshold ±t* (bottom row)", PERMUTATION),
     ];
-    legend.extend(span_legend(&panels));
+    if has(RFT_SPAN) {
+        legend.push(LegendEntry::fill("significant by RFT", RFT_SPAN, 0.22));
+    }
+    if has(PERMUTATION) {
+        legend.push(LegendEntry::fill(
+            "significant by permutation",
+            PERMUTATION,
+            0.22,
+        ));
+    }
     Figure {
         file,
         caption: title.to_string(),
@@ -552,12 +663,13 @@ const ANGLES: [&str; 3] = [
     "shoulder_angle_aa_deg",
     "shoulder_angle_rot_deg",
 ];
-const FORCES: [&str; 3] = [
+/// The peaks table's loads: peaks are magnitudes whatever the curves compared.
+const ABS_FORCES: [&str; 3] = [
     "shoulder_force_fe_abs_N",
     "shoulder_force_aa_abs_N",
     "shoulder_force_rot_abs_N",
 ];
-const MOMENTS: [&str; 3] = [
+const ABS_MOMENTS: [&str; 3] = [
     "shoulder_moment_fe_abs_Nm",
     "shoulder_moment_aa_abs_Nm",
     "shoulder_moment_rot_abs_Nm",
@@ -637,6 +749,14 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         })?;
     }
     write_tables(r)?;
+    let (forces, moments) = (r.curves.forces(), r.curves.moments());
+    let (force_t, moment_t) = match r.curves {
+        crate::variables::Curves::Signed => ("Shoulder net force", "Shoulder net moment"),
+        crate::variables::Curves::Magnitude => (
+            "Absolute shoulder net force",
+            "Absolute shoulder net moment",
+        ),
+    };
     let mut figures = vec![
         per_subject(
             r,
@@ -646,8 +766,11 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         ),
         per_subject(
             r,
-            &FORCES,
-            "Figure 6 — absolute shoulder net force in the humeral anatomical axes per subject",
+            &forces,
+            &format!(
+                "Figure 6 — {} in the humeral anatomical axes per subject",
+                force_t.to_lowercase()
+            ),
             "fig6_shoulder_forces.svg",
         ),
         group_bands(
@@ -658,14 +781,14 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         ),
         group_bands(
             r,
-            &FORCES,
-            "Absolute shoulder net force: group mean ± SD",
+            &forces,
+            &format!("{force_t}: group mean ± SD"),
             "group_shoulder_forces.svg",
         ),
         group_bands(
             r,
-            &MOMENTS,
-            "Absolute shoulder net moment: group mean ± SD",
+            &moments,
+            &format!("{moment_t}: group mean ± SD"),
             "group_shoulder_moments.svg",
         ),
     ];
@@ -674,8 +797,8 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
         figures.extend([
             spm_figure(
                 r,
-                &FORCES,
-                "SPM{t} of the absolute shoulder net force",
+                &forces,
+                &format!("SPM{{t}} of the {}", force_t.to_lowercase()),
                 "spm_shoulder_forces.svg",
             ),
             spm_figure(
@@ -686,8 +809,8 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
             ),
             spm_figure(
                 r,
-                &MOMENTS,
-                "SPM{t} of the absolute shoulder net moment",
+                &moments,
+                &format!("SPM{{t}} of the {}", moment_t.to_lowercase()),
                 "spm_shoulder_moments.svg",
             ),
         ]);
@@ -699,15 +822,15 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
             mc_figure(
                 r,
                 u,
-                &FORCES,
-                "Absolute shoulder net force: group means and their Monte Carlo bands",
+                &forces,
+                &format!("{force_t}: group means and their Monte Carlo bands"),
                 "mc_shoulder_forces.svg",
             ),
             mc_figure(
                 r,
                 u,
-                &MOMENTS,
-                "Absolute shoulder net moment: group means and their Monte Carlo bands",
+                &moments,
+                &format!("{moment_t}: group means and their Monte Carlo bands"),
                 "mc_shoulder_moments.svg",
             ),
         ]);
@@ -718,7 +841,7 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
             write_file(&mut files, &fig_dir.join(f.file), f.svg.as_bytes())?;
         }
     }
-    // The seed's simulation (Figures 3 and 4), drawn by crate::plot::simulation.
+    // The original study's simulation (Figures 3 and 4), drawn by crate::plot::simulation.
     let sim = armdyn::simulate::run(
         &armdyn::simulate::SimulationConfig::default(),
         Path::new("<built-in simulation>"),
@@ -726,7 +849,7 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
     for (file, caption, draw) in [
         (
             "figure3_simulation.svg",
-            "Figure 3 — the seed's simulation: a 30 kg, 1.35 m boy flexes the shoulder 0° → 150° → 0° \
+            "Figure 3 — the simulation of the original study: a 30 kg, 1.35 m boy flexes the shoulder 0° → 150° → 0° \
              in 4 s at internal rotations 0–50°; the absolute shoulder force along the humeral \
              flexion/extension axis grows with internal rotation",
             crate::plot::simulation::figure3 as DrawFn,
@@ -847,10 +970,9 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             c.iter()
                 .map(|c| {
                     format!(
-                        "<span class=\"{}\">{:.0}–{:.0} % (t {}, p {})</span>",
+                        "<span class=\"{}\">{} (t {}, p {})</span>",
                         if c.p < alpha { "sig" } else { "" },
-                        c.start,
-                        c.end,
+                        crate::headline::pct_range(c.start, c.end),
                         if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
                         esc(&fmt_p(c.p))
                     )
@@ -1043,258 +1165,9 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
     figs.iter().find(|f| f.file == file)
 }
 
-pub(crate) fn view_json(view: &[ViewTrial]) -> String {
-    fn flat(o: &mut String, name: &str, v: &[[f64; 3]]) {
-        let _ = write!(o, "\"{name}\":[");
-        for (i, p) in v.iter().flatten().enumerate() {
-            if i > 0 {
-                o.push(',');
-            }
-            if p.is_finite() {
-                let _ = write!(o, "{}", (p * 1e4).round() / 1e4);
-            } else {
-                o.push_str("null");
-            }
-        }
-        o.push_str("],");
-    }
-    let mut o = String::from("{\"subjects\":[");
-    for (i, v) in view.iter().enumerate() {
-        if i > 0 {
-            o.push(',');
-        }
-        let _ = write!(
-            o,
-            "{{\"label\":{},\"group\":{},\"rate_hz\":{},\"frames\":{},",
-            serde_json::to_string(&v.label).unwrap_or_else(|_| "\"\"".into()),
-            v.group,
-            v.rate_hz,
-            v.ij.len()
-        );
-        flat(&mut o, "ij", &v.ij);
-        flat(&mut o, "thorax_low", &v.thorax_low);
-        flat(&mut o, "gh", &v.gh);
-        flat(&mut o, "ejc", &v.ejc);
-        flat(&mut o, "wjc", &v.wjc);
-        flat(&mut o, "hand_end", &v.hand_end);
-        flat(&mut o, "ua_x", &v.ua_x);
-        flat(&mut o, "ua_z", &v.ua_z);
-        flat(&mut o, "force", &v.force);
-        let fe: Vec<[f64; 3]> = v.force_fe.iter().map(|f| [*f, 0.0, 0.0]).collect();
-        flat(&mut o, "fe3", &fe);
-        o.pop();
-        o.push('}');
-    }
-    o.push_str("]}");
-    // Inside <script type="application/json">: no "</" may appear.
-    o.replace("</", "<\\/")
-}
-
-pub(crate) const CSS: &str = r#"
-body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0 auto;max-width:1600px;padding:0 24px 48px;color:#222;line-height:1.45}
-h1{font-size:1.7em;margin:24px 0 4px} h2{margin-top:36px;border-bottom:1px solid #ddd;padding-bottom:4px}
-figure{margin:16px 0} figure svg{width:100%;max-width:1100px;height:auto;display:block} figcaption{color:#444;font-size:.92em;margin-top:4px}
-.file{color:#888} ul.verdicts li{margin:4px 0} ul.verdicts li.disagree{background:#fff4e5;border-left:4px solid #d55e00;padding:2px 8px} table{border-collapse:collapse;margin:8px 0;font-size:.92em} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right} th{background:#f3f3f3}
-td.l,th.l{text-align:left} .sig{background:#fde2d2;font-weight:600} .note{background:#f6f8fa;border-left:4px solid #0072b2;padding:8px 12px}
-#js-errors{background:#fee;border:2px solid #c00;color:#900;padding:8px;white-space:pre-wrap;font-family:monospace}
-#view-status{font-weight:600;margin:6px 0} #view-status.fail{color:#b00;background:#fee;padding:8px;border:2px solid #c00}
-#arm3d{width:100%;max-width:1100px;aspect-ratio:1100/600;border:1px solid #ccc;display:block;background:#f7f7f7}
-.controls{margin:6px 0} .controls input[type=range]{width:520px;vertical-align:middle} #readout{font-family:monospace;white-space:pre}
-.swatch{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px;vertical-align:middle}
-"#;
-
-pub(crate) const ERROR_CATCHER: &str = r#"
-window.__armdynErrors = [];
-window.__armdynReport = function (msg) {
-  window.__armdynErrors.push(msg);
-  document.documentElement.setAttribute('data-js-error', 'yes');
-  var el = document.getElementById('js-errors');
-  if (el) { el.hidden = false; el.textContent = window.__armdynErrors.join('\n'); }
-};
-window.addEventListener('error', function (e) {
-  var where = e.filename ? ' at ' + String(e.filename).slice(0, 80) + ':' + e.lineno : '';
-  window.__armdynReport('JavaScript error: ' + (e.message || 'resource failed to load') + where);
-}, true);
-window.addEventListener('unhandledrejection', function (e) {
-  window.__armdynReport('Unhandled promise rejection: ' + (e.reason && e.reason.message ? e.reason.message : e.reason));
-});
-document.addEventListener('DOMContentLoaded', function () {
-  if (window.__armdynErrors.length) { window.__armdynReport('(errors before the page loaded)'); }
-});
-"#;
-
-pub(crate) const VIEW_JS: &str = r#"
-import * as THREE from "three";
-const status = document.getElementById('view-status');
-const canvas = document.getElementById('arm3d');
-function fail(msg) {
-  status.textContent = msg;
-  status.className = 'fail';
-  document.body.dataset.ready = 'no-webgl';
-}
-function main() {
-  const data = JSON.parse(document.getElementById('pose-data').textContent);
-  if (!data.subjects.length) { fail('No trial to show in the 3-D view.'); return; }
-  let renderer;
-  try {
-    renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
-  } catch (e) {
-    fail('The 3-D view needs WebGL, which this browser does not provide (' + e.message + ').');
-    return;
-  }
-  const W = 1100, H = 600;
-  renderer.setPixelRatio(1);
-  renderer.setSize(W, H, false);
-  THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
-  const scene = new THREE.Scene();
-  scene.background = new THREE.Color(0xf7f7f7);
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x888888, 2.2));
-  const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-  sun.position.set(2, -3, 4);
-  scene.add(sun);
-  const groupColours = [0x0072b2, 0xd55e00];
-  const N = data.subjects.length;
-  const spacing = 1.0;
-  const parts = data.subjects.map((s, i) => {
-    // Centre each subject on its shoulder at the first frame, side by side along lab Y.
-    const o = new THREE.Vector3(-(s.gh[0] ?? 0), -(s.gh[1] ?? 0) + (i - (N - 1) / 2) * spacing, 0);
-    const colour = groupColours[s.group] ?? 0x444444;
-    const mk = (r, c, opacity = 1) => {
-      const m = new THREE.Mesh(new THREE.CylinderGeometry(r, r, 1, 20),
-        new THREE.MeshStandardMaterial({ color: c, roughness: 0.6, transparent: opacity < 1, opacity }));
-      scene.add(m); return m;
-    };
-    const ball = (r, c) => {
-      const m = new THREE.Mesh(new THREE.SphereGeometry(r, 20, 14),
-        new THREE.MeshStandardMaterial({ color: c, roughness: 0.5 }));
-      scene.add(m); return m;
-    };
-    const arrow = (c) => {
-      const a = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1, c, 0.035, 0.022);
-      // Drawn over the body so that no arrow hides inside the thorax.
-      for (const part of [a.line, a.cone]) { part.material.depthTest = false; part.renderOrder = 10; }
-      scene.add(a); return a;
-    };
-    return {
-      s, o,
-      thorax: mk(0.075, 0x9a9a9a, 0.45), girdle: mk(0.015, 0x9a9a9a),
-      upper: mk(0.028, colour), fore: mk(0.022, colour), hand: mk(0.016, colour),
-      joints: [ball(0.035, 0x555555), ball(0.03, 0x555555), ball(0.024, 0x555555)],
-      axX: arrow(0xcc2222), axZ: arrow(0x2244cc), force: arrow(0x111111), fe: arrow(0xcc00cc),
-    };
-  });
-  const grid = new THREE.GridHelper(4, 16, 0xbbbbbb, 0xdddddd);
-  grid.rotation.x = Math.PI / 2;
-  scene.add(grid);
-  const camera = new THREE.PerspectiveCamera(38, W / H, 0.05, 50);
-  camera.up.set(0, 0, 1);
-  const zc = (data.subjects[0].gh[2] ?? 1.0) - 0.05;
-  camera.position.set(1.9, -1.2, zc + 0.95);
-  camera.lookAt(0, 0, zc - 0.05);
-  const up = new THREE.Vector3(0, 1, 0);
-  const v3 = (arr, k) => arr[3 * k] === null || arr[3 * k] === undefined ? null
-    : new THREE.Vector3(arr[3 * k], arr[3 * k + 1], arr[3 * k + 2]);
-  function segment(m, a, b, o) {
-    if (!a || !b) { m.visible = false; return; }
-    m.visible = true;
-    const d = b.clone().sub(a);
-    m.position.copy(a.clone().add(b).multiplyScalar(0.5).add(o));
-    m.scale.set(1, Math.max(d.length(), 1e-6), 1);
-    m.quaternion.setFromUnitVectors(up, d.normalize());
-  }
-  function setArrow(a, origin, dir, len) {
-    if (!origin || !dir || !(len > 1e-4)) { a.visible = false; return; }
-    a.visible = true;
-    a.position.copy(origin);
-    a.setDirection(dir.clone().normalize());
-    a.setLength(len, Math.min(0.04, 0.4 * len), Math.min(0.025, 0.25 * len));
-  }
-  const slider = document.getElementById('frame');
-  const readout = document.getElementById('readout');
-  const frames = Math.min(...data.subjects.map(s => s.frames));
-  const rate = data.subjects[0].rate_hz;
-  slider.max = String(frames - 1);
-  const scale = 0.03; // m per N
-  function show(k) {
-    const lines = ['t = ' + ((data.t0 ?? 0) + k / rate).toFixed(2) + ' s'];
-    for (const p of parts) {
-      const s = p.s, o = p.o;
-      const ij = v3(s.ij, k), low = v3(s.thorax_low, k), gh = v3(s.gh, k), ejc = v3(s.ejc, k),
-        wjc = v3(s.wjc, k), end = v3(s.hand_end, k);
-      segment(p.thorax, ij, low, o); segment(p.girdle, ij, gh, o);
-      segment(p.upper, gh, ejc, o); segment(p.fore, ejc, wjc, o); segment(p.hand, wjc, end, o);
-      [gh, ejc, wjc].forEach((q, i) => { p.joints[i].visible = !!q; if (q) p.joints[i].position.copy(q.clone().add(o)); });
-      const g = gh ? gh.clone().add(o) : null;
-      setArrow(p.axX, g, v3(s.ua_x, k), 0.12);
-      const z = v3(s.ua_z, k);
-      setArrow(p.axZ, g, z, 0.12);
-      const f = v3(s.force, k);
-      setArrow(p.force, g, f, f ? f.length() * scale : 0);
-      const fe = s.fe3[3 * k];
-      setArrow(p.fe, g, z ? z.clone().multiplyScalar(Math.sign(fe) || 1) : null, Math.abs(fe ?? 0) * scale);
-      lines.push(s.label + ':  |F| = ' + (f ? f.length().toFixed(1) : '–') + ' N,  F_fe = ' + (fe === null ? '–' : fe.toFixed(1)) + ' N');
-    }
-    readout.textContent = lines.join('\n');
-    slider.value = String(k);
-    renderer.render(scene, camera);
-  }
-  // First frame: the largest |F_fe| of the last subject (the second group) during its first
-  // flexion (before the first maximal elevation); then check that it drew something.
-  let k0 = 0, best = -1, top = -Infinity;
-  const sl = data.subjects[N - 1];
-  for (let k = 0; k < frames; k++) {
-    const e = sl.ejc[3 * k + 2], fe = sl.fe3[3 * k];
-    if (e === null || fe === null) continue;
-    if (e < top - 0.05) break;
-    top = Math.max(top, e);
-    if (Math.abs(fe) > best) { best = Math.abs(fe); k0 = k; }
-  }
-  show(k0);
-  const gl = renderer.getContext();
-  const px = new Uint8Array(W * H * 4);
-  gl.readPixels(0, 0, W, H, gl.RGBA, gl.UNSIGNED_BYTE, px);
-  let drawn = 0;
-  for (let i = 0; i < px.length; i += 4) {
-    if (Math.abs(px[i] - 247) + Math.abs(px[i + 1] - 247) + Math.abs(px[i + 2] - 247) > 30) drawn++;
-  }
-  document.body.dataset.drawnPixels = String(drawn);
-  document.body.dataset.drawCalls = String(renderer.info.render.calls);
-  if (drawn < 2000) { fail('The 3-D view rendered an empty picture (' + drawn + ' pixels drawn).'); return; }
-  status.textContent = '3-D view: ' + frames + ' frames at ' + Number(rate.toFixed(2)) + ' Hz (WebGL ' + (renderer.capabilities.isWebGL2 ? '2' : '1') + ').';
-  document.body.dataset.ready = '3d';
-  let playing = false, t0 = 0, kStart = k0;
-  const button = document.getElementById('play');
-  button.addEventListener('click', () => {
-    playing = !playing; button.textContent = playing ? 'Pause' : 'Play';
-    if (playing) { t0 = performance.now(); kStart = Number(slider.value); requestAnimationFrame(tick); }
-  });
-  slider.addEventListener('input', () => { playing = false; button.textContent = 'Play'; show(Number(slider.value)); });
-  function tick(now) {
-    if (!playing) return;
-    show((kStart + Math.floor((now - t0) / 1000 * rate)) % frames);
-    requestAnimationFrame(tick);
-  }
-}
-try { main(); } catch (e) { window.__armdynReport('3-D view: ' + e.message); fail('The 3-D view failed: ' + e.message); }
-"#;
-
 fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
-    let mut h = String::with_capacity(2_000_000);
     let title = esc(&r.title);
-    let _ = writeln!(
-        h,
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{title}</title>\n<style>{CSS}</style>\n<script>{ERROR_CATCHER}</script>"
-    );
-    // three.js as a data: module (the licence header travels inside it).
-    let _ = writeln!(
-        h,
-        "<!-- three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors; \
-         inlined below as a data: URL module. -->\n<script type=\"importmap\">{{\"imports\":{{\"three\":\"data:text/javascript;base64,{}\"}}}}</script>",
-        base64(THREE_JS.as_bytes())
-    );
-    h += "</head>\n<body data-ready=\"loading\">\n<div id=\"js-errors\" hidden></div>\n";
+    let mut h = crate::page::head(&title, "", crate::page::Three::Inline, "loading");
     let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
     let groups: Vec<String> = r
         .groups
@@ -1347,7 +1220,8 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             })
             .collect();
         // The headline speaks of the primary outcome when the study names one.
-        let lead_var = r.primary.as_deref().unwrap_or("shoulder_force_fe_abs_N");
+        let lead_fe = r.curves.forces()[0];
+        let lead_var = r.primary.as_deref().unwrap_or(lead_fe);
         let verdict = match (&r.no_test, r.spm_of(lead_var)) {
             (Some(why), _) => format!("No statistical test: {}.", esc(why)),
             (None, Some(s)) => {
@@ -1368,18 +1242,25 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                             p.n_permutations, p.min_p
                         )
                     });
-                let of = if lead_var == "shoulder_force_fe_abs_N" {
-                    String::new()
+                let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
+                let of = if lead_var == lead_fe {
+                    match (r.curves, sense) {
+                        (crate::variables::Curves::Signed, Some(p)) => {
+                            format!(" of the signed F_fe (+ {p})")
+                        }
+                        _ => String::new(),
+                    }
                 } else {
                     format!(" of the primary outcome, {},", esc(&s.label))
                 };
+                // The verdict only: each test's threshold and clusters are in the SPM section.
                 format!(
-                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b>{}{floor}",
+                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b> (<a href=\"#spm\">both \
+                     tests</a>).{floor}",
                     esc(&s.group_a),
                     esc(&s.group_b),
                     r.alpha,
-                    esc(&h.summary),
-                    esc(h.text.strip_prefix(h.summary.as_str()).unwrap_or(&h.text)),
+                    esc(h.summary.trim_end_matches('.')),
                 )
             }
             (None, None) => String::new(),
@@ -1407,26 +1288,20 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
           Grey: thorax and shoulder girdle; coloured: upper arm, forearm, hand. At the shoulder: the humeral \
           X axis (anterior, red) and Z axis (lateral = flexion/extension axis, dark blue); the shoulder net \
           force (black) and its component along Z, F_fe (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame.</p>\n\
-          <div id=\"view-status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
-          <canvas id=\"arm3d\" width=\"1100\" height=\"600\"></canvas>\n<div class=\"controls\">\
-          <button id=\"play\" type=\"button\">Play</button> <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\"> ";
+          ";
+    let mut legend = String::new();
     for (g, gr) in r.groups.iter().enumerate() {
         let c = group_colour(g);
         let _ = write!(
-            h,
-            "<span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{}",
+            legend,
+            "<span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}",
             c.0,
             c.1,
             c.2,
             esc(&gr.name)
         );
     }
-    h += "</div>\n<div id=\"readout\"></div>\n";
-    let _ = writeln!(
-        h,
-        "<script type=\"application/json\" id=\"pose-data\">{}</script>\n<script type=\"module\">{VIEW_JS}</script>",
-        view_json(&r.view)
-    );
+    h += &crate::page::view_html(&legend, &r.view, 0.0, &view_json(&r.view));
 
     // Subjects.
     h += "<h2 id=\"subjects\">Subjects</h2>\n<table><tr><th class=\"l\">subject</th><th class=\"l\">group</th>\
@@ -1462,7 +1337,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     }
     h += "</table>\n";
 
-    h += "<h2 id=\"fig5\">Shoulder angles and forces per subject (the seed's Figures 5 and 6)</h2>\n";
+    h += "<h2 id=\"fig5\">Shoulder angles and forces per subject (Figures 5 and 6 of the original study)</h2>\n";
     for f in ["fig5_shoulder_angles.svg", "fig6_shoulder_forces.svg"] {
         if let Some(f) = find(figs, f) {
             h += &figure_html(f);
@@ -1502,11 +1377,16 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         let _ = write!(h, "<th>{}</th>", esc(&g.name));
     }
     h += "</tr>\n";
-    for n in ANGLES.iter().chain(&FORCES).chain(&MOMENTS).chain(&[
-        "elbow_force_fe_abs_N",
-        "elbow_moment_fe_abs_Nm",
-        "wrist_force_fe_abs_N",
-    ]) {
+    for n in ANGLES
+        .iter()
+        .chain(&ABS_FORCES)
+        .chain(&ABS_MOMENTS)
+        .chain(&[
+            "elbow_force_fe_abs_N",
+            "elbow_moment_fe_abs_Nm",
+            "wrist_force_fe_abs_N",
+        ])
+    {
         if let Some(v) = vi(n) {
             let _ = write!(
                 h,
@@ -1534,7 +1414,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     h += "</table>\n";
 
     // Simulation.
-    h += "<h2 id=\"simulation\">The seed's simulation (Figures 3 and 4)</h2>\n\
+    h += "<h2 id=\"simulation\">The simulation of the original study (Figures 3 and 4)</h2>\n\
           <p>The model the study's finding rests on: the same movement at increasing internal rotation of the \
           humerus turns the shoulder force in the humeral frame from the ab/adduction axis toward the \
           flexion/extension axis (<code>armdyn simulate</code> defaults).</p>\n";
@@ -1568,8 +1448,10 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         }
         h += "</ul>\n";
     }
-    h += "<footer><p>Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-          Copyright © 2010-2024 three.js authors), embedded in this page.</p></footer>\n</body>\n</html>\n";
+    h += &crate::page::foot(
+        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+         Copyright © 2010-2024 three.js authors), embedded in this page.",
+    );
     h
 }
 
@@ -1589,40 +1471,5 @@ mod tests {
         assert_eq!(base64(b"foo"), "Zm9v");
         assert_eq!(base64(b"foobar"), "Zm9vYmFy");
         assert_eq!(base64(&[0xff, 0xfe, 0x00, 0x3e]), "//4APg==");
-    }
-
-    #[test]
-    fn three_js_is_inlined_with_its_licence_header() {
-        assert!(THREE_JS.starts_with("/**\n * @license"));
-        assert!(THREE_JS.contains("SPDX-License-Identifier: MIT"));
-        assert!(THREE_JS.contains("WebGLRenderer"));
-    }
-
-    #[test]
-    fn pose_json_cannot_close_its_script_element() {
-        let v = ViewTrial {
-            label: "</script><b>".into(),
-            group: 0,
-            rate_hz: 50.0,
-            ij: vec![[0.0, f64::NAN, 1.23456789]],
-            thorax_low: vec![[0.0; 3]],
-            gh: vec![[0.0; 3]],
-            ejc: vec![[0.0; 3]],
-            wjc: vec![[0.0; 3]],
-            hand_end: vec![[0.0; 3]],
-            ua_x: vec![[1.0, 0.0, 0.0]],
-            ua_z: vec![[0.0, 0.0, 1.0]],
-            force: vec![[0.0; 3]],
-            force_fe: vec![2.5],
-        };
-        let j = view_json(&[v]);
-        assert!(!j.contains("</"));
-        let parsed: serde_json::Value = serde_json::from_str(&j).unwrap();
-        let s = &parsed["subjects"][0];
-        assert_eq!(s["label"], "</script><b>");
-        assert_eq!(s["ij"][1], serde_json::Value::Null);
-        assert_eq!(s["ij"][2], 1.2346);
-        assert_eq!(s["fe3"][0], 2.5);
-        assert_eq!(s["frames"], 1);
     }
 }

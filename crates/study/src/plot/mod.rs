@@ -8,7 +8,15 @@
 //! sized for the figure to stay readable when a page scales it down to about 850 px wide (a
 //! 900 px window): with three 520 px panels a 20 px tick label is shown at about 11 px. Tick
 //! labels carry the decimals their step needs, the same for every tick of an axis ("10", not
-//! "10.0"; "0.05" beside "0.10"), and never a negative zero.
+//! "10.0"; "0.05" beside "0.10"), never a negative zero, and never two alike.
+//!
+//! **Readable by rule** (each tested on the SVG text): a y axis spans at least its quantity's
+//! minimum ([`Panel::min_span`]: 2° for angles, 1 N, 0.1 N·m, from the unit in the axis
+//! description), so float noise is not drawn as a movement pattern; the y tick labels get the
+//! room their longest label needs, so they never run into the axis description; a note sits
+//! a few pixels clear of the line it labels, and notes that would overlap are moved apart.
+//! Every SVG carries a `<title>` (the figure's title) and a `<desc>` (per panel its
+//! [`Panel::summary`], or the y range drawn) for readers who cannot see it.
 
 pub mod simulation;
 
@@ -137,6 +145,26 @@ pub struct Panel {
     pub include_zero: bool,
     /// Extra room above the data, as a fraction of its range (for the panel's own legend).
     pub headroom: f64,
+    /// The smallest y span drawn, in data units (centred on the data): [`Panel::new`] sets it
+    /// from the unit in `y_desc` ([`min_span_of`]); 0 leaves the axis to the data.
+    pub min_span: f64,
+    /// What the panel shows in words, for the SVG's `<desc>` (the numbers a reader needs:
+    /// group means' peaks, cluster ranges, p). `None`: its caption, axis and y range.
+    pub summary: Option<String>,
+}
+
+/// The smallest y span for an axis described as `y_desc`: 2 for degrees `(deg)`, 1 for
+/// newtons `(N)`, 0.1 for newton-metres `(N·m)`, else 0 (the data's own range).
+pub fn min_span_of(y_desc: &str) -> f64 {
+    if y_desc.contains("(deg)") || y_desc.contains("(°)") {
+        2.0
+    } else if y_desc.contains("(N·m)") || y_desc.contains("(Nm)") {
+        0.1
+    } else if y_desc.contains("(N)") {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 impl Panel {
@@ -146,10 +174,13 @@ impl Panel {
         x_desc: impl Into<String>,
         y_desc: impl Into<String>,
     ) -> Self {
+        let y_desc = y_desc.into();
         Panel {
             title: title.into(),
             x_desc: x_desc.into(),
-            y_desc: y_desc.into(),
+            min_span: min_span_of(&y_desc),
+            summary: None,
+            y_desc,
             lines: Vec::new(),
             bands: Vec::new(),
             spans: Vec::new(),
@@ -352,6 +383,20 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
     if p.include_zero && y.0.is_finite() {
         y = (y.0.min(0.0), y.1.max(0.0));
     }
+    // The quantity's smallest span, centred on the data, from zero when the data start or
+    // end there and zero is asked for.
+    if y.0.is_finite() && y.1 - y.0 < p.min_span {
+        let (span, mid) = (p.min_span, (y.0 + y.1) / 2.0);
+        let (mut lo, mut hi) = (mid - span / 2.0, mid + span / 2.0);
+        if p.include_zero && !(y.0 == 0.0 && y.1 == 0.0) {
+            if y.0 >= 0.0 && lo < 0.0 {
+                (lo, hi) = (0.0, span);
+            } else if y.1 <= 0.0 && hi > 0.0 {
+                (lo, hi) = (-span, 0.0);
+            }
+        }
+        y = (lo, hi);
+    }
     let pad = |r: (f64, f64), lo: f64, hi: f64| {
         if !r.0.is_finite() {
             return (0.0, 1.0);
@@ -364,6 +409,10 @@ fn bounds(p: &Panel) -> ((f64, f64), (f64, f64)) {
 
 /// Tick labels per axis (plotters' default of about ten crowds large text).
 const TICKS: usize = 6;
+
+/// The px of a y label area beside its tick labels: plotters' tick mark and gap (about 15 px)
+/// and the rotated axis description (its font's 1.2 em line, 23 px), with 14 px to spare.
+const Y_DESC_ROOM: i32 = 52;
 
 /// The decimals a tick label needs: those of the step between the ticks plotters puts on
 /// `range` when asked for at most `ticks`.
@@ -385,6 +434,24 @@ pub fn tick_decimals(range: (f64, f64), ticks: usize) -> usize {
         .unwrap_or(9)
 }
 
+/// The y tick values plotters draws on `range` (at most [`TICKS`]) and the decimals that
+/// label them all differently (those of the step, more if rounding makes two alike).
+fn ticks_of(range: (f64, f64)) -> (Vec<f64>, usize) {
+    let coord: RangedCoordf64 = (range.0..range.1).into();
+    let k = coord.key_points(TICKS);
+    let mut d = tick_decimals(range, TICKS);
+    while d < 9 {
+        let mut labels: Vec<String> = k.iter().map(|v| tick_label(*v, d)).collect();
+        labels.sort();
+        labels.dedup();
+        if labels.len() == k.len() {
+            break;
+        }
+        d += 1;
+    }
+    (k, d)
+}
+
 /// A tick label with `decimals` decimals, a typographic minus, and no negative zero.
 pub fn tick_label(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
@@ -395,6 +462,34 @@ pub fn tick_label(v: f64, decimals: usize) -> String {
         return s.trim_start_matches('-').to_string();
     }
     s.replacen('-', "\u{2212}", 1)
+}
+
+/// The px between a note and the point (line) it labels.
+const NOTE_GAP: i32 = 6;
+
+/// A text's box on the figure, px.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextBox {
+    /// Left edge.
+    pub left: i32,
+    /// Top edge.
+    pub top: i32,
+    /// Right edge.
+    pub right: i32,
+    /// Bottom edge.
+    pub bottom: i32,
+}
+
+impl TextBox {
+    /// Whether the two boxes share any area.
+    pub fn overlaps(&self, o: &TextBox) -> bool {
+        self.left < o.right && o.left < self.right && self.top < o.bottom && o.top < self.bottom
+    }
+}
+
+/// The height of a text line at `size` (plotters' size / 1.24 px, and 1.2 em).
+fn text_height(size: u32) -> i32 {
+    (1.2 * f64::from(size) / 1.24).round() as i32
 }
 
 /// Rough width of a text in px (the SVG backend cannot measure; sans-serif averages about
@@ -547,7 +642,74 @@ pub fn render(
         }
         root.present().map_err(|e| e.to_string())?;
     }
-    Ok(svg)
+    Ok(describe(svg, title, &description(panels)))
+}
+
+/// The text alternative of `panels`: per panel its [`Panel::summary`], or its caption, axis
+/// and the range of its lines.
+pub fn description(panels: &[Panel]) -> String {
+    panels
+        .iter()
+        .map(|p| {
+            if let Some(s) = &p.summary {
+                return format!("{}: {s}", p.title);
+            }
+            let ys = p
+                .lines
+                .iter()
+                .flat_map(|l| &l.points)
+                .map(|q| q.1)
+                .filter(|v| v.is_finite());
+            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            if lo.is_finite() {
+                format!("{}: {} from {} to {}", p.title, p.y_desc, sig(lo), sig(hi))
+            } else {
+                format!("{}: {}, no data", p.title, p.y_desc)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(". ")
+}
+
+/// A number for a description: 3 significant digits, a typographic minus.
+pub fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            "–".into()
+        };
+    }
+    let d = (2 - v.abs().log10().floor() as i32).clamp(0, 9) as usize;
+    tick_label(v, d)
+}
+
+/// `svg` with a `<title>` and a `<desc>` first inside its root element (escaped), and
+/// `role="img"`, so that screen readers announce the figure by them.
+pub fn describe(svg: String, title: &str, desc: &str) -> String {
+    let e = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let Some(open) = svg.find("<svg") else {
+        return svg;
+    };
+    let Some(end) = svg[open..].find('>').map(|k| open + k) else {
+        return svg;
+    };
+    let mut out = String::with_capacity(svg.len() + desc.len() + title.len() + 64);
+    out.push_str(&svg[..end]);
+    out.push_str(" role=\"img\">");
+    out.push_str(&format!(
+        "\n<title>{}</title>\n<desc>{}</desc>",
+        e(title),
+        e(desc)
+    ));
+    out.push_str(&svg[end + 1..]);
+    out
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -555,18 +717,80 @@ fn draw_panel<DB: DrawingBackend>(
     p: &Panel,
 ) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = bounds(p);
-    let (dx, dy) = (
-        tick_decimals((x0, x1), TICKS),
-        tick_decimals((y0, y1), TICKS),
-    );
+    let (_, dx) = ticks_of((x0, x1));
+    let (yticks, dy) = ticks_of((y0, y1));
+    // The y label area holds the longest tick label, the tick mark and the axis description
+    // beside it (the description's line is about 1.2 em high), so that they never overlap.
+    let longest = yticks
+        .iter()
+        .map(|v| text_width(&tick_label(*v, dy), font::TICK))
+        .max()
+        .unwrap_or(0);
+    // The caption in its own strip, with room below it for the top tick label (centred on
+    // the plot's top edge, it reaches half a line above it).
+    // A caption wider than the panel is set smaller (down to 18).
+    let width = area.dim_in_pixel().0 as i32;
+    let caption_size = (18..=font::CAPTION)
+        .rev()
+        .find(|&s| text_width(&p.title, s) <= width - 16)
+        .unwrap_or(18);
+    let caption_h = 12 + text_height(font::CAPTION) + text_height(font::TICK) / 2 + 6;
+    let (cap, area) = area.split_vertically(caption_h as u32);
+    cap.draw_text(
+        &p.title,
+        &TextStyle::from(("sans-serif", caption_size).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Top)),
+        (cap.dim_in_pixel().0 as i32 / 2, 12),
+    )
+    .map_err(|e| e.to_string())?;
+    let area = &area;
+    // The y-axis description runs along the plot's height: one too long for it goes on two
+    // lines (after its comma: "F_fe (N)," / "+ along lateral Z"), and is set smaller only if
+    // even those do not fit (down to 16), so that it stays beside the plot, clear of the
+    // caption.
+    let plot_h = area.dim_in_pixel().1 as i32 - 70 - 12;
+    let fits = |lines: &[&str], size: u32| lines.iter().all(|l| text_width(l, size) <= plot_h - 8);
+    let whole = [p.y_desc.as_str()];
+    let split: Vec<&str> = match p.y_desc.split_once(", ") {
+        Some((a, b)) => vec![a, b],
+        None => vec![p.y_desc.as_str()],
+    };
+    let (y_lines, axis_size): (Vec<String>, u32) = if fits(&whole, font::AXIS) {
+        (vec![p.y_desc.clone()], font::AXIS)
+    } else {
+        let size = (16..=font::AXIS)
+            .rev()
+            .find(|&s| fits(&split, s))
+            .unwrap_or(16);
+        let mut lines: Vec<String> = split.iter().map(|l| l.to_string()).collect();
+        if lines.len() == 2 {
+            lines[0].push(',');
+        }
+        (lines, size)
+    };
+    let desc_h = text_height(axis_size);
+    let y_area = (longest + Y_DESC_ROOM + desc_h * (y_lines.len() as i32 - 1)).max(70) as u32;
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", font::CAPTION))
         .margin(12)
+        .margin_top(0)
         .margin_right(22)
         .x_label_area_size(70)
-        .y_label_area_size(100)
+        .y_label_area_size(y_area)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    // The y description, turned a quarter, centred on the plot's height.
+    {
+        let base = area.get_base_pixel();
+        let (_, ys) = chart.plotting_area().get_pixel_range();
+        let mid = (ys.start + ys.end) / 2 - base.1;
+        let style = TextStyle::from(("sans-serif", axis_size).into_font())
+            .transform(FontTransform::Rotate270)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        for (i, line) in y_lines.iter().enumerate() {
+            area.draw_text(line, &style, (12 + i as i32 * desc_h, mid))
+                .map_err(|e| e.to_string())?;
+        }
+    }
     let xf = move |v: &f64| tick_label(*v, dx);
     let yf = move |v: &f64| tick_label(*v, dy);
     chart
@@ -578,7 +802,6 @@ fn draw_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", font::TICK))
         .axis_desc_style(("sans-serif", font::AXIS))
         .x_desc(p.x_desc.as_str())
-        .y_desc(p.y_desc.as_str())
         .light_line_style(RGBColor(240, 240, 240))
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
@@ -646,22 +869,63 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
+    // Notes: a gap of NOTE_GAP px from the point they label (a threshold line), and moved
+    // further out, away from it, while they would overlap a note already placed.
+    let base = area.get_base_pixel();
+    let mut placed: Vec<TextBox> = Vec::new();
     for n in &p.notes {
         let h = match n.align {
             Align::Left => HPos::Left,
             Align::Centre => HPos::Center,
             Align::Right => HPos::Right,
         };
-        let pos = Pos::new(h, if n.above { VPos::Bottom } else { VPos::Top });
-        chart
-            .draw_series(std::iter::once(Text::new(
-                n.text.clone(),
-                (n.x, n.y),
-                TextStyle::from(("sans-serif", font::NOTE).into_font())
-                    .color(&n.colour)
-                    .pos(pos),
-            )))
-            .map_err(|e| e.to_string())?;
+        let (px, py) = chart.backend_coord(&(n.x, n.y));
+        let (px, py) = (px - base.0, py - base.1);
+        let w = text_width(&n.text, font::NOTE);
+        let ht = text_height(font::NOTE);
+        let left = match n.align {
+            Align::Left => px,
+            Align::Centre => px - w / 2,
+            Align::Right => px - w,
+        };
+        let mut top = if n.above {
+            py - NOTE_GAP - ht
+        } else {
+            py + NOTE_GAP
+        };
+        // Inside the plotting area.
+        let (plot_top, plot_bottom) = (
+            chart.backend_coord(&(x0, y1)).1 - base.1,
+            chart.backend_coord(&(x0, y0)).1 - base.1,
+        );
+        top = top.clamp(plot_top, (plot_bottom - ht).max(plot_top));
+        for _ in 0..20 {
+            let b = TextBox {
+                left,
+                top,
+                right: left + w,
+                bottom: top + ht,
+            };
+            match placed.iter().find(|o| o.overlaps(&b)) {
+                Some(o) if n.above => top = o.top - ht - 2,
+                Some(o) => top = o.bottom + 2,
+                None => break,
+            }
+        }
+        placed.push(TextBox {
+            left,
+            top,
+            right: left + w,
+            bottom: top + ht,
+        });
+        area.draw_text(
+            &n.text,
+            &TextStyle::from(("sans-serif", font::NOTE).into_font())
+                .color(&n.colour)
+                .pos(Pos::new(h, VPos::Top)),
+            (px, top),
+        )
+        .map_err(|e| e.to_string())?;
     }
     if labelled {
         // The panel's own legend goes to its emptiest corner.
@@ -696,6 +960,167 @@ fn draw_panel<DB: DrawingBackend>(
             .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+pub mod svg_text {
+    //! The `<text>` elements of an SVG plotters wrote, with their boxes estimated as the
+    //! figures are laid out (0.55 em per character, 1.2 em high): what the figure rules are
+    //! checked on (no label box overlapping another, distinct ticks).
+    use super::TextBox;
+
+    /// One `<text>`.
+    #[derive(Debug, Clone)]
+    pub struct SvgText {
+        /// Its content (as written: escaped).
+        pub text: String,
+        /// Font size, px.
+        pub size: f64,
+        /// `start`, `middle` or `end`.
+        pub anchor: String,
+        /// Rotated (the y-axis description).
+        pub rotated: bool,
+        /// Its box, px.
+        pub bbox: TextBox,
+        /// Its fill colour.
+        pub fill: String,
+    }
+
+    fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+        let key = format!(" {name}=\"");
+        let at = tag.find(&key)? + key.len();
+        Some(&tag[at..at + tag[at..].find('"')?])
+    }
+
+    /// Every `<text>` of `svg`.
+    pub fn texts(svg: &str) -> Vec<SvgText> {
+        let mut out = Vec::new();
+        let mut rest = svg;
+        while let Some(k) = rest.find("<text") {
+            rest = &rest[k..];
+            let close = rest.find('>').expect("a text tag ends");
+            let tag = &rest[..close];
+            let end = rest.find("</text>").expect("a text element ends");
+            let text = rest[close + 1..end].trim().to_string();
+            rest = &rest[end..];
+            let num = |n: &str| attr(tag, n).and_then(|v| v.parse::<f64>().ok());
+            let (x, y) = (num("x").unwrap_or(0.0), num("y").unwrap_or(0.0));
+            let size = num("font-size").unwrap_or(16.0);
+            let anchor = attr(tag, "text-anchor").unwrap_or("start").to_string();
+            let rotated = attr(tag, "transform").is_some_and(|t| t.contains("rotate"));
+            let w = 0.55
+                * size
+                * text
+                    .replace("&amp;", "&")
+                    .replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .chars()
+                    .count() as f64;
+            let h = 1.2 * size;
+            // plotters' dy: 0.76em puts the top at y, 0.5ex centres, −0.5ex or none: baseline.
+            let dy = attr(tag, "dy").unwrap_or("");
+            let top = if dy.starts_with("0.76em") {
+                y
+            } else if dy.starts_with("0.5ex") {
+                y - 0.65 * size
+            } else if dy.starts_with("-0.5ex") {
+                y - 1.15 * size
+            } else {
+                y - 0.9 * size
+            };
+            let left = match anchor.as_str() {
+                "middle" => x - w / 2.0,
+                "end" => x - w,
+                _ => x,
+            };
+            let bbox = if rotated {
+                // Turned a quarter about (x, y), centred there along y; its line (below y
+                // before the turn, by dy = 0.76em) to the right of x.
+                TextBox {
+                    left: x as i32,
+                    top: (y - w / 2.0) as i32,
+                    right: (x + h) as i32,
+                    bottom: (y + w / 2.0) as i32,
+                }
+            } else {
+                TextBox {
+                    left: left as i32,
+                    top: top as i32,
+                    right: (left + w) as i32,
+                    bottom: (top + h) as i32,
+                }
+            };
+            out.push(SvgText {
+                text,
+                size,
+                anchor,
+                rotated,
+                bbox,
+                fill: attr(tag, "fill").unwrap_or("").to_string(),
+            });
+        }
+        out
+    }
+
+    /// The pairs of texts whose boxes overlap, each with its box.
+    pub fn overlaps(texts: &[SvgText]) -> Vec<String> {
+        let mut v = Vec::new();
+        for (i, a) in texts.iter().enumerate() {
+            for b in &texts[i + 1..] {
+                if a.bbox.overlaps(&b.bbox) {
+                    v.push(format!(
+                        "{:?} {:?} / {:?} {:?}",
+                        a.text, a.bbox, b.text, b.bbox
+                    ));
+                }
+            }
+        }
+        v
+    }
+
+    /// The y tick labels: right-aligned, not rotated, at the tick font's size.
+    pub fn y_ticks(svg: &str) -> Vec<String> {
+        let px = f64::from(super::font::TICK) / 1.24;
+        texts(svg)
+            .into_iter()
+            .filter(|t| t.anchor == "end" && !t.rotated && (t.size - px).abs() < 0.01)
+            .map(|t| t.text)
+            .collect()
+    }
+
+    /// The y tick labels per panel: grouped by their x, split where the gap between two
+    /// ticks is more than 1.5 times the smallest (the next panel down).
+    pub fn y_ticks_per_panel(svg: &str) -> Vec<Vec<String>> {
+        let px = f64::from(super::font::TICK) / 1.24;
+        let mut ticks: Vec<(i32, i32, String)> = texts(svg)
+            .into_iter()
+            .filter(|t| t.anchor == "end" && !t.rotated && (t.size - px).abs() < 0.01)
+            .map(|t| (t.bbox.right, t.bbox.top, t.text))
+            .collect();
+        ticks.sort();
+        let mut out: Vec<Vec<String>> = Vec::new();
+        let mut i = 0;
+        while i < ticks.len() {
+            let x = ticks[i].0;
+            let col: Vec<&(i32, i32, String)> =
+                ticks[i..].iter().take_while(|t| t.0 == x).collect();
+            i += col.len();
+            let min_gap = col.windows(2).map(|w| w[1].1 - w[0].1).min().unwrap_or(0);
+            let mut panel = vec![col[0].2.clone()];
+            for w in col.windows(2) {
+                if w[1].1 - w[0].1 > min_gap * 3 / 2 {
+                    out.push(std::mem::take(&mut panel));
+                }
+                panel.push(w[1].2.clone());
+            }
+            out.push(panel);
+        }
+        out
+    }
+
+    /// A tick label's value (a typographic minus read as `-`).
+    pub fn value(label: &str) -> f64 {
+        label.replace('\u{2212}', "-").parse().expect("a number")
+    }
 }
 
 #[cfg(test)]
@@ -801,6 +1226,223 @@ mod tests {
         // A short band is kept whole.
         let s = decimate_band(&x[..10], &lower[..10], &upper[..10], 400);
         assert_eq!(s.lower, lower[..10].to_vec());
+    }
+
+    fn flat_panel(y_desc: &str, y: f64, noise: f64) -> Panel {
+        let mut p = Panel::new("flat", "time (s)", y_desc);
+        p.include_zero = false;
+        p.lines.push(Line {
+            label: None,
+            colour: GROUP_A,
+            points: (0..101)
+                .map(|i| (i as f64, y + noise * (i as f64 * 0.3).sin()))
+                .collect(),
+            width: 2,
+            dashed: false,
+        });
+        p
+    }
+
+    /// A constant angle with float noise (1e-5°) is drawn on a 2° axis, not as a wave on an
+    /// axis of 0.00006…−0.00004; a force on at least 1 N, a moment on 0.1 N·m; the tick
+    /// labels are all different (no "0", "0", "0"). A unitless axis keeps the data's range.
+    #[test]
+    fn axes_span_their_quantity_minimum_with_distinct_ticks() {
+        use svg_text::{value, y_ticks};
+        for (desc, min, y) in [
+            ("fe angle (deg), + flexion", 2.0, 0.0),
+            ("fe angle (deg), + flexion", 2.0, 37.0),
+            ("F_fe (N), + along lateral Z", 1.0, -3.0),
+            ("M_fe (N·m), + about lateral Z", 0.1, 0.5),
+        ] {
+            let svg = render("t", &[], &[flat_panel(desc, y, 1e-5)], 1, (460, 420)).unwrap();
+            let ticks = y_ticks(&svg);
+            assert!(ticks.len() >= 3, "{desc}: {ticks:?}");
+            let mut d = ticks.clone();
+            d.sort();
+            d.dedup();
+            assert_eq!(d.len(), ticks.len(), "{desc}: repeated ticks {ticks:?}");
+            let v: Vec<f64> = ticks.iter().map(|t| value(t)).collect();
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(*x), b.max(*x))
+                });
+            // The ticks span most of the axis: the axis spans at least the minimum.
+            assert!(hi - lo >= 0.5 * min - 1e-12, "{desc}: {ticks:?}");
+            assert!(lo <= y && y <= hi, "{desc}: the data {y} inside {ticks:?}");
+            assert!(
+                ticks.iter().all(|t| t.len() <= 6),
+                "{desc}: no float-noise labels {ticks:?}"
+            );
+        }
+        // The rule is a minimum: a wide range is drawn as it is.
+        let svg = render(
+            "t",
+            &[],
+            &[flat_panel("fe angle (deg)", 0.0, 60.0)],
+            1,
+            (460, 420),
+        )
+        .unwrap();
+        let v: Vec<f64> = y_ticks(&svg).iter().map(|t| value(t)).collect();
+        assert!(
+            v.iter().any(|x| *x <= -40.0) && v.iter().any(|x| *x >= 40.0),
+            "{v:?}"
+        );
+        // Unitless (SPM{t}): the data's own range.
+        let svg = render("t", &[], &[flat_panel("SPM{t}", 0.0, 1e-3)], 1, (460, 420)).unwrap();
+        let v: Vec<f64> = y_ticks(&svg).iter().map(|t| value(t)).collect();
+        assert!(v.iter().all(|x| x.abs() < 0.01), "{v:?}");
+        assert_eq!(min_span_of("x (deg)"), 2.0);
+        assert_eq!(min_span_of("x (N)"), 1.0);
+        assert_eq!(min_span_of("x (N·m)"), 0.1);
+        assert_eq!(min_span_of("SPM{t}"), 0.0);
+    }
+
+    /// Ticks that plotters would label alike at the step's decimals get more decimals.
+    #[test]
+    fn tick_labels_are_never_repeated() {
+        for range in [(0.0, 1e-7), (1e6, 1e6 + 0.5), (-0.003, 0.004), (0.0, 100.0)] {
+            let (k, d) = ticks_of(range);
+            let mut labels: Vec<String> = k.iter().map(|v| tick_label(*v, d)).collect();
+            let n = labels.len();
+            labels.sort();
+            labels.dedup();
+            assert_eq!(labels.len(), n, "{range:?}: {labels:?}");
+        }
+    }
+
+    /// Long negative tick labels, an axis description, threshold labels and cluster p-values
+    /// near the threshold lines, two panels and a legend strip: no text box overlaps another,
+    /// and no note straddles the line it labels.
+    #[test]
+    fn no_label_box_overlaps_another() {
+        let t: Vec<(f64, f64)> = (0..101)
+            .map(|i| (i as f64, -12345.5 * (i as f64 * 0.05).sin()))
+            .collect();
+        let mut panels = Vec::new();
+        for k in 0..2 {
+            let mut p = Panel::new(
+                format!("panel {k}"),
+                "movement (%)",
+                "SPM{t} (RFT), + affected > healthy",
+            );
+            p.headroom = 0.12;
+            p.lines.push(Line {
+                label: None,
+                colour: GROUP_A,
+                points: t.clone(),
+                width: 2,
+                dashed: false,
+            });
+            for sign in [1.0, -1.0] {
+                p.lines.push(Line {
+                    label: None,
+                    colour: THRESHOLD,
+                    points: vec![(0.0, sign * 6000.0), (100.0, sign * 6000.0)],
+                    width: 2,
+                    dashed: true,
+                });
+            }
+            // A threshold label and two cluster p's at the same place: they must be moved
+            // apart, and each kept off the line.
+            for (x, text, above) in [
+                (1.0, "t* = 6000.00", true),
+                (2.0, "p < 0.001", true),
+                (3.0, "p = 0.029", true),
+                (50.0, "p = 0.029", false),
+            ] {
+                p.notes.push(Note {
+                    x,
+                    y: if above { 6000.0 } else { -6000.0 },
+                    text: text.into(),
+                    colour: THRESHOLD,
+                    align: Align::Left,
+                    above,
+                });
+            }
+            panels.push(p);
+        }
+        let legend = [
+            LegendEntry::line("SPM{t}", GROUP_A),
+            LegendEntry::dashed("RFT threshold ±t*", THRESHOLD),
+        ];
+        let svg = render("A figure", &legend, &panels, 2, (460, 420)).unwrap();
+        let texts = svg_text::texts(&svg);
+        assert!(
+            texts.iter().any(|t| t.text == "\u{2212}10000"),
+            "long negative ticks: {:?}",
+            svg_text::y_ticks(&svg)
+        );
+        let bad = svg_text::overlaps(&texts);
+        assert!(bad.is_empty(), "overlapping labels: {bad:?}");
+        // The threshold lines' pixel heights, from their dashes (horizontal polylines in the
+        // threshold's colour).
+        let red = "#CC0000";
+        let mut lines_y: Vec<i32> = Vec::new();
+        for l in svg.split("<polyline").skip(1) {
+            let tag = &l[..l.find("/>").unwrap_or(l.len())];
+            if !tag.contains(red) {
+                continue;
+            }
+            let pts = tag
+                .split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            let ys: Vec<i32> = pts
+                .split_whitespace()
+                .map(|p| p.split(',').nth(1).unwrap().parse::<f64>().unwrap() as i32)
+                .collect();
+            if ys.windows(2).all(|w| w[0] == w[1]) {
+                lines_y.push(ys[0]);
+            }
+        }
+        assert!(!lines_y.is_empty());
+        for n in texts.iter().filter(|t| t.fill == red) {
+            for &y in &lines_y {
+                assert!(
+                    !(n.bbox.top <= y && y <= n.bbox.bottom),
+                    "{} ({:?}) straddles the line at y = {y}",
+                    n.text,
+                    n.bbox
+                );
+            }
+        }
+    }
+
+    /// Every figure has a `<title>` and a `<desc>`: the panel's summary when it has one, else
+    /// its axis and the range of its lines.
+    #[test]
+    fn figures_carry_a_title_and_a_description() {
+        let mut a = flat_panel("fe angle (deg), + flexion", 10.0, 5.0);
+        a.title = "shoulder <fe>".into();
+        let mut b = flat_panel("F_fe (N)", 0.0, 1.0);
+        b.summary = Some("healthy mean peaks at 2.1 N at 40 %".into());
+        let svg = render("Angles & forces", &[], &[a, b], 2, (460, 420)).unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.contains("role=\"img\""));
+        assert!(
+            svg.contains("<title>Angles &amp; forces</title>"),
+            "{}",
+            &svg[..400]
+        );
+        let desc = &svg[svg.find("<desc>").unwrap()..svg.find("</desc>").unwrap()];
+        assert!(
+            desc.contains("shoulder &lt;fe&gt;: fe angle (deg), + flexion from 5.0")
+                && desc.contains(" to 15.0."),
+            "{desc}"
+        );
+        assert!(
+            desc.contains("flat: healthy mean peaks at 2.1 N at 40 %"),
+            "{desc}"
+        );
+        // One of each, inside the root element.
+        assert_eq!(svg.matches("<title>").count(), 1);
+        assert!(svg.find("<title>").unwrap() < svg.find("<rect").unwrap_or(usize::MAX));
     }
 
     #[test]
