@@ -206,7 +206,8 @@ pub struct SynthSensor {
     /// Noise standard deviation of the moment channels, N·m.
     #[serde(default)]
     pub moment_noise_nm: f64,
-    /// Sensor → lab rotation (SPEC §6 default diag(−1, −1, 1)).
+    /// Sensor → lab rotation of the simulated sensor (default diag(−1, −1, 1), the seed's);
+    /// the lab's `subject.toml` states it (a subject file's `[sensor]` requires it).
     #[serde(default = "sensor_rotation")]
     pub rotation: [[f64; 3]; 3],
     /// Sensor origin in the hand frame, m (default the hand's end point).
@@ -865,6 +866,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
         source: PathBuf::from("static.c3d"),
         first_frame: 1,
         offset: 0,
+        start_s: 0.0,
         rate_hz: cfg.point_rate_hz,
         labels: markers.iter().map(|m| label(&m.name)).collect(),
         positions: markers
@@ -929,6 +931,7 @@ pub fn virtual_lab(cfg: &SynthConfig, file: &Path) -> Result<VirtualLab, SynthEr
         source: PathBuf::from("dynamic.c3d"),
         first_frame: 1,
         offset: 0,
+        start_s: 0.0,
         rate_hz: cfg.point_rate_hz,
         labels: dyn_markers.iter().map(|m| label(&m.name)).collect(),
         positions,

@@ -73,7 +73,8 @@ pub struct SensorMethods {
     /// The sensor → lab rotation in use (rows); with `markers`, the sensor → marker-frame
     /// mounting.
     pub rotation: [[f64; 3]; 3],
-    /// Whether `rotation` was given (`"given"`) or is the default (`"default"`).
+    /// `"given"`: a `[sensor]` requires its `rotation` (there is no default; the key is kept
+    /// for the readers of earlier files).
     pub rotation_from: String,
     /// How the sensor's axes reach the lab.
     pub orientation: String,
@@ -136,11 +137,12 @@ fn sensor_methods(s: &crate::subject::SensorConfig, lowpass_hz: f64) -> SensorMe
         matrix: s.calibration,
         bias_seconds: s.bias_seconds,
         lowpass_hz,
-        rotation: s.effective_rotation(),
+        // Required (`validate`; an analysis without it is refused before the methods).
+        rotation: s.rotation.unwrap_or([[f64::NAN; 3]; 3]),
         rotation_from: if s.rotation.is_some() {
             "given"
         } else {
-            "default"
+            "missing"
         }
         .to_string(),
         orientation,
