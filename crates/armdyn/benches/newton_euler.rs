@@ -1,7 +1,7 @@
 //! Benchmark: the Newton–Euler step (wrist → elbow → shoulder, lab and anatomical
 //! components) over 1 000 000 frames on one core. Run with `cargo bench -p armdyn`.
 //!
-//! The kinematics are the seed's simulated movement (IRO 30°) tiled to one million frames;
+//! The kinematics are the original study's simulated movement (IRO 30°) tiled to one million frames;
 //! output arrays are preallocated, so the timed loop allocates nothing. Reports the best of
 //! several repetitions (the machine is shared).
 

@@ -1,4 +1,4 @@
-//! Newton–Euler inverse dynamics of the arm chain, hand → forearm → upper arm (SPEC §5).
+//! Newton–Euler inverse dynamics of the arm chain, hand → forearm → upper arm (docs/conventions.md §5).
 //!
 //! For each segment, given the wrench its distal neighbour (or the environment, for the hand)
 //! exerts on it, the net wrench at its proximal joint follows from the Newton–Euler equations
@@ -11,7 +11,7 @@
 //! ```
 //!
 //! `F_p, M_p` is the load the distal chain exerts on the proximal segment at the proximal
-//! joint centre `p_p` (the sign of SPEC §5), `c` the centre of mass and `I = R·I_b·Rᵀ` the
+//! joint centre `p_p` (the sign of docs/conventions.md §5), `c` the centre of mass and `I = R·I_b·Rᵀ` the
 //! inertia tensor about it in the lab. The Euler term is evaluated in the segment frame
 //! (`R·(I_b·α_b + ω_b × I_b·ω_b)` with `ω_b = Rᵀω`), which avoids forming `R·I_b·Rᵀ`.
 
@@ -62,7 +62,7 @@ impl SegmentKinematics {
 }
 
 /// The net wrench at a segment's proximal joint centre exerted by everything distal to it
-/// (SPEC §5), given the wrench `distal` that acts on the segment from its distal side
+/// (docs/conventions.md §5), given the wrench `distal` that acts on the segment from its distal side
 /// (the external load for the hand, the distal joint's net load otherwise).
 #[inline]
 pub fn net_joint_wrench(
@@ -107,7 +107,7 @@ pub enum DynamicsError {
     },
 }
 
-/// Net wrist, elbow and shoulder loads over a trial (SPEC §5), lab and distal anatomical axes.
+/// Net wrist, elbow and shoulder loads over a trial (docs/conventions.md §5), lab and distal anatomical axes.
 ///
 /// ```
 /// use armdyn::dynamics::inverse_dynamics;
@@ -266,7 +266,7 @@ fn inverse_dynamics_scaled_into(
 
 /// Net joint power, W: the power of the net moment the proximal side exerts on the distal
 /// segment, `M_d·(ω_d − ω_p)` (Winter 2009, §7.3; Visual3D's and OpenCap's joint power).
-/// With SPEC §5's moment `M` (by the distal chain on the proximal segment, `M_d = −M`):
+/// With docs/conventions.md §5's moment `M` (by the distal chain on the proximal segment, `M_d = −M`):
 /// `P = −M·(ω_d − ω_p)`, positive when the joint generates energy (a concentric net moment).
 /// The joint force does no net work at a ball joint: both segments share the centre's
 /// velocity.

@@ -4,7 +4,7 @@
 //! (humerothoracic joint) from segment kinematics, body segment parameters and the external
 //! load on the hand, and reports them in the lab and in each joint's anatomical axes
 //! (flexion/extension, abduction/adduction, axial rotation). The conventions (frames, signs,
-//! units) are those of the project's SPEC: SI units, ISB segment frames (Wu et al. 2005),
+//! units) are those of `docs/conventions.md`: SI units, ISB segment frames (Wu et al. 2005),
 //! loads exerted by the distal chain on the proximal segment.
 //!
 //! The crate follows the data's path:

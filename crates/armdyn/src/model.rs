@@ -1,4 +1,4 @@
-//! The body model: sides, joints, segments and the per-trial data they carry (SPEC §3).
+//! The body model: sides, joints, segments and the per-trial data they carry (docs/conventions.md §3).
 //!
 //! Per-frame quantities are stored structure-of-arrays: one contiguous `Vec` per quantity over
 //! the frames of a trial, so that the inverse-dynamics loop streams through memory and nothing
@@ -36,7 +36,7 @@ impl Joint {
     pub const LOADED: [Joint; 3] = [Joint::Wrist, Joint::Elbow, Joint::Shoulder];
 }
 
-/// Inertial parameters of one rigid segment, in its anatomical frame (SPEC §2).
+/// Inertial parameters of one rigid segment, in its anatomical frame (docs/conventions.md §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InertialParameters {
     /// Mass in kg.
@@ -148,7 +148,7 @@ impl ExternalWrench {
 /// Net loads at one joint over a trial.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct JointLoads {
-    /// Force by the distal chain on the proximal segment, lab frame, N (SPEC §5).
+    /// Force by the distal chain on the proximal segment, lab frame, N (docs/conventions.md §5).
     pub force: Vec<Vector3<f64>>,
     /// Moment about the joint centre, lab frame, N·m.
     pub moment: Vec<Vector3<f64>>,
@@ -236,7 +236,7 @@ impl ArmLoads {
     }
 }
 
-/// A vector's components on a joint's anatomical axes (SPEC §2): `fe` flexion/extension
+/// A vector's components on a joint's anatomical axes (docs/conventions.md §2): `fe` flexion/extension
 /// (about the segment's Z axis), `aa` ab/adduction (X), `rot` axial rotation (Y) — named, so
 /// that no `x` silently means flexion. Which segment's (or joint's) axes they are is said by
 /// [`ArmLoads::axes`].

@@ -1,5 +1,5 @@
 //! Writing results: the output names of a run, the guard against outputs that replace its
-//! inputs, and the column names and rows of SPEC §9. The files themselves are written by
+//! inputs, and the column names and rows of docs/conventions.md §8. The files themselves are written by
 //! [`armdyn_files::write`] (atomic files and sets, staged trees), re-exported here.
 
 use crate::model::{ArmLoads, Joint, Side};
@@ -78,7 +78,7 @@ pub fn check_analyze_outputs(
     Ok(())
 }
 
-/// A column name `{side}_{joint}_{quantity}_{component}_{unit}` (SPEC §9).
+/// A column name `{side}_{joint}_{quantity}_{component}_{unit}` (docs/conventions.md §8).
 pub fn column_name(
     side: Side,
     joint: Joint,
@@ -153,7 +153,7 @@ pub fn push_chain_row(
     push_load_values(loads, k, row);
 }
 
-/// Writes one CSV row; NaN values become empty cells (SPEC §9: missing is empty, never 0).
+/// Writes one CSV row; NaN values become empty cells (docs/conventions.md §8: missing is empty, never 0).
 pub fn write_csv_row(w: &mut impl Write, values: &[f64]) -> io::Result<()> {
     let mut buf = zmij::Buffer::new();
     for (i, v) in values.iter().enumerate() {

@@ -1,6 +1,6 @@
 //! Prescribed joint-angle profiles with analytic first and second derivatives.
 //!
-//! Used by the simulation (SPEC §8) and the virtual lab. Angles are given in degrees in
+//! Used by the simulation (docs/conventions.md §8) and the virtual lab. Angles are given in degrees in
 //! configuration files and returned in radians.
 
 use serde::{Deserialize, Serialize};

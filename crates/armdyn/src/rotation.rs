@@ -3,7 +3,7 @@
 //! A sequence `a1-a2-a3` means the rotation `R = R_a1(θ1) · R_a2(θ2) · R_a3(θ3)`: the first
 //! angle about the proximal (fixed) axis, the last about the distal (moving) axis — the
 //! convention of Grood & Suntay (1983) and of the ISB recommendations (Wu et al. 2005), where
-//! the joint rotation is `R_joint = R_proximalᵀ · R_distal` (SPEC §4). Every elementary
+//! the joint rotation is `R_joint = R_proximalᵀ · R_distal` (docs/conventions.md §3.1). Every elementary
 //! rotation is right-handed.
 //!
 //! nalgebra's `Rotation3::euler_angles_ordered` asserts on non-orthogonal axes and works on
@@ -90,7 +90,7 @@ pub enum SequenceParseError {
 }
 
 impl Sequence {
-    /// ISB default for shoulder, elbow and wrist (SPEC §4): flexion/extension (Z), then the
+    /// ISB default for shoulder, elbow and wrist (docs/conventions.md §3.1): flexion/extension (Z), then the
     /// floating axis (X), then axial rotation (Y).
     pub const ZXY: Sequence = Sequence {
         axes: [Axis::Z, Axis::X, Axis::Y],
@@ -100,7 +100,7 @@ impl Sequence {
     pub const YXY: Sequence = Sequence {
         axes: [Axis::Y, Axis::X, Axis::Y],
     };
-    /// ISB sternoclavicular sequence (SPEC §4 default for the SC joint).
+    /// ISB sternoclavicular sequence (docs/conventions.md §3.1 default for the SC joint).
     pub const YXZ: Sequence = Sequence {
         axes: [Axis::Y, Axis::X, Axis::Z],
     };

@@ -1,6 +1,6 @@
-//! The simulation of prescribed movements (SPEC §8, `armdyn simulate`).
+//! The simulation of prescribed movements (docs/conventions.md §8, `armdyn simulate`).
 //!
-//! With the defaults this is the seed's experiment: a 30 kg, 1.35 m boy flexes the right
+//! With the defaults this is the original study's experiment: a 30 kg, 1.35 m boy flexes the right
 //! shoulder 0° → 150° → 0° in 4 s (cosine profile) in the thorax sagittal plane, held at an
 //! internal rotation `iro` about the humeral long axis, elbow extended, wrist neutral, 100 Hz,
 //! no external force, for `iro` = 0, 10, …, 50°. Segment lengths come from stature (de Leva
@@ -15,7 +15,7 @@
 //! duration_s = 4.0
 //! iro_deg = [0, 10, 20, 30, 40, 50]   # added to the shoulder rotation profile
 //!
-//! [subject]                      # a whole subject file (SPEC §10); default the 30 kg boy
+//! [subject]                      # a whole subject file (docs/conventions.md §9); default the 30 kg boy
 //! id = "SIM01"
 //! mass_kg = 30.0
 //! height_m = 1.35
@@ -29,7 +29,7 @@
 //! position_m = [0.0, 0.0, 1.1]   # IJ
 //! tilt_deg = [0.0, 0.0, 0.0]     # Z-X-Y angles of the thorax from upright, facing +X
 //!
-//! [shoulder]                     # Z-X-Y angles: fe, aa, rot (SPEC §4); one profile each
+//! [shoulder]                     # Z-X-Y angles: fe, aa, rot (docs/conventions.md §3.1); one profile each
 //! fe = { kind = "cosine", from_deg = 0, to_deg = 150, period_s = 4 }
 //! aa = { kind = "constant", value_deg = 0 }
 //! rot = { kind = "constant", value_deg = 0 }
@@ -146,7 +146,7 @@ fn default_thorax_position() -> [f64; 3] {
     [0.0, 0.0, 1.1]
 }
 
-/// Z-X-Y joint-angle profiles (SPEC §4): flexion/extension, ab/adduction, axial rotation.
+/// Z-X-Y joint-angle profiles (docs/conventions.md §3.1): flexion/extension, ab/adduction, axial rotation.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointProfiles {
@@ -176,7 +176,7 @@ impl Default for JointProfiles {
 }
 
 impl JointProfiles {
-    /// The seed's shoulder: flexion 0° → 150° → 0° in 4 s, cosine profile.
+    /// The original study's shoulder: flexion 0° → 150° → 0° in 4 s, cosine profile.
     pub fn seed_shoulder() -> Self {
         JointProfiles {
             fe: Profile::Cosine {
@@ -266,7 +266,7 @@ pub struct SimulationRun {
     /// Kinematics and prescribed angles.
     pub trajectory: ChainTrajectory,
     /// Net joint loads; lab components physical, anatomical components of the
-    /// right-equivalent arm (SPEC §2).
+    /// right-equivalent arm (docs/conventions.md §2).
     pub loads: ArmLoads,
 }
 
@@ -524,7 +524,7 @@ pub fn run(config: &SimulationConfig, file: &Path) -> Result<Simulation, Simulat
     let params = ArmParameters::from(&bsp);
 
     // Left arm: simulate the right-equivalent arm, reflected through the thorax sagittal
-    // plane (SPEC §2).
+    // plane (docs/conventions.md §2).
     let thorax = upright_thorax(config.thorax.tilt_deg);
     let mirror = (config.side == Side::Left).then(|| crate::kinematics::Mirror {
         point: Vector3::from(config.thorax.position_m),
@@ -587,7 +587,7 @@ pub fn run(config: &SimulationConfig, file: &Path) -> Result<Simulation, Simulat
     })
 }
 
-/// Peaks of the shoulder force of one run (the seed's table).
+/// Peaks of the shoulder force of one run (the original study's table).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ShoulderForcePeaks {
     /// Internal rotation, degrees.
@@ -625,7 +625,7 @@ impl Simulation {
         cols
     }
 
-    /// Writes `simulation.csv` (SPEC §9, long form with a leading `iro_deg`) atomically.
+    /// Writes `simulation.csv` (docs/conventions.md §8, long form with a leading `iro_deg`) atomically.
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         use std::io::Write;
         let cols = self.columns();
@@ -644,7 +644,7 @@ impl Simulation {
         })
     }
 
-    /// The seed's table: per internal rotation the peak |F_fe|, |F_aa| and |F| at the shoulder.
+    /// The original study's table: per internal rotation the peak |F_fe|, |F_aa| and |F| at the shoulder.
     pub fn peak_table(&self) -> String {
         let mut s = String::from("iro_deg  peak|F_fe| N  peak|F_aa| N  peak|F_rot| N  peak|F| N\n");
         for run in &self.runs {
@@ -706,7 +706,7 @@ mod tests {
         assert!((peak.to_degrees() - 150.0).abs() < 1e-9);
     }
 
-    /// The seed's finding: the peak shoulder force along the flexion/extension axis grows
+    /// The original study's finding: the peak shoulder force along the flexion/extension axis grows
     /// strictly with internal rotation, and is negligible (< 1 % of |F|) without it.
     #[test]
     fn shoulder_fe_force_grows_with_internal_rotation() {

@@ -1,4 +1,4 @@
-//! The subject file (SPEC §10): anthropometry, BSP table, label map, explicit segment values,
+//! The subject file (docs/conventions.md §9): anthropometry, BSP table, label map, explicit segment values,
 //! the force/torque sensor and processing options. Unknown keys are an error, so a typo never
 //! silently falls back to a default.
 //!
@@ -122,7 +122,7 @@ pub enum SensorReports {
     ForceByHand,
 }
 
-/// The force/torque sensor at the hand (SPEC §6).
+/// The force/torque sensor at the hand (docs/conventions.md §6).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
@@ -356,7 +356,7 @@ fn default_lowpass() -> f64 {
     6.0
 }
 
-/// The subject file (SPEC §10).
+/// The subject file (docs/conventions.md §9).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SubjectFile {
@@ -381,7 +381,7 @@ pub struct SubjectFile {
     /// its size is then not held to [`EARTH_GRAVITY_M_S2`], and a warning says so.
     #[serde(default)]
     pub gravity_not_earth: bool,
-    /// BSP table (SPEC §7).
+    /// BSP table (docs/conventions.md §7).
     #[serde(default)]
     pub bsp: Table,
     /// The landmark and segment definitions the recording follows (`preset`, see
@@ -519,7 +519,7 @@ fn default_gravity() -> [f64; 3] {
 }
 
 impl SubjectFile {
-    /// The built-in default subject of `armdyn simulate`: a 30 kg, 1.35 m boy (SPEC §8).
+    /// The built-in default subject of `armdyn simulate`: a 30 kg, 1.35 m boy (docs/conventions.md §8).
     pub fn default_child() -> Self {
         SubjectFile {
             id: "SIM01".into(),

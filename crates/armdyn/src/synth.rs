@@ -1,8 +1,8 @@
 //! The virtual lab (`armdyn synth`): a virtual subject performs a prescribed movement through
 //! the simulation model, and armdyn writes what a real lab would record — a static C3D with
 //! landmarks and clusters, a dynamic C3D with clusters only and the force/torque sensor's
-//! analog channels (in the sensor frame, with bias and noise, SPEC §6), the `subject.toml`
-//! (SPEC §10) — and the truth: joint angles and net loads (SPEC §9) from the exact motion.
+//! analog channels (in the sensor frame, with bias and noise, docs/conventions.md §6), the `subject.toml`
+//! (docs/conventions.md §9) — and the truth: joint angles and net loads (docs/conventions.md §8) from the exact motion.
 //!
 //! Markers sit at fixed places in the ISB segment frames, scaled with stature; the static
 //! pose is the anatomical position (every joint angle 0). Noise is Gaussian, per coordinate,
@@ -206,7 +206,7 @@ pub struct SynthSensor {
     /// Noise standard deviation of the moment channels, N·m.
     #[serde(default)]
     pub moment_noise_nm: f64,
-    /// Sensor → lab rotation of the simulated sensor (default diag(−1, −1, 1), the seed's);
+    /// Sensor → lab rotation of the simulated sensor (default diag(−1, −1, 1), the original study's);
     /// the lab's `subject.toml` states it (a subject file's `[sensor]` requires it).
     #[serde(default = "sensor_rotation")]
     pub rotation: [[f64; 3]; 3],
@@ -1135,7 +1135,7 @@ fn write_set(cfg: &SynthConfig, lab: &VirtualLab, dir: &Path) -> Result<SynthOut
     Ok(out)
 }
 
-/// The truth table: time, the prescribed angles and the exact loads (SPEC §9 columns).
+/// The truth table: time, the prescribed angles and the exact loads (docs/conventions.md §8 columns).
 fn write_truth(cfg: &SynthConfig, trial: &VirtualTrial, path: &Path) -> std::io::Result<()> {
     use crate::output::{chain_columns, push_chain_row, write_csv_row};
     use std::io::Write;

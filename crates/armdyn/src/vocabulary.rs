@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Body side. Left-side data are reflected into a right-equivalent arm (SPEC §2).
+/// Body side. Left-side data are reflected into a right-equivalent arm (docs/conventions.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Side {
     /// Right side, prefix `r`.
@@ -60,7 +60,7 @@ impl SegmentKind {
         }
     }
 
-    /// The cluster marker prefix (SPEC §3): `TH`, `CL`, `UA`, `FA`, `HA`.
+    /// The cluster marker prefix (docs/conventions.md §3): `TH`, `CL`, `UA`, `FA`, `HA`.
     pub fn cluster_prefix(self) -> &'static str {
         match self {
             SegmentKind::Thorax => "TH",
@@ -94,7 +94,7 @@ impl SegmentKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LoadAxes {
-    /// The distal segment's anatomical axes (SPEC §5 default: the seed's `R_Wᵀ·F`).
+    /// The distal segment's anatomical axes (docs/conventions.md §5 default: the original study's `R_Wᵀ·F`).
     #[default]
     Distal,
     /// The proximal segment's anatomical axes (thorax for the shoulder).

@@ -2,12 +2,12 @@
 //! inertia tensor of the upper arm, forearm, hand and thorax, per subject.
 //!
 //! # Frames and conventions
-//! Every result is expressed in the **ISB anatomical segment frame** of SPEC §2: origin at the
+//! Every result is expressed in the **ISB anatomical segment frame** of docs/conventions.md §2: origin at the
 //! segment's proximal joint centre (GH for the upper arm, EJC for the forearm, WJC for the
 //! hand, IJ for the thorax), **Y** along the long axis pointing proximally (so a limb's COM is at
 //! about `(0, −d, 0)`), **X** anterior, **Z** to the right (lateral, after mirroring a left arm).
 //! `com_m` is the COM position from the proximal joint centre; `inertia_kgm2` is the tensor about
-//! the COM with the usual off-diagonal entries `−∫xy dm` (SPEC §10).
+//! the COM with the usual off-diagonal entries `−∫xy dm` (docs/conventions.md §9).
 //!
 //! Right-side values are returned; a left arm uses them in its mirrored (right-equivalent) frame.
 //!
@@ -101,7 +101,7 @@
 //!   4.2's port: `pyCGM2/Model/bodySegmentParameters.py`, `Bsp.TABLE`): the radius of gyration
 //!   is Winter's radius about the **proximal end** (0.542, 0.526, 0.587), taken about the COM;
 //!   everything else as `dempster`. With it armdyn reproduces the kinetics Nexus writes into a
-//!   C3D (SPEC §2.2, `crates/armdyn/tests/plug_in_gait.rs`); it over-estimates the transverse
+//!   C3D (docs/conventions.md §2.2, `crates/armdyn/tests/plug_in_gait.rs`); it over-estimates the transverse
 //!   moments of inertia about the COM by (0.542/0.322)² ≈ 2.8 (upper arm), 3.0 (forearm),
 //!   3.9 (hand), so use it to compare with Nexus, not as a body model.
 //! * **Explicit values** from the subject file: [`SegmentParameters::explicit`] validates them
@@ -740,7 +740,7 @@ impl BodySegmentParameters {
         }
     }
 
-    /// Replaces one segment by explicit values (SPEC §10 `[segments.*]`), after validating them
+    /// Replaces one segment by explicit values (docs/conventions.md §9 `[segments.*]`), after validating them
     /// and re-checking the arm's share of body mass. A warning records the replacement. On error
     /// nothing is changed.
     pub fn replace(

@@ -743,7 +743,7 @@ fn validation_errors_name_segment_and_quantity() {
 
 #[test]
 fn explicit_values_validate() {
-    // SPEC §10 example hand.
+    // docs/conventions.md §9 example hand.
     let hand = SegmentParameters::explicit(
         0.18,
         Vector3::new(0.0, -0.04, 0.0),

@@ -127,7 +127,7 @@ impl Points {
     }
 
     /// Metres per unit, or [`crate::Error::UnknownUnits`] when `POINT:UNITS` is missing or
-    /// unknown (SPEC §1: an unknown unit is an error unless the user states it, see
+    /// unknown (docs/conventions.md §1: an unknown unit is an error unless the user states it, see
     /// [`crate::ReadOptions::point_units`]).
     pub fn metres_per_unit(&self) -> Result<f64, crate::Error> {
         self.to_metres

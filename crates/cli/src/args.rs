@@ -19,10 +19,10 @@ pub(crate) struct Cli {
 #[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 pub(crate) enum Command {
-    /// Simulate prescribed arm movements (default: the seed's shoulder flexion at internal
+    /// Simulate prescribed arm movements (default: the original study's shoulder flexion at internal
     /// rotation 0–50° of a 30 kg, 1.35 m boy) and write simulation.csv, figure3.svg, figure4.svg.
     Simulate {
-        /// Simulation configuration (TOML; see the armdyn::simulate docs). Default: the seed.
+        /// Simulation configuration (TOML; see the armdyn::simulate docs). Default: the original study's.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Internal rotations in degrees, comma-separated (overrides the configuration).
@@ -59,7 +59,7 @@ pub(crate) enum Command {
         /// Output directory (created if needed).
         #[arg(long)]
         out: PathBuf,
-        /// Virtual-lab configuration (TOML; see the armdyn::synth docs). Default: the seed's
+        /// Virtual-lab configuration (TOML; see the armdyn::synth docs). Default: the original study's
         /// child flexing the right shoulder with the robot's sensor at the hand.
         #[arg(long)]
         config: Option<PathBuf>,

@@ -251,7 +251,7 @@ enum Source<'a> {
 }
 
 /// The source of every column of [`an::columns`], in its order, or `None` if this binding's
-/// reading of the column layout (SPEC §9) disagrees with the library's names (then the
+/// reading of the column layout (docs/conventions.md §8) disagrees with the library's names (then the
 /// library's row filler is used).
 fn sources<'a>(result: &'a TrialResult, names: &[String]) -> Option<Vec<Source<'a>>> {
     use armdyn::kinematics::angles::component_names;

@@ -84,7 +84,7 @@ fn parse_config<T: serde::de::DeserializeOwned>(
         .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))
 }
 
-/// Runs a simulation: the seed's (no config) or a configuration's (TOML text, or a file with
+/// Runs a simulation: the original study's (no config) or a configuration's (TOML text, or a file with
 /// `is_path`); `iro` overrides its internal rotations. Writes `simulation.csv` and the figures
 /// into `out` when given. Returns a dict: column names, values (rows × columns), peaks, BSP.
 #[pyfunction]

@@ -1,4 +1,4 @@
-//! `armdyn.Subject`: a validated subject file (SPEC §10).
+//! `armdyn.Subject`: a validated subject file (docs/conventions.md §9).
 
 use crate::convert::{py_to_toml, to_py};
 use crate::errors;

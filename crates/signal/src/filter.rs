@@ -64,7 +64,7 @@ impl LowPass {
     /// The biomechanics filter (Winter 2009 §3.4): a **2nd-order** Butterworth run forward and
     /// backward (4th-order, zero lag), design cutoff raised by Winter's correction
     /// (`1/0.802`, see [`winter_correction`](crate::winter_correction)) so that the **effective** −3 dB cutoff of the
-    /// whole forward–backward filter is `cutoff_hz`. This is SPEC §10 `[processing] lowpass_hz`.
+    /// whole forward–backward filter is `cutoff_hz`. This is docs/conventions.md §9 `[processing] lowpass_hz`.
     ///
     /// # Errors
     /// Non-positive or non-finite rate/cutoff, or a cutoff at or above Nyquist.

@@ -4,7 +4,7 @@
 //! and without panics on any input.
 //!
 //! # Zero-lag Butterworth, as biomechanics uses it
-//! SPEC §10 `[processing] lowpass_hz` means Winter's filter ([`LowPass::winter`]): a
+//! docs/conventions.md §9 `[processing] lowpass_hz` means Winter's filter ([`LowPass::winter`]): a
 //! **2nd-order** Butterworth section, designed by the bilinear transform with pre-warping,
 //! run forward and then backward (4th order overall, zero phase lag), with the design cutoff
 //! raised by Winter's correction `1/C`, `C = (2^(1/2) − 1)^(1/4) = 0.80225` (Winter rounds it
@@ -68,7 +68,7 @@
 //! * [`find_gaps`], [`fill_gaps_cubic`] (cubic through two samples on each side; end gaps and
 //!   long gaps stay NaN and are reported).
 //! * [`residual_analysis`] (Winter 2009 §3.4.4.3) to suggest a cutoff.
-//! * [`resample_linear`], [`decimate_to`] (analog 1000 Hz → marker 100 Hz, SPEC §6).
+//! * [`resample_linear`], [`decimate_to`] (analog 1000 Hz → marker 100 Hz, docs/conventions.md §6).
 //!
 //! # Example
 //! ```

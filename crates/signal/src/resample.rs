@@ -33,7 +33,7 @@ pub fn resample_linear(x: &[f64], from_rate_hz: f64, times_s: &[f64]) -> Vec<f64
         .collect()
 }
 
-/// Brings an analog channel at `from_rate_hz` to marker frames at `to_rate_hz` (SPEC §6):
+/// Brings an analog channel at `from_rate_hz` to marker frames at `to_rate_hz` (docs/conventions.md §6):
 /// low-pass with [`LowPass::winter`] at `cutoff_hz` (the marker cutoff) at the analog rate,
 /// then takes the analog sample at each marker frame time `k / to_rate_hz`, i.e. every
 /// `r`-th sample with `r = from_rate_hz / to_rate_hz` (C3D stores `r` analog samples per

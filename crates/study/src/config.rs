@@ -308,7 +308,7 @@ pub struct GroupSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SubjectSpec {
-    /// The subject file (SPEC §10).
+    /// The subject file (docs/conventions.md §9).
     pub subject: PathBuf,
     /// The static (calibration) trial; `None` for a subject file whose trials pose the
     /// segments (`[poses]`, `[plug_in_gait]`: [`armdyn::subject::SubjectFile::posed_from_trials`]),

@@ -1329,7 +1329,7 @@ pub(crate) fn write_file(
     Ok(())
 }
 
-/// A CSV number: shortest round-trip form, empty when missing (SPEC §9).
+/// A CSV number: shortest round-trip form, empty when missing (docs/conventions.md §8).
 pub(crate) fn num(v: f64) -> String {
     if v.is_finite() {
         format!("{v}")

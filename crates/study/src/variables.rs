@@ -95,7 +95,7 @@ impl Variable {
     }
 
     /// The name of the positive direction of this component, after docs/conventions.md §2
-    /// and SPEC §4 (right arm, and the mirrored left arm): ISB's right-handed Z-X-Y angles
+    /// and docs/conventions.md §3.1 (right arm, and the mirrored left arm): ISB's right-handed Z-X-Y angles
     /// are positive for flexion, adduction (ulnar deviation at the wrist) and internal
     /// rotation (pronation at the elbow). Loads are those of the distal chain on the proximal
     /// segment (§5), so a moment is named by its axis, not by a motion: forces are positive

@@ -601,7 +601,7 @@ fn read_csv_columns(
     Ok(CsvColumns { columns, times })
 }
 
-/// The external wrench on the hand from the sensor's analog channels (SPEC §6) at the marker
+/// The external wrench on the hand from the sensor's analog channels (docs/conventions.md §6) at the marker
 /// frames, in the sensor frame: the force on the hand and the moment about the sensor origin
 /// (`force_by_hand` already negated). The caller rotates it into the lab.
 fn sensor_wrench(

@@ -12,7 +12,7 @@ use crate::subject::{LoadAxes, SubjectFile};
 use nalgebra::{Matrix3, Vector3};
 
 /// Re-expresses the anatomical components of the loads (computed by the dynamics in the
-/// distal segment's axes) in the axes chosen by `[processing] load_axes` (SPEC §5 default:
+/// distal segment's axes) in the axes chosen by `[processing] load_axes` (docs/conventions.md §5 default:
 /// distal), `jcs-projection` with each joint's angle sequence. Runs in the arm's
 /// right-equivalent space, before lab components are reflected back.
 pub(crate) fn express_loads(

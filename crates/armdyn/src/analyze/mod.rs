@@ -11,7 +11,7 @@
 //! 6. [`dynamics`]: Newton–Euler from the hand to the shoulder;
 //! 7. [`load_axes`]: the anatomical components in the chosen axes;
 //! 8. [`quality`]: residuals, markers used, gimbal lock, the suggested cutoff;
-//! 9. [`outputs`]: `<trial>.csv` (SPEC §9), `<trial>.sto` (OpenSim) and `<trial>.json`, whose
+//! 9. [`outputs`]: `<trial>.csv` (docs/conventions.md §8), `<trial>.sto` (OpenSim) and `<trial>.json`, whose
 //!    [`methods`] block records how the numbers were made.
 //!
 //! Every stage reports through typed [`crate::warning::Warning`]s (what, where, frames as the

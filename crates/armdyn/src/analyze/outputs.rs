@@ -1,4 +1,4 @@
-//! Outputs stage: a trial's table (SPEC §9 columns) written as `<trial>.csv` and OpenSim's
+//! Outputs stage: a trial's table (docs/conventions.md §8 columns) written as `<trial>.csv` and OpenSim's
 //! `<trial>.sto`, and its summary `<trial>.json` (peaks, ranges, the static window, residuals,
 //! typed warnings), the three replaced together.
 
@@ -33,7 +33,7 @@ pub fn check_distinct_outputs(trials: &[PathBuf]) -> Result<(), AnalyzeError> {
     Ok(())
 }
 
-/// Column names and values of a trial's table (SPEC §9).
+/// Column names and values of a trial's table (docs/conventions.md §8).
 pub fn table(result: &TrialResult) -> (Vec<String>, Vec<Vec<f64>>) {
     let cols = columns(result);
     let source = TableRows::new(result);
@@ -51,7 +51,7 @@ pub fn table(result: &TrialResult) -> (Vec<String>, Vec<Vec<f64>>) {
 /// file's `Time`, a C3D file's `(frame − 1) / rate`) and `frame` as the file counts frames.
 pub const CLOCK_COLUMNS: [&str; 2] = ["time_s", "frame"];
 
-/// The column names of a trial's table (SPEC §9): [`CLOCK_COLUMNS`], then per arm its angles
+/// The column names of a trial's table (docs/conventions.md §8): [`CLOCK_COLUMNS`], then per arm its angles
 /// and loads.
 pub fn columns(result: &TrialResult) -> Vec<String> {
     use crate::output::{column_name, load_columns};

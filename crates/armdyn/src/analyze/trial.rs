@@ -11,7 +11,7 @@ use crate::rotation::Sequence;
 use crate::warning::Warning;
 use std::path::PathBuf;
 
-/// The joint-angle sequences (SPEC §4 defaults: Y-X-Z for the SC joint, Z-X-Y otherwise).
+/// The joint-angle sequences (docs/conventions.md §3.1 defaults: Y-X-Z for the SC joint, Z-X-Y otherwise).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AngleSequences {
     /// Sternoclavicular.
@@ -227,7 +227,7 @@ pub struct ArmResult {
     /// when [`TrialOptions::keep_poses`] asked for them.
     pub poses: Option<TrialPoses>,
     /// The reflection that maps this arm's physical lab data to its right-equivalent space
-    /// (left arms; SPEC §2), and back.
+    /// (left arms; docs/conventions.md §2), and back.
     pub mirror: Option<Mirror>,
     /// The inertial parameters used.
     pub parameters: ArmParameters,

@@ -1,4 +1,4 @@
-//! Joint angles of a trial (SPEC §4): `R_joint = R_proximalᵀ · R_distal` decomposed in the
+//! Joint angles of a trial (docs/conventions.md §3.1): `R_joint = R_proximalᵀ · R_distal` decomposed in the
 //! joint's sequence, with gimbal lock flagged per frame and the first and third angles
 //! unwrapped over time (no ±180° jumps).
 

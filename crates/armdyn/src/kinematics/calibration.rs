@@ -1,4 +1,4 @@
-//! Static calibration (SPEC §2–§3): landmarks averaged over the static trial define the joint
+//! Static calibration (docs/conventions.md §2–§3): landmarks averaged over the static trial define the joint
 //! centres and anatomical frames; every tracking marker is stored in its segment's anatomical
 //! frame (the CAST approach, Cappozzo et al. 1995, Clin Biomech 10:171), so that in a dynamic
 //! trial the least-squares fit of those local coordinates gives the anatomical pose directly.

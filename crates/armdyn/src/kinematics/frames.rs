@@ -1,4 +1,4 @@
-//! Anatomical segment frames from landmarks (SPEC §2, after Wu et al. 2005, J Biomech
+//! Anatomical segment frames from landmarks (docs/conventions.md §2, after Wu et al. 2005, J Biomech
 //! 38:981–992): origin at the proximal joint centre, Y proximal along the long axis, X
 //! anterior, Z to the right. Each axis is normalised and the frame re-orthogonalised in the
 //! order of the definition.

@@ -1,4 +1,4 @@
-//! Marker trajectories of one trial in SI units, with the label resolution of SPEC §3/§10.
+//! Marker trajectories of one trial in SI units, with the label resolution of docs/conventions.md §3/§9.
 
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -126,7 +126,7 @@ pub enum MarkerError {
 
 impl MarkerData {
     /// Reads a marker file by its extension: `.trc` (OpenSim / Motion Analysis) or C3D, in
-    /// metres. `units` is the unit for a file that states none or an unknown one (SPEC §1: an
+    /// metres. `units` is the unit for a file that states none or an unknown one (docs/conventions.md §1: an
     /// unknown unit is an error unless the user states it); a file's own known unit always
     /// wins, and a differing `units` is then reported as a warning.
     ///

@@ -1,4 +1,4 @@
-//! Marker kinematics (SPEC §2–§4): static calibration, cluster tracking, joint centres, ISB
+//! Marker kinematics (docs/conventions.md §2–§3.1): static calibration, cluster tracking, joint centres, ISB
 //! anatomical frames, joint angles, and the segment rates for inverse dynamics.
 //!
 //! The path of the data: [`markers::MarkerData`] (C3D points in metres) →
@@ -24,7 +24,7 @@ use std::path::PathBuf;
 pub use crate::vocabulary::SegmentKind;
 
 /// The fixed reflection of a left arm's data through the static trial's thorax sagittal plane
-/// (SPEC §2): `p' = p − 2((p − point)·n) n`.
+/// (docs/conventions.md §2): `p' = p − 2((p − point)·n) n`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mirror {
     /// A point of the plane (IJ), m.
@@ -51,7 +51,7 @@ impl Mirror {
 
     /// Reflects the lab components of an arm's loads (forces polar, moments axial), from the
     /// right-equivalent space back to the physical lab; anatomical components are left as they
-    /// are (those of the right-equivalent arm, SPEC §2).
+    /// are (those of the right-equivalent arm, docs/conventions.md §2).
     pub fn reflect_loads(&self, loads: &mut crate::model::ArmLoads) {
         for j in [&mut loads.shoulder, &mut loads.elbow, &mut loads.wrist] {
             j.force.iter_mut().for_each(|f| *f = self.polar(f));

@@ -1,4 +1,4 @@
-//! Tracking a dynamic trial (SPEC §3): marker outliers left out, gaps filled from the rest of
+//! Tracking a dynamic trial (docs/conventions.md §3): marker outliers left out, gaps filled from the rest of
 //! the cluster (rigid body) or by short cubics, the zero-lag low-pass, then per frame the
 //! least-squares rigid fit of each segment's calibrated markers, which gives the anatomical
 //! pose directly. See [`track`] for the steps; every gap and outlier is reported as a typed

@@ -110,12 +110,12 @@ def simulate(
     out: Optional[PathLike] = None,
 ) -> Simulation:
     """Simulates prescribed arm movements through the Newton-Euler chain (``armdyn
-    simulate``): by default the seed's shoulder flexion 0-150-0 degrees in 4 s of a 30 kg,
+    simulate``): by default the original study's shoulder flexion 0-150-0 degrees in 4 s of a 30 kg,
     1.35 m boy at internal rotations 0-50 degrees.
 
     Args:
         config: a simulation configuration: a TOML file's path or TOML text (see the
-            ``armdyn::simulate`` docs); ``None`` for the seed's.
+            ``armdyn::simulate`` docs); ``None`` for the original study's.
         iro: internal rotations, degrees (overrides the configuration's).
         out: a folder to also write ``simulation.csv``, ``figure3.svg`` and ``figure4.svg``.
 
@@ -169,7 +169,7 @@ def synth(out: PathLike, config: Union[PathLike, str, None] = None) -> Dict[str,
     Args:
         out: the folder (created if needed).
         config: a virtual-lab configuration (a file's path or TOML text; see the
-            ``armdyn::synth`` docs); ``None`` for the seed's child flexing the right shoulder.
+            ``armdyn::synth`` docs); ``None`` for the original study's child flexing the right shoulder.
 
     Returns:
         ``{"static", "dynamic", "subject", "truth"}``: the paths written.
@@ -201,7 +201,7 @@ def virtual_lab(config: Union[PathLike, str, None] = None) -> VirtualLab:
 
     Args:
         config: a virtual-lab configuration (a file's path or TOML text), ``None`` for the
-            seed's.
+            original study's.
     """
     text, is_path = _config(config)
     return VirtualLab(_armdyn.virtual_lab(text, is_path))

@@ -29,7 +29,7 @@ def write_c3d(
     """Writes a float C3D file from (frames, markers, 3) points in metres."""
 
 class Subject:
-    """A validated subject file (SPEC §10): from keyword arguments named as its keys,
+    """A validated subject file (docs/conventions.md §9): from keyword arguments named as its keys,
     ``Subject.from_file(path)`` or ``Subject.from_toml(text)``; a ``preset`` is expanded as
     the command line expands it."""
 

@@ -1,10 +1,10 @@
-//! SVG figures of the simulation (the seed's Figures 3 and 4), drawn with the layout of
+//! SVG figures of the simulation (the original study's Figures 3 and 4), drawn with the layout of
 //! [`crate::plot::render`] (no system fonts needed: text is emitted as SVG `<text>`).
 //!
 //! The figures follow the configured motion: the title names the joint angles the
 //! configuration moves (from its profiles: "shoulder flexion 0° → 150° → 0° in 4 s"), and
 //! panel (a) plots every angle that moves, signed as ISB reports it (flexion, adduction and
-//! internal rotation positive). With the defaults they are the seed's Figures 3 and 4.
+//! internal rotation positive). With the defaults they are the original study's Figures 3 and 4.
 
 use super::{LegendEntry, Line, Panel, render};
 use armdyn::profile::Profile;
@@ -95,7 +95,7 @@ struct Component {
     names: [&'static str; 3],
 }
 
-/// The components of a joint, with ISB's signs (SPEC §4): flexion, adduction (ulnar
+/// The components of a joint, with ISB's signs (docs/conventions.md §3.1): flexion, adduction (ulnar
 /// deviation at the wrist) and internal rotation (pronation at the elbow) positive.
 fn components(joint: &'static str) -> [Component; 3] {
     let c = |index, short, names| Component {
@@ -258,7 +258,7 @@ fn iro_legend(sim: &Simulation) -> Vec<LegendEntry> {
         .collect()
 }
 
-/// The seed's Figure 3: the joint angles the configuration moves, over time per internal
+/// The original study's Figure 3: the joint angles the configuration moves, over time per internal
 /// rotation, and the absolute shoulder force along the flexion/extension and
 /// abduction/adduction axes of the humerus.
 pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
@@ -364,7 +364,7 @@ pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
     )
 }
 
-/// The seed's Figure 4: how the direction of the shoulder force in the humeral frame turns
+/// The original study's Figure 4: how the direction of the shoulder force in the humeral frame turns
 /// with internal rotation — (a) the force's path in the humerus' transverse plane
 /// (F_aa along X anterior, F_fe along Z lateral) and (b) its direction in that plane.
 pub fn figure4(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
@@ -427,7 +427,7 @@ mod tests {
         armdyn::simulate::run(&cfg, Path::new("<test>")).unwrap()
     }
 
-    /// The default is the seed's experiment; an abduction config is titled and plotted as
+    /// The default is the original study's experiment; an abduction config is titled and plotted as
     /// abduction (aa < 0, so named abduction with its magnitudes).
     #[test]
     fn titles_and_angles_follow_the_configured_motion() {
@@ -450,7 +450,10 @@ mod tests {
         figure3(&abd, &f3).unwrap();
         let svg = std::fs::read_to_string(&f3).unwrap();
         assert!(svg.contains("Shoulder abduction 0° → 90° → 0°"), "title");
-        assert!(!svg.contains("Shoulder flexion"), "not the seed's title");
+        assert!(
+            !svg.contains("Shoulder flexion"),
+            "not the original study's title"
+        );
         assert!(
             svg.contains("\naa, + adduction\n"),
             "the abduction is plotted"
