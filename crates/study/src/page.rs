@@ -472,7 +472,8 @@ pub(crate) fn foot(footer: &str) -> String {
 }
 
 /// `v` rounded to `d` decimals with a true minus sign.
-fn num(v: f64, d: usize) -> String {
+/// A number for a page: `d` decimals, a true minus sign, no "−0.0", "–" when missing.
+pub(crate) fn num(v: f64, d: usize) -> String {
     if !v.is_finite() {
         return "–".into();
     }

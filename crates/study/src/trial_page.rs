@@ -26,7 +26,7 @@
 //! per kind, and the list to [`MAX_LISTED_WARNINGS`] warnings. The shaded intervals are also
 //! in the page as JSON (`<script type="application/json" id="marked-spans">`), for checks.
 
-use crate::page::view_json;
+use crate::page::{num, view_json};
 use crate::plot::{Band, LegendEntry, Line, Panel, Span, decimate, decimate_band, render};
 use crate::report::esc;
 use crate::study::arm_view;
@@ -545,22 +545,6 @@ fn timeline_html(
         t += step;
     }
     h.push_str("</span></div></div>\n");
-}
-
-fn num(v: f64, d: usize) -> String {
-    if v.is_finite() {
-        let s = format!("{v:.d$}");
-        if s.trim_start_matches('-')
-            .chars()
-            .all(|c| c == '0' || c == '.')
-        {
-            s.trim_start_matches('-').to_string()
-        } else {
-            s.replacen('-', "\u{2212}", 1)
-        }
-    } else {
-        "–".into()
-    }
 }
 
 fn row(h: &mut String, cells: &[String]) {
