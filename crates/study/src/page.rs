@@ -471,7 +471,6 @@ pub(crate) fn foot(footer: &str) -> String {
     format!("</main>\n<footer><p class=\"small\">{footer}</p></footer>\n</body>\n</html>\n")
 }
 
-/// `v` rounded to `d` decimals with a true minus sign.
 /// A number for a page: `d` decimals, a true minus sign, no "−0.0", "–" when missing.
 pub(crate) fn num(v: f64, d: usize) -> String {
     if !v.is_finite() {
