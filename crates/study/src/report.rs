@@ -1280,7 +1280,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     h += "<nav>Contents: <a href=\"#view3d\">3-D view</a> · <a href=\"#subjects\">subjects</a> · <a href=\"#fig5\">Figures 5–6</a> · \
           <a href=\"#groups\">group curves</a> · <a href=\"#spm\">SPM</a> · <a href=\"#robustness\">robustness</a> · <a href=\"#peaks\">peaks</a> · \
           <a href=\"#simulation\">simulation (Figures 3–4)</a> · \
-          <a href=\"#files\">files</a></nav>\n";
+          <a href=\"#warnings\">warnings</a> · <a href=\"#files\">files</a></nav>\n";
 
     // 3-D view.
     h += "<h2 id=\"view3d\">3-D view: segments and the shoulder force</h2>\n\
@@ -1424,18 +1424,12 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         }
     }
 
-    // Files and warnings.
-    h += "<h2 id=\"files\">Files</h2>\n<ul>\n";
-    for f in &r.files {
-        let rel = f.strip_prefix(&r.out_dir).unwrap_or(f);
-        let _ = writeln!(
-            h,
-            "<li><code>{}</code></li>",
-            esc(&rel.display().to_string())
-        );
-    }
-    h += "<li><code>report.html</code> (this page)</li>\n</ul>\n";
-    let _ = writeln!(h, "<h2>Warnings ({})</h2>", r.warnings.len());
+    // Warnings (linked from the Contents), then the files.
+    let _ = writeln!(
+        h,
+        "<h2 id=\"warnings\">Warnings ({})</h2>",
+        r.warnings.len()
+    );
     if r.warnings.is_empty() {
         h += "<p>None.</p>\n";
     } else {
@@ -1448,6 +1442,16 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         }
         h += "</ul>\n";
     }
+    h += "<h2 id=\"files\">Files</h2>\n<ul>\n";
+    for f in &r.files {
+        let rel = f.strip_prefix(&r.out_dir).unwrap_or(f);
+        let _ = writeln!(
+            h,
+            "<li><code>{}</code></li>",
+            esc(&rel.display().to_string())
+        );
+    }
+    h += "<li><code>report.html</code> (this page)</li>\n</ul>\n";
     h += &crate::page::foot(
         "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
          Copyright © 2010-2024 three.js authors), embedded in this page.",

@@ -813,6 +813,13 @@ fn signed_curves_and_a_readable_report() {
     assert_eq!(json["curves"], "magnitude");
 
     let html = std::fs::read_to_string(&s.report).unwrap();
+    // The warnings have their section, linked from the Contents, before the file list.
+    assert!(html.contains("<a href=\"#warnings\">warnings</a>"));
+    let (w, f) = (
+        html.find("<h2 id=\"warnings\">").unwrap(),
+        html.find("<h2 id=\"files\">").unwrap(),
+    );
+    assert!(w < f, "warnings after the files");
     // Bands: min–max, in the group colours; never "2.5–97.5 %" at 10 draws.
     assert!(html.contains("healthy: min–max of the mean over 10 draws"));
     assert!(
