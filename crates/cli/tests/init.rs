@@ -1481,3 +1481,126 @@ fn opensim_rajagopal_and_arm26_init() {
         Some("r_radius_styloid")
     );
 }
+
+/// A force platform that is not in the floor (a handle at hand height, its axes turned 90°
+/// about the vertical) is proposed as the hand's sensor with the rotation and the origin that
+/// its FORCE_PLATFORM parameters give (issue 23: no silent sensor default, and the axes read
+/// from the file where it holds them); the same plate in the floor is not proposed.
+#[test]
+fn a_force_platform_off_the_floor_is_proposed_with_its_axes() {
+    use armdyn_c3d::parameters::Parameter;
+    let dir = tempfile::tempdir().unwrap();
+    let lab = dir.path().join("lab");
+    let o = armdyn(&["synth", "--out", s(&lab)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = armdyn::kinematics::markers::MarkerData::read(&lab.join("static.c3d"), None).unwrap();
+    let frames = m.frame_count();
+    let points: Vec<Vec<[f64; 3]>> = m
+        .positions
+        .iter()
+        .map(|p| p.iter().map(|v| [v.x, v.y, v.z]).collect())
+        .collect();
+    // Plate X along lab +Y, Y along lab −X, Z up; corners in its quadrants (+x+y, −x+y, −x−y,
+    // +x−y), 0.2 m square, its surface centre at `centre`; ORIGIN 40 mm along −Z.
+    let with_plate = |name: &str, centre: [f64; 3]| {
+        let (x, y) = ([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]);
+        let corner = |sx: f64, sy: f64| -> [f64; 3] {
+            std::array::from_fn(|i| centre[i] + 0.1 * (sx * x[i] + sy * y[i]))
+        };
+        let corners: Vec<f32> = [
+            corner(1., 1.),
+            corner(-1., 1.),
+            corner(-1., -1.),
+            corner(1., -1.),
+        ]
+        .iter()
+        .flatten()
+        .map(|v| *v as f32)
+        .collect();
+        let path = dir.path().join(name);
+        armdyn_c3d::C3dWriter::new(m.rate_hz)
+            .points(m.labels.clone(), "m", points.clone())
+            .analogs(
+                m.rate_hz,
+                ["Fx1", "Fy1", "Fz1", "Mx1", "My1", "Mz1"]
+                    .map(String::from)
+                    .to_vec(),
+                vec!["N".into(); 6],
+                vec![vec![0.0; frames]; 6],
+            )
+            .parameter("FORCE_PLATFORM", Parameter::ints("USED", vec![], vec![1]))
+            .parameter("FORCE_PLATFORM", Parameter::ints("TYPE", vec![1], vec![2]))
+            .parameter(
+                "FORCE_PLATFORM",
+                Parameter::floats("CORNERS", vec![3, 4, 1], corners),
+            )
+            .parameter(
+                "FORCE_PLATFORM",
+                Parameter::floats("ORIGIN", vec![3, 1], vec![0.0, 0.0, -0.04]),
+            )
+            .parameter(
+                "FORCE_PLATFORM",
+                Parameter::ints("CHANNEL", vec![6, 1], vec![1, 2, 3, 4, 5, 6]),
+            )
+            .write_to_path(&path)
+            .unwrap();
+        path
+    };
+    let body = ["--mass", "30", "--height", "1.35", "--sex", "male"];
+    let (text, o) = init(&with_plate("handle.c3d", [0.3, 0.2, 1.0]), &body);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let flat = flat(&text);
+    assert!(
+        flat.contains("force platform 1 (channels Fx1 Fy1 Fz1 Mx1 My1 Mz1) is not in the floor"),
+        "{text}"
+    );
+    assert!(
+        text.contains("# rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # proposed"),
+        "{text}"
+    );
+    // The measurement origin: ORIGIN leads from it to the surface centre, along −Z here.
+    assert!(
+        text.contains("# origin_m = [0.3, 0.2, 1.04]  # proposed"),
+        "{text}"
+    );
+    assert!(
+        text.contains("# reports = \"force_by_hand\"  # proposed"),
+        "{text}"
+    );
+    // Uncommented, the proposal is a valid [sensor] with that rotation.
+    let mut open = String::new();
+    let mut inside = false;
+    for l in text.lines() {
+        if l.starts_with("# [sensor]") {
+            inside = true;
+            open.push_str("[sensor]\n");
+            continue;
+        }
+        if inside && (l.starts_with('[') || l.starts_with("# [")) {
+            inside = false;
+        }
+        if inside && l.ends_with("# proposed") {
+            open.push_str(l.trim_start_matches("# ").trim_end_matches("  # proposed"));
+            open.push('\n');
+        } else if !inside {
+            open.push_str(l);
+            open.push('\n');
+        }
+    }
+    let subject = parsed(&open);
+    let sensor = subject.sensor.expect("the uncommented [sensor]");
+    assert_eq!(
+        sensor.rotation,
+        Some([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    );
+    // The same plate in the floor is a gait plate: no sensor proposed.
+    let (text, o) = init(&with_plate("floor.c3d", [0.3, 0.2, 0.0]), &body);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!flat_text_has_sensor(&text), "{text}");
+}
+
+/// Whether a draft proposes a `[sensor]` (its channels as a proposed line).
+fn flat_text_has_sensor(text: &str) -> bool {
+    text.lines()
+        .any(|l| l.starts_with("# channels = [") && l.ends_with("# proposed"))
+}

@@ -391,6 +391,8 @@ struct Recording {
     analog_labels: Vec<String>,
     /// Analog channels (0-based) that belong to force platforms.
     plate_channels: Vec<usize>,
+    /// The force platforms.
+    plates: Vec<Plate>,
     rotations: Option<armdyn_c3d::Rotations>,
     /// A C3D's parameter section (Plug-in Gait's `PROCESSING` measurements).
     parameters: Option<armdyn_c3d::Parameters>,
@@ -405,6 +407,7 @@ fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitErr
             markers: Some(MarkerData::read(path, units)?),
             analog_labels: Vec::new(),
             plate_channels: Vec::new(),
+            plates: Vec::new(),
             rotations: None,
             parameters: None,
         });
@@ -418,9 +421,37 @@ fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitErr
     } else {
         None
     };
+    // Plate geometry is in POINT:UNITS (a file without a known unit gives no plate origin).
+    let k = c3d.points.metres_per_unit().unwrap_or(f64::NAN);
+    let plates = c3d
+        .force_platforms
+        .iter()
+        .map(|p| {
+            let [x, y, z] = p.axes;
+            // ORIGIN: from the measurement origin to the surface centre, in plate axes (a
+            // positive z taken as the opposite convention, as the reader does).
+            let o = if p.origin[2] > 0.0 {
+                p.origin.map(|v| -v)
+            } else {
+                p.origin
+            };
+            let centre_m = p.centre.map(|v| v * k);
+            let origin_m = std::array::from_fn(|i| {
+                centre_m[i] - k * (x[i] * o[0] + y[i] * o[1] + z[i] * o[2])
+            });
+            Plate {
+                plate_type: p.plate_type,
+                channels: p.channels.clone(),
+                axes: p.axes,
+                centre_m,
+                origin_m,
+            }
+        })
+        .collect();
     Ok(Recording {
         markers,
         analog_labels: c3d.analogs.labels.clone(),
+        plates,
         plate_channels: c3d
             .force_platforms
             .iter()
@@ -449,6 +480,42 @@ pub struct SensorProposal {
     pub channels: [String; 6],
     /// The other channel sets that also looked like one.
     pub others: Vec<[String; 6]>,
+    /// When the channels are a force platform's off the floor: what its FORCE_PLATFORM
+    /// parameters tell of the sensor's axes and origin.
+    pub plate: Option<PlateSensor>,
+}
+
+/// A force platform proposed as the hand's sensor: one that is not in the floor (a handle,
+/// a manipulandum, a pushrim's transducer exported as a plate), whose `CORNERS` give its axes
+/// in the lab and `ORIGIN` its measurement origin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateSensor {
+    /// The platform's number (1-based, as FORCE_PLATFORM counts them).
+    pub number: usize,
+    /// Sensor → lab: the plate's X, Y, Z axes in the lab as columns.
+    pub rotation: [[f64; 3]; 3],
+    /// The measurement origin in the lab, m.
+    pub origin_m: [f64; 3],
+}
+
+/// A force platform of the recording, as `init` weighs it for the hand's sensor.
+#[derive(Debug, Clone)]
+struct Plate {
+    plate_type: i32,
+    channels: Vec<Option<usize>>,
+    /// X, Y, Z in the lab.
+    axes: [[f64; 3]; 3],
+    /// The surface centre and the measurement origin in the lab, m.
+    centre_m: [f64; 3],
+    origin_m: [f64; 3],
+}
+
+/// A platform whose normal is within 10° of a lab axis and whose surface lies within 100 mm
+/// of the lab's origin plane along it is in the floor (the usual gait plate): not a hand
+/// sensor.
+fn in_the_floor(p: &Plate) -> bool {
+    let z = p.axes[2];
+    (0..3).any(|k| z[k].abs() > 10f64.to_radians().cos() && p.centre_m[k].abs() < 0.1)
 }
 
 /// A proposed subject file and how it was decided.
@@ -566,7 +633,8 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         labels: Vec::new(),
         notes: Vec::new(),
         warnings: Vec::new(),
-        sensor: propose_sensor(&rec.analog_labels, &rec.plate_channels),
+        sensor: propose_sensor(&rec.analog_labels, &rec.plate_channels)
+            .or_else(|| propose_plate_sensor(&rec.analog_labels, &rec.plates)),
         check: Ok(()),
         plug_in_gait: Vec::new(),
         probed: Vec::new(),
@@ -596,10 +664,17 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         })
     };
     if let Some(s) = &p.sensor {
-        p.notes.push(format!(
-            "analog channels {} look like a force/torque sensor: [sensor] below proposes them (commented out: state its side, origin and rotation, then uncomment; the file does not give the sensor's axes, so its rotation is an open question, FILL_IN)",
-            s.channels.join(" ")
-        ));
+        p.notes.push(match &s.plate {
+            Some(plate) => format!(
+                "force platform {} (channels {}) is not in the floor: [sensor] below proposes it as the hand's sensor (commented out), fixed in the lab, with its axes (rotation) and measurement origin from FORCE_PLATFORM:CORNERS and ORIGIN; check the side, then uncomment",
+                plate.number,
+                s.channels.join(" ")
+            ),
+            None => format!(
+                "analog channels {} look like a force/torque sensor: [sensor] below proposes them (commented out: state its side, origin and rotation, then uncomment; the file does not give the sensor's axes, so its rotation is an open question, FILL_IN)",
+                s.channels.join(" ")
+            ),
+        });
         if !s.others.is_empty() {
             p.notes.push(format!(
                 "{} more channel sets look like one: {}",
@@ -1473,6 +1548,41 @@ fn propose_sensor(labels: &[String], plates: &[usize]) -> Option<SensorProposal>
     Some(SensorProposal {
         channels,
         others: complete.collect(),
+        plate: None,
+    })
+}
+
+/// A type-2 force platform that is not in the floor ([`in_the_floor`]) as the hand's sensor:
+/// its six channels (Fx Fy Fz Mx My Mz about its measurement origin), and from its
+/// FORCE_PLATFORM parameters the sensor → lab rotation and the origin (the first such plate;
+/// a type-4 plate's calibration matrix is not proposed).
+fn propose_plate_sensor(labels: &[String], plates: &[Plate]) -> Option<SensorProposal> {
+    plates.iter().enumerate().find_map(|(i, p)| {
+        if p.plate_type != 2 || in_the_floor(p) || p.origin_m.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let ch: Vec<&String> = p
+            .channels
+            .iter()
+            .map(|c| c.and_then(|c| labels.get(c)))
+            .collect::<Option<_>>()?;
+        let channels: [String; 6] =
+            std::array::from_fn(|k| ch.get(k).map_or(String::new(), |c| (*c).clone()));
+        if ch.len() != 6 {
+            return None;
+        }
+        let [x, y, z] = p.axes;
+        // For the file: the axes to 1e-9 (no 6e-17 for a zero), the origin to a micrometre.
+        let round = |v: f64, q: f64| ((v * q).round() / q) + 0.0;
+        Some(SensorProposal {
+            channels,
+            others: Vec::new(),
+            plate: Some(PlateSensor {
+                number: i + 1,
+                rotation: std::array::from_fn(|r| [x[r], y[r], z[r]].map(|v| round(v, 1e9))),
+                origin_m: p.origin_m.map(|v| round(v, 1e6)),
+            }),
+        })
     })
 }
 
@@ -1609,7 +1719,34 @@ impl Proposal {
             );
             let side = s.sides.first().copied().unwrap_or(Side::Right);
             proposed.insert("sensor.side", quote(&side.to_string()));
-            proposed.insert("sensor.origin", quote(&format!("{side}_hand")));
+            match &sensor.plate {
+                // A plate is fixed in the lab, and measures what the hand applies to it.
+                Some(plate) => {
+                    let row = |r: &[f64; 3]| {
+                        format!(
+                            "[{}]",
+                            r.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ")
+                        )
+                    };
+                    proposed.insert(
+                        "sensor.rotation",
+                        format!(
+                            "[{}]",
+                            plate
+                                .rotation
+                                .iter()
+                                .map(row)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    );
+                    proposed.insert("sensor.origin_m", row(&plate.origin_m));
+                    proposed.insert("sensor.reports", quote("force_by_hand"));
+                }
+                None => {
+                    proposed.insert("sensor.origin", quote(&format!("{side}_hand")));
+                }
+            }
         }
         // Tables whose mere presence changes the analysis stay commented out unless a key of
         // theirs is set.
@@ -1633,11 +1770,19 @@ impl Proposal {
                     format!("[{t}]")
                 };
                 out.push('\n');
-                if t == "sensor" && self.sensor.is_some() {
-                    line(
+                match self.sensor.as_ref().map(|s| s.plate.as_ref()) {
+                    Some(Some(plate)) => line(
+                        &mut out,
+                        &format!(
+                            "# Proposed from force platform {} (not in the floor): its channels, and its axes and origin from FORCE_PLATFORM:CORNERS and ORIGIN; check the side, then uncomment.",
+                            plate.number
+                        ),
+                    ),
+                    Some(None) => line(
                         &mut out,
                         "# Proposed from the analog channels: state the sensor's rotation (FILL_IN) and origin, then uncomment.",
-                    );
+                    ),
+                    None => {}
                 }
                 line(
                     &mut out,
