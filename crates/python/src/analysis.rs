@@ -707,14 +707,12 @@ fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyE
         ),
         KinematicsError::TooFewMarkers { file, .. }
         | KinematicsError::Processing { file, .. }
-        | KinematicsError::NoThoraxToMirror { file, .. } => {
-            raise(
-                py,
-                "KinematicsError",
-                message,
-                vec![("file", file.as_path().into())],
-            )
-        }
+        | KinematicsError::NoThoraxToMirror { file, .. } => raise(
+            py,
+            "KinematicsError",
+            message,
+            vec![("file", file.as_path().into())],
+        ),
         KinematicsError::Frame { source, file } => raise(
             py,
             "KinematicsError",
