@@ -1555,7 +1555,9 @@ fn a_force_platform_off_the_floor_is_proposed_with_its_axes() {
         "{text}"
     );
     assert!(
-        text.contains("# rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # proposed"),
+        text.contains(
+            "# rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # proposed"
+        ),
         "{text}"
     );
     // The measurement origin: ORIGIN leads from it to the surface centre, along −Z here.
