@@ -10,7 +10,7 @@ Writes, into OUT_DIR (default: the folder of this script):
 
 Usage: python3 docs/figures/markers.py [OUT_DIR]
 
-Standard library only, and deterministic: the test crates/cli/tests/guide.rs runs it into a
+Standard library only, and deterministic: the test crates/cli/tests/it/guide.rs runs it into a
 temporary folder and compares the result with the committed files. The body is a schematic
 outline in the anatomical position (palms forward), about 500 px for 1.75 m; front views show
 the subject's right arm on the viewer's left, back views on the viewer's right.

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Reads the `.sto` that `armdyn analyze` writes with OpenSim itself and records what OpenSim
-sees, for crates/armdyn/tests/opensim_sto.rs (which runs without Python).
+sees, for crates/armdyn/tests/it/opensim_sto.rs (which runs without Python).
 
 The fixture (sto_fixture/dynamic.sto and dynamic.csv) is armdyn's output for the virtual-lab
 trial sto_fixture/synth.toml; the Rust test regenerates it and checks it is byte-identical.

@@ -101,7 +101,7 @@
 //!   4.2's port: `pyCGM2/Model/bodySegmentParameters.py`, `Bsp.TABLE`): the radius of gyration
 //!   is Winter's radius about the **proximal end** (0.542, 0.526, 0.587), taken about the COM;
 //!   everything else as `dempster`. With it armdyn reproduces the kinetics Nexus writes into a
-//!   C3D (docs/conventions.md §2.2, `crates/armdyn/tests/plug_in_gait.rs`); it over-estimates the transverse
+//!   C3D (docs/conventions.md §2.2, `crates/armdyn/tests/it/plug_in_gait.rs`); it over-estimates the transverse
 //!   moments of inertia about the COM by (0.542/0.322)² ≈ 2.8 (upper arm), 3.0 (forearm),
 //!   3.9 (hand), so use it to compare with Nexus, not as a body model.
 //! * **Explicit values** from the subject file: [`SegmentParameters::explicit`] validates them

@@ -11,7 +11,7 @@ in the file's units (POINT:UNITS, mm here). Written here, per signal: the label,
 of frames with a pose, the sum and the sum of squares of each of the 12 upper entries over
 those frames (row-major r00 r01 r02 t0 r10 … t2), and every entry of every 17th frame (0-based
 frames 0, 17, …, 340 − 1 clipped), NaN written as null. The Rust test
-(crates/c3d/tests/rotations.rs) compares samples exactly (ezc3d widens the stored f32 to
+(crates/c3d/tests/it/rotations.rs) compares samples exactly (ezc3d widens the stored f32 to
 double, as armdyn-c3d does) and the sums to 1e-12 relative (summation order).
 """
 import json

@@ -25,7 +25,7 @@
 //! samples (9 for the Winter filter), each pass starts from `sosfilt_zi` (the steady state for
 //! a unit step) scaled by the first sample it sees, and the padding is dropped.
 //!
-//! ## Agreement with scipy (measured, `tests/golden.rs`)
+//! ## Agreement with scipy (measured, `tests/it/golden.rs`)
 //! * Design: SOS coefficients within 1e-14 (relative), `sosfilt_zi` within 1e-12, same pad
 //!   length, for orders 1–6, 8, 11 and 16 (scipy's `zpk2sos` pairing and section order are
 //!   reproduced).

@@ -22,7 +22,7 @@
 //!   `1 − exp(−E[EC]·P(extent ≥ k))`.
 //!
 //! These are exactly the quantities spm1d reports (verified against its output in
-//! `tests/golden.rs`); the formulas are implemented here from the cited papers.
+//! `tests/it/golden.rs`); the formulas are implemented here from the cited papers.
 
 use crate::dist::{bisect_decreasing, t_sf};
 use crate::error::StatsError;

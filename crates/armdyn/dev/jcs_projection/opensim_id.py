@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """OpenSim's inverse dynamics of a three-segment arm whose shoulder, elbow and wrist are
 CustomJoints with the rotation axes of armdyn's angle sequences, for
-crates/armdyn/tests/jcs_projection.rs (which runs without Python and compares armdyn's
+crates/armdyn/tests/it/jcs_projection.rs (which runs without Python and compares armdyn's
 `load_axes = "jcs-projection"` with what OpenSim reports here).
 
 Run with OpenSim 4.6 from PyPI:

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Independent joint angles of the Theia3D example (C3DRotationExample.c3d) from its ROTATION
-poses, read by ezc3d (dev only; the CLI test crates/cli/tests/poses.rs reads the output).
+poses, read by ezc3d (dev only; the CLI test crates/cli/tests/it/poses.rs reads the output).
 
     python3 -m venv /tmp/venv && /tmp/venv/bin/pip install ezc3d==1.7.2 numpy
     /tmp/venv/bin/python crates/armdyn/dev/theia_poses/angles.py \

@@ -1,7 +1,7 @@
 //! `analyze` on real upper-limb recordings nobody here wrote (`shared/data`), with label maps.
 //! There is no truth for these trials: the tests check that the whole path runs, that the
 //! angles stay in physiological ranges, and that missing data give empty cells, never zeros.
-mod common;
+use crate::common;
 
 use armdyn::analyze::{
     AnalogChannels, StaticTrial, TrialOptions, analyze_data, calibrate_subject, table,

@@ -1,7 +1,7 @@
 //! The three-segment arm of `shared/reference/arm-chain/`, solved independently by pinocchio:
 //! fed the exact kinematics, armdyn's loads must match to 1e-9 relative (the reference's
 //! stated agreement; its CSVs carry 12 significant digits).
-mod common;
+use crate::common;
 
 use armdyn::dynamics::inverse_dynamics;
 use armdyn::model::*;

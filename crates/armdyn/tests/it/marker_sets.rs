@@ -13,7 +13,7 @@ use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use nalgebra::Vector3;
 use std::path::Path;
 
-mod common;
+use crate::common;
 
 fn lab() -> VirtualLab {
     let cfg: SynthConfig = toml::from_str(

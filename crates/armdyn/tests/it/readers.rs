@@ -241,7 +241,7 @@ fn lab_csv(lab: &VirtualLab, dir: &Path, rows: std::ops::Range<usize>) -> ForceC
 }
 
 /// The sensor's warnings about its data (this lab's elbow moves from the first frame, so its
-/// bias window is also named, as `tests/checks.rs` tests: that one is left out here).
+/// bias window is also named, as `tests/it/checks.rs` tests: that one is left out here).
 fn sensor_warnings(w: &[Warning]) -> Vec<&Warning> {
     w.iter()
         .filter(|w| w.kind == WarningKind::Sensor && !w.message.contains("bias_seconds"))

@@ -2,7 +2,7 @@
 //! pyCGM2 4.2's CGM1 run on the same file with the same measurements
 //! (crates/armdyn/dev/pycgm2_pig/: its dev script, README and outputs).
 
-mod common;
+use crate::common;
 
 use armdyn::analyze::plug_in_gait::read_trial;
 use armdyn::analyze::poses::pose_subject;

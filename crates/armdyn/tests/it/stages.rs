@@ -2,7 +2,7 @@
 //! calibration residual, cropping on the file's clock, one unit rule for every file, and the
 //! errors that name their file.
 
-mod common;
+use crate::common;
 
 use armdyn::analyze::{
     AnalyzeError, Crop, StaticTrial, TrialOptions, WindowChoice, analyze_data, calibrate_subject,

@@ -10,8 +10,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 use common::{PYOMECA, armdyn, data, range_of, stderr};
 
 fn s(p: &Path) -> &str {
@@ -470,7 +469,7 @@ fn pyomeca_init_then_analyze() {
 /// analyze refuses them (exit 1), naming max_movement_mm; the user raises it, deliberately.
 /// The pushrim force is a headerless SmartWheel CSV, which init cannot recognise: the user adds
 /// `[sensor]` and `[sensor.csv]`. Then the shoulder force lies in the published range (as in
-/// crates/armdyn/tests/real_data.rs).
+/// crates/armdyn/tests/it/real_data.rs).
 #[test]
 fn wheelchair_init_then_analyze_with_the_pushrim_force() {
     let Some(trial) = data("fei-nta-wheelchair-propulsion/trial-03/wc3.trc") else {
@@ -564,7 +563,7 @@ fn wheelchair_init_then_analyze_with_the_pushrim_force() {
     let k = kinds(&out.join("wc3.json"));
     assert!(k.iter().any(|k| k == "ill-conditioned-axis"), "{k:?}");
     // The published range of the peak resultant shoulder force (Collinger et al. 2008; see
-    // crates/armdyn/tests/real_data.rs).
+    // crates/armdyn/tests/it/real_data.rs).
     let fx = |c: &str| {
         let mut r = csv::Reader::from_path(&csv).unwrap();
         let i = r.headers().unwrap().iter().position(|h| h == c).unwrap();
@@ -684,7 +683,7 @@ fn a_file_without_a_unit_needs_units() {
 }
 
 /// Kineticstoolkit's tennis serve is Plug-in Gait's upper body: init recognises it without
-/// --preset (the whole init-then-analyze run is crates/cli/tests/plug_in_gait.rs); asked for
+/// --preset (the whole init-then-analyze run is crates/cli/tests/it/plug_in_gait.rs); asked for
 /// isb-clusters, it names Plug-in Gait and the preset to use.
 #[test]
 fn plug_in_gait_recordings_are_named() {
@@ -782,7 +781,7 @@ fn largest_step(csv: &Path, name: &str) -> f64 {
 ///   motion: with each segment rigid with its skin cluster (armdyn's method, and
 ///   kineticstoolkit's own functions with it give −10…64°, crates/armdyn/dev/ktk_probing),
 ///   the upper-arm cluster slides on the skin during the pushes (the lateral epicondyle's
-///   marker moves 12 mm RMS, 25 mm at most, relative to it: crates/cli/tests/real_data.rs).
+///   marker moves 12 mm RMS, 25 mm at most, relative to it: crates/cli/tests/it/real_data.rs).
 #[test]
 fn racing_init_with_probing_then_analyze() {
     let Some((st, probing, full)) = racing_files() else {
@@ -819,7 +818,7 @@ fn racing_init_with_probing_then_analyze() {
     );
     let mine = parsed(&text);
     let hand = parsed(
-        &include_str!("../../armdyn/dev/ktk_probing/racing.toml")
+        &include_str!("../../../armdyn/dev/ktk_probing/racing.toml")
             .replace("DATA_DIR", s(st.parent().unwrap()))
             .replace("#PROCESSING", "")
             .replace("#PROBING", ""),
@@ -851,7 +850,7 @@ fn racing_init_with_probing_then_analyze() {
     // Flexion: racing pushes from near extension to about 110° (measured 7.6–109.3°);
     // physiological 0–150°. Forearm rotation (ISB zero at full supination): the pronated
     // grip of racing, measured 108–182°; 0–180° physiological, 190° allowed for the
-    // landmarks' error (as in crates/cli/tests/real_data.rs).
+    // landmarks' error (as in crates/cli/tests/it/real_data.rs).
     let (lo, hi, n) = range_of(&csv, "r_elbow_angle_fe_deg");
     eprintln!("elbow flexion {lo:.1}..{hi:.1}° over {n} frames");
     assert!(n == 700 && lo > 0.0 && lo < 20.0 && hi > 90.0 && hi < 150.0);
@@ -871,7 +870,7 @@ fn racing_init_with_probing_then_analyze() {
     let hand_out = analyze(
         dir.path(),
         "hand",
-        &include_str!("../../armdyn/dev/ktk_probing/racing.toml")
+        &include_str!("../../../armdyn/dev/ktk_probing/racing.toml")
             .replace("DATA_DIR", s(st.parent().unwrap()))
             .replace("#PROCESSING", "")
             .replace("#PROBING", ""),

@@ -2,13 +2,13 @@
 //! (`dev/verify_rotations.py` → `dev/verify_rotations.json`), and malformed sections built
 //! here, each refused (or warned about) with its byte offset.
 
-mod common;
+use crate::common;
 
 use armdyn_c3d::{C3d, C3dWriter, Error, Parameter, ReadOptions, WarningKind, read_file};
 use common::*;
 use serde_json::Value;
 
-const GOLDEN: &str = include_str!("../dev/verify_rotations.json");
+const GOLDEN: &str = include_str!("../../dev/verify_rotations.json");
 
 #[test]
 fn theia_example_matches_ezc3d() {

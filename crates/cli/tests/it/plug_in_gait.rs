@@ -5,8 +5,7 @@
 
 use std::path::Path;
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 use common::{armdyn, data, range_of, stderr};
 
 fn s(p: &Path) -> &str {

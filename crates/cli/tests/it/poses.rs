@@ -21,12 +21,11 @@
 
 use std::path::{Path, PathBuf};
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 use common::{armdyn, data, stderr};
 
 const FILE: &str = "ezc3d-testfiles/C3DRotationExample.c3d";
-const GOLDEN: &str = include_str!("../../armdyn/dev/theia_poses/angles.json");
+const GOLDEN: &str = include_str!("../../../armdyn/dev/theia_poses/angles.json");
 
 use common::guide_poses_subject as subject_file;
 

@@ -2,7 +2,7 @@
 //! trial, the model posed from each subject's first trial), run with the real binary:
 //!
 //! - kineticstoolkit's tennis serve (Plug-in Gait upper body, the measurements of
-//!   tests/plug_in_gait.rs) and its `_nan` variant as two subjects, their right arms one group
+//!   tests/it/plug_in_gait.rs) and its `_nan` variant as two subjects, their right arms one group
 //!   and two virtual-lab marker subjects the other: `armdyn study` writes the curves, the SPM
 //!   of both tests,
 //!   the report with its 3-D view; a subject's curve is the mean of its repetitions cut from
@@ -21,8 +21,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 use common::{armdyn, data, stderr};
 
 fn s(p: &Path) -> &str {

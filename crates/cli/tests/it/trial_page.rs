@@ -6,8 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 use common::{PYOMECA, armdyn, data, stderr};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.

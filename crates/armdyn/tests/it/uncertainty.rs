@@ -156,7 +156,7 @@ fn a_seed_gives_the_same_bands_on_any_thread_count() {
 /// nearly every frame. Away from the filter's edges (10 frames) the truth must lie inside the
 /// band at ≥ 90 % of the frames of every anatomical moment column, and outside it by no more
 /// than 2 % of the joint's peak |moment component| (the zero-lag filter's own error at the peaks of
-/// acceleration is of that order: tests/virtual_lab.rs).
+/// acceleration is of that order: tests/it/virtual_lab.rs).
 #[test]
 fn the_bands_contain_the_truth_of_a_virtual_lab_trial() {
     let (lab, model) = lab(6.0);

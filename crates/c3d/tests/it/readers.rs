@@ -1,7 +1,7 @@
 //! What the reader says of odd inputs (issue 11): duplicate point labels are warned, a file
 //! that is not a C3D is named as such, and a points-only read decodes no analog samples.
 
-mod common;
+use crate::common;
 
 use armdyn_c3d::{C3dWriter, Error, ReadOptions, WarningKind, read_file, read_file_points};
 

@@ -1,7 +1,7 @@
 //! Named conformance tests on real files: encodings, pointers, force platforms, labels,
 //! malformed files.
 
-mod common;
+use crate::common;
 
 use armdyn_c3d::{C3d, Error, ReadOptions, read_file};
 use common::*;

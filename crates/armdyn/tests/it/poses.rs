@@ -3,7 +3,7 @@
 //! right), gaps in the ROTATION validity, the ISB axis convention, and the static loads of a
 //! forearm held horizontal.
 
-mod common;
+use crate::common;
 
 use armdyn::analyze::poses::pose_subject;
 use armdyn::analyze::{TrialOptions, analyze_trial};

@@ -1,7 +1,7 @@
 //! Writer: write → read round trips (strict mode), label continuation, long files, atomic
 //! writes.
 
-mod common;
+use crate::common;
 
 use armdyn_c3d::{C3d, C3dWriter, Event, EventSource, Parameter, ReadOptions, read_file};
 

@@ -1,6 +1,6 @@
 //! Every C3D file under `shared/data/` against its reference JSON (`shared/reference/c3d/`).
 
-mod common;
+use crate::common;
 
 use armdyn_c3d::{C3d, ReadOptions, read_file};
 use common::*;

@@ -3,7 +3,7 @@
 //! folder, the agreement with kineticstoolkit's own computation (the golden output of
 //! `dev/ktk_probing/ktk_probing.py`) and with the file's own reconstructed landmarks.
 
-mod common;
+use crate::common;
 
 use armdyn::analyze::probing::{add_probed_landmarks, probe_landmark};
 use armdyn::analyze::{AnalyzeError, StaticTrial, calibrate_subject};
@@ -330,7 +330,7 @@ fn shared_data(name: &str) -> Option<PathBuf> {
 /// The racing subject file with the four probed landmarks of kineticstoolkit's tutorial
 /// (`dev/ktk_probing/racing.toml`), unfiltered as kineticstoolkit computes.
 fn racing_subject(dir: &Path, data: &Path) -> PathBuf {
-    let text = include_str!("../dev/ktk_probing/racing.toml")
+    let text = include_str!("../../dev/ktk_probing/racing.toml")
         .replace("DATA_DIR", &data.display().to_string())
         .replace("#PROCESSING", "[processing]\nlowpass_hz = 0");
     let path = dir.join("racing.toml");

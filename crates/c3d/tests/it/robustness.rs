@@ -2,7 +2,7 @@
 //! flips in the header and parameter section. Every read must give an error or a result,
 //! never a panic, and never decode more than a small multiple of the file size.
 
-mod common;
+use crate::common;
 
 use armdyn_c3d::{C3d, ReadOptions};
 

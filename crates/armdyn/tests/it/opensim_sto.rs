@@ -16,7 +16,7 @@
 //! Column indices in the JSON are the file's (0 is `time`), rows are 0-based data rows, and
 //! values are exact strings (`"NaN"` for NaN).
 
-mod common;
+use crate::common;
 
 use armdyn::analyze::{StaticTrial, TrialOptions, analyze_trial, calibrate_subject, write_outputs};
 use armdyn::subject::SubjectFile;

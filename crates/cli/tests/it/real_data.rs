@@ -6,8 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 use common::{PYOMECA, armdyn, data, stderr};
 
 /// `armdyn analyze --subject S --static T [EXTRA…] T --out OUT`: a trial as its own static
@@ -295,7 +294,7 @@ RMH5 = "R5M"
 fn racing_probing_subject(dir: &Path, data: &Path, extra: &str, probing: &str) -> PathBuf {
     write_subject(
         dir,
-        &include_str!("../../armdyn/dev/ktk_probing/racing.toml")
+        &include_str!("../../../armdyn/dev/ktk_probing/racing.toml")
             .replace("DATA_DIR", &data.display().to_string())
             .replace("#PROCESSING", extra)
             .replace("#PROBING", probing),
