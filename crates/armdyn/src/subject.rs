@@ -767,133 +767,9 @@ impl SubjectFile {
                 );
             }
         }
-        for (name, seg) in &self.segments {
-            let key = format!("segments.{name}");
-            let Some((_, segment)) = parse_segment_key(name) else {
-                return err(
-                    &key,
-                    "unknown segment: expected r_/l_ + upper_arm, forearm, hand or thorax".into(),
-                );
-            };
-            seg.to_parameters(segment)
-                .map_err(|e| ConfigError::new(file, &key, e.to_string()))?;
-            if seg.mass_kg >= self.mass_kg {
-                return err(
-                    &format!("{key}.mass_kg"),
-                    format!(
-                        "{} kg is not less than the body mass ({} kg)",
-                        seg.mass_kg, self.mass_kg
-                    ),
-                );
-            }
-            let com = Vector3::from(seg.com_m).norm();
-            if com > self.height_m / 2.0 {
-                return err(
-                    &format!("{key}.com_m"),
-                    format!(
-                        "the centre of mass is {com:.3} m from the joint, more than half the subject's stature ({} m): metres are expected (mm given?)",
-                        self.height_m
-                    ),
-                );
-            }
-        }
+        self.validate_segments(file)?;
         if let Some(s) = &self.sensor {
-            if s.scale.is_some() && s.calibration.is_some() {
-                return err(
-                    "sensor",
-                    "give either scale or calibration, not both".into(),
-                );
-            }
-            let placements = [
-                s.origin.is_some(),
-                s.origin_m.is_some(),
-                s.markers.is_some(),
-            ];
-            if placements.iter().filter(|p| **p).count() != 1 {
-                return err(
-                    "sensor",
-                    "give exactly one of origin (a segment), origin_m (fixed in the lab) and markers (tracked)"
-                        .into(),
-                );
-            }
-            if let Some(o) = &s.origin {
-                match parse_segment_key(o) {
-                    None => return err("sensor.origin", format!("unknown segment '{o}'")),
-                    Some((side, _)) if side != s.side => {
-                        return err(
-                            "sensor.origin",
-                            format!("segment '{o}' is not on the sensor's side '{}'", s.side),
-                        );
-                    }
-                    _ => {}
-                }
-            }
-            if s.origin_m.is_some() && s.origin_offset_m.is_some() {
-                return err(
-                    "sensor.origin_offset_m",
-                    "an offset applies to a segment origin, not to origin_m fixed in the lab"
-                        .into(),
-                );
-            }
-            if !self.sides.contains(&s.side) {
-                return err(
-                    "sensor.side",
-                    format!("side '{}' is not among the analysed sides", s.side),
-                );
-            }
-            for (i, c) in s.channels.iter().enumerate() {
-                if let Some(j) = s.channels[..i].iter().position(|d| d == c) {
-                    const NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
-                    return err(
-                        "sensor.channels",
-                        format!(
-                            "analog channel '{}' is given twice (for {} and {}): each of Fx Fy Fz Mx My Mz needs its own channel",
-                            crate::input::escape_control(c),
-                            NAMES[j],
-                            NAMES[i]
-                        ),
-                    );
-                }
-            }
-            let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-            if !s.scale.as_ref().is_none_or(|v| finite(v))
-                || !s
-                    .calibration
-                    .as_ref()
-                    .is_none_or(|m| m.iter().all(|r| finite(r)))
-                || !s.origin_m.as_ref().is_none_or(|v| finite(v))
-                || !s.origin_offset_m.as_ref().is_none_or(|v| finite(v))
-            {
-                return err(
-                    "sensor",
-                    "scale, calibration, origin_m and origin_offset_m must be finite".into(),
-                );
-            }
-            if let Some(c) = &s.csv
-                && (!c.rate_hz.is_finite() || c.rate_hz <= 0.0 || !c.time_offset_s.is_finite())
-            {
-                return err(
-                    "sensor.csv",
-                    "rate_hz must be positive and time_offset_s finite".into(),
-                );
-            }
-            if !s.bias_seconds.is_finite() || s.bias_seconds < 0.0 {
-                return err(
-                    "sensor.bias_seconds",
-                    "must be finite and non-negative".into(),
-                );
-            }
-            let rotation = match s.stated_rotation() {
-                Ok(r) => r,
-                Err(m) => return err("sensor.rotation", m),
-            };
-            let r = Matrix3::from_fn(|i, j| rotation[i][j]);
-            if !r.iter().all(|x| x.is_finite())
-                || (r.transpose() * r - Matrix3::identity()).norm() > 1e-6
-                || (r.determinant() - 1.0).abs() > 1e-6
-            {
-                return err("sensor.rotation", "must be a proper rotation matrix".into());
-            }
+            self.validate_sensor(s, file)?;
         }
         if let Some(u) = &self.processing.point_units
             && armdyn_c3d::units_to_metres(u).is_none()
@@ -956,6 +832,145 @@ impl SubjectFile {
                 "static.frames",
                 format!("[{a}, {b}]: the first frame comes after the last"),
             );
+        }
+        Ok(())
+    }
+
+    /// [`Self::validate`]'s `[segments.*]` rules: names, and explicit values that are finite,
+    /// positive and physically possible.
+    fn validate_segments(&self, file: &Path) -> Result<(), ConfigError> {
+        let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
+        for (name, seg) in &self.segments {
+            let key = format!("segments.{name}");
+            let Some((_, segment)) = parse_segment_key(name) else {
+                return err(
+                    &key,
+                    "unknown segment: expected r_/l_ + upper_arm, forearm, hand or thorax".into(),
+                );
+            };
+            seg.to_parameters(segment)
+                .map_err(|e| ConfigError::new(file, &key, e.to_string()))?;
+            if seg.mass_kg >= self.mass_kg {
+                return err(
+                    &format!("{key}.mass_kg"),
+                    format!(
+                        "{} kg is not less than the body mass ({} kg)",
+                        seg.mass_kg, self.mass_kg
+                    ),
+                );
+            }
+            let com = Vector3::from(seg.com_m).norm();
+            if com > self.height_m / 2.0 {
+                return err(
+                    &format!("{key}.com_m"),
+                    format!(
+                        "the centre of mass is {com:.3} m from the joint, more than half the subject's stature ({} m): metres are expected (mm given?)",
+                        self.height_m
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Self::validate`]'s `[sensor]` rules: side, channels, scale or calibration, the
+    /// required rotation, origin, CSV, bias window.
+    fn validate_sensor(&self, s: &SensorConfig, file: &Path) -> Result<(), ConfigError> {
+        let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
+        if s.scale.is_some() && s.calibration.is_some() {
+            return err(
+                "sensor",
+                "give either scale or calibration, not both".into(),
+            );
+        }
+        let placements = [
+            s.origin.is_some(),
+            s.origin_m.is_some(),
+            s.markers.is_some(),
+        ];
+        if placements.iter().filter(|p| **p).count() != 1 {
+            return err(
+                "sensor",
+                "give exactly one of origin (a segment), origin_m (fixed in the lab) and markers (tracked)"
+                    .into(),
+            );
+        }
+        if let Some(o) = &s.origin {
+            match parse_segment_key(o) {
+                None => return err("sensor.origin", format!("unknown segment '{o}'")),
+                Some((side, _)) if side != s.side => {
+                    return err(
+                        "sensor.origin",
+                        format!("segment '{o}' is not on the sensor's side '{}'", s.side),
+                    );
+                }
+                _ => {}
+            }
+        }
+        if s.origin_m.is_some() && s.origin_offset_m.is_some() {
+            return err(
+                "sensor.origin_offset_m",
+                "an offset applies to a segment origin, not to origin_m fixed in the lab".into(),
+            );
+        }
+        if !self.sides.contains(&s.side) {
+            return err(
+                "sensor.side",
+                format!("side '{}' is not among the analysed sides", s.side),
+            );
+        }
+        for (i, c) in s.channels.iter().enumerate() {
+            if let Some(j) = s.channels[..i].iter().position(|d| d == c) {
+                const NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+                return err(
+                    "sensor.channels",
+                    format!(
+                        "analog channel '{}' is given twice (for {} and {}): each of Fx Fy Fz Mx My Mz needs its own channel",
+                        crate::input::escape_control(c),
+                        NAMES[j],
+                        NAMES[i]
+                    ),
+                );
+            }
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !s.scale.as_ref().is_none_or(|v| finite(v))
+            || !s
+                .calibration
+                .as_ref()
+                .is_none_or(|m| m.iter().all(|r| finite(r)))
+            || !s.origin_m.as_ref().is_none_or(|v| finite(v))
+            || !s.origin_offset_m.as_ref().is_none_or(|v| finite(v))
+        {
+            return err(
+                "sensor",
+                "scale, calibration, origin_m and origin_offset_m must be finite".into(),
+            );
+        }
+        if let Some(c) = &s.csv
+            && (!c.rate_hz.is_finite() || c.rate_hz <= 0.0 || !c.time_offset_s.is_finite())
+        {
+            return err(
+                "sensor.csv",
+                "rate_hz must be positive and time_offset_s finite".into(),
+            );
+        }
+        if !s.bias_seconds.is_finite() || s.bias_seconds < 0.0 {
+            return err(
+                "sensor.bias_seconds",
+                "must be finite and non-negative".into(),
+            );
+        }
+        let rotation = match s.stated_rotation() {
+            Ok(r) => r,
+            Err(m) => return err("sensor.rotation", m),
+        };
+        let r = Matrix3::from_fn(|i, j| rotation[i][j]);
+        if !r.iter().all(|x| x.is_finite())
+            || (r.transpose() * r - Matrix3::identity()).norm() > 1e-6
+            || (r.determinant() - 1.0).abs() > 1e-6
+        {
+            return err("sensor.rotation", "must be a proper rotation matrix".into());
         }
         Ok(())
     }
