@@ -389,8 +389,6 @@ fn recognise_spelling(k: &str) -> Option<(Target, Option<Side>, Rank)> {
 struct Recording {
     markers: Option<MarkerData>,
     analog_labels: Vec<String>,
-    /// Analog channels (0-based) that belong to force platforms.
-    plate_channels: Vec<usize>,
     /// The force platforms.
     plates: Vec<Plate>,
     rotations: Option<armdyn_c3d::Rotations>,
@@ -406,7 +404,6 @@ fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitErr
         return Ok(Recording {
             markers: Some(MarkerData::read(path, units)?),
             analog_labels: Vec::new(),
-            plate_channels: Vec::new(),
             plates: Vec::new(),
             rotations: None,
             parameters: None,
@@ -452,11 +449,6 @@ fn read_recording(path: &Path, units: Option<&str>) -> Result<Recording, InitErr
         markers,
         analog_labels: c3d.analogs.labels.clone(),
         plates,
-        plate_channels: c3d
-            .force_platforms
-            .iter()
-            .flat_map(|p| p.channels.iter().flatten().copied())
-            .collect(),
         rotations,
         parameters: Some(std::mem::take(&mut c3d.parameters)),
     })
@@ -633,7 +625,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         labels: Vec::new(),
         notes: Vec::new(),
         warnings: Vec::new(),
-        sensor: propose_sensor(&rec.analog_labels, &rec.plate_channels)
+        sensor: propose_sensor(&rec.analog_labels, &plate_channels(&rec.plates))
             .or_else(|| propose_plate_sensor(&rec.analog_labels, &rec.plates)),
         check: Ok(()),
         plug_in_gait: Vec::new(),
@@ -1552,6 +1544,14 @@ fn propose_sensor(labels: &[String], plates: &[usize]) -> Option<SensorProposal>
     })
 }
 
+/// The analog channels (0-based) that belong to force platforms.
+fn plate_channels(plates: &[Plate]) -> Vec<usize> {
+    plates
+        .iter()
+        .flat_map(|p| p.channels.iter().flatten().copied())
+        .collect()
+}
+
 /// A type-2 force platform that is not in the floor ([`in_the_floor`]) as the hand's sensor:
 /// its six channels (Fx Fy Fz Mx My Mz about its measurement origin), and from its
 /// FORCE_PLATFORM parameters the sensor → lab rotation and the origin (the first such plate;
@@ -1561,16 +1561,13 @@ fn propose_plate_sensor(labels: &[String], plates: &[Plate]) -> Option<SensorPro
         if p.plate_type != 2 || in_the_floor(p) || p.origin_m.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        let ch: Vec<&String> = p
+        // Its six channels, each one the file has.
+        let ch: Vec<String> = p
             .channels
             .iter()
-            .map(|c| c.and_then(|c| labels.get(c)))
+            .map(|c| c.and_then(|c| labels.get(c)).cloned())
             .collect::<Option<_>>()?;
-        let channels: [String; 6] =
-            std::array::from_fn(|k| ch.get(k).map_or(String::new(), |c| (*c).clone()));
-        if ch.len() != 6 {
-            return None;
-        }
+        let channels: [String; 6] = ch.try_into().ok()?;
         let [x, y, z] = p.axes;
         // For the file: the axes to 1e-9 (no 6e-17 for a zero), the origin to a micrometre.
         let round = |v: f64, q: f64| ((v * q).round() / q) + 0.0;
