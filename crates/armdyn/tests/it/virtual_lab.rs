@@ -6,10 +6,25 @@
 //! bounds the angle error near 1e-3°. With 0.3 mm marker noise and the default 6 Hz filter the
 //! issue's budget is 0.5° RMS per joint.
 
-use armdyn::analyze::{StaticTrial, TrialOptions, analyze_data, analyze_trial, calibrate_subject};
+use armdyn::analyze::{
+    StaticTrial, TrialOptions, TrialResult, analyze_data, analyze_trial, calibrate_subject,
+};
 use armdyn::model::Side;
-use armdyn::synth::{SynthConfig, virtual_lab};
+use armdyn::subject::SubjectFile;
+use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use std::path::Path;
+
+/// The lab's dynamic trial analysed in memory with `subject`, calibrated on the lab's static
+/// trial (as `analyze` runs a trial).
+fn analysed(lab: &VirtualLab, subject: &SubjectFile, opts: &TrialOptions) -> TrialResult {
+    let model = calibrate_subject(
+        subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    analyze_data(&model, &lab.dynamic_markers, &lab.analogs, opts).unwrap()
+}
 
 /// Worst absolute and RMS angle error (degrees) per joint [shoulder, elbow, wrist].
 fn angle_errors(cfg: &SynthConfig, lowpass: f64, through_files: bool) -> [(f64, f64); 3] {
@@ -30,19 +45,7 @@ fn angle_errors(cfg: &SynthConfig, lowpass: f64, through_files: bool) -> [(f64, 
         std::fs::remove_dir_all(&dir).unwrap();
         r
     } else {
-        let model = calibrate_subject(
-            &subject,
-            Path::new("subject.toml"),
-            &StaticTrial::data(&lab.static_markers),
-        )
-        .unwrap();
-        analyze_data(
-            &model,
-            &lab.dynamic_markers,
-            &lab.analogs,
-            &TrialOptions::default(),
-        )
-        .unwrap()
+        analysed(&lab, &subject, &TrialOptions::default())
     };
     let arm = &result.arms[0];
     let truth = &lab.trial.trajectory.angles;
@@ -179,19 +182,7 @@ fn noisy_markers_with_the_default_filter_stay_within_half_a_degree() {
     eprintln!("0.3 mm noise, 6 Hz filter, worst/RMS deg: {e:?}");
     // Winter's residual analysis suggests a cutoff of the usual order for this movement.
     let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
-    let model = calibrate_subject(
-        &lab.subject,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap();
+    let r = analysed(&lab, &lab.subject, &TrialOptions::default());
     let fc = r.arms[0].suggested_lowpass_hz.unwrap();
     eprintln!("residual analysis suggests {fc} Hz");
     assert!((1.0..=15.0).contains(&fc), "suggested cutoff {fc} Hz");
@@ -207,19 +198,7 @@ fn load_errors_skip(cfg: &SynthConfig, lowpass: f64, skip: usize) -> Vec<(String
     let lab = virtual_lab(cfg, Path::new("<test>")).unwrap();
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = lowpass;
-    let model = calibrate_subject(
-        &subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap();
+    let r = analysed(&lab, &subject, &TrialOptions::default());
     compare_loads(&r.arms[0].loads, &lab.trial.loads, skip)
 }
 
@@ -426,19 +405,7 @@ fn loads_in_proximal_and_jcs_axes() {
         LoadAxes::JcsProjection,
     ] {
         subject.processing.load_axes = axes;
-        let model = calibrate_subject(
-            &subject,
-            Path::new("s.toml"),
-            &StaticTrial::data(&lab.static_markers),
-        )
-        .unwrap();
-        let r = analyze_data(
-            &model,
-            &lab.dynamic_markers,
-            &lab.analogs,
-            &TrialOptions::default(),
-        )
-        .unwrap();
+        let r = analysed(&lab, &subject, &TrialOptions::default());
         by_axes.push(r.arms[0].loads.clone());
     }
     let n = truth.loads.elbow.force.len();
@@ -634,19 +601,7 @@ fn soft_tissue_errors(cfg: &SynthConfig, lowpass: f64) -> ([[f64; 3]; 3], [f64; 
     let lab = virtual_lab(cfg, Path::new("<test>")).unwrap();
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = lowpass;
-    let model = calibrate_subject(
-        &subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap();
+    let r = analysed(&lab, &subject, &TrialOptions::default());
     let arm = &r.arms[0];
     let truth = &lab.trial.trajectory.angles;
     let mut angles = [[0.0; 3]; 3];
@@ -795,22 +750,14 @@ fn the_hand_load_is_the_true_external_load_in_the_physical_lab() {
         let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
         let mut subject = lab.subject.clone();
         subject.processing.lowpass_hz = 0.0;
-        let model = calibrate_subject(
+        let r = analysed(
+            &lab,
             &subject,
-            Path::new("subject.toml"),
-            &StaticTrial::data(&lab.static_markers),
-        )
-        .unwrap();
-        let r = analyze_data(
-            &model,
-            &lab.dynamic_markers,
-            &lab.analogs,
             &TrialOptions {
                 keep_poses: true,
                 ..TrialOptions::default()
             },
-        )
-        .unwrap();
+        );
         let h = r.arms[0].hand_load.as_ref().expect("a sensor on this arm");
         assert_eq!(h.lowpass_hz, 0.0);
         let n = lab.trial.external_force.len();
@@ -846,18 +793,6 @@ fn the_hand_load_is_the_true_external_load_in_the_physical_lab() {
     let mut cfg = analytic();
     cfg.sensor = None;
     let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
-    let model = calibrate_subject(
-        &lab.subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap();
+    let r = analysed(&lab, &lab.subject, &TrialOptions::default());
     assert!(r.arms[0].hand_load.is_none());
 }
