@@ -9,6 +9,7 @@
 
 pub mod angles;
 pub mod calibration;
+pub mod chain;
 pub mod cluster;
 pub mod frames;
 pub mod markers;

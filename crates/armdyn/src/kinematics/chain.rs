@@ -1,0 +1,910 @@
+//! Global inverse kinematics: all segments of an arm solved at once, with joint models
+//! (`[kinematics] solver = "chain"`, docs/conventions.md §3.2).
+//!
+//! A [`ChainModel`] is a tree of bodies. Each body hangs from its parent by a joint written as
+//! a sequence of [`Step`]s: fixed transforms, rotations about and translations along constant
+//! axes by a coordinate (or a linear function of one, as OpenSim's `CustomJoint` allows), and
+//! ball joints (three rotations with no sequence, hence no gimbal lock). Markers sit at fixed
+//! points of their bodies.
+//!
+//! Per frame, [`ChainSolver::solve`] minimises the weighted sum of the markers' losses,
+//! `Σ wᵢ ρ(‖pᵢ(q) − xᵢ‖)`, where `ρ` is the square (`ρ(r) = r²/2`, OpenSim's inverse
+//! kinematics cost, Lu & O'Connor 1999) or Huber's loss (quadratic up to `δ`, linear beyond:
+//! one marker far off pulls the chain with a bounded force; Huber 1964). The method is
+//! Levenberg–Marquardt (Nocedal & Wright 2006, §10.3) on the Gauss–Newton normal equations,
+//! with Huber's loss as iteratively reweighted least squares, warm-started from the previous
+//! frame. The Jacobian is analytic: a marker at `p` moves by `a × (p − o)` per radian of a
+//! rotation about the world axis `a` through `o`, and by `a` per metre of a translation along
+//! `a` (the columns of the geometric Jacobian, Murray, Li & Sastry 1994, §3.2). A ball joint's
+//! rotation is updated on the manifold, `R ← R·exp([δ]×)`, so its three columns are the axes of
+//! the frame after the joint.
+//!
+//! Nothing is allocated per frame: the solver keeps its normal equations and the bodies'
+//! poses in buffers sized by the model.
+
+use nalgebra::{
+    Cholesky, DMatrix, DVector, Isometry3, Translation3, Unit, UnitQuaternion, Vector3,
+};
+
+/// What sets the value of a rotation or translation step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    /// `scale · q[index] + offset` (rad or m): a coordinate, or OpenSim's `LinearFunction`.
+    Coordinate {
+        /// The coordinate.
+        index: usize,
+        /// Slope.
+        scale: f64,
+        /// Intercept, rad or m.
+        offset: f64,
+    },
+    /// A fixed value, rad or m (OpenSim's `Constant`; a degree of freedom switched off).
+    Constant(f64),
+}
+
+impl Drive {
+    /// The driven coordinate `index` with slope 1 and no offset.
+    pub fn coordinate(index: usize) -> Self {
+        Drive::Coordinate {
+            index,
+            scale: 1.0,
+            offset: 0.0,
+        }
+    }
+
+    fn value(&self, q: &[f64]) -> f64 {
+        match *self {
+            Drive::Coordinate {
+                index,
+                scale,
+                offset,
+            } => scale * q[index] + offset,
+            Drive::Constant(v) => v,
+        }
+    }
+}
+
+/// One step of a joint's transform from the parent body's frame to the child's, applied in
+/// order, each in the frame the previous steps reached (body-fixed composition).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// A constant transform (a joint's offset frames).
+    Fixed(Isometry3<f64>),
+    /// A rotation about `axis` (current frame) by the drive's value, rad.
+    Rotation {
+        /// Unit axis in the current frame.
+        axis: Unit<Vector3<f64>>,
+        /// The angle.
+        drive: Drive,
+    },
+    /// A translation along `axis` (current frame) by the drive's value, m.
+    Translation {
+        /// Unit axis in the current frame.
+        axis: Unit<Vector3<f64>>,
+        /// The distance.
+        drive: Drive,
+    },
+    /// Three rotational degrees of freedom held as a rotation (`ChainState::balls[index]`).
+    Ball {
+        /// The ball's index in [`ChainModel::balls`].
+        index: usize,
+    },
+}
+
+/// A scalar coordinate of the chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coordinate {
+    /// Name (a model's coordinate name, or `<joint>_<angle>`).
+    pub name: String,
+    /// Rotational (rad) or translational (m).
+    pub rotational: bool,
+    /// Solved for (`true`) or held at its value in the state (`false`, OpenSim's `locked`).
+    pub free: bool,
+}
+
+/// A body: its joint to the parent and its name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Name.
+    pub name: String,
+    /// The parent body (an earlier index), or `None` for a body hanging from the lab.
+    pub parent: Option<usize>,
+    /// The joint's name.
+    pub joint: String,
+    /// Parent frame → this body's frame.
+    pub steps: Vec<Step>,
+}
+
+/// A marker fixed to a body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainMarker {
+    /// Name (the label looked up in the trial).
+    pub name: String,
+    /// Its body.
+    pub body: usize,
+    /// Position in the body's frame, m.
+    pub local: Vector3<f64>,
+    /// Weight in the cost (OpenSim's marker weight).
+    pub weight: f64,
+}
+
+/// A tree of bodies with joints and markers.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ChainModel {
+    /// Bodies, every parent before its children.
+    pub bodies: Vec<Body>,
+    /// Scalar coordinates.
+    pub coordinates: Vec<Coordinate>,
+    /// Names of the ball joints' rotations.
+    pub balls: Vec<String>,
+    /// Markers.
+    pub markers: Vec<ChainMarker>,
+}
+
+/// The chain's configuration: one value per coordinate (rad or m) and one rotation per ball.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ChainState {
+    /// Coordinates, rad or m.
+    pub q: Vec<f64>,
+    /// Ball rotations (child frame → frame before the ball).
+    pub balls: Vec<UnitQuaternion<f64>>,
+}
+
+impl ChainModel {
+    /// The state with every coordinate at 0 and every ball at the identity.
+    pub fn zero_state(&self) -> ChainState {
+        ChainState {
+            q: vec![0.0; self.coordinates.len()],
+            balls: vec![UnitQuaternion::identity(); self.balls.len()],
+        }
+    }
+
+    /// Checks the tree's indices (parents before children, markers on bodies, drives on
+    /// coordinates).
+    pub fn check(&self) -> Result<(), ChainError> {
+        for (i, b) in self.bodies.iter().enumerate() {
+            if b.parent.is_some_and(|p| p >= i) {
+                return Err(ChainError::Model(format!(
+                    "body {} comes before its parent",
+                    b.name
+                )));
+            }
+            for s in &b.steps {
+                let bad = match s {
+                    Step::Rotation {
+                        drive: Drive::Coordinate { index, .. },
+                        ..
+                    }
+                    | Step::Translation {
+                        drive: Drive::Coordinate { index, .. },
+                        ..
+                    } => *index >= self.coordinates.len(),
+                    Step::Ball { index } => *index >= self.balls.len(),
+                    _ => false,
+                };
+                if bad {
+                    return Err(ChainError::Model(format!(
+                        "joint {} drives a coordinate the model does not have",
+                        b.joint
+                    )));
+                }
+            }
+        }
+        if let Some(m) = self.markers.iter().find(|m| m.body >= self.bodies.len()) {
+            return Err(ChainError::Model(format!(
+                "marker {} is on a body the model does not have",
+                m.name
+            )));
+        }
+        Ok(())
+    }
+
+    /// The bodies' frames in the lab (body → lab) at `state`, into `out` (one per body).
+    pub fn body_poses(&self, state: &ChainState, out: &mut [Isometry3<f64>]) {
+        for (i, b) in self.bodies.iter().enumerate() {
+            let mut t = b.parent.map_or(Isometry3::identity(), |p| out[p]);
+            for s in &b.steps {
+                apply_step(&mut t, s, state, |_, _| {});
+            }
+            out[i] = t;
+        }
+    }
+}
+
+/// Applies one step to `t`, calling `column(axis_lab, point_lab)` for each degree of freedom
+/// the step has (in the order of the solver's columns) before it moves the frame.
+fn apply_step(
+    t: &mut Isometry3<f64>,
+    s: &Step,
+    state: &ChainState,
+    mut column: impl FnMut(Vector3<f64>, Vector3<f64>),
+) {
+    match s {
+        Step::Fixed(f) => *t *= f,
+        Step::Rotation { axis, drive } => {
+            column(t.rotation * axis.into_inner(), t.translation.vector);
+            *t *= UnitQuaternion::from_axis_angle(axis, drive.value(&state.q));
+        }
+        Step::Translation { axis, drive } => {
+            column(t.rotation * axis.into_inner(), t.translation.vector);
+            *t *= Translation3::from(axis.into_inner() * drive.value(&state.q));
+        }
+        Step::Ball { index } => {
+            t.rotation *= state.balls[*index];
+            for k in 0..3 {
+                column(t.rotation * Vector3::ith(k, 1.0), t.translation.vector);
+            }
+        }
+    }
+}
+
+/// Why a chain could not be built or solved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ChainError {
+    /// The model's structure is inconsistent.
+    #[error("chain model: {0}")]
+    Model(String),
+    /// Some degrees of freedom have no equation in a frame (too few markers where they act).
+    #[error("{0}")]
+    Unobservable(String),
+}
+
+/// A degree of freedom of the solver: a column of the Jacobian.
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    /// The unknown it belongs to.
+    param: usize,
+    /// d(step value)/d(unknown).
+    scale: f64,
+    /// A rotation (true) or a translation.
+    rotation: bool,
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    /// Huber's threshold, m (`None`: least squares, as OpenSim).
+    pub huber_m: Option<f64>,
+    /// Iterations per frame at most.
+    pub max_iterations: usize,
+    /// Stop when no unknown moves by more than this (rad or m).
+    pub tolerance: f64,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            huber_m: None,
+            max_iterations: 50,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// What one frame's solve reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameFit {
+    /// The cost `Σ wᵢ ρ(rᵢ)` at the solution, m².
+    pub cost: f64,
+    /// RMS of the markers' distances (observed ones), m.
+    pub rms_m: f64,
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Markers observed in the frame.
+    pub observed: usize,
+}
+
+/// The per-frame solver of one [`ChainModel`], with its buffers.
+#[derive(Debug, Clone)]
+pub struct ChainSolver {
+    model: ChainModel,
+    options: SolverOptions,
+    /// Unknown of each coordinate (`None`: not free).
+    param_of: Vec<Option<usize>>,
+    params: usize,
+    /// Every body's own columns (`own[b]`), in step order, and every body's columns with
+    /// its ancestors' (`chain[b]`, indices into `columns`).
+    columns: Vec<Column>,
+    own: Vec<std::ops::Range<usize>>,
+    chain: Vec<Vec<usize>>,
+    // Buffers.
+    poses: Vec<Isometry3<f64>>,
+    axis: Vec<Vector3<f64>>,
+    point: Vec<Vector3<f64>>,
+    /// Marker positions at the current state, lab, m.
+    predicted: Vec<Vector3<f64>>,
+    h: DMatrix<f64>,
+    g: DVector<f64>,
+    g0: DVector<f64>,
+    work: Option<DMatrix<f64>>,
+    jm: Vec<Vector3<f64>>,
+    trial: ChainState,
+}
+
+impl ChainSolver {
+    /// A solver for `model`.
+    pub fn new(model: ChainModel, options: SolverOptions) -> Result<Self, ChainError> {
+        model.check()?;
+        let mut param_of = Vec::with_capacity(model.coordinates.len());
+        let mut params = 0;
+        for c in &model.coordinates {
+            param_of.push(c.free.then(|| {
+                params += 1;
+                params - 1
+            }));
+        }
+        let ball0 = params;
+        params += 3 * model.balls.len();
+        let mut columns = Vec::new();
+        let mut own = Vec::with_capacity(model.bodies.len());
+        let mut chain: Vec<Vec<usize>> = Vec::with_capacity(model.bodies.len());
+        for b in &model.bodies {
+            let start = columns.len();
+            for s in &b.steps {
+                match s {
+                    Step::Fixed(_) => {}
+                    Step::Rotation { drive, .. } | Step::Translation { drive, .. } => {
+                        let rotation = matches!(s, Step::Rotation { .. });
+                        // A constant or locked drive still takes a column slot (so that the
+                        // forward pass writes columns in step order); its scale is 0.
+                        let (param, scale) = match *drive {
+                            Drive::Coordinate { index, scale, .. } => match param_of[index] {
+                                Some(p) => (p, scale),
+                                None => (0, 0.0),
+                            },
+                            Drive::Constant(_) => (0, 0.0),
+                        };
+                        columns.push(Column {
+                            param,
+                            scale,
+                            rotation,
+                        });
+                    }
+                    Step::Ball { index } => {
+                        for k in 0..3 {
+                            columns.push(Column {
+                                param: ball0 + 3 * index + k,
+                                scale: 1.0,
+                                rotation: true,
+                            });
+                        }
+                    }
+                }
+            }
+            own.push(start..columns.len());
+            let mut c: Vec<usize> = b.parent.map_or(Vec::new(), |p| chain[p].clone());
+            c.extend((start..columns.len()).filter(|&i| columns[i].scale != 0.0));
+            chain.push(c);
+        }
+        let nb = model.bodies.len();
+        let nc = columns.len();
+        let nm = model.markers.len();
+        let trial = model.zero_state();
+        Ok(ChainSolver {
+            options,
+            param_of,
+            params,
+            own,
+            chain,
+            poses: vec![Isometry3::identity(); nb],
+            axis: vec![Vector3::zeros(); nc],
+            point: vec![Vector3::zeros(); nc],
+            predicted: vec![Vector3::zeros(); nm],
+            h: DMatrix::zeros(params, params),
+            g: DVector::zeros(params),
+            g0: DVector::zeros(params),
+            work: Some(DMatrix::zeros(params, params)),
+            jm: Vec::with_capacity(nc),
+            columns,
+            trial,
+            model,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &ChainModel {
+        &self.model
+    }
+
+    /// The number of unknowns (free coordinates and three per ball).
+    pub fn unknowns(&self) -> usize {
+        self.params
+    }
+
+    /// The bodies' frames (body → lab) of the last state evaluated.
+    pub fn poses(&self) -> &[Isometry3<f64>] {
+        &self.poses
+    }
+
+    /// The markers' positions of the last state evaluated, lab, m.
+    pub fn predicted(&self) -> &[Vector3<f64>] {
+        &self.predicted
+    }
+
+    /// Forward pass: bodies' poses, the columns' axes and points, the markers' positions.
+    fn forward(&mut self, state: &ChainState) {
+        let ChainSolver {
+            model,
+            poses,
+            axis,
+            point,
+            own,
+            predicted,
+            ..
+        } = self;
+        for (i, b) in model.bodies.iter().enumerate() {
+            let mut t = b.parent.map_or(Isometry3::identity(), |p| poses[p]);
+            let mut c = own[i].start;
+            for s in &b.steps {
+                apply_step(&mut t, s, state, |a, o| {
+                    axis[c] = a;
+                    point[c] = o;
+                    c += 1;
+                });
+            }
+            poses[i] = t;
+        }
+        for (p, m) in predicted.iter_mut().zip(&model.markers) {
+            *p = (poses[m.body] * nalgebra::Point3::from(m.local)).coords;
+        }
+    }
+
+    /// Huber's (or the square's) loss of a distance `r` and its IRLS weight.
+    fn loss(&self, r: f64) -> (f64, f64) {
+        match self.options.huber_m {
+            Some(d) if r > d => (d * (r - 0.5 * d), d / r),
+            _ => (0.5 * r * r, 1.0),
+        }
+    }
+
+    /// The cost at the state of the last forward pass.
+    fn cost(&self, observed: &[Vector3<f64>]) -> f64 {
+        let mut c = 0.0;
+        for ((m, p), x) in self.model.markers.iter().zip(&self.predicted).zip(observed) {
+            if x.x.is_finite() {
+                c += m.weight * self.loss((p - x).norm()).0;
+            }
+        }
+        c
+    }
+
+    /// The normal equations `H = Σ w JᵀJ`, `g = Σ w Jᵀr` at the last forward pass.
+    fn normal_equations(&mut self, observed: &[Vector3<f64>]) {
+        self.h.fill(0.0);
+        self.g.fill(0.0);
+        for (mi, m) in self.model.markers.iter().enumerate() {
+            let x = observed[mi];
+            if !x.x.is_finite() || m.weight == 0.0 {
+                continue;
+            }
+            let p = self.predicted[mi];
+            let r = p - x;
+            let w = m.weight * self.loss(r.norm()).1;
+            let cols = &self.chain[m.body];
+            self.jm.clear();
+            for &c in cols {
+                let col = self.columns[c];
+                let j = if col.rotation {
+                    self.axis[c].cross(&(p - self.point[c]))
+                } else {
+                    self.axis[c]
+                };
+                self.jm.push(col.scale * j);
+            }
+            for (a, &ca) in cols.iter().enumerate() {
+                let pa = self.columns[ca].param;
+                let ja = self.jm[a];
+                self.g[pa] += w * ja.dot(&r);
+                for (b, &cb) in cols.iter().enumerate().take(a + 1) {
+                    let pb = self.columns[cb].param;
+                    let v = w * ja.dot(&self.jm[b]);
+                    self.h[(pa, pb)] += v;
+                    if pa != pb {
+                        self.h[(pb, pa)] += v;
+                    }
+                }
+            }
+        }
+    }
+
+    /// `trial = state + step`.
+    fn step_state(&mut self, state: &ChainState) {
+        self.trial.q.copy_from_slice(&state.q);
+        self.trial.balls.copy_from_slice(&state.balls);
+        for (i, p) in self.param_of.iter().enumerate() {
+            if let Some(p) = p {
+                self.trial.q[i] += self.g[*p];
+            }
+        }
+        let ball0 = self.params - 3 * self.model.balls.len();
+        for (b, r) in self.trial.balls.iter_mut().enumerate() {
+            let d = Vector3::new(
+                self.g[ball0 + 3 * b],
+                self.g[ball0 + 3 * b + 1],
+                self.g[ball0 + 3 * b + 2],
+            );
+            *r *= UnitQuaternion::from_scaled_axis(d);
+        }
+    }
+
+    /// Solves one frame from `state` (the previous frame's solution, or a first guess),
+    /// leaving the solution in `state`. `observed[i]` is marker `i`'s position, lab, m (NaN
+    /// where it is not seen).
+    pub fn solve(
+        &mut self,
+        state: &mut ChainState,
+        observed: &[Vector3<f64>],
+    ) -> Result<FrameFit, ChainError> {
+        let seen = observed.iter().filter(|x| x.x.is_finite()).count();
+        self.forward(state);
+        let mut cost = self.cost(observed);
+        let mut lambda = 1e-9;
+        let mut iterations = 0;
+        while iterations < self.options.max_iterations {
+            iterations += 1;
+            self.normal_equations(observed);
+            self.g0.copy_from(&self.g);
+            let mut moved = false;
+            let mut small = false;
+            for _ in 0..12 {
+                let mut a = self.work.take().unwrap_or_else(|| self.h.clone());
+                a.copy_from(&self.h);
+                for i in 0..self.params {
+                    a[(i, i)] += lambda * self.h[(i, i)].max(1e-12);
+                }
+                let Some(ch) = Cholesky::new(a) else {
+                    return Err(self.unobservable());
+                };
+                self.g.copy_from(&self.g0);
+                self.g.neg_mut();
+                ch.solve_mut(&mut self.g);
+                self.work = Some(ch.unpack());
+                small = self.g.amax() < self.options.tolerance;
+                self.step_state(state);
+                let mut trial = std::mem::take(&mut self.trial);
+                self.forward(&trial);
+                let c = self.cost(observed);
+                if c <= cost {
+                    cost = c;
+                    std::mem::swap(state, &mut trial);
+                    self.trial = trial;
+                    lambda = (lambda * 0.1).max(1e-12);
+                    moved = true;
+                    break;
+                }
+                self.trial = trial;
+                lambda *= 10.0;
+            }
+            if !moved {
+                self.forward(state);
+                break;
+            }
+            if small {
+                break;
+            }
+        }
+        self.forward(state);
+        let mut ss = 0.0;
+        for (p, x) in self.predicted.iter().zip(observed) {
+            if x.x.is_finite() {
+                ss += (p - x).norm_squared();
+            }
+        }
+        Ok(FrameFit {
+            cost,
+            rms_m: if seen > 0 {
+                (ss / seen as f64).sqrt()
+            } else {
+                f64::NAN
+            },
+            iterations,
+            observed: seen,
+        })
+    }
+
+    /// The error for a singular system: which unknowns have no equation.
+    fn unobservable(&self) -> ChainError {
+        let names = self.null_unknowns();
+        ChainError::Unobservable(format!(
+            "the markers seen give no equation for {}",
+            if names.is_empty() {
+                "some degrees of freedom".to_string()
+            } else {
+                names.join(", ")
+            }
+        ))
+    }
+
+    /// The unknowns in the near-null space of the last normal equations, by name.
+    fn null_unknowns(&self) -> Vec<String> {
+        let eig = self.h.clone().symmetric_eigen();
+        let top = eig.eigenvalues.amax().max(1e-300);
+        let mut out = Vec::new();
+        for (k, &l) in eig.eigenvalues.iter().enumerate() {
+            if l > 1e-10 * top {
+                continue;
+            }
+            let v = eig.eigenvectors.column(k);
+            for p in 0..self.params {
+                if v[p].abs() > 0.3 {
+                    let name = self.unknown_name(p);
+                    if !out.contains(&name) {
+                        out.push(name);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The name of unknown `p`: its coordinate's, or `<ball> about x|y|z`.
+    pub fn unknown_name(&self, p: usize) -> String {
+        if let Some(i) = self.param_of.iter().position(|&q| q == Some(p)) {
+            return self.model.coordinates[i].name.clone();
+        }
+        let ball0 = self.params - 3 * self.model.balls.len();
+        let b = (p - ball0) / 3;
+        format!(
+            "{} about its {} axis",
+            self.model.balls[b],
+            ["X", "Y", "Z"][(p - ball0) % 3]
+        )
+    }
+
+    /// Checks that every unknown has an equation when all markers are seen, at `state`
+    /// (the error names the unknowns that have none).
+    pub fn check_observable(&mut self, state: &ChainState) -> Result<(), ChainError> {
+        self.forward(state);
+        // Unit residuals are irrelevant to H; any finite observation will do.
+        let observed = self.predicted.clone();
+        self.normal_equations(&observed);
+        if self.null_unknowns().is_empty() {
+            Ok(())
+        } else {
+            Err(self.unobservable())
+        }
+    }
+
+    /// The lab axes and points of the columns of body `b`'s own joint at the last state
+    /// evaluated (for the generalized forces): `(coordinate or ball unknown, scale, rotation,
+    /// axis, point)`.
+    pub fn joint_axes(
+        &self,
+        b: usize,
+    ) -> impl Iterator<Item = (usize, f64, bool, Vector3<f64>, Vector3<f64>)> + '_ {
+        self.own[b].clone().map(move |c| {
+            let col = self.columns[c];
+            (
+                col.param,
+                col.scale,
+                col.rotation,
+                self.axis[c],
+                self.point[c],
+            )
+        })
+    }
+
+    /// Evaluates `state` (poses, marker positions, joint axes) without solving.
+    pub fn evaluate(&mut self, state: &ChainState) {
+        self.forward(state);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// A planar two-link arm: shoulder rotation about Z at the origin, elbow rotation about Z
+    /// at 0.3 m down the upper arm; one marker at each distal end.
+    fn two_link() -> ChainModel {
+        let z = Vector3::z_axis();
+        ChainModel {
+            bodies: vec![
+                Body {
+                    name: "upper".into(),
+                    parent: None,
+                    joint: "shoulder".into(),
+                    steps: vec![Step::Rotation {
+                        axis: z,
+                        drive: Drive::coordinate(0),
+                    }],
+                },
+                Body {
+                    name: "fore".into(),
+                    parent: Some(0),
+                    joint: "elbow".into(),
+                    steps: vec![
+                        Step::Fixed(Isometry3::translation(0.0, -0.3, 0.0)),
+                        Step::Rotation {
+                            axis: z,
+                            drive: Drive::coordinate(1),
+                        },
+                    ],
+                },
+            ],
+            coordinates: vec![
+                Coordinate {
+                    name: "shoulder_fe".into(),
+                    rotational: true,
+                    free: true,
+                },
+                Coordinate {
+                    name: "elbow_fe".into(),
+                    rotational: true,
+                    free: true,
+                },
+            ],
+            balls: vec![],
+            markers: vec![
+                ChainMarker {
+                    name: "EL".into(),
+                    body: 0,
+                    local: Vector3::new(0.0, -0.3, 0.0),
+                    weight: 1.0,
+                },
+                ChainMarker {
+                    name: "US".into(),
+                    body: 1,
+                    local: Vector3::new(0.0, -0.25, 0.0),
+                    weight: 1.0,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn two_link_closed_form() {
+        // Elbow at 0.3(sin a, −cos a); wrist 0.25 further at angle a + b.
+        let (a, b) = (0.4_f64, 1.1_f64);
+        let el = Vector3::new(0.3 * a.sin(), -0.3 * a.cos(), 0.0);
+        let us = el + Vector3::new(0.25 * (a + b).sin(), -0.25 * (a + b).cos(), 0.0);
+        let mut s = ChainSolver::new(two_link(), SolverOptions::default()).unwrap();
+        let mut st = s.model().zero_state();
+        let fit = s.solve(&mut st, &[el, us]).unwrap();
+        assert_relative_eq!(st.q[0], a, epsilon = 1e-12);
+        assert_relative_eq!(st.q[1], b, epsilon = 1e-12);
+        assert!(fit.rms_m < 1e-12, "{fit:?}");
+    }
+
+    #[test]
+    fn a_free_body_with_a_ball_recovers_any_pose() {
+        // A free body (translation + ball) with four markers: the fit is the exact pose.
+        let mut m = ChainModel {
+            bodies: vec![Body {
+                name: "thorax".into(),
+                parent: None,
+                joint: "free".into(),
+                steps: vec![
+                    Step::Translation {
+                        axis: Vector3::x_axis(),
+                        drive: Drive::coordinate(0),
+                    },
+                    Step::Translation {
+                        axis: Vector3::y_axis(),
+                        drive: Drive::coordinate(1),
+                    },
+                    Step::Translation {
+                        axis: Vector3::z_axis(),
+                        drive: Drive::coordinate(2),
+                    },
+                    Step::Ball { index: 0 },
+                ],
+            }],
+            coordinates: ["x", "y", "z"]
+                .iter()
+                .map(|n| Coordinate {
+                    name: n.to_string(),
+                    rotational: false,
+                    free: true,
+                })
+                .collect(),
+            balls: vec!["thorax".into()],
+            markers: vec![],
+        };
+        for (i, p) in [
+            [0.1, 0.0, 0.0],
+            [0.0, 0.2, 0.0],
+            [0.0, 0.0, 0.15],
+            [0.05, 0.05, 0.05],
+        ]
+        .iter()
+        .enumerate()
+        {
+            m.markers.push(ChainMarker {
+                name: format!("M{i}"),
+                body: 0,
+                local: Vector3::from(*p),
+                weight: 1.0,
+            });
+        }
+        let truth = Isometry3::new(Vector3::new(0.3, 1.2, -0.4), Vector3::new(2.0, -1.0, 0.5));
+        let obs: Vec<_> = m
+            .markers
+            .iter()
+            .map(|mk| (truth * nalgebra::Point3::from(mk.local)).coords)
+            .collect();
+        let mut s = ChainSolver::new(m, SolverOptions::default()).unwrap();
+        let mut st = s.model().zero_state();
+        s.solve(&mut st, &obs).unwrap();
+        let mut poses = [Isometry3::identity()];
+        s.model().body_poses(&st, &mut poses);
+        assert_relative_eq!(
+            poses[0].to_homogeneous(),
+            truth.to_homogeneous(),
+            epsilon = 1e-10
+        );
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let mut s = ChainSolver::new(two_link(), SolverOptions::default()).unwrap();
+        let st = ChainState {
+            q: vec![0.3, -0.7],
+            balls: vec![],
+        };
+        s.forward(&st);
+        let p0 = s.predicted.clone();
+        // Observations at the prediction + (1,0,0) for the wrist marker: g = Jᵀ r.
+        let mut obs = p0.clone();
+        obs[1] -= Vector3::new(1.0, 0.0, 0.0);
+        s.normal_equations(&obs);
+        for p in 0..2 {
+            let mut st2 = st.clone();
+            let h = 1e-7;
+            st2.q[p] += h;
+            s.forward(&st2);
+            let fd = (s.predicted[1] - p0[1]) / h;
+            assert_relative_eq!(s.g[p], fd.x, epsilon = 1e-6);
+        }
+    }
+
+    #[test]
+    fn an_unobservable_joint_is_named() {
+        // The wrist marker on the elbow axis: the elbow angle has no equation.
+        let mut m = two_link();
+        m.markers[1].local = Vector3::zeros();
+        let mut s = ChainSolver::new(m, SolverOptions::default()).unwrap();
+        let st = s.model().zero_state();
+        let e = s.check_observable(&st).unwrap_err().to_string();
+        assert!(e.contains("elbow_fe") && !e.contains("shoulder_fe"), "{e}");
+    }
+
+    #[test]
+    fn huber_bounds_the_pull_of_a_far_marker() {
+        // Three markers on the forearm, one 50 mm off: least squares moves the elbow angle
+        // by much more than Huber's loss with δ = 5 mm.
+        let mut m = two_link();
+        for (i, y) in [-0.1, -0.2].iter().enumerate() {
+            m.markers.push(ChainMarker {
+                name: format!("F{i}"),
+                body: 1,
+                local: Vector3::new(0.02, *y, 0.0),
+                weight: 1.0,
+            });
+        }
+        let truth = ChainState {
+            q: vec![0.2, 0.9],
+            balls: vec![],
+        };
+        let mut s = ChainSolver::new(m.clone(), SolverOptions::default()).unwrap();
+        s.forward(&truth);
+        let mut obs = s.predicted.clone();
+        obs[1] += Vector3::new(0.05, 0.0, 0.0);
+        let mut ls = m.zero_state();
+        s.solve(&mut ls, &obs).unwrap();
+        let mut hub = ChainSolver::new(
+            m.clone(),
+            SolverOptions {
+                huber_m: Some(0.005),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut hs = m.zero_state();
+        hub.solve(&mut hs, &obs).unwrap();
+        let e_ls = (ls.q[1] - truth.q[1]).abs();
+        let e_h = (hs.q[1] - truth.q[1]).abs();
+        assert!(e_h < 0.5 * e_ls, "huber {e_h} vs least squares {e_ls}");
+    }
+}
