@@ -35,8 +35,124 @@ pub struct ForceCsv {
     pub time_column: Option<usize>,
 }
 
-/// Tracking options (from the subject file's `[processing]`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// How the segments' poses are found from their markers (`[kinematics] solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// Each segment fitted on its own (six degrees of freedom per segment, CAST;
+    /// Cappozzo et al. 1995).
+    #[default]
+    Segments,
+    /// All segments of an arm at once, with joint models (global optimisation, Lu &
+    /// O'Connor 1999; OpenSim's inverse kinematics): [`crate::kinematics::chain`].
+    Chain,
+}
+
+/// A rotational degree of freedom of a joint, named by its angle (docs/conventions.md §3.1):
+/// about the proximal segment's Z (flexion), the floating X (abduction, carrying angle, wrist
+/// deviation) and the distal segment's Y (axial rotation, pronation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dof {
+    /// Flexion–extension, about Z.
+    Fe,
+    /// Abduction–adduction, carrying angle or deviation, about X.
+    Aa,
+    /// Axial rotation or pronation–supination, about Y.
+    Rot,
+}
+
+impl Dof {
+    /// The angle's name in column headers: `fe`, `aa`, `rot`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Dof::Fe => "fe",
+            Dof::Aa => "aa",
+            Dof::Rot => "rot",
+        }
+    }
+}
+
+/// The degrees of freedom of the chain's joints (`[kinematics.joints]`): the angles left
+/// free; the others are held at their static-trial values.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointDofs {
+    /// Humerothoracic joint; all three (the default) is a ball joint about the calibrated
+    /// shoulder centre.
+    #[serde(default = "all_dofs")]
+    pub shoulder: Vec<Dof>,
+    /// Elbow: flexion and pronation by default, the carrying angle fixed.
+    #[serde(default = "elbow_dofs")]
+    pub elbow: Vec<Dof>,
+    /// Wrist: flexion and deviation by default.
+    #[serde(default = "wrist_dofs")]
+    pub wrist: Vec<Dof>,
+}
+
+impl Default for JointDofs {
+    fn default() -> Self {
+        JointDofs {
+            shoulder: all_dofs(),
+            elbow: elbow_dofs(),
+            wrist: wrist_dofs(),
+        }
+    }
+}
+
+fn all_dofs() -> Vec<Dof> {
+    vec![Dof::Fe, Dof::Aa, Dof::Rot]
+}
+fn elbow_dofs() -> Vec<Dof> {
+    vec![Dof::Fe, Dof::Rot]
+}
+fn wrist_dofs() -> Vec<Dof> {
+    vec![Dof::Fe, Dof::Aa]
+}
+
+/// The `[kinematics]` table: which solver finds the poses, and the chain's settings.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct KinematicsConfig {
+    /// `"segments"` (default) or `"chain"`.
+    #[serde(default)]
+    pub solver: Solver,
+    /// The chain's humerothoracic centre may translate (three more unknowns, in the thorax's
+    /// axes): the shoulder girdle moves it.
+    #[serde(default)]
+    pub shoulder_translation: bool,
+    /// Huber's threshold of the chain's marker loss, mm: a marker further than this from
+    /// where the chain puts it pulls with a bounded force; 0 is plain least squares (as
+    /// OpenSim's inverse kinematics).
+    #[serde(default = "default_huber_mm")]
+    pub huber_mm: f64,
+    /// The chain's joints' degrees of freedom.
+    #[serde(default)]
+    pub joints: JointDofs,
+    /// Per-marker weights of the chain's cost (canonical names, as in `[labels]`); 1 where
+    /// absent.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub weights: BTreeMap<String, f64>,
+}
+
+impl Default for KinematicsConfig {
+    fn default() -> Self {
+        KinematicsConfig {
+            solver: Solver::Segments,
+            shoulder_translation: false,
+            huber_mm: default_huber_mm(),
+            joints: JointDofs::default(),
+            weights: BTreeMap::new(),
+        }
+    }
+}
+
+fn default_huber_mm() -> f64 {
+    10.0
+}
+
+/// Tracking options (from the subject file's `[processing]` and `[kinematics]`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrackingOptions {
     /// Effective low-pass cutoff of the zero-lag Butterworth filter, Hz; 0 disables filtering.
     pub lowpass_hz: f64,
@@ -53,6 +169,8 @@ pub struct TrackingOptions {
     /// A frame whose fit residual exceeds this gets no pose (no rigid body fits the markers
     /// there), m; 0 disables the rejection.
     pub reject_residual_m: f64,
+    /// The chain solver's settings (`None`: each segment on its own).
+    pub chain: Option<KinematicsConfig>,
 }
 
 impl Default for TrackingOptions {
@@ -63,6 +181,7 @@ impl Default for TrackingOptions {
             outlier_m: 0.020,
             warn_residual_m: 0.010,
             reject_residual_m: 0.025,
+            chain: None,
         }
     }
 }

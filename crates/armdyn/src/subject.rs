@@ -263,7 +263,8 @@ pub struct ProcessingConfig {
 }
 
 impl ProcessingConfig {
-    /// The tracking options these settings give.
+    /// The segment-wise tracking options these settings give (see
+    /// [`SubjectFile::tracking`] for the solver's).
     pub fn tracking(&self) -> crate::config::TrackingOptions {
         crate::config::TrackingOptions {
             lowpass_hz: self.lowpass_hz,
@@ -271,6 +272,7 @@ impl ProcessingConfig {
             outlier_m: self.marker_outlier_mm / 1000.0,
             warn_residual_m: self.max_residual_mm / 1000.0,
             reject_residual_m: self.reject_residual_mm / 1000.0,
+            chain: None,
         }
     }
 }
@@ -425,6 +427,13 @@ pub struct SubjectFile {
     /// static trial (docs/conventions.md §2.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plug_in_gait: Option<crate::config::PlugInGaitConfig>,
+    /// How the poses are found from the markers (`[kinematics]`: the solver and its joints).
+    #[serde(default, skip_serializing_if = "is_default_kinematics")]
+    pub kinematics: crate::config::KinematicsConfig,
+}
+
+fn is_default_kinematics(k: &crate::config::KinematicsConfig) -> bool {
+    *k == crate::config::KinematicsConfig::default()
 }
 
 /// How a pose signal's axes lie on its segment (`[poses] axes`).
@@ -519,6 +528,16 @@ fn default_gravity() -> [f64; 3] {
 }
 
 impl SubjectFile {
+    /// The tracking options of `[processing]` and `[kinematics]`: every way in tracks the
+    /// markers with these.
+    pub fn tracking(&self) -> crate::config::TrackingOptions {
+        crate::config::TrackingOptions {
+            chain: (self.kinematics.solver == crate::config::Solver::Chain)
+                .then(|| self.kinematics.clone()),
+            ..self.processing.tracking()
+        }
+    }
+
     /// The built-in default subject of `armdyn simulate`: a 30 kg, 1.35 m boy (docs/conventions.md §8).
     pub fn default_child() -> Self {
         SubjectFile {
@@ -542,6 +561,7 @@ impl SubjectFile {
             poses: None,
             probing: None,
             plug_in_gait: None,
+            kinematics: Default::default(),
         }
     }
 

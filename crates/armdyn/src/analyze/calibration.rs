@@ -1257,6 +1257,7 @@ fn calibrate_model(
             outlier_m: 0.0,
             warn_residual_m: 0.0,
             reject_residual_m: 0.0,
+            chain: None,
         };
         if let Ok(poses) = track(&cal, markers, &subject.labels, &raw) {
             for t in poses.segments() {

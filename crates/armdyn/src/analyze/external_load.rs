@@ -46,7 +46,7 @@ pub(crate) fn hand_load(
     let Some(sensor) = subject.sensor.as_ref().filter(|s| s.side == cal.side) else {
         return Ok(ext);
     };
-    let opts = subject.processing.tracking();
+    let opts = subject.tracking();
     let (f, m) = sensor_wrench(
         sensor,
         analogs,

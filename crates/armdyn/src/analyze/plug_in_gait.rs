@@ -386,7 +386,7 @@ pub fn read_trial(
     // holds in every frame, filled or filtered (filling or filtering each segment's pose on
     // its own would break the forearm's shared flexion axis). Longer gaps stay gaps of the
     // segments, named by the pose path, which does not filter these poses again.
-    let opts = subject.processing.tracking();
+    let opts = subject.tracking();
     let mut prep = MarkerPreparation::new(
         marker_filter(&opts, markers.rate_hz, path)?,
         opts.max_gap_frames,

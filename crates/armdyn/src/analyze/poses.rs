@@ -579,7 +579,7 @@ impl PoseTrial {
         let side = cal.side;
         let n = markers.frame_count();
         let range = markers.offset..markers.offset + n;
-        let opts = subject.processing.tracking();
+        let opts = subject.tracking();
         // Plug-in Gait's poses come from markers already filtered (and their construction
         // must hold frame by frame): not filtered again.
         let filter = match self.from {

@@ -20,7 +20,7 @@ pub(crate) fn track_arm(
         &model.calibrations[i],
         markers,
         &subject.labels,
-        &subject.processing.tracking(),
+        &subject.tracking(),
     )?)
 }
 

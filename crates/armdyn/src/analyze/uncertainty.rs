@@ -597,7 +597,7 @@ impl<'a> TrialDraws<'a> {
             }
         };
         let subject = &model.subject;
-        let opts = subject.processing.tracking();
+        let opts = subject.tracking();
         let mut poses = Vec::new();
         let mut landmarks = Vec::new();
         let mut noise: Vec<(usize, f64)> = Vec::new();
@@ -619,7 +619,8 @@ impl<'a> TrialDraws<'a> {
             // The unfiltered fit residual of each segment: noise and skin motion as measured.
             let raw = crate::kinematics::tracking::TrackingOptions {
                 lowpass_hz: 0.0,
-                ..opts
+                chain: None,
+                ..opts.clone()
             };
             let raw_poses = track(cal, &markers, &subject.labels, &raw)?;
             for t in raw_poses.segments() {
@@ -766,7 +767,7 @@ impl<'a> TrialDraws<'a> {
         } else {
             &self.markers
         };
-        let opts = subject.processing.tracking();
+        let opts = subject.tracking();
         let mut out = vec![f64::NAN; self.frames * self.width];
         let mut row = Vec::with_capacity(36);
         let mut scratch = Vec::new();

@@ -284,23 +284,37 @@ pub fn track(
         labels,
         opts,
         timeline: trial.timeline(),
+        min_markers: if opts.chain.is_some() { 1 } else { 3 },
     };
-    let thorax = match &cal.thorax {
-        Some(t) => ctx.track_segment(t, true, &mut prep, &mut warnings)?,
-        None => None,
+    let (thorax, upper_arm, forearm, hand) = if let Some(cfg) = &opts.chain {
+        let c = ctx.track_chain(cfg, &mut prep, &mut warnings)?;
+        (c.thorax, c.upper_arm, c.forearm, c.hand)
+    } else {
+        let thorax = match &cal.thorax {
+            Some(t) => ctx.track_segment(t, true, &mut prep, &mut warnings)?,
+            None => None,
+        };
+        let upper_arm = ctx
+            .track_segment(&cal.upper_arm, true, &mut prep, &mut warnings)?
+            .expect("required");
+        let forearm = ctx
+            .track_segment(&cal.forearm, true, &mut prep, &mut warnings)?
+            .expect("required");
+        let hand = match &cal.hand {
+            Some(h) => ctx.track_segment(h, false, &mut prep, &mut warnings)?,
+            None => None,
+        };
+        (thorax, upper_arm, forearm, hand)
     };
-    let upper_arm = ctx
-        .track_segment(&cal.upper_arm, true, &mut prep, &mut warnings)?
-        .expect("required");
-    let forearm = ctx
-        .track_segment(&cal.forearm, true, &mut prep, &mut warnings)?
-        .expect("required");
+    // The clavicle has angles only: always fitted on its own.
     let clavicle = match &cal.clavicle {
-        Some(c) => ctx.track_segment(c, false, &mut prep, &mut warnings)?,
-        None => None,
-    };
-    let hand = match &cal.hand {
-        Some(h) => ctx.track_segment(h, false, &mut prep, &mut warnings)?,
+        Some(c) => {
+            let own = SegmentContext {
+                min_markers: 3,
+                ..ctx
+            };
+            own.track_segment(c, false, &mut prep, &mut warnings)?
+        }
         None => None,
     };
     Ok(TrialPoses {
@@ -315,6 +329,8 @@ pub fn track(
     })
 }
 
+mod chain;
+
 /// What every segment of one arm's tracking shares.
 struct SegmentContext<'a> {
     cal: &'a Calibration,
@@ -322,6 +338,8 @@ struct SegmentContext<'a> {
     labels: &'a BTreeMap<String, String>,
     opts: &'a TrackingOptions,
     timeline: super::markers::Timeline,
+    /// The fewest markers a segment is tracked with: 3 for its own fit, 1 in the chain.
+    min_markers: usize,
 }
 
 /// How a marker's sample was obtained.
@@ -481,14 +499,16 @@ impl SegmentContext<'_> {
             local.push(*l);
             names.push(name.clone());
         }
-        if names.len() < 3 {
+        if names.len() < self.min_markers {
             let msg = format!(
-                "{} {}: {} of its {} calibrated markers are in the trial ({}); at least 3 are needed — do the trial's markers match the static trial?",
+                "{} {}: {} of its {} calibrated markers are in the trial ({}); at least {} {} needed — do the trial's markers match the static trial?",
                 cal.side,
                 segment,
                 names.len(),
                 seg.markers.len(),
-                seg.markers.join(", ")
+                seg.markers.join(", "),
+                self.min_markers,
+                if self.min_markers == 1 { "is" } else { "are" }
             );
             if required {
                 return Err(KinematicsError::TooFewMarkers {

@@ -2,6 +2,7 @@
 //! file, as ripgrep lays them out.
 
 mod arm_chain_reference;
+mod chain;
 mod checks;
 mod common;
 mod jcs_projection;

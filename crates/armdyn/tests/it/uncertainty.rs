@@ -368,7 +368,7 @@ fn bands_over_fewer_draws_are_named() {
         &model.calibrations[0],
         &lab.dynamic_markers,
         &model.subject.labels,
-        &model.subject.processing.tracking(),
+        &model.subject.tracking(),
     )
     .unwrap();
     let worst = poses

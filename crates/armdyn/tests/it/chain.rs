@@ -1,0 +1,178 @@
+//! The chain solver (`[kinematics] solver = "chain"`) against the virtual lab's truth.
+//!
+//! Tolerances: on exact markers (no noise, no filter) the chain's joints are the lab's own
+//! (ball shoulder, 2-DoF elbow and wrist with the other angle at its static value), so the
+//! angles are recovered to rounding: measured ≤ 1.9e-12°, tolerance 1e-10°; the loads equal
+//! the segment-wise fit's to 7e-13 of their peak, tolerance 1e-11.
+
+use armdyn::analyze::{StaticTrial, TrialOptions, TrialResult, analyze_data, calibrate_subject};
+use armdyn::config::Solver;
+use armdyn::subject::SubjectFile;
+use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
+use std::path::Path;
+
+fn analysed(lab: &VirtualLab, subject: &SubjectFile) -> TrialResult {
+    let model = calibrate_subject(
+        subject,
+        Path::new("subject.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    analyze_data(
+        &model,
+        &lab.dynamic_markers,
+        &lab.analogs,
+        &TrialOptions::default(),
+    )
+    .unwrap()
+}
+
+/// The virtual lab's smooth movement (every joint moves; the elbow's carrying angle and the
+/// wrist's axial rotation stay put, as the chain's default joints assume).
+fn movement(noise_mm: f64, soft_tissue_mm: f64) -> SynthConfig {
+    let mut c: SynthConfig = toml::from_str(&format!(
+        r#"
+iro_deg = 30
+duration_s = 6.0
+marker_noise_mm = {noise_mm}
+[shoulder]
+fe = {{ kind = "minimum-jerk", from_deg = 0, to_deg = 150, duration_s = 2, start_s = 1, return_s = 3.5 }}
+aa = {{ kind = "minimum-jerk", from_deg = 0, to_deg = -20, duration_s = 2, start_s = 1.2 }}
+[elbow]
+fe = {{ kind = "minimum-jerk", from_deg = 10, to_deg = 90, duration_s = 1.5, start_s = 1, return_s = 3 }}
+rot = {{ kind = "minimum-jerk", from_deg = 0, to_deg = 60, duration_s = 2, start_s = 1 }}
+[wrist]
+fe = {{ kind = "minimum-jerk", from_deg = 0, to_deg = 30, duration_s = 1, start_s = 2, return_s = 3.5 }}
+aa = {{ kind = "constant", value_deg = 10 }}
+[thorax]
+tilt_deg = [5.0, -3.0, 20.0]
+sway_deg = [3.0, 2.0, 4.0]
+"#
+    ))
+    .unwrap();
+    if soft_tissue_mm > 0.0 {
+        c.soft_tissue = Some(armdyn::synth::SoftTissue {
+            amplitude_mm: soft_tissue_mm,
+        });
+    }
+    c
+}
+
+/// RMS angle errors (degrees, [joint][fe, aa, rot]) and RMS moment errors (% of peak,
+/// [shoulder, elbow]) of `r` against the lab's truth, the four frames at each end left out
+/// (one-sided differences there).
+fn errors(lab: &VirtualLab, r: &TrialResult) -> ([[f64; 3]; 3], [f64; 2]) {
+    let arm = &r.arms[0];
+    let truth = &lab.trial.trajectory.angles;
+    let n = truth.len();
+    let mut angles = [[0.0; 3]; 3];
+    for (j, ours) in [
+        arm.shoulder.as_ref().unwrap(),
+        &arm.elbow,
+        arm.wrist.as_ref().unwrap(),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for (c, out) in angles[j].iter_mut().enumerate() {
+            let sq: f64 = (4..n - 4)
+                .map(|k| {
+                    let t = [truth[k].shoulder, truth[k].elbow, truth[k].wrist][j][c].angle;
+                    (ours.angles[k][c] - t).to_degrees().powi(2)
+                })
+                .sum();
+            *out = (sq / (n - 8) as f64).sqrt();
+        }
+    }
+    let mut loads = [0.0; 2];
+    for (out, joint) in loads
+        .iter_mut()
+        .zip([armdyn::model::Joint::Shoulder, armdyn::model::Joint::Elbow])
+    {
+        let (o, t) = (
+            arm.loads.joint(joint).unwrap(),
+            lab.trial.loads.joint(joint).unwrap(),
+        );
+        let peak = t
+            .moment_anatomical
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.norm()));
+        let sq: f64 = (4..n - 4)
+            .map(|k| {
+                (o.moment_anatomical[k] - t.moment_anatomical[k])
+                    .norm()
+                    .powi(2)
+            })
+            .sum();
+        *out = 100.0 * (sq / (n - 8) as f64).sqrt() / peak;
+    }
+    (angles, loads)
+}
+
+fn subject(lab: &VirtualLab, solver: Solver, lowpass_hz: f64) -> SubjectFile {
+    let mut s = lab.subject.clone();
+    s.processing.lowpass_hz = lowpass_hz;
+    s.kinematics.solver = solver;
+    s
+}
+
+#[test]
+fn the_chain_recovers_exact_markers() {
+    let lab = virtual_lab(&movement(0.0, 0.0), Path::new("<test>")).unwrap();
+    let r = analysed(&lab, &subject(&lab, Solver::Chain, 0.0));
+    let (a, _) = errors(&lab, &r);
+    eprintln!("chain on exact markers: angles {a:?}°");
+    assert!(a.iter().flatten().all(|e| *e < 1e-10), "{a:?}");
+    // The loads are the segment-wise fit's (both exact; the sensor's noise is in both).
+    let seg = analysed(&lab, &subject(&lab, Solver::Segments, 0.0));
+    for joint in armdyn::model::Joint::LOADED {
+        let (c, s) = (
+            r.arms[0].loads.joint(joint).unwrap(),
+            seg.arms[0].loads.joint(joint).unwrap(),
+        );
+        let peak = s.moment.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+        let worst = c
+            .moment
+            .iter()
+            .zip(&s.moment)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "{joint:?}: chain vs segments moment {:.1e} of peak",
+            worst / peak
+        );
+        assert!(worst < 1e-11 * peak, "{joint:?}: {worst} of {peak}");
+    }
+}
+
+#[test]
+fn the_chain_against_skin_motion() {
+    let lab = virtual_lab(&movement(0.0, 10.0), Path::new("<test>")).unwrap();
+    let names = ["shoulder", "elbow", "wrist"];
+    let mut rows = Vec::new();
+    for solver in [Solver::Segments, Solver::Chain] {
+        let r = analysed(&lab, &subject(&lab, solver, 6.0));
+        let (a, l) = errors(&lab, &r);
+        for j in 0..3 {
+            eprintln!(
+                "{solver:?}, 10 mm skin motion, {} fe/aa/rot RMS error {:.2?}°",
+                names[j], a[j]
+            );
+        }
+        eprintln!("{solver:?}: shoulder/elbow moment RMS error {l:.2?} % of peak");
+        rows.push((a, l, r));
+    }
+    let (seg, chain) = (&rows[0], &rows[1]);
+    // The chain's carrying angle is its static value in every frame, by construction.
+    let aa: Vec<f64> = chain.2.arms[0].elbow.angles.iter().map(|a| a[1]).collect();
+    let spread =
+        aa.iter().fold(f64::MIN, |m, v| m.max(*v)) - aa.iter().fold(f64::MAX, |m, v| m.min(*v));
+    assert!(spread.to_degrees() < 1e-9, "carrying angle spread {spread}");
+    // The joint models keep the skin's slide out of the elbow's carrying angle and pronation.
+    assert!(
+        chain.0[1][1] < seg.0[1][1],
+        "{:?} {:?}",
+        chain.0[1],
+        seg.0[1]
+    );
+}
