@@ -788,6 +788,7 @@ impl SubjectFile {
             }
         }
         self.validate_segments(file)?;
+        self.validate_kinematics(file)?;
         if let Some(s) = &self.sensor {
             self.validate_sensor(s, file)?;
         }
@@ -858,6 +859,67 @@ impl SubjectFile {
 
     /// [`Self::validate`]'s `[segments.*]` rules: names, and explicit values that are finite,
     /// positive and physically possible.
+    /// The `[kinematics]` rules: the chain's settings apply to the chain solver on markers.
+    fn validate_kinematics(&self, file: &Path) -> Result<(), ConfigError> {
+        use crate::config::{KinematicsConfig, Solver};
+        let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
+        let k = &self.kinematics;
+        if k.solver == Solver::Segments {
+            let d = KinematicsConfig::default();
+            if k.shoulder_translation
+                || k.huber_mm != d.huber_mm
+                || k.joints != d.joints
+                || !k.weights.is_empty()
+            {
+                return err(
+                    "kinematics.solver",
+                    "shoulder_translation, huber_mm, [kinematics.joints] and [kinematics.weights] are the chain solver's settings: set solver = \"chain\" or remove them".into(),
+                );
+            }
+            return Ok(());
+        }
+        if self.poses.is_some() || self.plug_in_gait.is_some() {
+            return err(
+                "kinematics.solver",
+                "the chain solver fits markers to the calibrated segments of a static trial; with [poses] or [plug_in_gait] the poses come from the trials themselves".into(),
+            );
+        }
+        if !(0.0..=100.0).contains(&k.huber_mm) {
+            return err(
+                "kinematics.huber_mm",
+                format!(
+                    "{} mm: give 0 (least squares) to 100 mm (a few times the markers' residuals)",
+                    significant(k.huber_mm)
+                ),
+            );
+        }
+        for (joint, dofs) in [
+            ("shoulder", &k.joints.shoulder),
+            ("elbow", &k.joints.elbow),
+            ("wrist", &k.joints.wrist),
+        ] {
+            let mut seen = dofs.clone();
+            seen.sort();
+            seen.dedup();
+            if seen.len() != dofs.len() {
+                return err(
+                    &format!("kinematics.joints.{joint}"),
+                    "an angle is listed twice: give each of \"fe\", \"aa\", \"rot\" at most once"
+                        .into(),
+                );
+            }
+        }
+        for (name, w) in &k.weights {
+            if !(w.is_finite() && *w >= 0.0) {
+                return err(
+                    &format!("kinematics.weights.{name}"),
+                    format!("{}: a weight is a finite number ≥ 0", significant(*w)),
+                );
+            }
+        }
+        Ok(())
+    }
+
     fn validate_segments(&self, file: &Path) -> Result<(), ConfigError> {
         let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
         for (name, seg) in &self.segments {

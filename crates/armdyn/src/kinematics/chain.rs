@@ -555,6 +555,13 @@ impl ChainSolver {
                 let Some(ch) = Cholesky::new(a) else {
                     return Err(self.unobservable());
                 };
+                // An unknown without an equation leaves only the damping on its pivot.
+                let l = ch.l_dirty();
+                let top = (0..self.params).fold(0.0f64, |m, i| m.max(self.h[(i, i)]));
+                if (0..self.params).any(|i| l[(i, i)] * l[(i, i)] < 1e-10 * top) {
+                    self.work = Some(ch.unpack());
+                    return Err(self.unobservable());
+                }
                 self.g.copy_from(&self.g0);
                 self.g.neg_mut();
                 ch.solve_mut(&mut self.g);

@@ -176,3 +176,88 @@ fn the_chain_against_skin_motion() {
         seg.0[1]
     );
 }
+
+#[test]
+fn the_chains_settings_are_checked() {
+    let lab = virtual_lab(&movement(0.0, 0.0), Path::new("<test>")).unwrap();
+    let base = toml::to_string(&lab.subject).unwrap();
+    let read = |extra: &str| {
+        SubjectFile::from_toml(&format!("{base}\n{extra}"), Path::new("s.toml"))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    assert!(read("[kinematics]\nsolver = \"chain\"\nhuber_mm = 0").is_ok());
+    for (extra, key, what) in [
+        (
+            "[kinematics]\nhuber_mm = 5",
+            "kinematics.solver",
+            "solver = \"chain\"",
+        ),
+        (
+            "[kinematics]\nsolver = \"chain\"\nhuber_mm = -1",
+            "kinematics.huber_mm",
+            "-1 mm",
+        ),
+        (
+            "[kinematics]\nsolver = \"chain\"\n[kinematics.joints]\nelbow = [\"fe\", \"fe\"]",
+            "kinematics.joints.elbow",
+            "listed twice",
+        ),
+        (
+            "[kinematics]\nsolver = \"chain\"\n[kinematics.weights]\nREL = -2",
+            "kinematics.weights.REL",
+            "≥ 0",
+        ),
+        (
+            "[kinematics]\nsolver = \"kalman\"",
+            "kalman",
+            "`segments` or `chain`",
+        ),
+    ] {
+        let e = read(extra).unwrap_err();
+        assert!(e.contains(key) && e.contains(what), "{extra}: {e}");
+    }
+}
+
+#[test]
+fn a_joint_without_equations_is_named() {
+    // A hand with one marker in the trial and a 3-DoF wrist: the rotation about the line
+    // from the wrist centre to that marker has no equation.
+    let lab = virtual_lab(&movement(0.0, 0.0), Path::new("<test>")).unwrap();
+    let mut s = subject(&lab, Solver::Chain, 0.0);
+    s.kinematics.joints.wrist = vec![
+        armdyn::config::Dof::Fe,
+        armdyn::config::Dof::Aa,
+        armdyn::config::Dof::Rot,
+    ];
+    let mut dynamic = lab.dynamic_markers.clone();
+    // Keep one hand marker: the hand's three rotations have 3 equations, one of them (about
+    // the line from the wrist centre to that marker) none.
+    let model = calibrate_subject(
+        &s,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let hand = model.calibrations[0].hand.as_ref().unwrap();
+    let keep = hand
+        .markers
+        .iter()
+        .find(|m| m.starts_with("RHA"))
+        .unwrap()
+        .clone();
+    for name in &hand.markers {
+        if *name == keep {
+            continue;
+        }
+        if let Some(i) = dynamic.find(name, &s.labels) {
+            dynamic.labels[i] = format!("unused{i}");
+        }
+    }
+    let e = analyze_data(&model, &dynamic, &lab.analogs, &TrialOptions::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    eprintln!("{e}");
+    assert!(e.contains("wrist") && e.contains("no equation"), "{e}");
+}

@@ -195,41 +195,7 @@ fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usi
 fn pyomeca_box_handling() {
     let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
-    let map = [
-        ("IJ", "STER"),
-        ("PX", "XIPH"),
-        ("C7", "T1"),
-        ("T8", "T10"),
-        ("TH1", "STERr"),
-        ("TH2", "STERl"),
-        ("RSC", "CLAV_SC"),
-        ("RAC", "CLAV_AC"),
-        ("RCL1", "CLAVm"),
-        ("RCL2", "CLAV_ant"),
-        ("RCL3", "CLAV_post"),
-        ("RCL4", "CLAVl"),
-        ("RSHA", "ACRO_tip"),
-        ("RSHP", "SCAP_AA"),
-        ("REL", "EPICl"),
-        ("REM", "EPICm"),
-        ("RUA1", "ARMl"),
-        ("RUA2", "ARMm"),
-        ("RUA3", "ARMp_up"),
-        ("RUA4", "ARMp_do"),
-        ("RUA5", "DELT"),
-        ("RRS", "STYLr"),
-        ("RUS", "STYLu"),
-        ("RFA1", "LARMm"),
-        ("RFA2", "LARMl"),
-        ("RFA3", "LARM_elb"),
-        ("RFA4", "LARM_ant"),
-        ("RFA5", "STYLr_up"),
-        ("RMH2", "INDEX"),
-        ("RMH5", "LASTC"),
-        ("RHA1", "MEDH"),
-        ("RHA2", "LATH"),
-        ("RHA3", "WRIST"),
-    ];
+    let map = PYOMECA_MAP;
     let s = subject(60.0, 1.65, "female", &map);
     let (model, result) = analyse(&s, "pyomeca.toml", &dynamic);
     let cols = [
@@ -311,6 +277,62 @@ fn pyomeca_box_handling() {
         .map(str::to_string)
         .collect();
     assert_eq!(cells[wrist], "", "a gap is an empty cell");
+}
+
+/// pyomeca's trial with the chain solver: the wrist's axial rotation and the elbow's carrying
+/// angle are held by the joints, so the hand cluster's loss of two markers (frames 166–170,
+/// where the segment-wise fit swings the wrist's axial rotation by ~50° in 5 frames) makes no
+/// step, and the carrying angle keeps its static value.
+#[test]
+fn pyomeca_box_handling_with_the_chain() {
+    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let dynamic = MarkerData::read(&path, None).unwrap();
+    let mut s = subject(60.0, 1.65, "female", &PYOMECA_MAP);
+    let fastest = |r: &armdyn::analyze::TrialResult, col: &str| {
+        let (cols, rows) = table(r);
+        let c = cols.iter().position(|x| x == col).unwrap();
+        let rate = dynamic.rate_hz;
+        rows.windows(2)
+            .map(|w| (w[1][c] - w[0][c]).abs() * rate)
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, f64::max)
+    };
+    let spread = |r: &armdyn::analyze::TrialResult, col: &str| {
+        let (lo, hi, _) = range_deg(r, col);
+        hi - lo
+    };
+    let (_, segments) = analyse(&s, "pyomeca.toml", &dynamic);
+    s.kinematics.solver = armdyn::config::Solver::Chain;
+    let (model, chain) = analyse(&s, "pyomeca.toml", &dynamic);
+    for (name, r) in [("segments", &segments), ("chain", &chain)] {
+        eprintln!(
+            "{name}: fastest wrist axial rotation {:.0} °/s, elbow carrying angle range {:.2}°, elbow flexion {:?}",
+            fastest(r, "r_wrist_angle_rot_deg"),
+            spread(r, "r_elbow_angle_aa_deg"),
+            range_deg(r, "r_elbow_angle_fe_deg")
+        );
+    }
+    assert!(fastest(&chain, "r_wrist_angle_rot_deg") < 3000.0);
+    // The carrying angle within 1° of its static value (here: constant to rounding).
+    let (cols, rows) = table(&chain);
+    let c = cols
+        .iter()
+        .position(|x| x == "r_elbow_angle_aa_deg")
+        .unwrap();
+    let cal = &model.calibrations[0];
+    let rel = cal.upper_arm.static_frame.rotation.transpose() * cal.forearm.static_frame.rotation;
+    let static_aa = armdyn::rotation::Sequence::ZXY.decompose(&rel).angles[1].to_degrees();
+    let off = rows
+        .iter()
+        .map(|r| (r[c] - static_aa).abs())
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    assert!(
+        off < 1e-6,
+        "carrying angle {off}° from its static {static_aa}°"
+    );
+    // The chain still moves the elbow as the segment-wise fit does.
+    check_elbow(&chain, &["r_shoulder_angle_fe_deg"], 579, 20.0);
 }
 
 /// kineticstoolkit's racing-wheelchair trial (OptiTrack, metres, 70 Hz): right-arm clusters
