@@ -609,28 +609,36 @@ impl ChainSolver {
         })
     }
 
-    /// The error for a singular system: which unknowns have no equation.
+    /// The error for a singular system: how many degrees of freedom have no equation, and
+    /// which unknowns they involve.
     fn unobservable(&self) -> ChainError {
-        let names = self.null_unknowns();
+        let (missing, names) = self.null_unknowns();
         ChainError::Unobservable(format!(
-            "the markers seen give no equation for {}",
+            "{} without an equation, in: {}",
+            match missing {
+                0 | 1 => "1 degree of freedom".to_string(),
+                n => format!("{n} degrees of freedom"),
+            },
             if names.is_empty() {
-                "some degrees of freedom".to_string()
+                "the chain".to_string()
             } else {
                 names.join(", ")
             }
         ))
     }
 
-    /// The unknowns in the near-null space of the last normal equations, by name.
-    fn null_unknowns(&self) -> Vec<String> {
+    /// The near-null space of the last normal equations: its dimension, and the unknowns it
+    /// involves by name (a ball once, as `<joint> rotation`).
+    fn null_unknowns(&self) -> (usize, Vec<String>) {
         let eig = self.h.clone().symmetric_eigen();
         let top = eig.eigenvalues.amax().max(1e-300);
         let mut out = Vec::new();
+        let mut missing = 0;
         for (k, &l) in eig.eigenvalues.iter().enumerate() {
             if l > 1e-10 * top {
                 continue;
             }
+            missing += 1;
             let v = eig.eigenvectors.column(k);
             for p in 0..self.params {
                 if v[p].abs() > 0.3 {
@@ -641,21 +649,16 @@ impl ChainSolver {
                 }
             }
         }
-        out
+        (missing, out)
     }
 
-    /// The name of unknown `p`: its coordinate's, or `<ball> about x|y|z`.
+    /// The name of unknown `p`: its coordinate's, or `<ball> rotation`.
     pub fn unknown_name(&self, p: usize) -> String {
         if let Some(i) = self.param_of.iter().position(|&q| q == Some(p)) {
             return self.model.coordinates[i].name.clone();
         }
         let ball0 = self.params - 3 * self.model.balls.len();
-        let b = (p - ball0) / 3;
-        format!(
-            "{} about its {} axis",
-            self.model.balls[b],
-            ["X", "Y", "Z"][(p - ball0) % 3]
-        )
+        format!("{} rotation", self.model.balls[(p - ball0) / 3])
     }
 
     /// Checks that every unknown has an equation when all markers are seen, at `state`
@@ -665,7 +668,7 @@ impl ChainSolver {
         // Unit residuals are irrelevant to H; any finite observation will do.
         let observed = self.predicted.clone();
         self.normal_equations(&observed);
-        if self.null_unknowns().is_empty() {
+        if self.null_unknowns().0 == 0 {
             Ok(())
         } else {
             Err(self.unobservable())

@@ -259,5 +259,8 @@ fn a_joint_without_equations_is_named() {
         .unwrap_err()
         .to_string();
     eprintln!("{e}");
-    assert!(e.contains("wrist") && e.contains("no equation"), "{e}");
+    assert!(
+        e.contains("leave 1 degree of freedom without an equation, in: wrist rotation"),
+        "{e}"
+    );
 }

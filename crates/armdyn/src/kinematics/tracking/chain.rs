@@ -134,7 +134,7 @@ impl SegmentContext<'_> {
         .map_err(|e| self.chain_error(e.to_string()))?;
         solver.check_observable(&state0).map_err(|e| {
             self.chain_error(format!(
-                "{e} with all of the arm's markers seen in the static pose; give the segment more markers, or fewer degrees of freedom in [kinematics.joints]"
+                "the trial's markers (all of them seen) leave {e}; give the segment more markers, or fewer degrees of freedom in [kinematics.joints]"
             ))
         })?;
         self.solve_frames(&mut solver, &links, state0, warnings)
