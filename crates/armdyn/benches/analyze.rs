@@ -103,6 +103,46 @@ fn main() {
         t_all,
         n as f64 / t_all / 1e3
     );
+    // The chain solver (`[kinematics] solver = "chain"`): tracking alone, then the analysis
+    // in memory and end to end.
+    let mut chain_subject = lab.subject.clone();
+    chain_subject.kinematics.solver = armdyn::config::Solver::Chain;
+    let chain_opts = chain_subject.tracking();
+    let cal = calibrate(
+        &lab.static_markers,
+        armdyn::model::Side::Right,
+        &lab.subject.labels,
+        Default::default(),
+    )
+    .expect("calibrate");
+    let (t_chain, _) = best(3, || {
+        track(&cal, &lab.dynamic_markers, &lab.subject.labels, &chain_opts).expect("chain")
+    });
+    println!(
+        "chain tracking (gap fill + 6 Hz filter + one least-squares problem per frame): {:.3} s = {:.0} k frames/s",
+        t_chain,
+        n as f64 / t_chain / 1e3
+    );
+    let (t_chain_all, _) = best(3, || {
+        let model = calibrate_subject(
+            &chain_subject,
+            Path::new("subject.toml"),
+            &StaticTrial::data(&lab.static_markers),
+        )
+        .expect("model");
+        analyze_data(
+            &model,
+            &lab.dynamic_markers,
+            &lab.analogs,
+            &TrialOptions::default(),
+        )
+        .expect("analyze")
+    });
+    println!(
+        "analyze in memory with the chain: {:.3} s = {:.0} k frames/s",
+        t_chain_all,
+        n as f64 / t_chain_all / 1e3
+    );
     if std::env::var_os("ARMDYN_BENCH_NO_FILES").is_some() {
         return;
     }
@@ -172,6 +212,24 @@ fn main() {
         "  replacing a previous run's outputs: {:.3} s = {:.0} k frames/s",
         t_over,
         n as f64 / t_over / 1e3
+    );
+    let (t_chain_e2e, _) = best(3, || {
+        run += 1;
+        let fresh = dir.join(format!("run{run}"));
+        std::fs::create_dir_all(&fresh).expect("output directory");
+        let model = calibrate_subject(
+            &chain_subject,
+            &out.subject_toml,
+            &StaticTrial::file(&out.static_c3d),
+        )
+        .expect("model");
+        let r = analyze_trial(&model, &out.dynamic_c3d, &TrialOptions::default()).expect("analyze");
+        write_outputs(&model, &r, &fresh).expect("write")
+    });
+    println!(
+        "analyze end to end with the chain: {:.3} s = {:.0} k frames/s",
+        t_chain_e2e,
+        n as f64 / t_chain_e2e / 1e3
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
