@@ -328,17 +328,33 @@ fn analyze_with(
             ));
         }
         if let Some(p) = &arm.poses {
-            arm.quality = [
-                Some(&p.upper_arm),
-                Some(&p.forearm),
-                p.thorax.as_ref(),
-                p.clavicle.as_ref(),
-                p.hand.as_ref(),
-            ]
-            .into_iter()
-            .flatten()
-            .map(|t| quality::quality(side, t))
-            .collect();
+            // The joint centres each proximal segment carries, from the static trial.
+            use crate::kinematics::calibration::SegmentCalibration as Cal;
+            use crate::kinematics::tracking::SegmentTrack as Track;
+            let gap = |joint: &str, prox: Option<(&Track, &Cal)>, dist: Option<(&Track, &Cal)>| {
+                let ((pt, pc), (dt, dc)) = (prox?, dist?);
+                let (p0, d0) = (&pc.static_frame, &dc.static_frame);
+                let centre = p0.rotation.transpose() * (d0.origin - p0.origin);
+                quality::JointGap::between(joint, pt, dt, &centre)
+            };
+            let ua = Some((&p.upper_arm, &cal.upper_arm));
+            let fa = Some((&p.forearm, &cal.forearm));
+            let th = p.thorax.as_ref().zip(cal.thorax.as_ref());
+            let ha = p.hand.as_ref().zip(cal.hand.as_ref());
+            arm.quality = vec![
+                quality::quality(side, &p.upper_arm, gap("shoulder", th, ua)),
+                quality::quality(side, &p.forearm, gap("elbow", ua, fa)),
+            ];
+            arm.quality.extend(
+                [p.thorax.as_ref(), p.clavicle.as_ref()]
+                    .into_iter()
+                    .flatten()
+                    .map(|t| quality::quality(side, t, None)),
+            );
+            if let Some(h) = &p.hand {
+                arm.quality
+                    .push(quality::quality(side, h, gap("wrist", fa, ha)));
+            }
         }
         reconstructed.push(arm.poses.as_ref().map_or(Vec::new(), |p| {
             let tracks = [

@@ -696,6 +696,7 @@ fn track_signal(
         origin: vec![nan3; n],
         rms_m: vec![f64::NAN; n],
         markers: vec![s.label.clone()],
+        marker_residual_m: Vec::new(),
         reconstructed: Vec::new(),
     };
     let mut observed = [Vector3::zeros(); 4];

@@ -71,10 +71,66 @@ pub struct SegmentQuality {
     /// (the rest filled by a cubic, or a 3-marker cluster's pose left out and bridged): a
     /// reconstruction, not a measurement.
     pub reconstructed_frames: usize,
+    /// Each marker's distance from where the pose puts it, over the frames it was seen.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub marker_residuals: Vec<MarkerResidual>,
+    /// The segment's proximal joint: the distance between its centre as this segment carries
+    /// it and as the proximal segment does (0 with the chain solver, by construction; the
+    /// segment-wise fit lets skin motion pull them apart).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_gap: Option<JointGap>,
 }
 
-/// A segment's tracking quality over a trial.
-pub(crate) fn quality(side: Side, t: &SegmentTrack) -> SegmentQuality {
+/// One marker's fit residual over a trial.
+#[derive(Debug, Clone, Serialize)]
+pub struct MarkerResidual {
+    /// Canonical name.
+    pub marker: String,
+    /// RMS over the frames it was seen, mm.
+    pub rms_mm: f64,
+    /// Largest, mm.
+    pub max_mm: f64,
+}
+
+/// The gap at a joint between the centre two segments carry (`|o_distal − T_proximal·c|`,
+/// with `c` the centre in the proximal segment's frame from the static trial).
+#[derive(Debug, Clone, Serialize)]
+pub struct JointGap {
+    /// `shoulder`, `elbow` or `wrist`.
+    pub joint: String,
+    /// RMS over the frames both segments have a pose, mm.
+    pub rms_mm: f64,
+    /// Largest, mm.
+    pub max_mm: f64,
+}
+
+impl JointGap {
+    /// The gap at `joint` between `proximal` (carrying the centre at `centre_m`, its own
+    /// frame) and `distal` (whose origin is the centre).
+    pub(crate) fn between(
+        joint: &str,
+        proximal: &SegmentTrack,
+        distal: &SegmentTrack,
+        centre_m: &nalgebra::Vector3<f64>,
+    ) -> Option<JointGap> {
+        let d: Vec<f64> = proximal
+            .rotation
+            .iter()
+            .zip(&proximal.origin)
+            .zip(&distal.origin)
+            .map(|((r, o), od)| (o + r * centre_m - od).norm())
+            .filter(|d| d.is_finite())
+            .collect();
+        (!d.is_empty()).then(|| JointGap {
+            joint: joint.to_string(),
+            rms_mm: 1000.0 * (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt(),
+            max_mm: 1000.0 * d.iter().copied().fold(0.0, f64::max),
+        })
+    }
+}
+
+/// A segment's tracking quality over a trial (`gap`: at its proximal joint).
+pub(crate) fn quality(side: Side, t: &SegmentTrack, gap: Option<JointGap>) -> SegmentQuality {
     let v: Vec<f64> = t.rms_m.iter().copied().filter(|x| x.is_finite()).collect();
     SegmentQuality {
         segment: format!("{side} {}", t.kind.name()),
@@ -91,6 +147,21 @@ pub(crate) fn quality(side: Side, t: &SegmentTrack) -> SegmentQuality {
         },
         markers: t.markers.clone(),
         reconstructed_frames: t.reconstructed.iter().filter(|&&r| r).count(),
+        marker_residuals: t
+            .markers
+            .iter()
+            .zip(&t.marker_residual_m)
+            .filter_map(|(m, r)| {
+                let seen: Vec<f64> = r.iter().copied().filter(|x| x.is_finite()).collect();
+                (!seen.is_empty()).then(|| MarkerResidual {
+                    marker: m.clone(),
+                    rms_mm: 1000.0
+                        * (seen.iter().map(|x| x * x).sum::<f64>() / seen.len() as f64).sqrt(),
+                    max_mm: 1000.0 * seen.iter().copied().fold(0.0, f64::max),
+                })
+            })
+            .collect(),
+        joint_gap: gap,
     }
 }
 

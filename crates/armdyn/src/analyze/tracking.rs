@@ -44,6 +44,7 @@ pub(crate) fn hand_or_rigid(
                     .collect(),
                 rms_m: f.rms_m.clone(),
                 markers: f.markers.clone(),
+                marker_residual_m: Vec::new(),
                 reconstructed: f.reconstructed.clone(),
             })
         }

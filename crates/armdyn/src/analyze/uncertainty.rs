@@ -463,6 +463,7 @@ fn moved(t: &SegmentTrack, d: &(Matrix3<f64>, Vector3<f64>)) -> SegmentTrack {
             .collect(),
         rms_m: t.rms_m.clone(),
         markers: t.markers.clone(),
+        marker_residual_m: Vec::new(),
         reconstructed: t.reconstructed.clone(),
     }
 }

@@ -118,6 +118,7 @@ mod tests {
             origin,
             rms_m: vec![0.0; n],
             markers: Vec::new(),
+            marker_residual_m: Vec::new(),
             reconstructed: Vec::new(),
             rotation,
         };
@@ -158,6 +159,7 @@ mod tests {
             origin: vec![Vector3::zeros(); n],
             rms_m: vec![0.0; n],
             markers: Vec::new(),
+            marker_residual_m: Vec::new(),
             reconstructed: Vec::new(),
             rotation,
         };

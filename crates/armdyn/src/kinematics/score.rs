@@ -120,6 +120,7 @@ mod tests {
             origin,
             rms_m: vec![0.0; n],
             markers: Vec::new(),
+            marker_residual_m: Vec::new(),
             reconstructed: Vec::new(),
         }
     }

@@ -80,6 +80,9 @@ pub struct SegmentTrack {
     pub rms_m: Vec<f64>,
     /// The markers that tracked it (canonical names).
     pub markers: Vec<String>,
+    /// Per marker (in `markers`' order) and frame, its distance from where the pose puts it,
+    /// m (NaN where it was not seen; empty where not computed).
+    pub marker_residual_m: Vec<Vec<f64>>,
     /// Per frame, whether the pose was fitted from fewer than 3 of the segment's own measured
     /// markers (the rest filled by a cubic, or the pose left out and bridged); empty where no
     /// frame was.
@@ -97,6 +100,9 @@ impl SegmentTrack {
         trim(&mut self.rotation, a, n);
         trim(&mut self.origin, a, n);
         trim(&mut self.rms_m, a, n);
+        for r in &mut self.marker_residual_m {
+            trim(r, a, n);
+        }
         if !self.reconstructed.is_empty() {
             trim(&mut self.reconstructed, a, n);
         }
@@ -1018,6 +1024,7 @@ impl SegmentContext<'_> {
             origin: vec![nan3; n],
             rms_m: vec![f64::NAN; n],
             markers: names.clone(),
+            marker_residual_m: vec![vec![f64::NAN; n]; m],
             reconstructed: Vec::new(),
         };
         let mut untracked_from: Option<usize> = None;
@@ -1040,6 +1047,11 @@ impl SegmentContext<'_> {
                         if !rejected {
                             t.rotation[k] = fit.rotation;
                             t.origin[k] = fit.translation;
+                            for (j, l) in local.iter().enumerate() {
+                                let p = at(coords, j, k);
+                                t.marker_residual_m[j][k] =
+                                    (fit.rotation * l + fit.translation - p).norm();
+                            }
                             let own = state.iter().filter(|st| st[k] == Sample::Measured).count();
                             if own < 3 {
                                 if t.reconstructed.is_empty() {

@@ -168,6 +168,26 @@ fn the_chain_against_skin_motion() {
     let spread =
         aa.iter().fold(f64::MIN, |m, v| m.max(*v)) - aa.iter().fold(f64::MAX, |m, v| m.min(*v));
     assert!(spread.to_degrees() < 1e-9, "carrying angle spread {spread}");
+    // The joint gaps of the quality summary: none in the chain, the skin's in the segments'.
+    let gaps = |r: &TrialResult| -> Vec<(String, f64)> {
+        r.arms[0]
+            .quality
+            .iter()
+            .filter_map(|q| q.joint_gap.as_ref().map(|g| (g.joint.clone(), g.max_mm)))
+            .collect()
+    };
+    eprintln!(
+        "joint gaps, max mm: segments {:?}, chain {:?}",
+        gaps(&seg.2),
+        gaps(&chain.2)
+    );
+    assert_eq!(gaps(&chain.2).len(), 3);
+    assert!(gaps(&chain.2).iter().all(|(_, g)| *g < 1e-9));
+    assert!(gaps(&seg.2).iter().any(|(j, g)| j == "elbow" && *g > 1.0));
+    // Every marker has its residual.
+    for q in &chain.2.arms[0].quality {
+        assert_eq!(q.marker_residuals.len(), q.markers.len(), "{}", q.segment);
+    }
     // The joint models keep the skin's slide out of the elbow's carrying angle and pronation.
     assert!(
         chain.0[1][1] < seg.0[1][1],

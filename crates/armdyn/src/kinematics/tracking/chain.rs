@@ -330,6 +330,7 @@ impl SegmentContext<'_> {
                 origin: vec![nan3; n],
                 rms_m: vec![f64::NAN; n],
                 markers: l.cluster.names.clone(),
+                marker_residual_m: vec![vec![f64::NAN; n]; l.cluster.names.len()],
                 reconstructed: Vec::new(),
             })
             .collect();
@@ -374,7 +375,9 @@ impl SegmentContext<'_> {
                 for j in 0..l.cluster.names.len() {
                     let o = observed[l.first + j];
                     if o.x.is_finite() {
-                        ss += (predicted[l.first + j] - o).norm_squared();
+                        let d = (predicted[l.first + j] - o).norm();
+                        t.marker_residual_m[j][k] = d;
+                        ss += d * d;
                         m += 1;
                     }
                 }
