@@ -344,6 +344,55 @@ pub const KEYS: &[KeyDoc] = &[
         example: "true",
     },
     KeyDoc {
+        key: "kinematics.solver",
+        kind: "text",
+        default: "\"segments\"",
+        meaning: "How the segments' poses are found from their markers: \"segments\" fits each segment on its own (six degrees of freedom each, CAST); \"chain\" solves all segments of an arm at once, per frame, with joint models (thorax free; the shoulder a ball about the calibrated centre; the elbow flexion and pronation with the carrying angle at its static value; the wrist flexion and deviation), minimising the markers' weighted distances (Huber's loss) as OpenSim's inverse kinematics does. The chain keeps skin motion out of the angles the joints fix, tracks a segment with one or two markers where the joints make it solvable, and is refused, naming the joint, where they do not (conventions §3.2).",
+        example: "\"chain\"",
+    },
+    KeyDoc {
+        key: "kinematics.shoulder_translation",
+        kind: "true/false",
+        default: "false",
+        meaning: "With the chain: the humerothoracic centre may also translate in the thorax's axes (three more unknowns: the shoulder girdle moves it).",
+        example: "true",
+    },
+    KeyDoc {
+        key: "kinematics.huber_mm",
+        kind: "number, mm",
+        default: "10",
+        meaning: "With the chain: Huber's threshold of the marker loss. A marker further than this from where the chain puts it pulls with a bounded force, so one displaced marker cannot drag the chain; 0 is plain least squares (OpenSim's cost). 0–100.",
+        example: "0",
+    },
+    KeyDoc {
+        key: "kinematics.joints.shoulder",
+        kind: "list of \"fe\", \"aa\", \"rot\"",
+        default: "[\"fe\", \"aa\", \"rot\"]",
+        meaning: "With the chain: the shoulder's free angles (Z-X-Y: flexion, abduction, axial rotation); all three is a ball joint with no gimbal lock. An angle left out is held at its static-trial value (e.g. [\"fe\"], a one-degree-of-freedom shoulder as in OpenSim's arm26).",
+        example: "[\"fe\"]",
+    },
+    KeyDoc {
+        key: "kinematics.joints.elbow",
+        kind: "list of \"fe\", \"aa\", \"rot\"",
+        default: "[\"fe\", \"rot\"]",
+        meaning: "With the chain: the elbow's free angles; by default flexion and pronation, the carrying angle (aa) held at its static value.",
+        example: "[\"fe\", \"aa\", \"rot\"]",
+    },
+    KeyDoc {
+        key: "kinematics.joints.wrist",
+        kind: "list of \"fe\", \"aa\", \"rot\"",
+        default: "[\"fe\", \"aa\"]",
+        meaning: "With the chain: the wrist's free angles; by default flexion and deviation.",
+        example: "[\"fe\"]",
+    },
+    KeyDoc {
+        key: "kinematics.weights.<NAME>",
+        kind: "number ≥ 0",
+        default: "1",
+        meaning: "With the chain: the weight of canonical marker NAME in the cost (OpenSim's marker weight); 0 leaves it out.",
+        example: "0.5",
+    },
+    KeyDoc {
         key: "static.window_s",
         kind: "number, s",
         default: "1.0",
@@ -694,7 +743,7 @@ mod tests {
             toml::Value::Table(t) => {
                 for (k, v) in t {
                     let k = match prefix {
-                        "labels" | "probing.landmarks" => "<NAME>",
+                        "labels" | "probing.landmarks" | "kinematics.weights" => "<NAME>",
                         "probing.probe_markers" => "<LABEL>",
                         "segments" => "<SEGMENT>",
                         _ => k.as_str(),
@@ -733,6 +782,7 @@ mod tests {
                 t if t.starts_with("segments") => ("segments.r_hand", key),
                 _ if k.key.starts_with("labels.") => ("labels", "RGH"),
                 "probing.landmarks" => ("probing.landmarks", "REM"),
+                "kinematics.weights" => ("kinematics.weights", "REL"),
                 "probing.probe_markers" => ("probing.probe_markers", "Probe1"),
                 t => (t, key),
             };
@@ -836,6 +886,9 @@ mod tests {
                     "probing.probe_markers",
                     "plug_in_gait",
                     "marker_set",
+                    "kinematics",
+                    "kinematics.joints",
+                    "kinematics.weights",
                 ]
                 .contains(&key.as_str())
                 {
@@ -856,9 +909,15 @@ mod tests {
         let written = toml::Value::try_from(&minimal).unwrap();
         let mut values = BTreeMap::new();
         flatten("", &written, &mut values);
+        // [kinematics] is written only when it differs from its defaults.
+        let kinematics = toml::Value::try_from(crate::config::KinematicsConfig::default()).unwrap();
+        flatten("kinematics", &kinematics, &mut values);
         let mut checked = 0;
         for k in KEYS {
-            if k.default.starts_with("required") || k.key == "sensor.origin" {
+            if k.default.starts_with("required")
+                || k.key == "sensor.origin"
+                || k.key == "kinematics.weights.<NAME>"
+            {
                 continue;
             }
             // sensor.origin is given in the minimal file (one placement is required).
