@@ -1,11 +1,10 @@
 //! The three-segment arm of `shared/reference/arm-chain/`, solved independently by pinocchio:
 //! fed the exact kinematics, armdyn's loads must match to 1e-9 relative (the reference's
 //! stated agreement; its CSVs carry 12 significant digits).
-use crate::common;
 
 use armdyn::dynamics::inverse_dynamics;
 use armdyn::model::*;
-use common::*;
+use armdyn_testkit::{column, read_csv, read_json, shared_required as shared};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 
@@ -25,7 +24,7 @@ fn mat3(v: &Value) -> Matrix3<f64> {
 
 fn meta(case: &str) -> Value {
     let p = shared().join(format!("reference/arm-chain/meta_{case}.json"));
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    read_json(p)
 }
 
 fn parameters(meta: &Value) -> ArmParameters {

@@ -14,6 +14,8 @@ use armdyn::warning::{Warning, WarningKind};
 use nalgebra::Vector3;
 use std::path::Path;
 
+use crate::common::{analysed_trial, calibrated};
+
 fn config(height_m: f64) -> SynthConfig {
     toml::from_str(&format!(
         r#"
@@ -35,19 +37,6 @@ fe = {{ kind = "minimum-jerk", from_deg = 0, to_deg = 150, duration_s = 2, start
 
 fn lab() -> VirtualLab {
     virtual_lab(&config(1.35), Path::new("<test>")).unwrap()
-}
-
-fn model(lab: &VirtualLab, static_markers: &MarkerData) -> Result<SubjectModel, AnalyzeError> {
-    calibrate_subject(
-        &lab.subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(static_markers),
-    )
-}
-
-fn analyse(lab: &VirtualLab, dynamic: &MarkerData) -> TrialResult {
-    let model = model(lab, &lab.static_markers).unwrap();
-    analyze_data(&model, dynamic, &lab.analogs, &TrialOptions::default()).unwrap()
 }
 
 fn find<'a>(warnings: &'a [Warning], kind: WarningKind, text: &str) -> &'a Warning {
@@ -72,7 +61,7 @@ fn shoulder_force_change(a: &TrialResult, b: &TrialResult) -> f64 {
 /// The virtual lab's trial analysed with the ISB shoulder sequence Y-X-Y.
 fn with_isb_shoulder() -> (VirtualLab, SubjectModel, TrialResult) {
     let lab = lab();
-    let model = model(&lab, &lab.static_markers).unwrap();
+    let model = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let options = TrialOptions {
         sequences: armdyn::analyze::AngleSequences {
             shoulder: armdyn::rotation::Sequence::YXY,
@@ -90,7 +79,7 @@ fn with_isb_shoulder() -> (VirtualLab, SubjectModel, TrialResult) {
 #[test]
 fn gross_marker_errors_are_left_out_and_named() {
     let lab = lab();
-    let clean = analyse(&lab, &lab.dynamic_markers);
+    let clean = analysed_trial(&lab, &lab.dynamic_markers);
     let peak = clean.arms[0]
         .loads
         .joint(Joint::Shoulder)
@@ -127,7 +116,7 @@ fn gross_marker_errors_are_left_out_and_named() {
     for (what, defect, text) in cases {
         let mut d = lab.dynamic_markers.clone();
         defect(&mut d.positions[i]);
-        let r = analyse(&lab, &d);
+        let r = analysed_trial(&lab, &d);
         let w = find(&r.warnings, WarningKind::MarkerOutlier, text);
         assert_eq!(w.markers, ["RUA2"], "{what}: {w}");
         assert_eq!(w.frames.unwrap().first, 201, "{what}: {w}");
@@ -154,7 +143,7 @@ fn gross_marker_errors_are_left_out_and_named() {
 fn another_subjects_static_trial_is_warned() {
     let lab = lab();
     let other = virtual_lab(&config(1.75), Path::new("<other>")).unwrap();
-    let model = model(&lab, &other.static_markers).unwrap();
+    let model = calibrated(&lab.subject, &other.static_markers).unwrap();
     let r = analyze_data(
         &model,
         &lab.dynamic_markers,
@@ -190,7 +179,7 @@ fn frames_no_rigid_body_fits_are_left_empty_and_named() {
             d.positions[i][k] = c + (p - c) * 2.0;
         }
     }
-    let r = analyse(&lab, &d);
+    let r = analysed_trial(&lab, &d);
     let w = find(
         &r.warnings,
         WarningKind::TrackingResidual,
@@ -211,7 +200,7 @@ fn a_wrong_marker_unit_is_refused() {
     for p in small.positions.iter_mut().flatten() {
         *p /= 1000.0;
     }
-    let e = model(&lab, &small).unwrap_err().to_string();
+    let e = calibrated(&lab.subject, &small).unwrap_err().to_string();
     assert!(
         e.contains("upper arm") && e.contains("point_units") && e.contains("1000."),
         "{e}"
@@ -240,7 +229,7 @@ fn ill_conditioned_landmark_pairs_are_warned() {
         s.positions[mh2][k] = mid + d * 0.004;
         s.positions[mh5][k] = mid - d * 0.004;
     }
-    let model = model(&lab, &s).unwrap();
+    let model = calibrated(&lab.subject, &s).unwrap();
     let w = find(&model.warnings, WarningKind::IllConditionedAxis, "RRS–RUS");
     assert!(w.message.contains("from the forearm long axis"), "{w}");
     assert_eq!(w.segment.as_deref(), Some("forearm"));
@@ -256,7 +245,7 @@ fn ill_conditioned_landmark_pairs_are_warned() {
     );
     assert!(w.message.contains("8.0 mm long"), "{w}");
     // The unmodified static trial gives no such warning.
-    let clean = self::model(&lab, &lab.static_markers).unwrap();
+    let clean = calibrated(&lab.subject, &lab.static_markers).unwrap();
     assert!(
         !clean
             .warnings
@@ -299,7 +288,7 @@ fn a_segment_absent_from_a_trial_keeps_empty_columns_and_null_peaks() {
         d.labels.remove(i);
         d.positions.remove(i);
     }
-    let model = model(&lab, &lab.static_markers).unwrap();
+    let model = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let r = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default()).unwrap();
     find(&r.warnings, WarningKind::SegmentMissing, "r hand");
     let dir = tempfile::tempdir().unwrap();
@@ -333,7 +322,7 @@ fn loads_missing_in_tracked_frames_are_named() {
         let start = c * analogs.samples + 100 * per_frame;
         analogs.data[start..start + 10 * per_frame].fill(f64::INFINITY);
     }
-    let model = model(&lab, &lab.static_markers).unwrap();
+    let model = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let r = analyze_data(
         &model,
         &lab.dynamic_markers,
@@ -359,7 +348,7 @@ fn loads_missing_without_a_sensor_name_the_real_cause() {
         let i = d.find(n, &Default::default()).unwrap();
         d.positions[i][100..120].fill(Vector3::repeat(f64::NAN));
     }
-    let model = model(&lab, &lab.static_markers).unwrap();
+    let model = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let r = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default()).unwrap();
     let w = find(&r.warnings, WarningKind::MissingResult, "loads are missing");
     assert!(
@@ -374,7 +363,7 @@ fn loads_missing_without_a_sensor_name_the_real_cause() {
 #[test]
 fn a_trial_too_short_for_loads_is_refused() {
     let lab = lab();
-    let model = model(&lab, &lab.static_markers).unwrap();
+    let model = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let mut d = lab.dynamic_markers.clone();
     d.crop(0..4);
     let e = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default())
@@ -393,7 +382,7 @@ fn an_unusable_cluster_is_named() {
         let i = s.find(n, &Default::default()).unwrap();
         s.positions[i].fill(Vector3::repeat(f64::NAN));
     }
-    let model = model(&lab, &s).unwrap();
+    let model = calibrated(&lab.subject, &s).unwrap();
     let w = find(&model.warnings, WarningKind::UnusedInput, "r hand");
     assert_eq!(w.markers, ["RHA1", "RHA2", "RHA3"], "{w}");
     assert!(w.message.contains("MH2 and MH5"), "{w}");
@@ -530,7 +519,7 @@ fn a_duplicate_label_in_the_static_trial_is_refused() {
     s.labels.push("REL".into());
     let copy = s.positions[i].clone();
     s.positions.push(copy);
-    let e = model(&lab, &s).unwrap_err();
+    let e = calibrated(&lab.subject, &s).unwrap_err();
     assert!(
         matches!(
             &e,
@@ -547,7 +536,7 @@ fn a_duplicate_label_in_the_static_trial_is_refused() {
 #[test]
 fn a_bias_window_during_movement_is_warned() {
     let mut lab = lab();
-    let quiet = analyse(&lab, &lab.dynamic_markers);
+    let quiet = analysed_trial(&lab, &lab.dynamic_markers);
     assert!(
         !quiet
             .warnings
@@ -557,7 +546,7 @@ fn a_bias_window_during_movement_is_warned() {
         quiet.warnings
     );
     lab.subject.sensor.as_mut().unwrap().bias_seconds = 2.0;
-    let r = analyse(&lab, &lab.dynamic_markers);
+    let r = analysed_trial(&lab, &lab.dynamic_markers);
     let w = find(&r.warnings, WarningKind::Sensor, "bias_seconds");
     assert!(
         w.message.contains("r sensor") && w.message.contains("hand moves"),
@@ -582,13 +571,13 @@ fn without_a_thorax_the_c3d_vertical_checks_gravity() {
         s.positions[i].fill(Vector3::repeat(f64::NAN));
     }
     s.vertical_hint = screen_axis("+Y");
-    let e = model(&lab, &s).unwrap_err().to_string();
+    let e = calibrated(&lab.subject, &s).unwrap_err().to_string();
     assert!(
         e.contains("subject.toml: gravity") && e.contains("+Y") && e.contains("POINT:Y_SCREEN"),
         "{e}"
     );
     s.vertical_hint = screen_axis("+Z");
-    let m = model(&lab, &s).unwrap();
+    let m = calibrated(&lab.subject, &s).unwrap();
     assert!(
         !m.warnings
             .iter()
@@ -602,14 +591,14 @@ fn without_a_thorax_the_c3d_vertical_checks_gravity() {
 fn a_subject_without_a_sensor_is_warned_that_the_hands_carry_nothing() {
     // A forgotten [sensor] would give loads short of the hand's force, silently.
     let mut lab = lab();
-    let with = model(&lab, &lab.static_markers).unwrap();
+    let with = calibrated(&lab.subject, &lab.static_markers).unwrap();
     assert!(
         !with.warnings.iter().any(|w| w.kind == WarningKind::Sensor),
         "{:?}",
         with.warnings
     );
     lab.subject.sensor = None;
-    let without = model(&lab, &lab.static_markers).unwrap();
+    let without = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let w = find(&without.warnings, WarningKind::Sensor, "no [sensor]");
     assert!(w.message.contains("gravity"), "{w}");
 }
@@ -640,21 +629,23 @@ fn gravity_of_the_wrong_size_is_refused_unless_said_deliberate() {
             "{e}"
         );
         // The library path, without validate, says the same first.
-        let e = model(&lab, &lab.static_markers).unwrap_err().to_string();
+        let e = calibrated(&lab.subject, &lab.static_markers)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(&format!("has a size of {size}")), "{e}");
     }
     lab.subject.gravity = [0.0, 0.0, -9.81];
     lab.subject.validate(Path::new("subject.toml")).unwrap();
-    let earth = analyse(&lab, &lab.dynamic_markers);
+    let earth = analysed_trial(&lab, &lab.dynamic_markers);
     lab.subject.gravity = [0.0, 0.0, -3.71];
     lab.subject.gravity_not_earth = true;
     lab.subject.validate(Path::new("subject.toml")).unwrap();
-    let m = model(&lab, &lab.static_markers).unwrap();
+    let m = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let w = find(&m.warnings, WarningKind::Calibration, "gravity_not_earth");
     assert!(w.message.contains("size 3.71 m/s²"), "{w}");
-    let mars = analyse(&lab, &lab.dynamic_markers);
+    let mars = analysed_trial(&lab, &lab.dynamic_markers);
     lab.subject.gravity = [0.0, 0.0, 0.0];
-    let none = analyse(&lab, &lab.dynamic_markers);
+    let none = analysed_trial(&lab, &lab.dynamic_markers);
     // The loads are linear in gravity: Mars's are zero gravity's plus 3.71/9.81 of what
     // Earth's gravity adds.
     let at = |r: &TrialResult, k: usize| r.arms[0].loads.shoulder.moment[k];
@@ -702,7 +693,7 @@ fn a_sensor_channel_named_twice_is_refused() {
 #[test]
 fn a_right_arm_on_the_left_of_the_thorax_is_refused() {
     let lab = lab();
-    let m = model(&lab, &lab.static_markers).unwrap();
+    let m = calibrated(&lab.subject, &lab.static_markers).unwrap();
     let t = m.calibrations[0].thorax.as_ref().unwrap();
     let (o, z) = (
         t.static_frame.origin,
@@ -712,7 +703,7 @@ fn a_right_arm_on_the_left_of_the_thorax_is_refused() {
     for p in s.positions.iter_mut().flatten() {
         *p -= 2.0 * (*p - o).dot(&z) * z;
     }
-    let e = model(&lab, &s).unwrap_err().to_string();
+    let e = calibrated(&lab.subject, &s).unwrap_err().to_string();
     assert!(
         e.contains("subject.toml: labels")
             && e.contains("the r shoulder centre (GH) lies on the subject's left")
@@ -728,7 +719,7 @@ fn a_right_arm_on_the_left_of_the_thorax_is_refused() {
 #[test]
 fn a_cluster_marker_on_another_segment_is_refused() {
     let lab = lab();
-    let clean = model(&lab, &lab.static_markers).unwrap();
+    let clean = calibrated(&lab.subject, &lab.static_markers).unwrap();
     assert!(
         !clean
             .warnings
@@ -771,7 +762,7 @@ fn a_cluster_marker_on_no_segment_is_warned() {
     for p in &mut st.positions[i] {
         *p += Vector3::new(0.5, 0.5, 0.5);
     }
-    let m = model(&lab, &st).unwrap();
+    let m = calibrated(&lab.subject, &st).unwrap();
     let w = find(&m.warnings, WarningKind::OffSegment, "RUA1");
     assert!(
         w.message
@@ -804,7 +795,7 @@ fn a_frozen_static_marker_is_named() {
     let mut once = vec![Vector3::from_element(f64::NAN); n];
     once[0] = Vector3::new(0.3, 0.3, 1.0);
     st.positions.push(once);
-    let m = model(&lab, &st).unwrap();
+    let m = calibrated(&lab.subject, &st).unwrap();
     assert!(
         !m.warnings.iter().any(|w| w.message.contains("glimpse")),
         "{:#?}",

@@ -1,95 +1,56 @@
-//! Helpers shared by the integration tests.
+//! The helpers of `armdyn`'s integration tests that take or return `armdyn` types: the
+//! virtual lab calibrated, then analysed in memory (as `armdyn analyze` runs a trial). Those
+//! that need no `armdyn` type are the workspace's, in `armdyn-testkit` (its crate docs say
+//! why these stay here).
 #![allow(dead_code)]
-use std::path::PathBuf;
 
-/// The read-only `shared/` folder beside the project's root (override with `ARMDYN_SHARED`).
-pub fn shared() -> PathBuf {
-    let p = std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
-    assert!(
-        p.join("reference").is_dir(),
-        "shared data not found at {} (set ARMDYN_SHARED)",
-        p.display()
-    );
-    p
+use armdyn::analyze::{
+    AnalyzeError, StaticTrial, SubjectModel, TrialOptions, TrialResult, analyze_data,
+    calibrate_subject,
+};
+use armdyn::kinematics::markers::MarkerData;
+use armdyn::subject::SubjectFile;
+use armdyn::synth::VirtualLab;
+use std::path::Path;
+
+/// `subject` (named `subject.toml`) calibrated on the static markers `stat`.
+pub fn calibrated(subject: &SubjectFile, stat: &MarkerData) -> Result<SubjectModel, AnalyzeError> {
+    calibrate_subject(subject, Path::new("subject.toml"), &StaticTrial::data(stat))
 }
 
-/// A CSV file as its header and rows of f64.
-pub fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let header: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| {
-            rec.unwrap()
-                .iter()
-                .map(|s| {
-                    if s.is_empty() {
-                        f64::NAN
-                    } else {
-                        s.parse().unwrap()
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    (header, rows)
+/// The markers `dynamic` analysed in memory with `opts` and the lab's analog channels,
+/// `subject` calibrated on `stat`.
+pub fn analysed_on(
+    lab: &VirtualLab,
+    subject: &SubjectFile,
+    stat: &MarkerData,
+    dynamic: &MarkerData,
+    opts: &TrialOptions,
+) -> TrialResult {
+    let model = calibrated(subject, stat).unwrap();
+    analyze_data(&model, dynamic, &lab.analogs, opts).unwrap()
 }
 
-/// Column `name` of a parsed CSV.
-pub fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
-    let i = header
-        .iter()
-        .position(|h| h == name)
-        .unwrap_or_else(|| panic!("no column {name}"));
-    rows.iter().map(|r| r[i]).collect()
+/// The lab's dynamic trial analysed in memory with `subject` and `opts`, calibrated on the
+/// lab's static trial.
+pub fn analysed(lab: &VirtualLab, subject: &SubjectFile, opts: &TrialOptions) -> TrialResult {
+    analysed_on(
+        lab,
+        subject,
+        &lab.static_markers,
+        &lab.dynamic_markers,
+        opts,
+    )
 }
 
-/// Writes a TRC file (metres, `rate_hz`) of `labels` and their trajectories.
-pub fn write_trc(
-    path: &std::path::Path,
-    rate_hz: f64,
-    labels: &[String],
-    positions: &[Vec<nalgebra::Vector3<f64>>],
-) {
-    write_trc_from(path, rate_hz, labels, positions, 1, 0.0);
-}
-
-/// As [`write_trc`], its first row numbered `first_frame` (`Frame#`) at `start_s` (`Time`).
-pub fn write_trc_from(
-    path: &std::path::Path,
-    rate_hz: f64,
-    labels: &[String],
-    positions: &[Vec<nalgebra::Vector3<f64>>],
-    first_frame: usize,
-    start_s: f64,
-) {
-    let n = positions[0].len();
-    let mut s = format!(
-        "PathFileType\t4\t(X/Y/Z)\tp.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n{rate_hz}\t{rate_hz}\t{n}\t{}\tm\nFrame#\tTime",
-        labels.len()
-    );
-    for l in labels {
-        s += &format!("\t{l}\t\t");
-    }
-    s += "\n\t";
-    for i in 1..=labels.len() {
-        s += &format!("\tX{i}\tY{i}\tZ{i}");
-    }
-    s += "\n";
-    for k in 0..n {
-        let t = if start_s == 0.0 {
-            k as f64 / rate_hz
-        } else {
-            // As a lab's exporter prints it: the time to 6 decimals.
-            ((start_s + k as f64 / rate_hz) * 1e6).round() / 1e6
-        };
-        s += &format!("{}\t{t}", first_frame + k);
-        for p in positions {
-            s += &format!("\t{}\t{}\t{}", p[k].x, p[k].y, p[k].z);
-        }
-        s += "\n";
-    }
-    std::fs::write(path, s).unwrap();
+/// The markers `dynamic` analysed in memory with the lab's subject, calibrated on the lab's
+/// static trial, the default options.
+pub fn analysed_trial(lab: &VirtualLab, dynamic: &MarkerData) -> TrialResult {
+    analysed_on(
+        lab,
+        &lab.subject,
+        &lab.static_markers,
+        dynamic,
+        &TrialOptions::default(),
+    )
 }

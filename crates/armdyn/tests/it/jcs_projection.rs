@@ -36,8 +36,7 @@ fn dev(name: &str) -> PathBuf {
 }
 
 fn golden() -> Value {
-    let text = std::fs::read_to_string(dev("opensim_id.json")).expect("opensim_id.json");
-    serde_json::from_str(&text).expect("valid JSON")
+    armdyn_testkit::read_json(dev("opensim_id.json"))
 }
 
 fn f(v: &Value) -> f64 {

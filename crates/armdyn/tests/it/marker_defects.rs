@@ -12,13 +12,15 @@
 //! And the outlier check blames the marker that moved (below: a displaced marker of a 4- or
 //! 5-marker cluster is the one left out; a 3-marker cluster says it cannot tell).
 
-use armdyn::analyze::{StaticTrial, TrialOptions, TrialResult, analyze_data, calibrate_subject};
+use armdyn::analyze::{TrialOptions, TrialResult};
 use armdyn::kinematics::markers::MarkerData;
 use armdyn::model::{ArmLoads, Joint};
 use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use armdyn::warning::WarningKind;
 use nalgebra::Vector3;
 use std::path::Path;
+
+use crate::common::{analysed_on, analysed_trial};
 
 /// The smooth movement of the virtual-lab test, with 0.3 mm marker noise.
 fn config() -> SynthConfig {
@@ -81,21 +83,6 @@ fn errors(ours: &ArmLoads, truth: &ArmLoads, skip: usize) -> Vec<(String, f64, f
     out
 }
 
-fn analyse(lab: &VirtualLab, dynamic: &MarkerData) -> TrialResult {
-    analyse_on(lab, &lab.static_markers, dynamic)
-}
-
-/// [`analyse`] calibrated on the static markers `stat`.
-fn analyse_on(lab: &VirtualLab, stat: &MarkerData, dynamic: &MarkerData) -> TrialResult {
-    let model = calibrate_subject(
-        &lab.subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(stat),
-    )
-    .unwrap();
-    analyze_data(&model, dynamic, &lab.analogs, &TrialOptions::default()).unwrap()
-}
-
 #[test]
 fn gaps_and_glitches_cost_at_most_0_3_percent_of_the_peak() {
     let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
@@ -104,7 +91,7 @@ fn gaps_and_glitches_cost_at_most_0_3_percent_of_the_peak() {
         .dynamic_markers
         .find("RUA2", &Default::default())
         .unwrap();
-    let clean = analyse(&lab, &lab.dynamic_markers);
+    let clean = analysed_trial(&lab, &lab.dynamic_markers);
     let truth = &lab.trial.loads;
     let skip = 4;
     let base = errors(&clean.arms[0].loads, truth, skip);
@@ -154,7 +141,7 @@ fn gaps_and_glitches_cost_at_most_0_3_percent_of_the_peak() {
     for (what, apply, kind) in defects {
         let mut dynamic = lab.dynamic_markers.clone();
         apply(&mut dynamic.positions[marker]);
-        let r = analyse(&lab, &dynamic);
+        let r = analysed_trial(&lab, &dynamic);
         // The defect is reported, with the marker and the frames.
         let w = r
             .warnings
@@ -202,7 +189,7 @@ fn a_gap_no_fill_can_bridge_is_left_empty_and_named() {
         .unwrap();
     let mut dynamic = lab.dynamic_markers.clone();
     dynamic.positions[i][centre - 20..centre + 20].fill(Vector3::repeat(f64::NAN));
-    let r = analyse(&lab, &dynamic);
+    let r = analysed_trial(&lab, &dynamic);
     let w = r
         .warnings
         .iter()
@@ -314,7 +301,7 @@ fn each_marker_in_turn(
     lab_directions: bool,
 ) {
     let centre = fastest_frame(lab, false);
-    let clean = analyse_on(lab, stat, dynamic);
+    let clean = analysed_on(lab, &lab.subject, stat, dynamic, &TrialOptions::default());
     assert!(
         !clean
             .warnings
@@ -359,7 +346,7 @@ fn each_marker_in_turn(
             for v in &mut d.positions[i][a..a + frames] {
                 *v += dir * mm / 1000.0;
             }
-            let r = analyse_on(lab, stat, &d);
+            let r = analysed_on(lab, &lab.subject, stat, &d, &TrialOptions::default());
             let named: Vec<&armdyn::warning::Warning> = r
                 .warnings
                 .iter()
@@ -476,7 +463,7 @@ fn a_neighbour_is_never_blamed() {
 fn a_3_marker_cluster_says_it_cannot_tell_and_leaves_the_pose_out() {
     let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
     let centre = fastest_frame(&lab, true);
-    let clean = analyse(&lab, &lab.dynamic_markers);
+    let clean = analysed_trial(&lab, &lab.dynamic_markers);
     let i = lab
         .dynamic_markers
         .find("RFA2", &Default::default())
@@ -486,7 +473,7 @@ fn a_3_marker_cluster_says_it_cannot_tell_and_leaves_the_pose_out() {
     for v in &mut d.positions[i][a..a + frames] {
         *v += Vector3::new(0.6, -0.5, 0.62).normalize() * 0.025;
     }
-    let r = analyse(&lab, &d);
+    let r = analysed_trial(&lab, &d);
     let w = r
         .warnings
         .iter()
@@ -556,14 +543,14 @@ fn a_3_marker_cluster_says_it_cannot_tell_and_leaves_the_pose_out() {
 fn a_displacement_the_distances_cannot_see_costs_little() {
     let lab = virtual_lab(&config(), Path::new("<test>")).unwrap();
     let centre = fastest_frame(&lab, false);
-    let clean = analyse(&lab, &lab.dynamic_markers);
+    let clean = analysed_trial(&lab, &lab.dynamic_markers);
     let i = lab
         .dynamic_markers
         .find("RUA1", &Default::default())
         .unwrap();
     let mut d = lab.dynamic_markers.clone();
     d.positions[i][centre] += Vector3::new(0.6, -0.5, 0.62).normalize() * 0.012;
-    let r = analyse(&lab, &d);
+    let r = analysed_trial(&lab, &d);
     let (angle, load) = differences(&r, &clean, 4);
     eprintln!(
         "RUA1 12 mm × 1 frame across the cluster: angles within {angle:.3}°, loads within {:.3} % of peak",

@@ -13,8 +13,6 @@ use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use nalgebra::Vector3;
 use std::path::Path;
 
-use crate::common;
-
 fn lab() -> VirtualLab {
     let cfg: SynthConfig = toml::from_str(
         r#"
@@ -321,7 +319,7 @@ fn plug_in_gait_thorax_markers_give_the_isb_thorax() {
         *l = new.to_string();
     }
     let trc = dir.path().join("static.trc");
-    common::write_trc(
+    armdyn_testkit::write_trc(
         &trc,
         lab.static_markers.rate_hz,
         &labels,

@@ -16,8 +16,6 @@
 //! Column indices in the JSON are the file's (0 is `time`), rows are 0-based data rows, and
 //! values are exact strings (`"NaN"` for NaN).
 
-use crate::common;
-
 use armdyn::analyze::{StaticTrial, TrialOptions, analyze_trial, calibrate_subject, write_outputs};
 use armdyn::subject::SubjectFile;
 use armdyn::synth::SynthConfig;
@@ -118,9 +116,7 @@ fn committed_sto() -> Sto {
 }
 
 fn verify_json() -> Value {
-    let p = dev().join("verify_sto.json");
-    serde_json::from_str(&std::fs::read_to_string(&p).unwrap())
-        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+    armdyn_testkit::read_json(dev().join("verify_sto.json"))
 }
 
 /// An exact value recorded by the script.
@@ -189,7 +185,7 @@ fn check_values(what: &str, api: &Value, sto: &Sto, time_rows: usize, value_rows
 fn fixture_is_what_armdyn_writes_today() {
     let config = fixture("synth.toml");
     let cfg = SynthConfig::read(&config).unwrap();
-    let dir = std::env::temp_dir().join(format!("armdyn-opensim-sto-{}", std::process::id()));
+    let dir = armdyn_testkit::temp_path("opensim-sto");
     let lab = armdyn::synth::run(&cfg, &config, &dir.join("lab")).unwrap();
     // As `armdyn analyze --subject lab/subject.toml --static lab/static.c3d lab/dynamic.c3d`.
     let subject = SubjectFile::read(&lab.subject_toml).unwrap();
@@ -239,7 +235,7 @@ fn fixture_has_gaps_and_matches_its_csv() {
         nan.len()
     );
     assert!(nan.iter().all(|&(_, c)| c > 0), "time is never missing");
-    let (header, rows) = common::read_csv(&fixture("dynamic.csv"));
+    let (header, rows) = armdyn_testkit::read_csv(&fixture("dynamic.csv"));
     assert_eq!(header[0], "time_s");
     assert_eq!(header[1..], sto.labels[1..]);
     assert_eq!(rows.len(), sto.rows.len());

@@ -2,8 +2,6 @@
 //! pyCGM2 4.2's CGM1 run on the same file with the same measurements
 //! (crates/armdyn/dev/pycgm2_pig/: its dev script, README and outputs).
 
-use crate::common;
-
 use armdyn::analyze::plug_in_gait::read_trial;
 use armdyn::analyze::poses::pose_subject;
 use armdyn::analyze::{TrialOptions, analyze_trial};
@@ -35,11 +33,13 @@ l_hand_thickness_mm = 30.0
 "#;
 
 fn serve(name: &str) -> PathBuf {
-    common::shared().join("data/kineticstoolkit").join(name)
+    armdyn_testkit::shared_required()
+        .join("data/kineticstoolkit")
+        .join(name)
 }
 
 fn reference(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    common::read_csv(
+    armdyn_testkit::read_csv(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("dev/pycgm2_pig")
             .join(name),
@@ -51,13 +51,13 @@ fn subject(extra: &str) -> SubjectFile {
 }
 
 fn point(h: &[String], rows: &[Vec<f64>], name: &str, k: usize) -> Vector3<f64> {
-    let c = |a: &str| common::column(h, rows, &format!("{name}_{a}"))[k];
+    let c = |a: &str| armdyn_testkit::column(h, rows, &format!("{name}_{a}"))[k];
     Vector3::new(c("x"), c("y"), c("z"))
 }
 
 /// Column `axis` (X, Y, Z) of pyCGM2's frame of `seg` at frame k.
 fn axis(h: &[String], rows: &[Vec<f64>], seg: &str, axis: &str, k: usize) -> Vector3<f64> {
-    let c = |a: &str| common::column(h, rows, &format!("{seg}_{axis}{a}"))[k];
+    let c = |a: &str| armdyn_testkit::column(h, rows, &format!("{seg}_{axis}{a}"))[k];
     Vector3::new(c("x"), c("y"), c("z"))
 }
 
@@ -180,7 +180,7 @@ fn the_serve_analysed_as_a_user_would() {
         for arm in &r.arms {
             let p = if arm.side == Side::Right { "R" } else { "L" };
             let ours: Vec<f64> = arm.elbow.angles.iter().map(|a| a[0].to_degrees()).collect();
-            let theirs = common::column(&ah, &ar, &format!("{p}ElbowAngles_X"));
+            let theirs = armdyn_testkit::column(&ah, &ar, &format!("{p}ElbowAngles_X"));
             let (d, count) = rms(&ours, &theirs);
             eprintln!("{p} elbow flexion vs pyCGM2 ({extra:?}): RMS {d:.2e}° over {count} frames");
             assert_eq!(count, 1092);
@@ -473,7 +473,7 @@ fn a_straightening_elbow_is_named_where_the_upper_arm_axis_fails() {
         .collect();
     let dir = tempfile::tempdir().unwrap();
     let trial = dir.path().join("extension.trc");
-    common::write_trc(&trial, rate, &labels, &positions);
+    armdyn_testkit::write_trc(&trial, rate, &labels, &positions);
     let s = SubjectFile::from_toml(
         &SUBJECT
             .replace("sides = [\"r\", \"l\"]", "sides = [\"r\"]")
@@ -651,7 +651,7 @@ fn a_marker_beyond_100_m_is_left_out_before_the_construction() {
 /// most at the hand (±6 % on the left).
 #[test]
 fn joint_centres_equal_nexus_and_the_segments_are_not_rigid() {
-    let trial = common::shared().join("data-labs/pycgm/Movement_trial.c3d");
+    let trial = armdyn_testkit::shared_required().join("data-labs/pycgm/Movement_trial.c3d");
     if !trial.is_file() {
         eprintln!("skipped: {} is not here", trial.display());
         return;
@@ -737,8 +737,8 @@ per_frame_lengths = true
 /// would have been 3.06 s late or past the trial's end.
 #[test]
 fn time_s_is_nexus_clock_and_its_events_fall_on_their_frames() {
-    let trial = common::shared().join("data-labs/pycgm/Movement_trial.c3d");
-    let gait = common::shared().join("data-labs/openma/PiG_Motion4_noFF_noHO.c3d");
+    let trial = armdyn_testkit::shared_required().join("data-labs/pycgm/Movement_trial.c3d");
+    let gait = armdyn_testkit::shared_required().join("data-labs/openma/PiG_Motion4_noFF_noHO.c3d");
     if !trial.is_file() || !gait.is_file() {
         eprintln!("skipped: the data-labs recordings are not here");
         return;
@@ -758,10 +758,9 @@ marker_diameter_mm = 14.0
     let s = SubjectFile::from_toml(toml, Path::new("test.toml")).unwrap();
     let model = pose_subject(&s, Path::new("test.toml"), &trial).unwrap();
     let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
-    let dir = std::env::temp_dir().join(format!("armdyn-nexus-clock-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = armdyn_testkit::fresh_dir("nexus-clock");
     armdyn::analyze::write_outputs(&model, &r, &dir).unwrap();
-    let (h, rows) = common::read_csv(&dir.join("Movement_trial.csv"));
+    let (h, rows) = armdyn_testkit::read_csv(&dir.join("Movement_trial.csv"));
     std::fs::remove_dir_all(&dir).unwrap();
     assert_eq!(h[..2], ["time_s", "frame"]);
     assert_eq!(rows.len(), 323);

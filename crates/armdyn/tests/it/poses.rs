@@ -3,8 +3,6 @@
 //! right), gaps in the ROTATION validity, the ISB axis convention, and the static loads of a
 //! forearm held horizontal.
 
-use crate::common;
-
 use armdyn::analyze::poses::pose_subject;
 use armdyn::analyze::{TrialOptions, analyze_trial};
 use armdyn::subject::SubjectFile;
@@ -138,15 +136,9 @@ fn posed(
     (model, r)
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-poses-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 #[test]
 fn elbow_flexion_is_the_written_angle_on_both_arms_and_gaps_are_named() {
-    let dir = tmp("flex");
+    let dir = armdyn_testkit::fresh_dir("poses-flex");
     let trial = write_trial(
         &dir,
         "flex.c3d",
@@ -245,7 +237,7 @@ fn elbow_flexion_is_the_written_angle_on_both_arms_and_gaps_are_named() {
 
 #[test]
 fn isb_axes_give_the_same_angles_and_the_wrong_convention_is_refused() {
-    let dir = tmp("isb");
+    let dir = armdyn_testkit::fresh_dir("poses-isb");
     let theia = write_trial(&dir, "theia.c3d", &[], false, None);
     let isb = write_trial(&dir, "isb.c3d", &[], true, None);
     let (s, sp) = subject(&dir, "", "theia3d");
@@ -284,7 +276,7 @@ fn isb_axes_give_the_same_angles_and_the_wrong_convention_is_refused() {
 /// upper arm's, whose centre of mass is below the shoulder (no lever).
 #[test]
 fn a_held_forearm_gives_the_static_moments() {
-    let dir = tmp("static");
+    let dir = armdyn_testkit::fresh_dir("poses-static");
     let trial = write_trial(
         &dir,
         "hold.c3d",
@@ -330,7 +322,7 @@ fn a_held_forearm_gives_the_static_moments() {
 /// and its loads scale with it.
 #[test]
 fn posed_gravity_is_checked_against_the_thorax_poses() {
-    let dir = tmp("gravity");
+    let dir = armdyn_testkit::fresh_dir("poses-gravity");
     let trial = write_trial(
         &dir,
         "hold.c3d",
@@ -404,7 +396,7 @@ fn posed_gravity_is_checked_against_the_thorax_poses() {
 /// file mapped as it is runs.
 #[test]
 fn exchanged_arms_are_refused() {
-    let dir = tmp("swap");
+    let dir = armdyn_testkit::fresh_dir("poses-swap");
     let trial = write_trial(&dir, "swap.c3d", &[], false, None);
     let (s, sp) = subject(&dir, "", "theia3d");
     assert!(pose_subject(&s, &sp, &trial).is_ok());
@@ -430,7 +422,7 @@ fn exchanged_arms_are_refused() {
 /// the body), but the forearm and hand across the thorax's sagittal plane are named.
 #[test]
 fn an_arm_reaching_across_the_midline_is_warned() {
-    let dir = tmp("across");
+    let dir = armdyn_testkit::fresh_dir("poses-across");
     let clean = write_trial(&dir, "clean.c3d", &[], false, None);
     let across = |w: &armdyn::warning::Warning| w.message.contains("reaches across the body");
     let (model, r) = posed(&dir, &clean);
@@ -475,7 +467,7 @@ fn an_arm_reaching_across_the_midline_is_warned() {
 /// against the posture: the analysis runs and says so in a named warning.
 #[test]
 fn poses_without_a_thorax_say_gravity_is_unchecked() {
-    let dir = tmp("nothorax");
+    let dir = armdyn_testkit::fresh_dir("poses-nothorax");
     let trial = write_trial(&dir, "nothorax.c3d", &[], false, None);
     let (s, sp) = subject(&dir, "", "theia3d");
     let text = std::fs::read_to_string(&sp)
@@ -506,7 +498,7 @@ fn poses_without_a_thorax_say_gravity_is_unchecked() {
 /// forearm's statics in every frame (they were 1.5e38 N there).
 #[test]
 fn a_translation_beyond_100_m_is_left_out_and_named() {
-    let dir = tmp("far");
+    let dir = armdyn_testkit::fresh_dir("poses-far");
     let trial = write_trial_edited(
         &dir,
         "far.c3d",
@@ -550,7 +542,8 @@ fn a_translation_beyond_100_m_is_left_out_and_named() {
 /// every `r_…` signal exchanged for its `l_…` one it is refused, naming the right upper arm.
 #[test]
 fn the_theia3d_example_checks_gravity_and_sides_against_its_thorax() {
-    let trial = common::shared().join("data/ezc3d-testfiles/C3DRotationExample.c3d");
+    let trial =
+        armdyn_testkit::shared_required().join("data/ezc3d-testfiles/C3DRotationExample.c3d");
     if !trial.is_file() {
         eprintln!("skipped: {} is not here", trial.display());
         return;
@@ -600,7 +593,7 @@ fn the_theia3d_example_checks_gravity_and_sides_against_its_thorax() {
 /// all; a gap of one segment alone keeps its own warning (its side and segment set).
 #[test]
 fn missing_poses_over_the_same_frames_are_one_warning() {
-    let dir = tmp("merged");
+    let dir = armdyn_testkit::fresh_dir("poses-merged");
     let all = [
         "torso_4X4",
         "r_uarm_4X4",

@@ -3,8 +3,6 @@
 //! folder, the agreement with kineticstoolkit's own computation (the golden output of
 //! `dev/ktk_probing/ktk_probing.py`) and with the file's own reconstructed landmarks.
 
-use crate::common;
-
 use armdyn::analyze::probing::{add_probed_landmarks, probe_landmark};
 use armdyn::analyze::{AnalyzeError, StaticTrial, calibrate_subject};
 use armdyn::kinematics::markers::MarkerData;
@@ -82,7 +80,7 @@ fn probing_trial(dir: &Path, landmark: Vector3<f64>, d: Defect) -> PathBuf {
         }
     }
     let path = dir.join("probing_em.trc");
-    common::write_trc(&path, RATE, &labels, &pos);
+    armdyn_testkit::write_trc(&path, RATE, &labels, &pos);
     path
 }
 
@@ -314,19 +312,6 @@ fn probing_tables_are_checked() {
 
 // ---- The racing set of kineticstoolkit's data folder ----
 
-fn shared_data(name: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
-    let p = root.join("data/kineticstoolkit").join(name);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
-}
-
 /// The racing subject file with the four probed landmarks of kineticstoolkit's tutorial
 /// (`dev/ktk_probing/racing.toml`), unfiltered as kineticstoolkit computes.
 fn racing_subject(dir: &Path, data: &Path) -> PathBuf {
@@ -339,11 +324,10 @@ fn racing_subject(dir: &Path, data: &Path) -> PathBuf {
 }
 
 fn golden() -> serde_json::Value {
-    let path = concat!(
+    armdyn_testkit::read_json(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/dev/ktk_probing/ktk_probing.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    ))
 }
 
 /// The point `p` (lab) in the frame of three markers: origin the first, X towards the
@@ -362,8 +346,8 @@ fn in_frame_mm(m: &[Vector3<f64>], p: &Vector3<f64>) -> Vector3<f64> {
 #[test]
 fn racing_probed_landmarks_agree_with_kineticstoolkit_and_the_file() {
     let (Some(st), Some(full)) = (
-        shared_data("kinematics_racing_static.c3d"),
-        shared_data("kinematics_racing_full.c3d"),
+        armdyn_testkit::data("kineticstoolkit/kinematics_racing_static.c3d"),
+        armdyn_testkit::data("kineticstoolkit/kinematics_racing_full.c3d"),
     ) else {
         return;
     };
@@ -455,7 +439,7 @@ const TUTORIAL_MM: [std::ops::Range<f64>; 4] = [15.0..18.0, 32.0..36.0, 0.0..1.0
 /// kineticstoolkit's: `racing_probed_landmarks_agree_with_kineticstoolkit_and_the_file`).
 #[test]
 fn racing_landmarks_from_the_wrong_probing_trial_are_refused() {
-    let Some(st) = shared_data("kinematics_racing_static.c3d") else {
+    let Some(st) = armdyn_testkit::data("kineticstoolkit/kinematics_racing_static.c3d") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -524,7 +508,7 @@ fn racing_landmarks_from_the_wrong_probing_trial_are_refused() {
 /// styloid trials exchanged are refused as the right's are.
 #[test]
 fn a_mirrored_left_probing_set_calibrates_and_its_exchanged_styloids_are_refused() {
-    let Some(st) = shared_data("kinematics_racing_static.c3d") else {
+    let Some(st) = armdyn_testkit::data("kineticstoolkit/kinematics_racing_static.c3d") else {
         return;
     };
     let data = st.parent().unwrap();
@@ -579,7 +563,7 @@ fn a_mirrored_left_probing_set_calibrates_and_its_exchanged_styloids_are_refused
             .map(|p| p.iter().map(|v| Vector3::new(-v.x, v.y, v.z)).collect())
             .collect();
         let out = dir.path().join(name.replace(".c3d", "_mirrored.trc"));
-        common::write_trc(&out, m.rate_hz, &m.labels, &pos);
+        armdyn_testkit::write_trc(&out, m.rate_hz, &m.labels, &pos);
         out
     };
     let static_l = mirror("kinematics_racing_static.c3d", &thorax);

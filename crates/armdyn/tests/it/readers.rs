@@ -19,13 +19,6 @@ use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use armdyn::warning::{Warning, WarningKind};
 use std::path::{Path, PathBuf};
 
-fn fresh(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-readers-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn lab() -> VirtualLab {
     let cfg: SynthConfig = toml::from_str(
         r#"
@@ -74,7 +67,7 @@ fn assert_err(r: Result<AnalogChannels, String>, needles: &[&str]) {
 
 #[test]
 fn sensor_csv_rows_cells_and_separators_are_checked() {
-    let dir = fresh("csv-cells");
+    let dir = armdyn_testkit::fresh_dir("readers-csv-cells");
     let csv = csv_settings("t.csv", 10.0, None);
     let ok = "t,fx,fy,fz\n0,1,2,3\n0.1,3,4,5\n0.2,5,6,7\n";
     read_csv(&dir, ok, &csv).unwrap();
@@ -147,7 +140,7 @@ fn sensor_csv_rows_cells_and_separators_are_checked() {
 
 #[test]
 fn sensor_csv_times_must_strictly_increase_at_the_stated_rate() {
-    let dir = fresh("csv-times");
+    let dir = armdyn_testkit::fresh_dir("readers-csv-times");
     let csv = csv_settings("t.csv", 10.0, Some(0));
     let rows = |times: &[f64]| {
         let mut s = String::from("t,fx,fy,fz\n");
@@ -254,7 +247,7 @@ fn sensor_warnings(w: &[Warning]) -> Vec<&Warning> {
 #[test]
 fn a_short_sensor_csv_is_named_with_the_frames_it_leaves_empty() {
     let lab = lab();
-    let dir = fresh("coverage");
+    let dir = armdyn_testkit::fresh_dir("readers-coverage");
     let model = calibrate_subject(
         &lab.subject,
         Path::new("s.toml"),
@@ -427,7 +420,7 @@ fn write_trial(lab: &VirtualLab, path: &Path, extra: &[(&str, usize)]) {
 #[test]
 fn duplicate_labels_are_refused_where_used_and_warned_otherwise() {
     let lab = lab();
-    let dir = fresh("dup");
+    let dir = armdyn_testkit::fresh_dir("readers-dup");
     let model = calibrate_subject(
         &lab.subject,
         Path::new("s.toml"),
@@ -621,7 +614,7 @@ fn a_trc_file_streams_to_what_its_text_parses_to() {
 #[test]
 fn an_unreadable_point_section_and_a_non_c3d_file_are_named() {
     let lab = lab();
-    let dir = fresh("points");
+    let dir = armdyn_testkit::fresh_dir("readers-points");
     let full = dir.join("full.c3d");
     write_trial(&lab, &full, &[]);
     let c3d = armdyn_c3d::read_file(&full, &Default::default()).unwrap();

@@ -1,7 +1,6 @@
 //! `analyze` on real upper-limb recordings nobody here wrote (`shared/data`), with label maps.
 //! There is no truth for these trials: the tests check that the whole path runs, that the
 //! angles stay in physiological ranges, and that missing data give empty cells, never zeros.
-use crate::common;
 
 use armdyn::analyze::{
     AnalogChannels, StaticTrial, TrialOptions, analyze_data, calibrate_subject, table,
@@ -133,13 +132,15 @@ fn check_elbow(
 
 /// The whole wheelchair trial.
 fn wheelchair_full() -> MarkerData {
-    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    let path = armdyn_testkit::shared_required()
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     MarkerData::read(&path, None).unwrap()
 }
 
 /// The wheelchair trial's window where the whole right chain is visible, and its label map.
 fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
-    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    let path = armdyn_testkit::shared_required()
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     let all = MarkerData::read(&path, None).unwrap();
     assert_eq!(all.rate_hz, 150.0);
     assert!(
@@ -193,7 +194,7 @@ fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usi
 /// true glenohumeral centre; the thorax uses STER/XIPH/T1/T10 for IJ/PX/C7/T8.
 #[test]
 fn pyomeca_box_handling() {
-    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
     let map = [
         ("IJ", "STER"),
@@ -319,7 +320,8 @@ fn pyomeca_box_handling() {
 /// taken at the acromion (AcromionR), as the kineticstoolkit tutorial's humerus frame does.
 #[test]
 fn kineticstoolkit_racing_wheelchair() {
-    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
+    let path =
+        armdyn_testkit::shared_required().join("data/kineticstoolkit/kinematics_racing_full.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
     let map = [
         ("RGH", "AcromionR"),
@@ -394,7 +396,11 @@ fn wheelchair_propulsion_trc() {
 /// pyomeca's comma-separated TRC: the header claims 652 frames, 93 rows are present.
 #[test]
 fn comma_separated_truncated_trc() {
-    let m = MarkerData::read(&common::shared().join("data/pyomeca/markers.trc"), None).unwrap();
+    let m = MarkerData::read(
+        &armdyn_testkit::shared_required().join("data/pyomeca/markers.trc"),
+        None,
+    )
+    .unwrap();
     assert_eq!(m.labels.len(), 51);
     assert_eq!(m.frame_count(), 93);
     assert!(
@@ -446,7 +452,7 @@ fn smartwheel_start(anc: &Path) -> f64 {
 #[test]
 fn wheelchair_propulsion_loads_from_the_pushrim() {
     use armdyn::subject::{ForceCsv, SensorConfig, SensorReports};
-    let dir = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03");
+    let dir = armdyn_testkit::shared_required().join("data/fei-nta-wheelchair-propulsion/trial-03");
     let start = smartwheel_start(&dir.join("wc3.anc"));
     assert!((start - 1.19).abs() < 0.01, "trigger at {start} s");
     let (_, map) = wheelchair_window();
@@ -596,7 +602,8 @@ fn analyze_trial_reads_trc_files() {
     )
     .unwrap();
     report_static(&model);
-    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    let path = armdyn_testkit::shared_required()
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     let r = armdyn::analyze::analyze_trial(&model, &path, &TrialOptions::default()).unwrap();
     assert_eq!(r.time_s.len(), 1245);
     let (lo, hi, n) = range_deg(&r, "r_elbow_angle_fe_deg");
@@ -662,13 +669,8 @@ fn check_places(name: &str, model: &armdyn::analyze::SubjectModel) {
 
 /// A recording of `shared/data-labs`, or `None` (with a message) when it is not here.
 fn lab_file(name: &str) -> Option<std::path::PathBuf> {
-    let p = common::shared().join("data-labs").join(name);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
+    armdyn_testkit::shared_required();
+    armdyn_testkit::shared_file(&format!("data-labs/{name}"))
 }
 
 /// The Lyon ISB set's label map (the renamed file's labels): both arms, `HeadHum` and
@@ -705,12 +707,13 @@ fn lyon_subject(arm_on: &str) -> SubjectFile {
 /// TRC, the Lyon ISB set (with `Arm` on the forearm), OpenSim's Rajagopal static.
 #[test]
 fn the_good_recordings_markers_lie_on_their_segments() {
-    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let d = MarkerData::read(&path, None).unwrap();
     let s = subject(60.0, 1.65, "female", &PYOMECA_MAP);
     let m = calibrate_subject(&s, Path::new("p.toml"), &StaticTrial::data(&d)).unwrap();
     check_places("pyomeca", &m);
-    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
+    let path =
+        armdyn_testkit::shared_required().join("data/kineticstoolkit/kinematics_racing_full.c3d");
     let d = MarkerData::read(&path, None).unwrap();
     let mut s = subject(65.0, 1.75, "male", &RACING_MAP);
     s.gravity = [0.0, -9.81, 0.0];

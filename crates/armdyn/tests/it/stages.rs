@@ -2,8 +2,6 @@
 //! calibration residual, cropping on the file's clock, one unit rule for every file, and the
 //! errors that name their file.
 
-use crate::common;
-
 use armdyn::analyze::{
     AnalyzeError, Crop, StaticTrial, TrialOptions, WindowChoice, analyze_data, calibrate_subject,
 };
@@ -186,15 +184,14 @@ fn time_s_and_frame_are_the_files_own_clock() {
     )
     .unwrap();
     let m = &lab.dynamic_markers;
-    let dir = std::env::temp_dir().join(format!("armdyn-clock-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = armdyn_testkit::fresh_dir("clock");
     let trc = dir.join("late.trc");
-    common::write_trc_from(&trc, m.rate_hz, &m.labels, &m.positions, 23, 0.23);
+    armdyn_testkit::write_trc_from(&trc, m.rate_hz, &m.labels, &m.positions, 23, 0.23);
     let r = armdyn::analyze::analyze_trial(&model, &trc, &TrialOptions::default()).unwrap();
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     armdyn::analyze::write_outputs(&model, &r, &out).unwrap();
-    let (h, rows) = common::read_csv(&out.join("late.csv"));
+    let (h, rows) = armdyn_testkit::read_csv(&out.join("late.csv"));
     assert_eq!(h[..2], ["time_s", "frame"]);
     let n = m.frame_count();
     assert_eq!(rows.len(), n);
@@ -210,8 +207,7 @@ fn time_s_and_frame_are_the_files_own_clock() {
         lines.next().unwrap().starts_with("0.23\t23\t"),
         "{sto:.400}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("late.json")).unwrap()).unwrap();
+    let json = armdyn_testkit::read_json(out.join("late.json"));
     assert_eq!(json["first_frame"], 23);
     assert_eq!(json["start_s"], 0.23);
     assert_eq!(json["last_frame"], 23 + n - 1);
@@ -240,7 +236,8 @@ fn time_s_and_frame_are_the_files_own_clock() {
     assert!(e.contains("frames 23–") && e.contains("(0.230–"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
     // The Rajagopal running trial itself: its first row is Frame# 23 at Time 0.23.
-    let run = common::shared().join("data-labs/opensim-rajagopal/subject01_run.trc");
+    let run =
+        armdyn_testkit::shared_required().join("data-labs/opensim-rajagopal/subject01_run.trc");
     if run.is_file() {
         let tl = armdyn::kinematics::markers::MarkerData::read(&run, None)
             .unwrap()

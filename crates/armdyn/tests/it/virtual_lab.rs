@@ -6,25 +6,12 @@
 //! bounds the angle error near 1e-3°. With 0.3 mm marker noise and the default 6 Hz filter the
 //! issue's budget is 0.5° RMS per joint.
 
-use armdyn::analyze::{
-    StaticTrial, TrialOptions, TrialResult, analyze_data, analyze_trial, calibrate_subject,
-};
+use armdyn::analyze::{StaticTrial, TrialOptions, analyze_data, analyze_trial, calibrate_subject};
 use armdyn::model::Side;
-use armdyn::subject::SubjectFile;
-use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
+use armdyn::synth::{SynthConfig, virtual_lab};
 use std::path::Path;
 
-/// The lab's dynamic trial analysed in memory with `subject`, calibrated on the lab's static
-/// trial (as `analyze` runs a trial).
-fn analysed(lab: &VirtualLab, subject: &SubjectFile, opts: &TrialOptions) -> TrialResult {
-    let model = calibrate_subject(
-        subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    analyze_data(&model, &lab.dynamic_markers, &lab.analogs, opts).unwrap()
-}
+use crate::common::analysed;
 
 /// Worst absolute and RMS angle error (degrees) per joint [shoulder, elbow, wrist].
 fn angle_errors(cfg: &SynthConfig, lowpass: f64, through_files: bool) -> [(f64, f64); 3] {
@@ -32,8 +19,7 @@ fn angle_errors(cfg: &SynthConfig, lowpass: f64, through_files: bool) -> [(f64, 
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = lowpass;
     let result = if through_files {
-        let dir =
-            std::env::temp_dir().join(format!("armdyn-vl-{}-{}", std::process::id(), cfg.seed));
+        let dir = armdyn_testkit::temp_path(&format!("vl-{}", cfg.seed));
         let out = armdyn::synth::run(cfg, Path::new("<test>"), &dir).unwrap();
         let model = calibrate_subject(
             &subject,
@@ -205,7 +191,7 @@ fn load_errors_skip(cfg: &SynthConfig, lowpass: f64, skip: usize) -> Vec<(String
 /// As [`load_errors_skip`], through the files `synth` writes (C3D trials with the sensor's
 /// analog channels, the subject file) and `analyze_trial` reads.
 fn load_errors_through_files(cfg: &SynthConfig, name: &str, skip: usize) -> Vec<(String, f64)> {
-    let dir = std::env::temp_dir().join(format!("armdyn-vl-{name}-{}", std::process::id()));
+    let dir = armdyn_testkit::temp_path(&format!("vl-{name}"));
     let out = armdyn::synth::run(cfg, Path::new("<test>"), &dir).unwrap();
     let subject = armdyn::subject::SubjectFile::read(&out.subject_toml).unwrap();
     let model = calibrate_subject(
