@@ -300,8 +300,7 @@ fn a_segment_absent_from_a_trial_keeps_empty_columns_and_null_peaks() {
         .expect("the wrist columns are kept");
     assert_eq!(col.valid_frames, 0);
     assert_eq!(col.peak_abs, None);
-    let json = std::fs::read_to_string(dir.path().join(format!("{}.json", r.name))).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let v = armdyn_testkit::read_json(dir.path().join(format!("{}.json", r.name)));
     let c = v["columns"]
         .as_array()
         .unwrap()
@@ -451,8 +450,7 @@ fn the_json_records_how_the_numbers_were_made() {
     let (_, model, r) = with_isb_shoulder();
     let dir = tempfile::tempdir().unwrap();
     write_outputs(&model, &r, dir.path()).unwrap();
-    let text = std::fs::read_to_string(dir.path().join(format!("{}.json", r.name))).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = armdyn_testkit::read_json(dir.path().join(format!("{}.json", r.name)));
     let m = &v["methods"];
     assert_eq!(m["armdyn_version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(m["bsp_table"], "de-leva");

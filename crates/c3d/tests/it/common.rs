@@ -1,16 +1,10 @@
-//! Shared helpers for the integration tests.
+//! The helpers of the C3D reader's integration tests: its shared data and its reference JSON
+//! files compared with what it reads (the workspace's own helpers are `armdyn-testkit`'s).
 #![allow(dead_code)]
 
+use armdyn_testkit::shared;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-
-/// The shared folder (`ARMDYN_SHARED` overrides).
-pub fn shared() -> PathBuf {
-    match std::env::var_os("ARMDYN_SHARED") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")),
-    }
-}
 
 /// A data file under `shared/data/`.
 pub fn data(rel: &str) -> PathBuf {
@@ -34,10 +28,6 @@ pub fn reference_jsons() -> Vec<PathBuf> {
     walk(&shared().join("reference/c3d"), &mut v);
     v.sort();
     v
-}
-
-pub fn load_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
 /// Recursive comparison of `mine` against `reference`: every key of the reference must be

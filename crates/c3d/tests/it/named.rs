@@ -4,6 +4,7 @@
 use crate::common;
 
 use armdyn_c3d::{C3d, Error, ReadOptions, read_file};
+use armdyn_testkit::{read_json, shared};
 use common::*;
 
 fn read(rel: &str) -> C3d {
@@ -296,7 +297,7 @@ fn c3d_channel(c: &C3d, i: usize) -> &[f64] {
 fn many_analogs_continued_labels() {
     let c = read("kineticstoolkit/many_analogs.c3d");
     assert_eq!(c.analogs.count(), 922);
-    let r = load_json(&shared().join("reference/c3d/kineticstoolkit/many_analogs.c3d.json"));
+    let r = read_json(&shared().join("reference/c3d/kineticstoolkit/many_analogs.c3d.json"));
     let want: Vec<String> = r["analogs"]["labels"]
         .as_array()
         .unwrap()

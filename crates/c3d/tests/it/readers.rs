@@ -5,13 +5,6 @@ use crate::common;
 
 use armdyn_c3d::{C3dWriter, Error, ReadOptions, WarningKind, read_file, read_file_points};
 
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-c3d-readers-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn trial(labels: &[&str]) -> Vec<u8> {
     let frames = 20;
     let data: Vec<Vec<[f64; 3]>> = (0..labels.len())
@@ -71,7 +64,7 @@ fn duplicate_point_labels_are_warned_with_their_places() {
 
 #[test]
 fn a_file_that_is_not_a_c3d_says_so() {
-    let dir = tmpdir("not");
+    let dir = armdyn_testkit::fresh_dir("c3d-readers-not");
     let trc = "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\n".repeat(400);
     let p = dir.join("x.c3d");
     std::fs::write(&p, &trc).unwrap();
@@ -115,7 +108,7 @@ fn a_file_that_is_not_a_c3d_says_so() {
 
 #[test]
 fn a_points_only_read_decodes_no_analog_samples() {
-    let dir = tmpdir("points");
+    let dir = armdyn_testkit::fresh_dir("c3d-readers-points");
     let p = dir.join("t.c3d");
     std::fs::write(&p, trial(&["A", "B"])).unwrap();
     let opts = ReadOptions::default();

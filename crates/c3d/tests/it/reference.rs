@@ -3,6 +3,7 @@
 use crate::common;
 
 use armdyn_c3d::{C3d, ReadOptions, read_file};
+use armdyn_testkit::{read_json, shared};
 use common::*;
 use serde_json::Value;
 
@@ -133,7 +134,7 @@ fn every_reference_file() {
     let mut failures = Vec::new();
     let (mut full, mut failed_as_expected, mut recovered) = (0, 0, 0);
     for j in &jsons {
-        let r = load_json(j);
+        let r = read_json(j);
         let rel = r["file"].as_str().unwrap().to_string();
         let path = data(&rel);
         let expect_error = r.get("expect_error").is_some();

@@ -12,13 +12,6 @@ fn strict() -> ReadOptions {
     }
 }
 
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-c3d-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn f32r(v: f64) -> f64 {
     f64::from(v as f32)
 }
@@ -230,7 +223,7 @@ fn more_than_65535_frames() {
 
 #[test]
 fn atomic_write_to_path() {
-    let d = tmpdir("atomic");
+    let d = armdyn_testkit::fresh_dir("c3d-atomic");
     let path = d.join("trial.c3d");
     let w = C3dWriter::new(100.0).points(vec!["A".into()], "mm", vec![vec![[1.0, 2.0, 3.0]; 10]]);
     w.write_to_path(&path).unwrap();
@@ -372,7 +365,7 @@ fn large_file_decodes_every_value_across_threads_and_chunks() {
     let chans: Vec<Vec<f64>> = (0..nc)
         .map(|c| (0..frames * 2).map(|s| (c * 100_000 + s) as f64).collect())
         .collect();
-    let d = tmpdir("large");
+    let d = armdyn_testkit::fresh_dir("c3d-large");
     let path = d.join("large.c3d");
     C3dWriter::new(100.0)
         .points((0..nm).map(|i| format!("M{i}")).collect(), "mm", data)
@@ -415,7 +408,7 @@ fn large_file_decodes_every_value_across_threads_and_chunks() {
 #[cfg(unix)]
 #[test]
 fn a_planted_link_at_a_temporary_name_is_never_followed() {
-    let d = tmpdir("planted");
+    let d = armdyn_testkit::fresh_dir("c3d-planted");
     let victim = d.join("victim.txt");
     std::fs::write(&victim, "precious\n").unwrap();
     let out = d.join("out");
