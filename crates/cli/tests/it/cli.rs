@@ -3,49 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn armdyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armdyn"))
-        .args(args)
-        .output()
-        .expect("run armdyn")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn shared() -> PathBuf {
-    std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// A user error: exit 1 and exactly one line on stderr, besides warnings, that contains every
-/// `needle`.
-fn assert_user_error(o: &Output, needles: &[&str]) {
-    let all = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {all}");
-    let e: String = all
-        .lines()
-        .filter(|l| !l.starts_with("warning: ") && !l.starts_with("note: "))
-        .collect::<Vec<_>>()
-        .join("\n");
-    assert_eq!(e.trim_end().lines().count(), 1, "not one line: {all}");
-    for n in needles {
-        assert!(e.contains(n), "{n:?} not in {e:?}");
-    }
-}
+use crate::common::{armdyn, assert_user_error};
+use armdyn_testkit::{fresh_dir, read_json, shared, stderr, stdout};
 
 #[test]
 fn simulate_default_reproduces_the_seed() {
-    let dir = temp_dir("sim");
+    let dir = fresh_dir("cli-sim");
     let o = armdyn(&["simulate", "--out", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8(o.stdout).unwrap();
@@ -95,7 +58,7 @@ fn simulate_default_reproduces_the_seed() {
 
 #[test]
 fn simulate_accepts_an_iro_list_and_a_config() {
-    let dir = temp_dir("cfg");
+    let dir = fresh_dir("cli-cfg");
     let cfg = dir.join("sim.toml");
     std::fs::write(
         &cfg,
@@ -161,7 +124,7 @@ fn write_config(dir: &Path, text: &str) -> String {
 
 #[test]
 fn bad_configs_exit_1_naming_file_and_key() {
-    let dir = temp_dir("bad");
+    let dir = fresh_dir("cli-bad");
     let out = dir.join("out");
     let out = out.to_str().unwrap();
     let cases: [(&str, &[&str]); 6] = [
@@ -219,7 +182,7 @@ fn absurd_magnitudes_are_refused_with_the_range() {
         assert!(o.status.success(), "{mass} kg, {height} m: {}", stderr(&o));
     }
 
-    let dir = temp_dir("absurd");
+    let dir = fresh_dir("cli-absurd");
     let synth = |noise: &str| {
         let cfg = dir.join("lab.toml");
         std::fs::write(&cfg, format!("marker_noise_mm = {noise}\n")).unwrap();
@@ -403,13 +366,9 @@ fn c3d_summary_and_json_match_the_oracle() {
     let o = armdyn(&["c3d", "--json", file.to_str().unwrap()]);
     assert!(o.status.success());
     let ours: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let reference: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(
-            shared().join("reference/c3d/c3d-org-samples/sample01/Eb015si.c3d.json"),
-        )
-        .unwrap(),
-    )
-    .unwrap();
+    let reference: serde_json::Value = armdyn_testkit::read_json(
+        shared().join("reference/c3d/c3d-org-samples/sample01/Eb015si.c3d.json"),
+    );
     for key in [
         "point_count",
         "first_frame",
@@ -511,7 +470,7 @@ fn unreadable_c3d_files_exit_1_with_the_reason() {
 #[cfg(unix)]
 #[test]
 fn c3d_on_a_fifo_is_refused() {
-    let dir = temp_dir("fifo");
+    let dir = fresh_dir("cli-fifo");
     let fifo = dir.join("trial.c3d");
     let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
     assert!(made.success());
@@ -553,7 +512,7 @@ fn c3d_on_a_fifo_is_refused() {
 /// synth → analyze from the command line: the outputs other tools open, close to the truth.
 #[test]
 fn synth_then_analyze() {
-    let dir = temp_dir("lab");
+    let dir = fresh_dir("cli-lab");
     let d = dir.to_str().unwrap();
     let o = armdyn(&["synth", "--out", d]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -574,8 +533,7 @@ fn synth_then_analyze() {
     }
     let sto = std::fs::read_to_string(out.join("dynamic.sto")).unwrap();
     assert!(sto.contains("endheader\ntime\t"), "STO header");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     assert_eq!(json["frames"], 551);
     // Shoulder flexion against the truth (0 mm noise, default 6 Hz filter).
     let read = |p: &Path, col: &str| -> Vec<f64> {
@@ -618,7 +576,7 @@ fn synth_then_analyze() {
 /// warnings name, with the rate used, and the analysis runs on the data layout's rates.
 #[test]
 fn a_point_rate_unlike_the_headers_is_named_not_the_sensor() {
-    let dir = temp_dir("rates");
+    let dir = fresh_dir("cli-rates");
     let d = dir.to_str().unwrap();
     let o = armdyn(&["synth", "--out", d]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -664,7 +622,7 @@ fn a_point_rate_unlike_the_headers_is_named_not_the_sensor() {
 
 #[test]
 fn analyze_bad_input_is_named_and_nothing_is_half_written() {
-    let dir = temp_dir("badlab");
+    let dir = fresh_dir("cli-badlab");
     let d = dir.to_str().unwrap();
     assert!(armdyn(&["synth", "--out", d]).status.success());
     let subject = std::fs::read_to_string(dir.join("subject.toml")).unwrap();
@@ -766,7 +724,7 @@ fn study_with_a_missing_file_exits_1() {
 /// anything is written.
 #[test]
 fn analyze_a_study_file_and_refuse_colliding_outputs() {
-    let dir = temp_dir("batch");
+    let dir = fresh_dir("cli-batch");
     for id in ["A1", "A2"] {
         let cfg = write_config(
             &dir,
@@ -849,7 +807,7 @@ fn analyze_a_study_file_and_refuse_colliding_outputs() {
 
 /// The virtual lab's files and the `analyze` arguments for them.
 fn lab(name: &str) -> (PathBuf, Vec<String>) {
-    let dir = temp_dir(name);
+    let dir = fresh_dir(&format!("cli-{name}"));
     let d = dir.to_str().unwrap().to_string();
     let o = armdyn(&["synth", "--out", &d]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -868,10 +826,6 @@ fn run(args: &[String], extra: &[&str]) -> Output {
     let mut all: Vec<&str> = args.iter().map(String::as_str).collect();
     all.extend_from_slice(extra);
     armdyn(&all)
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// `--units m` on files that state millimetres used to scale every dynamic trial by 1000
@@ -894,7 +848,7 @@ fn a_stated_unit_never_overrides_the_files_own() {
         warnings.contains("the stated unit 'm' is not applied"),
         "{warnings}"
     );
-    let j = json(&stated.join("dynamic.json"));
+    let j = read_json(&stated.join("dynamic.json"));
     let units: Vec<&serde_json::Value> = j["warnings"]
         .as_array()
         .unwrap()
@@ -930,9 +884,9 @@ fn cropping_and_static_frames_from_the_command_line() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    let stdout = stdout(&o);
     assert!(stdout.contains("200 frames (101–300)"), "{stdout}");
-    let j = json(&out.join("dynamic.json"));
+    let j = read_json(&out.join("dynamic.json"));
     assert_eq!(j["frames"], 200);
     assert_eq!(j["first_frame"], 101);
     assert_eq!(j["last_frame"], 300);
@@ -954,8 +908,8 @@ fn cropping_and_static_frames_from_the_command_line() {
         &["--out", out2.to_str().unwrap(), "--time", "1:2.99"],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(json(&out2.join("dynamic.json"))["first_frame"], 101);
-    assert_eq!(json(&out2.join("dynamic.json"))["frames"], 200);
+    assert_eq!(read_json(&out2.join("dynamic.json"))["first_frame"], 101);
+    assert_eq!(read_json(&out2.join("dynamic.json"))["frames"], 200);
     // Both at once, or a malformed range, is bad usage.
     let o = run(&args, &["--out", "x", "--frames", "1:2", "--time", "0:1"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -989,7 +943,7 @@ fn cropping_and_static_frames_from_the_command_line() {
     for (flag, range) in [("--frames", "1:551"), ("--time", "0:5.5")] {
         let o = run(&args, &["--out", out.to_str().unwrap(), flag, range]);
         assert!(o.status.success(), "{flag} {range}: {}", stderr(&o));
-        assert_eq!(json(&out.join("dynamic.json"))["frames"], 551);
+        assert_eq!(read_json(&out.join("dynamic.json"))["frames"], 551);
     }
     // A huge time is printed in scientific notation, not with 301 digits.
     let o = run(
@@ -1019,7 +973,7 @@ fn cropping_and_static_frames_from_the_command_line() {
 /// now it is refused, saying how to choose still frames.
 #[test]
 fn a_moving_static_trial_is_refused() {
-    let dir = temp_dir("moving-static");
+    let dir = fresh_dir("cli-moving-static");
     let labels = [
         ("IJ", "STER"),
         ("PX", "XIPH"),
@@ -1077,7 +1031,7 @@ fn a_moving_static_trial_is_refused() {
 /// the ab/adduction angle, signed (+ adduction); the IRO legend is drawn once.
 #[test]
 fn simulate_figures_follow_an_abduction_config() {
-    let dir = temp_dir("abduction");
+    let dir = fresh_dir("cli-abduction");
     let cfg = write_config(
         &dir,
         "iro_deg = [0, 30]\n[shoulder]\nfe = { kind = \"constant\", value_deg = 0 }\n\
@@ -1110,7 +1064,7 @@ fn simulate_figures_follow_an_abduction_config() {
 /// report says why there is no test; a subject's arm in both groups exits 1 naming both.
 #[test]
 fn study_of_one_subject_per_group_and_an_ambiguous_cohort() {
-    let dir = temp_dir("study-small");
+    let dir = fresh_dir("cli-study-small");
     let o = armdyn(&["demo", "--out", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let entry = |base: &str| {
@@ -1161,7 +1115,7 @@ fn study_of_one_subject_per_group_and_an_ambiguous_cohort() {
 /// escaped, on one line, as in the errors: no raw control byte on stderr.
 #[test]
 fn study_warnings_escape_control_characters_of_ids() {
-    let dir = temp_dir("study-nul");
+    let dir = fresh_dir("cli-study-nul");
     let o = armdyn(&["demo", "--out", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let base = dir.join("cohort/healthy/H01");
@@ -1228,7 +1182,7 @@ fn help_subject_prints_the_reference() {
         "{text}"
     );
     let o = armdyn(&["help", "analyze"]);
-    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("--static-frames"));
+    assert!(o.status.success() && stdout(&o).contains("--static-frames"));
     assert_user_error(
         &armdyn(&["help", "nope"]),
         &["no help on 'nope'", "subject", "analyze"],

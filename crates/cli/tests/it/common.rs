@@ -1,35 +1,46 @@
-//! What the command-line tests on real recordings share: the binary, the shared data, the
-//! pyomeca label map.
+//! What the command-line tests share: the binary run as a user runs it, its user errors, a
+//! virtual lab written by `armdyn synth`, the pyomeca label map and the guide's markerless
+//! subject. The shared data, temporary folders and CSV columns are `armdyn-testkit`'s.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use armdyn_testkit::{s, stderr};
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
 
+/// The path of the `armdyn` binary Cargo built for these tests.
+pub const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
+
+/// The `armdyn` binary run with `args`, no standard input, to its end.
 pub fn armdyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armdyn"))
+    Command::new(BIN)
         .args(args)
+        .stdin(Stdio::null())
         .output()
         .expect("run armdyn")
 }
 
-pub fn shared() -> PathBuf {
-    std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")))
-}
-
-/// The data file, or `None` (with a message) when the shared data are not there.
-pub fn data(path: &str) -> Option<PathBuf> {
-    let p = shared().join("data").join(path);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
+/// Asserts a user error: exit 1 and, besides the `warning: ` and `note: ` lines, exactly one
+/// line on stderr, `armdyn: error: …`, containing every `needle`.
+pub fn assert_user_error(o: &Output, needles: &[&str]) {
+    let all = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {all}");
+    let lines: Vec<&str> = all
+        .trim_end()
+        .lines()
+        .filter(|l| !l.starts_with("warning: ") && !l.starts_with("note: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "not one error line: {all}");
+    let e = lines[0];
+    assert!(e.starts_with("armdyn: error: "), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "{n:?} not in {e:?}");
     }
 }
 
-pub fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+/// `armdyn synth --config CONFIG --out OUT`, asserted to succeed: a virtual lab in `out`
+/// (`subject.toml`, `static.c3d`, `dynamic.c3d` and the sensor's files).
+pub fn synth(config: &Path, out: &Path) {
+    let o = armdyn(&["synth", "--config", s(config), "--out", s(out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 /// The pyomeca box-handling trial's label map (IRSST, Vicon).
@@ -75,7 +86,6 @@ RHA3 = "WRIST"
 "#;
 
 /// The subject file of docs/guide.md §7 (markerless poses), as the guide gives it.
-#[allow(dead_code)]
 pub fn guide_poses_subject() -> String {
     let guide =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/guide.md"))
@@ -86,21 +96,4 @@ pub fn guide_poses_subject() -> String {
         .expect("the guide's markerless section");
     let block = section.split("```toml\n").nth(1).unwrap();
     block.split("```").next().unwrap().to_string()
-}
-
-/// Minimum, maximum and count of the finite values of column `name` of an output CSV.
-pub fn range_of(csv: &std::path::Path, name: &str) -> (f64, f64, usize) {
-    let mut r = csv::Reader::from_path(csv).unwrap();
-    let i = r
-        .headers()
-        .unwrap()
-        .iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no column {name}"));
-    r.records()
-        .filter_map(|rec| rec.unwrap()[i].parse::<f64>().ok())
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY, 0), |(a, b, n), v| {
-            (a.min(v), b.max(v), n + 1)
-        })
 }

@@ -6,51 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
+use crate::common::{BIN, armdyn, assert_user_error, synth};
+use armdyn_testkit::{fresh_dir, s, stderr, stdout};
+
 const TEMP_PREFIX: &str = ".armdyn-tmp.";
-
-fn armdyn(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run armdyn")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-files-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// A user error: exit 1 and one error line on stderr (besides warnings) containing every
-/// needle.
-fn assert_user_error(o: &Output, needles: &[&str]) {
-    let all = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {all}");
-    let lines: Vec<&str> = all
-        .trim_end()
-        .lines()
-        .filter(|l| {
-            !l.starts_with("warning:") && !l.starts_with("  warning:") && !l.starts_with("note:")
-        })
-        .collect();
-    assert_eq!(lines.len(), 1, "not one error line: {all}");
-    let e = lines[0];
-    assert!(e.starts_with("armdyn: error: "), "{e}");
-    for n in needles {
-        assert!(e.contains(n), "{n:?} not in {e:?}");
-    }
-}
 
 /// A tiny virtual lab (151 frames) in `dir`: static.c3d, dynamic.c3d, subject.toml, truth.csv.
 fn tiny_lab(dir: &Path) {
@@ -60,8 +19,7 @@ fn tiny_lab(dir: &Path) {
         "duration_s = 1.5\nstatic_s = 0.3\n[sensor]\nrest_s = 0.2\n",
     )
     .unwrap();
-    let o = armdyn(&["synth", "--config", s(&cfg), "--out", s(dir)]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    synth(&cfg, dir);
 }
 
 fn analyze_args<'a>(
@@ -103,7 +61,7 @@ fn is_root() -> bool {
     Command::new("id")
         .arg("-u")
         .output()
-        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .is_ok_and(|o| stdout(&o).trim() == "0")
 }
 
 /// Links planted in the output folder (at the outputs' names and at the old predictable
@@ -112,7 +70,7 @@ fn is_root() -> bool {
 #[cfg(unix)]
 #[test]
 fn planted_links_in_the_output_folder_are_never_followed() {
-    let dir = temp_dir("links");
+    let dir = fresh_dir("files-links");
     tiny_lab(&dir);
     let victim = dir.join("victim.txt");
     std::fs::write(&victim, "precious\n").unwrap();
@@ -167,7 +125,7 @@ fn another_users_planted_links_do_not_redirect_roots_outputs() {
         return;
     }
     use std::os::unix::fs::PermissionsExt;
-    let dir = temp_dir("two-users");
+    let dir = fresh_dir("files-two-users");
     std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
     tiny_lab(&dir);
     let victim = dir.join("root-owned.txt");
@@ -236,7 +194,7 @@ fn another_users_planted_links_do_not_redirect_roots_outputs() {
 /// table as sensor data). Both are refused before anything is written, naming both paths.
 #[test]
 fn an_input_named_like_an_output_is_refused() {
-    let dir = temp_dir("named-like");
+    let dir = fresh_dir("files-named-like");
     tiny_lab(&dir);
     // The sensor's channels from `{trial}.csv`, in the folder that is also --out.
     let subject = dir.join("csv-subject.toml");
@@ -302,7 +260,7 @@ fn an_input_named_like_an_output_is_refused() {
 /// left.
 #[test]
 fn concurrent_runs_into_one_folder_never_mix_a_set() {
-    let dir = temp_dir("race");
+    let dir = fresh_dir("files-race");
     tiny_lab(&dir);
     let text = std::fs::read_to_string(dir.join("subject.toml")).unwrap();
     let a = dir.join("a.toml");
@@ -412,7 +370,7 @@ fn kill_when_writing(child: &mut std::process::Child, dir: &Path) -> bool {
 #[cfg(unix)]
 #[test]
 fn a_killed_run_leaves_the_previous_set_and_the_next_run_cleans_up() {
-    let dir = temp_dir("kill");
+    let dir = fresh_dir("files-kill");
     // A longer trial, so that writing takes a while.
     let cfg = dir.join("long.toml");
     std::fs::write(
@@ -552,7 +510,7 @@ fn a_full_disk_leaves_the_previous_result_or_nothing() {
         eprintln!("skipped: mounting a small tmpfs needs root");
         return;
     }
-    let dir = temp_dir("full");
+    let dir = fresh_dir("files-full");
     let Some(fs) = Tmpfs::mount(&dir.join("disk"), "1m") else {
         eprintln!("skipped: cannot mount a tmpfs here");
         return;
@@ -617,7 +575,7 @@ fn a_full_disk_leaves_the_previous_result_or_nothing() {
 #[cfg(unix)]
 #[test]
 fn special_files_as_inputs_are_refused() {
-    let dir = temp_dir("special");
+    let dir = fresh_dir("files-special");
     tiny_lab(&dir);
     let subject = dir.join("zero.toml");
     let text = std::fs::read_to_string(dir.join("subject.toml")).unwrap();
@@ -685,7 +643,7 @@ fn special_files_as_inputs_are_refused() {
 /// message naming the key and the memory.
 #[test]
 fn allocation_bombs_are_refused_naming_the_key_and_the_memory() {
-    let dir = temp_dir("bombs");
+    let dir = fresh_dir("files-bombs");
     let cfg = dir.join("synth.toml");
     std::fs::write(&cfg, "[sensor]\nanalog_rate_hz = 1e9\n").unwrap();
     let o = armdyn(&["synth", "--config", s(&cfg), "--out", s(&dir.join("o"))]);
@@ -720,7 +678,7 @@ fn allocation_bombs_are_refused_naming_the_key_and_the_memory() {
 /// never reach the terminal raw.
 #[test]
 fn control_characters_are_escaped_in_messages() {
-    let dir = temp_dir("control");
+    let dir = fresh_dir("files-control");
     let cfg = dir.join("sim.toml");
     std::fs::write(
         &cfg,
@@ -729,7 +687,7 @@ fn control_characters_are_escaped_in_messages() {
     .unwrap();
     let o = armdyn(&["simulate", "--config", s(&cfg), "--out", s(&dir.join("o"))]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let out = String::from_utf8_lossy(&o.stdout);
+    let out = stdout(&o);
     assert!(!out.contains('\0') && !out.contains('\x1b'), "{out:?}");
     assert!(out.contains("A\\u{0}B\\u{1b}[31m"), "{out}");
     let cfg = dir.join("bad.toml");

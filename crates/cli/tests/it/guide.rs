@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::common;
+use armdyn_testkit::stderr;
 
 fn guide() -> String {
     std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/guide.md"))
@@ -58,16 +59,12 @@ fn run(commands: &[String], dir: &Path) {
     for c in commands {
         let args: Vec<String> = c.split_whitespace().flat_map(|a| expand(a, dir)).collect();
         assert_eq!(args[0], "armdyn", "{c}");
-        let o = Command::new(env!("CARGO_BIN_EXE_armdyn"))
+        let o = Command::new(common::BIN)
             .args(&args[1..])
             .current_dir(dir)
             .output()
             .unwrap();
-        assert!(
-            o.status.success(),
-            "`{c}` failed: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        assert!(o.status.success(), "`{c}` failed: {}", stderr(&o));
     }
 }
 
@@ -102,7 +99,7 @@ fn the_guides_commands_on_real_data_run_as_written() {
     assert!(!with_data.is_empty(), "the guide's racing block");
     for (data, commands) in with_data {
         let data = data.as_deref().unwrap();
-        let src = common::shared().join("data").join(data);
+        let src = armdyn_testkit::shared().join("data").join(data);
         if !src.is_dir() {
             eprintln!("skipped: {} is not here", src.display());
             continue;
@@ -183,7 +180,7 @@ fn the_guides_figures_are_there_and_reproducible() {
         eprintln!("skipped: python3 is not here to regenerate the figures");
         return;
     };
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     for f in figures.iter().filter(|f| f.starts_with("markers-")) {
         let made = std::fs::read_to_string(out.path().join(f)).unwrap();
         let committed = std::fs::read_to_string(docs.join("figures").join(f)).unwrap();
@@ -206,17 +203,13 @@ fn the_guides_init_section_runs_with_the_sensor() {
     let section = &guide[guide.find("## 9. Start with `armdyn init`").unwrap()..];
     let section = &section[..section.find("\n## 10.").unwrap()];
     let run_ok = |args: &[&str]| {
-        let o = Command::new(env!("CARGO_BIN_EXE_armdyn"))
+        let o = Command::new(common::BIN)
             .args(args)
             .current_dir(d)
             .output()
             .unwrap();
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        String::from_utf8_lossy(&o.stderr).into_owned()
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        stderr(&o)
     };
     run_ok(&["synth", "--out", "lab"]);
     let analyse = |subject: &str, out: &str| {
@@ -231,10 +224,7 @@ fn the_guides_init_section_runs_with_the_sensor() {
             out,
             "--no-report",
         ]);
-        let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join(out).join("dynamic.json")).unwrap(),
-        )
-        .unwrap();
+        let json: serde_json::Value = armdyn_testkit::read_json(d.join(out).join("dynamic.json"));
         let peak = json["columns"]
             .as_array()
             .unwrap()

@@ -11,15 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 use crate::common;
-use common::{PYOMECA, armdyn, data, range_of, stderr};
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use armdyn_testkit::{csv_column, data, largest_step, range_of, s, shared_file, stderr, stdout};
+use common::{PYOMECA, armdyn};
 
 /// `armdyn init --static FILE ARGS…`: the proposed file (stdout) and the run.
 fn init(file: &Path, args: &[&str]) -> (String, Output) {
@@ -56,8 +49,7 @@ fn analyze(dir: &Path, name: &str, text: &str, args: &[&str]) -> PathBuf {
 }
 
 fn kinds(json: &Path) -> Vec<String> {
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    let v: serde_json::Value = armdyn_testkit::read_json(json);
     v["warnings"]
         .as_array()
         .unwrap()
@@ -744,20 +736,6 @@ fn init_probing(st: &Path, probing: &[PathBuf], args: &[&str]) -> (String, Outpu
     init(st, &a)
 }
 
-/// The largest change of a column between consecutive frames.
-fn largest_step(csv: &Path, name: &str) -> f64 {
-    let mut r = csv::Reader::from_path(csv).unwrap();
-    let i = r.headers().unwrap().iter().position(|c| c == name).unwrap();
-    let v: Vec<f64> = r
-        .records()
-        .map(|x| x.unwrap()[i].parse::<f64>().unwrap_or(f64::NAN))
-        .collect();
-    v.windows(2)
-        .map(|w| (w[1] - w[0]).abs())
-        .filter(|d| d.is_finite())
-        .fold(0.0, f64::max)
-}
-
 /// The racing set with probed landmarks, run as a user runs it: `armdyn init --static
 /// kinematics_racing_static.c3d --probing kinematics_racing_probing_*_R.c3d`, then `armdyn
 /// analyze` with the file it wrote, as it stands, on the full trial.
@@ -859,7 +837,7 @@ fn racing_init_with_probing_then_analyze() {
     assert!(lo > 90.0 && hi < 190.0, "{lo} {hi}");
     // No angle spike: the largest step is 14.5° per frame (1 000°/s, the push's extension).
     for c in ["r_elbow_angle_fe_deg", "r_elbow_angle_rot_deg"] {
-        let d = largest_step(&csv, c);
+        let d = largest_step(&csv_column(&csv, c));
         eprintln!("{c}: largest step {d:.1}°");
         assert!(d < 20.0, "{c}: {d}");
     }
@@ -901,10 +879,8 @@ fn racing_init_with_probing_then_analyze() {
         assert!(d < 0.1, "{c}: {d}");
     }
     // The warnings, each judged (see above).
-    let json: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("kinematics_racing_full.json")).unwrap(),
-    )
-    .unwrap();
+    let json: serde_json::Value =
+        armdyn_testkit::read_json(out.join("kinematics_racing_full.json"));
     let warnings = json["warnings"].as_array().unwrap();
     let mut k = kinds(&out.join("kinematics_racing_full.json"));
     k.sort();
@@ -1087,8 +1063,9 @@ fn init_probing_checks_each_assignment() {
 /// subject file that maps it to the upper arm is refused by `analyze`, naming both segments.
 #[test]
 fn init_puts_the_lyon_forearm_marker_on_the_forearm() {
-    let st = common::shared().join("data-labs/derived/UpperLimbStatic_renamed.c3d");
-    let flex = common::shared().join("data-labs/derived/UpperLimbStatic_synthetic_flex.c3d");
+    let st = armdyn_testkit::shared().join("data-labs/derived/UpperLimbStatic_renamed.c3d");
+    let flex =
+        armdyn_testkit::shared().join("data-labs/derived/UpperLimbStatic_synthetic_flex.c3d");
     if !st.is_file() || !flex.is_file() {
         eprintln!("skipped: {} is not here", st.display());
         return;
@@ -1145,17 +1122,6 @@ fn init_puts_the_lyon_forearm_marker_on_the_forearm() {
 
 // ---- issue 23: the next lab's recording (the data-labs recordings) ----
 
-/// A recording of `shared/data-labs`, or `None` (with a message) when it is not here.
-fn lab_file(path: &str) -> Option<PathBuf> {
-    let p = common::shared().join("data-labs").join(path);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
-}
-
 /// The label map's lines `NAME = "label"` of a proposed file.
 fn label_lines(text: &str) -> BTreeMap<String, String> {
     parsed(text).labels
@@ -1183,9 +1149,9 @@ fn peak(csv: &Path, name: &str) -> f64 {
 #[test]
 fn lyon_init_then_analyze() {
     let (Some(original), Some(renamed), Some(flex)) = (
-        lab_file("openma/UpperLimbStatic.c3d"),
-        lab_file("derived/UpperLimbStatic_renamed.c3d"),
-        lab_file("derived/UpperLimbStatic_synthetic_flex.c3d"),
+        shared_file("data-labs/openma/UpperLimbStatic.c3d"),
+        shared_file("data-labs/derived/UpperLimbStatic_renamed.c3d"),
+        shared_file("data-labs/derived/UpperLimbStatic_synthetic_flex.c3d"),
     ) else {
         return;
     };
@@ -1266,8 +1232,8 @@ fn lyon_init_then_analyze() {
 #[test]
 fn rancho_init_then_analyze_with_and_without_the_pushrim() {
     let (Some(st), Some(free)) = (
-        lab_file("rancho/5858_static.c3d"),
-        lab_file("rancho/5858_free.c3d"),
+        shared_file("data-labs/rancho/5858_static.c3d"),
+        shared_file("data-labs/rancho/5858_free.c3d"),
     ) else {
         return;
     };
@@ -1330,7 +1296,7 @@ fn rancho_init_then_analyze_with_and_without_the_pushrim() {
 /// written). The right arm alone, with OpenCap's Y-up gravity given, is analysed.
 #[test]
 fn opencap_right_arm_init_then_analyze() {
-    let Some(walk) = lab_file("opencap/walk.trc") else {
+    let Some(walk) = shared_file("data-labs/opencap/walk.trc") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -1402,8 +1368,8 @@ fn opencap_right_arm_init_then_analyze() {
 #[test]
 fn opensim_rajagopal_and_arm26_init() {
     let (Some(st), Some(run)) = (
-        lab_file("opensim-rajagopal/subject01_static.trc"),
-        lab_file("opensim-rajagopal/subject01_run.trc"),
+        shared_file("data-labs/opensim-rajagopal/subject01_static.trc"),
+        shared_file("data-labs/opensim-rajagopal/subject01_run.trc"),
     ) else {
         return;
     };

@@ -3,14 +3,8 @@
 //! measurements filled in, then `armdyn analyze` on the serve and on its `_nan` variant
 //! (RSHO missing in 145 frames). Skipped, with a message, without the shared data.
 
-use std::path::Path;
-
-use crate::common;
-use common::{armdyn, data, range_of, stderr};
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use crate::common::armdyn;
+use armdyn_testkit::{data, range_of, s, stderr};
 
 /// The measurements the user fills in (those of crates/armdyn/dev/pycgm2_pig).
 const MEASURED: [(&str, &str); 9] = [
@@ -153,7 +147,7 @@ fn rms_of_peak(ours: &[[f64; 3]], theirs: &[[f64; 3]]) -> f64 {
 /// the wrists differ most: the hand's WJC–HO distance varies by ±6 % (left) in the trial.
 #[test]
 fn nexus_kinetics_are_reproduced() {
-    let dir = common::shared().join("data-labs/pycgm");
+    let dir = armdyn_testkit::shared().join("data-labs/pycgm");
     let (stat, trial) = (dir.join("Static_trial.c3d"), dir.join("Movement_trial.c3d"));
     if !trial.is_file() || !stat.is_file() {
         eprintln!("skipped: {} is not here", trial.display());

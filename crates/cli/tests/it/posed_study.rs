@@ -19,14 +19,9 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
-use crate::common;
-use common::{armdyn, data, stderr};
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use crate::common::{armdyn, assert_user_error, synth};
+use armdyn_testkit::{data, s, stderr, stdout};
 
 /// The tennis serve's subject file as `armdyn init` proposes it, the measurements filled in.
 fn pig_subject(id: &str) -> String {
@@ -62,23 +57,8 @@ fn virtual_lab(d: &Path, id: &str) -> PathBuf {
     )
     .unwrap();
     let lab = d.join(id);
-    let o = armdyn(&["synth", "--config", s(&cfg), "--out", s(&lab)]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    synth(&cfg, &lab);
     lab
-}
-
-/// Exit 1 with one error line containing every needle.
-fn assert_user_error(o: &Output, needles: &[&str]) {
-    let all = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {all}");
-    let e: Vec<&str> = all
-        .lines()
-        .filter(|l| !l.starts_with("warning: ") && !l.starts_with("note: "))
-        .collect();
-    assert_eq!(e.len(), 1, "not one line: {all}");
-    for n in needles {
-        assert!(e[0].contains(n), "{n:?} not in {:?}", e[0]);
-    }
 }
 
 /// A CSV as its header and rows of cells.
@@ -180,8 +160,7 @@ fn a_study_of_plug_in_gait_subjects() {
         assert!(out.join(f).is_file(), "{f}");
     }
     // Both tests of every compared variable are computed (2 vs 2 subjects).
-    let spm: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("spm.json")).unwrap()).unwrap();
+    let spm: serde_json::Value = armdyn_testkit::read_json(out.join("spm.json"));
     assert_eq!(spm["contrast"], "serves minus lab");
     let tests = spm["tests"].as_array().unwrap();
     assert_eq!(tests.len(), 9);
@@ -397,7 +376,7 @@ fn analyze_study_applies_the_study_uncertainty_per_trial() {
         "--no-report",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = stdout(&o);
     assert!(
         text.contains("3 Monte Carlo draws (seed 7, 20 per source alone)"),
         "{text}"
@@ -443,9 +422,7 @@ fn analyze_study_applies_the_study_uncertainty_per_trial() {
         "--no-report",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out2.join("M1/dynamic_mc.json")).unwrap())
-            .unwrap();
+    let j: serde_json::Value = armdyn_testkit::read_json(out2.join("M1/dynamic_mc.json"));
     let j = j.to_string();
     assert!(
         j.contains("\"bsp\"") && !j.contains("\"marker-noise\""),

@@ -22,7 +22,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::common;
-use common::{armdyn, data, stderr};
+use armdyn_testkit::{data, stderr, stdout};
+use common::armdyn;
 
 const FILE: &str = "ezc3d-testfiles/C3DRotationExample.c3d";
 const GOLDEN: &str = include_str!("../../../armdyn/dev/theia_poses/angles.json");
@@ -72,9 +73,7 @@ fn column(t: &(Vec<String>, Vec<Vec<f64>>), name: &str) -> Vec<f64> {
 }
 
 fn warnings(stem: &Path) -> Vec<serde_json::Value> {
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(stem.with_extension("json")).unwrap())
-            .unwrap();
+    let v: serde_json::Value = armdyn_testkit::read_json(stem.with_extension("json"));
     v["warnings"].as_array().unwrap().clone()
 }
 
@@ -337,7 +336,7 @@ fn the_c3d_summary_lists_the_rotation_segments() {
     let Some(t) = data(FILE) else { return };
     let o = armdyn(&["c3d", t.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let s = String::from_utf8_lossy(&o.stdout);
+    let s = stdout(&o);
     assert!(s.contains("Rotations: 21 segments"), "{s}");
     for label in ["torso_4X4", "r_uarm_4X4", "l_hand_4X4", "r_clavicle_4X4"] {
         assert!(s.contains(label), "{label}: {s}");

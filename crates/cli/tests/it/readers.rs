@@ -3,44 +3,21 @@
 //! trial is named once on stderr and in the JSON, with the frames as the file counts them
 //! and their times.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
 
-const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
-
-fn armdyn(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run armdyn")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-readers-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use crate::common::armdyn;
+use armdyn_testkit::{fresh_dir, s, stderr, stdout};
 
 const TRC: &str = "PathFileType\t4\t(X/Y/Z)\tarm.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n59.94\t59.94\t3\t2\tmm\nFrame#\tTime\tRAC\t\t\tREL\t\t\nx\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n10\t0\t1\t2\t3\t4\t5\t6\n11\t0.016683\t1\t2\t3\t4\t5\t6\n12\t0.033367\t1\t2\t3\t4\t5\t6\n";
 
 #[test]
 fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
-    let dir = temp_dir("c3d");
+    let dir = fresh_dir("readers-cli-c3d");
     let trc = dir.join("arm.trc");
     std::fs::write(&trc, TRC).unwrap();
     let o = armdyn(&["c3d", s(&trc)]);
-    let out = text(&o.stdout);
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
     for needle in [
         "arm.trc",
         "TRC file (not a C3D)",
@@ -50,7 +27,7 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
         assert!(out.contains(needle), "{needle:?} not in:\n{out}");
     }
     let o = armdyn(&["c3d", s(&trc), "--json"]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["format"], "trc");
     assert_eq!(j["frames"], 3);
@@ -62,15 +39,15 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
     let o = armdyn(&["c3d", s(&trc), "--strict"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        text(&o.stderr).contains("strict mode: the header says 9 frames"),
+        stderr(&o).contains("strict mode: the header says 9 frames"),
         "{}",
-        text(&o.stderr)
+        stderr(&o)
     );
     // A TRC named .c3d, and a binary file: "not a C3D file", never a header field.
     let fake = dir.join("arm.c3d");
     std::fs::write(&fake, TRC.repeat(200)).unwrap();
     let o = armdyn(&["c3d", s(&fake)]);
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
         e.contains("arm.c3d: not a C3D file (first byte 0x50, second byte 0x61")
@@ -81,14 +58,14 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
     let bin = dir.join("image.c3d");
     std::fs::write(&bin, [0x89u8, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a]).unwrap();
     let o = armdyn(&["c3d", s(&bin)]);
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     // Its second byte is the C3D key: a C3D cut short, said as such.
     assert!(
         o.status.code() == Some(1) && e.contains("truncated file: the 512-byte header"),
         "{e}"
     );
     std::fs::write(&bin, [0x89u8, 0x00, b'N', b'G']).unwrap();
-    let e = text(&armdyn(&["c3d", s(&bin)]).stderr);
+    let e = stderr(&armdyn(&["c3d", s(&bin)]));
     assert!(
         e.contains("not a C3D file (first byte 0x89, second byte 0x00") && !e.contains("text"),
         "{e}"
@@ -98,13 +75,13 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
         .join("../../../shared/data/opensim-arm26/arm26_elbow_flex.trc");
     if real.exists() {
         let o = armdyn(&["c3d", s(&real)]);
-        let out = text(&o.stdout);
+        let out = stdout(&o);
         assert!(
             o.status.success()
                 && out.contains("3 markers at 120 Hz, 121 frames")
                 && out.contains("r_acromion, r_humerus_epicondyle, r_radius_styloid"),
             "{out}{}",
-            text(&o.stderr)
+            stderr(&o)
         );
     } else {
         eprintln!("skipped the real TRC: {} is absent", real.display());
@@ -117,7 +94,7 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
 /// with the frames left without it (as the file counts them) and their times.
 #[test]
 fn a_short_sensor_csv_is_warned_once_on_stderr_and_in_the_json() {
-    let dir = temp_dir("csv");
+    let dir = fresh_dir("readers-cli-csv");
     let cfg = dir.join("tiny.toml");
     std::fs::write(
         &cfg,
@@ -125,7 +102,7 @@ fn a_short_sensor_csv_is_warned_once_on_stderr_and_in_the_json() {
     )
     .unwrap();
     let o = armdyn(&["synth", "--config", s(&cfg), "--out", s(&dir)]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let c3d = armdyn_c3d::read_file(dir.join("dynamic.c3d"), &Default::default()).unwrap();
     let a = &c3d.analogs;
     let n = a.samples_per_channel();
@@ -166,12 +143,11 @@ fn a_short_sensor_csv_is_warned_once_on_stderr_and_in_the_json() {
         "--out",
         s(&out),
     ]);
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     let lines: Vec<&str> = e.lines().filter(|l| l.contains("covers")).collect();
     assert_eq!(lines.len(), 1, "once on stderr: {e}");
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let j: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     let w: Vec<&serde_json::Value> = j["warnings"]
         .as_array()
         .unwrap()

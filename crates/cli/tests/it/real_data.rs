@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 use crate::common;
-use common::{PYOMECA, armdyn, data, stderr};
+use armdyn_testkit::{csv_column, data, largest_step, stderr, stdout};
+use common::{PYOMECA, armdyn};
 
 /// `armdyn analyze --subject S --static T [EXTRA…] T --out OUT`: a trial as its own static
 /// trial.
@@ -31,31 +32,8 @@ fn write_subject(dir: &Path, text: &str) -> PathBuf {
     p
 }
 
-/// A column of `<trial>.csv`, NaN for empty cells.
-fn column(csv: &Path, name: &str) -> Vec<f64> {
-    let mut r = csv::Reader::from_path(csv).unwrap();
-    let i = r
-        .headers()
-        .unwrap()
-        .iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no column {name}"));
-    r.records()
-        .map(|rec| rec.unwrap()[i].parse().unwrap_or(f64::NAN))
-        .collect()
-}
-
-/// The largest change between consecutive finite values.
-fn largest_step(v: &[f64]) -> f64 {
-    v.windows(2)
-        .filter(|w| w[0].is_finite() && w[1].is_finite())
-        .map(|w| (w[1] - w[0]).abs())
-        .fold(0.0, f64::max)
-}
-
 fn warnings_of(json: &Path) -> Vec<serde_json::Value> {
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    let v: serde_json::Value = armdyn_testkit::read_json(json);
     v["warnings"].as_array().unwrap().clone()
 }
 
@@ -89,7 +67,7 @@ fn pyomeca_with_its_own_trial_as_static_is_refused_or_windowed() {
     );
     let o = analyze(&subject, &trial, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
-    let elbow = column(&out.join("markers_analogs.csv"), "r_elbow_angle_fe_deg");
+    let elbow = csv_column(&out.join("markers_analogs.csv"), "r_elbow_angle_fe_deg");
     let (lo, hi) = elbow
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
@@ -123,7 +101,7 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     // --verbose: the static window, and the markers of each segment with their labels.
-    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stdout = stdout(&o);
     assert!(
         stdout.contains("static: frames 1–20 (0.000–0.190 s)")
             && stdout.contains("r hand: calibrated with RMH2 ('INDEX'), RMH5 ('LASTC')")
@@ -132,7 +110,7 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
         "{stdout}"
     );
     let csv = out.join("markers_analogs.csv");
-    let wrist = column(&csv, "r_wrist_angle_fe_deg");
+    let wrist = csv_column(&csv, "r_wrist_angle_fe_deg");
     let step = largest_step(&wrist);
     eprintln!("largest wrist flexion step: {step:.2}°");
     assert!(step < 8.0, "wrist flexion jumps {step}° between frames");
@@ -220,7 +198,7 @@ RFA3 = "ForearmR3"
     );
     let o = analyze(&subject, &trial, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
-    let elbow = column(
+    let elbow = csv_column(
         &out.join("kinematics_racing_full.csv"),
         "r_elbow_angle_fe_deg",
     );
@@ -331,8 +309,8 @@ fn racing_with_probed_landmarks_gives_elbow_angles() {
         return;
     };
     let csv = out.join("kinematics_racing_full.csv");
-    let fe = column(&csv, "r_elbow_angle_fe_deg");
-    let rot = column(&csv, "r_elbow_angle_rot_deg");
+    let fe = csv_column(&csv, "r_elbow_angle_fe_deg");
+    let rot = csv_column(&csv, "r_elbow_angle_rot_deg");
     assert_eq!(fe.len(), 700);
     assert!(fe.iter().chain(&rot).all(|v| v.is_finite()));
     let range = |v: &[f64]| {
@@ -471,19 +449,15 @@ fn racing_elbow_angles_against_kineticstoolkit() {
     let Some((_dir, out, _)) = racing_probing_run("[processing]\nlowpass_hz = 0", "") else {
         return;
     };
-    let golden: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../armdyn/dev/ktk_probing/ktk_probing.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let golden: serde_json::Value = armdyn_testkit::read_json(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../armdyn/dev/ktk_probing/ktk_probing.json"
+    ));
     let g = &golden["elbow"];
     let csv = out.join("kinematics_racing_full.csv");
-    let fe = column(&csv, "r_elbow_angle_fe_deg");
-    let aa = column(&csv, "r_elbow_angle_aa_deg");
-    let rot = column(&csv, "r_elbow_angle_rot_deg");
+    let fe = csv_column(&csv, "r_elbow_angle_fe_deg");
+    let aa = csv_column(&csv, "r_elbow_angle_aa_deg");
+    let rot = csv_column(&csv, "r_elbow_angle_rot_deg");
     let arr = |k: &str| g[k].as_array().unwrap().clone();
     for (ours, key, limit) in [
         (&fe, "flexion_deg_rigid_segments", 0.25),

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 use crate::common;
-use common::{PYOMECA, armdyn, data, stderr};
+use armdyn_testkit::{data, stderr};
+use common::{PYOMECA, armdyn};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
 fn synth(dir: &Path, config: &str) -> PathBuf {
@@ -15,14 +16,7 @@ fn synth(dir: &Path, config: &str) -> PathBuf {
     let cfg = dir.join("cfg.toml");
     std::fs::write(&cfg, config).unwrap();
     let lab = dir.join("lab");
-    let o = armdyn(&[
-        "synth",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        lab.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    common::synth(&cfg, &lab);
     lab
 }
 
@@ -109,8 +103,7 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     // three.js travels inside the page.
     assert!(page.contains("window.__armdynThreeURL = \"data:text/javascript;base64,"));
     // The methods block, as tables: version, BSP values, cutoff, sequences, load axes.
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     let m = &json["methods"];
     assert!(page.contains(&format!(
         "armdyn version</th><td class=\"l\">{}",
@@ -194,8 +187,7 @@ fn the_hand_load_is_plotted_and_its_settings_stated() {
     let o = analyze(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     let s = &json["methods"]["sensor"];
     assert_eq!(s["side"], "r");
     assert_eq!(
@@ -266,8 +258,7 @@ fn the_hand_load_is_plotted_and_its_settings_stated() {
     let o = analyze(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     assert!(json["methods"]["sensor"].is_null());
     assert!(!page.contains("hand-load"));
     assert!(page.contains("No force/torque sensor (<code>[sensor]</code>)"));
@@ -430,9 +421,7 @@ fn pyomeca_gaps_are_shaded() {
     let page = std::fs::read_to_string(out.join("markers_analogs.html")).unwrap();
     assert_eq!(network_references(&page), Vec::<String>::new());
     let spans = marked_spans(&page);
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("markers_analogs.json")).unwrap())
-            .unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("markers_analogs.json"));
     // Every warned episode (a warning's frames, or each of its episodes) is inside a shaded
     // interval of its kind; and the shading of a kind covers no more than its episodes (and
     // the frame between two that touch): a warning of three gaps does not shade the frames

@@ -1,23 +1,15 @@
 //! `armdyn analyze --uncertainty N`: the band files, seeded reproducibility from the command
 //! line, and the band around the nominal load column.
 
-use std::process::Command;
-
-fn armdyn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_armdyn"))
-        .args(args)
-        .output()
-        .expect("run armdyn")
-}
+use crate::common::armdyn;
+use armdyn_testkit::{fresh_dir, stderr};
 
 #[test]
 fn analyze_writes_seeded_uncertainty_bands() {
-    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh_dir("cli-mc");
     let d = dir.to_str().unwrap();
     let o = armdyn(&["synth", "--out", d]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let analyze = |out: &str, extra: &[&str]| {
         let (subject, st, trial, out) = (
             format!("{d}/subject.toml"),
@@ -37,7 +29,7 @@ fn analyze_writes_seeded_uncertainty_bands() {
         ];
         args.extend_from_slice(extra);
         let o = armdyn(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.status.success(), "{}", stderr(&o));
         String::from_utf8(o.stdout).unwrap()
     };
     let run =
@@ -115,9 +107,7 @@ fn a_non_rigid_segments_marker_noise_is_warned() {
         eprintln!("skipped: {} is absent", data.display());
         return;
     }
-    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-wc-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh_dir("cli-mc-wc");
     let subject = dir.join("subject.toml");
     std::fs::write(
         &subject,
@@ -140,15 +130,14 @@ fn a_non_rigid_segments_marker_noise_is_warned() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     assert!(
         e.lines().any(|l| l.starts_with("warning: ")
             && l.contains("r forearm: its markers are not one rigid cluster")),
         "{e}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("wc3_mc.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("wc3_mc.json"));
     assert_eq!(json["draws"], 30);
     let w = json["warnings"]
         .as_array()
@@ -167,8 +156,7 @@ fn a_non_rigid_segments_marker_noise_is_warned() {
 /// folder that is not armdyn's is refused before anything is written, and left as it was.
 #[test]
 fn a_foreign_file_named_like_the_bands_is_not_replaced() {
-    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-guard-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("cli-mc-guard");
     std::fs::create_dir_all(dir.join("out")).unwrap();
     let d = dir.to_str().unwrap();
     assert!(armdyn(&["synth", "--out", d]).status.success());
@@ -186,13 +174,8 @@ fn a_foreign_file_named_like_the_bands_is_not_replaced() {
         "--uncertainty",
         "5",
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("dynamic_mc.csv"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("dynamic_mc.csv"));
     assert_eq!(
         std::fs::read_to_string(&foreign).unwrap(),
         "someone's data\n"
