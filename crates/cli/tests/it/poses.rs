@@ -22,7 +22,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::common;
-use armdyn_testkit::{data, stderr, stdout};
+use armdyn_testkit::{column, data, read_csv, stderr, stdout};
 use common::armdyn;
 
 const FILE: &str = "ezc3d-testfiles/C3DRotationExample.c3d";
@@ -49,29 +49,6 @@ fn run(dir: &Path, subject: &str, extra: &[&str]) -> (std::process::Output, Path
     (o, out.join("C3DRotationExample"))
 }
 
-fn table(stem: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut r = csv::Reader::from_path(stem.with_extension("csv")).unwrap();
-    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r
-        .records()
-        .map(|rec| {
-            rec.unwrap()
-                .iter()
-                .map(|c| c.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    (h, rows)
-}
-
-fn column(t: &(Vec<String>, Vec<Vec<f64>>), name: &str) -> Vec<f64> {
-    let i =
-        t.0.iter()
-            .position(|c| c == name)
-            .unwrap_or_else(|| panic!("no column {name}"));
-    t.1.iter().map(|r| r[i]).collect()
-}
-
 fn warnings(stem: &Path) -> Vec<serde_json::Value> {
     let v: serde_json::Value = armdyn_testkit::read_json(stem.with_extension("json"));
     v["warnings"].as_array().unwrap().clone()
@@ -90,12 +67,12 @@ fn angles_equal_the_independent_computation_from_the_poses() {
     let raw = subject_file().replace("[poses]", "[processing]\nlowpass_hz = 0.0\n\n[poses]");
     let (o, stem) = run(dir.path(), &raw, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let t = table(&stem);
+    let (h, rows) = read_csv(&stem.with_extension("csv"));
     let g: serde_json::Value = serde_json::from_str(GOLDEN).unwrap();
     let mut worst: f64 = 0.0;
     let mut compared = 0;
     for (name, want) in g["angles"].as_object().unwrap() {
-        let got = column(&t, name);
+        let got = column(&h, &rows, name);
         let want = want.as_array().unwrap();
         assert_eq!(got.len(), want.len(), "{name}");
         for (k, (a, b)) in got.iter().zip(want).enumerate() {
@@ -133,8 +110,8 @@ fn the_markerless_trial_gives_physiological_angles_and_gravity_loads() {
     let (o, stem) = run(dir.path(), &subject_file(), &[]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
-    let t = table(&stem);
-    assert_eq!(t.1.len(), 340);
+    let (h, rows) = read_csv(&stem.with_extension("csv"));
+    assert_eq!(rows.len(), 340);
     // Physiological ranges, degrees (ZXY for the glenohumeral, elbow and wrist joints, YXZ
     // for the sternoclavicular; docs/conventions.md §4), both arms, every posed frame.
     let ranges: [(&str, f64, f64); 12] = [
@@ -153,7 +130,7 @@ fn the_markerless_trial_gives_physiological_angles_and_gravity_loads() {
     ];
     for side in ["r", "l"] {
         for (name, lo, hi) in ranges {
-            let c = column(&t, &format!("{side}_{name}_deg"));
+            let c = column(&h, &rows, &format!("{side}_{name}_deg"));
             assert_eq!(
                 finite(&c).count(),
                 337,
@@ -170,7 +147,7 @@ fn the_markerless_trial_gives_physiological_angles_and_gravity_loads() {
     }
     // No spike on the right: at most 4° between frames (340°/s at 85 Hz) once filtered.
     for (name, _, _) in ranges {
-        let c = column(&t, &format!("r_{name}_deg"));
+        let c = column(&h, &rows, &format!("r_{name}_deg"));
         let step = c
             .windows(2)
             .filter(|w| w[0].is_finite() && w[1].is_finite())
@@ -261,7 +238,7 @@ fn the_markerless_trial_gives_physiological_angles_and_gravity_loads() {
             let mean: Vec<f64> = ["x", "y", "z"]
                 .iter()
                 .map(|a| {
-                    let c = column(&t, &format!("{side}_{joint}_force_{a}_N"));
+                    let c = column(&h, &rows, &format!("{side}_{joint}_force_{a}_N"));
                     finite(&c).sum::<f64>() / finite(&c).count() as f64
                 })
                 .collect();
