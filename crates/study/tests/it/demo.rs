@@ -1,17 +1,12 @@
 //! The demo reproduces the seed's finding on the built-in synthetic cohort, and its report is
 //! complete and self-contained.
 
+use armdyn_testkit::{read_json, temp_path};
 use std::path::PathBuf;
-
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armdyn-study-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 #[test]
 fn demo_reproduces_the_seed_finding() {
-    let dir = out_dir("demo");
+    let dir = temp_path("study-demo");
     let calls = std::sync::atomic::AtomicUsize::new(0);
     let s = armdyn_study::demo_with_progress(&dir, &|done, total| {
         assert!(done <= total && total == 8);
@@ -123,8 +118,7 @@ fn demo_reproduces_the_seed_finding() {
     let csv = std::fs::read_to_string(dir.join("group_curves.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * r.variables.len() * 101);
     assert!(csv.contains("\naffected,shoulder_force_fe_N,50,"));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("spm.json")).unwrap()).unwrap();
+    let json: serde_json::Value = read_json(dir.join("spm.json"));
     assert_eq!(json["tests"].as_array().unwrap().len(), 9);
     assert_eq!(json["contrast"], "affected minus healthy");
 
@@ -174,7 +168,7 @@ fn demo_reproduces_the_seed_finding() {
 
 #[test]
 fn errors_name_the_file_and_the_problem() {
-    let dir = out_dir("errors");
+    let dir = temp_path("study-errors");
     std::fs::create_dir_all(&dir).unwrap();
     let study = armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
     // The static trial listed as a dynamic trial (no sensor channels, no movement).
@@ -202,7 +196,7 @@ fn errors_name_the_file_and_the_problem() {
 
 #[test]
 fn several_trials_per_subject_are_pooled_per_subject() {
-    let dir = out_dir("pooled");
+    let dir = temp_path("study-pooled");
     let study = armdyn_study::demo::write_cohort(&dir, 2, Some("out")).unwrap();
     let max_total = std::sync::atomic::AtomicUsize::new(0);
     let r = armdyn_study::run_study(&study, &|_, total| {
@@ -240,7 +234,7 @@ fn several_trials_per_subject_are_pooled_per_subject() {
 #[test]
 fn left_arms_are_compared_as_right_equivalent_arms() {
     // Two healthy right arms against two affected left arms (mirrored, SPEC §2).
-    let dir = out_dir("left");
+    let dir = temp_path("study-left");
     let members = armdyn_study::demo::cohort();
     let mut s = String::from("[[groups]]\nname = \"healthy\"\n");
     for (k, id) in ["H01", "H03", "A02", "A04"].iter().enumerate() {
@@ -292,7 +286,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
 #[test]
 fn the_demo_verdicts_follow_its_design() {
     use armdyn_study::verdict::{Role, Verdict};
-    let dir = out_dir("headline");
+    let dir = temp_path("study-headline");
     let s = armdyn_study::demo(&dir).unwrap();
     let r = &s.study;
     assert_eq!(r.cluster_metric, armdyn_stats::ClusterMetric::Integral);
@@ -384,8 +378,7 @@ fn the_demo_verdicts_follow_its_design() {
             .any(|l| l.contains("shoulder_force_fe_N") && l.contains("→ difference")),
         "{summary}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("spm.json")).unwrap()).unwrap();
+    let json: serde_json::Value = read_json(dir.join("spm.json"));
     assert_eq!(json["cluster_metric"], "integral");
     assert!(json["primary"].is_null());
     assert_eq!(json["min_meaningful"]["angle_deg"], 5.0);
@@ -467,7 +460,7 @@ fn study_of(dir: &std::path::Path, groups: &[(&str, &[&str])]) -> PathBuf {
 /// a one-subject group over its repetitions) without a test, and the report says why.
 #[test]
 fn one_group_or_one_subject_per_group_is_described_without_a_test() {
-    let dir = out_dir("descriptive");
+    let dir = temp_path("study-descriptive");
     armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
     let one = study_of(&dir, &[("healthy", &["H01", "H02", "H03"])]);
     let r = armdyn_study::run_study_in(&one, &dir.join("one"), &|_, _| {}).unwrap();
@@ -502,8 +495,7 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
         html.contains("3 subjects (3 healthy)"),
         "the header counts one group"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("one/spm.json")).unwrap()).unwrap();
+    let json: serde_json::Value = read_json(dir.join("one/spm.json"));
     assert!(json["contrast"].is_null());
     assert!(json["no_test"].as_str().unwrap().contains("one group"));
 
@@ -535,7 +527,7 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
 /// subject files with one id, are errors naming the keys and ids (run as a user would).
 #[test]
 fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
-    let dir = out_dir("ambiguous");
+    let dir = temp_path("study-ambiguous");
     armdyn_study::demo::write_cohort(&dir, 2, None).unwrap();
     let entry = |base: &str, trial: u32| {
         format!(
@@ -646,7 +638,7 @@ fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
 #[test]
 fn permutation_progress_is_reported_and_adds_up() {
     use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-    let dir = out_dir("progress");
+    let dir = temp_path("study-progress");
     let study = armdyn_study::demo::write_cohort(&dir, 1, Some("out")).unwrap();
     let text = std::fs::read_to_string(&study).unwrap();
     std::fs::write(&study, format!("max_permutations = 30\n{text}")).unwrap();
@@ -692,7 +684,7 @@ fn permutation_progress_is_reported_and_adds_up() {
 #[test]
 fn a_primary_outcome_corrects_the_others() {
     use armdyn_study::verdict::{Role, Verdict};
-    let dir = out_dir("primary");
+    let dir = temp_path("study-primary");
     let study = armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
     let text = std::fs::read_to_string(&study)
         .unwrap()
@@ -729,8 +721,7 @@ fn a_primary_outcome_corrects_the_others() {
             .filter(|s| s.variable != "shoulder_force_fe_N")
             .all(|s| s.role == Role::Secondary)
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/spm.json")).unwrap()).unwrap();
+    let json: serde_json::Value = read_json(dir.join("out/spm.json"));
     assert_eq!(json["primary"], "shoulder_force_fe_N");
     assert_eq!(
         json["multiplicity"],
@@ -762,7 +753,7 @@ fn a_primary_outcome_corrects_the_others() {
 fn signed_curves_and_a_readable_report() {
     use armdyn_study::plot::svg_text;
     use armdyn_study::verdict::Verdict;
-    let dir = out_dir("signed");
+    let dir = temp_path("study-signed");
     let s = armdyn_study::demo(&dir).unwrap();
     let r = &s.study;
     assert_eq!(r.curves, armdyn_study::variables::Curves::Signed);
@@ -807,9 +798,7 @@ fn signed_curves_and_a_readable_report() {
         0,
         "the |·| bias"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("magnitude/spm.json")).unwrap())
-            .unwrap();
+    let json: serde_json::Value = read_json(dir.join("magnitude/spm.json"));
     assert_eq!(json["curves"], "magnitude");
 
     let html = std::fs::read_to_string(&s.report).unwrap();

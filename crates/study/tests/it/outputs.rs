@@ -17,8 +17,7 @@ fn tree(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn the_demo_writes_its_planned_outputs_and_leaves_no_temporary_file() {
-    let dir = std::env::temp_dir().join(format!("armdyn-study-outputs-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = armdyn_testkit::temp_path("study-outputs");
     for round in 0..2 {
         let s = armdyn_study::demo(&dir).unwrap();
         let planned = armdyn_study::report::planned_outputs(&dir);

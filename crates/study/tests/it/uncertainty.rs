@@ -11,9 +11,7 @@ use armdyn_study::{StudyResult, run_study_in};
 use std::path::{Path, PathBuf};
 
 fn cohort(name: &str, uncertainty: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("armdyn-study-mc-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = armdyn_testkit::fresh_dir(&format!("study-mc-{name}"));
     let study = armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
     let text = std::fs::read_to_string(&study).unwrap();
     assert!(text.contains(armdyn_study::demo::DEMO_UNCERTAINTY));
