@@ -11,9 +11,10 @@ use armdyn_signal::{Butterworth, LowPass, derivative};
 use serde_json::Value;
 
 fn load(name: &str) -> Value {
-    let path = format!("{}/tests/golden/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).expect("golden file present");
-    serde_json::from_str(&text).expect("golden file is JSON")
+    armdyn_testkit::read_json(format!(
+        "{}/tests/golden/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
 }
 
 fn arr(v: &Value) -> Vec<f64> {

@@ -33,10 +33,7 @@ fn datasets() -> Vec<(String, Value)> {
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .map(|p| {
             let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-            (
-                name,
-                serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap(),
-            )
+            (name, armdyn_testkit::read_json(&p))
         })
         .collect();
     out.sort_by(|a, b| a.0.cmp(&b.0));
@@ -189,7 +186,7 @@ mod integral {
     fn cohorts() -> Vec<Value> {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("dev/spm1d_integral/spm1d_integral.json");
-        let v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let v = armdyn_testkit::read_json(path);
         v.as_array().unwrap().clone()
     }
 
