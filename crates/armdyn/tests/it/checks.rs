@@ -14,7 +14,7 @@ use armdyn::warning::{Warning, WarningKind};
 use nalgebra::Vector3;
 use std::path::Path;
 
-use crate::common::{analysed_trial, calibrated};
+use crate::common::{analysed_on, analysed_trial, calibrated};
 
 fn config(height_m: f64) -> SynthConfig {
     toml::from_str(&format!(
@@ -143,14 +143,13 @@ fn gross_marker_errors_are_left_out_and_named() {
 fn another_subjects_static_trial_is_warned() {
     let lab = lab();
     let other = virtual_lab(&config(1.75), Path::new("<other>")).unwrap();
-    let model = calibrated(&lab.subject, &other.static_markers).unwrap();
-    let r = analyze_data(
-        &model,
+    let r = analysed_on(
+        &lab,
+        &lab.subject,
+        &other.static_markers,
         &lab.dynamic_markers,
-        &lab.analogs,
         &TrialOptions::default(),
-    )
-    .unwrap();
+    );
     let w = find(&r.warnings, WarningKind::TrackingResidual, "r thorax");
     let span = w.frames.unwrap();
     assert_eq!((span.first, span.last), (1, 401), "{w}");
@@ -347,8 +346,7 @@ fn loads_missing_without_a_sensor_name_the_real_cause() {
         let i = d.find(n, &Default::default()).unwrap();
         d.positions[i][100..120].fill(Vector3::repeat(f64::NAN));
     }
-    let model = calibrated(&lab.subject, &lab.static_markers).unwrap();
-    let r = analyze_data(&model, &d, &lab.analogs, &TrialOptions::default()).unwrap();
+    let r = analysed_trial(&lab, &d);
     let w = find(&r.warnings, WarningKind::MissingResult, "loads are missing");
     assert!(
         w.message.contains("the hand is not posed there") && !w.message.contains("sensor sample"),

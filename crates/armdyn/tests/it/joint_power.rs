@@ -8,7 +8,7 @@
 //! joint centre's velocity). Velocities come from the chain's joint centres and angular
 //! velocities, not from the dynamics.
 
-use armdyn::analyze::{StaticTrial, TrialOptions, analyze_data, calibrate_subject, table};
+use armdyn::analyze::{TrialOptions, table};
 use armdyn::dynamics::{arm_joint_power, inverse_dynamics};
 use armdyn::forward::{ChainGeometry, JointMotion, simulate_chain};
 use armdyn::model::{ArmParameters, ExternalWrench, InertialParameters, SegmentKinematics};
@@ -17,6 +17,8 @@ use armdyn::rotation::Sequence;
 use armdyn::synth::{SynthConfig, virtual_lab};
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
+
+use crate::common::{analysed, analysed_on};
 
 fn segment(m: f64, l: f64) -> InertialParameters {
     InertialParameters {
@@ -242,19 +244,7 @@ fn analyze_writes_power_and_normalised_columns() {
     subject.processing.lowpass_hz = 0.0;
     subject.processing.normalise = true;
     subject.processing.power = true;
-    let model = calibrate_subject(
-        &subject,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap();
+    let r = analysed(&lab, &subject, &TrialOptions::default());
     let (cols, rows) = table(&r);
     let col = |name: &str| {
         cols.iter()
@@ -312,19 +302,7 @@ fn analyze_writes_power_and_normalised_columns() {
     let mut plain = subject.clone();
     plain.processing.normalise = false;
     plain.processing.power = false;
-    let model = calibrate_subject(
-        &plain,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap();
+    let r = analysed(&lab, &plain, &TrialOptions::default());
     let (plain_cols, _) = table(&r);
     assert_eq!(plain_cols.len() + 36 + 3, cols.len());
     assert!(
@@ -381,19 +359,13 @@ fn wrist_power_is_empty_without_a_tracked_hand() {
         m.positions.retain(|_| *it.next().unwrap());
         m
     };
-    let model = calibrate_subject(
+    let r = analysed_on(
+        &lab,
         &subject,
-        Path::new("s.toml"),
-        &StaticTrial::data(&drop_hand(&lab.static_markers)),
-    )
-    .unwrap();
-    let r = analyze_data(
-        &model,
+        &drop_hand(&lab.static_markers),
         &drop_hand(&lab.dynamic_markers),
-        &lab.analogs,
         &TrialOptions::default(),
-    )
-    .unwrap();
+    );
     let l = &r.arms[0].loads;
     assert!(r.arms[0].wrist.is_none());
     assert!(l.wrist.power_w.iter().all(|p| p.is_nan()));
