@@ -1,7 +1,8 @@
 //! The helpers the workspace's integration tests share (`tests/it/*.rs` of `armdyn`,
 //! `armdyn-c3d`, `armdyn-study`, `armdyn-signal`, `armdyn-stats` and the command line): where
-//! the shared data are, fresh temporary folders, JSON and CSV files read back, a TRC file
-//! written, a process's output as text. A `[dev-dependencies]` entry only, never published.
+//! the shared data are and the label maps of its recordings ([`labels`]), fresh temporary
+//! folders, JSON and CSV files read back, a TRC file written, a process's output as text. A
+//! `[dev-dependencies]` entry only, never published.
 //!
 //! # Why no armdyn type is here
 //!
@@ -17,6 +18,8 @@
 //! writer takes any point type indexable by `0..3` (`[f64; 3]`, `nalgebra::Vector3<f64>`).
 //! Likewise the command-line binary's path (`CARGO_BIN_EXE_armdyn`) exists only while the
 //! command line's own tests compile, so running it stays in `crates/cli/tests/it/common.rs`.
+
+pub mod labels;
 
 use std::ops::Index;
 use std::path::{Path, PathBuf};

@@ -17,7 +17,7 @@ use armdyn::kinematics::markers::{MarkerData, MarkerError};
 use armdyn::subject::{ForceCsv, SensorConfig};
 use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use armdyn::warning::{Warning, WarningKind};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn lab() -> VirtualLab {
     let cfg: SynthConfig = toml::from_str(
@@ -591,14 +591,9 @@ fn a_trc_starts_at_its_first_rows_time() {
 /// The file is decoded line by line; the result equals parsing the whole text.
 #[test]
 fn a_trc_file_streams_to_what_its_text_parses_to() {
-    let shared = std::env::var_os("ARMDYN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
-    let p = shared.join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    if !p.exists() {
-        eprintln!("skipped: {} is absent", p.display());
+    let Some(p) = armdyn_testkit::data("fei-nta-wheelchair-propulsion/trial-03/wc3.trc") else {
         return;
-    }
+    };
     let streamed = MarkerData::read(&p, None).unwrap();
     let text = std::fs::read_to_string(&p).unwrap();
     let parsed = MarkerData::from_trc(&text, &p, None).unwrap();

@@ -11,57 +11,7 @@ use armdyn::warning::WarningKind;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// pyomeca's box-handling label map (IRSST, Vicon).
-const PYOMECA_MAP: [(&str, &str); 33] = [
-    ("IJ", "STER"),
-    ("PX", "XIPH"),
-    ("C7", "T1"),
-    ("T8", "T10"),
-    ("TH1", "STERr"),
-    ("TH2", "STERl"),
-    ("RSC", "CLAV_SC"),
-    ("RAC", "CLAV_AC"),
-    ("RCL1", "CLAVm"),
-    ("RCL2", "CLAV_ant"),
-    ("RCL3", "CLAV_post"),
-    ("RCL4", "CLAVl"),
-    ("RSHA", "ACRO_tip"),
-    ("RSHP", "SCAP_AA"),
-    ("REL", "EPICl"),
-    ("REM", "EPICm"),
-    ("RUA1", "ARMl"),
-    ("RUA2", "ARMm"),
-    ("RUA3", "ARMp_up"),
-    ("RUA4", "ARMp_do"),
-    ("RUA5", "DELT"),
-    ("RRS", "STYLr"),
-    ("RUS", "STYLu"),
-    ("RFA1", "LARMm"),
-    ("RFA2", "LARMl"),
-    ("RFA3", "LARM_elb"),
-    ("RFA4", "LARM_ant"),
-    ("RFA5", "STYLr_up"),
-    ("RMH2", "INDEX"),
-    ("RMH5", "LASTC"),
-    ("RHA1", "MEDH"),
-    ("RHA2", "LATH"),
-    ("RHA3", "WRIST"),
-];
-
-/// kineticstoolkit's racing-wheelchair label map.
-const RACING_MAP: [(&str, &str); 11] = [
-    ("RGH", "AcromionR"),
-    ("REL", "LateralEpicondyleR"),
-    ("REM", "MedialEpicondyleR"),
-    ("RRS", "RadialStyloidR"),
-    ("RUS", "UlnarStyloidR"),
-    ("RUA1", "ArmR1"),
-    ("RUA2", "ArmR2"),
-    ("RUA3", "ArmR3"),
-    ("RFA1", "ForearmR1"),
-    ("RFA2", "ForearmR2"),
-    ("RFA3", "ForearmR3"),
-];
+use armdyn_testkit::labels;
 
 fn subject(mass: f64, height: f64, sex: &str, labels: &[(&str, &str)]) -> SubjectFile {
     let mut s: SubjectFile = toml::from_str(&format!(
@@ -137,8 +87,9 @@ fn wheelchair_full() -> MarkerData {
     MarkerData::read(&path, None).unwrap()
 }
 
-/// The wheelchair trial's window where the whole right chain is visible, and its label map.
-fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
+/// The wheelchair trial's window where the whole right chain is visible (its label map:
+/// [`labels::WHEELCHAIR`]).
+fn wheelchair_window() -> MarkerData {
     let path = armdyn_testkit::shared_required()
         .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     let all = MarkerData::read(&path, None).unwrap();
@@ -156,18 +107,7 @@ fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
             .collect(),
         ..all
     };
-    let map = [
-        ("RGH", "RAC"),
-        ("RUA1", "RAS"),
-        ("RUA2", "RPS"),
-        ("RUA3", "RAI"),
-        ("RUA4", "RPI"),
-        ("REL", "RLE"),
-        ("REM", "RME"),
-        ("RMH2", "R3M"),
-        ("RMH5", "R5M"),
-    ];
-    (window, map)
+    window
 }
 
 fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usize) {
@@ -196,42 +136,7 @@ fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usi
 fn pyomeca_box_handling() {
     let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
-    let map = [
-        ("IJ", "STER"),
-        ("PX", "XIPH"),
-        ("C7", "T1"),
-        ("T8", "T10"),
-        ("TH1", "STERr"),
-        ("TH2", "STERl"),
-        ("RSC", "CLAV_SC"),
-        ("RAC", "CLAV_AC"),
-        ("RCL1", "CLAVm"),
-        ("RCL2", "CLAV_ant"),
-        ("RCL3", "CLAV_post"),
-        ("RCL4", "CLAVl"),
-        ("RSHA", "ACRO_tip"),
-        ("RSHP", "SCAP_AA"),
-        ("REL", "EPICl"),
-        ("REM", "EPICm"),
-        ("RUA1", "ARMl"),
-        ("RUA2", "ARMm"),
-        ("RUA3", "ARMp_up"),
-        ("RUA4", "ARMp_do"),
-        ("RUA5", "DELT"),
-        ("RRS", "STYLr"),
-        ("RUS", "STYLu"),
-        ("RFA1", "LARMm"),
-        ("RFA2", "LARMl"),
-        ("RFA3", "LARM_elb"),
-        ("RFA4", "LARM_ant"),
-        ("RFA5", "STYLr_up"),
-        ("RMH2", "INDEX"),
-        ("RMH5", "LASTC"),
-        ("RHA1", "MEDH"),
-        ("RHA2", "LATH"),
-        ("RHA3", "WRIST"),
-    ];
-    let s = subject(60.0, 1.65, "female", &map);
+    let s = subject(60.0, 1.65, "female", &labels::PYOMECA);
     let (model, result) = analyse(&s, "pyomeca.toml", &dynamic);
     let cols = [
         "r_shoulder_angle_fe_deg",
@@ -323,20 +228,7 @@ fn kineticstoolkit_racing_wheelchair() {
     let path =
         armdyn_testkit::shared_required().join("data/kineticstoolkit/kinematics_racing_full.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
-    let map = [
-        ("RGH", "AcromionR"),
-        ("REL", "LateralEpicondyleR"),
-        ("REM", "MedialEpicondyleR"),
-        ("RRS", "RadialStyloidR"),
-        ("RUS", "UlnarStyloidR"),
-        ("RUA1", "ArmR1"),
-        ("RUA2", "ArmR2"),
-        ("RUA3", "ArmR3"),
-        ("RFA1", "ForearmR1"),
-        ("RFA2", "ForearmR2"),
-        ("RFA3", "ForearmR3"),
-    ];
-    let mut s = subject(65.0, 1.75, "male", &map);
+    let mut s = subject(65.0, 1.75, "male", &labels::RACING);
     // OptiTrack's lab is Y-up: with the default −Z the markers lie below the floor, which is
     // refused (see the command-line test); the racing trial is analysed with −Y.
     s.gravity = [0.0, -9.81, 0.0];
@@ -374,8 +266,8 @@ fn kineticstoolkit_racing_wheelchair() {
 /// frames of the window calibrate (the anatomical frames come from the landmarks in any pose).
 #[test]
 fn wheelchair_propulsion_trc() {
-    let (window, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let window = wheelchair_window();
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     // The lab is Y-up: the default −Z gravity is refused by the static thorax.
     s.gravity = [0.0, -9.81, 0.0];
     let (_, result) = analyse(&s, "wheelchair.toml", &window);
@@ -455,14 +347,13 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     let dir = armdyn_testkit::shared_required().join("data/fei-nta-wheelchair-propulsion/trial-03");
     let start = smartwheel_start(&dir.join("wc3.anc"));
     assert!((start - 1.19).abs() < 0.01, "trigger at {start} s");
-    let (_, map) = wheelchair_window();
     // The pushes: frames 484–1079 as the file counts them, cropped on the file's clock.
     let full = wheelchair_full();
     let crop = armdyn::analyze::Crop::Frames {
         first: 484,
         last: 1079,
     };
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     s.gravity = [0.0, -9.81, 0.0];
     let sensor = SensorConfig {
         side: armdyn::model::Side::Right,
@@ -592,8 +483,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
 /// `analyze_trial` reads a TRC trial from disk (no analog channels).
 #[test]
 fn analyze_trial_reads_trc_files() {
-    let (_, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     s.gravity = [0.0, -9.81, 0.0];
     let model = calibrate_subject(
         &s,
@@ -617,8 +507,7 @@ fn analyze_trial_reads_trc_files() {
 /// in the wrong axis. The static thorax says so, and the analysis is refused, naming the key.
 #[test]
 fn a_y_up_lab_with_the_default_gravity_is_refused() {
-    let (_, map) = wheelchair_window();
-    let s = subject(70.0, 1.75, "male", &map);
+    let s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     let e = calibrate_subject(
         &s,
         Path::new("wheelchair.toml"),
@@ -709,18 +598,18 @@ fn lyon_subject(arm_on: &str) -> SubjectFile {
 fn the_good_recordings_markers_lie_on_their_segments() {
     let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let d = MarkerData::read(&path, None).unwrap();
-    let s = subject(60.0, 1.65, "female", &PYOMECA_MAP);
+    let s = subject(60.0, 1.65, "female", &labels::PYOMECA);
     let m = calibrate_subject(&s, Path::new("p.toml"), &StaticTrial::data(&d)).unwrap();
     check_places("pyomeca", &m);
     let path =
         armdyn_testkit::shared_required().join("data/kineticstoolkit/kinematics_racing_full.c3d");
     let d = MarkerData::read(&path, None).unwrap();
-    let mut s = subject(65.0, 1.75, "male", &RACING_MAP);
+    let mut s = subject(65.0, 1.75, "male", &labels::RACING);
     s.gravity = [0.0, -9.81, 0.0];
     let m = calibrate_subject(&s, Path::new("r.toml"), &StaticTrial::data(&d)).unwrap();
     check_places("racing", &m);
-    let (window, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let window = wheelchair_window();
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     s.gravity = [0.0, -9.81, 0.0];
     let m = calibrate_subject(&s, Path::new("w.toml"), &StaticTrial::data(&window)).unwrap();
     check_places("fei-nta", &m);

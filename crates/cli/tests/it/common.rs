@@ -1,5 +1,5 @@
 //! What the command-line tests share: the binary run as a user runs it, its user errors, a
-//! virtual lab written by `armdyn synth`, the pyomeca label map and the guide's markerless
+//! virtual lab written by `armdyn synth`, the pyomeca subject file and the guide's markerless
 //! subject. The shared data, temporary folders and CSV columns are `armdyn-testkit`'s.
 
 use armdyn_testkit::{s, stderr};
@@ -43,47 +43,18 @@ pub fn synth(config: &Path, out: &Path) {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-/// The pyomeca box-handling trial's label map (IRSST, Vicon).
-pub const PYOMECA: &str = r#"
-id = "P"
+/// The pyomeca box-handling trial's subject file (IRSST, Vicon): its subject and its label
+/// map ([`armdyn_testkit::labels::PYOMECA`]).
+pub fn pyomeca_subject() -> String {
+    format!(
+        "id = \"P\"
 mass_kg = 60
 height_m = 1.65
-sex = "female"
-[labels]
-IJ = "STER"
-PX = "XIPH"
-C7 = "T1"
-T8 = "T10"
-TH1 = "STERr"
-TH2 = "STERl"
-RSC = "CLAV_SC"
-RAC = "CLAV_AC"
-RCL1 = "CLAVm"
-RCL2 = "CLAV_ant"
-RCL3 = "CLAV_post"
-RCL4 = "CLAVl"
-RSHA = "ACRO_tip"
-RSHP = "SCAP_AA"
-REL = "EPICl"
-REM = "EPICm"
-RUA1 = "ARMl"
-RUA2 = "ARMm"
-RUA3 = "ARMp_up"
-RUA4 = "ARMp_do"
-RUA5 = "DELT"
-RRS = "STYLr"
-RUS = "STYLu"
-RFA1 = "LARMm"
-RFA2 = "LARMl"
-RFA3 = "LARM_elb"
-RFA4 = "LARM_ant"
-RFA5 = "STYLr_up"
-RMH2 = "INDEX"
-RMH5 = "LASTC"
-RHA1 = "MEDH"
-RHA2 = "LATH"
-RHA3 = "WRIST"
-"#;
+sex = \"female\"
+{}",
+        armdyn_testkit::labels::toml(&armdyn_testkit::labels::PYOMECA)
+    )
+}
 
 /// The subject file of docs/guide.md §7 (markerless poses), as the guide gives it.
 pub fn guide_poses_subject() -> String {

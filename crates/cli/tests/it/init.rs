@@ -11,8 +11,10 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 use crate::common;
-use armdyn_testkit::{csv_column, data, largest_step, range_of, s, shared_file, stderr, stdout};
-use common::{PYOMECA, armdyn};
+use armdyn_testkit::{
+    csv_column, data, labels, largest_step, range_of, s, shared_file, stderr, stdout,
+};
+use common::{armdyn, pyomeca_subject};
 
 /// `armdyn init --static FILE ARGS…`: the proposed file (stdout) and the run.
 fn init(file: &Path, args: &[&str]) -> (String, Output) {
@@ -407,7 +409,7 @@ fn pyomeca_init_then_analyze() {
         .replace("# height_m = FILL_IN", "height_m = 1.65")
         .replace("# sex = FILL_IN", "sex = \"female\"");
     let mine = parsed(&text);
-    let hand = parsed(PYOMECA);
+    let hand = parsed(&pyomeca_subject());
     assert_eq!(by_role(&mine.labels), by_role(&hand.labels));
     assert_eq!(mine.sides, vec![armdyn::model::Side::Right]);
     assert_eq!(mine.gravity, [0.0, 0.0, -9.81]);
@@ -433,7 +435,7 @@ fn pyomeca_init_then_analyze() {
     assert!(!k.iter().any(|k| k == "angle-jump"), "{k:?}");
     // The hand-written map with the same window gives the same angles.
     let hand_out = run(
-        &PYOMECA.replace(
+        &pyomeca_subject().replace(
             "sex = \"female\"",
             "sex = \"female\"\n[static]\nwindow_s = 0.2",
         ),
@@ -494,20 +496,10 @@ fn wheelchair_init_then_analyze_with_the_pushrim_force() {
     let mine = parsed(&text);
     assert_eq!(mine.gravity, [0.0, -9.81, 0.0]);
     assert_eq!(mine.static_pose.frames, Some([484, 493]));
-    let hand: BTreeMap<String, String> = [
-        ("RGH", "RAC"),
-        ("RUA1", "RAS"),
-        ("RUA2", "RPS"),
-        ("RUA3", "RAI"),
-        ("RUA4", "RPI"),
-        ("REL", "RLE"),
-        ("REM", "RME"),
-        ("RMH2", "R3M"),
-        ("RMH5", "R5M"),
-    ]
-    .iter()
-    .map(|(a, b)| (a.to_string(), b.to_string()))
-    .collect();
+    let hand: BTreeMap<String, String> = labels::WHEELCHAIR
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
     let right: BTreeMap<String, String> = mine
         .labels
         .iter()

@@ -3,10 +3,8 @@
 //! trial is named once on stderr and in the JSON, with the frames as the file counts them
 //! and their times.
 
-use std::path::Path;
-
 use crate::common::armdyn;
-use armdyn_testkit::{fresh_dir, s, stderr, stdout};
+use armdyn_testkit::{data, fresh_dir, s, stderr, stdout};
 
 const TRC: &str = "PathFileType\t4\t(X/Y/Z)\tarm.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n59.94\t59.94\t3\t2\tmm\nFrame#\tTime\tRAC\t\t\tREL\t\t\nx\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n10\t0\t1\t2\t3\t4\t5\t6\n11\t0.016683\t1\t2\t3\t4\t5\t6\n12\t0.033367\t1\t2\t3\t4\t5\t6\n";
 
@@ -71,9 +69,7 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
         "{e}"
     );
     // The real OpenSim TRC, where the shared data are present.
-    let real = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/opensim-arm26/arm26_elbow_flex.trc");
-    if real.exists() {
+    if let Some(real) = data("opensim-arm26/arm26_elbow_flex.trc") {
         let o = armdyn(&["c3d", s(&real)]);
         let out = stdout(&o);
         assert!(
@@ -83,8 +79,6 @@ fn c3d_on_a_trc_lists_its_markers_and_other_files_are_not_c3d() {
             "{out}{}",
             stderr(&o)
         );
-    } else {
-        eprintln!("skipped the real TRC: {} is absent", real.display());
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

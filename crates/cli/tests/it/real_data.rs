@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 use crate::common;
-use armdyn_testkit::{csv_column, data, largest_step, stderr, stdout};
-use common::{PYOMECA, armdyn};
+use armdyn_testkit::{csv_column, data, labels, largest_step, stderr, stdout};
+use common::{armdyn, pyomeca_subject};
 
 /// `armdyn analyze --subject S --static T [EXTRA…] T --out OUT`: a trial as its own static
 /// trial.
@@ -45,7 +45,7 @@ fn pyomeca_with_its_own_trial_as_static_is_refused_or_windowed() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let subject = write_subject(dir.path(), PYOMECA);
+    let subject = write_subject(dir.path(), &pyomeca_subject());
     let out = dir.path().join("out");
     let o = analyze(&subject, &trial, &[], &out);
     let e = stderr(&o);
@@ -60,7 +60,7 @@ fn pyomeca_with_its_own_trial_as_static_is_refused_or_windowed() {
     // The stillest 0.2 s, stated: analysed, with physiological elbow flexion.
     let subject = write_subject(
         dir.path(),
-        &PYOMECA.replace(
+        &pyomeca_subject().replace(
             "sex = \"female\"",
             "sex = \"female\"\n[static]\nwindow_s = 0.2",
         ),
@@ -89,7 +89,7 @@ fn pyomeca_with_a_still_static_window_has_no_wrist_jump() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let subject = write_subject(dir.path(), PYOMECA);
+    let subject = write_subject(dir.path(), &pyomeca_subject());
     let out = dir.path().join("out");
     // The stillest 0.2 s of the trial (as the window search finds it), given as frames.
     let o = analyze(
@@ -157,28 +157,12 @@ fn the_racing_trial_with_the_default_gravity_is_refused() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let text = r#"
-id = "R"
-mass_kg = 65
-height_m = 1.75
-sex = "male"
-[static]
-window_s = 0.2
-max_movement_mm = 50
-[labels]
-RGH = "AcromionR"
-REL = "LateralEpicondyleR"
-REM = "MedialEpicondyleR"
-RRS = "RadialStyloidR"
-RUS = "UlnarStyloidR"
-RUA1 = "ArmR1"
-RUA2 = "ArmR2"
-RUA3 = "ArmR3"
-RFA1 = "ForearmR1"
-RFA2 = "ForearmR2"
-RFA3 = "ForearmR3"
-"#;
-    let subject = write_subject(dir.path(), text);
+    let text = format!(
+        "id = \"R\"\nmass_kg = 65\nheight_m = 1.75\nsex = \"male\"\n\
+         [static]\nwindow_s = 0.2\nmax_movement_mm = 50\n{}",
+        labels::toml(&labels::RACING)
+    );
+    let subject = write_subject(dir.path(), &text);
     let out = dir.path().join("out");
     let o = analyze(&subject, &trial, &[], &out);
     let e = stderr(&o);
@@ -217,27 +201,13 @@ fn the_wheelchair_forearm_is_warned() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let text = r#"
-id = "W"
-mass_kg = 70
-height_m = 1.75
-sex = "male"
-gravity = [0.0, -9.81, 0.0]
-# No still static trial: ten frames of the propulsion, whose wrist moves 10.6 mm there.
-[static]
-max_movement_mm = 15
-[labels]
-RGH = "RAC"
-RUA1 = "RAS"
-RUA2 = "RPS"
-RUA3 = "RAI"
-RUA4 = "RPI"
-REL = "RLE"
-REM = "RME"
-RMH2 = "R3M"
-RMH5 = "R5M"
-"#;
-    let subject = write_subject(dir.path(), text);
+    let text = format!(
+        "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n\
+         # No still static trial: ten frames of the propulsion, whose wrist moves 10.6 mm there.\n\
+         [static]\nmax_movement_mm = 15\n{}",
+        labels::toml(&labels::WHEELCHAIR)
+    );
+    let subject = write_subject(dir.path(), &text);
     let out = dir.path().join("out");
     let o = analyze(
         &subject,

@@ -8,7 +8,7 @@ use std::process::Output;
 
 use crate::common;
 use armdyn_testkit::{data, stderr};
-use common::{PYOMECA, armdyn};
+use common::{armdyn, pyomeca_subject};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
 fn synth(dir: &Path, config: &str) -> PathBuf {
@@ -402,7 +402,7 @@ fn pyomeca_gaps_are_shaded() {
     };
     let dir = tempfile::tempdir().unwrap();
     let subject = dir.path().join("subject.toml");
-    std::fs::write(&subject, PYOMECA).unwrap();
+    std::fs::write(&subject, pyomeca_subject()).unwrap();
     let out = dir.path().join("out");
     let t = trial.to_str().unwrap();
     let o = armdyn(&[

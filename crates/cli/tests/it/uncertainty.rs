@@ -2,7 +2,7 @@
 //! line, and the band around the nominal load column.
 
 use crate::common::armdyn;
-use armdyn_testkit::{fresh_dir, stderr};
+use armdyn_testkit::{data, fresh_dir, labels, stderr};
 
 #[test]
 fn analyze_writes_seeded_uncertainty_bands() {
@@ -97,21 +97,18 @@ fn analyze_writes_seeded_uncertainty_bands() {
 /// drawn from it, include the landmarks' relative motion: named, on stderr and in the JSON.
 #[test]
 fn a_non_rigid_segments_marker_noise_is_warned() {
-    let data = std::env::var_os("ARMDYN_SHARED")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"))
-        })
-        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    if !data.is_file() {
-        eprintln!("skipped: {} is absent", data.display());
+    let Some(data) = data("fei-nta-wheelchair-propulsion/trial-03/wc3.trc") else {
         return;
-    }
+    };
     let dir = fresh_dir("cli-mc-wc");
     let subject = dir.join("subject.toml");
     std::fs::write(
         &subject,
-        "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n[static]\nmax_movement_mm = 15\n[labels]\nRGH = \"RAC\"\nRUA1 = \"RAS\"\nRUA2 = \"RPS\"\nRUA3 = \"RAI\"\nRUA4 = \"RPI\"\nREL = \"RLE\"\nREM = \"RME\"\nRMH2 = \"R3M\"\nRMH5 = \"R5M\"\n[uncertainty]\ndraws = 30\n",
+        format!(
+            "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n\
+             [uncertainty]\ndraws = 30\n[static]\nmax_movement_mm = 15\n{}",
+            labels::toml(&labels::WHEELCHAIR)
+        ),
     )
     .unwrap();
     let t = data.to_str().unwrap();
