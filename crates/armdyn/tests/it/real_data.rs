@@ -99,15 +99,14 @@ fn wheelchair_window() -> MarkerData {
         "header/name count mismatch: {:?}",
         all.warnings
     );
-    let window = MarkerData {
+    MarkerData {
         positions: all
             .positions
             .iter()
             .map(|p| p[483..=1078].to_vec())
             .collect(),
         ..all
-    };
-    window
+    }
 }
 
 fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usize) {

@@ -297,7 +297,7 @@ fn c3d_channel(c: &C3d, i: usize) -> &[f64] {
 fn many_analogs_continued_labels() {
     let c = read("kineticstoolkit/many_analogs.c3d");
     assert_eq!(c.analogs.count(), 922);
-    let r = read_json(&shared().join("reference/c3d/kineticstoolkit/many_analogs.c3d.json"));
+    let r = read_json(shared().join("reference/c3d/kineticstoolkit/many_analogs.c3d.json"));
     let want: Vec<String> = r["analogs"]["labels"]
         .as_array()
         .unwrap()

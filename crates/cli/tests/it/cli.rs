@@ -848,7 +848,7 @@ fn a_stated_unit_never_overrides_the_files_own() {
         warnings.contains("the stated unit 'm' is not applied"),
         "{warnings}"
     );
-    let j = read_json(&stated.join("dynamic.json"));
+    let j = read_json(stated.join("dynamic.json"));
     let units: Vec<&serde_json::Value> = j["warnings"]
         .as_array()
         .unwrap()
@@ -886,7 +886,7 @@ fn cropping_and_static_frames_from_the_command_line() {
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = stdout(&o);
     assert!(stdout.contains("200 frames (101–300)"), "{stdout}");
-    let j = read_json(&out.join("dynamic.json"));
+    let j = read_json(out.join("dynamic.json"));
     assert_eq!(j["frames"], 200);
     assert_eq!(j["first_frame"], 101);
     assert_eq!(j["last_frame"], 300);
@@ -908,8 +908,8 @@ fn cropping_and_static_frames_from_the_command_line() {
         &["--out", out2.to_str().unwrap(), "--time", "1:2.99"],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(read_json(&out2.join("dynamic.json"))["first_frame"], 101);
-    assert_eq!(read_json(&out2.join("dynamic.json"))["frames"], 200);
+    assert_eq!(read_json(out2.join("dynamic.json"))["first_frame"], 101);
+    assert_eq!(read_json(out2.join("dynamic.json"))["frames"], 200);
     // Both at once, or a malformed range, is bad usage.
     let o = run(&args, &["--out", "x", "--frames", "1:2", "--time", "0:1"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -943,7 +943,7 @@ fn cropping_and_static_frames_from_the_command_line() {
     for (flag, range) in [("--frames", "1:551"), ("--time", "0:5.5")] {
         let o = run(&args, &["--out", out.to_str().unwrap(), flag, range]);
         assert!(o.status.success(), "{flag} {range}: {}", stderr(&o));
-        assert_eq!(read_json(&out.join("dynamic.json"))["frames"], 551);
+        assert_eq!(read_json(out.join("dynamic.json"))["frames"], 551);
     }
     // A huge time is printed in scientific notation, not with 301 digits.
     let o = run(
