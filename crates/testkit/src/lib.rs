@@ -210,3 +210,61 @@ pub fn stderr(o: &Output) -> String {
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_cells_empty_are_nan_and_columns_are_found() {
+        let d = fresh_dir("testkit-csv");
+        let p = d.join("t.csv");
+        std::fs::write(&p, "a,b\n1,\n2.5,-3\n").unwrap();
+        let (h, rows) = read_csv(&p);
+        assert_eq!(h, ["a", "b"]);
+        assert_eq!(column(&h, &rows, "a"), [1.0, 2.5]);
+        let b = csv_column(&p, "b");
+        assert!(b[0].is_nan() && b[1] == -3.0);
+        assert_eq!(range_of(&p, "b"), (-3.0, -3.0, 1));
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    #[should_panic(expected = "is not a number")]
+    fn a_csv_cell_that_is_not_a_number_fails() {
+        let d = fresh_dir("testkit-csv-text");
+        let p = d.join("t.csv");
+        std::fs::write(&p, "a\nx\n").unwrap();
+        read_csv(&p);
+    }
+
+    #[test]
+    fn largest_step_skips_pairs_with_a_gap() {
+        assert_eq!(largest_step(&[0.0, 1.0, f64::NAN, 10.0, 12.5]), 2.5);
+        assert_eq!(largest_step(&[]), 0.0);
+    }
+
+    #[test]
+    fn a_trc_has_its_header_frames_and_times() {
+        let d = fresh_dir("testkit-trc");
+        let p = d.join("t.trc");
+        let labels = ["A".to_string()];
+        write_trc_from(&p, 100.0, &labels, &[vec![[1.0, 2.0, 3.0]; 2]], 23, 0.23);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[2], "100\t100\t2\t1\tm");
+        assert_eq!(lines[3], "Frame#\tTime\tA\t\t");
+        assert_eq!(lines[4], "\t\tX1\tY1\tZ1");
+        assert_eq!(lines[5], "23\t0.23\t1\t2\t3");
+        assert_eq!(lines[6], "24\t0.24\t1\t2\t3");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_label_map_as_toml() {
+        assert_eq!(
+            labels::toml(&[("RGH", "RAC"), ("REL", "RLE")]),
+            "[labels]\nRGH = \"RAC\"\nREL = \"RLE\"\n"
+        );
+    }
+}
