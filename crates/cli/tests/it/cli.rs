@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use crate::common::{armdyn, assert_user_error};
-use armdyn_testkit::{fresh_dir, read_json, shared, stderr, stdout};
+use crate::common::{analyze_lab, armdyn, assert_user_error};
+use armdyn_testkit::{fresh_dir, labels, read_json, shared, stderr, stdout};
 
 #[test]
 fn simulate_default_reproduces_the_seed() {
@@ -517,16 +517,7 @@ fn synth_then_analyze() {
     let o = armdyn(&["synth", "--out", d]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.join("out");
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        &format!("{d}/subject.toml"),
-        "--static",
-        &format!("{d}/static.c3d"),
-        &format!("{d}/dynamic.c3d"),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = analyze_lab(&dir, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     for ext in ["csv", "sto", "json"] {
         assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
@@ -974,30 +965,20 @@ fn cropping_and_static_frames_from_the_command_line() {
 #[test]
 fn a_moving_static_trial_is_refused() {
     let dir = fresh_dir("cli-moving-static");
-    let labels = [
-        ("IJ", "STER"),
-        ("PX", "XIPH"),
-        ("C7", "T1"),
-        ("T8", "T10"),
-        ("RSHA", "ACRO_tip"),
-        ("RSHP", "SCAP_AA"),
-        ("REL", "EPICl"),
-        ("REM", "EPICm"),
-        ("RUA1", "ARMl"),
-        ("RUA2", "ARMm"),
-        ("RUA3", "ARMp_up"),
-        ("RUA4", "ARMp_do"),
-        ("RRS", "STYLr"),
-        ("RUS", "STYLu"),
-        ("RFA1", "LARMm"),
-        ("RFA2", "LARMl"),
-        ("RFA3", "LARM_elb"),
+    // pyomeca's map without TH1–2, the clavicle, RUA5, RFA4–5 and the hand.
+    let kept = [
+        "IJ", "PX", "C7", "T8", "RSHA", "RSHP", "REL", "REM", "RUA1", "RUA2", "RUA3", "RUA4",
+        "RRS", "RUS", "RFA1", "RFA2", "RFA3",
     ];
-    let mut text =
-        "id = \"P\"\nmass_kg = 60\nheight_m = 1.65\nsex = \"female\"\n[labels]\n".to_string();
-    for (a, b) in labels {
-        text += &format!("{a} = \"{b}\"\n");
-    }
+    let map: Vec<_> = labels::PYOMECA
+        .into_iter()
+        .filter(|(name, _)| kept.contains(name))
+        .collect();
+    assert_eq!(map.len(), kept.len());
+    let text = format!(
+        "id = \"P\"\nmass_kg = 60\nheight_m = 1.65\nsex = \"female\"\n{}",
+        labels::toml(&map)
+    );
     let subject = write_config(&dir, &text);
     let trial = shared().join("data/pyomeca/markers_analogs.c3d");
     let t = trial.to_str().unwrap();

@@ -1,5 +1,5 @@
 //! What the command-line tests share: the binary run as a user runs it, its user errors, a
-//! virtual lab written by `armdyn synth`, the pyomeca subject file and the guide's markerless
+//! virtual lab written by `armdyn synth` and analysed by `armdyn analyze`, the pyomeca subject file and the guide's markerless
 //! subject. The shared data, temporary folders and CSV columns are `armdyn-testkit`'s.
 
 use armdyn_testkit::{s, stderr};
@@ -41,6 +41,28 @@ pub fn assert_user_error(o: &Output, needles: &[&str]) {
 pub fn synth(config: &Path, out: &Path) {
     let o = armdyn(&["synth", "--config", s(config), "--out", s(out)]);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// `armdyn analyze` on the virtual lab in `lab` (its `subject.toml`, `static.c3d` and
+/// `dynamic.c3d`) into `out`, with the `extra` arguments after.
+pub fn analyze_lab(lab: &Path, out: &Path, extra: &[&str]) -> Output {
+    let (subject, st, trial) = (
+        lab.join("subject.toml"),
+        lab.join("static.c3d"),
+        lab.join("dynamic.c3d"),
+    );
+    let mut args = vec![
+        "analyze",
+        "--subject",
+        s(&subject),
+        "--static",
+        s(&st),
+        s(&trial),
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    armdyn(&args)
 }
 
 /// The pyomeca box-handling trial's subject file (IRSST, Vicon): its subject and its label

@@ -20,7 +20,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::common::{armdyn, assert_user_error, synth};
+use crate::common::{analyze_lab, armdyn, assert_user_error, synth};
 use armdyn_testkit::{data, s, stderr, stdout};
 
 /// The tennis serve's subject file as `armdyn init` proposes it, the measurements filled in.
@@ -382,21 +382,17 @@ fn analyze_study_applies_the_study_uncertainty_per_trial() {
         "{text}"
     );
     let single = d.join("single");
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        s(&lab.join("subject.toml")),
-        "--static",
-        s(&lab.join("static.c3d")),
-        s(&lab.join("dynamic.c3d")),
-        "--out",
-        s(&single),
-        "--no-report",
-        "--uncertainty",
-        "3",
-        "--uncertainty-seed",
-        "7",
-    ]);
+    let o = analyze_lab(
+        &lab,
+        &single,
+        &[
+            "--no-report",
+            "--uncertainty",
+            "3",
+            "--uncertainty-seed",
+            "7",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     for f in ["dynamic_mc.csv", "dynamic_mc.json"] {
         let a: PathBuf = out.join("M1").join(f);

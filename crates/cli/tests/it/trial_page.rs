@@ -4,11 +4,10 @@
 //! armdyn's.
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 use crate::common;
 use armdyn_testkit::{data, stderr};
-use common::{armdyn, pyomeca_subject};
+use common::{analyze_lab, armdyn, pyomeca_subject};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
 fn synth(dir: &Path, config: &str) -> PathBuf {
@@ -18,22 +17,6 @@ fn synth(dir: &Path, config: &str) -> PathBuf {
     let lab = dir.join("lab");
     common::synth(&cfg, &lab);
     lab
-}
-
-fn analyze(lab: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "analyze".to_string(),
-        "--subject".into(),
-        lab.join("subject.toml").display().to_string(),
-        "--static".into(),
-        lab.join("static.c3d").display().to_string(),
-        lab.join("dynamic.c3d").display().to_string(),
-        "--out".into(),
-        out.display().to_string(),
-    ];
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    armdyn(&args)
 }
 
 /// Every `src=` / `href=` value (quoted or not) that points at the network.
@@ -92,7 +75,7 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
         "duration_s = 6.0\n[[gaps]]\nmarker = \"RUA1\"\nstart_frame = 200\nframes = 40\n",
     );
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     for ext in ["csv", "sto", "json", "html"] {
         assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
@@ -184,7 +167,7 @@ fn the_hand_load_is_plotted_and_its_settings_stated() {
     let dir = tempfile::tempdir().unwrap();
     let lab = synth(dir.path(), "duration_s = 3.0\n");
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
     let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
@@ -255,7 +238,7 @@ fn the_hand_load_is_plotted_and_its_settings_stated() {
     let b = a + text[a..].find("\n\n").unwrap();
     std::fs::write(&sub, format!("{}{}", &text[..a], &text[b + 2..])).unwrap();
     let out = dir.path().join("out2");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
     let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
@@ -331,7 +314,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     let lab = synth(dir.path(), "duration_s = 2.0\n");
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &["--no-report"]);
+    let o = analyze_lab(&lab, &out, &["--no-report"]);
     assert!(o.status.success(), "{}", stderr(&o));
     for ext in ["csv", "sto", "json"] {
         assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
@@ -341,7 +324,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
     let other = dir.path().join("other");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("dynamic.html"), "my notes").unwrap();
-    let o = analyze(&lab, &other, &[]);
+    let o = analyze_lab(&lab, &other, &[]);
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(e.contains("dynamic.html"), "{e}");
@@ -350,7 +333,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
         "my notes"
     );
     assert!(!other.join("dynamic.csv").exists());
-    let o = analyze(&lab, &other, &["--no-report"]);
+    let o = analyze_lab(&lab, &other, &["--no-report"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(other.join("dynamic.html")).unwrap(),
@@ -358,7 +341,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
     );
     // Once the set is armdyn's (its JSON is there), the next run writes its page over it.
     std::fs::remove_file(other.join("dynamic.html")).unwrap();
-    let o = analyze(&lab, &other, &[]);
+    let o = analyze_lab(&lab, &other, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         std::fs::read_to_string(other.join("dynamic.html"))
@@ -374,7 +357,7 @@ fn a_long_trial_gives_a_bounded_page() {
     let dir = tempfile::tempdir().unwrap();
     let lab = synth(dir.path(), "duration_s = 120.0\n");
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
     let sizes = polyline_sizes(&page);

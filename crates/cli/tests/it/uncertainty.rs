@@ -1,7 +1,7 @@
 //! `armdyn analyze --uncertainty N`: the band files, seeded reproducibility from the command
 //! line, and the band around the nominal load column.
 
-use crate::common::armdyn;
+use crate::common::{analyze_lab, armdyn};
 use armdyn_testkit::{data, fresh_dir, labels, stderr};
 
 #[test]
@@ -11,24 +11,7 @@ fn analyze_writes_seeded_uncertainty_bands() {
     let o = armdyn(&["synth", "--out", d]);
     assert!(o.status.success(), "{}", stderr(&o));
     let analyze = |out: &str, extra: &[&str]| {
-        let (subject, st, trial, out) = (
-            format!("{d}/subject.toml"),
-            format!("{d}/static.c3d"),
-            format!("{d}/dynamic.c3d"),
-            format!("{d}/{out}"),
-        );
-        let mut args = vec![
-            "analyze",
-            "--subject",
-            &subject,
-            "--static",
-            &st,
-            &trial,
-            "--out",
-            &out,
-        ];
-        args.extend_from_slice(extra);
-        let o = armdyn(&args);
+        let o = analyze_lab(&dir, &dir.join(out), extra);
         assert!(o.status.success(), "{}", stderr(&o));
         String::from_utf8(o.stdout).unwrap()
     };
@@ -159,18 +142,7 @@ fn a_foreign_file_named_like_the_bands_is_not_replaced() {
     assert!(armdyn(&["synth", "--out", d]).status.success());
     let foreign = dir.join("out/dynamic_mc.csv");
     std::fs::write(&foreign, "someone's data\n").unwrap();
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        &format!("{d}/subject.toml"),
-        "--static",
-        &format!("{d}/static.c3d"),
-        &format!("{d}/dynamic.c3d"),
-        "--out",
-        &format!("{d}/out"),
-        "--uncertainty",
-        "5",
-    ]);
+    let o = analyze_lab(&dir, &dir.join("out"), &["--uncertainty", "5"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("dynamic_mc.csv"));
     assert_eq!(
