@@ -6,18 +6,20 @@
 //!
 //! # Why no armdyn type is here
 //!
-//! The kit depends on no crate of the workspace, only on `csv` and `serde_json`. A helper that
-//! takes or returns an `armdyn` type (the virtual lab calibrated then analysed in memory, a
-//! `MarkerData` written as a TRC) would make the kit depend on `armdyn` while `armdyn`
-//! dev-depends on the kit: Cargo accepts the cycle, but `armdyn`'s unit tests are built from a
-//! second compilation of `armdyn` whose types are not the kit's, and keeping the cycle sound
-//! for its integration tests alone would rest on how Cargo happens to unify the two builds.
-//! The in-memory analysis helpers are used by `armdyn`'s own tests only (the command line's
-//! and the study's tests run the binary or the study on files), so they stay in
-//! `crates/armdyn/tests/it/common.rs`; the kit keeps what needs no armdyn type, and the TRC
-//! writer takes any point type indexable by `0..3` (`[f64; 3]`, `nalgebra::Vector3<f64>`).
-//! Likewise the command-line binary's path (`CARGO_BIN_EXE_armdyn`) exists only while the
-//! command line's own tests compile, so running it stays in `crates/cli/tests/it/common.rs`.
+//! The kit depends on no crate of the workspace, only on `csv` and `serde_json`, so that
+//! `cargo test -p armdyn-signal` (or `-p armdyn-c3d`, `-p armdyn-stats`) builds no `armdyn`.
+//! A helper that takes or returns an `armdyn` type (the virtual lab calibrated then analysed
+//! in memory) would make the kit depend on `armdyn` while `armdyn` dev-depends on the kit.
+//! Cargo allows that cycle, and `armdyn`'s integration tests would link one `armdyn`; but
+//! `armdyn`'s unit tests (the library compiled again, with `cfg(test)`) would see the kit's
+//! `armdyn` as another crate whose types do not unify with theirs. And the split costs
+//! nothing: the in-memory helpers serve `armdyn`'s own tests only (the command line's and the
+//! study's tests run the binary, or the study, on files; none calibrates in memory), so they
+//! stay in `crates/armdyn/tests/it/common.rs`. The TRC writer needs no `MarkerData`: it takes
+//! any point indexable by `0..3` (`[f64; 3]`, `nalgebra::Vector3<f64>`). Likewise, the
+//! command-line binary's path (`CARGO_BIN_EXE_armdyn`) exists only while the command line's
+//! own tests compile, so running it (and reading its user errors) stays in
+//! `crates/cli/tests/it/common.rs`.
 
 pub mod labels;
 
