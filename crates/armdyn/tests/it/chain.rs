@@ -12,19 +12,7 @@ use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
 use std::path::Path;
 
 fn analysed(lab: &VirtualLab, subject: &SubjectFile) -> TrialResult {
-    let model = calibrate_subject(
-        subject,
-        Path::new("subject.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
-    analyze_data(
-        &model,
-        &lab.dynamic_markers,
-        &lab.analogs,
-        &TrialOptions::default(),
-    )
-    .unwrap()
+    crate::common::analysed(lab, subject, &TrialOptions::default())
 }
 
 /// The virtual lab's smooth movement (every joint moves; the elbow's carrying angle and the

@@ -1,7 +1,6 @@
 //! `analyze` on real upper-limb recordings nobody here wrote (`shared/data`), with label maps.
 //! There is no truth for these trials: the tests check that the whole path runs, that the
 //! angles stay in physiological ranges, and that missing data give empty cells, never zeros.
-use crate::common;
 
 use armdyn::analyze::{
     AnalogChannels, StaticTrial, TrialOptions, analyze_data, calibrate_subject, table,
@@ -12,57 +11,7 @@ use armdyn::warning::WarningKind;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// pyomeca's box-handling label map (IRSST, Vicon).
-const PYOMECA_MAP: [(&str, &str); 33] = [
-    ("IJ", "STER"),
-    ("PX", "XIPH"),
-    ("C7", "T1"),
-    ("T8", "T10"),
-    ("TH1", "STERr"),
-    ("TH2", "STERl"),
-    ("RSC", "CLAV_SC"),
-    ("RAC", "CLAV_AC"),
-    ("RCL1", "CLAVm"),
-    ("RCL2", "CLAV_ant"),
-    ("RCL3", "CLAV_post"),
-    ("RCL4", "CLAVl"),
-    ("RSHA", "ACRO_tip"),
-    ("RSHP", "SCAP_AA"),
-    ("REL", "EPICl"),
-    ("REM", "EPICm"),
-    ("RUA1", "ARMl"),
-    ("RUA2", "ARMm"),
-    ("RUA3", "ARMp_up"),
-    ("RUA4", "ARMp_do"),
-    ("RUA5", "DELT"),
-    ("RRS", "STYLr"),
-    ("RUS", "STYLu"),
-    ("RFA1", "LARMm"),
-    ("RFA2", "LARMl"),
-    ("RFA3", "LARM_elb"),
-    ("RFA4", "LARM_ant"),
-    ("RFA5", "STYLr_up"),
-    ("RMH2", "INDEX"),
-    ("RMH5", "LASTC"),
-    ("RHA1", "MEDH"),
-    ("RHA2", "LATH"),
-    ("RHA3", "WRIST"),
-];
-
-/// kineticstoolkit's racing-wheelchair label map.
-const RACING_MAP: [(&str, &str); 11] = [
-    ("RGH", "AcromionR"),
-    ("REL", "LateralEpicondyleR"),
-    ("REM", "MedialEpicondyleR"),
-    ("RRS", "RadialStyloidR"),
-    ("RUS", "UlnarStyloidR"),
-    ("RUA1", "ArmR1"),
-    ("RUA2", "ArmR2"),
-    ("RUA3", "ArmR3"),
-    ("RFA1", "ForearmR1"),
-    ("RFA2", "ForearmR2"),
-    ("RFA3", "ForearmR3"),
-];
+use armdyn_testkit::labels;
 
 fn subject(mass: f64, height: f64, sex: &str, labels: &[(&str, &str)]) -> SubjectFile {
     let mut s: SubjectFile = toml::from_str(&format!(
@@ -133,13 +82,16 @@ fn check_elbow(
 
 /// The whole wheelchair trial.
 fn wheelchair_full() -> MarkerData {
-    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    let path = armdyn_testkit::shared_required()
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     MarkerData::read(&path, None).unwrap()
 }
 
-/// The wheelchair trial's window where the whole right chain is visible, and its label map.
-fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
-    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+/// The wheelchair trial's window where the whole right chain is visible (its label map:
+/// [`labels::WHEELCHAIR`]).
+fn wheelchair_window() -> MarkerData {
+    let path = armdyn_testkit::shared_required()
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     let all = MarkerData::read(&path, None).unwrap();
     assert_eq!(all.rate_hz, 150.0);
     assert!(
@@ -147,26 +99,14 @@ fn wheelchair_window() -> (MarkerData, [(&'static str, &'static str); 9]) {
         "header/name count mismatch: {:?}",
         all.warnings
     );
-    let window = MarkerData {
+    MarkerData {
         positions: all
             .positions
             .iter()
             .map(|p| p[483..=1078].to_vec())
             .collect(),
         ..all
-    };
-    let map = [
-        ("RGH", "RAC"),
-        ("RUA1", "RAS"),
-        ("RUA2", "RPS"),
-        ("RUA3", "RAI"),
-        ("RUA4", "RPI"),
-        ("REL", "RLE"),
-        ("REM", "RME"),
-        ("RMH2", "R3M"),
-        ("RMH5", "R5M"),
-    ];
-    (window, map)
+    }
 }
 
 fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usize) {
@@ -193,10 +133,9 @@ fn range_deg(result: &armdyn::analyze::TrialResult, col: &str) -> (f64, f64, usi
 /// true glenohumeral centre; the thorax uses STER/XIPH/T1/T10 for IJ/PX/C7/T8.
 #[test]
 fn pyomeca_box_handling() {
-    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
-    let map = PYOMECA_MAP;
-    let s = subject(60.0, 1.65, "female", &map);
+    let s = subject(60.0, 1.65, "female", &labels::PYOMECA);
     let (model, result) = analyse(&s, "pyomeca.toml", &dynamic);
     let cols = [
         "r_shoulder_angle_fe_deg",
@@ -285,9 +224,9 @@ fn pyomeca_box_handling() {
 /// step, and the carrying angle keeps its static value.
 #[test]
 fn pyomeca_box_handling_with_the_chain() {
-    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
-    let mut s = subject(60.0, 1.65, "female", &PYOMECA_MAP);
+    let mut s = subject(60.0, 1.65, "female", &labels::PYOMECA);
     let fastest = |r: &armdyn::analyze::TrialResult, col: &str| {
         let (cols, rows) = table(r);
         let c = cols.iter().position(|x| x == col).unwrap();
@@ -341,22 +280,10 @@ fn pyomeca_box_handling_with_the_chain() {
 /// taken at the acromion (AcromionR), as the kineticstoolkit tutorial's humerus frame does.
 #[test]
 fn kineticstoolkit_racing_wheelchair() {
-    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
+    let path =
+        armdyn_testkit::shared_required().join("data/kineticstoolkit/kinematics_racing_full.c3d");
     let dynamic = MarkerData::read(&path, None).unwrap();
-    let map = [
-        ("RGH", "AcromionR"),
-        ("REL", "LateralEpicondyleR"),
-        ("REM", "MedialEpicondyleR"),
-        ("RRS", "RadialStyloidR"),
-        ("RUS", "UlnarStyloidR"),
-        ("RUA1", "ArmR1"),
-        ("RUA2", "ArmR2"),
-        ("RUA3", "ArmR3"),
-        ("RFA1", "ForearmR1"),
-        ("RFA2", "ForearmR2"),
-        ("RFA3", "ForearmR3"),
-    ];
-    let mut s = subject(65.0, 1.75, "male", &map);
+    let mut s = subject(65.0, 1.75, "male", &labels::RACING);
     // OptiTrack's lab is Y-up: with the default −Z the markers lie below the floor, which is
     // refused (see the command-line test); the racing trial is analysed with −Y.
     s.gravity = [0.0, -9.81, 0.0];
@@ -394,8 +321,8 @@ fn kineticstoolkit_racing_wheelchair() {
 /// frames of the window calibrate (the anatomical frames come from the landmarks in any pose).
 #[test]
 fn wheelchair_propulsion_trc() {
-    let (window, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let window = wheelchair_window();
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     // The lab is Y-up: the default −Z gravity is refused by the static thorax.
     s.gravity = [0.0, -9.81, 0.0];
     let (_, result) = analyse(&s, "wheelchair.toml", &window);
@@ -416,7 +343,11 @@ fn wheelchair_propulsion_trc() {
 /// pyomeca's comma-separated TRC: the header claims 652 frames, 93 rows are present.
 #[test]
 fn comma_separated_truncated_trc() {
-    let m = MarkerData::read(&common::shared().join("data/pyomeca/markers.trc"), None).unwrap();
+    let m = MarkerData::read(
+        &armdyn_testkit::shared_required().join("data/pyomeca/markers.trc"),
+        None,
+    )
+    .unwrap();
     assert_eq!(m.labels.len(), 51);
     assert_eq!(m.frame_count(), 93);
     assert!(
@@ -468,17 +399,16 @@ fn smartwheel_start(anc: &Path) -> f64 {
 #[test]
 fn wheelchair_propulsion_loads_from_the_pushrim() {
     use armdyn::subject::{ForceCsv, SensorConfig, SensorReports};
-    let dir = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03");
+    let dir = armdyn_testkit::shared_required().join("data/fei-nta-wheelchair-propulsion/trial-03");
     let start = smartwheel_start(&dir.join("wc3.anc"));
     assert!((start - 1.19).abs() < 0.01, "trigger at {start} s");
-    let (_, map) = wheelchair_window();
     // The pushes: frames 484–1079 as the file counts them, cropped on the file's clock.
     let full = wheelchair_full();
     let crop = armdyn::analyze::Crop::Frames {
         first: 484,
         last: 1079,
     };
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     s.gravity = [0.0, -9.81, 0.0];
     let sensor = SensorConfig {
         side: armdyn::model::Side::Right,
@@ -608,8 +538,7 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
 /// `analyze_trial` reads a TRC trial from disk (no analog channels).
 #[test]
 fn analyze_trial_reads_trc_files() {
-    let (_, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     s.gravity = [0.0, -9.81, 0.0];
     let model = calibrate_subject(
         &s,
@@ -618,7 +547,8 @@ fn analyze_trial_reads_trc_files() {
     )
     .unwrap();
     report_static(&model);
-    let path = common::shared().join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
+    let path = armdyn_testkit::shared_required()
+        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
     let r = armdyn::analyze::analyze_trial(&model, &path, &TrialOptions::default()).unwrap();
     assert_eq!(r.time_s.len(), 1245);
     let (lo, hi, n) = range_deg(&r, "r_elbow_angle_fe_deg");
@@ -632,8 +562,7 @@ fn analyze_trial_reads_trc_files() {
 /// in the wrong axis. The static thorax says so, and the analysis is refused, naming the key.
 #[test]
 fn a_y_up_lab_with_the_default_gravity_is_refused() {
-    let (_, map) = wheelchair_window();
-    let s = subject(70.0, 1.75, "male", &map);
+    let s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     let e = calibrate_subject(
         &s,
         Path::new("wheelchair.toml"),
@@ -684,13 +613,8 @@ fn check_places(name: &str, model: &armdyn::analyze::SubjectModel) {
 
 /// A recording of `shared/data-labs`, or `None` (with a message) when it is not here.
 fn lab_file(name: &str) -> Option<std::path::PathBuf> {
-    let p = common::shared().join("data-labs").join(name);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
+    armdyn_testkit::shared_required();
+    armdyn_testkit::shared_file(&format!("data-labs/{name}"))
 }
 
 /// The Lyon ISB set's label map (the renamed file's labels): both arms, `HeadHum` and
@@ -727,19 +651,20 @@ fn lyon_subject(arm_on: &str) -> SubjectFile {
 /// TRC, the Lyon ISB set (with `Arm` on the forearm), OpenSim's Rajagopal static.
 #[test]
 fn the_good_recordings_markers_lie_on_their_segments() {
-    let path = common::shared().join("data/pyomeca/markers_analogs.c3d");
+    let path = armdyn_testkit::shared_required().join("data/pyomeca/markers_analogs.c3d");
     let d = MarkerData::read(&path, None).unwrap();
-    let s = subject(60.0, 1.65, "female", &PYOMECA_MAP);
+    let s = subject(60.0, 1.65, "female", &labels::PYOMECA);
     let m = calibrate_subject(&s, Path::new("p.toml"), &StaticTrial::data(&d)).unwrap();
     check_places("pyomeca", &m);
-    let path = common::shared().join("data/kineticstoolkit/kinematics_racing_full.c3d");
+    let path =
+        armdyn_testkit::shared_required().join("data/kineticstoolkit/kinematics_racing_full.c3d");
     let d = MarkerData::read(&path, None).unwrap();
-    let mut s = subject(65.0, 1.75, "male", &RACING_MAP);
+    let mut s = subject(65.0, 1.75, "male", &labels::RACING);
     s.gravity = [0.0, -9.81, 0.0];
     let m = calibrate_subject(&s, Path::new("r.toml"), &StaticTrial::data(&d)).unwrap();
     check_places("racing", &m);
-    let (window, map) = wheelchair_window();
-    let mut s = subject(70.0, 1.75, "male", &map);
+    let window = wheelchair_window();
+    let mut s = subject(70.0, 1.75, "male", &labels::WHEELCHAIR);
     s.gravity = [0.0, -9.81, 0.0];
     let m = calibrate_subject(&s, Path::new("w.toml"), &StaticTrial::data(&window)).unwrap();
     check_places("fei-nta", &m);

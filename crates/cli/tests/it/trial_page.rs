@@ -4,10 +4,10 @@
 //! armdyn's.
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 use crate::common;
-use common::{PYOMECA, armdyn, data, stderr};
+use armdyn_testkit::{data, stderr};
+use common::{analyze_lab, armdyn, pyomeca_subject};
 
 /// A virtual-lab subject with `config` (TOML) written into `dir/lab`.
 fn synth(dir: &Path, config: &str) -> PathBuf {
@@ -15,31 +15,8 @@ fn synth(dir: &Path, config: &str) -> PathBuf {
     let cfg = dir.join("cfg.toml");
     std::fs::write(&cfg, config).unwrap();
     let lab = dir.join("lab");
-    let o = armdyn(&[
-        "synth",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--out",
-        lab.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    common::synth(&cfg, &lab);
     lab
-}
-
-fn analyze(lab: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "analyze".to_string(),
-        "--subject".into(),
-        lab.join("subject.toml").display().to_string(),
-        "--static".into(),
-        lab.join("static.c3d").display().to_string(),
-        lab.join("dynamic.c3d").display().to_string(),
-        "--out".into(),
-        out.display().to_string(),
-    ];
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    armdyn(&args)
 }
 
 /// Every `src=` / `href=` value (quoted or not) that points at the network.
@@ -98,7 +75,7 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
         "duration_s = 6.0\n[[gaps]]\nmarker = \"RUA1\"\nstart_frame = 200\nframes = 40\n",
     );
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     for ext in ["csv", "sto", "json", "html"] {
         assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
@@ -109,8 +86,7 @@ fn the_page_is_written_self_contained_with_the_methods_and_the_gap_shaded() {
     // three.js travels inside the page.
     assert!(page.contains("window.__armdynThreeURL = \"data:text/javascript;base64,"));
     // The methods block, as tables: version, BSP values, cutoff, sequences, load axes.
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     let m = &json["methods"];
     assert!(page.contains(&format!(
         "armdyn version</th><td class=\"l\">{}",
@@ -191,11 +167,10 @@ fn the_hand_load_is_plotted_and_its_settings_stated() {
     let dir = tempfile::tempdir().unwrap();
     let lab = synth(dir.path(), "duration_s = 3.0\n");
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     let s = &json["methods"]["sensor"];
     assert_eq!(s["side"], "r");
     assert_eq!(
@@ -263,11 +238,10 @@ fn the_hand_load_is_plotted_and_its_settings_stated() {
     let b = a + text[a..].find("\n\n").unwrap();
     std::fs::write(&sub, format!("{}{}", &text[..a], &text[b + 2..])).unwrap();
     let out = dir.path().join("out2");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("dynamic.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("dynamic.json"));
     assert!(json["methods"]["sensor"].is_null());
     assert!(!page.contains("hand-load"));
     assert!(page.contains("No force/torque sensor (<code>[sensor]</code>)"));
@@ -340,7 +314,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     let lab = synth(dir.path(), "duration_s = 2.0\n");
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &["--no-report"]);
+    let o = analyze_lab(&lab, &out, &["--no-report"]);
     assert!(o.status.success(), "{}", stderr(&o));
     for ext in ["csv", "sto", "json"] {
         assert!(out.join(format!("dynamic.{ext}")).is_file(), "{ext}");
@@ -350,7 +324,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
     let other = dir.path().join("other");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("dynamic.html"), "my notes").unwrap();
-    let o = analyze(&lab, &other, &[]);
+    let o = analyze_lab(&lab, &other, &[]);
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(e.contains("dynamic.html"), "{e}");
@@ -359,7 +333,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
         "my notes"
     );
     assert!(!other.join("dynamic.csv").exists());
-    let o = analyze(&lab, &other, &["--no-report"]);
+    let o = analyze_lab(&lab, &other, &["--no-report"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(other.join("dynamic.html")).unwrap(),
@@ -367,7 +341,7 @@ fn no_report_writes_no_page_and_a_foreign_page_is_not_replaced() {
     );
     // Once the set is armdyn's (its JSON is there), the next run writes its page over it.
     std::fs::remove_file(other.join("dynamic.html")).unwrap();
-    let o = analyze(&lab, &other, &[]);
+    let o = analyze_lab(&lab, &other, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         std::fs::read_to_string(other.join("dynamic.html"))
@@ -383,7 +357,7 @@ fn a_long_trial_gives_a_bounded_page() {
     let dir = tempfile::tempdir().unwrap();
     let lab = synth(dir.path(), "duration_s = 120.0\n");
     let out = dir.path().join("out");
-    let o = analyze(&lab, &out, &[]);
+    let o = analyze_lab(&lab, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(out.join("dynamic.html")).unwrap();
     let sizes = polyline_sizes(&page);
@@ -411,7 +385,7 @@ fn pyomeca_gaps_are_shaded() {
     };
     let dir = tempfile::tempdir().unwrap();
     let subject = dir.path().join("subject.toml");
-    std::fs::write(&subject, PYOMECA).unwrap();
+    std::fs::write(&subject, pyomeca_subject()).unwrap();
     let out = dir.path().join("out");
     let t = trial.to_str().unwrap();
     let o = armdyn(&[
@@ -430,9 +404,7 @@ fn pyomeca_gaps_are_shaded() {
     let page = std::fs::read_to_string(out.join("markers_analogs.html")).unwrap();
     assert_eq!(network_references(&page), Vec::<String>::new());
     let spans = marked_spans(&page);
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("markers_analogs.json")).unwrap())
-            .unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("markers_analogs.json"));
     // Every warned episode (a warning's frames, or each of its episodes) is inside a shaded
     // interval of its kind; and the shading of a kind covers no more than its episodes (and
     // the frame between two that touch): a warning of three gaps does not shade the frames

@@ -1,43 +1,18 @@
 //! `armdyn analyze --uncertainty N`: the band files, seeded reproducibility from the command
 //! line, and the band around the nominal load column.
 
-use std::process::Command;
-
-fn armdyn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_armdyn"))
-        .args(args)
-        .output()
-        .expect("run armdyn")
-}
+use crate::common::{analyze_lab, armdyn};
+use armdyn_testkit::{data, fresh_dir, labels, stderr};
 
 #[test]
 fn analyze_writes_seeded_uncertainty_bands() {
-    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh_dir("cli-mc");
     let d = dir.to_str().unwrap();
     let o = armdyn(&["synth", "--out", d]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let analyze = |out: &str, extra: &[&str]| {
-        let (subject, st, trial, out) = (
-            format!("{d}/subject.toml"),
-            format!("{d}/static.c3d"),
-            format!("{d}/dynamic.c3d"),
-            format!("{d}/{out}"),
-        );
-        let mut args = vec![
-            "analyze",
-            "--subject",
-            &subject,
-            "--static",
-            &st,
-            &trial,
-            "--out",
-            &out,
-        ];
-        args.extend_from_slice(extra);
-        let o = armdyn(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = analyze_lab(&dir, &dir.join(out), extra);
+        assert!(o.status.success(), "{}", stderr(&o));
         String::from_utf8(o.stdout).unwrap()
     };
     let run =
@@ -105,23 +80,18 @@ fn analyze_writes_seeded_uncertainty_bands() {
 /// drawn from it, include the landmarks' relative motion: named, on stderr and in the JSON.
 #[test]
 fn a_non_rigid_segments_marker_noise_is_warned() {
-    let data = std::env::var_os("ARMDYN_SHARED")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared"))
-        })
-        .join("data/fei-nta-wheelchair-propulsion/trial-03/wc3.trc");
-    if !data.is_file() {
-        eprintln!("skipped: {} is absent", data.display());
+    let Some(data) = data("fei-nta-wheelchair-propulsion/trial-03/wc3.trc") else {
         return;
-    }
-    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-wc-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    };
+    let dir = fresh_dir("cli-mc-wc");
     let subject = dir.join("subject.toml");
     std::fs::write(
         &subject,
-        "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n[static]\nmax_movement_mm = 15\n[labels]\nRGH = \"RAC\"\nRUA1 = \"RAS\"\nRUA2 = \"RPS\"\nRUA3 = \"RAI\"\nRUA4 = \"RPI\"\nREL = \"RLE\"\nREM = \"RME\"\nRMH2 = \"R3M\"\nRMH5 = \"R5M\"\n[uncertainty]\ndraws = 30\n",
+        format!(
+            "id = \"W\"\nmass_kg = 70\nheight_m = 1.75\nsex = \"male\"\ngravity = [0.0, -9.81, 0.0]\n\
+             [uncertainty]\ndraws = 30\n[static]\nmax_movement_mm = 15\n{}",
+            labels::toml(&labels::WHEELCHAIR)
+        ),
     )
     .unwrap();
     let t = data.to_str().unwrap();
@@ -140,15 +110,14 @@ fn a_non_rigid_segments_marker_noise_is_warned() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     assert!(
         e.lines().any(|l| l.starts_with("warning: ")
             && l.contains("r forearm: its markers are not one rigid cluster")),
         "{e}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("wc3_mc.json")).unwrap()).unwrap();
+    let json: serde_json::Value = armdyn_testkit::read_json(out.join("wc3_mc.json"));
     assert_eq!(json["draws"], 30);
     let w = json["warnings"]
         .as_array()
@@ -167,32 +136,15 @@ fn a_non_rigid_segments_marker_noise_is_warned() {
 /// folder that is not armdyn's is refused before anything is written, and left as it was.
 #[test]
 fn a_foreign_file_named_like_the_bands_is_not_replaced() {
-    let dir = std::env::temp_dir().join(format!("armdyn-cli-mc-guard-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("cli-mc-guard");
     std::fs::create_dir_all(dir.join("out")).unwrap();
     let d = dir.to_str().unwrap();
     assert!(armdyn(&["synth", "--out", d]).status.success());
     let foreign = dir.join("out/dynamic_mc.csv");
     std::fs::write(&foreign, "someone's data\n").unwrap();
-    let o = armdyn(&[
-        "analyze",
-        "--subject",
-        &format!("{d}/subject.toml"),
-        "--static",
-        &format!("{d}/static.c3d"),
-        &format!("{d}/dynamic.c3d"),
-        "--out",
-        &format!("{d}/out"),
-        "--uncertainty",
-        "5",
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(String::from_utf8_lossy(&o.stderr).contains("dynamic_mc.csv"));
+    let o = analyze_lab(&dir, &dir.join("out"), &["--uncertainty", "5"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("dynamic_mc.csv"));
     assert_eq!(
         std::fs::read_to_string(&foreign).unwrap(),
         "someone's data\n"
