@@ -211,6 +211,59 @@ impl ChainModel {
     }
 }
 
+impl ChainModel {
+    /// The model as JSON (for exporting it, e.g. to build the same model in OpenSim): bodies
+    /// with their parent, joint and steps (`fixed` with `translation` and `rotation` rows,
+    /// `rotation`/`translation` with `axis` and `coordinate`/`scale`/`offset` or `constant`,
+    /// `ball`), coordinates, balls and markers (body index, `local` in m, weight). Lengths in
+    /// m, angles in rad.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        let v3 = |v: &Vector3<f64>| json!([v.x, v.y, v.z]);
+        let drive = |d: &Drive| match *d {
+            Drive::Coordinate {
+                index,
+                scale,
+                offset,
+            } => json!({"coordinate": index, "scale": scale, "offset": offset}),
+            Drive::Constant(c) => json!({"constant": c}),
+        };
+        let steps = |b: &Body| -> Vec<serde_json::Value> {
+            b.steps
+                .iter()
+                .map(|s| match s {
+                    Step::Fixed(f) => {
+                        let r = f.rotation.to_rotation_matrix().into_inner();
+                        json!({"fixed": {
+                            "translation": v3(&f.translation.vector),
+                            "rotation": (0..3).map(|i| json!([r[(i, 0)], r[(i, 1)], r[(i, 2)]])).collect::<Vec<_>>(),
+                        }})
+                    }
+                    Step::Rotation { axis, drive: d } => {
+                        json!({"rotation": {"axis": v3(axis), "drive": drive(d)}})
+                    }
+                    Step::Translation { axis, drive: d } => {
+                        json!({"translation": {"axis": v3(axis), "drive": drive(d)}})
+                    }
+                    Step::Ball { index } => json!({"ball": index}),
+                })
+                .collect()
+        };
+        json!({
+            "bodies": self.bodies.iter().map(|b| json!({
+                "name": b.name, "parent": b.parent, "joint": b.joint, "steps": steps(b),
+            })).collect::<Vec<_>>(),
+            "coordinates": self.coordinates.iter().map(|c| json!({
+                "name": c.name, "rotational": c.rotational, "free": c.free,
+            })).collect::<Vec<_>>(),
+            "balls": self.balls,
+            "markers": self.markers.iter().map(|m| json!({
+                "name": m.name, "body": m.body, "local": v3(&m.local), "weight": m.weight,
+            })).collect::<Vec<_>>(),
+        })
+    }
+}
+
 /// Applies one step to `t`, calling `column(axis_lab, point_lab)` for each degree of freedom
 /// the step has (in the order of the solver's columns) before it moves the frame.
 fn apply_step(

@@ -336,6 +336,7 @@ pub fn track(
 }
 
 mod chain;
+pub use chain::calibrated_chain;
 
 /// What every segment of one arm's tracking shares.
 struct SegmentContext<'a> {

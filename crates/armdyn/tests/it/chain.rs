@@ -272,3 +272,79 @@ fn a_joint_without_equations_is_named() {
         "{e}"
     );
 }
+
+/// The virtual-lab case of the OpenSim comparison (`dev/opensim_ik/virtual_lab/`): 2 s of
+/// the movement with 0.5 mm marker noise and 5 mm skin motion, so that no pose fits exactly
+/// and both solvers must find the same minimiser.
+fn opensim_case() -> VirtualLab {
+    let mut cfg = movement(0.5, 5.0);
+    cfg.duration_s = 2.0;
+    virtual_lab(&cfg, Path::new("<test>")).unwrap()
+}
+
+fn opensim_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("dev/opensim_ik/virtual_lab")
+}
+
+/// Writes the OpenSim comparison's inputs: `chain.json` (armdyn's chain of the virtual lab's
+/// calibration, least squares), `markers.trc` and `weights.json`. Run with
+/// `cargo test -p armdyn --test it chain::export_the_virtual_lab_chain -- --ignored`, then
+/// `dev/opensim_ik/chain_to_osim.py` and `dev/opensim_ik/opensim_ik.py virtual_lab`.
+#[test]
+#[ignore = "writes the dev inputs of the OpenSim comparison"]
+fn export_the_virtual_lab_chain() {
+    let lab = opensim_case();
+    let mut s = subject(&lab, Solver::Chain, 0.0);
+    s.kinematics.huber_mm = 0.0;
+    let model = calibrate_subject(
+        &s,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let (chain, state) = armdyn::kinematics::tracking::calibrated_chain(
+        &model.calibrations[0],
+        &lab.static_markers,
+        &s.kinematics,
+    );
+    let dir = opensim_dir();
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut json = chain.to_json();
+    json["state"] = serde_json::json!({
+        "q": state.q,
+        "balls_zxy": state.balls.iter().map(|b| {
+            armdyn::rotation::Sequence::ZXY.decompose(&b.to_rotation_matrix().into_inner()).angles
+        }).collect::<Vec<_>>(),
+    });
+    std::fs::write(
+        dir.join("chain.json"),
+        serde_json::to_string_pretty(&json).unwrap(),
+    )
+    .unwrap();
+    // The landmarks of the static trial are not in the dynamic one: the model keeps them,
+    // the trial file has the others.
+    let (used, labels): (Vec<usize>, Vec<String>) = chain
+        .markers
+        .iter()
+        .filter_map(|m| Some((lab.dynamic_markers.find(&m.name, &s.labels)?, m.name.clone())))
+        .unzip();
+    let positions: Vec<Vec<nalgebra::Vector3<f64>>> = used
+        .iter()
+        .map(|&i| lab.dynamic_markers.positions[i].clone())
+        .collect();
+    armdyn_testkit::write_trc(
+        &dir.join("markers.trc"),
+        lab.dynamic_markers.rate_hz,
+        &labels,
+        &positions,
+    );
+    let weights: serde_json::Map<String, serde_json::Value> = labels
+        .iter()
+        .map(|l| (l.clone(), serde_json::json!(1.0)))
+        .collect();
+    std::fs::write(
+        dir.join("weights.json"),
+        serde_json::to_string_pretty(&weights).unwrap(),
+    )
+    .unwrap();
+}

@@ -448,6 +448,60 @@ fn runs(frames: &[usize]) -> Vec<(usize, usize)> {
     out
 }
 
+/// The chain of an arm's calibration with `cfg`'s joints, and its static-trial state: every
+/// calibrated marker of the thorax, upper arm, forearm and hand (a landmark borrowed from the
+/// proximal segment stays with that segment), as [`crate::kinematics::tracking::track`] builds
+/// it for a trial where every marker is present (for exporting the model, e.g. to OpenSim).
+pub fn calibrated_chain(
+    cal: &crate::kinematics::calibration::Calibration,
+    trial: &crate::kinematics::markers::MarkerData,
+    cfg: &KinematicsConfig,
+) -> (ChainModel, ChainState) {
+    let labels = std::collections::BTreeMap::new();
+    let opts = crate::config::TrackingOptions::default();
+    let ctx = SegmentContext {
+        cal,
+        trial,
+        labels: &labels,
+        opts: &opts,
+        timeline: trial.timeline(),
+        min_markers: 1,
+    };
+    let mut links = Vec::new();
+    let mut taken: Vec<String> = Vec::new();
+    for seg in [
+        cal.thorax.as_ref(),
+        Some(&cal.upper_arm),
+        Some(&cal.forearm),
+        cal.hand.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        let (names, local): (Vec<String>, Vec<Vector3<f64>>) = seg
+            .markers
+            .iter()
+            .zip(&seg.local)
+            .filter(|(n, _)| !taken.contains(n))
+            .map(|(n, l)| (n.clone(), *l))
+            .unzip();
+        taken.extend(names.iter().cloned());
+        links.push(Link {
+            seg,
+            cluster: Cluster {
+                names,
+                local,
+                coords: Vec::new(),
+                state: Vec::new(),
+            },
+            first: 0,
+            angles: None,
+            ball: None,
+        });
+    }
+    ctx.chain_model(cfg, &mut links)
+}
+
 fn quaternion(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r))
 }
