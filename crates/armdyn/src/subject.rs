@@ -45,6 +45,7 @@
 
 pub mod init;
 pub mod marker_sets;
+pub mod osim;
 pub mod presets;
 pub mod reference;
 
