@@ -8,6 +8,7 @@ mod jcs_projection;
 mod joint_power;
 mod marker_defects;
 mod marker_sets;
+mod osim;
 mod opensim_sto;
 mod plug_in_gait;
 mod poses;
