@@ -392,6 +392,16 @@ enum Slot {
     Ball(usize, usize),
 }
 
+/// How the model maps onto the chain.
+struct Layout {
+    /// Joints (indices into `OsimModel::joints`), each parent body placed before its children.
+    order: Vec<usize>,
+    /// Where each model coordinate goes, in the model's order.
+    slots: Vec<Slot>,
+    /// The balls' names (their joints').
+    balls: Vec<String>,
+}
+
 impl OsimModel {
     /// Reads an `.osim` file (within [`OSIM_LIMIT`]).
     pub fn read(path: &Path) -> Result<Self, OsimError> {
@@ -415,9 +425,8 @@ impl OsimModel {
         self.joints.iter().flat_map(|j| j.coordinates.iter())
     }
 
-    /// Bodies in parent-before-child order (indices into `joints`), and where each model
-    /// coordinate goes.
-    fn layout(&self) -> Result<(Vec<usize>, Vec<Slot>, Vec<String>), OsimError> {
+    /// Joints in parent-before-child order and where each model coordinate goes.
+    fn layout(&self) -> Result<Layout, OsimError> {
         let err = |message: String| OsimError::Chain {
             model: self.name.clone(),
             message,
@@ -471,14 +480,22 @@ impl OsimModel {
                 }
             }
         }
-        Ok((order, slots, balls))
+        Ok(Layout {
+            order,
+            slots,
+            balls,
+        })
     }
 
     /// The model as armdyn's chain: bodies parents first (ground is not a body), scalar
     /// coordinates in the model's order, ball and free joints' rotations as balls named after
     /// their joints, markers with weight 1 (see the module's docs for a marker on ground).
     pub fn chain(&self) -> Result<ChainModel, OsimError> {
-        let (order, slots, balls) = self.layout()?;
+        let Layout {
+            order,
+            slots,
+            balls,
+        } = self.layout()?;
         let mut chain = ChainModel {
             balls,
             ..Default::default()
@@ -493,12 +510,7 @@ impl OsimModel {
                 });
             }
         }
-        let slot_of = |name: &str| {
-            coords
-                .iter()
-                .position(|c| c.name == name)
-                .map(|i| slots[i])
-        };
+        let slot_of = |name: &str| coords.iter().position(|c| c.name == name).map(|i| slots[i]);
         let ground_body = self.markers.iter().any(|m| m.body.is_none());
         if ground_body {
             chain.bodies.push(Body {
@@ -523,7 +535,9 @@ impl OsimModel {
                         .iter()
                         .find(|(n, _)| n == p)
                         .map(|(_, i)| *i)
-                        .ok_or_else(|| err(format!("joint {}'s parent body {p} is not placed", j.name)))?,
+                        .ok_or_else(|| {
+                            err(format!("joint {}'s parent body {p} is not placed", j.name))
+                        })?,
                 ),
             };
             let steps = joint_steps(j, &slot_of)?;
@@ -543,7 +557,12 @@ impl OsimModel {
                     .iter()
                     .find(|(n, _)| n == b)
                     .map(|(_, i)| *i)
-                    .ok_or_else(|| err(format!("marker {} is on body {b}, which no joint holds", m.name)))?,
+                    .ok_or_else(|| {
+                        err(format!(
+                            "marker {} is on body {b}, which no joint holds",
+                            m.name
+                        ))
+                    })?,
             };
             chain.markers.push(ChainMarker {
                 name: m.name.clone(),
@@ -563,7 +582,7 @@ impl OsimModel {
     /// [`OsimModel::coordinates`]): scalar coordinates into `q`, each ball or free joint's
     /// three angles into its ball rotation.
     pub fn coordinate_state(&self, values: &[f64]) -> Result<ChainState, OsimError> {
-        let (_, slots, balls) = self.layout()?;
+        let Layout { slots, balls, .. } = self.layout()?;
         if values.len() != slots.len() {
             return Err(OsimError::Chain {
                 model: self.name.clone(),
@@ -595,7 +614,7 @@ impl OsimModel {
     /// The model's coordinate values (rad or m, in its order) of a chain state: the inverse of
     /// [`OsimModel::coordinate_state`] (ball angles by [`ball_coordinates`]).
     pub fn coordinate_values(&self, state: &ChainState) -> Result<Vec<f64>, OsimError> {
-        let (_, slots, _) = self.layout()?;
+        let Layout { slots, .. } = self.layout()?;
         Ok(slots
             .iter()
             .map(|s| match *s {
@@ -850,10 +869,9 @@ mod read {
                 "gravity" => model.gravity_m_s2 = vec3(cx, e)?,
                 "length_units" => {
                     if !matches!(text(e), "meters" | "m" | "metres") {
-                        return Err(cx.refuse(
-                            e,
-                            format!("'{}': armdyn reads models in meters", text(e)),
-                        ));
+                        return Err(
+                            cx.refuse(e, format!("'{}': armdyn reads models in meters", text(e)))
+                        );
                     }
                 }
                 "force_units" | "credits" | "publications" | "defaults" | "validate"
@@ -1000,8 +1018,8 @@ mod read {
             }
             let name = name(cx, b)?;
             // OpenSim 3.x: ground is a body of the BodySet, with an empty <Joint/>.
-            let three_ground = name == "ground"
-                && child(b, "Joint").is_some_and(|j| elements(j).next().is_none());
+            let three_ground =
+                name == "ground" && child(b, "Joint").is_some_and(|j| elements(j).next().is_none());
             if three_ground {
                 model.ground = name;
                 continue;
@@ -1150,7 +1168,10 @@ mod read {
 
     fn coordinate(cx: &Cx, c: Node) -> Result<OsimCoordinate, OsimError> {
         if c.tag_name().name() != "Coordinate" {
-            return Err(cx.refuse(c, "armdyn reads <Coordinate> elements in a joint's coordinates"));
+            return Err(cx.refuse(
+                c,
+                "armdyn reads <Coordinate> elements in a joint's coordinates",
+            ));
         }
         let range = match child(c, "range") {
             Some(n) => {
@@ -1285,13 +1306,18 @@ mod read {
         };
         for t in elements(st) {
             if t.tag_name().name() != "TransformAxis" {
-                return Err(cx.refuse(t, "armdyn reads TransformAxis elements in a SpatialTransform"));
+                return Err(cx.refuse(
+                    t,
+                    "armdyn reads TransformAxis elements in a SpatialTransform",
+                ));
             }
             let tname = name(cx, t)?;
             let k = NAMES.iter().position(|n| *n == tname).ok_or_else(|| {
                 cx.refuse(
                     t,
-                    format!("'{tname}': a SpatialTransform's axes are rotation1..3 and translation1..3"),
+                    format!(
+                        "'{tname}': a SpatialTransform's axes are rotation1..3 and translation1..3"
+                    ),
                 )
             })?;
             let names: Vec<&str> = child(t, "coordinates")
@@ -1369,8 +1395,8 @@ mod read {
             }
             "MultiplierFunction" => {
                 let scale = child(f, "scale").map_or(Ok(1.0), |n| number(cx, n))?;
-                let inner = function_node(f)
-                    .ok_or_else(|| cx.refuse(f, "has no function to scale"))?;
+                let inner =
+                    function_node(f).ok_or_else(|| cx.refuse(f, "has no function to scale"))?;
                 Ok(AxisFunction::Multiplier {
                     scale,
                     function: Box::new(function(cx, inner)?),
@@ -1616,7 +1642,12 @@ mod tests {
 
     #[test]
     fn ball_coordinates_invert_ball_rotation() {
-        for a in [[0.3, -0.7, 1.2], [-2.0, 1.4, -3.0], [0.0, 0.0, 0.0], [1.0, -1.5, 0.2]] {
+        for a in [
+            [0.3, -0.7, 1.2],
+            [-2.0, 1.4, -3.0],
+            [0.0, 0.0, 0.0],
+            [1.0, -1.5, 0.2],
+        ] {
             let r = ball_rotation(a);
             let b = ball_coordinates(&r);
             for k in 0..3 {

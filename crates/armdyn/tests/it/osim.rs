@@ -79,7 +79,10 @@ fn arm26_inertial_parameters_and_structure() {
     assert_eq!(body("base").mass_kg, 0.0);
     let coords: Vec<_> = m.coordinates().map(|c| c.name.as_str()).collect();
     assert_eq!(coords, ["r_shoulder_elev", "r_elbow_flex"]);
-    assert!(m.coordinates().all(|c| c.motion == MotionType::Rotational && !c.locked));
+    assert!(
+        m.coordinates()
+            .all(|c| c.motion == MotionType::Rotational && !c.locked)
+    );
     let elbow = m.coordinates().nth(1).unwrap();
     assert_eq!(elbow.range, [0.0, 2.26892803]);
     assert_eq!(m.markers.len(), 3);
@@ -375,7 +378,10 @@ fn an_unknown_joint_type_is_refused_by_element_and_line() {
     let (element, line, message) = refusal(e);
     assert_eq!((element.as_str(), line), ("EllipsoidJoint", 8));
     assert!(message.contains("CustomJoint"), "{message}");
-    assert!(text.starts_with("small.osim: line 8: <EllipsoidJoint>"), "{text}");
+    assert!(
+        text.starts_with("small.osim: line 8: <EllipsoidJoint>"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -392,7 +398,10 @@ fn an_enforced_coupler_constraint_is_refused_by_element_and_line() {
     );
     let e = OsimModel::parse(&xml, Path::new("small.osim")).unwrap_err();
     let (element, line, message) = refusal(e);
-    assert_eq!((element.as_str(), line), ("CoordinateCouplerConstraint", 15));
+    assert_eq!(
+        (element.as_str(), line),
+        ("CoordinateCouplerConstraint", 15)
+    );
     assert!(message.contains("knee_coupling"), "{message}");
     // Disabled, it is noted and the model reads.
     let off = xml.replace("<isEnforced>true", "<isEnforced>false");
