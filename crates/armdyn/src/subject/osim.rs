@@ -1463,18 +1463,55 @@ mod read {
 }
 
 mod write {
-    //! The OpenSim 4 writer.
+    //! The OpenSim 4 writer (`quick-xml` escapes names and text).
     use super::*;
-    use xmlwriter::{Options, XmlWriter};
+    use quick_xml::Writer;
+    use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
+
+    /// An indented document being written to memory.
+    struct W(Writer<Vec<u8>>);
+
+    impl W {
+        fn event(&mut self, e: Event) {
+            self.0
+                .write_event(e)
+                .expect("writing to memory does not fail");
+        }
+
+        fn start(&mut self, tag: &str, name: Option<&str>) {
+            let mut s = BytesStart::new(tag);
+            if let Some(n) = name {
+                s.push_attribute(("name", n));
+            }
+            self.event(Event::Start(s));
+        }
+
+        fn end(&mut self, tag: &str) {
+            self.event(Event::End(BytesEnd::new(tag)));
+        }
+
+        fn leaf(&mut self, tag: &str, text: &str) {
+            self.start(tag, None);
+            if !text.is_empty() {
+                self.event(Event::Text(BytesText::new(text)));
+            }
+            self.end(tag);
+        }
+
+        /// `<tag name="..."><objects>`.
+        fn set(&mut self, tag: &str, name: &str) {
+            self.start(tag, Some(name));
+            self.start("objects", None);
+        }
+
+        fn end_set(&mut self, tag: &str) {
+            self.end("objects");
+            self.end(tag);
+        }
+    }
 
     fn v3(v: &Vector3<f64>) -> String {
         format!("{} {} {}", v.x, v.y, v.z)
-    }
-
-    fn leaf(w: &mut XmlWriter, tag: &str, text: &str) {
-        w.start_element(tag);
-        w.write_text(text);
-        w.end_element();
     }
 
     fn body_path(ground: &str, b: &Option<String>) -> String {
@@ -1484,152 +1521,130 @@ mod write {
         }
     }
 
-    fn function(w: &mut XmlWriter, f: &AxisFunction) {
+    fn function(w: &mut W, f: &AxisFunction) {
         match f {
             AxisFunction::Constant(v) => {
-                w.start_element("Constant");
-                w.write_attribute("name", "function");
-                leaf(w, "value", &v.to_string());
+                w.start("Constant", Some("function"));
+                w.leaf("value", &v.to_string());
+                w.end("Constant");
             }
             AxisFunction::Linear { slope, intercept } => {
-                w.start_element("LinearFunction");
-                w.write_attribute("name", "function");
-                leaf(w, "coefficients", &format!("{slope} {intercept}"));
+                w.start("LinearFunction", Some("function"));
+                w.leaf("coefficients", &format!("{slope} {intercept}"));
+                w.end("LinearFunction");
             }
             AxisFunction::Multiplier { scale, function: f } => {
-                w.start_element("MultiplierFunction");
-                w.write_attribute("name", "function");
+                w.start("MultiplierFunction", Some("function"));
                 function(w, f);
-                leaf(w, "scale", &scale.to_string());
+                w.leaf("scale", &scale.to_string());
+                w.end("MultiplierFunction");
             }
         }
-        w.end_element();
+    }
+
+    fn frame(w: &mut W, ground: &str, f: &JointFrame) {
+        if let Some(n) = &f.offset_name {
+            w.start("PhysicalOffsetFrame", Some(n));
+            w.leaf("socket_parent", &body_path(ground, &f.body));
+            w.leaf("translation", &v3(&f.translation_m));
+            w.leaf("orientation", &v3(&f.orientation_xyz_rad));
+            w.end("PhysicalOffsetFrame");
+        }
+    }
+
+    fn joint(w: &mut W, ground: &str, j: &OsimJoint) {
+        let tag = j.kind.element();
+        w.start(tag, Some(&j.name));
+        for (socket, f) in [
+            ("socket_parent_frame", &j.parent),
+            ("socket_child_frame", &j.child),
+        ] {
+            let path = match &f.offset_name {
+                Some(n) => n.clone(),
+                None => body_path(ground, &f.body),
+            };
+            w.leaf(socket, &path);
+        }
+        w.start("coordinates", None);
+        for c in &j.coordinates {
+            w.start("Coordinate", Some(&c.name));
+            w.leaf("default_value", &c.default_value.to_string());
+            w.leaf("range", &format!("{} {}", c.range[0], c.range[1]));
+            w.leaf("clamped", &c.clamped.to_string());
+            w.leaf("locked", &c.locked.to_string());
+            w.end("Coordinate");
+        }
+        w.end("coordinates");
+        w.start("frames", None);
+        frame(w, ground, &j.parent);
+        frame(w, ground, &j.child);
+        w.end("frames");
+        if let JointKind::Custom(axes) = &j.kind {
+            w.start("SpatialTransform", None);
+            for (k, t) in axes.iter().enumerate() {
+                let kind = if k < 3 { "rotation" } else { "translation" };
+                w.start("TransformAxis", Some(&format!("{kind}{}", k % 3 + 1)));
+                w.leaf("coordinates", t.coordinate.as_deref().unwrap_or(""));
+                w.leaf("axis", &v3(&t.axis));
+                function(w, &t.function);
+                w.end("TransformAxis");
+            }
+            w.end("SpatialTransform");
+        }
+        w.end(tag);
     }
 
     pub(super) fn model(m: &OsimModel) -> String {
-        let mut w = XmlWriter::new(Options {
-            indent: xmlwriter::Indent::Spaces(2),
-            ..Options::default()
-        });
-        w.write_declaration();
-        w.start_element("OpenSimDocument");
-        w.write_attribute("Version", "40000");
-        w.start_element("Model");
-        w.write_attribute("name", &m.name);
-        w.start_element("Ground");
-        w.write_attribute("name", &m.ground);
-        w.end_element();
-        leaf(&mut w, "gravity", &v3(&m.gravity_m_s2));
-        leaf(&mut w, "length_units", "meters");
-        leaf(&mut w, "force_units", "N");
-        w.start_element("BodySet");
-        w.write_attribute("name", "bodyset");
-        w.start_element("objects");
+        let mut w = W(Writer::new_with_indent(Vec::new(), '\t', 1));
+        w.event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+        let mut s = BytesStart::new("OpenSimDocument");
+        s.push_attribute(("Version", "40000"));
+        w.event(Event::Start(s));
+        w.start("Model", Some(&m.name));
+        w.event(Event::Empty({
+            let mut g = BytesStart::new("Ground");
+            g.push_attribute(("name", m.ground.as_str()));
+            g
+        }));
+        w.leaf("gravity", &v3(&m.gravity_m_s2));
+        w.leaf("length_units", "meters");
+        w.leaf("force_units", "N");
+        w.set("BodySet", "bodyset");
         for b in &m.bodies {
-            w.start_element("Body");
-            w.write_attribute("name", &b.name);
-            leaf(&mut w, "mass", &b.mass_kg.to_string());
-            leaf(&mut w, "mass_center", &v3(&b.mass_center_m));
+            w.start("Body", Some(&b.name));
+            w.leaf("mass", &b.mass_kg.to_string());
+            w.leaf("mass_center", &v3(&b.mass_center_m));
             let i = &b.inertia_kg_m2;
-            leaf(
-                &mut w,
-                "inertia",
-                &format!(
-                    "{} {} {} {} {} {}",
-                    i[(0, 0)],
-                    i[(1, 1)],
-                    i[(2, 2)],
-                    i[(0, 1)],
-                    i[(0, 2)],
-                    i[(1, 2)]
-                ),
-            );
-            w.end_element();
+            let six = [
+                i[(0, 0)],
+                i[(1, 1)],
+                i[(2, 2)],
+                i[(0, 1)],
+                i[(0, 2)],
+                i[(1, 2)],
+            ];
+            let six: Vec<String> = six.iter().map(f64::to_string).collect();
+            w.leaf("inertia", &six.join(" "));
+            w.end("Body");
         }
-        w.end_element();
-        w.end_element();
-        w.start_element("JointSet");
-        w.write_attribute("name", "jointset");
-        w.start_element("objects");
+        w.end_set("BodySet");
+        w.set("JointSet", "jointset");
         for j in &m.joints {
-            w.start_element(j.kind.element());
-            w.write_attribute("name", &j.name);
-            for (tag, f) in [
-                ("socket_parent_frame", &j.parent),
-                ("socket_child_frame", &j.child),
-            ] {
-                let path = match &f.offset_name {
-                    Some(n) => n.clone(),
-                    None => body_path(&m.ground, &f.body),
-                };
-                leaf(&mut w, tag, &path);
-            }
-            w.start_element("coordinates");
-            for c in &j.coordinates {
-                w.start_element("Coordinate");
-                w.write_attribute("name", &c.name);
-                leaf(&mut w, "default_value", &c.default_value.to_string());
-                leaf(&mut w, "range", &format!("{} {}", c.range[0], c.range[1]));
-                leaf(&mut w, "clamped", &c.clamped.to_string());
-                leaf(&mut w, "locked", &c.locked.to_string());
-                w.end_element();
-            }
-            w.end_element();
-            w.start_element("frames");
-            for f in [&j.parent, &j.child] {
-                if let Some(n) = &f.offset_name {
-                    w.start_element("PhysicalOffsetFrame");
-                    w.write_attribute("name", n);
-                    leaf(&mut w, "socket_parent", &body_path(&m.ground, &f.body));
-                    leaf(&mut w, "translation", &v3(&f.translation_m));
-                    leaf(&mut w, "orientation", &v3(&f.orientation_xyz_rad));
-                    w.end_element();
-                }
-            }
-            w.end_element();
-            if let JointKind::Custom(axes) = &j.kind {
-                w.start_element("SpatialTransform");
-                for (k, t) in axes.iter().enumerate() {
-                    w.start_element("TransformAxis");
-                    w.write_attribute(
-                        "name",
-                        &format!(
-                            "{}{}",
-                            if k < 3 { "rotation" } else { "translation" },
-                            k % 3 + 1
-                        ),
-                    );
-                    leaf(&mut w, "coordinates", t.coordinate.as_deref().unwrap_or(""));
-                    leaf(&mut w, "axis", &v3(&t.axis));
-                    function(&mut w, &t.function);
-                    w.end_element();
-                }
-                w.end_element();
-            }
-            w.end_element();
+            joint(&mut w, &m.ground, j);
         }
-        w.end_element();
-        w.end_element();
-        w.start_element("MarkerSet");
-        w.write_attribute("name", "markerset");
-        w.start_element("objects");
+        w.end_set("JointSet");
+        w.set("MarkerSet", "markerset");
         for k in &m.markers {
-            w.start_element("Marker");
-            w.write_attribute("name", &k.name);
-            leaf(
-                &mut w,
-                "socket_parent_frame",
-                &body_path(&m.ground, &k.body),
-            );
-            leaf(&mut w, "location", &v3(&k.location_m));
-            leaf(&mut w, "fixed", "false");
-            w.end_element();
+            w.start("Marker", Some(&k.name));
+            w.leaf("socket_parent_frame", &body_path(&m.ground, &k.body));
+            w.leaf("location", &v3(&k.location_m));
+            w.leaf("fixed", "false");
+            w.end("Marker");
         }
-        w.end_element();
-        w.end_element();
-        w.end_element();
-        w.end_element();
-        let mut s = w.end_document();
+        w.end_set("MarkerSet");
+        w.end("Model");
+        w.end("OpenSimDocument");
+        let mut s = String::from_utf8(w.0.into_inner()).expect("the writer writes UTF-8");
         s.push('\n');
         s
     }

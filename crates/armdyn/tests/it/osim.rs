@@ -177,13 +177,28 @@ fn written_models_read_back_the_same() {
     if let Some(p) = arm26_path() {
         models.push(OsimModel::read(&p).unwrap());
     }
+    // `ARMDYN_OSIM_WRITTEN=<dir>` keeps the written files (for loading them in OpenSim).
+    let keep = std::env::var_os("ARMDYN_OSIM_WRITTEN").map(PathBuf::from);
     for m in models {
         let xml = m.to_xml();
+        if let Some(d) = &keep {
+            std::fs::write(d.join(format!("{}.osim", m.name)), &xml).unwrap();
+        }
         let back = OsimModel::parse(&xml, Path::new("written.osim")).unwrap();
         assert_eq!(back, m, "{xml}");
         assert!(back.notes.is_empty(), "{:?}", back.notes);
         assert_eq!(back.to_xml(), xml);
     }
+}
+
+#[test]
+fn names_are_escaped_when_written() {
+    let mut m = OsimModel::parse(SMALL, Path::new("small.osim")).unwrap();
+    m.name = "arm <left> & \"right\"".into();
+    m.bodies[0].mass_kg = 1e-300;
+    let xml = m.to_xml();
+    assert!(xml.contains("&lt;left&gt; &amp;"), "{xml}");
+    assert_eq!(OsimModel::parse(&xml, Path::new("w")).unwrap(), m);
 }
 
 #[test]
