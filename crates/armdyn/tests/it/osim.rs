@@ -137,10 +137,15 @@ fn fk_errors(model: &OsimModel, fk: &Value) -> (f64, f64, usize) {
             let p = poses[mk.body] * Point3::from(mk.local);
             dp = dp.max((p.coords - v3(&s["markers_in_ground"][&mk.name])).amax());
         }
-        // And back: the state's coordinate values are the sample's.
+        // And back: the state's coordinate values give the same state (a ball's angles are
+        // the sample's, or the other triple of the same rotation when |b| > π/2).
         let back = model.coordinate_values(&state).unwrap();
-        for (a, b) in back.iter().zip(&values) {
+        let again = model.coordinate_state(&back).unwrap();
+        for (a, b) in again.q.iter().zip(&state.q) {
             assert!((a - b).abs() < 1e-12);
+        }
+        for (a, b) in again.balls.iter().zip(&state.balls) {
+            assert!(a.angle_to(b) < 1e-12);
         }
     }
     (dp, dr, samples.len())
@@ -172,8 +177,39 @@ fn conventions_forward_kinematics_is_opensims() {
 }
 
 #[test]
+fn ball_free_and_universal_joints_are_opensims() {
+    // `dev/osim_joints/`: a BallJoint (coordinates: body-fixed X-Y-Z angles), a FreeJoint
+    // (those angles, then translations along the parent frame's axes) and a UniversalJoint
+    // (X, then the new Y), below offset frames with non-zero orientations; its BodySet lists
+    // a child before its parent.
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/dev/osim_joints"));
+    let m = OsimModel::read(&p.join("joints.osim")).unwrap();
+    let fk = json(&p.join("fk.json"));
+    for c in m.coordinates() {
+        let opensim = match fk["coordinates"][&c.name].as_i64() {
+            Some(1) => MotionType::Rotational,
+            Some(2) => MotionType::Translational,
+            v => panic!("{}: {v:?}", c.name),
+        };
+        assert_eq!(c.motion, opensim, "{}", c.name);
+    }
+    let chain = m.chain().unwrap();
+    let order: Vec<_> = chain.bodies.iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(order, ["arm", "hand", "f"]);
+    assert_eq!(chain.balls, ["gh", "fr"]);
+    let (dp, dr, n) = fk_errors(&m, &fk);
+    eprintln!("ball/free/universal FK vs OpenSim 4.6 at {n} samples: {dp:.2e} m, {dr:.2e}");
+    // Measured 1.9e-16 m and 8.9e-16.
+    assert!(dp < 1e-14 && dr < 1e-14, "{dp:e} m, {dr:e}");
+}
+
+#[test]
 fn written_models_read_back_the_same() {
-    let mut models = vec![OsimModel::read(&dev("conventions/conventions.osim")).unwrap()];
+    let joints = concat!(env!("CARGO_MANIFEST_DIR"), "/dev/osim_joints/joints.osim");
+    let mut models = vec![
+        OsimModel::read(&dev("conventions/conventions.osim")).unwrap(),
+        OsimModel::read(Path::new(joints)).unwrap(),
+    ];
     if let Some(p) = arm26_path() {
         models.push(OsimModel::read(&p).unwrap());
     }
