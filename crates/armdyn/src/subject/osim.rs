@@ -54,10 +54,21 @@
 //! - A `BallJoint`'s (and a `FreeJoint`'s) three rotational coordinates are body-fixed X-Y-Z
 //!   angles of the ball's rotation ([`ball_rotation`], [`ball_coordinates`]).
 //!
-//! `crates/armdyn/dev/opensim_ik/opensim_ik.py` recorded OpenSim's body and marker positions
-//! for arm26 and for a conventions model (non-zero offset orientations, three rotations about
-//! non-orthogonal axes, driven and constant translations) at 20 coordinate sets each; the
-//! integration tests (`tests/it/osim.rs`) compare [`ChainModel::body_poses`] with them.
+//! How they were checked: `crates/armdyn/dev/opensim_ik/opensim_ik.py` recorded OpenSim's body
+//! and marker positions for arm26 and for a conventions model (non-zero offset orientations,
+//! three rotations about non-orthogonal axes, driven and constant translations) at 20
+//! coordinate sets each, and `crates/armdyn/dev/osim_joints/osim_joints.py` those of a model
+//! with a ball, a free and a universal joint at 8; the integration tests (`tests/it/osim.rs`)
+//! compare [`ChainModel::body_poses`] with them (within 1.4·10⁻¹⁵ m and 1.4·10⁻¹⁵ in rotation
+//! entries: rounding). `dev/osim_joints/load_written.py` loaded the three models as
+//! [`OsimModel::to_xml`] writes them in OpenSim 4.6, whose forward kinematics of them was the
+//! goldens' exactly.
+//!
+//! # As written
+//!
+//! [`OsimModel::to_xml`] writes an OpenSim 4 document of what the model holds (no geometry,
+//! no muscles): a 3.x model's joints come out as 4.x joints with their offset frames
+//! (`<body>_offset`), as OpenSim converts them. Numbers are printed to round-trip exactly.
 //!
 //! # As a chain
 //!
@@ -1178,7 +1189,8 @@ mod read {
                 let v = numbers(cx, n, 2)?;
                 [v[0], v[1]]
             }
-            None => [-std::f64::consts::PI, std::f64::consts::PI],
+            // OpenSim's default.
+            None => [-10.0, 10.0],
         };
         let motion = match child(c, "motion_type").map(text) {
             Some("translational") => MotionType::Translational,
@@ -1189,7 +1201,7 @@ mod read {
             motion,
             default_value: child(c, "default_value").map_or(Ok(0.0), |n| number(cx, n))?,
             range,
-            clamped: opt_bool(cx, c, "clamped", true)?,
+            clamped: opt_bool(cx, c, "clamped", false)?,
             locked: opt_bool(cx, c, "locked", false)?,
         })
     }
