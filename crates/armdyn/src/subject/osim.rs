@@ -431,6 +431,36 @@ impl OsimModel {
         read::model(&cx)
     }
 
+    /// Body `name`'s inertial parameters as armdyn's segment parameters: mass, the mass
+    /// centre from the joint centre (the origin of the body's joint frame, its child offset)
+    /// in the body's axes, the inertia about the mass centre in the body's axes; validated as
+    /// any explicit segment (a massless body such as arm26's `base` is refused).
+    pub fn segment_parameters(
+        &self,
+        name: &str,
+    ) -> Result<armdyn_bsp::SegmentParameters, OsimError> {
+        let err = |message: String| OsimError::Chain {
+            model: self.name.clone(),
+            message,
+        };
+        let b = self
+            .bodies
+            .iter()
+            .find(|b| b.name == name)
+            .ok_or_else(|| err(format!("no body {name}")))?;
+        let centre = self
+            .joints
+            .iter()
+            .find(|j| j.child.body.as_deref() == Some(name))
+            .map_or(Vector3::zeros(), |j| j.child.translation_m);
+        armdyn_bsp::SegmentParameters::explicit(
+            b.mass_kg,
+            b.mass_center_m - centre,
+            b.inertia_kg_m2,
+        )
+        .map_err(|e| err(format!("body {name}: {e}")))
+    }
+
     /// The model's coordinates, in its order (the joints' in the file's order).
     pub fn coordinates(&self) -> impl Iterator<Item = &OsimCoordinate> + '_ {
         self.joints.iter().flat_map(|j| j.coordinates.iter())

@@ -77,6 +77,11 @@ fn arm26_inertial_parameters_and_structure() {
         Matrix3::from_diagonal(&Vector3::new(0.019281, 0.001571, 0.020062))
     );
     assert_eq!(body("base").mass_kg, 0.0);
+    let seg = m.segment_parameters("r_ulna_radius_hand").unwrap();
+    assert_eq!(seg.mass_kg, 1.534315);
+    assert_eq!(seg.com_m, Vector3::new(0.0, -0.181479, 0.0));
+    assert_eq!(seg.inertia_kgm2, f.inertia_kg_m2);
+    assert!(m.segment_parameters("base").is_err());
     let coords: Vec<_> = m.coordinates().map(|c| c.name.as_str()).collect();
     assert_eq!(coords, ["r_shoulder_elev", "r_elbow_flex"]);
     assert!(
