@@ -503,14 +503,6 @@ impl OsimModel {
             };
             for (k, c) in j.coordinates.iter().enumerate() {
                 if k < ball_coords {
-                    if c.locked {
-                        return Err(err(format!(
-                            "coordinate {} of {} {} is locked: armdyn's ball joints turn freely (unlock it, or model the joint as a CustomJoint)",
-                            c.name,
-                            j.kind.element(),
-                            j.name
-                        )));
-                    }
                     if k == 0 {
                         balls.push(j.name.clone());
                     }
@@ -537,6 +529,21 @@ impl OsimModel {
             slots,
             balls,
         } = self.layout()?;
+        for j in &self.joints {
+            if matches!(j.kind, JointKind::Ball | JointKind::Free)
+                && let Some(c) = j.coordinates[..3].iter().find(|c| c.locked)
+            {
+                return Err(OsimError::Chain {
+                    model: self.name.clone(),
+                    message: format!(
+                        "coordinate {} of {} {} is locked: armdyn's ball joints turn freely (unlock it, or model the joint as a CustomJoint)",
+                        c.name,
+                        j.kind.element(),
+                        j.name
+                    ),
+                });
+            }
+        }
         let mut chain = ChainModel {
             balls,
             ..Default::default()
@@ -1026,7 +1033,7 @@ mod read {
                 ),
             });
         }
-        // The chain's own checks (tree, coordinates) as early as reading.
+        // The bodies form a tree hanging from ground (no loop).
         model.layout()?;
         Ok(model)
     }

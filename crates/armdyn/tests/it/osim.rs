@@ -275,6 +275,14 @@ fn ball_joints_are_body_fixed_xyz() {
         assert!((back[k] - q[k]).abs() < 1e-12);
     }
     assert_eq!(OsimModel::parse(&m.to_xml(), Path::new("w")).unwrap(), m);
+    // A locked ball angle reads (and writes) but is no chain of armdyn's.
+    let locked = xml.replace(
+        r#"<Coordinate name="b"/>"#,
+        r#"<Coordinate name="b"><locked>true</locked></Coordinate>"#,
+    );
+    let m = OsimModel::parse(&locked, Path::new("ball.osim")).unwrap();
+    let e = m.chain().unwrap_err().to_string();
+    assert!(e.contains("coordinate b of BallJoint gh is locked"), "{e}");
 }
 
 /// A `.mot`/`.sto`: labels after `endheader`, rows of numbers.
