@@ -497,11 +497,10 @@ impl OsimModel {
         let mut scalar = 0;
         for j in &self.joints {
             let ball_coords = match j.kind {
-                JointKind::Ball => 3,
-                JointKind::Free => 3,
+                JointKind::Ball | JointKind::Free => 3,
                 _ => 0,
             };
-            for (k, c) in j.coordinates.iter().enumerate() {
+            for k in 0..j.coordinates.len() {
                 if k < ball_coords {
                     if k == 0 {
                         balls.push(j.name.clone());
