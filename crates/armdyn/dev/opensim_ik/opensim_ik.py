@@ -41,12 +41,13 @@ units are converted to metres. InverseKinematicsTool is run with the same settin
 Written into the case directory:
 - `ik.mot`: InverseKinematicsTool's output.
 - `ik.json` (JSON numbers are Python's shortest round-trip repr of the doubles):
-    generator, case, opensim_version, platform, python, numpy, model, markers (paths as
-    given: relative to the repo for shared data, to the case directory otherwise),
-    marker_shift_m, accuracy, constraint_weight ("infinity"), weights {marker: w},
+    generator, case, opensim_version, platform, python, numpy, model, markers (shared
+    data as "../shared/..." relative to the repo root; a directory case's as "model.osim",
+    "markers.trc", relative to the case directory), marker_shift_m [x, y, z] (m, added to
+    every .trc marker), accuracy, constraint_weight ("infinity"), weights {marker: w},
     coordinates {name: {motion_type ("rotational"|"translational"|"coupled"),
-      unit ("rad"|"m"), range [min, max], clamped, locked, default}},
-    units {...} (what each quantity is in),
+      unit ("rad"|"m"|"as-is"), range [min, max], clamped, locked, default}},
+    units {...} (what each quantity is in), note (string or null),
     markers_tracked [names, in the order of the solver's errors],
     frames [{time, coordinates {name: value (rad or m, see `coordinates`)},
              marker_errors {marker: |model - observed| (m)},
@@ -60,6 +61,9 @@ Written into the case directory:
     timing {frames, repeats, seconds (best wall time of assemble + track over all frames,
       model loading and solver construction excluded), seconds_all [each repeat],
       frames_per_s},
+    gradient_check {h, max_abs_gradient, max_newton_step, max_abs_objective_diff}: central
+      differences of the objective at each solution with OpenSim's forward kinematics (how
+      far from the minimiser the solution may be: max_newton_step, rad or m),
     tool {file "ik.mot", max_abs_diff_from_solver_deg, max_abs_diff_from_solver_m},
     and for arm26*: shipped_ik {file, per coordinate {rms_deg, max_abs_deg}},
     id {file "id.sto", lowpass_cutoff_hz, excluded_forces,
@@ -70,7 +74,7 @@ Written into the case directory:
   FK_SAMPLES coordinate sets (sample 0 the defaults, then a seeded numpy RNG, uniform within
   each coordinate's range), with the model's structure as OpenSim reads it, so that the Rust
   .osim reader can check each step:
-    generator, case, opensim_version, platform, seed,
+    generator, case, opensim_version, platform, seed, sampling, units,
     model {bodies [names], joints {joint: {type, parent_frame, child_frame,
       parent_offset/child_offset {frame, base (body the offset frame is attached to),
         translation, orientation (body-fixed X-Y-Z angles, rad)},
@@ -79,23 +83,27 @@ Written into the case directory:
     samples [{coordinates {name: value}, markers_in_ground {marker: [x, y, z]},
               bodies {body: transform}, joints {joint: {parent_in_ground, child_in_ground,
               child_in_parent (the joint's own transform: child frame in parent frame)}}}],
-    convention_check {max_abs_diff, description}: the largest difference between OpenSim's
-      transforms and the numpy recomposition described in `convention_check.description`
-      (the script stops if it exceeds 1e-12).
+    convention_check {max_abs_diff, tolerance, description}: the largest difference between
+      OpenSim's transforms (bodies, joint frames, markers) and the numpy recomposition
+      described in `description` (the script stops if it exceeds FK_TOL = 1e-12).
 
-The conventions confirmed numerically (the check above, on every case and on CONVENTIONS):
+The conventions confirmed numerically (the check above, on every case and on the conventions
+model):
 - PhysicalOffsetFrame: X_base_frame = (R, p) with R = Rx(o0)·Ry(o1)·Rz(o2) (body-fixed
   X-Y-Z) and p = translation in the base frame.
 - CustomJoint SpatialTransform, child frame in parent frame: R = R(a1, f1)·R(a2, f2)·R(a3, f3)
   (rotations about the unit-normalised axes a1..a3, each after the previous: body-fixed),
   p = f4·a4 + f5·a5 + f6·a6 with the translation axes in the *parent* frame (not rotated),
-  f_i the TransformAxis function of its coordinates.
+  f_i the TransformAxis function of its coordinates; an axis with no coordinate still
+  applies its Constant function (the conventions model's j3 translation3 = 0.015 m shows in
+  child_in_parent).
 - Body in ground: X_G_child = X_G_parentbody · X_parentbody_PF · X_PF_CF · (X_childbody_CF)^-1.
 - A marker: p_G = X_G_body · location.
 Besides arm26 (whose offset orientations are all 0 and whose joints turn about one axis each),
-they are checked on CONVENTIONS, a small model built here (no licensed data) with non-zero
-offset orientations, three-rotation CustomJoints about non-orthogonal axes, translations
-driven by coordinates and a constant translation function; it is written to
+they are checked on the conventions model, a three-body chain built here (conventions_model();
+no licensed data) with non-zero offset orientations on both sides of every joint,
+three-rotation CustomJoints about non-orthogonal axes, coordinate-driven translations and a
+Constant translation function. A run with no arguments writes it to
 conventions/conventions.osim with its fk.json beside it (not an IK case: no model.osim).
 """
 import json
