@@ -911,6 +911,9 @@ mod read {
             notes: vec![],
         };
         let mut joints: Vec<Read> = Vec::new();
+        // Lines of the bodies' and markers' elements, for messages.
+        let mut body_lines: Vec<u32> = Vec::new();
+        let mut marker_lines: Vec<u32> = Vec::new();
         for e in elements(m) {
             match e.tag_name().name() {
                 "gravity" => model.gravity_m_s2 = vec3(cx, e)?,
@@ -927,7 +930,7 @@ mod read {
                     model.ground = name(cx, e)?;
                     note_geometry(e, &model.ground, &mut model.notes);
                 }
-                "BodySet" => bodies(cx, e, &mut model, &mut joints)?,
+                "BodySet" => bodies(cx, e, &mut model, &mut joints, &mut body_lines)?,
                 "JointSet" => {
                     for j in objects(e) {
                         joints.push(joint(cx, j, None)?);
@@ -937,6 +940,7 @@ mod read {
                 "MarkerSet" => {
                     for k in objects(e) {
                         model.markers.push(marker(cx, k, &model.ground)?);
+                        marker_lines.push(cx.line(k));
                     }
                 }
                 "ForceSet" | "ControllerSet" | "ContactGeometrySet" | "ProbeSet"
@@ -984,7 +988,7 @@ mod read {
                 });
             }
         }
-        for b in &model.bodies {
+        for (b, &line) in model.bodies.iter().zip(&body_lines) {
             let held: Vec<&Read> = joints
                 .iter()
                 .filter(|r| r.joint.child.body.as_deref() == Some(b.name.as_str()))
@@ -1002,10 +1006,12 @@ mod read {
                 });
             }
             if held.is_empty() {
-                return Err(OsimError::Chain {
-                    model: model.name.clone(),
+                return Err(OsimError::Unsupported {
+                    file: cx.file.to_path_buf(),
+                    element: "Body".into(),
+                    line,
                     message: format!(
-                        "body {} has no joint: every body must hang from ground through joints",
+                        "body {} is the child of no joint: armdyn reads models whose bodies all hang from ground through joints",
                         b.name
                     ),
                 });
@@ -1022,11 +1028,18 @@ mod read {
             }
             seen.push(&c.name);
         }
-        if let Some(k) = model.markers.iter().find(|k| !has(&k.body)) {
-            return Err(OsimError::Chain {
-                model: model.name.clone(),
+        if let Some((k, &line)) = model
+            .markers
+            .iter()
+            .zip(&marker_lines)
+            .find(|(k, _)| !has(&k.body))
+        {
+            return Err(OsimError::Unsupported {
+                file: cx.file.to_path_buf(),
+                element: "Marker".into(),
+                line,
                 message: format!(
-                    "marker {} is on body {}, which the model does not have",
+                    "marker {} is on body {}, which the model's BodySet does not have",
                     k.name,
                     k.body.as_deref().unwrap_or_default()
                 ),
@@ -1058,6 +1071,7 @@ mod read {
         set: Node,
         model: &mut OsimModel,
         joints: &mut Vec<Read>,
+        lines: &mut Vec<u32>,
     ) -> Result<(), OsimError> {
         for b in objects(set) {
             if b.tag_name().name() != "Body" {
@@ -1099,6 +1113,7 @@ mod read {
                 inertia[0], inertia[1], inertia[2], inertia[3], inertia[4], inertia[5],
             );
             note_geometry(b, &name, &mut model.notes);
+            lines.push(cx.line(b));
             model.bodies.push(OsimBody {
                 name: name.clone(),
                 mass_kg,

@@ -433,6 +433,23 @@ fn the_small_model_reads() {
 }
 
 #[test]
+fn a_body_without_joint_and_a_marker_on_no_body_are_refused_by_line() {
+    let xml = SMALL.replace(
+        "</objects></BodySet>",
+        "<Body name=\"loose\"><mass>1</mass></Body>\n    </objects></BodySet>",
+    );
+    let (element, line, message) = refusal(OsimModel::parse(&xml, Path::new("s")).unwrap_err());
+    assert_eq!((element.as_str(), line), ("Body", 6), "{message}");
+    let xml = SMALL.replace(
+        "<ConstraintSet",
+        "<MarkerSet><objects>\n<Marker name=\"M\"><socket_parent_frame>/bodyset/hand</socket_parent_frame></Marker></objects></MarkerSet>\n    <ConstraintSet",
+    );
+    let (element, line, message) = refusal(OsimModel::parse(&xml, Path::new("s")).unwrap_err());
+    assert_eq!((element.as_str(), line), ("Marker", 15), "{message}");
+    assert!(message.contains("hand"), "{message}");
+}
+
+#[test]
 fn an_unknown_joint_type_is_refused_by_element_and_line() {
     let xml = SMALL
         .replace("<PinJoint name", "<EllipsoidJoint name")
