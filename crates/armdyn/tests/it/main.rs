@@ -10,6 +10,7 @@ mod joint_power;
 mod marker_defects;
 mod marker_sets;
 mod opensim_sto;
+mod osim;
 mod plug_in_gait;
 mod poses;
 mod probing;
