@@ -326,18 +326,26 @@ fn export_the_virtual_lab_chain() {
     let (used, labels): (Vec<usize>, Vec<String>) = chain
         .markers
         .iter()
-        .filter_map(|m| Some((lab.dynamic_markers.find(&m.name, &s.labels)?, m.name.clone())))
+        .filter_map(|m| {
+            Some((
+                lab.dynamic_markers.find(&m.name, &s.labels)?,
+                m.name.clone(),
+            ))
+        })
         .unzip();
     let positions: Vec<Vec<nalgebra::Vector3<f64>>> = used
         .iter()
         .map(|&i| lab.dynamic_markers.positions[i].clone())
         .collect();
-    armdyn_testkit::write_trc(
-        &dir.join("markers.trc"),
-        lab.dynamic_markers.rate_hz,
-        &labels,
-        &positions,
-    );
+    let trc = dir.join("markers.trc");
+    armdyn_testkit::write_trc(&trc, lab.dynamic_markers.rate_hz, &labels, &positions);
+    // OpenSim's TRC reader wants the three Orig… keys of the header too.
+    let text = std::fs::read_to_string(&trc).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let n = positions[0].len();
+    lines[1] += "\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames";
+    lines[2] += &format!("\t{}\t1\t{n}", lab.dynamic_markers.rate_hz);
+    std::fs::write(&trc, lines.join("\n") + "\n").unwrap();
     let weights: serde_json::Map<String, serde_json::Value> = labels
         .iter()
         .map(|l| (l.clone(), serde_json::json!(1.0)))
@@ -347,4 +355,68 @@ fn export_the_virtual_lab_chain() {
         serde_json::to_string_pretty(&weights).unwrap(),
     )
     .unwrap();
+}
+
+/// armdyn's chain against OpenSim 4.6's inverse kinematics on the same model (armdyn's chain
+/// of the virtual lab, built in OpenSim by `dev/opensim_ik/chain_to_osim.py`), the same markers
+/// (`markers.trc`, read here by armdyn's TRC reader) and the same weights, both least squares:
+/// both minimise the same cost, so the segments' poses agree to the solvers' tolerances
+/// (OpenSim's accuracy 1e-8: the script's gradient check finds its solutions within ~2e-7 of
+/// the minimiser). Measured over the 201 frames: orientations 1.2–2.2e-5° RMS, at most
+/// 2.5e-4°; origins at most 4e-4 mm.
+#[test]
+fn the_chain_is_opensims_inverse_kinematics() {
+    let dir = opensim_dir();
+    let golden: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ik.json")).unwrap()).unwrap();
+    let lab = opensim_case();
+    let mut s = subject(&lab, Solver::Chain, 0.0);
+    s.kinematics.huber_mm = 0.0;
+    let model = calibrate_subject(
+        &s,
+        Path::new("s.toml"),
+        &StaticTrial::data(&lab.static_markers),
+    )
+    .unwrap();
+    let markers =
+        armdyn::kinematics::markers::MarkerData::read(&dir.join("markers.trc"), None).unwrap();
+    let opts = TrialOptions {
+        keep_poses: true,
+        ..Default::default()
+    };
+    let r = analyze_data(&model, &markers, &lab.analogs, &opts).unwrap();
+    let poses = r.arms[0].poses.as_ref().unwrap();
+    let frames = golden["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), poses.frame_count);
+    let m3 = |v: &serde_json::Value| nalgebra::Matrix3::from_fn(|i, j| v[i][j].as_f64().unwrap());
+    let v3 = |v: &serde_json::Value| nalgebra::Vector3::from_fn(|i, _| v[i].as_f64().unwrap());
+    let mut worst = Vec::new();
+    for (name, t) in [
+        ("thorax", poses.thorax.as_ref().unwrap()),
+        ("upper_arm", &poses.upper_arm),
+        ("forearm", &poses.forearm),
+        ("hand", poses.hand.as_ref().unwrap()),
+    ] {
+        let (mut sq, mut max_deg, mut max_mm) = (0.0, 0.0f64, 0.0f64);
+        for (k, f) in frames.iter().enumerate() {
+            let b = &f["bodies"][name];
+            let d = t.rotation[k].transpose() * m3(&b["rotation"]);
+            let angle = ((d.trace() - 1.0) / 2.0)
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
+            sq += angle * angle;
+            max_deg = max_deg.max(angle);
+            max_mm = max_mm.max(1000.0 * (t.origin[k] - v3(&b["origin"])).norm());
+        }
+        let rms = (sq / frames.len() as f64).sqrt();
+        eprintln!(
+            "{name}: orientation vs OpenSim RMS {rms:.2e}°, max {max_deg:.2e}°; origin max {max_mm:.2e} mm"
+        );
+        worst.push((name, rms, max_mm));
+    }
+    for (name, rms, mm) in worst {
+        // Measured: ≤ 2.2e-5° RMS (the issue asks ≤ 0.05°), origins ≤ 4e-4 mm.
+        assert!(rms < 1e-4 && mm < 1e-3, "{name}: {rms}° RMS, {mm} mm");
+    }
 }

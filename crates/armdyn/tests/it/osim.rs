@@ -8,8 +8,6 @@
 //! inverse kinematics of `arm26_elbow_flex.trc` with its markers moved by the 4.0 model's
 //! ground offset (0, 0.8, 0) m (the trial was recorded for the 3.x arm26, which had none).
 
-use crate::common;
-
 use armdyn::kinematics::chain::{ChainSolver, SolverOptions};
 use armdyn::kinematics::markers::MarkerData;
 use armdyn::subject::osim::{MotionType, OsimError, OsimModel, ball_coordinates, ball_rotation};
@@ -21,16 +19,7 @@ fn dev(p: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/dev/opensim_ik")).join(p)
 }
 
-/// A file of shared/data, or `None` (with a message) when it is not here.
-fn shared_file(p: &str) -> Option<PathBuf> {
-    let p = common::shared().join(p);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
-}
+use armdyn_testkit::shared_file;
 
 fn arm26_path() -> Option<PathBuf> {
     shared_file("data/opensim-arm26/arm26.osim")
