@@ -328,13 +328,9 @@ fn init_refuses_what_it_cannot_do() {
     );
 }
 
-/// Force-like analog channels are proposed as the `[sensor]` channels (commented out: the
-/// mounting is not in the file), Vicon subject prefixes are removed and give the id.
-#[test]
-fn sensor_channels_and_subject_prefixes() {
-    let dir = tempfile::tempdir().unwrap();
-    let lab = dir.path().join("lab");
-    assert!(armdyn(&["synth", "--out", s(&lab)]).status.success());
+/// The virtual lab's static trial (in `lab`) with the labels prefixed `Kid01:` and the analog
+/// channels of a force/torque sensor and an EMG, as `dir/prefixed.c3d`.
+pub(crate) fn prefixed_trial(dir: &Path, lab: &Path) -> PathBuf {
     let m = armdyn::kinematics::markers::MarkerData::read(&lab.join("static.c3d"), None).unwrap();
     let frames = m.frame_count();
     let labels: Vec<String> = m.labels.iter().map(|l| format!("Kid01:{l}")).collect();
@@ -352,7 +348,7 @@ fn sensor_channels_and_subject_prefixes() {
         "Moment.Mz1",
         "EMG1",
     ];
-    let st = dir.path().join("prefixed.c3d");
+    let st = dir.join("prefixed.c3d");
     armdyn_c3d::C3dWriter::new(m.rate_hz)
         .points(labels, "m", points)
         .analogs(
@@ -363,6 +359,17 @@ fn sensor_channels_and_subject_prefixes() {
         )
         .write_to_path(&st)
         .unwrap();
+    st
+}
+
+/// Force-like analog channels are proposed as the `[sensor]` channels (commented out: the
+/// mounting is not in the file), Vicon subject prefixes are removed and give the id.
+#[test]
+fn sensor_channels_and_subject_prefixes() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab = dir.path().join("lab");
+    assert!(armdyn(&["synth", "--out", s(&lab)]).status.success());
+    let st = prefixed_trial(dir.path(), &lab);
     let (text, o) = init(&st, &["--mass", "30", "--height", "1.35", "--sex", "male"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let subject = parsed(&text);
@@ -1487,64 +1494,11 @@ fn opensim_rajagopal_and_arm26_init() {
 /// from the file where it holds them); the same plate in the floor is not proposed.
 #[test]
 fn a_force_platform_off_the_floor_is_proposed_with_its_axes() {
-    use armdyn_c3d::parameters::Parameter;
     let dir = tempfile::tempdir().unwrap();
     let lab = dir.path().join("lab");
     let o = armdyn(&["synth", "--out", s(&lab)]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let m = armdyn::kinematics::markers::MarkerData::read(&lab.join("static.c3d"), None).unwrap();
-    let frames = m.frame_count();
-    let points: Vec<Vec<[f64; 3]>> = m
-        .positions
-        .iter()
-        .map(|p| p.iter().map(|v| [v.x, v.y, v.z]).collect())
-        .collect();
-    // Plate X along lab +Y, Y along lab −X, Z up; corners in its quadrants (+x+y, −x+y, −x−y,
-    // +x−y), 0.2 m square, its surface centre at `centre`; ORIGIN 40 mm along −Z.
-    let with_plate = |name: &str, centre: [f64; 3]| {
-        let (x, y) = ([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]);
-        let corner = |sx: f64, sy: f64| -> [f64; 3] {
-            std::array::from_fn(|i| centre[i] + 0.1 * (sx * x[i] + sy * y[i]))
-        };
-        let corners: Vec<f32> = [
-            corner(1., 1.),
-            corner(-1., 1.),
-            corner(-1., -1.),
-            corner(1., -1.),
-        ]
-        .iter()
-        .flatten()
-        .map(|v| *v as f32)
-        .collect();
-        let path = dir.path().join(name);
-        armdyn_c3d::C3dWriter::new(m.rate_hz)
-            .points(m.labels.clone(), "m", points.clone())
-            .analogs(
-                m.rate_hz,
-                ["Fx1", "Fy1", "Fz1", "Mx1", "My1", "Mz1"]
-                    .map(String::from)
-                    .to_vec(),
-                vec!["N".into(); 6],
-                vec![vec![0.0; frames]; 6],
-            )
-            .parameter("FORCE_PLATFORM", Parameter::ints("USED", vec![], vec![1]))
-            .parameter("FORCE_PLATFORM", Parameter::ints("TYPE", vec![1], vec![2]))
-            .parameter(
-                "FORCE_PLATFORM",
-                Parameter::floats("CORNERS", vec![3, 4, 1], corners),
-            )
-            .parameter(
-                "FORCE_PLATFORM",
-                Parameter::floats("ORIGIN", vec![3, 1], vec![0.0, 0.0, -0.04]),
-            )
-            .parameter(
-                "FORCE_PLATFORM",
-                Parameter::ints("CHANNEL", vec![6, 1], vec![1, 2, 3, 4, 5, 6]),
-            )
-            .write_to_path(&path)
-            .unwrap();
-        path
-    };
+    let with_plate = |name: &str, centre: [f64; 3]| plate_trial(dir.path(), &lab, name, centre);
     let body = ["--mass", "30", "--height", "1.35", "--sex", "male"];
     let (text, o) = init(&with_plate("handle.c3d", [0.3, 0.2, 1.0]), &body);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -1598,6 +1552,64 @@ fn a_force_platform_off_the_floor_is_proposed_with_its_axes() {
     let (text, o) = init(&with_plate("floor.c3d", [0.3, 0.2, 0.0]), &body);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!flat_text_has_sensor(&text), "{text}");
+}
+
+/// The virtual lab's static trial (in `lab`) with a type-2 force platform, as `dir/name`:
+/// channels Fx1 … Mz1, its X along lab +Y, Y along lab −X, Z up, its surface centre at
+/// `centre`.
+pub(crate) fn plate_trial(dir: &Path, lab: &Path, name: &str, centre: [f64; 3]) -> PathBuf {
+    use armdyn_c3d::parameters::Parameter;
+    let m = armdyn::kinematics::markers::MarkerData::read(&lab.join("static.c3d"), None).unwrap();
+    let frames = m.frame_count();
+    let points: Vec<Vec<[f64; 3]>> = m
+        .positions
+        .iter()
+        .map(|p| p.iter().map(|v| [v.x, v.y, v.z]).collect())
+        .collect();
+    // Plate X along lab +Y, Y along lab −X, Z up; corners in its quadrants (+x+y, −x+y, −x−y,
+    // +x−y), 0.2 m square, its surface centre at `centre`; ORIGIN 40 mm along −Z.
+    let (x, y) = ([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]);
+    let corner = |sx: f64, sy: f64| -> [f64; 3] {
+        std::array::from_fn(|i| centre[i] + 0.1 * (sx * x[i] + sy * y[i]))
+    };
+    let corners: Vec<f32> = [
+        corner(1., 1.),
+        corner(-1., 1.),
+        corner(-1., -1.),
+        corner(1., -1.),
+    ]
+    .iter()
+    .flatten()
+    .map(|v| *v as f32)
+    .collect();
+    let path = dir.join(name);
+    armdyn_c3d::C3dWriter::new(m.rate_hz)
+        .points(m.labels.clone(), "m", points)
+        .analogs(
+            m.rate_hz,
+            ["Fx1", "Fy1", "Fz1", "Mx1", "My1", "Mz1"]
+                .map(String::from)
+                .to_vec(),
+            vec!["N".into(); 6],
+            vec![vec![0.0; frames]; 6],
+        )
+        .parameter("FORCE_PLATFORM", Parameter::ints("USED", vec![], vec![1]))
+        .parameter("FORCE_PLATFORM", Parameter::ints("TYPE", vec![1], vec![2]))
+        .parameter(
+            "FORCE_PLATFORM",
+            Parameter::floats("CORNERS", vec![3, 4, 1], corners),
+        )
+        .parameter(
+            "FORCE_PLATFORM",
+            Parameter::floats("ORIGIN", vec![3, 1], vec![0.0, 0.0, -0.04]),
+        )
+        .parameter(
+            "FORCE_PLATFORM",
+            Parameter::ints("CHANNEL", vec![6, 1], vec![1, 2, 3, 4, 5, 6]),
+        )
+        .write_to_path(&path)
+        .unwrap();
+    path
 }
 
 /// Whether a draft proposes a `[sensor]` (its channels as a proposed line).

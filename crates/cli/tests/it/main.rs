@@ -7,6 +7,7 @@ mod common;
 mod files;
 mod guide;
 mod init;
+mod init_golden;
 mod plug_in_gait;
 mod posed_study;
 mod poses;
