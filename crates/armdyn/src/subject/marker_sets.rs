@@ -206,32 +206,33 @@ impl MarkerSet {
 
     /// The `marker` key's value as the subject file writes it: an array of inline tables, one
     /// per line.
-    pub fn inline_markers(&self) -> String {
-        let q = |t: &str| toml::Value::String(t.to_string()).to_string();
-        let rows: Vec<String> = self
-            .markers
-            .iter()
-            .map(|m| {
-                let mut parts = vec![format!("label = {}", q(&m.label))];
-                if let Some(l) = &m.left {
-                    parts.push(format!("left = {}", q(l)));
-                }
-                if let Some(l) = &m.landmark {
-                    parts.push(format!("landmark = {}", q(l)));
-                }
-                if m.stands_in {
-                    parts.push("stands_in = true".into());
-                }
-                if let Some(t) = m.tracking {
-                    parts.push(format!("tracking = {}", q(t.name())));
-                }
-                if let Some(n) = &m.note {
-                    parts.push(format!("note = {}", q(n)));
-                }
-                format!("  {{ {} }},", parts.join(", "))
-            })
-            .collect();
-        format!("[\n{}\n]", rows.join("\n"))
+    pub fn inline_markers(&self) -> toml_edit::Value {
+        let mut rows = toml_edit::Array::new();
+        for m in &self.markers {
+            let mut row = toml_edit::InlineTable::new();
+            row.insert("label", m.label.as_str().into());
+            if let Some(l) = &m.left {
+                row.insert("left", l.as_str().into());
+            }
+            if let Some(l) = &m.landmark {
+                row.insert("landmark", l.as_str().into());
+            }
+            if m.stands_in {
+                row.insert("stands_in", true.into());
+            }
+            if let Some(t) = m.tracking {
+                row.insert("tracking", t.name().into());
+            }
+            if let Some(n) = &m.note {
+                row.insert("note", n.as_str().into());
+            }
+            let mut row = toml_edit::Value::InlineTable(row);
+            row.decor_mut().set_prefix("\n  ");
+            rows.push_formatted(row);
+        }
+        rows.set_trailing_comma(true);
+        rows.set_trailing(if rows.is_empty() { "\n\n" } else { "\n" });
+        toml_edit::Value::Array(rows)
     }
 
     /// The roles of `label` in this set (matched case-insensitively, a Vicon subject prefix
