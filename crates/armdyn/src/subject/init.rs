@@ -14,6 +14,7 @@
 //! position). [`Proposal::render`] writes the annotated subject file, every key of [`KEYS`]
 //! commented with its meaning, unit and default.
 
+mod labels;
 mod pig;
 mod render;
 
@@ -23,21 +24,14 @@ use super::reference::{KEYS, KeyDoc};
 use super::{PoseAxes, SubjectFile};
 use crate::analyze::{AnalyzeError, StaticTrial, calibrate_subject};
 use crate::kinematics::SegmentKind;
-use crate::kinematics::calibration::{MAX_CLUSTER_MARKERS, canonical};
 use crate::kinematics::markers::{MarkerData, MarkerError};
 use crate::model::Side;
 use crate::warning::{Warning, WarningKind};
 use armdyn_bsp::Sex;
 use nalgebra::Vector3;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub mod probing;
-
-/// A label's landmark role is taken (bit of the per-label roles in `isb_labels`).
-const LANDMARK: u8 = 1;
-/// A label's tracking-marker role is taken.
-const TRACKING: u8 = 2;
 
 /// A landmark's name for messages.
 fn landmark_name(n: &str) -> &'static str {
@@ -701,7 +695,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         (None, Some(m)) => {
             plan.is_none() && plug_in_gait(m).is_some() && {
                 let mut trial = p.clone();
-                isb_labels(m, &mut trial, &Probed::default(), user_set.as_ref()).is_err()
+                labels::isb_labels(m, &mut trial, &Probed::default(), user_set.as_ref()).is_err()
             }
         }
         _ => false,
@@ -720,7 +714,8 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
                 && plan.is_none()
                 && rec.markers.as_ref().is_none_or(|m| {
                     let mut trial = p.clone();
-                    isb_labels(m, &mut trial, &Probed::default(), user_set.as_ref()).is_err()
+                    labels::isb_labels(m, &mut trial, &Probed::default(), user_set.as_ref())
+                        .is_err()
                 })
         }
     };
@@ -766,7 +761,7 @@ fn draft(opts: &InitOptions) -> Result<Proposal, InitError> {
         ));
     };
     subject.preset = Some(Preset::IsbClusters);
-    let found = isb_labels(markers, &mut p, &probed_names(&plan), user_set.as_ref());
+    let found = labels::isb_labels(markers, &mut p, &probed_names(&plan), user_set.as_ref());
     let (sides, thorax_up) = match (found, &plan) {
         (Err(InitError::NoPreset { file, message }), Some(pl)) if !pl.left_out.is_empty() => {
             return Err(InitError::NoPreset {
@@ -939,9 +934,8 @@ fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// The label map of the isb-clusters model: per label what it names, the sides, the canonical
-/// names found and missing.
-/// Returns the sides and the static thorax's upward axis (when its four landmarks are found).
+/// The sides [`labels::isb_labels`] finds, and the static thorax's upward axis (when its
+/// landmarks give it).
 type Sides = (Vec<Side>, Option<Vector3<f64>>);
 
 /// The landmarks that probing trials give (canonical names), and the probe's marker labels.
@@ -949,349 +943,6 @@ type Sides = (Vec<Side>, Option<Vector3<f64>>);
 struct Probed {
     names: std::collections::BTreeSet<String>,
     probe_labels: Vec<String>,
-}
-
-fn isb_labels(
-    markers: &MarkerData,
-    p: &mut Proposal,
-    probed: &Probed,
-    user: Option<&MarkerSet>,
-) -> Result<Sides, InitError> {
-    // Write labels without their subject prefix where that names one marker.
-    let bare: Vec<&str> = markers.labels.iter().map(|l| strip_prefix(l)).collect();
-    let written = |i: usize| {
-        if bare.iter().filter(|b| **b == bare[i]).count() == 1 {
-            bare[i].to_string()
-        } else {
-            markers.labels[i].clone()
-        }
-    };
-    // A label may play two roles (a landmark and a tracking marker): one entry per role.
-    let found: Vec<(usize, Target, Option<Side>, Rank)> = (0..markers.labels.len())
-        .flat_map(|i| {
-            recognise_all(&markers.labels[i], user)
-                .into_iter()
-                .map(move |(t, s, r)| (i, t, s, r))
-        })
-        .collect();
-    // Labels without a side mark take the side their position gives.
-    let unsided: Vec<usize> = found
-        .iter()
-        .filter(|(_, t, s, _)| s.is_none() && !matches!(t, Target::Thorax(_)))
-        .filter(|(_, t, _, _)| *t != Target::Cluster(SegmentKind::Thorax))
-        .map(|(i, ..)| *i)
-        .collect();
-    let thorax = thorax_axes(markers, &found);
-    let geometric = if unsided.is_empty() {
-        None
-    } else {
-        Some(side_from_position(markers, thorax, &unsided, p))
-    };
-    let side_of = |s: Option<Side>| s.or(geometric);
-    let mut entries = Vec::new();
-    // Thorax landmarks and cluster.
-    // Per label, the roles taken: LANDMARK, TRACKING.
-    let mut used = vec![0u8; markers.labels.len()];
-    let pick = |name: &str,
-                want: &dyn Fn(&Target, Option<Side>) -> bool,
-                used: &mut Vec<u8>,
-                p: &mut Proposal|
-     -> Option<(usize, Rank)> {
-        let mut c: Vec<(usize, Rank)> = found
-            .iter()
-            .filter(|(i, t, s, _)| used[*i] & LANDMARK == 0 && want(t, side_of(*s)))
-            .map(|(i, _, _, r)| (*i, *r))
-            .collect();
-        c.sort_by_key(|(_, r)| *r);
-        let best = c.first().copied()?;
-        let ties: Vec<String> = c
-            .iter()
-            .filter(|(_, r)| *r == best.1)
-            .map(|(i, _)| format!("'{}'", markers.labels[*i]))
-            .collect();
-        if ties.len() > 1 {
-            p.warnings.push(Warning::new(
-                WarningKind::Labels,
-                format!(
-                    "{name}: the labels {} could each be it; none is mapped: add {name} = \"…\" to [labels]",
-                    ties.join(", ")
-                ),
-            ));
-            return None;
-        }
-        used[best.0] |= LANDMARK;
-        Some(best)
-    };
-    let landmark =
-        |canonical: String, found: Option<(usize, Rank)>, entries: &mut Vec<LabelEntry>| {
-            let (i, rank) = found?;
-            let label = written(i);
-            let note = (rank > 0).then(|| format!("'{label}' stands in for {canonical}"));
-            // A label that is the canonical name itself is found without a map.
-            if label != canonical || note.is_some() {
-                entries.push(LabelEntry {
-                    canonical,
-                    label,
-                    note,
-                });
-            }
-            Some(i)
-        };
-    let mut thorax_found = Vec::new();
-    // A landmark that is probed takes no static marker: the marker that would be it is noted.
-    let probed_instead = |name: &str, f: Option<(usize, Rank)>, p: &mut Proposal| {
-        if let Some((i, _)) = f {
-            p.notes.push(format!(
-                "'{}' would be {name}, which is probed instead: not used",
-                markers.labels[i]
-            ));
-        }
-    };
-    for name in ["IJ", "PX", "C7", "T8"] {
-        let f = pick(name, &|t, _| *t == Target::Thorax(name), &mut used, p);
-        if probed.names.contains(name) {
-            probed_instead(name, f, p);
-            thorax_found.push(name);
-            continue;
-        }
-        if landmark(name.to_string(), f, &mut entries).is_some() {
-            thorax_found.push(name);
-        }
-    }
-    let cluster =
-        |side: Side, kind: SegmentKind, used: &mut Vec<u8>, entries: &mut Vec<LabelEntry>| {
-            let members: Vec<usize> = found
-                .iter()
-                .filter(|(i, t, s, _)| {
-                    used[*i] & TRACKING == 0
-                        && *t == Target::Cluster(kind)
-                        && (kind == SegmentKind::Thorax || side_of(*s) == Some(side))
-                })
-                .map(|(i, ..)| *i)
-                .take(MAX_CLUSTER_MARKERS)
-                .collect();
-            // Labels already in canonical form keep their number.
-            let name = |k: usize| canonical(side, kind, &format!("{}{k}", kind.cluster_prefix()));
-            let own: Vec<usize> = (1..=MAX_CLUSTER_MARKERS)
-                .filter(|k| members.iter().any(|i| written(*i) == name(*k)))
-                .collect();
-            let mut free = (1..=MAX_CLUSTER_MARKERS).filter(|k| !own.contains(k));
-            for &i in &members {
-                used[i] |= TRACKING;
-                if own.iter().any(|k| written(i) == name(*k)) {
-                    continue;
-                }
-                if let Some(k) = free.next() {
-                    entries.push(LabelEntry {
-                        canonical: name(k),
-                        label: written(i),
-                        note: None,
-                    });
-                }
-            }
-            members.len()
-        };
-    let th = cluster(Side::Right, SegmentKind::Thorax, &mut used, &mut entries);
-    if thorax_found.len() < 4 {
-        let missing: Vec<&str> = ["IJ", "PX", "C7", "T8"]
-            .into_iter()
-            .filter(|n| !thorax_found.contains(n))
-            .collect();
-        let acromia = missing.iter().all(|n| ["PX", "T8"].contains(n));
-        p.warnings.push(Warning::new(
-            WarningKind::Calibration,
-            format!(
-                "thorax: {} not found among the labels{}: {}",
-                missing.join(", "),
-                if th > 0 { format!(" ({th} cluster markers found)") } else { String::new() },
-                if acromia {
-                    "the thorax is then defined from IJ, C7 and the two acromia (AC, or the shoulder centres) where both arms have them, its axial rotation from the acromia; else there is no thorax (no shoulder angles relative to it)"
-                } else {
-                    "without IJ and C7 (with PX and T8, or with both acromia) there is no thorax (no shoulder angles relative to it)"
-                }
-            ),
-        ));
-        for n in &missing {
-            p.open.push((
-                n.to_string(),
-                format!(
-                    "{}: no label of the static trial is it{}",
-                    landmark_name(n),
-                    if acromia {
-                        " (without PX and T8 the thorax is IJ, C7 and the acromia)"
-                    } else {
-                        ""
-                    }
-                ),
-            ));
-        }
-    }
-    let mut sides = Vec::new();
-    let mut report = Vec::new();
-    for side in [Side::Right, Side::Left] {
-        let letter = crate::kinematics::calibration::side_letter(side);
-        let on = |name: &'static str| {
-            move |t: &Target, s: Option<Side>| *t == Target::Arm(name) && s == Some(side)
-        };
-        // Landmark → its static marker (None: probed).
-        let mut have: BTreeMap<&str, Option<usize>> = BTreeMap::new();
-        for name in [
-            "SC", "AC", "GH", "SHA", "SHP", "EL", "EM", "RS", "US", "MH2", "MH5",
-        ] {
-            let cname = format!("{letter}{name}");
-            let f = pick(&cname, &on(name), &mut used, p);
-            if probed.names.contains(&cname) {
-                probed_instead(&cname, f, p);
-                have.insert(name, None);
-                continue;
-            }
-            if let Some(i) = landmark(cname, f, &mut entries) {
-                have.insert(name, Some(i));
-            }
-        }
-        let shoulder =
-            have.contains_key("GH") || (have.contains_key("SHA") && have.contains_key("SHP"));
-        if !shoulder && let Some(&Some(i)) = have.get("AC") {
-            let label = written(i);
-            // One label cannot be two keys: the shoulder centre matters more than the
-            // clavicle's AC.
-            entries.retain(|e| e.canonical != format!("{letter}AC"));
-            entries.push(LabelEntry {
-                canonical: format!("{letter}GH"),
-                label: label.clone(),
-                note: Some(format!(
-                    "the acromion marker '{label}' stands in for the shoulder centre (a few cm above it: shoulder_centre = \"score\" with a functional trial is better)"
-                )),
-            });
-            have.insert("GH", Some(i));
-        }
-        let counts: Vec<(SegmentKind, usize)> = [
-            SegmentKind::Clavicle,
-            SegmentKind::UpperArm,
-            SegmentKind::Forearm,
-            SegmentKind::Hand,
-        ]
-        .into_iter()
-        .map(|k| (k, cluster(side, k, &mut used, &mut entries)))
-        .collect();
-        let arm = shoulder || have.contains_key("GH");
-        let elbow = have.contains_key("EL") && have.contains_key("EM");
-        if !arm && !elbow && counts.iter().all(|(_, n)| *n == 0) {
-            continue;
-        }
-        let missing: Vec<String> = ["GH", "EL", "EM", "RS", "US", "MH2", "MH5"]
-            .into_iter()
-            .filter(|n| !have.contains_key(n))
-            .filter(|n| *n != "GH" || !shoulder)
-            .map(|n| format!("{letter}{n}"))
-            .collect();
-        p.open_sides.push(side);
-        for n in &missing {
-            p.open.push((
-                n.clone(),
-                format!(
-                    "{side} {}: no label of the static trial is it",
-                    landmark_name(&n[1..])
-                ),
-            ));
-        }
-        let few: Vec<String> = counts
-            .iter()
-            .filter(|(k, n)| *n < 3 && *k != SegmentKind::Clavicle)
-            .map(|(k, n)| format!("{} {n}", k.name()))
-            .collect();
-        report.push(format!(
-            "{side} arm: landmarks {}; cluster markers {}{}",
-            [
-                "SC", "AC", "GH", "SHA", "SHP", "EL", "EM", "RS", "US", "MH2", "MH5"
-            ]
-            .iter()
-            .filter_map(|n| have.get(n).map(|i| if i.is_some() {
-                n.to_string()
-            } else {
-                format!("{n} (probed)")
-            }))
-            .collect::<Vec<_>>()
-            .join(" "),
-            counts
-                .iter()
-                .map(|(k, n)| format!("{} {n}", k.name()))
-                .collect::<Vec<_>>()
-                .join(", "),
-            if missing.is_empty() {
-                String::new()
-            } else {
-                format!("; not found: {}", missing.join(" "))
-            }
-        ));
-        if !missing.is_empty() || !few.is_empty() {
-            p.warnings.push(Warning::new(
-                WarningKind::Labels,
-                format!(
-                    "{side} arm: {}{}{}",
-                    if missing.is_empty() { String::new() } else { format!("{} not found among the labels", missing.join(", ")) },
-                    if missing.is_empty() || few.is_empty() { "" } else { "; " },
-                    if few.is_empty() { String::new() } else { format!("fewer than 3 cluster markers ({}): such a segment is tracked by its landmarks, or not at all", few.join(", ")) }
-                ),
-            ));
-        }
-        if arm && elbow {
-            sides.push(side);
-        }
-    }
-    p.notes.extend(report);
-    let probe_markers: Vec<&str> = (0..markers.labels.len())
-        .filter(|i| {
-            used[*i] == 0
-                && probed
-                    .probe_labels
-                    .iter()
-                    .any(|l| l == strip_prefix(&markers.labels[*i]))
-        })
-        .map(|i| markers.labels[i].as_str())
-        .collect();
-    if !probe_markers.is_empty() {
-        p.notes.push(format!(
-            "the probe's markers (not used in the static trial): {}",
-            probe_markers.join(", ")
-        ));
-    }
-    let unknown: Vec<&str> = (0..markers.labels.len())
-        .filter(|i| used[*i] == 0 && !probe_markers.contains(&markers.labels[*i].as_str()))
-        .map(|i| markers.labels[i].as_str())
-        .collect();
-    if !unknown.is_empty() {
-        p.notes.push(format!(
-            "not in the model (left out): {}",
-            unknown.join(", ")
-        ));
-    }
-    p.labels = entries;
-    if sides.is_empty() {
-        if let Some(pig) = plug_in_gait(markers) {
-            return Err(no_preset(&markers.source, pig));
-        }
-        return Err(no_preset(
-            &markers.source,
-            format!(
-                "no arm of the isb-clusters model is found: each needs a shoulder centre (GH, SHA and SHP, or an acromion marker) and the epicondyles EL and EM{}; the labels are {} (and no Theia3D ROTATION poses); name them in [labels] of a subject file by hand (`armdyn help subject`)",
-                if p.warnings.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        " ({})",
-                        p.warnings
-                            .iter()
-                            .map(|w| w.message.clone())
-                            .collect::<Vec<_>>()
-                            .join("; ")
-                    )
-                },
-                markers.labels.join(", ")
-            ),
-        ));
-    }
-    Ok((sides, thorax.map(|t| t.0)))
 }
 
 /// When the labels are Plug-in Gait's upper body (four or more of its shoulder, elbow and
