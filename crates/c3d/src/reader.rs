@@ -381,417 +381,27 @@ impl Meta {
                 len: 0,
             });
         }
-        let mut header = Header::parse(bytes)?;
-        header.file_size_bytes = file_len;
-        let mut w = Vec::new();
-        if header.magic_byte != 0x50 {
-            w.push(Warning::new(
-                WarningKind::Other,
-                Some(1),
-                format!("header byte 2 is {:#04x}, not 0x50", header.magic_byte),
-            ));
-        }
-        let p = header.processor;
-        let ps = (usize::from(header.parameter_block) - 1) * 512;
-        let ds_header = (usize::from(header.data_start_block).max(1) - 1) * 512;
-        let walk_end = if header.data_start_block > 0 && ds_header > ps {
-            ds_header
-        } else {
-            file_len
-        };
-        let parameters = Parameters::parse(bytes, ps, walk_end.min(bytes.len()), p, &mut w)?;
-        let declared_end =
-            ps + 512 * usize::from(header.parameter_section_header.parameter_block_count);
-        if parameters.groups.is_empty() {
-            warn(
-                &mut w,
-                WarningKind::MissingParameter,
-                "the parameter section holds no group or parameter: the data are described by the header alone",
-            );
-        } else if declared_end != walk_end && header.data_start_block > 0 && ds_header > ps {
-            warn(
-                &mut w,
-                WarningKind::ParameterSection,
-                format!(
-                    "the parameter header declares {} blocks (ending at byte {declared_end}) but the data section starts at byte {walk_end}",
-                    header.parameter_section_header.parameter_block_count
-                ),
-            );
-        }
+        let (header, parameters, mut w) = sections(bytes, file_len)?;
         let pr = &parameters;
-        let has_point = pr.group("POINT").is_some();
-
-        // Point scale and storage.
-        let mut scale = f64::from(header.point_scale);
-        match pr.get("POINT", "SCALE").and_then(|x| x.first_f64()) {
-            Some(s) if s != 0.0 && s.is_finite() => {
-                if differs(s, scale) {
-                    warn(
-                        &mut w,
-                        WarningKind::HeaderParameterMismatch,
-                        format!(
-                            "header point scale {scale} differs from POINT:SCALE {s}; POINT:SCALE is used (with the header scale, integer coordinates would be {:.6} times these)",
-                            scale / s
-                        ),
-                    );
-                }
-                scale = s;
-            }
-            Some(s) => warn(
-                &mut w,
-                WarningKind::ParameterType,
-                format!("POINT:SCALE is {s}; the header scale {scale} is used"),
-            ),
-            None => {
-                if has_point || header.point_count > 0 {
-                    warn(
-                        &mut w,
-                        WarningKind::MissingParameter,
-                        format!("POINT:SCALE is absent; the header scale {scale} is used"),
-                    );
-                }
-            }
-        }
-        if scale == 0.0 || !scale.is_finite() {
-            warn(
-                &mut w,
-                WarningKind::Other,
-                format!("point scale {scale} is unusable; float storage assumed"),
-            );
-            scale = -1.0;
-        }
+        let scale = point_scale(&header, pr, &mut w);
         let float = scale < 0.0;
-
-        // Counts.
-        let mut npoints = usize::from(header.point_count);
-        // Counts are 16-bit in the standard; a larger (float) value is not trusted.
-        let count16 = |group: &str, w: &mut Vec<Warning>| {
-            let u = pr.get(group, "USED").and_then(|x| x.first_count())?;
-            if u > 65535 {
-                warn(
-                    w,
-                    WarningKind::ParameterType,
-                    format!("{group}:USED = {u} exceeds 65535; the header count is used"),
-                );
-                None
-            } else {
-                Some(u)
-            }
-        };
-        if let Some(u) = count16("POINT", &mut w) {
-            if u as usize != npoints {
-                warn(
-                    &mut w,
-                    WarningKind::HeaderParameterMismatch,
-                    format!(
-                        "header point count {npoints} differs from POINT:USED {u}; POINT:USED is used"
-                    ),
-                );
-            }
-            npoints = u as usize;
-        }
-        let point_rate = match pr.get("POINT", "RATE").and_then(|x| x.first_f64()) {
-            Some(r) => {
-                if differs(r, f64::from(header.frame_rate)) {
-                    warn(
-                        &mut w,
-                        WarningKind::HeaderParameterMismatch,
-                        format!(
-                            "the header's frame rate {} Hz differs from POINT:RATE {r} Hz; POINT:RATE ({r} Hz) is used",
-                            header.frame_rate
-                        ),
-                    );
-                }
-                r
-            }
-            None => {
-                if has_point || npoints > 0 {
-                    warn(
-                        &mut w,
-                        WarningKind::MissingParameter,
-                        format!(
-                            "POINT:RATE is absent; the header rate {} Hz is used",
-                            header.frame_rate
-                        ),
-                    );
-                }
-                f64::from(header.frame_rate)
-            }
-        };
-        let mut nanalog = usize::from(header.analog_channels());
-        let analog_used = count16("ANALOG", &mut w);
-        if let Some(u) = analog_used {
-            if u as usize != nanalog {
-                warn(
-                    &mut w,
-                    WarningKind::HeaderParameterMismatch,
-                    format!(
-                        "header analog channels {nanalog} (word 3 / word 10) differ from ANALOG:USED {u}; ANALOG:USED is used"
-                    ),
-                );
-            }
-            nanalog = u as usize;
-        }
-        let analog_rate_param = pr.get("ANALOG", "RATE").and_then(|x| x.first_f64());
-        let mut spf = usize::from(header.analog_samples_per_frame);
-        if let Some(ar) = analog_rate_param
-            && point_rate > 0.0
-            && ar > 0.0
-        {
-            let ratio = ar / point_rate;
-            let r = ratio.round();
-            if spf == 0 && nanalog > 0 && (ratio - r).abs() < 1e-3 && (1.0..65536.0).contains(&r) {
-                spf = r as usize;
-            } else if nanalog > 0 && (ratio - spf as f64).abs() > 1e-3 {
-                warn(
-                    &mut w,
-                    WarningKind::HeaderParameterMismatch,
-                    format!(
-                        "ANALOG:RATE {ar} Hz / POINT:RATE {point_rate} Hz = {ratio} differs from the header's {spf} analog samples per frame; the header's {spf} samples per frame are used, so the analog channels are at {} Hz (POINT:RATE × {spf})",
-                        point_rate * spf as f64
-                    ),
-                );
-            }
-        }
-        if nanalog > 0 && spf == 0 {
-            warn(
-                &mut w,
-                WarningKind::Other,
-                format!("{nanalog} analog channels but 0 samples per frame: analog data ignored"),
-            );
-            nanalog = 0;
-        }
-        let analog_rate = analog_rate_param.unwrap_or(point_rate * spf as f64);
-        if analog_rate_param.is_none() && nanalog > 0 {
-            warn(
-                &mut w,
-                WarningKind::MissingParameter,
-                format!(
-                    "ANALOG:RATE is absent; the analog rate is the header rate × word 10 = {analog_rate} Hz"
-                ),
-            );
-        }
-
-        // Data start.
-        let ds_param = pr
-            .get("POINT", "DATA_START")
-            .and_then(|x| x.first_count())
-            .map(|b| b as usize);
-        let data_start_block = if header.data_start_block > 0 {
-            if let Some(b) = ds_param
-                && b != usize::from(header.data_start_block)
-            {
-                warn(
-                    &mut w,
-                    WarningKind::HeaderParameterMismatch,
-                    format!(
-                        "header data start block {} differs from POINT:DATA_START {b}; the header is used",
-                        header.data_start_block
-                    ),
-                );
-            }
-            usize::from(header.data_start_block)
-        } else {
-            match ds_param {
-                Some(b) if b > 0 => {
-                    warn(
-                        &mut w,
-                        WarningKind::HeaderParameterMismatch,
-                        format!("header data start block is 0; POINT:DATA_START {b} is used"),
-                    );
-                    b
-                }
-                _ => {
-                    return Err(Error::Header {
-                        offset: 16,
-                        message: "data start block (word 9) is 0 and POINT:DATA_START is missing"
-                            .into(),
-                    });
-                }
-            }
-        };
-        let data_start = (data_start_block - 1) * 512;
-
-        // Frame counts.
-        let hf = u32::from(header.first_frame);
-        let hl = u32::from(header.last_frame);
-        let mut first_frame = hf;
-        let mut declared: u64 = if hl >= hf { u64::from(hl - hf) + 1 } else { 0 };
-        let pair = |name: &str| -> Option<u32> {
-            let v = pr.get("TRIAL", name)?.as_u16s()?;
-            match v.len() {
-                0 => None,
-                1 => Some(u32::from(v[0])),
-                _ => Some(u32::from(v[0]) | (u32::from(v[1]) << 16)),
-            }
-        };
-        // Past 65535 frames the header saturates: then TRIAL:ACTUAL_*_FIELD (two words,
-        // low first) and POINT:LONG_FRAMES give the count.
-        let saturated = hl == 65535 || declared == 0;
-        if saturated
-            && let (Some(s), Some(e)) = (pair("ACTUAL_START_FIELD"), pair("ACTUAL_END_FIELD"))
-            && e >= s
-        {
-            let n = u64::from(e - s) + 1;
-            if n > declared {
-                declared = n;
-                first_frame = s;
-            }
-        }
-        if saturated
-            && let Some(n) = pr.get("POINT", "LONG_FRAMES").and_then(|x| x.first_f64())
-            && n.is_finite()
-            && n > declared as f64
-            && n < 4.0e9
-        {
-            declared = n as u64;
-        }
-        if declared == 0
-            && let Some(n) = pr.get("POINT", "FRAMES").and_then(|x| x.first_count())
-        {
-            declared = u64::from(n);
-        }
-        let word = if float { 4 } else { 2 };
-        let frame_words = npoints
-            .checked_mul(4)
-            .and_then(|x| x.checked_add(nanalog.checked_mul(spf)?))
-            .ok_or_else(|| Error::Data {
-                offset: data_start,
-                message: "frame size overflows".into(),
-            })?;
+        let (npoints, point_rate) = point_counts(&header, pr, &mut w);
+        let (nanalog, spf, analog_rate) = analog_counts(&header, pr, point_rate, &mut w);
+        let data_start = data_section_start(&header, pr, &mut w)?;
+        let (declared, first_frame) = declared_frames(&header, pr);
         let avail_bytes = file_len.saturating_sub(data_start);
-        // When the header declares more analog words per frame than the parameters describe
-        // (e.g. ANALOG:USED = 0 with analog data present), and only the header's stride fits
-        // the data section, keep that stride and skip the undescribed words.
-        let fits = |fw: usize| {
-            let fb = fw * word;
-            fb > 0 && declared > 0 && {
-                let need = declared as usize * fb;
-                avail_bytes >= need && avail_bytes - need < 512.max(fb)
-            }
+        let words = FrameWords {
+            npoints,
+            nanalog,
+            spf,
+            word: if float { 4 } else { 2 },
         };
-        let header_words = 4 * npoints + usize::from(header.analog_measurements_per_frame);
-        let frame_words = if header_words > frame_words && !fits(frame_words) && fits(header_words)
-        {
-            warn(
-                &mut w,
-                WarningKind::HeaderParameterMismatch,
-                format!(
-                    "the header's {} analog words per frame exceed the {} described by ANALOG:USED × samples per frame; the header's frame size fits the data section and is used, the undescribed words are skipped",
-                    header.analog_measurements_per_frame,
-                    nanalog * spf
-                ),
-            );
-            header_words
-        } else {
-            frame_words
-        };
-        let frame_bytes = frame_words * word;
-        let frames = if let Some(available) = avail_bytes.checked_div(frame_bytes) {
-            let available = available as u64;
-            if declared > available {
-                let partial = avail_bytes % frame_bytes;
-                warn(
-                    &mut w,
-                    WarningKind::Truncated,
-                    format!(
-                        "{declared} frames declared but the data section (from byte {data_start}) holds only {available}{}; {available} frames read",
-                        if partial > 0 {
-                            format!(" and a partial frame of {partial} bytes")
-                        } else {
-                            String::new()
-                        }
-                    ),
-                );
-                available as usize
-            } else {
-                let trailing = avail_bytes - declared as usize * frame_bytes;
-                if trailing >= 512 {
-                    warn(
-                        &mut w,
-                        WarningKind::Truncated,
-                        format!(
-                            "{trailing} bytes after the {declared} declared frames are ignored"
-                        ),
-                    );
-                }
-                declared as usize
-            }
-        } else {
-            // Nothing stored per frame (no points, no analog): the count costs no memory.
-            declared.min(u64::from(u32::MAX)) as usize
-        };
-        if let Some(n) = pr.get("POINT", "FRAMES").and_then(|x| x.first_count())
-            && u64::from(n) != declared
-            && declared <= 65535
-            && frame_bytes > 0
-        {
-            warn(
-                &mut w,
-                WarningKind::HeaderParameterMismatch,
-                format!("POINT:FRAMES = {n} differs from the header's {declared} frames"),
-            );
-        }
-
-        // Analog scaling.
-        let unsigned = pr
-            .get("ANALOG", "FORMAT")
-            .and_then(|x| x.as_string())
-            .is_some_and(|s| s.trim().eq_ignore_ascii_case("UNSIGNED"));
-        let gen_scale = pr
-            .get("ANALOG", "GEN_SCALE")
-            .and_then(|x| x.first_f64())
-            .unwrap_or(1.0);
-        let scales = pr.f64s_continued("ANALOG", "SCALE").unwrap_or_default();
-        let offset_p = pr.get("ANALOG", "OFFSET");
-        if let Some(o) = offset_p
-            && matches!(o.data, crate::parameters::ParamData::Float(_))
-        {
-            warn(
-                &mut w,
-                WarningKind::ParameterType,
-                "ANALOG:OFFSET is stored as float (the standard says int16); its values are used",
-            );
-        }
-        let offsets: Vec<f64> = match offset_p {
-            None => {
-                if nanalog > 0 {
-                    warn(
-                        &mut w,
-                        WarningKind::MissingParameter,
-                        "ANALOG:OFFSET is absent; 0 is used",
-                    );
-                }
-                Vec::new()
-            }
-            Some(o) => {
-                let mut v: Vec<f64> = Vec::new();
-                let mut add = |p: &crate::parameters::Parameter| {
-                    if unsigned && let Some(u) = p.as_u16s() {
-                        v.extend(u.iter().map(|&x| f64::from(x)));
-                    } else {
-                        v.extend(p.as_f64s().unwrap_or_default());
-                    }
-                };
-                add(o);
-                for k in 2.. {
-                    match pr.get("ANALOG", &format!("OFFSET{k}")) {
-                        Some(p) => add(p),
-                        None => break,
-                    }
-                }
-                v
-            }
-        };
-        let ch_offsets: Vec<f64> = (0..nanalog)
-            .map(|c| offsets.get(c).copied().unwrap_or(0.0))
-            .collect();
-        let ch_scales: Vec<f64> = (0..nanalog)
-            .map(|c| scales.get(c).copied().unwrap_or(1.0))
-            .collect();
-        let analog_scales = ch_scales.iter().map(|s| s * gen_scale).collect();
+        let frame_bytes = frame_size(&header, words, declared, avail_bytes, data_start, &mut w)?;
+        let frames = stored_frames(pr, declared, avail_bytes, frame_bytes, data_start, &mut w);
+        let (unsigned, gen_scale, offsets, scales) = analog_scaling(pr, nanalog, &mut w);
+        let analog_scales = scales.iter().map(|s| s * gen_scale).collect();
         let layout = Layout {
-            proc_: p,
+            proc_: header.processor,
             float,
             scale: scale.abs(),
             scale_signed: scale,
@@ -802,8 +412,8 @@ impl Meta {
             frame_bytes,
             data_start,
             unsigned,
-            offsets: ch_offsets,
-            scales: ch_scales,
+            offsets,
+            scales,
             gen_scale,
             analog_scales,
         };
@@ -904,6 +514,489 @@ impl Meta {
             rotations: None,
         })
     }
+}
+
+/// The header and the parameter section (walked up to the data section, or the file's end),
+/// with the warnings on them.
+fn sections(bytes: &[u8], file_len: usize) -> Result<(Header, Parameters, Vec<Warning>), Error> {
+    let mut header = Header::parse(bytes)?;
+    header.file_size_bytes = file_len;
+    let mut w = Vec::new();
+    if header.magic_byte != 0x50 {
+        w.push(Warning::new(
+            WarningKind::Other,
+            Some(1),
+            format!("header byte 2 is {:#04x}, not 0x50", header.magic_byte),
+        ));
+    }
+    let ps = (usize::from(header.parameter_block) - 1) * 512;
+    let ds_header = (usize::from(header.data_start_block).max(1) - 1) * 512;
+    let walk_end = if header.data_start_block > 0 && ds_header > ps {
+        ds_header
+    } else {
+        file_len
+    };
+    let parameters = Parameters::parse(
+        bytes,
+        ps,
+        walk_end.min(bytes.len()),
+        header.processor,
+        &mut w,
+    )?;
+    let declared_end =
+        ps + 512 * usize::from(header.parameter_section_header.parameter_block_count);
+    if parameters.groups.is_empty() {
+        warn(
+            &mut w,
+            WarningKind::MissingParameter,
+            "the parameter section holds no group or parameter: the data are described by the header alone",
+        );
+    } else if declared_end != walk_end && header.data_start_block > 0 && ds_header > ps {
+        warn(
+            &mut w,
+            WarningKind::ParameterSection,
+            format!(
+                "the parameter header declares {} blocks (ending at byte {declared_end}) but the data section starts at byte {walk_end}",
+                header.parameter_section_header.parameter_block_count
+            ),
+        );
+    }
+    Ok((header, parameters, w))
+}
+
+/// The signed point scale: POINT:SCALE, else the header's; negative for float storage (also
+/// when neither is usable).
+fn point_scale(header: &Header, pr: &Parameters, w: &mut Vec<Warning>) -> f64 {
+    let mut scale = f64::from(header.point_scale);
+    match pr.get("POINT", "SCALE").and_then(|x| x.first_f64()) {
+        Some(s) if s != 0.0 && s.is_finite() => {
+            if differs(s, scale) {
+                warn(
+                    w,
+                    WarningKind::HeaderParameterMismatch,
+                    format!(
+                        "header point scale {scale} differs from POINT:SCALE {s}; POINT:SCALE is used (with the header scale, integer coordinates would be {:.6} times these)",
+                        scale / s
+                    ),
+                );
+            }
+            scale = s;
+        }
+        Some(s) => warn(
+            w,
+            WarningKind::ParameterType,
+            format!("POINT:SCALE is {s}; the header scale {scale} is used"),
+        ),
+        None => {
+            if pr.group("POINT").is_some() || header.point_count > 0 {
+                warn(
+                    w,
+                    WarningKind::MissingParameter,
+                    format!("POINT:SCALE is absent; the header scale {scale} is used"),
+                );
+            }
+        }
+    }
+    if scale == 0.0 || !scale.is_finite() {
+        warn(
+            w,
+            WarningKind::Other,
+            format!("point scale {scale} is unusable; float storage assumed"),
+        );
+        scale = -1.0;
+    }
+    scale
+}
+
+/// `GROUP:USED`: counts are 16-bit in the standard; a larger (float) value is not trusted.
+fn count16(pr: &Parameters, group: &str, w: &mut Vec<Warning>) -> Option<u32> {
+    let u = pr.get(group, "USED").and_then(|x| x.first_count())?;
+    if u > 65535 {
+        warn(
+            w,
+            WarningKind::ParameterType,
+            format!("{group}:USED = {u} exceeds 65535; the header count is used"),
+        );
+        None
+    } else {
+        Some(u)
+    }
+}
+
+/// The point count (POINT:USED, else the header's) and rate (POINT:RATE, else the header's).
+fn point_counts(header: &Header, pr: &Parameters, w: &mut Vec<Warning>) -> (usize, f64) {
+    let mut npoints = usize::from(header.point_count);
+    if let Some(u) = count16(pr, "POINT", w) {
+        if u as usize != npoints {
+            warn(
+                w,
+                WarningKind::HeaderParameterMismatch,
+                format!(
+                    "header point count {npoints} differs from POINT:USED {u}; POINT:USED is used"
+                ),
+            );
+        }
+        npoints = u as usize;
+    }
+    let point_rate = match pr.get("POINT", "RATE").and_then(|x| x.first_f64()) {
+        Some(r) => {
+            if differs(r, f64::from(header.frame_rate)) {
+                warn(
+                    w,
+                    WarningKind::HeaderParameterMismatch,
+                    format!(
+                        "the header's frame rate {} Hz differs from POINT:RATE {r} Hz; POINT:RATE ({r} Hz) is used",
+                        header.frame_rate
+                    ),
+                );
+            }
+            r
+        }
+        None => {
+            if pr.group("POINT").is_some() || npoints > 0 {
+                warn(
+                    w,
+                    WarningKind::MissingParameter,
+                    format!(
+                        "POINT:RATE is absent; the header rate {} Hz is used",
+                        header.frame_rate
+                    ),
+                );
+            }
+            f64::from(header.frame_rate)
+        }
+    };
+    (npoints, point_rate)
+}
+
+/// The analog channel count (ANALOG:USED, else the header's; 0 without samples per frame),
+/// samples per frame (the header's, else ANALOG:RATE / POINT:RATE) and rate (ANALOG:RATE,
+/// else the point rate × samples per frame).
+fn analog_counts(
+    header: &Header,
+    pr: &Parameters,
+    point_rate: f64,
+    w: &mut Vec<Warning>,
+) -> (usize, usize, f64) {
+    let mut nanalog = usize::from(header.analog_channels());
+    if let Some(u) = count16(pr, "ANALOG", w) {
+        if u as usize != nanalog {
+            warn(
+                w,
+                WarningKind::HeaderParameterMismatch,
+                format!(
+                    "header analog channels {nanalog} (word 3 / word 10) differ from ANALOG:USED {u}; ANALOG:USED is used"
+                ),
+            );
+        }
+        nanalog = u as usize;
+    }
+    let analog_rate_param = pr.get("ANALOG", "RATE").and_then(|x| x.first_f64());
+    let mut spf = usize::from(header.analog_samples_per_frame);
+    if let Some(ar) = analog_rate_param
+        && point_rate > 0.0
+        && ar > 0.0
+    {
+        let ratio = ar / point_rate;
+        let r = ratio.round();
+        if spf == 0 && nanalog > 0 && (ratio - r).abs() < 1e-3 && (1.0..65536.0).contains(&r) {
+            spf = r as usize;
+        } else if nanalog > 0 && (ratio - spf as f64).abs() > 1e-3 {
+            warn(
+                w,
+                WarningKind::HeaderParameterMismatch,
+                format!(
+                    "ANALOG:RATE {ar} Hz / POINT:RATE {point_rate} Hz = {ratio} differs from the header's {spf} analog samples per frame; the header's {spf} samples per frame are used, so the analog channels are at {} Hz (POINT:RATE × {spf})",
+                    point_rate * spf as f64
+                ),
+            );
+        }
+    }
+    if nanalog > 0 && spf == 0 {
+        warn(
+            w,
+            WarningKind::Other,
+            format!("{nanalog} analog channels but 0 samples per frame: analog data ignored"),
+        );
+        nanalog = 0;
+    }
+    let analog_rate = analog_rate_param.unwrap_or(point_rate * spf as f64);
+    if analog_rate_param.is_none() && nanalog > 0 {
+        warn(
+            w,
+            WarningKind::MissingParameter,
+            format!(
+                "ANALOG:RATE is absent; the analog rate is the header rate × word 10 = {analog_rate} Hz"
+            ),
+        );
+    }
+    (nanalog, spf, analog_rate)
+}
+
+/// The data section's first byte: from the header's data start block, else POINT:DATA_START.
+fn data_section_start(
+    header: &Header,
+    pr: &Parameters,
+    w: &mut Vec<Warning>,
+) -> Result<usize, Error> {
+    let ds_param = pr
+        .get("POINT", "DATA_START")
+        .and_then(|x| x.first_count())
+        .map(|b| b as usize);
+    let data_start_block = if header.data_start_block > 0 {
+        if let Some(b) = ds_param
+            && b != usize::from(header.data_start_block)
+        {
+            warn(
+                w,
+                WarningKind::HeaderParameterMismatch,
+                format!(
+                    "header data start block {} differs from POINT:DATA_START {b}; the header is used",
+                    header.data_start_block
+                ),
+            );
+        }
+        usize::from(header.data_start_block)
+    } else {
+        match ds_param {
+            Some(b) if b > 0 => {
+                warn(
+                    w,
+                    WarningKind::HeaderParameterMismatch,
+                    format!("header data start block is 0; POINT:DATA_START {b} is used"),
+                );
+                b
+            }
+            _ => {
+                return Err(Error::Header {
+                    offset: 16,
+                    message: "data start block (word 9) is 0 and POINT:DATA_START is missing"
+                        .into(),
+                });
+            }
+        }
+    };
+    Ok((data_start_block - 1) * 512)
+}
+
+/// The frame count declared, and the first frame's number: the header's first and last frame,
+/// past 65535 frames (the header saturates) TRIAL:ACTUAL_*_FIELD (two words, low first) and
+/// POINT:LONG_FRAMES, else POINT:FRAMES.
+fn declared_frames(header: &Header, pr: &Parameters) -> (u64, u32) {
+    let hf = u32::from(header.first_frame);
+    let hl = u32::from(header.last_frame);
+    let mut first_frame = hf;
+    let mut declared: u64 = if hl >= hf { u64::from(hl - hf) + 1 } else { 0 };
+    let pair = |name: &str| -> Option<u32> {
+        let v = pr.get("TRIAL", name)?.as_u16s()?;
+        match v.len() {
+            0 => None,
+            1 => Some(u32::from(v[0])),
+            _ => Some(u32::from(v[0]) | (u32::from(v[1]) << 16)),
+        }
+    };
+    let saturated = hl == 65535 || declared == 0;
+    if saturated
+        && let (Some(s), Some(e)) = (pair("ACTUAL_START_FIELD"), pair("ACTUAL_END_FIELD"))
+        && e >= s
+    {
+        let n = u64::from(e - s) + 1;
+        if n > declared {
+            declared = n;
+            first_frame = s;
+        }
+    }
+    if saturated
+        && let Some(n) = pr.get("POINT", "LONG_FRAMES").and_then(|x| x.first_f64())
+        && n.is_finite()
+        && n > declared as f64
+        && n < 4.0e9
+    {
+        declared = n as u64;
+    }
+    if declared == 0
+        && let Some(n) = pr.get("POINT", "FRAMES").and_then(|x| x.first_count())
+    {
+        declared = u64::from(n);
+    }
+    (declared, first_frame)
+}
+
+/// What a frame holds as the parameters describe it.
+#[derive(Debug, Clone, Copy)]
+struct FrameWords {
+    npoints: usize,
+    nanalog: usize,
+    /// Analog samples per frame.
+    spf: usize,
+    /// Bytes per word: 4 (float) or 2 (integer).
+    word: usize,
+}
+
+/// The bytes of a frame: 4 words per point and one per analog sample, or the header's frame
+/// size where only it fits the data section.
+fn frame_size(
+    header: &Header,
+    f: FrameWords,
+    declared: u64,
+    avail_bytes: usize,
+    data_start: usize,
+    w: &mut Vec<Warning>,
+) -> Result<usize, Error> {
+    let frame_words = f
+        .npoints
+        .checked_mul(4)
+        .and_then(|x| x.checked_add(f.nanalog.checked_mul(f.spf)?))
+        .ok_or_else(|| Error::Data {
+            offset: data_start,
+            message: "frame size overflows".into(),
+        })?;
+    // When the header declares more analog words per frame than the parameters describe
+    // (e.g. ANALOG:USED = 0 with analog data present), and only the header's stride fits
+    // the data section, keep that stride and skip the undescribed words.
+    let fits = |fw: usize| {
+        let fb = fw * f.word;
+        fb > 0 && declared > 0 && {
+            let need = declared as usize * fb;
+            avail_bytes >= need && avail_bytes - need < 512.max(fb)
+        }
+    };
+    let header_words = 4 * f.npoints + usize::from(header.analog_measurements_per_frame);
+    let frame_words = if header_words > frame_words && !fits(frame_words) && fits(header_words) {
+        warn(
+            w,
+            WarningKind::HeaderParameterMismatch,
+            format!(
+                "the header's {} analog words per frame exceed the {} described by ANALOG:USED × samples per frame; the header's frame size fits the data section and is used, the undescribed words are skipped",
+                header.analog_measurements_per_frame,
+                f.nanalog * f.spf
+            ),
+        );
+        header_words
+    } else {
+        frame_words
+    };
+    Ok(frame_words * f.word)
+}
+
+/// The frames read: those declared, or as many as the data section holds.
+fn stored_frames(
+    pr: &Parameters,
+    declared: u64,
+    avail_bytes: usize,
+    frame_bytes: usize,
+    data_start: usize,
+    w: &mut Vec<Warning>,
+) -> usize {
+    let frames = if let Some(available) = avail_bytes.checked_div(frame_bytes) {
+        let available = available as u64;
+        if declared > available {
+            let partial = avail_bytes % frame_bytes;
+            warn(
+                w,
+                WarningKind::Truncated,
+                format!(
+                    "{declared} frames declared but the data section (from byte {data_start}) holds only {available}{}; {available} frames read",
+                    if partial > 0 {
+                        format!(" and a partial frame of {partial} bytes")
+                    } else {
+                        String::new()
+                    }
+                ),
+            );
+            available as usize
+        } else {
+            let trailing = avail_bytes - declared as usize * frame_bytes;
+            if trailing >= 512 {
+                warn(
+                    w,
+                    WarningKind::Truncated,
+                    format!("{trailing} bytes after the {declared} declared frames are ignored"),
+                );
+            }
+            declared as usize
+        }
+    } else {
+        // Nothing stored per frame (no points, no analog): the count costs no memory.
+        declared.min(u64::from(u32::MAX)) as usize
+    };
+    if let Some(n) = pr.get("POINT", "FRAMES").and_then(|x| x.first_count())
+        && u64::from(n) != declared
+        && declared <= 65535
+        && frame_bytes > 0
+    {
+        warn(
+            w,
+            WarningKind::HeaderParameterMismatch,
+            format!("POINT:FRAMES = {n} differs from the header's {declared} frames"),
+        );
+    }
+    frames
+}
+
+/// The analog scaling: unsigned storage (ANALOG:FORMAT), ANALOG:GEN_SCALE, and per channel
+/// ANALOG:OFFSET (continued in OFFSET2 …; 0 where absent) and ANALOG:SCALE (1 where absent).
+fn analog_scaling(
+    pr: &Parameters,
+    nanalog: usize,
+    w: &mut Vec<Warning>,
+) -> (bool, f64, Vec<f64>, Vec<f64>) {
+    let unsigned = pr
+        .get("ANALOG", "FORMAT")
+        .and_then(|x| x.as_string())
+        .is_some_and(|s| s.trim().eq_ignore_ascii_case("UNSIGNED"));
+    let gen_scale = pr
+        .get("ANALOG", "GEN_SCALE")
+        .and_then(|x| x.first_f64())
+        .unwrap_or(1.0);
+    let scales = pr.f64s_continued("ANALOG", "SCALE").unwrap_or_default();
+    let offset_p = pr.get("ANALOG", "OFFSET");
+    if let Some(o) = offset_p
+        && matches!(o.data, crate::parameters::ParamData::Float(_))
+    {
+        warn(
+            w,
+            WarningKind::ParameterType,
+            "ANALOG:OFFSET is stored as float (the standard says int16); its values are used",
+        );
+    }
+    let offsets: Vec<f64> = match offset_p {
+        None => {
+            if nanalog > 0 {
+                warn(
+                    w,
+                    WarningKind::MissingParameter,
+                    "ANALOG:OFFSET is absent; 0 is used",
+                );
+            }
+            Vec::new()
+        }
+        Some(o) => {
+            let mut v: Vec<f64> = Vec::new();
+            let mut add = |p: &crate::parameters::Parameter| {
+                if unsigned && let Some(u) = p.as_u16s() {
+                    v.extend(u.iter().map(|&x| f64::from(x)));
+                } else {
+                    v.extend(p.as_f64s().unwrap_or_default());
+                }
+            };
+            add(o);
+            for k in 2.. {
+                match pr.get("ANALOG", &format!("OFFSET{k}")) {
+                    Some(p) => add(p),
+                    None => break,
+                }
+            }
+            v
+        }
+    };
+    let ch_offsets = (0..nanalog)
+        .map(|c| offsets.get(c).copied().unwrap_or(0.0))
+        .collect();
+    let ch_scales = (0..nanalog)
+        .map(|c| scales.get(c).copied().unwrap_or(1.0))
+        .collect();
+    (unsigned, gen_scale, ch_offsets, ch_scales)
 }
 
 /// A warning per non-empty label that several entries of `labels` share, naming them by
