@@ -151,6 +151,34 @@ fn default_huber_mm() -> f64 {
     10.0
 }
 
+/// An OpenSim model as the subject (`[model]`): its bodies, joints, markers and inertial
+/// parameters, and which of its bodies are armdyn's segments (docs/conventions.md §3.3).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// The `.osim` file, relative to the subject file.
+    pub osim: std::path::PathBuf,
+    /// The body that is the upper arm.
+    pub upper_arm: String,
+    /// The body that is the forearm.
+    pub forearm: String,
+    /// The body that is the hand (absent: the forearm's body carries the hand, as arm26's
+    /// `r_ulna_radius_hand`; the wrist then transmits only the external load).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand: Option<String>,
+    /// The body that is the thorax (absent: no shoulder angles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thorax: Option<String>,
+    /// Where the model's ground origin lies in the trials' lab frame, m (its axes are the
+    /// lab's): the markers are taken relative to it.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub ground_offset_m: [f64; 3],
+}
+
+fn is_zero3(v: &[f64; 3]) -> bool {
+    *v == [0.0; 3]
+}
+
 /// Tracking options (from the subject file's `[processing]` and `[kinematics]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingOptions {

@@ -71,12 +71,20 @@ pub enum PoseSource {
     Rotation,
     /// Plug-in Gait's upper body, constructed from each trial's markers (`[plug_in_gait]`).
     PlugInGait,
+    /// An OpenSim model's chain fitted to each trial's markers (`[model]`).
+    Model,
 }
 
 impl PoseSource {
-    /// Whether the trials pose the segments (no static trial is calibrated).
+    /// Whether the trials pose the segments from their files (ROTATION signals, Plug-in
+    /// Gait's construction): no static trial, and no in-memory trial.
     pub fn from_trials(self) -> bool {
-        self != PoseSource::Markers
+        matches!(self, PoseSource::Rotation | PoseSource::PlugInGait)
+    }
+
+    /// Whether a static trial calibrates the segments (markers on a static calibration).
+    pub fn needs_static(self) -> bool {
+        self == PoseSource::Markers
     }
 
     /// The subject-file table that chooses it, for messages.
@@ -87,6 +95,9 @@ impl PoseSource {
             PoseSource::PlugInGait => {
                 "[plug_in_gait] (Plug-in Gait's segments from each trial's markers)"
             }
+            PoseSource::Model => {
+                "[model] (an OpenSim model's chain fitted to each trial's markers)"
+            }
         }
     }
 
@@ -96,6 +107,7 @@ impl PoseSource {
             PoseSource::Markers => "its markers, on the static calibration",
             PoseSource::Rotation => "its ROTATION group",
             PoseSource::PlugInGait => "its markers and PROCESSING group",
+            PoseSource::Model => "its markers, on the model's chain",
         }
     }
 }
@@ -428,6 +440,10 @@ pub struct SubjectFile {
     /// static trial (docs/conventions.md §2.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plug_in_gait: Option<crate::config::PlugInGaitConfig>,
+    /// An OpenSim model as the subject (`[model]`): its chain tracks the trials' markers and its
+    /// bodies give the segment parameters; no static trial.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<crate::config::ModelConfig>,
     /// How the poses are found from the markers (`[kinematics]`: the solver and its joints).
     #[serde(default, skip_serializing_if = "is_default_kinematics")]
     pub kinematics: crate::config::KinematicsConfig,
@@ -533,7 +549,7 @@ impl SubjectFile {
     /// markers with these.
     pub fn tracking(&self) -> crate::config::TrackingOptions {
         crate::config::TrackingOptions {
-            chain: (self.kinematics.solver == crate::config::Solver::Chain)
+            chain: (self.kinematics.solver == crate::config::Solver::Chain || self.model.is_some())
                 .then(|| self.kinematics.clone()),
             ..self.processing.tracking()
         }
@@ -562,6 +578,7 @@ impl SubjectFile {
             poses: None,
             probing: None,
             plug_in_gait: None,
+            model: None,
             kinematics: Default::default(),
         }
     }
@@ -570,7 +587,9 @@ impl SubjectFile {
     /// trials themselves (`[poses]`: ROTATION signals; `[plug_in_gait]`: Plug-in Gait's
     /// construction from the markers, which wins over `[poses]`).
     pub fn pose_source(&self) -> PoseSource {
-        if self.plug_in_gait.is_some() {
+        if self.model.is_some() {
+            PoseSource::Model
+        } else if self.plug_in_gait.is_some() {
             PoseSource::PlugInGait
         } else if self.poses.is_some() {
             PoseSource::Rotation
@@ -865,7 +884,37 @@ impl SubjectFile {
         use crate::config::{KinematicsConfig, Solver};
         let err = |key: &str, msg: String| Err(ConfigError::new(file, key, msg));
         let k = &self.kinematics;
-        if k.solver == Solver::Segments {
+        if let Some(m) = &self.model {
+            if self.poses.is_some() || self.plug_in_gait.is_some() || self.probing.is_some() {
+                return err(
+                    "model",
+                    "[model] takes the segments, joints and markers from the OpenSim model: [poses], [plug_in_gait] and [probing] do not apply".into(),
+                );
+            }
+            if self.sides != [Side::Right] {
+                return err(
+                    "sides",
+                    "an OpenSim model is analysed as one right arm: give sides = [\"r\"] (a left-arm model is not read yet)".into(),
+                );
+            }
+            if k.joints != crate::config::JointDofs::default() || k.shoulder_translation {
+                return err(
+                    "kinematics.joints",
+                    "with [model] the joints are the model's own; [kinematics.joints] and shoulder_translation do not apply".into(),
+                );
+            }
+            if !m
+                .ground_offset_m
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= 100.0)
+            {
+                return err(
+                    "model.ground_offset_m",
+                    "give the ground's origin in the lab in metres, each within 100 m".into(),
+                );
+            }
+        }
+        if k.solver == Solver::Segments && self.model.is_none() {
             let d = KinematicsConfig::default();
             if k.shoulder_translation
                 || k.huber_mm != d.huber_mm

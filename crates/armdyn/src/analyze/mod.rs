@@ -30,6 +30,7 @@ pub mod load_axes;
 pub mod marker_positions;
 pub mod markers;
 pub mod methods;
+pub mod opensim_model;
 pub mod outputs;
 pub mod plug_in_gait;
 pub mod poses;
@@ -137,7 +138,7 @@ pub fn analyze_trial(
     options: &TrialOptions,
 ) -> Result<TrialResult, AnalyzeError> {
     match model.subject.pose_source() {
-        crate::subject::PoseSource::Markers => {
+        crate::subject::PoseSource::Markers | crate::subject::PoseSource::Model => {
             let (markers, analogs) = read_trial(model, trial)?;
             analyze_data(model, &markers, &analogs, options)
         }
@@ -300,6 +301,7 @@ fn analyze_with(
             quality: Vec::new(),
             suggested_lowpass_hz: quality::suggest_cutoff(markers, cal, &subject.labels),
             hand_load: hand_load(subject, cal, ext, analogs),
+            generalized: None,
         };
         // A segment calibrated but not tracked in this trial keeps its columns, empty.
         let untracked = |sequence| JointAngles {
@@ -374,6 +376,12 @@ fn analyze_with(
                 })
                 .collect()
         }));
+        // A model's generalized forces, from the joint loads on its joint axes.
+        arm.generalized = arm.poses.as_ref().and_then(|p| {
+            p.coordinates
+                .as_ref()
+                .map(|c| opensim_model::generalized_forces(c, p, &arm.loads))
+        });
         if !options.keep_poses {
             // Freed here, as the arm's other intermediate arrays are.
             arm.poses = None;

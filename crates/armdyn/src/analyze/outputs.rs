@@ -65,8 +65,40 @@ pub fn columns(result: &TrialResult) -> Vec<String> {
         }
         cols.extend(load_columns(arm.side));
         cols.extend(derived_load_columns(arm));
+        cols.extend(generalized_columns(arm));
     }
     cols
+}
+
+/// An OpenSim model's columns (`[model]`): per coordinate its value (`<name>_deg` or `_m`),
+/// then per coordinate its generalized force (`<name>_moment_Nm` or `_force_N`, OpenSim's
+/// `<name>_moment` / `_force` of its inverse dynamics).
+fn generalized_columns(arm: &ArmResult) -> Vec<String> {
+    let Some(g) = &arm.generalized else {
+        return Vec::new();
+    };
+    let unit = |r: bool, a: &'static str, b: &'static str| if r { a } else { b };
+    g.names
+        .iter()
+        .zip(&g.rotational)
+        .map(|(n, r)| format!("{n}_{}", unit(*r, "deg", "m")))
+        .chain(
+            g.names
+                .iter()
+                .zip(&g.rotational)
+                .map(|(n, r)| format!("{n}_{}", unit(*r, "moment_Nm", "force_N"))),
+        )
+        .collect()
+}
+
+/// Appends frame `k`'s values of [`generalized_columns`].
+fn push_generalized_values(arm: &ArmResult, k: usize, row: &mut Vec<f64>) {
+    if let Some(g) = &arm.generalized {
+        for (v, r) in g.values.iter().zip(&g.rotational) {
+            row.push(if *r { v[k].to_degrees() } else { v[k] });
+        }
+        row.extend(g.forces.iter().map(|f| f[k]));
+    }
 }
 
 /// The optional columns after an arm's loads (`[processing] normalise` and `power`): per
@@ -156,6 +188,7 @@ impl<'a> TableRows<'a> {
             }
             crate::output::push_load_values(&arm.loads, k, row);
             push_derived_values(&arm.loads, k, row);
+            push_generalized_values(arm, k, row);
         }
     }
 }

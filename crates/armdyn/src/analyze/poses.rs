@@ -640,6 +640,7 @@ impl PoseTrial {
             forearm,
             hand,
             warnings,
+            coordinates: None,
         })
     }
 }
@@ -1039,6 +1040,7 @@ pub fn pose_subject(
             warnings: Vec::new(),
             notes: Vec::new(),
             axis_warnings: Vec::new(),
+            model_chain: None,
         };
         model.parameters.push(ArmParameters::from(&bsp));
         model.lengths.push(lengths);

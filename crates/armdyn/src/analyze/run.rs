@@ -231,7 +231,8 @@ impl<'a> AnalysisRequest<'a> {
             subject.processing.point_units = Some(u);
         }
         let source = subject.pose_source();
-        let posed = source.from_trials();
+        // No static trial: the trials pose the segments, or a model gives them.
+        let posed = !source.needs_static();
         if trials.is_empty() {
             return Err(refuse(
                 names.trials,
@@ -268,7 +269,8 @@ impl<'a> AnalysisRequest<'a> {
                 ));
             }
             for (i, t) in trials.iter().enumerate() {
-                if let TrialSource::Data { markers, .. } = t.source {
+                if let (true, TrialSource::Data { markers, .. }) = (source.from_trials(), t.source)
+                {
                     return Err(refuse(
                         &format!("{}[{i}]", names.trials),
                         format!(
@@ -437,6 +439,9 @@ impl<'a> Analysis<'a> {
     /// trials built from the first trial's poses (its lengths).
     pub fn model(&self) -> Result<SubjectModel, AnalyzeError> {
         let Some(static_trial) = self.static_trial else {
+            if self.subject.pose_source() == crate::subject::PoseSource::Model {
+                return super::opensim_model::model_subject(&self.subject, &self.subject_path);
+            }
             return poses::pose_subject(&self.subject, &self.subject_path, &self.paths[0]);
         };
         let mut input = match static_trial {

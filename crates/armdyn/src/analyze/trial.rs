@@ -239,6 +239,8 @@ pub struct ArmResult {
     /// The force/torque sensor's load on the hand as the dynamics applied it, physical lab
     /// (`None`: no sensor on this arm).
     pub hand_load: Option<HandLoad>,
+    /// An OpenSim model's coordinates and generalized forces (`[model]`).
+    pub generalized: Option<super::opensim_model::GeneralizedForces>,
 }
 
 /// The external load on an arm's hand from its force/torque sensor, per frame, in the

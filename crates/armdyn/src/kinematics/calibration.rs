@@ -60,6 +60,9 @@ pub struct Calibration {
     pub notes: Vec<String>,
     /// Landmark pairs that define an axis poorly ([`axis_pair_check`]).
     pub axis_warnings: Vec<crate::warning::Warning>,
+    /// The model's own chain when the subject is an OpenSim model (`[model]`): the chain
+    /// solver then fits it instead of armdyn's joints.
+    pub model_chain: Option<Box<crate::kinematics::chain::ModelChain>>,
 }
 
 impl Calibration {
@@ -595,6 +598,7 @@ fn calibrate_inner(
         }
     };
     Ok(Calibration {
+        model_chain: None,
         side,
         mirror,
         thorax,

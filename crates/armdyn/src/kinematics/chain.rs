@@ -291,6 +291,20 @@ fn apply_step(
     }
 }
 
+/// A model's chain whose bodies carry armdyn's segments (an OpenSim model as the subject):
+/// the chain with its markers left out (the trial's are attached per segment), its reference
+/// state, and per segment (thorax, upper arm, forearm, hand) its body and its anatomical frame
+/// in that body (the joint's child frame: origin at the joint centre).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelChain {
+    /// The chain, without markers.
+    pub chain: ChainModel,
+    /// The model's default state (the first guess).
+    pub state: ChainState,
+    /// Per segment, thorax, upper arm, forearm, hand: its body and anatomical frame in it.
+    pub segments: [Option<(usize, Isometry3<f64>)>; 4],
+}
+
 /// Why a chain could not be built or solved.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ChainError {
@@ -703,6 +717,11 @@ impl ChainSolver {
             }
         }
         (missing, out)
+    }
+
+    /// The coordinate unknown `p` solves for (`None`: a ball's).
+    pub fn coordinate_of(&self, p: usize) -> Option<usize> {
+        self.param_of.iter().position(|&q| q == Some(p))
     }
 
     /// The name of unknown `p`: its coordinate's, or `<ball> rotation`.

@@ -134,6 +134,39 @@ pub struct TrialPoses {
     pub hand: Option<SegmentTrack>,
     /// What was filled, left out or could not be tracked.
     pub warnings: Vec<Warning>,
+    /// The model's coordinates and joint axes per frame (an OpenSim model as the subject).
+    pub coordinates: Option<CoordinateTrack>,
+}
+
+/// A model's coordinates over a trial, with the lab axes of the joint steps they drive (for
+/// the generalized forces).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateTrack {
+    /// Coordinate names, the model's order.
+    pub names: Vec<String>,
+    /// Rotational (rad) or translational (m), per coordinate.
+    pub rotational: Vec<bool>,
+    /// Values per coordinate and frame, rad or m (NaN where untracked).
+    pub values: Vec<Vec<f64>>,
+    /// The steps the coordinates drive.
+    pub steps: Vec<DrivenStep>,
+}
+
+/// One joint step driven by a coordinate, over a trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrivenStep {
+    /// The coordinate.
+    pub coordinate: usize,
+    /// The segment whose proximal joint the step belongs to.
+    pub segment: SegmentKind,
+    /// d(step)/d(coordinate).
+    pub scale: f64,
+    /// A rotation (about `axis` through `point`) or a translation (along `axis`).
+    pub rotation: bool,
+    /// The step's unit axis per frame, lab.
+    pub axis: Vec<Vector3<f64>>,
+    /// A point of the axis per frame, lab, m.
+    pub point: Vec<Vector3<f64>>,
 }
 
 impl TrialPoses {
@@ -152,6 +185,15 @@ impl TrialPoses {
 
     /// Keeps the frames `a..a + n` of every segment (cropping after an analysis over a margin).
     pub fn trim(&mut self, a: usize, n: usize) {
+        if let Some(c) = &mut self.coordinates {
+            for v in &mut c.values {
+                trim(v, a, n);
+            }
+            for s in &mut c.steps {
+                trim(&mut s.axis, a, n);
+                trim(&mut s.point, a, n);
+            }
+        }
         for t in [
             self.thorax.as_mut(),
             self.clavicle.as_mut(),
@@ -292,8 +334,10 @@ pub fn track(
         timeline: trial.timeline(),
         min_markers: if opts.chain.is_some() { 1 } else { 3 },
     };
+    let mut coordinates = None;
     let (thorax, upper_arm, forearm, hand) = if let Some(cfg) = &opts.chain {
         let c = ctx.track_chain(cfg, &mut prep, &mut warnings)?;
+        coordinates = c.coordinates;
         (c.thorax, c.upper_arm, c.forearm, c.hand)
     } else {
         let thorax = match &cal.thorax {
@@ -332,6 +376,7 @@ pub fn track(
         forearm,
         hand,
         warnings,
+        coordinates,
     })
 }
 

@@ -503,3 +503,108 @@ fn a_spline_in_a_custom_joint_is_refused_by_element_and_line() {
     let (element, line, _) = refusal(OsimModel::parse(&xml, Path::new("s.osim")).unwrap_err());
     assert_eq!((element.as_str(), line), ("NaturalCubicSpline", 14));
 }
+
+/// The subject file of OpenSim's arm26 tutorial as the subject: the model's chain, markers and
+/// inertial parameters; its ground 0.8 m above the tutorial's markers (the tutorial's TRC was
+/// recorded for arm26 before OpenSim 4 added the `offset` weld); gravity the model's.
+fn arm26_subject(osim: &Path, lowpass_hz: f64) -> armdyn::subject::SubjectFile {
+    let text = format!(
+        "id = \"arm26\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\
+         gravity = [0.0, -9.8066, 0.0]\n\
+         [model]\nosim = {:?}\nthorax = \"base\"\nupper_arm = \"r_humerus\"\nforearm = \"r_ulna_radius_hand\"\n\
+         ground_offset_m = [0.0, -0.8, 0.0]\n\
+         [processing]\nlowpass_hz = {lowpass_hz}\n",
+        osim.display().to_string()
+    );
+    armdyn::subject::SubjectFile::from_toml(&text, Path::new("arm26.toml")).unwrap()
+}
+
+/// OpenSim's arm26 tutorial from its own markers: `arm26.osim` as the subject, its TRC as the
+/// trial, through the one trial run. The joint angles are OpenSim's inverse kinematics (the
+/// shipped `.mot`) and the moments its inverse dynamics (the shipped
+/// `FilteredResults/arm26_InverseDynamics.sto`, coordinates low-passed at 6 Hz).
+#[test]
+fn arm26_from_its_markers() {
+    let (Some(osim), Some(trc), Some(mot), Some(sto)) = (
+        arm26_path(),
+        shared_file("data/opensim-arm26/arm26_elbow_flex.trc"),
+        shared_file("data/opensim-arm26/arm26_InverseKinematics.mot"),
+        shared_file("data/opensim-arm26/FilteredResults/arm26_InverseDynamics.sto"),
+    ) else {
+        return;
+    };
+    let (ik_cols, ik) = read_mot(&mot);
+    let (id_cols, id) = read_mot(&sto);
+    let col = |cols: &[String], name: &str| cols.iter().position(|c| c == name).unwrap();
+    let mut report = Vec::new();
+    for lowpass in [0.0, 6.0] {
+        let subject = arm26_subject(&osim, lowpass);
+        let mut request = armdyn::analyze::run::AnalysisRequest::new(
+            subject,
+            Path::new("arm26.toml"),
+            armdyn::analyze::run::ArgNames::CLI,
+        );
+        request.trials = vec![armdyn::analyze::run::TrialInput::file(&trc)];
+        let analysis = request.validate().unwrap();
+        let model = analysis.model().unwrap();
+        let r = analysis.run_trial(&model, 0).unwrap().result;
+        let (cols, rows) = armdyn::analyze::outputs::table(&r);
+        assert_eq!(rows.len(), ik.len());
+        for (coord, unit, golden, gcols, what) in [
+            ("r_shoulder_elev", "deg", &ik, &ik_cols, "angle"),
+            ("r_elbow_flex", "deg", &ik, &ik_cols, "angle"),
+            ("r_shoulder_elev", "moment_Nm", &id, &id_cols, "moment"),
+            ("r_elbow_flex", "moment_Nm", &id, &id_cols, "moment"),
+        ] {
+            let ours = col(&cols, &format!("{coord}_{unit}"));
+            let theirs = col(
+                gcols,
+                &if what == "angle" {
+                    coord.to_string()
+                } else {
+                    format!("{coord}_moment")
+                },
+            );
+            let peak = golden.iter().map(|r| r[theirs].abs()).fold(0.0, f64::max);
+            let diff = |range: std::ops::Range<usize>| {
+                let d: Vec<f64> = range
+                    .map(|k| (rows[k][ours] - golden[k][theirs]).abs())
+                    .collect();
+                let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+                (rms, d.iter().copied().fold(0.0, f64::max))
+            };
+            let (rms_mid, max_mid) = diff(5..118);
+            let (rms_all, max_all) = diff(0..rows.len());
+            eprintln!(
+                "lowpass {lowpass} Hz, {coord} {what}: frames 5–117 RMS {rms_mid:.4}, max {max_mid:.4} ({:.2} % of peak {peak:.3}); all frames RMS {rms_all:.4}, max {max_all:.4} ({:.2} %)",
+                100.0 * max_mid / peak,
+                100.0 * max_all / peak
+            );
+            let mid = if what == "angle" {
+                max_mid
+            } else {
+                max_mid / peak
+            };
+            report.push((lowpass, coord, what, mid, rms_mid / peak));
+        }
+    }
+    for (lowpass, coord, what, mid, rms) in &report {
+        if *lowpass == 6.0 && *what == "moment" {
+            assert!(*rms < 0.01, "{coord}: RMS {:.2} % of peak", 100.0 * rms);
+        }
+        // The angles, unfiltered: OpenSim's inverse kinematics of the same markers (the shipped
+        // file is at OpenSim's default accuracy, 1e-5; measured ≤ 0.0045°).
+        if *lowpass == 0.0 && *what == "angle" {
+            assert!(*mid < 0.01, "{coord}: {mid}°");
+        }
+        // The moments with the 6 Hz filter, frames 5–117: RMS within 1 % of their peak
+        // (measured 0.34 % shoulder, 0.25 % elbow), the largest difference within 1.5 %
+        // (measured 0.98 %, 1.08 %). What remains is the filter: OpenSim low-passes the
+        // coordinates (a 3rd-order IIR Butterworth run both ways, after padding) and
+        // differentiates quintic GCV splines; armdyn low-passes the markers (2nd-order
+        // Butterworth both ways, Winter's cutoff correction) and differentiates the poses.
+        if *lowpass == 6.0 && *what == "moment" {
+            assert!(*mid < 0.015, "{coord}: {:.2} % of peak", 100.0 * mid);
+        }
+    }
+}

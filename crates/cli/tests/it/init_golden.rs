@@ -7,8 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::common::{armdyn, data, shared, stderr};
+use crate::common::armdyn;
 use crate::init::{plate_trial, prefixed_trial};
+use armdyn_testkit::{data, shared, stderr};
 
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/init");
 

@@ -46,6 +46,21 @@ pub(super) struct ChainTracks {
     pub upper_arm: SegmentTrack,
     pub forearm: SegmentTrack,
     pub hand: Option<SegmentTrack>,
+    /// A model's coordinates (an OpenSim model as the subject).
+    pub coordinates: Option<super::CoordinateTrack>,
+}
+
+/// Where each link's segment sits in the chain: its body and its anatomical frame there.
+type Placement = Vec<(usize, Isometry3<f64>)>;
+
+/// The index of a segment in [`crate::kinematics::chain::ModelChain::segments`].
+fn slot(kind: SegmentKind) -> usize {
+    match kind {
+        SegmentKind::Thorax => 0,
+        SegmentKind::UpperArm => 1,
+        SegmentKind::Forearm => 2,
+        _ => 3,
+    }
 }
 
 fn rotation_step(axis: usize, drive: Drive) -> Step {
@@ -123,7 +138,16 @@ impl SegmentContext<'_> {
                 ball: None,
             });
         }
-        let (model, state0) = self.chain_model(cfg, &mut links);
+        let (model, state0, placement) = match &self.cal.model_chain {
+            Some(mc) => self.model_chain(mc, &mut links)?,
+            None => {
+                let (m, s) = self.chain_model(cfg, &mut links);
+                let p = (0..links.len())
+                    .map(|i| (i, Isometry3::identity()))
+                    .collect();
+                (m, s, p)
+            }
+        };
         let mut solver = ChainSolver::new(
             model,
             SolverOptions {
@@ -137,7 +161,37 @@ impl SegmentContext<'_> {
                 "the trial's markers (all of them seen) leave {e}; give the segment more markers, or fewer degrees of freedom in [kinematics.joints]"
             ))
         })?;
-        self.solve_frames(&mut solver, &links, state0, warnings)
+        self.solve_frames(&mut solver, &links, &placement, state0, warnings)
+    }
+
+    /// The model's chain with the links' markers on their segments' bodies.
+    fn model_chain(
+        &self,
+        mc: &crate::kinematics::chain::ModelChain,
+        links: &mut [Link],
+    ) -> Result<(ChainModel, ChainState, Placement), KinematicsError> {
+        let mut model = mc.chain.clone();
+        model.markers.clear();
+        let mut placement = Vec::with_capacity(links.len());
+        for link in links.iter_mut() {
+            let Some((body, frame)) = mc.segments[slot(link.seg.kind)] else {
+                return Err(self.chain_error(format!(
+                    "the model maps no body to the {}",
+                    link.seg.kind.name()
+                )));
+            };
+            link.first = model.markers.len();
+            for (n, l) in link.cluster.names.iter().zip(&link.cluster.local) {
+                model.markers.push(ChainMarker {
+                    name: n.clone(),
+                    body,
+                    local: (frame * nalgebra::Point3::from(*l)).coords,
+                    weight: 1.0,
+                });
+            }
+            placement.push((body, frame));
+        }
+        Ok((model, mc.state.clone(), placement))
     }
 
     fn chain_error(&self, message: String) -> KinematicsError {
@@ -317,9 +371,11 @@ impl SegmentContext<'_> {
         &self,
         solver: &mut ChainSolver,
         links: &[Link],
+        placement: &[(usize, Isometry3<f64>)],
         state0: ChainState,
         warnings: &mut Vec<Warning>,
     ) -> Result<ChainTracks, KinematicsError> {
+        let model_chain = self.cal.model_chain.is_some();
         let n = self.trial.frame_count();
         let nan3 = Vector3::repeat(f64::NAN);
         let mut tracks: Vec<SegmentTrack> = links
@@ -339,6 +395,7 @@ impl SegmentContext<'_> {
         let mut state = state0.clone();
         let mut previous = state0.clone();
         let mut reseed = true;
+        let mut coordinates = model_chain.then(|| coordinate_track(solver, links, placement, n));
         let mut failed: Vec<usize> = Vec::new();
         for k in 0..n {
             for l in links {
@@ -348,7 +405,9 @@ impl SegmentContext<'_> {
             }
             if reseed {
                 state.clone_from(&state0);
-                self.seed(links, &mut state, k);
+                if !model_chain {
+                    self.seed(links, &mut state, k);
+                }
             }
             previous.clone_from(&state);
             let fit = solver.solve(&mut state, &observed);
@@ -367,8 +426,12 @@ impl SegmentContext<'_> {
             }
             reseed = false;
             let predicted = solver.predicted();
+            if let Some(c) = &mut coordinates {
+                record(solver, links, placement, &state, c, k);
+            }
             for (i, (l, t)) in links.iter().zip(tracks.iter_mut()).enumerate() {
-                let body = &solver.poses()[i];
+                let (b, frame) = placement[i];
+                let body = solver.poses()[b] * frame;
                 t.rotation[k] = body.rotation.to_rotation_matrix().into_inner();
                 t.origin[k] = body.translation.vector;
                 let (mut ss, mut m) = (0.0, 0usize);
@@ -432,7 +495,68 @@ impl SegmentContext<'_> {
             upper_arm,
             forearm,
             hand: it.next(),
+            coordinates,
         })
+    }
+}
+
+/// An empty (NaN) track of the model's coordinates and of the joint steps they drive on the
+/// links' bodies (the steps of other bodies carry no load armdyn computes).
+fn coordinate_track(
+    solver: &ChainSolver,
+    links: &[Link],
+    placement: &[(usize, Isometry3<f64>)],
+    n: usize,
+) -> super::CoordinateTrack {
+    let m = solver.model();
+    let mut steps = Vec::new();
+    for (l, (b, _)) in links.iter().zip(placement) {
+        for (param, scale, rotation, _, _) in solver.joint_axes(*b) {
+            if scale == 0.0 {
+                continue;
+            }
+            if let Some(c) = solver.coordinate_of(param) {
+                steps.push(super::DrivenStep {
+                    coordinate: c,
+                    segment: l.seg.kind,
+                    scale,
+                    rotation,
+                    axis: vec![Vector3::repeat(f64::NAN); n],
+                    point: vec![Vector3::repeat(f64::NAN); n],
+                });
+            }
+        }
+    }
+    super::CoordinateTrack {
+        names: m.coordinates.iter().map(|c| c.name.clone()).collect(),
+        rotational: m.coordinates.iter().map(|c| c.rotational).collect(),
+        values: vec![vec![f64::NAN; n]; m.coordinates.len()],
+        steps,
+    }
+}
+
+/// Frame `k`'s coordinates and driven steps (in [`coordinate_track`]'s order).
+fn record(
+    solver: &ChainSolver,
+    links: &[Link],
+    placement: &[(usize, Isometry3<f64>)],
+    state: &ChainState,
+    c: &mut super::CoordinateTrack,
+    k: usize,
+) {
+    for (v, q) in c.values.iter_mut().zip(&state.q) {
+        v[k] = *q;
+    }
+    let mut i = 0;
+    for (_, (b, _)) in links.iter().zip(placement) {
+        for (param, scale, _, axis, point) in solver.joint_axes(*b) {
+            if scale == 0.0 || solver.coordinate_of(param).is_none() {
+                continue;
+            }
+            c.steps[i].axis[k] = axis;
+            c.steps[i].point[k] = point;
+            i += 1;
+        }
     }
 }
 
