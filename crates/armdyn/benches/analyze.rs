@@ -143,6 +143,7 @@ fn main() {
         t_chain_all,
         n as f64 / t_chain_all / 1e3
     );
+    opensim_ratio();
     if std::env::var_os("ARMDYN_BENCH_NO_FILES").is_some() {
         return;
     }
@@ -232,4 +233,43 @@ fn main() {
         n as f64 / t_chain_e2e / 1e3
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The chain against OpenSim 4.6's inverse kinematics on the same frames: the virtual-lab case
+/// of `dev/opensim_ik/` (armdyn's chain built in OpenSim, the same 201 frames of 13 markers,
+/// least squares); OpenSim's time is the one its script measured (`ik.json`, the solver alone,
+/// best of 3), armdyn's the chain's tracking of the same file (best of 20).
+fn opensim_ratio() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("dev/opensim_ik/virtual_lab");
+    let Ok(text) = std::fs::read_to_string(dir.join("ik.json")) else {
+        return;
+    };
+    let golden: serde_json::Value = serde_json::from_str(&text).expect("ik.json");
+    let opensim = golden["timing"]["frames_per_s"].as_f64().expect("timing");
+    let cfg: SynthConfig = toml::from_str(
+        "duration_s = 2.0\nmarker_noise_mm = 0.5\niro_deg = 30\n[soft_tissue]\namplitude_mm = 5.0",
+    )
+    .expect("config");
+    let lab = virtual_lab(&cfg, Path::new("<bench>")).expect("virtual lab");
+    let mut subject = lab.subject.clone();
+    subject.kinematics.solver = armdyn::config::Solver::Chain;
+    subject.kinematics.huber_mm = 0.0;
+    subject.processing.lowpass_hz = 0.0;
+    let opts = subject.tracking();
+    let markers = armdyn::kinematics::markers::MarkerData::read(&dir.join("markers.trc"), None)
+        .expect("markers.trc");
+    let cal = calibrate(
+        &lab.static_markers,
+        armdyn::model::Side::Right,
+        &lab.subject.labels,
+        Default::default(),
+    )
+    .expect("calibrate");
+    let (t, _) = best(20, || track(&cal, &markers, &lab.subject.labels, &opts).expect("chain"));
+    let n = markers.frame_count() as f64;
+    println!(
+        "chain vs OpenSim IK on the same {n} frames: {:.0} frames/s vs {opensim:.0} frames/s (OpenSim 4.6, ik.json) = {:.0}x",
+        n / t,
+        n / t / opensim
+    );
 }
