@@ -265,7 +265,9 @@ fn opensim_ratio() {
         Default::default(),
     )
     .expect("calibrate");
-    let (t, _) = best(20, || track(&cal, &markers, &lab.subject.labels, &opts).expect("chain"));
+    let (t, _) = best(20, || {
+        track(&cal, &markers, &lab.subject.labels, &opts).expect("chain")
+    });
     let n = markers.frame_count() as f64;
     println!(
         "chain vs OpenSim IK on the same {n} frames: {:.0} frames/s vs {opensim:.0} frames/s (OpenSim 4.6, ik.json) = {:.0}x",

@@ -343,7 +343,7 @@ impl Default for SolverOptions {
         SolverOptions {
             huber_m: None,
             max_iterations: 50,
-            tolerance: 1e-10,
+            tolerance: 1e-8,
         }
     }
 }
@@ -635,6 +635,12 @@ impl ChainSolver {
                 self.work = Some(ch.unpack());
                 small = self.g.amax() < self.options.tolerance;
                 self.step_state(state);
+                if small {
+                    // Converged: the step is below the tolerance; take it unchecked.
+                    std::mem::swap(state, &mut self.trial);
+                    moved = true;
+                    break;
+                }
                 let mut trial = std::mem::take(&mut self.trial);
                 self.forward(&trial);
                 let c = self.cost(observed);
@@ -658,6 +664,7 @@ impl ChainSolver {
             }
         }
         self.forward(state);
+        cost = self.cost(observed);
         let mut ss = 0.0;
         for (p, x) in self.predicted.iter().zip(observed) {
             if x.x.is_finite() {
