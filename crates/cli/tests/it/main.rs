@@ -8,6 +8,7 @@ mod files;
 mod guide;
 mod init;
 mod init_golden;
+mod opensim_model;
 mod plug_in_gait;
 mod posed_study;
 mod poses;

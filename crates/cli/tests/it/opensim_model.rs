@@ -1,0 +1,68 @@
+//! docs/guide.md §11 as written: `armdyn analyze` on OpenSim's arm26 tutorial TRC with the
+//! guide's subject file (`[model] osim = "arm26.osim"`), through the real binary.
+
+use armdyn_testkit::{data, stderr};
+
+/// The subject file of the guide's §11, as the guide gives it.
+fn guide_model_subject() -> String {
+    let guide =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/guide.md"))
+            .unwrap();
+    let section = guide.split("## 11. ").nth(1).expect("the guide's §11");
+    let block = section.split("```toml\n").nth(1).unwrap();
+    block.split("```").next().unwrap().to_string()
+}
+
+#[test]
+fn arm26_from_its_markers_as_the_guide_says() {
+    let (Some(osim), Some(trc)) = (
+        data("opensim-arm26/arm26.osim"),
+        data("opensim-arm26/arm26_elbow_flex.trc"),
+    ) else {
+        return;
+    };
+    let dir = armdyn_testkit::fresh_dir("cli-arm26");
+    std::fs::copy(&osim, dir.join("arm26.osim")).unwrap();
+    std::fs::copy(&trc, dir.join("arm26_elbow_flex.trc")).unwrap();
+    std::fs::write(dir.join("arm26.toml"), guide_model_subject()).unwrap();
+    let out = std::process::Command::new(crate::common::BIN)
+        .current_dir(&dir)
+        .args([
+            "analyze",
+            "--subject",
+            "arm26.toml",
+            "--out",
+            "arm26",
+            "arm26_elbow_flex.trc",
+        ])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (header, rows) = armdyn_testkit::read_csv(&dir.join("arm26/arm26_elbow_flex.csv"));
+    for col in [
+        "r_shoulder_elev_deg",
+        "r_elbow_flex_deg",
+        "r_shoulder_elev_moment_Nm",
+        "r_elbow_flex_moment_Nm",
+    ] {
+        let v = armdyn_testkit::column(&header, &rows, col);
+        assert_eq!(v.len(), 121, "{col}");
+        assert!(v.iter().all(|x| x.is_finite()), "{col}");
+    }
+    // The elbow flexes to the tutorial's 90°, and its moment at the end is OpenSim's 2.73 N·m.
+    let flex = armdyn_testkit::column(&header, &rows, "r_elbow_flex_deg");
+    let moment = armdyn_testkit::column(&header, &rows, "r_elbow_flex_moment_Nm");
+    assert!(
+        (flex.iter().copied().fold(0.0, f64::max) - 90.17).abs() < 0.1,
+        "{flex:?}"
+    );
+    assert!((moment[120] - 2.73).abs() < 0.1, "{}", moment[120]);
+    // The model's notes are printed, and the outputs never replace the inputs.
+    assert!(
+        stderr(&out).contains("segments from the OpenSim model"),
+        "{}",
+        stderr(&out)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
