@@ -566,7 +566,9 @@ impl ChainSolver {
                     let pb = self.columns[cb].param;
                     let v = w * ja.dot(&self.jm[b]);
                     self.h[(pa, pb)] += v;
-                    if pa != pb {
+                    // The pair (b, a) once more: mirrored, or on the diagonal when one
+                    // coordinate drives both columns (a coupling).
+                    if pa != pb || a != b {
                         self.h[(pb, pa)] += v;
                     }
                 }
@@ -946,6 +948,60 @@ mod tests {
             let fd = (s.predicted[1] - p0[1]) / h;
             assert_relative_eq!(s.g[p], fd.x, epsilon = 1e-6);
         }
+    }
+
+    #[test]
+    fn a_coupled_coordinate_counts_both_of_its_columns() {
+        // One coordinate turns the body about Z and, at half the rate, about X (a linear
+        // coupling, OpenSim's LinearFunction): H = |dp/dq|² for the one marker.
+        let m = ChainModel {
+            bodies: vec![Body {
+                name: "b".into(),
+                parent: None,
+                joint: "j".into(),
+                steps: vec![
+                    Step::Rotation {
+                        axis: Vector3::z_axis(),
+                        drive: Drive::coordinate(0),
+                    },
+                    Step::Rotation {
+                        axis: Vector3::x_axis(),
+                        drive: Drive::Coordinate {
+                            index: 0,
+                            scale: 0.5,
+                            offset: 0.1,
+                        },
+                    },
+                ],
+            }],
+            coordinates: vec![Coordinate {
+                name: "q".into(),
+                rotational: true,
+                free: true,
+            }],
+            balls: vec![],
+            markers: vec![ChainMarker {
+                name: "M".into(),
+                body: 0,
+                local: Vector3::new(0.1, -0.3, 0.05),
+                weight: 1.0,
+            }],
+        };
+        let mut s = ChainSolver::new(m, SolverOptions::default()).unwrap();
+        let st = ChainState {
+            q: vec![0.4],
+            balls: vec![],
+        };
+        s.forward(&st);
+        let p0 = s.predicted[0];
+        s.normal_equations(&[p0]);
+        let h = 1e-7;
+        s.forward(&ChainState {
+            q: vec![0.4 + h],
+            balls: vec![],
+        });
+        let fd = (s.predicted[0] - p0) / h;
+        assert_relative_eq!(s.h[(0, 0)], fd.norm_squared(), max_relative = 1e-6);
     }
 
     #[test]

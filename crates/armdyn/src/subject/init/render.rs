@@ -235,7 +235,13 @@ impl Proposal {
     /// The header of table `t`, commented out unless `open`.
     fn header(&self, d: &mut Draft, t: &str, open: bool) {
         d.line("");
-        match self.sensor.as_ref().map(|s| s.plate.as_ref()) {
+        // The sensor proposal's note belongs above its own table only.
+        let sensor = if t == "sensor" {
+            self.sensor.as_ref()
+        } else {
+            None
+        };
+        match sensor.map(|s| s.plate.as_ref()) {
             Some(Some(plate)) => d.line(&format!(
                 "# Proposed from force platform {} (not in the floor): its channels, and its axes and origin from FORCE_PLATFORM:CORNERS and ORIGIN; check the side, then uncomment.",
                 plate.number
