@@ -132,21 +132,25 @@ pub fn model_subject(
                 origin: pose.translation.vector,
             },
         });
-        if let Some(b) = osim.bodies.iter().find(|b| b.name == *name) {
-            if *kind != SegmentKind::Thorax {
-                let r = frame.rotation.to_rotation_matrix().into_inner();
-                let p = armdyn_bsp::SegmentParameters::explicit(
-                    b.mass_kg,
-                    r.transpose() * (b.mass_center_m - frame.translation.vector),
-                    r.transpose() * b.inertia_kg_m2 * r,
-                )
-                .map_err(|e| err(key, format!("body '{name}': {e}")))?;
-                inertial[slot] = InertialParameters {
-                    mass_kg: p.mass_kg,
-                    com_m: p.com_m,
-                    inertia_kgm2: p.inertia_kgm2,
-                };
-            }
+        // The arm's segments' inertial parameters (the thorax carries none of the arm's).
+        let body = osim
+            .bodies
+            .iter()
+            .find(|b| b.name == *name)
+            .filter(|_| *kind != SegmentKind::Thorax);
+        if let Some(b) = body {
+            let r = frame.rotation.to_rotation_matrix().into_inner();
+            let p = armdyn_bsp::SegmentParameters::explicit(
+                b.mass_kg,
+                r.transpose() * (b.mass_center_m - frame.translation.vector),
+                r.transpose() * b.inertia_kg_m2 * r,
+            )
+            .map_err(|e| err(key, format!("body '{name}': {e}")))?;
+            inertial[slot] = InertialParameters {
+                mass_kg: p.mass_kg,
+                com_m: p.com_m,
+                inertia_kgm2: p.inertia_kgm2,
+            };
         }
         segments[slot] = Some((index, frame));
     }

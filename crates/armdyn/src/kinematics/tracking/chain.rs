@@ -75,9 +75,9 @@ const ZXY: [(usize, Dof); 3] = [(2, Dof::Fe), (0, Dof::Aa), (1, Dof::Rot)];
 
 impl SegmentContext<'_> {
     /// The segments' markers prepared for the chain (fewer than 3 allowed).
-    fn prepare_link<'s>(
+    fn prepare_link(
         &self,
-        seg: &'s SegmentCalibration,
+        seg: &SegmentCalibration,
         required: bool,
         taken: &[String],
         prep: &mut super::MarkerPreparation,
@@ -337,10 +337,8 @@ impl SegmentContext<'_> {
                 }
             }
             let fit = fit_rigid(&l, &o).ok();
-            if i == 0 {
-                if let Some(f) = &fit {
-                    state.q[..3].copy_from_slice(f.translation.as_slice());
-                }
+            if let (0, Some(f)) = (i, &fit) {
+                state.q[..3].copy_from_slice(f.translation.as_slice());
             }
             let r = fit.map(|f| f.rotation);
             if let (Some(r), Some(b)) = (r, link.ball) {
