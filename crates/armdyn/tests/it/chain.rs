@@ -5,7 +5,7 @@
 //! angles are recovered to rounding: measured ≤ 1.9e-12°, tolerance 1e-10°; the loads equal
 //! the segment-wise fit's to 7e-13 of their peak, tolerance 1e-11.
 
-use armdyn::analyze::{StaticTrial, TrialOptions, TrialResult, analyze_data, calibrate_subject};
+use armdyn::analyze::{TrialOptions, TrialResult, analyze_data};
 use armdyn::config::Solver;
 use armdyn::subject::SubjectFile;
 use armdyn::synth::{SynthConfig, VirtualLab, virtual_lab};
@@ -46,57 +46,6 @@ sway_deg = [3.0, 2.0, 4.0]
     c
 }
 
-/// RMS angle errors (degrees, [joint][fe, aa, rot]) and RMS moment errors (% of peak,
-/// [shoulder, elbow]) of `r` against the lab's truth, the four frames at each end left out
-/// (one-sided differences there).
-fn errors(lab: &VirtualLab, r: &TrialResult) -> ([[f64; 3]; 3], [f64; 2]) {
-    let arm = &r.arms[0];
-    let truth = &lab.trial.trajectory.angles;
-    let n = truth.len();
-    let mut angles = [[0.0; 3]; 3];
-    for (j, ours) in [
-        arm.shoulder.as_ref().unwrap(),
-        &arm.elbow,
-        arm.wrist.as_ref().unwrap(),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        for (c, out) in angles[j].iter_mut().enumerate() {
-            let sq: f64 = (4..n - 4)
-                .map(|k| {
-                    let t = [truth[k].shoulder, truth[k].elbow, truth[k].wrist][j][c].angle;
-                    (ours.angles[k][c] - t).to_degrees().powi(2)
-                })
-                .sum();
-            *out = (sq / (n - 8) as f64).sqrt();
-        }
-    }
-    let mut loads = [0.0; 2];
-    for (out, joint) in loads
-        .iter_mut()
-        .zip([armdyn::model::Joint::Shoulder, armdyn::model::Joint::Elbow])
-    {
-        let (o, t) = (
-            arm.loads.joint(joint).unwrap(),
-            lab.trial.loads.joint(joint).unwrap(),
-        );
-        let peak = t
-            .moment_anatomical
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.norm()));
-        let sq: f64 = (4..n - 4)
-            .map(|k| {
-                (o.moment_anatomical[k] - t.moment_anatomical[k])
-                    .norm()
-                    .powi(2)
-            })
-            .sum();
-        *out = 100.0 * (sq / (n - 8) as f64).sqrt() / peak;
-    }
-    (angles, loads)
-}
-
 fn subject(lab: &VirtualLab, solver: Solver, lowpass_hz: f64) -> SubjectFile {
     let mut s = lab.subject.clone();
     s.processing.lowpass_hz = lowpass_hz;
@@ -108,7 +57,7 @@ fn subject(lab: &VirtualLab, solver: Solver, lowpass_hz: f64) -> SubjectFile {
 fn the_chain_recovers_exact_markers() {
     let lab = virtual_lab(&movement(0.0, 0.0), Path::new("<test>")).unwrap();
     let r = analysed(&lab, &subject(&lab, Solver::Chain, 0.0));
-    let (a, _) = errors(&lab, &r);
+    let (a, _) = crate::common::truth_errors(&lab, &r);
     eprintln!("chain on exact markers: angles {a:?}°");
     assert!(a.iter().flatten().all(|e| *e < 1e-10), "{a:?}");
     // The loads are the segment-wise fit's (both exact; the sensor's noise is in both).
@@ -140,7 +89,7 @@ fn the_chain_against_skin_motion() {
     let mut rows = Vec::new();
     for solver in [Solver::Segments, Solver::Chain] {
         let r = analysed(&lab, &subject(&lab, solver, 6.0));
-        let (a, l) = errors(&lab, &r);
+        let (a, l) = crate::common::truth_errors(&lab, &r);
         for j in 0..3 {
             eprintln!(
                 "{solver:?}, 10 mm skin motion, {} fe/aa/rot RMS error {:.2?}°",
@@ -241,12 +190,7 @@ fn a_joint_without_equations_is_named() {
     let mut dynamic = lab.dynamic_markers.clone();
     // Keep one hand marker: the hand's three rotations have 3 equations, one of them (about
     // the line from the wrist centre to that marker) none.
-    let model = calibrate_subject(
-        &s,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
+    let model = crate::common::calibrated(&s, &lab.static_markers).unwrap();
     let hand = model.calibrations[0].hand.as_ref().unwrap();
     let keep = hand
         .markers
@@ -296,12 +240,7 @@ fn export_the_virtual_lab_chain() {
     let lab = opensim_case();
     let mut s = subject(&lab, Solver::Chain, 0.0);
     s.kinematics.huber_mm = 0.0;
-    let model = calibrate_subject(
-        &s,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
+    let model = crate::common::calibrated(&s, &lab.static_markers).unwrap();
     let (chain, state) = armdyn::kinematics::tracking::calibrated_chain(
         &model.calibrations[0],
         &lab.static_markers,
@@ -372,12 +311,7 @@ fn the_chain_is_opensims_inverse_kinematics() {
     let lab = opensim_case();
     let mut s = subject(&lab, Solver::Chain, 0.0);
     s.kinematics.huber_mm = 0.0;
-    let model = calibrate_subject(
-        &s,
-        Path::new("s.toml"),
-        &StaticTrial::data(&lab.static_markers),
-    )
-    .unwrap();
+    let model = crate::common::calibrated(&s, &lab.static_markers).unwrap();
     let markers =
         armdyn::kinematics::markers::MarkerData::read(&dir.join("markers.trc"), None).unwrap();
     let opts = TrialOptions {

@@ -54,3 +54,54 @@ pub fn analysed_trial(lab: &VirtualLab, dynamic: &MarkerData) -> TrialResult {
         &TrialOptions::default(),
     )
 }
+
+/// RMS angle errors (degrees, [joint][fe, aa, rot]) and RMS moment errors (% of peak,
+/// [shoulder, elbow]) of `r` against the lab's truth, the four frames at each end left out
+/// (one-sided differences there).
+pub fn truth_errors(lab: &VirtualLab, r: &TrialResult) -> ([[f64; 3]; 3], [f64; 2]) {
+    let arm = &r.arms[0];
+    let truth = &lab.trial.trajectory.angles;
+    let n = truth.len();
+    let mut angles = [[0.0; 3]; 3];
+    for (j, ours) in [
+        arm.shoulder.as_ref().unwrap(),
+        &arm.elbow,
+        arm.wrist.as_ref().unwrap(),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for (c, out) in angles[j].iter_mut().enumerate() {
+            let sq: f64 = (4..n - 4)
+                .map(|k| {
+                    let t = [truth[k].shoulder, truth[k].elbow, truth[k].wrist][j][c].angle;
+                    (ours.angles[k][c] - t).to_degrees().powi(2)
+                })
+                .sum();
+            *out = (sq / (n - 8) as f64).sqrt();
+        }
+    }
+    let mut loads = [0.0; 2];
+    for (out, joint) in loads
+        .iter_mut()
+        .zip([armdyn::model::Joint::Shoulder, armdyn::model::Joint::Elbow])
+    {
+        let (o, t) = (
+            arm.loads.joint(joint).unwrap(),
+            lab.trial.loads.joint(joint).unwrap(),
+        );
+        let peak = t
+            .moment_anatomical
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.norm()));
+        let sq: f64 = (4..n - 4)
+            .map(|k| {
+                (o.moment_anatomical[k] - t.moment_anatomical[k])
+                    .norm()
+                    .powi(2)
+            })
+            .sum();
+        *out = 100.0 * (sq / (n - 8) as f64).sqrt() / peak;
+    }
+    (angles, loads)
+}

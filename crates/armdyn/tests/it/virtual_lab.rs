@@ -588,54 +588,7 @@ fn soft_tissue_errors(cfg: &SynthConfig, lowpass: f64) -> ([[f64; 3]; 3], [f64; 
     let mut subject = lab.subject.clone();
     subject.processing.lowpass_hz = lowpass;
     let r = analysed(&lab, &subject, &TrialOptions::default());
-    let arm = &r.arms[0];
-    let truth = &lab.trial.trajectory.angles;
-    let mut angles = [[0.0; 3]; 3];
-    for (j, ours) in [
-        arm.shoulder.as_ref().unwrap(),
-        &arm.elbow,
-        arm.wrist.as_ref().unwrap(),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        for (c, out) in angles[j].iter_mut().enumerate() {
-            let sq: f64 = truth
-                .iter()
-                .enumerate()
-                .map(|(k, t)| {
-                    ((ours.angles[k][c] - [t.shoulder, t.elbow, t.wrist][j][c].angle).to_degrees())
-                        .powi(2)
-                })
-                .sum();
-            *out = (sq / truth.len() as f64).sqrt();
-        }
-    }
-    let mut loads = [0.0; 2];
-    for (out, joint) in loads
-        .iter_mut()
-        .zip([armdyn::model::Joint::Shoulder, armdyn::model::Joint::Elbow])
-    {
-        let (o, t) = (
-            arm.loads.joint(joint).unwrap(),
-            lab.trial.loads.joint(joint).unwrap(),
-        );
-        let peak = t
-            .moment_anatomical
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.norm()));
-        // The four frames at each end: one-sided differences there (as above).
-        let n = t.moment_anatomical.len();
-        let sq: f64 = (4..n - 4)
-            .map(|k| {
-                (o.moment_anatomical[k] - t.moment_anatomical[k])
-                    .norm()
-                    .powi(2)
-            })
-            .sum();
-        *out = 100.0 * (sq / (n - 8) as f64).sqrt() / peak;
-    }
-    (angles, loads)
+    crate::common::truth_errors(&lab, &r)
 }
 
 /// The virtual lab's soft-tissue artefact (`[soft_tissue] amplitude_mm`): absent or zero it
