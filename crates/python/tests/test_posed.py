@@ -346,3 +346,32 @@ def test_a_study_refuses_a_static_trial_for_a_posed_subject(tmp_path):
         assert e.value.key == "groups[0].subjects[0].static" and e.value.file == str(study), (e.value.key, str(e.value))
         assert "there is no static trial to give" in str(e.value) and key in str(e.value), str(e.value)
         assert not (tmp_path / "out").exists()
+
+
+# --- An OpenSim model as the subject (docs/conventions.md §3.3) -------------------------------
+
+ARM26 = DATA / "opensim-arm26"
+need_arm26 = pytest.mark.skipif(
+    not (ARM26 / "arm26.osim").is_file(), reason=f"{ARM26} not found (../shared/data)"
+)
+
+
+@need_arm26
+def test_an_opensim_model_as_the_subject_equals_the_command_line(tmp_path, cli):
+    """arm26's tutorial TRC with `[model] osim = "arm26.osim"`: Python's analysis is the command
+    line's (columns with the coordinates and their generalized forces, values, summary)."""
+    s = tmp_path / "arm26.toml"
+    s.write_text(
+        'id = "arm26"\nmass_kg = 70.0\nheight_m = 1.75\nsex = "male"\nsides = ["r"]\n'
+        "gravity = [0.0, -9.8066, 0.0]\n"
+        f'[model]\nosim = "{(ARM26 / "arm26.osim").as_posix()}"\nthorax = "base"\n'
+        'upper_arm = "r_humerus"\nforearm = "r_ulna_radius_hand"\nground_offset_m = [0.0, -0.8, 0.0]\n'
+    )
+    trc = ARM26 / "arm26_elbow_flex.trc"
+    cli_analyze(cli, s, [trc], tmp_path / "cli")
+    r = armdyn.analyze(armdyn.Subject.from_file(s), None, [trc], warn=False)[0]
+    equals_the_cli(r, tmp_path / "cli", "arm26_elbow_flex")
+    assert abs(r["r_elbow_flex_moment_Nm"][-1] - 2.73) < 0.1
+    # The model refuses a static trial, as the command line does.
+    with pytest.raises(armdyn.ArmdynError, match="no static trial"):
+        armdyn.analyze(armdyn.Subject.from_file(s), trc, [trc])
