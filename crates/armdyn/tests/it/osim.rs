@@ -608,3 +608,117 @@ fn arm26_from_its_markers() {
         }
     }
 }
+
+/// Every check of a `[model]` subject, with the input that triggers it: the message names the
+/// key and what is wrong.
+#[test]
+fn a_model_subjects_mistakes_are_named() {
+    let (Some(osim), Some(trc)) = (
+        arm26_path(),
+        shared_file("data/opensim-arm26/arm26_elbow_flex.trc"),
+    ) else {
+        return;
+    };
+    let good = format!(
+        "id = \"arm26\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\
+         gravity = [0.0, -9.8066, 0.0]\n\
+         [model]\nosim = {:?}\nupper_arm = \"r_humerus\"\nforearm = \"r_ulna_radius_hand\"\n\
+         ground_offset_m = [0.0, -0.8, 0.0]\n",
+        osim.display().to_string()
+    );
+    let run = |text: &str, with_static: bool| -> Result<(), String> {
+        let subject = armdyn::subject::SubjectFile::from_toml(text, Path::new("arm26.toml"))
+            .map_err(|e| e.to_string())?;
+        let mut request = armdyn::analyze::run::AnalysisRequest::new(
+            subject,
+            Path::new("arm26.toml"),
+            armdyn::analyze::run::ArgNames::CLI,
+        );
+        request.trials = vec![armdyn::analyze::run::TrialInput::file(&trc)];
+        if with_static {
+            request.static_trial = Some(armdyn::analyze::run::TrialSource::File(&trc));
+        }
+        let analysis = request.validate().map_err(|e| e.to_string())?;
+        let model = analysis.model().map_err(|e| e.to_string())?;
+        analysis.run_trial(&model, 0).map_err(|e| e.to_string())?;
+        Ok(())
+    };
+    run(&good, false).unwrap();
+    for (text, static_trial, needles) in [
+        (good.clone(), true, vec!["--static", "no static trial"]),
+        (
+            good.replace(
+                "gravity = [0.0, -9.8066, 0.0]",
+                "gravity = [0.0, 0.0, -9.81]",
+            ),
+            false,
+            vec!["gravity", "the model's gravity is [0, -9.8066, 0]"],
+        ),
+        (
+            good.replace("\"r_humerus\"", "\"humerus\""),
+            false,
+            vec!["model.upper_arm", "no body 'humerus'", "r_humerus"],
+        ),
+        (
+            good.replace(
+                "forearm = \"r_ulna_radius_hand\"",
+                "forearm = \"r_humerus\"",
+            ),
+            false,
+            vec!["model.forearm", "mapped to two segments"],
+        ),
+        (
+            good.replace("sides = [\"r\"]", "sides = [\"r\", \"l\"]"),
+            false,
+            vec!["sides", "one right arm"],
+        ),
+        (
+            good.replace("arm26.osim", "no-such.osim"),
+            false,
+            vec!["model.osim", "no-such.osim"],
+        ),
+        (
+            format!("{good}[kinematics.joints]\nelbow = [\"fe\"]\n"),
+            false,
+            vec!["kinematics.joints", "the model's own"],
+        ),
+        (
+            good.replace("[0.0, -0.8, 0.0]", "[0.0, -800.0, 0.0]"),
+            false,
+            vec!["model.ground_offset_m", "within 100 m"],
+        ),
+    ] {
+        let e = run(&text, static_trial).unwrap_err();
+        for n in &needles {
+            assert!(e.contains(n), "{needles:?}: {e}");
+        }
+    }
+    // Markers recorded without the ground offset (the tutorial's TRC as it is): every frame is
+    // off by 0.8 m, beyond reject_residual_mm, so no pose is trusted, and a warning says so.
+    let literal = good.replace("ground_offset_m = [0.0, -0.8, 0.0]\n", "");
+    let subject =
+        armdyn::subject::SubjectFile::from_toml(&literal, Path::new("arm26.toml")).unwrap();
+    let mut request = armdyn::analyze::run::AnalysisRequest::new(
+        subject,
+        Path::new("arm26.toml"),
+        armdyn::analyze::run::ArgNames::CLI,
+    );
+    request.trials = vec![armdyn::analyze::run::TrialInput::file(&trc)];
+    let analysis = request.validate().unwrap();
+    let model = analysis.model().unwrap();
+    match analysis.run_trial(&model, 0) {
+        Err(e) => eprintln!("literal markers: {e}"),
+        Ok(r) => {
+            let w: Vec<&str> = r
+                .result
+                .warnings
+                .iter()
+                .map(|w| w.message.as_str())
+                .collect();
+            assert!(
+                w.iter().any(|m| m.contains("not tracked by the chain")),
+                "{w:#?}"
+            );
+        }
+    }
+}
