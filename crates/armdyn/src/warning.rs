@@ -164,6 +164,20 @@ pub enum Severity {
     Note,
 }
 
+/// What a warning is about: the subject (its model: the static calibration, the segment
+/// parameters, the subject file), shared by every trial, or one trial. A trial's summary
+/// lists the subject's first; front-ends print those once and each trial's own after it
+/// (`scope` in the JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scope {
+    /// The subject's model, shared by its trials.
+    Subject,
+    /// One trial.
+    #[default]
+    Trial,
+}
+
 impl fmt::Display for Severity {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -210,6 +224,8 @@ pub struct Warning {
     pub kind: WarningKind,
     /// A warning, or an informational note ([`Severity`]).
     pub severity: Severity,
+    /// The subject's (shared by its trials) or one trial's ([`Scope`]).
+    pub scope: Scope,
     /// The one-line message (it names the side, segment, markers and frames where they apply).
     pub message: String,
     /// The file concerned.
@@ -383,6 +399,7 @@ impl Warning {
         Warning {
             kind,
             severity: Severity::Warning,
+            scope: Scope::Trial,
             message: message.into(),
             file: None,
             side: None,
@@ -392,6 +409,12 @@ impl Warning {
             episodes: Vec::new(),
             pose_gap: None,
         }
+    }
+
+    /// The subject's rather than one trial's ([`Scope::Subject`]).
+    pub fn subject(mut self) -> Self {
+        self.scope = Scope::Subject;
+        self
     }
 
     /// An informational note rather than a warning ([`Severity::Note`]).

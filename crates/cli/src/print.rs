@@ -199,14 +199,13 @@ pub(crate) fn print_segments(out: &mut String, s: &armdyn::analyze::TrialSummary
     }
 }
 
-/// One analysed trial's line, then its own warnings (the first `skip` are the subject's
-/// calibration warnings, printed once above).
+/// One analysed trial's line, then its own warnings (the subject's, printed once above, are
+/// left out by their scope).
 pub(crate) fn print_trial(
     out: &mut String,
     what: &str,
     s: &armdyn::analyze::TrialSummary,
     dir: &Path,
-    skip: usize,
 ) {
     outln!(
         out,
@@ -217,7 +216,11 @@ pub(crate) fn print_trial(
         armdyn::kinematics::markers::rate_text(s.rate_hz),
         dir.join(format!("{}.csv", s.trial)).display()
     );
-    for w in s.warnings.iter().skip(skip) {
+    for w in s
+        .warnings
+        .iter()
+        .filter(|w| w.scope == armdyn::warning::Scope::Trial)
+    {
         print_warning(w);
     }
 }

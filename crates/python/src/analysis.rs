@@ -507,7 +507,6 @@ pub fn analyze<'py>(
             .reversed_axes();
         d.set_item("column_names", cols)?;
         d.set_item("values", PyArray::from_owned_array(py, values))?;
-        d.set_item("calibration_warnings", model.warnings.len())?;
         d.set_item("summary", to_py(py, &s)?)?;
         let bands = run
             .bands

@@ -26,9 +26,6 @@ pub struct TrialOutcome {
     pub out_dir: PathBuf,
     /// Its summary, or why it failed.
     pub result: Result<TrialSummary, StudyError>,
-    /// How many of the summary's warnings, at its start, are the subject's calibration
-    /// warnings (also in [`BatchResult::warnings`]); the rest are the trial's own.
-    pub calibration_warnings: usize,
     /// The trial's Monte Carlo bands, when the study file's `uncertainty` (or the subject
     /// file's `[uncertainty] draws`) asks for draws: their summary and the files written
     /// (`<trial>_mc.csv`, `<trial>_mc.json`), as `armdyn analyze --uncertainty` writes them.
@@ -245,7 +242,6 @@ pub fn analyze_study_trials(
                 trial: trial.clone(),
                 out_dir,
                 result,
-                calibration_warnings: models[i].as_ref().map_or(0, |m| m.warnings.len()),
                 uncertainty,
             }
         })

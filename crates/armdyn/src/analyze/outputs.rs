@@ -277,7 +277,7 @@ pub struct TrialSummary {
     pub segments: Vec<SegmentQuality>,
     /// Winter's residual analysis: suggested low-pass cutoff per arm, Hz.
     pub suggested_lowpass_hz: Vec<Option<f64>>,
-    /// Warnings: the subject's calibration warnings first, then the trial's.
+    /// Warnings: the subject's first (`scope = "subject"`), then the trial's.
     pub warnings: Vec<Warning>,
     /// How the numbers were made: version, segment parameters, lengths, joint centres,
     /// filter, sequences and what their columns mean, load axes, gravity, markers.
@@ -333,8 +333,8 @@ pub fn summarize(
         warnings: model
             .warnings
             .iter()
-            .chain(&result.warnings)
-            .cloned()
+            .map(|w| w.clone().subject())
+            .chain(result.warnings.iter().cloned())
             .collect(),
         methods: super::methods::methods(model, result),
     }

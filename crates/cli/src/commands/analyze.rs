@@ -76,13 +76,7 @@ pub(crate) fn analyze(
     for (t, r) in trials.iter().zip(&results) {
         match r {
             Ok(w) => {
-                print_trial(
-                    out,
-                    &t.display().to_string(),
-                    &w.summary,
-                    dir,
-                    model.warnings.len(),
-                );
+                print_trial(out, &t.display().to_string(), &w.summary, dir);
                 if verbose {
                     print_segments(out, &w.summary);
                 }
@@ -121,7 +115,7 @@ pub(crate) fn analyze_study(
         match &o.result {
             Ok(s) => {
                 let what = format!("{} {}", o.subject, o.trial.display());
-                print_trial(out, &what, s, &o.out_dir, o.calibration_warnings);
+                print_trial(out, &what, s, &o.out_dir);
                 if let Some((s, files)) = &o.uncertainty {
                     print_uncertainty(out, &o.trial, s, files);
                 }

@@ -155,7 +155,8 @@ class TrialResult(Mapping[str, np.ndarray]):
             ``gimbal-lock``...), ``message`` and, where known, ``file``, ``side``,
             ``segment``, ``markers``, ``frames`` (first/last as the file counts them, and
             times).
-        trial_warnings: the trial's own warnings (without the calibration's).
+        trial_warnings: the trial's own warnings (``scope`` ``"trial"``; the subject's, shared by
+            its trials, have ``"subject"``).
         uncertainty: with the subject file's ``[uncertainty] draws``, the Monte Carlo bands'
             summary (as ``<trial>_mc.json``: draws, seed, the dominant source per joint), as
             ``armdyn analyze`` makes it; else ``None``.
@@ -171,7 +172,9 @@ class TrialResult(Mapping[str, np.ndarray]):
         self._index = {c: i for i, c in enumerate(self.column_names)}
         self.warning_records: List[Dict[str, Any]] = list(self.summary["warnings"])
         self.warnings: List[str] = [w["message"] for w in self.warning_records]
-        self.trial_warnings: List[str] = self.warnings[d["calibration_warnings"]:]
+        self.trial_warnings: List[str] = [
+            w["message"] for w in self.warning_records if w["scope"] == "trial"
+        ]
         self.quality: List[Dict[str, Any]] = self.summary["segments"]
         self.uncertainty: Optional[Dict[str, Any]] = d.get("uncertainty")
 
