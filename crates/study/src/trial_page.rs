@@ -1077,12 +1077,22 @@ pub fn trial_page_three(
         axes_phrase(summary.methods.load_axes),
         name = esc(&result.name),
     );
-    // The warnings at a glance: count per kind.
+    // The warnings at a glance: warnings and notes counted apart, then per kind.
+    let notes = summary
+        .warnings
+        .iter()
+        .filter(|w| w.severity == armdyn::warning::Severity::Note)
+        .count();
+    let warned = summary.warnings.len() - notes;
     let _ = write!(
         h,
-        "<p class=\"note\" id=\"quality\"><b>Quality:</b> {} warning{}",
-        summary.warnings.len(),
-        if summary.warnings.len() == 1 { "" } else { "s" }
+        "<p class=\"note\" id=\"quality\"><b>Quality:</b> {warned} warning{}{}",
+        if warned == 1 { "" } else { "s" },
+        match notes {
+            0 => String::new(),
+            1 => " and 1 note".to_string(),
+            n => format!(" and {n} notes"),
+        }
     );
     if !kinds.is_empty() {
         let per: Vec<String> = kinds

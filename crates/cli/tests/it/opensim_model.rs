@@ -64,5 +64,13 @@ fn arm26_from_its_markers_as_the_guide_says() {
         "{}",
         stderr(&out)
     );
+    // The trial page counts the model's notes apart from warnings.
+    let page = std::fs::read_to_string(dir.join("arm26/arm26_elbow_flex.html")).unwrap();
+    let quality = page.split("<b>Quality:</b> ").nth(1).unwrap();
+    assert!(
+        quality.starts_with("0 warnings and 7 notes"),
+        "{}",
+        &quality[..80]
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
