@@ -71,11 +71,13 @@
 //! 2. **Configuration and reading** — [`config`], [`input`]: the subject file's tables that
 //!    algorithms read (tracking options, the shoulder-centre method, `[uncertainty]`,
 //!    `[probing]`, `[plug_in_gait]`, a sensor's CSV), and reading text inputs within limits.
-//! 3. **Schema and body model** — [`subject`] (with `presets` and `reference`), [`model`]: the
-//!    subject file and its checks; joints, segments, inertial parameters and the
-//!    structure-of-arrays trial data.
+//! 3. **Schema and body model** — [`subject`] (with `presets`, `reference` and the OpenSim
+//!    reader `osim`), [`model`]: the subject file and its checks; joints, segments, inertial
+//!    parameters, the structure-of-arrays trial data, and the chain of bodies
+//!    ([`model::chain`]) that the chain solver fits.
 //! 4. **Algorithms** — [`kinematics`], [`dynamics`], [`forward`], [`profile`]: calibration,
-//!    tracking, angles and rates; inverse dynamics; forward kinematics and prescribed profiles.
+//!    tracking (segment by segment, or the whole arm at once: [`kinematics::chain`]), angles
+//!    and rates; inverse dynamics; forward kinematics and prescribed profiles.
 //! 5. **Adapters** — [`output`] (below the others: atomic writes, output guards, column
 //!    names), then [`analyze`] (the measured-trial pipeline), [`subject::init`] (`armdyn init`),
 //!    [`simulate`] and [`synth`]: they read inputs, run the algorithms and write results.

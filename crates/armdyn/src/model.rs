@@ -8,6 +8,8 @@ use nalgebra::{Matrix3, Vector3};
 
 pub use crate::vocabulary::Side;
 
+pub mod chain;
+
 /// The joints at which armdyn reports angles and loads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Joint {

@@ -62,7 +62,7 @@ pub struct Calibration {
     pub axis_warnings: Vec<crate::warning::Warning>,
     /// The model's own chain when the subject is an OpenSim model (`[model]`): the chain
     /// solver then fits it instead of armdyn's joints.
-    pub model_chain: Option<Box<crate::kinematics::chain::ModelChain>>,
+    pub model_chain: Option<Box<crate::model::chain::ModelChain>>,
 }
 
 impl Calibration {

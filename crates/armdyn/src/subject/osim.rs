@@ -115,9 +115,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use crate::kinematics::chain::{
-    Body, ChainMarker, ChainModel, ChainState, Coordinate, Drive, Step,
-};
+use crate::model::chain::{Body, ChainMarker, ChainModel, ChainState, Coordinate, Drive, Step};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use roxmltree::{Document, Node};
 use std::path::{Path, PathBuf};
