@@ -70,8 +70,9 @@ pub(crate) enum Command {
         /// The subject file (its keys: docs/conventions.md §9 in the repository).
         #[arg(long, required_unless_present = "study")]
         subject: Option<PathBuf>,
-        /// The static calibration trial (not needed when the subject file has [poses]: the
-        /// trials' C3D ROTATION segment poses are used instead of markers).
+        /// The static calibration trial (not given when the subject file has [poses] or
+        /// [plug_in_gait], whose trials pose the segments themselves, or [model], an OpenSim
+        /// model whose chain tracks the trials' markers).
         #[arg(long = "static")]
         static_trial: Option<PathBuf>,
         /// Dynamic trials.
