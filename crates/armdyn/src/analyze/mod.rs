@@ -335,8 +335,7 @@ fn analyze_with(
             use crate::kinematics::tracking::SegmentTrack as Track;
             let gap = |joint: &str, prox: Option<(&Track, &Cal)>, dist: Option<(&Track, &Cal)>| {
                 let ((pt, pc), (dt, dc)) = (prox?, dist?);
-                let (p0, d0) = (&pc.static_frame, &dc.static_frame);
-                let centre = p0.rotation.transpose() * (d0.origin - p0.origin);
+                let centre = pc.static_frame.to_local(&dc.static_frame.origin);
                 quality::JointGap::between(joint, pt, dt, &centre)
             };
             let ua = Some((&p.upper_arm, &cal.upper_arm));

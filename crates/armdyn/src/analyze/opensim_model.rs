@@ -146,11 +146,7 @@ pub fn model_subject(
                 r.transpose() * b.inertia_kg_m2 * r,
             )
             .map_err(|e| err(key, format!("body '{name}': {e}")))?;
-            inertial[slot] = InertialParameters {
-                mass_kg: p.mass_kg,
-                com_m: p.com_m,
-                inertia_kgm2: p.inertia_kgm2,
-            };
+            inertial[slot] = InertialParameters::from(&p);
         }
         segments[slot] = Some((index, frame));
     }

@@ -113,20 +113,29 @@ impl JointGap {
         distal: &SegmentTrack,
         centre_m: &nalgebra::Vector3<f64>,
     ) -> Option<JointGap> {
-        let d: Vec<f64> = proximal
+        let d = proximal
             .rotation
             .iter()
             .zip(&proximal.origin)
             .zip(&distal.origin)
-            .map(|((r, o), od)| (o + r * centre_m - od).norm())
-            .filter(|d| d.is_finite())
-            .collect();
-        (!d.is_empty()).then(|| JointGap {
+            .map(|((r, o), od)| (o + r * centre_m - od).norm());
+        rms_max_mm(d).map(|(rms_mm, max_mm)| JointGap {
             joint: joint.to_string(),
-            rms_mm: 1000.0 * (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt(),
-            max_mm: 1000.0 * d.iter().copied().fold(0.0, f64::max),
+            rms_mm,
+            max_mm,
         })
     }
+}
+
+/// The RMS and largest of the finite distances `d` (m), in mm; `None` when none is finite.
+fn rms_max_mm(d: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (mut n, mut ss, mut max) = (0usize, 0.0, 0.0f64);
+    for x in d.filter(|x| x.is_finite()) {
+        n += 1;
+        ss += x * x;
+        max = max.max(x);
+    }
+    (n > 0).then(|| (1000.0 * (ss / n as f64).sqrt(), 1000.0 * max))
 }
 
 /// A segment's tracking quality over a trial (`gap`: at its proximal joint).
@@ -152,12 +161,10 @@ pub(crate) fn quality(side: Side, t: &SegmentTrack, gap: Option<JointGap>) -> Se
             .iter()
             .zip(&t.marker_residual_m)
             .filter_map(|(m, r)| {
-                let seen: Vec<f64> = r.iter().copied().filter(|x| x.is_finite()).collect();
-                (!seen.is_empty()).then(|| MarkerResidual {
+                rms_max_mm(r.iter().copied()).map(|(rms_mm, max_mm)| MarkerResidual {
                     marker: m.clone(),
-                    rms_mm: 1000.0
-                        * (seen.iter().map(|x| x * x).sum::<f64>() / seen.len() as f64).sqrt(),
-                    max_mm: 1000.0 * seen.iter().copied().fold(0.0, f64::max),
+                    rms_mm,
+                    max_mm,
                 })
             })
             .collect(),

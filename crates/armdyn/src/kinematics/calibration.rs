@@ -479,7 +479,7 @@ fn calibrate_inner(
         let (mut markers, mut local) = (Vec::new(), Vec::new());
         for n in names {
             if let Some(p) = st.get(&n) {
-                local.push(frame.rotation.transpose() * (p - frame.origin));
+                local.push(frame.to_local(&p));
                 markers.push(n);
             }
         }
@@ -507,7 +507,7 @@ fn calibrate_inner(
                 borrowed = true;
                 for n in extra {
                     if let Some(p) = st.get(&n) {
-                        local.push(frame.rotation.transpose() * (p - frame.origin));
+                        local.push(frame.to_local(&p));
                         markers.push(n);
                     }
                 }

@@ -14,6 +14,13 @@ pub struct AnatomicalFrame {
     pub origin: Vector3<f64>,
 }
 
+impl AnatomicalFrame {
+    /// Lab point `p` in this frame's axes, from its origin.
+    pub fn to_local(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation.transpose() * (p - self.origin)
+    }
+}
+
 /// Two landmarks too close, or three collinear: the axis is undefined.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{segment} frame: {what} is degenerate (coincident or collinear landmarks)")]

@@ -252,7 +252,7 @@ impl SegmentContext<'_> {
                         _ => ("wrist", &cfg.joints.wrist),
                     };
                     joint = jname.to_string();
-                    let centre = p0.rotation.transpose() * (f0.origin - p0.origin);
+                    let centre = p0.to_local(&f0.origin);
                     steps.push(Step::Fixed(Isometry3::from_parts(
                         Translation3::from(centre),
                         UnitQuaternion::identity(),
