@@ -79,26 +79,12 @@ impl SegmentContext<'_> {
         &self,
         seg: &SegmentCalibration,
         required: bool,
-        taken: &[String],
         prep: &mut super::MarkerPreparation,
         warnings: &mut Vec<Warning>,
     ) -> Result<Option<Cluster>, KinematicsError> {
         let Some(mut cluster) = self.gather(seg, required, warnings)? else {
             return Ok(None);
         };
-        // A landmark borrowed from the proximal segment (a forearm tracked with the
-        // epicondyles) belongs to that segment in the chain.
-        let keep: Vec<bool> = cluster.names.iter().map(|n| !taken.contains(n)).collect();
-        if keep.iter().any(|k| !k) {
-            let mut it = keep.iter();
-            cluster.names.retain(|_| *it.next().unwrap());
-            let mut it = keep.iter();
-            cluster.local.retain(|_| *it.next().unwrap());
-            let mut it = keep.iter();
-            cluster.coords.retain(|_| *it.next().unwrap());
-            let mut it = keep.iter();
-            cluster.state.retain(|_| *it.next().unwrap());
-        }
         self.leave_out_gross(&mut cluster, seg.kind, warnings);
         if self.opts.outlier_m > 0.0 && seg.rigid && cluster.names.len() >= 3 {
             self.leave_out_outliers(&mut cluster, seg.kind, warnings);
@@ -126,10 +112,11 @@ impl SegmentContext<'_> {
         ];
         for (seg, required) in segs {
             let Some(seg) = seg else { continue };
-            let Some(cluster) = self.prepare_link(seg, required, &taken, prep, warnings)? else {
+            let own = own_markers(seg, &taken);
+            let Some(cluster) = self.prepare_link(&own, required, prep, warnings)? else {
                 continue;
             };
-            taken.extend(cluster.names.iter().cloned());
+            taken.extend(own.markers);
             links.push(Link {
                 seg,
                 cluster,
@@ -600,19 +587,13 @@ pub fn calibrated_chain(
     .into_iter()
     .flatten()
     {
-        let (names, local): (Vec<String>, Vec<Vector3<f64>>) = seg
-            .markers
-            .iter()
-            .zip(&seg.local)
-            .filter(|(n, _)| !taken.contains(n))
-            .map(|(n, l)| (n.clone(), *l))
-            .unzip();
-        taken.extend(names.iter().cloned());
+        let own = own_markers(seg, &taken);
+        taken.extend(own.markers.iter().cloned());
         links.push(Link {
             seg,
             cluster: Cluster {
-                names,
-                local,
+                names: own.markers,
+                local: own.local,
                 coords: Vec::new(),
                 state: Vec::new(),
             },
@@ -622,6 +603,24 @@ pub fn calibrated_chain(
         });
     }
     ctx.chain_model(cfg, &mut links)
+}
+
+/// `seg` without the markers the chain's proximal links already carry: a landmark borrowed
+/// from the proximal segment (a forearm tracked with the epicondyles) belongs to that segment
+/// in the chain.
+fn own_markers(seg: &SegmentCalibration, taken: &[String]) -> SegmentCalibration {
+    let (markers, local) = seg
+        .markers
+        .iter()
+        .zip(&seg.local)
+        .filter(|(n, _)| !taken.contains(n))
+        .map(|(n, l)| (n.clone(), *l))
+        .unzip();
+    SegmentCalibration {
+        markers,
+        local,
+        ..seg.clone()
+    }
 }
 
 fn quaternion(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
