@@ -173,6 +173,28 @@ pub struct ModelConfig {
     /// lab's): the markers are taken relative to it.
     #[serde(default, skip_serializing_if = "is_zero3")]
     pub ground_offset_m: [f64; 3],
+    /// What `[processing] lowpass_hz` low-passes for this subject.
+    #[serde(default, skip_serializing_if = "ModelFilter::is_default")]
+    pub filter: ModelFilter,
+}
+
+/// What a `[model]` subject's low-pass filter (`[processing] lowpass_hz`) acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelFilter {
+    /// The markers, before the chain tracks them (armdyn's filter, as for every subject).
+    #[default]
+    Markers,
+    /// The model's coordinates, after the chain tracks the unfiltered markers, as OpenSim's
+    /// Inverse Dynamics Tool filters them (`lowpass_cutoff_frequency_for_coordinates`:
+    /// [`armdyn_signal::OpenSimLowPass`]), so that a lab reproduces OpenSim's IK → ID.
+    Opensim,
+}
+
+impl ModelFilter {
+    fn is_default(&self) -> bool {
+        *self == ModelFilter::Markers
+    }
 }
 
 fn is_zero3(v: &[f64; 3]) -> bool {
@@ -199,6 +221,10 @@ pub struct TrackingOptions {
     pub reject_residual_m: f64,
     /// The chain solver's settings (`None`: each segment on its own).
     pub chain: Option<KinematicsConfig>,
+    /// Cutoff of OpenSim's coordinate filter ([`armdyn_signal::OpenSimLowPass`]) applied to
+    /// a model's coordinates after tracking, Hz; 0: none (`[model] filter = "opensim"` sets
+    /// it to `lowpass_hz` and `lowpass_hz`, the markers' filter, to 0).
+    pub coordinate_lowpass_hz: f64,
 }
 
 impl Default for TrackingOptions {
@@ -210,6 +236,7 @@ impl Default for TrackingOptions {
             warn_residual_m: 0.010,
             reject_residual_m: 0.025,
             chain: None,
+            coordinate_lowpass_hz: 0.0,
         }
     }
 }

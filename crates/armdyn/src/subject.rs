@@ -286,6 +286,7 @@ impl ProcessingConfig {
             warn_residual_m: self.max_residual_mm / 1000.0,
             reject_residual_m: self.reject_residual_mm / 1000.0,
             chain: None,
+            coordinate_lowpass_hz: 0.0,
         }
     }
 }
@@ -548,11 +549,20 @@ impl SubjectFile {
     /// The tracking options of `[processing]` and `[kinematics]`: every way in tracks the
     /// markers with these.
     pub fn tracking(&self) -> crate::config::TrackingOptions {
-        crate::config::TrackingOptions {
+        let mut t = crate::config::TrackingOptions {
             chain: (self.kinematics.solver == crate::config::Solver::Chain || self.model.is_some())
                 .then(|| self.kinematics.clone()),
             ..self.processing.tracking()
+        };
+        if self
+            .model
+            .as_ref()
+            .is_some_and(|m| m.filter == crate::config::ModelFilter::Opensim)
+        {
+            t.coordinate_lowpass_hz = t.lowpass_hz;
+            t.lowpass_hz = 0.0;
         }
+        t
     }
 
     /// The built-in default subject of `armdyn simulate`: a 30 kg, 1.35 m boy (docs/conventions.md §8).

@@ -116,6 +116,7 @@ mod deriv;
 mod error;
 mod filter;
 mod gaps;
+mod opensim;
 mod resample;
 mod residual;
 
@@ -124,6 +125,7 @@ pub use deriv::{derivative, derivative_5pt, second_derivative};
 pub use error::SignalError;
 pub use filter::{FilterSummary, LowPass, Scratch};
 pub use gaps::{FillReport, Gap, UnfilledGap, UnfilledReason, fill_gaps_cubic, find_gaps};
+pub use opensim::OpenSimLowPass;
 pub use resample::{decimate_to, resample_linear};
 pub use residual::{ResidualAnalyser, ResidualAnalysis, residual_analysis};
 

@@ -1258,6 +1258,7 @@ fn calibrate_model(
             warn_residual_m: 0.0,
             reject_residual_m: 0.0,
             chain: None,
+            coordinate_lowpass_hz: 0.0,
         };
         if let Ok(poses) = track(&cal, markers, &subject.labels, &raw) {
             for t in poses.segments() {

@@ -52,6 +52,15 @@ pub fn model_subject(
         ));
     }
     let mut chain = osim.chain().map_err(|e| err("model.osim", e.to_string()))?;
+    if cfg.filter == crate::config::ModelFilter::Opensim && !chain.balls.is_empty() {
+        return Err(err(
+            "model.filter",
+            format!(
+                "filter = \"opensim\" low-passes the model's coordinates, and its ball joints ({}) have none that armdyn filters: filter the markers (filter = \"markers\")",
+                chain.balls.join(", ")
+            ),
+        ));
+    }
     let state = osim
         .default_state()
         .map_err(|e| err("model.osim", e.to_string()))?;

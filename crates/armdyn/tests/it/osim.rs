@@ -507,12 +507,12 @@ fn a_spline_in_a_custom_joint_is_refused_by_element_and_line() {
 /// The subject file of OpenSim's arm26 tutorial as the subject: the model's chain, markers and
 /// inertial parameters; its ground 0.8 m above the tutorial's markers (the tutorial's TRC was
 /// recorded for arm26 before OpenSim 4 added the `offset` weld); gravity the model's.
-fn arm26_subject(osim: &Path, lowpass_hz: f64) -> armdyn::subject::SubjectFile {
+fn arm26_subject(osim: &Path, lowpass_hz: f64, filter: &str) -> armdyn::subject::SubjectFile {
     let text = format!(
         "id = \"arm26\"\nmass_kg = 70.0\nheight_m = 1.75\nsex = \"male\"\nsides = [\"r\"]\n\
          gravity = [0.0, -9.8066, 0.0]\n\
          [model]\nosim = {:?}\nthorax = \"base\"\nupper_arm = \"r_humerus\"\nforearm = \"r_ulna_radius_hand\"\n\
-         ground_offset_m = [0.0, -0.8, 0.0]\n\
+         ground_offset_m = [0.0, -0.8, 0.0]\nfilter = \"{filter}\"\n\
          [processing]\nlowpass_hz = {lowpass_hz}\n",
         osim.display().to_string()
     );
@@ -537,8 +537,8 @@ fn arm26_from_its_markers() {
     let (id_cols, id) = read_mot(&sto);
     let col = |cols: &[String], name: &str| cols.iter().position(|c| c == name).unwrap();
     let mut report = Vec::new();
-    for lowpass in [0.0, 6.0] {
-        let subject = arm26_subject(&osim, lowpass);
+    for (lowpass, filter) in [(0.0, "markers"), (6.0, "markers"), (6.0, "opensim")] {
+        let subject = arm26_subject(&osim, lowpass, filter);
         let mut request = armdyn::analyze::run::AnalysisRequest::new(
             subject,
             Path::new("arm26.toml"),
@@ -576,7 +576,7 @@ fn arm26_from_its_markers() {
             let (rms_mid, max_mid) = diff(5..118);
             let (rms_all, max_all) = diff(0..rows.len());
             eprintln!(
-                "lowpass {lowpass} Hz, {coord} {what}: frames 5–117 RMS {rms_mid:.4}, max {max_mid:.4} ({:.2} % of peak {peak:.3}); all frames RMS {rms_all:.4}, max {max_all:.4} ({:.2} %)",
+                "lowpass {lowpass} Hz ({filter}), {coord} {what}: frames 5–117 RMS {rms_mid:.4}, max {max_mid:.4} ({:.2} % of peak {peak:.3}); all frames RMS {rms_all:.4}, max {max_all:.4} ({:.2} %)",
                 100.0 * max_mid / peak,
                 100.0 * max_all / peak
             );
@@ -585,25 +585,33 @@ fn arm26_from_its_markers() {
             } else {
                 max_mid / peak
             };
-            report.push((lowpass, coord, what, mid, rms_mid / peak));
+            report.push((lowpass, filter, coord, what, mid, rms_mid / peak));
         }
     }
-    for (lowpass, coord, what, mid, rms) in &report {
-        if *lowpass == 6.0 && *what == "moment" {
-            assert!(*rms < 0.01, "{coord}: RMS {:.2} % of peak", 100.0 * rms);
-        }
+    for (lowpass, filter, coord, what, mid, rms) in &report {
         // The angles, unfiltered: OpenSim's inverse kinematics of the same markers (the shipped
         // file is at OpenSim's default accuracy, 1e-5; measured ≤ 0.0045°).
         if *lowpass == 0.0 && *what == "angle" {
             assert!(*mid < 0.01, "{coord}: {mid}°");
         }
-        // The moments with the 6 Hz filter, frames 5–117: RMS within 1 % of their peak
-        // (measured 0.34 % shoulder, 0.25 % elbow), the largest difference within 1.5 %
-        // (measured 0.98 %, 1.08 %). What remains is the filter: OpenSim low-passes the
-        // coordinates (a 3rd-order IIR Butterworth run both ways, after padding) and
-        // differentiates quintic GCV splines; armdyn low-passes the markers (2nd-order
-        // Butterworth both ways, Winter's cutoff correction) and differentiates the poses.
-        if *lowpass == 6.0 && *what == "moment" {
+        if *lowpass != 6.0 || *what != "moment" {
+            continue;
+        }
+        if *filter == "opensim" {
+            // Filtered as OpenSim's ID tool filters (the coordinates, its 3rd-order IIR after
+            // its padding), frames 5–117: measured RMS 0.015 % and 0.008 % of peak, the
+            // largest difference 0.05 % (shoulder and elbow). What remains is the derivative:
+            // OpenSim differentiates quintic splines through the padded coordinates, armdyn the
+            // poses by five-point differences (two-point at the trial's ends, hence 6.3 % and
+            // 3.0 % in the first and last frames).
+            assert!(*rms < 0.0005, "{coord}: RMS {:.3} % of peak", 100.0 * rms);
+            assert!(*mid < 0.001, "{coord}: {:.3} % of peak", 100.0 * mid);
+        } else {
+            // armdyn's own filter (the markers, 2nd-order Butterworth both ways, Winter's
+            // cutoff correction), frames 5–117: RMS within 1 % of peak (measured 0.34 %,
+            // 0.25 %), the largest difference within 1.5 % (measured 0.98 %, 1.08 %): the
+            // filters differ, not the dynamics.
+            assert!(*rms < 0.01, "{coord}: RMS {:.2} % of peak", 100.0 * rms);
             assert!(*mid < 0.015, "{coord}: {:.2} % of peak", 100.0 * mid);
         }
     }
@@ -644,6 +652,10 @@ fn a_model_subjects_mistakes_are_named() {
         Ok(())
     };
     run(&good, false).unwrap();
+    let joints = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/dev/osim_joints/joints.osim"
+    ));
     for (text, static_trial, needles) in [
         (good.clone(), true, vec!["--static", "no static trial"]),
         (
@@ -686,6 +698,24 @@ fn a_model_subjects_mistakes_are_named() {
             good.replace("[0.0, -0.8, 0.0]", "[0.0, -800.0, 0.0]"),
             false,
             vec!["model.ground_offset_m", "within 100 m"],
+        ),
+        (
+            good.replace("[0.0, -0.8, 0.0]", "[0.0, -0.8, 0.0]\nfilter = \"smooth\""),
+            false,
+            vec!["line 12", "unknown variant `smooth`", "markers", "opensim"],
+        ),
+        (
+            good.replace(&osim.display().to_string(), &joints.display().to_string())
+                .replace("-9.8066,", "-9.80665,")
+                .replace("\"r_humerus\"", "\"arm\"")
+                .replace("\"r_ulna_radius_hand\"", "\"hand\"")
+                .replace("[0.0, -0.8, 0.0]", "[0.0, -0.8, 0.0]\nfilter = \"opensim\""),
+            false,
+            vec![
+                "model.filter",
+                "ball joints (gh, fr)",
+                "filter = \"markers\"",
+            ],
         ),
     ] {
         let e = run(&text, static_trial).unwrap_err();

@@ -50,14 +50,36 @@ fn arm26_from_its_markers_as_the_guide_says() {
         assert_eq!(v.len(), 121, "{col}");
         assert!(v.iter().all(|x| x.is_finite()), "{col}");
     }
-    // The elbow flexes to the tutorial's 90°, and its moment at the end is OpenSim's 2.73 N·m.
+    // The elbow flexes to the tutorial's 90°, and the moments are the tutorial's inverse
+    // dynamics (the subject filters as OpenSim's ID tool): frames 5–117 within 0.1 % of their
+    // peak (measured 0.05 %, as in armdyn's own test of the library, tests/it/osim.rs).
     let flex = armdyn_testkit::column(&header, &rows, "r_elbow_flex_deg");
-    let moment = armdyn_testkit::column(&header, &rows, "r_elbow_flex_moment_Nm");
     assert!(
         (flex.iter().copied().fold(0.0, f64::max) - 90.17).abs() < 0.1,
         "{flex:?}"
     );
-    assert!((moment[120] - 2.73).abs() < 0.1, "{}", moment[120]);
+    if let Some(sto) = data("opensim-arm26/FilteredResults/arm26_InverseDynamics.sto") {
+        let text = std::fs::read_to_string(sto).unwrap();
+        let body = text.split("endheader").nth(1).unwrap();
+        let mut lines = body.lines().filter(|l| !l.trim().is_empty());
+        let cols: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+        let id: Vec<Vec<f64>> = lines
+            .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(id.len(), 121);
+        for coord in ["r_shoulder_elev", "r_elbow_flex"] {
+            let theirs = cols
+                .iter()
+                .position(|c| *c == format!("{coord}_moment"))
+                .unwrap();
+            let ours = armdyn_testkit::column(&header, &rows, &format!("{coord}_moment_Nm"));
+            let peak = id.iter().map(|r| r[theirs].abs()).fold(0.0, f64::max);
+            let worst = (5..118)
+                .map(|k| (ours[k] - id[k][theirs]).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 0.001 * peak, "{coord}: {worst} of peak {peak}");
+        }
+    }
     // The model's notes are printed, and the outputs never replace the inputs.
     assert!(
         stderr(&out).contains("segments from the OpenSim model"),

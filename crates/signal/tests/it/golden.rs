@@ -228,3 +228,27 @@ fn long_signals_through_the_fast_path_match_scipy() {
         assert!(ef <= 1e-10 * scale(&x) && ed <= 1e-10 * scale(&x));
     }
 }
+
+/// OpenSim's coordinate filter against OpenSim 4.6 itself (`dev/make_golden_opensim.py`:
+/// `Storage.pad(size / 2)` and `Storage.lowpassIIR`). The same recursion in f64 on both sides:
+/// the differences are rounding (measured ≤ 4e-14 × the signal's scale); a different pad,
+/// start-up or coefficient changes the output by ≥ 1e-3.
+#[test]
+fn opensim_lowpass_is_opensims() {
+    let g = load("opensim_iir.json");
+    let cases = g["cases"].as_array().expect("cases");
+    assert_eq!(cases.len(), 4);
+    for c in cases {
+        let x = arr(&c["x"]);
+        let want = arr(&c["filtered"]);
+        let f = armdyn_signal::OpenSimLowPass::new(
+            c["cutoff_hz"].as_f64().unwrap(),
+            c["rate_hz"].as_f64().unwrap(),
+        )
+        .unwrap();
+        let got = f.filter(&x);
+        let e = max_err(&got, &want) / scale(&x);
+        eprintln!("{}: {e:.1e}", c["name"]);
+        assert!(e < 1e-12, "{}: {e}", c["name"]);
+    }
+}

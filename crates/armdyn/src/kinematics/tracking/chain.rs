@@ -444,6 +444,9 @@ impl SegmentContext<'_> {
                 }
             }
         }
+        if let Some(c) = &mut coordinates {
+            self.filter_coordinates(solver, links, placement, &state0, c, &mut tracks)?;
+        }
         for (a, b) in runs(&failed) {
             let span = self.timeline.span(a, b);
             let names: Vec<String> = links
@@ -482,6 +485,60 @@ impl SegmentContext<'_> {
             hand: it.next(),
             coordinates,
         })
+    }
+}
+
+impl SegmentContext<'_> {
+    /// A model's coordinates low-passed as OpenSim's Inverse Dynamics Tool does
+    /// (`opts.coordinate_lowpass_hz`, [`armdyn_signal::OpenSimLowPass`]), and the links' poses
+    /// and driven steps of every tracked frame made again from them. The marker residuals
+    /// stay those of the fit.
+    fn filter_coordinates(
+        &self,
+        solver: &mut ChainSolver,
+        links: &[Link],
+        placement: &[(usize, Isometry3<f64>)],
+        state0: &ChainState,
+        c: &mut super::CoordinateTrack,
+        tracks: &mut [SegmentTrack],
+    ) -> Result<(), KinematicsError> {
+        let cutoff = self.opts.coordinate_lowpass_hz;
+        if cutoff <= 0.0 {
+            return Ok(());
+        }
+        if !state0.balls.is_empty() {
+            return Err(self.chain_error(format!(
+                "[model] filter = \"opensim\" low-passes the model's coordinates, and the ball joints of {} have none: filter the markers (filter = \"markers\")",
+                solver.model().balls.join(", ")
+            )));
+        }
+        let f = armdyn_signal::OpenSimLowPass::new(cutoff, self.trial.rate_hz).map_err(|e| {
+            KinematicsError::Processing {
+                message: format!("lowpass_hz = {cutoff}: {e}"),
+                file: self.trial.source.clone(),
+            }
+        })?;
+        for v in &mut c.values {
+            *v = f.filter(v);
+        }
+        let mut state = state0.clone();
+        for k in 0..self.trial.frame_count() {
+            if !c.values.iter().all(|v| v[k].is_finite()) {
+                continue;
+            }
+            for (q, v) in state.q.iter_mut().zip(&c.values) {
+                *q = v[k];
+            }
+            solver.evaluate(&state);
+            record(solver, links, placement, &state, c, k);
+            for (i, t) in tracks.iter_mut().enumerate() {
+                let (b, frame) = placement[i];
+                let body = solver.poses()[b] * frame;
+                t.rotation[k] = body.rotation.to_rotation_matrix().into_inner();
+                t.origin[k] = body.translation.vector;
+            }
+        }
+        Ok(())
     }
 }
 
