@@ -174,7 +174,7 @@ pub struct ModelConfig {
     #[serde(default, skip_serializing_if = "is_zero3")]
     pub ground_offset_m: [f64; 3],
     /// What `[processing] lowpass_hz` low-passes for this subject.
-    #[serde(default, skip_serializing_if = "ModelFilter::is_default")]
+    #[serde(default)]
     pub filter: ModelFilter,
 }
 
@@ -189,12 +189,6 @@ pub enum ModelFilter {
     /// Inverse Dynamics Tool filters them (`lowpass_cutoff_frequency_for_coordinates`:
     /// [`armdyn_signal::OpenSimLowPass`]), so that a lab reproduces OpenSim's IK → ID.
     Opensim,
-}
-
-impl ModelFilter {
-    fn is_default(&self) -> bool {
-        *self == ModelFilter::Markers
-    }
 }
 
 fn is_zero3(v: &[f64; 3]) -> bool {

@@ -386,6 +386,13 @@ pub const KEYS: &[KeyDoc] = &[
         example: "[0.0, -0.8, 0.0]",
     },
     KeyDoc {
+        key: "model.filter",
+        kind: "\"markers\" | \"opensim\"",
+        default: "\"markers\"",
+        meaning: "What [processing] lowpass_hz low-passes. \"markers\": the markers, before the chain tracks them (armdyn's filter, as for every subject). \"opensim\": the markers are not filtered; the model's coordinates are, after tracking, as OpenSim's Inverse Dynamics Tool filters them with lowpass_cutoff_frequency_for_coordinates (a 3rd-order Butterworth run both ways after padding, -6 dB at the cutoff; conventions §3.3), so that OpenSim's IK then ID is reproduced. Not with ball joints (they have no coordinates armdyn filters).",
+        example: "\"opensim\"",
+    },
+    KeyDoc {
         key: "kinematics.solver",
         kind: "text",
         default: "\"segments\"",
@@ -955,6 +962,11 @@ mod tests {
         // [kinematics] is written only when it differs from its defaults.
         let kinematics = toml::Value::try_from(crate::config::KinematicsConfig::default()).unwrap();
         flatten("kinematics", &kinematics, &mut values);
+        // [model]'s one default (its other keys are required or absent by default).
+        values.insert(
+            "model.filter".to_string(),
+            toml::Value::try_from(crate::config::ModelFilter::default()).unwrap(),
+        );
         let mut checked = 0;
         for k in KEYS {
             if k.default.starts_with("required")
