@@ -17,7 +17,7 @@
 
 use crate::model::{
     ArmKinematics, ArmLoads, ArmParameters, ExternalWrench, InertialParameters, JointLoads,
-    SegmentKinematics, anatomical_components,
+    Mirror, SegmentKinematics, anatomical_components,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -136,6 +136,69 @@ pub fn inverse_dynamics(
     gravity: &Vector3<f64>,
 ) -> Result<ArmLoads, DynamicsError> {
     inverse_dynamics_scaled(params, kinematics, None, external, gravity)
+}
+
+/// An arm's loads in the space its dynamics ran in: the lab for a right arm; for a left arm the
+/// lab reflected through the static thorax's sagittal plane, where it is a right-equivalent arm
+/// (docs/conventions.md §2). The anatomical components are the right-equivalent arm's either
+/// way (ISB signs for both sides); the lab components are reflected back into the physical lab
+/// only by [`ArmSpaceLoads::into_lab`], so no caller holds a left arm's mirrored lab vectors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmSpaceLoads {
+    loads: ArmLoads,
+    mirror: Option<Mirror>,
+}
+
+impl ArmSpaceLoads {
+    /// The loads with their lab components still in the arm's space: for the stages that work
+    /// with the arm's (mirrored) poses before the loads leave the dynamics (the load axes'
+    /// projection, the joint power).
+    pub fn in_arm_space(&mut self) -> &mut ArmLoads {
+        &mut self.loads
+    }
+
+    /// The loads, lab components in the physical lab (forces reflected as polar vectors,
+    /// moments as axial ones; the reflection is its own inverse).
+    pub fn into_lab(self) -> ArmLoads {
+        let mut loads = self.loads;
+        if let Some(m) = self.mirror {
+            for j in [&mut loads.shoulder, &mut loads.elbow, &mut loads.wrist] {
+                j.force.iter_mut().for_each(|f| *f = m.polar(f));
+                j.moment.iter_mut().for_each(|v| *v = m.axial(v));
+            }
+        }
+        loads
+    }
+}
+
+/// Newton–Euler for one arm whose kinematics are in its arm space (a left arm's reflected by
+/// `mirror`, as calibration and tracking leave them), with the hand's external wrench and
+/// gravity in the physical lab: both are reflected into the arm's space here
+/// ([`inverse_dynamics_scaled`] then runs there). Simulation, the virtual lab and the analysis
+/// all call this, so that a left arm is mirrored in one place.
+pub fn arm_inverse_dynamics(
+    params: &ArmParameters,
+    kinematics: &ArmKinematics,
+    scales: Option<&[Vec<f64>; 3]>,
+    external: &ExternalWrench,
+    gravity: &Vector3<f64>,
+    mirror: Option<&Mirror>,
+) -> Result<ArmSpaceLoads, DynamicsError> {
+    let loads = match mirror {
+        None => inverse_dynamics_scaled(params, kinematics, scales, external, gravity)?,
+        Some(m) => {
+            let mirrored = ExternalWrench {
+                force: external.force.iter().map(|f| m.polar(f)).collect(),
+                moment: external.moment.iter().map(|v| m.axial(v)).collect(),
+                point: external.point.iter().map(|p| m.apply(p)).collect(),
+            };
+            inverse_dynamics_scaled(params, kinematics, scales, &mirrored, &m.polar(gravity))?
+        }
+    };
+    Ok(ArmSpaceLoads {
+        loads,
+        mirror: mirror.copied(),
+    })
 }
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), DynamicsError> {

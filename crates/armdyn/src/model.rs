@@ -124,6 +124,33 @@ pub struct ArmKinematics {
     pub hand: SegmentKinematics,
 }
 
+/// The fixed reflection of a left arm's data through the static trial's thorax sagittal plane
+/// (docs/conventions.md §2): `p' = p − 2((p − point)·n) n`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mirror {
+    /// A point of the plane (IJ), m.
+    pub point: Vector3<f64>,
+    /// The plane's unit normal (the thorax's lateral axis).
+    pub normal: Vector3<f64>,
+}
+
+impl Mirror {
+    /// Reflects a position.
+    pub fn apply(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        p - 2.0 * (p - self.point).dot(&self.normal) * self.normal
+    }
+
+    /// Reflects a polar vector (force, velocity, gravity).
+    pub fn polar(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        v - 2.0 * v.dot(&self.normal) * self.normal
+    }
+
+    /// Reflects an axial vector (moment, angular velocity): the reflected polar vector negated.
+    pub fn axial(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        -self.polar(v)
+    }
+}
+
 /// External wrench on the hand over a trial, lab frame: the force on the hand, the moment on
 /// the hand about `point`, and the point itself.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -44,7 +44,7 @@
 //! moment_Nm = [0.0, 0.0, 0.0]
 //! ```
 
-use crate::dynamics::{DynamicsError, inverse_dynamics};
+use crate::dynamics::{DynamicsError, arm_inverse_dynamics};
 use crate::forward::{ChainGeometry, ChainTrajectory, JointMotion, simulate_chain};
 use crate::model::{ArmLoads, ArmParameters, ExternalWrench, Side};
 use crate::profile::Profile;
@@ -530,8 +530,6 @@ pub fn run(config: &SimulationConfig, file: &Path) -> Result<Simulation, Simulat
         point: Vector3::from(config.thorax.position_m),
         normal: thorax.column(2).into_owned(),
     });
-    let reflect = |v: Vector3<f64>| mirror.map_or(v, |m| m.polar(&v));
-    let reflect_axial = |v: Vector3<f64>| mirror.map_or(v, |m| m.axial(&v));
 
     let h = subject.height_m;
     let ij = Vector3::from(config.thorax.position_m);
@@ -546,7 +544,7 @@ pub fn run(config: &SimulationConfig, file: &Path) -> Result<Simulation, Simulat
     };
     let n = (config.duration_s * config.sample_rate_hz).round() as usize + 1;
     let times: Vec<f64> = (0..n).map(|k| k as f64 / config.sample_rate_hz).collect();
-    let gravity = reflect(Vector3::from(subject.gravity));
+    let gravity = Vector3::from(subject.gravity);
 
     let elbow = config.elbow.motion("elbow", 0.0, file)?;
     let wrist = config.wrist.motion("wrist", 0.0, file)?;
@@ -560,18 +558,25 @@ pub fn run(config: &SimulationConfig, file: &Path) -> Result<Simulation, Simulat
         .into_par_iter()
         .map(|(iro_deg, shoulder)| {
             let trajectory = simulate_chain(&geometry, &params, &shoulder, &elbow, &wrist, &times);
-            // The external load, physical lab → right-equivalent space.
+            // The external load in the physical lab, at the hand's end (the trajectory is the
+            // right-equivalent arm's: reflected back).
             let mut ext = ExternalWrench::none(n);
             for (k, &t) in times.iter().enumerate() {
                 let (f, m) = config.external_force.at(t);
-                ext.force[k] = reflect(f);
-                ext.moment[k] = reflect_axial(m);
-                ext.point[k] = trajectory.hand_end[k];
+                ext.force[k] = f;
+                ext.moment[k] = m;
+                let p = trajectory.hand_end[k];
+                ext.point[k] = mirror.map_or(p, |mi| mi.apply(&p));
             }
-            let mut loads = inverse_dynamics(&params, &trajectory.kinematics, &ext, &gravity)?;
-            if let Some(m) = mirror {
-                m.reflect_loads(&mut loads);
-            }
+            let loads = arm_inverse_dynamics(
+                &params,
+                &trajectory.kinematics,
+                None,
+                &ext,
+                &gravity,
+                mirror.as_ref(),
+            )?
+            .into_lab();
             Ok(SimulationRun {
                 iro_deg,
                 trajectory,

@@ -12,7 +12,7 @@
 //! rotation is 10.9° RMS off and the elbow moment 17 % of its peak (test
 //! `soft_tissue_artefact_reaches_the_angles_and_loads`).
 
-use crate::dynamics::inverse_dynamics;
+use crate::dynamics::arm_inverse_dynamics;
 use crate::forward::{
     ChainGeometry, ChainTrajectory, JointMotion, ThoraxMotion, simulate_chain_with_thorax,
 };
@@ -746,19 +746,24 @@ fn exact_trial(
             };
             force[k] = f * w;
             moment[k] = m * w;
-            // Right-equivalent space for the dynamics.
-            ext.force[k] = mirror.map_or(force[k], |mi| mi.polar(&force[k]));
-            ext.moment[k] = mirror.map_or(moment[k], |mi| mi.axial(&moment[k]));
+            // The physical lab (the trajectory is the right-equivalent arm's).
+            ext.force[k] = force[k];
+            ext.moment[k] = moment[k];
             let hk = &trajectory.kinematics.hand;
-            ext.point[k] = hk.origin[k] + hk.rotation[k] * offset;
+            let p = hk.origin[k] + hk.rotation[k] * offset;
+            ext.point[k] = mirror.map_or(p, |mi| mi.apply(&p));
         }
     }
     let g = Vector3::from(cfg.subject.gravity);
-    let g = mirror.map_or(g, |m| m.polar(&g));
-    let mut loads = inverse_dynamics(params, &trajectory.kinematics, &ext, &g)?;
-    if let Some(m) = mirror {
-        m.reflect_loads(&mut loads);
-    }
+    let loads = arm_inverse_dynamics(
+        params,
+        &trajectory.kinematics,
+        None,
+        &ext,
+        &g,
+        mirror.as_ref(),
+    )?
+    .into_lab();
     Ok(VirtualTrial {
         trajectory,
         loads,

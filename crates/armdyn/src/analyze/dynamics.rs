@@ -1,27 +1,12 @@
 //! Dynamics stage: the Newton–Euler recursion hand → forearm → upper arm
-//! ([`crate::dynamics::inverse_dynamics`]) in the arm's right-equivalent space, with gravity
-//! reflected into it.
+//! ([`crate::dynamics::arm_inverse_dynamics`]; a left arm in its right-equivalent space, the
+//! hand's load and gravity reflected into it there), the load axes and the derived loads, and
+//! the loads' lab components back in the physical lab.
 
 use super::AnalyzeError;
-use crate::dynamics::inverse_dynamics_scaled;
-use crate::kinematics::Mirror;
-use crate::model::{ArmKinematics, ArmLoads, ArmParameters, ExternalWrench};
+use crate::dynamics::arm_inverse_dynamics;
+use crate::model::{ArmLoads, ArmParameters, ExternalWrench};
 use nalgebra::Vector3;
-
-/// The net joint loads, lab components in the right-equivalent space, anatomical components
-/// in the distal segments' axes.
-pub(crate) fn arm_loads(
-    params: &ArmParameters,
-    kin: &ArmKinematics,
-    scales: Option<&[Vec<f64>; 3]>,
-    external: &ExternalWrench,
-    gravity: [f64; 3],
-    mirror: Option<&Mirror>,
-) -> Result<ArmLoads, AnalyzeError> {
-    let g = Vector3::from(gravity);
-    let g = mirror.map_or(g, |m| m.polar(&g));
-    Ok(inverse_dynamics_scaled(params, kin, scales, external, &g)?)
-}
 
 /// Stages 4–7 for one arm, as the analysis and every Monte Carlo draw run them: the hand (or a
 /// rigid stand-in of `forearm_m`), the rates, the hand's external load (its warnings into
@@ -29,8 +14,8 @@ pub(crate) fn arm_loads(
 /// joint power; for a left arm the lab components reflected back into the physical lab.
 /// `scales`: each frame's segment lengths over the parameters' (Plug-in Gait's
 /// `per_frame_lengths`; `None`: rigid segments).
-/// Returns the loads and the hand's external load as applied (right-equivalent space, as the
-/// dynamics saw it).
+/// Returns the loads (lab components in the physical lab) and the hand's external load as
+/// applied (physical lab).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn arm_chain(
     subject: &crate::subject::SubjectFile,
@@ -49,27 +34,24 @@ pub(crate) fn arm_chain(
     let kin = super::rates::arm_rates(poses, &hand, params, scales, markers.rate_hz);
     let ext =
         super::external_load::hand_load(subject, cal, markers, analogs, poses, &hand, warnings)?;
-    let mut loads = arm_loads(
+    let mut loads = arm_inverse_dynamics(
         params,
         &kin,
         scales,
         &ext,
-        subject.gravity,
+        &Vector3::from(subject.gravity),
         cal.mirror.as_ref(),
     )?;
     super::load_axes::express_loads(
-        &mut loads,
+        loads.in_arm_space(),
         poses,
         &hand,
         subject.processing.load_axes,
         sequences,
     );
     if derived {
-        super::load_axes::derived_loads(&mut loads, subject, poses, &kin)?;
+        super::load_axes::derived_loads(loads.in_arm_space(), subject, poses, &kin)?;
     }
     drop(hand);
-    if let Some(m) = cal.mirror {
-        m.reflect_loads(&mut loads);
-    }
-    Ok((loads, ext))
+    Ok((loads.into_lab(), ext))
 }

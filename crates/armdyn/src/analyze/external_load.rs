@@ -79,9 +79,8 @@ pub(crate) fn hand_load(
     for k in 0..n {
         // Sensor → lab: the fixed rotation, or the markers' frame times the mounting.
         let r = carried.as_ref().map_or(mount, |c| c.rotation[k] * mount);
-        let (fl, ml) = (r * f[k], r * m[k]);
-        ext.force[k] = cal.mirror.map_or(fl, |mi| mi.polar(&fl));
-        ext.moment[k] = cal.mirror.map_or(ml, |mi| mi.axial(&ml));
+        ext.force[k] = r * f[k];
+        ext.moment[k] = r * m[k];
         ext.point[k] = sensor_point(
             sensor,
             cal.mirror.as_ref(),
@@ -946,7 +945,8 @@ fn sensor_marker_frames(
     Ok(SensorFrames { rotation, origin })
 }
 
-/// The sensor origin at frame `k` in the arm's right-equivalent space.
+/// The sensor origin at frame `k` in the physical lab (a left arm's segment poses are those of
+/// its right-equivalent arm: reflected back by `mirror`).
 fn sensor_point(
     sensor: &SensorConfig,
     mirror: Option<&Mirror>,
@@ -956,13 +956,11 @@ fn sensor_point(
     k: usize,
 ) -> Vector3<f64> {
     if let Some(p) = sensor.origin_m {
-        let p = Vector3::from(p);
-        return mirror.map_or(p, |m| m.apply(&p));
+        return Vector3::from(p);
     }
     let offset = Vector3::from(sensor.origin_offset_m.unwrap_or([0.0; 3]));
     if let Some(c) = carried {
-        let p = c.origin[k] + c.rotation[k] * offset;
-        return mirror.map_or(p, |m| m.apply(&p));
+        return c.origin[k] + c.rotation[k] * offset;
     }
     let seg = sensor
         .origin
@@ -979,7 +977,8 @@ fn sensor_point(
         },
         _ => hand,
     };
-    track.origin[k] + track.rotation[k] * offset
+    let p = track.origin[k] + track.rotation[k] * offset;
+    mirror.map_or(p, |m| m.apply(&p))
 }
 
 #[cfg(test)]

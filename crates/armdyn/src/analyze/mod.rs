@@ -548,8 +548,8 @@ fn missing_loads(
     .collect()
 }
 
-/// The sensor's load on `cal`'s hand in the physical lab (the dynamics applied `ext` in the
-/// arm's right-equivalent space), `None` without a sensor on that arm.
+/// The sensor's load on `cal`'s hand (physical lab, as the dynamics stage returns it), `None`
+/// without a sensor on that arm.
 fn hand_load(
     subject: &crate::subject::SubjectFile,
     cal: &crate::kinematics::calibration::Calibration,
@@ -557,20 +557,11 @@ fn hand_load(
     analogs: &AnalogChannels,
 ) -> Option<trial::HandLoad> {
     subject.sensor.as_ref().filter(|s| s.side == cal.side)?;
-    // A plane reflection is its own inverse.
-    let (force_n, moment_nm, point_m) = match cal.mirror {
-        None => (ext.force, ext.moment, ext.point),
-        Some(m) => (
-            ext.force.iter().map(|v| m.polar(v)).collect(),
-            ext.moment.iter().map(|v| m.axial(v)).collect(),
-            ext.point.iter().map(|p| m.apply(p)).collect(),
-        ),
-    };
     let cutoff = subject.processing.lowpass_hz;
     Some(trial::HandLoad {
-        force_n,
-        moment_nm,
-        point_m,
+        force_n: ext.force,
+        moment_nm: ext.moment,
+        point_m: ext.point,
         lowpass_hz: if cutoff > 0.0 && !analogs.prefiltered {
             cutoff
         } else {

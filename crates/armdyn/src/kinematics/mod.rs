@@ -19,47 +19,11 @@ pub mod rates;
 pub mod score;
 pub mod tracking;
 
-use nalgebra::Vector3;
 use std::path::PathBuf;
 
 pub use crate::vocabulary::SegmentKind;
 
-/// The fixed reflection of a left arm's data through the static trial's thorax sagittal plane
-/// (docs/conventions.md §2): `p' = p − 2((p − point)·n) n`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mirror {
-    /// A point of the plane (IJ), m.
-    pub point: Vector3<f64>,
-    /// The plane's unit normal (the thorax's lateral axis).
-    pub normal: Vector3<f64>,
-}
-
-impl Mirror {
-    /// Reflects a position.
-    pub fn apply(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        p - 2.0 * (p - self.point).dot(&self.normal) * self.normal
-    }
-
-    /// Reflects a polar vector (force, velocity, gravity).
-    pub fn polar(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        v - 2.0 * v.dot(&self.normal) * self.normal
-    }
-
-    /// Reflects an axial vector (moment, angular velocity): the reflected polar vector negated.
-    pub fn axial(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        -self.polar(v)
-    }
-
-    /// Reflects the lab components of an arm's loads (forces polar, moments axial), from the
-    /// right-equivalent space back to the physical lab; anatomical components are left as they
-    /// are (those of the right-equivalent arm, docs/conventions.md §2).
-    pub fn reflect_loads(&self, loads: &mut crate::model::ArmLoads) {
-        for j in [&mut loads.shoulder, &mut loads.elbow, &mut loads.wrist] {
-            j.force.iter_mut().for_each(|f| *f = self.polar(f));
-            j.moment.iter_mut().for_each(|v| *v = self.axial(v));
-        }
-    }
-}
+pub use crate::model::Mirror;
 
 /// Why kinematics could not be computed.
 #[derive(Debug, thiserror::Error)]
