@@ -16,8 +16,8 @@
 //! (`R·(I_b·α_b + ω_b × I_b·ω_b)` with `ω_b = Rᵀω`), which avoids forming `R·I_b·Rᵀ`.
 
 use crate::model::{
-    ArmKinematics, ArmLoads, ArmParameters, ExternalWrench, InertialParameters, JointLoads,
-    Mirror, SegmentKinematics, anatomical_components,
+    ArmKinematics, ArmLoads, ArmParameters, ExternalWrench, InertialParameters, JointLoads, Mirror,
+    SegmentKinematics, anatomical_components,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -163,8 +163,8 @@ impl ArmSpaceLoads {
         let mut loads = self.loads;
         if let Some(m) = self.mirror {
             for j in [&mut loads.shoulder, &mut loads.elbow, &mut loads.wrist] {
-                j.force.iter_mut().for_each(|f| *f = m.polar(f));
-                j.moment.iter_mut().for_each(|v| *v = m.axial(v));
+                j.lab.force.iter_mut().for_each(|f| *f = m.polar(f));
+                j.lab.moment.iter_mut().for_each(|v| *v = m.axial(v));
             }
         }
         loads
@@ -278,10 +278,10 @@ fn inverse_dynamics_scaled_into(
     check_len("external moment", external.moment.len(), n)?;
     check_len("external point", external.point.len(), n)?;
     for j in [&mut out.wrist, &mut out.elbow, &mut out.shoulder] {
-        for v in [&mut j.force, &mut j.moment] {
+        for v in [&mut j.lab.force, &mut j.lab.moment] {
             v.resize(n, Vector3::zeros());
         }
-        for v in [&mut j.force_anatomical, &mut j.moment_anatomical] {
+        for v in [&mut j.anatomical.force, &mut j.anatomical.moment] {
             v.resize(n, Default::default());
         }
     }
@@ -317,10 +317,10 @@ fn inverse_dynamics_scaled_into(
                 }
             };
             let joint = &mut *outs[s];
-            joint.force[k] = w.force;
-            joint.moment[k] = w.moment;
-            joint.force_anatomical[k] = anatomical_components(&state.rotation, &w.force);
-            joint.moment_anatomical[k] = anatomical_components(&state.rotation, &w.moment);
+            joint.lab.force[k] = w.force;
+            joint.lab.moment[k] = w.moment;
+            joint.anatomical.force[k] = anatomical_components(&state.rotation, &w.force);
+            joint.anatomical.moment[k] = anatomical_components(&state.rotation, &w.moment);
             distal = w;
         }
     }
@@ -350,7 +350,7 @@ pub fn arm_joint_power(
     kinematics: &ArmKinematics,
     thorax_omega: &[Vector3<f64>],
 ) -> Result<(), DynamicsError> {
-    let n = loads.shoulder.moment.len();
+    let n = loads.shoulder.lab.moment.len();
     check_len("thorax angular velocity", thorax_omega.len(), n)?;
     check_segment("upper-arm kinematics", &kinematics.upper_arm, n)?;
     check_segment("forearm kinematics", &kinematics.forearm, n)?;
@@ -365,10 +365,10 @@ pub fn arm_joint_power(
         (&mut loads.elbow, u, f),
         (&mut loads.wrist, f, h),
     ] {
-        check_len("joint moment", joint.moment.len(), n)?;
+        check_len("joint moment", joint.lab.moment.len(), n)?;
         joint.power_w.clear();
         joint.power_w.extend(
-            joint.moment[..n]
+            joint.lab.moment[..n]
                 .iter()
                 .zip(prox)
                 .zip(dist)
@@ -434,15 +434,15 @@ mod tests {
         };
         let g = Vector3::new(0.0, -9.81, 0.0);
         let loads = inverse_dynamics(&params, &kin, &ExternalWrench::none(1), &g).unwrap();
-        assert_relative_eq!(loads.shoulder.force[0], 3.75 * g, epsilon = 1e-12);
-        assert_relative_eq!(loads.elbow.force[0], 1.65 * g, epsilon = 1e-12);
-        assert_relative_eq!(loads.wrist.force[0], 0.45 * g, epsilon = 1e-12);
+        assert_relative_eq!(loads.shoulder.lab.force[0], 3.75 * g, epsilon = 1e-12);
+        assert_relative_eq!(loads.elbow.lab.force[0], 1.65 * g, epsilon = 1e-12);
+        assert_relative_eq!(loads.wrist.lab.force[0], 0.45 * g, epsilon = 1e-12);
         // Moment about the shoulder: Σ (c_i × m_i g).
         let c = |s: &InertialParameters, o: Vector3<f64>| o + s.com_m;
         let expect = c(&params.upper_arm, z).cross(&(2.1 * g))
             + c(&params.forearm, Vector3::new(0.0, -0.3, 0.0)).cross(&(1.2 * g))
             + c(&params.hand, Vector3::new(0.0, -0.57, 0.0)).cross(&(0.45 * g));
-        assert_relative_eq!(loads.shoulder.moment[0], expect, epsilon = 1e-12);
+        assert_relative_eq!(loads.shoulder.lab.moment[0], expect, epsilon = 1e-12);
     }
 
     /// A segment at `s` times its length (Plug-in Gait's `per_frame_lengths`) is the rigid
@@ -486,8 +486,8 @@ mod tests {
             (&scaled.elbow, &want.elbow),
             (&scaled.shoulder, &want.shoulder),
         ] {
-            assert_relative_eq!(a.force[0], b.force[0], epsilon = 1e-12);
-            assert_relative_eq!(a.moment[0], b.moment[0], epsilon = 1e-12);
+            assert_relative_eq!(a.lab.force[0], b.lab.force[0], epsilon = 1e-12);
+            assert_relative_eq!(a.lab.moment[0], b.lab.moment[0], epsilon = 1e-12);
         }
         let ones = inverse_dynamics_scaled(
             &params,
@@ -498,7 +498,7 @@ mod tests {
         )
         .unwrap();
         let plain = inverse_dynamics(&params, &kin, &ext, &g).unwrap();
-        assert_eq!(ones.shoulder.moment, plain.shoulder.moment);
+        assert_eq!(ones.shoulder.lab.moment, plain.shoulder.lab.moment);
         let short = [vec![1.0], vec![], vec![1.0]];
         assert!(inverse_dynamics_scaled(&params, &kin, Some(&short), &ext, &g).is_err());
     }
@@ -534,9 +534,9 @@ mod tests {
             (&loads.hand_first()[1], origins[1]),
             (&loads.hand_first()[2], origins[0]),
         ] {
-            assert_relative_eq!(joint.force[0], ext.force[0], epsilon = 1e-12);
+            assert_relative_eq!(joint.lab.force[0], ext.force[0], epsilon = 1e-12);
             let m = ext.moment[0] + (ext.point[0] - o).cross(&ext.force[0]);
-            assert_relative_eq!(joint.moment[0], m, epsilon = 1e-12);
+            assert_relative_eq!(joint.lab.moment[0], m, epsilon = 1e-12);
         }
     }
 
@@ -603,14 +603,14 @@ mod tests {
             let loads = inverse_dynamics(&arm, &kin, &ext, &g).unwrap();
             // (segment index, proximal joint loads, distal wrench acting on it)
             let distal_of = [
-                (loads.elbow.force[0], loads.elbow.moment[0], origins[1]),
-                (loads.wrist.force[0], loads.wrist.moment[0], origins[2]),
+                (loads.elbow.lab.force[0], loads.elbow.lab.moment[0], origins[1]),
+                (loads.wrist.lab.force[0], loads.wrist.lab.moment[0], origins[2]),
                 (f_ext, m_ext, p_ext),
             ];
             let prox = [&loads.shoulder, &loads.elbow, &loads.wrist];
             for s in 0..3 {
                 let (fd, md, pd) = distal_of[s];
-                let (fp, mp) = (prox[s].force[0], prox[s].moment[0]);
+                let (fp, mp) = (prox[s].lab.force[0], prox[s].lab.moment[0]);
                 let c = origins[s] + rots[s] * params[s].com_m;
                 let m = params[s].mass_kg;
                 let lin = fd - fp + m * g - m * accs[s];

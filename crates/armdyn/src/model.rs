@@ -174,17 +174,35 @@ impl ExternalWrench {
     }
 }
 
+/// A joint's load over a trial in the lab's axes: what the distal chain exerts on the proximal
+/// segment (docs/conventions.md §5), in the **physical lab** (a left arm's as recorded, never
+/// its mirrored right-equivalent: [`crate::dynamics::ArmSpaceLoads::into_lab`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LabLoads {
+    /// Force, lab axes, N.
+    pub force: Vec<Vector3<f64>>,
+    /// Moment about the joint centre, lab axes, N·m.
+    pub moment: Vec<Vector3<f64>>,
+}
+
+/// A joint's load over a trial in anatomical axes, ordered `[fe, aa, rot]` (Z, X, Y): the
+/// distal segment's, or those [`ArmLoads::axes`] names; a left arm's are its right-equivalent
+/// arm's (ISB signs on both sides, docs/conventions.md §2).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AnatomicalLoads {
+    /// Force components, N.
+    pub force: Vec<Anatomical>,
+    /// Moment components about the joint centre, N·m.
+    pub moment: Vec<Anatomical>,
+}
+
 /// Net loads at one joint over a trial.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct JointLoads {
-    /// Force by the distal chain on the proximal segment, lab frame, N (docs/conventions.md §5).
-    pub force: Vec<Vector3<f64>>,
-    /// Moment about the joint centre, lab frame, N·m.
-    pub moment: Vec<Vector3<f64>>,
-    /// The force in the distal segment's anatomical axes, ordered `[fe, aa, rot]` (Z, X, Y).
-    pub force_anatomical: Vec<Anatomical>,
-    /// The moment in the distal segment's anatomical axes, ordered `[fe, aa, rot]`.
-    pub moment_anatomical: Vec<Anatomical>,
+    /// In the lab's axes (physical lab).
+    pub lab: LabLoads,
+    /// In anatomical axes.
+    pub anatomical: AnatomicalLoads,
     /// Net joint power, W: `P = −M·(ω_distal − ω_proximal)`, the power of the load the
     /// proximal side exerts on the distal segment (positive when it generates energy). Empty
     /// unless `[processing] power` asks for it ([`crate::dynamics::joint_power`]).
@@ -195,10 +213,14 @@ impl JointLoads {
     /// Zero-filled arrays for `frames` frames.
     pub fn zeros(frames: usize) -> Self {
         JointLoads {
-            force: vec![Vector3::zeros(); frames],
-            moment: vec![Vector3::zeros(); frames],
-            force_anatomical: vec![Anatomical::default(); frames],
-            moment_anatomical: vec![Anatomical::default(); frames],
+            lab: LabLoads {
+                force: vec![Vector3::zeros(); frames],
+                moment: vec![Vector3::zeros(); frames],
+            },
+            anatomical: AnatomicalLoads {
+                force: vec![Anatomical::default(); frames],
+                moment: vec![Anatomical::default(); frames],
+            },
             power_w: Vec::new(),
         }
     }
@@ -213,7 +235,7 @@ pub struct ArmLoads {
     pub elbow: JointLoads,
     /// Shoulder (thorax–upper arm).
     pub shoulder: JointLoads,
-    /// The axes of the anatomical components (`force_anatomical`, `moment_anatomical`):
+    /// The axes of the anatomical components ([`JointLoads::anatomical`]):
     /// the dynamics computes them in the distal segment's axes; the load-axes stage may
     /// re-express them.
     pub axes: crate::vocabulary::LoadAxes,

@@ -116,8 +116,8 @@ pub fn load_columns(side: Side) -> Vec<String> {
 pub fn push_load_values(loads: &ArmLoads, k: usize, out: &mut Vec<f64>) {
     for j in [&loads.shoulder, &loads.elbow, &loads.wrist] {
         for (lab, anat) in [
-            (&j.force, &j.force_anatomical),
-            (&j.moment, &j.moment_anatomical),
+            (&j.lab.force, &j.anatomical.force),
+            (&j.lab.moment, &j.anatomical.moment),
         ] {
             out.extend_from_slice(lab[k].as_slice());
             out.extend_from_slice(&anat[k].to_array());

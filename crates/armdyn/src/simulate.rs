@@ -611,13 +611,13 @@ impl SimulationRun {
     /// Peaks of the shoulder force.
     pub fn shoulder_force_peaks(&self) -> ShoulderForcePeaks {
         let s = &self.loads.shoulder;
-        let peak = |f: &dyn Fn(usize) -> f64| (0..s.force.len()).map(f).fold(0.0f64, f64::max);
+        let peak = |f: &dyn Fn(usize) -> f64| (0..s.lab.force.len()).map(f).fold(0.0f64, f64::max);
         ShoulderForcePeaks {
             iro_deg: self.iro_deg,
-            fe_n: peak(&|k| s.force_anatomical[k].fe.abs()),
-            aa_n: peak(&|k| s.force_anatomical[k].aa.abs()),
-            rot_n: peak(&|k| s.force_anatomical[k].rot.abs()),
-            magnitude_n: peak(&|k| s.force[k].norm()),
+            fe_n: peak(&|k| s.anatomical.force[k].fe.abs()),
+            aa_n: peak(&|k| s.anatomical.force[k].aa.abs()),
+            rot_n: peak(&|k| s.anatomical.force[k].rot.abs()),
+            magnitude_n: peak(&|k| s.lab.force[k].norm()),
         }
     }
 }
@@ -736,11 +736,11 @@ mod tests {
         )
         .unwrap();
         for (r, l) in right.runs.iter().zip(&left.runs) {
-            for k in (0..r.loads.shoulder.force.len()).step_by(37) {
+            for k in (0..r.loads.shoulder.lab.force.len()).step_by(37) {
                 // Anatomical components equal; lab components reflected across y (thorax Z = −lab Y).
-                let (fr, fl) = (r.loads.shoulder.force[k], l.loads.shoulder.force[k]);
+                let (fr, fl) = (r.loads.shoulder.lab.force[k], l.loads.shoulder.lab.force[k]);
                 assert!(
-                    (r.loads.shoulder.force_anatomical[k] - l.loads.shoulder.force_anatomical[k])
+                    (r.loads.shoulder.anatomical.force[k] - l.loads.shoulder.anatomical.force[k])
                         .norm()
                         < 1e-9
                 );
@@ -749,7 +749,10 @@ mod tests {
                         && (fr.y + fl.y).abs() < 1e-9
                         && (fr.z - fl.z).abs() < 1e-9
                 );
-                let (mr, ml) = (r.loads.shoulder.moment[k], l.loads.shoulder.moment[k]);
+                let (mr, ml) = (
+                    r.loads.shoulder.lab.moment[k],
+                    l.loads.shoulder.lab.moment[k],
+                );
                 assert!(
                     (mr.x + ml.x).abs() < 1e-9
                         && (mr.y - ml.y).abs() < 1e-9

@@ -291,8 +291,8 @@ fn sources<'a>(result: &'a TrialResult, names: &[String]) -> Option<Vec<Source<'
             (Joint::Wrist, &l.wrist),
         ] {
             for (q, unit, lab, anat) in [
-                ("force", "N", &j.force, &j.force_anatomical),
-                ("moment", "Nm", &j.moment, &j.moment_anatomical),
+                ("force", "N", &j.lab.force, &j.anatomical.force),
+                ("moment", "Nm", &j.lab.moment, &j.anatomical.moment),
             ] {
                 for (c, comp) in LOAD_COMPONENTS.iter().enumerate() {
                     let src = if c < 3 {

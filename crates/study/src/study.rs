@@ -1305,7 +1305,7 @@ pub(crate) fn arm_view(
         view.ua_x.push(a(r.column(0).into_owned()));
         view.ua_z.push(a(r.column(2).into_owned()));
         // The physical lab force, into the right-equivalent space of the drawn poses.
-        let f = loads.force[k];
+        let f = loads.lab.force[k];
         let f = arm.mirror.map_or(f, |m| m.polar(&f));
         view.force.push(a(f));
         // Its flexion/extension component on the humerus (distal) axes, whatever load_axes.
@@ -1655,7 +1655,7 @@ mod tests {
             &TrialOptions::default(),
         )
         .unwrap();
-        let f = r.arms[0].loads.shoulder.force[0];
+        let f = r.arms[0].loads.shoulder.lab.force[0];
         let a = Vector3::from(views[0].force[0]);
         assert!((a.norm() - f.norm()).abs() < 1e-9 * f.norm().max(1.0));
     }

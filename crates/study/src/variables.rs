@@ -191,9 +191,9 @@ impl Variable {
             Quantity::Force | Quantity::Moment => {
                 let j = arm.loads.joint(self.joint)?;
                 let (lab, anat) = if self.quantity == Quantity::Force {
-                    (&j.force, &j.force_anatomical)
+                    (&j.lab.force, &j.anatomical.force)
                 } else {
-                    (&j.moment, &j.moment_anatomical)
+                    (&j.lab.moment, &j.anatomical.moment)
                 };
                 let f = |v: f64| if self.abs { v.abs() } else { v };
                 let lab_axis = |i: usize| Some(lab.iter().map(|v| f(v[i])).collect());

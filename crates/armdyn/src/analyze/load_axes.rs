@@ -88,7 +88,7 @@ pub(crate) fn derived_loads(
     Ok(())
 }
 
-/// Sets a joint's anatomical components (`force_anatomical`, `moment_anatomical`) from its
+/// Sets a joint's anatomical components (`anatomical`) from its
 /// lab components, in `axes`, given the proximal and distal segment orientations (anatomical
 /// → lab) per frame; `sequence` is the joint's angle sequence (used by
 /// [`LoadAxes::JcsProjection`]). Frames beyond the shorter orientation series are left alone.
@@ -99,10 +99,10 @@ pub fn express_joint(
     axes: LoadAxes,
     sequence: Sequence,
 ) {
-    let frames = joint.force.len().min(proximal.len()).min(distal.len());
+    let frames = joint.lab.force.len().min(proximal.len()).min(distal.len());
     for k in 0..frames {
         let (p, d) = (&proximal[k], &distal[k]);
-        let (f, m) = (&joint.force[k], &joint.moment[k]);
+        let (f, m) = (&joint.lab.force[k], &joint.lab.moment[k]);
         let (fa, ma) = match axes {
             LoadAxes::Distal => (anatomical_components(d, f), anatomical_components(d, m)),
             LoadAxes::Proximal => (anatomical_components(p, f), anatomical_components(p, m)),
@@ -115,8 +115,8 @@ pub fn express_joint(
                 )
             }
         };
-        joint.force_anatomical[k] = fa;
-        joint.moment_anatomical[k] = ma;
+        joint.anatomical.force[k] = fa;
+        joint.anatomical.moment[k] = ma;
     }
 }
 

@@ -492,13 +492,13 @@ fn missing_loads(
     trial: &Path,
     sensed: bool,
 ) -> Vec<Warning> {
-    let n = arm.loads.shoulder.force.len();
+    let n = arm.loads.shoulder.lab.force.len();
     let finite = |k: usize| {
         [&arm.loads.shoulder, &arm.loads.elbow, &arm.loads.wrist]
             .iter()
             .all(|j| {
-                j.force[k].iter().all(|v| v.is_finite())
-                    && j.moment[k].iter().all(|v| v.is_finite())
+                j.lab.force[k].iter().all(|v| v.is_finite())
+                    && j.lab.moment[k].iter().all(|v| v.is_finite())
             })
     };
     quality::runs(n, |k| {

@@ -302,7 +302,7 @@ pub(crate) fn generalized_forces(
             _ => continue,
         };
         for k in 0..n {
-            let (f, m) = (joint.force[k], joint.moment[k]);
+            let (f, m) = (joint.lab.force[k], joint.lab.moment[k]);
             let tau = if s.rotation {
                 -s.axis[k].dot(&(m + (centre[k] - s.point[k]).cross(&f)))
             } else {

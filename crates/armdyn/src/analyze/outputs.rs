@@ -136,15 +136,15 @@ fn push_derived_values(loads: &crate::model::ArmLoads, k: usize, row: &mut Vec<f
     let joints = [&loads.shoulder, &loads.elbow, &loads.wrist];
     if let Some(scale) = &loads.normalise {
         for j in joints {
-            row.extend(j.force[k].iter().map(|f| scale.force_pct_bw(*f)));
+            row.extend(j.lab.force[k].iter().map(|f| scale.force_pct_bw(*f)));
             row.extend(
-                j.force_anatomical[k]
+                j.anatomical.force[k]
                     .to_array()
                     .map(|f| scale.force_pct_bw(f)),
             );
-            row.extend(j.moment[k].iter().map(|m| scale.moment_pct_bwh(*m)));
+            row.extend(j.lab.moment[k].iter().map(|m| scale.moment_pct_bwh(*m)));
             row.extend(
-                j.moment_anatomical[k]
+                j.anatomical.moment[k]
                     .to_array()
                     .map(|m| scale.moment_pct_bwh(m)),
             );

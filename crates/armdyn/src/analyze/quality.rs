@@ -480,8 +480,8 @@ pub(crate) fn load_spikes(
 ) -> Vec<Warning> {
     let mut out = Vec::new();
     for (what, unit, series) in [
-        ("force", "N", &loads.force),
-        ("moment", "N·m", &loads.moment),
+        ("force", "N", &loads.lab.force),
+        ("moment", "N·m", &loads.lab.moment),
     ] {
         let x: Vec<f64> = series.iter().map(|v| v.norm()).collect();
         let n = x.len();
@@ -746,11 +746,8 @@ mod tests {
     fn elbow_spikes(force: Vec<Vector3<f64>>, moment: Vec<Vector3<f64>>) -> Vec<Warning> {
         let n = force.len();
         let loads = JointLoads {
-            force,
-            moment,
-            force_anatomical: Vec::new(),
-            moment_anatomical: Vec::new(),
-            power_w: Vec::new(),
+            lab: crate::model::LabLoads { force, moment },
+            ..Default::default()
         };
         load_spikes(
             Side::Right,

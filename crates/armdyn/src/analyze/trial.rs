@@ -279,10 +279,10 @@ impl ArmResult {
             &mut self.loads.elbow,
             &mut self.loads.shoulder,
         ] {
-            trim(&mut j.force, a, n);
-            trim(&mut j.moment, a, n);
-            trim(&mut j.force_anatomical, a, n);
-            trim(&mut j.moment_anatomical, a, n);
+            trim(&mut j.lab.force, a, n);
+            trim(&mut j.lab.moment, a, n);
+            trim(&mut j.anatomical.force, a, n);
+            trim(&mut j.anatomical.moment, a, n);
             trim(&mut j.power_w, a, n);
         }
         if let Some(p) = self.poses.as_mut() {

@@ -52,8 +52,8 @@ fn compare_loads(case: &str, loads: &ArmLoads, tol: f64) {
     for joint in [Joint::Shoulder, Joint::Elbow, Joint::Wrist] {
         let jl = loads.joint(joint).unwrap();
         for (q, lab, anat, unit) in [
-            ("force", &jl.force, &jl.force_anatomical, "N"),
-            ("moment", &jl.moment, &jl.moment_anatomical, "Nm"),
+            ("force", &jl.lab.force, &jl.anatomical.force, "N"),
+            ("moment", &jl.lab.moment, &jl.anatomical.moment, "Nm"),
         ] {
             let scale = lab.iter().fold(0.0f64, |m, v| m.max(v.norm()));
             for (ci, comp) in ["x", "y", "z"].iter().enumerate() {
@@ -82,7 +82,7 @@ fn compare_loads(case: &str, loads: &ArmLoads, tol: f64) {
     }
     assert_eq!(
         rows.len(),
-        loads.shoulder.force.len(),
+        loads.shoulder.lab.force.len(),
         "{case}: frame count"
     );
 }

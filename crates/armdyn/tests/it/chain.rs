@@ -67,11 +67,12 @@ fn the_chain_recovers_exact_markers() {
             r.arms[0].loads.joint(joint).unwrap(),
             seg.arms[0].loads.joint(joint).unwrap(),
         );
-        let peak = s.moment.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+        let peak = s.lab.moment.iter().fold(0.0f64, |m, v| m.max(v.norm()));
         let worst = c
+            .lab
             .moment
             .iter()
-            .zip(&s.moment)
+            .zip(&s.lab.moment)
             .map(|(a, b)| (a - b).norm())
             .fold(0.0f64, f64::max);
         eprintln!(

@@ -49,8 +49,8 @@ fn find<'a>(warnings: &'a [Warning], kind: WarningKind, text: &str) -> &'a Warni
 /// The largest difference of the shoulder force from the clean trial's, N.
 fn shoulder_force_change(a: &TrialResult, b: &TrialResult) -> f64 {
     let (fa, fb) = (
-        &a.arms[0].loads.joint(Joint::Shoulder).unwrap().force,
-        &b.arms[0].loads.joint(Joint::Shoulder).unwrap().force,
+        &a.arms[0].loads.joint(Joint::Shoulder).unwrap().lab.force,
+        &b.arms[0].loads.joint(Joint::Shoulder).unwrap().lab.force,
     );
     fa.iter()
         .zip(fb)
@@ -84,6 +84,7 @@ fn gross_marker_errors_are_left_out_and_named() {
         .loads
         .joint(Joint::Shoulder)
         .unwrap()
+        .lab
         .force
         .iter()
         .fold(0.0f64, |m, f| m.max(f.norm()));
@@ -644,9 +645,9 @@ fn gravity_of_the_wrong_size_is_refused_unless_said_deliberate() {
     let none = analysed_trial(&lab, &lab.dynamic_markers);
     // The loads are linear in gravity: Mars's are zero gravity's plus 3.71/9.81 of what
     // Earth's gravity adds.
-    let at = |r: &TrialResult, k: usize| r.arms[0].loads.shoulder.moment[k];
+    let at = |r: &TrialResult, k: usize| r.arms[0].loads.shoulder.lab.moment[k];
     let mut worst = 0.0f64;
-    for k in 0..earth.arms[0].loads.shoulder.moment.len() {
+    for k in 0..earth.arms[0].loads.shoulder.lab.moment.len() {
         let want = at(&none, k) + 3.71 / 9.81 * (at(&earth, k) - at(&none, k));
         if want.iter().all(|v| v.is_finite()) {
             worst = worst.max((at(&mars, k) - want).norm());
@@ -654,7 +655,7 @@ fn gravity_of_the_wrong_size_is_refused_unless_said_deliberate() {
     }
     assert!(worst < 1e-9, "{worst}");
     // Gravity's share is not nothing (the arm raised 150°).
-    let weight = (0..earth.arms[0].loads.shoulder.moment.len())
+    let weight = (0..earth.arms[0].loads.shoulder.lab.moment.len())
         .map(|k| (at(&earth, k) - at(&none, k)).norm())
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);

@@ -91,12 +91,13 @@ pub fn truth_errors(lab: &VirtualLab, r: &TrialResult) -> ([[f64; 3]; 3], [f64; 
             lab.trial.loads.joint(joint).unwrap(),
         );
         let peak = t
-            .moment_anatomical
+            .anatomical
+            .moment
             .iter()
             .fold(0.0f64, |m, v| m.max(v.norm()));
         let sq: f64 = (4..n - 4)
             .map(|k| {
-                (o.moment_anatomical[k] - t.moment_anatomical[k])
+                (o.anatomical.moment[k] - t.anatomical.moment[k])
                     .norm()
                     .powi(2)
             })

@@ -189,7 +189,7 @@ fn projection_is_opensims_generalized_forces() {
             let want = opensim_moments(c, name, seq);
             let p = peak(&want);
             assert!(p > 0.05, "{case} {name}: peak {p} N·m is a real load");
-            let e = worst(&j.moment_anatomical, &want);
+            let e = worst(&j.anatomical.moment, &want);
             eprintln!("{case} {name} moment: {:.1e} of the peak {p:.3} N·m", e / p);
             assert!(e <= 1e-9 * p, "{case} {name} moment: {e:e} N·m of {p}");
             let fp = &c["force_projection"][*name];
@@ -200,7 +200,7 @@ fn projection_is_opensims_generalized_forces() {
                 .map(|v| sequence_components(seq, [-f(&v[0]), -f(&v[1]), -f(&v[2])]))
                 .collect();
             let p = peak(&want);
-            let e = worst(&j.force_anatomical, &want);
+            let e = worst(&j.anatomical.force, &want);
             eprintln!("{case} {name} force: {:.1e} of the peak {p:.3} N", e / p);
             assert!(e <= 1e-9 * p, "{case} {name} force: {e:e} N of {p}");
         }
@@ -277,7 +277,7 @@ fn inverse_dynamics_tool_output_agrees_in_the_middle() {
             let tool: Vec<Anatomical> = (0..n)
                 .map(|k| sequence_components(seq, [q[0][k], q[1][k], q[2][k]]))
                 .collect();
-            let ours = &joint(&r.loads, i).moment_anatomical;
+            let ours = &joint(&r.loads, i).anatomical.moment;
             let p = peak(ours);
             let middle = n / 10..n - n / 10;
             let e = worst(&ours[middle.clone()], &tool[middle]);
@@ -300,7 +300,7 @@ fn the_two_jcs_forms_differ_on_this_motion() {
             jcs_components(
                 &r.trajectory.thorax_rotation[f],
                 &k.upper_arm.rotation[f],
-                &r.loads.shoulder.moment[f],
+                &r.loads.shoulder.lab.moment[f],
             )
         })
         .collect();

@@ -253,7 +253,7 @@ fn analyze_writes_power_and_normalised_columns() {
     };
     // Truth power from the truth's loads and kinematics.
     let truth = &lab.trial;
-    let n = truth.loads.elbow.moment.len();
+    let n = truth.loads.elbow.lab.moment.len();
     let mut tl = truth.loads.clone();
     arm_joint_power(
         &mut tl,
@@ -369,7 +369,7 @@ fn wrist_power_is_empty_without_a_tracked_hand() {
     let l = &r.arms[0].loads;
     assert!(r.arms[0].wrist.is_none());
     assert!(l.wrist.power_w.iter().all(|p| p.is_nan()));
-    assert!(l.wrist.moment.iter().all(|m| m.x.is_finite()));
+    assert!(l.wrist.lab.moment.iter().all(|m| m.x.is_finite()));
     assert!(
         l.elbow.power_w[10..l.elbow.power_w.len() - 10]
             .iter()

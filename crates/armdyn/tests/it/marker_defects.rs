@@ -66,8 +66,8 @@ fn errors(ours: &ArmLoads, truth: &ArmLoads, skip: usize) -> Vec<(String, f64, f
     for joint in [Joint::Shoulder, Joint::Elbow, Joint::Wrist] {
         let (o, t) = (ours.joint(joint).unwrap(), truth.joint(joint).unwrap());
         for (q, a, b) in [
-            ("force", &o.force, &t.force),
-            ("moment", &o.moment, &t.moment),
+            ("force", &o.lab.force, &t.lab.force),
+            ("moment", &o.lab.moment, &t.lab.moment),
         ] {
             let n = b.len();
             let peak = b.iter().fold(0.0f64, |m, v| m.max(v.norm()));
@@ -272,7 +272,7 @@ fn differences(a: &TrialResult, b: &TrialResult, skip: usize) -> (f64, f64) {
     let mut load = 0.0f64;
     for joint in [Joint::Shoulder, Joint::Elbow, Joint::Wrist] {
         let (x, y) = (a.loads.joint(joint).unwrap(), b.loads.joint(joint).unwrap());
-        for (p, q) in [(&x.force, &y.force), (&x.moment, &y.moment)] {
+        for (p, q) in [(&x.lab.force, &y.lab.force), (&x.lab.moment, &y.lab.moment)] {
             let peak = q.iter().fold(0.0f64, |m, v| m.max(v.norm()));
             let n = q.len();
             for k in skip..n - skip {

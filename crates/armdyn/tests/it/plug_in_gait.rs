@@ -633,6 +633,7 @@ fn a_marker_beyond_100_m_is_left_out_before_the_construction() {
         r.arms[0]
             .loads
             .shoulder
+            .lab
             .force
             .iter()
             .map(|f| f.norm())

@@ -294,20 +294,20 @@ fn a_held_forearm_gives_the_static_moments() {
             p.forearm.mass_kg * (-p.forearm.com_m.y) + p.hand.mass_kg * (L_FA - p.hand.com_m.y);
         let want = g * lever;
         let k = FRAMES / 2;
-        let m = arm.loads.elbow.moment[k];
+        let m = arm.loads.elbow.lab.moment[k];
         assert!(
             (m.norm() - want).abs() < 1e-6 * want,
             "{} elbow {m:?} vs {want}",
             arm.side
         );
-        let ms = arm.loads.shoulder.moment[k];
+        let ms = arm.loads.shoulder.lab.moment[k];
         assert!(
             (ms.norm() - want).abs() < 1e-6 * want,
             "{} shoulder {ms:?} vs {want}",
             arm.side
         );
         // The weight below each joint.
-        let f = arm.loads.elbow.force[k].norm();
+        let f = arm.loads.elbow.lab.force[k].norm();
         let w = g * (p.forearm.mass_kg + p.hand.mass_kg);
         assert!((f - w).abs() < 1e-6 * w, "{f} vs {w}");
     }
@@ -354,7 +354,7 @@ fn posed_gravity_is_checked_against_the_thorax_poses() {
             .any(|w| w.message.contains("gravity_not_earth"))
     );
     let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
-    let on_earth = r.arms[0].loads.elbow.moment[FRAMES / 2].norm();
+    let on_earth = r.arms[0].loads.elbow.lab.moment[FRAMES / 2].norm();
     // A unit slip: refused before anything is read, naming the size.
     let p = dir.join("slip.toml");
     std::fs::write(
@@ -382,7 +382,7 @@ fn posed_gravity_is_checked_against_the_thorax_poses() {
         .unwrap_or_else(|| panic!("{:#?}", model.warnings));
     assert!(w.message.contains("size 3.71 m/s²"), "{}", w.message);
     let r = analyze_trial(&model, &trial, &TrialOptions::default()).unwrap();
-    let on_mars = r.arms[0].loads.elbow.moment[FRAMES / 2].norm();
+    let on_mars = r.arms[0].loads.elbow.lab.moment[FRAMES / 2].norm();
     assert!(
         (on_mars / on_earth - 3.71 / 9.81).abs() < 1e-6,
         "{on_mars} vs {on_earth}"
@@ -525,14 +525,22 @@ fn a_translation_beyond_100_m_is_left_out_and_named() {
     );
     assert_eq!(w.frames.unwrap().first, 121);
     let right = &r.arms[0];
-    let f = |k: usize| right.loads.elbow.force[k].norm();
+    let f = |k: usize| right.loads.elbow.lab.force[k].norm();
     assert!(
         (f(120) - f(60)).abs() < 1e-3 * f(60),
         "{} vs {}",
         f(120),
         f(60)
     );
-    assert!(right.loads.shoulder.force.iter().all(|v| v.norm() < 100.0));
+    assert!(
+        right
+            .loads
+            .shoulder
+            .lab
+            .force
+            .iter()
+            .all(|v| v.norm() < 100.0)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

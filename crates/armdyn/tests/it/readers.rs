@@ -303,8 +303,8 @@ fn a_short_sensor_csv_is_named_with_the_frames_it_leaves_empty() {
     // Covered frames carry the whole-file loads (the resampled force is the same away from
     // the end, where the low-pass sees the cut); the rest is empty.
     let (f_whole, f_short) = (
-        &whole.arms[0].loads.wrist.force,
-        &short.arms[0].loads.wrist.force,
+        &whole.arms[0].loads.wrist.lab.force,
+        &short.arms[0].loads.wrist.lab.force,
     );
     let peak = f_whole.iter().map(|f| f.norm()).fold(0.0, f64::max);
     for k in 0..last_covered / 2 {
@@ -354,7 +354,7 @@ fn nan_analog_samples_and_missing_channels_are_named() {
         "{}",
         w[0].message
     );
-    assert!(r.arms[0].loads.wrist.force[205].x.is_nan());
+    assert!(r.arms[0].loads.wrist.lab.force[205].x.is_nan());
     // A lost packet (all six channels at once): one warning naming them all.
     let mut a = lab.analogs.clone();
     for c in 0..a.labels.len() {

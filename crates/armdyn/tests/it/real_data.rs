@@ -485,9 +485,9 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
             .fold(0.0f64, |m, x| m.max(x.norm()))
     };
     let (sh_m, el_m, sh_f) = (
-        peak(&loads.shoulder.moment),
-        peak(&loads.elbow.moment),
-        peak(&loads.shoulder.force),
+        peak(&loads.shoulder.lab.moment),
+        peak(&loads.elbow.lab.moment),
+        peak(&loads.shoulder.lab.force),
     );
     eprintln!(
         "peaks: shoulder |M| {sh_m:.1} N·m, elbow |M| {el_m:.1} N·m, shoulder |F| {sh_f:.1} N, pushrim |Fy| {peak_fy:.1} N"
@@ -500,21 +500,29 @@ fn wheelchair_propulsion_loads_from_the_pushrim() {
     for (name, j) in [("shoulder", &loads.shoulder), ("elbow", &loads.elbow)] {
         eprintln!(
             "{name} moment fe/aa/rot peaks {:.1} {:.1} {:.1}; force {:.1} {:.1} {:.1}",
-            axis_peak(&j.moment_anatomical, 0),
-            axis_peak(&j.moment_anatomical, 1),
-            axis_peak(&j.moment_anatomical, 2),
-            axis_peak(&j.force_anatomical, 0),
-            axis_peak(&j.force_anatomical, 1),
-            axis_peak(&j.force_anatomical, 2),
+            axis_peak(&j.anatomical.moment, 0),
+            axis_peak(&j.anatomical.moment, 1),
+            axis_peak(&j.anatomical.moment, 2),
+            axis_peak(&j.anatomical.force, 0),
+            axis_peak(&j.anatomical.force, 1),
+            axis_peak(&j.anatomical.force, 2),
         );
     }
-    for (k, w) in loads.shoulder.moment.iter().enumerate().skip(5).take(585) {
+    for (k, w) in loads
+        .shoulder
+        .lab
+        .moment
+        .iter()
+        .enumerate()
+        .skip(5)
+        .take(585)
+    {
         assert!(w.x.is_finite(), "frame {k}: no shoulder moment");
     }
     let (sh_flex, el_flex, el_axial) = (
-        axis_peak(&loads.shoulder.moment_anatomical, 0),
-        axis_peak(&loads.elbow.moment_anatomical, 0),
-        axis_peak(&loads.elbow.moment_anatomical, 2),
+        axis_peak(&loads.shoulder.anatomical.moment, 0),
+        axis_peak(&loads.elbow.anatomical.moment, 0),
+        axis_peak(&loads.elbow.anatomical.moment, 2),
     );
     assert!(
         (27.4..=117.1).contains(&sh_f),

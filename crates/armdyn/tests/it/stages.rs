@@ -289,8 +289,8 @@ fn cropping_keeps_the_file_clock() {
             let (a, b) = (&r.arms[0], &whole.arms[0]);
             worst = worst.max((a.elbow.angles[k][0] - b.elbow.angles[150 + k][0]).abs());
             worst = worst.max(
-                (a.loads.shoulder.force[k] - b.loads.shoulder.force[150 + k]).norm()
-                    / b.loads.shoulder.force[150 + k].norm().max(1.0),
+                (a.loads.shoulder.lab.force[k] - b.loads.shoulder.lab.force[150 + k]).norm()
+                    / b.loads.shoulder.lab.force[150 + k].norm().max(1.0),
             );
         }
         eprintln!("crop against the whole trial: worst difference {worst:e}");

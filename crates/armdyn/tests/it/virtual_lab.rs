@@ -218,17 +218,17 @@ fn compare_loads(
         for (q, a, b, aa, ba) in [
             (
                 "force",
-                &o.force,
-                &t.force,
-                &o.force_anatomical,
-                &t.force_anatomical,
+                &o.lab.force,
+                &t.lab.force,
+                &o.anatomical.force,
+                &t.anatomical.force,
             ),
             (
                 "moment",
-                &o.moment,
-                &t.moment,
-                &o.moment_anatomical,
-                &t.moment_anatomical,
+                &o.lab.moment,
+                &t.lab.moment,
+                &o.anatomical.moment,
+                &t.anatomical.moment,
             ),
         ] {
             let scale = b.iter().fold(0.0f64, |m, v| m.max(v.norm()));
@@ -394,40 +394,42 @@ fn loads_in_proximal_and_jcs_axes() {
         let r = analysed(&lab, &subject, &TrialOptions::default());
         by_axes.push(r.arms[0].loads.clone());
     }
-    let n = truth.loads.elbow.force.len();
+    let n = truth.loads.elbow.lab.force.len();
     let peak = truth
         .loads
         .elbow
+        .lab
         .force
         .iter()
         .fold(0.0f64, |m, f| m.max(f.norm()));
     let moment_peak = truth
         .loads
         .elbow
+        .lab
         .moment
         .iter()
         .fold(0.0f64, |m, v| m.max(v.norm()));
     for k in 4..n - 4 {
         let ua = truth.trajectory.kinematics.upper_arm.rotation[k];
-        let want = anatomical_components(&ua, &truth.loads.elbow.force[k]);
+        let want = anatomical_components(&ua, &truth.loads.elbow.lab.force[k]);
         assert!(
-            (by_axes[1].elbow.force_anatomical[k] - want).norm() < 1e-6 * peak,
+            (by_axes[1].elbow.anatomical.force[k] - want).norm() < 1e-6 * peak,
             "frame {k}"
         );
         // Lab components do not depend on the choice.
-        assert!((by_axes[2].elbow.force[k] - by_axes[0].elbow.force[k]).norm() < 1e-12);
+        assert!((by_axes[2].elbow.lab.force[k] - by_axes[0].elbow.lab.force[k]).norm() < 1e-12);
         // JCS flexion component is on the proximal Z axis: its share along e1.
-        assert!(by_axes[2].elbow.moment_anatomical[k].fe.is_finite());
+        assert!(by_axes[2].elbow.anatomical.moment[k].fe.is_finite());
         // The projections on the elbow's Z-X-Y rotation axes of the truth's moment.
         let fa = truth.trajectory.kinematics.forearm.rotation[k];
         let want = armdyn::analyze::jcs_projection(
             &ua,
             &fa,
             armdyn::rotation::Sequence::ZXY,
-            &truth.loads.elbow.moment[k],
+            &truth.loads.elbow.lab.moment[k],
         );
         assert!(
-            (by_axes[3].elbow.moment_anatomical[k] - want).norm() < 1e-6 * moment_peak,
+            (by_axes[3].elbow.anatomical.moment[k] - want).norm() < 1e-6 * moment_peak,
             "frame {k}"
         );
     }
@@ -570,9 +572,9 @@ fn sensor_scale_and_calibration() {
             ("scale", run(&scaled, &halved)),
             ("calibration", run(&calibrated, &raw)),
         ] {
-            for k in 0..reference.shoulder.force.len() {
+            for k in 0..reference.shoulder.lab.force.len() {
                 assert!(
-                    (other.shoulder.moment[k] - reference.shoulder.moment[k]).norm() < 1e-9,
+                    (other.shoulder.lab.moment[k] - reference.shoulder.lab.moment[k]).norm() < 1e-9,
                     "{what}, {lowpass} Hz, frame {k}"
                 );
             }

@@ -334,7 +334,7 @@ pub fn figure3(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
                 });
             }
         }
-        let f = &run.loads.shoulder.force_anatomical;
+        let f = &run.loads.shoulder.anatomical.force;
         let line = |points: Vec<(f64, f64)>| Line {
             label: None,
             colour: c,
@@ -381,7 +381,7 @@ pub fn figure4(sim: &Simulation, file: &Path) -> Result<(), FigureError> {
     );
     for (i, run) in sim.runs.iter().enumerate() {
         let c = colour(i);
-        let f = &run.loads.shoulder.force_anatomical;
+        let f = &run.loads.shoulder.anatomical.force;
         path.lines.push(Line {
             label: None,
             colour: c,
