@@ -127,7 +127,7 @@ pub enum DynamicsError {
 /// let kin = ArmKinematics { upper_arm: still(0.0), forearm: still(-0.3), hand: still(-0.57) };
 /// let g = Vector3::new(0.0, 0.0, -9.81);
 /// let loads = inverse_dynamics(&params, &kin, &ExternalWrench::none(1), &g).unwrap();
-/// assert!((loads.shoulder.force[0].z + 3.65 * 9.81).abs() < 1e-12);
+/// assert!((loads.shoulder.lab.force[0].z + 3.65 * 9.81).abs() < 1e-12);
 /// ```
 pub fn inverse_dynamics(
     params: &ArmParameters,

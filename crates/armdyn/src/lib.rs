@@ -50,8 +50,8 @@
 //! let model = analysis.model()?; // static calibration: joint centres, frames, BSPs
 //! let result = analysis.run_trial(&model, 0)?.result; // tracking → Newton–Euler
 //!
-//! let ours = &result.arms[0].loads.shoulder.force; // lab axes, N
-//! let truth = &lab.trial.loads.shoulder.force;
+//! let ours = &result.arms[0].loads.shoulder.lab.force; // lab axes, N
+//! let truth = &lab.trial.loads.shoulder.lab.force;
 //! let peak = truth.iter().map(|f| f.norm()).fold(0.0, f64::max);
 //! for k in 4..ours.len() - 4 {
 //!     assert!((ours[k] - truth[k]).norm() < 1e-6 * peak, "frame {k}");
