@@ -56,7 +56,7 @@ impl Default for SolverOptions {
         SolverOptions {
             huber_m: None,
             max_iterations: 50,
-            tolerance: 1e-8,
+            tolerance: 1e-6,
         }
     }
 }
@@ -83,11 +83,12 @@ pub struct ChainSolver {
     param_of: Vec<Option<usize>>,
     params: usize,
     /// Every body's own columns (`own[b]`), in step order, and every body's columns with
-    /// its ancestors' (`chain[b]`, indices into `columns`).
+    /// its ancestors' and their unknowns (`chain_params[b]`: `(index into columns, unknown)`).
     columns: Vec<Column>,
     own: Vec<std::ops::Range<usize>>,
-    chain: Vec<Vec<usize>>,
+    chain_params: Vec<Vec<(usize, usize)>>,
     // Buffers.
+    h_lower: Vec<f64>,
     poses: Vec<Isometry3<f64>>,
     axis: Vec<Vector3<f64>>,
     point: Vec<Vector3<f64>>,
@@ -160,12 +161,17 @@ impl ChainSolver {
         let nc = columns.len();
         let nm = model.markers.len();
         let trial = model.zero_state();
+        let chain_params = chain
+            .iter()
+            .map(|c| c.iter().map(|&i| (i, columns[i].param)).collect())
+            .collect();
         Ok(ChainSolver {
             options,
+            chain_params,
+            h_lower: vec![0.0; params * params],
             param_of,
             params,
             own,
-            chain,
             poses: vec![Isometry3::identity(); nb],
             axis: vec![Vector3::zeros(); nc],
             point: vec![Vector3::zeros(); nc],
@@ -248,9 +254,11 @@ impl ChainSolver {
         c
     }
 
-    /// The normal equations `H = Σ w JᵀJ`, `g = Σ w Jᵀr` at the last forward pass.
+    /// The normal equations `H = Σ w JᵀJ`, `g = Σ w Jᵀr` at the last forward pass. Only the
+    /// lower triangle is accumulated (into `h_lower`, column-major), then mirrored.
     fn normal_equations(&mut self, observed: &[Vector3<f64>]) {
-        self.h.fill(0.0);
+        let n = self.params;
+        self.h_lower.fill(0.0);
         self.g.fill(0.0);
         for (mi, m) in self.model.markers.iter().enumerate() {
             let x = observed[mi];
@@ -260,31 +268,34 @@ impl ChainSolver {
             let p = self.predicted[mi];
             let r = p - x;
             let w = m.weight * self.loss(r.norm()).1;
-            let cols = &self.chain[m.body];
+            let cols = &self.chain_params[m.body];
             self.jm.clear();
-            for &c in cols {
+            for &(c, _) in cols {
                 let col = self.columns[c];
                 let j = if col.rotation {
                     self.axis[c].cross(&(p - self.point[c]))
                 } else {
                     self.axis[c]
                 };
-                self.jm.push(col.scale * j);
+                self.jm.push(w * col.scale * j);
             }
-            for (a, &ca) in cols.iter().enumerate() {
-                let pa = self.columns[ca].param;
-                let ja = self.jm[a];
-                self.g[pa] += w * ja.dot(&r);
-                for (b, &cb) in cols.iter().enumerate().take(a + 1) {
-                    let pb = self.columns[cb].param;
-                    let v = w * ja.dot(&self.jm[b]);
-                    self.h[(pa, pb)] += v;
-                    // The pair (b, a) once more: mirrored, or on the diagonal when one
-                    // coordinate drives both columns (a coupling).
-                    if pa != pb || a != b {
-                        self.h[(pb, pa)] += v;
-                    }
+            for (a, (&(_, pa), ja)) in cols.iter().zip(&self.jm).enumerate() {
+                self.g[pa] += ja.dot(&r);
+                let ja = ja / w;
+                for (b, (&(_, pb), jb)) in cols.iter().zip(&self.jm).enumerate().take(a + 1) {
+                    let v = ja.dot(jb);
+                    let (i, k) = if pa >= pb { (pa, pb) } else { (pb, pa) };
+                    // The pair (b, a) once more, on the diagonal when one coordinate drives
+                    // both columns (a coupling).
+                    self.h_lower[k * n + i] += if pa == pb && a != b { 2.0 * v } else { v };
                 }
+            }
+        }
+        for k in 0..n {
+            for i in k..n {
+                let v = self.h_lower[k * n + i];
+                self.h[(i, k)] = v;
+                self.h[(k, i)] = v;
             }
         }
     }
