@@ -81,6 +81,8 @@
 //! 5. **Adapters** — [`output`] (below the others: atomic writes, output guards, column
 //!    names), then [`analyze`] (the measured-trial pipeline), [`subject::init`] (`armdyn init`),
 //!    [`simulate`] and [`synth`]: they read inputs, run the algorithms and write results.
+//! 6. **One error** — [`error`]: [`Error`], each module's typed error as one kind and
+//!    location, and the line the command line prints and Python raises (no module uses it).
 //!
 //! Items moved down keep their old paths as re-exports (e.g. [`model::Side`],
 //! [`subject::ConfigError`], [`kinematics::tracking::TrackingOptions`],
@@ -89,6 +91,7 @@
 pub mod analyze;
 pub mod config;
 pub mod dynamics;
+pub mod error;
 pub mod forward;
 pub mod input;
 pub mod kinematics;
@@ -101,3 +104,5 @@ pub mod subject;
 pub mod synth;
 pub mod vocabulary;
 pub mod warning;
+
+pub use error::{Error, ErrorKind, Location};

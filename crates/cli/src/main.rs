@@ -9,7 +9,6 @@
 //! terminal (`[processing]`, `<trial>.csv`), not rustdoc markup.
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
-use anyhow::Result;
 use clap::Parser;
 use std::process::ExitCode;
 
@@ -28,7 +27,7 @@ mod print;
 
 use args::{Cli, Command, Overrides};
 use commands::*;
-use print::{emit, one_line};
+use print::{Result, emit};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -43,11 +42,12 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            // One line, control characters of user-provided text escaped (a NUL in an id, an
-            // escape sequence in a label).
+            // The library's one line (every error is an `armdyn::Error` here), control
+            // characters of user-provided text escaped (a NUL in an id, an escape sequence in
+            // a label).
             eprintln!(
                 "armdyn: error: {}",
-                armdyn::input::escape_control(&one_line(&e))
+                armdyn::input::escape_control(&e.to_string())
             );
             ExitCode::from(1)
         }
@@ -127,7 +127,10 @@ fn run(cli: Cli, out: &mut String) -> Result<()> {
                     out,
                 ),
                 // clap requires them without --study.
-                _ => anyhow::bail!("--subject is required without --study"),
+                _ => Err(armdyn::Error::new(
+                    armdyn::ErrorKind::Config,
+                    "--subject is required without --study",
+                )),
             }
         }
         Command::C3d {

@@ -1,8 +1,10 @@
 //! What the commands print: the output buffer, JSON safe for a terminal, one-line errors,
 //! warnings and notes as the library typed them, and the progress bars.
 
-use anyhow::Result;
 use std::path::{Path, PathBuf};
+
+/// What a command returns: every library error converted into one [`armdyn::Error`] at `?`.
+pub(crate) type Result<T = ()> = std::result::Result<T, armdyn::Error>;
 
 /// Writes the command's output; a closed pipe (`armdyn c3d F | head`) is not an error.
 ///
@@ -92,24 +94,11 @@ pub(crate) fn to_json<T: serde::Serialize + ?Sized>(value: &T) -> Result<String>
         &mut buf,
         ControlEscaping(serde_json::ser::PrettyFormatter::new()),
     );
-    value.serialize(&mut ser)?;
-    Ok(String::from_utf8(buf)?)
-}
-
-/// The error and its causes on one line, skipping a cause whose text the message before it
-/// already contains (library errors often embed their source).
-pub(crate) fn one_line(e: &anyhow::Error) -> String {
-    let mut line = String::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        if !line.contains(&text) {
-            if !line.is_empty() {
-                line.push_str(": ");
-            }
-            line.push_str(&text);
-        }
-    }
-    line.replace('\n', " ")
+    let internal = |e: &dyn std::fmt::Display| {
+        armdyn::Error::new(armdyn::ErrorKind::Internal, format!("JSON output: {e}"))
+    };
+    value.serialize(&mut ser).map_err(|e| internal(&e))?;
+    String::from_utf8(buf).map_err(|e| internal(&e))
 }
 
 /// A trial's Monte Carlo bands on the terminal: the files, and the dominant source per joint.
@@ -247,11 +236,14 @@ pub(crate) fn fail_if_any(failed: &[String], total: usize) -> Result<()> {
     if failed.is_empty() {
         return Ok(());
     }
-    anyhow::bail!(
-        "{} of {total} trials failed: {}",
-        failed.len(),
-        failed.join("; ")
-    )
+    Err(armdyn::Error::new(
+        armdyn::ErrorKind::Analysis,
+        format!(
+            "{} of {total} trials failed: {}",
+            failed.len(),
+            failed.join("; ")
+        ),
+    ))
 }
 
 /// A progress bar on a terminal (stderr), hidden when piped.

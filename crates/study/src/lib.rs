@@ -45,6 +45,7 @@
 pub mod batch;
 pub mod config;
 pub mod demo;
+mod error;
 pub mod headline;
 pub mod page;
 pub mod plot;

@@ -2,7 +2,6 @@
 
 use crate::args::*;
 use crate::print::*;
-use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
 pub(crate) fn analyze(
@@ -49,8 +48,11 @@ pub(crate) fn analyze(
     if verbose {
         print_calibration(out, &model);
     }
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create directory", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| {
+        armdyn::Error::from(e)
+            .context(format!("{}: cannot create directory", dir.display()))
+            .in_file(dir)
+    })?;
     let bar = if trials.len() > 1 {
         progress_bar("trials")
     } else {

@@ -1,7 +1,6 @@
 //! `armdyn bsp`.
 
 use crate::print::*;
-use anyhow::{Context, Result};
 
 pub(crate) fn bsp(
     mass: f64,
@@ -17,13 +16,14 @@ pub(crate) fn bsp(
         height_m: height,
         sex,
     };
-    let lengths = SegmentLengths::from_stature(height, sex).context("--height")?;
-    let bsp = armdyn_bsp::body_segment_parameters(table, &who, &lengths).with_context(|| {
-        format!(
+    let lengths = SegmentLengths::from_stature(height, sex)
+        .map_err(|e| armdyn::Error::from(e).context("--height"))?;
+    let bsp = armdyn_bsp::body_segment_parameters(table, &who, &lengths).map_err(|e| {
+        armdyn::Error::from(e).context(format!(
             "table {table} for {} kg, {} m, {sex}",
             armdyn_bsp::value_text(mass),
             armdyn_bsp::value_text(height)
-        )
+        ))
     })?;
     if json {
         outln!(out, "{}", to_json(&bsp)?);

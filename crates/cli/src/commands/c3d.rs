@@ -1,7 +1,6 @@
 //! `armdyn c3d`: what a C3D (or TRC) file holds.
 
 use crate::print::*;
-use anyhow::Result;
 use std::path::Path;
 
 pub(crate) fn c3d(
@@ -43,7 +42,11 @@ pub(crate) fn trc(
     use armdyn::input::escape_control;
     let (m, stored) = armdyn::kinematics::markers::MarkerData::read_trc(file, units)?;
     if strict && let Some(w) = m.warnings.first() {
-        anyhow::bail!("{}: strict mode: {}", file.display(), escape_control(w));
+        return Err(armdyn::Error::new(
+            armdyn::ErrorKind::Marker,
+            format!("{}: strict mode: {}", file.display(), escape_control(w)),
+        )
+        .in_file(file));
     }
     let tl = m.timeline();
     let frames = tl.frames;

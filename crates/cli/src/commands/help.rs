@@ -1,7 +1,7 @@
 //! `armdyn help [TOPIC]`.
 
 use crate::args::*;
-use anyhow::Result;
+use crate::print::Result;
 
 /// `armdyn help [TOPIC]`.
 pub(crate) fn help(topic: Option<&str>, out: &mut String) -> Result<()> {
@@ -12,14 +12,19 @@ pub(crate) fn help(topic: Option<&str>, out: &mut String) -> Result<()> {
         None => out.push_str(&cli.render_long_help().to_string()),
         Some(name) => match cli.find_subcommand_mut(name) {
             Some(c) => out.push_str(&c.render_long_help().to_string()),
-            None => anyhow::bail!(
-                "no help on '{name}': try `armdyn help subject` or a command ({})",
-                Cli::command()
-                    .get_subcommands()
-                    .map(|c| c.get_name().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            None => {
+                return Err(armdyn::Error::new(
+                    armdyn::ErrorKind::Config,
+                    format!(
+                        "no help on '{name}': try `armdyn help subject` or a command ({})",
+                        Cli::command()
+                            .get_subcommands()
+                            .map(|c| c.get_name().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
         },
     }
     Ok(())

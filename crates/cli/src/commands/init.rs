@@ -1,7 +1,6 @@
 //! `armdyn init`: a first subject file.
 
 use crate::print::*;
-use anyhow::Result;
 use std::path::Path;
 
 /// `armdyn init`: the proposed subject file on stdout or into `file` (never replacing a file
@@ -59,9 +58,12 @@ pub(crate) fn init(
         );
     }
     if let Err(e) = &p.check {
-        anyhow::bail!(
-            "the proposed subject file is written, but analyze refuses it as it stands: {e}"
-        );
+        return Err(armdyn::Error::new(
+            armdyn::ErrorKind::Config,
+            format!(
+                "the proposed subject file is written, but analyze refuses it as it stands: {e}"
+            ),
+        ));
     }
     Ok(())
 }

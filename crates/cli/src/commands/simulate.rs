@@ -1,7 +1,6 @@
 //! `armdyn simulate`.
 
 use crate::print::*;
-use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
 pub(crate) fn simulate(
@@ -34,8 +33,11 @@ pub(crate) fn simulate(
     // The three files together, or none (a fresh folder moved into place).
     let stage = armdyn::output::StagingDir::new(dir)?;
     let staged = SimulationOutputs::in_dir(stage.path());
-    sim.write_csv(&staged.csv)
-        .with_context(|| format!("{}: cannot write", paths.csv.display()))?;
+    sim.write_csv(&staged.csv).map_err(|e| {
+        armdyn::Error::from(e)
+            .context(format!("{}: cannot write", paths.csv.display()))
+            .in_file(&paths.csv)
+    })?;
     armdyn_study::plot::simulation::figure3(&sim, &staged.figure3)?;
     armdyn_study::plot::simulation::figure4(&sim, &staged.figure4)?;
     stage.commit()?;

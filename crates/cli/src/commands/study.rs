@@ -1,7 +1,6 @@
 //! `armdyn study` and `armdyn demo`.
 
 use crate::print::*;
-use anyhow::Result;
 use std::path::Path;
 
 pub(crate) fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result<()> {

@@ -1,6 +1,6 @@
 //! `armdyn synth`: the virtual lab.
 
-use anyhow::Result;
+use crate::print::Result;
 use std::path::{Path, PathBuf};
 
 pub(crate) fn synth(config: Option<&Path>, dir: &Path, out: &mut String) -> Result<()> {
