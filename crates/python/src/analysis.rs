@@ -1,17 +1,16 @@
 //! Every call of the binding into `armdyn::analyze` and `armdyn::kinematics` is in this file,
 //! so that a change of the analysis API is re-pointed here only: calibration, the analysis of
 //! files and of in-memory arrays, the table columns, the JSON summary, the library writer,
-//! marker data to and from numpy, and the mapping of their errors to Python exceptions.
+//! and marker data to and from numpy (their errors reach Python as [`armdyn::Error`]).
 
 use crate::convert::{AllocError, to_py, try_vec};
-use crate::errors::{self, one_line, raise};
+use crate::errors;
 use armdyn::analyze::{
     self as an, AnalogChannels, AnalyzeError, AngleSequences, Crop, StaticTrial, SubjectModel,
     TrialOptions, TrialResult, TrialSummary,
 };
-use armdyn::kinematics::KinematicsError;
 use armdyn::kinematics::angles::JointAngles;
-use armdyn::kinematics::markers::{MarkerData, MarkerError};
+use armdyn::kinematics::markers::MarkerData;
 use armdyn::model::Anatomical;
 use armdyn::subject::LoadAxes;
 use nalgebra::Vector3;
@@ -185,14 +184,7 @@ pub struct Options {
 /// The arguments parsed by the library's own parsers (the command line's value parsers), as
 /// a request's options and overrides.
 fn options(py: Python<'_>, o: Options) -> PyResult<(TrialOptions, an::run::Overrides)> {
-    let refuse = |key: &str, message: String| {
-        raise(
-            py,
-            "ConfigError",
-            format!("{key}: {message}"),
-            vec![("key", key.into())],
-        )
-    };
+    let refuse = |key: &str, message: String| errors::argument(py, key, message);
     let mut seq = AngleSequences::default();
     for (joint, name) in &o.sequences {
         let target = match joint.as_str() {
@@ -407,7 +399,7 @@ impl NativeTrial {
         });
         match r {
             Ok(s) => to_py(py, &s),
-            Err(e) => Err(error(py, &e)),
+            Err(e) => Err(errors::py_err(py, e)),
         }
     }
 }
@@ -453,14 +445,7 @@ pub fn analyze<'py>(
     let static_frames = static_frames
         .map(|(first, last)| Crop::frames(first, last))
         .transpose()
-        .map_err(|m| {
-            raise(
-                py,
-                "ConfigError",
-                format!("static_frames: {m}"),
-                vec![("key", "static_frames".into())],
-            )
-        })?;
+        .map_err(|m| errors::argument(py, "static_frames", m))?;
     let static_in = static_b.as_ref().map(|b| b.input());
     let functional_in = functional_b.as_ref().map(|b| b.input());
     let inputs: Vec<Input<'_>> = trial_b.iter().map(|b| b.input()).collect();
@@ -491,10 +476,10 @@ pub fn analyze<'py>(
             .collect();
         Ok((model, results))
     });
-    let (model, results) = out.map_err(|e| error(py, &e))?;
+    let (model, results) = out.map_err(|e| errors::py_err(py, e))?;
     let mut dicts = Vec::with_capacity(results.len());
     for r in results {
-        let (run, cols, data, s) = r.map_err(|e| error(py, &e))?;
+        let (run, cols, data, s) = r.map_err(|e| errors::py_err(py, e))?;
         let result = run.result;
         let d = PyDict::new(py);
         let n = result.time_s.len();
@@ -575,155 +560,6 @@ pub fn marker_data_to_py(
         .into_pyobject(py)
 }
 
-/// An analysis error as its Python exception.
-pub fn error(py: Python<'_>, e: &AnalyzeError) -> PyErr {
-    error_with(py, e, one_line(e))
-}
-
-/// As [`error`], with the line to show.
-pub fn error_with(py: Python<'_>, e: &AnalyzeError, message: String) -> PyErr {
-    match e {
-        AnalyzeError::Markers(m) => marker_error(py, m, message),
-        AnalyzeError::Kinematics(k) => kinematics_error(py, k, message),
-        AnalyzeError::Config(c) => raise(
-            py,
-            "ConfigError",
-            message,
-            vec![
-                ("file", c.file.as_path().into()),
-                ("key", c.key.as_str().into()),
-            ],
-        ),
-        AnalyzeError::Sensor { file, .. } => raise(
-            py,
-            "SensorError",
-            message,
-            vec![("file", file.as_path().into())],
-        ),
-        AnalyzeError::Io { path, source } => errors::io(py, path, source, message),
-        AnalyzeError::Input(i) => input_error(py, i, message),
-        AnalyzeError::Dynamics(_) => raise(py, "AnalysisError", message, vec![]),
-        AnalyzeError::Static { file, .. } => raise(
-            py,
-            "KinematicsError",
-            message,
-            vec![("file", file.as_path().into()), ("key", "static".into())],
-        ),
-        AnalyzeError::Crop { file, .. } => raise(
-            py,
-            "ConfigError",
-            message,
-            vec![("file", file.as_path().into()), ("key", "crop".into())],
-        ),
-        AnalyzeError::SameOutput { second, .. } => raise(
-            py,
-            "AnalysisError",
-            message,
-            vec![("file", second.as_path().into())],
-        ),
-        AnalyzeError::Output(o) => raise(py, "FileError", message, vec![("file", o.path().into())]),
-    }
-}
-
-/// A bounded read's refusal (a special file, too large, not text) as a `FileError`.
-fn input_error(py: Python<'_>, e: &armdyn::input::InputError, message: String) -> PyErr {
-    use armdyn::input::InputError;
-    let file = match e {
-        InputError::NotAFile { path, .. }
-        | InputError::TooLarge { path, .. }
-        | InputError::NotText { path, .. }
-        | InputError::Io { path, .. } => path.as_path(),
-    };
-    raise(py, "FileError", message, vec![("file", file.into())])
-}
-
-fn marker_error(py: Python<'_>, e: &MarkerError, message: String) -> PyErr {
-    match e {
-        MarkerError::C3d(c) => errors::c3d_with(py, c, message),
-        MarkerError::UnknownUnits { file, units } => raise(
-            py,
-            "MarkerError",
-            message,
-            vec![
-                ("file", file.as_path().into()),
-                ("key", "point_units".into()),
-                ("units", units.as_str().into()),
-            ],
-        ),
-        MarkerError::NoRate { file } | MarkerError::NoPoints { file } => raise(
-            py,
-            "MarkerError",
-            message,
-            vec![("file", file.as_path().into())],
-        ),
-        MarkerError::PointSection { file, offset, .. } => raise(
-            py,
-            "MarkerError",
-            message,
-            vec![
-                ("file", file.as_path().into()),
-                ("offset", (*offset).into()),
-            ],
-        ),
-        MarkerError::AmbiguousLabel {
-            file, name, label, ..
-        } => raise(
-            py,
-            "MarkerError",
-            message,
-            vec![
-                ("file", file.as_path().into()),
-                ("marker", name.as_str().into()),
-                ("label", label.as_str().into()),
-            ],
-        ),
-        MarkerError::Io { file, source } => errors::io(py, file, source, message),
-        MarkerError::Input(i) => input_error(py, i, message),
-        MarkerError::Trc { file, line, .. } => raise(
-            py,
-            "MarkerError",
-            message,
-            vec![("file", file.as_path().into()), ("line", (*line).into())],
-        ),
-    }
-}
-
-fn kinematics_error(py: Python<'_>, e: &KinematicsError, message: String) -> PyErr {
-    match e {
-        KinematicsError::MissingLandmark {
-            landmark,
-            label,
-            file,
-        } => raise(
-            py,
-            "KinematicsError",
-            message,
-            vec![
-                ("file", file.as_path().into()),
-                ("landmark", landmark.as_str().into()),
-                ("label", label.as_str().into()),
-            ],
-        ),
-        KinematicsError::TooFewMarkers { file, .. }
-        | KinematicsError::Processing { file, .. }
-        | KinematicsError::NoThoraxToMirror { file, .. } => raise(
-            py,
-            "KinematicsError",
-            message,
-            vec![("file", file.as_path().into())],
-        ),
-        KinematicsError::Frame { source, file } => raise(
-            py,
-            "KinematicsError",
-            message,
-            vec![
-                ("file", file.as_path().into()),
-                ("segment", source.segment.into()),
-            ],
-        ),
-    }
-}
-
 /// The Rust side of the benchmark, timed inside this module (same build, same thread pool):
 /// the virtual lab of a configuration in memory, and [`RustBench::run`], one run of
 /// calibration + analysis exactly as `crates/armdyn/benches/analyze.rs` measures them.
@@ -739,8 +575,8 @@ impl RustBench {
     fn new(py: Python<'_>, config: &str) -> PyResult<Self> {
         let path = Path::new("<bench>");
         let cfg: armdyn::synth::SynthConfig = toml::from_str(config)
-            .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))?;
-        let lab = armdyn::synth::virtual_lab(&cfg, path).map_err(|e| errors::synth(py, &e))?;
+            .map_err(|e| errors::py_err(py, armdyn::subject::ConfigError::from_toml(path, &e)))?;
+        let lab = armdyn::synth::virtual_lab(&cfg, path).map_err(|e| errors::py_err(py, e))?;
         Ok(RustBench { lab })
     }
 
@@ -768,6 +604,6 @@ impl RustBench {
             )?;
             Ok((t0.elapsed().as_secs_f64(), r))
         });
-        r.map(|(t, _)| t).map_err(|e| error(py, &e))
+        r.map(|(t, _)| t).map_err(|e| errors::py_err(py, e))
     }
 }

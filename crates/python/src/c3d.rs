@@ -39,7 +39,7 @@ pub fn read_c3d<'py>(
             c3d
         })
     });
-    let c3d = read.map_err(|e| errors::c3d(py, &e))?;
+    let c3d = read.map_err(|e| errors::py_err(py, e))?;
     let d = PyDict::new(py);
     let armdyn_c3d::C3d {
         header,
@@ -286,5 +286,5 @@ pub fn write_c3d(
             Ok(w.write_to_path(&path))
         },
     );
-    r?.map_err(|e| errors::c3d(py, &e))
+    r?.map_err(|e| errors::py_err(py, e))
 }

@@ -1,7 +1,7 @@
 //! `bsp`, `simulate`, `study`, `synth` and `virtual_lab`.
 
 use crate::convert::to_py;
-use crate::errors::{self, one_line, raise};
+use crate::errors;
 use numpy::PyArray;
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
@@ -19,35 +19,29 @@ pub fn bsp<'py>(
     table: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     use armdyn_bsp::{Anthropometry, SegmentLengths, Sex, Table};
-    let bad = |key: &str, e: &(dyn std::error::Error + 'static)| {
-        raise(
-            py,
-            "ConfigError",
-            format!("{key}: {}", one_line(e)),
-            vec![("key", key.into())],
-        )
+    // The argument's key, and what it was given for, lead the library's line.
+    let bad = |key: &str, context: &str, e: armdyn_bsp::BspError| {
+        let e = armdyn::Error::from(e).context(context);
+        errors::to_py(py, &e.at(armdyn::Location::default().with_key(key)))
     };
-    let sex: Sex = sex.parse().map_err(|e| bad("sex", &e))?;
-    let table: Table = table.parse().map_err(|e| bad("table", &e))?;
+    let sex: Sex = sex.parse().map_err(|e| bad("sex", "sex", e))?;
+    let table: Table = table.parse().map_err(|e| bad("table", "table", e))?;
     let who = Anthropometry {
         mass_kg,
         height_m,
         sex,
     };
-    let lengths = SegmentLengths::from_stature(height_m, sex).map_err(|e| bad("height_m", &e))?;
+    let lengths =
+        SegmentLengths::from_stature(height_m, sex).map_err(|e| bad("height_m", "height_m", e))?;
     let b = armdyn_bsp::body_segment_parameters(table, &who, &lengths).map_err(|e| {
         let key = match &e {
-            armdyn_bsp::BspError::InvalidInput { quantity, .. } => quantity.to_string(),
-            _ => "table".to_string(),
+            armdyn_bsp::BspError::InvalidInput { quantity, .. } => *quantity,
+            _ => "table",
         };
-        raise(
-            py,
-            "ConfigError",
-            format!(
-                "table {table} for {mass_kg} kg, {height_m} m, {sex}: {}",
-                one_line(&e)
-            ),
-            vec![("key", key.as_str().into())],
+        bad(
+            key,
+            &format!("table {table} for {mass_kg} kg, {height_m} m, {sex}"),
+            e,
         )
     })?;
     to_py(py, &b)
@@ -60,13 +54,9 @@ fn config_text(py: Python<'_>, config: Option<&str>, is_path: bool) -> PyResult<
         (Some(p), true) => {
             let path = PathBuf::from(p);
             let text = std::fs::read_to_string(&path).map_err(|e| {
-                errors::config(
+                errors::py_err(
                     py,
-                    &armdyn::subject::ConfigError::new(
-                        &path,
-                        "(file)",
-                        format!("cannot read: {e}"),
-                    ),
+                    armdyn::subject::ConfigError::new(&path, "(file)", format!("cannot read: {e}")),
                 )
             })?;
             Ok((text, path))
@@ -81,7 +71,7 @@ fn parse_config<T: serde::de::DeserializeOwned>(
     path: &Path,
 ) -> PyResult<T> {
     toml::from_str(text)
-        .map_err(|e| errors::config(py, &armdyn::subject::ConfigError::from_toml(path, &e)))
+        .map_err(|e| errors::py_err(py, armdyn::subject::ConfigError::from_toml(path, &e)))
 }
 
 /// Runs a simulation: the original study's (no config) or a configuration's (TOML text, or a file with
@@ -108,7 +98,7 @@ pub fn simulate<'py>(
     }
     let sim = py
         .detach(|| armdyn::simulate::run(&cfg, &file))
-        .map_err(|e| errors::simulation(py, &e))?;
+        .map_err(|e| errors::py_err(py, e))?;
     let cols = sim.columns();
     let mut data = Vec::new();
     let mut rows = 0;
@@ -138,12 +128,7 @@ pub fn simulate<'py>(
             Ok(())
         });
         if let Err((p, m)) = written {
-            return Err(raise(
-                py,
-                "FileError",
-                format!("{}: {m}", p.display()),
-                vec![("file", p.as_path().into())],
-            ));
+            return Err(errors::file(py, &p, format!("{}: {m}", p.display())));
         }
         d.set_item(
             "files",
@@ -181,7 +166,7 @@ pub fn study<'py>(
             Some(d) => armdyn_study::run_study_in(&path, d, &progress),
             None => armdyn_study::run_study(&path, &progress),
         })
-        .map_err(|e| errors::study(py, &e))?;
+        .map_err(|e| errors::py_err(py, e))?;
     let d = PyDict::new(py);
     d.set_item("title", &r.title)?;
     d.set_item("study_file", r.study_file.display().to_string())?;
@@ -239,7 +224,7 @@ pub fn synth<'py>(
     let cfg: SynthConfig = parse_config(py, &text, &file)?;
     let o = py
         .detach(|| armdyn::synth::run(&cfg, &file, &out))
-        .map_err(|e| errors::synth(py, &e))?;
+        .map_err(|e| errors::py_err(py, e))?;
     let d = PyDict::new(py);
     d.set_item("static", o.static_c3d.display().to_string())?;
     d.set_item("dynamic", o.dynamic_c3d.display().to_string())?;
@@ -262,7 +247,7 @@ pub fn virtual_lab<'py>(
     let cfg: SynthConfig = parse_config(py, &text, &file)?;
     let lab = py
         .detach(|| armdyn::synth::virtual_lab(&cfg, &file))
-        .map_err(|e| errors::synth(py, &e))?;
+        .map_err(|e| errors::py_err(py, e))?;
     let d = PyDict::new(py);
     d.set_item(
         "static",
@@ -292,5 +277,5 @@ pub fn virtual_lab<'py>(
 pub fn demo_cohort(py: Python<'_>, dir: PathBuf, trials: usize) -> PyResult<String> {
     py.detach(|| armdyn_study::demo::write_cohort(&dir, trials, None))
         .map(|p| p.display().to_string())
-        .map_err(|e| errors::study(py, &e))
+        .map_err(|e| errors::py_err(py, e))
 }

@@ -73,7 +73,7 @@ impl Subject {
             None => toml::Value::Table(toml::Table::new()),
         };
         let text = toml::to_string(&table).map_err(|e| {
-            errors::config(py, &ConfigError::new(&path, "(arguments)", e.to_string()))
+            errors::py_err(py, ConfigError::new(&path, "(arguments)", e.to_string()))
         })?;
         let mut file = match toml::from_str::<SubjectFile>(&text) {
             Ok(f) => f,
@@ -82,21 +82,21 @@ impl Subject {
                 let key = e
                     .span()
                     .map_or_else(|| "(arguments)".to_string(), |s| key_at(&text, s.start));
-                return Err(errors::config(
+                return Err(errors::py_err(
                     py,
-                    &ConfigError::new(&path, key, e.message().to_string()),
+                    ConfigError::new(&path, key, e.message().to_string()),
                 ));
             }
         };
-        armdyn::subject::presets::apply(&mut file, &path).map_err(|e| errors::config(py, &e))?;
-        file.validate(&path).map_err(|e| errors::config(py, &e))?;
+        armdyn::subject::presets::apply(&mut file, &path).map_err(|e| errors::py_err(py, e))?;
+        file.validate(&path).map_err(|e| errors::py_err(py, e))?;
         Ok(Subject { file, path })
     }
 
     /// Reads and validates a subject file.
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let file = SubjectFile::read(&path).map_err(|e| errors::config(py, &e))?;
+        let file = SubjectFile::read(&path).map_err(|e| errors::py_err(py, e))?;
         Ok(Subject { file, path })
     }
 
@@ -106,7 +106,7 @@ impl Subject {
     #[pyo3(signature = (text, path = None))]
     fn from_toml(py: Python<'_>, text: &str, path: Option<PathBuf>) -> PyResult<Self> {
         let path = path.unwrap_or_else(|| PathBuf::from("<string>"));
-        let file = parse(text, &path).map_err(|e| errors::config(py, &e))?;
+        let file = parse(text, &path).map_err(|e| errors::py_err(py, e))?;
         Ok(Subject { file, path })
     }
 
