@@ -4,6 +4,7 @@
 mod cli;
 #[allow(dead_code)]
 mod common;
+mod errors;
 mod files;
 mod guide;
 mod init;
