@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import armdyn
+from conftest import DATA
 
 
 def read_csv(path):
@@ -300,6 +301,45 @@ def test_the_command_line_and_python_refuse_alike(subject, lab, cli, tmp_path):
         armdyn.Subject.from_file(str(heavy))
     err = cli_error("--subject", str(heavy), "--static", lab["static"], lab["dynamic"])
     assert e.value.key == "mass_kg" and err.strip().endswith(str(e.value)), (err, str(e.value))
+
+
+def test_an_error_is_the_same_line_from_the_command_line_and_python(subject, lab, cli, tmp_path):
+    """Both print the library's one `armdyn::Error`: the command line's whole stderr line is
+    `armdyn: error: ` and the exception's message, and the exception's class and attributes
+    come from the same error's kind and location (a C3D byte offset and parameter, a TRC line,
+    a subject file's key)."""
+
+    def cli_line(*args):
+        p = subprocess.run([str(cli), *args], capture_output=True, text=True)
+        assert p.returncode == 1, p.stderr
+        return p.stderr.strip()
+
+    # A C3D parameter record that runs past its block.
+    bad = DATA / "c3d-org-samples" / "sample18" / "bad_parameter_section.c3d"
+    if bad.is_file():
+        with pytest.raises(armdyn.C3dError) as e:
+            armdyn.read_c3d(str(bad))
+        assert cli_line("c3d", str(bad)) == f"armdyn: error: {e.value}"
+        assert (e.value.file, e.value.offset, e.value.parameter) == (str(bad), 5564, "EVENT:LABELS")
+    # A TRC value that is not a number, as a trial.
+    trc = tmp_path / "bad.trc"
+    trc.write_text(
+        "PathFileType\t4\t(X/Y/Z)\tbad.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+        "100\t100\t2\t1\tmm\nFrame#\tTime\tRAC\t\t\nx\t\tX1\tY1\tZ1\n1\t0\t1\t2\t3\n2\t0.01\t1\tabc\t3\n"
+    )
+    with pytest.raises(armdyn.MarkerError) as e:
+        armdyn.analyze(subject, lab["static"], str(trc))
+    assert cli_line("c3d", str(trc)) == f"armdyn: error: {e.value}"
+    assert (e.value.file, e.value.line) == (str(trc), 7)
+    # A subject file without its stature.
+    text = open(lab["subject"]).read()
+    short = tmp_path / "short.toml"
+    short.write_text(re.sub(r"(?m)^height_m = .*$", "", text, count=1))
+    with pytest.raises(armdyn.ConfigError) as e:
+        armdyn.Subject.from_file(str(short))
+    err = cli_line("analyze", "--subject", str(short), "--static", lab["static"], lab["dynamic"], "--out", str(tmp_path / "out"))
+    assert err == f"armdyn: error: {e.value}" and "height_m" in err, err
+    assert e.value.file == str(short) and e.value.key
 
 
 def test_uncertainty_draws_of_the_subject_file_are_not_ignored(lab, tmp_path):
