@@ -123,7 +123,8 @@ impl Location {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Error {
     kind: ErrorKind,
-    location: Location,
+    // Boxed: a `Result` with this error stays small.
+    location: Box<Location>,
     message: String,
     os_error: Option<i32>,
     units: Option<String>,
@@ -142,7 +143,7 @@ impl Error {
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
         Error {
             kind,
-            location: Location::default(),
+            location: Box::default(),
             message: message.into(),
             os_error: None,
             units: None,
@@ -182,7 +183,7 @@ impl Error {
 
     /// This error at `location` (replacing its own).
     pub fn at(mut self, location: Location) -> Self {
-        self.location = location;
+        *self.location = location;
         self
     }
 
