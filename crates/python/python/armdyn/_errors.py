@@ -1,9 +1,10 @@
 """The exceptions and the warning category of armdyn.
 
-Every exception carries the command line's one-line message (``str(e)`` is the text after
-``armdyn: error:``) and, as attributes, what it concerns: ``file`` always (``None`` when no
-file is involved), and ``key``, ``offset``, ``parameter``, ``line``, ``landmark``... where the
-library knows them.
+Every exception is the library's one ``armdyn::Error``: the class is its kind, ``str(e)`` its
+one line (the text after the command line's ``armdyn: error:``, the same by construction), and
+the attributes its location: ``file`` always (``None`` when no file is involved), and ``key``,
+``offset``, ``parameter``, ``line``, ``segment``, ``marker``, ``label``, ``landmark``,
+``subject``, ``units``, ``errno`` where the library knows them.
 """
 
 from __future__ import annotations
