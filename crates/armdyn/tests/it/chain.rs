@@ -304,7 +304,7 @@ fn export_the_virtual_lab_chain() {
 /// (`markers.trc`, read here by armdyn's TRC reader) and the same weights, both least squares:
 /// both minimise the same cost, so the segments' poses agree to the solvers' tolerances
 /// (OpenSim's accuracy 1e-8: the script's gradient check finds its solutions within ~2e-7 of
-/// the minimiser). Measured over the 201 frames: orientations 1.2–2.2e-5° RMS, at most
+/// the minimiser). Measured over the 201 frames: orientations 0.7–1.9e-5° RMS, at most
 /// 2.5e-4°; origins at most 4e-4 mm.
 #[test]
 fn the_chain_is_opensims_inverse_kinematics() {
@@ -353,7 +353,7 @@ fn the_chain_is_opensims_inverse_kinematics() {
         worst.push((name, rms, max_mm));
     }
     for (name, rms, mm) in worst {
-        // Measured: ≤ 2.2e-5° RMS (the issue asks ≤ 0.05°), origins ≤ 4e-4 mm.
+        // Measured: ≤ 1.9e-5° RMS (the issue asks ≤ 0.05°), origins ≤ 4e-4 mm.
         assert!(rms < 1e-4 && mm < 1e-3, "{name}: {rms}° RMS, {mm} mm");
     }
 }
