@@ -27,7 +27,8 @@
 //!
 //! The location holds what the typed error names: the file, the key (dotted, or the argument),
 //! the line (TRC, `.osim`), the byte offset (C3D), the C3D parameter, the segment, the marker
-//! and its label, the landmark, and the study's subject.
+//! and its label, the landmark, the study's subject, and the frames (as the file counts them,
+//! with their times: a static window that moves, with the marker that moves most).
 
 use crate::analyze::AnalyzeError;
 use crate::dynamics::DynamicsError;
@@ -69,7 +70,7 @@ pub enum ErrorKind {
 }
 
 /// Where an error is: each part is `None` when the typed error does not name it.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 #[non_exhaustive]
 pub struct Location {
     /// The file concerned.
@@ -92,6 +93,8 @@ pub struct Location {
     pub landmark: Option<String>,
     /// The study's subject id.
     pub subject: Option<String>,
+    /// The frames concerned, as the file counts them, with their times.
+    pub frames: Option<crate::warning::FrameSpan>,
 }
 
 impl Location {
@@ -120,7 +123,7 @@ impl Location {
 
 /// One error of armdyn: its kind, its location and the one-line message the command line
 /// prints after `armdyn: error: ` (its `Display`).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Error {
     kind: ErrorKind,
     // Boxed: a `Result` with this error stays small.
@@ -419,10 +422,16 @@ impl Classify for AnalyzeError {
             AnalyzeError::Io { path, source } => source.classify(message).at(Location::file(path)),
             AnalyzeError::Dynamics(d) => d.classify(message),
             AnalyzeError::Input(i) => i.classify(message),
-            AnalyzeError::Static { file, .. } => at(
-                ErrorKind::Kinematics,
-                Location::file(file).with_key("static"),
-            ),
+            AnalyzeError::Static {
+                file, at: fault, ..
+            } => {
+                let mut l = Location::file(file).with_key("static");
+                if let Some(f) = fault {
+                    l.frames = Some(f.0);
+                    l.marker = Some(f.1.clone());
+                }
+                at(ErrorKind::Kinematics, l)
+            }
             AnalyzeError::Crop { file, .. } => {
                 at(ErrorKind::Config, Location::file(file).with_key("crop"))
             }

@@ -46,6 +46,10 @@ pub fn to_py(py: Python<'_>, e: &Error) -> PyErr {
                 kwargs.set_item(name, n)?;
             }
         }
+        if let Some(f) = &l.frames {
+            // As the file counts them, first and last (inclusive).
+            kwargs.set_item("frames", (f.first, f.last))?;
+        }
         if let Some(u) = e.units() {
             kwargs.set_item("units", u)?;
         }

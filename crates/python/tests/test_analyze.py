@@ -197,6 +197,15 @@ def test_errors_are_typed_with_attributes(subject, lab, tmp_path, cli):
     with pytest.raises(armdyn.KinematicsError) as e:
         armdyn.analyze(subject, bad_static, lab["dynamic"])
     assert e.value.file == lab["dynamic"] and "r thorax" in str(e.value)
+    # A static trial that moves: the window's frames and the marker at fault.
+    moving = st.points.copy()
+    rel = st.labels.index("REL")
+    moving[:, rel, 0] += 0.015 * np.sin(2 * np.pi * 3 * np.arange(len(moving)) / len(moving))
+    with pytest.raises(armdyn.KinematicsError) as e:
+        armdyn.analyze(subject, armdyn.TrialData(moving, st.labels, st.point_rate, name="static.c3d"), lab["dynamic"])
+    first, last = e.value.frames
+    assert e.value.marker == "REL" and e.value.key == "static" and last > first, vars(e.value)
+    assert f"frames {first}–{last}" in str(e.value) and "not still" in str(e.value), str(e.value)
     # A file that is not there: the command line's line.
     missing = str(tmp_path / "missing.c3d")
     with pytest.raises(armdyn.FileError) as e:

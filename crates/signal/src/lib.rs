@@ -68,6 +68,8 @@
 //! * [`find_gaps`], [`fill_gaps_cubic`] (cubic through two samples on each side; end gaps and
 //!   long gaps stay NaN and are reported).
 //! * [`residual_analysis`] (Winter 2009 §3.4.4.3) to suggest a cutoff.
+//! * [`OpenSimLowPass`]: OpenSim's Inverse Dynamics Tool's coordinate filter (its padding and
+//!   3rd-order IIR run both ways), within 3e-13 of OpenSim 4.6.
 //! * [`resample_linear`], [`decimate_to`] (analog 1000 Hz → marker 100 Hz, docs/conventions.md §6).
 //!
 //! # Example

@@ -1,33 +1,32 @@
-//! OpenSim's coordinate filter: what OpenSim's Inverse Dynamics Tool does to the coordinates
-//! it reads before differentiating them, when `lowpass_cutoff_frequency_for_coordinates` is
-//! set (OpenSim 4.x, `InverseDynamicsTool::run`: `Storage::pad(size/2)`, then
-//! `Storage::lowpassIIR(fc)`, i.e. `Signal::LowpassIIR`).
-//!
-//! * **Padding**: `N/2` samples (integer division) at each end, the signal reflected through
-//!   its end point (`2·x[0] − x[k]`, `2·x[N−1] − x[N−1−k]`), so that value and slope carry on.
-//! * **Filter**: a **3rd-order** Butterworth low-pass by the bilinear transform with
-//!   pre-warping (`Ωc = tan(π fc/fs)`), run forward and then backward: 6th order overall,
-//!   zero lag, −6 dB at `fc` (no cutoff correction for the two passes, unlike
-//!   [`LowPass::winter`](crate::LowPass::winter)). Each pass starts with its first three
-//!   outputs equal to its inputs, as OpenSim's does.
-//!
-//! Where OpenSim differs from this and why it does not matter: OpenSim resamples a storage
-//! whose time steps are not uniform to 1 ulp (a `.mot` written to 8 decimals is not) at its
-//! smallest step before filtering; that changes the sampling rate by ~1e-7 relative. OpenSim
-//! clamps a cutoff at or above Nyquist to 0.49·fs with a log line; this refuses it.
-//!
-//! Measured against OpenSim 4.6 itself (`dev/make_golden_opensim.py`, `tests/it/golden.rs`):
-//! within 3e-13 (relative to the signal's scale) of `Storage.pad` + `Storage.lowpassIIR` on
-//! four signals at 60–1000 Hz.
-//!
-//! Written here because no crate reproduces OpenSim's start-up of each pass, which sets the
-//! edges of the result.
+//! OpenSim's coordinate filter ([`OpenSimLowPass`](crate::OpenSimLowPass)).
 
 use crate::butter::normalised_cutoff;
 use crate::{SignalError, finite_runs};
 
-/// OpenSim's coordinate low-pass filter at `cutoff_hz` for samples at `rate_hz` (see the
-/// [module docs](self)).
+/// OpenSim's coordinate filter: what OpenSim's Inverse Dynamics Tool does to the coordinates
+/// it reads before differentiating them, when `lowpass_cutoff_frequency_for_coordinates` is
+/// set (OpenSim 4.x, `InverseDynamicsTool::run`: `Storage::pad(size/2)`, then
+/// `Storage::lowpassIIR(fc)`, i.e. `Signal::LowpassIIR`).
+///
+/// * **Padding**: `N/2` samples (integer division) at each end, the signal reflected through
+///   its end point (`2·x[0] − x[k]`, `2·x[N−1] − x[N−1−k]`), so that value and slope carry on.
+/// * **Filter**: a **3rd-order** Butterworth low-pass by the bilinear transform with
+///   pre-warping (`Ωc = tan(π fc/fs)`), run forward and then backward: 6th order overall,
+///   zero lag, −6 dB at `fc` (no cutoff correction for the two passes, unlike
+///   [`LowPass::winter`](crate::LowPass::winter)). Each pass starts with its first three
+///   outputs equal to its inputs, as OpenSim's does.
+///
+/// Where OpenSim differs from this and why it does not matter: OpenSim resamples a storage
+/// whose time steps are not uniform to 1 ulp (a `.mot` written to 8 decimals is not) at its
+/// smallest step before filtering; that changes the sampling rate by ~1e-7 relative. OpenSim
+/// clamps a cutoff at or above Nyquist to 0.49·fs with a log line; this refuses it.
+///
+/// Measured against OpenSim 4.6 itself (`dev/make_golden_opensim.py`, `tests/it/golden.rs`):
+/// within 3e-13 (relative to the signal's scale) of `Storage.pad` + `Storage.lowpassIIR` on
+/// four signals at 60–1000 Hz.
+///
+/// Written here because no crate reproduces OpenSim's start-up of each pass, which sets the
+/// edges of the result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OpenSimLowPass {
     /// Numerator `a[0..4]` and denominator `b[1..4]` (`b[0] = 1`), OpenSim's names.

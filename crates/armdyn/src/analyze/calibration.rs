@@ -964,6 +964,7 @@ fn static_window(
     let file = full.source.clone();
     if n == 0 {
         return Err(AnalyzeError::Static {
+            at: None,
             file,
             message: "the static trial holds no frames".into(),
         });
@@ -1073,6 +1074,7 @@ fn static_window(
             _ => format!("even the stillest {:.2} s of it", len as f64 / full.rate_hz),
         };
         return Err(AnalyzeError::Static {
+            at: Some(Box::new((span, worst.marker.clone()))),
             file,
             message: format!(
                 "the static trial is not still: in {how} ({span}) marker {} moves {:.1} mm RMS (limit {} mm, [static] max_movement_mm). Choose frames where the subject stands still with [static] frames = [FIRST, LAST] or --static-frames FIRST:LAST (as the file counts them), or record a static trial",
@@ -1142,6 +1144,7 @@ pub(crate) fn check_lengths(
         let factor = (m / s).max(s / m);
         if !factor.is_finite() || factor > LENGTH_ERROR_FACTOR {
             return Err(AnalyzeError::Static {
+                at: None,
                 file: static_trial.to_path_buf(),
                 message: format!(
                     "{side} {segment}: the static trial's landmarks make it {:.1} mm long, {factor:.1}× off the {:.1} mm a stature of {} m predicts (limit {LENGTH_ERROR_FACTOR}×): check the marker unit (point_units, --units), height_m in {}, and that the static trial is this subject's",

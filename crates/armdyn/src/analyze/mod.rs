@@ -107,6 +107,9 @@ pub enum AnalyzeError {
         file: PathBuf,
         /// What is wrong, and what to do.
         message: String,
+        /// The frames concerned and the marker at fault, where one is (a static window that
+        /// moves).
+        at: Option<Box<(crate::warning::FrameSpan, String)>>,
     },
     /// The part of the trial asked for is not in it.
     #[error("{}: {message}", file.display())]

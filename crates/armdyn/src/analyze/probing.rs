@@ -254,6 +254,7 @@ pub fn probe_landmark(
     }
     if cluster.len() < 3 {
         return Err(AnalyzeError::Static {
+            at: None,
             file: trial,
             message: format!(
                 "probing {name}: its segment ({side} {}) has {} cluster markers ({}) in both the static trial and this probing trial; 3 are needed to carry the landmark",
@@ -274,6 +275,7 @@ pub fn probe_landmark(
             .collect();
         if found.iter().flatten().count() < 3 {
             return Err(AnalyzeError::Static {
+                at: None,
                 file: trial,
                 message: format!(
                     "probing {name}: the probe's markers {} are not in this trial (it holds {} of them; 3 are needed)",
@@ -303,7 +305,7 @@ pub fn probe_landmark(
     let tl = data.timeline();
     let window = (cfg.window_s * data.rate_hz).round().max(1.0) as usize;
     let max_motion_m = cfg.max_tip_motion_mm / 1000.0;
-    let still = still_part(&track.local, window, max_motion_m).ok_or_else(|| AnalyzeError::Static {
+    let still = still_part(&track.local, window, max_motion_m).ok_or_else(|| AnalyzeError::Static { at: None,
         file: trial.clone(),
         message: format!(
             "probing {name}: no {:.2} s ({window} frames) in which both the probe and the {side} {} cluster are seen ({} of {} frames are): shorten [probing] window_s, or fill the markers",
@@ -318,6 +320,7 @@ pub fn probe_landmark(
     let cluster_residual_mm = 1000.0 * mean_finite(&track.cluster_rms_m[still.start..still.end]);
     if still.rms_m * 1000.0 > TIP_MOTION_ERROR_MM {
         return Err(AnalyzeError::Static {
+            at: None,
             file: trial,
             message: format!(
                 "probing {name}: the probe tip never rests on the landmark: even in its stillest {:.2} s ({frames}) it moves {:.1} mm RMS relative to the {side} {} cluster (limit {TIP_MOTION_ERROR_MM} mm)",
@@ -329,6 +332,7 @@ pub fn probe_landmark(
     }
     if probe_residual_mm > PROBE_FIT_ERROR_MM {
         return Err(AnalyzeError::Static {
+            at: None,
             file: trial,
             message: format!(
                 "probing {name}: the probe's markers fit its geometry with an RMS residual of {probe_residual_mm:.1} mm over {frames} (limit {PROBE_FIT_ERROR_MM} mm): the geometry ([probing] probe or probe_markers, metres) is not this probe's"

@@ -787,6 +787,7 @@ impl<'a> TrialDraws<'a> {
                     let (gh, el, em, rs, us) =
                         (l.gh + dg, l.el + de, l.em + de, l.rs + dw, l.us + dw);
                     let degenerate = |e: frames::FrameError| AnalyzeError::Static {
+                        at: None,
                         file: model.static_window.file.clone().into(),
                         message: format!("a drawn joint centre makes a degenerate frame: {e}"),
                     };

@@ -832,3 +832,33 @@ fn a_frozen_static_marker_is_named() {
         "{e}"
     );
 }
+
+/// A static trial that moves is refused, and the error's location names the window's frames
+/// (as the file counts them, with their times) and the marker that moves most: the command
+/// line and Python show the same error (`armdyn::Error`).
+#[test]
+fn a_moving_static_trial_is_refused_with_its_frames_and_marker() {
+    let cfg: SynthConfig = toml::from_str("duration_s = 2.0").unwrap();
+    let lab = virtual_lab(&cfg, Path::new("<test>")).unwrap();
+    // The elbow's lateral epicondyle slides 30 mm to and fro through the static trial.
+    let mut stat = lab.static_markers.clone();
+    let i = stat.labels.iter().position(|l| l == "REL").unwrap();
+    let n = stat.positions[i].len();
+    for (k, p) in stat.positions[i].iter_mut().enumerate() {
+        p.x += 0.015 * (std::f64::consts::TAU * 3.0 * k as f64 / n as f64).sin();
+    }
+    let e = match calibrated(&lab.subject, &stat) {
+        Err(e) => armdyn::Error::from(e),
+        Ok(_) => panic!("the movement trial as static was accepted"),
+    };
+    let text = e.to_string();
+    assert!(text.contains("the static trial is not still"), "{text}");
+    let l = e.location();
+    let (frames, marker) = (l.frames.expect("frames"), l.marker.clone().expect("marker"));
+    assert_eq!(l.key.as_deref(), Some("static"));
+    assert!(frames.last > frames.first, "{frames:?}");
+    // The message and the location say the same.
+    assert!(text.contains(&frames.to_string()), "{text} / {frames}");
+    assert!(text.contains(&format!("marker {marker} moves")), "{text}");
+    assert_eq!(marker, "REL");
+}

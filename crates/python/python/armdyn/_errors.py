@@ -4,7 +4,8 @@ Every exception is the library's one ``armdyn::Error``: the class is its kind, `
 one line (the text after the command line's ``armdyn: error:``, the same by construction), and
 the attributes its location: ``file`` always (``None`` when no file is involved), and ``key``,
 ``offset``, ``parameter``, ``line``, ``segment``, ``marker``, ``label``, ``landmark``,
-``subject``, ``units``, ``errno`` where the library knows them.
+``subject``, ``units``, ``errno`` and ``frames`` (``(first, last)`` as the file counts
+them) where the library knows them.
 """
 
 from __future__ import annotations
