@@ -131,9 +131,9 @@ pub fn simulate<'py>(
             std::fs::create_dir_all(&dir).map_err(|e| (dir.clone(), e.to_string()))?;
             sim.write_csv(&paths.csv)
                 .map_err(|e| (paths.csv.clone(), e.to_string()))?;
-            armdyn_study::plot::simulation::figure3(&sim, &paths.figure3)
+            armdyn_report::plot::simulation::figure3(&sim, &paths.figure3)
                 .map_err(|e| (paths.figure3.clone(), e.to_string()))?;
-            armdyn_study::plot::simulation::figure4(&sim, &paths.figure4)
+            armdyn_report::plot::simulation::figure4(&sim, &paths.figure4)
                 .map_err(|e| (paths.figure4.clone(), e.to_string()))?;
             Ok(())
         });
@@ -178,8 +178,8 @@ pub fn study<'py>(
     let progress = |_: usize, _: usize| {};
     let r = py
         .detach(|| match &out {
-            Some(d) => armdyn_study::run_study_in(&path, d, &progress),
-            None => armdyn_study::run_study(&path, &progress),
+            Some(d) => armdyn_report::run_study_in(&path, d, &progress),
+            None => armdyn_report::run_study(&path, &progress),
         })
         .map_err(|e| errors::study(py, &e))?;
     let d = PyDict::new(py);

@@ -1,7 +1,7 @@
 //! Batch analysis: every trial of every subject of a study file, analysed in parallel (rayon
 //! across all trials of all subjects) and written as `armdyn analyze` writes one subject's
-//! trials: `<dir>/<subject id>/<trial>.csv`, `.sto` and `.json`, and with `pages` the trial's
-//! quick-look page `<trial>.html` ([`mod@crate::trial_page`]).
+//! trials: `<dir>/<subject id>/<trial>.csv`, `.sto` and `.json`, and with [`TrialPages`] the
+//! trial's quick-look page `<trial>.html` (`armdyn_report::trial_page` makes them).
 //!
 //! A subject whose calibration fails, or a trial that cannot be read, fails alone: the other
 //! trials still finish, and each outcome says what happened.
@@ -80,6 +80,20 @@ impl BatchResult {
     }
 }
 
+/// The trial pages of a batch: each trial's page, and the script they share, written once
+/// into the batch folder (not an input, and not someone else's file of that name).
+#[derive(Debug, Clone, Copy)]
+pub struct TrialPages {
+    /// Makes a trial's page.
+    pub page: armdyn::analyze::run::Page,
+    /// The shared script's file name in the batch folder.
+    pub script: &'static str,
+    /// Its first line, by which armdyn knows the file as its own.
+    pub script_head: &'static str,
+    /// Its text.
+    pub script_text: fn() -> String,
+}
+
 /// Analyses every trial of the study file `file`, writing the per-trial outputs under `dir`.
 /// `progress(done, total)` is called as trials finish (from worker threads). `pages`: also
 /// write each trial's page `<trial>.html`.
@@ -91,7 +105,7 @@ pub fn analyze_study_trials(
     file: &Path,
     dir: &Path,
     sequences: &AngleSequences,
-    pages: bool,
+    pages: Option<TrialPages>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<BatchResult, StudyError> {
     let study = StudyFile::read_for_batch(file)?;
@@ -166,7 +180,7 @@ pub fn analyze_study_trials(
         .map(|p| {
             p.analysis(
                 sequences,
-                pages,
+                pages.is_some(),
                 Bands::Config(batch_uncertainty(study.uncertainty.as_ref(), &p.subject)),
             )
             .map_err(|source| StudyError::Analyze {
@@ -182,16 +196,14 @@ pub fn analyze_study_trials(
         inputs.extend(a.inputs());
     }
     for (p, a) in prepared.iter().zip(&analyses) {
-        a.check_outputs(&dir.join(&p.subject.id), pages, &inputs)
+        a.check_outputs(&dir.join(&p.subject.id), pages.is_some(), &inputs)
             .map_err(|e| StudyError::Trial {
                 file: file.to_path_buf(),
                 message: e.to_string(),
             })?;
     }
-    // The trial pages share one copy of three.js, `<dir>/armdyn-3d.js`: not an input, and
-    // not someone else's file of that name.
-    if pages {
-        write_shared_script(dir, &inputs, file)?;
+    if let Some(pages) = &pages {
+        write_shared_script(pages, dir, &inputs, file)?;
     }
     let models: Vec<Result<SubjectModel, String>> = analyses
         .par_iter()
@@ -205,7 +217,7 @@ pub fn analyze_study_trials(
     let total = jobs.len();
     let done = AtomicUsize::new(0);
     progress(0, total);
-    let page: Option<armdyn::analyze::run::Page> = pages.then_some(crate::trial_page::study_page);
+    let page = pages.map(|p| p.page);
     let outcomes = jobs
         .par_iter()
         .map(|&(i, j)| {
@@ -255,18 +267,22 @@ pub fn analyze_study_trials(
     Ok(BatchResult { outcomes, warnings })
 }
 
-/// Writes the trial pages' shared script, [`crate::page::SHARED_SCRIPT`], into `dir`, refusing
-/// it where it would replace one of `inputs` or a file of that name armdyn did not write.
-fn write_shared_script(dir: &Path, inputs: &[PathBuf], study: &Path) -> Result<(), StudyError> {
-    let path = dir.join(crate::page::SHARED_SCRIPT);
-    armdyn::output::refuse_inputs_as_outputs(inputs, std::slice::from_ref(&path))
-        .map_err(crate::report::output_error)?;
+/// Writes the trial pages' shared script into `dir`, refusing it where it would replace one of
+/// `inputs` or a file of that name armdyn did not write.
+fn write_shared_script(
+    pages: &TrialPages,
+    dir: &Path,
+    inputs: &[PathBuf],
+    study: &Path,
+) -> Result<(), StudyError> {
+    let path = dir.join(pages.script);
+    armdyn::output::refuse_inputs_as_outputs(inputs, std::slice::from_ref(&path))?;
     if path.exists() {
-        let mut head = vec![0u8; crate::page::SHARED_SCRIPT_HEAD.len()];
+        let mut head = vec![0u8; pages.script_head.len()];
         let ours = std::fs::File::open(&path)
             .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
             .is_ok()
-            && head == crate::page::SHARED_SCRIPT_HEAD.as_bytes();
+            && head == pages.script_head.as_bytes();
         if !ours {
             return Err(StudyError::Trial {
                 file: study.to_path_buf(),
@@ -282,98 +298,7 @@ fn write_shared_script(dir: &Path, inputs: &[PathBuf], study: &Path) -> Result<(
         source,
     })?;
     armdyn::output::atomic_write(&path, |w| {
-        std::io::Write::write_all(w, crate::page::shared_script().as_bytes())
+        std::io::Write::write_all(w, (pages.script_text)().as_bytes())
     })
     .map_err(|source| StudyError::Io { path, source })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Two subjects of the virtual lab, one trial each plus one unreadable trial: the readable
-    /// ones are written per subject, the bad one fails alone.
-    #[test]
-    fn every_subject_is_written_and_a_bad_trial_fails_alone() {
-        let dir = std::env::temp_dir().join(format!("armdyn-batch-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let mut entries = String::new();
-        for (id, iro) in [("A1", 0), ("B1", 30)] {
-            let mut cfg: armdyn::synth::SynthConfig =
-                toml::from_str(&format!("duration_s = 1.5\niro_deg = {iro}")).unwrap();
-            cfg.subject.id = id.into();
-            let lab = dir.join(id);
-            armdyn::synth::run(&cfg, Path::new("<test>"), &lab).unwrap();
-            // A1's trial is cropped to its frames 11–60 (as the file counts them).
-            entries.push_str(&format!(
-                "[[groups.subjects]]\nsubject = \"{id}/subject.toml\"\nstatic = \"{id}/static.c3d\"\ntrials = [{}]\n",
-                if id == "B1" {
-                    "\"B1/dynamic.c3d\", \"B1/missing.c3d\""
-                } else {
-                    "{ file = \"A1/dynamic.c3d\", frames = [11, 60] }"
-                }
-            ));
-        }
-        let group = |name: &str, body: &str| format!("[[groups]]\nname = \"{name}\"\n{body}");
-        let (a, b) = entries.split_at(entries.find("[[groups.subjects]]\nsubject = \"B1").unwrap());
-        std::fs::write(
-            dir.join("study.toml"),
-            format!("{}\n{}", group("healthy", a), group("affected", b)),
-        )
-        .unwrap();
-        let calls = AtomicUsize::new(0);
-        let r = analyze_study_trials(
-            &dir.join("study.toml"),
-            &dir.join("out"),
-            &AngleSequences::default(),
-            true,
-            &|_, _| {
-                calls.fetch_add(1, Ordering::Relaxed);
-            },
-        )
-        .unwrap();
-        assert_eq!(r.outcomes.len(), 3);
-        assert_eq!(r.failed(), 1);
-        assert_eq!(calls.load(Ordering::Relaxed), 4, "start + one per trial");
-        for id in ["A1", "B1"] {
-            for ext in ["csv", "sto", "json", "html"] {
-                assert!(
-                    dir.join(format!("out/{id}/dynamic.{ext}")).is_file(),
-                    "{id} {ext}"
-                );
-            }
-        }
-        let summary = |id: &str| -> serde_json::Value {
-            serde_json::from_str(
-                &std::fs::read_to_string(dir.join(format!("out/{id}/dynamic.json"))).unwrap(),
-            )
-            .unwrap()
-        };
-        assert_eq!(summary("A1")["frames"], 50);
-        assert_eq!(summary("A1")["first_frame"], 11);
-        assert_eq!(summary("B1")["first_frame"], 1);
-        // An id that cannot name a folder is refused before anything runs.
-        let sub = dir.join("A1/subject.toml");
-        let text = std::fs::read_to_string(&sub).unwrap();
-        std::fs::write(&sub, text.replace("id = \"A1\"", "id = \"../escape\"")).unwrap();
-        let e = analyze_study_trials(
-            &dir.join("study.toml"),
-            &dir.join("out2"),
-            &AngleSequences::default(),
-            false,
-            &|_, _| {},
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(
-            e.contains("../escape") && e.contains("output folder"),
-            "{e}"
-        );
-        assert!(!dir.join("escape").exists() && !dir.join("out2").exists());
-        std::fs::write(&sub, text).unwrap();
-        let bad = r.outcomes.iter().find(|o| o.result.is_err()).unwrap();
-        let msg = bad.result.as_ref().unwrap_err().to_string();
-        assert!(msg.contains("B1") && msg.contains("missing.c3d"), "{msg}");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
 }

@@ -93,6 +93,17 @@ pub fn pct_range(start: f64, end: f64) -> String {
     }
 }
 
+/// A p-value for display: `= 0.0123` or `< 0.0001`.
+pub fn fmt_p(p: f64) -> String {
+    if !p.is_finite() {
+        "–".into()
+    } else if p < 1e-4 {
+        "< 0.0001".into()
+    } else {
+        format!("= {p:.4}")
+    }
+}
+
 /// `13–86 % (affected > healthy, cluster p < 0.0001)`: the cluster's p next to it.
 fn cluster_text(c: &Cluster, a: &str, b: &str) -> String {
     format!(
@@ -101,7 +112,7 @@ fn cluster_text(c: &Cluster, a: &str, b: &str) -> String {
         a,
         if c.sign > 0 { ">" } else { "<" },
         b,
-        crate::report::fmt_p(c.p)
+        fmt_p(c.p)
     )
 }
 
@@ -131,7 +142,7 @@ fn test_text(v: &Verdict, a: &str, b: &str) -> String {
 }
 
 /// `s` with its first letter upper-case.
-pub(crate) fn upper_first(s: &str) -> String {
+pub fn upper_first(s: &str) -> String {
     let mut c = s.chars();
     c.next()
         .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())

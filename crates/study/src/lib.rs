@@ -17,28 +17,22 @@
 //!    each variable gets its effect (largest difference of means, 95 % CI, Hedges' g) and a
 //!    verdict — difference, no difference, below the meaningful difference, tests disagree —
 //!    with the primary outcome and Holm over the secondary ones ([`verdict`]);
-//! 5. the tables (CSV, JSON), the SVG figures and one self-contained HTML report with a
-//!    WebGL 3-D view are written ([`report`]).
+//! 5. the tables (CSV, JSON) are written ([`study::write_tables`]).
 //!
-//! For a single trial, [`trial_page()`] builds the quick-look page `armdyn analyze` writes
-//! beside the trial's tables ([`mod@trial_page`]).
-//!
-//! [`run_study`] runs a study file ([`config`] describes it); [`demo()`] records a built-in
-//! synthetic cohort in armdyn's virtual lab and runs the study on it ([`mod@demo`]).
+//! [`analyse_study`] analyses a study file ([`config`] describes it) and returns its results;
+//! [`demo::write_cohort`] records a built-in synthetic cohort in armdyn's virtual lab
+//! ([`mod@demo`]). The figures, the HTML report and the trial pages are drawn by
+//! `armdyn-report`, whose `run_study` and `demo` analyse and write everything.
 //!
 //! ```no_run
-//! let summary = armdyn_study::demo(std::path::Path::new("demo-out"))?;
-//! print!("{}", summary.summary());
-//! let (healthy, _) = summary.peak_fe_n(0);
-//! let (affected, _) = summary.peak_fe_n(1);
-//! assert!(affected > healthy);
-//!
-//! // A study file of your own, with a progress callback:
-//! let r = armdyn_study::run_study(
-//!     std::path::Path::new("study.toml"),
-//!     &|done, total| eprintln!("{done}/{total} trials"),
-//! )?;
-//! println!("report: {}", r.report.display());
+//! let path = std::path::Path::new("study.toml");
+//! let study = armdyn_study::StudyFile::read(path)?;
+//! let progress = armdyn_study::Progress {
+//!     trials: &|done, total| eprintln!("{done}/{total} trials"),
+//!     relabelings: &|_, _| {},
+//! };
+//! let r = armdyn_study::analyse_study(&study, path, std::path::Path::new("out"), &progress)?;
+//! print!("{}", r.summary());
 //! # Ok::<(), armdyn_study::StudyError>(())
 //! ```
 
@@ -46,21 +40,15 @@ pub mod batch;
 pub mod config;
 pub mod demo;
 pub mod headline;
-pub mod page;
-pub mod plot;
 pub mod repetitions;
-pub mod report;
 pub mod study;
-pub mod trial_page;
 pub mod uncertainty;
 pub mod variables;
 pub mod verdict;
 
-pub use batch::{BatchResult, TrialOutcome, analyze_study_trials};
+pub use batch::{BatchResult, TrialOutcome, TrialPages, analyze_study_trials};
 pub use config::StudyFile;
-pub use demo::{DemoSummary, demo, demo_with_progress};
-pub use study::{Progress, StudyResult, run_study, run_study_in, run_study_with};
-pub use trial_page::{page, trial_page, trial_page_with};
+pub use study::{Progress, StudyResult, analyse_study};
 
 use std::path::PathBuf;
 
@@ -111,4 +99,12 @@ pub enum StudyError {
     /// The simulation behind Figures 3 and 4.
     #[error(transparent)]
     Simulation(#[from] armdyn::simulate::SimulationError),
+}
+
+impl From<armdyn::output::OutputError> for StudyError {
+    /// An output-folder error as a [`StudyError::Io`].
+    fn from(e: armdyn::output::OutputError) -> Self {
+        let (path, source) = e.into_io();
+        StudyError::Io { path, source }
+    }
 }

@@ -267,7 +267,7 @@ impl StudyResult {
                         format!(
                             "{} (p {}{})",
                             crate::headline::pct_range(c.start, c.end),
-                            crate::report::fmt_p(c.p),
+                            crate::headline::fmt_p(c.p),
                             if c.p < alpha { "" } else { ", n.s." }
                         )
                     })
@@ -418,41 +418,6 @@ struct TrialCurves {
     view: Option<Result<ViewTrial, String>>,
 }
 
-/// Runs a study file; results go to the file's `out` directory (default `results` beside it).
-/// `progress(done, total)` is called as trials finish (from worker threads).
-pub fn run_study(
-    path: &Path,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<StudyResult, StudyError> {
-    let study = StudyFile::read(path)?;
-    let out = StudyFile::resolve(path, &study.out);
-    run_loaded(
-        &study,
-        path,
-        &out,
-        &Progress {
-            trials: progress,
-            relabelings: &|_, _| {},
-        },
-    )
-}
-
-/// As [`run_study`], writing into `out_dir` instead of the study file's `out`.
-pub fn run_study_in(
-    path: &Path,
-    out_dir: &Path,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<StudyResult, StudyError> {
-    run_study_with(
-        path,
-        out_dir,
-        &Progress {
-            trials: progress,
-            relabelings: &|_, _| {},
-        },
-    )
-}
-
 /// What a study reports as it runs, from worker threads: the trials, then the relabellings
 /// of the permutation tests (with `max_permutations = 10000000` and 15 subjects per group
 /// they take minutes: a front end shows how far they are).
@@ -465,17 +430,10 @@ pub struct Progress<'a> {
     pub relabelings: &'a (dyn Fn(u64, u64) + Sync),
 }
 
-/// As [`run_study_in`], reporting the permutation tests' progress too.
-pub fn run_study_with(
-    path: &Path,
-    out_dir: &Path,
-    progress: &Progress<'_>,
-) -> Result<StudyResult, StudyError> {
-    let study = StudyFile::read(path)?;
-    run_loaded(&study, path, out_dir, progress)
-}
-
-fn run_loaded(
+/// Analyses the study file `study` (read from `path`): every trial, the repetitions, the
+/// groups and their comparison, for outputs in `out_dir`. It writes nothing:
+/// `armdyn_report::run_study` writes the tables, figures and report.
+pub fn analyse_study(
     study: &StudyFile,
     path: &Path,
     out_dir: &Path,
@@ -483,7 +441,6 @@ fn run_loaded(
 ) -> Result<StudyResult, StudyError> {
     let mut result = analyse(study, path, progress)?;
     result.out_dir = out_dir.to_path_buf();
-    crate::report::write_all(&mut result)?;
     Ok(result)
 }
 
@@ -1233,7 +1190,7 @@ fn view_trial(
 
 /// The 3-D view of `arm` (analysed with its poses kept) at about 50 Hz and at most
 /// `max_frames` frames, in the arm's right-equivalent space: see [`ViewTrial`].
-pub(crate) fn arm_view(
+pub fn arm_view(
     model: &SubjectModel,
     arm: &armdyn::analyze::ArmResult,
     label: String,
@@ -1316,11 +1273,7 @@ pub(crate) fn arm_view(
 }
 
 /// Writes `text` to `path` atomically, recording the file.
-pub(crate) fn write_file(
-    files: &mut Vec<PathBuf>,
-    path: &Path,
-    text: &[u8],
-) -> Result<(), StudyError> {
+pub fn write_file(files: &mut Vec<PathBuf>, path: &Path, text: &[u8]) -> Result<(), StudyError> {
     armdyn::output::atomic_write(path, |w| w.write_all(text)).map_err(|source| StudyError::Io {
         path: path.to_path_buf(),
         source,
@@ -1369,7 +1322,7 @@ impl Table {
 }
 
 /// The tables: group curves, subject curves, peaks, peak summary; and the SPM JSON.
-pub(crate) fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
+pub fn write_tables(r: &mut StudyResult) -> Result<(), StudyError> {
     let mut files = std::mem::take(&mut r.files);
     let dir = r.out_dir.clone();
     let mut t = Table::new(&["group", "variable", "percent", "mean", "sd", "n_subjects"]);

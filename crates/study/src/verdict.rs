@@ -125,7 +125,7 @@ impl EffectSummary {
 }
 
 /// Three significant figures (at most 6 decimals), for effect sizes in text.
-pub(crate) fn sig3(v: f64) -> String {
+pub fn sig3(v: f64) -> String {
     if !v.is_finite() {
         return "–".into();
     }
@@ -256,8 +256,8 @@ fn verdict_sentence(
         Role::Secondary => format!(
             "; secondary outcome, Holm-corrected over {n_secondary} secondary variables: RFT p {}, \
              permutation p {}",
-            crate::report::fmt_p(pr),
-            crate::report::fmt_p(pp)
+            crate::headline::fmt_p(pr),
+            crate::headline::fmt_p(pp)
         ),
         Role::Primary => "; primary outcome".into(),
         Role::Uncorrected => String::new(),

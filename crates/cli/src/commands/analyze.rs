@@ -57,7 +57,8 @@ pub(crate) fn analyze(
         indicatif::ProgressBar::hidden()
     };
     bar.set_length(trials.len() as u64);
-    let page: Option<armdyn::analyze::run::Page> = report.then_some(armdyn_study::trial_page::page);
+    let page: Option<armdyn::analyze::run::Page> =
+        report.then_some(armdyn_report::trial_page::page);
     let results: Vec<_> = (0..analysis.len())
         .into_par_iter()
         .map(|i| {
@@ -101,11 +102,17 @@ pub(crate) fn analyze_study(
     let bar = progress_bar("trials");
     // Workers report out of order: the bar only moves forward.
     let shown = std::sync::atomic::AtomicUsize::new(0);
-    let r = armdyn_study::analyze_study_trials(file, dir, sequences, pages, &|done, total| {
-        bar.set_length(total as u64);
-        let before = shown.fetch_max(done, std::sync::atomic::Ordering::Relaxed);
-        bar.set_position(before.max(done) as u64);
-    })?;
+    let r = armdyn_study::analyze_study_trials(
+        file,
+        dir,
+        sequences,
+        pages.then_some(armdyn_report::STUDY_PAGES),
+        &|done, total| {
+            bar.set_length(total as u64);
+            let before = shown.fetch_max(done, std::sync::atomic::Ordering::Relaxed);
+            bar.set_position(before.max(done) as u64);
+        },
+    )?;
     bar.finish_and_clear();
     for w in &r.warnings {
         warn(w);

@@ -36,8 +36,8 @@ pub(crate) fn simulate(
     let staged = SimulationOutputs::in_dir(stage.path());
     sim.write_csv(&staged.csv)
         .with_context(|| format!("{}: cannot write", paths.csv.display()))?;
-    armdyn_study::plot::simulation::figure3(&sim, &staged.figure3)?;
-    armdyn_study::plot::simulation::figure4(&sim, &staged.figure4)?;
+    armdyn_report::plot::simulation::figure3(&sim, &staged.figure3)?;
+    armdyn_report::plot::simulation::figure4(&sim, &staged.figure4)?;
     stage.commit()?;
     let s = &cfg.subject;
     outln!(

@@ -32,10 +32,10 @@ pub(crate) fn study(file: &Path, dir: Option<&Path>, out: &mut String) -> Result
     let inputs = spec.inputs(file);
     armdyn::output::refuse_inputs_as_outputs(
         &inputs,
-        &armdyn_study::report::planned_outputs(&out_dir),
+        &armdyn_report::report::planned_outputs(&out_dir),
     )?;
     armdyn::input::refuse_special_files(&inputs, "input")?;
-    let result = armdyn_study::run_study_with(
+    let result = armdyn_report::run_study_with(
         file,
         &out_dir,
         &armdyn_study::Progress {
@@ -69,7 +69,7 @@ pub(crate) fn demo(dir: &Path, out: &mut String) -> Result<()> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let summary = armdyn_study::demo_with_progress(dir, &progress)?;
+    let summary = armdyn_report::demo_with_progress(dir, &progress)?;
     bar.finish_and_clear();
     outln!(out, "{}", summary.summary());
     outln!(out, "open {}", summary.report.display());

@@ -3,7 +3,7 @@
 //! 3-D view's pose data as JSON. The study report ([`crate::report`]) and the trial page
 //! ([`mod@crate::trial_page`]) are built from them.
 
-use crate::study::ViewTrial;
+use armdyn_study::study::ViewTrial;
 use std::fmt::Write as _;
 
 /// three.js r170 `build/three.module.min.js` (MIT licence; see `assets/three.LICENSE`).

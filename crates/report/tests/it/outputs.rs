@@ -19,8 +19,8 @@ fn tree(dir: &Path, out: &mut Vec<PathBuf>) {
 fn the_demo_writes_its_planned_outputs_and_leaves_no_temporary_file() {
     let dir = armdyn_testkit::temp_path("study-outputs");
     for round in 0..2 {
-        let s = armdyn_study::demo(&dir).unwrap();
-        let planned = armdyn_study::report::planned_outputs(&dir);
+        let s = armdyn_report::demo(&dir).unwrap();
+        let planned = armdyn_report::report::planned_outputs(&dir);
         for f in &s.study.files {
             assert!(f.is_file(), "round {round}: {} missing", f.display());
             assert!(

@@ -29,8 +29,6 @@
 use crate::page::{num, view_json};
 use crate::plot::{Band, LegendEntry, Line, Panel, Span, decimate, decimate_band, render};
 use crate::report::esc;
-use crate::study::arm_view;
-use crate::variables::{Quantity, all_variables};
 use armdyn::analyze::uncertainty::UncertaintyResult;
 use armdyn::analyze::{ArmResult, ExtraOutputs, SubjectModel, TrialResult, TrialSummary};
 use armdyn::kinematics::angles::{JointAngles, component_names};
@@ -38,6 +36,8 @@ use armdyn::model::{Joint, Side};
 use armdyn::rotation::Axis;
 use armdyn::subject::LoadAxes;
 use armdyn::warning::{Warning, WarningKind};
+use armdyn_study::study::arm_view;
+use armdyn_study::variables::{Quantity, all_variables};
 use plotters::style::RGBColor;
 use std::fmt::Write as _;
 
@@ -458,7 +458,11 @@ fn hand_load_figure(
 
 /// The Monte Carlo band of one load variable of an arm (`<column>_mc_lo` … `_mc_hi` of
 /// `<trial>_mc.csv`), decimated as the curves are.
-fn mc_band(u: &UncertaintyResult, side: Side, v: &crate::variables::Variable) -> Option<Band> {
+fn mc_band(
+    u: &UncertaintyResult,
+    side: Side,
+    v: &armdyn_study::variables::Variable,
+) -> Option<Band> {
     let name = format!("{side}_{}", v.name);
     let c = u.columns.iter().position(|n| *n == name)?;
     let w = u.columns.len();
@@ -1255,6 +1259,16 @@ pub fn study_page(
         crate::page::Three::Shared(&src),
     )
 }
+
+/// The trial pages of a study's batch ([`armdyn_study::analyze_study_trials`]): each trial's
+/// [`study_page`], and the shared script [`crate::page::SHARED_SCRIPT`] beside the subjects'
+/// folders.
+pub const STUDY_PAGES: armdyn_study::TrialPages = armdyn_study::TrialPages {
+    page: study_page,
+    script: crate::page::SHARED_SCRIPT,
+    script_head: crate::page::SHARED_SCRIPT_HEAD,
+    script_text: crate::page::shared_script,
+};
 
 fn page_three(
     model: &SubjectModel,

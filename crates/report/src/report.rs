@@ -8,12 +8,12 @@
 //! (and a visible message) when WebGL is unavailable, and any script error in `#js-errors`
 //! (and `data-js-error` on `<html>`).
 
-use crate::StudyError;
-use crate::headline::Test;
 use crate::plot::{
     Align, Band, LegendEntry, Line, Note, PERMUTATION, Panel, Span, THRESHOLD, group_colour, render,
 };
-use crate::study::{NODES, StudyResult, write_file, write_tables};
+use armdyn_study::headline::{Test, fmt_p};
+use armdyn_study::study::{NODES, StudyResult, write_file, write_tables};
+use armdyn_study::{Progress, StudyError, StudyFile};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -112,7 +112,7 @@ fn group_summary(r: &StudyResult, v: usize) -> String {
                 .map(|c| {
                     format!(
                         "{} ({})",
-                        crate::headline::pct_range(c.start, c.end),
+                        armdyn_study::headline::pct_range(c.start, c.end),
                         spm1d_p(c.p)
                     )
                 })
@@ -304,7 +304,7 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
 /// the group's mean curve, or their min–max below 100 draws), the significant clusters shaded as in the group figures.
 fn mc_figure(
     r: &StudyResult,
-    u: &crate::uncertainty::StudyDraws,
+    u: &armdyn_study::uncertainty::StudyDraws,
     names: &[&str],
     title: &str,
     file: &'static str,
@@ -382,10 +382,10 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
          finds a significant cluster of the same sign overlapping it. Every draw's clusters are in \
          <code>uncertainty_draws.csv</code>, the counts in <code>uncertainty.json</code>, the bands in \
          <code>group_curves_mc.csv</code>. The angles' comparison is not redrawn.</p>",
-        esc(&crate::headline::upper_first(&u.method())),
+        esc(&armdyn_study::headline::upper_first(&u.method())),
         match u.curves {
-            crate::variables::Curves::Signed => "signed",
-            crate::variables::Curves::Magnitude => "absolute",
+            armdyn_study::variables::Curves::Signed => "signed",
+            armdyn_study::variables::Curves::Magnitude => "absolute",
         },
         if u.source_draws > 0 {
             format!(
@@ -415,7 +415,7 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
 /// One line of a test's robustness for the condensed table: per nominal significant
 /// cluster `13–86 %: 10 of 10 draws, 3 of 3 tables alone`, or for a test that found none, in
 /// how many draws it finds one.
-fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
+fn survival_cell(v: &armdyn_study::uncertainty::VariableDraws, test: Test) -> String {
     let own: Vec<String> = v
         .clusters
         .iter()
@@ -423,7 +423,7 @@ fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
         .map(|s| {
             let mut t = format!(
                 "{}: {}",
-                crate::headline::pct_range(s.cluster.start, s.cluster.end),
+                armdyn_study::headline::pct_range(s.cluster.start, s.cluster.end),
                 s.all.map_or("–".into(), |a| format!("{} draws", a.text()))
             );
             if !s.tables.is_empty() {
@@ -444,7 +444,7 @@ fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
 
 /// Per compared load variable, one row: how often each test's nominal significant clusters
 /// survive the draws (the counts by table and by source alone are in `uncertainty.json`).
-fn survival_table(h: &mut String, u: &crate::uncertainty::StudyDraws) {
+fn survival_table(h: &mut String, u: &armdyn_study::uncertainty::StudyDraws) {
     *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">RFT: nominal clusters, draws significant</th>\
            <th class=\"l\">permutation: nominal clusters, draws significant</th></tr>\n";
     for v in &u.variables {
@@ -500,7 +500,8 @@ pub(crate) fn spm1d_p(p: f64) -> String {
 /// prints it) beside the threshold it crossed; its significant clusters shaded.
 fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
     use plotters::style::RGBColor;
-    let tested: Vec<&crate::study::SpmResult> = names.iter().filter_map(|n| r.spm_of(n)).collect();
+    let tested: Vec<&armdyn_study::study::SpmResult> =
+        names.iter().filter_map(|n| r.spm_of(n)).collect();
     let mut panels = Vec::new();
     for test in [Test::Rft, Test::Permutation] {
         for s in &tested {
@@ -609,7 +610,7 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                     .map(|c| {
                         format!(
                             "cluster {} ({}, {})",
-                            crate::headline::pct_range(c.start, c.end),
+                            armdyn_study::headline::pct_range(c.start, c.end),
                             if c.sign > 0 { "t > t*" } else { "t < −t*" },
                             spm1d_p(c.p)
                         )
@@ -678,12 +679,6 @@ const ABS_MOMENTS: [&str; 3] = [
 type DrawFn =
     fn(&armdyn::simulate::Simulation, &Path) -> Result<(), crate::plot::simulation::FigureError>;
 
-/// An output-folder error as a [`StudyError::Io`].
-pub(crate) fn output_error(e: armdyn::output::OutputError) -> StudyError {
-    let (path, source) = e.into_io();
-    StudyError::Io { path, source }
-}
-
 /// The files a study writes into its output folder (tables, SPM JSON, figures, report), for
 /// the guard that no output replaces an input.
 pub fn planned_outputs(out_dir: &Path) -> Vec<std::path::PathBuf> {
@@ -723,19 +718,68 @@ pub const FIGURE_FILES: [&str; 12] = [
     "mc_shoulder_moments.svg",
 ];
 
+/// Runs a study file; results go to the file's `out` directory (default `results` beside it).
+/// `progress(done, total)` is called as trials finish (from worker threads).
+pub fn run_study(
+    path: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, StudyError> {
+    let study = StudyFile::read(path)?;
+    let out = StudyFile::resolve(path, &study.out);
+    run_loaded(&study, path, &out, &trials_only(progress))
+}
+
+/// As [`run_study`], writing into `out_dir` instead of the study file's `out`.
+pub fn run_study_in(
+    path: &Path,
+    out_dir: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, StudyError> {
+    run_study_with(path, out_dir, &trials_only(progress))
+}
+
+/// As [`run_study_in`], reporting the permutation tests' progress too.
+pub fn run_study_with(
+    path: &Path,
+    out_dir: &Path,
+    progress: &Progress<'_>,
+) -> Result<StudyResult, StudyError> {
+    let study = StudyFile::read(path)?;
+    run_loaded(&study, path, out_dir, progress)
+}
+
+fn trials_only<'a>(trials: &'a (dyn Fn(usize, usize) + Sync)) -> Progress<'a> {
+    Progress {
+        trials,
+        relabelings: &|_, _| {},
+    }
+}
+
+/// Analyses the study ([`armdyn_study::analyse_study`]) and writes its outputs.
+fn run_loaded(
+    study: &StudyFile,
+    path: &Path,
+    out_dir: &Path,
+    progress: &Progress<'_>,
+) -> Result<StudyResult, StudyError> {
+    let mut result = armdyn_study::analyse_study(study, path, out_dir, progress)?;
+    write_all(&mut result)?;
+    Ok(result)
+}
+
 /// Writes the tables, figures and report of a study into `r.out_dir`: all of them into a fresh
 /// temporary folder inside it first ([`armdyn::output::StagingDir`]), moved into place once
 /// all are complete, so that a full disk or a kill leaves the previous complete result.
 pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
     let final_dir = r.out_dir.clone();
-    let stage = armdyn::output::StagingDir::new(&final_dir).map_err(output_error)?;
+    let stage = armdyn::output::StagingDir::new(&final_dir)?;
     r.out_dir = stage.path().to_path_buf();
     let written = write_staged(r, &final_dir);
     r.out_dir = final_dir;
     written?;
     r.files = r.files.iter().map(|f| stage.final_path(f)).collect();
     r.report = stage.final_path(&r.report);
-    stage.commit().map_err(output_error)?;
+    stage.commit()?;
     Ok(())
 }
 
@@ -751,8 +795,8 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
     write_tables(r)?;
     let (forces, moments) = (r.curves.forces(), r.curves.moments());
     let (force_t, moment_t) = match r.curves {
-        crate::variables::Curves::Signed => ("Shoulder net force", "Shoulder net moment"),
-        crate::variables::Curves::Magnitude => (
+        armdyn_study::variables::Curves::Signed => ("Shoulder net force", "Shoulder net moment"),
+        armdyn_study::variables::Curves::Magnitude => (
             "Absolute shoulder net force",
             "Absolute shoulder net moment",
         ),
@@ -937,7 +981,7 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             let _ = writeln!(
                 h,
                 "<li{}><b>{}</b>: {}</li>",
-                if s.verdict == Some(crate::verdict::Verdict::TestsDisagree)
+                if s.verdict == Some(armdyn_study::verdict::Verdict::TestsDisagree)
                     || (s.verdict.is_none() && v.agreement.disagree())
                 {
                     " class=\"disagree\""
@@ -972,7 +1016,7 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
                     format!(
                         "<span class=\"{}\">{} (t {}, p {})</span>",
                         if c.p < alpha { "sig" } else { "" },
-                        crate::headline::pct_range(c.start, c.end),
+                        armdyn_study::headline::pct_range(c.start, c.end),
                         if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
                         esc(&fmt_p(c.p))
                     )
@@ -985,11 +1029,11 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
             (
                 format!(
                     "{} {} at {:.0} % ({} to {})",
-                    crate::verdict::sig3(e.difference),
+                    armdyn_study::verdict::sig3(e.difference),
                     if e.unit == "Nm" { "N·m" } else { e.unit },
                     e.at_pct,
-                    crate::verdict::sig3(e.ci95[0]),
-                    crate::verdict::sig3(e.ci95[1])
+                    armdyn_study::verdict::sig3(e.ci95[0]),
+                    armdyn_study::verdict::sig3(e.ci95[1])
                 ),
                 fmt(e.hedges_g, 2),
             )
@@ -1077,15 +1121,17 @@ fn verdict_table(h: &mut String, r: &StudyResult) {
     for s in &r.spm {
         let verdict = s.verdict.map_or("not computed", |v| v.name());
         let style = match s.verdict {
-            Some(crate::verdict::Verdict::Difference) => " style=\"background:#e8f5e9\"",
-            Some(crate::verdict::Verdict::TestsDisagree) => " style=\"background:#fff4e5\"",
-            Some(crate::verdict::Verdict::BelowMeaningful) => " style=\"background:#f3f3f3\"",
+            Some(armdyn_study::verdict::Verdict::Difference) => " style=\"background:#e8f5e9\"",
+            Some(armdyn_study::verdict::Verdict::TestsDisagree) => " style=\"background:#fff4e5\"",
+            Some(armdyn_study::verdict::Verdict::BelowMeaningful) => {
+                " style=\"background:#f3f3f3\""
+            }
             _ => "",
         };
         let role = match s.role {
-            crate::verdict::Role::Primary => "primary",
-            crate::verdict::Role::Secondary => "secondary (Holm)",
-            crate::verdict::Role::Uncorrected => "uncorrected",
+            armdyn_study::verdict::Role::Primary => "primary",
+            armdyn_study::verdict::Role::Secondary => "secondary (Holm)",
+            armdyn_study::verdict::Role::Uncorrected => "uncorrected",
         };
         let ps = |p: Option<f64>, adj: Option<f64>| match (p, adj) {
             (Some(p), Some(a)) => format!(
@@ -1109,7 +1155,7 @@ fn verdict_table(h: &mut String, r: &StudyResult) {
                 ps(p, adj)
             }
         };
-        let raw = s.p.unwrap_or(crate::verdict::TestP {
+        let raw = s.p.unwrap_or(armdyn_study::verdict::TestP {
             rft: None,
             permutation: None,
         });
@@ -1131,17 +1177,6 @@ fn verdict_table(h: &mut String, r: &StudyResult) {
         );
     }
     *h += "</table>\n";
-}
-
-/// A p-value for display: `= 0.0123` or `< 0.0001`.
-pub(crate) fn fmt_p(p: f64) -> String {
-    if !p.is_finite() {
-        "–".into()
-    } else if p < 1e-4 {
-        "< 0.0001".into()
-    } else {
-        format!("= {p:.4}")
-    }
 }
 
 fn fmt(v: f64, d: usize) -> String {
@@ -1228,7 +1263,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                 let h = s
                     .headline
                     .clone()
-                    .unwrap_or_else(|| crate::headline::headline(s));
+                    .unwrap_or_else(|| armdyn_study::headline::headline(s));
                 // The opening sentence in bold; the detail (thresholds, clusters) after, and
                 // how far the permutation test can go with so few subjects.
                 let floor = s
@@ -1245,7 +1280,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                 let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
                 let of = if lead_var == lead_fe {
                     match (r.curves, sense) {
-                        (crate::variables::Curves::Signed, Some(p)) => {
+                        (armdyn_study::variables::Curves::Signed, Some(p)) => {
                             format!(" of the signed F_fe (+ {p})")
                         }
                         _ => String::new(),

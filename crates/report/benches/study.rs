@@ -5,7 +5,7 @@
 //!   the demo's `[uncertainty]`;
 //! - `study with uncertainty`: the same with the demo's `[uncertainty]` (10 draws of all
 //!   sources and each of the 3 BSP tables alone, every trial re-analysed per draw);
-//! - `demo`: `armdyn_study::demo` end to end (recording the 8-subject cohort in the virtual
+//! - `demo`: `armdyn_report::demo` end to end (recording the 8-subject cohort in the virtual
 //!   lab, writing its C3D files, the study, the report).
 //!
 //! Each is run a few times after a warm-up; the minimum and median are printed.
@@ -50,18 +50,18 @@ fn main() {
         s.elapsed().as_secs_f64()
     );
     time("study 8 subjects × 3 trials", 5, || {
-        let r = armdyn_study::run_study(&study, &|_, _| {}).unwrap();
+        let r = armdyn_report::run_study(&study, &|_, _| {}).unwrap();
         assert_eq!(r.repetition_count(), 8 * 3 * 3);
         assert!(r.uncertainty.is_none());
     });
     time("study 8 subjects × 3 trials, 13 draws", 5, || {
-        let r = armdyn_study::run_study(&with_mc, &|_, _| {}).unwrap();
+        let r = armdyn_report::run_study(&with_mc, &|_, _| {}).unwrap();
         assert_eq!(r.uncertainty.as_ref().unwrap().outcomes.len(), 10 + 3);
     });
     let demo_dir = root.join("demo");
     time("demo end to end (8 subjects × 1 trial)", 5, || {
         let _ = std::fs::remove_dir_all(&demo_dir);
-        armdyn_study::demo(&demo_dir).unwrap();
+        armdyn_report::demo(&demo_dir).unwrap();
     });
     std::fs::remove_dir_all(&root).unwrap();
 }

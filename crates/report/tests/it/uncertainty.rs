@@ -5,9 +5,10 @@
 //! too).
 
 use armdyn::analyze::uncertainty::Source;
+use armdyn_report::run_study_in;
+use armdyn_study::StudyResult;
 use armdyn_study::headline::Test;
 use armdyn_study::uncertainty::{DrawSet, mc_variables};
-use armdyn_study::{StudyResult, run_study_in};
 use std::path::{Path, PathBuf};
 
 fn cohort(name: &str, uncertainty: &str) -> PathBuf {

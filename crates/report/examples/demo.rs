@@ -1,10 +1,10 @@
-//! Runs `armdyn_study::demo` into a directory (what `armdyn demo --out DIR` does):
+//! Runs `armdyn_report::demo` into a directory (what `armdyn demo --out DIR` does):
 //! `cargo run --release -p armdyn-study --example demo -- DIR`.
 
 fn main() {
     let out = std::env::args().nth(1).unwrap_or_else(|| "demo-out".into());
     let t = std::time::Instant::now();
-    match armdyn_study::demo_with_progress(std::path::Path::new(&out), &|done, total| {
+    match armdyn_report::demo_with_progress(std::path::Path::new(&out), &|done, total| {
         eprint!("\r{done}/{total} trials");
     }) {
         Ok(s) => {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 fn demo_reproduces_the_seed_finding() {
     let dir = temp_path("study-demo");
     let calls = std::sync::atomic::AtomicUsize::new(0);
-    let s = armdyn_study::demo_with_progress(&dir, &|done, total| {
+    let s = armdyn_report::demo_with_progress(&dir, &|done, total| {
         assert!(done <= total && total == 8);
         calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     })
@@ -158,7 +158,7 @@ fn demo_reproduces_the_seed_finding() {
         "{head}"
     );
     // The study file re-runs to the same place.
-    let again = armdyn_study::run_study(&s.study_file, &|_, _| {}).unwrap();
+    let again = armdyn_report::run_study(&s.study_file, &|_, _| {}).unwrap();
     assert_eq!(
         again.report.canonicalize().unwrap(),
         s.report.canonicalize().unwrap()
@@ -176,17 +176,17 @@ fn errors_name_the_file_and_the_problem() {
     let bad = text.replacen("healthy/H02/flexion1.c3d", "healthy/H02/static.c3d", 1);
     let bad_path = dir.join("bad.toml");
     std::fs::write(&bad_path, bad).unwrap();
-    let e = armdyn_study::run_study(&bad_path, &|_, _| {}).unwrap_err();
+    let e = armdyn_report::run_study(&bad_path, &|_, _| {}).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("H02") && msg.contains("static.c3d"), "{msg}");
     // A side the subject file does not analyse.
     let side = text.replacen("trials =", "side = \"l\"\ntrials =", 1);
     std::fs::write(&bad_path, side).unwrap();
-    let e = armdyn_study::run_study(&bad_path, &|_, _| {}).unwrap_err();
+    let e = armdyn_report::run_study(&bad_path, &|_, _| {}).unwrap_err();
     assert!(e.to_string().contains("groups[0].subjects[0].side"), "{e}");
     // An unknown key.
     std::fs::write(&bad_path, format!("colour = \"red\"\n{text}")).unwrap();
-    let e = armdyn_study::run_study(&bad_path, &|_, _| {}).unwrap_err();
+    let e = armdyn_report::run_study(&bad_path, &|_, _| {}).unwrap_err();
     assert!(
         e.to_string().contains("bad.toml") && e.to_string().contains("colour"),
         "{e}"
@@ -199,7 +199,7 @@ fn several_trials_per_subject_are_pooled_per_subject() {
     let dir = temp_path("study-pooled");
     let study = armdyn_study::demo::write_cohort(&dir, 2, Some("out")).unwrap();
     let max_total = std::sync::atomic::AtomicUsize::new(0);
-    let r = armdyn_study::run_study(&study, &|_, total| {
+    let r = armdyn_report::run_study(&study, &|_, total| {
         max_total.fetch_max(total, std::sync::atomic::Ordering::Relaxed);
     })
     .unwrap();
@@ -254,7 +254,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
     }
     let study = dir.join("study.toml");
     std::fs::write(&study, s).unwrap();
-    let r = armdyn_study::run_study(&study, &|_, _| {}).unwrap();
+    let r = armdyn_report::run_study(&study, &|_, _| {}).unwrap();
     assert_eq!(r.subjects[2].side, armdyn::model::Side::Left);
     let fe = r.variable("shoulder_angle_fe_deg").unwrap();
     let rot = r.variable("shoulder_angle_rot_deg").unwrap();
@@ -287,7 +287,7 @@ fn left_arms_are_compared_as_right_equivalent_arms() {
 fn the_demo_verdicts_follow_its_design() {
     use armdyn_study::verdict::{Role, Verdict};
     let dir = temp_path("study-headline");
-    let s = armdyn_study::demo(&dir).unwrap();
+    let s = armdyn_report::demo(&dir).unwrap();
     let r = &s.study;
     assert_eq!(r.cluster_metric, armdyn_stats::ClusterMetric::Integral);
     for v in ["shoulder_force_fe_N", "shoulder_angle_rot_deg"] {
@@ -463,7 +463,7 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
     let dir = temp_path("study-descriptive");
     armdyn_study::demo::write_cohort(&dir, 1, None).unwrap();
     let one = study_of(&dir, &[("healthy", &["H01", "H02", "H03"])]);
-    let r = armdyn_study::run_study_in(&one, &dir.join("one"), &|_, _| {}).unwrap();
+    let r = armdyn_report::run_study_in(&one, &dir.join("one"), &|_, _| {}).unwrap();
     assert_eq!(r.groups.len(), 1);
     assert!(r.spm.is_empty());
     let why = r.no_test.as_deref().unwrap();
@@ -500,7 +500,7 @@ fn one_group_or_one_subject_per_group_is_described_without_a_test() {
     assert!(json["no_test"].as_str().unwrap().contains("one group"));
 
     let pair = study_of(&dir, &[("healthy", &["H01"]), ("affected", &["A01"])]);
-    let r = armdyn_study::run_study_in(&pair, &dir.join("pair"), &|_, _| {}).unwrap();
+    let r = armdyn_report::run_study_in(&pair, &dir.join("pair"), &|_, _| {}).unwrap();
     assert_eq!(r.groups.len(), 2);
     assert!(r.spm.is_empty());
     let why = r.no_test.as_deref().unwrap();
@@ -550,7 +550,7 @@ fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
             entry("healthy/H02", 1)
         ),
     );
-    let e = armdyn_study::run_study(&twice, &|_, _| {})
+    let e = armdyn_report::run_study(&twice, &|_, _| {})
         .unwrap_err()
         .to_string();
     assert!(
@@ -572,7 +572,7 @@ fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
             entry("affected/A01", 1)
         ),
     );
-    let e = armdyn_study::run_study(&both, &|_, _| {})
+    let e = armdyn_report::run_study(&both, &|_, _| {})
         .unwrap_err()
         .to_string();
     assert!(
@@ -601,7 +601,7 @@ fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
             entry("copy", 1)
         ),
     );
-    let e = armdyn_study::run_study(&ids, &|_, _| {})
+    let e = armdyn_report::run_study(&ids, &|_, _| {})
         .unwrap_err()
         .to_string();
     assert!(
@@ -621,7 +621,7 @@ fn an_ambiguous_cohort_is_an_error_naming_the_entries() {
             )
         ),
     );
-    let e = armdyn_study::run_study(&trial, &|_, _| {})
+    let e = armdyn_report::run_study(&trial, &|_, _| {})
         .unwrap_err()
         .to_string();
     assert!(
@@ -648,7 +648,7 @@ fn permutation_progress_is_reported_and_adds_up() {
         AtomicUsize::new(0),
         AtomicUsize::new(0),
     );
-    let r = armdyn_study::run_study_with(
+    let r = armdyn_report::run_study_with(
         &study,
         &dir.join("out"),
         &armdyn_study::Progress {
@@ -670,7 +670,7 @@ fn permutation_progress_is_reported_and_adds_up() {
     assert!(calls.into_inner() >= 2 * 9);
     let p = r.spm[0].permutation.as_ref().unwrap();
     assert_eq!((p.n_permutations, p.exact), (30, false));
-    let plain = armdyn_study::run_study(&study, &|_, _| {}).unwrap();
+    let plain = armdyn_report::run_study(&study, &|_, _| {}).unwrap();
     for (a, b) in r.spm.iter().zip(&plain.spm) {
         assert_eq!(a.permutation, b.permutation, "{}", a.variable);
     }
@@ -696,7 +696,7 @@ fn a_primary_outcome_corrects_the_others() {
     assert!(text.contains("primary = "));
     let path = dir.join("study-primary.toml");
     std::fs::write(&path, text).unwrap();
-    let r = armdyn_study::run_study_in(&path, &dir.join("out"), &|_, _| {}).unwrap();
+    let r = armdyn_report::run_study_in(&path, &dir.join("out"), &|_, _| {}).unwrap();
     assert_eq!(r.primary.as_deref(), Some("shoulder_force_fe_N"));
     let fe = r.spm_of("shoulder_force_fe_N").unwrap();
     assert_eq!(fe.role, Role::Primary);
@@ -751,10 +751,10 @@ fn a_primary_outcome_corrects_the_others() {
 /// de Leva notes one line, no "seed"/"SPEC", and every figure readable and described.
 #[test]
 fn signed_curves_and_a_readable_report() {
-    use armdyn_study::plot::svg_text;
+    use armdyn_report::plot::svg_text;
     use armdyn_study::verdict::Verdict;
     let dir = temp_path("study-signed");
-    let s = armdyn_study::demo(&dir).unwrap();
+    let s = armdyn_report::demo(&dir).unwrap();
     let r = &s.study;
     assert_eq!(r.curves, armdyn_study::variables::Curves::Signed);
     let u = r.uncertainty.as_ref().unwrap();
@@ -784,7 +784,7 @@ fn signed_curves_and_a_readable_report() {
     assert!(text.contains("curves = \"magnitude\""));
     let path = dir.join("cohort/study-magnitude.toml");
     std::fs::write(&path, text).unwrap();
-    let m = armdyn_study::run_study_in(&path, &dir.join("magnitude"), &|_, _| {}).unwrap();
+    let m = armdyn_report::run_study_in(&path, &dir.join("magnitude"), &|_, _| {}).unwrap();
     assert_eq!(m.spm[3].variable, "shoulder_force_fe_abs_N");
     for (v, want) in [
         ("shoulder_force_fe_abs_N", Verdict::Difference),
@@ -840,7 +840,7 @@ fn signed_curves_and_a_readable_report() {
     assert!(!html.contains("21–21 %"));
     // Every figure: a title and a description with its numbers; no label box overlapping
     // another; per panel, y ticks all different.
-    for f in armdyn_study::report::FIGURE_FILES {
+    for f in armdyn_report::report::FIGURE_FILES {
         let svg = std::fs::read_to_string(dir.join("figures").join(f)).unwrap();
         assert!(svg.contains("<title>") && svg.contains("<desc>"), "{f}");
         let texts = svg_text::texts(&svg);
