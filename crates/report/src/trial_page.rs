@@ -36,10 +36,10 @@ use armdyn::model::{Joint, Side};
 use armdyn::rotation::Axis;
 use armdyn::subject::LoadAxes;
 use armdyn::warning::{Warning, WarningKind};
-use armdyn_study::study::arm_view;
+use armdyn_study::study::{ViewTrial, arm_view};
 use armdyn_study::variables::{Quantity, all_variables};
+use maud::{Markup, PreEscaped, Render, html};
 use plotters::style::RGBColor;
-use std::fmt::Write as _;
 
 /// Points per curve at most (each bucket of frames gives its minimum and maximum).
 pub const MAX_POINTS: usize = 2000;
@@ -484,52 +484,16 @@ fn axes_phrase(axes: LoadAxes) -> &'static str {
 /// The warnings on the time axis, one lane per kind (HTML, positioned in % of the trial), with
 /// the file's frames in each interval's tooltip, and a time scale.
 fn timeline_html(
-    h: &mut String,
     side: Side,
     marked: &[MarkedSpan],
     kinds: &[(String, WarningKind)],
     t0: f64,
     duration: f64,
-) {
+) -> Markup {
     if marked.is_empty() || duration.is_nan() || duration <= 0.0 {
-        return;
+        return html! {};
     }
     let pct = |t: f64| (100.0 * (t - t0) / duration).clamp(0.0, 100.0);
-    let _ = writeln!(
-        h,
-        "<div class=\"timeline\" id=\"timeline-{side}\"><div class=\"tl-title\">Warnings on the time axis, {}</div>",
-        side_name(side)
-    );
-    for (name, kind) in kinds {
-        let lane: Vec<&MarkedSpan> = marked.iter().filter(|m| m.kind == *name).collect();
-        if lane.is_empty() {
-            continue;
-        }
-        let c = kind_colour(*kind);
-        let _ = write!(
-            h,
-            "<div class=\"tl-row\"><span class=\"tl-kind\">{}</span><span class=\"tl-track\">",
-            esc(name)
-        );
-        for m in lane {
-            let (a, b) = (pct(m.start_s), pct(m.end_s));
-            let _ = write!(
-                h,
-                "<span style=\"left:{a:.3}%;width:max({:.3}%,2px);background:rgb({},{},{})\" \
-                 title=\"{} frames {}–{} ({:.3}–{:.3} s)\"></span>",
-                b - a,
-                c.0,
-                c.1,
-                c.2,
-                esc(name),
-                m.first,
-                m.last,
-                m.start_s,
-                m.end_s
-            );
-        }
-        h.push_str("</span></div>\n");
-    }
     // The time scale: whole seconds (or a coarser step) from the trial's start.
     let step = [
         0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 60.0, 120.0, 300.0, 600.0,
@@ -537,36 +501,70 @@ fn timeline_html(
     .into_iter()
     .find(|s| duration / s <= 12.0)
     .unwrap_or(duration / 10.0);
-    h.push_str("<div class=\"tl-row\"><span class=\"tl-kind\">time (s)</span><span class=\"tl-track tl-axis\">");
+    let mut ticks = Vec::new();
     let mut t = (t0 / step).ceil() * step;
     while t <= t0 + duration + 1e-9 {
-        let _ = write!(
-            h,
-            "<span style=\"left:{:.3}%\">{}</span>",
-            pct(t),
-            num(t, if step < 1.0 { 1 } else { 0 })
-        );
+        ticks.push(t);
         t += step;
     }
-    h.push_str("</span></div></div>\n");
+    let decimals = if step < 1.0 { 1 } else { 0 };
+    html! {
+        div class="timeline" id=(format!("timeline-{side}")) {
+            div class="tl-title" { "Warnings on the time axis, " (side_name(side)) }
+            "\n"
+            @for (name, kind) in kinds {
+                @let lane: Vec<&MarkedSpan> = marked.iter().filter(|m| m.kind == *name).collect();
+                @if !lane.is_empty() {
+                    @let c = kind_colour(*kind);
+                    div class="tl-row" {
+                        span class="tl-kind" { (name) }
+                        span class="tl-track" {
+                            @for m in lane {
+                                @let (a, b) = (pct(m.start_s), pct(m.end_s));
+                                span
+                                    style=(format!(
+                                        "left:{a:.3}%;width:max({:.3}%,2px);background:rgb({},{},{})",
+                                        b - a, c.0, c.1, c.2
+                                    ))
+                                    title=(format!(
+                                        "{name} frames {}–{} ({:.3}–{:.3} s)",
+                                        m.first, m.last, m.start_s, m.end_s
+                                    )) {}
+                            }
+                        }
+                    }
+                    "\n"
+                }
+            }
+            div class="tl-row" {
+                span class="tl-kind" { "time (s)" }
+                span class="tl-track tl-axis" {
+                    @for t in ticks {
+                        span style=(format!("left:{:.3}%", pct(t))) { (num(t, decimals)) }
+                    }
+                }
+            }
+        }
+        "\n"
+    }
 }
 
-fn row(h: &mut String, cells: &[String]) {
-    h.push_str("<tr>");
-    for (i, c) in cells.iter().enumerate() {
-        if i == 0 {
-            let _ = write!(h, "<th class=\"l\">{c}</th>");
-        } else {
-            let _ = write!(h, "<td class=\"l\">{c}</td>");
+/// A table row of `head` (a row header) and `cells`, all left-aligned.
+fn row(head: impl Render, cells: &[Markup]) -> Markup {
+    html! {
+        tr {
+            th class="l" { (head) }
+            @for c in cells {
+                td class="l" { (c) }
+            }
         }
+        "\n"
     }
-    h.push_str("</tr>\n");
 }
 
 /// The methods block as tables.
-fn methods_html(h: &mut String, s: &TrialSummary) {
+fn methods_html(s: &TrialSummary) -> Markup {
     let m = &s.methods;
-    h.push_str("<h2 id=\"methods\">Methods</h2>\n<table id=\"methods-general\">\n");
     let w = &m.static_window;
     let suggested: Vec<String> = m
         .filter
@@ -574,200 +572,253 @@ fn methods_html(h: &mut String, s: &TrialSummary) {
         .iter()
         .map(|c| c.map_or("–".into(), |c| format!("{} Hz", num(c, 1))))
         .collect();
+    let load_axes = serde_json::to_value(m.load_axes)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
     let general = [
-        ("armdyn version", esc(&m.armdyn_version)),
+        ("armdyn version", html! { (m.armdyn_version) }),
         (
             "body segment parameters",
-            format!(
-                "<code>{}</code>{}",
-                esc(&m.bsp_table),
-                if m.explicit_segments.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        "; given in the subject file: {}",
-                        esc(&m.explicit_segments.join(", "))
-                    )
+            html! {
+                code { (m.bsp_table) }
+                @if !m.explicit_segments.is_empty() {
+                    "; given in the subject file: " (m.explicit_segments.join(", "))
                 }
-            ),
-        ),
-        ("shoulder centre", esc(&m.shoulder_centre)),
-        ("elbow and wrist centres", esc(&m.elbow_wrist_centres)),
-        (
-            "static window",
-            format!(
-                "{} of <code>{}</code> ({})",
-                esc(&w.frames.to_string()),
-                esc(&w.file),
-                esc(&format!("{:?}", w.choice).to_lowercase())
-            ),
-        ),
-        ("filter", esc(&m.filter.kind)),
-        (
-            "cutoff",
-            if m.filter.cutoff_hz > 0.0 {
-                format!("{} Hz", num(m.filter.cutoff_hz, 2))
-            } else {
-                "none".into()
             },
         ),
-        ("filter order (each pass)", m.filter.order.to_string()),
+        ("shoulder centre", html! { (m.shoulder_centre) }),
+        ("elbow and wrist centres", html! { (m.elbow_wrist_centres) }),
+        (
+            "static window",
+            html! {
+                (w.frames.to_string()) " of " code { (w.file) }
+                " (" (format!("{:?}", w.choice).to_lowercase()) ")"
+            },
+        ),
+        ("filter", html! { (m.filter.kind) }),
+        (
+            "cutoff",
+            html! {
+                @if m.filter.cutoff_hz > 0.0 { (num(m.filter.cutoff_hz, 2)) " Hz" } @else { "none" }
+            },
+        ),
+        ("filter order (each pass)", html! { (m.filter.order) }),
         (
             "suggested cutoff (Winter's residual analysis, per arm)",
-            esc(&suggested.join(", ")),
+            html! { (suggested.join(", ")) },
         ),
         (
             "load axes",
-            format!(
-                "<code>{}</code>: {}",
-                esc(&serde_json::to_value(m.load_axes)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string))
-                    .unwrap_or_default()),
-                esc(&m.load_axes_meaning)
-            ),
+            html! { code { (load_axes) } ": " (m.load_axes_meaning) },
         ),
         (
             "gravity (lab, m/s²)",
-            m.gravity_m_s2.map(|g| num(g, 3)).join(", "),
+            html! { (m.gravity_m_s2.map(|g| num(g, 3)).join(", ")) },
         ),
     ];
-    for (k, v) in general {
-        row(h, &[esc(k), v]);
-    }
-    h.push_str("</table>\n");
-
-    for arm in &m.arms {
-        let _ = writeln!(
-            h,
-            "<h3>Segments of the {}</h3>\n<div class=\"wide\"><table class=\"bsp\" id=\"bsp-{}\"><tr><th class=\"l\">segment</th><th>mass (kg)</th>\
-             <th>COM X (m)</th><th>COM Y (m)</th><th>COM Z (m)</th><th>I<sub>xx</sub> (kg·m²)</th><th>I<sub>yy</sub></th>\
-             <th>I<sub>zz</sub></th><th>I<sub>xy</sub></th><th>I<sub>xz</sub></th><th>I<sub>yz</sub></th></tr>",
-            side_name(arm.side),
-            arm.side
-        );
-        for seg in &arm.segments {
-            let i = &seg.inertia_kgm2;
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-                 <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                esc(&seg.segment),
-                num(seg.mass_kg, 3),
-                num(seg.com_m[0], 4),
-                num(seg.com_m[1], 4),
-                num(seg.com_m[2], 4),
-                num(i[0][0], 6),
-                num(i[1][1], 6),
-                num(i[2][2], 6),
-                num(i[0][1], 6),
-                num(i[0][2], 6),
-                num(i[1][2], 6)
-            );
+    html! {
+        h2 id="methods" { "Methods" }
+        "\n"
+        table id="methods-general" {
+            "\n"
+            @for (k, v) in general {
+                (row(k, &[v]))
+            }
         }
-        h.push_str(
-            "</table></div>\n<p class=\"small\">COM from the proximal joint centre, inertia about the COM, \
-             both in the segment's anatomical axes (X anterior, Y proximal, Z lateral).</p>\n",
-        );
-        let _ = writeln!(
-            h,
-            "<table><tr><th class=\"l\">length</th><th>m</th></tr>\
-             <tr><td class=\"l\">upper arm (GH → EJC)</td><td>{}</td></tr>\
-             <tr><td class=\"l\">forearm (EJC → WJC)</td><td>{}</td></tr>\
-             <tr><td class=\"l\">hand (WJC → mid MH2–MH5)</td><td>{}</td></tr></table>",
-            num(arm.upper_arm_length_m, 4),
-            num(arm.forearm_length_m, 4),
-            num(arm.hand_length_m, 4)
-        );
-        h.push_str(
-            "<table><tr><th class=\"l\">joint centre (static pose)</th><th>X (m)</th><th>Y (m)</th><th>Z (m)</th></tr>\n",
-        );
-        for (name, p) in &arm.joint_centres_m {
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                esc(name),
-                num(p[0], 4),
-                num(p[1], 4),
-                num(p[2], 4)
-            );
+        "\n"
+        @for arm in &m.arms {
+            (arm_methods_html(arm))
         }
-        h.push_str("</table>\n<table><tr><th class=\"l\">segment</th><th class=\"l\">calibrated with markers</th></tr>\n");
-        for (seg, markers) in &arm.markers {
-            row(h, &[esc(seg), esc(&markers.join(", "))]);
-        }
-        h.push_str("</table>\n");
-    }
-
-    h.push_str(
-        "<h3>Angle sequences</h3>\n<table id=\"angles\"><tr><th class=\"l\">joint</th><th class=\"l\">sequence</th>\
-         <th class=\"l\">column</th><th class=\"l\">meaning and positive sense</th></tr>\n",
-    );
-    for a in &m.angles {
-        // In the sequence's order (the meanings start with first, second, third).
-        let mut cols: Vec<(&String, &String)> = a.components.iter().collect();
-        cols.sort_by_key(|(_, meaning)| {
-            ["first", "second", "third"]
-                .iter()
-                .position(|o| meaning.starts_with(o))
-                .unwrap_or(3)
-        });
-        for (col, meaning) in cols {
-            row(
-                h,
-                &[esc(&a.joint), esc(&a.sequence), esc(col), esc(meaning)],
-            );
+        (angles_html(&m.angles))
+        (tracking_html(s))
+        (sensor_html(m.sensor.as_ref()))
+        @if !m.labels.is_empty() {
+            h3 { "Marker labels" }
+            "\n"
+            table {
+                tr { th class="l" { "marker" } th class="l" { "label in the file" } }
+                "\n"
+                @for (k, v) in &m.labels {
+                    (row(k, &[html! { code { (v) } }]))
+                }
+            }
+            "\n"
         }
     }
-    h.push_str(
-        "</table>\n<p class=\"small\">Sequences are intrinsic (about the moving axes).</p>\n",
-    );
+}
 
-    h.push_str("<h3>Tracking</h3>\n<table><tr><th class=\"l\">segment</th><th>frames tracked</th><th>mean residual (mm)</th>\
-                <th>max residual (mm)</th><th class=\"l\">markers</th></tr>\n");
-    for q in &s.segments {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{} of {}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
-            esc(&q.segment),
-            q.tracked_frames,
-            s.frames,
-            num(q.mean_residual_mm, 2),
-            num(q.max_residual_mm, 2),
-            esc(&q.markers.join(", "))
-        );
-    }
-    h.push_str("</table>\n<table><tr><th class=\"l\">segment</th><th>static calibration residual (mm)</th></tr>\n");
-    for r in &s.calibration_residuals {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td></tr>",
-            esc(&r.segment),
-            num(r.mean_residual_mm, 2)
-        );
-    }
-    h.push_str("</table>\n");
-
-    sensor_html(h, m.sensor.as_ref());
-
-    if !m.labels.is_empty() {
-        h.push_str("<h3>Marker labels</h3>\n<table><tr><th class=\"l\">marker</th><th class=\"l\">label in the file</th></tr>\n");
-        for (k, v) in &m.labels {
-            row(h, &[esc(k), format!("<code>{}</code>", esc(v))]);
+/// One arm's segments, lengths, joint centres and calibration markers.
+fn arm_methods_html(arm: &armdyn::analyze::methods::ArmMethods) -> Markup {
+    let lengths = [
+        ("upper arm (GH → EJC)", arm.upper_arm_length_m),
+        ("forearm (EJC → WJC)", arm.forearm_length_m),
+        ("hand (WJC → mid MH2–MH5)", arm.hand_length_m),
+    ];
+    html! {
+        h3 { "Segments of the " (side_name(arm.side)) }
+        "\n"
+        div class="wide" {
+            table class="bsp" id=(format!("bsp-{}", arm.side)) {
+                tr {
+                    th class="l" { "segment" }
+                    th { "mass (kg)" }
+                    th { "COM X (m)" }
+                    th { "COM Y (m)" }
+                    th { "COM Z (m)" }
+                    th { "I" sub { "xx" } " (kg·m²)" }
+                    @for c in ["yy", "zz", "xy", "xz", "yz"] {
+                        th { "I" sub { (c) } }
+                    }
+                }
+                "\n"
+                @for seg in &arm.segments {
+                    @let i = &seg.inertia_kgm2;
+                    tr {
+                        td class="l" { (seg.segment) }
+                        td { (num(seg.mass_kg, 3)) }
+                        @for c in seg.com_m {
+                            td { (num(c, 4)) }
+                        }
+                        @for v in [i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]] {
+                            td { (num(v, 6)) }
+                        }
+                    }
+                    "\n"
+                }
+            }
         }
-        h.push_str("</table>\n");
+        "\n"
+        p class="small" {
+            "COM from the proximal joint centre, inertia about the COM, both in the segment's \
+             anatomical axes (X anterior, Y proximal, Z lateral)."
+        }
+        "\n"
+        table {
+            tr { th class="l" { "length" } th { "m" } }
+            @for (name, v) in lengths {
+                tr { td class="l" { (name) } td { (num(v, 4)) } }
+            }
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "joint centre (static pose)" }
+                th { "X (m)" }
+                th { "Y (m)" }
+                th { "Z (m)" }
+            }
+            "\n"
+            @for (name, p) in &arm.joint_centres_m {
+                tr {
+                    td class="l" { (name) }
+                    @for c in p {
+                        td { (num(*c, 4)) }
+                    }
+                }
+                "\n"
+            }
+        }
+        "\n"
+        table {
+            tr { th class="l" { "segment" } th class="l" { "calibrated with markers" } }
+            "\n"
+            @for (seg, markers) in &arm.markers {
+                (row(seg, &[html! { (markers.join(", ")) }]))
+            }
+        }
+        "\n"
+    }
+}
+
+/// The columns of an angle sequence in its order (the meanings start with first, second,
+/// third).
+fn sequence_order(a: &armdyn::analyze::methods::AngleMethods) -> Vec<(&String, &String)> {
+    let mut cols: Vec<(&String, &String)> = a.components.iter().collect();
+    cols.sort_by_key(|(_, meaning)| {
+        ["first", "second", "third"]
+            .iter()
+            .position(|o| meaning.starts_with(o))
+            .unwrap_or(3)
+    });
+    cols
+}
+
+/// The angle sequences: per joint, its columns in the sequence's order with their meaning.
+fn angles_html(angles: &[armdyn::analyze::methods::AngleMethods]) -> Markup {
+    html! {
+        h3 { "Angle sequences" }
+        "\n"
+        table id="angles" {
+            tr {
+                th class="l" { "joint" }
+                th class="l" { "sequence" }
+                th class="l" { "column" }
+                th class="l" { "meaning and positive sense" }
+            }
+            "\n"
+            @for a in angles {
+                @for (col, meaning) in sequence_order(a) {
+                    (row(&a.joint, &[html! { (a.sequence) }, html! { (col) }, html! { (meaning) }]))
+                }
+            }
+        }
+        "\n"
+        p class="small" { "Sequences are intrinsic (about the moving axes)." }
+        "\n"
+    }
+}
+
+/// Tracking quality per segment, and the static calibration's residuals.
+fn tracking_html(s: &TrialSummary) -> Markup {
+    html! {
+        h3 { "Tracking" }
+        "\n"
+        table {
+            tr {
+                th class="l" { "segment" }
+                th { "frames tracked" }
+                th { "mean residual (mm)" }
+                th { "max residual (mm)" }
+                th class="l" { "markers" }
+            }
+            "\n"
+            @for q in &s.segments {
+                tr {
+                    td class="l" { (q.segment) }
+                    td { (q.tracked_frames) " of " (s.frames) }
+                    td { (num(q.mean_residual_mm, 2)) }
+                    td { (num(q.max_residual_mm, 2)) }
+                    td class="l" { (q.markers.join(", ")) }
+                }
+                "\n"
+            }
+        }
+        "\n"
+        table {
+            tr { th class="l" { "segment" } th { "static calibration residual (mm)" } }
+            "\n"
+            @for r in &s.calibration_residuals {
+                tr { td class="l" { (r.segment) } td { (num(r.mean_residual_mm, 2)) } }
+                "\n"
+            }
+        }
+        "\n"
     }
 }
 
 /// The sensor's settings (methods' `sensor`), or that nothing acts on the hands.
-fn sensor_html(h: &mut String, sensor: Option<&armdyn::analyze::methods::SensorMethods>) {
-    h.push_str("<h3 id=\"sensor\">Hand load</h3>\n");
+fn sensor_html(sensor: Option<&armdyn::analyze::methods::SensorMethods>) -> Markup {
     let Some(s) = sensor else {
-        h.push_str(
-            "<p>No force/torque sensor (<code>[sensor]</code>): nothing is applied to the hands; \
-             the joint loads are those of gravity and of the segments' own inertia.</p>\n",
-        );
-        return;
+        return html! {
+            h3 id="sensor" { "Hand load" }
+            "\n"
+            p {
+                "No force/torque sensor (" code { "[sensor]" } "): nothing is applied to the hands; \
+                 the joint loads are those of gravity and of the segments' own inertia."
+            }
+            "\n"
+        };
     };
     let fmt_row = |v: &[f64]| v.iter().map(|x| num(*x, 4)).collect::<Vec<_>>().join(", ");
     let calibration = match (s.calibration.as_str(), &s.scale, &s.matrix) {
@@ -781,68 +832,72 @@ fn sensor_html(h: &mut String, sensor: Option<&armdyn::analyze::methods::SensorM
         ),
         _ => "none: the channels are in N and N·m".to_string(),
     };
+    let rotation = s
+        .rotation
+        .iter()
+        .map(|r| format!("[{}]", fmt_row(r)))
+        .collect::<Vec<_>>()
+        .join(" ");
     let rows = [
-        ("hand", side_name(s.side).to_string()),
-        ("source", esc(&s.source)),
+        ("hand", html! { (side_name(s.side)) }),
+        ("source", html! { (s.source) }),
         (
             "channels (Fx, Fy, Fz, Mx, My, Mz)",
-            s.channels
-                .iter()
-                .map(|c| format!("<code>{}</code>", esc(c)))
-                .collect::<Vec<_>>()
-                .join(", "),
+            html! {
+                @for (i, c) in s.channels.iter().enumerate() {
+                    @if i > 0 { ", " }
+                    code { (c) }
+                }
+            },
         ),
-        ("calibration", esc(&calibration)),
+        ("calibration", html! { (calibration) }),
         (
             "bias window",
-            if s.bias_seconds > 0.0 {
-                format!(
-                    "the mean of the first {} s of the recording (a load-free rest), removed from every frame",
-                    num(s.bias_seconds, 3)
-                )
-            } else {
-                "none: no bias removed".to_string()
+            html! {
+                @if s.bias_seconds > 0.0 {
+                    "the mean of the first " (num(s.bias_seconds, 3))
+                    " s of the recording (a load-free rest), removed from every frame"
+                } @else {
+                    "none: no bias removed"
+                }
             },
         ),
         (
             "filter",
-            if s.lowpass_hz > 0.0 {
-                format!(
-                    "zero-lag Butterworth low-pass, {} Hz (as the markers)",
-                    num(s.lowpass_hz, 2)
-                )
-            } else {
-                "none".to_string()
+            html! {
+                @if s.lowpass_hz > 0.0 {
+                    "zero-lag Butterworth low-pass, " (num(s.lowpass_hz, 2)) " Hz (as the markers)"
+                } @else {
+                    "none"
+                }
             },
         ),
         (
             "rotation (sensor → lab)",
-            format!(
-                "{} ({}): {}",
-                s.rotation
-                    .iter()
-                    .map(|r| format!("[{}]", fmt_row(r)))
-                    .collect::<Vec<_>>()
-                    .join(" "),
-                esc(&s.rotation_from),
-                esc(&s.orientation)
-            ),
+            html! { (rotation) " (" (s.rotation_from) "): " (s.orientation) },
         ),
-        ("applied point", esc(&s.point)),
+        ("applied point", html! { (s.point) }),
         (
             "the channels give",
-            match s.reports {
-                armdyn::subject::SensorReports::ForceOnHand => "the force on the hand",
-                armdyn::subject::SensorReports::ForceByHand => "the force by the hand (negated)",
-            }
-            .to_string(),
+            html! {
+                @match s.reports {
+                    armdyn::subject::SensorReports::ForceOnHand => "the force on the hand",
+                    armdyn::subject::SensorReports::ForceByHand => "the force by the hand (negated)",
+                }
+            },
         ),
     ];
-    h.push_str("<table id=\"sensor-methods\">\n");
-    for (k, v) in rows {
-        row(h, &[esc(k), v]);
+    html! {
+        h3 id="sensor" { "Hand load" }
+        "\n"
+        table id="sensor-methods" {
+            "\n"
+            @for (k, v) in rows {
+                (row(k, &[v]))
+            }
+        }
+        "\n"
     }
-    h.push_str("</table>\n");
 }
 
 /// Warnings of one kind over one frame range of one file, merged for the list.
@@ -891,63 +946,67 @@ pub fn merge_warnings(warnings: &[Warning]) -> Vec<MergedWarning> {
 /// Distinct messages shown per merged line at most.
 const MESSAGES_PER_LINE: usize = 3;
 
-fn warnings_html(h: &mut String, warnings: &[Warning]) {
-    let _ = writeln!(h, "<h2 id=\"warnings\">Warnings ({})</h2>", warnings.len());
+fn warnings_html(warnings: &[Warning]) -> Markup {
     if warnings.is_empty() {
-        h.push_str("<p>None.</p>\n");
-        return;
+        return html! {
+            h2 id="warnings" { "Warnings (0)" }
+            "\n"
+            p { "None." }
+            "\n"
+        };
     }
     let merged = merge_warnings(warnings);
-    let _ = writeln!(
-        h,
-        "<p>{} line{}: warnings of one kind over the same frames of the same file are merged \
-         (the count says how many; every warning is in the trial's JSON summary).</p>",
-        merged.len(),
-        if merged.len() == 1 { "" } else { "s" }
-    );
-    h.push_str(
-        "<table id=\"warning-list\"><tr><th class=\"l\">kind</th><th class=\"l\">frames (as the file counts them)</th>\
-         <th>count</th><th class=\"l\">message</th></tr>\n",
-    );
-    for m in merged.iter().take(MAX_LISTED_WARNINGS) {
-        let c = kind_colour(m.kind);
-        let mut text: Vec<String> = m
-            .messages
-            .iter()
-            .take(MESSAGES_PER_LINE)
-            .map(|t| esc(t))
-            .collect();
-        if m.messages.len() > MESSAGES_PER_LINE {
-            text.push(format!(
-                "… and {} other message{}",
-                m.messages.len() - MESSAGES_PER_LINE,
-                if m.messages.len() - MESSAGES_PER_LINE == 1 {
-                    ""
-                } else {
-                    "s"
-                }
-            ));
+    let plural = |n: usize| if n == 1 { "" } else { "s" };
+    html! {
+        h2 id="warnings" { "Warnings (" (warnings.len()) ")" }
+        "\n"
+        p {
+            (merged.len()) " line" (plural(merged.len()))
+            ": warnings of one kind over the same frames of the same file are merged \
+             (the count says how many; every warning is in the trial's JSON summary)."
         }
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l kind\"><span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}</td>\
-             <td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
-            c.0,
-            c.1,
-            c.2,
-            esc(&kind_name(m.kind)),
-            m.frames.map_or("–".into(), |f| esc(&f.to_string())),
-            m.count,
-            text.join("<br>")
-        );
-    }
-    h.push_str("</table>\n");
-    if merged.len() > MAX_LISTED_WARNINGS {
-        let _ = writeln!(
-            h,
-            "<p>… and {} more lines (all the warnings in the trial's JSON summary).</p>",
-            merged.len() - MAX_LISTED_WARNINGS
-        );
+        "\n"
+        table id="warning-list" {
+            tr {
+                th class="l" { "kind" }
+                th class="l" { "frames (as the file counts them)" }
+                th { "count" }
+                th class="l" { "message" }
+            }
+            "\n"
+            @for m in merged.iter().take(MAX_LISTED_WARNINGS) {
+                @let c = kind_colour(m.kind);
+                @let more = m.messages.len().saturating_sub(MESSAGES_PER_LINE);
+                tr {
+                    td class="l kind" {
+                        span class="swatch" aria-hidden="true"
+                            style=(format!("background:rgb({},{},{})", c.0, c.1, c.2)) {}
+                        (kind_name(m.kind))
+                    }
+                    td class="l" { (m.frames.map_or("–".into(), |f| f.to_string())) }
+                    td { (m.count) }
+                    td class="l" {
+                        @for (i, t) in m.messages.iter().take(MESSAGES_PER_LINE).enumerate() {
+                            @if i > 0 { br; }
+                            (t)
+                        }
+                        @if more > 0 {
+                            br;
+                            "… and " (more) " other message" (plural(more))
+                        }
+                    }
+                }
+                "\n"
+            }
+        }
+        "\n"
+        @if merged.len() > MAX_LISTED_WARNINGS {
+            p {
+                "… and " (merged.len() - MAX_LISTED_WARNINGS)
+                " more lines (all the warnings in the trial's JSON summary)."
+            }
+            "\n"
+        }
     }
 }
 
@@ -1043,16 +1102,10 @@ pub fn trial_page_three(
         })
         .collect();
 
-    let title = esc(&format!("{} — {}", result.name, summary.subject));
-    let mut h = crate::page::head(
-        &title,
-        "\n.small{color:#555;font-size:.88em} h3{margin-top:22px}\
-         \ntd.kind{white-space:nowrap} .wide{overflow-x:auto}\
-         \n.timeline{max-width:1100px;margin:12px 0 20px} .tl-title{font-weight:600;margin-bottom:4px}\
-         \n.tl-row{display:flex;align-items:center;margin:3px 0} .tl-kind{flex:0 0 150px;font-size:.88em}\
-         \n.tl-track{position:relative;flex:1;height:16px;background:#f3f3f3} .tl-track span{position:absolute;top:0;bottom:0}\
-         \n.tl-axis{background:none;height:18px;border-top:1px solid #999;font-size:.8em} .tl-axis span{transform:translateX(-50%);top:2px}\
-         \n@media (max-width:600px){.tl-kind{flex-basis:96px}}",
+    let title = format!("{} — {}", result.name, summary.subject);
+    let head = crate::page::head(
+        &esc(&title),
+        EXTRA_CSS,
         if views.is_empty() {
             crate::page::Three::None
         } else {
@@ -1064,169 +1117,195 @@ pub fn trial_page_three(
             "loading"
         },
     );
+    let t0 = result.time_s.first().copied().unwrap_or(0.0);
+    let spans_json = serde_json::to_string(&marked_all).unwrap_or_else(|_| "[]".into());
+    let body = html! {
+        (intro_html(&title, result, summary, duration))
+        (quality_html(summary, &kinds))
+        (contents_html(result, summary))
+        @if let Some(u) = bands {
+            (uncertainty_html(u, &result.name))
+        }
+        @for (side, marked) in &timelines {
+            (timeline_html(*side, marked, &kinds, t0, duration))
+        }
+        @for f in &figs {
+            figure id=(format!("fig-{}", f.id)) {
+                (PreEscaped(&f.svg))
+                figcaption { (f.caption) }
+            }
+            "\n"
+        }
+        script type="application/json" id="marked-spans" {
+            (PreEscaped(spans_json.replace("</", "<\\/")))
+        }
+        "\n"
+        (view_section(&views, t0))
+        (methods_html(summary))
+        (warnings_html(&summary.warnings))
+    };
+    let footer = html! {
+        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+         Copyright © 2010-2024 three.js authors), "
+        @match three {
+            crate::page::Three::Shared(src) => {
+                "loaded from the study's shared script " code { (src) }
+            }
+            _ => { "embedded in this page" }
+        }
+        "."
+    };
+    Ok(head + &body.into_string() + &crate::page::foot(&footer.into_string()))
+}
+
+/// The trial page's style, after the shared style sheet.
+const EXTRA_CSS: &str = "\n.small{color:#555;font-size:.88em} h3{margin-top:22px}\
+     \ntd.kind{white-space:nowrap} .wide{overflow-x:auto}\
+     \n.timeline{max-width:1100px;margin:12px 0 20px} .tl-title{font-weight:600;margin-bottom:4px}\
+     \n.tl-row{display:flex;align-items:center;margin:3px 0} .tl-kind{flex:0 0 150px;font-size:.88em}\
+     \n.tl-track{position:relative;flex:1;height:16px;background:#f3f3f3} .tl-track span{position:absolute;top:0;bottom:0}\
+     \n.tl-axis{background:none;height:18px;border-top:1px solid #999;font-size:.8em} .tl-axis span{transform:translateX(-50%);top:2px}\
+     \n@media (max-width:600px){.tl-kind{flex-basis:96px}}";
+
+/// The page's title and what the trial is: its file, frames, arms, load axes and outputs.
+fn intro_html(title: &str, result: &TrialResult, summary: &TrialSummary, duration: f64) -> Markup {
     let arms: Vec<&str> = result.arms.iter().map(|a| side_name(a.side)).collect();
-    let _ = writeln!(
-        h,
-        "<h1>{title}</h1>\n<p>Trial <code>{}</code>: frames {}–{} as the file counts them ({} frames at {} Hz, \
-         {} s), {}. Net joint loads are those of the distal chain on the proximal segment ({}). \
-         Every axis names its positive sense; angles follow the ISB signs (right arm, and the mirrored \
-         left arm). All outputs: <code>{name}.csv</code>, <code>{name}.sto</code>, <code>{name}.json</code>.</p>",
-        esc(&summary.file),
-        summary.first_frame,
-        summary.last_frame,
-        summary.frames,
-        num(rate, 2),
-        num(duration, 2),
-        esc(&arms.join(", ")),
-        axes_phrase(summary.methods.load_axes),
-        name = esc(&result.name),
-    );
-    // The warnings at a glance: warnings and notes counted apart, then per kind.
+    let name = &result.name;
+    html! {
+        h1 { (title) }
+        "\n"
+        p {
+            "Trial " code { (summary.file) } ": frames " (summary.first_frame) "–"
+            (summary.last_frame) " as the file counts them (" (summary.frames) " frames at "
+            (num(summary.rate_hz, 2)) " Hz, " (num(duration, 2)) " s), " (arms.join(", "))
+            ". Net joint loads are those of the distal chain on the proximal segment ("
+            (axes_phrase(summary.methods.load_axes))
+            "). Every axis names its positive sense; angles follow the ISB signs (right arm, and \
+             the mirrored left arm). All outputs: "
+            code { (name) ".csv" } ", " code { (name) ".sto" } ", " code { (name) ".json" } "."
+        }
+        "\n"
+    }
+}
+
+/// The warnings at a glance: warnings and notes counted apart, then per kind.
+fn quality_html(summary: &TrialSummary, kinds: &[(String, WarningKind)]) -> Markup {
     let notes = summary
         .warnings
         .iter()
         .filter(|w| w.severity == armdyn::warning::Severity::Note)
         .count();
     let warned = summary.warnings.len() - notes;
-    let _ = write!(
-        h,
-        "<p class=\"note\" id=\"quality\"><b>Quality:</b> {warned} warning{}{}",
-        if warned == 1 { "" } else { "s" },
-        match notes {
-            0 => String::new(),
-            1 => " and 1 note".to_string(),
-            n => format!(" and {n} notes"),
+    html! {
+        p class="note" id="quality" {
+            b { "Quality:" } " " (warned) " warning" @if warned != 1 { "s" }
+            @match notes {
+                0 => {}
+                1 => { " and 1 note" }
+                n => { " and " (n) " notes" }
+            }
+            @if !kinds.is_empty() {
+                ":"
+                @for (name, k) in kinds {
+                    @let c = kind_colour(*k);
+                    @let n = summary.warnings.iter().filter(|w| w.kind == *k).count();
+                    " "
+                    span class="swatch" style=(format!("background:rgb({},{},{})", c.0, c.1, c.2)) {}
+                    (name) " × " (n)
+                }
+            }
+            ". Warnings that name frames of this trial are drawn on its time axis, one lane per \
+             kind, and shaded on the curves in their kind's colour (a one-frame warning at least \
+             0.4 % of the trial wide; the static trial's are only listed); the list is "
+            a href="#warnings" { "below" }
+            "."
         }
-    );
-    if !kinds.is_empty() {
-        let per: Vec<String> = kinds
-            .iter()
-            .map(|(name, k)| {
-                let c = kind_colour(*k);
-                let n = summary.warnings.iter().filter(|w| w.kind == *k).count();
-                format!(
-                    "<span class=\"swatch\" style=\"background:rgb({},{},{})\"></span>{} × {n}",
-                    c.0,
-                    c.1,
-                    c.2,
-                    esc(name)
-                )
-            })
-            .collect();
-        let _ = write!(h, ": {}", per.join(" "));
+        "\n"
     }
-    h.push_str(
-        ". Warnings that name frames of this trial are drawn on its time axis, one lane per kind, \
-         and shaded on the curves in their kind's colour (a one-frame warning at least 0.4 % of the trial \
-         wide; the static trial's are only listed); the list is <a href=\"#warnings\">below</a>.</p>\n",
-    );
-    let hand_load = result
-        .arms
-        .iter()
-        .find(|a| a.hand_load.is_some())
-        .map_or(String::new(), |a| {
-            format!("<a href=\"#fig-{}-hand-load\">hand load</a> · ", a.side)
-        });
-    let _ = writeln!(
-        h,
-        "<nav aria-label=\"Contents\">Contents: <a href=\"#curves\">curves</a> · {hand_load}<a href=\"#view3d\">3-D view</a> · \
-         <a href=\"#methods\">methods</a> · <a href=\"#sensor\">sensor</a> · <a href=\"#warnings\">warnings ({})</a></nav>\n<h2 id=\"curves\">Curves</h2>",
-        summary.warnings.len()
-    );
-    if let Some(u) = bands {
-        uncertainty_html(&mut h, u, &result.name);
-    }
-    let t0 = result.time_s.first().copied().unwrap_or(0.0);
-    for (side, marked) in &timelines {
-        timeline_html(&mut h, *side, marked, &kinds, t0, duration);
-    }
-    for f in &figs {
-        let _ = writeln!(
-            h,
-            "<figure id=\"fig-{}\">{}<figcaption>{}</figcaption></figure>",
-            esc(&f.id),
-            f.svg,
-            esc(&f.caption)
-        );
-    }
-    let spans_json = serde_json::to_string(&marked_all).unwrap_or_else(|_| "[]".into());
-    let _ = writeln!(
-        h,
-        "<script type=\"application/json\" id=\"marked-spans\">{}</script>",
-        spans_json.replace("</", "<\\/")
-    );
+}
 
-    h.push_str("<h2 id=\"view3d\">3-D view</h2>\n");
-    if views.is_empty() {
-        h.push_str("<p>No 3-D view: the trial was analysed without its poses.</p>\n");
-    } else {
-        let _ = writeln!(
-            h,
-            "<p>The analysed poses, lab frame (a left arm mirrored to a right arm), at {} Hz. Grey: thorax \
-             and shoulder girdle; blue: upper arm, forearm, hand. At the shoulder: the humeral X axis \
-             (anterior, red) and Z axis (lateral, dark blue); the shoulder net force (black) and its \
-             component along the humeral Z axis, F_fe (magenta), 30 mm per N. Play runs the trial in real \
-             time; the slider picks a frame.</p>",
-            num(views[0].rate_hz, 1),
-        );
-        // The file's clock: the view's frame 0 is the trial's first analysed frame.
-        let t0 = result.time_s.first().copied().unwrap_or(0.0);
-        let pose = view_json(&views, Some(t0));
-        h.push_str(&crate::page::view_html("", &views, t0, &pose));
-    }
-    methods_html(&mut h, summary);
-    warnings_html(&mut h, &summary.warnings);
-    h += &crate::page::foot(&format!(
-        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-         Copyright © 2010-2024 three.js authors), {}.",
-        match three {
-            crate::page::Three::Shared(src) => format!(
-                "loaded from the study's shared script <code>{}</code>",
-                esc(src)
-            ),
-            _ => "embedded in this page".to_string(),
+/// The page's contents, and the heading of its curves.
+fn contents_html(result: &TrialResult, summary: &TrialSummary) -> Markup {
+    let hand_load = result.arms.iter().find(|a| a.hand_load.is_some());
+    html! {
+        nav aria-label="Contents" {
+            "Contents: " a href="#curves" { "curves" } " · "
+            @if let Some(arm) = hand_load {
+                a href=(format!("#fig-{}-hand-load", arm.side)) { "hand load" } " · "
+            }
+            a href="#view3d" { "3-D view" } " · "
+            a href="#methods" { "methods" } " · "
+            a href="#sensor" { "sensor" } " · "
+            a href="#warnings" { "warnings (" (summary.warnings.len()) ")" }
         }
-    ));
-    Ok(h)
+        "\n"
+        h2 id="curves" { "Curves" }
+        "\n"
+    }
+}
+
+/// The 3-D view of the trial's poses (`views`, the first frame at `t0` s on the file's
+/// clock), or why there is none.
+fn view_section(views: &[ViewTrial], t0: f64) -> Markup {
+    html! {
+        h2 id="view3d" { "3-D view" }
+        "\n"
+        @if views.is_empty() {
+            p { "No 3-D view: the trial was analysed without its poses." }
+            "\n"
+        } @else {
+            p {
+                "The analysed poses, lab frame (a left arm mirrored to a right arm), at "
+                (num(views[0].rate_hz, 1))
+                " Hz. Grey: thorax and shoulder girdle; blue: upper arm, forearm, hand. At the \
+                 shoulder: the humeral X axis (anterior, red) and Z axis (lateral, dark blue); the \
+                 shoulder net force (black) and its component along the humeral Z axis, F_fe \
+                 (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame."
+            }
+            "\n"
+            (PreEscaped(crate::page::view_html("", views, t0, &view_json(views, Some(t0)))))
+        }
+    }
 }
 
 /// What the Monte Carlo bands are, and the dominant source of each joint's spread.
-fn uncertainty_html(h: &mut String, u: &UncertaintyResult, name: &str) {
+fn uncertainty_html(u: &UncertaintyResult, name: &str) -> Markup {
     let s = &u.summary;
     let sources: Vec<&str> = s.sources.iter().map(|x| x.name()).collect();
-    let _ = writeln!(
-        h,
-        "<p class=\"note\" id=\"uncertainty\"><b>Uncertainty bands:</b> the load curves are shaded \
-         from the 2.5 % to the 97.5 % point of {} Monte Carlo draws (seed {}) of {} (<code>{}_mc.csv</code>, \
-         <code>{}_mc.json</code>; docs/conventions.md §5.2). Per joint, the source whose draws alone spread \
-         the anatomical moment most ({} draws each):</p>",
-        s.draws,
-        s.seed,
-        esc(&sources.join(", ")),
-        esc(name),
-        esc(name),
-        s.decomposition_draws
-    );
-    h.push_str("<table><tr><th class=\"l\">joint</th><th class=\"l\">moment spread dominated by</th><th>its SD (N·m)</th><th>all sources (N·m)</th><th class=\"l\">force spread dominated by</th></tr>\n");
-    for j in &s.joints {
-        row(
-            h,
-            &[
-                esc(&format!("{} {}", j.side, j.joint)),
-                esc(&j.dominant_moment),
-                num(
-                    j.moment_sd_nm
-                        .get(&j.dominant_moment)
-                        .copied()
-                        .unwrap_or(f64::NAN),
-                    3,
-                ),
-                num(j.moment_sd_all_nm, 3),
-                esc(&j.dominant_force),
-            ],
-        );
+    html! {
+        p class="note" id="uncertainty" {
+            b { "Uncertainty bands:" }
+            " the load curves are shaded from the 2.5 % to the 97.5 % point of " (s.draws)
+            " Monte Carlo draws (seed " (s.seed) ") of " (sources.join(", "))
+            " (" code { (name) "_mc.csv" } ", " code { (name) "_mc.json" }
+            "; docs/conventions.md §5.2). Per joint, the source whose draws alone spread the \
+             anatomical moment most (" (s.decomposition_draws) " draws each):"
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "joint" }
+                th class="l" { "moment spread dominated by" }
+                th { "its SD (N·m)" }
+                th { "all sources (N·m)" }
+                th class="l" { "force spread dominated by" }
+            }
+            "\n"
+            @for j in &s.joints {
+                @let sd = j.moment_sd_nm.get(&j.dominant_moment).copied().unwrap_or(f64::NAN);
+                (row(
+                    format!("{} {}", j.side, j.joint),
+                    &[
+                        html! { (j.dominant_moment) },
+                        html! { (num(sd, 3)) },
+                        html! { (num(j.moment_sd_all_nm, 3)) },
+                        html! { (j.dominant_force) },
+                    ],
+                ))
+            }
+        }
+        "\n"
     }
-    h.push_str("</table>\n");
 }
 
 /// The trial page as the trial run's extra output ([`armdyn::analyze::run::Page`]):
@@ -1425,8 +1504,7 @@ mod tests {
         );
         assert_eq!(m.iter().map(|m| m.count).sum::<usize>(), ws.len());
         // In the page: one row per line, with the count.
-        let mut h = String::new();
-        warnings_html(&mut h, &ws);
+        let h = warnings_html(&ws).into_string();
         assert_eq!(h.matches("<tr><td class=\"l kind\">").count(), 5);
         assert!(h.contains("<h2 id=\"warnings\">Warnings (8)</h2>"));
         assert!(h.contains("5 lines: warnings of one kind"));
