@@ -5,6 +5,7 @@
 //! ([`mod@crate::trial_page`]) are built from them.
 
 use armdyn_study::study::ViewTrial;
+use maud::{Markup, PreEscaped, html};
 use std::fmt::Write as _;
 
 /// three.js r170 `build/three.module.min.js` (MIT licence; see `assets/three.LICENSE`).
@@ -137,47 +138,75 @@ pub fn shared_script() -> String {
 /// as the page loads and when it is resized (`assets/scroll.js`).
 const SCROLL_JS: &str = concat!("\n", include_str!("../assets/scroll.js"));
 
-/// The page's `<head>` and the opening of its `<body>`: `title` (already HTML-escaped), the
-/// shared style sheet with `extra_css` after it, the error catcher and three.js as `three`
-/// says. `ready` is the `<body data-ready>` state the page starts in.
-pub(crate) fn head(title: &str, extra_css: &str, three: Three<'_>, ready: &str) -> String {
-    let mut h = String::with_capacity(1_000_000);
-    let _ = writeln!(
-        h,
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{title}</title>\n<style>{CSS}{extra_css}</style>\n<script>{ERROR_CATCHER}{SCROLL_JS}</script>"
-    );
-    match three {
-        Three::None => {}
-        // three.js as a data: module (the licence header travels inside it).
-        Three::Inline => {
-            let _ = writeln!(
-                h,
-                "<!-- three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors; \
-                 inlined below as a data: URL module. -->\n<script>window.__armdynThreeURL = \"data:text/javascript;base64,{}\";</script>",
-                base64(THREE_JS.as_bytes())
-            );
+/// A whole page: `<head>` with `title`, the shared style sheet with `extra_css` after it, the
+/// error catcher and three.js as `three` says; `<body data-ready>` in the state `ready`, with
+/// `content` in its `<main>` and the `footer` line.
+pub(crate) fn document(
+    title: &str,
+    extra_css: &str,
+    three: Three<'_>,
+    ready: &str,
+    content: Markup,
+    footer: Markup,
+) -> String {
+    const LICENCE: &str =
+        "three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors";
+    html! {
+        (PreEscaped("<!doctype html>\n"))
+        html lang="en" {
+            "\n"
+            head {
+                "\n"
+                meta charset="utf-8";
+                "\n"
+                meta name="viewport" content="width=device-width, initial-scale=1";
+                "\n"
+                title { (title) }
+                "\n"
+                style { (PreEscaped(CSS)) (PreEscaped(extra_css)) }
+                "\n"
+                script { (PreEscaped(ERROR_CATCHER)) (PreEscaped(SCROLL_JS)) }
+                "\n"
+                @match three {
+                    Three::None => {}
+                    // three.js as a data: module (the licence header travels inside it).
+                    Three::Inline => {
+                        (PreEscaped(format!("<!-- {LICENCE}; inlined below as a data: URL module. -->")))
+                        "\n"
+                        script {
+                            (PreEscaped(format!(
+                                "window.__armdynThreeURL = \"data:text/javascript;base64,{}\";",
+                                base64(THREE_JS.as_bytes())
+                            )))
+                        }
+                        "\n"
+                    }
+                    Three::Shared(src) => {
+                        (PreEscaped(format!("<!-- {LICENCE}; in the shared script below. -->")))
+                        "\n"
+                        script data-three src=(src) {}
+                        "\n"
+                    }
+                }
+            }
+            "\n"
+            body data-ready=(ready) {
+                "\n"
+                div id="js-errors" role="alert" hidden {}
+                "\n"
+                main {
+                    "\n"
+                    (content)
+                }
+                "\n"
+                footer { p class="small" { (footer) } }
+                "\n"
+            }
+            "\n"
         }
-        Three::Shared(src) => {
-            let _ = writeln!(
-                h,
-                "<!-- three.js r170 (https://threejs.org), MIT licence, Copyright 2010-2024 Three.js Authors; \
-                 in the shared script below. -->\n<script data-three src=\"{}\"></script>",
-                crate::report::esc(src)
-            );
-        }
+        "\n"
     }
-    let _ = writeln!(
-        h,
-        "</head>\n<body data-ready=\"{ready}\">\n<div id=\"js-errors\" role=\"alert\" hidden></div>\n<main>"
-    );
-    h
-}
-
-/// The end of a page that [`head`] began: `footer` (HTML) after the main content.
-pub(crate) fn foot(footer: &str) -> String {
-    format!("</main>\n<footer><p class=\"small\">{footer}</p></footer>\n</body>\n</html>\n")
+    .into_string()
 }
 
 /// A number for a page: `d` decimals, a true minus sign, no "−0.0", "–" when missing.
@@ -260,27 +289,48 @@ pub fn view_description(view: &[ViewTrial], t0: f64) -> Vec<String> {
 }
 
 /// The 3-D view: its status line, canvas (a described image that takes the keyboard) and
-/// labelled controls (with `legend` HTML after the slider), the readout, the text alternative
+/// labelled controls (with `legend` after the slider), the readout, the text alternative
 /// ([`view_description`] of `view`, first frame at `t0` s), the pose data (`pose_json`, from
 /// [`view_json`]) and the script that draws them.
-pub(crate) fn view_html(legend: &str, view: &[ViewTrial], t0: f64, pose_json: &str) -> String {
-    let mut text = String::new();
-    for d in view_description(view, t0) {
-        let _ = write!(text, "<li>{}</li>", crate::report::esc(&d));
+pub(crate) fn view_html(legend: Markup, view: &[ViewTrial], t0: f64, pose_json: &str) -> Markup {
+    html! {
+        div id="view-status" role="status" { "Loading the 3-D view… (it needs JavaScript and WebGL)" }
+        "\n"
+        canvas id="arm3d" width="1100" height="600" tabindex="0" role="img"
+            aria-label="3-D view of the arm and the shoulder force; described below the controls"
+            aria-describedby="view-text" {}
+        "\n"
+        p class="hint" id="view-keys" {
+            "Turn the view: drag, or arrow keys with the view focused; zoom: wheel, pinch, or + and \
+             −; 0 resets."
+        }
+        "\n"
+        div class="controls" {
+            button id="play" type="button" { "Play" }
+            " "
+            label for="frame" { "Frame" }
+            " "
+            input id="frame" type="range" min="0" max="0" value="0" aria-describedby="readout";
+            " "
+            (legend)
+        }
+        "\n"
+        div id="readout" aria-label="values at the frame shown" {}
+        "\n"
+        div id="view-text" {
+            p { "What the 3-D view shows, in numbers:" }
+            ul {
+                @for d in view_description(view, t0) {
+                    li { (d) }
+                }
+            }
+        }
+        "\n"
+        script type="application/json" id="pose-data" { (PreEscaped(pose_json)) }
+        "\n"
+        script type="module" { (PreEscaped(VIEW_JS)) }
+        "\n"
     }
-    format!(
-        "<div id=\"view-status\" role=\"status\">Loading the 3-D view… (it needs JavaScript and WebGL)</div>\n\
-         <canvas id=\"arm3d\" width=\"1100\" height=\"600\" tabindex=\"0\" role=\"img\" \
-         aria-label=\"3-D view of the arm and the shoulder force; described below the controls\" \
-         aria-describedby=\"view-text\"></canvas>\n\
-         <p class=\"hint\" id=\"view-keys\">Turn the view: drag, or arrow keys with the view focused; zoom: wheel, pinch, \
-         or + and −; 0 resets.</p>\n<div class=\"controls\">\
-         <button id=\"play\" type=\"button\">Play</button> <label for=\"frame\">Frame</label> \
-         <input id=\"frame\" type=\"range\" min=\"0\" max=\"0\" value=\"0\" aria-describedby=\"readout\"> {legend}</div>\n\
-         <div id=\"readout\" aria-label=\"values at the frame shown\"></div>\n\
-         <div id=\"view-text\"><p>What the 3-D view shows, in numbers:</p><ul>{text}</ul></div>\n\
-         <script type=\"application/json\" id=\"pose-data\">{pose_json}</script>\n<script type=\"module\">{VIEW_JS}</script>\n"
-    )
 }
 
 #[cfg(test)]
@@ -375,7 +425,13 @@ mod tests {
         let d = view_description(&[trial(vec![[f64::NAN; 3]; 2], vec![f64::NAN; 2])], 0.0);
         assert!(d[0].ends_with("No shoulder force to show."), "{}", d[0]);
         // In the page: escaped, listed, and the canvas described by it.
-        let html = view_html("", &[trial(vec![[1.0, 0.0, 0.0]], vec![1.0])], 0.0, "{}");
+        let html = view_html(
+            html! {},
+            &[trial(vec![[1.0, 0.0, 0.0]], vec![1.0])],
+            0.0,
+            "{}",
+        )
+        .into_string();
         assert!(html.contains("<li>A1 &lt;right&gt;: 1 frames"));
         assert!(html.contains("aria-describedby=\"view-text\""));
         assert!(html.contains("<label for=\"frame\">Frame</label>"));
@@ -386,17 +442,18 @@ mod tests {
 
     #[test]
     fn three_js_travels_inline_shared_or_not_at_all() {
-        let inline = head("t", "", Three::Inline, "loading");
+        let page = |three| document("t", "", three, "loading", html! {}, html! { "x" });
+        let inline = page(Three::Inline);
         assert!(inline.contains("window.__armdynThreeURL = \"data:text/javascript;base64,"));
         assert!(inline.len() > THREE_JS.len());
-        let shared = head("t", "", Three::Shared("../armdyn-3d.js"), "loading");
+        let shared = page(Three::Shared("../armdyn-3d.js"));
         assert!(shared.contains("<script data-three src=\"../armdyn-3d.js\"></script>"));
         assert!(
             !shared.contains("base64,") && shared.len() < 20_000,
             "{}",
             shared.len()
         );
-        let none = head("t", "", Three::None, "no-view");
+        let none = page(Three::None);
         assert!(!none.contains("__armdynThreeURL") && !none.contains("data-three"));
         // The shared script: armdyn's head line, then three.js as one JS string, whole.
         let js = shared_script();
@@ -406,7 +463,7 @@ mod tests {
         let src: String = serde_json::from_str(&js[a..b]).unwrap();
         assert_eq!(src, THREE_JS);
         // Every page ends its <main> before the footer.
-        assert!(inline.ends_with("<main>\n") && foot("x").starts_with("</main>\n<footer>"));
+        assert!(inline.contains("<main>\n</main>\n<footer>"));
     }
 
     #[test]

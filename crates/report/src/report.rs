@@ -14,6 +14,7 @@ use crate::plot::{
 use armdyn_study::headline::{Test, fmt_p};
 use armdyn_study::study::{NODES, StudyResult, write_file, write_tables};
 use armdyn_study::{Progress, StudyError, StudyFile};
+use maud::{PreEscaped, html};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -1202,7 +1203,7 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
 
 fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     let title = esc(&r.title);
-    let mut h = crate::page::head(&title, "", crate::page::Three::Inline, "loading");
+    let mut h = String::new();
     let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
     let groups: Vec<String> = r
         .groups
@@ -1336,7 +1337,8 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             esc(&gr.name)
         );
     }
-    h += &crate::page::view_html(&legend, &r.view, 0.0, &view_json(&r.view, None));
+    h += &crate::page::view_html(PreEscaped(legend), &r.view, 0.0, &view_json(&r.view, None))
+        .into_string();
 
     // Subjects.
     h += "<h2 id=\"subjects\">Subjects</h2>\n<table><tr><th class=\"l\">subject</th><th class=\"l\">group</th>\
@@ -1487,11 +1489,17 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         );
     }
     h += "<li><code>report.html</code> (this page)</li>\n</ul>\n";
-    h += &crate::page::foot(
-        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-         Copyright © 2010-2024 three.js authors), embedded in this page.",
-    );
-    h
+    crate::page::document(
+        &r.title,
+        "",
+        crate::page::Three::Inline,
+        "loading",
+        PreEscaped(h),
+        html! {
+            "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+             Copyright © 2010-2024 three.js authors), embedded in this page."
+        },
+    )
 }
 
 #[cfg(test)]

@@ -28,7 +28,6 @@
 
 use crate::page::{num, view_json};
 use crate::plot::{Band, LegendEntry, Line, Panel, Span, decimate, decimate_band, render};
-use crate::report::esc;
 use armdyn::analyze::uncertainty::UncertaintyResult;
 use armdyn::analyze::{ArmResult, ExtraOutputs, SubjectModel, TrialResult, TrialSummary};
 use armdyn::kinematics::angles::{JointAngles, component_names};
@@ -1103,20 +1102,11 @@ pub fn trial_page_three(
         .collect();
 
     let title = format!("{} — {}", result.name, summary.subject);
-    let head = crate::page::head(
-        &esc(&title),
-        EXTRA_CSS,
-        if views.is_empty() {
-            crate::page::Three::None
-        } else {
-            three
-        },
-        if views.is_empty() {
-            "no-view"
-        } else {
-            "loading"
-        },
-    );
+    let (head_three, ready) = if views.is_empty() {
+        (crate::page::Three::None, "no-view")
+    } else {
+        (three, "loading")
+    };
     let t0 = result.time_s.first().copied().unwrap_or(0.0);
     let spans_json = serde_json::to_string(&marked_all).unwrap_or_else(|_| "[]".into());
     let body = html! {
@@ -1155,7 +1145,9 @@ pub fn trial_page_three(
         }
         "."
     };
-    Ok(head + &body.into_string() + &crate::page::foot(&footer.into_string()))
+    Ok(crate::page::document(
+        &title, EXTRA_CSS, head_three, ready, body, footer,
+    ))
 }
 
 /// The trial page's style, after the shared style sheet.
@@ -1263,7 +1255,7 @@ fn view_section(views: &[ViewTrial], t0: f64) -> Markup {
                  (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame."
             }
             "\n"
-            (PreEscaped(crate::page::view_html("", views, t0, &view_json(views, Some(t0)))))
+            (crate::page::view_html(html! {}, views, t0, &view_json(views, Some(t0))))
         }
     }
 }
