@@ -561,6 +561,19 @@ fn row(head: impl Render, cells: &[Markup]) -> Markup {
     }
 }
 
+/// A table `id` of one row per key and value.
+fn key_values<const N: usize>(id: &str, rows: [(&str, Markup); N]) -> Markup {
+    html! {
+        table id=(id) {
+            "\n"
+            @for (k, v) in rows {
+                (row(k, &[v]))
+            }
+        }
+        "\n"
+    }
+}
+
 /// The methods block as tables.
 fn methods_html(s: &TrialSummary) -> Markup {
     let m = &s.methods;
@@ -619,13 +632,7 @@ fn methods_html(s: &TrialSummary) -> Markup {
     html! {
         h2 id="methods" { "Methods" }
         "\n"
-        table id="methods-general" {
-            "\n"
-            @for (k, v) in general {
-                (row(k, &[v]))
-            }
-        }
-        "\n"
+        (key_values("methods-general", general))
         @for arm in &m.arms {
             (arm_methods_html(arm))
         }
@@ -889,13 +896,7 @@ fn sensor_html(sensor: Option<&armdyn::analyze::methods::SensorMethods>) -> Mark
     html! {
         h3 id="sensor" { "Hand load" }
         "\n"
-        table id="sensor-methods" {
-            "\n"
-            @for (k, v) in rows {
-                (row(k, &[v]))
-            }
-        }
-        "\n"
+        (key_values("sensor-methods", rows))
     }
 }
 
