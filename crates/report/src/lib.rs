@@ -4,7 +4,7 @@
 //! page of one trial ([`mod@trial_page`]), the study's self-contained HTML report
 //! ([`report`]), the SVG figures of both ([`plot`]), and the pieces the pages share — style
 //! sheet, error catcher, the WebGL 3-D view with three.js included at build time from
-//! `assets/` ([`page`]). [`run_study`] analyses a study file and writes its tables, figures and
+//! `assets/` ([`mod@page`]). [`run_study`] analyses a study file and writes its tables, figures and
 //! report; [`demo()`] does so for the built-in synthetic cohort ([`mod@demo`]).
 //!
 //! The crate sits between the analysis and its front ends: it depends on `armdyn-study` and
