@@ -14,7 +14,7 @@ use crate::plot::{
 use armdyn_study::headline::{Test, fmt_p};
 use armdyn_study::study::{NODES, StudyResult, write_file, write_tables};
 use armdyn_study::{Progress, StudyError, StudyFile};
-use maud::{PreEscaped, html};
+use maud::{Markup, PreEscaped, html};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -408,7 +408,7 @@ fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
     }
     for f in ["mc_shoulder_forces.svg", "mc_shoulder_moments.svg"] {
         if let Some(f) = find(figs, f) {
-            *h += &figure_html(f);
+            *h += &figure_html(f).into_string();
         }
     }
 }
@@ -1073,7 +1073,7 @@ fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
         "spm_shoulder_moments.svg",
     ] {
         if let Some(f) = find(figs, f) {
-            *h += &figure_html(f);
+            *h += &figure_html(f).into_string();
         }
     }
 }
@@ -1188,13 +1188,14 @@ fn fmt(v: f64, d: usize) -> String {
     }
 }
 
-fn figure_html(f: &Figure) -> String {
-    format!(
-        "<figure>{}<figcaption>{} <span class=\"file\">(figures/{})</span></figcaption></figure>\n",
-        f.svg,
-        esc(&f.caption),
-        esc(f.file)
-    )
+fn figure_html(f: &Figure) -> Markup {
+    html! {
+        figure {
+            (PreEscaped(&f.svg))
+            figcaption { (f.caption) " " span class="file" { "(figures/" (f.file) ")" } }
+        }
+        "\n"
+    }
 }
 
 fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
@@ -1313,108 +1314,172 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     if r.no_test.is_none() && !r.spm.is_empty() {
         verdict_table(&mut h, r);
     }
-    h += "<nav>Contents: <a href=\"#view3d\">3-D view</a> · <a href=\"#subjects\">subjects</a> · <a href=\"#fig5\">Figures 5–6</a> · \
-          <a href=\"#groups\">group curves</a> · <a href=\"#spm\">SPM</a> · <a href=\"#robustness\">robustness</a> · <a href=\"#peaks\">peaks</a> · \
-          <a href=\"#simulation\">simulation (Figures 3–4)</a> · \
-          <a href=\"#warnings\">warnings</a> · <a href=\"#files\">files</a></nav>\n";
-
-    // 3-D view.
-    h += "<h2 id=\"view3d\">3-D view: segments and the shoulder force</h2>\n\
-          <p>One trial per group (the first trial of each group's first subject), lab frame, side by side. \
-          Grey: thorax and shoulder girdle; coloured: upper arm, forearm, hand. At the shoulder: the humeral \
-          X axis (anterior, red) and Z axis (lateral = flexion/extension axis, dark blue); the shoulder net \
-          force (black) and its component along Z, F_fe (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame.</p>\n\
-          ";
-    let mut legend = String::new();
-    for (g, gr) in r.groups.iter().enumerate() {
-        let c = group_colour(g);
-        let _ = write!(
-            legend,
-            "<span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}",
-            c.0,
-            c.1,
-            c.2,
-            esc(&gr.name)
-        );
+    // The SPM section (when the groups were tested) and the robustness section.
+    let mut spm = String::new();
+    if r.no_test.is_none() {
+        spm_section(&mut spm, r, figs);
     }
-    h += &crate::page::view_html(PreEscaped(legend), &r.view, 0.0, &view_json(&r.view, None))
-        .into_string();
+    uncertainty_section(&mut spm, r, figs);
+    let body = html! {
+        (PreEscaped(h))
+        (contents_html())
+        (view_section(r))
+        (subjects_html(r))
+        h2 id="fig5" {
+            "Shoulder angles and forces per subject (Figures 5 and 6 of the original study)"
+        }
+        "\n"
+        (figures_html(figs, &["fig5_shoulder_angles.svg", "fig6_shoulder_forces.svg"]))
+        h2 id="groups" { "Group curves" }
+        "\n"
+        (figures_html(
+            figs,
+            &["group_shoulder_angles.svg", "group_shoulder_forces.svg", "group_shoulder_moments.svg"],
+        ))
+        h2 id="spm" { "Statistical parametric mapping" }
+        "\n"
+        @if let Some(why) = &r.no_test {
+            p class="note" {
+                b { "No statistical test." } " " (why)
+                ". The figures above show the curves and mean ± SD only."
+            }
+            "\n"
+        }
+        (PreEscaped(spm))
+        (peaks_html(r))
+        h2 id="simulation" { "The simulation of the original study (Figures 3 and 4)" }
+        "\n"
+        p {
+            "The model the study's finding rests on: the same movement at increasing internal \
+             rotation of the humerus turns the shoulder force in the humeral frame from the \
+             ab/adduction axis toward the flexion/extension axis ("
+            code { "armdyn simulate" } " defaults)."
+        }
+        "\n"
+        (figures_html(figs, &["figure3_simulation.svg", "figure4_force_direction.svg"]))
+        (warnings_html(&r.warnings))
+        (files_html(r))
+    };
+    crate::page::document(
+        &r.title,
+        "",
+        crate::page::Three::Inline,
+        "loading",
+        body,
+        html! {
+            "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+             Copyright © 2010-2024 three.js authors), embedded in this page."
+        },
+    )
+}
 
-    // Subjects.
-    h += "<h2 id=\"subjects\">Subjects</h2>\n<table><tr><th class=\"l\">subject</th><th class=\"l\">group</th>\
-          <th>arm</th><th>mass (kg)</th><th>height (m)</th><th>trials</th><th>repetitions</th>\
-          <th>peak |F_fe| (N)</th><th>peak |F_aa| (N)</th><th>peak |F_rot| (N)</th><th>mean rot angle (deg)</th></tr>\n";
+/// The report's contents.
+fn contents_html() -> Markup {
+    const CONTENTS: [(&str, &str); 10] = [
+        ("view3d", "3-D view"),
+        ("subjects", "subjects"),
+        ("fig5", "Figures 5–6"),
+        ("groups", "group curves"),
+        ("spm", "SPM"),
+        ("robustness", "robustness"),
+        ("peaks", "peaks"),
+        ("simulation", "simulation (Figures 3–4)"),
+        ("warnings", "warnings"),
+        ("files", "files"),
+    ];
+    html! {
+        nav {
+            "Contents: "
+            @for (i, (id, text)) in CONTENTS.iter().enumerate() {
+                @if i > 0 { " · " }
+                a href=(format!("#{id}")) { (text) }
+            }
+        }
+        "\n"
+    }
+}
+
+/// The 3-D view of one trial per group, with the groups' colours as its legend.
+fn view_section(r: &StudyResult) -> Markup {
+    let legend = html! {
+        @for (g, gr) in r.groups.iter().enumerate() {
+            @let c = group_colour(g);
+            span class="swatch" aria-hidden="true"
+                style=(format!("background:rgb({},{},{})", c.0, c.1, c.2)) {}
+            (gr.name)
+        }
+    };
+    html! {
+        h2 id="view3d" { "3-D view: segments and the shoulder force" }
+        "\n"
+        p {
+            "One trial per group (the first trial of each group's first subject), lab frame, side \
+             by side. Grey: thorax and shoulder girdle; coloured: upper arm, forearm, hand. At the \
+             shoulder: the humeral X axis (anterior, red) and Z axis (lateral = flexion/extension \
+             axis, dark blue); the shoulder net force (black) and its component along Z, F_fe \
+             (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame."
+        }
+        "\n"
+        (crate::page::view_html(legend, &r.view, 0.0, &view_json(&r.view, None)))
+    }
+}
+
+/// One row per subject: group, arm, anthropometry, trials, repetitions, peaks.
+fn subjects_html(r: &StudyResult) -> Markup {
     let vi = |n: &str| r.variable(n);
-    for s in &r.subjects {
-        let peak = |n: &str| vi(n).map_or("–".into(), |v| fmt(s.peak_abs[v], 2));
-        let rot = vi("shoulder_angle_rot_deg").map_or(f64::NAN, |v| {
-            let c: Vec<f64> = s.mean[v]
-                .iter()
-                .copied()
-                .filter(|x| x.is_finite())
-                .collect();
-            c.iter().sum::<f64>() / c.len().max(1) as f64
-        });
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&s.id),
-            esc(&r.groups[s.group].name),
-            s.side,
-            fmt(s.mass_kg, 1),
-            fmt(s.height_m, 2),
-            s.trials.len(),
-            s.repetitions.len(),
-            peak("shoulder_force_fe_abs_N"),
-            peak("shoulder_force_aa_abs_N"),
-            peak("shoulder_force_rot_abs_N"),
-            fmt(rot, 1)
-        );
+    html! {
+        h2 id="subjects" { "Subjects" }
+        "\n"
+        table {
+            tr {
+                th class="l" { "subject" }
+                th class="l" { "group" }
+                @for c in [
+                    "arm", "mass (kg)", "height (m)", "trials", "repetitions", "peak |F_fe| (N)",
+                    "peak |F_aa| (N)", "peak |F_rot| (N)", "mean rot angle (deg)",
+                ] {
+                    th { (c) }
+                }
+            }
+            "\n"
+            @for s in &r.subjects {
+                @let peak = |n: &str| vi(n).map_or("–".into(), |v| fmt(s.peak_abs[v], 2));
+                @let rot = vi("shoulder_angle_rot_deg").map_or(f64::NAN, |v| {
+                    let c: Vec<f64> = s.mean[v].iter().copied().filter(|x| x.is_finite()).collect();
+                    c.iter().sum::<f64>() / c.len().max(1) as f64
+                });
+                tr {
+                    td class="l" { (s.id) }
+                    td class="l" { (r.groups[s.group].name) }
+                    td { (s.side.to_string()) }
+                    td { (fmt(s.mass_kg, 1)) }
+                    td { (fmt(s.height_m, 2)) }
+                    td { (s.trials.len()) }
+                    td { (s.repetitions.len()) }
+                    td { (peak("shoulder_force_fe_abs_N")) }
+                    td { (peak("shoulder_force_aa_abs_N")) }
+                    td { (peak("shoulder_force_rot_abs_N")) }
+                    td { (fmt(rot, 1)) }
+                }
+                "\n"
+            }
+        }
+        "\n"
     }
-    h += "</table>\n";
+}
 
-    h += "<h2 id=\"fig5\">Shoulder angles and forces per subject (Figures 5 and 6 of the original study)</h2>\n";
-    for f in ["fig5_shoulder_angles.svg", "fig6_shoulder_forces.svg"] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
+/// The figures named `files`, in that order, of those drawn.
+fn figures_html(figs: &[Figure], files: &[&str]) -> Markup {
+    html! {
+        @for f in files.iter().filter_map(|f| find(figs, f)) {
+            (figure_html(f))
         }
     }
-    h += "<h2 id=\"groups\">Group curves</h2>\n";
-    for f in [
-        "group_shoulder_angles.svg",
-        "group_shoulder_forces.svg",
-        "group_shoulder_moments.svg",
-    ] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
-        }
-    }
+}
 
-    // SPM.
-    h += "<h2 id=\"spm\">Statistical parametric mapping</h2>\n";
-    if let Some(why) = &r.no_test {
-        let _ = writeln!(
-            h,
-            "<p class=\"note\"><b>No statistical test.</b> {}. The figures above show the \
-             curves and mean ± SD only.</p>",
-            esc(why)
-        );
-    } else {
-        spm_section(&mut h, r, figs);
-    }
-    uncertainty_section(&mut h, r, figs);
-
-    // Peaks.
-    h += "<h2 id=\"peaks\">Peaks</h2>\n<p>Per repetition the largest magnitude of each variable; \
-          averaged per subject, then mean ± SD over the subjects of each group \
-          (all variables in <code>peak_summary.csv</code>, every repetition in <code>peaks.csv</code>).</p>\n";
-    h += "<table><tr><th class=\"l\">variable</th>";
-    for g in &r.groups {
-        let _ = write!(h, "<th>{}</th>", esc(&g.name));
-    }
-    h += "</tr>\n";
-    for n in ANGLES
+/// The peaks table: per variable, each group's mean ± SD of the subjects' peaks.
+fn peaks_html(r: &StudyResult) -> Markup {
+    let shown = ANGLES
         .iter()
         .chain(&ABS_FORCES)
         .chain(&ABS_MOMENTS)
@@ -1422,84 +1487,86 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             "elbow_force_fe_abs_N",
             "elbow_moment_fe_abs_Nm",
             "wrist_force_fe_abs_N",
-        ])
-    {
-        if let Some(v) = vi(n) {
-            let _ = write!(
-                h,
-                "<tr><td class=\"l\">{}</td>",
-                esc(&r.variables[v]
-                    .label()
-                    .replace(" angle (deg)", " |angle| (deg)"))
-            );
-            for g in &r.groups {
-                // One subject: no SD between subjects.
-                if g.subjects.len() == 1 {
-                    let _ = write!(h, "<td>{}</td>", fmt(g.peak_abs_mean[v], 2));
-                } else {
-                    let _ = write!(
-                        h,
-                        "<td>{} ± {}</td>",
-                        fmt(g.peak_abs_mean[v], 2),
-                        fmt(g.peak_abs_sd[v], 2)
-                    );
+        ]);
+    html! {
+        h2 id="peaks" { "Peaks" }
+        "\n"
+        p {
+            "Per repetition the largest magnitude of each variable; averaged per subject, then \
+             mean ± SD over the subjects of each group (all variables in "
+            code { "peak_summary.csv" } ", every repetition in " code { "peaks.csv" } ")."
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "variable" }
+                @for g in &r.groups {
+                    th { (g.name) }
                 }
             }
-            h += "</tr>\n";
+            "\n"
+            @for v in shown.filter_map(|n| r.variable(n)) {
+                tr {
+                    td class="l" {
+                        (r.variables[v].label().replace(" angle (deg)", " |angle| (deg)"))
+                    }
+                    @for g in &r.groups {
+                        // One subject: no SD between subjects.
+                        @if g.subjects.len() == 1 {
+                            td { (fmt(g.peak_abs_mean[v], 2)) }
+                        } @else {
+                            td { (fmt(g.peak_abs_mean[v], 2)) " ± " (fmt(g.peak_abs_sd[v], 2)) }
+                        }
+                    }
+                }
+                "\n"
+            }
         }
+        "\n"
     }
-    h += "</table>\n";
+}
 
-    // Simulation.
-    h += "<h2 id=\"simulation\">The simulation of the original study (Figures 3 and 4)</h2>\n\
-          <p>The model the study's finding rests on: the same movement at increasing internal rotation of the \
-          humerus turns the shoulder force in the humeral frame from the ab/adduction axis toward the \
-          flexion/extension axis (<code>armdyn simulate</code> defaults).</p>\n";
-    for f in ["figure3_simulation.svg", "figure4_force_direction.svg"] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
+/// The study's warnings (at most 200 listed), linked from the contents.
+fn warnings_html(warnings: &[String]) -> Markup {
+    html! {
+        h2 id="warnings" { "Warnings (" (warnings.len()) ")" }
+        "\n"
+        @if warnings.is_empty() {
+            p { "None." }
+            "\n"
+        } @else {
+            ul {
+                "\n"
+                @for w in warnings.iter().take(200) {
+                    li { (w) }
+                    "\n"
+                }
+                @if warnings.len() > 200 {
+                    li { "… and " (warnings.len() - 200) " more" }
+                    "\n"
+                }
+            }
+            "\n"
         }
     }
+}
 
-    // Warnings (linked from the Contents), then the files.
-    let _ = writeln!(
-        h,
-        "<h2 id=\"warnings\">Warnings ({})</h2>",
-        r.warnings.len()
-    );
-    if r.warnings.is_empty() {
-        h += "<p>None.</p>\n";
-    } else {
-        h += "<ul>\n";
-        for w in r.warnings.iter().take(200) {
-            let _ = writeln!(h, "<li>{}</li>", esc(w));
+/// The files the study wrote, relative to its output folder.
+fn files_html(r: &StudyResult) -> Markup {
+    html! {
+        h2 id="files" { "Files" }
+        "\n"
+        ul {
+            "\n"
+            @for f in &r.files {
+                li { code { (f.strip_prefix(&r.out_dir).unwrap_or(f).display().to_string()) } }
+                "\n"
+            }
+            li { code { "report.html" } " (this page)" }
+            "\n"
         }
-        if r.warnings.len() > 200 {
-            let _ = writeln!(h, "<li>… and {} more</li>", r.warnings.len() - 200);
-        }
-        h += "</ul>\n";
+        "\n"
     }
-    h += "<h2 id=\"files\">Files</h2>\n<ul>\n";
-    for f in &r.files {
-        let rel = f.strip_prefix(&r.out_dir).unwrap_or(f);
-        let _ = writeln!(
-            h,
-            "<li><code>{}</code></li>",
-            esc(&rel.display().to_string())
-        );
-    }
-    h += "<li><code>report.html</code> (this page)</li>\n</ul>\n";
-    crate::page::document(
-        &r.title,
-        "",
-        crate::page::Three::Inline,
-        "loading",
-        PreEscaped(h),
-        html! {
-            "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-             Copyright © 2010-2024 three.js authors), embedded in this page."
-        },
-    )
 }
 
 #[cfg(test)]
