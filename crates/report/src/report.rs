@@ -369,47 +369,45 @@ fn mc_figure(
 
 /// The robustness section: what was drawn, then per compared load variable how often each
 /// significant cluster survives, and the bands.
-fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
+fn uncertainty_section(r: &StudyResult, figs: &[Figure]) -> Markup {
     let Some(u) = &r.uncertainty else {
-        return;
+        return html! {};
     };
-    let _ = writeln!(
-        h,
-        "<h2 id=\"robustness\">Robustness to the inputs (Monte Carlo)</h2>\n<p>{}. Each draw \
-         re-analyses every trial with that draw's inputs (one BSP table and one cutoff for the \
-         whole cohort, each subject's joint centres displaced once for all its trials, marker \
-         noise per trial), cuts the repetitions where the nominal analysis found them, and \
-         repeats both tests of each {} shoulder load. {} A cluster <i>survives</i> a draw when the same test \
-         finds a significant cluster of the same sign overlapping it. Every draw's clusters are in \
-         <code>uncertainty_draws.csv</code>, the counts in <code>uncertainty.json</code>, the bands in \
-         <code>group_curves_mc.csv</code>. The angles' comparison is not redrawn.</p>",
-        esc(&armdyn_study::headline::upper_first(&u.method())),
-        match u.curves {
-            armdyn_study::variables::Curves::Signed => "signed",
-            armdyn_study::variables::Curves::Magnitude => "absolute",
-        },
-        if u.source_draws > 0 {
-            format!(
-                "Then {} draws of each source alone (the BSP alone: every table once).",
-                u.source_draws
-            )
-        } else {
-            "Then the BSP alone: every table once.".into()
-        }
-    );
-    if let Some(why) = &r.no_test {
-        let _ = writeln!(
-            h,
-            "<p>No group test ({}): the draws give the bands of the group means only.</p>",
-            esc(why)
-        );
+    let curves = match u.curves {
+        armdyn_study::variables::Curves::Signed => "signed",
+        armdyn_study::variables::Curves::Magnitude => "absolute",
+    };
+    let alone = if u.source_draws > 0 {
+        format!(
+            "Then {} draws of each source alone (the BSP alone: every table once).",
+            u.source_draws
+        )
     } else {
-        survival_table(h, u);
-    }
-    for f in ["mc_shoulder_forces.svg", "mc_shoulder_moments.svg"] {
-        if let Some(f) = find(figs, f) {
-            *h += &figure_html(f).into_string();
+        "Then the BSP alone: every table once.".into()
+    };
+    html! {
+        h2 id="robustness" { "Robustness to the inputs (Monte Carlo)" }
+        "\n"
+        p {
+            (armdyn_study::headline::upper_first(&u.method()))
+            ". Each draw re-analyses every trial with that draw's inputs (one BSP table and one \
+             cutoff for the whole cohort, each subject's joint centres displaced once for all its \
+             trials, marker noise per trial), cuts the repetitions where the nominal analysis \
+             found them, and repeats both tests of each " (curves) " shoulder load. " (alone)
+            " A cluster " i { "survives" } " a draw when the same test finds a significant \
+             cluster of the same sign overlapping it. Every draw's clusters are in "
+            code { "uncertainty_draws.csv" } ", the counts in " code { "uncertainty.json" }
+            ", the bands in " code { "group_curves_mc.csv" }
+            ". The angles' comparison is not redrawn."
         }
+        "\n"
+        @if let Some(why) = &r.no_test {
+            p { "No group test (" (why) "): the draws give the bands of the group means only." }
+            "\n"
+        } @else {
+            (survival_table(u))
+        }
+        (figures_html(figs, &["mc_shoulder_forces.svg", "mc_shoulder_moments.svg"]))
     }
 }
 
@@ -445,19 +443,26 @@ fn survival_cell(v: &armdyn_study::uncertainty::VariableDraws, test: Test) -> St
 
 /// Per compared load variable, one row: how often each test's nominal significant clusters
 /// survive the draws (the counts by table and by source alone are in `uncertainty.json`).
-fn survival_table(h: &mut String, u: &armdyn_study::uncertainty::StudyDraws) {
-    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">RFT: nominal clusters, draws significant</th>\
-           <th class=\"l\">permutation: nominal clusters, draws significant</th></tr>\n";
-    for v in &u.variables {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
-            esc(&v.label),
-            esc(&survival_cell(v, Test::Rft)),
-            esc(&survival_cell(v, Test::Permutation))
-        );
+fn survival_table(u: &armdyn_study::uncertainty::StudyDraws) -> Markup {
+    html! {
+        table {
+            tr {
+                th class="l" { "variable" }
+                th class="l" { "RFT: nominal clusters, draws significant" }
+                th class="l" { "permutation: nominal clusters, draws significant" }
+            }
+            "\n"
+            @for v in &u.variables {
+                tr {
+                    td class="l" { (v.label) }
+                    td class="l" { (survival_cell(v, Test::Rft)) }
+                    td class="l" { (survival_cell(v, Test::Permutation)) }
+                }
+                "\n"
+            }
+        }
+        "\n"
     }
-    *h += "</table>\n";
 }
 
 /// The headline's robustness sentence for a variable: what the draws of the test the
@@ -929,152 +934,162 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
 
 /// The SPM section of a comparison of two groups: method, both tests' verdicts per variable,
 /// the table (each cluster's p beside its test's t*) and the SPM figures.
-fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
+fn spm_section(r: &StudyResult, figs: &[Figure]) -> Markup {
     let (ga, gb) = (&r.groups[0], &r.groups[1]);
     let perm = r.spm.iter().find_map(|s| s.permutation.as_ref());
-    let _ = writeln!(
-        h,
-        "<p>Two-sample SPM{{t}} (equal variances) over the subjects' mean curves, t = {} − {}, \
-     α = {} two-tailed. The critical threshold t* and the cluster p-values come from random \
-     field theory (1-D t field, smoothness estimated from the residuals). A non-parametric \
-     permutation SPM{{t}} (maximum |t| distribution; clusters scored by their {}) is the \
-     cross-check.</p>",
-        esc(&gb.name),
-        esc(&ga.name),
-        r.alpha,
-        match r.cluster_metric {
-            armdyn_stats::ClusterMetric::Integral => "integral of |t| − t*, as spm1d's default",
-            armdyn_stats::ClusterMetric::Extent => "extent",
-            armdyn_stats::ClusterMetric::Height => "height (peak |t|)",
+    let metric = match r.cluster_metric {
+        armdyn_stats::ClusterMetric::Integral => "integral of |t| − t*, as spm1d's default",
+        armdyn_stats::ClusterMetric::Extent => "extent",
+        armdyn_stats::ClusterMetric::Height => "height (peak |t|)",
+    };
+    html! {
+        p {
+            "Two-sample SPM{t} (equal variances) over the subjects' mean curves, t = " (gb.name)
+            " − " (ga.name) ", α = " (r.alpha) " two-tailed. The critical threshold t* and the \
+             cluster p-values come from random field theory (1-D t field, smoothness estimated \
+             from the residuals). A non-parametric permutation SPM{t} (maximum |t| distribution; \
+             clusters scored by their " (metric) ") is the cross-check."
         }
-    );
-    if let Some(p) = perm {
-        let _ = writeln!(
-            h,
-            "<p class=\"note\">Permutation test: {} and {} subjects give C({}, {}) = {} relabelings; \
-         {} {} evaluated{}. The smallest p-value a permutation test can give here is <b>{:.4}</b>{}.</p>",
-            ga.subjects.len(),
-            gb.subjects.len(),
-            ga.subjects.len() + gb.subjects.len(),
-            gb.subjects.len(),
-            p.n_relabelings,
-            p.n_permutations,
-            if p.exact {
-                "(all of them, two-tailed: one per complementary pair when the groups are equal in size)"
-            } else {
+        "\n"
+        @if let Some(p) = perm {
+            (permutation_note(r, p))
+        }
+        // Both tests per variable in words; a disagreement is marked.
+        p {
+            "What the two tests say, per variable (a cluster is significant when its p < α; where \
+             the tests disagree, the more conservative leads):"
+        }
+        "\n"
+        ul class="verdicts" {
+            "\n"
+            @for s in &r.spm {
+                @if let Some(v) = &s.headline {
+                    @let disagree = s.verdict == Some(armdyn_study::verdict::Verdict::TestsDisagree)
+                        || (s.verdict.is_none() && v.agreement.disagree());
+                    li class=[disagree.then_some("disagree")] { b { (s.label) } ": " (v.text) }
+                    "\n"
+                }
+            }
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "variable" }
+                th { "FWHM (%)" }
+                th { "RFT t*" }
+                th class="l" { "RFT clusters (p)" }
+                th { "permutation t*" }
+                th class="l" { "permutation clusters (p)" }
+                th { "max |t|" }
+                th { "permutation p of max |t|" }
+                th { "largest difference of means (95 % CI)" }
+                th { "Hedges' g" }
+            }
+            "\n"
+            @for s in &r.spm {
+                (spm_row(s))
+            }
+        }
+        "\n"
+        (figures_html(
+            figs,
+            &["spm_shoulder_forces.svg", "spm_shoulder_angles.svg", "spm_shoulder_moments.svg"],
+        ))
+    }
+}
+
+/// How far the permutation test can go with these groups: its relabelings and smallest p.
+fn permutation_note(r: &StudyResult, p: &armdyn_stats::PermutationSpmT) -> Markup {
+    let (na, nb) = (r.groups[0].subjects.len(), r.groups[1].subjects.len());
+    html! {
+        p class="note" {
+            "Permutation test: " (na) " and " (nb) " subjects give C(" (na + nb) ", " (nb) ") = "
+            (p.n_relabelings) " relabelings; " (p.n_permutations) " "
+            @if p.exact {
+                "(all of them, two-tailed: one per complementary pair when the groups are equal in \
+                 size)"
+            } @else {
                 "random relabelings"
-            },
-            if p.exact { "" } else { " (seeded)" },
-            p.min_p,
-            if p.min_p > r.alpha {
+            }
+            " evaluated" @if !p.exact { " (seeded)" }
+            ". The smallest p-value a permutation test can give here is "
+            b { (format!("{:.4}", p.min_p)) }
+            @if p.min_p > r.alpha {
                 " — larger than α: nothing can be significant by permutation"
-            } else {
+            } @else {
                 ": with so few subjects it cannot confirm an effect more strongly than that, \
-             whatever the data"
+                 whatever the data"
             }
-        );
-    }
-    // Both tests per variable in words; a disagreement is marked.
-    *h += "<p>What the two tests say, per variable (a cluster is significant when its p &lt; α; \
-       where the tests disagree, the more conservative leads):</p>\n<ul class=\"verdicts\">\n";
-    for s in &r.spm {
-        if let Some(v) = &s.headline {
-            let _ = writeln!(
-                h,
-                "<li{}><b>{}</b>: {}</li>",
-                if s.verdict == Some(armdyn_study::verdict::Verdict::TestsDisagree)
-                    || (s.verdict.is_none() && v.agreement.disagree())
-                {
-                    " class=\"disagree\""
-                } else {
-                    ""
-                },
-                esc(&s.label),
-                esc(&v.text)
-            );
+            "."
         }
+        "\n"
     }
-    *h += "</ul>\n";
-    *h += "<table><tr><th class=\"l\">variable</th><th>FWHM (%)</th><th>RFT t*</th><th class=\"l\">RFT clusters (p)</th>\
-      <th>permutation t*</th><th class=\"l\">permutation clusters (p)</th><th>max |t|</th>\
-      <th>permutation p of max |t|</th><th>largest difference of means (95 % CI)</th><th>Hedges' g</th></tr>\n";
-    for s in &r.spm {
-        let Some(rft) = &s.rft else {
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td colspan=\"9\" class=\"l\">not computed: {}</td></tr>",
-                esc(&s.label),
-                esc(s.error.as_deref().unwrap_or(""))
-            );
-            continue;
-        };
-        let cl = |c: &[armdyn_stats::Cluster], alpha: f64| -> String {
-            if c.is_empty() {
-                return "none".into();
+}
+
+/// A variable's row of the SPM table: both tests' thresholds and clusters, the largest |t|,
+/// and the effect's size.
+fn spm_row(s: &armdyn_study::study::SpmResult) -> Markup {
+    let Some(rft) = &s.rft else {
+        return html! {
+            tr {
+                td class="l" { (s.label) }
+                td colspan="9" class="l" { "not computed: " (s.error.as_deref().unwrap_or("")) }
             }
-            c.iter()
-                .map(|c| {
-                    format!(
-                        "<span class=\"{}\">{} (t {}, p {})</span>",
-                        if c.p < alpha { "sig" } else { "" },
-                        armdyn_study::headline::pct_range(c.start, c.end),
-                        if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
-                        esc(&fmt_p(c.p))
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("<br>")
+            "\n"
         };
-        // The effect's size next to its significance: where |mean A − mean B| is largest.
-        let (diff, g) = s.effect.as_ref().map_or(("–".into(), "–".into()), |e| {
-            (
-                format!(
-                    "{} {} at {:.0} % ({} to {})",
-                    armdyn_study::verdict::sig3(e.difference),
-                    if e.unit == "Nm" { "N·m" } else { e.unit },
-                    e.at_pct,
-                    armdyn_study::verdict::sig3(e.ci95[0]),
-                    armdyn_study::verdict::sig3(e.ci95[1])
-                ),
-                fmt(e.hedges_g, 2),
-            )
-        });
-        let maxt = rft
-            .t
-            .iter()
-            .copied()
-            .filter(|x| x.is_finite())
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&s.label),
-            fmt(rft.fwhm, 1),
-            fmt(rft.t_critical, 3),
-            cl(&rft.clusters, rft.alpha),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| fmt(p.t_critical, 3)),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| cl(&p.clusters, p.alpha)),
-            fmt(maxt, 2),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| fmt(p.p_max, 4)),
-            esc(&diff),
-            g
-        );
-    }
-    *h += "</table>\n";
-    for f in [
-        "spm_shoulder_forces.svg",
-        "spm_shoulder_angles.svg",
-        "spm_shoulder_moments.svg",
-    ] {
-        if let Some(f) = find(figs, f) {
-            *h += &figure_html(f).into_string();
+    };
+    let clusters = |c: &[armdyn_stats::Cluster], alpha: f64| -> Markup {
+        html! {
+            @if c.is_empty() { "none" }
+            @for (i, c) in c.iter().enumerate() {
+                @if i > 0 { br; }
+                span class=(if c.p < alpha { "sig" } else { "" }) {
+                    (armdyn_study::headline::pct_range(c.start, c.end))
+                    " (t " (if c.sign > 0 { "> t*" } else { "< −t*" }) ", p " (fmt_p(c.p)) ")"
+                }
+            }
         }
+    };
+    // The effect's size next to its significance: where |mean A − mean B| is largest.
+    let (diff, g) = s.effect.as_ref().map_or(("–".into(), "–".into()), |e| {
+        (
+            format!(
+                "{} {} at {:.0} % ({} to {})",
+                armdyn_study::verdict::sig3(e.difference),
+                if e.unit == "Nm" { "N·m" } else { e.unit },
+                e.at_pct,
+                armdyn_study::verdict::sig3(e.ci95[0]),
+                armdyn_study::verdict::sig3(e.ci95[1])
+            ),
+            fmt(e.hedges_g, 2),
+        )
+    });
+    let maxt = rft
+        .t
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let perm = s.permutation.as_ref();
+    html! {
+        tr {
+            td class="l" { (s.label) }
+            td { (fmt(rft.fwhm, 1)) }
+            td { (fmt(rft.t_critical, 3)) }
+            td class="l" { (clusters(&rft.clusters, rft.alpha)) }
+            td { (perm.map_or("–".into(), |p| fmt(p.t_critical, 3))) }
+            td class="l" {
+                @match perm {
+                    Some(p) => { (clusters(&p.clusters, p.alpha)) }
+                    None => { "–" }
+                }
+            }
+            td { (fmt(maxt, 2)) }
+            td { (perm.map_or("–".into(), |p| fmt(p.p_max, 4))) }
+            td { (diff) }
+            td { (g) }
+        }
+        "\n"
     }
 }
 
@@ -1314,12 +1329,6 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
     if r.no_test.is_none() && !r.spm.is_empty() {
         verdict_table(&mut h, r);
     }
-    // The SPM section (when the groups were tested) and the robustness section.
-    let mut spm = String::new();
-    if r.no_test.is_none() {
-        spm_section(&mut spm, r, figs);
-    }
-    uncertainty_section(&mut spm, r, figs);
     let body = html! {
         (PreEscaped(h))
         (contents_html())
@@ -1344,8 +1353,10 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
                 ". The figures above show the curves and mean ± SD only."
             }
             "\n"
+        } @else {
+            (spm_section(r, figs))
         }
-        (PreEscaped(spm))
+        (uncertainty_section(r, figs))
         (peaks_html(r))
         h2 id="simulation" { "The simulation of the original study (Figures 3 and 4)" }
         "\n"
