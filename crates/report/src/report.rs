@@ -1095,104 +1095,113 @@ fn spm_row(s: &armdyn_study::study::SpmResult) -> Markup {
 
 /// The verdicts, one row per variable: role, verdict, the effect with its CI, both tests' p
 /// (Holm-corrected for secondary variables), and how many tests were run.
-fn verdict_table(h: &mut String, r: &StudyResult) {
+fn verdict_table(r: &StudyResult) -> Markup {
     let n = r.spm.len();
     let mm = &r.min_meaningful;
-    let _ = writeln!(
-        h,
-        "<p id=\"verdicts\">Verdicts (<code>spm.json</code>: <code>verdict</code>, <code>effect</code>): \
-         <i>difference</i> when both tests are significant and the largest difference of the group \
-         means exceeds the minimal meaningful difference ({} deg for angles, {} N for forces, {} N·m \
-         for moments); <i>below the meaningful difference</i> when a test is significant but the \
-         difference is no larger; <i>tests disagree</i> when only one test is significant; \
-         <i>no difference</i> when neither is. The 95 % CI is t-based (pooled SD) at the node of the \
-         largest difference; it does not allow for that node having been chosen. {}</p>",
-        mm.angle_deg,
-        mm.force_n,
-        mm.moment_nm,
-        match &r.primary {
-            Some(p) => format!(
-                "Primary outcome: <b>{}</b>, tested at α = {}; the other {} variables are \
-                 secondary, each test's p Holm-corrected over them.",
-                esc(&r
-                    .spm
-                    .iter()
-                    .find(|s| &s.variable == p)
-                    .map_or(p.clone(), |s| s.label.clone())),
-                r.alpha,
-                n.saturating_sub(1)
-            ),
-            None => format!(
-                "<b>No primary outcome is named</b> (<code>primary</code> in the study file): {n} \
-                 variables are each tested twice at α = {} without correction, so about {:.1} \
-                 significant results are expected by chance alone if nothing differs.",
-                r.alpha,
-                2.0 * n as f64 * r.alpha
-            ),
+    html! {
+        p id="verdicts" {
+            "Verdicts (" code { "spm.json" } ": " code { "verdict" } ", " code { "effect" } "): "
+            i { "difference" }
+            " when both tests are significant and the largest difference of the group means \
+             exceeds the minimal meaningful difference (" (mm.angle_deg) " deg for angles, "
+            (mm.force_n) " N for forces, " (mm.moment_nm) " N·m for moments); "
+            i { "below the meaningful difference" }
+            " when a test is significant but the difference is no larger; "
+            i { "tests disagree" } " when only one test is significant; "
+            i { "no difference" }
+            " when neither is. The 95 % CI is t-based (pooled SD) at the node of the largest \
+             difference; it does not allow for that node having been chosen. "
+            @match &r.primary {
+                Some(p) => {
+                    "Primary outcome: "
+                    b {
+                        (r.spm.iter().find(|s| &s.variable == p).map_or(p.as_str(), |s| &s.label))
+                    }
+                    ", tested at α = " (r.alpha) "; the other " (n.saturating_sub(1))
+                    " variables are secondary, each test's p Holm-corrected over them."
+                }
+                None => {
+                    b { "No primary outcome is named" } " (" code { "primary" }
+                    " in the study file): " (n) " variables are each tested twice at α = "
+                    (r.alpha) " without correction, so about "
+                    (format!("{:.1}", 2.0 * n as f64 * r.alpha))
+                    " significant results are expected by chance alone if nothing differs."
+                }
+            }
         }
-    );
-    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">role</th><th class=\"l\">verdict</th>\
-           <th class=\"l\">largest difference of means (95 % CI; Hedges' g)</th><th>meaningful</th>\
-           <th>RFT p</th><th>permutation p</th></tr>\n";
-    for s in &r.spm {
-        let verdict = s.verdict.map_or("not computed", |v| v.name());
-        let style = match s.verdict {
-            Some(armdyn_study::verdict::Verdict::Difference) => " style=\"background:#e8f5e9\"",
-            Some(armdyn_study::verdict::Verdict::TestsDisagree) => " style=\"background:#fff4e5\"",
-            Some(armdyn_study::verdict::Verdict::BelowMeaningful) => {
-                " style=\"background:#f3f3f3\""
+        "\n"
+        table {
+            tr {
+                th class="l" { "variable" }
+                th class="l" { "role" }
+                th class="l" { "verdict" }
+                th class="l" { "largest difference of means (95 % CI; Hedges' g)" }
+                th { "meaningful" }
+                th { "RFT p" }
+                th { "permutation p" }
             }
-            _ => "",
-        };
-        let role = match s.role {
-            armdyn_study::verdict::Role::Primary => "primary",
-            armdyn_study::verdict::Role::Secondary => "secondary (Holm)",
-            armdyn_study::verdict::Role::Uncorrected => "uncorrected",
-        };
-        let ps = |p: Option<f64>, adj: Option<f64>| match (p, adj) {
-            (Some(p), Some(a)) => format!(
-                "{} (raw {})",
-                esc(fmt_p(a).trim_start_matches("= ")),
-                esc(fmt_p(p).trim_start_matches("= "))
-            ),
-            (Some(p), None) => esc(fmt_p(p).trim_start_matches("= ")),
-            _ => "–".into(),
-        };
-        let none = (
-            s.rft.as_ref().is_some_and(|t| t.clusters.is_empty()),
-            s.permutation
-                .as_ref()
-                .is_some_and(|t| t.clusters.is_empty()),
-        );
-        let ps = |p: Option<f64>, adj: Option<f64>, none: bool| {
-            if none {
-                "no cluster".to_string()
-            } else {
-                ps(p, adj)
+            "\n"
+            @for s in &r.spm {
+                (verdict_row(s))
             }
-        };
-        let raw = s.p.unwrap_or(armdyn_study::verdict::TestP {
-            rft: None,
-            permutation: None,
-        });
-        let adj = s.p_holm;
-        let _ = writeln!(
-            h,
-            "<tr{style}><td class=\"l\">{}</td><td class=\"l\">{role}</td><td class=\"l\"><b>{verdict}</b></td>\
-             <td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&s.label),
-            s.effect.as_ref().map_or("–".into(), |e| esc(&e.text())),
-            s.effect.as_ref().map_or("–".into(), |e| format!(
-                "{} (&gt; {} {})",
-                if e.meaningful { "yes" } else { "no" },
-                e.min_meaningful,
-                if e.unit == "Nm" { "N·m" } else { e.unit }
-            )),
-            ps(raw.rft, adj.and_then(|a| a.rft), none.0),
-            ps(raw.permutation, adj.and_then(|a| a.permutation), none.1),
-        );
+        }
+        "\n"
     }
-    *h += "</table>\n";
+}
+
+/// A variable's row of the verdicts: role, verdict, effect, and both tests' p (Holm-corrected
+/// beside the raw p for a secondary variable).
+fn verdict_row(s: &armdyn_study::study::SpmResult) -> Markup {
+    use armdyn_study::verdict::{Role, TestP, Verdict};
+    let style = match s.verdict {
+        Some(Verdict::Difference) => Some("background:#e8f5e9"),
+        Some(Verdict::TestsDisagree) => Some("background:#fff4e5"),
+        Some(Verdict::BelowMeaningful) => Some("background:#f3f3f3"),
+        _ => None,
+    };
+    let role = match s.role {
+        Role::Primary => "primary",
+        Role::Secondary => "secondary (Holm)",
+        Role::Uncorrected => "uncorrected",
+    };
+    let bare = |p: f64| fmt_p(p).trim_start_matches("= ").to_string();
+    // A test's p, or that it found no cluster.
+    let ps = |p: Option<f64>, adj: Option<f64>, none: bool| match (p, adj) {
+        _ if none => "no cluster".to_string(),
+        (Some(p), Some(a)) => format!("{} (raw {})", bare(a), bare(p)),
+        (Some(p), None) => bare(p),
+        _ => "–".into(),
+    };
+    let raw = s.p.unwrap_or(TestP {
+        rft: None,
+        permutation: None,
+    });
+    let adj = s.p_holm;
+    let rft_none = s.rft.as_ref().is_some_and(|t| t.clusters.is_empty());
+    let perm_none = s
+        .permutation
+        .as_ref()
+        .is_some_and(|t| t.clusters.is_empty());
+    html! {
+        tr style=[style] {
+            td class="l" { (s.label) }
+            td class="l" { (role) }
+            td class="l" { b { (s.verdict.map_or("not computed", |v| v.name())) } }
+            td class="l" { (s.effect.as_ref().map_or("–".into(), |e| e.text())) }
+            td {
+                @match &s.effect {
+                    Some(e) => {
+                        (if e.meaningful { "yes" } else { "no" }) " (> " (e.min_meaningful) " "
+                        (if e.unit == "Nm" { "N·m" } else { e.unit }) ")"
+                    }
+                    None => { "–" }
+                }
+            }
+            td { (ps(raw.rft, adj.and_then(|a| a.rft), rft_none)) }
+            td { (ps(raw.permutation, adj.and_then(|a| a.permutation), perm_none)) }
+        }
+        "\n"
+    }
 }
 
 fn fmt(v: f64, d: usize) -> String {
@@ -1327,7 +1336,7 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         );
     }
     if r.no_test.is_none() && !r.spm.is_empty() {
-        verdict_table(&mut h, r);
+        h += &verdict_table(r).into_string();
     }
     let body = html! {
         (PreEscaped(h))
