@@ -1227,119 +1227,14 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
 }
 
 fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
-    let title = esc(&r.title);
-    let mut h = String::new();
-    let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
-    let groups: Vec<String> = r
-        .groups
-        .iter()
-        .map(|g| format!("{} {}", g.subjects.len(), esc(&g.name)))
-        .collect();
-    // The study file as the reader finds it: relative to this report's folder when inside it.
-    let study_file = r
-        .study_file
-        .strip_prefix(final_dir)
-        .unwrap_or(&r.study_file)
-        .display()
-        .to_string();
-    let _ = writeln!(
-        h,
-        "<h1>{title}</h1>\n<p>Study file <code>{}</code>: {} subject{} ({}), {} trial{}, \
-         {} repetitions, each time-normalised to 0–100 % ({NODES} nodes). Net joint loads are the \
-         loads exerted by the distal chain on the proximal segment, in the distal segment's \
-         anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial rotation). \
-         Angles are positive for flexion, adduction and internal rotation (ISB, right arm and \
-         mirrored left arm).</p>",
-        esc(&study_file),
-        r.subjects.len(),
-        if r.subjects.len() == 1 { "" } else { "s" },
-        groups.join(", "),
-        trials,
-        if trials == 1 { "" } else { "s" },
-        r.repetition_count()
-    );
-    // Key finding box: the peaks, then both tests' verdicts (the more conservative first).
-    if let Some(v) = r.variable("shoulder_force_fe_abs_N") {
-        let peaks: Vec<String> = r
-            .groups
-            .iter()
-            .map(|g| {
-                if g.subjects.len() == 1 {
-                    format!(
-                        "{} {} N (one subject)",
-                        esc(&g.name),
-                        fmt(g.peak_abs_mean[v], 2)
-                    )
-                } else {
-                    format!(
-                        "{} {} ± {} N",
-                        esc(&g.name),
-                        fmt(g.peak_abs_mean[v], 2),
-                        fmt(g.peak_abs_sd[v], 2)
-                    )
-                }
-            })
-            .collect();
-        // The headline speaks of the primary outcome when the study names one.
-        let lead_fe = r.curves.forces()[0];
-        let lead_var = r.primary.as_deref().unwrap_or(lead_fe);
-        let verdict = match (&r.no_test, r.spm_of(lead_var)) {
-            (Some(why), _) => format!("No statistical test: {}.", esc(why)),
-            (None, Some(s)) => {
-                let h = s
-                    .headline
-                    .clone()
-                    .unwrap_or_else(|| armdyn_study::headline::headline(s));
-                // The opening sentence in bold; the detail (thresholds, clusters) after, and
-                // how far the permutation test can go with so few subjects.
-                let floor = s
-                    .permutation
-                    .as_ref()
-                    .filter(|p| p.min_p >= 0.5 * p.alpha)
-                    .map_or(String::new(), |p| {
-                        format!(
-                            " With {} relabelings the permutation test cannot give a p below \
-                             {:.4}.",
-                            p.n_permutations, p.min_p
-                        )
-                    });
-                let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
-                let of = if lead_var == lead_fe {
-                    match (r.curves, sense) {
-                        (armdyn_study::variables::Curves::Signed, Some(p)) => {
-                            format!(" of the signed F_fe (+ {p})")
-                        }
-                        _ => String::new(),
-                    }
-                } else {
-                    format!(" of the primary outcome, {},", esc(&s.label))
-                };
-                // The verdict only: each test's threshold and clusters are in the SPM section.
-                format!(
-                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b> (<a href=\"#spm\">both \
-                     tests</a>).{floor}",
-                    esc(&s.group_a),
-                    esc(&s.group_b),
-                    r.alpha,
-                    esc(h.summary.trim_end_matches('.')),
-                )
-            }
-            (None, None) => String::new(),
-        };
-        let robust = robustness_sentence(r, lead_var).map_or(String::new(), |s| format!(" {s}"));
-        let _ = writeln!(
-            h,
-            "<p class=\"note\" id=\"headline\"><b>Shoulder |F_fe|</b> (force along the humeral \
-             flexion/extension axis), peak per repetition, mean ± SD over subjects: {}. {}{robust}</p>",
-            peaks.join(", "),
-            verdict
-        );
-    }
-    if r.no_test.is_none() && !r.spm.is_empty() {
-        h += &verdict_table(r).into_string();
-    }
     let body = html! {
-        (PreEscaped(h))
+        (intro_html(r, final_dir))
+        @if let Some(v) = r.variable("shoulder_force_fe_abs_N") {
+            (headline_html(r, v))
+        }
+        @if r.no_test.is_none() && !r.spm.is_empty() {
+            (verdict_table(r))
+        }
         (contents_html())
         (view_section(r))
         (subjects_html(r))
@@ -1391,6 +1286,119 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
              Copyright © 2010-2024 three.js authors), embedded in this page."
         },
     )
+}
+
+/// The report's title and what the study is: its file, subjects, trials and repetitions, and
+/// the conventions of its loads and angles.
+fn intro_html(r: &StudyResult, final_dir: &Path) -> Markup {
+    let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
+    let groups: Vec<String> = r
+        .groups
+        .iter()
+        .map(|g| format!("{} {}", g.subjects.len(), g.name))
+        .collect();
+    // The study file as the reader finds it: relative to this report's folder when inside it.
+    let study_file = r
+        .study_file
+        .strip_prefix(final_dir)
+        .unwrap_or(&r.study_file)
+        .display()
+        .to_string();
+    let plural = |n: usize| if n == 1 { "" } else { "s" };
+    html! {
+        h1 { (r.title) }
+        "\n"
+        p {
+            "Study file " code { (study_file) } ": " (r.subjects.len()) " subject"
+            (plural(r.subjects.len())) " (" (groups.join(", ")) "), " (trials) " trial"
+            (plural(trials)) ", " (r.repetition_count())
+            " repetitions, each time-normalised to 0–100 % (" (NODES) " nodes). Net joint loads \
+             are the loads exerted by the distal chain on the proximal segment, in the distal \
+             segment's anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial \
+             rotation). Angles are positive for flexion, adduction and internal rotation (ISB, \
+             right arm and mirrored left arm)."
+        }
+        "\n"
+    }
+}
+
+/// The key finding box: the groups' peak shoulder |F_fe| (variable `v`), then the verdict of
+/// both tests on the primary outcome (or F_fe), the more conservative first, and how robust
+/// it is to the inputs.
+fn headline_html(r: &StudyResult, v: usize) -> Markup {
+    let peaks: Vec<String> = r
+        .groups
+        .iter()
+        .map(|g| {
+            if g.subjects.len() == 1 {
+                format!("{} {} N (one subject)", g.name, fmt(g.peak_abs_mean[v], 2))
+            } else {
+                format!(
+                    "{} {} ± {} N",
+                    g.name,
+                    fmt(g.peak_abs_mean[v], 2),
+                    fmt(g.peak_abs_sd[v], 2)
+                )
+            }
+        })
+        .collect();
+    // The headline speaks of the primary outcome when the study names one.
+    let lead_fe = r.curves.forces()[0];
+    let lead_var = r.primary.as_deref().unwrap_or(lead_fe);
+    html! {
+        p class="note" id="headline" {
+            b { "Shoulder |F_fe|" }
+            " (force along the humeral flexion/extension axis), peak per repetition, mean ± SD \
+             over subjects: " (peaks.join(", ")) ". "
+            @match (&r.no_test, r.spm_of(lead_var)) {
+                (Some(why), _) => { "No statistical test: " (why) "." }
+                (None, Some(s)) => { (spm_verdict(r, s, lead_var, lead_var == lead_fe)) }
+                (None, None) => {}
+            }
+            @if let Some(s) = robustness_sentence(r, lead_var) {
+                " " (PreEscaped(s))
+            }
+        }
+        "\n"
+    }
+}
+
+/// The headline's verdict of the tests on `lead_var`, `s` (`fe`: the shoulder F_fe, else the
+/// primary outcome): its opening sentence in bold, and how far the permutation test can go with so
+/// few subjects. Each test's threshold and clusters are in the SPM section.
+fn spm_verdict(
+    r: &StudyResult,
+    s: &armdyn_study::study::SpmResult,
+    lead_var: &str,
+    fe: bool,
+) -> Markup {
+    let h = s
+        .headline
+        .clone()
+        .unwrap_or_else(|| armdyn_study::headline::headline(s));
+    let floor = s
+        .permutation
+        .as_ref()
+        .filter(|p| p.min_p >= 0.5 * p.alpha)
+        .map(|p| {
+            format!(
+                " With {} relabelings the permutation test cannot give a p below {:.4}.",
+                p.n_permutations, p.min_p
+            )
+        });
+    let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
+    let of = match (fe, r.curves, sense) {
+        (true, armdyn_study::variables::Curves::Signed, Some(p)) => {
+            format!(" of the signed F_fe (+ {p})")
+        }
+        (true, ..) => String::new(),
+        (false, ..) => format!(" of the primary outcome, {},", s.label),
+    };
+    html! {
+        "SPM{t}" (of) " (" (s.group_a) " − " (s.group_b) "), α = " (r.alpha) ": "
+        b { (h.summary.trim_end_matches('.')) }
+        " (" a href="#spm" { "both tests" } ")." (floor.unwrap_or_default())
+    }
 }
 
 /// The report's contents.
