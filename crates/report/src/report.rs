@@ -21,22 +21,6 @@ use std::path::Path;
 use crate::page::view_json;
 pub use crate::page::{THREE_JS, base64};
 
-/// HTML-escapes text for element content and quoted attribute values.
-pub fn esc(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&#39;"),
-            c => o.push(c),
-        }
-    }
-    o
-}
-
 struct Figure {
     file: &'static str,
     caption: String,
@@ -467,7 +451,7 @@ fn survival_table(u: &armdyn_study::uncertainty::StudyDraws) -> Markup {
 
 /// The headline's robustness sentence for a variable: what the draws of the test the
 /// headline leads with say, then the other test's.
-fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
+fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<Markup> {
     let u = r.uncertainty.as_ref()?;
     let v = u.of(variable)?;
     let lead = r.spm_of(variable)?.headline.as_ref()?.lead;
@@ -479,15 +463,11 @@ fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
         Test::Rft => "RFT",
         Test::Permutation => "permutation",
     };
-    Some(format!(
-        "<b>Robustness</b> over {} Monte Carlo draws of the inputs (<a href=\"#robustness\">details</a>): \
-         {} {}; {} {}.",
-        u.draws,
-        name(lead),
-        esc(&survival_cell(v, lead)),
-        name(other),
-        esc(&survival_cell(v, other))
-    ))
+    Some(html! {
+        b { "Robustness" } " over " (u.draws) " Monte Carlo draws of the inputs ("
+        a href="#robustness" { "details" } "): " (name(lead)) " " (survival_cell(v, lead)) "; "
+        (name(other)) " " (survival_cell(v, other)) "."
+    })
 }
 
 /// A p-value as spm1d's figures print it: `p = 0.029`, or `p < 0.001` below 0.0005.
@@ -1356,7 +1336,7 @@ fn headline_html(r: &StudyResult, v: usize) -> Markup {
                 (None, None) => {}
             }
             @if let Some(s) = robustness_sentence(r, lead_var) {
-                " " (PreEscaped(s))
+                " " (s)
             }
         }
         "\n"
@@ -1602,11 +1582,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn escaping_and_base64() {
-        assert_eq!(
-            esc("<a href=\"x\">&'"),
-            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
-        );
+    fn base64_is_rfc_4648() {
         assert_eq!(base64(b""), "");
         assert_eq!(base64(b"f"), "Zg==");
         assert_eq!(base64(b"fo"), "Zm8=");
