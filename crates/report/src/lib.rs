@@ -7,6 +7,10 @@
 //! `assets/` ([`mod@page`]). [`run_study`] analyses a study file and writes its tables, figures and
 //! report; [`demo()`] does so for the built-in synthetic cohort ([`mod@demo`]).
 //!
+//! The HTML is written with `maud`: its templates are Rust, checked when the crate compiles,
+//! and every text spliced into them is escaped, so that no subject name, title or path can
+//! break a page; the figures' SVG, the pose data and the scripts go in as they are.
+//!
 //! The crate sits between the analysis and its front ends: it depends on `armdyn-study` and
 //! `armdyn`, and the CLI and the Python package call it; nothing below it draws.
 //!
