@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Refreshes crates/study/assets/three.module.min.js (inlined into report.html by
-# src/report.rs) from the npm registry. three.js is MIT-licensed; the file keeps its
+# Refreshes crates/report/assets/three.module.min.js (inlined into the pages by
+# src/page.rs) from the npm registry. three.js is MIT-licensed; the file keeps its
 # licence header and assets/three.LICENSE is the package's LICENSE.
 #
 # Version: r170 (0.170.0) is the last release whose build/three.module.min.js is one
