@@ -2,7 +2,6 @@
 //! subject's analysis keeps its own, with the subject), the line of the study's.
 
 use crate::StudyError;
-use crate::plot::simulation::FigureError;
 use armdyn::error::{Error, ErrorKind, Location, one_line};
 
 impl From<StudyError> for Error {
@@ -27,13 +26,6 @@ impl From<StudyError> for Error {
             StudyError::Synth(s) => Error::from(s),
             StudyError::Simulation(s) => Error::from(s),
         }
-    }
-}
-
-impl From<FigureError> for Error {
-    fn from(e: FigureError) -> Self {
-        let message = e.to_string();
-        Error::new(ErrorKind::Study, message).at(Location::default().with_file(e.file))
     }
 }
 

@@ -38,8 +38,8 @@ pub(crate) fn simulate(
             .context(format!("{}: cannot write", paths.csv.display()))
             .in_file(&paths.csv)
     })?;
-    armdyn_study::plot::simulation::figure3(&sim, &staged.figure3)?;
-    armdyn_study::plot::simulation::figure4(&sim, &staged.figure4)?;
+    armdyn_report::plot::simulation::figure3(&sim, &staged.figure3)?;
+    armdyn_report::plot::simulation::figure4(&sim, &staged.figure4)?;
     stage.commit()?;
     let s = &cfg.subject;
     outln!(

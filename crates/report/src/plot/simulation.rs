@@ -38,6 +38,15 @@ pub struct FigureError {
     pub message: String,
 }
 
+/// A figure that cannot be drawn as [`armdyn::Error`]: a study error on its file.
+impl From<FigureError> for armdyn::Error {
+    fn from(e: FigureError) -> Self {
+        use armdyn::error::{ErrorKind, Location};
+        let message = e.to_string();
+        armdyn::Error::new(ErrorKind::Study, message).at(Location::default().with_file(e.file))
+    }
+}
+
 fn fig_err(file: &Path, e: impl std::fmt::Display) -> FigureError {
     FigureError {
         file: file.display().to_string(),

@@ -8,33 +8,18 @@
 //! (and a visible message) when WebGL is unavailable, and any script error in `#js-errors`
 //! (and `data-js-error` on `<html>`).
 
-use crate::StudyError;
-use crate::headline::Test;
 use crate::plot::{
     Align, Band, LegendEntry, Line, Note, PERMUTATION, Panel, Span, THRESHOLD, group_colour, render,
 };
-use crate::study::{NODES, StudyResult, write_file, write_tables};
+use armdyn_study::headline::{Test, fmt_p};
+use armdyn_study::study::{NODES, StudyResult, write_file, write_tables};
+use armdyn_study::{Progress, StudyError, StudyFile};
+use maud::{Markup, PreEscaped, html};
 use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::page::view_json;
 pub use crate::page::{THREE_JS, base64};
-
-/// HTML-escapes text for element content and quoted attribute values.
-pub fn esc(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&#39;"),
-            c => o.push(c),
-        }
-    }
-    o
-}
 
 struct Figure {
     file: &'static str,
@@ -112,7 +97,7 @@ fn group_summary(r: &StudyResult, v: usize) -> String {
                 .map(|c| {
                     format!(
                         "{} ({})",
-                        crate::headline::pct_range(c.start, c.end),
+                        armdyn_study::headline::pct_range(c.start, c.end),
                         spm1d_p(c.p)
                     )
                 })
@@ -304,7 +289,7 @@ fn group_bands(r: &StudyResult, names: &[&str], title: &str, file: &'static str)
 /// the group's mean curve, or their min–max below 100 draws), the significant clusters shaded as in the group figures.
 fn mc_figure(
     r: &StudyResult,
-    u: &crate::uncertainty::StudyDraws,
+    u: &armdyn_study::uncertainty::StudyDraws,
     names: &[&str],
     title: &str,
     file: &'static str,
@@ -368,54 +353,52 @@ fn mc_figure(
 
 /// The robustness section: what was drawn, then per compared load variable how often each
 /// significant cluster survives, and the bands.
-fn uncertainty_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
+fn uncertainty_section(r: &StudyResult, figs: &[Figure]) -> Markup {
     let Some(u) = &r.uncertainty else {
-        return;
+        return html! {};
     };
-    let _ = writeln!(
-        h,
-        "<h2 id=\"robustness\">Robustness to the inputs (Monte Carlo)</h2>\n<p>{}. Each draw \
-         re-analyses every trial with that draw's inputs (one BSP table and one cutoff for the \
-         whole cohort, each subject's joint centres displaced once for all its trials, marker \
-         noise per trial), cuts the repetitions where the nominal analysis found them, and \
-         repeats both tests of each {} shoulder load. {} A cluster <i>survives</i> a draw when the same test \
-         finds a significant cluster of the same sign overlapping it. Every draw's clusters are in \
-         <code>uncertainty_draws.csv</code>, the counts in <code>uncertainty.json</code>, the bands in \
-         <code>group_curves_mc.csv</code>. The angles' comparison is not redrawn.</p>",
-        esc(&crate::headline::upper_first(&u.method())),
-        match u.curves {
-            crate::variables::Curves::Signed => "signed",
-            crate::variables::Curves::Magnitude => "absolute",
-        },
-        if u.source_draws > 0 {
-            format!(
-                "Then {} draws of each source alone (the BSP alone: every table once).",
-                u.source_draws
-            )
-        } else {
-            "Then the BSP alone: every table once.".into()
-        }
-    );
-    if let Some(why) = &r.no_test {
-        let _ = writeln!(
-            h,
-            "<p>No group test ({}): the draws give the bands of the group means only.</p>",
-            esc(why)
-        );
+    let curves = match u.curves {
+        armdyn_study::variables::Curves::Signed => "signed",
+        armdyn_study::variables::Curves::Magnitude => "absolute",
+    };
+    let alone = if u.source_draws > 0 {
+        format!(
+            "Then {} draws of each source alone (the BSP alone: every table once).",
+            u.source_draws
+        )
     } else {
-        survival_table(h, u);
-    }
-    for f in ["mc_shoulder_forces.svg", "mc_shoulder_moments.svg"] {
-        if let Some(f) = find(figs, f) {
-            *h += &figure_html(f);
+        "Then the BSP alone: every table once.".into()
+    };
+    html! {
+        h2 id="robustness" { "Robustness to the inputs (Monte Carlo)" }
+        "\n"
+        p {
+            (armdyn_study::headline::upper_first(&u.method()))
+            ". Each draw re-analyses every trial with that draw's inputs (one BSP table and one \
+             cutoff for the whole cohort, each subject's joint centres displaced once for all its \
+             trials, marker noise per trial), cuts the repetitions where the nominal analysis \
+             found them, and repeats both tests of each " (curves) " shoulder load. " (alone)
+            " A cluster " i { "survives" } " a draw when the same test finds a significant \
+             cluster of the same sign overlapping it. Every draw's clusters are in "
+            code { "uncertainty_draws.csv" } ", the counts in " code { "uncertainty.json" }
+            ", the bands in " code { "group_curves_mc.csv" }
+            ". The angles' comparison is not redrawn."
         }
+        "\n"
+        @if let Some(why) = &r.no_test {
+            p { "No group test (" (why) "): the draws give the bands of the group means only." }
+            "\n"
+        } @else {
+            (survival_table(u))
+        }
+        (figures_html(figs, &["mc_shoulder_forces.svg", "mc_shoulder_moments.svg"]))
     }
 }
 
 /// One line of a test's robustness for the condensed table: per nominal significant
 /// cluster `13–86 %: 10 of 10 draws, 3 of 3 tables alone`, or for a test that found none, in
 /// how many draws it finds one.
-fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
+fn survival_cell(v: &armdyn_study::uncertainty::VariableDraws, test: Test) -> String {
     let own: Vec<String> = v
         .clusters
         .iter()
@@ -423,7 +406,7 @@ fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
         .map(|s| {
             let mut t = format!(
                 "{}: {}",
-                crate::headline::pct_range(s.cluster.start, s.cluster.end),
+                armdyn_study::headline::pct_range(s.cluster.start, s.cluster.end),
                 s.all.map_or("–".into(), |a| format!("{} draws", a.text()))
             );
             if !s.tables.is_empty() {
@@ -444,24 +427,31 @@ fn survival_cell(v: &crate::uncertainty::VariableDraws, test: Test) -> String {
 
 /// Per compared load variable, one row: how often each test's nominal significant clusters
 /// survive the draws (the counts by table and by source alone are in `uncertainty.json`).
-fn survival_table(h: &mut String, u: &crate::uncertainty::StudyDraws) {
-    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">RFT: nominal clusters, draws significant</th>\
-           <th class=\"l\">permutation: nominal clusters, draws significant</th></tr>\n";
-    for v in &u.variables {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
-            esc(&v.label),
-            esc(&survival_cell(v, Test::Rft)),
-            esc(&survival_cell(v, Test::Permutation))
-        );
+fn survival_table(u: &armdyn_study::uncertainty::StudyDraws) -> Markup {
+    html! {
+        table {
+            tr {
+                th class="l" { "variable" }
+                th class="l" { "RFT: nominal clusters, draws significant" }
+                th class="l" { "permutation: nominal clusters, draws significant" }
+            }
+            "\n"
+            @for v in &u.variables {
+                tr {
+                    td class="l" { (v.label) }
+                    td class="l" { (survival_cell(v, Test::Rft)) }
+                    td class="l" { (survival_cell(v, Test::Permutation)) }
+                }
+                "\n"
+            }
+        }
+        "\n"
     }
-    *h += "</table>\n";
 }
 
 /// The headline's robustness sentence for a variable: what the draws of the test the
 /// headline leads with say, then the other test's.
-fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
+fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<Markup> {
     let u = r.uncertainty.as_ref()?;
     let v = u.of(variable)?;
     let lead = r.spm_of(variable)?.headline.as_ref()?.lead;
@@ -473,15 +463,11 @@ fn robustness_sentence(r: &StudyResult, variable: &str) -> Option<String> {
         Test::Rft => "RFT",
         Test::Permutation => "permutation",
     };
-    Some(format!(
-        "<b>Robustness</b> over {} Monte Carlo draws of the inputs (<a href=\"#robustness\">details</a>): \
-         {} {}; {} {}.",
-        u.draws,
-        name(lead),
-        esc(&survival_cell(v, lead)),
-        name(other),
-        esc(&survival_cell(v, other))
-    ))
+    Some(html! {
+        b { "Robustness" } " over " (u.draws) " Monte Carlo draws of the inputs ("
+        a href="#robustness" { "details" } "): " (name(lead)) " " (survival_cell(v, lead)) "; "
+        (name(other)) " " (survival_cell(v, other)) "."
+    })
 }
 
 /// A p-value as spm1d's figures print it: `p = 0.029`, or `p < 0.001` below 0.0005.
@@ -500,7 +486,8 @@ pub(crate) fn spm1d_p(p: f64) -> String {
 /// prints it) beside the threshold it crossed; its significant clusters shaded.
 fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) -> Figure {
     use plotters::style::RGBColor;
-    let tested: Vec<&crate::study::SpmResult> = names.iter().filter_map(|n| r.spm_of(n)).collect();
+    let tested: Vec<&armdyn_study::study::SpmResult> =
+        names.iter().filter_map(|n| r.spm_of(n)).collect();
     let mut panels = Vec::new();
     for test in [Test::Rft, Test::Permutation] {
         for s in &tested {
@@ -609,7 +596,7 @@ fn spm_figure(r: &StudyResult, names: &[&str], title: &str, file: &'static str) 
                     .map(|c| {
                         format!(
                             "cluster {} ({}, {})",
-                            crate::headline::pct_range(c.start, c.end),
+                            armdyn_study::headline::pct_range(c.start, c.end),
                             if c.sign > 0 { "t > t*" } else { "t < −t*" },
                             spm1d_p(c.p)
                         )
@@ -678,12 +665,6 @@ const ABS_MOMENTS: [&str; 3] = [
 type DrawFn =
     fn(&armdyn::simulate::Simulation, &Path) -> Result<(), crate::plot::simulation::FigureError>;
 
-/// An output-folder error as a [`StudyError::Io`].
-pub(crate) fn output_error(e: armdyn::output::OutputError) -> StudyError {
-    let (path, source) = e.into_io();
-    StudyError::Io { path, source }
-}
-
 /// The files a study writes into its output folder (tables, SPM JSON, figures, report), for
 /// the guard that no output replaces an input.
 pub fn planned_outputs(out_dir: &Path) -> Vec<std::path::PathBuf> {
@@ -723,19 +704,68 @@ pub const FIGURE_FILES: [&str; 12] = [
     "mc_shoulder_moments.svg",
 ];
 
+/// Runs a study file; results go to the file's `out` directory (default `results` beside it).
+/// `progress(done, total)` is called as trials finish (from worker threads).
+pub fn run_study(
+    path: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, StudyError> {
+    let study = StudyFile::read(path)?;
+    let out = StudyFile::resolve(path, &study.out);
+    run_loaded(&study, path, &out, &trials_only(progress))
+}
+
+/// As [`run_study`], writing into `out_dir` instead of the study file's `out`.
+pub fn run_study_in(
+    path: &Path,
+    out_dir: &Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, StudyError> {
+    run_study_with(path, out_dir, &trials_only(progress))
+}
+
+/// As [`run_study_in`], reporting the permutation tests' progress too.
+pub fn run_study_with(
+    path: &Path,
+    out_dir: &Path,
+    progress: &Progress<'_>,
+) -> Result<StudyResult, StudyError> {
+    let study = StudyFile::read(path)?;
+    run_loaded(&study, path, out_dir, progress)
+}
+
+fn trials_only<'a>(trials: &'a (dyn Fn(usize, usize) + Sync)) -> Progress<'a> {
+    Progress {
+        trials,
+        relabelings: &|_, _| {},
+    }
+}
+
+/// Analyses the study ([`armdyn_study::analyse_study`]) and writes its outputs.
+fn run_loaded(
+    study: &StudyFile,
+    path: &Path,
+    out_dir: &Path,
+    progress: &Progress<'_>,
+) -> Result<StudyResult, StudyError> {
+    let mut result = armdyn_study::analyse_study(study, path, out_dir, progress)?;
+    write_all(&mut result)?;
+    Ok(result)
+}
+
 /// Writes the tables, figures and report of a study into `r.out_dir`: all of them into a fresh
 /// temporary folder inside it first ([`armdyn::output::StagingDir`]), moved into place once
 /// all are complete, so that a full disk or a kill leaves the previous complete result.
 pub(crate) fn write_all(r: &mut StudyResult) -> Result<(), StudyError> {
     let final_dir = r.out_dir.clone();
-    let stage = armdyn::output::StagingDir::new(&final_dir).map_err(output_error)?;
+    let stage = armdyn::output::StagingDir::new(&final_dir)?;
     r.out_dir = stage.path().to_path_buf();
     let written = write_staged(r, &final_dir);
     r.out_dir = final_dir;
     written?;
     r.files = r.files.iter().map(|f| stage.final_path(f)).collect();
     r.report = stage.final_path(&r.report);
-    stage.commit().map_err(output_error)?;
+    stage.commit()?;
     Ok(())
 }
 
@@ -751,8 +781,8 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
     write_tables(r)?;
     let (forces, moments) = (r.curves.forces(), r.curves.moments());
     let (force_t, moment_t) = match r.curves {
-        crate::variables::Curves::Signed => ("Shoulder net force", "Shoulder net moment"),
-        crate::variables::Curves::Magnitude => (
+        armdyn_study::variables::Curves::Signed => ("Shoulder net force", "Shoulder net moment"),
+        armdyn_study::variables::Curves::Magnitude => (
             "Absolute shoulder net force",
             "Absolute shoulder net moment",
         ),
@@ -884,263 +914,273 @@ fn write_staged(r: &mut StudyResult, final_dir: &Path) -> Result<(), StudyError>
 
 /// The SPM section of a comparison of two groups: method, both tests' verdicts per variable,
 /// the table (each cluster's p beside its test's t*) and the SPM figures.
-fn spm_section(h: &mut String, r: &StudyResult, figs: &[Figure]) {
+fn spm_section(r: &StudyResult, figs: &[Figure]) -> Markup {
     let (ga, gb) = (&r.groups[0], &r.groups[1]);
     let perm = r.spm.iter().find_map(|s| s.permutation.as_ref());
-    let _ = writeln!(
-        h,
-        "<p>Two-sample SPM{{t}} (equal variances) over the subjects' mean curves, t = {} − {}, \
-     α = {} two-tailed. The critical threshold t* and the cluster p-values come from random \
-     field theory (1-D t field, smoothness estimated from the residuals). A non-parametric \
-     permutation SPM{{t}} (maximum |t| distribution; clusters scored by their {}) is the \
-     cross-check.</p>",
-        esc(&gb.name),
-        esc(&ga.name),
-        r.alpha,
-        match r.cluster_metric {
-            armdyn_stats::ClusterMetric::Integral => "integral of |t| − t*, as spm1d's default",
-            armdyn_stats::ClusterMetric::Extent => "extent",
-            armdyn_stats::ClusterMetric::Height => "height (peak |t|)",
+    let metric = match r.cluster_metric {
+        armdyn_stats::ClusterMetric::Integral => "integral of |t| − t*, as spm1d's default",
+        armdyn_stats::ClusterMetric::Extent => "extent",
+        armdyn_stats::ClusterMetric::Height => "height (peak |t|)",
+    };
+    html! {
+        p {
+            "Two-sample SPM{t} (equal variances) over the subjects' mean curves, t = " (gb.name)
+            " − " (ga.name) ", α = " (r.alpha) " two-tailed. The critical threshold t* and the \
+             cluster p-values come from random field theory (1-D t field, smoothness estimated \
+             from the residuals). A non-parametric permutation SPM{t} (maximum |t| distribution; \
+             clusters scored by their " (metric) ") is the cross-check."
         }
-    );
-    if let Some(p) = perm {
-        let _ = writeln!(
-            h,
-            "<p class=\"note\">Permutation test: {} and {} subjects give C({}, {}) = {} relabelings; \
-         {} {} evaluated{}. The smallest p-value a permutation test can give here is <b>{:.4}</b>{}.</p>",
-            ga.subjects.len(),
-            gb.subjects.len(),
-            ga.subjects.len() + gb.subjects.len(),
-            gb.subjects.len(),
-            p.n_relabelings,
-            p.n_permutations,
-            if p.exact {
-                "(all of them, two-tailed: one per complementary pair when the groups are equal in size)"
-            } else {
+        "\n"
+        @if let Some(p) = perm {
+            (permutation_note(r, p))
+        }
+        // Both tests per variable in words; a disagreement is marked.
+        p {
+            "What the two tests say, per variable (a cluster is significant when its p < α; where \
+             the tests disagree, the more conservative leads):"
+        }
+        "\n"
+        ul class="verdicts" {
+            "\n"
+            @for s in &r.spm {
+                @if let Some(v) = &s.headline {
+                    @let disagree = s.verdict == Some(armdyn_study::verdict::Verdict::TestsDisagree)
+                        || (s.verdict.is_none() && v.agreement.disagree());
+                    li class=[disagree.then_some("disagree")] { b { (s.label) } ": " (v.text) }
+                    "\n"
+                }
+            }
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "variable" }
+                th { "FWHM (%)" }
+                th { "RFT t*" }
+                th class="l" { "RFT clusters (p)" }
+                th { "permutation t*" }
+                th class="l" { "permutation clusters (p)" }
+                th { "max |t|" }
+                th { "permutation p of max |t|" }
+                th { "largest difference of means (95 % CI)" }
+                th { "Hedges' g" }
+            }
+            "\n"
+            @for s in &r.spm {
+                (spm_row(s))
+            }
+        }
+        "\n"
+        (figures_html(
+            figs,
+            &["spm_shoulder_forces.svg", "spm_shoulder_angles.svg", "spm_shoulder_moments.svg"],
+        ))
+    }
+}
+
+/// How far the permutation test can go with these groups: its relabelings and smallest p.
+fn permutation_note(r: &StudyResult, p: &armdyn_stats::PermutationSpmT) -> Markup {
+    let (na, nb) = (r.groups[0].subjects.len(), r.groups[1].subjects.len());
+    html! {
+        p class="note" {
+            "Permutation test: " (na) " and " (nb) " subjects give C(" (na + nb) ", " (nb) ") = "
+            (p.n_relabelings) " relabelings; " (p.n_permutations) " "
+            @if p.exact {
+                "(all of them, two-tailed: one per complementary pair when the groups are equal in \
+                 size)"
+            } @else {
                 "random relabelings"
-            },
-            if p.exact { "" } else { " (seeded)" },
-            p.min_p,
-            if p.min_p > r.alpha {
+            }
+            " evaluated" @if !p.exact { " (seeded)" }
+            ". The smallest p-value a permutation test can give here is "
+            b { (format!("{:.4}", p.min_p)) }
+            @if p.min_p > r.alpha {
                 " — larger than α: nothing can be significant by permutation"
-            } else {
+            } @else {
                 ": with so few subjects it cannot confirm an effect more strongly than that, \
-             whatever the data"
+                 whatever the data"
             }
-        );
-    }
-    // Both tests per variable in words; a disagreement is marked.
-    *h += "<p>What the two tests say, per variable (a cluster is significant when its p &lt; α; \
-       where the tests disagree, the more conservative leads):</p>\n<ul class=\"verdicts\">\n";
-    for s in &r.spm {
-        if let Some(v) = &s.headline {
-            let _ = writeln!(
-                h,
-                "<li{}><b>{}</b>: {}</li>",
-                if s.verdict == Some(crate::verdict::Verdict::TestsDisagree)
-                    || (s.verdict.is_none() && v.agreement.disagree())
-                {
-                    " class=\"disagree\""
-                } else {
-                    ""
-                },
-                esc(&s.label),
-                esc(&v.text)
-            );
+            "."
         }
+        "\n"
     }
-    *h += "</ul>\n";
-    *h += "<table><tr><th class=\"l\">variable</th><th>FWHM (%)</th><th>RFT t*</th><th class=\"l\">RFT clusters (p)</th>\
-      <th>permutation t*</th><th class=\"l\">permutation clusters (p)</th><th>max |t|</th>\
-      <th>permutation p of max |t|</th><th>largest difference of means (95 % CI)</th><th>Hedges' g</th></tr>\n";
-    for s in &r.spm {
-        let Some(rft) = &s.rft else {
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td colspan=\"9\" class=\"l\">not computed: {}</td></tr>",
-                esc(&s.label),
-                esc(s.error.as_deref().unwrap_or(""))
-            );
-            continue;
-        };
-        let cl = |c: &[armdyn_stats::Cluster], alpha: f64| -> String {
-            if c.is_empty() {
-                return "none".into();
+}
+
+/// A variable's row of the SPM table: both tests' thresholds and clusters, the largest |t|,
+/// and the effect's size.
+fn spm_row(s: &armdyn_study::study::SpmResult) -> Markup {
+    let Some(rft) = &s.rft else {
+        return html! {
+            tr {
+                td class="l" { (s.label) }
+                td colspan="9" class="l" { "not computed: " (s.error.as_deref().unwrap_or("")) }
             }
-            c.iter()
-                .map(|c| {
-                    format!(
-                        "<span class=\"{}\">{} (t {}, p {})</span>",
-                        if c.p < alpha { "sig" } else { "" },
-                        crate::headline::pct_range(c.start, c.end),
-                        if c.sign > 0 { "&gt; t*" } else { "&lt; −t*" },
-                        esc(&fmt_p(c.p))
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("<br>")
+            "\n"
         };
-        // The effect's size next to its significance: where |mean A − mean B| is largest.
-        let (diff, g) = s.effect.as_ref().map_or(("–".into(), "–".into()), |e| {
-            (
-                format!(
-                    "{} {} at {:.0} % ({} to {})",
-                    crate::verdict::sig3(e.difference),
-                    if e.unit == "Nm" { "N·m" } else { e.unit },
-                    e.at_pct,
-                    crate::verdict::sig3(e.ci95[0]),
-                    crate::verdict::sig3(e.ci95[1])
-                ),
-                fmt(e.hedges_g, 2),
-            )
-        });
-        let maxt = rft
-            .t
-            .iter()
-            .copied()
-            .filter(|x| x.is_finite())
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&s.label),
-            fmt(rft.fwhm, 1),
-            fmt(rft.t_critical, 3),
-            cl(&rft.clusters, rft.alpha),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| fmt(p.t_critical, 3)),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| cl(&p.clusters, p.alpha)),
-            fmt(maxt, 2),
-            s.permutation
-                .as_ref()
-                .map_or("–".into(), |p| fmt(p.p_max, 4)),
-            esc(&diff),
-            g
-        );
-    }
-    *h += "</table>\n";
-    for f in [
-        "spm_shoulder_forces.svg",
-        "spm_shoulder_angles.svg",
-        "spm_shoulder_moments.svg",
-    ] {
-        if let Some(f) = find(figs, f) {
-            *h += &figure_html(f);
+    };
+    let clusters = |c: &[armdyn_stats::Cluster], alpha: f64| -> Markup {
+        html! {
+            @if c.is_empty() { "none" }
+            @for (i, c) in c.iter().enumerate() {
+                @if i > 0 { br; }
+                span class=(if c.p < alpha { "sig" } else { "" }) {
+                    (armdyn_study::headline::pct_range(c.start, c.end))
+                    " (t " (if c.sign > 0 { "> t*" } else { "< −t*" }) ", p " (fmt_p(c.p)) ")"
+                }
+            }
         }
+    };
+    // The effect's size next to its significance: where |mean A − mean B| is largest.
+    let (diff, g) = s.effect.as_ref().map_or(("–".into(), "–".into()), |e| {
+        (
+            format!(
+                "{} {} at {:.0} % ({} to {})",
+                armdyn_study::verdict::sig3(e.difference),
+                if e.unit == "Nm" { "N·m" } else { e.unit },
+                e.at_pct,
+                armdyn_study::verdict::sig3(e.ci95[0]),
+                armdyn_study::verdict::sig3(e.ci95[1])
+            ),
+            fmt(e.hedges_g, 2),
+        )
+    });
+    let maxt = rft
+        .t
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let perm = s.permutation.as_ref();
+    html! {
+        tr {
+            td class="l" { (s.label) }
+            td { (fmt(rft.fwhm, 1)) }
+            td { (fmt(rft.t_critical, 3)) }
+            td class="l" { (clusters(&rft.clusters, rft.alpha)) }
+            td { (perm.map_or("–".into(), |p| fmt(p.t_critical, 3))) }
+            td class="l" {
+                @match perm {
+                    Some(p) => { (clusters(&p.clusters, p.alpha)) }
+                    None => { "–" }
+                }
+            }
+            td { (fmt(maxt, 2)) }
+            td { (perm.map_or("–".into(), |p| fmt(p.p_max, 4))) }
+            td { (diff) }
+            td { (g) }
+        }
+        "\n"
     }
 }
 
 /// The verdicts, one row per variable: role, verdict, the effect with its CI, both tests' p
 /// (Holm-corrected for secondary variables), and how many tests were run.
-fn verdict_table(h: &mut String, r: &StudyResult) {
+fn verdict_table(r: &StudyResult) -> Markup {
     let n = r.spm.len();
     let mm = &r.min_meaningful;
-    let _ = writeln!(
-        h,
-        "<p id=\"verdicts\">Verdicts (<code>spm.json</code>: <code>verdict</code>, <code>effect</code>): \
-         <i>difference</i> when both tests are significant and the largest difference of the group \
-         means exceeds the minimal meaningful difference ({} deg for angles, {} N for forces, {} N·m \
-         for moments); <i>below the meaningful difference</i> when a test is significant but the \
-         difference is no larger; <i>tests disagree</i> when only one test is significant; \
-         <i>no difference</i> when neither is. The 95 % CI is t-based (pooled SD) at the node of the \
-         largest difference; it does not allow for that node having been chosen. {}</p>",
-        mm.angle_deg,
-        mm.force_n,
-        mm.moment_nm,
-        match &r.primary {
-            Some(p) => format!(
-                "Primary outcome: <b>{}</b>, tested at α = {}; the other {} variables are \
-                 secondary, each test's p Holm-corrected over them.",
-                esc(&r
-                    .spm
-                    .iter()
-                    .find(|s| &s.variable == p)
-                    .map_or(p.clone(), |s| s.label.clone())),
-                r.alpha,
-                n.saturating_sub(1)
-            ),
-            None => format!(
-                "<b>No primary outcome is named</b> (<code>primary</code> in the study file): {n} \
-                 variables are each tested twice at α = {} without correction, so about {:.1} \
-                 significant results are expected by chance alone if nothing differs.",
-                r.alpha,
-                2.0 * n as f64 * r.alpha
-            ),
-        }
-    );
-    *h += "<table><tr><th class=\"l\">variable</th><th class=\"l\">role</th><th class=\"l\">verdict</th>\
-           <th class=\"l\">largest difference of means (95 % CI; Hedges' g)</th><th>meaningful</th>\
-           <th>RFT p</th><th>permutation p</th></tr>\n";
-    for s in &r.spm {
-        let verdict = s.verdict.map_or("not computed", |v| v.name());
-        let style = match s.verdict {
-            Some(crate::verdict::Verdict::Difference) => " style=\"background:#e8f5e9\"",
-            Some(crate::verdict::Verdict::TestsDisagree) => " style=\"background:#fff4e5\"",
-            Some(crate::verdict::Verdict::BelowMeaningful) => " style=\"background:#f3f3f3\"",
-            _ => "",
-        };
-        let role = match s.role {
-            crate::verdict::Role::Primary => "primary",
-            crate::verdict::Role::Secondary => "secondary (Holm)",
-            crate::verdict::Role::Uncorrected => "uncorrected",
-        };
-        let ps = |p: Option<f64>, adj: Option<f64>| match (p, adj) {
-            (Some(p), Some(a)) => format!(
-                "{} (raw {})",
-                esc(fmt_p(a).trim_start_matches("= ")),
-                esc(fmt_p(p).trim_start_matches("= "))
-            ),
-            (Some(p), None) => esc(fmt_p(p).trim_start_matches("= ")),
-            _ => "–".into(),
-        };
-        let none = (
-            s.rft.as_ref().is_some_and(|t| t.clusters.is_empty()),
-            s.permutation
-                .as_ref()
-                .is_some_and(|t| t.clusters.is_empty()),
-        );
-        let ps = |p: Option<f64>, adj: Option<f64>, none: bool| {
-            if none {
-                "no cluster".to_string()
-            } else {
-                ps(p, adj)
+    html! {
+        p id="verdicts" {
+            "Verdicts (" code { "spm.json" } ": " code { "verdict" } ", " code { "effect" } "): "
+            i { "difference" }
+            " when both tests are significant and the largest difference of the group means \
+             exceeds the minimal meaningful difference (" (mm.angle_deg) " deg for angles, "
+            (mm.force_n) " N for forces, " (mm.moment_nm) " N·m for moments); "
+            i { "below the meaningful difference" }
+            " when a test is significant but the difference is no larger; "
+            i { "tests disagree" } " when only one test is significant; "
+            i { "no difference" }
+            " when neither is. The 95 % CI is t-based (pooled SD) at the node of the largest \
+             difference; it does not allow for that node having been chosen. "
+            @match &r.primary {
+                Some(p) => {
+                    "Primary outcome: "
+                    b {
+                        (r.spm.iter().find(|s| &s.variable == p).map_or(p.as_str(), |s| &s.label))
+                    }
+                    ", tested at α = " (r.alpha) "; the other " (n.saturating_sub(1))
+                    " variables are secondary, each test's p Holm-corrected over them."
+                }
+                None => {
+                    b { "No primary outcome is named" } " (" code { "primary" }
+                    " in the study file): " (n) " variables are each tested twice at α = "
+                    (r.alpha) " without correction, so about "
+                    (format!("{:.1}", 2.0 * n as f64 * r.alpha))
+                    " significant results are expected by chance alone if nothing differs."
+                }
             }
-        };
-        let raw = s.p.unwrap_or(crate::verdict::TestP {
-            rft: None,
-            permutation: None,
-        });
-        let adj = s.p_holm;
-        let _ = writeln!(
-            h,
-            "<tr{style}><td class=\"l\">{}</td><td class=\"l\">{role}</td><td class=\"l\"><b>{verdict}</b></td>\
-             <td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&s.label),
-            s.effect.as_ref().map_or("–".into(), |e| esc(&e.text())),
-            s.effect.as_ref().map_or("–".into(), |e| format!(
-                "{} (&gt; {} {})",
-                if e.meaningful { "yes" } else { "no" },
-                e.min_meaningful,
-                if e.unit == "Nm" { "N·m" } else { e.unit }
-            )),
-            ps(raw.rft, adj.and_then(|a| a.rft), none.0),
-            ps(raw.permutation, adj.and_then(|a| a.permutation), none.1),
-        );
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "variable" }
+                th class="l" { "role" }
+                th class="l" { "verdict" }
+                th class="l" { "largest difference of means (95 % CI; Hedges' g)" }
+                th { "meaningful" }
+                th { "RFT p" }
+                th { "permutation p" }
+            }
+            "\n"
+            @for s in &r.spm {
+                (verdict_row(s))
+            }
+        }
+        "\n"
     }
-    *h += "</table>\n";
 }
 
-/// A p-value for display: `= 0.0123` or `< 0.0001`.
-pub(crate) fn fmt_p(p: f64) -> String {
-    if !p.is_finite() {
-        "–".into()
-    } else if p < 1e-4 {
-        "< 0.0001".into()
-    } else {
-        format!("= {p:.4}")
+/// A variable's row of the verdicts: role, verdict, effect, and both tests' p (Holm-corrected
+/// beside the raw p for a secondary variable).
+fn verdict_row(s: &armdyn_study::study::SpmResult) -> Markup {
+    use armdyn_study::verdict::{Role, TestP, Verdict};
+    let style = match s.verdict {
+        Some(Verdict::Difference) => Some("background:#e8f5e9"),
+        Some(Verdict::TestsDisagree) => Some("background:#fff4e5"),
+        Some(Verdict::BelowMeaningful) => Some("background:#f3f3f3"),
+        _ => None,
+    };
+    let role = match s.role {
+        Role::Primary => "primary",
+        Role::Secondary => "secondary (Holm)",
+        Role::Uncorrected => "uncorrected",
+    };
+    let bare = |p: f64| fmt_p(p).trim_start_matches("= ").to_string();
+    // A test's p, or that it found no cluster.
+    let ps = |p: Option<f64>, adj: Option<f64>, none: bool| match (p, adj) {
+        _ if none => "no cluster".to_string(),
+        (Some(p), Some(a)) => format!("{} (raw {})", bare(a), bare(p)),
+        (Some(p), None) => bare(p),
+        _ => "–".into(),
+    };
+    let raw = s.p.unwrap_or(TestP {
+        rft: None,
+        permutation: None,
+    });
+    let adj = s.p_holm;
+    let rft_none = s.rft.as_ref().is_some_and(|t| t.clusters.is_empty());
+    let perm_none = s
+        .permutation
+        .as_ref()
+        .is_some_and(|t| t.clusters.is_empty());
+    html! {
+        tr style=[style] {
+            td class="l" { (s.label) }
+            td class="l" { (role) }
+            td class="l" { b { (s.verdict.map_or("not computed", |v| v.name())) } }
+            td class="l" { (s.effect.as_ref().map_or("–".into(), |e| e.text())) }
+            td {
+                @match &s.effect {
+                    Some(e) => {
+                        (if e.meaningful { "yes" } else { "no" }) " (> " (e.min_meaningful) " "
+                        (if e.unit == "Nm" { "N·m" } else { e.unit }) ")"
+                    }
+                    None => { "–" }
+                }
+            }
+            td { (ps(raw.rft, adj.and_then(|a| a.rft), rft_none)) }
+            td { (ps(raw.permutation, adj.and_then(|a| a.permutation), perm_none)) }
+        }
+        "\n"
     }
 }
 
@@ -1152,13 +1192,14 @@ fn fmt(v: f64, d: usize) -> String {
     }
 }
 
-fn figure_html(f: &Figure) -> String {
-    format!(
-        "<figure>{}<figcaption>{} <span class=\"file\">(figures/{})</span></figcaption></figure>\n",
-        f.svg,
-        esc(&f.caption),
-        esc(f.file)
-    )
+fn figure_html(f: &Figure) -> Markup {
+    html! {
+        figure {
+            (PreEscaped(&f.svg))
+            figcaption { (f.caption) " " span class="file" { "(figures/" (f.file) ")" } }
+        }
+        "\n"
+    }
 }
 
 fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
@@ -1166,13 +1207,75 @@ fn find<'a>(figs: &'a [Figure], file: &str) -> Option<&'a Figure> {
 }
 
 fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
-    let title = esc(&r.title);
-    let mut h = crate::page::head(&title, "", crate::page::Three::Inline, "loading");
+    let body = html! {
+        (intro_html(r, final_dir))
+        @if let Some(v) = r.variable("shoulder_force_fe_abs_N") {
+            (headline_html(r, v))
+        }
+        @if r.no_test.is_none() && !r.spm.is_empty() {
+            (verdict_table(r))
+        }
+        (contents_html())
+        (view_section(r))
+        (subjects_html(r))
+        h2 id="fig5" {
+            "Shoulder angles and forces per subject (Figures 5 and 6 of the original study)"
+        }
+        "\n"
+        (figures_html(figs, &["fig5_shoulder_angles.svg", "fig6_shoulder_forces.svg"]))
+        h2 id="groups" { "Group curves" }
+        "\n"
+        (figures_html(
+            figs,
+            &["group_shoulder_angles.svg", "group_shoulder_forces.svg", "group_shoulder_moments.svg"],
+        ))
+        h2 id="spm" { "Statistical parametric mapping" }
+        "\n"
+        @if let Some(why) = &r.no_test {
+            p class="note" {
+                b { "No statistical test." } " " (why)
+                ". The figures above show the curves and mean ± SD only."
+            }
+            "\n"
+        } @else {
+            (spm_section(r, figs))
+        }
+        (uncertainty_section(r, figs))
+        (peaks_html(r))
+        h2 id="simulation" { "The simulation of the original study (Figures 3 and 4)" }
+        "\n"
+        p {
+            "The model the study's finding rests on: the same movement at increasing internal \
+             rotation of the humerus turns the shoulder force in the humeral frame from the \
+             ab/adduction axis toward the flexion/extension axis ("
+            code { "armdyn simulate" } " defaults)."
+        }
+        "\n"
+        (figures_html(figs, &["figure3_simulation.svg", "figure4_force_direction.svg"]))
+        (warnings_html(&r.warnings))
+        (files_html(r))
+    };
+    crate::page::document(
+        &r.title,
+        "",
+        crate::page::Three::Inline,
+        "loading",
+        body,
+        html! {
+            "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
+             Copyright © 2010-2024 three.js authors), embedded in this page."
+        },
+    )
+}
+
+/// The report's title and what the study is: its file, subjects, trials and repetitions, and
+/// the conventions of its loads and angles.
+fn intro_html(r: &StudyResult, final_dir: &Path) -> Markup {
     let trials: usize = r.subjects.iter().map(|s| s.trials.len()).sum();
     let groups: Vec<String> = r
         .groups
         .iter()
-        .map(|g| format!("{} {}", g.subjects.len(), esc(&g.name)))
+        .map(|g| format!("{} {}", g.subjects.len(), g.name))
         .collect();
     // The study file as the reader finds it: relative to this report's folder when inside it.
     let study_file = r
@@ -1181,203 +1284,210 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
         .unwrap_or(&r.study_file)
         .display()
         .to_string();
-    let _ = writeln!(
-        h,
-        "<h1>{title}</h1>\n<p>Study file <code>{}</code>: {} subject{} ({}), {} trial{}, \
-         {} repetitions, each time-normalised to 0–100 % ({NODES} nodes). Net joint loads are the \
-         loads exerted by the distal chain on the proximal segment, in the distal segment's \
-         anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial rotation). \
-         Angles are positive for flexion, adduction and internal rotation (ISB, right arm and \
-         mirrored left arm).</p>",
-        esc(&study_file),
-        r.subjects.len(),
-        if r.subjects.len() == 1 { "" } else { "s" },
-        groups.join(", "),
-        trials,
-        if trials == 1 { "" } else { "s" },
-        r.repetition_count()
-    );
-    // Key finding box: the peaks, then both tests' verdicts (the more conservative first).
-    if let Some(v) = r.variable("shoulder_force_fe_abs_N") {
-        let peaks: Vec<String> = r
-            .groups
-            .iter()
-            .map(|g| {
-                if g.subjects.len() == 1 {
-                    format!(
-                        "{} {} N (one subject)",
-                        esc(&g.name),
-                        fmt(g.peak_abs_mean[v], 2)
-                    )
-                } else {
-                    format!(
-                        "{} {} ± {} N",
-                        esc(&g.name),
-                        fmt(g.peak_abs_mean[v], 2),
-                        fmt(g.peak_abs_sd[v], 2)
-                    )
-                }
-            })
-            .collect();
-        // The headline speaks of the primary outcome when the study names one.
-        let lead_fe = r.curves.forces()[0];
-        let lead_var = r.primary.as_deref().unwrap_or(lead_fe);
-        let verdict = match (&r.no_test, r.spm_of(lead_var)) {
-            (Some(why), _) => format!("No statistical test: {}.", esc(why)),
-            (None, Some(s)) => {
-                let h = s
-                    .headline
-                    .clone()
-                    .unwrap_or_else(|| crate::headline::headline(s));
-                // The opening sentence in bold; the detail (thresholds, clusters) after, and
-                // how far the permutation test can go with so few subjects.
-                let floor = s
-                    .permutation
-                    .as_ref()
-                    .filter(|p| p.min_p >= 0.5 * p.alpha)
-                    .map_or(String::new(), |p| {
-                        format!(
-                            " With {} relabelings the permutation test cannot give a p below \
-                             {:.4}.",
-                            p.n_permutations, p.min_p
-                        )
-                    });
-                let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
-                let of = if lead_var == lead_fe {
-                    match (r.curves, sense) {
-                        (crate::variables::Curves::Signed, Some(p)) => {
-                            format!(" of the signed F_fe (+ {p})")
-                        }
-                        _ => String::new(),
-                    }
-                } else {
-                    format!(" of the primary outcome, {},", esc(&s.label))
-                };
-                // The verdict only: each test's threshold and clusters are in the SPM section.
+    let plural = |n: usize| if n == 1 { "" } else { "s" };
+    html! {
+        h1 { (r.title) }
+        "\n"
+        p {
+            "Study file " code { (study_file) } ": " (r.subjects.len()) " subject"
+            (plural(r.subjects.len())) " (" (groups.join(", ")) "), " (trials) " trial"
+            (plural(trials)) ", " (r.repetition_count())
+            " repetitions, each time-normalised to 0–100 % (" (NODES) " nodes). Net joint loads \
+             are the loads exerted by the distal chain on the proximal segment, in the distal \
+             segment's anatomical axes (fe = flexion/extension, aa = ab/adduction, rot = axial \
+             rotation). Angles are positive for flexion, adduction and internal rotation (ISB, \
+             right arm and mirrored left arm)."
+        }
+        "\n"
+    }
+}
+
+/// The key finding box: the groups' peak shoulder |F_fe| (variable `v`), then the verdict of
+/// both tests on the primary outcome (or F_fe), the more conservative first, and how robust
+/// it is to the inputs.
+fn headline_html(r: &StudyResult, v: usize) -> Markup {
+    let peaks: Vec<String> = r
+        .groups
+        .iter()
+        .map(|g| {
+            if g.subjects.len() == 1 {
+                format!("{} {} N (one subject)", g.name, fmt(g.peak_abs_mean[v], 2))
+            } else {
                 format!(
-                    "SPM{{t}}{of} ({} − {}), α = {}: <b>{}</b> (<a href=\"#spm\">both \
-                     tests</a>).{floor}",
-                    esc(&s.group_a),
-                    esc(&s.group_b),
-                    r.alpha,
-                    esc(h.summary.trim_end_matches('.')),
+                    "{} {} ± {} N",
+                    g.name,
+                    fmt(g.peak_abs_mean[v], 2),
+                    fmt(g.peak_abs_sd[v], 2)
                 )
             }
-            (None, None) => String::new(),
-        };
-        let robust = robustness_sentence(r, lead_var).map_or(String::new(), |s| format!(" {s}"));
-        let _ = writeln!(
-            h,
-            "<p class=\"note\" id=\"headline\"><b>Shoulder |F_fe|</b> (force along the humeral \
-             flexion/extension axis), peak per repetition, mean ± SD over subjects: {}. {}{robust}</p>",
-            peaks.join(", "),
-            verdict
-        );
+        })
+        .collect();
+    // The headline speaks of the primary outcome when the study names one.
+    let lead_fe = r.curves.forces()[0];
+    let lead_var = r.primary.as_deref().unwrap_or(lead_fe);
+    html! {
+        p class="note" id="headline" {
+            b { "Shoulder |F_fe|" }
+            " (force along the humeral flexion/extension axis), peak per repetition, mean ± SD \
+             over subjects: " (peaks.join(", ")) ". "
+            @match (&r.no_test, r.spm_of(lead_var)) {
+                (Some(why), _) => { "No statistical test: " (why) "." }
+                (None, Some(s)) => { (spm_verdict(r, s, lead_var, lead_var == lead_fe)) }
+                (None, None) => {}
+            }
+            @if let Some(s) = robustness_sentence(r, lead_var) {
+                " " (s)
+            }
+        }
+        "\n"
     }
-    if r.no_test.is_none() && !r.spm.is_empty() {
-        verdict_table(&mut h, r);
-    }
-    h += "<nav>Contents: <a href=\"#view3d\">3-D view</a> · <a href=\"#subjects\">subjects</a> · <a href=\"#fig5\">Figures 5–6</a> · \
-          <a href=\"#groups\">group curves</a> · <a href=\"#spm\">SPM</a> · <a href=\"#robustness\">robustness</a> · <a href=\"#peaks\">peaks</a> · \
-          <a href=\"#simulation\">simulation (Figures 3–4)</a> · \
-          <a href=\"#warnings\">warnings</a> · <a href=\"#files\">files</a></nav>\n";
+}
 
-    // 3-D view.
-    h += "<h2 id=\"view3d\">3-D view: segments and the shoulder force</h2>\n\
-          <p>One trial per group (the first trial of each group's first subject), lab frame, side by side. \
-          Grey: thorax and shoulder girdle; coloured: upper arm, forearm, hand. At the shoulder: the humeral \
-          X axis (anterior, red) and Z axis (lateral = flexion/extension axis, dark blue); the shoulder net \
-          force (black) and its component along Z, F_fe (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame.</p>\n\
-          ";
-    let mut legend = String::new();
-    for (g, gr) in r.groups.iter().enumerate() {
-        let c = group_colour(g);
-        let _ = write!(
-            legend,
-            "<span class=\"swatch\" aria-hidden=\"true\" style=\"background:rgb({},{},{})\"></span>{}",
-            c.0,
-            c.1,
-            c.2,
-            esc(&gr.name)
-        );
-    }
-    h += &crate::page::view_html(&legend, &r.view, 0.0, &view_json(&r.view, None));
-
-    // Subjects.
-    h += "<h2 id=\"subjects\">Subjects</h2>\n<table><tr><th class=\"l\">subject</th><th class=\"l\">group</th>\
-          <th>arm</th><th>mass (kg)</th><th>height (m)</th><th>trials</th><th>repetitions</th>\
-          <th>peak |F_fe| (N)</th><th>peak |F_aa| (N)</th><th>peak |F_rot| (N)</th><th>mean rot angle (deg)</th></tr>\n";
-    let vi = |n: &str| r.variable(n);
-    for s in &r.subjects {
-        let peak = |n: &str| vi(n).map_or("–".into(), |v| fmt(s.peak_abs[v], 2));
-        let rot = vi("shoulder_angle_rot_deg").map_or(f64::NAN, |v| {
-            let c: Vec<f64> = s.mean[v]
-                .iter()
-                .copied()
-                .filter(|x| x.is_finite())
-                .collect();
-            c.iter().sum::<f64>() / c.len().max(1) as f64
+/// The headline's verdict of the tests on `lead_var`, `s` (`fe`: the shoulder F_fe, else the
+/// primary outcome): its opening sentence in bold, and how far the permutation test can go with so
+/// few subjects. Each test's threshold and clusters are in the SPM section.
+fn spm_verdict(
+    r: &StudyResult,
+    s: &armdyn_study::study::SpmResult,
+    lead_var: &str,
+    fe: bool,
+) -> Markup {
+    let h = s
+        .headline
+        .clone()
+        .unwrap_or_else(|| armdyn_study::headline::headline(s));
+    let floor = s
+        .permutation
+        .as_ref()
+        .filter(|p| p.min_p >= 0.5 * p.alpha)
+        .map(|p| {
+            format!(
+                " With {} relabelings the permutation test cannot give a p below {:.4}.",
+                p.n_permutations, p.min_p
+            )
         });
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&s.id),
-            esc(&r.groups[s.group].name),
-            s.side,
-            fmt(s.mass_kg, 1),
-            fmt(s.height_m, 2),
-            s.trials.len(),
-            s.repetitions.len(),
-            peak("shoulder_force_fe_abs_N"),
-            peak("shoulder_force_aa_abs_N"),
-            peak("shoulder_force_rot_abs_N"),
-            fmt(rot, 1)
-        );
+    let sense = r.variable(lead_var).and_then(|v| r.variables[v].positive());
+    let of = match (fe, r.curves, sense) {
+        (true, armdyn_study::variables::Curves::Signed, Some(p)) => {
+            format!(" of the signed F_fe (+ {p})")
+        }
+        (true, ..) => String::new(),
+        (false, ..) => format!(" of the primary outcome, {},", s.label),
+    };
+    html! {
+        "SPM{t}" (of) " (" (s.group_a) " − " (s.group_b) "), α = " (r.alpha) ": "
+        b { (h.summary.trim_end_matches('.')) }
+        " (" a href="#spm" { "both tests" } ")." (floor.unwrap_or_default())
     }
-    h += "</table>\n";
+}
 
-    h += "<h2 id=\"fig5\">Shoulder angles and forces per subject (Figures 5 and 6 of the original study)</h2>\n";
-    for f in ["fig5_shoulder_angles.svg", "fig6_shoulder_forces.svg"] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
+/// The report's contents.
+fn contents_html() -> Markup {
+    const CONTENTS: [(&str, &str); 10] = [
+        ("view3d", "3-D view"),
+        ("subjects", "subjects"),
+        ("fig5", "Figures 5–6"),
+        ("groups", "group curves"),
+        ("spm", "SPM"),
+        ("robustness", "robustness"),
+        ("peaks", "peaks"),
+        ("simulation", "simulation (Figures 3–4)"),
+        ("warnings", "warnings"),
+        ("files", "files"),
+    ];
+    html! {
+        nav {
+            "Contents: "
+            @for (i, (id, text)) in CONTENTS.iter().enumerate() {
+                @if i > 0 { " · " }
+                a href=(format!("#{id}")) { (text) }
+            }
+        }
+        "\n"
+    }
+}
+
+/// The 3-D view of one trial per group, with the groups' colours as its legend.
+fn view_section(r: &StudyResult) -> Markup {
+    let legend = html! {
+        @for (g, gr) in r.groups.iter().enumerate() {
+            @let c = group_colour(g);
+            span class="swatch" aria-hidden="true"
+                style=(format!("background:rgb({},{},{})", c.0, c.1, c.2)) {}
+            (gr.name)
+        }
+    };
+    html! {
+        h2 id="view3d" { "3-D view: segments and the shoulder force" }
+        "\n"
+        p {
+            "One trial per group (the first trial of each group's first subject), lab frame, side \
+             by side. Grey: thorax and shoulder girdle; coloured: upper arm, forearm, hand. At the \
+             shoulder: the humeral X axis (anterior, red) and Z axis (lateral = flexion/extension \
+             axis, dark blue); the shoulder net force (black) and its component along Z, F_fe \
+             (magenta), 30 mm per N. Play runs the trial in real time; the slider picks a frame."
+        }
+        "\n"
+        (crate::page::view_html(legend, &r.view, 0.0, &view_json(&r.view, None)))
+    }
+}
+
+/// One row per subject: group, arm, anthropometry, trials, repetitions, peaks.
+fn subjects_html(r: &StudyResult) -> Markup {
+    let vi = |n: &str| r.variable(n);
+    html! {
+        h2 id="subjects" { "Subjects" }
+        "\n"
+        table {
+            tr {
+                th class="l" { "subject" }
+                th class="l" { "group" }
+                @for c in [
+                    "arm", "mass (kg)", "height (m)", "trials", "repetitions", "peak |F_fe| (N)",
+                    "peak |F_aa| (N)", "peak |F_rot| (N)", "mean rot angle (deg)",
+                ] {
+                    th { (c) }
+                }
+            }
+            "\n"
+            @for s in &r.subjects {
+                @let peak = |n: &str| vi(n).map_or("–".into(), |v| fmt(s.peak_abs[v], 2));
+                @let rot = vi("shoulder_angle_rot_deg").map_or(f64::NAN, |v| {
+                    let c: Vec<f64> = s.mean[v].iter().copied().filter(|x| x.is_finite()).collect();
+                    c.iter().sum::<f64>() / c.len().max(1) as f64
+                });
+                tr {
+                    td class="l" { (s.id) }
+                    td class="l" { (r.groups[s.group].name) }
+                    td { (s.side.to_string()) }
+                    td { (fmt(s.mass_kg, 1)) }
+                    td { (fmt(s.height_m, 2)) }
+                    td { (s.trials.len()) }
+                    td { (s.repetitions.len()) }
+                    td { (peak("shoulder_force_fe_abs_N")) }
+                    td { (peak("shoulder_force_aa_abs_N")) }
+                    td { (peak("shoulder_force_rot_abs_N")) }
+                    td { (fmt(rot, 1)) }
+                }
+                "\n"
+            }
+        }
+        "\n"
+    }
+}
+
+/// The figures named `files`, in that order, of those drawn.
+fn figures_html(figs: &[Figure], files: &[&str]) -> Markup {
+    html! {
+        @for f in files.iter().filter_map(|f| find(figs, f)) {
+            (figure_html(f))
         }
     }
-    h += "<h2 id=\"groups\">Group curves</h2>\n";
-    for f in [
-        "group_shoulder_angles.svg",
-        "group_shoulder_forces.svg",
-        "group_shoulder_moments.svg",
-    ] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
-        }
-    }
+}
 
-    // SPM.
-    h += "<h2 id=\"spm\">Statistical parametric mapping</h2>\n";
-    if let Some(why) = &r.no_test {
-        let _ = writeln!(
-            h,
-            "<p class=\"note\"><b>No statistical test.</b> {}. The figures above show the \
-             curves and mean ± SD only.</p>",
-            esc(why)
-        );
-    } else {
-        spm_section(&mut h, r, figs);
-    }
-    uncertainty_section(&mut h, r, figs);
-
-    // Peaks.
-    h += "<h2 id=\"peaks\">Peaks</h2>\n<p>Per repetition the largest magnitude of each variable; \
-          averaged per subject, then mean ± SD over the subjects of each group \
-          (all variables in <code>peak_summary.csv</code>, every repetition in <code>peaks.csv</code>).</p>\n";
-    h += "<table><tr><th class=\"l\">variable</th>";
-    for g in &r.groups {
-        let _ = write!(h, "<th>{}</th>", esc(&g.name));
-    }
-    h += "</tr>\n";
-    for n in ANGLES
+/// The peaks table: per variable, each group's mean ± SD of the subjects' peaks.
+fn peaks_html(r: &StudyResult) -> Markup {
+    let shown = ANGLES
         .iter()
         .chain(&ABS_FORCES)
         .chain(&ABS_MOMENTS)
@@ -1385,78 +1495,86 @@ fn html(r: &StudyResult, figs: &[Figure], final_dir: &Path) -> String {
             "elbow_force_fe_abs_N",
             "elbow_moment_fe_abs_Nm",
             "wrist_force_fe_abs_N",
-        ])
-    {
-        if let Some(v) = vi(n) {
-            let _ = write!(
-                h,
-                "<tr><td class=\"l\">{}</td>",
-                esc(&r.variables[v]
-                    .label()
-                    .replace(" angle (deg)", " |angle| (deg)"))
-            );
-            for g in &r.groups {
-                // One subject: no SD between subjects.
-                if g.subjects.len() == 1 {
-                    let _ = write!(h, "<td>{}</td>", fmt(g.peak_abs_mean[v], 2));
-                } else {
-                    let _ = write!(
-                        h,
-                        "<td>{} ± {}</td>",
-                        fmt(g.peak_abs_mean[v], 2),
-                        fmt(g.peak_abs_sd[v], 2)
-                    );
+        ]);
+    html! {
+        h2 id="peaks" { "Peaks" }
+        "\n"
+        p {
+            "Per repetition the largest magnitude of each variable; averaged per subject, then \
+             mean ± SD over the subjects of each group (all variables in "
+            code { "peak_summary.csv" } ", every repetition in " code { "peaks.csv" } ")."
+        }
+        "\n"
+        table {
+            tr {
+                th class="l" { "variable" }
+                @for g in &r.groups {
+                    th { (g.name) }
                 }
             }
-            h += "</tr>\n";
+            "\n"
+            @for v in shown.filter_map(|n| r.variable(n)) {
+                tr {
+                    td class="l" {
+                        (r.variables[v].label().replace(" angle (deg)", " |angle| (deg)"))
+                    }
+                    @for g in &r.groups {
+                        // One subject: no SD between subjects.
+                        @if g.subjects.len() == 1 {
+                            td { (fmt(g.peak_abs_mean[v], 2)) }
+                        } @else {
+                            td { (fmt(g.peak_abs_mean[v], 2)) " ± " (fmt(g.peak_abs_sd[v], 2)) }
+                        }
+                    }
+                }
+                "\n"
+            }
         }
+        "\n"
     }
-    h += "</table>\n";
+}
 
-    // Simulation.
-    h += "<h2 id=\"simulation\">The simulation of the original study (Figures 3 and 4)</h2>\n\
-          <p>The model the study's finding rests on: the same movement at increasing internal rotation of the \
-          humerus turns the shoulder force in the humeral frame from the ab/adduction axis toward the \
-          flexion/extension axis (<code>armdyn simulate</code> defaults).</p>\n";
-    for f in ["figure3_simulation.svg", "figure4_force_direction.svg"] {
-        if let Some(f) = find(figs, f) {
-            h += &figure_html(f);
+/// The study's warnings (at most 200 listed), linked from the contents.
+fn warnings_html(warnings: &[String]) -> Markup {
+    html! {
+        h2 id="warnings" { "Warnings (" (warnings.len()) ")" }
+        "\n"
+        @if warnings.is_empty() {
+            p { "None." }
+            "\n"
+        } @else {
+            ul {
+                "\n"
+                @for w in warnings.iter().take(200) {
+                    li { (w) }
+                    "\n"
+                }
+                @if warnings.len() > 200 {
+                    li { "… and " (warnings.len() - 200) " more" }
+                    "\n"
+                }
+            }
+            "\n"
         }
     }
+}
 
-    // Warnings (linked from the Contents), then the files.
-    let _ = writeln!(
-        h,
-        "<h2 id=\"warnings\">Warnings ({})</h2>",
-        r.warnings.len()
-    );
-    if r.warnings.is_empty() {
-        h += "<p>None.</p>\n";
-    } else {
-        h += "<ul>\n";
-        for w in r.warnings.iter().take(200) {
-            let _ = writeln!(h, "<li>{}</li>", esc(w));
+/// The files the study wrote, relative to its output folder.
+fn files_html(r: &StudyResult) -> Markup {
+    html! {
+        h2 id="files" { "Files" }
+        "\n"
+        ul {
+            "\n"
+            @for f in &r.files {
+                li { code { (f.strip_prefix(&r.out_dir).unwrap_or(f).display().to_string()) } }
+                "\n"
+            }
+            li { code { "report.html" } " (this page)" }
+            "\n"
         }
-        if r.warnings.len() > 200 {
-            let _ = writeln!(h, "<li>… and {} more</li>", r.warnings.len() - 200);
-        }
-        h += "</ul>\n";
+        "\n"
     }
-    h += "<h2 id=\"files\">Files</h2>\n<ul>\n";
-    for f in &r.files {
-        let rel = f.strip_prefix(&r.out_dir).unwrap_or(f);
-        let _ = writeln!(
-            h,
-            "<li><code>{}</code></li>",
-            esc(&rel.display().to_string())
-        );
-    }
-    h += "<li><code>report.html</code> (this page)</li>\n</ul>\n";
-    h += &crate::page::foot(
-        "Written by armdyn. The 3-D view uses three.js r170 (MIT licence, \
-         Copyright © 2010-2024 three.js authors), embedded in this page.",
-    );
-    h
 }
 
 #[cfg(test)]
@@ -1464,11 +1582,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn escaping_and_base64() {
-        assert_eq!(
-            esc("<a href=\"x\">&'"),
-            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
-        );
+    fn base64_is_rfc_4648() {
         assert_eq!(base64(b""), "");
         assert_eq!(base64(b"f"), "Zg==");
         assert_eq!(base64(b"fo"), "Zm8=");
