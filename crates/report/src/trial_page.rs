@@ -395,7 +395,77 @@ fn figures(
     if let Some(hl) = &arm.hand_load {
         out.push(hand_load_figure(t, hl, arm.side, spans, legend)?);
     }
+    if let Some(g) = &arm.generalized {
+        out.push(model_figure(t, g, arm.side, spans, legend)?);
+    }
     Ok(out)
+}
+
+/// An OpenSim model's coordinates and their generalized forces (`[model]`): a row per
+/// coordinate, its value and the force on it, as the table's `<name>_deg` and
+/// `<name>_moment_Nm` columns (`_m`, `_force_N` for a translation).
+fn model_figure(
+    t: &[f64],
+    g: &armdyn::analyze::opensim_model::GeneralizedForces,
+    side: Side,
+    spans: &[Span],
+    legend: &[LegendEntry],
+) -> Result<Figure, String> {
+    let mut panels = Vec::new();
+    for (k, name) in g.names.iter().enumerate() {
+        let (value, v_unit, force, f_unit) = if g.rotational[k] {
+            ("angle", "deg", "moment", "N·m")
+        } else {
+            ("translation", "m", "force", "N")
+        };
+        let scale = if g.rotational[k] {
+            180.0 / std::f64::consts::PI
+        } else {
+            1.0
+        };
+        for (title, unit, y) in [
+            (
+                format!("{name} {value}"),
+                v_unit,
+                g.values[k].iter().map(|v| v * scale).collect::<Vec<f64>>(),
+            ),
+            (
+                format!("{name} generalized {force}"),
+                f_unit,
+                g.forces[k].clone(),
+            ),
+        ] {
+            let mut p = Panel::new(title, "time (s)", format!("{name} ({unit})"));
+            p.lines.push(Line {
+                label: None,
+                colour: crate::plot::GROUP_A,
+                points: decimate(t, &y, MAX_POINTS),
+                width: 2,
+                dashed: false,
+            });
+            p.spans = spans.to_vec();
+            panels.push(p);
+        }
+    }
+    let arm = side_name(side);
+    Ok(Figure {
+        id: format!("{side}-model"),
+        caption: format!(
+            "The OpenSim model's coordinates and their generalized forces, {arm}: per coordinate \
+             (rows), its value as the model defines it (degrees, or metres for a translation) and \
+             the force on it as OpenSim's inverse dynamics reports it, the load the parent body \
+             exerts on the child about (along) the coordinate's axis (N·m, or N), OpenSim's sign; \
+             0 for a coordinate of a joint armdyn computes no load at. The table's
+             <coordinate>_deg and <coordinate>_moment_Nm columns."
+        ),
+        svg: render(
+            &format!("Model coordinates, {arm}"),
+            legend,
+            &panels,
+            2,
+            PANEL,
+        )?,
+    })
 }
 
 /// The sensor's load on the hand as the dynamics applied it: force, moment about the applied
@@ -1220,11 +1290,15 @@ fn quality_html(summary: &TrialSummary, kinds: &[(String, WarningKind)]) -> Mark
 /// The page's contents, and the heading of its curves.
 fn contents_html(result: &TrialResult, summary: &TrialSummary) -> Markup {
     let hand_load = result.arms.iter().find(|a| a.hand_load.is_some());
+    let model = result.arms.iter().find(|a| a.generalized.is_some());
     html! {
         nav aria-label="Contents" {
             "Contents: " a href="#curves" { "curves" } " · "
             @if let Some(arm) = hand_load {
                 a href=(format!("#fig-{}-hand-load", arm.side)) { "hand load" } " · "
+            }
+            @if let Some(arm) = model {
+                a href=(format!("#fig-{}-model", arm.side)) { "model coordinates" } " · "
             }
             a href="#view3d" { "3-D view" } " · "
             a href="#methods" { "methods" } " · "

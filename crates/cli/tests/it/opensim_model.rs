@@ -88,6 +88,13 @@ fn arm26_from_its_markers_as_the_guide_says() {
     );
     // The trial page counts the model's notes apart from warnings.
     let page = std::fs::read_to_string(dir.join("arm26/arm26_elbow_flex.html")).unwrap();
+    // The page draws the model's coordinates and generalized forces, linked from the contents.
+    assert!(
+        page.contains("<figure id=\"fig-r-model\"")
+            && page.contains("href=\"#fig-r-model\"")
+            && page.contains("r_elbow_flex generalized moment"),
+        "no model figure"
+    );
     let quality = page.split("<b>Quality:</b> ").nth(1).unwrap();
     assert!(
         quality.starts_with("0 warnings and 7 notes"),
