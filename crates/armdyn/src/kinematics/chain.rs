@@ -40,6 +40,9 @@ struct Column {
     rotation: bool,
 }
 
+/// An accepted step below this (rad or m) keeps its factorisation for the next iteration.
+const REUSE_BELOW: f64 = 0.05;
+
 /// Solver settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
@@ -97,7 +100,8 @@ pub struct ChainSolver {
     h: DMatrix<f64>,
     g: DVector<f64>,
     g0: DVector<f64>,
-    work: Option<DMatrix<f64>>,
+    /// The last factorisation of the damped normal equations.
+    factor: Option<Cholesky<f64, nalgebra::Dyn>>,
     jm: Vec<Vector3<f64>>,
     trial: ChainState,
 }
@@ -179,7 +183,7 @@ impl ChainSolver {
             h: DMatrix::zeros(params, params),
             g: DVector::zeros(params),
             g0: DVector::zeros(params),
-            work: Some(DMatrix::zeros(params, params)),
+            factor: None,
             jm: Vec::with_capacity(nc),
             columns,
             trial,
@@ -300,6 +304,53 @@ impl ChainSolver {
         }
     }
 
+    /// Factorises `H + λ·diag(H)` into `self.factor`; an unknown without an equation (a pivot
+    /// left with the damping only) is an error.
+    fn factorise(&mut self, lambda: f64) -> Result<(), ChainError> {
+        let mut a = match self.factor.take() {
+            Some(f) => f.unpack(),
+            None => self.h.clone(),
+        };
+        a.copy_from(&self.h);
+        for i in 0..self.params {
+            a[(i, i)] += lambda * self.h[(i, i)].max(1e-12);
+        }
+        let Some(ch) = Cholesky::new(a) else {
+            return Err(self.unobservable());
+        };
+        let l = ch.l_dirty();
+        let top = (0..self.params).fold(0.0f64, |m, i| m.max(self.h[(i, i)]));
+        let degenerate = (0..self.params).any(|i| l[(i, i)] * l[(i, i)] < 1e-10 * top);
+        self.factor = Some(ch);
+        if degenerate {
+            return Err(self.unobservable());
+        }
+        Ok(())
+    }
+
+    /// The gradient `g = Σ w Jᵀr` alone at the last forward pass.
+    fn gradient(&mut self, observed: &[Vector3<f64>]) {
+        self.g.fill(0.0);
+        for (mi, m) in self.model.markers.iter().enumerate() {
+            let x = observed[mi];
+            if !x.x.is_finite() || m.weight == 0.0 {
+                continue;
+            }
+            let p = self.predicted[mi];
+            let r = p - x;
+            let w = m.weight * self.loss(r.norm()).1;
+            for &(c, pa) in &self.chain_params[m.body] {
+                let col = self.columns[c];
+                let j = if col.rotation {
+                    self.axis[c].cross(&(p - self.point[c]))
+                } else {
+                    self.axis[c]
+                };
+                self.g[pa] += w * col.scale * j.dot(&r);
+            }
+        }
+    }
+
     /// `trial = state + step`.
     fn step_state(&mut self, state: &ChainState) {
         self.trial.q.copy_from_slice(&state.q);
@@ -333,34 +384,43 @@ impl ChainSolver {
         let mut cost = self.cost(observed);
         let mut lambda = 1e-9;
         let mut iterations = 0;
+        // After a small accepted step the last factorisation is kept and only the gradient is
+        // made again (a simplified Gauss–Newton step: the fixed point is the same, `g = 0`, and
+        // on noisy markers Gauss–Newton converges only linearly anyway).
+        let mut reuse = false;
         while iterations < self.options.max_iterations {
             iterations += 1;
-            self.normal_equations(observed);
+            if reuse {
+                self.gradient(observed);
+            } else {
+                self.normal_equations(observed);
+            }
             self.g0.copy_from(&self.g);
             let mut moved = false;
             let mut small = false;
             for _ in 0..12 {
-                let mut a = self.work.take().unwrap_or_else(|| self.h.clone());
-                a.copy_from(&self.h);
-                for i in 0..self.params {
-                    a[(i, i)] += lambda * self.h[(i, i)].max(1e-12);
-                }
-                let Some(ch) = Cholesky::new(a) else {
-                    return Err(self.unobservable());
-                };
-                // An unknown without an equation leaves only the damping on its pivot.
-                let l = ch.l_dirty();
-                let top = (0..self.params).fold(0.0f64, |m, i| m.max(self.h[(i, i)]));
-                if (0..self.params).any(|i| l[(i, i)] * l[(i, i)] < 1e-10 * top) {
-                    self.work = Some(ch.unpack());
-                    return Err(self.unobservable());
+                if !reuse {
+                    self.factorise(lambda)?;
                 }
                 self.g.copy_from(&self.g0);
                 self.g.neg_mut();
-                ch.solve_mut(&mut self.g);
-                self.work = Some(ch.unpack());
-                small = self.g.amax() < self.options.tolerance;
+                self.factor
+                    .as_ref()
+                    .expect("factorised")
+                    .solve_mut(&mut self.g);
+                let step = self.g.amax();
                 self.step_state(state);
+                if step < self.options.tolerance && reuse {
+                    // Small on the kept factorisation: take it, then one fresh Gauss–Newton step
+                    // decides (its convergence is quadratic where the residual is zero).
+                    std::mem::swap(state, &mut self.trial);
+                    self.forward(state);
+                    cost = self.cost(observed);
+                    moved = true;
+                    reuse = false;
+                    break;
+                }
+                small = step < self.options.tolerance;
                 if small {
                     // Converged: the step is below the tolerance; take it unchecked.
                     std::mem::swap(state, &mut self.trial);
@@ -376,10 +436,19 @@ impl ChainSolver {
                     self.trial = trial;
                     lambda = (lambda * 0.1).max(1e-12);
                     moved = true;
+                    reuse = step < REUSE_BELOW;
                     break;
                 }
                 self.trial = trial;
-                lambda *= 10.0;
+                if reuse {
+                    // The kept factorisation did not descend: fresh normal equations.
+                    self.forward(state);
+                    self.normal_equations(observed);
+                    self.g0.copy_from(&self.g);
+                    reuse = false;
+                } else {
+                    lambda *= 10.0;
+                }
             }
             if !moved {
                 self.forward(state);
