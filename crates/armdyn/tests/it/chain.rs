@@ -79,9 +79,9 @@ fn the_chain_recovers_exact_markers() {
             "{joint:?}: chain vs segments moment {:.1e} of peak",
             worst / peak
         );
-        // Measured 1.9e-11, 3.9e-11, 5.8e-11 (wrist, elbow, shoulder): the solver stops once a step is below 1e-6
-        // rad and takes it, which leaves ~1e-12 rad on exact markers.
-        assert!(worst < 2e-10 * peak, "{joint:?}: {worst} of {peak}");
+        // Measured 5.2e-13, 9.2e-13, 1.9e-12 (wrist, elbow, shoulder): the solver's last
+        // step is a fresh Gauss–Newton one, quadratic on exact markers.
+        assert!(worst < 1e-11 * peak, "{joint:?}: {worst} of {peak}");
     }
 }
 
@@ -304,7 +304,7 @@ fn export_the_virtual_lab_chain() {
 /// (`markers.trc`, read here by armdyn's TRC reader) and the same weights, both least squares:
 /// both minimise the same cost, so the segments' poses agree to the solvers' tolerances
 /// (OpenSim's accuracy 1e-8: the script's gradient check finds its solutions within ~2e-7 of
-/// the minimiser). Measured over the 201 frames: orientations 0.7–1.9e-5° RMS, at most
+/// the minimiser). Measured over the 201 frames: orientations 1.0–2.1e-5° RMS, at most
 /// 2.5e-4°; origins at most 4e-4 mm.
 #[test]
 fn the_chain_is_opensims_inverse_kinematics() {
@@ -353,7 +353,7 @@ fn the_chain_is_opensims_inverse_kinematics() {
         worst.push((name, rms, max_mm));
     }
     for (name, rms, mm) in worst {
-        // Measured: ≤ 1.9e-5° RMS (the issue asks ≤ 0.05°), origins ≤ 4e-4 mm.
+        // Measured: ≤ 2.1e-5° RMS (the issue asks ≤ 0.05°), origins ≤ 4e-4 mm.
         assert!(rms < 1e-4 && mm < 1e-3, "{name}: {rms}° RMS, {mm} mm");
     }
 }
