@@ -264,6 +264,17 @@ struct Figure {
     svg: String,
 }
 
+/// One curve of a trial page's panel: `y` against `t`, decimated for drawing.
+fn curve(t: &[f64], y: &[f64]) -> Line {
+    Line {
+        label: None,
+        colour: crate::plot::GROUP_A,
+        points: decimate(t, y, MAX_POINTS),
+        width: 2,
+        dashed: false,
+    }
+}
+
 fn figures(
     result: &TrialResult,
     arm: &ArmResult,
@@ -274,13 +285,7 @@ fn figures(
 ) -> Result<Vec<Figure>, String> {
     let t = &result.time_s;
     let colour = crate::plot::GROUP_A;
-    let line = |y: Vec<f64>| Line {
-        label: None,
-        colour,
-        points: decimate(t, &y, MAX_POINTS),
-        width: 2,
-        dashed: false,
-    };
+    let line = |y: Vec<f64>| curve(t, &y);
     let side = arm.side.to_string();
     let mut out = Vec::new();
     // Angles: a row per joint, a panel per component in sequence order.
@@ -436,13 +441,7 @@ fn model_figure(
             ),
         ] {
             let mut p = Panel::new(title, "time (s)", format!("{name} ({unit})"));
-            p.lines.push(Line {
-                label: None,
-                colour: crate::plot::GROUP_A,
-                points: decimate(t, &y, MAX_POINTS),
-                width: 2,
-                dashed: false,
-            });
+            p.lines.push(curve(t, &y));
             p.spans = spans.to_vec();
             panels.push(p);
         }
@@ -502,13 +501,7 @@ fn hand_load_figure(
                     format!("{what}_{} ({unit}), + {sense} lab {c}", c.to_lowercase()),
                 )
             };
-            p.lines.push(Line {
-                label: None,
-                colour: crate::plot::GROUP_A,
-                points: decimate(t, &y, MAX_POINTS),
-                width: 2,
-                dashed: false,
-            });
+            p.lines.push(curve(t, &y));
             p.spans = spans.to_vec();
             panels.push(p);
         }

@@ -265,23 +265,14 @@ impl ChainSolver {
         self.h_lower.fill(0.0);
         self.g.fill(0.0);
         for (mi, m) in self.model.markers.iter().enumerate() {
-            let x = observed[mi];
-            if !x.x.is_finite() || m.weight == 0.0 {
+            let Some((p, r, w)) = self.residual(mi, observed) else {
                 continue;
-            }
-            let p = self.predicted[mi];
-            let r = p - x;
-            let w = m.weight * self.loss(r.norm()).1;
+            };
             let cols = &self.chain_params[m.body];
             self.jm.clear();
             for &(c, _) in cols {
-                let col = self.columns[c];
-                let j = if col.rotation {
-                    self.axis[c].cross(&(p - self.point[c]))
-                } else {
-                    self.axis[c]
-                };
-                self.jm.push(w * col.scale * j);
+                let j = self.column(c, &p);
+                self.jm.push(w * j);
             }
             for (a, (&(_, pa), ja)) in cols.iter().zip(&self.jm).enumerate() {
                 self.g[pa] += ja.dot(&r);
@@ -332,23 +323,41 @@ impl ChainSolver {
     fn gradient(&mut self, observed: &[Vector3<f64>]) {
         self.g.fill(0.0);
         for (mi, m) in self.model.markers.iter().enumerate() {
-            let x = observed[mi];
-            if !x.x.is_finite() || m.weight == 0.0 {
+            let Some((p, r, w)) = self.residual(mi, observed) else {
                 continue;
-            }
-            let p = self.predicted[mi];
-            let r = p - x;
-            let w = m.weight * self.loss(r.norm()).1;
+            };
             for &(c, pa) in &self.chain_params[m.body] {
-                let col = self.columns[c];
-                let j = if col.rotation {
-                    self.axis[c].cross(&(p - self.point[c]))
-                } else {
-                    self.axis[c]
-                };
-                self.g[pa] += w * col.scale * j.dot(&r);
+                self.g[pa] += w * self.column(c, &p).dot(&r);
             }
         }
+    }
+
+    /// Marker `mi`'s predicted position, its residual to the observed one and its weight
+    /// (the marker's times the loss's IRLS weight); `None` where it is not seen or weighs 0.
+    fn residual(
+        &self,
+        mi: usize,
+        observed: &[Vector3<f64>],
+    ) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+        let (m, x) = (&self.model.markers[mi], observed[mi]);
+        if !x.x.is_finite() || m.weight == 0.0 {
+            return None;
+        }
+        let p = self.predicted[mi];
+        let r = p - x;
+        Some((p, r, m.weight * self.loss(r.norm()).1))
+    }
+
+    /// Column `c` of the Jacobian at the point `p`: `d p / d unknown`, the step's axis ×
+    /// (p − a point of it) for a rotation, the axis for a translation, times the drive's scale.
+    fn column(&self, c: usize, p: &Vector3<f64>) -> Vector3<f64> {
+        let col = self.columns[c];
+        let j = if col.rotation {
+            self.axis[c].cross(&(p - self.point[c]))
+        } else {
+            self.axis[c]
+        };
+        col.scale * j
     }
 
     /// `trial = state + step`.
