@@ -415,10 +415,7 @@ impl SegmentContext<'_> {
                 record(solver, links, placement, &state, c, k);
             }
             for (i, (l, t)) in links.iter().zip(tracks.iter_mut()).enumerate() {
-                let (b, frame) = placement[i];
-                let body = solver.poses()[b] * frame;
-                t.rotation[k] = body.rotation.to_rotation_matrix().into_inner();
-                t.origin[k] = body.translation.vector;
+                set_pose(solver, placement[i], t, k);
                 let (mut ss, mut m) = (0.0, 0usize);
                 for j in 0..l.cluster.names.len() {
                     let o = observed[l.first + j];
@@ -531,15 +528,25 @@ impl SegmentContext<'_> {
             }
             solver.evaluate(&state);
             record(solver, links, placement, &state, c, k);
-            for (i, t) in tracks.iter_mut().enumerate() {
-                let (b, frame) = placement[i];
-                let body = solver.poses()[b] * frame;
-                t.rotation[k] = body.rotation.to_rotation_matrix().into_inner();
-                t.origin[k] = body.translation.vector;
+            for (t, &p) in tracks.iter_mut().zip(placement) {
+                set_pose(solver, p, t, k);
             }
         }
         Ok(())
     }
+}
+
+/// Frame `k` of a link's track: its body's pose at the solver's last evaluation, times the
+/// segment's frame in that body (`placement`).
+fn set_pose(
+    solver: &ChainSolver,
+    (b, frame): (usize, Isometry3<f64>),
+    t: &mut SegmentTrack,
+    k: usize,
+) {
+    let body = solver.poses()[b] * frame;
+    t.rotation[k] = body.rotation.to_rotation_matrix().into_inner();
+    t.origin[k] = body.translation.vector;
 }
 
 /// An empty (NaN) track of the model's coordinates and of the joint steps they drive on the
